@@ -1,0 +1,163 @@
+// the per-muscle time loop: twin of run_muscle in src/integrate.rs.
+// one invocation = one muscle; the whole time loop runs here with the state
+// in registers; summaries accumulate in registers and are written once;
+// trajectories are written at the recording stride only.
+
+// layout checked against GpuConfig in src/backend/gpu.rs by a naga test
+struct Config {
+    n: u32,
+    steps: u32,
+    substeps: u32,
+    every: u32,
+    n_records: u32,
+    n_channels: u32,
+    has_init: u32,
+    n_params: u32,
+    len_base: u32,
+    len_stride: u32,
+    drv_base: u32,
+    drv_stride: u32,
+    h: f32,
+    inv_h: f32,
+    dt: f32,
+    pad0: f32,
+    channels: array<vec4<u32>, 2>,
+    slots: array<vec4<u32>, MAX_CURVE_SLOTS>,
+}
+
+struct Inputs {
+    t: f32,
+    length: f32,
+    velocity: f32,
+    drive: f32,
+}
+
+struct Outputs {
+    force: f32,
+    ch: array<f32, MAX_CHANNELS>,
+    state: vec4<f32>,
+}
+
+alias Params = array<f32, MAX_PARAMS>;
+
+override WG_SIZE: u32 = 64u;
+override INTEGRATOR: u32 = 1u;
+
+@group(0) @binding(0) var<uniform> cfg: Config;
+@group(0) @binding(1) var<storage, read> params: array<f32>;
+@group(0) @binding(2) var<storage, read> init: array<f32>;
+@group(0) @binding(3) var<storage, read> paths: array<u32>;
+@group(0) @binding(4) var<storage, read> tables: array<f32>;
+@group(0) @binding(5) var<storage, read_write> summary: array<u32>;
+@group(0) @binding(6) var<storage, read_write> traj: array<f32>;
+
+fn all_finite(x: vec4<f32>) -> bool {
+    // x - x is 0 for finite x and nan otherwise
+    let d = x - x;
+    return all(d == vec4<f32>(0.0));
+}
+
+fn diverged(x: vec4<f32>, o: Outputs, limit: f32) -> bool {
+    let f = o.force;
+    return !all_finite(x) || !((f - f) == 0.0) || abs(f) > limit;
+}
+
+fn record(r: u32, o: Outputs, i: u32) {
+    var ch = o.ch;
+    for (var c = 0u; c < cfg.n_channels; c++) {
+        let id = cfg.channels[c / 4u][c % 4u];
+        traj[(r * cfg.n_channels + c) * cfg.n + i] = ch[id];
+    }
+}
+
+@compute @workgroup_size(WG_SIZE)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    let n = cfg.n;
+    if (i >= n) {
+        return;
+    }
+    // unpack this muscle's parameters
+    var p: Params;
+    for (var k = 0u; k < cfg.n_params; k++) {
+        p[k] = params[k * n + i];
+    }
+    let lp = load_path(cfg.len_base, cfg.len_stride, select(0u, i, cfg.len_stride > 1u));
+    let dp = load_path(cfg.drv_base, cfg.drv_stride, select(0u, i, cfg.drv_stride > 1u));
+    let h = cfg.h;
+    let inv_h = cfg.inv_h;
+    let dt = cfg.dt;
+    let sub = cfg.substeps;
+    let limit = DIVERGENCE_FACTOR * abs(model_force_scale(p));
+
+    // initial state and outputs at t = 0
+    let in0 = inputs_at(lp, dp, 0.0, h, inv_h);
+    var given = vec4<f32>(0.0);
+    if (cfg.has_init != 0u) {
+        for (var q = 0u; q < N_STATES; q++) {
+            given[q] = init[q * n + i];
+        }
+    }
+    var x = model_init(p, in0, given, cfg.has_init != 0u);
+    var out = model_outputs(p, in0, x);
+    var status = STATUS_OK;
+    var div_step = 0u;
+    if (diverged(x, out, limit)) {
+        // the start itself is not finite: flag and report zeros
+        status = STATUS_DIVERGED;
+        x = vec4<f32>(0.0);
+        out.force = 0.0;
+        out.ch = array<f32, MAX_CHANNELS>();
+        out.state = x;
+    }
+    var peak = out.force;
+    var t_peak = 0.0;
+    var impulse = 0.0;
+    var prev_f = out.force;
+    if (cfg.n_records > 0u) {
+        record(0u, out, i);
+    }
+
+    // time loop
+    for (var k = 0u; k < cfg.steps; k++) {
+        if (status == STATUS_OK) {
+            var xn = x;
+            for (var j = 0u; j < sub; j++) {
+                let s = f32(k * sub + j);
+                xn = integrate_step(p, lp, dp, xn, s, h, inv_h);
+            }
+            let in1 = inputs_at(lp, dp, f32((k + 1u) * sub), h, inv_h);
+            let on = model_outputs(p, in1, xn);
+            if (diverged(xn, on, limit)) {
+                // freeze at the last good step
+                status = STATUS_DIVERGED;
+                div_step = k + 1u;
+            } else {
+                x = xn;
+                out = on;
+                // summaries
+                impulse = impulse + 0.5 * dt * (prev_f + out.force);
+                if (out.force > peak) {
+                    peak = out.force;
+                    t_peak = f32(k + 1u) * dt;
+                }
+                prev_f = out.force;
+            }
+        }
+        if (cfg.n_records > 0u && (k + 1u) % cfg.every == 0u) {
+            record((k + 1u) / cfg.every, out, i);
+        }
+    }
+
+    // write the summary once
+    summary[0u * n + i] = bitcast<u32>(peak);
+    summary[1u * n + i] = bitcast<u32>(t_peak);
+    summary[2u * n + i] = bitcast<u32>(prev_f);
+    summary[3u * n + i] = bitcast<u32>(impulse);
+    summary[4u * n + i] = bitcast<u32>(out.state.x);
+    summary[5u * n + i] = bitcast<u32>(out.state.y);
+    summary[6u * n + i] = bitcast<u32>(out.state.z);
+    summary[7u * n + i] = bitcast<u32>(out.state.w);
+    summary[8u * n + i] = status;
+    summary[9u * n + i] = div_step;
+}

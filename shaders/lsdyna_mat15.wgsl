@@ -1,0 +1,55 @@
+// s2: ls-dyna *mat_spring_muscle, material type 15 (seed 001).
+// twin of src/models/lsdyna_mat15.rs: same functions, names and guards.
+// no state: the force is algebraic in L, V and the prescribed a(t).
+
+// exponential passive law, 0 for L <= 1
+fn lsdyna_fpe_exp(l: f32, lmax: f32, ksh: f32) -> f32 {
+    let num = exp(ksh * (l - 1.0) / lmax) - 1.0;
+    let den = exp(ksh) - 1.0;
+    return select(0.0, num / den, l > 1.0);
+}
+
+// f_pe of the fpe slot: exponential form, zero, constant or table
+fn lsdyna_fpe(l: f32, lmax: f32, ksh: f32) -> f32 {
+    let mode = slot_mode(SLOT_FPE);
+    if (mode == CURVE_EXPONENTIAL) {
+        return lsdyna_fpe_exp(l, lmax, ksh);
+    }
+    return slot_eval(SLOT_FPE, l);
+}
+
+fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {
+    return vec4<f32>(0.0);
+}
+
+fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
+    // no state: the force is an algebraic function of L, V and a(t)
+    return vec4<f32>(0.0);
+}
+
+fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
+    let l0 = p[P_L0];
+    let vmax = p[P_VMAX];
+    let fmax = p[P_FMAX];
+    let lmax = p[P_LMAX];
+    let ksh = p[P_KSH];
+    // prescribed activation
+    let a = inp.drive;
+    // normalised length and velocity
+    let l = inp.length / l0;
+    let v_scale = max(vmax * slot_eval(SLOT_SV, a), VSCALE_EPS);
+    let v = inp.velocity / v_scale;
+    // contractile and passive forces
+    let f_ce = a * fmax * slot_eval(SLOT_TL, l) * slot_eval(SLOT_TV, v);
+    let f_pe = fmax * lsdyna_fpe(l, lmax, ksh);
+    let force = f_pe + f_ce;
+    var o: Outputs;
+    o.force = force;
+    o.ch = array<f32, MAX_CHANNELS>(force, a, f_ce, f_pe, l, v, 0.0, 0.0);
+    o.state = vec4<f32>(0.0);
+    return o;
+}
+
+fn model_force_scale(p: Params) -> f32 {
+    return p[P_FMAX];
+}

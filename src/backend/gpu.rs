@@ -1,0 +1,543 @@
+//! The GPU backend: wgpu compute, f32, the whole time loop inside one
+//! dispatch per chunk.
+//!
+//! A [`GpuContext`] holds the device, the queue, the bind-group layout and a
+//! pipeline cache keyed by (model, integrator); build it once (or from your
+//! own `Device` and `Queue` with [`GpuContext::from_device`]) and reuse it.
+//! A [`GpuBackend`] adds reusable buffers: each run only writes the inputs,
+//! dispatches and reads back. Populations larger than one storage binding or
+//! one dispatch dimension are split into chunks transparently.
+
+use super::{Backend, Progress};
+use crate::error::{Error, Result};
+use crate::integrate::MuscleSummary;
+use crate::model::{ModelId, MAX_STATE};
+use crate::paths::{PackedPath, PATH_WORDS};
+use crate::plan::Plan;
+use crate::population::Population;
+use crate::protocol::{Integrator, Protocol};
+use crate::shader::{module_source, SUMMARY_WORDS, WORKGROUP_SIZE};
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// The uniform block of one dispatch; mirrors `struct Config` in
+/// `shaders/driver.wgsl` (layout checked by a naga test).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GpuConfig {
+    /// Muscles in this chunk.
+    pub n: u32,
+    /// Time steps.
+    pub steps: u32,
+    /// Substeps per step.
+    pub substeps: u32,
+    /// Record stride in steps.
+    pub every: u32,
+    /// Trajectory records.
+    pub n_records: u32,
+    /// Recorded channels.
+    pub n_channels: u32,
+    /// 1 if initial states are given.
+    pub has_init: u32,
+    /// Parameters of the model.
+    pub n_params: u32,
+    /// Word offset of the length paths in the path buffer.
+    pub len_base: u32,
+    /// Stride of the length paths (chunk size if per muscle, else 1).
+    pub len_stride: u32,
+    /// Word offset of the drive paths.
+    pub drv_base: u32,
+    /// Stride of the drive paths.
+    pub drv_stride: u32,
+    /// Substep [s].
+    pub h: f32,
+    /// 1/h [1/s].
+    pub inv_h: f32,
+    /// Time step [s].
+    pub dt: f32,
+    /// Padding.
+    pub pad0: f32,
+    /// Recorded channel ids.
+    pub channels: [[u32; 4]; 2],
+    /// Load-curve slots: (mode, offset, length, constant's bits).
+    pub slots: [[u32; 4]; crate::model::MAX_CURVE_SLOTS],
+}
+
+/// Number of bindings of the compute pipeline.
+pub const N_BINDINGS: u32 = 7;
+
+/// Describes one wgpu adapter.
+#[derive(Debug, Clone)]
+pub struct AdapterSummary {
+    /// Adapter name.
+    pub name: String,
+    /// Graphics API backend (Vulkan, Metal, …).
+    pub backend: String,
+    /// Device type (DiscreteGpu, IntegratedGpu, Cpu, …).
+    pub device_type: String,
+    /// Driver name and version.
+    pub driver: String,
+}
+
+impl From<&wgpu::AdapterInfo> for AdapterSummary {
+    fn from(i: &wgpu::AdapterInfo) -> Self {
+        AdapterSummary {
+            name: i.name.clone(),
+            backend: format!("{:?}", i.backend),
+            device_type: format!("{:?}", i.device_type),
+            driver: format!("{} {}", i.driver, i.driver_info).trim().to_string(),
+        }
+    }
+}
+
+/// Lists the adapters wgpu can see.
+pub fn list_adapters() -> Vec<AdapterSummary> {
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+    adapters.iter().map(|a| AdapterSummary::from(&a.get_info())).collect()
+}
+
+fn rank(t: wgpu::DeviceType) -> u32 {
+    match t {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Other => 3,
+        wgpu::DeviceType::Cpu => 4,
+    }
+}
+
+/// Device, queue, layout and pipeline cache, built once per process.
+pub struct GpuContext {
+    info: wgpu::AdapterInfo,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
+    pipelines: Mutex<HashMap<(ModelId, u32), wgpu::ComputePipeline>>,
+    lost: Arc<Mutex<Option<String>>>,
+}
+
+impl std::fmt::Debug for GpuContext {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GpuContext").field("adapter", &self.info.name).finish()
+    }
+}
+
+impl GpuContext {
+    /// Opens the best adapter: a hardware GPU if any, else a software one
+    /// (llvmpipe, WARP), with the adapter's own limits.
+    pub fn new() -> Result<Self> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+        adapters.retain(|a| a.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::COMPUTE_SHADERS));
+        adapters.sort_by_key(|a| rank(a.get_info().device_type));
+        let adapter = adapters.into_iter().next().ok_or_else(|| {
+            Error::NoAdapter(
+                "wgpu found no adapter with compute shaders; install a GPU driver, or Mesa's software \
+                 Vulkan driver (`apt-get install mesa-vulkan-drivers libvulkan1`), or use --backend cpu-f32"
+                    .into(),
+            )
+        })?;
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("hillbatch"),
+            required_features: wgpu::Features::empty(),
+            required_limits: limits,
+            ..Default::default()
+        }))
+        .map_err(|e| Error::Device(format!("request_device failed: {e}")))?;
+        Self::from_device(adapter.get_info(), device, queue)
+    }
+
+    /// Builds a context from a caller's own device and queue.
+    pub fn from_device(info: wgpu::AdapterInfo, device: wgpu::Device, queue: wgpu::Queue) -> Result<Self> {
+        let lost = Arc::new(Mutex::new(None));
+        let lost2 = lost.clone();
+        device.set_device_lost_callback(move |reason, msg| {
+            *lost2.lock().unwrap() = Some(format!("{reason:?}: {msg}"));
+        });
+        let entry = |binding: u32, ty: wgpu::BufferBindingType| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
+            count: None,
+        };
+        let ro = wgpu::BufferBindingType::Storage { read_only: true };
+        let rw = wgpu::BufferBindingType::Storage { read_only: false };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("hillbatch layout"),
+            entries: &[
+                entry(0, wgpu::BufferBindingType::Uniform),
+                entry(1, ro),
+                entry(2, ro),
+                entry(3, ro),
+                entry(4, ro),
+                entry(5, rw),
+                entry(6, rw),
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("hillbatch pipeline layout"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        Ok(GpuContext { info, device, queue, layout, pipeline_layout, pipelines: Mutex::new(HashMap::new()), lost })
+    }
+
+    /// The device.
+    pub fn device(&self) -> &wgpu::Device {
+        &self.device
+    }
+    /// The adapter's description.
+    pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
+        &self.info
+    }
+    /// True for a software adapter (llvmpipe, WARP, SwiftShader).
+    pub fn is_software(&self) -> bool {
+        self.info.device_type == wgpu::DeviceType::Cpu
+    }
+    /// "name (backend, device type)".
+    pub fn adapter_summary(&self) -> String {
+        format!("{} ({:?}, {:?})", self.info.name, self.info.backend, self.info.device_type)
+    }
+
+    fn check_lost(&self) -> Result<()> {
+        match self.lost.lock().unwrap().as_ref() {
+            Some(m) => Err(Error::Device(format!("device lost: {m}"))),
+            None => Ok(()),
+        }
+    }
+
+    /// The compute pipeline of a model and integrator (compiled once).
+    pub fn pipeline(&self, model: ModelId, integrator: Integrator) -> Result<wgpu::ComputePipeline> {
+        let key = (model, integrator.code());
+        if let Some(p) = self.pipelines.lock().unwrap().get(&key) {
+            return Ok(p.clone());
+        }
+        self.check_lost()?;
+        let src = module_source(model);
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(model.id()),
+            source: wgpu::ShaderSource::Wgsl(src.into()),
+        });
+        let constants = [("WG_SIZE", WORKGROUP_SIZE as f64), ("INTEGRATOR", integrator.code() as f64)];
+        let pipeline = self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(model.id()),
+            layout: Some(&self.pipeline_layout),
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, zero_initialize_workgroup_memory: false },
+            cache: None,
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::GpuValidation(format!("model {}: {e}", model.id())));
+        }
+        self.pipelines.lock().unwrap().insert(key, pipeline.clone());
+        Ok(pipeline)
+    }
+
+    /// Largest chunk (muscles per dispatch) for a plan, from the device's
+    /// binding, buffer and dispatch limits.
+    pub fn max_chunk(&self, plan: &Plan) -> Result<usize> {
+        let lim = self.device.limits();
+        let binding = (lim.max_storage_buffer_binding_size as u64).min(lim.max_buffer_size);
+        let per_muscle = per_muscle_bytes(plan);
+        let largest = per_muscle.iter().copied().max().unwrap_or(4);
+        if largest > binding {
+            return Err(Error::TooLarge(format!(
+                "one muscle needs {largest} bytes in one buffer (trajectories: {} records x {} channels), \
+                 more than this device's storage binding limit of {binding} bytes: record fewer channels or a larger `every`",
+                plan.n_records,
+                plan.channels.len()
+            )));
+        }
+        let by_binding = (binding / largest) as usize;
+        let by_dispatch = lim.max_compute_workgroups_per_dimension as usize * WORKGROUP_SIZE as usize;
+        Ok(by_binding.min(by_dispatch).max(1))
+    }
+}
+
+/// Bytes per muscle of each per-muscle buffer (params, init, paths, summary, trajectories).
+fn per_muscle_bytes(plan: &Plan) -> [u64; 5] {
+    let np = plan.pop.params().len().max(1) as u64;
+    let ns = plan.model.info().states.len().max(1) as u64;
+    let paths = 2 * PATH_WORDS as u64;
+    let traj = plan.n_records as u64 * plan.channels.len() as u64;
+    [np * 4, ns * 4, paths * 4, SUMMARY_WORDS as u64 * 4, traj * 4]
+}
+
+struct Buffers {
+    cap: [u64; 6],
+    cfg: wgpu::Buffer,
+    bufs: Vec<wgpu::Buffer>,
+    staging_summary: wgpu::Buffer,
+    staging_traj: wgpu::Buffer,
+}
+
+/// The `gpu` backend.
+pub struct GpuBackend {
+    ctx: Arc<GpuContext>,
+    buffers: Option<Buffers>,
+    /// Upper bound on muscles per dispatch (smaller chunks give finer progress).
+    pub chunk_limit: usize,
+}
+
+impl std::fmt::Debug for GpuBackend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GpuBackend").field("ctx", &self.ctx).finish()
+    }
+}
+
+/// Default upper bound on muscles per dispatch.
+pub const DEFAULT_CHUNK_LIMIT: usize = 1 << 18;
+
+impl GpuBackend {
+    /// Opens the best adapter (see [`GpuContext::new`]).
+    pub fn new() -> Result<Self> {
+        Ok(Self::with_context(Arc::new(GpuContext::new()?)))
+    }
+    /// Uses an existing context (shared device, pipelines).
+    pub fn with_context(ctx: Arc<GpuContext>) -> Self {
+        GpuBackend { ctx, buffers: None, chunk_limit: DEFAULT_CHUNK_LIMIT }
+    }
+    /// The context.
+    pub fn context(&self) -> &Arc<GpuContext> {
+        &self.ctx
+    }
+
+    fn ensure_buffers(&mut self, need: [u64; 6]) {
+        let fits = self.buffers.as_ref().is_some_and(|b| b.cap.iter().zip(&need).all(|(c, n)| c >= n));
+        if fits {
+            return;
+        }
+        let d = &self.ctx.device;
+        let mut cap = need;
+        if let Some(b) = &self.buffers {
+            for k in 0..6 {
+                cap[k] = cap[k].max(b.cap[k]);
+            }
+        }
+        let cap = cap.map(|c| c.max(16).next_multiple_of(16));
+        let storage = |label: &str, size: u64, extra: wgpu::BufferUsages| {
+            d.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage: wgpu::BufferUsages::STORAGE | extra, mapped_at_creation: false })
+        };
+        let cd = wgpu::BufferUsages::COPY_DST;
+        let cs = wgpu::BufferUsages::COPY_SRC;
+        let bufs = vec![
+            storage("params", cap[0], cd),
+            storage("init", cap[1], cd),
+            storage("paths", cap[2], cd),
+            storage("tables", cap[3], cd),
+            storage("summary", cap[4], cs),
+            storage("traj", cap[5], cs),
+        ];
+        let cfg = d.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("config"),
+            size: std::mem::size_of::<GpuConfig>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | cd,
+            mapped_at_creation: false,
+        });
+        let staging = |label: &str, size: u64| {
+            d.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage: wgpu::BufferUsages::MAP_READ | cd, mapped_at_creation: false })
+        };
+        let staging_summary = staging("summary readback", cap[4]);
+        let staging_traj = staging("traj readback", cap[5]);
+        self.buffers = Some(Buffers { cap, cfg, bufs, staging_summary, staging_traj });
+    }
+
+    fn read(&self, buf: &wgpu::Buffer, bytes: u64) -> Result<Vec<u32>> {
+        let slice = buf.slice(..bytes);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.ctx
+            .device
+            .poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(Duration::from_secs(3600)) })
+            .map_err(|e| Error::Device(format!("waiting for the GPU failed: {e}")))?;
+        self.ctx.check_lost()?;
+        match rx.recv_timeout(Duration::from_secs(60)) {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(Error::Device(format!("readback failed: {e}"))),
+            Err(_) => return Err(Error::Device("readback never completed".into())),
+        }
+        let view = slice.get_mapped_range().map_err(|e| Error::Device(format!("readback mapping failed: {e:?}")))?;
+        let v = bytemuck::cast_slice::<u8, u32>(&view).to_vec();
+        drop(view);
+        buf.unmap();
+        Ok(v)
+    }
+}
+
+fn pack_paths(paths: &[PackedPath<f64>], lo: usize, hi: usize, out: &mut Vec<u32>) -> (u32, u32) {
+    let base = out.len() as u32;
+    if paths.len() == 1 {
+        let p = paths[0].cast::<f32>();
+        out.push(p.kind);
+        out.extend(p.p.iter().map(|v| v.to_bits()));
+        (base, 1)
+    } else {
+        let m = hi - lo;
+        let start = out.len();
+        out.resize(start + PATH_WORDS * m, 0);
+        for (j, pp) in paths[lo..hi].iter().enumerate() {
+            let p = pp.cast::<f32>();
+            out[start + j] = p.kind;
+            for w in 0..PATH_WORDS - 1 {
+                out[start + (w + 1) * m + j] = p.p[w].to_bits();
+            }
+        }
+        (base, m as u32)
+    }
+}
+
+impl Backend for GpuBackend {
+    fn name(&self) -> &'static str {
+        "gpu"
+    }
+    fn device(&self) -> String {
+        self.ctx.adapter_summary()
+    }
+    fn run_with_progress(&mut self, pop: &Population, proto: &Protocol, progress: Progress) -> Result<Results> {
+        let t0 = Instant::now();
+        let plan = Plan::new(pop, proto)?;
+        let pipeline = self.ctx.pipeline(plan.model, plan.integrator)?;
+        let chunk = self.ctx.max_chunk(&plan)?.min(self.chunk_limit).max(1);
+        let n = plan.n;
+        let info = plan.model.info();
+        let np = pop.params().len();
+        let ns = info.states.len();
+        let nch = plan.channels.len();
+        let nrec = plan.n_records as usize;
+        let tables: Vec<f32> = plan.tables.data.iter().map(|&v| v as f32).collect();
+        let per = per_muscle_bytes(&plan);
+        let m0 = chunk.min(n) as u64;
+        let tables_bytes = (tables.len().max(1) * 4) as u64;
+        let shared_paths = (plan.length.len() == 1) as u64 + (plan.drive.len() == 1) as u64;
+        let paths_bytes = m0 * per[2] + shared_paths * PATH_WORDS as u64 * 4;
+        self.ensure_buffers([m0 * per[0], m0 * per[1], paths_bytes, tables_bytes, m0 * per[3], m0 * per[4]]);
+        let b = self.buffers.as_ref().unwrap();
+        let q = &self.ctx.queue;
+        if !tables.is_empty() {
+            q.write_buffer(&b.bufs[3], 0, bytemuck::cast_slice(&tables));
+        }
+        let bind = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("hillbatch bind group"),
+            layout: &self.ctx.layout,
+            entries: &std::iter::once(b.cfg.as_entire_binding())
+                .chain(b.bufs.iter().map(|x| x.as_entire_binding()))
+                .enumerate()
+                .map(|(k, resource)| wgpu::BindGroupEntry { binding: k as u32, resource })
+                .collect::<Vec<_>>(),
+        });
+        let mut channels = [[0u32; 4]; 2];
+        for (c, &id) in plan.channels.iter().enumerate() {
+            channels[c / 4][c % 4] = id as u32;
+        }
+        let mut slots = [[0u32; 4]; crate::model::MAX_CURVE_SLOTS];
+        for (k, s) in plan.slots.iter().enumerate() {
+            slots[k] = [s.mode, s.off as u32, s.len as u32, (s.value as f32).to_bits()];
+        }
+        let mut out: Vec<(MuscleSummary<f32>, Vec<f32>)> = Vec::with_capacity(n);
+        let mut lo = 0usize;
+        while lo < n {
+            let hi = (lo + chunk).min(n);
+            let m = hi - lo;
+            // upload this chunk's parameters, initial states and paths
+            let mut prm = Vec::with_capacity(np * m);
+            for col in pop.params() {
+                prm.extend(col[lo..hi].iter().map(|&v| v as f32));
+            }
+            q.write_buffer(&b.bufs[0], 0, bytemuck::cast_slice(&prm));
+            let has_init = pop.initial_state().is_some();
+            if let Some(cols) = pop.initial_state() {
+                let mut init = Vec::with_capacity(ns * m);
+                for col in cols {
+                    init.extend(col[lo..hi].iter().map(|&v| v as f32));
+                }
+                if !init.is_empty() {
+                    q.write_buffer(&b.bufs[1], 0, bytemuck::cast_slice(&init));
+                }
+            }
+            let mut words = Vec::new();
+            let (len_base, len_stride) = pack_paths(&plan.length, lo, hi, &mut words);
+            let (drv_base, drv_stride) = pack_paths(&plan.drive, lo, hi, &mut words);
+            q.write_buffer(&b.bufs[2], 0, bytemuck::cast_slice(&words));
+            let cfg = GpuConfig {
+                n: m as u32,
+                steps: plan.steps,
+                substeps: plan.substeps,
+                every: plan.every,
+                n_records: plan.n_records,
+                n_channels: nch as u32,
+                has_init: has_init as u32,
+                n_params: np as u32,
+                len_base,
+                len_stride,
+                drv_base,
+                drv_stride,
+                h: plan.h as f32,
+                inv_h: (1.0 / plan.h) as f32,
+                dt: plan.dt as f32,
+                pad0: 0.0,
+                channels,
+                slots,
+            };
+            q.write_buffer(&b.cfg, 0, bytemuck::bytes_of(&cfg));
+            // dispatch and copy back
+            let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+            let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("hillbatch run") });
+            {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("hillbatch"), timestamp_writes: None });
+                pass.set_pipeline(&pipeline);
+                pass.set_bind_group(0, &bind, &[]);
+                pass.dispatch_workgroups((m as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
+            }
+            let sum_bytes = (SUMMARY_WORDS * m * 4) as u64;
+            let traj_bytes = (nrec * nch * m * 4) as u64;
+            enc.copy_buffer_to_buffer(&b.bufs[4], 0, &b.staging_summary, 0, sum_bytes);
+            if traj_bytes > 0 {
+                enc.copy_buffer_to_buffer(&b.bufs[5], 0, &b.staging_traj, 0, traj_bytes);
+            }
+            q.submit(Some(enc.finish()));
+            if let Some(e) = pollster::block_on(scope.pop()) {
+                return Err(Error::GpuValidation(e.to_string()));
+            }
+            let sum = self.read(&b.staging_summary, sum_bytes)?;
+            let traj = if traj_bytes > 0 { self.read(&b.staging_traj, traj_bytes)? } else { Vec::new() };
+            for j in 0..m {
+                let w = |k: usize| f32::from_bits(sum[k * m + j]);
+                let mut st = [0.0f32; MAX_STATE];
+                for (q, v) in st.iter_mut().enumerate() {
+                    *v = w(4 + q);
+                }
+                let s = MuscleSummary {
+                    peak_force: w(0),
+                    time_of_peak: w(1),
+                    final_force: w(2),
+                    impulse: w(3),
+                    final_state: st,
+                    status: sum[8 * m + j],
+                    step: sum[9 * m + j],
+                };
+                let mut tj = vec![0.0f32; nrec * nch];
+                for r in 0..nrec {
+                    for c in 0..nch {
+                        tj[r * nch + c] = f32::from_bits(traj[(r * nch + c) * m + j]);
+                    }
+                }
+                out.push((s, tj));
+            }
+            lo = hi;
+            progress(lo, n);
+        }
+        let mut r = super::cpu::assemble_results(&plan, out, "gpu", self.device());
+        r.seconds = t0.elapsed().as_secs_f64();
+        Ok(r)
+    }
+}
+
+use crate::results::Results;

@@ -1,0 +1,98 @@
+//! The library's error type.
+
+use thiserror::Error;
+
+/// Everything that can go wrong in `hillbatch`, with enough context to fix it.
+#[derive(Debug, Error)]
+pub enum Error {
+    /// A parameter, initial state or input field of one muscle is invalid.
+    #[error("muscle {muscle}: field `{field}` {reason}")]
+    InvalidField {
+        /// Index of the muscle in the population (0-based).
+        muscle: usize,
+        /// Name of the offending field (parameter, state or input).
+        field: String,
+        /// What is wrong and what would be accepted.
+        reason: String,
+    },
+    /// A population-wide setting (protocol, curve, spec) is invalid.
+    #[error("`{field}`: {reason}")]
+    InvalidSetting {
+        /// Dotted name of the setting, e.g. `protocol.dt`.
+        field: String,
+        /// What is wrong and what would be accepted.
+        reason: String,
+    },
+    /// A load curve or sampled table is empty or its x values do not increase.
+    #[error("curve `{name}`: {reason}")]
+    InvalidCurve {
+        /// Name of the curve (e.g. `tl`, or `protocol.length`).
+        name: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A model id that hillbatch does not know.
+    #[error("unknown model `{0}` (known: {known})", known = crate::model::MODEL_IDS.join(", "))]
+    UnknownModel(String),
+    /// A curve name that the model does not have.
+    #[error("model `{model}` has no curve `{curve}` (it has: {known})")]
+    UnknownCurve {
+        /// Model id.
+        model: String,
+        /// Requested curve name.
+        curve: String,
+        /// Curve names the model offers.
+        known: String,
+    },
+    /// A channel name that the model does not record.
+    #[error("model `{model}` has no channel `{channel}` (it has: {known})")]
+    UnknownChannel {
+        /// Model id.
+        model: String,
+        /// Requested channel.
+        channel: String,
+        /// Channels the model offers.
+        known: String,
+    },
+    /// The population has no muscles.
+    #[error("the population is empty: give at least one muscle")]
+    EmptyPopulation,
+    /// A population or buffer is too large for the device or for memory.
+    #[error("too large: {0}")]
+    TooLarge(String),
+    /// No GPU adapter (hardware or software) could be found.
+    #[error("no GPU adapter found: {0}")]
+    NoAdapter(String),
+    /// The GPU rejected a shader or a pipeline (a validation error).
+    #[error("GPU validation error: {0}")]
+    GpuValidation(String),
+    /// The GPU device was lost or a readback failed.
+    #[error("GPU device error: {0}")]
+    Device(String),
+    /// Reading or parsing a spec file failed.
+    #[error("spec error: {0}")]
+    Spec(String),
+    /// Writing or reading a file failed.
+    #[error("i/o error on {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// Shorthand result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// Helper: an invalid-field error.
+    pub fn field(muscle: usize, field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Error::InvalidField { muscle, field: field.into(), reason: reason.into() }
+    }
+    /// Helper: an invalid-setting error.
+    pub fn setting(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Error::InvalidSetting { field: field.into(), reason: reason.into() }
+    }
+}

@@ -1,0 +1,178 @@
+//! S2: LS-DYNA *MAT_SPRING_MUSCLE, material type 15 (seed
+//! `001_e02ff407f7e633f5.txt`; MODELS.md row S2).
+//!
+//! No state: the activation `a(t)` is prescribed (the LS-DYNA `A` curve is
+//! this project's drive path). `L = L_M/L0`, `V = V_M/(VMAX · SV(a))`
+//! (lengthening > 0), `F_CE = a FMAX f_TL(L) f_TV(V)`, `F_M = F_PE + F_CE`,
+//! with the exponential passive law `f_PE = (exp(KSH (L − 1)/LMAX) − 1)/(exp(KSH) − 1)`
+//! for `L > 1`, so `F_PE = FMAX` at `L = 1 + LMAX`.
+//!
+//! Load curves `sv`, `tl`, `tv`, `fpe` are constants or tables (held beyond
+//! their ends); `fpe` may also be `"exponential"` or `"zero"`. The manual
+//! requires user curves for TL and TV; the defaults here are **choices**: a
+//! bell TL peaking at L = 1.05 and vanishing at 0.4 and 1.5 (Winters, as the
+//! seed describes it), and a TV sampled from Hill's hyperbola
+//! `(1 + V)/(1 − 4V)` (A_rel = 0.25) for V ≤ 0 and
+//! `1 + 0.4 (1 − exp(−V/0.1))` (asymptote 1.4) for V > 0.
+//! WGSL twin: `shaders/lsdyna_mat15.wgsl`.
+
+use crate::model::*;
+use crate::real::Real;
+
+/// Parameter index: initial (reference) length L0 [m].
+pub const L0: usize = 0;
+/// Parameter index: maximum CE shortening velocity VMAX [m/s].
+pub const VMAX: usize = 1;
+/// Parameter index: peak isometric force FMAX [N].
+pub const FMAX: usize = 2;
+/// Parameter index: passive strain LMAX at which F_PE = FMAX [1].
+pub const LMAX: usize = 3;
+/// Parameter index: passive shape constant KSH [1].
+pub const KSH: usize = 4;
+
+/// Slot index of SV(a).
+pub const SLOT_SV: usize = 0;
+/// Slot index of TL(L).
+pub const SLOT_TL: usize = 1;
+/// Slot index of TV(V).
+pub const SLOT_TV: usize = 2;
+/// Slot index of FPE(L).
+pub const SLOT_FPE: usize = 3;
+
+/// Smallest velocity scale VMAX·SV [m/s] (guards the division).
+pub const VSCALE_EPS: f64 = 1.0e-9;
+
+/// The model.
+pub struct LsdynaMat15;
+
+static PARAMS: &[ParamSpec] = &[
+    ParamSpec { name: "L0", unit: "m", default: 0.1, min: 1.0e-6, max: 10.0, nonzero: true, doc: "initial muscle length Lo" },
+    ParamSpec { name: "VMAX", unit: "m/s", default: 1.0, min: 1.0e-6, max: 1.0e3, nonzero: true, doc: "maximum CE shortening velocity" },
+    ParamSpec { name: "FMAX", unit: "N", default: 1000.0, min: 0.0, max: 1.0e7, nonzero: true, doc: "peak isometric force" },
+    ParamSpec { name: "LMAX", unit: "1", default: 0.5, min: 1.0e-6, max: 10.0, nonzero: true, doc: "relative length (strain) at which F_PE reaches FMAX (choice: 0.5)" },
+    ParamSpec { name: "KSH", unit: "1", default: 4.0, min: 1.0e-6, max: 100.0, nonzero: true, doc: "shape constant of the exponential F_PE (choice: 4)" },
+];
+
+static CHANNELS: &[NamedQuantity] = &[
+    NamedQuantity { name: "force", unit: "N", doc: "muscle force F_M = F_PE + F_CE" },
+    NamedQuantity { name: "activation", unit: "1", doc: "prescribed activation a(t)" },
+    NamedQuantity { name: "force_ce", unit: "N", doc: "contractile force a FMAX f_TL f_TV" },
+    NamedQuantity { name: "force_pe", unit: "N", doc: "parallel elastic force" },
+    NamedQuantity { name: "l_norm", unit: "1", doc: "normalised length L = L_M/L0" },
+    NamedQuantity { name: "v_norm", unit: "1", doc: "normalised velocity V = V_M/(VMAX SV)" },
+];
+
+static CURVES: &[CurveInfo] = &[
+    CurveInfo { name: "active-force-length", x: "L = L_M/L0 [1]", y: "f_TL [1]" },
+    CurveInfo { name: "force-velocity", x: "V = V_M/(VMAX SV) [1], lengthening > 0", y: "f_TV [1]" },
+    CurveInfo { name: "passive-force-length", x: "L = L_M/L0 [1]", y: "f_PE = F_PE/FMAX [1]" },
+    CurveInfo { name: "velocity-scale", x: "activation a [1]", y: "SV [1]" },
+];
+
+/// Default TL table x (choice).
+pub const TL_X: &[f64] = &[0.4, 0.55, 0.7, 0.85, 0.95, 1.05, 1.15, 1.3, 1.5];
+/// Default TL table y (choice).
+pub const TL_Y: &[f64] = &[0.0, 0.25, 0.55, 0.83, 0.96, 1.0, 0.93, 0.6, 0.0];
+/// Default TV table x (choice).
+pub const TV_X: &[f64] = &[-1.0, -0.75, -0.5, -0.3, -0.2, -0.1, -0.05, 0.0, 0.05, 0.1, 0.2, 0.5, 1.0];
+/// Default TV table y: `(1+V)/(1-4V)` for V ≤ 0, `1 + 0.4(1 - exp(-V/0.1))` above (choice).
+pub const TV_Y: &[f64] = &[0.0, 0.0625, 0.166667, 0.318182, 0.444444, 0.642857, 0.791667, 1.0, 1.157388, 1.252848, 1.345866, 1.397305, 1.399982];
+
+static SLOTS: &[CurveSlotSpec] = &[
+    CurveSlotSpec { name: "sv", x: "activation a [1]", doc: "scale factor SV of VMAX vs activation", allows_named: &[], default_const: Some(1.0), default_table: (&[], &[]), default_named: None },
+    CurveSlotSpec { name: "tl", x: "L = L_M/L0 [1]", doc: "active tension vs length f_TL", allows_named: &[], default_const: None, default_table: (TL_X, TL_Y), default_named: None },
+    CurveSlotSpec { name: "tv", x: "V [1], lengthening > 0", doc: "active tension vs velocity f_TV", allows_named: &[], default_const: None, default_table: (TV_X, TV_Y), default_named: None },
+    CurveSlotSpec { name: "fpe", x: "L = L_M/L0 [1]", doc: "parallel elastic f_PE = F_PE/FMAX", allows_named: &["exponential", "zero"], default_const: None, default_table: (&[], &[]), default_named: Some("exponential") },
+];
+
+fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
+    vec![
+        ("SLOT_SV", WgslConst::U32(SLOT_SV as u32)),
+        ("SLOT_TL", WgslConst::U32(SLOT_TL as u32)),
+        ("SLOT_TV", WgslConst::U32(SLOT_TV as u32)),
+        ("SLOT_FPE", WgslConst::U32(SLOT_FPE as u32)),
+        ("VSCALE_EPS", WgslConst::F32(VSCALE_EPS)),
+    ]
+}
+
+static INFO: ModelInfo = ModelInfo {
+    id: "lsdyna-mat15",
+    title: "LS-DYNA *MAT_SPRING_MUSCLE (material type 15)",
+    source: "seed 001_e02ff407f7e633f5.txt (LS-DYNA manual 16.9); MODELS.md S2",
+    params: PARAMS,
+    states: &[],
+    channels: CHANNELS,
+    curves: CURVES,
+    curve_slots: SLOTS,
+    drive: DriveKind::Activation,
+    length_param: "L0",
+    force_param: "FMAX",
+    default_substeps: 1,
+    presets: &[],
+    shader: include_str!("../../shaders/lsdyna_mat15.wgsl"),
+    wgsl_consts,
+};
+
+/// Exponential passive law `f_PE(L)` (seed 001): 0 for L ≤ 1, else
+/// `(exp(KSH (L − 1)/LMAX) − 1)/(exp(KSH) − 1)`.
+#[inline(always)]
+pub fn lsdyna_fpe_exp<T: Real>(l: T, lmax: T, ksh: T) -> T {
+    let num = (ksh * (l - T::one()) / lmax).exp() - T::one();
+    let den = ksh.exp() - T::one();
+    T::select(T::zero(), num / den, l > T::one())
+}
+
+/// `f_PE` of the `fpe` slot: exponential form, zero, constant or table.
+#[inline(always)]
+pub fn lsdyna_fpe<T: Real>(cv: &Curves<T>, l: T, lmax: T, ksh: T) -> T {
+    let mode = cv.slots[SLOT_FPE].mode;
+    if mode == CURVE_EXPONENTIAL {
+        return lsdyna_fpe_exp(l, lmax, ksh);
+    }
+    cv.eval(SLOT_FPE, l)
+}
+
+impl Model for LsdynaMat15 {
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn init<T: Real>(_p: &[T], _cv: &Curves<T>, _inp: &Inputs<T>, _given: Option<&State<T>>) -> State<T> {
+        [T::zero(); MAX_STATE]
+    }
+
+    fn deriv<T: Real>(_p: &[T], _cv: &Curves<T>, _inp: &Inputs<T>, _x: &State<T>) -> State<T> {
+        // no state: the force is an algebraic function of L, V and a(t)
+        [T::zero(); MAX_STATE]
+    }
+
+    fn outputs<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, _x: &State<T>) -> Outputs<T> {
+        let (l0, vmax, fmax, lmax, ksh) = (p[L0], p[VMAX], p[FMAX], p[LMAX], p[KSH]);
+        let zero = T::zero();
+        // prescribed activation
+        let a = inp.drive;
+        // normalised length and velocity
+        let l = inp.length / l0;
+        let v_scale = (vmax * cv.eval(SLOT_SV, a)).max(T::c(VSCALE_EPS));
+        let v = inp.velocity / v_scale;
+        // contractile and passive forces
+        let f_ce = a * fmax * cv.eval(SLOT_TL, l) * cv.eval(SLOT_TV, v);
+        let f_pe = fmax * lsdyna_fpe(cv, l, lmax, ksh);
+        let force = f_pe + f_ce;
+        Outputs { force, channels: [force, a, f_ce, f_pe, l, v, zero, zero], state: [zero; MAX_STATE] }
+    }
+
+    fn force_scale<T: Real>(p: &[T]) -> T {
+        p[FMAX]
+    }
+
+    fn curve(name: &str, x: f64, p: &[f64], cv: &Curves<f64>) -> Option<f64> {
+        Some(match name {
+            "active-force-length" => cv.eval(SLOT_TL, x),
+            "force-velocity" => cv.eval(SLOT_TV, x),
+            "passive-force-length" => lsdyna_fpe(cv, x, p[LMAX], p[KSH]),
+            "velocity-scale" => cv.eval(SLOT_SV, x),
+            _ => return None,
+        })
+    }
+}

@@ -1,0 +1,267 @@
+//! S1: three-element Hill model of Martins et al. (1998), as given in seed
+//! `000_acdb0076dd24c5c4.txt` (eqs. 2–11) and MODELS.md row S1.
+//!
+//! Elements: contractile (CE) in series with an elastic element (SE), both in
+//! parallel with an elastic element (PE), plus an optional damper. Strains
+//! `λ_f = L/L0`, `λ_CE = l_CE/L0`, `λ_SE = L/l_CE`.
+//!
+//! The integrator carries `a` and the series stretch `e_SE = (L − l_CE)/L0`
+//! (`= λ_CE (λ_SE − 1)`), which is `l_CE` written so that the very stiff SE
+//! (`exp(100 e_SE)`) keeps f32 precision; the public state is `(a, l_CE)`.
+//! WGSL twin: `shaders/martins1998.wgsl`.
+
+use crate::model::*;
+use crate::real::Real;
+
+/// Parameter index: peak isometric force F0 [N].
+pub const F0: usize = 0;
+/// Parameter index: rest length L0 [m].
+pub const L0: usize = 1;
+/// Parameter index: passive shape constant c [1].
+pub const C_PE: usize = 2;
+/// Parameter index: passive scale constant A [1].
+pub const A_PE: usize = 3;
+/// Parameter index: activation rise time constant [s].
+pub const TAU_RISE: usize = 4;
+/// Parameter index: activation fall time constant [s].
+pub const TAU_FALL: usize = 5;
+/// Parameter index: minimum activation [1].
+pub const A_MIN: usize = 6;
+/// Parameter index: damper coefficient k_D [N (s/m)^α_D].
+pub const K_D: usize = 7;
+/// Parameter index: damper exponent α_D [1].
+pub const ALPHA_D: usize = 8;
+
+/// Slowest CE strain rate [1/s] of f_V (seed 000, eq. 9).
+pub const LAMBDA_DOT_MIN: f64 = -10.0;
+/// Fastest CE strain rate [1/s] of f_V (seed 000, eq. 9).
+pub const LAMBDA_DOT_MAX: f64 = 2.0;
+/// Below this `a f_L` the CE is taken to hold no force (**choice**).
+pub const ACTIVE_EPS: f64 = 1.0e-9;
+/// Bisection iterations for the initial isometric equilibrium.
+pub const INIT_ITERS: u32 = 48;
+
+/// The model.
+pub struct Martins1998;
+
+static PARAMS: &[ParamSpec] = &[
+    ParamSpec { name: "F0", unit: "N", default: 1000.0, min: 0.0, max: 1.0e7, nonzero: true, doc: "peak isometric force" },
+    ParamSpec { name: "L0", unit: "m", default: 0.1, min: 1.0e-4, max: 10.0, nonzero: true, doc: "rest length of the muscle" },
+    ParamSpec { name: "c", unit: "1", default: 4.0, min: 0.0, max: 100.0, nonzero: false, doc: "passive shape constant (choice: 4)" },
+    ParamSpec { name: "A", unit: "1", default: 0.091_969_860_292_860_58, min: 0.0, max: 100.0, nonzero: false, doc: "passive scale constant (choice: 1/(4e), so f_PE(1.5) = 1)" },
+    ParamSpec { name: "tau_rise", unit: "s", default: 0.01, min: 1.0e-5, max: 10.0, nonzero: true, doc: "activation rise time constant" },
+    ParamSpec { name: "tau_fall", unit: "s", default: 0.04, min: 1.0e-5, max: 10.0, nonzero: true, doc: "activation fall time constant" },
+    ParamSpec { name: "a_min", unit: "1", default: 0.01, min: 0.0, max: 0.99, nonzero: false, doc: "minimum activation" },
+    ParamSpec { name: "k_D", unit: "N (s/m)^alpha_D", default: 0.0, min: 0.0, max: 1.0e9, nonzero: false, doc: "damper coefficient (0 = no damper)" },
+    ParamSpec { name: "alpha_D", unit: "1", default: 1.0, min: 0.0, max: 10.0, nonzero: false, doc: "damper exponent" },
+];
+
+static STATES: &[NamedQuantity] = &[
+    NamedQuantity { name: "a", unit: "1", doc: "activation" },
+    NamedQuantity { name: "l_ce", unit: "m", doc: "contractile element length" },
+];
+
+static CHANNELS: &[NamedQuantity] = &[
+    NamedQuantity { name: "force", unit: "N", doc: "total force F = F_PE + F_SE + F_D" },
+    NamedQuantity { name: "activation", unit: "1", doc: "activation a" },
+    NamedQuantity { name: "l_ce", unit: "m", doc: "contractile element length" },
+    NamedQuantity { name: "v_ce", unit: "m/s", doc: "contractile element velocity (lengthening > 0)" },
+    NamedQuantity { name: "force_pe", unit: "N", doc: "parallel element force" },
+    NamedQuantity { name: "force_se", unit: "N", doc: "series element force" },
+    NamedQuantity { name: "force_ce", unit: "N", doc: "contractile element force a F0 f_L f_V" },
+    NamedQuantity { name: "force_damper", unit: "N", doc: "damper force" },
+];
+
+static CURVES: &[CurveInfo] = &[
+    CurveInfo { name: "active-force-length", x: "lambda_CE = l_CE/L0 [1]", y: "f_L [1]" },
+    CurveInfo { name: "force-velocity", x: "dlambda_CE/dt [1/s], lengthening > 0", y: "f_V [1]" },
+    CurveInfo { name: "passive-force-length", x: "lambda_f = L/L0 [1]", y: "f_PE [1]" },
+    CurveInfo { name: "tendon-force-length", x: "e_SE = (L - l_CE)/L0 [1]", y: "f_SE [1]" },
+];
+
+fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
+    vec![
+        ("LAMBDA_DOT_MIN", WgslConst::F32(LAMBDA_DOT_MIN)),
+        ("LAMBDA_DOT_MAX", WgslConst::F32(LAMBDA_DOT_MAX)),
+        ("ACTIVE_EPS", WgslConst::F32(ACTIVE_EPS)),
+        ("ATAN5", WgslConst::F32(5.0f64.atan())),
+        ("FRAC_PI_4", WgslConst::F32(std::f64::consts::FRAC_PI_4)),
+        ("INIT_ITERS", WgslConst::U32(INIT_ITERS)),
+    ]
+}
+
+static INFO: ModelInfo = ModelInfo {
+    id: "martins1998",
+    title: "Three-element Hill model (Martins et al. 1998)",
+    source: "seed 000_acdb0076dd24c5c4.txt, eqs. 2-11; MODELS.md S1",
+    params: PARAMS,
+    states: STATES,
+    channels: CHANNELS,
+    curves: CURVES,
+    curve_slots: &[],
+    drive: DriveKind::Excitation,
+    length_param: "L0",
+    force_param: "F0",
+    default_substeps: 4,
+    presets: &[],
+    shader: include_str!("../../shaders/martins1998.wgsl"),
+    wgsl_consts,
+};
+
+/// Active force-length `f_L(λ_CE) = 1 − 4(λ_CE − 1)²` on [0.5, 1.5], else 0
+/// (seed 000, eq. 8, with the lost minus sign restored).
+#[inline(always)]
+pub fn martins_fl<T: Real>(lam_ce: T) -> T {
+    let d = lam_ce - T::one();
+    // zero outside [0.5, 1.5]
+    T::select(T::zero(), T::one() - T::c(4.0) * d * d, lam_ce >= T::c(0.5) && lam_ce <= T::c(1.5))
+}
+
+/// Force-velocity `f_V(λ̇_CE)` (seed 000, eq. 9), λ̇ in 1/s, lengthening > 0.
+#[inline(always)]
+pub fn martins_fv<T: Real>(lam_dot: T) -> T {
+    let atan5 = T::c(5.0f64.atan());
+    // plateau above the fastest lengthening rate
+    let hi = T::one() + T::c(std::f64::consts::FRAC_PI_4) / atan5;
+    let mid = T::one() + (T::c(0.5) * lam_dot).atan() / atan5;
+    T::select(T::select(mid, hi, lam_dot > T::c(LAMBDA_DOT_MAX)), T::zero(), lam_dot < T::c(LAMBDA_DOT_MIN))
+}
+
+/// Passive `f_PE(λ_f) = 2cA(λ_f − 1) exp(c(λ_f − 1)²)` for λ_f > 1 (eq. 6).
+#[inline(always)]
+pub fn martins_fpe<T: Real>(lam_f: T, c: T, a: T) -> T {
+    let d = lam_f - T::one();
+    T::select(T::zero(), T::c(2.0) * c * a * d * (c * d * d).exp(), lam_f > T::one())
+}
+
+/// Series `f_SE = 0.1 (exp(100 e_SE) − 1)` for e_SE ≥ 0 (eq. 7), with
+/// `e_SE = λ_CE (λ_SE − 1) = (L − l_CE)/L0`.
+#[inline(always)]
+pub fn martins_fse<T: Real>(e_se: T) -> T {
+    T::select(T::zero(), T::c(0.1) * ((T::c(100.0) * e_se).exp() - T::one()), e_se >= T::zero())
+}
+
+/// CE strain rate λ̇_CE [1/s] that balances the SE force `f_se` with the CE
+/// capacity `af_l = a f_L`: f_V inverted in closed form,
+/// `λ̇ = 2 tan(atan(5)(y − 1))`, `y = f_se/(a f_L)`, clamped to [−10, 2] /s.
+/// Where `a f_L` vanishes (**choice**): the CE lengthens at the clamp if the
+/// SE is taut, else follows L (`lam_f_dot`) so the SE stays slack.
+#[inline(always)]
+pub fn martins_ce_rate<T: Real>(f_se: T, af_l: T, e_se: T, lam_f_dot: T) -> T {
+    let atan5 = T::c(5.0f64.atan());
+    // y capped where f_V plateaus, so tan stays finite
+    let y_max = T::one() + T::c(std::f64::consts::FRAC_PI_4) / atan5;
+    let y = (f_se / af_l.max(T::c(ACTIVE_EPS))).clampr(T::zero(), y_max);
+    let rate = (T::c(2.0) * (atan5 * (y - T::one())).tan()).clampr(T::c(LAMBDA_DOT_MIN), T::c(LAMBDA_DOT_MAX));
+    // no active capacity: lengthen at the clamp if taut, else follow L
+    let passive = T::select(lam_f_dot, T::c(LAMBDA_DOT_MAX), e_se > T::zero());
+    T::select(passive, rate, af_l > T::c(ACTIVE_EPS))
+}
+
+/// Pandy–Zajac activation rate (seed 000, eq. 10).
+#[inline(always)]
+pub fn martins_activation_rate<T: Real>(u: T, a: T, tau_rise: T, tau_fall: T, a_min: T) -> T {
+    (T::one() - a) * u / tau_rise + (a_min - a) * (T::one() - u) / tau_fall
+}
+
+/// Damper force `k_D sign(L̇)|L̇|^α_D` [N] (seed 000, eq. 11).
+#[inline(always)]
+pub fn martins_damper<T: Real>(l_dot: T, k_d: T, alpha_d: T) -> T {
+    let mag = k_d * l_dot.abs().powf(alpha_d);
+    T::select(T::select(T::zero(), -mag, l_dot < T::zero()), mag, l_dot > T::zero())
+}
+
+impl Model for Martins1998 {
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn init<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, given: Option<&State<T>>) -> State<T> {
+        let (l0, tau_rise, tau_fall, a_min) = (p[L0], p[TAU_RISE], p[TAU_FALL], p[A_MIN]);
+        let zero = T::zero();
+        if let Some(g) = given {
+            // given (a, l_CE): convert l_CE to the series stretch
+            return [g[0], (inp.length - g[1]) / l0, zero, zero];
+        }
+        // steady activation for the excitation at t = 0
+        let u = inp.drive.clampr(zero, T::one());
+        let num = u / tau_rise + a_min * (T::one() - u) / tau_fall;
+        let den = u / tau_rise + (T::one() - u) / tau_fall;
+        let a = num / den;
+        // isometric equilibrium f_SE(e) = a f_L(λ_f − e) by bisection on [0, e_hi]
+        let lam_f = inp.length / l0;
+        let mut lo = zero;
+        let mut hi = (T::one() + T::c(10.0) * a).ln() / T::c(100.0);
+        for _ in 0..INIT_ITERS {
+            let mid = T::c(0.5) * (lo + hi);
+            let g = martins_fse(mid) - a * martins_fl(lam_f - mid);
+            if g > zero {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        [a, T::c(0.5) * (lo + hi), zero, zero]
+    }
+
+    fn deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
+        let (l0, tau_rise, tau_fall, a_min) = (p[L0], p[TAU_RISE], p[TAU_FALL], p[A_MIN]);
+        let zero = T::zero();
+        let a = x[0];
+        let e_se = x[1];
+        // activation dynamics
+        let u = inp.drive.clampr(zero, T::one());
+        let a_dot = martins_activation_rate(u, a, tau_rise, tau_fall, a_min);
+        // strains
+        let lam_f = inp.length / l0;
+        let lam_f_dot = inp.velocity / l0;
+        let lam_ce = lam_f - e_se;
+        // CE rate from the CE–SE force balance
+        let f_se = martins_fse(e_se);
+        let af_l = a * martins_fl(lam_ce);
+        let lam_ce_dot = martins_ce_rate(f_se, af_l, e_se, lam_f_dot);
+        // series stretch rate
+        [a_dot, lam_f_dot - lam_ce_dot, zero, zero]
+    }
+
+    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
+        let (f0, l0, c, a_pe, k_d, alpha_d) = (p[F0], p[L0], p[C_PE], p[A_PE], p[K_D], p[ALPHA_D]);
+        let zero = T::zero();
+        let a = x[0];
+        let e_se = x[1];
+        // strains
+        let lam_f = inp.length / l0;
+        let lam_f_dot = inp.velocity / l0;
+        let lam_ce = lam_f - e_se;
+        // element forces
+        let f_pe = f0 * martins_fpe(lam_f, c, a_pe);
+        let f_se_n = martins_fse(e_se);
+        let f_se = f0 * f_se_n;
+        let af_l = a * martins_fl(lam_ce);
+        let lam_ce_dot = martins_ce_rate(f_se_n, af_l, e_se, lam_f_dot);
+        let f_ce = f0 * af_l * martins_fv(lam_ce_dot);
+        let f_d = martins_damper(inp.velocity, k_d, alpha_d);
+        // total force at the ends
+        let force = f_pe + f_se + f_d;
+        let l_ce = lam_ce * l0;
+        Outputs {
+            force,
+            channels: [force, a, l_ce, lam_ce_dot * l0, f_pe, f_se, f_ce, f_d],
+            state: [a, l_ce, zero, zero],
+        }
+    }
+
+    fn force_scale<T: Real>(p: &[T]) -> T {
+        p[F0]
+    }
+
+    fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
+        Some(match name {
+            "active-force-length" => martins_fl(x),
+            "force-velocity" => martins_fv(x),
+            "passive-force-length" => martins_fpe(x, p[C_PE], p[A_PE]),
+            "tendon-force-length" => martins_fse(x),
+            _ => return None,
+        })
+    }
+}

@@ -1,0 +1,1 @@
+//! Writers: results as CSV, NumPy `.npy` and `.npz`.

@@ -1,0 +1,406 @@
+//! Input paths over time: muscle length `L(t)` and the drive (excitation,
+//! activation or active force) `u(t)`.
+//!
+//! A path is described in seconds by [`Path`]. Before a run every path is
+//! *packed* onto the integrator's clock: time is counted in substeps
+//! (`s = t / h`, `h = dt / substeps`), so that the RK4 stage times `k`,
+//! `k + 1/2`, `k + 1` are exact in `f32` and `f64` alike, and a step edge that
+//! falls on a substep boundary switches at the same stage on every backend.
+//! Edge times within one part in 10⁶ of a half-substep are snapped onto it.
+//!
+//! The packed form ([`PackedPath`]) is what [`eval_path`] and its WGSL twin
+//! `eval_path` in `shaders/paths.wgsl` read.
+
+use crate::curves::{curve_lookup, Tables};
+use crate::error::{Error, Result};
+use crate::real::Real;
+
+/// Number of words in one packed path: the kind plus [`PATH_PARAMS`] values.
+pub const PATH_WORDS: usize = 8;
+/// Number of numeric values in one packed path.
+pub const PATH_PARAMS: usize = PATH_WORDS - 1;
+
+/// Packed path kind: constant.
+pub const PATH_CONSTANT: u32 = 0;
+/// Packed path kind: step.
+pub const PATH_STEP: u32 = 1;
+/// Packed path kind: single pulse.
+pub const PATH_PULSE: u32 = 2;
+/// Packed path kind: pulse train.
+pub const PATH_PULSE_TRAIN: u32 = 3;
+/// Packed path kind: ramp.
+pub const PATH_RAMP: u32 = 4;
+/// Packed path kind: sinusoid.
+pub const PATH_SINE: u32 = 5;
+/// Packed path kind: sampled table.
+pub const PATH_TABLE: u32 = 6;
+
+/// A scalar input as a function of time `t` [s]. Values are in the unit of
+/// the input it drives (m for a length path, dimensionless for excitation or
+/// activation). The time derivative is exact for every kind (zero across a
+/// step edge: a length step carries no velocity impulse).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Path {
+    /// `value` at all times.
+    Constant {
+        /// The value.
+        value: f64,
+    },
+    /// `before` for `t < t0`, `after` from `t0` on.
+    Step {
+        /// Value before the step.
+        before: f64,
+        /// Value from `t0` on.
+        after: f64,
+        /// Step time [s].
+        t0: f64,
+    },
+    /// `high` for `t_on <= t < t_off`, `low` otherwise.
+    Pulse {
+        /// Value outside the pulse.
+        #[serde(default)]
+        low: f64,
+        /// Value inside the pulse.
+        high: f64,
+        /// Pulse start [s].
+        t_on: f64,
+        /// Pulse end [s].
+        t_off: f64,
+    },
+    /// `count` pulses (0 = endless) of `width` seconds every `period` seconds
+    /// from `start`: `high` inside a pulse, `low` otherwise.
+    PulseTrain {
+        /// Value between pulses.
+        #[serde(default)]
+        low: f64,
+        /// Value inside a pulse.
+        high: f64,
+        /// Start of the first pulse [s].
+        start: f64,
+        /// Pulse period [s].
+        period: f64,
+        /// Pulse width [s].
+        width: f64,
+        /// Number of pulses (0 = no end).
+        #[serde(default)]
+        count: u32,
+    },
+    /// `start_value` until `t0`, then changing at `rate` [unit/s] until `t1`,
+    /// then held (an isokinetic stretch or shortening for a length path).
+    Ramp {
+        /// Value until `t0`.
+        start_value: f64,
+        /// Rate of change [unit/s] between `t0` and `t1`.
+        rate: f64,
+        /// Ramp start [s].
+        t0: f64,
+        /// Ramp end [s].
+        t1: f64,
+    },
+    /// `offset + amplitude · sin(2π frequency t + phase)`.
+    Sine {
+        /// Mean value.
+        offset: f64,
+        /// Amplitude.
+        amplitude: f64,
+        /// Frequency [Hz].
+        frequency: f64,
+        /// Phase [rad].
+        #[serde(default)]
+        phase: f64,
+    },
+    /// Linear interpolation in sampled `(t, value)` points, held beyond the
+    /// ends. `t` must be strictly increasing.
+    Table {
+        /// Sample times [s], strictly increasing.
+        t: Vec<f64>,
+        /// Sample values.
+        values: Vec<f64>,
+    },
+}
+
+/// One path shared by every muscle, or one path per muscle.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PathSet {
+    /// Every muscle follows the same path.
+    Shared(Path),
+    /// Muscle `i` follows path `i` (the length must equal the population size).
+    PerMuscle(Vec<Path>),
+}
+
+impl PathSet {
+    /// The path of muscle `i`.
+    pub fn get(&self, i: usize) -> &Path {
+        match self {
+            PathSet::Shared(p) => p,
+            PathSet::PerMuscle(v) => &v[i],
+        }
+    }
+    /// Number of distinct paths.
+    pub fn len(&self) -> usize {
+        match self {
+            PathSet::Shared(_) => 1,
+            PathSet::PerMuscle(v) => v.len(),
+        }
+    }
+    /// True when no path is stored.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+impl Path {
+    /// Checks every number of the path; `name` is used in the error.
+    pub fn validate(&self, name: &str, muscle: Option<usize>) -> Result<()> {
+        let err = |field: &str, reason: &str| match muscle {
+            Some(m) => Error::field(m, format!("{name}.{field}"), reason),
+            None => Error::setting(format!("{name}.{field}"), reason),
+        };
+        let finite = |field: &str, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(err(field, &format!("must be finite, got {v}")))
+            }
+        };
+        match self {
+            Path::Constant { value } => finite("value", *value),
+            Path::Step { before, after, t0 } => {
+                finite("before", *before)?;
+                finite("after", *after)?;
+                finite("t0", *t0)
+            }
+            Path::Pulse { low, high, t_on, t_off } => {
+                finite("low", *low)?;
+                finite("high", *high)?;
+                finite("t_on", *t_on)?;
+                finite("t_off", *t_off)?;
+                if t_off < t_on {
+                    return Err(err("t_off", "must not be before t_on"));
+                }
+                Ok(())
+            }
+            Path::PulseTrain { low, high, start, period, width, .. } => {
+                finite("low", *low)?;
+                finite("high", *high)?;
+                finite("start", *start)?;
+                finite("period", *period)?;
+                finite("width", *width)?;
+                if *period <= 0.0 {
+                    return Err(err("period", "must be > 0 s"));
+                }
+                if *width < 0.0 || width > period {
+                    return Err(err("width", "must lie in [0, period]"));
+                }
+                Ok(())
+            }
+            Path::Ramp { start_value, rate, t0, t1 } => {
+                finite("start_value", *start_value)?;
+                finite("rate", *rate)?;
+                finite("t0", *t0)?;
+                finite("t1", *t1)?;
+                if t1 < t0 {
+                    return Err(err("t1", "must not be before t0"));
+                }
+                Ok(())
+            }
+            Path::Sine { offset, amplitude, frequency, phase } => {
+                finite("offset", *offset)?;
+                finite("amplitude", *amplitude)?;
+                finite("frequency", *frequency)?;
+                finite("phase", *phase)
+            }
+            Path::Table { t, values } => {
+                crate::curves::validate_points(&format!("{name} (table)"), t, values).map_err(|e| match (muscle, e) {
+                    (Some(m), Error::InvalidCurve { reason, .. }) => Error::field(m, format!("{name}.table"), reason),
+                    (_, e) => e,
+                })
+            }
+        }
+    }
+
+    /// Value and time derivative at `t` [s], evaluated directly in `f64`
+    /// (not through the clock); used for initial conditions and plots.
+    pub fn value_at(&self, t: f64) -> (f64, f64) {
+        match self {
+            Path::Constant { value } => (*value, 0.0),
+            Path::Step { before, after, t0 } => (if t < *t0 { *before } else { *after }, 0.0),
+            Path::Pulse { low, high, t_on, t_off } => (if t >= *t_on && t < *t_off { *high } else { *low }, 0.0),
+            Path::PulseTrain { low, high, start, period, width, count } => {
+                let r = t - start;
+                let k = (r / period).floor();
+                let inside = r >= 0.0 && (*count == 0 || k < *count as f64) && (r - k * period) < *width;
+                (if inside { *high } else { *low }, 0.0)
+            }
+            Path::Ramp { start_value, rate, t0, t1 } => {
+                let tc = t.clamp(*t0, *t1);
+                (start_value + rate * (tc - t0), if t >= *t0 && t < *t1 { *rate } else { 0.0 })
+            }
+            Path::Sine { offset, amplitude, frequency, phase } => {
+                let w = 2.0 * std::f64::consts::PI * frequency;
+                (offset + amplitude * (w * t + phase).sin(), amplitude * w * (w * t + phase).cos())
+            }
+            Path::Table { t: ts, values } => {
+                let r = crate::curves::lookup_slice(ts, values, t);
+                (r.0, r.1)
+            }
+        }
+    }
+
+    /// Smallest and largest value the path takes (for range checks).
+    pub fn value_range(&self) -> (f64, f64) {
+        match self {
+            Path::Constant { value } => (*value, *value),
+            Path::Step { before, after, .. } => (before.min(*after), before.max(*after)),
+            Path::Pulse { low, high, .. } | Path::PulseTrain { low, high, .. } => (low.min(*high), low.max(*high)),
+            Path::Ramp { start_value, rate, t0, t1 } => {
+                let end = start_value + rate * (t1 - t0);
+                (start_value.min(end), start_value.max(end))
+            }
+            Path::Sine { offset, amplitude, .. } => (offset - amplitude.abs(), offset + amplitude.abs()),
+            Path::Table { values, .. } => values
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v))),
+        }
+    }
+
+    /// Packs the path onto the clock of substep `h` [s]; tables are appended to
+    /// `tables` (x in clock units).
+    pub fn pack(&self, h: f64, tables: &mut Tables) -> PackedPath<f64> {
+        let clk = |t: f64| to_clock(t, h);
+        let mut p = [0.0f64; PATH_PARAMS];
+        let kind = match self {
+            Path::Constant { value } => {
+                p[0] = *value;
+                PATH_CONSTANT
+            }
+            Path::Step { before, after, t0 } => {
+                p[0] = *before;
+                p[1] = *after;
+                p[2] = clk(*t0);
+                PATH_STEP
+            }
+            Path::Pulse { low, high, t_on, t_off } => {
+                p[0] = *low;
+                p[1] = *high;
+                p[2] = clk(*t_on);
+                p[3] = clk(*t_off);
+                PATH_PULSE
+            }
+            Path::PulseTrain { low, high, start, period, width, count } => {
+                p[0] = *low;
+                p[1] = *high;
+                p[2] = clk(*start);
+                p[3] = clk(*period);
+                p[4] = clk(*width);
+                p[5] = *count as f64;
+                PATH_PULSE_TRAIN
+            }
+            Path::Ramp { start_value, rate, t0, t1 } => {
+                p[0] = *start_value;
+                p[1] = rate * h;
+                p[2] = clk(*t0);
+                p[3] = clk(*t1);
+                PATH_RAMP
+            }
+            Path::Sine { offset, amplitude, frequency, phase } => {
+                p[0] = *offset;
+                p[1] = *amplitude;
+                p[2] = 2.0 * std::f64::consts::PI * frequency * h;
+                p[3] = *phase;
+                PATH_SINE
+            }
+            Path::Table { t, values } => {
+                let xs: Vec<f64> = t.iter().map(|&x| clk(x)).collect();
+                let off = tables.push(&xs, values);
+                p[0] = off as f64;
+                p[1] = t.len() as f64;
+                PATH_TABLE
+            }
+        };
+        PackedPath { kind, p }
+    }
+}
+
+/// Converts a time [s] to clock units `t / h`, snapping onto the nearest
+/// half-substep when within one part in 10⁶.
+pub fn to_clock(t: f64, h: f64) -> f64 {
+    let s = t / h;
+    let half = (2.0 * s).round() / 2.0;
+    if (s - half).abs() <= 1e-6 * half.abs().max(1.0) {
+        half
+    } else {
+        s
+    }
+}
+
+/// A path on the integrator clock: its kind and up to seven numbers (time
+/// parameters in substeps, rates per substep).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PackedPath<T> {
+    /// One of the `PATH_*` kinds.
+    pub kind: u32,
+    /// Kind-specific numbers (see [`Path::pack`]).
+    pub p: [T; PATH_PARAMS],
+}
+
+impl PackedPath<f64> {
+    /// Narrows (or keeps) the numbers to `T`. Table offsets and lengths stay exact.
+    pub fn cast<T: Real>(&self) -> PackedPath<T> {
+        PackedPath { kind: self.kind, p: self.p.map(T::c) }
+    }
+}
+
+/// Value and time derivative [unit/s] of a packed path at clock `s`
+/// (substeps since t = 0); `inv_h` = 1/h [1/s]. Twin of `eval_path` in
+/// `shaders/paths.wgsl`.
+#[inline(always)]
+pub fn eval_path<T: Real>(pp: &PackedPath<T>, tables: &[T], s: T, inv_h: T) -> (T, T) {
+    let p = &pp.p;
+    let zero = T::zero();
+    match pp.kind {
+        // constant
+        PATH_CONSTANT => (p[0], zero),
+        // step at p2
+        PATH_STEP => (T::select(p[0], p[1], s >= p[2]), zero),
+        // single pulse on [p2, p3)
+        PATH_PULSE => (T::select(p[0], p[1], s >= p[2] && s < p[3]), zero),
+        // pulse train: start p2, period p3, width p4, count p5
+        PATH_PULSE_TRAIN => {
+            let r = s - p[2];
+            let k = (r / p[3]).floor();
+            let mut rem = r - k * p[3];
+            let mut kk = k;
+            // exact remainder whatever the division rounded to
+            if rem >= p[3] {
+                rem = rem - p[3];
+                kk = kk + T::one();
+            }
+            if rem < zero {
+                rem = rem + p[3];
+                kk = kk - T::one();
+            }
+            let counted = p[5] <= zero || kk < p[5];
+            (T::select(p[0], p[1], r >= zero && counted && rem < p[4]), zero)
+        }
+        // ramp from p2 to p3 at p1 per substep
+        PATH_RAMP => {
+            let sc = s.clampr(p[2], p[3]);
+            let v = p[0] + p[1] * (sc - p[2]);
+            (v, T::select(zero, p[1] * inv_h, s >= p[2] && s < p[3]))
+        }
+        // sinusoid with angular rate p2 per substep
+        PATH_SINE => {
+            let arg = p[2] * s + p[3];
+            (p[0] + p[1] * arg.sin(), p[1] * p[2] * inv_h * arg.cos())
+        }
+        // sampled table at offset p0, length p1 (x in substeps)
+        _ => {
+            let off = p[0].to_usize().unwrap_or(0);
+            let len = p[1].to_usize().unwrap_or(0);
+            let (y, dy) = curve_lookup(tables, off, len, s);
+            (y, dy * inv_h)
+        }
+    }
+}

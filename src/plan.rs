@@ -1,0 +1,107 @@
+//! A run, packed once for every backend: paths on the integrator clock,
+//! tables flattened, load-curve slots resolved, channels by index.
+
+use crate::curves::Tables;
+use crate::error::Result;
+use crate::model::{CurveSlot, LoadCurve, ModelId, CURVE_CONSTANT, CURVE_EXPONENTIAL, CURVE_TABLE, CURVE_ZERO, MAX_CURVE_SLOTS};
+use crate::paths::{PackedPath, PathSet};
+use crate::population::Population;
+use crate::protocol::{Integrator, Protocol};
+
+/// One population and protocol, packed.
+#[derive(Debug, Clone)]
+pub struct Plan<'a> {
+    /// The population.
+    pub pop: &'a Population,
+    /// The model.
+    pub model: ModelId,
+    /// Muscles.
+    pub n: usize,
+    /// Time steps.
+    pub steps: u32,
+    /// Substeps per step.
+    pub substeps: u32,
+    /// Time step [s].
+    pub dt: f64,
+    /// Substep [s].
+    pub h: f64,
+    /// Integrator.
+    pub integrator: Integrator,
+    /// Record every this many steps.
+    pub every: u32,
+    /// Number of trajectory records (0 when no channel is recorded).
+    pub n_records: u32,
+    /// Recorded channel indices.
+    pub channels: Vec<usize>,
+    /// Length paths: one (shared) or one per muscle.
+    pub length: Vec<PackedPath<f64>>,
+    /// Drive paths: one (shared) or one per muscle.
+    pub drive: Vec<PackedPath<f64>>,
+    /// All tables (path tables and load curves).
+    pub tables: Tables,
+    /// Load-curve slots.
+    pub slots: [CurveSlot<f64>; MAX_CURVE_SLOTS],
+}
+
+impl<'a> Plan<'a> {
+    /// Validates the protocol against the population and packs both.
+    pub fn new(pop: &'a Population, proto: &Protocol) -> Result<Self> {
+        proto.validate(pop)?;
+        let steps = proto.steps()?;
+        let substeps = proto.substeps_for(pop);
+        let h = proto.dt / substeps as f64;
+        let info = pop.model().info();
+        let mut tables = Tables::default();
+        let mut pack = |set: &PathSet| -> Vec<PackedPath<f64>> {
+            (0..set.len()).map(|k| set.get(k).pack(h, &mut tables)).collect()
+        };
+        let length = pack(&proto.length);
+        let drive = pack(&proto.drive);
+        let mut slots = [CurveSlot { mode: CURVE_ZERO, off: 0, len: 0, value: 0.0 }; MAX_CURVE_SLOTS];
+        for (k, c) in pop.curves().iter().enumerate() {
+            slots[k] = match c {
+                LoadCurve::Constant(v) => CurveSlot { mode: CURVE_CONSTANT, off: 0, len: 0, value: *v },
+                LoadCurve::Named(n) if n == "exponential" => CurveSlot { mode: CURVE_EXPONENTIAL, off: 0, len: 0, value: 0.0 },
+                LoadCurve::Named(_) => CurveSlot { mode: CURVE_ZERO, off: 0, len: 0, value: 0.0 },
+                LoadCurve::Table { x, y } => {
+                    let off = tables.push(x, y);
+                    CurveSlot { mode: CURVE_TABLE, off, len: x.len(), value: 0.0 }
+                }
+            };
+        }
+        let channels = proto.record.channels.iter().map(|c| info.channel_index(c)).collect::<Result<Vec<_>>>()?;
+        let every = proto.record.every.max(1);
+        let n_records = if channels.is_empty() { 0 } else { steps / every + 1 };
+        Ok(Plan {
+            pop,
+            model: pop.model(),
+            n: pop.len(),
+            steps,
+            substeps,
+            dt: proto.dt,
+            h,
+            integrator: proto.integrator,
+            every,
+            n_records,
+            channels,
+            length,
+            drive,
+            tables,
+            slots,
+        })
+    }
+
+    /// Record times [s].
+    pub fn record_times(&self) -> Vec<f64> {
+        (0..self.n_records).map(|r| (r * self.every) as f64 * self.dt).collect()
+    }
+
+    /// Length path of muscle `i`.
+    pub fn length_of(&self, i: usize) -> &PackedPath<f64> {
+        &self.length[if self.length.len() == 1 { 0 } else { i }]
+    }
+    /// Drive path of muscle `i`.
+    pub fn drive_of(&self, i: usize) -> &PackedPath<f64> {
+        &self.drive[if self.drive.len() == 1 { 0 } else { i }]
+    }
+}

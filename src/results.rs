@@ -1,0 +1,125 @@
+//! Results of a run: per-muscle summaries and status, optional trajectories.
+
+use crate::model::ModelId;
+
+/// Outcome of one muscle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// Ran to the end.
+    Ok,
+    /// A state or the force became non-finite or exceeded
+    /// [`crate::model::DIVERGENCE_FACTOR`] × its force scale at time step
+    /// `step` (1-based); its state was frozen at the last good step.
+    Diverged {
+        /// The step at which divergence was detected.
+        step: u32,
+    },
+    /// The muscle's input was invalid and it was not run.
+    InvalidInput,
+}
+
+impl Status {
+    /// Numeric code written to files: 0 ok, 1 diverged, 2 invalid input.
+    pub fn code(self) -> i32 {
+        match self {
+            Status::Ok => 0,
+            Status::Diverged { .. } => 1,
+            Status::InvalidInput => 2,
+        }
+    }
+    /// Step of divergence, or -1.
+    pub fn step(self) -> i64 {
+        match self {
+            Status::Diverged { step } => step as i64,
+            _ => -1,
+        }
+    }
+    /// Builds from the packed (code, step) pair.
+    pub fn from_code(code: u32, step: u32) -> Self {
+        match code {
+            0 => Status::Ok,
+            1 => Status::Diverged { step },
+            _ => Status::InvalidInput,
+        }
+    }
+    /// Lowercase label.
+    pub fn label(self) -> String {
+        match self {
+            Status::Ok => "ok".into(),
+            Status::Diverged { step } => format!("diverged@{step}"),
+            Status::InvalidInput => "invalid-input".into(),
+        }
+    }
+}
+
+/// Per-muscle summaries, structure of arrays (index = muscle).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Summary {
+    /// Largest force over the run [N].
+    pub peak_force: Vec<f64>,
+    /// Time of the (first) largest force [s].
+    pub time_of_peak: Vec<f64>,
+    /// Force at the end of the run [N].
+    pub final_force: Vec<f64>,
+    /// Impulse ∫F dt over the run, trapezoidal at the step [N·s].
+    pub impulse: Vec<f64>,
+    /// Final public state, `[state][muscle]` (units: see `hillbatch models`).
+    pub final_state: Vec<Vec<f64>>,
+}
+
+/// Recorded trajectories.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trajectories {
+    /// Channel names.
+    pub channels: Vec<String>,
+    /// Record times [s].
+    pub times: Vec<f64>,
+    /// `data[c][r * n + i]`: channel `c`, record `r`, muscle `i`.
+    pub data: Vec<Vec<f64>>,
+}
+
+impl Trajectories {
+    /// Value of channel `c` at record `r` for muscle `i`.
+    pub fn get(&self, c: usize, r: usize, i: usize) -> f64 {
+        let n = self.data[c].len() / self.times.len().max(1);
+        self.data[c][r * n + i]
+    }
+}
+
+/// Everything a run returns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Results {
+    /// The model.
+    pub model: ModelId,
+    /// Number of muscles.
+    pub n: usize,
+    /// Time steps.
+    pub steps: u32,
+    /// Time step [s].
+    pub dt: f64,
+    /// Backend name (`cpu-f64`, `cpu-f32`, `gpu`).
+    pub backend: String,
+    /// Adapter or CPU name.
+    pub device: String,
+    /// Wall time of the run [s], upload and readback included.
+    pub seconds: f64,
+    /// Public state names.
+    pub state_names: Vec<String>,
+    /// Summaries.
+    pub summary: Summary,
+    /// Status per muscle.
+    pub status: Vec<Status>,
+    /// Trajectories, if recorded.
+    pub trajectories: Option<Trajectories>,
+}
+
+impl Results {
+    /// Number of muscles whose status is not ok.
+    pub fn n_flagged(&self) -> usize {
+        self.status.iter().filter(|s| **s != Status::Ok).count()
+    }
+    /// Muscle-steps per second of this run.
+    pub fn muscle_steps_per_s(&self) -> f64 {
+        self.n as f64 * self.steps as f64 / self.seconds.max(1e-12)
+    }
+}

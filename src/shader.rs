@@ -1,0 +1,84 @@
+//! Assembles the WGSL module of a model: a prelude generated from the Rust
+//! constants (so each constant has one home), then `shaders/paths.wgsl`,
+//! `shaders/integrate.wgsl`, the model's own file and `shaders/driver.wgsl`.
+
+use crate::integrate::{STATUS_DIVERGED, STATUS_INVALID, STATUS_OK};
+use crate::model::{ModelId, WgslConst, CURVE_CONSTANT, CURVE_EXPONENTIAL, CURVE_TABLE, CURVE_ZERO, DIVERGENCE_FACTOR, MAX_CHANNELS, MAX_CURVE_SLOTS, MAX_PARAMS, MAX_STATE};
+use crate::paths::*;
+
+/// Shared WGSL: sampled tables, load-curve slots, input paths.
+pub const PATHS_WGSL: &str = include_str!("../shaders/paths.wgsl");
+/// Shared WGSL: integrators.
+pub const INTEGRATE_WGSL: &str = include_str!("../shaders/integrate.wgsl");
+/// Shared WGSL: bindings and the per-muscle time loop.
+pub const DRIVER_WGSL: &str = include_str!("../shaders/driver.wgsl");
+/// Words per muscle in the summary buffer.
+pub const SUMMARY_WORDS: usize = 10;
+/// Workgroup size (reaches WGSL as the `WG_SIZE` override).
+pub const WORKGROUP_SIZE: u32 = 64;
+
+/// WGSL name of a parameter's index constant: `P_` + upper-case name.
+pub fn param_const_name(name: &str) -> String {
+    format!("P_{}", name.to_ascii_uppercase())
+}
+
+fn f32_lit(v: f64) -> String {
+    let s = format!("{:?}", v as f32);
+    if s.contains('.') || s.contains('e') {
+        s
+    } else {
+        format!("{s}.0")
+    }
+}
+
+/// The generated prelude for `model`.
+pub fn prelude(model: ModelId) -> String {
+    let info = model.info();
+    let mut s = String::from("// generated from the Rust constants by src/shader.rs: do not edit\n");
+    let u = |s: &mut String, name: &str, v: u32| s.push_str(&format!("const {name}: u32 = {v}u;\n"));
+    let f = |s: &mut String, name: &str, v: f64| s.push_str(&format!("const {name}: f32 = {};\n", f32_lit(v)));
+    u(&mut s, "MAX_STATE", MAX_STATE as u32);
+    u(&mut s, "MAX_CHANNELS", MAX_CHANNELS as u32);
+    u(&mut s, "MAX_PARAMS", MAX_PARAMS as u32);
+    u(&mut s, "MAX_CURVE_SLOTS", MAX_CURVE_SLOTS as u32);
+    u(&mut s, "PATH_PARAMS", PATH_PARAMS as u32);
+    for (n, v) in [
+        ("PATH_CONSTANT", PATH_CONSTANT),
+        ("PATH_STEP", PATH_STEP),
+        ("PATH_PULSE", PATH_PULSE),
+        ("PATH_PULSE_TRAIN", PATH_PULSE_TRAIN),
+        ("PATH_RAMP", PATH_RAMP),
+        ("PATH_SINE", PATH_SINE),
+        ("PATH_TABLE", PATH_TABLE),
+        ("CURVE_CONSTANT", CURVE_CONSTANT),
+        ("CURVE_TABLE", CURVE_TABLE),
+        ("CURVE_EXPONENTIAL", CURVE_EXPONENTIAL),
+        ("CURVE_ZERO", CURVE_ZERO),
+        ("STATUS_OK", STATUS_OK),
+        ("STATUS_DIVERGED", STATUS_DIVERGED),
+        ("STATUS_INVALID", STATUS_INVALID),
+        ("INTEGRATOR_EULER", crate::Integrator::Euler.code()),
+        ("INTEGRATOR_RK4", crate::Integrator::Rk4.code()),
+    ] {
+        u(&mut s, n, v);
+    }
+    f(&mut s, "DIVERGENCE_FACTOR", DIVERGENCE_FACTOR);
+    u(&mut s, "N_STATES", info.states.len() as u32);
+    s.push_str(&format!("// model {}\n", info.id));
+    for (k, p) in info.params.iter().enumerate() {
+        u(&mut s, &param_const_name(p.name), k as u32);
+    }
+    for (name, c) in (info.wgsl_consts)() {
+        match c {
+            WgslConst::F32(v) => f(&mut s, name, v),
+            WgslConst::U32(v) => u(&mut s, name, v),
+        }
+    }
+    s
+}
+
+/// The complete WGSL module of `model`.
+pub fn module_source(model: ModelId) -> String {
+    let info = model.info();
+    [prelude(model).as_str(), PATHS_WGSL, INTEGRATE_WGSL, info.shader, DRIVER_WGSL].join("\n")
+}

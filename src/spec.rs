@@ -1,0 +1,1 @@
+//! Spec files (TOML): a population and a protocol in one file.

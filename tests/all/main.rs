@@ -1,0 +1,8 @@
+//! hillbatch's integration tests: one binary, a module per topic.
+mod bad_input;
+mod cli;
+mod closed_form;
+mod common;
+mod parity;
+mod properties;
+mod shaders;
