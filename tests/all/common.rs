@@ -8,6 +8,13 @@ pub const SKIP_GPU: &str = "HILLBATCH_SKIP_GPU";
 
 static GPU: OnceLock<Option<Mutex<GpuBackend>>> = OnceLock::new();
 
+/// The context of the shared GPU backend (call inside `with_gpu`).
+pub fn shared_gpu_context() -> std::sync::Arc<hillbatch::backend::gpu::GpuContext> {
+    let g = GPU.get().and_then(|g| g.as_ref()).expect("shared_gpu_context called outside with_gpu");
+    let b = g.lock().unwrap_or_else(|p| p.into_inner());
+    b.context().clone()
+}
+
 /// Runs `f` with the shared GPU backend. With no adapter this fails, unless
 /// `HILLBATCH_SKIP_GPU=1`, and then it says loudly that it skipped.
 pub fn with_gpu<R>(f: impl FnOnce(&mut dyn Backend) -> R) -> Option<R> {
@@ -27,8 +34,10 @@ pub fn with_gpu<R>(f: impl FnOnce(&mut dyn Backend) -> R) -> Option<R> {
     });
     match g {
         Some(m) => {
-            let mut b = m.lock().unwrap_or_else(|p| p.into_inner());
-            Some(f(&mut *b))
+            // run on a backend sharing the context, so `f` may itself ask for the context
+            let ctx = m.lock().unwrap_or_else(|p| p.into_inner()).context().clone();
+            let mut b = GpuBackend::with_context(ctx);
+            Some(f(&mut b))
         }
         None => {
             eprintln!("!!!!! GPU TEST BODY SKIPPED ({SKIP_GPU}=1) !!!!!");
@@ -51,9 +60,6 @@ fn xdg() -> String {
 fn unsafe_uid() -> String {
     std::env::var("USER").unwrap_or_else(|_| "user".into())
 }
-
-/// The three backends, by name.
-pub const BACKENDS: [&str; 3] = ["cpu-f64", "cpu-f32", "gpu"];
 
 /// Runs `f` once per backend (cpu-f64, cpu-f32, gpu).
 pub fn each_backend(mut f: impl FnMut(&str, &mut dyn Backend)) {

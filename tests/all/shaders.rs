@@ -1,1 +1,119 @@
-//! shaders tests
+//! Shader checks that need no GPU: every model's assembled WGSL module parses
+//! and validates with naga, the uniform block's layout matches the Rust
+//! struct, the workgroup size and integrator reach WGSL as overrides, and
+//! each WGSL model file mirrors its Rust twin function for function.
+
+use hillbatch::backend::gpu::{GpuConfig, N_BINDINGS};
+use hillbatch::shader::module_source;
+use hillbatch::ModelId;
+use std::collections::BTreeSet;
+use std::mem::{offset_of, size_of};
+
+fn parse(model: ModelId) -> naga::Module {
+    let src = module_source(model);
+    let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{model}: WGSL parse error:\n{}", e.emit_to_string(&src)));
+    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{model}: WGSL validation error:\n{}", e.emit_to_string(&src)));
+    module
+}
+
+#[test]
+fn every_model_module_validates() {
+    for m in ModelId::ALL {
+        let module = parse(m);
+        assert_eq!(module.entry_points.len(), 1, "{m}: one entry point");
+        assert_eq!(module.entry_points[0].name, "main");
+        let bindings = module.global_variables.iter().filter(|(_, g)| g.binding.is_some()).count();
+        assert_eq!(bindings as u32, N_BINDINGS, "{m}: bindings");
+        let overrides: BTreeSet<_> = module.overrides.iter().filter_map(|(_, o)| o.name.clone()).collect();
+        assert!(overrides.contains("WG_SIZE") && overrides.contains("INTEGRATOR"), "{m}: overrides {overrides:?}");
+    }
+}
+
+#[test]
+fn config_layout_matches_rust() {
+    let module = parse(ModelId::Martins1998);
+    let (members, span) = module
+        .types
+        .iter()
+        .find_map(|(_, t)| match (&t.name, &t.inner) {
+            (Some(n), naga::TypeInner::Struct { members, span }) if n == "Config" => Some((members.clone(), *span)),
+            _ => None,
+        })
+        .expect("struct Config in driver.wgsl");
+    assert_eq!(span as usize, size_of::<GpuConfig>(), "size of Config (WGSL) vs GpuConfig (Rust)");
+    let rust: &[(&str, usize)] = &[
+        ("n", offset_of!(GpuConfig, n)),
+        ("steps", offset_of!(GpuConfig, steps)),
+        ("substeps", offset_of!(GpuConfig, substeps)),
+        ("every", offset_of!(GpuConfig, every)),
+        ("n_records", offset_of!(GpuConfig, n_records)),
+        ("n_channels", offset_of!(GpuConfig, n_channels)),
+        ("has_init", offset_of!(GpuConfig, has_init)),
+        ("n_params", offset_of!(GpuConfig, n_params)),
+        ("len_base", offset_of!(GpuConfig, len_base)),
+        ("len_stride", offset_of!(GpuConfig, len_stride)),
+        ("drv_base", offset_of!(GpuConfig, drv_base)),
+        ("drv_stride", offset_of!(GpuConfig, drv_stride)),
+        ("h", offset_of!(GpuConfig, h)),
+        ("inv_h", offset_of!(GpuConfig, inv_h)),
+        ("dt", offset_of!(GpuConfig, dt)),
+        ("pad0", offset_of!(GpuConfig, pad0)),
+        ("channels", offset_of!(GpuConfig, channels)),
+        ("slots", offset_of!(GpuConfig, slots)),
+    ];
+    assert_eq!(members.len(), rust.len(), "member count");
+    for (m, (name, off)) in members.iter().zip(rust) {
+        assert_eq!(m.name.as_deref(), Some(*name), "member order");
+        assert_eq!(m.offset as usize, *off, "offset of `{name}`: WGSL {} vs Rust {off}", m.offset);
+    }
+}
+
+fn fn_names(src: &str, prefix: &str) -> BTreeSet<String> {
+    src.lines()
+        .filter_map(|l| {
+            let l = l.trim_start();
+            let rest = l.strip_prefix("pub fn ").or_else(|| l.strip_prefix("fn "))?;
+            let name: String = rest.chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
+            name.starts_with(prefix).then_some(name)
+        })
+        .collect()
+}
+
+/// Each model's curve functions exist under the same names in Rust and WGSL.
+#[test]
+fn wgsl_twins_mirror_rust_functions() {
+    let pairs = [
+        ("martins_", include_str!("../../src/models/martins1998.rs"), include_str!("../../shaders/martins1998.wgsl")),
+        ("linear_", include_str!("../../src/models/linear_hill.rs"), include_str!("../../shaders/linear_hill.wgsl")),
+        ("lsdyna_", include_str!("../../src/models/lsdyna_mat15.rs"), include_str!("../../shaders/lsdyna_mat15.wgsl")),
+        ("curve_lookup", include_str!("../../src/curves.rs"), include_str!("../../shaders/paths.wgsl")),
+        ("eval_path", include_str!("../../src/paths.rs"), include_str!("../../shaders/paths.wgsl")),
+        ("integrate_step", include_str!("../../src/integrate.rs"), include_str!("../../shaders/integrate.wgsl")),
+    ];
+    for (prefix, rust, wgsl) in pairs {
+        let r = fn_names(rust, prefix);
+        let w = fn_names(wgsl, prefix);
+        assert!(!r.is_empty(), "no `{prefix}*` functions found in Rust");
+        assert_eq!(r, w, "`{prefix}*` functions differ between Rust and WGSL");
+    }
+    // every model file provides the four entry points the driver calls
+    for m in ModelId::ALL {
+        let w = fn_names(m.info().shader, "model_");
+        let want: BTreeSet<String> = ["model_init", "model_deriv", "model_outputs", "model_force_scale"].iter().map(|s| s.to_string()).collect();
+        assert_eq!(w, want, "{m}: WGSL entry functions");
+    }
+}
+
+/// The generated prelude carries every parameter index from the Rust table.
+#[test]
+fn prelude_has_every_parameter_index() {
+    for m in ModelId::ALL {
+        let pre = hillbatch::shader::prelude(m);
+        for (k, p) in m.info().params.iter().enumerate() {
+            let line = format!("const {}: u32 = {k}u;", hillbatch::shader::param_const_name(p.name));
+            assert!(pre.contains(&line), "{m}: prelude lacks `{line}`");
+        }
+    }
+}
