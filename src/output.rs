@@ -1,1 +1,280 @@
-//! Writers: results as CSV, NumPy `.npy` and `.npz`.
+//! Writers: results as CSV, NumPy `.npy` and `.npz`, and a short summary for
+//! the terminal.
+//!
+//! The summary table has one row per muscle and these columns, in order
+//! ([`summary_columns`]):
+//!
+//! `muscle, status, diverged_step, peak_force_N, time_of_peak_s,
+//! final_force_N, impulse_Ns, final_<state>[_<unit>]...`
+//!
+//! with `status` 0 ok, 1 diverged, 2 invalid input (`ok`, `diverged`,
+//! `invalid` in CSV), `diverged_step` the 1-based step of divergence or −1,
+//! and one `final_<state>` column per public state of the model, suffixed by
+//! its unit unless dimensionless (`final_a`, `final_l_ce_m`).
+//!
+//! - `.csv`: that table with a header; with trajectories also
+//!   `<stem>_traj.csv`, long format `muscle,time_s,<channel>...`
+//!   (muscle-major: all records of muscle 0, then muscle 1, …).
+//! - `.npy`: that table as one float64 array of shape `(n, columns)`
+//!   (summaries only; trajectories need `.npz` or `.csv`).
+//! - `.npz`: one array per quantity: `peak_force`, `time_of_peak`,
+//!   `final_force`, `impulse` (float64, `(n,)`), `status` (int32),
+//!   `diverged_step` (int64, −1 if none), `final_<state>` (float64), and
+//!   with trajectories `time` (`(n_records,)`, s) and one `<channel>` array
+//!   of shape `(n_records, n)` per recorded channel.
+
+use crate::error::{Error, Result};
+use crate::results::{Results, Status};
+use npyz::WriterBuilder;
+use std::fmt::Write as _;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Writes `r` to `path`, choosing the format by extension (`.csv`, `.npy`,
+/// `.npz`); returns every file written (a trajectory CSV may come with a
+/// summary CSV).
+pub fn write_results(path: &Path, r: &Results) -> Result<Vec<PathBuf>> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("csv") => write_csv(path, r),
+        Some("npy") => write_npy(path, r).map(|()| vec![path.to_path_buf()]),
+        Some("npz") => write_npz(path, r).map(|()| vec![path.to_path_buf()]),
+        _ => Err(Error::setting(
+            "--out",
+            format!("cannot tell the format of `{}`: the file name must end in .csv, .npy or .npz", path.display()),
+        )),
+    }
+}
+
+fn io_err(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
+    move |source| Error::Io { path: path.display().to_string(), source }
+}
+
+fn unit_suffix(unit: &str) -> String {
+    if unit == "1" || unit.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from("_");
+    for ch in unit.replace('/', "_per_").chars() {
+        s.push(if ch.is_ascii_alphanumeric() || ch == '_' { ch } else { '_' });
+    }
+    s
+}
+
+/// Column names of the summary table (CSV header and `.npy` column order).
+pub fn summary_columns(r: &Results) -> Vec<String> {
+    let info = r.model.info();
+    let mut cols: Vec<String> = ["muscle", "status", "diverged_step", "peak_force_N", "time_of_peak_s", "final_force_N", "impulse_Ns"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    for (k, name) in r.state_names.iter().enumerate() {
+        let unit = info.states.get(k).map(|s| s.unit).unwrap_or("1");
+        cols.push(format!("final_{name}{}", unit_suffix(unit)));
+    }
+    cols
+}
+
+fn status_word(s: Status) -> &'static str {
+    match s {
+        Status::Ok => "ok",
+        Status::Diverged { .. } => "diverged",
+        Status::InvalidInput => "invalid",
+    }
+}
+
+fn write_csv(path: &Path, r: &Results) -> Result<Vec<PathBuf>> {
+    let e = io_err(path);
+    let mut w = BufWriter::new(std::fs::File::create(path).map_err(&e)?);
+    writeln!(w, "{}", summary_columns(r).join(",")).map_err(&e)?;
+    let s = &r.summary;
+    let mut line = String::new();
+    for i in 0..r.n {
+        line.clear();
+        let st = r.status[i];
+        let _ = write!(
+            line,
+            "{i},{},{},{},{},{},{}",
+            status_word(st),
+            st.step(),
+            s.peak_force[i],
+            s.time_of_peak[i],
+            s.final_force[i],
+            s.impulse[i]
+        );
+        for col in &s.final_state {
+            let _ = write!(line, ",{}", col[i]);
+        }
+        writeln!(w, "{line}").map_err(&e)?;
+    }
+    w.flush().map_err(&e)?;
+    let mut written = vec![path.to_path_buf()];
+    if let Some(tr) = &r.trajectories {
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("results");
+        let tpath = path.with_file_name(format!("{stem}_traj.csv"));
+        let e = io_err(&tpath);
+        let mut w = BufWriter::new(std::fs::File::create(&tpath).map_err(&e)?);
+        let mut header = String::from("muscle,time_s");
+        for c in &tr.channels {
+            header.push(',');
+            header.push_str(c);
+        }
+        writeln!(w, "{header}").map_err(&e)?;
+        let n = r.n;
+        for i in 0..n {
+            for (k, t) in tr.times.iter().enumerate() {
+                line.clear();
+                let _ = write!(line, "{i},{t}");
+                for col in &tr.data {
+                    let _ = write!(line, ",{}", col[k * n + i]);
+                }
+                writeln!(w, "{line}").map_err(&e)?;
+            }
+        }
+        w.flush().map_err(&e)?;
+        drop(w);
+        drop(e);
+        written.push(tpath);
+    }
+    Ok(written)
+}
+
+/// The summary table as rows of f64, row-major (`n × summary_columns(r).len()`).
+fn summary_rows(r: &Results) -> impl Iterator<Item = f64> + '_ {
+    let s = &r.summary;
+    (0..r.n).flat_map(move |i| {
+        let st = r.status[i];
+        [
+            i as f64,
+            st.code() as f64,
+            st.step() as f64,
+            s.peak_force[i],
+            s.time_of_peak[i],
+            s.final_force[i],
+            s.impulse[i],
+        ]
+        .into_iter()
+        .chain(s.final_state.iter().map(move |c| c[i]))
+    })
+}
+
+fn write_npy(path: &Path, r: &Results) -> Result<()> {
+    let e = io_err(path);
+    let cols = summary_columns(r).len() as u64;
+    let file = BufWriter::new(std::fs::File::create(path).map_err(&e)?);
+    let mut w = npyz::WriteOptions::<f64>::new()
+        .default_dtype()
+        .shape(&[r.n as u64, cols])
+        .writer(file)
+        .begin_nd()
+        .map_err(&e)?;
+    w.extend(summary_rows(r)).map_err(&e)?;
+    w.finish().map_err(&e)
+}
+
+fn write_npz(path: &Path, r: &Results) -> Result<()> {
+    let e = io_err(path);
+    let mut npz = npyz::npz::NpzWriter::create(path).map_err(&e)?;
+    let n = r.n as u64;
+    let s = &r.summary;
+
+    fn put<T: npyz::AutoSerialize + Copy, W: std::io::Write + std::io::Seek>(
+        npz: &mut npyz::npz::NpzWriter<W>,
+        name: &str,
+        shape: &[u64],
+        data: impl IntoIterator<Item = T>,
+    ) -> std::io::Result<()> {
+        let bytes = shape.iter().product::<u64>() * std::mem::size_of::<T>() as u64;
+        let opts = npyz::zip::write::FileOptions::default()
+            .compression_method(npyz::zip::CompressionMethod::Stored)
+            .large_file(bytes >= (u32::MAX as u64) / 2);
+        let mut w = npz.array::<T>(name, opts)?.default_dtype().shape(shape).begin_nd()?;
+        w.extend(data)?;
+        w.finish()
+    }
+
+    put(&mut npz, "peak_force", &[n], s.peak_force.iter().copied()).map_err(&e)?;
+    put(&mut npz, "time_of_peak", &[n], s.time_of_peak.iter().copied()).map_err(&e)?;
+    put(&mut npz, "final_force", &[n], s.final_force.iter().copied()).map_err(&e)?;
+    put(&mut npz, "impulse", &[n], s.impulse.iter().copied()).map_err(&e)?;
+    put(&mut npz, "status", &[n], r.status.iter().map(|st| st.code())).map_err(&e)?;
+    put(&mut npz, "diverged_step", &[n], r.status.iter().map(|st| st.step())).map_err(&e)?;
+    let mut names: Vec<String> =
+        ["peak_force", "time_of_peak", "final_force", "impulse", "status", "diverged_step", "time"].map(String::from).to_vec();
+    for (name, col) in r.state_names.iter().zip(&s.final_state) {
+        let key = format!("final_{name}");
+        put(&mut npz, &key, &[n], col.iter().copied()).map_err(&e)?;
+        names.push(key);
+    }
+    if let Some(tr) = &r.trajectories {
+        let nr = tr.times.len() as u64;
+        put(&mut npz, "time", &[nr], tr.times.iter().copied()).map_err(&e)?;
+        for (c, col) in tr.channels.iter().zip(&tr.data) {
+            // a channel never shadows a summary array
+            let key = if names.contains(c) { format!("traj_{c}") } else { c.clone() };
+            put(&mut npz, &key, &[nr, n], col.iter().copied()).map_err(&e)?;
+            names.push(key);
+        }
+    }
+    npz.zip_writer().finish().map_err(|z| Error::Io { path: path.display().to_string(), source: z.into() })?;
+    Ok(())
+}
+
+/// Mean, min and max of the finite values of `xs` at `idx`.
+fn stats(xs: &[f64], idx: &[usize]) -> Option<(f64, f64, f64)> {
+    let mut sum = 0.0;
+    let mut k = 0usize;
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for &i in idx {
+        let v = xs[i];
+        if v.is_finite() {
+            sum += v;
+            k += 1;
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    (k > 0).then(|| (sum / k as f64, lo, hi))
+}
+
+/// A short human summary of a run for the terminal: the number of muscles,
+/// how many ran to the end and how many were flagged, and mean/min/max of
+/// peak force [N], impulse [N·s] and final force [N] over the muscles that
+/// ran to the end.
+pub fn summary_table(r: &Results) -> String {
+    let ok: Vec<usize> = (0..r.n).filter(|&i| r.status[i] == Status::Ok).collect();
+    let diverged = r.status.iter().filter(|s| matches!(s, Status::Diverged { .. })).count();
+    let invalid = r.status.iter().filter(|s| matches!(s, Status::InvalidInput)).count();
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{} muscles of {}, {} steps of {} s on {} ({}) in {:.3} s ({:.3e} muscle-steps/s)",
+        r.n,
+        r.model,
+        r.steps,
+        r.dt,
+        r.backend,
+        r.device,
+        r.seconds,
+        r.muscle_steps_per_s()
+    );
+    let _ = writeln!(out, "ok: {}   flagged: {} (diverged {diverged}, invalid {invalid})", ok.len(), r.n_flagged());
+    if ok.is_empty() {
+        let _ = writeln!(out, "no muscle ran to the end: no statistics");
+        return out;
+    }
+    let _ = writeln!(out, "{:<18} {:>14} {:>14} {:>14}", "over ok muscles", "mean", "min", "max");
+    let s = &r.summary;
+    for (name, xs) in [("peak force [N]", &s.peak_force), ("impulse [N s]", &s.impulse), ("final force [N]", &s.final_force)] {
+        match stats(xs, &ok) {
+            Some((m, lo, hi)) => {
+                let _ = writeln!(out, "{name:<18} {m:>14.6} {lo:>14.6} {hi:>14.6}");
+            }
+            None => {
+                let _ = writeln!(out, "{name:<18} {:>14}", "(not finite)");
+            }
+        }
+    }
+    out
+}

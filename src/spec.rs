@@ -1,1 +1,504 @@
 //! Spec files (TOML): a population and a protocol in one file.
+//!
+//! A spec names a model, a number of muscles, their parameters (one value for
+//! all, or one per muscle), an optional seeded spread, optional initial
+//! states and load curves, and the protocol: duration, step, integrator,
+//! length and drive paths, and what to record. Units are SI (m, s, N).
+//!
+//! ```toml
+//! model = "martins1998"      # model id (see `hillbatch models`)
+//! muscles = 4                # population size
+//! seed = 42                  # optional (default 0): seeds the spread
+//! # preset = "comsol-row-1"  # optional: a named parameter set of the model
+//!
+//! [params]                   # optional: scalar, or an array of length `muscles`
+//! F0 = 1500.0                # N
+//! L0 = [0.09, 0.10, 0.11, 0.12]  # m
+//!
+//! [spread]                   # optional: every parameter × uniform(1 ± fraction)
+//! fraction = 0.2
+//!
+//! # [initial_state]          # optional: every public state, scalar or array
+//! # a = 0.01
+//! # l_ce = 0.1
+//!
+//! # [curves]                 # load-curve slots (lsdyna-mat15): a number,
+//! # tl = { x = [0.5, 1.0, 1.5], y = [0.0, 1.0, 0.0] }   # a table, or
+//! # fpe = "exponential"      # a named form ("exponential", "zero")
+//!
+//! [protocol]
+//! duration = 0.5             # s
+//! dt = 0.001                 # s (the output step)
+//! substeps = 4               # optional (default: the model's)
+//! integrator = "rk4"         # optional: "rk4" (default) or "euler"
+//!
+//! [protocol.length]          # optional (default: constant 1.0, relative)
+//! kind = "constant"          # constant | step | pulse | pulse-train | ramp | sine | table
+//! value = 1.0
+//! relative = true            # values × each muscle's reference length (L0 here)
+//!
+//! [protocol.drive]           # or [protocol.excitation] / [protocol.activation]
+//! kind = "pulse"
+//! high = 1.0
+//! t_on = 0.1                 # s
+//! t_off = 0.3                # s
+//!
+//! [protocol.record]          # optional: trajectories
+//! channels = ["force", "activation"]
+//! every = 10                 # steps
+//! ```
+//!
+//! Path kinds and their fields (times in s, values in m for a length path,
+//! in [0, 1] for a drive path):
+//!
+//! | kind          | fields                                                  |
+//! |---------------|---------------------------------------------------------|
+//! | `constant`    | `value`                                                 |
+//! | `step`        | `before`, `after`, `t0`                                 |
+//! | `pulse`       | `low` (default 0), `high`, `t_on`, `t_off`              |
+//! | `pulse-train` | `low` (0), `high`, `start`, `period`, `width`, `count` (0 = endless) |
+//! | `ramp`        | `start_value`, `rate` (unit/s), `t0`, `t1`              |
+//! | `sine`        | `offset`, `amplitude`, `frequency` (Hz), `phase` (rad, 0) |
+//! | `table`       | `t = [...]`, `values = [...]`                           |
+//!
+//! Instead of one path for all muscles, a path table may hold
+//! `per_muscle = [ { kind = "constant", value = 0.1 }, ... ]`, one entry per
+//! muscle. `relative = true` on a length path multiplies every length-valued
+//! field (`value`, `before`, `after`, `low`, `high`, `start_value`, `rate`,
+//! `offset`, `amplitude`, table `values`) by each muscle's reference length
+//! (the parameter [`crate::model::ModelInfo::length_param`], after the
+//! spread), which makes the path per-muscle when those lengths differ.
+//!
+//! Unknown keys are errors, and every error names the key to fix.
+
+use crate::error::{Error, Result};
+use crate::model::{DriveKind, LoadCurve, ModelId};
+use crate::paths::{Path, PathSet};
+use crate::population::{Population, Values};
+use crate::protocol::{Integrator, Protocol, Record};
+use serde::Deserialize;
+
+/// A parsed and validated spec: the population and the protocol to run it
+/// through.
+#[derive(Debug, Clone)]
+pub struct Spec {
+    /// The muscles.
+    pub population: Population,
+    /// How they are driven and what is recorded.
+    pub protocol: Protocol,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSpec {
+    model: String,
+    muscles: usize,
+    #[serde(default)]
+    seed: u64,
+    preset: Option<String>,
+    #[serde(default)]
+    params: toml::Table,
+    spread: Option<RawSpread>,
+    initial_state: Option<toml::Table>,
+    #[serde(default)]
+    curves: toml::Table,
+    protocol: RawProtocol,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSpread {
+    fraction: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawProtocol {
+    duration: f64,
+    dt: f64,
+    substeps: Option<u32>,
+    #[serde(default)]
+    integrator: Integrator,
+    length: Option<toml::Table>,
+    drive: Option<toml::Table>,
+    excitation: Option<toml::Table>,
+    activation: Option<toml::Table>,
+    record: Option<RawRecord>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRecord {
+    #[serde(default)]
+    channels: Vec<String>,
+    #[serde(default = "one")]
+    every: u32,
+}
+
+fn one() -> u32 {
+    1
+}
+
+impl Spec {
+    /// Parses a spec from TOML text and validates the population and the
+    /// protocol against each other.
+    pub fn from_toml_str(s: &str) -> Result<Spec> {
+        from_toml_str(s)
+    }
+    /// Reads and parses a spec file.
+    pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Spec> {
+        from_file(path)
+    }
+}
+
+/// Reads and parses a spec file (see the module docs for the format).
+pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Spec> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.display().to_string(), source })?;
+    from_toml_str(&text).map_err(|e| match e {
+        Error::Spec(msg) => Error::Spec(format!("{}: {msg}", path.display())),
+        e => e,
+    })
+}
+
+/// Parses a spec from TOML text (see the module docs for the format) and
+/// validates the population and the protocol against each other.
+pub fn from_toml_str(s: &str) -> Result<Spec> {
+    let raw: RawSpec = toml::from_str(s).map_err(|e| Error::Spec(e.to_string().trim_end().to_string()))?;
+    let model: ModelId = raw.model.parse()?;
+    let info = model.info();
+    let n = raw.muscles;
+
+    // population
+    let mut b = Population::builder(model, n);
+    if let Some(p) = &raw.preset {
+        b = b.preset(p);
+    }
+    for (name, v) in &raw.params {
+        if info.param_index(name).is_none() {
+            return Err(Error::setting(
+                format!("params.{name}"),
+                format!(
+                    "model `{}` has no parameter `{name}` (it has: {})",
+                    info.id,
+                    info.params.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+                ),
+            ));
+        }
+        b = b.values(name, values(&format!("params.{name}"), v, n)?);
+    }
+    if let Some(sp) = &raw.spread {
+        b = b.spread(sp.fraction, raw.seed);
+    }
+    if let Some(init) = &raw.initial_state {
+        b = b.initial_state(initial_state(model, init, n)?);
+    }
+    for (name, v) in &raw.curves {
+        b = b.curve(name, load_curve(&format!("curves.{name}"), v)?);
+    }
+    let population = b.build()?;
+
+    // protocol
+    let rp = &raw.protocol;
+    let length = match &rp.length {
+        Some(t) => path_set("protocol.length", t, n, Some(&population))?,
+        None => relative(&population, &PathSet::Shared(Path::Constant { value: 1.0 }))?,
+    };
+    let given: Vec<(&str, &toml::Table)> =
+        [("drive", &rp.drive), ("excitation", &rp.excitation), ("activation", &rp.activation)]
+            .into_iter()
+            .filter_map(|(k, v)| v.as_ref().map(|t| (k, t)))
+            .collect();
+    let (key, table) = match given.as_slice() {
+        [] => {
+            return Err(Error::setting(
+                "protocol.drive",
+                format!(
+                    "missing: give the {} path as [protocol.drive] (or [protocol.{}])",
+                    info.drive.name(),
+                    info.drive.name()
+                ),
+            ))
+        }
+        [one] => *one,
+        _ => {
+            return Err(Error::setting(
+                "protocol.drive",
+                format!(
+                    "given twice (as {}): keep one of [protocol.drive], [protocol.excitation], [protocol.activation]",
+                    given.iter().map(|(k, _)| format!("protocol.{k}")).collect::<Vec<_>>().join(" and ")
+                ),
+            ))
+        }
+    };
+    let wrong = match (key, info.drive) {
+        ("excitation", DriveKind::Activation) | ("activation", DriveKind::Excitation) => true,
+        _ => false,
+    };
+    if wrong {
+        return Err(Error::setting(
+            format!("protocol.{key}"),
+            format!(
+                "model `{}` is driven by {}, not {key}: write [protocol.{}] or [protocol.drive]",
+                info.id,
+                info.drive.name(),
+                info.drive.name()
+            ),
+        ));
+    }
+    let drive = path_set(&format!("protocol.{key}"), table, n, None)?;
+    let record = match &rp.record {
+        Some(r) => Record { channels: r.channels.clone(), every: r.every },
+        None => Record { channels: vec![], every: 1 },
+    };
+    let protocol = Protocol {
+        duration: rp.duration,
+        dt: rp.dt,
+        substeps: rp.substeps,
+        integrator: rp.integrator,
+        length,
+        drive,
+        record,
+    };
+    protocol.validate(&population)?;
+    Ok(Spec { population, protocol })
+}
+
+/// A TOML value as an `f64`, with an error naming `field`.
+fn number(field: &str, v: &toml::Value) -> Result<f64> {
+    match v {
+        toml::Value::Float(x) => Ok(*x),
+        toml::Value::Integer(i) => Ok(*i as f64),
+        other => Err(Error::Spec(format!("`{field}`: expected a number, got a {}", other.type_str()))),
+    }
+}
+
+/// A scalar or an array of `n` numbers.
+fn values(field: &str, v: &toml::Value, n: usize) -> Result<Values> {
+    match v {
+        toml::Value::Array(xs) => {
+            if xs.len() != n {
+                return Err(Error::setting(
+                    field,
+                    format!("has {} values but the population has {n} muscles (give one number, or {n})", xs.len()),
+                ));
+            }
+            let vals = xs
+                .iter()
+                .enumerate()
+                .map(|(i, x)| number(&format!("{field}[{i}]"), x))
+                .collect::<Result<Vec<_>>>()?;
+            Ok(Values::PerMuscle(vals))
+        }
+        toml::Value::Float(_) | toml::Value::Integer(_) => Ok(Values::Scalar(number(field, v)?)),
+        other => Err(Error::Spec(format!(
+            "`{field}`: expected a number or an array of {n} numbers, got a {}",
+            other.type_str()
+        ))),
+    }
+}
+
+fn initial_state(model: ModelId, t: &toml::Table, n: usize) -> Result<Vec<Values>> {
+    let info = model.info();
+    let names = || info.states.iter().map(|s| s.name).collect::<Vec<_>>().join(", ");
+    if info.states.is_empty() {
+        return Err(Error::setting("initial_state", format!("model `{}` has no state: remove [initial_state]", info.id)));
+    }
+    for k in t.keys() {
+        if !info.states.iter().any(|s| s.name == k) {
+            return Err(Error::setting(
+                format!("initial_state.{k}"),
+                format!("model `{}` has no state `{k}` (it has: {})", info.id, names()),
+            ));
+        }
+    }
+    info.states
+        .iter()
+        .map(|s| match t.get(s.name) {
+            Some(v) => values(&format!("initial_state.{}", s.name), v, n),
+            None => Err(Error::setting(
+                format!("initial_state.{}", s.name),
+                format!("missing: give every state of model `{}` ({})", info.id, names()),
+            )),
+        })
+        .collect()
+}
+
+fn load_curve(field: &str, v: &toml::Value) -> Result<LoadCurve> {
+    match v {
+        toml::Value::Float(_) | toml::Value::Integer(_) => Ok(LoadCurve::Constant(number(field, v)?)),
+        toml::Value::String(s) => Ok(LoadCurve::Named(s.clone())),
+        toml::Value::Table(t) => {
+            for k in t.keys() {
+                if k != "x" && k != "y" {
+                    return Err(Error::Spec(format!("`{field}`: unknown key `{k}` (a table curve has `x` and `y`)")));
+                }
+            }
+            let arr = |k: &str| -> Result<Vec<f64>> {
+                match t.get(k) {
+                    Some(toml::Value::Array(xs)) => {
+                        xs.iter().enumerate().map(|(i, x)| number(&format!("{field}.{k}[{i}]"), x)).collect()
+                    }
+                    Some(other) => Err(Error::Spec(format!("`{field}.{k}`: expected an array of numbers, got a {}", other.type_str()))),
+                    None => Err(Error::Spec(format!("`{field}`: missing `{k}` (a table curve is {{ x = [...], y = [...] }})"))),
+                }
+            };
+            Ok(LoadCurve::Table { x: arr("x")?, y: arr("y")? })
+        }
+        other => Err(Error::Spec(format!(
+            "`{field}`: expected a number, a name (\"exponential\", \"zero\") or {{ x = [...], y = [...] }}, got a {}",
+            other.type_str()
+        ))),
+    }
+}
+
+/// One path from a TOML table (without the `relative`/`per_muscle` keys).
+fn path(field: &str, t: &toml::Table) -> Result<Path> {
+    if !t.contains_key("kind") {
+        return Err(Error::Spec(format!(
+            "`{field}`: missing `kind` (one of constant, step, pulse, pulse-train, ramp, sine, table)"
+        )));
+    }
+    toml::Value::Table(t.clone())
+        .try_into::<Path>()
+        .map_err(|e| Error::Spec(format!("`{field}`: {}", e.message().trim_end())))
+}
+
+/// A path table: one path, or `per_muscle = [...]`; for lengths (`pop` given),
+/// `relative = true` is allowed.
+fn path_set(field: &str, t: &toml::Table, n: usize, pop: Option<&Population>) -> Result<PathSet> {
+    let mut t = t.clone();
+    let rel = match t.remove("relative") {
+        None => false,
+        Some(toml::Value::Boolean(b)) => b,
+        Some(other) => return Err(Error::Spec(format!("`{field}.relative`: expected true or false, got a {}", other.type_str()))),
+    };
+    if rel && pop.is_none() {
+        return Err(Error::Spec(format!("`{field}.relative`: only a length path can be relative")));
+    }
+    let set = match t.remove("per_muscle") {
+        Some(toml::Value::Array(items)) => {
+            if let Some(k) = t.keys().next() {
+                return Err(Error::Spec(format!(
+                    "`{field}`: `{k}` next to `per_muscle`: put every field inside the per-muscle entries"
+                )));
+            }
+            if items.len() != n {
+                return Err(Error::setting(
+                    format!("{field}.per_muscle"),
+                    format!("has {} paths but the population has {n} muscles", items.len()),
+                ));
+            }
+            let paths = items
+                .iter()
+                .enumerate()
+                .map(|(i, v)| match v {
+                    toml::Value::Table(pt) => path(&format!("{field}.per_muscle[{i}]"), pt),
+                    other => Err(Error::Spec(format!(
+                        "`{field}.per_muscle[{i}]`: expected a table {{ kind = ..., ... }}, got a {}",
+                        other.type_str()
+                    ))),
+                })
+                .collect::<Result<Vec<_>>>()?;
+            PathSet::PerMuscle(paths)
+        }
+        Some(other) => {
+            return Err(Error::Spec(format!(
+                "`{field}.per_muscle`: expected an array of path tables, got a {}",
+                other.type_str()
+            )))
+        }
+        None => PathSet::Shared(path(field, &t)?),
+    };
+    match (rel, pop) {
+        (true, Some(pop)) => relative(pop, &set),
+        _ => Ok(set),
+    }
+}
+
+/// Scales a length path set by each muscle's reference length.
+fn relative(pop: &Population, set: &PathSet) -> Result<PathSet> {
+    let info = pop.model().info();
+    let lref = pop
+        .param(info.length_param)
+        .ok_or_else(|| Error::setting("protocol.length.relative", format!("model `{}` has no reference length", info.id)))?;
+    let same = lref.iter().all(|&l| l == lref[0]);
+    Ok(match set {
+        PathSet::Shared(p) if same => PathSet::Shared(scale_path(p, lref[0])),
+        PathSet::Shared(p) => PathSet::PerMuscle(lref.iter().map(|&l| scale_path(p, l)).collect()),
+        PathSet::PerMuscle(ps) => PathSet::PerMuscle(ps.iter().zip(lref).map(|(p, &l)| scale_path(p, l)).collect()),
+    })
+}
+
+/// Multiplies every value-like field of a path (not its times) by `k`.
+pub fn scale_path(p: &Path, k: f64) -> Path {
+    match p.clone() {
+        Path::Constant { value } => Path::Constant { value: value * k },
+        Path::Step { before, after, t0 } => Path::Step { before: before * k, after: after * k, t0 },
+        Path::Pulse { low, high, t_on, t_off } => Path::Pulse { low: low * k, high: high * k, t_on, t_off },
+        Path::PulseTrain { low, high, start, period, width, count } => {
+            Path::PulseTrain { low: low * k, high: high * k, start, period, width, count }
+        }
+        Path::Ramp { start_value, rate, t0, t1 } => Path::Ramp { start_value: start_value * k, rate: rate * k, t0, t1 },
+        Path::Sine { offset, amplitude, frequency, phase } => {
+            Path::Sine { offset: offset * k, amplitude: amplitude * k, frequency, phase }
+        }
+        Path::Table { t, values } => Path::Table { t, values: values.into_iter().map(|v| v * k).collect() },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BASE: &str = r#"
+model = "martins1998"
+muscles = 3
+[params]
+L0 = [0.1, 0.2, 0.1]
+[protocol]
+duration = 0.01
+dt = 0.001
+[protocol.length]
+kind = "ramp"
+start_value = 1.0
+rate = 0.5
+t0 = 0.0
+t1 = 0.01
+relative = true
+[protocol.excitation]
+kind = "constant"
+value = 0.5
+"#;
+
+    #[test]
+    fn relative_ramp_is_per_muscle() {
+        let s = from_toml_str(BASE).unwrap();
+        match &s.protocol.length {
+            PathSet::PerMuscle(v) => {
+                assert_eq!(v[1], Path::Ramp { start_value: 0.2, rate: 0.1, t0: 0.0, t1: 0.01 });
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn unknown_key_is_named() {
+        let e = from_toml_str(&BASE.replace("muscles = 3", "muscles = 3\nmusles = 2")).unwrap_err().to_string();
+        assert!(e.contains("musles"), "{e}");
+        let e = from_toml_str(&BASE.replace("rate = 0.5", "rate = 0.5\nspeed = 1")).unwrap_err().to_string();
+        assert!(e.contains("speed") && e.contains("protocol.length"), "{e}");
+    }
+
+    #[test]
+    fn wrong_drive_alias() {
+        let e = from_toml_str(&BASE.replace("protocol.excitation", "protocol.activation")).unwrap_err().to_string();
+        assert!(e.contains("excitation"), "{e}");
+    }
+
+    #[test]
+    fn array_length_checked() {
+        let e = from_toml_str(&BASE.replace("[0.1, 0.2, 0.1]", "[0.1, 0.2]")).unwrap_err().to_string();
+        assert!(e.contains("params.L0") && e.contains("3 muscles"), "{e}");
+    }
+}

@@ -162,3 +162,18 @@ fn gpu_chunking_is_transparent() {
 fn b_context(_b: &mut dyn Backend) -> std::sync::Arc<hillbatch::backend::gpu::GpuContext> {
     shared_gpu_context()
 }
+
+/// Timing probe (ignored by default; speed lives in benches): run with
+/// `cargo test --release --test all timing_probe -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn timing_probe() {
+    let n: usize = std::env::var("N").ok().and_then(|s| s.parse().ok()).unwrap_or(100_000);
+    for m in ModelId::ALL {
+        let (pop, proto) = workload::w1(m, n, 1000, 1).unwrap();
+        each_backend(|name, b| {
+            let r = b.run(&pop, &proto).unwrap();
+            eprintln!("{m} {name}: {:.2} s, {:.3e} muscle-steps/s", r.seconds, r.muscle_steps_per_s());
+        });
+    }
+}
