@@ -8,7 +8,9 @@ use hillbatch::backend::{cpu::CpuBackend, Backend};
 use hillbatch::hill::{hill_force, hill_product};
 use hillbatch::models::lsdyna_mat15::lsdyna_fpe_exp;
 use hillbatch::models::martins1998::{martins_fl, martins_fpe, martins_fse, martins_fv};
-use hillbatch::{Integrator, ModelId, Path, PathSet, Population, Protocol, Record, Results, Status, Values};
+use hillbatch::{
+    Integrator, ModelId, Path, PathSet, Population, Protocol, Record, Results, Status, Values,
+};
 use std::f64::consts::{E, PI};
 
 /// One gram-force per centimetre in N/m (MODELS.md: 1 gf = 9.80665e-3 N).
@@ -25,15 +27,35 @@ fn tol(backend: &str) -> (f64, f64) {
     }
 }
 
+/// Asserts `got ≈ want` (approx: within `epsilon` absolute or `max_relative`),
+/// naming the case and both values on failure.
+fn check(what: &str, got: f64, want: f64, max_relative: f64, epsilon: f64) {
+    assert!(
+        approx::relative_eq!(got, want, max_relative = max_relative, epsilon = epsilon),
+        "{what}: got {got}, want {want} (max_relative {max_relative}, epsilon {epsilon})"
+    );
+}
+
 /// Recorded channel `name` of muscle `i` at record `r`.
 fn traj(res: &Results, name: &str, r: usize, i: usize) -> f64 {
-    let t = res.trajectories.as_ref().expect("trajectories were recorded");
-    let c = t.channels.iter().position(|c| c == name).unwrap_or_else(|| panic!("channel {name} not recorded"));
+    let t = res
+        .trajectories
+        .as_ref()
+        .expect("trajectories were recorded");
+    let c = t
+        .channels
+        .iter()
+        .position(|c| c == name)
+        .unwrap_or_else(|| panic!("channel {name} not recorded"));
     t.get(c, r, i)
 }
 
 fn record_times(res: &Results) -> Vec<f64> {
-    res.trajectories.as_ref().expect("trajectories were recorded").times.clone()
+    res.trajectories
+        .as_ref()
+        .expect("trajectories were recorded")
+        .times
+        .clone()
 }
 
 // ---------------------------------------------------------------- linear-hill
@@ -51,20 +73,31 @@ const TABLE_4_2: [(f64, f64, f64, f64); 5] = [
 fn linear_hill_presets_match_table_4_2_and_tau() {
     for (row, &(kse, kpe, p, a1)) in TABLE_4_2.iter().enumerate() {
         let name = format!("comsol-row-{}", row + 1);
-        let pop = Population::builder(ModelId::LinearHill, 1).preset(&name).build().unwrap();
+        let pop = Population::builder(ModelId::LinearHill, 1)
+            .preset(&name)
+            .build()
+            .unwrap();
         let got = |n: &str| pop.param(n).unwrap()[0];
-        for (field, want) in [("K_se", kse * GF_PER_CM), ("K_pe", kpe * GF_PER_CM), ("p", p * GF_PER_CM), ("A_max", a1 * GF)] {
-            assert_relative_eq!(got(field), want, max_relative = 1e-12);
+        for (field, want) in [
+            ("K_se", kse * GF_PER_CM),
+            ("K_pe", kpe * GF_PER_CM),
+            ("p", p * GF_PER_CM),
+            ("A_max", a1 * GF),
+        ] {
+            check(&format!("{name} {field}"), got(field), want, 1e-12, 0.0);
         }
         // τ = p/(K_se + K_pe), unit-free in the table's units
         let tau = got("p") / (got("K_se") + got("K_pe"));
         let tau_table = p / (kse + kpe);
-        assert_relative_eq!(tau, tau_table, max_relative = 1e-12);
+        check(&format!("{name} tau"), tau, tau_table, 1e-12, 0.0);
         // the seed quotes τ ≈ 0.23 s for all of them
-        assert!((0.225..0.240).contains(&tau), "{name}: tau = {tau} s, expected about 0.23 s");
+        assert!(
+            (0.225..0.240).contains(&tau),
+            "{name}: tau = {tau} s, expected about 0.23 s"
+        );
         if row == 0 {
             // MODELS.md: 0.237 s for the first row (50/211 = 0.23697)
-            assert_relative_eq!(tau, 0.237, max_relative = 2e-4);
+            check("comsol-row-1 tau vs 0.237 s", tau, 0.237, 2e-4, 0.0);
         }
     }
 }
@@ -89,9 +122,19 @@ fn linear_hill_exponential_relaxation_all_presets() {
         let a_force = a_max * act;
         let f_inf = kse * (kpe * delta_l + a_force) / (kse + kpe);
         let exact = |t: f64, f0: f64| f_inf + (f0 - f_inf) * (-t / tau).exp();
-        let mut proto = Protocol::new(duration, dt, Path::Constant { value: l_rest + delta_l }, Path::Constant { value: act });
+        let mut proto = Protocol::new(
+            duration,
+            dt,
+            Path::Constant {
+                value: l_rest + delta_l,
+            },
+            Path::Constant { value: act },
+        );
         proto.substeps = Some(1);
-        proto.record = Record { channels: vec!["force".into()], every: 50 };
+        proto.record = Record {
+            channels: vec!["force".into()],
+            every: 50,
+        };
         let scale = f_inf.abs().max(1.0);
         each_backend(|bname, b| {
             let res = b.run(&pop, &proto).unwrap();
@@ -99,12 +142,23 @@ fn linear_hill_exponential_relaxation_all_presets() {
             assert_eq!(times.len(), 21, "{bname}");
             let (rtol, atol) = tol(bname);
             for (r, &t) in times.iter().enumerate() {
-                assert_relative_eq!(t, r as f64 * 0.05, max_relative = 1e-12, epsilon = 1e-12);
+                check(
+                    &format!("{name} {bname} record time {r}"),
+                    t,
+                    r as f64 * 0.05,
+                    1e-12,
+                    1e-12,
+                );
                 for (i, &f0) in f_init.iter().enumerate() {
                     let got = traj(&res, "force", r, i);
                     let want = exact(t, f0);
                     assert!(
-                        approx::relative_eq!(got, want, max_relative = rtol, epsilon = atol * scale),
+                        approx::relative_eq!(
+                            got,
+                            want,
+                            max_relative = rtol,
+                            epsilon = atol * scale
+                        ),
                         "{name} {bname}: muscle {i} record {r} (t = {t}): got {got}, want {want}"
                     );
                 }
@@ -154,7 +208,12 @@ fn sine_error(integrator: Integrator, dt: f64) -> f64 {
     let mut proto = Protocol::new(
         duration,
         dt,
-        Path::Sine { offset: l_rest + d0, amplitude: d1, frequency: freq, phase: 0.0 },
+        Path::Sine {
+            offset: l_rest + d0,
+            amplitude: d1,
+            frequency: freq,
+            phase: 0.0,
+        },
         Path::Constant { value: act },
     );
     proto.substeps = Some(1);
@@ -166,23 +225,39 @@ fn sine_error(integrator: Integrator, dt: f64) -> f64 {
 
 #[test]
 fn rk4_is_fourth_order_on_linear_hill_with_sine_length() {
-    let e: Vec<f64> = [0.02, 0.01, 0.005].iter().map(|&dt| sine_error(Integrator::Rk4, dt)).collect();
+    let e: Vec<f64> = [0.01, 0.005, 0.0025]
+        .iter()
+        .map(|&dt| sine_error(Integrator::Rk4, dt))
+        .collect();
     for k in 0..2 {
         let ratio = e[k] / e[k + 1];
         eprintln!("rk4 error ratio {k}: {} / {} = {ratio}", e[k], e[k + 1]);
-        assert!((12.0..20.0).contains(&ratio), "rk4: halving dt from step {k}: errors {} -> {}, ratio {ratio}, want ~16", e[k], e[k + 1]);
+        assert!(
+            (12.0..20.0).contains(&ratio),
+            "rk4: halving dt from step {k}: errors {} -> {}, ratio {ratio}, want ~16",
+            e[k],
+            e[k + 1]
+        );
     }
     // the finest RK4 run is accurate in absolute terms too
-    assert!(e[2] < 1e-6, "rk4 error at dt = 5 ms: {}", e[2]);
+    assert!(e[2] < 1e-9, "rk4 error at dt = 2.5 ms: {}", e[2]);
 }
 
 #[test]
 fn euler_is_first_order_on_linear_hill_with_sine_length() {
-    let e: Vec<f64> = [0.002, 0.001, 0.0005].iter().map(|&dt| sine_error(Integrator::Euler, dt)).collect();
+    let e: Vec<f64> = [0.002, 0.001, 0.0005]
+        .iter()
+        .map(|&dt| sine_error(Integrator::Euler, dt))
+        .collect();
     for k in 0..2 {
         let ratio = e[k] / e[k + 1];
         eprintln!("euler error ratio {k}: {} / {} = {ratio}", e[k], e[k + 1]);
-        assert!((1.7..2.3).contains(&ratio), "euler: halving dt from step {k}: errors {} -> {}, ratio {ratio}, want ~2", e[k], e[k + 1]);
+        assert!(
+            (1.7..2.3).contains(&ratio),
+            "euler: halving dt from step {k}: errors {} -> {}, ratio {ratio}, want ~2",
+            e[k],
+            e[k + 1]
+        );
     }
 }
 
@@ -191,11 +266,29 @@ fn euler_is_first_order_on_linear_hill_with_sine_length() {
 #[test]
 fn hill_hyperbola_end_points_and_invariant() {
     for &k in &[0.1, 0.25, 0.5, 1.0] {
-        assert_relative_eq!(hill_force(0.0, k), 1.0, max_relative = 1e-15);
-        assert_relative_eq!(hill_force(-1.0, k), 0.0, epsilon = 1e-15);
+        check(&format!("k {k}: F(0)"), hill_force(0.0, k), 1.0, 1e-15, 0.0);
+        check(
+            &format!("k {k}: F(-1)"),
+            hill_force(-1.0, k),
+            0.0,
+            0.0,
+            1e-15,
+        );
         // just inside the end points the curve is continuous
-        assert_relative_eq!(hill_force(-1e-12, k), 1.0, epsilon = 1e-10);
-        assert_relative_eq!(hill_force(-1.0 + 1e-12, k), 0.0, epsilon = 1e-10);
+        check(
+            &format!("k {k}: F(0-)"),
+            hill_force(-1e-12, k),
+            1.0,
+            0.0,
+            1e-10,
+        );
+        check(
+            &format!("k {k}: F(-1+)"),
+            hill_force(-1.0 + 1e-12, k),
+            0.0,
+            0.0,
+            1e-10,
+        );
         for &(f0, v0) in &[(1000.0, 1.0), (30.0, 0.15), (1.0, 10.0)] {
             let a = k * f0;
             let b = a * v0 / f0;
@@ -233,11 +326,17 @@ fn martins_curve_break_points() {
     let plateau = 1.0 + PI / (4.0 * atan5);
     assert_relative_eq!(martins_fv(2.0), plateau, max_relative = 1e-15);
     for &x in &[2.0 + 1e-9, 2.5, 3.0, 10.0, 1e6] {
-        assert_relative_eq!(martins_fv(x), plateau, max_relative = 1e-15);
+        check(&format!("f_V({x})"), martins_fv(x), plateau, 1e-15, 0.0);
     }
-    assert_relative_eq!(martins_fv(1.0), 1.0 + 0.5f64.atan() / atan5, max_relative = 1e-15);
+    assert_relative_eq!(
+        martins_fv(1.0),
+        1.0 + 0.5f64.atan() / atan5,
+        max_relative = 1e-15
+    );
     // f_PE (eq. 6) with the default c = 4, A = 1/(4e): f_PE(1.5) = 1
-    let pop = Population::builder(ModelId::Martins1998, 1).build().unwrap();
+    let pop = Population::builder(ModelId::Martins1998, 1)
+        .build()
+        .unwrap();
     let c = pop.param("c").unwrap()[0];
     let a = pop.param("A").unwrap()[0];
     assert_relative_eq!(c, 4.0, max_relative = 1e-15);
@@ -245,7 +344,11 @@ fn martins_curve_break_points() {
     assert_relative_eq!(martins_fpe(1.5, c, a), 1.0, max_relative = 1e-14);
     assert_relative_eq!(martins_fpe(1.0, c, a), 0.0, epsilon = 0.0);
     assert_relative_eq!(martins_fpe(0.8, c, a), 0.0, epsilon = 0.0);
-    assert_relative_eq!(martins_fpe(1.25, c, a), 2.0 * c * a * 0.25 * (c * 0.0625f64).exp(), max_relative = 1e-14);
+    assert_relative_eq!(
+        martins_fpe(1.25, c, a),
+        2.0 * c * a * 0.25 * (c * 0.0625f64).exp(),
+        max_relative = 1e-14
+    );
     // f_SE (eq. 7)
     assert_relative_eq!(martins_fse(0.0), 0.0, epsilon = 1e-15);
     assert_relative_eq!(martins_fse(-0.01), 0.0, epsilon = 0.0);
@@ -254,8 +357,20 @@ fn martins_curve_break_points() {
 
 /// Root of `f_SE(e) = a f_L(λ_f − e)` by bisection, from the equations.
 fn martins_balance(lam_f: f64, a: f64) -> f64 {
-    let fse = |e: f64| if e >= 0.0 { 0.1 * ((100.0 * e).exp() - 1.0) } else { 0.0 };
-    let fl = |l: f64| if (0.5..=1.5).contains(&l) { 1.0 - 4.0 * (l - 1.0).powi(2) } else { 0.0 };
+    let fse = |e: f64| {
+        if e >= 0.0 {
+            0.1 * ((100.0 * e).exp() - 1.0)
+        } else {
+            0.0
+        }
+    };
+    let fl = |l: f64| {
+        if (0.5..=1.5).contains(&l) {
+            1.0 - 4.0 * (l - 1.0).powi(2)
+        } else {
+            0.0
+        }
+    };
     let (mut lo, mut hi) = (0.0f64, 0.1f64);
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
@@ -275,17 +390,49 @@ fn martins_isometric_tetanus_reaches_the_force_balance() {
     let cases = [(1.0, 1.0), (1.2, 1.0), (1.0, 0.5)];
     let n = cases.len();
     let pop = Population::builder(ModelId::Martins1998, n)
-        .initial_state(vec![Values::Scalar(0.01), Values::Scalar(0.1)]) // a = a_min, l_CE = L0: slack SE
+        // a = a_min and l_CE = L: relaxed, slack SE
+        .initial_state(vec![
+            Values::Scalar(0.01),
+            Values::PerMuscle(cases.iter().map(|&(lf, _)| lf * 0.1).collect()),
+        ])
         .build()
         .unwrap();
     let g = |k: &str| pop.param(k).unwrap()[0];
-    let (f0, l0, c, a_pe, tr, tf, amin) = (g("F0"), g("L0"), g("c"), g("A"), g("tau_rise"), g("tau_fall"), g("a_min"));
-    let mut proto = Protocol::new(0.5, 1e-3, Path::Constant { value: l0 }, Path::Constant { value: 1.0 });
-    proto.length = PathSet::PerMuscle(cases.iter().map(|&(lf, _)| Path::Constant { value: lf * l0 }).collect());
-    proto.drive = PathSet::PerMuscle(cases.iter().map(|&(_, u)| Path::Constant { value: u }).collect());
+    let (f0, l0, c, a_pe, tr, tf, amin) = (
+        g("F0"),
+        g("L0"),
+        g("c"),
+        g("A"),
+        g("tau_rise"),
+        g("tau_fall"),
+        g("a_min"),
+    );
+    assert_eq!(l0, 0.1, "the initial l_CE above assumes L0 = 0.1 m");
+    let mut proto = Protocol::new(
+        0.5,
+        1e-3,
+        Path::Constant { value: l0 },
+        Path::Constant { value: 1.0 },
+    );
+    proto.length = PathSet::PerMuscle(
+        cases
+            .iter()
+            .map(|&(lf, _)| Path::Constant { value: lf * l0 })
+            .collect(),
+    );
+    proto.drive = PathSet::PerMuscle(
+        cases
+            .iter()
+            .map(|&(_, u)| Path::Constant { value: u })
+            .collect(),
+    );
     each_backend(|bname, b| {
         let res = b.run(&pop, &proto).unwrap();
-        let (tol_bal, tol_rel) = if bname == "cpu-f64" { (1e-6, 1e-6) } else { (1e-4, 1e-4) };
+        let (tol_bal, tol_rel) = if bname == "cpu-f64" {
+            (1e-6, 1e-6)
+        } else {
+            (1e-4, 1e-4)
+        };
         for (i, &(lam_f, u)) in cases.iter().enumerate() {
             assert_eq!(res.status[i], Status::Ok, "{bname} muscle {i}");
             // steady activation of eq. 10: da/dt = 0
@@ -295,21 +442,35 @@ fn martins_isometric_tetanus_reaches_the_force_balance() {
             }
             let a = res.summary.final_state[0][i];
             let l_ce = res.summary.final_state[1][i];
-            assert!(approx::relative_eq!(a, a_ss, max_relative = tol_rel), "{bname} muscle {i}: a = {a}, steady {a_ss}");
+            assert!(
+                approx::relative_eq!(a, a_ss, max_relative = tol_rel),
+                "{bname} muscle {i}: a = {a}, steady {a_ss}"
+            );
             // the force balance f_SE((L − l_CE)/L0) = a f_L(l_CE/L0), from the equations
             let l = lam_f * l0;
             let e = (l - l_ce) / l0;
             let fse = 0.1 * ((100.0 * e).exp() - 1.0);
             let lam_ce = l_ce / l0;
             let fl = 1.0 - 4.0 * (lam_ce - 1.0).powi(2);
-            assert!((fse - a_ss * fl).abs() < tol_bal, "{bname} muscle {i}: f_SE = {fse}, a f_L = {}", a_ss * fl);
+            assert!(
+                (fse - a_ss * fl).abs() < tol_bal,
+                "{bname} muscle {i}: f_SE = {fse}, a f_L = {}",
+                a_ss * fl
+            );
             // l_CE at the balance point solved here by bisection
             let e_ref = martins_balance(lam_f, a_ss);
             let l_ce_ref = l - e_ref * l0;
-            assert!(approx::relative_eq!(l_ce, l_ce_ref, max_relative = tol_rel), "{bname} muscle {i}: l_CE = {l_ce}, balance at {l_ce_ref}");
+            assert!(
+                approx::relative_eq!(l_ce, l_ce_ref, max_relative = tol_rel),
+                "{bname} muscle {i}: l_CE = {l_ce}, balance at {l_ce_ref}"
+            );
             // force F = F0 (f_SE + f_PE(λ_f))
             let fse_ref = 0.1 * ((100.0 * e_ref).exp() - 1.0);
-            let fpe_ref = if lam_f > 1.0 { 2.0 * c * a_pe * (lam_f - 1.0) * (c * (lam_f - 1.0).powi(2)).exp() } else { 0.0 };
+            let fpe_ref = if lam_f > 1.0 {
+                2.0 * c * a_pe * (lam_f - 1.0) * (c * (lam_f - 1.0).powi(2)).exp()
+            } else {
+                0.0
+            };
             let want = f0 * (fse_ref + fpe_ref);
             let got = res.summary.final_force[i];
             assert!(
@@ -324,16 +485,29 @@ fn martins_isometric_tetanus_reaches_the_force_balance() {
 
 #[test]
 fn lsdyna_exponential_passive_curve() {
-    for &lmax in &[0.1, 0.5, 1.0, 2.5] {
-        for &ksh in &[0.5, 4.0, 10.0, 30.0] {
+    for &lmax in &[0.1f64, 0.5, 1.0, 2.5] {
+        for &ksh in &[0.5f64, 4.0, 10.0, 30.0] {
             let got = lsdyna_fpe_exp(1.0 + lmax, lmax, ksh);
-            assert!(approx::relative_eq!(got, 1.0, max_relative = 1e-12), "LMAX {lmax} KSH {ksh}: f_PE(1 + LMAX) = {got}");
+            assert!(
+                approx::relative_eq!(got, 1.0, max_relative = 1e-12),
+                "LMAX {lmax} KSH {ksh}: f_PE(1 + LMAX) = {got}"
+            );
             for &l in &[1.0, 0.999, 0.5, 0.0] {
-                assert_eq!(lsdyna_fpe_exp(l, lmax, ksh), 0.0, "LMAX {lmax} KSH {ksh}: f_PE({l})");
+                assert_eq!(
+                    lsdyna_fpe_exp(l, lmax, ksh),
+                    0.0,
+                    "LMAX {lmax} KSH {ksh}: f_PE({l})"
+                );
             }
             // halfway in strain: (exp(KSH/2) − 1)/(exp(KSH) − 1) = 1/(exp(KSH/2) + 1)
             let half = lsdyna_fpe_exp(1.0 + 0.5 * lmax, lmax, ksh);
-            assert_relative_eq!(half, 1.0 / ((0.5 * ksh).exp() + 1.0), max_relative = 1e-12);
+            check(
+                &format!("LMAX {lmax} KSH {ksh}: f_PE(1 + LMAX/2)"),
+                half,
+                1.0 / ((0.5 * ksh).exp() + 1.0),
+                1e-12,
+                0.0,
+            );
         }
     }
 }
@@ -352,9 +526,23 @@ fn lsdyna_passive_run_at_one_plus_lmax_gives_fmax() {
         .set_each("L0", l0.clone())
         .build()
         .unwrap();
-    let mut proto = Protocol::new(0.02, 1e-3, Path::Constant { value: 0.1 }, Path::Constant { value: 0.0 });
-    proto.length = PathSet::PerMuscle((0..n).map(|i| Path::Constant { value: l0[i] * (1.0 + lmax[i]) }).collect());
-    proto.record = Record { channels: vec!["force".into(), "force_ce".into()], every: 5 };
+    let mut proto = Protocol::new(
+        0.02,
+        1e-3,
+        Path::Constant { value: 0.1 },
+        Path::Constant { value: 0.0 },
+    );
+    proto.length = PathSet::PerMuscle(
+        (0..n)
+            .map(|i| Path::Constant {
+                value: l0[i] * (1.0 + lmax[i]),
+            })
+            .collect(),
+    );
+    proto.record = Record {
+        channels: vec!["force".into(), "force_ce".into()],
+        every: 5,
+    };
     each_backend(|bname, b| {
         let res = b.run(&pop, &proto).unwrap();
         let rtol = if bname == "cpu-f64" { 1e-10 } else { 1e-5 };
@@ -362,12 +550,23 @@ fn lsdyna_passive_run_at_one_plus_lmax_gives_fmax() {
             assert_eq!(res.status[i], Status::Ok);
             for r in 0..record_times(&res).len() {
                 let got = traj(&res, "force", r, i);
-                assert!(approx::relative_eq!(got, fmax[i], max_relative = rtol), "{bname} muscle {i} record {r}: force {got}, FMAX {}", fmax[i]);
+                assert!(
+                    approx::relative_eq!(got, fmax[i], max_relative = rtol),
+                    "{bname} muscle {i} record {r}: force {got}, FMAX {}",
+                    fmax[i]
+                );
                 let ce = traj(&res, "force_ce", r, i);
-                assert_eq!(ce, 0.0, "{bname} muscle {i} record {r}: CE force at zero activation");
+                assert_eq!(
+                    ce, 0.0,
+                    "{bname} muscle {i} record {r}: CE force at zero activation"
+                );
             }
             let got = res.summary.final_force[i];
-            assert!(approx::relative_eq!(got, fmax[i], max_relative = rtol), "{bname} muscle {i}: final force {got}, FMAX {}", fmax[i]);
+            assert!(
+                approx::relative_eq!(got, fmax[i], max_relative = rtol),
+                "{bname} muscle {i}: final force {got}, FMAX {}",
+                fmax[i]
+            );
         }
     });
 }
@@ -386,7 +585,12 @@ fn lsdyna_full_activation_at_the_tl_peak() {
         .build()
         .unwrap();
     let l0 = pop.param("L0").unwrap()[0];
-    let proto = Protocol::new(0.01, 1e-3, Path::Constant { value: 1.05 * l0 }, Path::Constant { value: 1.0 });
+    let proto = Protocol::new(
+        0.01,
+        1e-3,
+        Path::Constant { value: 1.05 * l0 },
+        Path::Constant { value: 1.0 },
+    );
     each_backend(|bname, b| {
         let res = b.run(&pop, &proto).unwrap();
         let rtol = if bname == "cpu-f64" { 1e-10 } else { 1e-5 };
@@ -395,11 +599,18 @@ fn lsdyna_full_activation_at_the_tl_peak() {
             let passive = ((ksh[i] * 0.05 / lmax[i]).exp() - 1.0) / (ksh[i].exp() - 1.0);
             let want = fmax[i] * (1.0 + passive);
             for got in [res.summary.final_force[i], res.summary.peak_force[i]] {
-                assert!(approx::relative_eq!(got, want, max_relative = rtol), "{bname} muscle {i}: force {got}, want {want}");
+                assert!(
+                    approx::relative_eq!(got, want, max_relative = rtol),
+                    "{bname} muscle {i}: force {got}, want {want}"
+                );
             }
             // impulse of a constant force over 10 ms
             assert!(
-                approx::relative_eq!(res.summary.impulse[i], want * 0.01, max_relative = 10.0 * rtol),
+                approx::relative_eq!(
+                    res.summary.impulse[i],
+                    want * 0.01,
+                    max_relative = 10.0 * rtol
+                ),
                 "{bname} muscle {i}: impulse {}, want {}",
                 res.summary.impulse[i],
                 want * 0.01
