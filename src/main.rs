@@ -12,8 +12,14 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
+            let mut last = e.to_string();
             for cause in e.chain().skip(1) {
-                eprintln!("  caused by: {cause}");
+                let msg = cause.to_string();
+                // some errors already print their cause in their message
+                if !last.contains(&msg) {
+                    eprintln!("  caused by: {msg}");
+                }
+                last = msg;
             }
             ExitCode::FAILURE
         }

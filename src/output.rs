@@ -10,7 +10,9 @@
 //! with `status` 0 ok, 1 diverged, 2 invalid input (`ok`, `diverged`,
 //! `invalid` in CSV), `diverged_step` the 1-based step of divergence or −1,
 //! and one `final_<state>` column per public state of the model, suffixed by
-//! its unit unless dimensionless (`final_a`, `final_l_ce_m`).
+//! its unit unless dimensionless (`final_a`, `final_l_ce_m`); a state whose
+//! column would repeat a summary's is written `final_state_<state>`
+//! (linear-hill: `final_state_force_N`).
 //!
 //! - `.csv`: that table with a header; with trajectories also
 //!   `<stem>_traj.csv`, long format `muscle,time_s,<channel>...`
@@ -19,9 +21,11 @@
 //!   (summaries only; trajectories need `.npz` or `.csv`).
 //! - `.npz`: one array per quantity: `peak_force`, `time_of_peak`,
 //!   `final_force`, `impulse` (float64, `(n,)`), `status` (int32),
-//!   `diverged_step` (int64, −1 if none), `final_<state>` (float64), and
+//!   `diverged_step` (int64, −1 if none), `final_<state>` (float64;
+//!   `final_state_<state>` where that would repeat a summary's name), and
 //!   with trajectories `time` (`(n_records,)`, s) and one `<channel>` array
-//!   of shape `(n_records, n)` per recorded channel.
+//!   of shape `(n_records, n)` per recorded channel (`traj_<channel>` if that
+//!   would repeat another array's name).
 
 use crate::error::{Error, Result};
 use crate::results::{Results, Status};
@@ -34,20 +38,29 @@ use std::path::{Path, PathBuf};
 /// `.npz`); returns every file written (a trajectory CSV may come with a
 /// summary CSV).
 pub fn write_results(path: &Path, r: &Results) -> Result<Vec<PathBuf>> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase());
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
     match ext.as_deref() {
         Some("csv") => write_csv(path, r),
         Some("npy") => write_npy(path, r).map(|()| vec![path.to_path_buf()]),
         Some("npz") => write_npz(path, r).map(|()| vec![path.to_path_buf()]),
         _ => Err(Error::setting(
             "--out",
-            format!("cannot tell the format of `{}`: the file name must end in .csv, .npy or .npz", path.display()),
+            format!(
+                "cannot tell the format of `{}`: the file name must end in .csv, .npy or .npz",
+                path.display()
+            ),
         )),
     }
 }
 
 fn io_err(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
-    move |source| Error::Io { path: path.display().to_string(), source }
+    move |source| Error::Io {
+        path: path.display().to_string(),
+        source,
+    }
 }
 
 fn unit_suffix(unit: &str) -> String {
@@ -56,7 +69,11 @@ fn unit_suffix(unit: &str) -> String {
     }
     let mut s = String::from("_");
     for ch in unit.replace('/', "_per_").chars() {
-        s.push(if ch.is_ascii_alphanumeric() || ch == '_' { ch } else { '_' });
+        s.push(if ch.is_ascii_alphanumeric() || ch == '_' {
+            ch
+        } else {
+            '_'
+        });
     }
     s
 }
@@ -64,16 +81,60 @@ fn unit_suffix(unit: &str) -> String {
 /// Column names of the summary table (CSV header and `.npy` column order).
 pub fn summary_columns(r: &Results) -> Vec<String> {
     let info = r.model.info();
-    let mut cols: Vec<String> = ["muscle", "status", "diverged_step", "peak_force_N", "time_of_peak_s", "final_force_N", "impulse_Ns"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let mut cols: Vec<String> = [
+        "muscle",
+        "status",
+        "diverged_step",
+        "peak_force_N",
+        "time_of_peak_s",
+        "final_force_N",
+        "impulse_Ns",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     for (k, name) in r.state_names.iter().enumerate() {
         let unit = info.states.get(k).map(|s| s.unit).unwrap_or("1");
-        cols.push(format!("final_{name}{}", unit_suffix(unit)));
+        let col = format!("final_{name}{}", unit_suffix(unit));
+        // a state named like a summary (linear-hill's `force`) gets `final_state_`
+        let col = if cols.contains(&col) {
+            format!("final_state_{name}{}", unit_suffix(unit))
+        } else {
+            col
+        };
+        cols.push(col);
     }
     cols
 }
+
+/// Names of the `.npz` arrays of the final states, in state order:
+/// `final_<state>`, or `final_state_<state>` where that would shadow a
+/// summary array (linear-hill's state `force`).
+pub fn final_state_keys(r: &Results) -> Vec<String> {
+    r.state_names
+        .iter()
+        .map(|name| {
+            let key = format!("final_{name}");
+            if SUMMARY_KEYS.contains(&key.as_str()) {
+                format!("final_state_{name}")
+            } else {
+                key
+            }
+        })
+        .collect()
+}
+
+/// Names of the per-muscle summary arrays of an `.npz` file (besides the
+/// final states), plus `time`.
+const SUMMARY_KEYS: [&str; 7] = [
+    "peak_force",
+    "time_of_peak",
+    "final_force",
+    "impulse",
+    "status",
+    "diverged_step",
+    "time",
+];
 
 fn status_word(s: Status) -> &'static str {
     match s {
@@ -110,7 +171,10 @@ fn write_csv(path: &Path, r: &Results) -> Result<Vec<PathBuf>> {
     w.flush().map_err(&e)?;
     let mut written = vec![path.to_path_buf()];
     if let Some(tr) = &r.trajectories {
-        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("results");
+        let stem = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("results");
         let tpath = path.with_file_name(format!("{stem}_traj.csv"));
         let e = io_err(&tpath);
         let mut w = BufWriter::new(std::fs::File::create(&tpath).map_err(&e)?);
@@ -188,21 +252,41 @@ fn write_npz(path: &Path, r: &Results) -> Result<()> {
         let opts = npyz::zip::write::FileOptions::default()
             .compression_method(npyz::zip::CompressionMethod::Stored)
             .large_file(bytes >= (u32::MAX as u64) / 2);
-        let mut w = npz.array::<T>(name, opts)?.default_dtype().shape(shape).begin_nd()?;
+        let mut w = npz
+            .array::<T>(name, opts)?
+            .default_dtype()
+            .shape(shape)
+            .begin_nd()?;
         w.extend(data)?;
         w.finish()
     }
 
     put(&mut npz, "peak_force", &[n], s.peak_force.iter().copied()).map_err(&e)?;
-    put(&mut npz, "time_of_peak", &[n], s.time_of_peak.iter().copied()).map_err(&e)?;
+    put(
+        &mut npz,
+        "time_of_peak",
+        &[n],
+        s.time_of_peak.iter().copied(),
+    )
+    .map_err(&e)?;
     put(&mut npz, "final_force", &[n], s.final_force.iter().copied()).map_err(&e)?;
     put(&mut npz, "impulse", &[n], s.impulse.iter().copied()).map_err(&e)?;
-    put(&mut npz, "status", &[n], r.status.iter().map(|st| st.code())).map_err(&e)?;
-    put(&mut npz, "diverged_step", &[n], r.status.iter().map(|st| st.step())).map_err(&e)?;
-    let mut names: Vec<String> =
-        ["peak_force", "time_of_peak", "final_force", "impulse", "status", "diverged_step", "time"].map(String::from).to_vec();
-    for (name, col) in r.state_names.iter().zip(&s.final_state) {
-        let key = format!("final_{name}");
+    put(
+        &mut npz,
+        "status",
+        &[n],
+        r.status.iter().map(|st| st.code()),
+    )
+    .map_err(&e)?;
+    put(
+        &mut npz,
+        "diverged_step",
+        &[n],
+        r.status.iter().map(|st| st.step()),
+    )
+    .map_err(&e)?;
+    let mut names: Vec<String> = SUMMARY_KEYS.map(String::from).to_vec();
+    for (key, col) in final_state_keys(r).into_iter().zip(&s.final_state) {
         put(&mut npz, &key, &[n], col.iter().copied()).map_err(&e)?;
         names.push(key);
     }
@@ -211,12 +295,19 @@ fn write_npz(path: &Path, r: &Results) -> Result<()> {
         put(&mut npz, "time", &[nr], tr.times.iter().copied()).map_err(&e)?;
         for (c, col) in tr.channels.iter().zip(&tr.data) {
             // a channel never shadows a summary array
-            let key = if names.contains(c) { format!("traj_{c}") } else { c.clone() };
+            let key = if names.contains(c) {
+                format!("traj_{c}")
+            } else {
+                c.clone()
+            };
             put(&mut npz, &key, &[nr, n], col.iter().copied()).map_err(&e)?;
             names.push(key);
         }
     }
-    npz.zip_writer().finish().map_err(|z| Error::Io { path: path.display().to_string(), source: z.into() })?;
+    npz.zip_writer().finish().map_err(|z| Error::Io {
+        path: path.display().to_string(),
+        source: z.into(),
+    })?;
     Ok(())
 }
 
@@ -240,12 +331,20 @@ fn stats(xs: &[f64], idx: &[usize]) -> Option<(f64, f64, f64)> {
 
 /// A short human summary of a run for the terminal: the number of muscles,
 /// how many ran to the end and how many were flagged, and mean/min/max of
-/// peak force [N], impulse [N·s] and final force [N] over the muscles that
+/// peak force (N), impulse (N·s) and final force (N) over the muscles that
 /// ran to the end.
 pub fn summary_table(r: &Results) -> String {
     let ok: Vec<usize> = (0..r.n).filter(|&i| r.status[i] == Status::Ok).collect();
-    let diverged = r.status.iter().filter(|s| matches!(s, Status::Diverged { .. })).count();
-    let invalid = r.status.iter().filter(|s| matches!(s, Status::InvalidInput)).count();
+    let diverged = r
+        .status
+        .iter()
+        .filter(|s| matches!(s, Status::Diverged { .. }))
+        .count();
+    let invalid = r
+        .status
+        .iter()
+        .filter(|s| matches!(s, Status::InvalidInput))
+        .count();
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -259,14 +358,27 @@ pub fn summary_table(r: &Results) -> String {
         r.seconds,
         r.muscle_steps_per_s()
     );
-    let _ = writeln!(out, "ok: {}   flagged: {} (diverged {diverged}, invalid {invalid})", ok.len(), r.n_flagged());
+    let _ = writeln!(
+        out,
+        "ok: {}   flagged: {} (diverged {diverged}, invalid {invalid})",
+        ok.len(),
+        r.n_flagged()
+    );
     if ok.is_empty() {
         let _ = writeln!(out, "no muscle ran to the end: no statistics");
         return out;
     }
-    let _ = writeln!(out, "{:<18} {:>14} {:>14} {:>14}", "over ok muscles", "mean", "min", "max");
+    let _ = writeln!(
+        out,
+        "{:<18} {:>14} {:>14} {:>14}",
+        "over ok muscles", "mean", "min", "max"
+    );
     let s = &r.summary;
-    for (name, xs) in [("peak force [N]", &s.peak_force), ("impulse [N s]", &s.impulse), ("final force [N]", &s.final_force)] {
+    for (name, xs) in [
+        ("peak force [N]", &s.peak_force),
+        ("impulse [N s]", &s.impulse),
+        ("final force [N]", &s.final_force),
+    ] {
         match stats(xs, &ok) {
             Some((m, lo, hi)) => {
                 let _ = writeln!(out, "{name:<18} {m:>14.6} {lo:>14.6} {hi:>14.6}");

@@ -154,7 +154,10 @@ impl Spec {
 /// Reads and parses a spec file (see the module docs for the format).
 pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Spec> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.display().to_string(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
     from_toml_str(&text).map_err(|e| match e {
         Error::Spec(msg) => Error::Spec(format!("{}: {msg}", path.display())),
         e => e,
@@ -164,7 +167,8 @@ pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Spec> {
 /// Parses a spec from TOML text (see the module docs for the format) and
 /// validates the population and the protocol against each other.
 pub fn from_toml_str(s: &str) -> Result<Spec> {
-    let raw: RawSpec = toml::from_str(s).map_err(|e| Error::Spec(e.to_string().trim_end().to_string()))?;
+    let raw: RawSpec =
+        toml::from_str(s).map_err(|e| Error::Spec(e.to_string().trim_end().to_string()))?;
     let model: ModelId = raw.model.parse()?;
     let info = model.info();
     let n = raw.muscles;
@@ -181,7 +185,11 @@ pub fn from_toml_str(s: &str) -> Result<Spec> {
                 format!(
                     "model `{}` has no parameter `{name}` (it has: {})",
                     info.id,
-                    info.params.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+                    info.params
+                        .iter()
+                        .map(|p| p.name)
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ),
             ));
         }
@@ -204,11 +212,14 @@ pub fn from_toml_str(s: &str) -> Result<Spec> {
         Some(t) => path_set("protocol.length", t, n, Some(&population))?,
         None => relative(&population, &PathSet::Shared(Path::Constant { value: 1.0 }))?,
     };
-    let given: Vec<(&str, &toml::Table)> =
-        [("drive", &rp.drive), ("excitation", &rp.excitation), ("activation", &rp.activation)]
-            .into_iter()
-            .filter_map(|(k, v)| v.as_ref().map(|t| (k, t)))
-            .collect();
+    let given: Vec<(&str, &toml::Table)> = [
+        ("drive", &rp.drive),
+        ("excitation", &rp.excitation),
+        ("activation", &rp.activation),
+    ]
+    .into_iter()
+    .filter_map(|(k, v)| v.as_ref().map(|t| (k, t)))
+    .collect();
     let (key, table) = match given.as_slice() {
         [] => {
             return Err(Error::setting(
@@ -231,10 +242,10 @@ pub fn from_toml_str(s: &str) -> Result<Spec> {
             ))
         }
     };
-    let wrong = match (key, info.drive) {
-        ("excitation", DriveKind::Activation) | ("activation", DriveKind::Excitation) => true,
-        _ => false,
-    };
+    let wrong = matches!(
+        (key, info.drive),
+        ("excitation", DriveKind::Activation) | ("activation", DriveKind::Excitation)
+    );
     if wrong {
         return Err(Error::setting(
             format!("protocol.{key}"),
@@ -248,8 +259,14 @@ pub fn from_toml_str(s: &str) -> Result<Spec> {
     }
     let drive = path_set(&format!("protocol.{key}"), table, n, None)?;
     let record = match &rp.record {
-        Some(r) => Record { channels: r.channels.clone(), every: r.every },
-        None => Record { channels: vec![], every: 1 },
+        Some(r) => Record {
+            channels: r.channels.clone(),
+            every: r.every,
+        },
+        None => Record {
+            channels: vec![],
+            every: 1,
+        },
     };
     let protocol = Protocol {
         duration: rp.duration,
@@ -261,7 +278,10 @@ pub fn from_toml_str(s: &str) -> Result<Spec> {
         record,
     };
     protocol.validate(&population)?;
-    Ok(Spec { population, protocol })
+    Ok(Spec {
+        population,
+        protocol,
+    })
 }
 
 /// A TOML value as an `f64`, with an error naming `field`.
@@ -269,7 +289,10 @@ fn number(field: &str, v: &toml::Value) -> Result<f64> {
     match v {
         toml::Value::Float(x) => Ok(*x),
         toml::Value::Integer(i) => Ok(*i as f64),
-        other => Err(Error::Spec(format!("`{field}`: expected a number, got a {}", other.type_str()))),
+        other => Err(Error::Spec(format!(
+            "`{field}`: expected a number, got a {}",
+            other.type_str()
+        ))),
     }
 }
 
@@ -300,15 +323,28 @@ fn values(field: &str, v: &toml::Value, n: usize) -> Result<Values> {
 
 fn initial_state(model: ModelId, t: &toml::Table, n: usize) -> Result<Vec<Values>> {
     let info = model.info();
-    let names = || info.states.iter().map(|s| s.name).collect::<Vec<_>>().join(", ");
+    let names = || {
+        info.states
+            .iter()
+            .map(|s| s.name)
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     if info.states.is_empty() {
-        return Err(Error::setting("initial_state", format!("model `{}` has no state: remove [initial_state]", info.id)));
+        return Err(Error::setting(
+            "initial_state",
+            format!("model `{}` has no state: remove [initial_state]", info.id),
+        ));
     }
     for k in t.keys() {
         if !info.states.iter().any(|s| s.name == k) {
             return Err(Error::setting(
                 format!("initial_state.{k}"),
-                format!("model `{}` has no state `{k}` (it has: {})", info.id, names()),
+                format!(
+                    "model `{}` has no state `{k}` (it has: {})",
+                    info.id,
+                    names()
+                ),
             ));
         }
     }
@@ -318,7 +354,11 @@ fn initial_state(model: ModelId, t: &toml::Table, n: usize) -> Result<Vec<Values
             Some(v) => values(&format!("initial_state.{}", s.name), v, n),
             None => Err(Error::setting(
                 format!("initial_state.{}", s.name),
-                format!("missing: give every state of model `{}` ({})", info.id, names()),
+                format!(
+                    "missing: give every state of model `{}` ({})",
+                    info.id,
+                    names()
+                ),
             )),
         })
         .collect()
@@ -359,6 +399,42 @@ fn path(field: &str, t: &toml::Table) -> Result<Path> {
             "`{field}`: missing `kind` (one of constant, step, pulse, pulse-train, ramp, sine, table)"
         )));
     }
+    // type-check the fields first, so that an error names the field
+    for (k, v) in t {
+        match (k.as_str(), v) {
+            ("kind", toml::Value::String(_)) => {}
+            ("kind", other) => {
+                return Err(Error::Spec(format!(
+                    "`{field}.kind`: expected a string, got a {}",
+                    other.type_str()
+                )))
+            }
+            ("t" | "values", toml::Value::Array(xs)) => {
+                for (i, x) in xs.iter().enumerate() {
+                    number(&format!("{field}.{k}[{i}]"), x)?;
+                }
+            }
+            ("t" | "values", other) => {
+                return Err(Error::Spec(format!(
+                    "`{field}.{k}`: expected an array of numbers, got a {}",
+                    other.type_str()
+                )))
+            }
+            ("count", toml::Value::Integer(c)) if *c >= 0 => {}
+            ("count", _) => {
+                return Err(Error::Spec(format!(
+                    "`{field}.count`: expected a whole number >= 0 (0 = endless)"
+                )))
+            }
+            (_, toml::Value::Float(_) | toml::Value::Integer(_)) => {}
+            (_, other) => {
+                return Err(Error::Spec(format!(
+                    "`{field}.{k}`: expected a number, got a {}",
+                    other.type_str()
+                )))
+            }
+        }
+    }
     toml::Value::Table(t.clone())
         .try_into::<Path>()
         .map_err(|e| Error::Spec(format!("`{field}`: {}", e.message().trim_end())))
@@ -371,10 +447,17 @@ fn path_set(field: &str, t: &toml::Table, n: usize, pop: Option<&Population>) ->
     let rel = match t.remove("relative") {
         None => false,
         Some(toml::Value::Boolean(b)) => b,
-        Some(other) => return Err(Error::Spec(format!("`{field}.relative`: expected true or false, got a {}", other.type_str()))),
+        Some(other) => {
+            return Err(Error::Spec(format!(
+                "`{field}.relative`: expected true or false, got a {}",
+                other.type_str()
+            )))
+        }
     };
     if rel && pop.is_none() {
-        return Err(Error::Spec(format!("`{field}.relative`: only a length path can be relative")));
+        return Err(Error::Spec(format!(
+            "`{field}.relative`: only a length path can be relative"
+        )));
     }
     let set = match t.remove("per_muscle") {
         Some(toml::Value::Array(items)) => {
@@ -386,7 +469,10 @@ fn path_set(field: &str, t: &toml::Table, n: usize, pop: Option<&Population>) ->
             if items.len() != n {
                 return Err(Error::setting(
                     format!("{field}.per_muscle"),
-                    format!("has {} paths but the population has {n} muscles", items.len()),
+                    format!(
+                        "has {} paths but the population has {n} muscles",
+                        items.len()
+                    ),
                 ));
             }
             let paths = items
@@ -419,14 +505,22 @@ fn path_set(field: &str, t: &toml::Table, n: usize, pop: Option<&Population>) ->
 /// Scales a length path set by each muscle's reference length.
 fn relative(pop: &Population, set: &PathSet) -> Result<PathSet> {
     let info = pop.model().info();
-    let lref = pop
-        .param(info.length_param)
-        .ok_or_else(|| Error::setting("protocol.length.relative", format!("model `{}` has no reference length", info.id)))?;
+    let lref = pop.param(info.length_param).ok_or_else(|| {
+        Error::setting(
+            "protocol.length.relative",
+            format!("model `{}` has no reference length", info.id),
+        )
+    })?;
     let same = lref.iter().all(|&l| l == lref[0]);
     Ok(match set {
         PathSet::Shared(p) if same => PathSet::Shared(scale_path(p, lref[0])),
         PathSet::Shared(p) => PathSet::PerMuscle(lref.iter().map(|&l| scale_path(p, l)).collect()),
-        PathSet::PerMuscle(ps) => PathSet::PerMuscle(ps.iter().zip(lref).map(|(p, &l)| scale_path(p, l)).collect()),
+        PathSet::PerMuscle(ps) => PathSet::PerMuscle(
+            ps.iter()
+                .zip(lref)
+                .map(|(p, &l)| scale_path(p, l))
+                .collect(),
+        ),
     })
 }
 
@@ -434,16 +528,63 @@ fn relative(pop: &Population, set: &PathSet) -> Result<PathSet> {
 pub fn scale_path(p: &Path, k: f64) -> Path {
     match p.clone() {
         Path::Constant { value } => Path::Constant { value: value * k },
-        Path::Step { before, after, t0 } => Path::Step { before: before * k, after: after * k, t0 },
-        Path::Pulse { low, high, t_on, t_off } => Path::Pulse { low: low * k, high: high * k, t_on, t_off },
-        Path::PulseTrain { low, high, start, period, width, count } => {
-            Path::PulseTrain { low: low * k, high: high * k, start, period, width, count }
-        }
-        Path::Ramp { start_value, rate, t0, t1 } => Path::Ramp { start_value: start_value * k, rate: rate * k, t0, t1 },
-        Path::Sine { offset, amplitude, frequency, phase } => {
-            Path::Sine { offset: offset * k, amplitude: amplitude * k, frequency, phase }
-        }
-        Path::Table { t, values } => Path::Table { t, values: values.into_iter().map(|v| v * k).collect() },
+        Path::Step { before, after, t0 } => Path::Step {
+            before: before * k,
+            after: after * k,
+            t0,
+        },
+        Path::Pulse {
+            low,
+            high,
+            t_on,
+            t_off,
+        } => Path::Pulse {
+            low: low * k,
+            high: high * k,
+            t_on,
+            t_off,
+        },
+        Path::PulseTrain {
+            low,
+            high,
+            start,
+            period,
+            width,
+            count,
+        } => Path::PulseTrain {
+            low: low * k,
+            high: high * k,
+            start,
+            period,
+            width,
+            count,
+        },
+        Path::Ramp {
+            start_value,
+            rate,
+            t0,
+            t1,
+        } => Path::Ramp {
+            start_value: start_value * k,
+            rate: rate * k,
+            t0,
+            t1,
+        },
+        Path::Sine {
+            offset,
+            amplitude,
+            frequency,
+            phase,
+        } => Path::Sine {
+            offset: offset * k,
+            amplitude: amplitude * k,
+            frequency,
+            phase,
+        },
+        Path::Table { t, values } => Path::Table {
+            t,
+            values: values.into_iter().map(|v| v * k).collect(),
+        },
     }
 }
 
@@ -472,11 +613,41 @@ value = 0.5
 "#;
 
     #[test]
+    fn module_doc_example_parses() {
+        let src = include_str!("spec.rs");
+        let body: String = src
+            .lines()
+            .skip_while(|l| !l.starts_with("//! ```toml"))
+            .skip(1)
+            .take_while(|l| !l.starts_with("//! ```"))
+            .map(|l| {
+                l.trim_start_matches("//!")
+                    .trim_start_matches(' ')
+                    .to_string()
+                    + "\n"
+            })
+            .collect();
+        assert!(body.contains("[protocol.drive]"));
+        let s = from_toml_str(&body).unwrap();
+        assert_eq!(s.population.len(), 4);
+        assert_eq!(s.protocol.record.every, 10);
+        assert!(matches!(s.protocol.length, PathSet::PerMuscle(_)));
+    }
+
+    #[test]
     fn relative_ramp_is_per_muscle() {
         let s = from_toml_str(BASE).unwrap();
         match &s.protocol.length {
             PathSet::PerMuscle(v) => {
-                assert_eq!(v[1], Path::Ramp { start_value: 0.2, rate: 0.1, t0: 0.0, t1: 0.01 });
+                assert_eq!(
+                    v[1],
+                    Path::Ramp {
+                        start_value: 0.2,
+                        rate: 0.1,
+                        t0: 0.0,
+                        t1: 0.01
+                    }
+                );
             }
             other => panic!("{other:?}"),
         }
@@ -484,21 +655,29 @@ value = 0.5
 
     #[test]
     fn unknown_key_is_named() {
-        let e = from_toml_str(&BASE.replace("muscles = 3", "muscles = 3\nmusles = 2")).unwrap_err().to_string();
+        let e = from_toml_str(&BASE.replace("muscles = 3", "muscles = 3\nmusles = 2"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("musles"), "{e}");
-        let e = from_toml_str(&BASE.replace("rate = 0.5", "rate = 0.5\nspeed = 1")).unwrap_err().to_string();
+        let e = from_toml_str(&BASE.replace("rate = 0.5", "rate = 0.5\nspeed = 1"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("speed") && e.contains("protocol.length"), "{e}");
     }
 
     #[test]
     fn wrong_drive_alias() {
-        let e = from_toml_str(&BASE.replace("protocol.excitation", "protocol.activation")).unwrap_err().to_string();
+        let e = from_toml_str(&BASE.replace("protocol.excitation", "protocol.activation"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("excitation"), "{e}");
     }
 
     #[test]
     fn array_length_checked() {
-        let e = from_toml_str(&BASE.replace("[0.1, 0.2, 0.1]", "[0.1, 0.2]")).unwrap_err().to_string();
+        let e = from_toml_str(&BASE.replace("[0.1, 0.2, 0.1]", "[0.1, 0.2]"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("params.L0") && e.contains("3 muscles"), "{e}");
     }
 }

@@ -1,0 +1,62 @@
+//! `hillbatch run SPEC.toml`: run a spec file, print a summary, write results.
+
+use super::{open_backend, run_with_bar, BackendArg};
+use anyhow::{Context, Result};
+use std::path::PathBuf;
+
+/// Arguments of `hillbatch run`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The spec file (TOML; see examples/*.toml).
+    spec: PathBuf,
+    /// Backend to run on.
+    #[arg(long, value_enum, default_value = "auto")]
+    backend: BackendArg,
+    /// Write the results here: .csv (plus <stem>_traj.csv with trajectories), .npy or .npz.
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+}
+
+/// Runs the subcommand.
+pub fn main(a: Args) -> Result<()> {
+    let spec = hillbatch::spec::from_file(&a.spec)
+        .with_context(|| format!("reading spec {}", a.spec.display()))?;
+    if let Some(out) = &a.out {
+        // fail on a bad extension before the run, not after it
+        match out
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+            .as_deref()
+        {
+            Some("csv" | "npy" | "npz") => {}
+            _ => anyhow::bail!(
+                "--out {}: the file name must end in .csv, .npy or .npz",
+                out.display()
+            ),
+        }
+    }
+    let (mut backend, why) = open_backend(a.backend)?;
+    eprintln!(
+        "backend: {} ({why})\ndevice: {}",
+        backend.name(),
+        backend.device()
+    );
+    let res = run_with_bar(backend.as_mut(), &spec.population, &spec.protocol)
+        .with_context(|| format!("running {} on {}", a.spec.display(), backend.name()))?;
+    out!("{}", hillbatch::output::summary_table(&res));
+    if let Some(out) = &a.out {
+        let files = hillbatch::output::write_results(out, &res)
+            .with_context(|| format!("writing {}", out.display()))?;
+        for f in &files {
+            eprintln!("wrote {}", f.display());
+        }
+        let npy = out
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("npy"));
+        if npy && res.trajectories.is_some() {
+            eprintln!("note: .npy holds the summary table only; the recorded trajectories were not written (use .npz or .csv)");
+        }
+    }
+    Ok(())
+}
