@@ -38,10 +38,14 @@ struct Outputs {
     state: vec4<f32>,
 }
 
-alias Params = array<f32, MAX_PARAMS>;
-
 override WG_SIZE: u32 = 64u;
 override INTEGRATOR: u32 = 1u;
+override LEN_KIND: u32 = 255u;
+override DRV_KIND: u32 = 255u;
+override SLOT_MODE_0: u32 = 3u;
+override SLOT_MODE_1: u32 = 3u;
+override SLOT_MODE_2: u32 = 3u;
+override SLOT_MODE_3: u32 = 3u;
 
 @group(0) @binding(0) var<uniform> cfg: Config;
 @group(0) @binding(1) var<storage, read> params: array<f32>;
@@ -62,11 +66,20 @@ fn diverged(x: vec4<f32>, o: Outputs, limit: f32) -> bool {
     return !all_finite(x) || !((f - f) == 0.0) || abs(f) > limit;
 }
 
+// channel id of an output, by selects over constant indices so the
+// outputs stay in registers (a dynamic index would spill them to memory)
+fn pick_channel(o: Outputs, id: u32) -> f32 {
+    var v = o.ch[0];
+    for (var c = 1u; c < MAX_CHANNELS; c++) {
+        v = select(v, o.ch[c], id == c);
+    }
+    return v;
+}
+
 fn record(r: u32, o: Outputs, i: u32) {
-    var ch = o.ch;
     for (var c = 0u; c < cfg.n_channels; c++) {
         let id = cfg.channels[c / 4u][c % 4u];
-        traj[(r * cfg.n_channels + c) * cfg.n + i] = ch[id];
+        traj[(r * cfg.n_channels + c) * cfg.n + i] = pick_channel(o, id);
     }
 }
 
@@ -77,11 +90,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (i >= n) {
         return;
     }
-    // unpack this muscle's parameters
-    var p: Params;
-    for (var k = 0u; k < cfg.n_params; k++) {
-        p[k] = params[k * n + i];
-    }
+    // unpack this muscle's parameters (generated with constant indices: p stays in registers)
+    let p = load_params(i, n);
     let lp = load_path(cfg.len_base, cfg.len_stride, select(0u, i, cfg.len_stride > 1u));
     let dp = load_path(cfg.drv_base, cfg.drv_stride, select(0u, i, cfg.drv_stride > 1u));
     let h = cfg.h;
@@ -94,9 +104,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let in0 = inputs_at(lp, dp, 0.0, h, inv_h);
     var given = vec4<f32>(0.0);
     if (cfg.has_init != 0u) {
-        for (var q = 0u; q < N_STATES; q++) {
-            given[q] = init[q * n + i];
-        }
+        given = load_init(i, n);
     }
     var x = model_init(p, in0, given, cfg.has_init != 0u);
     var out = model_outputs(p, in0, x);

@@ -3,8 +3,8 @@
 
 // inputs at clock s (substeps since t = 0)
 fn inputs_at(lp: PackedPath, dp: PackedPath, s: f32, h: f32, inv_h: f32) -> Inputs {
-    let lv = eval_path(lp, s, inv_h);
-    let dv = eval_path(dp, s, inv_h);
+    let lv = eval_path(lp, s, inv_h, LEN_KIND);
+    let dv = eval_path(dp, s, inv_h, DRV_KIND);
     return Inputs(s * h, lv.x, lv.y, dv.x);
 }
 

@@ -14,10 +14,10 @@ fn linear_force_rate(k_se: f32, k_pe: f32, p: f32, delta_l: f32, l_dot: f32, f: 
 }
 
 fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {
-    let k_se = p[P_K_SE];
-    let k_pe = p[P_K_PE];
-    let l_rest = p[P_L_REST];
-    let a_max = p[P_A_MAX];
+    let k_se = p.k_se;
+    let k_pe = p.k_pe;
+    let l_rest = p.l_rest;
+    let a_max = p.a_max;
     if (has_given) {
         return vec4<f32>(given.x, 0.0, 0.0, 0.0);
     }
@@ -27,11 +27,11 @@ fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4
 }
 
 fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
-    let k_se = p[P_K_SE];
-    let k_pe = p[P_K_PE];
-    let p_damp = p[P_P];
-    let l_rest = p[P_L_REST];
-    let a_max = p[P_A_MAX];
+    let k_se = p.k_se;
+    let k_pe = p.k_pe;
+    let p_damp = p.p;
+    let l_rest = p.l_rest;
+    let a_max = p.a_max;
     // stretch and active force
     let delta_l = inp.length - l_rest;
     let a_force = a_max * inp.drive;
@@ -40,11 +40,11 @@ fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
 }
 
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
-    let k_se = p[P_K_SE];
-    let k_pe = p[P_K_PE];
-    let p_damp = p[P_P];
-    let l_rest = p[P_L_REST];
-    let a_max = p[P_A_MAX];
+    let k_se = p.k_se;
+    let k_pe = p.k_pe;
+    let p_damp = p.p;
+    let l_rest = p.l_rest;
+    let a_max = p.a_max;
     // stretch and active force
     let delta_l = inp.length - l_rest;
     let a_force = a_max * inp.drive;
@@ -57,6 +57,6 @@ fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
 }
 
 fn model_force_scale(p: Params) -> f32 {
-    // the larger of the active force and the series spring at one rest length
-    return max(max(abs(p[P_A_MAX]), abs(p[P_K_SE] * p[P_L_REST])), abs(p[P_K_PE] * p[P_L_REST]));
+    // the largest of the active force and the two springs at one rest length
+    return max(max(abs(p.a_max), abs(p.k_se * p.l_rest)), abs(p.k_pe * p.l_rest));
 }

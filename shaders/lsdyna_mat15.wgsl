@@ -28,11 +28,11 @@ fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
 }
 
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
-    let l0 = p[P_L0];
-    let vmax = p[P_VMAX];
-    let fmax = p[P_FMAX];
-    let lmax = p[P_LMAX];
-    let ksh = p[P_KSH];
+    let l0 = p.l0;
+    let vmax = p.vmax;
+    let fmax = p.fmax;
+    let lmax = p.lmax;
+    let ksh = p.ksh;
     // prescribed activation
     let a = inp.drive;
     // normalised length and velocity
@@ -51,5 +51,5 @@ fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
 }
 
 fn model_force_scale(p: Params) -> f32 {
-    return p[P_FMAX];
+    return p.fmax;
 }

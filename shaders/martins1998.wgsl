@@ -51,10 +51,10 @@ fn martins_damper(l_dot: f32, k_d: f32, alpha_d: f32) -> f32 {
 }
 
 fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {
-    let l0 = p[P_L0];
-    let tau_rise = p[P_TAU_RISE];
-    let tau_fall = p[P_TAU_FALL];
-    let a_min = p[P_A_MIN];
+    let l0 = p.l0;
+    let tau_rise = p.tau_rise;
+    let tau_fall = p.tau_fall;
+    let a_min = p.a_min;
     if (has_given) {
         // given (a, l_ce): convert l_ce to the series stretch
         return vec4<f32>(given.x, (inp.length - given.y) / l0, 0.0, 0.0);
@@ -81,10 +81,10 @@ fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4
 }
 
 fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
-    let l0 = p[P_L0];
-    let tau_rise = p[P_TAU_RISE];
-    let tau_fall = p[P_TAU_FALL];
-    let a_min = p[P_A_MIN];
+    let l0 = p.l0;
+    let tau_rise = p.tau_rise;
+    let tau_fall = p.tau_fall;
+    let a_min = p.a_min;
     let a = x.x;
     let e_se = x.y;
     // activation dynamics
@@ -103,12 +103,12 @@ fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
 }
 
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
-    let f0 = p[P_F0];
-    let l0 = p[P_L0];
-    let c = p[P_C];
-    let a_pe = p[P_A];
-    let k_d = p[P_K_D];
-    let alpha_d = p[P_ALPHA_D];
+    let f0 = p.f0;
+    let l0 = p.l0;
+    let c = p.c;
+    let a_pe = p.a;
+    let k_d = p.k_d;
+    let alpha_d = p.alpha_d;
     let a = x.x;
     let e_se = x.y;
     // strains
@@ -134,5 +134,5 @@ fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
 }
 
 fn model_force_scale(p: Params) -> f32 {
-    return p[P_F0];
+    return p.f0;
 }

@@ -2,9 +2,12 @@
 // twin of src/curves.rs (curve_lookup), src/model.rs (Curves::eval) and
 // src/paths.rs (eval_path); same names, same order, same guards.
 
+// the seven numbers live in two vectors, not an array: llvmpipe keeps
+// vectors in registers but may spill a by-value array to memory
 struct PackedPath {
     kind: u32,
-    p: array<f32, PATH_PARAMS>,
+    a: vec4<f32>,
+    b: vec4<f32>,
 }
 
 // value and slope dy/dx of the table at offset off with len points
@@ -40,84 +43,93 @@ fn curve_lookup(off: u32, len: u32, x: f32) -> vec2<f32> {
     return vec2<f32>(tables[off + len + lo] + slope * (x - tables[off + lo]), slope);
 }
 
-// mode of load-curve slot k
+// mode of load-curve slot k: the pipeline's SLOT_MODE_k override, so the
+// compiler keeps only the branch each slot needs
 fn slot_mode(k: u32) -> u32 {
-    return cfg.slots[k].x;
+    var m = SLOT_MODE_0;
+    m = select(m, SLOT_MODE_1, k == 1u);
+    m = select(m, SLOT_MODE_2, k == 2u);
+    m = select(m, SLOT_MODE_3, k == 3u);
+    return m;
 }
 
 // value of load-curve slot k at x (constant, table; zero for other modes)
 fn slot_eval(k: u32, x: f32) -> f32 {
     let s = cfg.slots[k];
-    if (s.x == CURVE_CONSTANT) {
-        return bitcast<f32>(s.w);
+    let mode = slot_mode(k);
+    var v = 0.0;
+    if (mode == CURVE_CONSTANT) {
+        v = bitcast<f32>(s.w);
+    } else if (mode == CURVE_TABLE) {
+        v = curve_lookup(s.y, s.z, x).x;
     }
-    if (s.x == CURVE_TABLE) {
-        return curve_lookup(s.y, s.z, x).x;
-    }
-    return 0.0;
+    return v;
 }
 
 // one packed path: word w of the path of muscle idx is at base + w * stride + idx
 fn load_path(base: u32, stride: u32, idx: u32) -> PackedPath {
     var pp: PackedPath;
     pp.kind = paths[base + idx];
-    for (var w = 0u; w < PATH_PARAMS; w++) {
-        pp.p[w] = bitcast<f32>(paths[base + (w + 1u) * stride + idx]);
-    }
+    pp.a.x = bitcast<f32>(paths[base + 1u * stride + idx]);
+    pp.a.y = bitcast<f32>(paths[base + 2u * stride + idx]);
+    pp.a.z = bitcast<f32>(paths[base + 3u * stride + idx]);
+    pp.a.w = bitcast<f32>(paths[base + 4u * stride + idx]);
+    pp.b.x = bitcast<f32>(paths[base + 5u * stride + idx]);
+    pp.b.y = bitcast<f32>(paths[base + 6u * stride + idx]);
+    pp.b.z = bitcast<f32>(paths[base + 7u * stride + idx]);
     return pp;
 }
 
-// value and time derivative [unit/s] of a packed path at clock s
-fn eval_path(pp: PackedPath, s: f32, inv_h: f32) -> vec2<f32> {
-    let p = pp.p;
-    switch (pp.kind) {
-        // constant
-        case PATH_CONSTANT: {
-            return vec2<f32>(p[0], 0.0);
-        }
+// value and time derivative [unit/s] of a packed path at clock s.
+// kind_hint is the pipeline's LEN_KIND/DRV_KIND override: when every muscle's
+// path has the same kind it names it, and the compiler drops the other
+// branches (a software rasteriser would otherwise run them all, masked).
+fn eval_path(pp: PackedPath, s: f32, inv_h: f32, kind_hint: u32) -> vec2<f32> {
+    let p0 = pp.a.x;
+    let p1 = pp.a.y;
+    let p2 = pp.a.z;
+    let p3 = pp.a.w;
+    let p4 = pp.b.x;
+    let p5 = pp.b.y;
+    let kind = select(pp.kind, kind_hint, kind_hint != PATH_ANY);
+    // constant
+    var r = vec2<f32>(p0, 0.0);
+    if (kind == PATH_STEP) {
         // step at p2
-        case PATH_STEP: {
-            return vec2<f32>(select(p[0], p[1], s >= p[2]), 0.0);
-        }
+        r = vec2<f32>(select(p0, p1, s >= p2), 0.0);
+    } else if (kind == PATH_PULSE) {
         // single pulse on [p2, p3)
-        case PATH_PULSE: {
-            return vec2<f32>(select(p[0], p[1], s >= p[2] && s < p[3]), 0.0);
-        }
+        r = vec2<f32>(select(p0, p1, s >= p2 && s < p3), 0.0);
+    } else if (kind == PATH_PULSE_TRAIN) {
         // pulse train: start p2, period p3, width p4, count p5
-        case PATH_PULSE_TRAIN: {
-            let r = s - p[2];
-            let k = floor(r / p[3]);
-            var rem = r - k * p[3];
-            var kk = k;
-            // exact remainder whatever the division rounded to
-            if (rem >= p[3]) {
-                rem = rem - p[3];
-                kk = kk + 1.0;
-            }
-            if (rem < 0.0) {
-                rem = rem + p[3];
-                kk = kk - 1.0;
-            }
-            let counted = p[5] <= 0.0 || kk < p[5];
-            return vec2<f32>(select(p[0], p[1], r >= 0.0 && counted && rem < p[4]), 0.0);
+        let d = s - p2;
+        let k = floor(d / p3);
+        var rem = d - k * p3;
+        var kk = k;
+        // exact remainder whatever the division rounded to
+        if (rem >= p3) {
+            rem = rem - p3;
+            kk = kk + 1.0;
         }
+        if (rem < 0.0) {
+            rem = rem + p3;
+            kk = kk - 1.0;
+        }
+        let counted = p5 <= 0.0 || kk < p5;
+        r = vec2<f32>(select(p0, p1, d >= 0.0 && counted && rem < p4), 0.0);
+    } else if (kind == PATH_RAMP) {
         // ramp from p2 to p3 at p1 per substep
-        case PATH_RAMP: {
-            let sc = clamp(s, p[2], p[3]);
-            let v = p[0] + p[1] * (sc - p[2]);
-            return vec2<f32>(v, select(0.0, p[1] * inv_h, s >= p[2] && s < p[3]));
-        }
+        let sc = clamp(s, p2, p3);
+        let v = p0 + p1 * (sc - p2);
+        r = vec2<f32>(v, select(0.0, p1 * inv_h, s >= p2 && s < p3));
+    } else if (kind == PATH_SINE) {
         // sinusoid with angular rate p2 per substep
-        case PATH_SINE: {
-            let arg = p[2] * s + p[3];
-            return vec2<f32>(p[0] + p[1] * sin(arg), p[1] * p[2] * inv_h * cos(arg));
-        }
+        let arg = p2 * s + p3;
+        r = vec2<f32>(p0 + p1 * sin(arg), p1 * p2 * inv_h * cos(arg));
+    } else if (kind == PATH_TABLE) {
         // sampled table at offset p0, length p1 (x in substeps)
-        default: {
-            let off = u32(p[0]);
-            let len = u32(p[1]);
-            let r = curve_lookup(off, len, s);
-            return vec2<f32>(r.x, r.y * inv_h);
-        }
+        let t = curve_lookup(u32(p0), u32(p1), s);
+        r = vec2<f32>(t.x, t.y * inv_h);
     }
+    return r;
 }

@@ -35,7 +35,12 @@ impl Tables {
 /// Checks that a curve has at least one point, equal-length finite x and y,
 /// and strictly increasing x.
 pub fn validate_points(name: &str, x: &[f64], y: &[f64]) -> Result<()> {
-    let bad = |reason: String| Err(Error::InvalidCurve { name: name.to_string(), reason });
+    let bad = |reason: String| {
+        Err(Error::InvalidCurve {
+            name: name.to_string(),
+            reason,
+        })
+    };
     if x.is_empty() {
         return bad("the table is empty: give at least one (x, y) point".into());
     }

@@ -89,10 +89,17 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 impl Error {
     /// Helper: an invalid-field error.
     pub fn field(muscle: usize, field: impl Into<String>, reason: impl Into<String>) -> Self {
-        Error::InvalidField { muscle, field: field.into(), reason: reason.into() }
+        Error::InvalidField {
+            muscle,
+            field: field.into(),
+            reason: reason.into(),
+        }
     }
     /// Helper: an invalid-setting error.
     pub fn setting(field: impl Into<String>, reason: impl Into<String>) -> Self {
-        Error::InvalidSetting { field: field.into(), reason: reason.into() }
+        Error::InvalidSetting {
+            field: field.into(),
+            reason: reason.into(),
+        }
     }
 }

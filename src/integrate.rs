@@ -2,7 +2,10 @@
 //! the CPU twin of `shaders/driver.wgsl` (loop, summaries, divergence) and
 //! `shaders/integrate.wgsl` (Euler, RK4).
 
-use crate::model::{Curves, CurveSlot, Inputs, Model, Outputs, State, DIVERGENCE_FACTOR, MAX_CURVE_SLOTS, MAX_PARAMS, MAX_STATE};
+use crate::model::{
+    CurveSlot, Curves, Inputs, Model, Outputs, State, DIVERGENCE_FACTOR, MAX_CURVE_SLOTS,
+    MAX_PARAMS, MAX_STATE,
+};
 use crate::paths::{eval_path, PackedPath};
 use crate::plan::Plan;
 use crate::protocol::Integrator;
@@ -49,7 +52,12 @@ pub struct PlanT<T> {
 impl<T: Real> PlanT<T> {
     /// Narrows a plan.
     pub fn new(plan: &Plan) -> Self {
-        let slots = plan.slots.map(|s| CurveSlot { mode: s.mode, off: s.off, len: s.len, value: T::c(s.value) });
+        let slots = plan.slots.map(|s| CurveSlot {
+            mode: s.mode,
+            off: s.off,
+            len: s.len,
+            value: T::c(s.value),
+        });
         PlanT {
             tables: plan.tables.cast(),
             slots,
@@ -61,10 +69,22 @@ impl<T: Real> PlanT<T> {
 
 /// Inputs at clock `s` (substeps since t = 0).
 #[inline(always)]
-fn inputs_at<T: Real>(lp: &PackedPath<T>, dp: &PackedPath<T>, tables: &[T], s: T, h: T, inv_h: T) -> Inputs<T> {
+fn inputs_at<T: Real>(
+    lp: &PackedPath<T>,
+    dp: &PackedPath<T>,
+    tables: &[T],
+    s: T,
+    h: T,
+    inv_h: T,
+) -> Inputs<T> {
     let (length, velocity) = eval_path(lp, tables, s, inv_h);
     let (drive, _) = eval_path(dp, tables, s, inv_h);
-    Inputs { t: s * h, length, velocity, drive }
+    Inputs {
+        t: s * h,
+        length,
+        velocity,
+        drive,
+    }
 }
 
 #[inline(always)]
@@ -121,7 +141,12 @@ fn diverged<T: Real>(x: &State<T>, o: &Outputs<T>, limit: T) -> bool {
 /// Runs muscle `i` of the plan in precision `T`; writes its trajectory
 /// `[record][channel]` into `traj` (length `n_records × channels`).
 /// Twin of `main` in `shaders/driver.wgsl`.
-pub fn run_muscle<T: Real, M: Model>(plan: &Plan, pt: &PlanT<T>, i: usize, traj: &mut [T]) -> MuscleSummary<T> {
+pub fn run_muscle<T: Real, M: Model>(
+    plan: &Plan,
+    pt: &PlanT<T>,
+    i: usize,
+    traj: &mut [T],
+) -> MuscleSummary<T> {
     // unpack this muscle's parameters
     let pop = plan.pop;
     let np = pop.params().len();
@@ -133,7 +158,10 @@ pub fn run_muscle<T: Real, M: Model>(plan: &Plan, pt: &PlanT<T>, i: usize, traj:
     let given = pop.muscle_init(i).map(|s| s.map(T::c));
     let lp = &pt.length[if pt.length.len() == 1 { 0 } else { i }];
     let dp = &pt.drive[if pt.drive.len() == 1 { 0 } else { i }];
-    let cv = Curves { slots: pt.slots, tables: &pt.tables };
+    let cv = Curves {
+        slots: pt.slots,
+        tables: &pt.tables,
+    };
     let h = T::c(plan.h);
     let inv_h = T::one() / h;
     let dt = T::c(plan.dt);
@@ -151,7 +179,11 @@ pub fn run_muscle<T: Real, M: Model>(plan: &Plan, pt: &PlanT<T>, i: usize, traj:
         // the start itself is not finite: flag and report zeros
         status = STATUS_DIVERGED;
         x = [T::zero(); MAX_STATE];
-        out = Outputs { force: T::zero(), channels: [T::zero(); crate::model::MAX_CHANNELS], state: x };
+        out = Outputs {
+            force: T::zero(),
+            channels: [T::zero(); crate::model::MAX_CHANNELS],
+            state: x,
+        };
     }
     let mut peak = out.force;
     let mut t_peak = T::zero();

@@ -27,6 +27,7 @@ pub mod hill;
 pub mod integrate;
 pub mod model;
 pub mod models;
+pub mod output;
 pub mod paths;
 pub mod plan;
 pub mod population;
@@ -35,7 +36,6 @@ pub mod real;
 pub mod results;
 pub mod shader;
 pub mod spec;
-pub mod output;
 pub mod workload;
 
 pub use backend::{Backend, BackendKind};

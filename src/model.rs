@@ -148,7 +148,10 @@ impl CurveSlotSpec {
         } else if let Some(n) = self.default_named {
             LoadCurve::Named(n.to_string())
         } else {
-            LoadCurve::Table { x: self.default_table.0.to_vec(), y: self.default_table.1.to_vec() }
+            LoadCurve::Table {
+                x: self.default_table.0.to_vec(),
+                y: self.default_table.1.to_vec(),
+            }
         }
     }
 }
@@ -211,18 +214,27 @@ pub enum WgslConst {
 impl ModelInfo {
     /// Index of a parameter by name (case-sensitive, then case-insensitive).
     pub fn param_index(&self, name: &str) -> Option<usize> {
-        self.params
-            .iter()
-            .position(|p| p.name == name)
-            .or_else(|| self.params.iter().position(|p| p.name.eq_ignore_ascii_case(name)))
+        self.params.iter().position(|p| p.name == name).or_else(|| {
+            self.params
+                .iter()
+                .position(|p| p.name.eq_ignore_ascii_case(name))
+        })
     }
     /// Index of a channel by name.
     pub fn channel_index(&self, name: &str) -> Result<usize> {
-        self.channels.iter().position(|c| c.name == name).ok_or_else(|| Error::UnknownChannel {
-            model: self.id.into(),
-            channel: name.into(),
-            known: self.channels.iter().map(|c| c.name).collect::<Vec<_>>().join(", "),
-        })
+        self.channels
+            .iter()
+            .position(|c| c.name == name)
+            .ok_or_else(|| Error::UnknownChannel {
+                model: self.id.into(),
+                channel: name.into(),
+                known: self
+                    .channels
+                    .iter()
+                    .map(|c| c.name)
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
     }
     /// Default parameter values.
     pub fn defaults(&self) -> Vec<f64> {
@@ -239,7 +251,11 @@ impl ModelInfo {
                     if self.presets.is_empty() {
                         "none".to_string()
                     } else {
-                        self.presets.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+                        self.presets
+                            .iter()
+                            .map(|p| p.name)
+                            .collect::<Vec<_>>()
+                            .join(", ")
                     }
                 ),
             )
@@ -252,7 +268,10 @@ impl ModelInfo {
             return Err(format!("must be finite, got {v}"));
         }
         if v < p.min || v > p.max {
-            return Err(format!("must lie in [{}, {}] {}, got {v}", p.min, p.max, p.unit));
+            return Err(format!(
+                "must lie in [{}, {}] {}, got {v}",
+                p.min, p.max, p.unit
+            ));
         }
         if p.nonzero && v == 0.0 {
             return Err("must not be zero".into());
@@ -314,7 +333,12 @@ pub trait Model: Send + Sync + 'static {
     fn info() -> &'static ModelInfo;
     /// Integrator state at t = 0, from the public initial state if given,
     /// else the model's default (e.g. isometric equilibrium).
-    fn init<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, given: Option<&State<T>>) -> State<T>;
+    fn init<T: Real>(
+        p: &[T],
+        cv: &Curves<T>,
+        inp: &Inputs<T>,
+        given: Option<&State<T>>,
+    ) -> State<T>;
     /// Time derivative of the integrator state.
     fn deriv<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T>;
     /// Force, channels and public state.
@@ -367,7 +391,11 @@ macro_rules! with_model {
 
 impl ModelId {
     /// All models.
-    pub const ALL: [ModelId; 3] = [ModelId::Martins1998, ModelId::LsdynaMat15, ModelId::LinearHill];
+    pub const ALL: [ModelId; 3] = [
+        ModelId::Martins1998,
+        ModelId::LsdynaMat15,
+        ModelId::LinearHill,
+    ];
 
     /// The model's description.
     pub fn info(self) -> &'static ModelInfo {
@@ -382,7 +410,13 @@ impl ModelId {
         with_model!(self, M => M::curve(name, x, p, cv)).ok_or_else(|| Error::UnknownCurve {
             model: self.id().into(),
             curve: name.into(),
-            known: self.info().curves.iter().map(|c| c.name).collect::<Vec<_>>().join(", "),
+            known: self
+                .info()
+                .curves
+                .iter()
+                .map(|c| c.name)
+                .collect::<Vec<_>>()
+                .join(", "),
         })
     }
 }

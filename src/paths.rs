@@ -34,6 +34,17 @@ pub const PATH_RAMP: u32 = 4;
 pub const PATH_SINE: u32 = 5;
 /// Packed path kind: sampled table.
 pub const PATH_TABLE: u32 = 6;
+/// Kind hint meaning "any kind": the paths of a run differ in kind (the GPU
+/// pipeline is specialised on the kind when all paths share one).
+pub const PATH_ANY: u32 = 255;
+
+/// The kind shared by every path of a set, or [`PATH_ANY`].
+pub fn common_kind(paths: &[PackedPath<f64>]) -> u32 {
+    match paths.first() {
+        Some(first) if paths.iter().all(|p| p.kind == first.kind) => first.kind,
+        _ => PATH_ANY,
+    }
+}
 
 /// A scalar input as a function of time `t` [s]. Values are in the unit of
 /// the input it drives (m for a length path, dimensionless for excitation or
@@ -171,7 +182,12 @@ impl Path {
                 finite("after", *after)?;
                 finite("t0", *t0)
             }
-            Path::Pulse { low, high, t_on, t_off } => {
+            Path::Pulse {
+                low,
+                high,
+                t_on,
+                t_off,
+            } => {
                 finite("low", *low)?;
                 finite("high", *high)?;
                 finite("t_on", *t_on)?;
@@ -181,7 +197,14 @@ impl Path {
                 }
                 Ok(())
             }
-            Path::PulseTrain { low, high, start, period, width, .. } => {
+            Path::PulseTrain {
+                low,
+                high,
+                start,
+                period,
+                width,
+                ..
+            } => {
                 finite("low", *low)?;
                 finite("high", *high)?;
                 finite("start", *start)?;
@@ -195,7 +218,12 @@ impl Path {
                 }
                 Ok(())
             }
-            Path::Ramp { start_value, rate, t0, t1 } => {
+            Path::Ramp {
+                start_value,
+                rate,
+                t0,
+                t1,
+            } => {
                 finite("start_value", *start_value)?;
                 finite("rate", *rate)?;
                 finite("t0", *t0)?;
@@ -205,16 +233,25 @@ impl Path {
                 }
                 Ok(())
             }
-            Path::Sine { offset, amplitude, frequency, phase } => {
+            Path::Sine {
+                offset,
+                amplitude,
+                frequency,
+                phase,
+            } => {
                 finite("offset", *offset)?;
                 finite("amplitude", *amplitude)?;
                 finite("frequency", *frequency)?;
                 finite("phase", *phase)
             }
             Path::Table { t, values } => {
-                crate::curves::validate_points(&format!("{name} (table)"), t, values).map_err(|e| match (muscle, e) {
-                    (Some(m), Error::InvalidCurve { reason, .. }) => Error::field(m, format!("{name}.table"), reason),
-                    (_, e) => e,
+                crate::curves::validate_points(&format!("{name} (table)"), t, values).map_err(|e| {
+                    match (muscle, e) {
+                        (Some(m), Error::InvalidCurve { reason, .. }) => {
+                            Error::field(m, format!("{name}.table"), reason)
+                        }
+                        (_, e) => e,
+                    }
                 })
             }
         }
@@ -226,20 +263,56 @@ impl Path {
         match self {
             Path::Constant { value } => (*value, 0.0),
             Path::Step { before, after, t0 } => (if t < *t0 { *before } else { *after }, 0.0),
-            Path::Pulse { low, high, t_on, t_off } => (if t >= *t_on && t < *t_off { *high } else { *low }, 0.0),
-            Path::PulseTrain { low, high, start, period, width, count } => {
+            Path::Pulse {
+                low,
+                high,
+                t_on,
+                t_off,
+            } => (
+                if t >= *t_on && t < *t_off {
+                    *high
+                } else {
+                    *low
+                },
+                0.0,
+            ),
+            Path::PulseTrain {
+                low,
+                high,
+                start,
+                period,
+                width,
+                count,
+            } => {
                 let r = t - start;
                 let k = (r / period).floor();
-                let inside = r >= 0.0 && (*count == 0 || k < *count as f64) && (r - k * period) < *width;
+                let inside =
+                    r >= 0.0 && (*count == 0 || k < *count as f64) && (r - k * period) < *width;
                 (if inside { *high } else { *low }, 0.0)
             }
-            Path::Ramp { start_value, rate, t0, t1 } => {
+            Path::Ramp {
+                start_value,
+                rate,
+                t0,
+                t1,
+            } => {
                 let tc = t.clamp(*t0, *t1);
-                (start_value + rate * (tc - t0), if t >= *t0 && t < *t1 { *rate } else { 0.0 })
+                (
+                    start_value + rate * (tc - t0),
+                    if t >= *t0 && t < *t1 { *rate } else { 0.0 },
+                )
             }
-            Path::Sine { offset, amplitude, frequency, phase } => {
+            Path::Sine {
+                offset,
+                amplitude,
+                frequency,
+                phase,
+            } => {
                 let w = 2.0 * std::f64::consts::PI * frequency;
-                (offset + amplitude * (w * t + phase).sin(), amplitude * w * (w * t + phase).cos())
+                (
+                    offset + amplitude * (w * t + phase).sin(),
+                    amplitude * w * (w * t + phase).cos(),
+                )
             }
             Path::Table { t: ts, values } => {
                 let r = crate::curves::lookup_slice(ts, values, t);
@@ -253,15 +326,26 @@ impl Path {
         match self {
             Path::Constant { value } => (*value, *value),
             Path::Step { before, after, .. } => (before.min(*after), before.max(*after)),
-            Path::Pulse { low, high, .. } | Path::PulseTrain { low, high, .. } => (low.min(*high), low.max(*high)),
-            Path::Ramp { start_value, rate, t0, t1 } => {
+            Path::Pulse { low, high, .. } | Path::PulseTrain { low, high, .. } => {
+                (low.min(*high), low.max(*high))
+            }
+            Path::Ramp {
+                start_value,
+                rate,
+                t0,
+                t1,
+            } => {
                 let end = start_value + rate * (t1 - t0);
                 (start_value.min(end), start_value.max(end))
             }
-            Path::Sine { offset, amplitude, .. } => (offset - amplitude.abs(), offset + amplitude.abs()),
+            Path::Sine {
+                offset, amplitude, ..
+            } => (offset - amplitude.abs(), offset + amplitude.abs()),
             Path::Table { values, .. } => values
                 .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v))),
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                }),
         }
     }
 
@@ -281,14 +365,26 @@ impl Path {
                 p[2] = clk(*t0);
                 PATH_STEP
             }
-            Path::Pulse { low, high, t_on, t_off } => {
+            Path::Pulse {
+                low,
+                high,
+                t_on,
+                t_off,
+            } => {
                 p[0] = *low;
                 p[1] = *high;
                 p[2] = clk(*t_on);
                 p[3] = clk(*t_off);
                 PATH_PULSE
             }
-            Path::PulseTrain { low, high, start, period, width, count } => {
+            Path::PulseTrain {
+                low,
+                high,
+                start,
+                period,
+                width,
+                count,
+            } => {
                 p[0] = *low;
                 p[1] = *high;
                 p[2] = clk(*start);
@@ -297,14 +393,24 @@ impl Path {
                 p[5] = *count as f64;
                 PATH_PULSE_TRAIN
             }
-            Path::Ramp { start_value, rate, t0, t1 } => {
+            Path::Ramp {
+                start_value,
+                rate,
+                t0,
+                t1,
+            } => {
                 p[0] = *start_value;
                 p[1] = rate * h;
                 p[2] = clk(*t0);
                 p[3] = clk(*t1);
                 PATH_RAMP
             }
-            Path::Sine { offset, amplitude, frequency, phase } => {
+            Path::Sine {
+                offset,
+                amplitude,
+                frequency,
+                phase,
+            } => {
                 p[0] = *offset;
                 p[1] = *amplitude;
                 p[2] = 2.0 * std::f64::consts::PI * frequency * h;
@@ -348,7 +454,10 @@ pub struct PackedPath<T> {
 impl PackedPath<f64> {
     /// Narrows (or keeps) the numbers to `T`. Table offsets and lengths stay exact.
     pub fn cast<T: Real>(&self) -> PackedPath<T> {
-        PackedPath { kind: self.kind, p: self.p.map(T::c) }
+        PackedPath {
+            kind: self.kind,
+            p: self.p.map(T::c),
+        }
     }
 }
 
@@ -382,7 +491,10 @@ pub fn eval_path<T: Real>(pp: &PackedPath<T>, tables: &[T], s: T, inv_h: T) -> (
                 kk = kk - T::one();
             }
             let counted = p[5] <= zero || kk < p[5];
-            (T::select(p[0], p[1], r >= zero && counted && rem < p[4]), zero)
+            (
+                T::select(p[0], p[1], r >= zero && counted && rem < p[4]),
+                zero,
+            )
         }
         // ramp from p2 to p3 at p1 per substep
         PATH_RAMP => {

@@ -3,7 +3,10 @@
 
 use crate::curves::Tables;
 use crate::error::Result;
-use crate::model::{CurveSlot, LoadCurve, ModelId, CURVE_CONSTANT, CURVE_EXPONENTIAL, CURVE_TABLE, CURVE_ZERO, MAX_CURVE_SLOTS};
+use crate::model::{
+    CurveSlot, LoadCurve, ModelId, CURVE_CONSTANT, CURVE_EXPONENTIAL, CURVE_TABLE, CURVE_ZERO,
+    MAX_CURVE_SLOTS,
+};
 use crate::paths::{PackedPath, PathSet};
 use crate::population::Population;
 use crate::protocol::{Integrator, Protocol};
@@ -53,25 +56,61 @@ impl<'a> Plan<'a> {
         let info = pop.model().info();
         let mut tables = Tables::default();
         let mut pack = |set: &PathSet| -> Vec<PackedPath<f64>> {
-            (0..set.len()).map(|k| set.get(k).pack(h, &mut tables)).collect()
+            (0..set.len())
+                .map(|k| set.get(k).pack(h, &mut tables))
+                .collect()
         };
         let length = pack(&proto.length);
         let drive = pack(&proto.drive);
-        let mut slots = [CurveSlot { mode: CURVE_ZERO, off: 0, len: 0, value: 0.0 }; MAX_CURVE_SLOTS];
+        let mut slots = [CurveSlot {
+            mode: CURVE_ZERO,
+            off: 0,
+            len: 0,
+            value: 0.0,
+        }; MAX_CURVE_SLOTS];
         for (k, c) in pop.curves().iter().enumerate() {
             slots[k] = match c {
-                LoadCurve::Constant(v) => CurveSlot { mode: CURVE_CONSTANT, off: 0, len: 0, value: *v },
-                LoadCurve::Named(n) if n == "exponential" => CurveSlot { mode: CURVE_EXPONENTIAL, off: 0, len: 0, value: 0.0 },
-                LoadCurve::Named(_) => CurveSlot { mode: CURVE_ZERO, off: 0, len: 0, value: 0.0 },
+                LoadCurve::Constant(v) => CurveSlot {
+                    mode: CURVE_CONSTANT,
+                    off: 0,
+                    len: 0,
+                    value: *v,
+                },
+                LoadCurve::Named(n) if n == "exponential" => CurveSlot {
+                    mode: CURVE_EXPONENTIAL,
+                    off: 0,
+                    len: 0,
+                    value: 0.0,
+                },
+                LoadCurve::Named(_) => CurveSlot {
+                    mode: CURVE_ZERO,
+                    off: 0,
+                    len: 0,
+                    value: 0.0,
+                },
                 LoadCurve::Table { x, y } => {
                     let off = tables.push(x, y);
-                    CurveSlot { mode: CURVE_TABLE, off, len: x.len(), value: 0.0 }
+                    CurveSlot {
+                        mode: CURVE_TABLE,
+                        off,
+                        len: x.len(),
+                        value: 0.0,
+                    }
                 }
             };
         }
-        let channels = proto.record.channels.iter().map(|c| info.channel_index(c)).collect::<Result<Vec<_>>>()?;
+        let channels = proto
+            .record
+            .channels
+            .iter()
+            .map(|c| info.channel_index(c))
+            .collect::<Result<Vec<_>>>()?;
         let every = proto.record.every.max(1);
-        let n_records = if channels.is_empty() { 0 } else { steps / every + 1 };
+        let n_records = if channels.is_empty() {
+            0
+        } else {
+            steps / every + 1
+        };
         Ok(Plan {
             pop,
             model: pop.model(),
@@ -93,7 +132,9 @@ impl<'a> Plan<'a> {
 
     /// Record times [s].
     pub fn record_times(&self) -> Vec<f64> {
-        (0..self.n_records).map(|r| (r * self.every) as f64 * self.dt).collect()
+        (0..self.n_records)
+            .map(|r| (r * self.every) as f64 * self.dt)
+            .collect()
     }
 
     /// Length path of muscle `i`.

@@ -81,7 +81,11 @@ impl PopulationBuilder {
                 format!(
                     "model `{}` has no parameter `{name}` (it has: {})",
                     info.id,
-                    info.params.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+                    info.params
+                        .iter()
+                        .map(|p| p.name)
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ),
             )),
         }
@@ -95,7 +99,11 @@ impl PopulationBuilder {
         if states.len() != ns {
             self.errors.push(Error::setting(
                 "initial_state",
-                format!("model `{}` has {ns} states, {} were given", self.model, states.len()),
+                format!(
+                    "model `{}` has {ns} states, {} were given",
+                    self.model,
+                    states.len()
+                ),
             ));
         } else {
             self.init = Some(states);
@@ -115,7 +123,11 @@ impl PopulationBuilder {
                     if info.curve_slots.is_empty() {
                         "none".to_string()
                     } else {
-                        info.curve_slots.iter().map(|s| s.name).collect::<Vec<_>>().join(", ")
+                        info.curve_slots
+                            .iter()
+                            .map(|s| s.name)
+                            .collect::<Vec<_>>()
+                            .join(", ")
                     }
                 ),
             )),
@@ -154,7 +166,10 @@ impl PopulationBuilder {
         }
         if let Some((frac, seed)) = self.spread {
             if !(0.0..1.0).contains(&frac) {
-                return Err(Error::setting("spread", format!("must lie in [0, 1), got {frac}")));
+                return Err(Error::setting(
+                    "spread",
+                    format!("must lie in [0, 1), got {frac}"),
+                ));
             }
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             for i in 0..n {
@@ -173,7 +188,13 @@ impl PopulationBuilder {
                 Some(cols)
             }
         };
-        let pop = Population { model: self.model, n, params, init, curves: self.curves };
+        let pop = Population {
+            model: self.model,
+            n,
+            params,
+            init,
+            curves: self.curves,
+        };
         pop.validate()?;
         Ok(pop)
     }
@@ -186,7 +207,11 @@ impl Population {
         PopulationBuilder {
             model,
             n,
-            params: info.params.iter().map(|p| Values::Scalar(p.default)).collect(),
+            params: info
+                .params
+                .iter()
+                .map(|p| Values::Scalar(p.default))
+                .collect(),
             init: None,
             curves: info.curve_slots.iter().map(|s| s.default_curve()).collect(),
             spread: None,
@@ -212,7 +237,10 @@ impl Population {
     }
     /// One parameter column by name.
     pub fn param(&self, name: &str) -> Option<&[f64]> {
-        self.model.info().param_index(name).map(|k| self.params[k].as_slice())
+        self.model
+            .info()
+            .param_index(name)
+            .map(|k| self.params[k].as_slice())
     }
     /// Parameters of muscle `i`, in storage order.
     pub fn muscle_params(&self, i: usize) -> Vec<f64> {
@@ -250,7 +278,8 @@ impl Population {
     pub fn validate_muscle(&self, i: usize) -> Result<()> {
         let info = self.model.info();
         for (k, col) in self.params.iter().enumerate() {
-            info.check_param(k, col[i]).map_err(|r| Error::field(i, info.params[k].name, r))?;
+            info.check_param(k, col[i])
+                .map_err(|r| Error::field(i, info.params[k].name, r))?;
         }
         let p = self.muscle_params(i);
         crate::with_model!(self.model, M => <M as crate::model::Model>::check(&p))
@@ -258,7 +287,11 @@ impl Population {
         if let Some(cols) = &self.init {
             for (q, c) in info.states.iter().zip(cols) {
                 if !c[i].is_finite() {
-                    return Err(Error::field(i, format!("initial_state.{}", q.name), format!("must be finite, got {}", c[i])));
+                    return Err(Error::field(
+                        i,
+                        format!("initial_state.{}", q.name),
+                        format!("must be finite, got {}", c[i]),
+                    ));
                 }
             }
         }
@@ -270,7 +303,10 @@ impl Population {
         for (slot, c) in info.curve_slots.iter().zip(&self.curves) {
             match c {
                 LoadCurve::Constant(v) if !v.is_finite() => {
-                    return Err(Error::InvalidCurve { name: slot.name.into(), reason: format!("constant must be finite, got {v}") })
+                    return Err(Error::InvalidCurve {
+                        name: slot.name.into(),
+                        reason: format!("constant must be finite, got {v}"),
+                    })
                 }
                 LoadCurve::Constant(_) => {}
                 LoadCurve::Named(n) if !slot.allows_named.contains(&n.as_str()) => {
@@ -278,7 +314,10 @@ impl Population {
                         name: slot.name.into(),
                         reason: format!(
                             "`{n}` is not a form this curve takes (give a number, a table{})",
-                            slot.allows_named.iter().map(|s| format!(", or \"{s}\"")).collect::<String>()
+                            slot.allows_named
+                                .iter()
+                                .map(|s| format!(", or \"{s}\""))
+                                .collect::<String>()
                         ),
                     })
                 }

@@ -84,24 +84,36 @@ impl Protocol {
             integrator: Integrator::Rk4,
             length: PathSet::Shared(length),
             drive: PathSet::Shared(drive),
-            record: Record { channels: vec![], every: 1 },
+            record: Record {
+                channels: vec![],
+                every: 1,
+            },
         }
     }
 
     /// Number of time steps, `duration/dt` (must be a whole number to 1e-6).
     pub fn steps(&self) -> Result<u32> {
         if !(self.dt.is_finite() && self.dt > 0.0) {
-            return Err(Error::setting("protocol.dt", format!("must be a finite time step > 0 s, got {}", self.dt)));
+            return Err(Error::setting(
+                "protocol.dt",
+                format!("must be a finite time step > 0 s, got {}", self.dt),
+            ));
         }
         if !(self.duration.is_finite() && self.duration > 0.0) {
-            return Err(Error::setting("protocol.duration", format!("must be finite and > 0 s, got {}", self.duration)));
+            return Err(Error::setting(
+                "protocol.duration",
+                format!("must be finite and > 0 s, got {}", self.duration),
+            ));
         }
         let s = self.duration / self.dt;
         let r = s.round();
         if (s - r).abs() > 1e-6 * r.max(1.0) {
             return Err(Error::setting(
                 "protocol.duration",
-                format!("{} s is not a whole number of steps of {} s", self.duration, self.dt),
+                format!(
+                    "{} s is not a whole number of steps of {} s",
+                    self.duration, self.dt
+                ),
             ));
         }
         if r > u32::MAX as f64 / 8.0 {
@@ -112,16 +124,21 @@ impl Protocol {
 
     /// Substeps to use for `pop`'s model.
     pub fn substeps_for(&self, pop: &Population) -> u32 {
-        self.substeps.unwrap_or(pop.model().info().default_substeps).max(1)
+        self.substeps
+            .unwrap_or(pop.model().info().default_substeps)
+            .max(1)
     }
 
     /// Checks the protocol against a population: step, paths (finite,
     /// lengths > 0, drive in [0, 1]), per-muscle path counts, channels.
     pub fn validate(&self, pop: &Population) -> Result<()> {
         let steps = self.steps()?;
-        let sub = self.substeps_for(pop);
+        let sub = self.substeps.unwrap_or(pop.model().info().default_substeps);
         if sub == 0 || sub > 100_000 {
-            return Err(Error::setting("protocol.substeps", format!("must lie in [1, 100000], got {sub}")));
+            return Err(Error::setting(
+                "protocol.substeps",
+                format!("must lie in [1, 100000], got {sub}"),
+            ));
         }
         if (steps as u64) * (sub as u64) >= (1u64 << 24) {
             return Err(Error::TooLarge(format!(
@@ -131,15 +148,34 @@ impl Protocol {
         if self.record.every == 0 {
             return Err(Error::setting("protocol.record.every", "must be >= 1"));
         }
+        if self.record.channels.len() > crate::model::MAX_CHANNELS {
+            return Err(Error::setting(
+                "protocol.record.channels",
+                format!(
+                    "at most {} channels can be recorded in one run, {} were given",
+                    crate::model::MAX_CHANNELS,
+                    self.record.channels.len()
+                ),
+            ));
+        }
         let info = pop.model().info();
         for c in &self.record.channels {
             info.channel_index(c)?;
         }
         let n = pop.len();
-        for (name, set) in [("protocol.length", &self.length), ("protocol.drive", &self.drive)] {
+        for (name, set) in [
+            ("protocol.length", &self.length),
+            ("protocol.drive", &self.drive),
+        ] {
             if let PathSet::PerMuscle(v) = set {
                 if v.len() != n {
-                    return Err(Error::setting(name, format!("has {} per-muscle paths but the population has {n} muscles", v.len())));
+                    return Err(Error::setting(
+                        name,
+                        format!(
+                            "has {} per-muscle paths but the population has {n} muscles",
+                            v.len()
+                        ),
+                    ));
                 }
             }
             for k in 0..set.len() {
@@ -152,7 +188,9 @@ impl Protocol {
                     None => Error::setting(name, reason),
                 };
                 if name == "protocol.length" && lo <= 0.0 {
-                    return Err(bad(format!("a muscle length must stay > 0 m, but this path reaches {lo} m")));
+                    return Err(bad(format!(
+                        "a muscle length must stay > 0 m, but this path reaches {lo} m"
+                    )));
                 }
                 if name == "protocol.drive" && (lo < 0.0 || hi > 1.0) {
                     return Err(bad(format!(

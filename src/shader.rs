@@ -3,7 +3,10 @@
 //! `shaders/integrate.wgsl`, the model's own file and `shaders/driver.wgsl`.
 
 use crate::integrate::{STATUS_DIVERGED, STATUS_INVALID, STATUS_OK};
-use crate::model::{ModelId, WgslConst, CURVE_CONSTANT, CURVE_EXPONENTIAL, CURVE_TABLE, CURVE_ZERO, DIVERGENCE_FACTOR, MAX_CHANNELS, MAX_CURVE_SLOTS, MAX_PARAMS, MAX_STATE};
+use crate::model::{
+    ModelId, WgslConst, CURVE_CONSTANT, CURVE_EXPONENTIAL, CURVE_TABLE, CURVE_ZERO,
+    DIVERGENCE_FACTOR, MAX_CHANNELS, MAX_CURVE_SLOTS, MAX_PARAMS, MAX_STATE,
+};
 use crate::paths::*;
 
 /// Shared WGSL: sampled tables, load-curve slots, input paths.
@@ -17,9 +20,10 @@ pub const SUMMARY_WORDS: usize = 10;
 /// Workgroup size (reaches WGSL as the `WG_SIZE` override).
 pub const WORKGROUP_SIZE: u32 = 64;
 
-/// WGSL name of a parameter's index constant: `P_` + upper-case name.
-pub fn param_const_name(name: &str) -> String {
-    format!("P_{}", name.to_ascii_uppercase())
+/// WGSL field name of a parameter in the generated `Params` struct: the
+/// lower-case name (`K_se` → `k_se`).
+pub fn param_field_name(name: &str) -> String {
+    name.to_ascii_lowercase()
 }
 
 fn f32_lit(v: f64) -> String {
@@ -34,9 +38,13 @@ fn f32_lit(v: f64) -> String {
 /// The generated prelude for `model`.
 pub fn prelude(model: ModelId) -> String {
     let info = model.info();
-    let mut s = String::from("// generated from the Rust constants by src/shader.rs: do not edit\n");
-    let u = |s: &mut String, name: &str, v: u32| s.push_str(&format!("const {name}: u32 = {v}u;\n"));
-    let f = |s: &mut String, name: &str, v: f64| s.push_str(&format!("const {name}: f32 = {};\n", f32_lit(v)));
+    let mut s =
+        String::from("// generated from the Rust constants by src/shader.rs: do not edit\n");
+    let u =
+        |s: &mut String, name: &str, v: u32| s.push_str(&format!("const {name}: u32 = {v}u;\n"));
+    let f = |s: &mut String, name: &str, v: f64| {
+        s.push_str(&format!("const {name}: f32 = {};\n", f32_lit(v)))
+    };
     u(&mut s, "MAX_STATE", MAX_STATE as u32);
     u(&mut s, "MAX_CHANNELS", MAX_CHANNELS as u32);
     u(&mut s, "MAX_PARAMS", MAX_PARAMS as u32);
@@ -50,6 +58,7 @@ pub fn prelude(model: ModelId) -> String {
         ("PATH_RAMP", PATH_RAMP),
         ("PATH_SINE", PATH_SINE),
         ("PATH_TABLE", PATH_TABLE),
+        ("PATH_ANY", PATH_ANY),
         ("CURVE_CONSTANT", CURVE_CONSTANT),
         ("CURVE_TABLE", CURVE_TABLE),
         ("CURVE_EXPONENTIAL", CURVE_EXPONENTIAL),
@@ -64,21 +73,50 @@ pub fn prelude(model: ModelId) -> String {
     }
     f(&mut s, "DIVERGENCE_FACTOR", DIVERGENCE_FACTOR);
     u(&mut s, "N_STATES", info.states.len() as u32);
+    u(&mut s, "N_PARAMS", info.params.len() as u32);
     s.push_str(&format!("// model {}\n", info.id));
-    for (k, p) in info.params.iter().enumerate() {
-        u(&mut s, &param_const_name(p.name), k as u32);
-    }
     for (name, c) in (info.wgsl_consts)() {
         match c {
             WgslConst::F32(v) => f(&mut s, name, v),
             WgslConst::U32(v) => u(&mut s, name, v),
         }
     }
+    // the parameters as a struct of named scalars (llvmpipe keeps those in
+    // registers; a by-value array may live in memory), and its loader
+    s.push_str("struct Params {\n");
+    for p in info.params {
+        s.push_str(&format!("    {}: f32,\n", param_field_name(p.name)));
+    }
+    s.push_str("}\n");
+    s.push_str("fn load_params(i: u32, n: u32) -> Params {\n    var p: Params;\n");
+    for (k, p) in info.params.iter().enumerate() {
+        s.push_str(&format!(
+            "    p.{} = params[{k}u * n + i];\n",
+            param_field_name(p.name)
+        ));
+    }
+    s.push_str("    return p;\n}\n");
+    s.push_str("fn load_init(i: u32, n: u32) -> vec4<f32> {\n    var x = vec4<f32>(0.0);\n");
+    for (q, c) in ["x", "y", "z", "w"]
+        .iter()
+        .enumerate()
+        .take(info.states.len())
+    {
+        s.push_str(&format!("    x.{c} = init[{q}u * n + i];\n"));
+    }
+    s.push_str("    return x;\n}\n");
     s
 }
 
 /// The complete WGSL module of `model`.
 pub fn module_source(model: ModelId) -> String {
     let info = model.info();
-    [prelude(model).as_str(), PATHS_WGSL, INTEGRATE_WGSL, info.shader, DRIVER_WGSL].join("\n")
+    [
+        prelude(model).as_str(),
+        PATHS_WGSL,
+        INTEGRATE_WGSL,
+        info.shader,
+        DRIVER_WGSL,
+    ]
+    .join("\n")
 }

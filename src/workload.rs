@@ -17,7 +17,9 @@ pub fn w1(model: ModelId, n: usize, steps: u32, seed: u64) -> Result<(Population
     let lref = pop.param(info.length_param).expect("length parameter");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
     let lengths: Vec<Path> = (0..n)
-        .map(|i| Path::Constant { value: lref[i] * (0.9 + 0.2 * rng.random::<f64>()) })
+        .map(|i| Path::Constant {
+            value: lref[i] * (0.9 + 0.2 * rng.random::<f64>()),
+        })
         .collect();
     let proto = Protocol {
         duration: steps as f64 * 1e-3,
@@ -25,8 +27,16 @@ pub fn w1(model: ModelId, n: usize, steps: u32, seed: u64) -> Result<(Population
         substeps: None,
         integrator: Integrator::Rk4,
         length: PathSet::PerMuscle(lengths),
-        drive: PathSet::Shared(Path::Pulse { low: 0.0, high: 1.0, t_on: 0.1, t_off: 0.3 }),
-        record: Record { channels: vec![], every: 1 },
+        drive: PathSet::Shared(Path::Pulse {
+            low: 0.0,
+            high: 1.0,
+            t_on: 0.1,
+            t_off: 0.3,
+        }),
+        record: Record {
+            channels: vec![],
+            every: 1,
+        },
     };
     Ok((pop, proto))
 }

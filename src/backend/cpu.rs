@@ -33,7 +33,11 @@ impl<T: Real> CpuBackend<T> {
 pub fn cpu_name() -> String {
     let model = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
         .unwrap_or_else(|| std::env::consts::ARCH.to_string());
     format!("{model} ({} threads)", rayon::current_num_threads())
 }
@@ -53,7 +57,12 @@ impl<T: Real> Backend for CpuBackend<T> {
     fn device(&self) -> String {
         cpu_name()
     }
-    fn run_with_progress(&mut self, pop: &Population, proto: &Protocol, progress: Progress) -> Result<Results> {
+    fn run_with_progress(
+        &mut self,
+        pop: &Population,
+        proto: &Protocol,
+        progress: Progress,
+    ) -> Result<Results> {
         let t0 = Instant::now();
         let plan = Plan::new(pop, proto)?;
         let out = crate::with_model!(plan.model, M => run_plan::<T, M>(&plan, progress));
@@ -89,7 +98,12 @@ fn run_plan<T: Real, M: Model>(plan: &Plan, progress: Progress) -> Vec<MuscleOut
         .collect()
 }
 
-fn assemble<T: Real>(plan: &Plan, out: Vec<MuscleOut<T>>, backend: &str, device: String) -> Results {
+fn assemble<T: Real>(
+    plan: &Plan,
+    out: Vec<MuscleOut<T>>,
+    backend: &str,
+    device: String,
+) -> Results {
     let n = plan.n;
     let info = plan.model.info();
     let ns = info.states.len();
@@ -120,7 +134,11 @@ fn assemble<T: Real>(plan: &Plan, out: Vec<MuscleOut<T>>, backend: &str, device:
         }
     }
     let trajectories = (nch > 0).then(|| Trajectories {
-        channels: plan.channels.iter().map(|&c| info.channels[c].name.to_string()).collect(),
+        channels: plan
+            .channels
+            .iter()
+            .map(|&c| info.channels[c].name.to_string())
+            .collect(),
         times: plan.record_times(),
         data,
     });
@@ -141,6 +159,11 @@ fn assemble<T: Real>(plan: &Plan, out: Vec<MuscleOut<T>>, backend: &str, device:
 
 /// Assembles results from per-muscle summaries and trajectories (shared with
 /// the GPU backend).
-pub(crate) fn assemble_results<T: Real>(plan: &Plan, out: Vec<(MuscleSummary<T>, Vec<T>)>, backend: &str, device: String) -> Results {
+pub(crate) fn assemble_results<T: Real>(
+    plan: &Plan,
+    out: Vec<(MuscleSummary<T>, Vec<T>)>,
+    backend: &str,
+    device: String,
+) -> Results {
     assemble(plan, out, backend, device)
 }

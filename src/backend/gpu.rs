@@ -93,9 +93,13 @@ impl From<&wgpu::AdapterInfo> for AdapterSummary {
 
 /// Lists the adapters wgpu can see.
 pub fn list_adapters() -> Vec<AdapterSummary> {
-    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let instance =
+        wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
     let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
-    adapters.iter().map(|a| AdapterSummary::from(&a.get_info())).collect()
+    adapters
+        .iter()
+        .map(|a| AdapterSummary::from(&a.get_info()))
+        .collect()
 }
 
 fn rank(t: wgpu::DeviceType) -> u32 {
@@ -108,6 +112,58 @@ fn rank(t: wgpu::DeviceType) -> u32 {
     }
 }
 
+/// What a pipeline is specialised on: model, integrator, and the path kinds
+/// of the length and drive inputs (`PATH_ANY` when they differ by muscle).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct PipelineKey {
+    /// The model.
+    pub model: ModelId,
+    /// Integrator code.
+    pub integrator: u32,
+    /// Length path kind hint.
+    pub len_kind: u32,
+    /// Drive path kind hint.
+    pub drv_kind: u32,
+    /// Mode of each load-curve slot (`CURVE_*`).
+    pub slot_modes: [u32; crate::model::MAX_CURVE_SLOTS],
+}
+
+impl PipelineKey {
+    /// The key for a model and integrator with unspecialised paths.
+    pub fn generic(model: ModelId, integrator: Integrator) -> Self {
+        PipelineKey {
+            model,
+            integrator: integrator.code(),
+            len_kind: crate::paths::PATH_ANY,
+            drv_kind: crate::paths::PATH_ANY,
+            slot_modes: [crate::model::CURVE_ZERO; crate::model::MAX_CURVE_SLOTS],
+        }
+    }
+    /// The key of a plan.
+    pub fn of(plan: &Plan) -> Self {
+        PipelineKey {
+            model: plan.model,
+            integrator: plan.integrator.code(),
+            len_kind: crate::paths::common_kind(&plan.length),
+            drv_kind: crate::paths::common_kind(&plan.drive),
+            slot_modes: plan.slots.map(|s| s.mode),
+        }
+    }
+    /// Values of the shader's override constants.
+    pub fn constants(&self) -> [(&'static str, f64); 8] {
+        [
+            ("WG_SIZE", WORKGROUP_SIZE as f64),
+            ("INTEGRATOR", self.integrator as f64),
+            ("LEN_KIND", self.len_kind as f64),
+            ("DRV_KIND", self.drv_kind as f64),
+            ("SLOT_MODE_0", self.slot_modes[0] as f64),
+            ("SLOT_MODE_1", self.slot_modes[1] as f64),
+            ("SLOT_MODE_2", self.slot_modes[2] as f64),
+            ("SLOT_MODE_3", self.slot_modes[3] as f64),
+        ]
+    }
+}
+
 /// Device, queue, layout and pipeline cache, built once per process.
 pub struct GpuContext {
     info: wgpu::AdapterInfo,
@@ -115,13 +171,16 @@ pub struct GpuContext {
     queue: wgpu::Queue,
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    pipelines: Mutex<HashMap<(ModelId, u32), wgpu::ComputePipeline>>,
+    pipelines: Mutex<HashMap<PipelineKey, wgpu::ComputePipeline>>,
     lost: Arc<Mutex<Option<String>>>,
+    uncaptured: Arc<Mutex<Option<String>>>,
 }
 
 impl std::fmt::Debug for GpuContext {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("GpuContext").field("adapter", &self.info.name).finish()
+        f.debug_struct("GpuContext")
+            .field("adapter", &self.info.name)
+            .finish()
     }
 }
 
@@ -129,9 +188,14 @@ impl GpuContext {
     /// Opens the best adapter: a hardware GPU if any, else a software one
     /// (llvmpipe, WARP), with the adapter's own limits.
     pub fn new() -> Result<Self> {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
-        adapters.retain(|a| a.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::COMPUTE_SHADERS));
+        adapters.retain(|a| {
+            a.get_downlevel_capabilities()
+                .flags
+                .contains(wgpu::DownlevelFlags::COMPUTE_SHADERS)
+        });
         adapters.sort_by_key(|a| rank(a.get_info().device_type));
         let adapter = adapters.into_iter().next().ok_or_else(|| {
             Error::NoAdapter(
@@ -152,16 +216,33 @@ impl GpuContext {
     }
 
     /// Builds a context from a caller's own device and queue.
-    pub fn from_device(info: wgpu::AdapterInfo, device: wgpu::Device, queue: wgpu::Queue) -> Result<Self> {
+    pub fn from_device(
+        info: wgpu::AdapterInfo,
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+    ) -> Result<Self> {
         let lost = Arc::new(Mutex::new(None));
         let lost2 = lost.clone();
         device.set_device_lost_callback(move |reason, msg| {
             *lost2.lock().unwrap() = Some(format!("{reason:?}: {msg}"));
         });
+        // errors outside an error scope become a returned error, not a panic
+        let uncaptured = Arc::new(Mutex::new(None));
+        let unc2 = uncaptured.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            let mut g = unc2.lock().unwrap();
+            if g.is_none() {
+                *g = Some(e.to_string());
+            }
+        }));
         let entry = |binding: u32, ty: wgpu::BufferBindingType| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
+            ty: wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
             count: None,
         };
         let ro = wgpu::BufferBindingType::Storage { read_only: true };
@@ -183,7 +264,16 @@ impl GpuContext {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        Ok(GpuContext { info, device, queue, layout, pipeline_layout, pipelines: Mutex::new(HashMap::new()), lost })
+        Ok(GpuContext {
+            info,
+            device,
+            queue,
+            layout,
+            pipeline_layout,
+            pipelines: Mutex::new(HashMap::new()),
+            lost,
+            uncaptured,
+        })
     }
 
     /// The device.
@@ -200,42 +290,66 @@ impl GpuContext {
     }
     /// "name (backend, device type)".
     pub fn adapter_summary(&self) -> String {
-        format!("{} ({:?}, {:?})", self.info.name, self.info.backend, self.info.device_type)
+        format!(
+            "{} ({:?}, {:?})",
+            self.info.name, self.info.backend, self.info.device_type
+        )
     }
 
     fn check_lost(&self) -> Result<()> {
-        match self.lost.lock().unwrap().as_ref() {
-            Some(m) => Err(Error::Device(format!("device lost: {m}"))),
-            None => Ok(()),
+        if let Some(m) = self.lost.lock().unwrap().as_ref() {
+            return Err(Error::Device(format!("device lost: {m}")));
         }
+        if let Some(m) = self.uncaptured.lock().unwrap().take() {
+            return Err(Error::GpuValidation(m));
+        }
+        Ok(())
     }
 
-    /// The compute pipeline of a model and integrator (compiled once).
-    pub fn pipeline(&self, model: ModelId, integrator: Integrator) -> Result<wgpu::ComputePipeline> {
-        let key = (model, integrator.code());
+    /// The compute pipeline for a key (compiled once, then cached).
+    pub fn pipeline(&self, key: PipelineKey) -> Result<wgpu::ComputePipeline> {
         if let Some(p) = self.pipelines.lock().unwrap().get(&key) {
             return Ok(p.clone());
         }
-        self.check_lost()?;
-        let src = module_source(model);
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(model.id()),
-            source: wgpu::ShaderSource::Wgsl(src.into()),
-        });
-        let constants = [("WG_SIZE", WORKGROUP_SIZE as f64), ("INTEGRATOR", integrator.code() as f64)];
-        let pipeline = self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(model.id()),
-            layout: Some(&self.pipeline_layout),
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, zero_initialize_workgroup_memory: false },
-            cache: None,
-        });
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::GpuValidation(format!("model {}: {e}", model.id())));
-        }
+        let pipeline =
+            self.compile_wgsl(key.model.id(), &module_source(key.model), &key.constants())?;
         self.pipelines.lock().unwrap().insert(key, pipeline.clone());
+        Ok(pipeline)
+    }
+
+    /// Compiles a complete WGSL module (with the driver's bindings) into a
+    /// pipeline, with values for its override constants; a shader the device
+    /// rejects is an [`Error::GpuValidation`], never a panic.
+    pub fn compile_wgsl(
+        &self,
+        label: &str,
+        src: &str,
+        constants: &[(&str, f64)],
+    ) -> Result<wgpu::ComputePipeline> {
+        self.check_lost()?;
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = self
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(label),
+                source: wgpu::ShaderSource::Wgsl(src.into()),
+            });
+        let pipeline = self
+            .device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(label),
+                layout: Some(&self.pipeline_layout),
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants,
+                    zero_initialize_workgroup_memory: false,
+                },
+                cache: None,
+            });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::GpuValidation(format!("{label}: {e}")));
+        }
         Ok(pipeline)
     }
 
@@ -255,7 +369,8 @@ impl GpuContext {
             )));
         }
         let by_binding = (binding / largest) as usize;
-        let by_dispatch = lim.max_compute_workgroups_per_dimension as usize * WORKGROUP_SIZE as usize;
+        let by_dispatch =
+            lim.max_compute_workgroups_per_dimension as usize * WORKGROUP_SIZE as usize;
         Ok(by_binding.min(by_dispatch).max(1))
     }
 }
@@ -266,7 +381,13 @@ fn per_muscle_bytes(plan: &Plan) -> [u64; 5] {
     let ns = plan.model.info().states.len().max(1) as u64;
     let paths = 2 * PATH_WORDS as u64;
     let traj = plan.n_records as u64 * plan.channels.len() as u64;
-    [np * 4, ns * 4, paths * 4, SUMMARY_WORDS as u64 * 4, traj * 4]
+    [
+        np * 4,
+        ns * 4,
+        paths * 4,
+        SUMMARY_WORDS as u64 * 4,
+        traj * 4,
+    ]
 }
 
 struct Buffers {
@@ -287,7 +408,9 @@ pub struct GpuBackend {
 
 impl std::fmt::Debug for GpuBackend {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("GpuBackend").field("ctx", &self.ctx).finish()
+        f.debug_struct("GpuBackend")
+            .field("ctx", &self.ctx)
+            .finish()
     }
 }
 
@@ -301,7 +424,11 @@ impl GpuBackend {
     }
     /// Uses an existing context (shared device, pipelines).
     pub fn with_context(ctx: Arc<GpuContext>) -> Self {
-        GpuBackend { ctx, buffers: None, chunk_limit: DEFAULT_CHUNK_LIMIT }
+        GpuBackend {
+            ctx,
+            buffers: None,
+            chunk_limit: DEFAULT_CHUNK_LIMIT,
+        }
     }
     /// The context.
     pub fn context(&self) -> &Arc<GpuContext> {
@@ -309,7 +436,10 @@ impl GpuBackend {
     }
 
     fn ensure_buffers(&mut self, need: [u64; 6]) {
-        let fits = self.buffers.as_ref().is_some_and(|b| b.cap.iter().zip(&need).all(|(c, n)| c >= n));
+        let fits = self
+            .buffers
+            .as_ref()
+            .is_some_and(|b| b.cap.iter().zip(&need).all(|(c, n)| c >= n));
         if fits {
             return;
         }
@@ -322,7 +452,12 @@ impl GpuBackend {
         }
         let cap = cap.map(|c| c.max(16).next_multiple_of(16));
         let storage = |label: &str, size: u64, extra: wgpu::BufferUsages| {
-            d.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage: wgpu::BufferUsages::STORAGE | extra, mapped_at_creation: false })
+            d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage: wgpu::BufferUsages::STORAGE | extra,
+                mapped_at_creation: false,
+            })
         };
         let cd = wgpu::BufferUsages::COPY_DST;
         let cs = wgpu::BufferUsages::COPY_SRC;
@@ -341,11 +476,22 @@ impl GpuBackend {
             mapped_at_creation: false,
         });
         let staging = |label: &str, size: u64| {
-            d.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage: wgpu::BufferUsages::MAP_READ | cd, mapped_at_creation: false })
+            d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage: wgpu::BufferUsages::MAP_READ | cd,
+                mapped_at_creation: false,
+            })
         };
         let staging_summary = staging("summary readback", cap[4]);
         let staging_traj = staging("traj readback", cap[5]);
-        self.buffers = Some(Buffers { cap, cfg, bufs, staging_summary, staging_traj });
+        self.buffers = Some(Buffers {
+            cap,
+            cfg,
+            bufs,
+            staging_summary,
+            staging_traj,
+        });
     }
 
     fn read(&self, buf: &wgpu::Buffer, bytes: u64) -> Result<Vec<u32>> {
@@ -356,7 +502,10 @@ impl GpuBackend {
         });
         self.ctx
             .device
-            .poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(Duration::from_secs(3600)) })
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: Some(Duration::from_secs(3600)),
+            })
             .map_err(|e| Error::Device(format!("waiting for the GPU failed: {e}")))?;
         self.ctx.check_lost()?;
         match rx.recv_timeout(Duration::from_secs(60)) {
@@ -364,7 +513,9 @@ impl GpuBackend {
             Ok(Err(e)) => return Err(Error::Device(format!("readback failed: {e}"))),
             Err(_) => return Err(Error::Device("readback never completed".into())),
         }
-        let view = slice.get_mapped_range().map_err(|e| Error::Device(format!("readback mapping failed: {e:?}")))?;
+        let view = slice
+            .get_mapped_range()
+            .map_err(|e| Error::Device(format!("readback mapping failed: {e:?}")))?;
         let v = bytemuck::cast_slice::<u8, u32>(&view).to_vec();
         drop(view);
         buf.unmap();
@@ -401,10 +552,15 @@ impl Backend for GpuBackend {
     fn device(&self) -> String {
         self.ctx.adapter_summary()
     }
-    fn run_with_progress(&mut self, pop: &Population, proto: &Protocol, progress: Progress) -> Result<Results> {
+    fn run_with_progress(
+        &mut self,
+        pop: &Population,
+        proto: &Protocol,
+        progress: Progress,
+    ) -> Result<Results> {
         let t0 = Instant::now();
         let plan = Plan::new(pop, proto)?;
-        let pipeline = self.ctx.pipeline(plan.model, plan.integrator)?;
+        let pipeline = self.ctx.pipeline(PipelineKey::of(&plan))?;
         let chunk = self.ctx.max_chunk(&plan)?.min(self.chunk_limit).max(1);
         let n = plan.n;
         let info = plan.model.info();
@@ -418,28 +574,46 @@ impl Backend for GpuBackend {
         let tables_bytes = (tables.len().max(1) * 4) as u64;
         let shared_paths = (plan.length.len() == 1) as u64 + (plan.drive.len() == 1) as u64;
         let paths_bytes = m0 * per[2] + shared_paths * PATH_WORDS as u64 * 4;
-        self.ensure_buffers([m0 * per[0], m0 * per[1], paths_bytes, tables_bytes, m0 * per[3], m0 * per[4]]);
+        self.ensure_buffers([
+            m0 * per[0],
+            m0 * per[1],
+            paths_bytes,
+            tables_bytes,
+            m0 * per[3],
+            m0 * per[4],
+        ]);
         let b = self.buffers.as_ref().unwrap();
         let q = &self.ctx.queue;
         if !tables.is_empty() {
             q.write_buffer(&b.bufs[3], 0, bytemuck::cast_slice(&tables));
         }
-        let bind = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("hillbatch bind group"),
-            layout: &self.ctx.layout,
-            entries: &std::iter::once(b.cfg.as_entire_binding())
-                .chain(b.bufs.iter().map(|x| x.as_entire_binding()))
-                .enumerate()
-                .map(|(k, resource)| wgpu::BindGroupEntry { binding: k as u32, resource })
-                .collect::<Vec<_>>(),
-        });
+        let bind = self
+            .ctx
+            .device
+            .create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("hillbatch bind group"),
+                layout: &self.ctx.layout,
+                entries: &std::iter::once(b.cfg.as_entire_binding())
+                    .chain(b.bufs.iter().map(|x| x.as_entire_binding()))
+                    .enumerate()
+                    .map(|(k, resource)| wgpu::BindGroupEntry {
+                        binding: k as u32,
+                        resource,
+                    })
+                    .collect::<Vec<_>>(),
+            });
         let mut channels = [[0u32; 4]; 2];
         for (c, &id) in plan.channels.iter().enumerate() {
             channels[c / 4][c % 4] = id as u32;
         }
         let mut slots = [[0u32; 4]; crate::model::MAX_CURVE_SLOTS];
         for (k, s) in plan.slots.iter().enumerate() {
-            slots[k] = [s.mode, s.off as u32, s.len as u32, (s.value as f32).to_bits()];
+            slots[k] = [
+                s.mode,
+                s.off as u32,
+                s.len as u32,
+                (s.value as f32).to_bits(),
+            ];
         }
         let mut out: Vec<(MuscleSummary<f32>, Vec<f32>)> = Vec::with_capacity(n);
         let mut lo = 0usize;
@@ -488,10 +662,21 @@ impl Backend for GpuBackend {
             };
             q.write_buffer(&b.cfg, 0, bytemuck::bytes_of(&cfg));
             // dispatch and copy back
-            let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-            let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("hillbatch run") });
+            let scope = self
+                .ctx
+                .device
+                .push_error_scope(wgpu::ErrorFilter::Validation);
+            let mut enc = self
+                .ctx
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("hillbatch run"),
+                });
             {
-                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("hillbatch"), timestamp_writes: None });
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("hillbatch"),
+                    timestamp_writes: None,
+                });
                 pass.set_pipeline(&pipeline);
                 pass.set_bind_group(0, &bind, &[]);
                 pass.dispatch_workgroups((m as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
@@ -506,8 +691,13 @@ impl Backend for GpuBackend {
             if let Some(e) = pollster::block_on(scope.pop()) {
                 return Err(Error::GpuValidation(e.to_string()));
             }
+            self.ctx.check_lost()?;
             let sum = self.read(&b.staging_summary, sum_bytes)?;
-            let traj = if traj_bytes > 0 { self.read(&b.staging_traj, traj_bytes)? } else { Vec::new() };
+            let traj = if traj_bytes > 0 {
+                self.read(&b.staging_traj, traj_bytes)?
+            } else {
+                Vec::new()
+            };
             for j in 0..m {
                 let w = |k: usize| f32::from_bits(sum[k * m + j]);
                 let mut st = [0.0f32; MAX_STATE];

@@ -23,7 +23,12 @@ pub trait Backend {
         self.run_with_progress(pop, proto, &|_, _| {})
     }
     /// As [`Backend::run`], reporting progress.
-    fn run_with_progress(&mut self, pop: &Population, proto: &Protocol, progress: Progress) -> Result<Results>;
+    fn run_with_progress(
+        &mut self,
+        pop: &Population,
+        proto: &Protocol,
+        progress: Progress,
+    ) -> Result<Results>;
 }
 
 /// Which backend to use.
@@ -61,8 +66,14 @@ impl std::str::FromStr for BackendKind {
 /// adapter, then `cpu-f32`; the second value says why it was chosen.
 pub fn open(kind: BackendKind) -> Result<(Box<dyn Backend>, String)> {
     match kind {
-        BackendKind::CpuF64 => Ok((Box::new(cpu::CpuBackend::<f64>::new()), "cpu-f64 as asked".into())),
-        BackendKind::CpuF32 => Ok((Box::new(cpu::CpuBackend::<f32>::new()), "cpu-f32 as asked".into())),
+        BackendKind::CpuF64 => Ok((
+            Box::new(cpu::CpuBackend::<f64>::new()),
+            "cpu-f64 as asked".into(),
+        )),
+        BackendKind::CpuF32 => Ok((
+            Box::new(cpu::CpuBackend::<f32>::new()),
+            "cpu-f32 as asked".into(),
+        )),
         BackendKind::Gpu => {
             let g = gpu::GpuBackend::new()?;
             let why = format!("gpu as asked ({})", g.context().adapter_summary());
@@ -71,13 +82,19 @@ pub fn open(kind: BackendKind) -> Result<(Box<dyn Backend>, String)> {
         BackendKind::Auto => match gpu::GpuBackend::new() {
             Ok(g) => {
                 let why = if g.context().is_software() {
-                    format!("no hardware GPU found; using the software adapter ({})", g.context().adapter_summary())
+                    format!(
+                        "no hardware GPU found; using the software adapter ({})",
+                        g.context().adapter_summary()
+                    )
                 } else {
                     format!("hardware GPU ({})", g.context().adapter_summary())
                 };
                 Ok((Box::new(g), why))
             }
-            Err(e) => Ok((Box::new(cpu::CpuBackend::<f32>::new()), format!("no GPU adapter ({e}); using cpu-f32"))),
+            Err(e) => Ok((
+                Box::new(cpu::CpuBackend::<f32>::new()),
+                format!("no GPU adapter ({e}); using cpu-f32"),
+            )),
         },
     }
 }

@@ -32,25 +32,93 @@ pub const GRAM_FORCE: f64 = 9.80665e-3;
 pub struct LinearHill;
 
 static PARAMS: &[ParamSpec] = &[
-    ParamSpec { name: "K_se", unit: "N/m", default: 136.0 * G_PER_CM, min: -1.0e9, max: 1.0e9, nonzero: true, doc: "series elastic stiffness" },
-    ParamSpec { name: "K_pe", unit: "N/m", default: 75.0 * G_PER_CM, min: -1.0e9, max: 1.0e9, nonzero: false, doc: "parallel elastic stiffness" },
-    ParamSpec { name: "p", unit: "N s/m", default: 50.0 * G_PER_CM, min: -1.0e9, max: 1.0e9, nonzero: true, doc: "parallel damping coefficient" },
-    ParamSpec { name: "L_rest", unit: "m", default: 0.01, min: 1.0e-6, max: 10.0, nonzero: true, doc: "rest length (seed: 1 cm)" },
-    ParamSpec { name: "A_max", unit: "N", default: 200.0 * GRAM_FORCE, min: -1.0e9, max: 1.0e9, nonzero: false, doc: "active force at activation 1 (table 4.2 column A1)" },
+    ParamSpec {
+        name: "K_se",
+        unit: "N/m",
+        default: 136.0 * G_PER_CM,
+        min: -1.0e9,
+        max: 1.0e9,
+        nonzero: true,
+        doc: "series elastic stiffness",
+    },
+    ParamSpec {
+        name: "K_pe",
+        unit: "N/m",
+        default: 75.0 * G_PER_CM,
+        min: -1.0e9,
+        max: 1.0e9,
+        nonzero: false,
+        doc: "parallel elastic stiffness",
+    },
+    ParamSpec {
+        name: "p",
+        unit: "N s/m",
+        default: 50.0 * G_PER_CM,
+        min: -1.0e9,
+        max: 1.0e9,
+        nonzero: true,
+        doc: "parallel damping coefficient",
+    },
+    ParamSpec {
+        name: "L_rest",
+        unit: "m",
+        default: 0.01,
+        min: 1.0e-6,
+        max: 10.0,
+        nonzero: true,
+        doc: "rest length (seed: 1 cm)",
+    },
+    ParamSpec {
+        name: "A_max",
+        unit: "N",
+        default: 200.0 * GRAM_FORCE,
+        min: -1.0e9,
+        max: 1.0e9,
+        nonzero: false,
+        doc: "active force at activation 1 (table 4.2 column A1)",
+    },
 ];
 
-static STATES: &[NamedQuantity] = &[NamedQuantity { name: "force", unit: "N", doc: "muscle force F" }];
+static STATES: &[NamedQuantity] = &[NamedQuantity {
+    name: "force",
+    unit: "N",
+    doc: "muscle force F",
+}];
 
 static CHANNELS: &[NamedQuantity] = &[
-    NamedQuantity { name: "force", unit: "N", doc: "muscle force F" },
-    NamedQuantity { name: "active_force", unit: "N", doc: "active force A(t) = A_max a(t)" },
-    NamedQuantity { name: "delta_l", unit: "m", doc: "stretch L - L_rest" },
-    NamedQuantity { name: "force_rate", unit: "N/s", doc: "dF/dt" },
+    NamedQuantity {
+        name: "force",
+        unit: "N",
+        doc: "muscle force F",
+    },
+    NamedQuantity {
+        name: "active_force",
+        unit: "N",
+        doc: "active force A(t) = A_max a(t)",
+    },
+    NamedQuantity {
+        name: "delta_l",
+        unit: "m",
+        doc: "stretch L - L_rest",
+    },
+    NamedQuantity {
+        name: "force_rate",
+        unit: "N/s",
+        doc: "dF/dt",
+    },
 ];
 
 static CURVES: &[CurveInfo] = &[
-    CurveInfo { name: "steady-force-length", x: "delta_L = L - L_rest [m]", y: "F_inf at A = 0 [N]" },
-    CurveInfo { name: "steady-force-activation", x: "activation a [1]", y: "F_inf at delta_L = 0 [N]" },
+    CurveInfo {
+        name: "steady-force-length",
+        x: "delta_L = L - L_rest [m]",
+        y: "F_inf at A = 0 [N]",
+    },
+    CurveInfo {
+        name: "steady-force-activation",
+        x: "activation a [1]",
+        y: "F_inf at delta_L = 0 [N]",
+    },
 ];
 
 macro_rules! row {
@@ -58,17 +126,57 @@ macro_rules! row {
         Preset {
             name: $name,
             doc: $doc,
-            values: &[("K_se", $kse * G_PER_CM), ("K_pe", $kpe * G_PER_CM), ("p", $p * G_PER_CM), ("A_max", $a * GRAM_FORCE)],
+            values: &[
+                ("K_se", $kse * G_PER_CM),
+                ("K_pe", $kpe * G_PER_CM),
+                ("p", $p * G_PER_CM),
+                ("A_max", $a * GRAM_FORCE),
+            ],
         }
     };
 }
 
 static PRESETS: &[Preset] = &[
-    row!("comsol-row-1", "seed 002 table 4.2 row 1 (frog gastrocnemius, eqs. 3.5-3.7)", 136.0, 75.0, 50.0, 200.0),
-    row!("comsol-row-2", "seed 002 table 4.2 row 2", 90.9, -30.3, 13.93, 50.0),
-    row!("comsol-row-3", "seed 002 table 4.2 row 3", 45.45, 45.4509, 20.909, 174.0),
-    row!("comsol-row-4", "seed 002 table 4.2 row 4", 45.45, -90.89, -10.45, 100.0),
-    row!("comsol-row-5", "seed 002 table 4.2 row 5", 72.72, 24.24, 22.3, 130.0),
+    row!(
+        "comsol-row-1",
+        "seed 002 table 4.2 row 1 (frog gastrocnemius, eqs. 3.5-3.7)",
+        136.0,
+        75.0,
+        50.0,
+        200.0
+    ),
+    row!(
+        "comsol-row-2",
+        "seed 002 table 4.2 row 2",
+        90.9,
+        -30.3,
+        13.93,
+        50.0
+    ),
+    row!(
+        "comsol-row-3",
+        "seed 002 table 4.2 row 3",
+        45.45,
+        45.4509,
+        20.909,
+        174.0
+    ),
+    row!(
+        "comsol-row-4",
+        "seed 002 table 4.2 row 4",
+        45.45,
+        -90.89,
+        -10.45,
+        100.0
+    ),
+    row!(
+        "comsol-row-5",
+        "seed 002 table 4.2 row 5",
+        72.72,
+        24.24,
+        22.3,
+        130.0
+    ),
 ];
 
 fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
@@ -98,12 +206,24 @@ static INFO: ModelInfo = ModelInfo {
 #[inline(always)]
 pub fn linear_steady_force<T: Real>(k_se: T, k_pe: T, delta_l: T, a_force: T) -> T {
     let den = k_se + k_pe;
-    T::select(T::zero(), k_se * (k_pe * delta_l + a_force) / den, den != T::zero())
+    T::select(
+        T::zero(),
+        k_se * (k_pe * delta_l + a_force) / den,
+        den != T::zero(),
+    )
 }
 
 /// Force rate of seed 002 eq. 3.4 [N/s].
 #[inline(always)]
-pub fn linear_force_rate<T: Real>(k_se: T, k_pe: T, p: T, delta_l: T, l_dot: T, f: T, a_force: T) -> T {
+pub fn linear_force_rate<T: Real>(
+    k_se: T,
+    k_pe: T,
+    p: T,
+    delta_l: T,
+    l_dot: T,
+    f: T,
+    a_force: T,
+) -> T {
     (k_se / p) * (k_pe * delta_l + p * l_dot - (T::one() + k_pe / k_se) * f + a_force)
 }
 
@@ -112,7 +232,12 @@ impl Model for LinearHill {
         &INFO
     }
 
-    fn init<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, given: Option<&State<T>>) -> State<T> {
+    fn init<T: Real>(
+        p: &[T],
+        _cv: &Curves<T>,
+        inp: &Inputs<T>,
+        given: Option<&State<T>>,
+    ) -> State<T> {
         let (k_se, k_pe, l_rest, a_max) = (p[K_SE], p[K_PE], p[L_REST], p[A_MAX]);
         let zero = T::zero();
         if let Some(g) = given {
@@ -120,21 +245,33 @@ impl Model for LinearHill {
         }
         // steady force for the inputs at t = 0
         let delta_l = inp.length - l_rest;
-        [linear_steady_force(k_se, k_pe, delta_l, a_max * inp.drive), zero, zero, zero]
+        [
+            linear_steady_force(k_se, k_pe, delta_l, a_max * inp.drive),
+            zero,
+            zero,
+            zero,
+        ]
     }
 
     fn deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
-        let (k_se, k_pe, p_damp, l_rest, a_max) = (p[K_SE], p[K_PE], p[P_DAMP], p[L_REST], p[A_MAX]);
+        let (k_se, k_pe, p_damp, l_rest, a_max) =
+            (p[K_SE], p[K_PE], p[P_DAMP], p[L_REST], p[A_MAX]);
         let zero = T::zero();
         // stretch and active force
         let delta_l = inp.length - l_rest;
         let a_force = a_max * inp.drive;
         // force rate (eq. 3.4)
-        [linear_force_rate(k_se, k_pe, p_damp, delta_l, inp.velocity, x[0], a_force), zero, zero, zero]
+        [
+            linear_force_rate(k_se, k_pe, p_damp, delta_l, inp.velocity, x[0], a_force),
+            zero,
+            zero,
+            zero,
+        ]
     }
 
     fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
-        let (k_se, k_pe, p_damp, l_rest, a_max) = (p[K_SE], p[K_PE], p[P_DAMP], p[L_REST], p[A_MAX]);
+        let (k_se, k_pe, p_damp, l_rest, a_max) =
+            (p[K_SE], p[K_PE], p[P_DAMP], p[L_REST], p[A_MAX]);
         let zero = T::zero();
         // stretch and active force
         let delta_l = inp.length - l_rest;
@@ -148,8 +285,10 @@ impl Model for LinearHill {
     }
 
     fn force_scale<T: Real>(p: &[T]) -> T {
-        // the larger of the active force and the series spring at one rest length
-        (p[A_MAX].abs()).max((p[K_SE] * p[L_REST]).abs()).max((p[K_PE] * p[L_REST]).abs())
+        // the largest of the active force and the two springs at one rest length
+        (p[A_MAX].abs())
+            .max((p[K_SE] * p[L_REST]).abs())
+            .max((p[K_PE] * p[L_REST]).abs())
     }
 
     fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {

@@ -46,27 +46,107 @@ pub const VSCALE_EPS: f64 = 1.0e-9;
 pub struct LsdynaMat15;
 
 static PARAMS: &[ParamSpec] = &[
-    ParamSpec { name: "L0", unit: "m", default: 0.1, min: 1.0e-6, max: 10.0, nonzero: true, doc: "initial muscle length Lo" },
-    ParamSpec { name: "VMAX", unit: "m/s", default: 1.0, min: 1.0e-6, max: 1.0e3, nonzero: true, doc: "maximum CE shortening velocity" },
-    ParamSpec { name: "FMAX", unit: "N", default: 1000.0, min: 0.0, max: 1.0e7, nonzero: true, doc: "peak isometric force" },
-    ParamSpec { name: "LMAX", unit: "1", default: 0.5, min: 1.0e-6, max: 10.0, nonzero: true, doc: "relative length (strain) at which F_PE reaches FMAX (choice: 0.5)" },
-    ParamSpec { name: "KSH", unit: "1", default: 4.0, min: 1.0e-6, max: 100.0, nonzero: true, doc: "shape constant of the exponential F_PE (choice: 4)" },
+    ParamSpec {
+        name: "L0",
+        unit: "m",
+        default: 0.1,
+        min: 1.0e-6,
+        max: 10.0,
+        nonzero: true,
+        doc: "initial muscle length Lo",
+    },
+    ParamSpec {
+        name: "VMAX",
+        unit: "m/s",
+        default: 1.0,
+        min: 1.0e-6,
+        max: 1.0e3,
+        nonzero: true,
+        doc: "maximum CE shortening velocity",
+    },
+    ParamSpec {
+        name: "FMAX",
+        unit: "N",
+        default: 1000.0,
+        min: 0.0,
+        max: 1.0e7,
+        nonzero: true,
+        doc: "peak isometric force",
+    },
+    ParamSpec {
+        name: "LMAX",
+        unit: "1",
+        default: 0.5,
+        min: 1.0e-6,
+        max: 10.0,
+        nonzero: true,
+        doc: "relative length (strain) at which F_PE reaches FMAX (choice: 0.5)",
+    },
+    ParamSpec {
+        name: "KSH",
+        unit: "1",
+        default: 4.0,
+        min: 1.0e-6,
+        max: 100.0,
+        nonzero: true,
+        doc: "shape constant of the exponential F_PE (choice: 4)",
+    },
 ];
 
 static CHANNELS: &[NamedQuantity] = &[
-    NamedQuantity { name: "force", unit: "N", doc: "muscle force F_M = F_PE + F_CE" },
-    NamedQuantity { name: "activation", unit: "1", doc: "prescribed activation a(t)" },
-    NamedQuantity { name: "force_ce", unit: "N", doc: "contractile force a FMAX f_TL f_TV" },
-    NamedQuantity { name: "force_pe", unit: "N", doc: "parallel elastic force" },
-    NamedQuantity { name: "l_norm", unit: "1", doc: "normalised length L = L_M/L0" },
-    NamedQuantity { name: "v_norm", unit: "1", doc: "normalised velocity V = V_M/(VMAX SV)" },
+    NamedQuantity {
+        name: "force",
+        unit: "N",
+        doc: "muscle force F_M = F_PE + F_CE",
+    },
+    NamedQuantity {
+        name: "activation",
+        unit: "1",
+        doc: "prescribed activation a(t)",
+    },
+    NamedQuantity {
+        name: "force_ce",
+        unit: "N",
+        doc: "contractile force a FMAX f_TL f_TV",
+    },
+    NamedQuantity {
+        name: "force_pe",
+        unit: "N",
+        doc: "parallel elastic force",
+    },
+    NamedQuantity {
+        name: "l_norm",
+        unit: "1",
+        doc: "normalised length L = L_M/L0",
+    },
+    NamedQuantity {
+        name: "v_norm",
+        unit: "1",
+        doc: "normalised velocity V = V_M/(VMAX SV)",
+    },
 ];
 
 static CURVES: &[CurveInfo] = &[
-    CurveInfo { name: "active-force-length", x: "L = L_M/L0 [1]", y: "f_TL [1]" },
-    CurveInfo { name: "force-velocity", x: "V = V_M/(VMAX SV) [1], lengthening > 0", y: "f_TV [1]" },
-    CurveInfo { name: "passive-force-length", x: "L = L_M/L0 [1]", y: "f_PE = F_PE/FMAX [1]" },
-    CurveInfo { name: "velocity-scale", x: "activation a [1]", y: "SV [1]" },
+    CurveInfo {
+        name: "active-force-length",
+        x: "L = L_M/L0 [1]",
+        y: "f_TL [1]",
+    },
+    CurveInfo {
+        name: "force-velocity",
+        x: "V = V_M/(VMAX SV) [1], lengthening > 0",
+        y: "f_TV [1]",
+    },
+    CurveInfo {
+        name: "passive-force-length",
+        x: "L = L_M/L0 [1]",
+        y: "f_PE = F_PE/FMAX [1]",
+    },
+    CurveInfo {
+        name: "velocity-scale",
+        x: "activation a [1]",
+        y: "SV [1]",
+    },
 ];
 
 /// Default TL table x (choice).
@@ -74,15 +154,52 @@ pub const TL_X: &[f64] = &[0.4, 0.55, 0.7, 0.85, 0.95, 1.05, 1.15, 1.3, 1.5];
 /// Default TL table y (choice).
 pub const TL_Y: &[f64] = &[0.0, 0.25, 0.55, 0.83, 0.96, 1.0, 0.93, 0.6, 0.0];
 /// Default TV table x (choice).
-pub const TV_X: &[f64] = &[-1.0, -0.75, -0.5, -0.3, -0.2, -0.1, -0.05, 0.0, 0.05, 0.1, 0.2, 0.5, 1.0];
+pub const TV_X: &[f64] = &[
+    -1.0, -0.75, -0.5, -0.3, -0.2, -0.1, -0.05, 0.0, 0.05, 0.1, 0.2, 0.5, 1.0,
+];
 /// Default TV table y: `(1+V)/(1-4V)` for V ≤ 0, `1 + 0.4(1 - exp(-V/0.1))` above (choice).
-pub const TV_Y: &[f64] = &[0.0, 0.0625, 0.166667, 0.318182, 0.444444, 0.642857, 0.791667, 1.0, 1.157388, 1.252848, 1.345866, 1.397305, 1.399982];
+pub const TV_Y: &[f64] = &[
+    0.0, 0.0625, 0.166667, 0.318182, 0.444444, 0.642857, 0.791667, 1.0, 1.157388, 1.252848,
+    1.345866, 1.397305, 1.399982,
+];
 
 static SLOTS: &[CurveSlotSpec] = &[
-    CurveSlotSpec { name: "sv", x: "activation a [1]", doc: "scale factor SV of VMAX vs activation", allows_named: &[], default_const: Some(1.0), default_table: (&[], &[]), default_named: None },
-    CurveSlotSpec { name: "tl", x: "L = L_M/L0 [1]", doc: "active tension vs length f_TL", allows_named: &[], default_const: None, default_table: (TL_X, TL_Y), default_named: None },
-    CurveSlotSpec { name: "tv", x: "V [1], lengthening > 0", doc: "active tension vs velocity f_TV", allows_named: &[], default_const: None, default_table: (TV_X, TV_Y), default_named: None },
-    CurveSlotSpec { name: "fpe", x: "L = L_M/L0 [1]", doc: "parallel elastic f_PE = F_PE/FMAX", allows_named: &["exponential", "zero"], default_const: None, default_table: (&[], &[]), default_named: Some("exponential") },
+    CurveSlotSpec {
+        name: "sv",
+        x: "activation a [1]",
+        doc: "scale factor SV of VMAX vs activation",
+        allows_named: &[],
+        default_const: Some(1.0),
+        default_table: (&[], &[]),
+        default_named: None,
+    },
+    CurveSlotSpec {
+        name: "tl",
+        x: "L = L_M/L0 [1]",
+        doc: "active tension vs length f_TL",
+        allows_named: &[],
+        default_const: None,
+        default_table: (TL_X, TL_Y),
+        default_named: None,
+    },
+    CurveSlotSpec {
+        name: "tv",
+        x: "V [1], lengthening > 0",
+        doc: "active tension vs velocity f_TV",
+        allows_named: &[],
+        default_const: None,
+        default_table: (TV_X, TV_Y),
+        default_named: None,
+    },
+    CurveSlotSpec {
+        name: "fpe",
+        x: "L = L_M/L0 [1]",
+        doc: "parallel elastic f_PE = F_PE/FMAX",
+        allows_named: &["exponential", "zero"],
+        default_const: None,
+        default_table: (&[], &[]),
+        default_named: Some("exponential"),
+    },
 ];
 
 fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
@@ -137,7 +254,12 @@ impl Model for LsdynaMat15 {
         &INFO
     }
 
-    fn init<T: Real>(_p: &[T], _cv: &Curves<T>, _inp: &Inputs<T>, _given: Option<&State<T>>) -> State<T> {
+    fn init<T: Real>(
+        _p: &[T],
+        _cv: &Curves<T>,
+        _inp: &Inputs<T>,
+        _given: Option<&State<T>>,
+    ) -> State<T> {
         [T::zero(); MAX_STATE]
     }
 
@@ -159,7 +281,11 @@ impl Model for LsdynaMat15 {
         let f_ce = a * fmax * cv.eval(SLOT_TL, l) * cv.eval(SLOT_TV, v);
         let f_pe = fmax * lsdyna_fpe(cv, l, lmax, ksh);
         let force = f_pe + f_ce;
-        Outputs { force, channels: [force, a, f_ce, f_pe, l, v, zero, zero], state: [zero; MAX_STATE] }
+        Outputs {
+            force,
+            channels: [force, a, f_ce, f_pe, l, v, zero, zero],
+            state: [zero; MAX_STATE],
+        }
     }
 
     fn force_scale<T: Real>(p: &[T]) -> T {

@@ -45,38 +45,166 @@ pub const INIT_ITERS: u32 = 48;
 pub struct Martins1998;
 
 static PARAMS: &[ParamSpec] = &[
-    ParamSpec { name: "F0", unit: "N", default: 1000.0, min: 0.0, max: 1.0e7, nonzero: true, doc: "peak isometric force" },
-    ParamSpec { name: "L0", unit: "m", default: 0.1, min: 1.0e-4, max: 10.0, nonzero: true, doc: "rest length of the muscle" },
-    ParamSpec { name: "c", unit: "1", default: 4.0, min: 0.0, max: 100.0, nonzero: false, doc: "passive shape constant (choice: 4)" },
-    ParamSpec { name: "A", unit: "1", default: 0.091_969_860_292_860_58, min: 0.0, max: 100.0, nonzero: false, doc: "passive scale constant (choice: 1/(4e), so f_PE(1.5) = 1)" },
-    ParamSpec { name: "tau_rise", unit: "s", default: 0.01, min: 1.0e-5, max: 10.0, nonzero: true, doc: "activation rise time constant" },
-    ParamSpec { name: "tau_fall", unit: "s", default: 0.04, min: 1.0e-5, max: 10.0, nonzero: true, doc: "activation fall time constant" },
-    ParamSpec { name: "a_min", unit: "1", default: 0.01, min: 0.0, max: 0.99, nonzero: false, doc: "minimum activation" },
-    ParamSpec { name: "k_D", unit: "N (s/m)^alpha_D", default: 0.0, min: 0.0, max: 1.0e9, nonzero: false, doc: "damper coefficient (0 = no damper)" },
-    ParamSpec { name: "alpha_D", unit: "1", default: 1.0, min: 0.0, max: 10.0, nonzero: false, doc: "damper exponent" },
+    ParamSpec {
+        name: "F0",
+        unit: "N",
+        default: 1000.0,
+        min: 0.0,
+        max: 1.0e7,
+        nonzero: true,
+        doc: "peak isometric force",
+    },
+    ParamSpec {
+        name: "L0",
+        unit: "m",
+        default: 0.1,
+        min: 1.0e-4,
+        max: 10.0,
+        nonzero: true,
+        doc: "rest length of the muscle",
+    },
+    ParamSpec {
+        name: "c",
+        unit: "1",
+        default: 4.0,
+        min: 0.0,
+        max: 100.0,
+        nonzero: false,
+        doc: "passive shape constant (choice: 4)",
+    },
+    ParamSpec {
+        name: "A",
+        unit: "1",
+        default: 0.091_969_860_292_860_58,
+        min: 0.0,
+        max: 100.0,
+        nonzero: false,
+        doc: "passive scale constant (choice: 1/(4e), so f_PE(1.5) = 1)",
+    },
+    ParamSpec {
+        name: "tau_rise",
+        unit: "s",
+        default: 0.01,
+        min: 1.0e-5,
+        max: 10.0,
+        nonzero: true,
+        doc: "activation rise time constant",
+    },
+    ParamSpec {
+        name: "tau_fall",
+        unit: "s",
+        default: 0.04,
+        min: 1.0e-5,
+        max: 10.0,
+        nonzero: true,
+        doc: "activation fall time constant",
+    },
+    ParamSpec {
+        name: "a_min",
+        unit: "1",
+        default: 0.01,
+        min: 0.0,
+        max: 0.99,
+        nonzero: false,
+        doc: "minimum activation",
+    },
+    ParamSpec {
+        name: "k_D",
+        unit: "N (s/m)^alpha_D",
+        default: 0.0,
+        min: 0.0,
+        max: 1.0e9,
+        nonzero: false,
+        doc: "damper coefficient (0 = no damper)",
+    },
+    ParamSpec {
+        name: "alpha_D",
+        unit: "1",
+        default: 1.0,
+        min: 0.0,
+        max: 10.0,
+        nonzero: false,
+        doc: "damper exponent",
+    },
 ];
 
 static STATES: &[NamedQuantity] = &[
-    NamedQuantity { name: "a", unit: "1", doc: "activation" },
-    NamedQuantity { name: "l_ce", unit: "m", doc: "contractile element length" },
+    NamedQuantity {
+        name: "a",
+        unit: "1",
+        doc: "activation",
+    },
+    NamedQuantity {
+        name: "l_ce",
+        unit: "m",
+        doc: "contractile element length",
+    },
 ];
 
 static CHANNELS: &[NamedQuantity] = &[
-    NamedQuantity { name: "force", unit: "N", doc: "total force F = F_PE + F_SE + F_D" },
-    NamedQuantity { name: "activation", unit: "1", doc: "activation a" },
-    NamedQuantity { name: "l_ce", unit: "m", doc: "contractile element length" },
-    NamedQuantity { name: "v_ce", unit: "m/s", doc: "contractile element velocity (lengthening > 0)" },
-    NamedQuantity { name: "force_pe", unit: "N", doc: "parallel element force" },
-    NamedQuantity { name: "force_se", unit: "N", doc: "series element force" },
-    NamedQuantity { name: "force_ce", unit: "N", doc: "contractile element force a F0 f_L f_V" },
-    NamedQuantity { name: "force_damper", unit: "N", doc: "damper force" },
+    NamedQuantity {
+        name: "force",
+        unit: "N",
+        doc: "total force F = F_PE + F_SE + F_D",
+    },
+    NamedQuantity {
+        name: "activation",
+        unit: "1",
+        doc: "activation a",
+    },
+    NamedQuantity {
+        name: "l_ce",
+        unit: "m",
+        doc: "contractile element length",
+    },
+    NamedQuantity {
+        name: "v_ce",
+        unit: "m/s",
+        doc: "contractile element velocity (lengthening > 0)",
+    },
+    NamedQuantity {
+        name: "force_pe",
+        unit: "N",
+        doc: "parallel element force",
+    },
+    NamedQuantity {
+        name: "force_se",
+        unit: "N",
+        doc: "series element force",
+    },
+    NamedQuantity {
+        name: "force_ce",
+        unit: "N",
+        doc: "contractile element force a F0 f_L f_V",
+    },
+    NamedQuantity {
+        name: "force_damper",
+        unit: "N",
+        doc: "damper force",
+    },
 ];
 
 static CURVES: &[CurveInfo] = &[
-    CurveInfo { name: "active-force-length", x: "lambda_CE = l_CE/L0 [1]", y: "f_L [1]" },
-    CurveInfo { name: "force-velocity", x: "dlambda_CE/dt [1/s], lengthening > 0", y: "f_V [1]" },
-    CurveInfo { name: "passive-force-length", x: "lambda_f = L/L0 [1]", y: "f_PE [1]" },
-    CurveInfo { name: "tendon-force-length", x: "e_SE = (L - l_CE)/L0 [1]", y: "f_SE [1]" },
+    CurveInfo {
+        name: "active-force-length",
+        x: "lambda_CE = l_CE/L0 [1]",
+        y: "f_L [1]",
+    },
+    CurveInfo {
+        name: "force-velocity",
+        x: "dlambda_CE/dt [1/s], lengthening > 0",
+        y: "f_V [1]",
+    },
+    CurveInfo {
+        name: "passive-force-length",
+        x: "lambda_f = L/L0 [1]",
+        y: "f_PE [1]",
+    },
+    CurveInfo {
+        name: "tendon-force-length",
+        x: "e_SE = (L - l_CE)/L0 [1]",
+        y: "f_SE [1]",
+    },
 ];
 
 fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
@@ -114,7 +242,11 @@ static INFO: ModelInfo = ModelInfo {
 pub fn martins_fl<T: Real>(lam_ce: T) -> T {
     let d = lam_ce - T::one();
     // zero outside [0.5, 1.5]
-    T::select(T::zero(), T::one() - T::c(4.0) * d * d, lam_ce >= T::c(0.5) && lam_ce <= T::c(1.5))
+    T::select(
+        T::zero(),
+        T::one() - T::c(4.0) * d * d,
+        lam_ce >= T::c(0.5) && lam_ce <= T::c(1.5),
+    )
 }
 
 /// Force-velocity `f_V(λ̇_CE)` (seed 000, eq. 9), λ̇ in 1/s, lengthening > 0.
@@ -124,21 +256,33 @@ pub fn martins_fv<T: Real>(lam_dot: T) -> T {
     // plateau above the fastest lengthening rate
     let hi = T::one() + T::c(std::f64::consts::FRAC_PI_4) / atan5;
     let mid = T::one() + (T::c(0.5) * lam_dot).atan() / atan5;
-    T::select(T::select(mid, hi, lam_dot > T::c(LAMBDA_DOT_MAX)), T::zero(), lam_dot < T::c(LAMBDA_DOT_MIN))
+    T::select(
+        T::select(mid, hi, lam_dot > T::c(LAMBDA_DOT_MAX)),
+        T::zero(),
+        lam_dot < T::c(LAMBDA_DOT_MIN),
+    )
 }
 
 /// Passive `f_PE(λ_f) = 2cA(λ_f − 1) exp(c(λ_f − 1)²)` for λ_f > 1 (eq. 6).
 #[inline(always)]
 pub fn martins_fpe<T: Real>(lam_f: T, c: T, a: T) -> T {
     let d = lam_f - T::one();
-    T::select(T::zero(), T::c(2.0) * c * a * d * (c * d * d).exp(), lam_f > T::one())
+    T::select(
+        T::zero(),
+        T::c(2.0) * c * a * d * (c * d * d).exp(),
+        lam_f > T::one(),
+    )
 }
 
 /// Series `f_SE = 0.1 (exp(100 e_SE) − 1)` for e_SE ≥ 0 (eq. 7), with
 /// `e_SE = λ_CE (λ_SE − 1) = (L − l_CE)/L0`.
 #[inline(always)]
 pub fn martins_fse<T: Real>(e_se: T) -> T {
-    T::select(T::zero(), T::c(0.1) * ((T::c(100.0) * e_se).exp() - T::one()), e_se >= T::zero())
+    T::select(
+        T::zero(),
+        T::c(0.1) * ((T::c(100.0) * e_se).exp() - T::one()),
+        e_se >= T::zero(),
+    )
 }
 
 /// CE strain rate λ̇_CE [1/s] that balances the SE force `f_se` with the CE
@@ -152,7 +296,8 @@ pub fn martins_ce_rate<T: Real>(f_se: T, af_l: T, e_se: T, lam_f_dot: T) -> T {
     // y capped where f_V plateaus, so tan stays finite
     let y_max = T::one() + T::c(std::f64::consts::FRAC_PI_4) / atan5;
     let y = (f_se / af_l.max(T::c(ACTIVE_EPS))).clampr(T::zero(), y_max);
-    let rate = (T::c(2.0) * (atan5 * (y - T::one())).tan()).clampr(T::c(LAMBDA_DOT_MIN), T::c(LAMBDA_DOT_MAX));
+    let rate = (T::c(2.0) * (atan5 * (y - T::one())).tan())
+        .clampr(T::c(LAMBDA_DOT_MIN), T::c(LAMBDA_DOT_MAX));
     // no active capacity: lengthen at the clamp if taut, else follow L
     let passive = T::select(lam_f_dot, T::c(LAMBDA_DOT_MAX), e_se > T::zero());
     T::select(passive, rate, af_l > T::c(ACTIVE_EPS))
@@ -168,7 +313,11 @@ pub fn martins_activation_rate<T: Real>(u: T, a: T, tau_rise: T, tau_fall: T, a_
 #[inline(always)]
 pub fn martins_damper<T: Real>(l_dot: T, k_d: T, alpha_d: T) -> T {
     let mag = k_d * l_dot.abs().powf(alpha_d);
-    T::select(T::select(T::zero(), -mag, l_dot < T::zero()), mag, l_dot > T::zero())
+    T::select(
+        T::select(T::zero(), -mag, l_dot < T::zero()),
+        mag,
+        l_dot > T::zero(),
+    )
 }
 
 impl Model for Martins1998 {
@@ -176,7 +325,12 @@ impl Model for Martins1998 {
         &INFO
     }
 
-    fn init<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, given: Option<&State<T>>) -> State<T> {
+    fn init<T: Real>(
+        p: &[T],
+        _cv: &Curves<T>,
+        inp: &Inputs<T>,
+        given: Option<&State<T>>,
+    ) -> State<T> {
         let (l0, tau_rise, tau_fall, a_min) = (p[L0], p[TAU_RISE], p[TAU_FALL], p[A_MIN]);
         let zero = T::zero();
         if let Some(g) = given {

@@ -10,7 +10,10 @@ static GPU: OnceLock<Option<Mutex<GpuBackend>>> = OnceLock::new();
 
 /// The context of the shared GPU backend (call inside `with_gpu`).
 pub fn shared_gpu_context() -> std::sync::Arc<hillbatch::backend::gpu::GpuContext> {
-    let g = GPU.get().and_then(|g| g.as_ref()).expect("shared_gpu_context called outside with_gpu");
+    let g = GPU
+        .get()
+        .and_then(|g| g.as_ref())
+        .expect("shared_gpu_context called outside with_gpu");
     let b = g.lock().unwrap_or_else(|p| p.into_inner());
     b.context().clone()
 }
@@ -35,7 +38,11 @@ pub fn with_gpu<R>(f: impl FnOnce(&mut dyn Backend) -> R) -> Option<R> {
     match g {
         Some(m) => {
             // run on a backend sharing the context, so `f` may itself ask for the context
-            let ctx = m.lock().unwrap_or_else(|p| p.into_inner()).context().clone();
+            let ctx = m
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .context()
+                .clone();
             let mut b = GpuBackend::with_context(ctx);
             Some(f(&mut b))
         }

@@ -3,6 +3,7 @@ mod bad_input;
 mod cli;
 mod closed_form;
 mod common;
+mod gpu;
 mod parity;
 mod properties;
 mod shaders;

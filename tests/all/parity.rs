@@ -15,9 +15,15 @@ struct Tol {
 }
 
 /// Summaries (peak, impulse, final force): f32 paths agree to 1e-4 relative.
-const SUMMARY: Tol = Tol { rtol: 1e-4, atol_frac: 1e-6 };
+const SUMMARY: Tol = Tol {
+    rtol: 1e-4,
+    atol_frac: 1e-6,
+};
 /// Trajectory samples of every recorded channel.
-const TRAJ: Tol = Tol { rtol: 1e-3, atol_frac: 1e-5 };
+const TRAJ: Tol = Tol {
+    rtol: 1e-3,
+    atol_frac: 1e-5,
+};
 
 fn check(label: &str, what: &str, i: usize, got: f64, want: f64, scale: f64, tol: Tol) {
     let err = (got - want).abs();
@@ -36,24 +42,72 @@ fn compare(label: &str, pop: &Population, r: &Results, reference: &Results) {
     let scale = pop.param(info.force_param).unwrap();
     assert_eq!(r.n, reference.n);
     for i in 0..r.n {
-        assert_eq!(r.status[i], reference.status[i], "{label}: status of muscle {i}");
+        assert_eq!(
+            r.status[i], reference.status[i],
+            "{label}: status of muscle {i}"
+        );
         let s = scale[i].abs();
-        check(label, "peak_force", i, r.summary.peak_force[i], reference.summary.peak_force[i], s, SUMMARY);
-        check(label, "impulse", i, r.summary.impulse[i], reference.summary.impulse[i], s * r.steps as f64 * r.dt, SUMMARY);
-        check(label, "final_force", i, r.summary.final_force[i], reference.summary.final_force[i], s, SUMMARY);
+        check(
+            label,
+            "peak_force",
+            i,
+            r.summary.peak_force[i],
+            reference.summary.peak_force[i],
+            s,
+            SUMMARY,
+        );
+        check(
+            label,
+            "impulse",
+            i,
+            r.summary.impulse[i],
+            reference.summary.impulse[i],
+            s * r.steps as f64 * r.dt,
+            SUMMARY,
+        );
+        check(
+            label,
+            "final_force",
+            i,
+            r.summary.final_force[i],
+            reference.summary.final_force[i],
+            s,
+            SUMMARY,
+        );
     }
-    let (t, t64) = (r.trajectories.as_ref().unwrap(), reference.trajectories.as_ref().unwrap());
+    let (t, t64) = (
+        r.trajectories.as_ref().unwrap(),
+        reference.trajectories.as_ref().unwrap(),
+    );
     assert_eq!(t.times, t64.times);
     for (c, name) in t.channels.iter().enumerate() {
         // absolute tolerance scale: the channel's largest |value| for that muscle, and at
         // least the muscle's force scale for channels in newtons (a 1 mN passive force of a
         // 1 kN muscle is compared to 1e-5 kN, not to itself)
-        let is_force = info.channels.iter().any(|q| q.name == name && q.unit == "N");
+        let is_force = info
+            .channels
+            .iter()
+            .any(|q| q.name == name && q.unit == "N");
         for i in 0..r.n {
-            let ch_max = (0..t.times.len()).map(|k| t64.get(c, k, i).abs()).fold(0.0, f64::max).max(1e-12);
-            let ch_scale = if is_force { ch_max.max(scale[i].abs()) } else { ch_max };
+            let ch_max = (0..t.times.len())
+                .map(|k| t64.get(c, k, i).abs())
+                .fold(0.0, f64::max)
+                .max(1e-12);
+            let ch_scale = if is_force {
+                ch_max.max(scale[i].abs())
+            } else {
+                ch_max
+            };
             for k in 0..t.times.len() {
-                check(label, &format!("{name}[t={:.4}]", t.times[k]), i, t.get(c, k, i), t64.get(c, k, i), ch_scale, TRAJ);
+                check(
+                    label,
+                    &format!("{name}[t={:.4}]", t.times[k]),
+                    i,
+                    t.get(c, k, i),
+                    t64.get(c, k, i),
+                    ch_scale,
+                    TRAJ,
+                );
             }
         }
     }
@@ -68,18 +122,28 @@ fn invariants(label: &str, model: ModelId, r: &Results) {
         for k in 0..t.times.len() {
             let f = t.get(ch("force"), k, i);
             let parts = match model {
-                ModelId::Martins1998 => t.get(ch("force_pe"), k, i) + t.get(ch("force_se"), k, i) + t.get(ch("force_damper"), k, i),
+                ModelId::Martins1998 => {
+                    t.get(ch("force_pe"), k, i)
+                        + t.get(ch("force_se"), k, i)
+                        + t.get(ch("force_damper"), k, i)
+                }
                 ModelId::LsdynaMat15 => t.get(ch("force_ce"), k, i) + t.get(ch("force_pe"), k, i),
                 ModelId::LinearHill => f,
             };
-            assert!((f - parts).abs() <= 1e-5 * f.abs().max(1.0), "{label}: muscle {i} record {k}: force {f} != sum of parts {parts}");
+            assert!(
+                (f - parts).abs() <= 1e-5 * f.abs().max(1.0),
+                "{label}: muscle {i} record {k}: force {f} != sum of parts {parts}"
+            );
         }
     }
 }
 
 fn parity_body(model: ModelId, channels: &[&str]) {
     let (pop, mut proto) = workload::w1(model, 300, 600, 11).unwrap();
-    proto.record = Record { channels: channels.iter().map(|s| s.to_string()).collect(), every: 5 };
+    proto.record = Record {
+        channels: channels.iter().map(|s| s.to_string()).collect(),
+        every: 5,
+    };
     let reference = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
     assert!(reference.status.iter().all(|s| *s == Status::Ok));
     each_backend(|name, b| {
@@ -93,17 +157,33 @@ fn parity_body(model: ModelId, channels: &[&str]) {
 
 #[test]
 fn parity_martins1998() {
-    parity_body(ModelId::Martins1998, &["force", "activation", "l_ce", "force_pe", "force_se", "force_damper"]);
+    parity_body(
+        ModelId::Martins1998,
+        &[
+            "force",
+            "activation",
+            "l_ce",
+            "force_pe",
+            "force_se",
+            "force_damper",
+        ],
+    );
 }
 
 #[test]
 fn parity_lsdyna_mat15() {
-    parity_body(ModelId::LsdynaMat15, &["force", "force_ce", "force_pe", "l_norm"]);
+    parity_body(
+        ModelId::LsdynaMat15,
+        &["force", "force_ce", "force_pe", "l_norm"],
+    );
 }
 
 #[test]
 fn parity_linear_hill() {
-    parity_body(ModelId::LinearHill, &["force", "active_force", "force_rate"]);
+    parity_body(
+        ModelId::LinearHill,
+        &["force", "active_force", "force_rate"],
+    );
 }
 
 /// Moving muscles exercise the velocity inputs: a sine length path per muscle
@@ -121,10 +201,22 @@ fn parity_moving_inputs() {
         let lref = pop.param(model.info().length_param).unwrap().to_vec();
         let length = PathSet::PerMuscle(
             (0..n)
-                .map(|i| Path::Sine { offset: lref[i], amplitude: 0.05 * lref[i], frequency: 2.0 + i as f64 * 0.1, phase: 0.3 * i as f64 })
+                .map(|i| Path::Sine {
+                    offset: lref[i],
+                    amplitude: 0.05 * lref[i],
+                    frequency: 2.0 + i as f64 * 0.1,
+                    phase: 0.3 * i as f64,
+                })
                 .collect(),
         );
-        let drive = PathSet::Shared(Path::PulseTrain { low: 0.0, high: 1.0, start: 0.05, period: 0.1, width: 0.04, count: 4 });
+        let drive = PathSet::Shared(Path::PulseTrain {
+            low: 0.0,
+            high: 1.0,
+            start: 0.05,
+            period: 0.1,
+            width: 0.04,
+            count: 4,
+        });
         let proto = Protocol {
             duration: 0.6,
             dt: 1e-3,
@@ -132,7 +224,10 @@ fn parity_moving_inputs() {
             integrator: hillbatch::Integrator::Rk4,
             length,
             drive,
-            record: Record { channels: vec!["force".into()], every: 10 },
+            record: Record {
+                channels: vec!["force".into()],
+                every: 10,
+            },
         };
         let reference = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
         each_backend(|name, b| {
@@ -147,33 +242,27 @@ fn parity_moving_inputs() {
 #[test]
 fn gpu_chunking_is_transparent() {
     let (pop, mut proto) = workload::w1(ModelId::Martins1998, 1000, 200, 3).unwrap();
-    proto.record = Record { channels: vec!["force".into(), "l_ce".into()], every: 20 };
+    proto.record = Record {
+        channels: vec!["force".into(), "l_ce".into()],
+        every: 20,
+    };
     with_gpu(|b| {
         let whole = b.run(&pop, &proto).unwrap();
         let ctx = b_context(b);
         let mut small = GpuBackend::with_context(ctx);
         small.chunk_limit = 97;
         let chunked = small.run(&pop, &proto).unwrap();
-        assert_eq!(whole.summary, chunked.summary, "summaries differ between one dispatch and chunks of 97");
-        assert_eq!(whole.trajectories, chunked.trajectories, "trajectories differ between one dispatch and chunks of 97");
+        assert_eq!(
+            whole.summary, chunked.summary,
+            "summaries differ between one dispatch and chunks of 97"
+        );
+        assert_eq!(
+            whole.trajectories, chunked.trajectories,
+            "trajectories differ between one dispatch and chunks of 97"
+        );
     });
 }
 
 fn b_context(_b: &mut dyn Backend) -> std::sync::Arc<hillbatch::backend::gpu::GpuContext> {
     shared_gpu_context()
-}
-
-/// Timing probe (ignored by default; speed lives in benches): run with
-/// `cargo test --release --test all timing_probe -- --ignored --nocapture`.
-#[test]
-#[ignore]
-fn timing_probe() {
-    let n: usize = std::env::var("N").ok().and_then(|s| s.parse().ok()).unwrap_or(100_000);
-    for m in ModelId::ALL {
-        let (pop, proto) = workload::w1(m, n, 1000, 1).unwrap();
-        each_backend(|name, b| {
-            let r = b.run(&pop, &proto).unwrap();
-            eprintln!("{m} {name}: {:.2} s, {:.3e} muscle-steps/s", r.seconds, r.muscle_steps_per_s());
-        });
-    }
 }

@@ -11,10 +11,19 @@ use std::mem::{offset_of, size_of};
 
 fn parse(model: ModelId) -> naga::Module {
     let src = module_source(model);
-    let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{model}: WGSL parse error:\n{}", e.emit_to_string(&src)));
-    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
-        .validate(&module)
-        .unwrap_or_else(|e| panic!("{model}: WGSL validation error:\n{}", e.emit_to_string(&src)));
+    let module = naga::front::wgsl::parse_str(&src)
+        .unwrap_or_else(|e| panic!("{model}: WGSL parse error:\n{}", e.emit_to_string(&src)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| {
+        panic!(
+            "{model}: WGSL validation error:\n{}",
+            e.emit_to_string(&src)
+        )
+    });
     module
 }
 
@@ -24,10 +33,21 @@ fn every_model_module_validates() {
         let module = parse(m);
         assert_eq!(module.entry_points.len(), 1, "{m}: one entry point");
         assert_eq!(module.entry_points[0].name, "main");
-        let bindings = module.global_variables.iter().filter(|(_, g)| g.binding.is_some()).count();
+        let bindings = module
+            .global_variables
+            .iter()
+            .filter(|(_, g)| g.binding.is_some())
+            .count();
         assert_eq!(bindings as u32, N_BINDINGS, "{m}: bindings");
-        let overrides: BTreeSet<_> = module.overrides.iter().filter_map(|(_, o)| o.name.clone()).collect();
-        assert!(overrides.contains("WG_SIZE") && overrides.contains("INTEGRATOR"), "{m}: overrides {overrides:?}");
+        let overrides: BTreeSet<_> = module
+            .overrides
+            .iter()
+            .filter_map(|(_, o)| o.name.clone())
+            .collect();
+        assert!(
+            overrides.contains("WG_SIZE") && overrides.contains("INTEGRATOR"),
+            "{m}: overrides {overrides:?}"
+        );
     }
 }
 
@@ -38,11 +58,17 @@ fn config_layout_matches_rust() {
         .types
         .iter()
         .find_map(|(_, t)| match (&t.name, &t.inner) {
-            (Some(n), naga::TypeInner::Struct { members, span }) if n == "Config" => Some((members.clone(), *span)),
+            (Some(n), naga::TypeInner::Struct { members, span }) if n == "Config" => {
+                Some((members.clone(), *span))
+            }
             _ => None,
         })
         .expect("struct Config in driver.wgsl");
-    assert_eq!(span as usize, size_of::<GpuConfig>(), "size of Config (WGSL) vs GpuConfig (Rust)");
+    assert_eq!(
+        span as usize,
+        size_of::<GpuConfig>(),
+        "size of Config (WGSL) vs GpuConfig (Rust)"
+    );
     let rust: &[(&str, usize)] = &[
         ("n", offset_of!(GpuConfig, n)),
         ("steps", offset_of!(GpuConfig, steps)),
@@ -66,7 +92,11 @@ fn config_layout_matches_rust() {
     assert_eq!(members.len(), rust.len(), "member count");
     for (m, (name, off)) in members.iter().zip(rust) {
         assert_eq!(m.name.as_deref(), Some(*name), "member order");
-        assert_eq!(m.offset as usize, *off, "offset of `{name}`: WGSL {} vs Rust {off}", m.offset);
+        assert_eq!(
+            m.offset as usize, *off,
+            "offset of `{name}`: WGSL {} vs Rust {off}",
+            m.offset
+        );
     }
 }
 
@@ -74,8 +104,13 @@ fn fn_names(src: &str, prefix: &str) -> BTreeSet<String> {
     src.lines()
         .filter_map(|l| {
             let l = l.trim_start();
-            let rest = l.strip_prefix("pub fn ").or_else(|| l.strip_prefix("fn "))?;
-            let name: String = rest.chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
+            let rest = l
+                .strip_prefix("pub fn ")
+                .or_else(|| l.strip_prefix("fn "))?;
+            let name: String = rest
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect();
             name.starts_with(prefix).then_some(name)
         })
         .collect()
@@ -85,12 +120,36 @@ fn fn_names(src: &str, prefix: &str) -> BTreeSet<String> {
 #[test]
 fn wgsl_twins_mirror_rust_functions() {
     let pairs = [
-        ("martins_", include_str!("../../src/models/martins1998.rs"), include_str!("../../shaders/martins1998.wgsl")),
-        ("linear_", include_str!("../../src/models/linear_hill.rs"), include_str!("../../shaders/linear_hill.wgsl")),
-        ("lsdyna_", include_str!("../../src/models/lsdyna_mat15.rs"), include_str!("../../shaders/lsdyna_mat15.wgsl")),
-        ("curve_lookup", include_str!("../../src/curves.rs"), include_str!("../../shaders/paths.wgsl")),
-        ("eval_path", include_str!("../../src/paths.rs"), include_str!("../../shaders/paths.wgsl")),
-        ("integrate_step", include_str!("../../src/integrate.rs"), include_str!("../../shaders/integrate.wgsl")),
+        (
+            "martins_",
+            include_str!("../../src/models/martins1998.rs"),
+            include_str!("../../shaders/martins1998.wgsl"),
+        ),
+        (
+            "linear_",
+            include_str!("../../src/models/linear_hill.rs"),
+            include_str!("../../shaders/linear_hill.wgsl"),
+        ),
+        (
+            "lsdyna_",
+            include_str!("../../src/models/lsdyna_mat15.rs"),
+            include_str!("../../shaders/lsdyna_mat15.wgsl"),
+        ),
+        (
+            "curve_lookup",
+            include_str!("../../src/curves.rs"),
+            include_str!("../../shaders/paths.wgsl"),
+        ),
+        (
+            "eval_path",
+            include_str!("../../src/paths.rs"),
+            include_str!("../../shaders/paths.wgsl"),
+        ),
+        (
+            "integrate_step",
+            include_str!("../../src/integrate.rs"),
+            include_str!("../../shaders/integrate.wgsl"),
+        ),
     ];
     for (prefix, rust, wgsl) in pairs {
         let r = fn_names(rust, prefix);
@@ -101,19 +160,55 @@ fn wgsl_twins_mirror_rust_functions() {
     // every model file provides the four entry points the driver calls
     for m in ModelId::ALL {
         let w = fn_names(m.info().shader, "model_");
-        let want: BTreeSet<String> = ["model_init", "model_deriv", "model_outputs", "model_force_scale"].iter().map(|s| s.to_string()).collect();
+        let want: BTreeSet<String> = [
+            "model_init",
+            "model_deriv",
+            "model_outputs",
+            "model_force_scale",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
         assert_eq!(w, want, "{m}: WGSL entry functions");
     }
 }
 
-/// The generated prelude carries every parameter index from the Rust table.
+/// The generated prelude loads every parameter of the Rust table, in
+/// storage order, into the field of the same name.
 #[test]
-fn prelude_has_every_parameter_index() {
+fn prelude_loads_every_parameter_in_order() {
     for m in ModelId::ALL {
         let pre = hillbatch::shader::prelude(m);
         for (k, p) in m.info().params.iter().enumerate() {
-            let line = format!("const {}: u32 = {k}u;", hillbatch::shader::param_const_name(p.name));
-            assert!(pre.contains(&line), "{m}: prelude lacks `{line}`");
+            let f = hillbatch::shader::param_field_name(p.name);
+            let field = format!("    {f}: f32,");
+            let load = format!("    p.{f} = params[{k}u * n + i];");
+            assert!(
+                pre.contains(&field) && pre.contains(&load),
+                "{m}: prelude lacks `{field}` or `{load}`"
+            );
+        }
+        // and the model's WGSL reads no parameter the table does not have
+        let fields: Vec<String> = m
+            .info()
+            .params
+            .iter()
+            .map(|p| hillbatch::shader::param_field_name(p.name))
+            .collect();
+        for (ln, line) in m.info().shader.lines().enumerate() {
+            for part in line.split("p.").skip(1) {
+                let name: String = part
+                    .chars()
+                    .take_while(|c| c.is_alphanumeric() || *c == '_')
+                    .collect();
+                if line.contains(&format!(" p.{name}")) || line.contains(&format!("(p.{name}")) {
+                    assert!(
+                        fields.contains(&name),
+                        "{m}: WGSL line {} reads unknown parameter `p.{name}`",
+                        ln + 1
+                    );
+                }
+            }
         }
     }
 }

@@ -1,0 +1,105 @@
+//! GPU-specific behaviour: shader errors come back as errors, large
+//! populations are chunked, a context is reused across runs.
+
+use crate::common::*;
+use hillbatch::backend::{cpu::CpuBackend, gpu::GpuBackend, Backend};
+use hillbatch::{
+    workload, Error, Integrator, ModelId, Path, PathSet, Population, Protocol, Record, Status,
+};
+
+#[test]
+fn invalid_shader_is_an_error_not_a_panic() {
+    with_gpu(|_| {
+        let ctx = shared_gpu_context();
+        let bad = "fn main( { this is not wgsl";
+        match ctx.compile_wgsl("broken", bad, &[]) {
+            Err(Error::GpuValidation(m)) => {
+                assert!(m.contains("broken"), "message names the module: {m}")
+            }
+            Err(e) => panic!("expected a validation error, got {e}"),
+            Ok(_) => panic!("a broken shader compiled"),
+        }
+        // the context still works afterwards
+        let (pop, proto) = workload::w1(ModelId::LinearHill, 10, 10, 1).unwrap();
+        let mut b = GpuBackend::with_context(ctx);
+        assert_eq!(b.run(&pop, &proto).unwrap().n, 10);
+    });
+}
+
+#[test]
+fn buffers_are_reused_across_runs_of_different_sizes() {
+    with_gpu(|_| {
+        let mut b = GpuBackend::with_context(shared_gpu_context());
+        for (n, model) in [
+            (500, ModelId::Martins1998),
+            (50, ModelId::LinearHill),
+            (700, ModelId::LsdynaMat15),
+            (3, ModelId::Martins1998),
+        ] {
+            let (pop, proto) = workload::w1(model, n, 50, n as u64).unwrap();
+            let g = b.run(&pop, &proto).unwrap();
+            let c = CpuBackend::<f32>::new().run(&pop, &proto).unwrap();
+            for i in 0..n {
+                let (x, y) = (g.summary.peak_force[i], c.summary.peak_force[i]);
+                assert!(
+                    (x - y).abs() <= 1e-4 * y.abs().max(1e-3),
+                    "{model} n={n} muscle {i}: gpu {x} vs cpu-f32 {y}"
+                );
+            }
+        }
+    });
+}
+
+/// Five million muscles (more than one 128 MiB binding of trajectories and
+/// more than one dispatch of the default chunk) run on the GPU backend.
+#[test]
+fn five_million_muscles_run_chunked() {
+    let n = 5_000_000;
+    let pop = Population::builder(ModelId::LinearHill, n)
+        .spread(0.2, 9)
+        .build()
+        .unwrap();
+    let proto = Protocol {
+        duration: 0.02,
+        dt: 1e-3,
+        substeps: None,
+        integrator: Integrator::Rk4,
+        length: PathSet::Shared(Path::Ramp {
+            start_value: 0.01,
+            rate: 0.1,
+            t0: 0.0,
+            t1: 0.01,
+        }),
+        drive: PathSet::Shared(Path::Step {
+            before: 0.0,
+            after: 1.0,
+            t0: 0.005,
+        }),
+        record: Record {
+            channels: vec![],
+            every: 1,
+        },
+    };
+    with_gpu(|b| {
+        let g = b.run(&pop, &proto).unwrap();
+        assert_eq!(g.n, n);
+        assert!(g.status.iter().all(|s| *s == Status::Ok), "every muscle ok");
+        // spot-check muscles spread over all chunks against the f64 reference
+        let idx: Vec<usize> = (0..n).step_by(99_991).chain([n - 1]).collect();
+        let sub = Population::builder(ModelId::LinearHill, idx.len());
+        let info = ModelId::LinearHill.info();
+        let mut sub = sub;
+        for (k, p) in info.params.iter().enumerate() {
+            sub = sub.set_each(p.name, idx.iter().map(|&i| pop.params()[k][i]).collect());
+        }
+        let sub = sub.build().unwrap();
+        let r = CpuBackend::<f64>::new().run(&sub, &proto).unwrap();
+        for (j, &i) in idx.iter().enumerate() {
+            let (x, y) = (g.summary.final_force[i], r.summary.final_force[j]);
+            assert!(
+                (x - y).abs() <= 1e-4 * y.abs() + 1e-6,
+                "muscle {i}: gpu {x} vs cpu-f64 {y}"
+            );
+        }
+    });
+}
