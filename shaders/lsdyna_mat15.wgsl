@@ -4,16 +4,21 @@
 
 // exponential passive law, 0 for L <= 1
 fn lsdyna_fpe_exp(l: f32, lmax: f32, ksh: f32) -> f32 {
-    let num = exp(ksh * (l - 1.0) / lmax) - 1.0;
-    let den = exp(ksh) - 1.0;
-    return select(0.0, num / den, l > 1.0);
+    return lsdyna_fpe_strain(l - 1.0, lmax, ksh);
 }
 
-// f_pe of the fpe slot: exponential form, zero, constant or table
-fn lsdyna_fpe(l: f32, lmax: f32, ksh: f32) -> f32 {
+// the exponential passive law of the strain L - 1, with expm1
+fn lsdyna_fpe_strain(strain: f32, lmax: f32, ksh: f32) -> f32 {
+    let num = expm1(ksh * strain / lmax);
+    let den = expm1(ksh);
+    return select(0.0, num / den, strain > 0.0);
+}
+
+// f_pe of the fpe slot at normalised length l and strain l - 1
+fn lsdyna_fpe(l: f32, strain: f32, lmax: f32, ksh: f32) -> f32 {
     let mode = slot_mode(SLOT_FPE);
     if (mode == CURVE_EXPONENTIAL) {
-        return lsdyna_fpe_exp(l, lmax, ksh);
+        return lsdyna_fpe_strain(strain, lmax, ksh);
     }
     return slot_eval(SLOT_FPE, l);
 }
@@ -35,13 +40,14 @@ fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
     let ksh = p.ksh;
     // prescribed activation
     let a = inp.drive;
-    // normalised length and velocity
-    let l = inp.length / l0;
+    // normalised length (the strain from the exact difference L_M - L0) and velocity
+    let strain = (inp.length - l0) / l0;
+    let l = 1.0 + strain;
     let v_scale = max(vmax * slot_eval(SLOT_SV, a), VSCALE_EPS);
     let v = inp.velocity / v_scale;
     // contractile and passive forces
     let f_ce = a * fmax * slot_eval(SLOT_TL, l) * slot_eval(SLOT_TV, v);
-    let f_pe = fmax * lsdyna_fpe(l, lmax, ksh);
+    let f_pe = fmax * lsdyna_fpe(l, strain, lmax, ksh);
     let force = f_pe + f_ce;
     var o: Outputs;
     o.force = force;

@@ -25,7 +25,7 @@ fn martins_fpe(lam_f: f32, c: f32, a: f32) -> f32 {
 
 // series element of the stretch e_se = (L - l_ce)/L0
 fn martins_fse(e_se: f32) -> f32 {
-    return select(0.0, 0.1 * (exp(100.0 * e_se) - 1.0), e_se >= 0.0);
+    return select(0.0, 0.1 * expm1(100.0 * e_se), e_se >= 0.0);
 }
 
 // ce strain rate from the ce-se force balance (f_v inverted)

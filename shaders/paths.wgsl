@@ -4,6 +4,12 @@
 
 // the seven numbers live in two vectors, not an array: llvmpipe keeps
 // vectors in registers but may spill a by-value array to memory
+// exp(x) - 1 without cancellation near 0 (twin of real::expm1)
+fn expm1(x: f32) -> f32 {
+    let series = x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0 + x * (1.0 / 120.0)))));
+    return select(exp(x) - 1.0, series, abs(x) < 0.1);
+}
+
 struct PackedPath {
     kind: u32,
     a: vec4<f32>,

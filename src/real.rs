@@ -33,3 +33,15 @@ pub trait Real: Float + FromPrimitive + Send + Sync + std::fmt::Debug + 'static 
 
 impl Real for f32 {}
 impl Real for f64 {}
+
+/// `exp(x) − 1` without the cancellation of `exp(x) − 1` near 0: a
+/// five-term Taylor series for |x| < 0.1 (relative error < 2e-9), else
+/// `exp(x) − 1`. Twin of `expm1` in `shaders/paths.wgsl` (WGSL has none).
+#[inline(always)]
+pub fn expm1<T: Real>(x: T) -> T {
+    let series = x
+        * (T::one()
+            + x * (T::c(0.5)
+                + x * (T::c(1.0 / 6.0) + x * (T::c(1.0 / 24.0) + x * T::c(1.0 / 120.0)))));
+    T::select(x.exp() - T::one(), series, x.abs() < T::c(0.1))
+}

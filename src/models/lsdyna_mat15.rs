@@ -234,17 +234,25 @@ static INFO: ModelInfo = ModelInfo {
 /// `(exp(KSH (L − 1)/LMAX) − 1)/(exp(KSH) − 1)`.
 #[inline(always)]
 pub fn lsdyna_fpe_exp<T: Real>(l: T, lmax: T, ksh: T) -> T {
-    let num = (ksh * (l - T::one()) / lmax).exp() - T::one();
-    let den = ksh.exp() - T::one();
-    T::select(T::zero(), num / den, l > T::one())
+    lsdyna_fpe_strain(l - T::one(), lmax, ksh)
 }
 
-/// `f_PE` of the `fpe` slot: exponential form, zero, constant or table.
+/// The exponential passive law of the strain `L − 1 = (L_M − L0)/L0`,
+/// written with `expm1` so that f32 keeps its precision near the onset.
 #[inline(always)]
-pub fn lsdyna_fpe<T: Real>(cv: &Curves<T>, l: T, lmax: T, ksh: T) -> T {
+pub fn lsdyna_fpe_strain<T: Real>(strain: T, lmax: T, ksh: T) -> T {
+    let num = crate::real::expm1(ksh * strain / lmax);
+    let den = crate::real::expm1(ksh);
+    T::select(T::zero(), num / den, strain > T::zero())
+}
+
+/// `f_PE` of the `fpe` slot at normalised length `l` and strain
+/// `strain = l − 1`: exponential form, zero, constant or table.
+#[inline(always)]
+pub fn lsdyna_fpe<T: Real>(cv: &Curves<T>, l: T, strain: T, lmax: T, ksh: T) -> T {
     let mode = cv.slots[SLOT_FPE].mode;
     if mode == CURVE_EXPONENTIAL {
-        return lsdyna_fpe_exp(l, lmax, ksh);
+        return lsdyna_fpe_strain(strain, lmax, ksh);
     }
     cv.eval(SLOT_FPE, l)
 }
@@ -273,13 +281,14 @@ impl Model for LsdynaMat15 {
         let zero = T::zero();
         // prescribed activation
         let a = inp.drive;
-        // normalised length and velocity
-        let l = inp.length / l0;
+        // normalised length (the strain from the exact difference L_M - L0) and velocity
+        let strain = (inp.length - l0) / l0;
+        let l = T::one() + strain;
         let v_scale = (vmax * cv.eval(SLOT_SV, a)).max(T::c(VSCALE_EPS));
         let v = inp.velocity / v_scale;
         // contractile and passive forces
         let f_ce = a * fmax * cv.eval(SLOT_TL, l) * cv.eval(SLOT_TV, v);
-        let f_pe = fmax * lsdyna_fpe(cv, l, lmax, ksh);
+        let f_pe = fmax * lsdyna_fpe(cv, l, strain, lmax, ksh);
         let force = f_pe + f_ce;
         Outputs {
             force,
@@ -296,7 +305,7 @@ impl Model for LsdynaMat15 {
         Some(match name {
             "active-force-length" => cv.eval(SLOT_TL, x),
             "force-velocity" => cv.eval(SLOT_TV, x),
-            "passive-force-length" => lsdyna_fpe(cv, x, p[LMAX], p[KSH]),
+            "passive-force-length" => lsdyna_fpe(cv, x, x - 1.0, p[LMAX], p[KSH]),
             "velocity-scale" => cv.eval(SLOT_SV, x),
             _ => return None,
         })

@@ -280,7 +280,7 @@ pub fn martins_fpe<T: Real>(lam_f: T, c: T, a: T) -> T {
 pub fn martins_fse<T: Real>(e_se: T) -> T {
     T::select(
         T::zero(),
-        T::c(0.1) * ((T::c(100.0) * e_se).exp() - T::one()),
+        T::c(0.1) * crate::real::expm1(T::c(100.0) * e_se),
         e_se >= T::zero(),
     )
 }
