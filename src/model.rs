@@ -11,7 +11,7 @@ pub const MAX_STATE: usize = 4;
 /// Largest number of output channels of any model.
 pub const MAX_CHANNELS: usize = 8;
 /// Largest number of parameters of any model.
-pub const MAX_PARAMS: usize = 16;
+pub const MAX_PARAMS: usize = 32;
 /// Largest number of load-curve slots of any model.
 pub const MAX_CURVE_SLOTS: usize = 4;
 /// A muscle is flagged as diverged when its force exceeds this many times its
@@ -362,10 +362,26 @@ pub enum ModelId {
     LsdynaMat15,
     /// S4: linear Hill model, COMSOL gastrocnemius (seed 002).
     LinearHill,
+    /// A1: DeGroote–Fregly 2016 (OpenSim `DeGrooteFregly2016Muscle`).
+    DeGroote2016,
+    /// A2: Thelen 2003 (OpenSim `Thelen2003Muscle`).
+    Thelen2003,
+    /// A3: MuJoCo's muscle (`mju_muscleGain`, `mju_muscleBias`, `mju_muscleDynamics`).
+    Mujoco,
+    /// A4: Haeufle et al. 2014 (Günther group), with Hatze activation.
+    Haeufle2014,
 }
 
 /// All model ids, in `hillbatch models` order.
-pub const MODEL_IDS: &[&str] = &["martins1998", "lsdyna-mat15", "linear-hill"];
+pub const MODEL_IDS: &[&str] = &[
+    "martins1998",
+    "lsdyna-mat15",
+    "linear-hill",
+    "degroote2016",
+    "thelen2003",
+    "mujoco",
+    "haeufle2014",
+];
 
 /// Calls `$body` with `$M` bound to the model type of `$id`.
 #[macro_export]
@@ -385,13 +401,39 @@ macro_rules! with_model {
                 type $M = $crate::models::linear_hill::LinearHill;
                 $body
             }
+            $crate::model::ModelId::DeGroote2016 => {
+                type $M = $crate::models::degroote2016::DeGroote2016;
+                $body
+            }
+            $crate::model::ModelId::Thelen2003 => {
+                type $M = $crate::models::thelen2003::Thelen2003;
+                $body
+            }
+            $crate::model::ModelId::Mujoco => {
+                type $M = $crate::models::mujoco::Mujoco;
+                $body
+            }
+            $crate::model::ModelId::Haeufle2014 => {
+                type $M = $crate::models::haeufle2014::Haeufle2014;
+                $body
+            }
         }
     };
 }
 
 impl ModelId {
     /// All models.
-    pub const ALL: [ModelId; 3] = [
+    pub const ALL: [ModelId; 7] = [
+        ModelId::Martins1998,
+        ModelId::LsdynaMat15,
+        ModelId::LinearHill,
+        ModelId::DeGroote2016,
+        ModelId::Thelen2003,
+        ModelId::Mujoco,
+        ModelId::Haeufle2014,
+    ];
+    /// The seed models of the core engine.
+    pub const SEEDS: [ModelId; 3] = [
         ModelId::Martins1998,
         ModelId::LsdynaMat15,
         ModelId::LinearHill,

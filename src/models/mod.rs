@@ -1,5 +1,9 @@
 //! The model zoo. Each model is a Rust module here and a WGSL twin in `shaders/`.
 
+pub mod degroote2016;
+pub mod haeufle2014;
 pub mod linear_hill;
 pub mod lsdyna_mat15;
 pub mod martins1998;
+pub mod mujoco;
+pub mod thelen2003;

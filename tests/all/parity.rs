@@ -128,7 +128,7 @@ fn invariants(label: &str, model: ModelId, r: &Results) {
                         + t.get(ch("force_damper"), k, i)
                 }
                 ModelId::LsdynaMat15 => t.get(ch("force_ce"), k, i) + t.get(ch("force_pe"), k, i),
-                ModelId::LinearHill => f,
+                _ => f,
             };
             assert!(
                 (f - parts).abs() <= 1e-5 * f.abs().max(1.0),

@@ -1,0 +1,1 @@
+//! DeGroote-Fregly 2016: reference, parity and bad-input tests.

@@ -1,0 +1,1 @@
+//! MuJoCo muscle: reference, parity and bad-input tests.

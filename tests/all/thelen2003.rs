@@ -1,0 +1,1 @@
+//! Thelen 2003: reference, parity and bad-input tests.
