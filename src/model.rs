@@ -347,6 +347,16 @@ pub trait Model: Send + Sync + 'static {
     fn force_scale<T: Real>(p: &[T]) -> T;
     /// A named normalised curve at `x`, from the f64 code (for `hillbatch curves`).
     fn curve(name: &str, x: f64, p: &[f64], cv: &Curves<f64>) -> Option<f64>;
+    /// Reference length [m] of one muscle: what a "relative" length path and
+    /// workload W1 scale by. Default: the [`ModelInfo::length_param`]
+    /// parameter; tendon models return their musculotendon length at
+    /// optimal fiber length, `l_slack + l_opt cos(alpha_opt)`.
+    fn reference_length(p: &[f64]) -> f64 {
+        let info = Self::info();
+        info.param_index(info.length_param)
+            .map(|k| p[k])
+            .unwrap_or(1.0)
+    }
     /// Cross-field checks beyond the per-parameter ranges: `(field, reason)`.
     fn check(_p: &[f64]) -> std::result::Result<(), (String, String)> {
         Ok(())
@@ -446,6 +456,11 @@ impl ModelId {
     /// Stable id string.
     pub fn id(self) -> &'static str {
         self.info().id
+    }
+    /// Reference length [m] of a muscle with parameters `p` (see
+    /// [`Model::reference_length`]).
+    pub fn reference_length(self, p: &[f64]) -> f64 {
+        with_model!(self, M => M::reference_length(p))
     }
     /// A named curve of the model at `x` (f64 reference code).
     pub fn curve(self, name: &str, x: f64, p: &[f64], cv: &Curves<f64>) -> Result<f64> {

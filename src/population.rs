@@ -246,6 +246,12 @@ impl Population {
     pub fn muscle_params(&self, i: usize) -> Vec<f64> {
         self.params.iter().map(|c| c[i]).collect()
     }
+    /// Reference length [m] of every muscle (see [`crate::model::Model::reference_length`]).
+    pub fn reference_lengths(&self) -> Vec<f64> {
+        (0..self.n)
+            .map(|i| self.model.reference_length(&self.muscle_params(i)))
+            .collect()
+    }
     /// The given initial states, `[state][muscle]`, if any.
     pub fn initial_state(&self) -> Option<&[Vec<f64>]> {
         self.init.as_deref()

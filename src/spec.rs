@@ -66,7 +66,7 @@
 //! muscle. `relative = true` on a length path multiplies every length-valued
 //! field (`value`, `before`, `after`, `low`, `high`, `start_value`, `rate`,
 //! `offset`, `amplitude`, table `values`) by each muscle's reference length
-//! (the parameter [`crate::model::ModelInfo::length_param`], after the
+//! ([`crate::model::Model::reference_length`], after the
 //! spread), which makes the path per-muscle when those lengths differ.
 //!
 //! Unknown keys are errors, and every error names the key to fix.
@@ -504,13 +504,7 @@ fn path_set(field: &str, t: &toml::Table, n: usize, pop: Option<&Population>) ->
 
 /// Scales a length path set by each muscle's reference length.
 fn relative(pop: &Population, set: &PathSet) -> Result<PathSet> {
-    let info = pop.model().info();
-    let lref = pop.param(info.length_param).ok_or_else(|| {
-        Error::setting(
-            "protocol.length.relative",
-            format!("model `{}` has no reference length", info.id),
-        )
-    })?;
+    let lref = pop.reference_lengths();
     let same = lref.iter().all(|&l| l == lref[0]);
     Ok(match set {
         PathSet::Shared(p) if same => PathSet::Shared(scale_path(p, lref[0])),

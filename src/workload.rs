@@ -13,8 +13,7 @@ use rand::{Rng, SeedableRng};
 /// 1 ms (1 s at 1000 steps), summaries only.
 pub fn w1(model: ModelId, n: usize, steps: u32, seed: u64) -> Result<(Population, Protocol)> {
     let pop = Population::builder(model, n).spread(0.2, seed).build()?;
-    let info = model.info();
-    let lref = pop.param(info.length_param).expect("length parameter");
+    let lref = pop.reference_lengths();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
     let lengths: Vec<Path> = (0..n)
         .map(|i| Path::Constant {

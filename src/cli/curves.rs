@@ -52,7 +52,7 @@ pub fn main(a: Args) -> Result<()> {
     let pop = b.build().context("invalid --set")?;
     // a trivial protocol packs the population's load curves into slots and tables
     let info = model.info();
-    let lref = pop.param(info.length_param).map(|c| c[0]).unwrap_or(1.0);
+    let lref = pop.reference_lengths()[0];
     let proto = Protocol::new(
         1e-3,
         1e-3,

@@ -138,7 +138,9 @@ fn invariants(label: &str, model: ModelId, r: &Results) {
     }
 }
 
-fn parity_body(model: ModelId, channels: &[&str]) {
+/// The parity body every model runs: W1 (300 muscles, 600 steps, seeded)
+/// with `channels` recorded, on the three backends against cpu-f64.
+pub(crate) fn parity_body(model: ModelId, channels: &[&str]) {
     let (pop, mut proto) = workload::w1(model, 300, 600, 11).unwrap();
     proto.record = Record {
         channels: channels.iter().map(|s| s.to_string()).collect(),
@@ -198,7 +200,7 @@ fn parity_moving_inputs() {
             b = b.set("k_D", 50.0);
         }
         let pop = b.build().unwrap();
-        let lref = pop.param(model.info().length_param).unwrap().to_vec();
+        let lref = pop.reference_lengths();
         let length = PathSet::PerMuscle(
             (0..n)
                 .map(|i| Path::Sine {
