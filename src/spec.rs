@@ -509,12 +509,9 @@ fn relative(pop: &Population, set: &PathSet) -> Result<PathSet> {
     Ok(match set {
         PathSet::Shared(p) if same => PathSet::Shared(scale_path(p, lref[0])),
         PathSet::Shared(p) => PathSet::PerMuscle(lref.iter().map(|&l| scale_path(p, l)).collect()),
-        PathSet::PerMuscle(ps) => PathSet::PerMuscle(
-            ps.iter()
-                .zip(lref)
-                .map(|(p, &l)| scale_path(p, l))
-                .collect(),
-        ),
+        PathSet::PerMuscle(ps) => {
+            PathSet::PerMuscle(ps.iter().zip(lref).map(|(p, l)| scale_path(p, l)).collect())
+        }
     })
 }
 
