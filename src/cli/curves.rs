@@ -51,7 +51,6 @@ pub fn main(a: Args) -> Result<()> {
     }
     let pop = b.build().context("invalid --set")?;
     // a trivial protocol packs the population's load curves into slots and tables
-    let info = model.info();
     let lref = pop.reference_lengths()[0];
     let proto = Protocol::new(
         1e-3,
