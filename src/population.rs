@@ -36,6 +36,7 @@ pub struct Population {
     params: Vec<Vec<f64>>,
     init: Option<Vec<Vec<f64>>>,
     curves: Vec<LoadCurve>,
+    invalid: Vec<(usize, String)>,
 }
 
 /// Builds a [`Population`]; see [`Population::builder`].
@@ -48,6 +49,7 @@ pub struct PopulationBuilder {
     curves: Vec<LoadCurve>,
     spread: Option<(f64, u64)>,
     errors: Vec<Error>,
+    flag_invalid: bool,
 }
 
 impl PopulationBuilder {
@@ -140,6 +142,15 @@ impl PopulationBuilder {
         self.spread = Some((fraction, seed));
         self
     }
+    /// Instead of failing on a muscle whose parameters or initial state are
+    /// invalid, keep it in the population, flagged: it is not simulated (it
+    /// runs with the model's defaults) and its status in the results is
+    /// [`crate::Status::InvalidInput`] with zero summaries. Population-wide
+    /// errors (size, curves, unknown names) still fail.
+    pub fn flag_invalid(mut self, yes: bool) -> Self {
+        self.flag_invalid = yes;
+        self
+    }
     /// Validates and builds.
     pub fn build(self) -> Result<Population> {
         if let Some(e) = self.errors.into_iter().next() {
@@ -188,14 +199,38 @@ impl PopulationBuilder {
                 Some(cols)
             }
         };
-        let pop = Population {
+        let mut pop = Population {
             model: self.model,
             n,
             params,
             init,
             curves: self.curves,
+            invalid: Vec::new(),
         };
-        pop.validate()?;
+        if self.flag_invalid {
+            // flag each bad muscle and give it runnable defaults
+            let defaults = info.defaults();
+            for i in 0..n {
+                if let Err(e) = pop.validate_muscle(i) {
+                    for (k, col) in pop.params.iter_mut().enumerate() {
+                        col[i] = defaults[k];
+                    }
+                    if let Some(cols) = pop.init.as_mut() {
+                        for col in cols.iter_mut() {
+                            col[i] = 0.0;
+                        }
+                    }
+                    pop.invalid.push((i, e.to_string()));
+                }
+            }
+            if pop.init.is_some() && !pop.invalid.is_empty() {
+                // a zero initial state may not be valid for the model: re-check
+                pop.validate()?;
+            }
+            pop.validate_curves()?;
+        } else {
+            pop.validate()?;
+        }
         Ok(pop)
     }
 }
@@ -216,6 +251,7 @@ impl Population {
             curves: info.curve_slots.iter().map(|s| s.default_curve()).collect(),
             spread: None,
             errors: Vec::new(),
+            flag_invalid: false,
         }
     }
 
@@ -265,6 +301,11 @@ impl Population {
             }
             s
         })
+    }
+    /// Muscles flagged as invalid input (see [`PopulationBuilder::flag_invalid`]):
+    /// index and the reason, which names the field.
+    pub fn invalid(&self) -> &[(usize, String)] {
+        &self.invalid
     }
     /// Load curves, in the model's slot order.
     pub fn curves(&self) -> &[LoadCurve] {

@@ -133,6 +133,23 @@ fn assemble<T: Real>(
             }
         }
     }
+    // muscles flagged as invalid input: not results, whatever ran in their place
+    for (i, _) in plan.pop.invalid() {
+        let i = *i;
+        status[i] = Status::InvalidInput;
+        summary.peak_force[i] = 0.0;
+        summary.time_of_peak[i] = 0.0;
+        summary.final_force[i] = 0.0;
+        summary.impulse[i] = 0.0;
+        for col in summary.final_state.iter_mut() {
+            col[i] = 0.0;
+        }
+        for ch in data.iter_mut() {
+            for r in 0..nrec {
+                ch[r * n + i] = 0.0;
+            }
+        }
+    }
     let trajectories = (nch > 0).then(|| Trajectories {
         channels: plan
             .channels

@@ -103,3 +103,59 @@ fn five_million_muscles_run_chunked() {
         }
     });
 }
+
+/// A muscle with invalid parameters can be kept, flagged as invalid input,
+/// while the rest of the batch runs: on every backend.
+#[test]
+fn invalid_muscles_can_be_flagged_instead_of_failing() {
+    let n = 12;
+    let mut f0 = vec![1000.0; n];
+    f0[4] = f64::NAN;
+    f0[7] = -5.0;
+    let pop = Population::builder(ModelId::Martins1998, n)
+        .set_each("F0", f0)
+        .flag_invalid(true)
+        .build()
+        .unwrap();
+    assert_eq!(pop.invalid().len(), 2);
+    assert!(
+        pop.invalid()[0].1.contains("muscle 4") && pop.invalid()[0].1.contains("F0"),
+        "{:?}",
+        pop.invalid()
+    );
+    let proto = Protocol::new(
+        0.2,
+        1e-3,
+        Path::Constant { value: 0.1 },
+        Path::Step {
+            before: 0.0,
+            after: 1.0,
+            t0: 0.05,
+        },
+    );
+    each_backend(|name, b| {
+        let r = b.run(&pop, &proto).unwrap();
+        for i in 0..n {
+            if i == 4 || i == 7 {
+                assert_eq!(r.status[i], Status::InvalidInput, "{name}: muscle {i}");
+                assert_eq!(r.summary.peak_force[i], 0.0, "{name}: muscle {i}");
+            } else {
+                assert_eq!(r.status[i], Status::Ok, "{name}: muscle {i}");
+                assert!(
+                    r.summary.peak_force[i] > 500.0,
+                    "{name}: muscle {i} peak {}",
+                    r.summary.peak_force[i]
+                );
+            }
+        }
+    });
+    // without the flag the same population is an error naming muscle 4 and F0
+    let mut f0 = vec![1000.0; n];
+    f0[4] = f64::NAN;
+    let e = Population::builder(ModelId::Martins1998, n)
+        .set_each("F0", f0)
+        .build()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("muscle 4") && e.contains("F0"), "{e}");
+}
