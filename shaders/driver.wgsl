@@ -21,6 +21,10 @@ struct Config {
     inv_h: f32,
     dt: f32,
     pad0: f32,
+    load_base: u32,
+    load_stride: u32,
+    pad1: u32,
+    pad2: u32,
     channels: array<vec4<u32>, 2>,
     slots: array<vec4<u32>, MAX_CURVE_SLOTS>,
 }
@@ -42,6 +46,7 @@ override WG_SIZE: u32 = 64u;
 override INTEGRATOR: u32 = 1u;
 override LEN_KIND: u32 = 255u;
 override DRV_KIND: u32 = 255u;
+override HAS_LOAD: u32 = 0u;
 override SLOT_MODE_0: u32 = 3u;
 override SLOT_MODE_1: u32 = 3u;
 override SLOT_MODE_2: u32 = 3u;
@@ -61,26 +66,48 @@ fn all_finite(x: vec4<f32>) -> bool {
     return all(d == vec4<f32>(0.0));
 }
 
+// non-finite state or force, force beyond the limit, or a load that
+// dragged the length to zero or below
 fn diverged(x: vec4<f32>, o: Outputs, limit: f32) -> bool {
     let f = o.force;
-    return !all_finite(x) || !((f - f) == 0.0) || abs(f) > limit;
+    let collapsed = HAS_LOAD != 0u && x[NS] <= 0.0;
+    return !all_finite(x) || collapsed || !((f - f) == 0.0) || abs(f) > limit;
 }
 
-// channel id of an output, by selects over constant indices so the
-// outputs stay in registers (a dynamic index would spill them to memory)
-fn pick_channel(o: Outputs, id: u32) -> f32 {
+// a recorded channel: the model's, or the engine's length and velocity,
+// by selects over constant indices so the outputs stay in registers
+// (a dynamic index would spill them to memory)
+fn pick_channel(o: Outputs, inp: Inputs, id: u32) -> f32 {
     var v = o.ch[0];
     for (var c = 1u; c < MAX_CHANNELS; c++) {
         v = select(v, o.ch[c], id == c);
     }
+    v = select(v, inp.length, id == MAX_CHANNELS);
+    v = select(v, inp.velocity, id == MAX_CHANNELS + 1u);
     return v;
 }
 
-fn record(r: u32, o: Outputs, i: u32) {
+fn record(r: u32, o: Outputs, inp: Inputs, i: u32) {
     for (var c = 0u; c < cfg.n_channels; c++) {
         let id = cfg.channels[c / 4u][c % 4u];
-        traj[(r * cfg.n_channels + c) * cfg.n + i] = pick_channel(o, id);
+        traj[(r * cfg.n_channels + c) * cfg.n + i] = pick_channel(o, inp, id);
     }
+}
+
+// one packed load: word w of the load of muscle idx is at base + w * stride + idx
+fn load_load(base: u32, stride: u32, idx: u32) -> Load {
+    var ld: Load;
+    ld.mass = bitcast<f32>(paths[base + 0u * stride + idx]);
+    ld.x0 = bitcast<f32>(paths[base + 1u * stride + idx]);
+    ld.v0 = bitcast<f32>(paths[base + 2u * stride + idx]);
+    ld.force = bitcast<f32>(paths[base + 3u * stride + idx]);
+    ld.force_after = bitcast<f32>(paths[base + 4u * stride + idx]);
+    ld.t_step = bitcast<f32>(paths[base + 5u * stride + idx]);
+    ld.gravity = bitcast<f32>(paths[base + 6u * stride + idx]);
+    ld.stiffness = bitcast<f32>(paths[base + 7u * stride + idx]);
+    ld.rest = bitcast<f32>(paths[base + 8u * stride + idx]);
+    ld.damping = bitcast<f32>(paths[base + 9u * stride + idx]);
+    return ld;
 }
 
 @compute @workgroup_size(WG_SIZE)
@@ -94,20 +121,32 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let p = load_params(i, n);
     let lp = load_path(cfg.len_base, cfg.len_stride, select(0u, i, cfg.len_stride > 1u));
     let dp = load_path(cfg.drv_base, cfg.drv_stride, select(0u, i, cfg.drv_stride > 1u));
-    let h = cfg.h;
-    let inv_h = cfg.inv_h;
+    var ld: Load;
+    ld.mass = 1.0;
+    if (HAS_LOAD != 0u) {
+        ld = load_load(cfg.load_base, cfg.load_stride, select(0u, i, cfg.load_stride > 1u));
+    }
+    let c = Ctx(lp, dp, ld, cfg.h, cfg.inv_h);
     let dt = cfg.dt;
     let sub = cfg.substeps;
     let limit = DIVERGENCE_FACTOR * abs(model_force_scale(p));
 
-    // initial state and outputs at t = 0
-    let in0 = inputs_at(lp, dp, 0.0, h, inv_h);
+    // initial state and outputs at t = 0 (a load starts at x0, v0)
+    var x0 = vec4<f32>(0.0);
+    x0[NS] = c.ld.x0;
+    x0[NS + 1u] = c.ld.v0;
+    let in0 = inputs_at(c, 0.0, x0);
     var given = vec4<f32>(0.0);
     if (cfg.has_init != 0u) {
         given = load_init(i, n);
     }
     var x = model_init(p, in0, given, cfg.has_init != 0u);
+    if (HAS_LOAD != 0u) {
+        x[NS] = c.ld.x0;
+        x[NS + 1u] = c.ld.v0;
+    }
     var out = model_outputs(p, in0, x);
+    var inp_out = in0;
     var status = STATUS_OK;
     var div_step = 0u;
     if (diverged(x, out, limit)) {
@@ -123,7 +162,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var impulse = 0.0;
     var prev_f = out.force;
     if (cfg.n_records > 0u) {
-        record(0u, out, i);
+        record(0u, out, inp_out, i);
     }
 
     // time loop
@@ -132,9 +171,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             var xn = x;
             for (var j = 0u; j < sub; j++) {
                 let s = f32(k * sub + j);
-                xn = integrate_step(p, lp, dp, xn, s, h, inv_h);
+                xn = integrate_step(p, c, xn, s);
             }
-            let in1 = inputs_at(lp, dp, f32((k + 1u) * sub), h, inv_h);
+            let in1 = inputs_at(c, f32((k + 1u) * sub), xn);
             let on = model_outputs(p, in1, xn);
             if (diverged(xn, on, limit)) {
                 // freeze at the last good step
@@ -143,6 +182,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             } else {
                 x = xn;
                 out = on;
+                inp_out = in1;
                 // summaries
                 impulse = impulse + 0.5 * dt * (prev_f + out.force);
                 if (out.force > peak) {
@@ -153,7 +193,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
         }
         if (cfg.n_records > 0u && (k + 1u) % cfg.every == 0u) {
-            record((k + 1u) / cfg.every, out, i);
+            record((k + 1u) / cfg.every, out, inp_out, i);
         }
     }
 

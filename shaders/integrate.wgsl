@@ -1,27 +1,81 @@
 // integrators, written once over model_deriv: twin of src/integrate.rs
-// (inputs_at, integrate_step).
+// (Ctx, inputs_at, load_force, stage, integrate_step).
 
-// inputs at clock s (substeps since t = 0)
-fn inputs_at(lp: PackedPath, dp: PackedPath, s: f32, h: f32, inv_h: f32) -> Inputs {
-    let lv = eval_path(lp, s, inv_h, LEN_KIND);
-    let dv = eval_path(dp, s, inv_h, DRV_KIND);
-    return Inputs(s * h, lv.x, lv.y, dv.x);
+// a mechanical load (twin of PackedLoad in src/plan.rs)
+struct Load {
+    mass: f32,
+    x0: f32,
+    v0: f32,
+    force: f32,
+    force_after: f32,
+    t_step: f32,
+    gravity: f32,
+    stiffness: f32,
+    rest: f32,
+    damping: f32,
 }
 
-// one explicit euler or rk4 substep of h from clock s
-fn integrate_step(p: Params, lp: PackedPath, dp: PackedPath, x: vec4<f32>, s: f32, h: f32, inv_h: f32) -> vec4<f32> {
-    let in0 = inputs_at(lp, dp, s, h, inv_h);
-    let k1 = model_deriv(p, in0, x);
+// what a muscle's stages read besides its parameters
+struct Ctx {
+    lp: PackedPath,
+    dp: PackedPath,
+    ld: Load,
+    h: f32,
+    inv_h: f32,
+}
+
+// index of the load's position in the state (the model's state count, <= 2)
+const NS: u32 = min(N_STATES, 2u);
+
+// inputs at clock s in state x: the length from the path, or from the load
+fn inputs_at(c: Ctx, s: f32, x: vec4<f32>) -> Inputs {
+    let lv = eval_path(c.lp, s, c.inv_h, LEN_KIND);
+    let dv = eval_path(c.dp, s, c.inv_h, DRV_KIND);
+    let has_load = HAS_LOAD != 0u;
+    let length = select(lv.x, x[NS], has_load);
+    let velocity = select(lv.y, x[NS + 1u], has_load);
+    return Inputs(s * c.h, length, velocity, dv.x);
+}
+
+// external force on a load (positive stretching the muscle)
+fn load_force(ld: Load, s: f32, x: f32, v: f32) -> f32 {
+    let applied = select(ld.force, ld.force_after, s >= ld.t_step);
+    return applied + ld.mass * ld.gravity - ld.stiffness * (x - ld.rest) - ld.damping * v;
+}
+
+// derivative of the whole state: the model's, and the load's
+fn stage(p: Params, c: Ctx, s: f32, x: vec4<f32>) -> vec4<f32> {
+    let inp = inputs_at(c, s, x);
+    var d = model_deriv(p, inp, x);
+    if (HAS_LOAD != 0u) {
+        // the load: position, then velocity from the force balance on the mass
+        let f = model_outputs(p, inp, x).force;
+        d[NS] = x[NS + 1u];
+        d[NS + 1u] = (load_force(c.ld, s, x[NS], x[NS + 1u]) - f) / c.ld.mass;
+    }
+    return d;
+}
+
+// one explicit euler, semi-implicit euler or rk4 substep of h from clock s
+fn integrate_step(p: Params, c: Ctx, x: vec4<f32>, s: f32) -> vec4<f32> {
+    let h = c.h;
+    let k1 = stage(p, c, s, x);
     if (INTEGRATOR == INTEGRATOR_EULER) {
         // explicit euler
         return x + h * k1;
     }
+    if (INTEGRATOR == INTEGRATOR_SEMI_IMPLICIT_EULER) {
+        // semi-implicit euler: the load's velocity first, its position with the new velocity
+        var r = x + h * k1;
+        if (HAS_LOAD != 0u) {
+            r[NS] = x[NS] + h * r[NS + 1u];
+        }
+        return r;
+    }
     // classical rk4
-    let in_mid = inputs_at(lp, dp, s + 0.5, h, inv_h);
-    let k2 = model_deriv(p, in_mid, x + (0.5 * h) * k1);
-    let k3 = model_deriv(p, in_mid, x + (0.5 * h) * k2);
-    let in1 = inputs_at(lp, dp, s + 1.0, h, inv_h);
-    let k4 = model_deriv(p, in1, x + h * k3);
+    let k2 = stage(p, c, s + 0.5, x + (0.5 * h) * k1);
+    let k3 = stage(p, c, s + 0.5, x + (0.5 * h) * k2);
+    let k4 = stage(p, c, s + 1.0, x + h * k3);
     let sixth = h / 6.0;
     return x + sixth * (k1 + 2.0 * (k2 + k3) + k4);
 }

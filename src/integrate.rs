@@ -3,11 +3,11 @@
 //! `shaders/integrate.wgsl` (Euler, RK4).
 
 use crate::model::{
-    CurveSlot, Curves, Inputs, Model, Outputs, State, DIVERGENCE_FACTOR, MAX_CURVE_SLOTS,
-    MAX_PARAMS, MAX_STATE,
+    CurveSlot, Curves, Inputs, Model, Outputs, State, DIVERGENCE_FACTOR, MAX_CHANNELS,
+    MAX_CURVE_SLOTS, MAX_PARAMS, MAX_STATE,
 };
 use crate::paths::{eval_path, PackedPath};
-use crate::plan::Plan;
+use crate::plan::{PackedLoad, Plan};
 use crate::protocol::Integrator;
 use crate::real::Real;
 
@@ -67,24 +67,64 @@ impl<T: Real> PlanT<T> {
     }
 }
 
-/// Inputs at clock `s` (substeps since t = 0).
+/// What a muscle's stages read besides its parameters: its input paths, its
+/// load, the substep. Twin of `struct Ctx` in `shaders/integrate.wgsl`.
+#[derive(Debug, Clone, Copy)]
+pub struct Ctx<'a, T> {
+    /// Length path.
+    pub lp: &'a PackedPath<T>,
+    /// Drive path.
+    pub dp: &'a PackedPath<T>,
+    /// Mechanical load (read only when `has_load`).
+    pub ld: PackedLoad<T>,
+    /// True when the length is the position of a load (the WGSL `HAS_LOAD` override).
+    pub has_load: bool,
+    /// Index of the load's position in the state (the model's state count, ≤ 2).
+    pub ns: usize,
+    /// Substep [s].
+    pub h: T,
+    /// 1/h [1/s].
+    pub inv_h: T,
+}
+
+/// Inputs at clock `s` (substeps since t = 0) in state `x`: the length and
+/// its rate come from the length path, or from the load's position and
+/// velocity in the state.
 #[inline(always)]
-fn inputs_at<T: Real>(
-    lp: &PackedPath<T>,
-    dp: &PackedPath<T>,
-    tables: &[T],
-    s: T,
-    h: T,
-    inv_h: T,
-) -> Inputs<T> {
-    let (length, velocity) = eval_path(lp, tables, s, inv_h);
-    let (drive, _) = eval_path(dp, tables, s, inv_h);
+fn inputs_at<T: Real>(c: &Ctx<T>, tables: &[T], s: T, x: &State<T>) -> Inputs<T> {
+    let (lv, ldot) = eval_path(c.lp, tables, s, c.inv_h);
+    let (drive, _) = eval_path(c.dp, tables, s, c.inv_h);
+    let length = T::select(lv, x[c.ns], c.has_load);
+    let velocity = T::select(ldot, x[c.ns + 1], c.has_load);
     Inputs {
-        t: s * h,
+        t: s * c.h,
         length,
         velocity,
         drive,
     }
+}
+
+/// External force on a load at clock `s`, position `x`, velocity `v` [N]
+/// (positive stretching the muscle).
+#[inline(always)]
+pub fn load_force<T: Real>(ld: &PackedLoad<T>, s: T, x: T, v: T) -> T {
+    let applied = T::select(ld.force, ld.force_after, s >= ld.t_step);
+    applied + ld.mass * ld.gravity - ld.stiffness * (x - ld.rest) - ld.damping * v
+}
+
+/// Derivative of the whole state at clock `s`: the model's, and with a load
+/// `dL/dt = v`, `m dv/dt = F_ext − F_muscle`.
+#[inline(always)]
+fn stage<T: Real, M: Model>(p: &[T], cv: &Curves<T>, c: &Ctx<T>, s: T, x: &State<T>) -> State<T> {
+    let inp = inputs_at(c, cv.tables, s, x);
+    let mut d = M::deriv(p, cv, &inp, x);
+    if c.has_load {
+        // the load: position, then velocity from the force balance on the mass
+        let f = M::outputs(p, cv, &inp, x).force;
+        d[c.ns] = x[c.ns + 1];
+        d[c.ns + 1] = (load_force(&c.ld, s, x[c.ns], x[c.ns + 1]) - f) / c.ld.mass;
+    }
+    d
 }
 
 #[inline(always)]
@@ -96,34 +136,36 @@ fn axpy<T: Real>(x: &State<T>, a: T, k: &State<T>) -> State<T> {
     r
 }
 
-/// One explicit Euler or RK4 substep of `h` from clock `s`.
-/// Twin of `integrate_step` in `shaders/integrate.wgsl`.
+/// One explicit Euler, semi-implicit Euler or RK4 substep of `h` from
+/// clock `s`. Twin of `integrate_step` in `shaders/integrate.wgsl`.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 pub fn integrate_step<T: Real, M: Model>(
     integrator: Integrator,
     p: &[T],
     cv: &Curves<T>,
-    lp: &PackedPath<T>,
-    dp: &PackedPath<T>,
+    c: &Ctx<T>,
     x: &State<T>,
     s: T,
-    h: T,
-    inv_h: T,
 ) -> State<T> {
+    let h = c.h;
     let half = T::c(0.5);
-    let in0 = inputs_at(lp, dp, cv.tables, s, h, inv_h);
-    let k1 = M::deriv(p, cv, &in0, x);
+    let k1 = stage::<T, M>(p, cv, c, s, x);
     if integrator == Integrator::Euler {
         // explicit euler
         return axpy(x, h, &k1);
     }
+    if integrator == Integrator::SemiImplicitEuler {
+        // semi-implicit euler: the load's velocity first, its position with the new velocity
+        let mut r = axpy(x, h, &k1);
+        if c.has_load {
+            r[c.ns] = x[c.ns] + h * r[c.ns + 1];
+        }
+        return r;
+    }
     // classical rk4
-    let in_mid = inputs_at(lp, dp, cv.tables, s + half, h, inv_h);
-    let k2 = M::deriv(p, cv, &in_mid, &axpy(x, half * h, &k1));
-    let k3 = M::deriv(p, cv, &in_mid, &axpy(x, half * h, &k2));
-    let in1 = inputs_at(lp, dp, cv.tables, s + T::one(), h, inv_h);
-    let k4 = M::deriv(p, cv, &in1, &axpy(x, h, &k3));
+    let k2 = stage::<T, M>(p, cv, c, s + half, &axpy(x, half * h, &k1));
+    let k3 = stage::<T, M>(p, cv, c, s + half, &axpy(x, half * h, &k2));
+    let k4 = stage::<T, M>(p, cv, c, s + T::one(), &axpy(x, h, &k3));
     let mut r = *x;
     let sixth = h / T::c(6.0);
     for j in 0..MAX_STATE {
@@ -132,10 +174,24 @@ pub fn integrate_step<T: Real, M: Model>(
     r
 }
 
+/// A recorded channel: the model's, or the engine's length and velocity.
+/// Twin of `pick_channel` in `shaders/driver.wgsl`.
 #[inline(always)]
-fn diverged<T: Real>(x: &State<T>, o: &Outputs<T>, limit: T) -> bool {
+fn pick_channel<T: Real>(o: &Outputs<T>, inp: &Inputs<T>, id: usize) -> T {
+    match id {
+        id if id < MAX_CHANNELS => o.channels[id],
+        id if id == MAX_CHANNELS => inp.length,
+        _ => inp.velocity,
+    }
+}
+
+/// A muscle diverged: a non-finite state or force, a force beyond the limit,
+/// or a load that dragged the length to zero or below.
+#[inline(always)]
+fn diverged<T: Real>(x: &State<T>, o: &Outputs<T>, limit: T, c: &Ctx<T>) -> bool {
     let bad_state = x.iter().any(|v| !v.is_finite());
-    bad_state || !o.force.is_finite() || o.force.abs() > limit
+    let collapsed = c.has_load && x[c.ns] <= T::zero();
+    bad_state || collapsed || !o.force.is_finite() || o.force.abs() > limit
 }
 
 /// Runs muscle `i` of the plan in precision `T`; writes its trajectory
@@ -164,18 +220,49 @@ pub fn run_muscle<T: Real, M: Model>(
     };
     let h = T::c(plan.h);
     let inv_h = T::one() / h;
+    let ld = plan.load_of(i).map(|l| l.cast::<T>());
+    let ns = plan.model.info().states.len().min(2);
+    let zl = PackedLoad {
+        mass: T::one(),
+        x0: T::zero(),
+        v0: T::zero(),
+        force: T::zero(),
+        force_after: T::zero(),
+        t_step: T::zero(),
+        gravity: T::zero(),
+        stiffness: T::zero(),
+        rest: T::zero(),
+        damping: T::zero(),
+    };
+    let c = Ctx {
+        lp,
+        dp,
+        ld: ld.unwrap_or(zl),
+        has_load: ld.is_some(),
+        ns,
+        h,
+        inv_h,
+    };
     let dt = T::c(plan.dt);
     let sub = plan.substeps;
     let nch = plan.channels.len();
     let limit = T::c(DIVERGENCE_FACTOR) * M::force_scale(p).abs();
 
-    // initial state and outputs at t = 0
-    let in0 = inputs_at(lp, dp, cv.tables, T::zero(), h, inv_h);
+    // initial state and outputs at t = 0 (a load starts at x0, v0)
+    let mut x0 = [T::zero(); MAX_STATE];
+    x0[ns] = c.ld.x0;
+    x0[ns + 1] = c.ld.v0;
+    let in0 = inputs_at(&c, cv.tables, T::zero(), &x0);
     let mut x = M::init(p, &cv, &in0, given.as_ref());
+    if c.has_load {
+        x[ns] = c.ld.x0;
+        x[ns + 1] = c.ld.v0;
+    }
     let mut out = M::outputs(p, &cv, &in0, &x);
+    let mut inp_out = in0;
     let mut status = STATUS_OK;
     let mut div_step = 0u32;
-    if diverged(&x, &out, limit) {
+    if diverged(&x, &out, limit, &c) {
         // the start itself is not finite: flag and report zeros
         status = STATUS_DIVERGED;
         x = [T::zero(); MAX_STATE];
@@ -189,13 +276,13 @@ pub fn run_muscle<T: Real, M: Model>(
     let mut t_peak = T::zero();
     let mut impulse = T::zero();
     let mut prev_f = out.force;
-    let record = |traj: &mut [T], r: usize, o: &Outputs<T>| {
-        for (c, &ch) in plan.channels.iter().enumerate() {
-            traj[r * nch + c] = o.channels[ch];
+    let record = |traj: &mut [T], r: usize, o: &Outputs<T>, inp: &Inputs<T>| {
+        for (k, &ch) in plan.channels.iter().enumerate() {
+            traj[r * nch + k] = pick_channel(o, inp, ch);
         }
     };
     if plan.n_records > 0 {
-        record(traj, 0, &out);
+        record(traj, 0, &out, &inp_out);
     }
 
     // time loop
@@ -204,17 +291,18 @@ pub fn run_muscle<T: Real, M: Model>(
             let mut xn = x;
             for j in 0..sub {
                 let s = T::c((k * sub + j) as f64);
-                xn = integrate_step::<T, M>(plan.integrator, p, &cv, lp, dp, &xn, s, h, inv_h);
+                xn = integrate_step::<T, M>(plan.integrator, p, &cv, &c, &xn, s);
             }
-            let in1 = inputs_at(lp, dp, cv.tables, T::c(((k + 1) * sub) as f64), h, inv_h);
+            let in1 = inputs_at(&c, cv.tables, T::c(((k + 1) * sub) as f64), &xn);
             let on = M::outputs(p, &cv, &in1, &xn);
-            if diverged(&xn, &on, limit) {
+            if diverged(&xn, &on, limit, &c) {
                 // freeze at the last good step
                 status = STATUS_DIVERGED;
                 div_step = k + 1;
             } else {
                 x = xn;
                 out = on;
+                inp_out = in1;
                 // summaries
                 impulse = impulse + T::c(0.5) * dt * (prev_f + out.force);
                 if out.force > peak {
@@ -225,7 +313,7 @@ pub fn run_muscle<T: Real, M: Model>(
             }
         }
         if plan.n_records > 0 && (k + 1) % plan.every == 0 {
-            record(traj, ((k + 1) / plan.every) as usize, &out);
+            record(traj, ((k + 1) / plan.every) as usize, &out, &inp_out);
         }
     }
     MuscleSummary {

@@ -18,6 +18,21 @@ pub const MAX_CURVE_SLOTS: usize = 4;
 /// force scale (or any state or the force is not finite).
 pub const DIVERGENCE_FACTOR: f64 = 1.0e6;
 
+/// Channels every model can record besides its own: the muscle length and
+/// its rate (prescribed by the length path, or integrated with a load).
+pub const ENGINE_CHANNELS: &[NamedQuantity] = &[
+    NamedQuantity {
+        name: "length",
+        unit: "m",
+        doc: "muscle (musculotendon) length L",
+    },
+    NamedQuantity {
+        name: "velocity",
+        unit: "m/s",
+        doc: "length rate dL/dt, lengthening > 0",
+    },
+];
+
 /// Integrator state of one muscle (unused entries are zero).
 pub type State<T> = [T; MAX_STATE];
 
@@ -220,21 +235,34 @@ impl ModelInfo {
                 .position(|p| p.name.eq_ignore_ascii_case(name))
         })
     }
-    /// Index of a channel by name.
+    /// Index of a channel by name: the model's channels, then the engine's
+    /// [`ENGINE_CHANNELS`] (`length`, `velocity`) at `MAX_CHANNELS + k`.
     pub fn channel_index(&self, name: &str) -> Result<usize> {
-        self.channels
-            .iter()
-            .position(|c| c.name == name)
-            .ok_or_else(|| Error::UnknownChannel {
-                model: self.id.into(),
-                channel: name.into(),
-                known: self
-                    .channels
-                    .iter()
-                    .map(|c| c.name)
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            })
+        if let Some(k) = self.channels.iter().position(|c| c.name == name) {
+            return Ok(k);
+        }
+        if let Some(k) = ENGINE_CHANNELS.iter().position(|c| c.name == name) {
+            return Ok(MAX_CHANNELS + k);
+        }
+        Err(Error::UnknownChannel {
+            model: self.id.into(),
+            channel: name.into(),
+            known: self
+                .channels
+                .iter()
+                .chain(ENGINE_CHANNELS)
+                .map(|c| c.name)
+                .collect::<Vec<_>>()
+                .join(", "),
+        })
+    }
+    /// The channel (model or engine) of an index from [`ModelInfo::channel_index`].
+    pub fn channel(&self, k: usize) -> &NamedQuantity {
+        if k >= MAX_CHANNELS {
+            &ENGINE_CHANNELS[k - MAX_CHANNELS]
+        } else {
+            &self.channels[k]
+        }
     }
     /// Default parameter values.
     pub fn defaults(&self) -> Vec<f64> {

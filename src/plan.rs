@@ -44,6 +44,85 @@ pub struct Plan<'a> {
     pub tables: Tables,
     /// Load-curve slots.
     pub slots: [CurveSlot<f64>; MAX_CURVE_SLOTS],
+    /// Mechanical loads: none, one (shared) or one per muscle.
+    pub loads: Vec<PackedLoad<f64>>,
+}
+
+/// Number of numbers in one packed load.
+pub const LOAD_WORDS: usize = 10;
+
+/// A mechanical load on the integrator clock (`t_step` in substeps); the
+/// numbers of [`crate::protocol::Load`], `force_after` resolved.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PackedLoad<T> {
+    /// Point mass [kg].
+    pub mass: T,
+    /// Initial length [m].
+    pub x0: T,
+    /// Initial velocity [m/s].
+    pub v0: T,
+    /// External force before the step [N].
+    pub force: T,
+    /// External force from the step on [N].
+    pub force_after: T,
+    /// Step time [substeps].
+    pub t_step: T,
+    /// Gravity along the line [m/s²].
+    pub gravity: T,
+    /// Spring stiffness [N/m].
+    pub stiffness: T,
+    /// Spring rest position [m].
+    pub rest: T,
+    /// Damping [N s/m].
+    pub damping: T,
+}
+
+impl PackedLoad<f64> {
+    /// Packs a load onto the clock of substep `h` [s].
+    pub fn pack(l: &crate::protocol::Load, h: f64) -> Self {
+        PackedLoad {
+            mass: l.mass,
+            x0: l.x0,
+            v0: l.v0,
+            force: l.force,
+            force_after: l.force_after.unwrap_or(l.force),
+            t_step: crate::paths::to_clock(l.t_step, h),
+            gravity: l.gravity,
+            stiffness: l.stiffness,
+            rest: l.rest,
+            damping: l.damping,
+        }
+    }
+    /// Narrows to `T`.
+    pub fn cast<T: crate::real::Real>(&self) -> PackedLoad<T> {
+        PackedLoad {
+            mass: T::c(self.mass),
+            x0: T::c(self.x0),
+            v0: T::c(self.v0),
+            force: T::c(self.force),
+            force_after: T::c(self.force_after),
+            t_step: T::c(self.t_step),
+            gravity: T::c(self.gravity),
+            stiffness: T::c(self.stiffness),
+            rest: T::c(self.rest),
+            damping: T::c(self.damping),
+        }
+    }
+    /// The numbers in WGSL `Load` field order.
+    pub fn words(&self) -> [f64; LOAD_WORDS] {
+        [
+            self.mass,
+            self.x0,
+            self.v0,
+            self.force,
+            self.force_after,
+            self.t_step,
+            self.gravity,
+            self.stiffness,
+            self.rest,
+            self.damping,
+        ]
+    }
 }
 
 impl<'a> Plan<'a> {
@@ -99,6 +178,13 @@ impl<'a> Plan<'a> {
                 }
             };
         }
+        let loads = match &proto.load {
+            None => Vec::new(),
+            Some(crate::protocol::LoadSet::Shared(l)) => vec![PackedLoad::pack(l, h)],
+            Some(crate::protocol::LoadSet::PerMuscle(v)) => {
+                v.iter().map(|l| PackedLoad::pack(l, h)).collect()
+            }
+        };
         let channels = proto
             .record
             .channels
@@ -127,7 +213,17 @@ impl<'a> Plan<'a> {
             drive,
             tables,
             slots,
+            loads,
         })
+    }
+
+    /// Load of muscle `i`, if the protocol has loads.
+    pub fn load_of(&self, i: usize) -> Option<&PackedLoad<f64>> {
+        match self.loads.len() {
+            0 => None,
+            1 => Some(&self.loads[0]),
+            _ => Some(&self.loads[i]),
+        }
     }
 
     /// Record times [s].

@@ -15,6 +15,11 @@ pub enum Integrator {
     /// Classical fourth-order Runge–Kutta.
     #[default]
     Rk4,
+    /// Semi-implicit (symplectic) Euler, as MuJoCo's default integrator: a
+    /// mechanical load's velocity is updated first and its position with the
+    /// new velocity; the muscle's own states step by explicit Euler. Without
+    /// a load it is explicit Euler.
+    SemiImplicitEuler,
 }
 
 impl Integrator {
@@ -23,6 +28,7 @@ impl Integrator {
         match self {
             Integrator::Euler => "euler",
             Integrator::Rk4 => "rk4",
+            Integrator::SemiImplicitEuler => "semi-implicit-euler",
         }
     }
     /// Numeric code shared with WGSL (`INTEGRATOR` override constant).
@@ -30,6 +36,105 @@ impl Integrator {
         match self {
             Integrator::Euler => 0,
             Integrator::Rk4 => 1,
+            Integrator::SemiImplicitEuler => 2,
+        }
+    }
+}
+
+/// A mechanical load on the muscle's free end: a point mass `mass` on a line
+/// whose position is the muscle length `L` [m], pushed by an external force
+/// (positive values stretch the muscle) and pulled back by the muscle's own
+/// force. With a load the length path of the protocol is not used: `L` and
+/// `dL/dt` are integrated states.
+///
+/// `m dv/dt = F_ext(t) + m g − k (L − rest) − c v − F_muscle`, `dL/dt = v`,
+/// with `F_ext = force` before `t_step` and `force_after` from `t_step` on
+/// (a quick release or a force step; isotonic when both are equal).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Load {
+    /// Point mass [kg], > 0.
+    pub mass: f64,
+    /// Initial length (mass position) [m], > 0.
+    pub x0: f64,
+    /// Initial velocity [m/s], lengthening > 0.
+    #[serde(default)]
+    pub v0: f64,
+    /// External force before `t_step` [N], positive stretching the muscle.
+    #[serde(default)]
+    pub force: f64,
+    /// External force from `t_step` on [N] (default: `force`).
+    #[serde(default)]
+    pub force_after: Option<f64>,
+    /// Time of the force step [s].
+    #[serde(default)]
+    pub t_step: f64,
+    /// Gravity along the line [m/s²], positive stretching the muscle.
+    #[serde(default)]
+    pub gravity: f64,
+    /// Stiffness of a linear spring on the mass [N/m].
+    #[serde(default)]
+    pub stiffness: f64,
+    /// Rest position of that spring [m].
+    #[serde(default)]
+    pub rest: f64,
+    /// Linear damping on the mass [N s/m].
+    #[serde(default)]
+    pub damping: f64,
+}
+
+impl Load {
+    /// Checks every number; `muscle` names the muscle for per-muscle loads.
+    pub fn validate(&self, muscle: Option<usize>) -> Result<()> {
+        let err = |field: &str, reason: String| match muscle {
+            Some(m) => Error::field(m, format!("protocol.load.{field}"), reason),
+            None => Error::setting(format!("protocol.load.{field}"), reason),
+        };
+        let fields = [
+            ("mass", self.mass),
+            ("x0", self.x0),
+            ("v0", self.v0),
+            ("force", self.force),
+            ("force_after", self.force_after.unwrap_or(self.force)),
+            ("t_step", self.t_step),
+            ("gravity", self.gravity),
+            ("stiffness", self.stiffness),
+            ("rest", self.rest),
+            ("damping", self.damping),
+        ];
+        for (f, v) in fields {
+            if !v.is_finite() {
+                return Err(err(f, format!("must be finite, got {v}")));
+            }
+        }
+        if self.mass <= 0.0 {
+            return Err(err("mass", format!("must be > 0 kg, got {}", self.mass)));
+        }
+        if self.x0 <= 0.0 {
+            return Err(err(
+                "x0",
+                format!("a muscle length must be > 0 m, got {}", self.x0),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// One load shared by every muscle, or one per muscle.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LoadSet {
+    /// Every muscle carries the same load.
+    Shared(Load),
+    /// Muscle `i` carries load `i`.
+    PerMuscle(Vec<Load>),
+}
+
+impl LoadSet {
+    /// The load of muscle `i`.
+    pub fn get(&self, i: usize) -> &Load {
+        match self {
+            LoadSet::Shared(l) => l,
+            LoadSet::PerMuscle(v) => &v[i],
         }
     }
 }
@@ -64,6 +169,8 @@ pub struct Protocol {
     pub drive: PathSet,
     /// Trajectory recording.
     pub record: Record,
+    /// A mechanical load instead of the length path (`None`: the length is prescribed).
+    pub load: Option<LoadSet>,
 }
 
 impl Protocol {
@@ -88,6 +195,7 @@ impl Protocol {
                 channels: vec![],
                 every: 1,
             },
+            load: None,
         }
     }
 
@@ -197,6 +305,35 @@ impl Protocol {
                         "{} must lie in [0, 1], but this path spans [{lo}, {hi}]",
                         info.drive.name()
                     )));
+                }
+            }
+        }
+        if let Some(load) = &self.load {
+            if info.states.len() + 2 > crate::model::MAX_STATE {
+                return Err(Error::setting(
+                    "protocol.load",
+                    format!(
+                        "model `{}` has {} states: no room for a load's 2 more",
+                        info.id,
+                        info.states.len()
+                    ),
+                ));
+            }
+            match load {
+                LoadSet::Shared(l) => l.validate(None)?,
+                LoadSet::PerMuscle(v) => {
+                    if v.len() != n {
+                        return Err(Error::setting(
+                            "protocol.load",
+                            format!(
+                                "has {} per-muscle loads but the population has {n} muscles",
+                                v.len()
+                            ),
+                        ));
+                    }
+                    for (i, l) in v.iter().enumerate() {
+                        l.validate(Some(i))?;
+                    }
                 }
             }
         }

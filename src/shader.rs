@@ -68,6 +68,10 @@ pub fn prelude(model: ModelId) -> String {
         ("STATUS_INVALID", STATUS_INVALID),
         ("INTEGRATOR_EULER", crate::Integrator::Euler.code()),
         ("INTEGRATOR_RK4", crate::Integrator::Rk4.code()),
+        (
+            "INTEGRATOR_SEMI_IMPLICIT_EULER",
+            crate::Integrator::SemiImplicitEuler.code(),
+        ),
     ] {
         u(&mut s, n, v);
     }

@@ -75,7 +75,7 @@ use crate::error::{Error, Result};
 use crate::model::{DriveKind, LoadCurve, ModelId};
 use crate::paths::{Path, PathSet};
 use crate::population::{Population, Values};
-use crate::protocol::{Integrator, Protocol, Record};
+use crate::protocol::{Integrator, LoadSet, Protocol, Record};
 use serde::Deserialize;
 
 /// A parsed and validated spec: the population and the protocol to run it
@@ -124,6 +124,8 @@ struct RawProtocol {
     excitation: Option<toml::Table>,
     activation: Option<toml::Table>,
     record: Option<RawRecord>,
+    /// A mechanical load (mass, external force, spring) instead of a length path.
+    load: Option<crate::protocol::Load>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -276,6 +278,7 @@ pub fn from_toml_str(s: &str) -> Result<Spec> {
         length,
         drive,
         record,
+        load: rp.load.clone().map(LoadSet::Shared),
     };
     protocol.validate(&population)?;
     Ok(Spec {

@@ -36,6 +36,7 @@ pub fn w1(model: ModelId, n: usize, steps: u32, seed: u64) -> Result<(Population
             channels: vec![],
             every: 1,
         },
+        load: None,
     };
     Ok((pop, proto))
 }

@@ -154,7 +154,7 @@ fn assemble<T: Real>(
         channels: plan
             .channels
             .iter()
-            .map(|&c| info.channels[c].name.to_string())
+            .map(|&c| info.channel(c).name.to_string())
             .collect(),
         times: plan.record_times(),
         data,

@@ -58,6 +58,14 @@ pub struct GpuConfig {
     pub dt: f32,
     /// Padding.
     pub pad0: f32,
+    /// Word offset of the loads in the path buffer.
+    pub load_base: u32,
+    /// Stride of the loads (chunk size if per muscle, else 1).
+    pub load_stride: u32,
+    /// Padding.
+    pub pad1: u32,
+    /// Padding.
+    pub pad2: u32,
     /// Recorded channel ids.
     pub channels: [[u32; 4]; 2],
     /// Load-curve slots: (mode, offset, length, constant's bits).
@@ -126,6 +134,8 @@ pub struct PipelineKey {
     pub drv_kind: u32,
     /// Mode of each load-curve slot (`CURVE_*`).
     pub slot_modes: [u32; crate::model::MAX_CURVE_SLOTS],
+    /// 1 when the muscles carry a mechanical load.
+    pub has_load: u32,
 }
 
 impl PipelineKey {
@@ -137,6 +147,7 @@ impl PipelineKey {
             len_kind: crate::paths::PATH_ANY,
             drv_kind: crate::paths::PATH_ANY,
             slot_modes: [crate::model::CURVE_ZERO; crate::model::MAX_CURVE_SLOTS],
+            has_load: 0,
         }
     }
     /// The key of a plan.
@@ -147,10 +158,11 @@ impl PipelineKey {
             len_kind: crate::paths::common_kind(&plan.length),
             drv_kind: crate::paths::common_kind(&plan.drive),
             slot_modes: plan.slots.map(|s| s.mode),
+            has_load: (!plan.loads.is_empty()) as u32,
         }
     }
     /// Values of the shader's override constants.
-    pub fn constants(&self) -> [(&'static str, f64); 8] {
+    pub fn constants(&self) -> [(&'static str, f64); 9] {
         [
             ("WG_SIZE", WORKGROUP_SIZE as f64),
             ("INTEGRATOR", self.integrator as f64),
@@ -160,6 +172,7 @@ impl PipelineKey {
             ("SLOT_MODE_1", self.slot_modes[1] as f64),
             ("SLOT_MODE_2", self.slot_modes[2] as f64),
             ("SLOT_MODE_3", self.slot_modes[3] as f64),
+            ("HAS_LOAD", self.has_load as f64),
         ]
     }
 }
@@ -379,7 +392,12 @@ impl GpuContext {
 fn per_muscle_bytes(plan: &Plan) -> [u64; 5] {
     let np = plan.pop.params().len().max(1) as u64;
     let ns = plan.model.info().states.len().max(1) as u64;
-    let paths = 2 * PATH_WORDS as u64;
+    let paths = 2 * PATH_WORDS as u64
+        + if plan.loads.is_empty() {
+            0
+        } else {
+            crate::plan::LOAD_WORDS as u64
+        };
     let traj = plan.n_records as u64 * plan.channels.len() as u64;
     [
         np * 4,
@@ -545,6 +563,34 @@ fn pack_paths(paths: &[PackedPath<f64>], lo: usize, hi: usize, out: &mut Vec<u32
     }
 }
 
+fn pack_loads(
+    loads: &[crate::plan::PackedLoad<f64>],
+    lo: usize,
+    hi: usize,
+    out: &mut Vec<u32>,
+) -> (u32, u32) {
+    use crate::plan::LOAD_WORDS;
+    let base = out.len() as u32;
+    match loads.len() {
+        0 => (base, 1),
+        1 => {
+            out.extend(loads[0].words().iter().map(|&v| (v as f32).to_bits()));
+            (base, 1)
+        }
+        _ => {
+            let m = hi - lo;
+            let start = out.len();
+            out.resize(start + LOAD_WORDS * m, 0);
+            for (j, l) in loads[lo..hi].iter().enumerate() {
+                for (w, v) in l.words().iter().enumerate() {
+                    out[start + w * m + j] = (*v as f32).to_bits();
+                }
+            }
+            (base, m as u32)
+        }
+    }
+}
+
 impl Backend for GpuBackend {
     fn name(&self) -> &'static str {
         "gpu"
@@ -573,7 +619,8 @@ impl Backend for GpuBackend {
         let m0 = chunk.min(n) as u64;
         let tables_bytes = (tables.len().max(1) * 4) as u64;
         let shared_paths = (plan.length.len() == 1) as u64 + (plan.drive.len() == 1) as u64;
-        let paths_bytes = m0 * per[2] + shared_paths * PATH_WORDS as u64 * 4;
+        let paths_bytes =
+            m0 * per[2] + shared_paths * PATH_WORDS as u64 * 4 + crate::plan::LOAD_WORDS as u64 * 4;
         self.ensure_buffers([
             m0 * per[0],
             m0 * per[1],
@@ -639,6 +686,7 @@ impl Backend for GpuBackend {
             let mut words = Vec::new();
             let (len_base, len_stride) = pack_paths(&plan.length, lo, hi, &mut words);
             let (drv_base, drv_stride) = pack_paths(&plan.drive, lo, hi, &mut words);
+            let (load_base, load_stride) = pack_loads(&plan.loads, lo, hi, &mut words);
             q.write_buffer(&b.bufs[2], 0, bytemuck::cast_slice(&words));
             let cfg = GpuConfig {
                 n: m as u32,
@@ -657,6 +705,10 @@ impl Backend for GpuBackend {
                 inv_h: (1.0 / plan.h) as f32,
                 dt: plan.dt as f32,
                 pad0: 0.0,
+                load_base,
+                load_stride,
+                pad1: 0,
+                pad2: 0,
                 channels,
                 slots,
             };

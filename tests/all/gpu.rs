@@ -79,6 +79,7 @@ fn five_million_muscles_run_chunked() {
             channels: vec![],
             every: 1,
         },
+        load: None,
     };
     with_gpu(|b| {
         let g = b.run(&pop, &proto).unwrap();

@@ -6,6 +6,7 @@ mod common;
 mod degroote2016;
 mod gpu;
 mod haeufle2014;
+mod loads;
 mod mujoco;
 mod osim;
 mod parity;

@@ -230,6 +230,7 @@ fn parity_moving_inputs() {
                 channels: vec!["force".into()],
                 every: 10,
             },
+            load: None,
         };
         let reference = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
         each_backend(|name, b| {

@@ -86,6 +86,10 @@ fn config_layout_matches_rust() {
         ("inv_h", offset_of!(GpuConfig, inv_h)),
         ("dt", offset_of!(GpuConfig, dt)),
         ("pad0", offset_of!(GpuConfig, pad0)),
+        ("load_base", offset_of!(GpuConfig, load_base)),
+        ("load_stride", offset_of!(GpuConfig, load_stride)),
+        ("pad1", offset_of!(GpuConfig, pad1)),
+        ("pad2", offset_of!(GpuConfig, pad2)),
         ("channels", offset_of!(GpuConfig, channels)),
         ("slots", offset_of!(GpuConfig, slots)),
     ];
@@ -147,6 +151,11 @@ fn wgsl_twins_mirror_rust_functions() {
         ),
         (
             "integrate_step",
+            include_str!("../../src/integrate.rs"),
+            include_str!("../../shaders/integrate.wgsl"),
+        ),
+        (
+            "load_force",
             include_str!("../../src/integrate.rs"),
             include_str!("../../shaders/integrate.wgsl"),
         ),
