@@ -40,3 +40,65 @@ pub fn w1(model: ModelId, n: usize, steps: u32, seed: u64) -> Result<(Population
     };
     Ok((pop, proto))
 }
+
+/// W-mujoco: MuJoCo's muscle on a sprung mass, the work MuJoCo does in the
+/// comparison runs. Each of `n` identical muscles (force 1000 N, length range
+/// 0.25–0.35 m, MJCF defaults otherwise) drives a 1 kg point mass on a line:
+/// spring 1e4 N/m towards 0.4 m, damping 100 N s/m, from 0.3 m at rest, no
+/// gravity. Control 1 for steps 100–599, else 0; semi-implicit Euler at
+/// 1 ms, `steps` steps (1000 in WORKLOADS.md).
+pub fn w_mujoco(n: usize, steps: u32) -> Result<(Population, Protocol)> {
+    let pop = Population::builder(ModelId::Mujoco, n)
+        .set("F0", 1000.0)
+        .set("lengthrange_lo", 0.25)
+        .set("lengthrange_hi", 0.35)
+        .build()?;
+    let load = crate::protocol::Load {
+        mass: 1.0,
+        x0: 0.3,
+        v0: 0.0,
+        force: 0.0,
+        force_after: None,
+        t_step: 0.0,
+        gravity: 0.0,
+        stiffness: 1.0e4,
+        rest: 0.4,
+        damping: 100.0,
+    };
+    let proto = Protocol {
+        duration: steps as f64 * 1e-3,
+        dt: 1e-3,
+        substeps: Some(1),
+        integrator: Integrator::SemiImplicitEuler,
+        length: PathSet::Shared(Path::Constant { value: 0.3 }),
+        drive: PathSet::Shared(Path::Pulse {
+            low: 0.0,
+            high: 1.0,
+            t_on: 0.1,
+            t_off: 0.6,
+        }),
+        record: Record {
+            channels: vec![],
+            every: 1,
+        },
+        load: Some(crate::protocol::LoadSet::Shared(load)),
+    };
+    Ok((pop, proto))
+}
+
+/// The default workload of a model for `hillbatch bench`: W-mujoco for
+/// `mujoco`, W1 for every other model. Returns its name too.
+pub fn default_for(
+    model: ModelId,
+    n: usize,
+    steps: u32,
+    seed: u64,
+) -> Result<(&'static str, Population, Protocol)> {
+    if model == ModelId::Mujoco {
+        let (p, q) = w_mujoco(n, steps)?;
+        Ok(("W-mujoco", p, q))
+    } else {
+        let (p, q) = w1(model, n, steps, seed)?;
+        Ok(("W1", p, q))
+    }
+}

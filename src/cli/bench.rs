@@ -1,4 +1,5 @@
-//! `hillbatch bench`: time backends on workload W1 (WORKLOADS.md) and compare
+//! `hillbatch bench`: time backends on the model's workload (WORKLOADS.md:
+//! W-mujoco for `mujoco`, W1 otherwise) and compare
 //! each with the cpu-f64 reference.
 
 use super::run_with_bar;
@@ -92,21 +93,21 @@ pub fn main(a: Args) -> Result<()> {
             opened.push((name.clone(), Some(b)));
         }
     }
-    let (pop, proto) = hillbatch::workload::w1(model, a.muscles, a.steps, a.seed)?;
+    let (wname, pop, proto) = hillbatch::workload::default_for(model, a.muscles, a.steps, a.seed)?;
     let info = model.info();
     let f_scale = pop
         .param(info.force_param)
         .context("the model's force parameter")?
         .to_vec();
     eprintln!(
-        "W1: {model}, {} muscles, {} steps of 1 ms (seed {}); reference cpu-f64 ...",
+        "{wname}: {model}, {} muscles, {} steps of 1 ms (seed {}); reference cpu-f64 ...",
         a.muscles, a.steps, a.seed
     );
     let mut ref_backend = CpuBackend::<f64>::new();
     let reference =
         run_with_bar(&mut ref_backend, &pop, &proto).context("running the cpu-f64 reference")?;
     // a tiny warm-up so that pipeline builds are not timed
-    let (wpop, wproto) = hillbatch::workload::w1(model, a.muscles.min(64), 1, a.seed)?;
+    let (_, wpop, wproto) = hillbatch::workload::default_for(model, a.muscles.min(64), 1, a.seed)?;
 
     let mut rows: Vec<(String, String, f64, f64, f64)> = Vec::new();
     for (name, b) in opened.iter_mut() {
@@ -145,7 +146,7 @@ pub fn main(a: Args) -> Result<()> {
     }
     if !a.json {
         outln!(
-            "workload W1: {model}, {} muscles x {} steps of 1 ms, seed {}",
+            "workload {wname}: {model}, {} muscles x {} steps of 1 ms, seed {}",
             a.muscles,
             a.steps,
             a.seed
