@@ -135,7 +135,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var x0 = vec4<f32>(0.0);
     x0[NS] = c.ld.x0;
     x0[NS + 1u] = c.ld.v0;
-    let in0 = inputs_at(c, 0.0, x0);
+    let in0 = inputs_at(c, 0.0, 0.0, x0);
     var given = vec4<f32>(0.0);
     if (cfg.has_init != 0u) {
         given = load_init(i, n);
@@ -173,7 +173,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                 let s = f32(k * sub + j);
                 xn = integrate_step(p, c, xn, s);
             }
-            let in1 = inputs_at(c, f32((k + 1u) * sub), xn);
+            let s1 = f32((k + 1u) * sub);
+            let in1 = inputs_at(c, s1, s1, xn);
             let on = model_outputs(p, in1, xn);
             if (diverged(xn, on, limit)) {
                 // freeze at the last good step

@@ -27,10 +27,16 @@ struct Ctx {
 // index of the load's position in the state (the model's state count, <= 2)
 const NS: u32 = min(N_STATES, 2u);
 
-// inputs at clock s in state x: the length from the path, or from the load
-fn inputs_at(c: Ctx, s: f32, x: vec4<f32>) -> Inputs {
-    let lv = eval_path(c.lp, s, c.inv_h, LEN_KIND);
-    let dv = eval_path(c.dp, s, c.inv_h, DRV_KIND);
+// step, pulse and pulse train are held at the start of each substep
+fn held_kind(kind: u32) -> bool {
+    return kind == PATH_STEP || kind == PATH_PULSE || kind == PATH_PULSE_TRAIN;
+}
+
+// inputs at clock s of the substep starting at s0, in state x: the length
+// from the path, or from the load
+fn inputs_at(c: Ctx, s: f32, s0: f32, x: vec4<f32>) -> Inputs {
+    let lv = eval_path(c.lp, select(s, s0, held_kind(c.lp.kind)), c.inv_h, LEN_KIND);
+    let dv = eval_path(c.dp, select(s, s0, held_kind(c.dp.kind)), c.inv_h, DRV_KIND);
     let has_load = HAS_LOAD != 0u;
     let length = select(lv.x, x[NS], has_load);
     let velocity = select(lv.y, x[NS + 1u], has_load);
@@ -44,8 +50,8 @@ fn load_force(ld: Load, s: f32, x: f32, v: f32) -> f32 {
 }
 
 // derivative of the whole state: the model's, and the load's
-fn stage(p: Params, c: Ctx, s: f32, x: vec4<f32>) -> vec4<f32> {
-    let inp = inputs_at(c, s, x);
+fn stage(p: Params, c: Ctx, s: f32, s0: f32, x: vec4<f32>) -> vec4<f32> {
+    let inp = inputs_at(c, s, s0, x);
     var d = model_deriv(p, inp, x);
     if (HAS_LOAD != 0u) {
         // the load: position, then velocity from the force balance on the mass
@@ -59,7 +65,7 @@ fn stage(p: Params, c: Ctx, s: f32, x: vec4<f32>) -> vec4<f32> {
 // one explicit euler, semi-implicit euler or rk4 substep of h from clock s
 fn integrate_step(p: Params, c: Ctx, x: vec4<f32>, s: f32) -> vec4<f32> {
     let h = c.h;
-    let k1 = stage(p, c, s, x);
+    let k1 = stage(p, c, s, s, x);
     if (INTEGRATOR == INTEGRATOR_EULER) {
         // explicit euler
         return x + h * k1;
@@ -73,9 +79,9 @@ fn integrate_step(p: Params, c: Ctx, x: vec4<f32>, s: f32) -> vec4<f32> {
         return r;
     }
     // classical rk4
-    let k2 = stage(p, c, s + 0.5, x + (0.5 * h) * k1);
-    let k3 = stage(p, c, s + 0.5, x + (0.5 * h) * k2);
-    let k4 = stage(p, c, s + 1.0, x + h * k3);
+    let k2 = stage(p, c, s + 0.5, s, x + (0.5 * h) * k1);
+    let k3 = stage(p, c, s + 0.5, s, x + (0.5 * h) * k2);
+    let k4 = stage(p, c, s + 1.0, s, x + h * k3);
     let sixth = h / 6.0;
     return x + sixth * (k1 + 2.0 * (k2 + k3) + k4);
 }

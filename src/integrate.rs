@@ -6,7 +6,7 @@ use crate::model::{
     CurveSlot, Curves, Inputs, Model, Outputs, State, DIVERGENCE_FACTOR, MAX_CHANNELS,
     MAX_CURVE_SLOTS, MAX_PARAMS, MAX_STATE,
 };
-use crate::paths::{eval_path, PackedPath};
+use crate::paths::{eval_path, PackedPath, PATH_PULSE, PATH_PULSE_TRAIN, PATH_STEP};
 use crate::plan::{PackedLoad, Plan};
 use crate::protocol::Integrator;
 use crate::real::Real;
@@ -87,13 +87,32 @@ pub struct Ctx<'a, T> {
     pub inv_h: T,
 }
 
-/// Inputs at clock `s` (substeps since t = 0) in state `x`: the length and
-/// its rate come from the length path, or from the load's position and
-/// velocity in the state.
+/// True for the path kinds with jumps (step, pulse, pulse train): they are
+/// held at their value at the start of each substep (zero-order hold), so
+/// an edge on a substep boundary acts from that boundary on and does not
+/// leak into the RK4 stages of the substep before it.
 #[inline(always)]
-fn inputs_at<T: Real>(c: &Ctx<T>, tables: &[T], s: T, x: &State<T>) -> Inputs<T> {
-    let (lv, ldot) = eval_path(c.lp, tables, s, c.inv_h);
-    let (drive, _) = eval_path(c.dp, tables, s, c.inv_h);
+pub fn held_kind(kind: u32) -> bool {
+    kind == PATH_STEP || kind == PATH_PULSE || kind == PATH_PULSE_TRAIN
+}
+
+/// Inputs at clock `s` (substeps since t = 0) of the substep that starts at
+/// `s0`, in state `x`: the length and its rate come from the length path, or
+/// from the load's position and velocity in the state.
+#[inline(always)]
+fn inputs_at<T: Real>(c: &Ctx<T>, tables: &[T], s: T, s0: T, x: &State<T>) -> Inputs<T> {
+    let (lv, ldot) = eval_path(
+        c.lp,
+        tables,
+        T::select(s, s0, held_kind(c.lp.kind)),
+        c.inv_h,
+    );
+    let (drive, _) = eval_path(
+        c.dp,
+        tables,
+        T::select(s, s0, held_kind(c.dp.kind)),
+        c.inv_h,
+    );
     let length = T::select(lv, x[c.ns], c.has_load);
     let velocity = T::select(ldot, x[c.ns + 1], c.has_load);
     Inputs {
@@ -115,8 +134,15 @@ pub fn load_force<T: Real>(ld: &PackedLoad<T>, s: T, x: T, v: T) -> T {
 /// Derivative of the whole state at clock `s`: the model's, and with a load
 /// `dL/dt = v`, `m dv/dt = F_ext − F_muscle`.
 #[inline(always)]
-fn stage<T: Real, M: Model>(p: &[T], cv: &Curves<T>, c: &Ctx<T>, s: T, x: &State<T>) -> State<T> {
-    let inp = inputs_at(c, cv.tables, s, x);
+fn stage<T: Real, M: Model>(
+    p: &[T],
+    cv: &Curves<T>,
+    c: &Ctx<T>,
+    s: T,
+    s0: T,
+    x: &State<T>,
+) -> State<T> {
+    let inp = inputs_at(c, cv.tables, s, s0, x);
     let mut d = M::deriv(p, cv, &inp, x);
     if c.has_load {
         // the load: position, then velocity from the force balance on the mass
@@ -149,7 +175,7 @@ pub fn integrate_step<T: Real, M: Model>(
 ) -> State<T> {
     let h = c.h;
     let half = T::c(0.5);
-    let k1 = stage::<T, M>(p, cv, c, s, x);
+    let k1 = stage::<T, M>(p, cv, c, s, s, x);
     if integrator == Integrator::Euler {
         // explicit euler
         return axpy(x, h, &k1);
@@ -163,9 +189,9 @@ pub fn integrate_step<T: Real, M: Model>(
         return r;
     }
     // classical rk4
-    let k2 = stage::<T, M>(p, cv, c, s + half, &axpy(x, half * h, &k1));
-    let k3 = stage::<T, M>(p, cv, c, s + half, &axpy(x, half * h, &k2));
-    let k4 = stage::<T, M>(p, cv, c, s + T::one(), &axpy(x, h, &k3));
+    let k2 = stage::<T, M>(p, cv, c, s + half, s, &axpy(x, half * h, &k1));
+    let k3 = stage::<T, M>(p, cv, c, s + half, s, &axpy(x, half * h, &k2));
+    let k4 = stage::<T, M>(p, cv, c, s + T::one(), s, &axpy(x, h, &k3));
     let mut r = *x;
     let sixth = h / T::c(6.0);
     for j in 0..MAX_STATE {
@@ -252,7 +278,7 @@ pub fn run_muscle<T: Real, M: Model>(
     let mut x0 = [T::zero(); MAX_STATE];
     x0[ns] = c.ld.x0;
     x0[ns + 1] = c.ld.v0;
-    let in0 = inputs_at(&c, cv.tables, T::zero(), &x0);
+    let in0 = inputs_at(&c, cv.tables, T::zero(), T::zero(), &x0);
     let mut x = M::init(p, &cv, &in0, given.as_ref());
     if c.has_load {
         x[ns] = c.ld.x0;
@@ -293,7 +319,8 @@ pub fn run_muscle<T: Real, M: Model>(
                 let s = T::c((k * sub + j) as f64);
                 xn = integrate_step::<T, M>(plan.integrator, p, &cv, &c, &xn, s);
             }
-            let in1 = inputs_at(&c, cv.tables, T::c(((k + 1) * sub) as f64), &xn);
+            let s1 = T::c(((k + 1) * sub) as f64);
+            let in1 = inputs_at(&c, cv.tables, s1, s1, &xn);
             let on = M::outputs(p, &cv, &in1, &xn);
             if diverged(&xn, &on, limit, &c) {
                 // freeze at the last good step
