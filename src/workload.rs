@@ -51,7 +51,7 @@ pub fn w_mujoco(n: usize, steps: u32) -> Result<(Population, Protocol)> {
     let pop = Population::builder(ModelId::Mujoco, n)
         .set("F0", 1000.0)
         .set("lengthrange_lo", 0.25)
-        .set("lengthrange_hi", 0.35)
+        .set("lengthrange_span", 0.1)
         .build()?;
     let load = crate::protocol::Load {
         mass: 1.0,
