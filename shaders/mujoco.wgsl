@@ -1,21 +1,167 @@
-// MuJoCo muscle: stub. twin of src/models/mujoco.rs.
+// a3: mujoco's muscle, after src/engine/engine_util_misc.c (mju_muscle*).
+// twin of src/models/mujoco.rs: same functions, names and guards.
+// state: x = (act, 0, 0, 0); force = -(gain act + bias), tension positive.
+
+// quintic smooth step on [0, 1] (mju_sigmoid)
+fn mju_sigmoid(x: f32) -> f32 {
+    // quintic, clamped to [0, 1] outside
+    let poly = x * x * x * (3.0 * x * (2.0 * x - 5.0) + 10.0);
+    return select(select(poly, 1.0, x >= 1.0), 0.0, x <= 0.0);
+}
+
+// active force-length, piecewise quadratic on [lmin, lmax] (mju_muscleGainLength)
+fn mju_muscle_gain_length(length: f32, lmin: f32, lmax: f32) -> f32 {
+    // mid-ranges (maximum is at 1.0)
+    let a = 0.5 * (lmin + 1.0);
+    let b = 0.5 * (1.0 + lmax);
+    // the four half-quadratics
+    let x1 = (length - lmin) / max(a - lmin, MJ_MINVAL);
+    let x2 = (1.0 - length) / max(1.0 - a, MJ_MINVAL);
+    let x3 = (length - 1.0) / max(b - 1.0, MJ_MINVAL);
+    let x4 = (lmax - length) / max(lmax - b, MJ_MINVAL);
+    let f1 = 0.5 * x1 * x1;
+    let f2 = 1.0 - 0.5 * x2 * x2;
+    let f3 = 1.0 - 0.5 * x3 * x3;
+    let f4 = 0.5 * x4 * x4;
+    // pick the piece, zero outside [lmin, lmax]
+    let f = select(select(select(f4, f3, length <= b), f2, length <= 1.0), f1, length <= a);
+    return select(0.0, f, lmin <= length && length <= lmax);
+}
+
+// force-velocity of mju_muscleGain
+fn mju_muscle_gain_velocity(v: f32, fvmax: f32) -> f32 {
+    let y = fvmax - 1.0;
+    // shortening and lengthening parabolas
+    let f_short = (v + 1.0) * (v + 1.0);
+    let f_long = fvmax - (y - v) * (y - v) / max(y, MJ_MINVAL);
+    return select(select(select(fvmax, f_long, v <= y), f_short, v <= 0.0), 0.0, v <= -1.0);
+}
+
+// passive force-length of mju_muscleBias, relative to the force
+fn mju_muscle_bias_length(length: f32, lmax: f32, fpmax: f32) -> f32 {
+    // half-quadratic to b, linear beyond
+    let b = 0.5 * (1.0 + lmax);
+    let den = max(b - 1.0, MJ_MINVAL);
+    let xq = (length - 1.0) / den;
+    let xl = (length - b) / den;
+    let f = select(fpmax * (0.5 + xl), fpmax * 0.5 * xq * xq, length <= b);
+    return select(f, 0.0, length <= 1.0);
+}
+
+// optimum length l0 [m]
+fn mju_muscle_optimum_length(lr_lo: f32, lr_hi: f32, range_lo: f32, range_hi: f32) -> f32 {
+    return (lr_hi - lr_lo) / max(range_hi - range_lo, MJ_MINVAL);
+}
+
+// normalised length
+fn mju_muscle_norm_length(len: f32, lr_lo: f32, range_lo: f32, l0: f32) -> f32 {
+    return range_lo + (len - lr_lo) / max(l0, MJ_MINVAL);
+}
+
+// normalised velocity
+fn mju_muscle_norm_velocity(vel: f32, l0: f32, vmax: f32) -> f32 {
+    return vel / max(l0 * vmax, MJ_MINVAL);
+}
+
+// mju_muscleGain: -force fl fv [N]
+fn mju_muscle_gain(len: f32, vel: f32, lr_lo: f32, lr_hi: f32, range_lo: f32, range_hi: f32, force: f32, lmin: f32, lmax: f32, vmax: f32, fvmax: f32) -> f32 {
+    // optimum length
+    let l0 = mju_muscle_optimum_length(lr_lo, lr_hi, range_lo, range_hi);
+    // normalized length and velocity
+    let l = mju_muscle_norm_length(len, lr_lo, range_lo, l0);
+    let v = mju_muscle_norm_velocity(vel, l0, vmax);
+    // length and velocity curves
+    let fl = mju_muscle_gain_length(l, lmin, lmax);
+    let fv = mju_muscle_gain_velocity(v, fvmax);
+    // compute fvl and scale, make it negative
+    return -force * fl * fv;
+}
+
+// mju_muscleBias: -force fp [N]
+fn mju_muscle_bias(len: f32, lr_lo: f32, lr_hi: f32, range_lo: f32, range_hi: f32, force: f32, lmax: f32, fpmax: f32) -> f32 {
+    // optimum length
+    let l0 = mju_muscle_optimum_length(lr_lo, lr_hi, range_lo, range_hi);
+    // normalized length
+    let l = mju_muscle_norm_length(len, lr_lo, range_lo, l0);
+    // half-quadratic to (1 + lmax)/2, linear beyond
+    return -force * mju_muscle_bias_length(l, lmax, fpmax);
+}
+
+// mju_muscleDynamicsTimescale: hard or quintic smooth switch
+fn mju_muscle_dynamics_timescale(dctrl: f32, tau_act: f32, tau_deact: f32, smoothing_width: f32) -> f32 {
+    // hard switching
+    let tau_hard = select(tau_deact, tau_act, dctrl > 0.0);
+    // smooth switching: scale by width, center around 0.5, rescale to bounds
+    let s = mju_sigmoid(dctrl / max(smoothing_width, MJ_MINVAL) + 0.5);
+    let tau_smooth = tau_deact + (tau_act - tau_deact) * s;
+    return select(tau_smooth, tau_hard, smoothing_width < MJ_MINVAL);
+}
+
+// mju_muscleDynamics: act_dot = (ctrl - act)/tau
+fn mju_muscle_dynamics(ctrl: f32, act: f32, tau_act: f32, tau_deact: f32, smoothing_width: f32) -> f32 {
+    // clamp control and activation
+    let ctrlclamp = clamp(ctrl, 0.0, 1.0);
+    let actclamp = clamp(act, 0.0, 1.0);
+    // timescales as in millard et al. (2013)
+    let scale = 0.5 + 1.5 * actclamp;
+    let tau_a = tau_act * scale;
+    let tau_d = tau_deact / scale;
+    let dctrl = ctrlclamp - act;
+    let tau = mju_muscle_dynamics_timescale(dctrl, tau_a, tau_d, smoothing_width);
+    // filter output
+    return dctrl / max(tau, MJ_MINVAL);
+}
 
 fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {
-    return vec4<f32>(0.0);
+    // given act, as is; else steady activation for the control at t = 0
+    let act = select(clamp(inp.drive, 0.0, 1.0), given.x, has_given);
+    return vec4<f32>(act, 0.0, 0.0, 0.0);
 }
 
 fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
-    return vec4<f32>(0.0);
+    let tau_act = p.tau_act;
+    let tau_deact = p.tau_deact;
+    let tausmooth = p.tausmooth;
+    // activation dynamics
+    let act_dot = mju_muscle_dynamics(inp.drive, x.x, tau_act, tau_deact, tausmooth);
+    return vec4<f32>(act_dot, 0.0, 0.0, 0.0);
 }
 
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
+    let f0 = p.f0;
+    let lr_lo = p.lengthrange_lo;
+    let lr_span = p.lengthrange_span;
+    let range_lo = p.range_lo;
+    let range_span = p.range_span;
+    let lmin = p.lmin;
+    let lmax = p.lmax;
+    let vmax = p.vmax;
+    let fpmax = p.fpmax;
+    let fvmax = p.fvmax;
+    let act = x.x;
+    // mujoco's ranges
+    let lr_hi = lr_lo + lr_span;
+    let range_hi = range_lo + range_span;
+    // mujoco's gain and bias (negative)
+    let len = inp.length;
+    let vel = inp.velocity;
+    let gain = mju_muscle_gain(len, vel, lr_lo, lr_hi, range_lo, range_hi, f0, lmin, lmax, vmax, fvmax);
+    let bias = mju_muscle_bias(len, lr_lo, lr_hi, range_lo, range_hi, f0, lmax, fpmax);
+    // normalised length, velocity and curves for the channels
+    let l0 = mju_muscle_optimum_length(lr_lo, lr_hi, range_lo, range_hi);
+    let l = mju_muscle_norm_length(len, lr_lo, range_lo, l0);
+    let v = mju_muscle_norm_velocity(vel, l0, vmax);
+    let fl = mju_muscle_gain_length(l, lmin, lmax);
+    let fv = mju_muscle_gain_velocity(v, fvmax);
+    // tension positive
+    let force = -(gain * act + bias);
     var o: Outputs;
-    o.force = p.f_max * inp.drive;
-    o.ch = array<f32, MAX_CHANNELS>(o.force, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    o.state = vec4<f32>(0.0);
+    o.force = force;
+    o.ch = array<f32, MAX_CHANNELS>(force, act, l, v, -gain, -bias, fl, fv);
+    o.state = vec4<f32>(act, 0.0, 0.0, 0.0);
     return o;
 }
 
 fn model_force_scale(p: Params) -> f32 {
-    return p.f_max;
+    return p.f0;
 }

@@ -1,102 +1,604 @@
-//! MuJoCo muscle: work in progress (stub; not yet a usable model).
-//! WGSL twin: `shaders/mujoco.wgsl`.
+//! A3: MuJoCo's muscle actuator, function for function after MuJoCo's
+//! `src/engine/engine_util_misc.c` (`mju_muscleGainLength`, `mju_muscleGain`,
+//! `mju_muscleBias`, `mju_muscleDynamicsTimescale`, `mju_muscleDynamics`,
+//! `mju_sigmoid`) and MODELS.md row A3. WGSL twin: `shaders/mujoco.wgsl`.
+//!
+//! **Normalisation** (as in the C): the optimal length is
+//! `L0 = (lengthrange_hi − lengthrange_lo)/(range_hi − range_lo)`, the
+//! normalised length `L = range_lo + (len − lengthrange_lo)/L0` (1 = optimal)
+//! and the normalised velocity `V = vel/(L0 vmax)`; `len`, `vel` are the
+//! inputs' length and velocity (positive when lengthening).
+//!
+//! **Curves** (C): active force-length `FL(L)` piecewise quadratic on
+//! `[lmin, lmax]` through `a = (lmin + 1)/2` and `b = (1 + lmax)/2`
+//! (`FL(a) = FL(b) = 1/2`, `FL(1) = 1`), zero outside; force-velocity
+//! `FV = 0` for `V ≤ −1`, `(V + 1)²` on `(−1, 0]`, `fvmax − (y − V)²/y` on
+//! `(0, y]` with `y = fvmax − 1`, `fvmax` above; passive
+//! `FP = fpmax · x²/2` with `x = (L − 1)/(b − 1)` on `(1, b]`,
+//! `fpmax (1/2 + (L − b)/(b − 1))` beyond (linear, unbounded), 0 for `L ≤ 1`.
+//!
+//! **Sign** (choice, documented): MuJoCo's `gain = −F0 FL FV` and
+//! `bias = −F0 FP` are negative (the actuator force `gain·act + bias` pulls);
+//! this crate reports tensions positive, so
+//! `force = −(gain·act + bias) = F0 (FL FV act + FP)`, and the `gain` and
+//! `bias` channels are `−gain` and `−bias` (N, ≥ 0).
+//!
+//! **Activation** (C): `act_dot = (ctrl − act)/τ`, `ctrl = clip(drive, 0, 1)`,
+//! `τ_act' = tau_act (0.5 + 1.5 â)`, `τ_deact' = tau_deact/(0.5 + 1.5 â)`,
+//! `â = clip(act, 0, 1)` (Millard et al. 2013); `τ = τ_act'` if
+//! `ctrl − act > 0` else `τ_deact'` when `tausmooth < mjMINVAL`, else the
+//! quintic smooth switch `τ = τ_deact' + (τ_act' − τ_deact') s(dctrl/tausmooth + 1/2)`,
+//! `s(x) = 6x⁵ − 15x⁴ + 10x³` on [0, 1] (`mju_sigmoid`). As in MuJoCo the
+//! state `act` itself is not clamped (the filter keeps it in [0, 1] for
+//! ctrl in [0, 1]; MuJoCo's optional `actlimited` is not modelled).
+//! MuJoCo integrates `act` with its own integrator (Euler by default); here
+//! the engine's RK4/Euler integrates it like every other state.
+//!
+//! **Guards**: every division is guarded by `max(mjMINVAL, ·)` exactly where
+//! the C guards it (`mjMINVAL = 1e-15`), plus the smoothing division in the
+//! timescale (the C divides only on the smooth branch; WGSL's `select`
+//! evaluates both arms, so the twin divides by `max(mjMINVAL, tausmooth)`:
+//! identical for every `tausmooth ≥ mjMINVAL`). FL, FV and FP are bounded
+//! for every finite input except FP's linear branch, which grows linearly
+//! with the length (as in MuJoCo); no input gives NaN.
+//!
+//! **Parameters, and where they differ from MJCF** (choices):
+//! - `F0` [N] is MuJoCo's `force`, required > 0: MuJoCo's `force = −1`
+//!   (the force taken as `scale/acc0`, from the body's acceleration at
+//!   `qpos0`) needs a body and is out of scope here; `scale` is therefore
+//!   not a parameter.
+//! - MuJoCo's `lengthrange = [lo, hi]` and `range = [lo, hi]` are given as
+//!   `lengthrange_lo`, `lengthrange_span = hi − lo` and `range_lo`,
+//!   `range_span = hi − lo`: W1 (and the parity tests) scale every parameter
+//!   independently by U(0.8, 1.2), which would cross the MJCF defaults
+//!   `range = 0.75–1.05` and `lengthrange = 0.25–0.35` (1.2·0.75 > 0.8·1.05)
+//!   in about 3 % of the muscles and give MuJoCo's compiler error
+//!   `range[0]<range[1]`; a span > 0 cannot cross. From an MJCF muscle:
+//!   `range_span = range[1] − range[0]`,
+//!   `lengthrange_span = lengthrange[1] − lengthrange[0]`.
+//! - The other checks of MuJoCo's compiler (`lmin < 1 < lmax`;
+//!   `vmax, fpmax, fvmax > 0`) are the parameter ranges; `fvmax < 1` is
+//!   allowed as in MuJoCo (FV then jumps from 1 to `fvmax` at V = 0).
+//!
+//! Defaults: the W-mujoco muscle of WORKLOADS.md (`F0` = 1000 N,
+//! lengthrange 0.25–0.35 m, MJCF defaults otherwise).
+//!
+//! **Reference length** (choice): the musculotendon length at which `L = 1`,
+//! `lengthrange_lo + (1 − range_lo) L0` (0.3333 m by default), so that W1's
+//! lengths `[0.9, 1.1] ×` reference give `L = 1 ± 0.1 · ref/L0`
+//! (`[0.9, 1.1]` by default, within `[0.82, 1.18]` over W1's ±20 % spread),
+//! well inside `[lmin, lmax]`.
+//!
+//! **Substeps**: `default_substeps = 1` (measured). The only state is
+//! `act`, with time constants at least `0.5 tau_act` = 5 ms (4 ms at
+//! −20 %), so RK4 at h = 1 ms has `h/τ ≤ 0.25`, far inside its stability
+//! interval. On W1 (300 muscles, 1 s, cpu-f64) substeps 1 vs 4 differ by
+//! 6.5e-7 F0 in peak force and 1.1e-4 in impulse (relative); with a smooth
+//! (5 Hz sine) drive by at most 5.4e-5 F0 at any sample. W1's largest
+//! sample difference, 3.1e-2 F0, is the pulse-edge sample at t = 0.1 s: the
+//! engine's RK4 reads the drive at the step's end in its last stage, so a
+//! 0 → 1 edge leaks `h/6 · 1/(0.5 tau_act)` of activation into the step
+//! before it; that is first order in h for any substep count (4 vs 16:
+//! 7.8e-3 F0) and not a reason for more substeps. Checked by
+//! `mujoco_default_substeps_are_accurate` in `tests/all/mujoco.rs`.
 
 use crate::model::*;
 use crate::real::Real;
 
-/// Parameter index: peak isometric force [N].
-pub const F_MAX: usize = 0;
-/// Parameter index: optimal fiber length [m].
-pub const L_OPT: usize = 1;
+/// Parameter index: MuJoCo's `force`, the peak active force F0 [N].
+pub const F0: usize = 0;
+/// Parameter index: `lengthrange[0]`, the shortest actuator length [m].
+pub const LENGTHRANGE_LO: usize = 1;
+/// Parameter index: `lengthrange[1] − lengthrange[0]` [m].
+pub const LENGTHRANGE_SPAN: usize = 2;
+/// Parameter index: `range[0]`, normalised length at `lengthrange[0]` [1].
+pub const RANGE_LO: usize = 3;
+/// Parameter index: `range[1] − range[0]` [1].
+pub const RANGE_SPAN: usize = 4;
+/// Parameter index: `lmin`, lower end of FL's support [1].
+pub const LMIN: usize = 5;
+/// Parameter index: `lmax`, upper end of FL's support [1].
+pub const LMAX: usize = 6;
+/// Parameter index: `vmax`, shortening speed where FV = 0 [L0/s].
+pub const VMAX: usize = 7;
+/// Parameter index: `fpmax`, passive force at `b = (1 + lmax)/2` is `fpmax/2` [1].
+pub const FPMAX: usize = 8;
+/// Parameter index: `fvmax`, FV's plateau when lengthening [1].
+pub const FVMAX: usize = 9;
+/// Parameter index: `timeconst[0]`, activation time constant [s].
+pub const TAU_ACT: usize = 10;
+/// Parameter index: `timeconst[1]`, deactivation time constant [s].
+pub const TAU_DEACT: usize = 11;
+/// Parameter index: `tausmooth`, width of the smooth switch [1] (0 = hard).
+pub const TAUSMOOTH: usize = 12;
+
+/// MuJoCo's `mjMINVAL`: the floor of every guarded denominator.
+pub const MJ_MINVAL: f64 = 1.0e-15;
 
 /// The model.
 pub struct Mujoco;
 
 static PARAMS: &[ParamSpec] = &[
     ParamSpec {
-        name: "F_max",
+        name: "F0",
         unit: "N",
         default: 1000.0,
         min: 0.0,
         max: 1.0e7,
         nonzero: true,
-        doc: "peak isometric force",
+        doc: "peak active force (MuJoCo `force`; its -1 = scale/acc0 needs a body: not supported)",
     },
     ParamSpec {
-        name: "l_opt",
+        name: "lengthrange_lo",
+        unit: "m",
+        default: 0.25,
+        min: 0.0,
+        max: 100.0,
+        nonzero: false,
+        doc: "lengthrange[0]: actuator length mapped to range_lo",
+    },
+    ParamSpec {
+        name: "lengthrange_span",
         unit: "m",
         default: 0.1,
-        min: 1.0e-4,
+        min: 1.0e-6,
+        max: 100.0,
+        nonzero: true,
+        doc: "lengthrange[1] - lengthrange[0]",
+    },
+    ParamSpec {
+        name: "range_lo",
+        unit: "1",
+        default: 0.75,
+        min: 0.0,
+        max: 10.0,
+        nonzero: false,
+        doc: "range[0]: normalised length at lengthrange[0]",
+    },
+    ParamSpec {
+        name: "range_span",
+        unit: "1",
+        default: 0.3,
+        min: 1.0e-6,
         max: 10.0,
         nonzero: true,
-        doc: "optimal fiber length",
+        doc: "range[1] - range[0] (MJCF default range 0.75-1.05)",
+    },
+    ParamSpec {
+        name: "lmin",
+        unit: "1",
+        default: 0.5,
+        min: 0.0,
+        max: 0.999,
+        nonzero: false,
+        doc: "lower end of the active force-length support (lmin < 1)",
+    },
+    ParamSpec {
+        name: "lmax",
+        unit: "1",
+        default: 1.6,
+        min: 1.001,
+        max: 100.0,
+        nonzero: false,
+        doc: "upper end of the active force-length support (lmax > 1)",
+    },
+    ParamSpec {
+        name: "vmax",
+        unit: "L0/s",
+        default: 1.5,
+        min: 0.0,
+        max: 1.0e3,
+        nonzero: true,
+        doc: "shortening velocity at which FV = 0, in optimal lengths per second",
+    },
+    ParamSpec {
+        name: "fpmax",
+        unit: "1",
+        default: 1.3,
+        min: 0.0,
+        max: 100.0,
+        nonzero: true,
+        doc: "passive force at lmax, relative to F0 (fpmax/2 at (1 + lmax)/2)",
+    },
+    ParamSpec {
+        name: "fvmax",
+        unit: "1",
+        default: 1.2,
+        min: 0.0,
+        max: 100.0,
+        nonzero: true,
+        doc: "active force at saturating lengthening velocity, relative to F0",
+    },
+    ParamSpec {
+        name: "tau_act",
+        unit: "s",
+        default: 0.01,
+        min: 1.0e-5,
+        max: 10.0,
+        nonzero: true,
+        doc: "activation time constant (timeconst[0])",
+    },
+    ParamSpec {
+        name: "tau_deact",
+        unit: "s",
+        default: 0.04,
+        min: 1.0e-5,
+        max: 10.0,
+        nonzero: true,
+        doc: "deactivation time constant (timeconst[1])",
+    },
+    ParamSpec {
+        name: "tausmooth",
+        unit: "1",
+        default: 0.0,
+        min: 0.0,
+        max: 10.0,
+        nonzero: false,
+        doc: "width in ctrl - act of the smooth tau switch (0 = hard switch)",
     },
 ];
 
 static STATES: &[NamedQuantity] = &[NamedQuantity {
-    name: "a",
+    name: "act",
     unit: "1",
-    doc: "activation",
+    doc: "activation (MuJoCo act)",
 }];
 
-static CHANNELS: &[NamedQuantity] = &[NamedQuantity {
-    name: "force",
-    unit: "N",
-    doc: "force",
-}];
+static CHANNELS: &[NamedQuantity] = &[
+    NamedQuantity {
+        name: "force",
+        unit: "N",
+        doc: "tension -(gain act + bias) = F0 (FL FV act + FP)",
+    },
+    NamedQuantity {
+        name: "activation",
+        unit: "1",
+        doc: "activation act",
+    },
+    NamedQuantity {
+        name: "length_norm",
+        unit: "1",
+        doc: "normalised length L (1 = optimal)",
+    },
+    NamedQuantity {
+        name: "velocity_norm",
+        unit: "1",
+        doc: "normalised velocity V = vel/(L0 vmax), lengthening > 0",
+    },
+    NamedQuantity {
+        name: "gain",
+        unit: "N",
+        doc: "active force at full activation F0 FL FV (MuJoCo's gain, negated)",
+    },
+    NamedQuantity {
+        name: "bias",
+        unit: "N",
+        doc: "passive force F0 FP (MuJoCo's bias, negated)",
+    },
+    NamedQuantity {
+        name: "fl",
+        unit: "1",
+        doc: "active force-length factor FL(L)",
+    },
+    NamedQuantity {
+        name: "fv",
+        unit: "1",
+        doc: "force-velocity factor FV(V)",
+    },
+];
+
+static CURVES: &[CurveInfo] = &[
+    CurveInfo {
+        name: "active-force-length",
+        x: "L = normalised length [1] (1 = optimal)",
+        y: "FL [1]",
+    },
+    CurveInfo {
+        name: "force-velocity",
+        x: "V = vel/(L0 vmax) [1], lengthening > 0",
+        y: "FV [1]",
+    },
+    CurveInfo {
+        name: "passive-force-length",
+        x: "L = normalised length [1]",
+        y: "FP = -bias/F0 [1]",
+    },
+    CurveInfo {
+        name: "sigmoid",
+        x: "x [1]",
+        y: "mju_sigmoid(x) [1], quintic smooth step on [0, 1]",
+    },
+];
 
 fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
-    vec![]
+    vec![("MJ_MINVAL", WgslConst::F32(MJ_MINVAL))]
 }
 
 static INFO: ModelInfo = ModelInfo {
     id: "mujoco",
-    title: "MuJoCo muscle (stub)",
-    source: "MODELS.md A3",
+    title: "MuJoCo muscle (mju_muscleGain, mju_muscleBias, mju_muscleDynamics)",
+    source: "MuJoCo src/engine/engine_util_misc.c; MODELS.md A3",
     params: PARAMS,
     states: STATES,
     channels: CHANNELS,
-    curves: &[],
+    curves: CURVES,
     curve_slots: &[],
     drive: DriveKind::Excitation,
-    length_param: "l_opt",
-    force_param: "F_max",
+    length_param: "lengthrange_lo",
+    force_param: "F0",
     default_substeps: 1,
     presets: &[],
     shader: include_str!("../../shaders/mujoco.wgsl"),
     wgsl_consts,
 };
 
+/// `mju_sigmoid`: quintic smooth step `6x⁵ − 15x⁴ + 10x³` on [0, 1], 0 below,
+/// 1 above.
+#[inline(always)]
+pub fn mju_sigmoid<T: Real>(x: T) -> T {
+    // quintic, clamped to [0, 1] outside
+    let poly = x * x * x * (T::c(3.0) * x * (T::c(2.0) * x - T::c(5.0)) + T::c(10.0));
+    T::select(
+        T::select(poly, T::one(), x >= T::one()),
+        T::zero(),
+        x <= T::zero(),
+    )
+}
+
+/// `mju_muscleGainLength`: normalised active force-length `FL(L)`,
+/// piecewise quadratic on `[lmin, lmax]`, 0 outside.
+#[inline(always)]
+pub fn mju_muscle_gain_length<T: Real>(length: T, lmin: T, lmax: T) -> T {
+    let minval = T::c(MJ_MINVAL);
+    let half = T::c(0.5);
+    // mid-ranges (maximum is at 1.0)
+    let a = half * (lmin + T::one());
+    let b = half * (T::one() + lmax);
+    // the four half-quadratics
+    let x1 = (length - lmin) / (a - lmin).max(minval);
+    let x2 = (T::one() - length) / (T::one() - a).max(minval);
+    let x3 = (length - T::one()) / (b - T::one()).max(minval);
+    let x4 = (lmax - length) / (lmax - b).max(minval);
+    let f1 = half * x1 * x1;
+    let f2 = T::one() - half * x2 * x2;
+    let f3 = T::one() - half * x3 * x3;
+    let f4 = half * x4 * x4;
+    // pick the piece, zero outside [lmin, lmax]
+    let f = T::select(
+        T::select(T::select(f4, f3, length <= b), f2, length <= T::one()),
+        f1,
+        length <= a,
+    );
+    T::select(T::zero(), f, lmin <= length && length <= lmax)
+}
+
+/// Force-velocity `FV(V)` of `mju_muscleGain` (the C computes it inline):
+/// 0 for `V ≤ −1`, `(V + 1)²` to 0, `fvmax − (y − V)²/y` to `y = fvmax − 1`,
+/// `fvmax` above.
+#[inline(always)]
+pub fn mju_muscle_gain_velocity<T: Real>(v: T, fvmax: T) -> T {
+    let y = fvmax - T::one();
+    // shortening and lengthening parabolas
+    let f_short = (v + T::one()) * (v + T::one());
+    let f_long = fvmax - (y - v) * (y - v) / y.max(T::c(MJ_MINVAL));
+    T::select(
+        T::select(T::select(fvmax, f_long, v <= y), f_short, v <= T::zero()),
+        T::zero(),
+        v <= -T::one(),
+    )
+}
+
+/// Passive force-length `FP(L)` of `mju_muscleBias`, relative to the force
+/// (the C computes `−force·FP` inline): 0 to 1, `fpmax x²/2` to
+/// `b = (1 + lmax)/2`, linear beyond.
+#[inline(always)]
+pub fn mju_muscle_bias_length<T: Real>(length: T, lmax: T, fpmax: T) -> T {
+    let half = T::c(0.5);
+    // half-quadratic to b, linear beyond
+    let b = half * (T::one() + lmax);
+    let den = (b - T::one()).max(T::c(MJ_MINVAL));
+    let xq = (length - T::one()) / den;
+    let xl = (length - b) / den;
+    let f = T::select(fpmax * (half + xl), fpmax * half * xq * xq, length <= b);
+    T::select(f, T::zero(), length <= T::one())
+}
+
+/// Optimum length `L0 = (lengthrange_hi − lengthrange_lo)/(range_hi − range_lo)` [m].
+#[inline(always)]
+pub fn mju_muscle_optimum_length<T: Real>(lr_lo: T, lr_hi: T, range_lo: T, range_hi: T) -> T {
+    (lr_hi - lr_lo) / (range_hi - range_lo).max(T::c(MJ_MINVAL))
+}
+
+/// Normalised length `L = range_lo + (len − lengthrange_lo)/L0` [1].
+#[inline(always)]
+pub fn mju_muscle_norm_length<T: Real>(len: T, lr_lo: T, range_lo: T, l0: T) -> T {
+    range_lo + (len - lr_lo) / l0.max(T::c(MJ_MINVAL))
+}
+
+/// Normalised velocity `V = vel/(L0 vmax)` [1].
+#[inline(always)]
+pub fn mju_muscle_norm_velocity<T: Real>(vel: T, l0: T, vmax: T) -> T {
+    vel / (l0 * vmax).max(T::c(MJ_MINVAL))
+}
+
+/// `mju_muscleGain`: `−force FL(L) FV(V)` [N] (negative: MuJoCo's sign).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn mju_muscle_gain<T: Real>(
+    len: T,
+    vel: T,
+    lr_lo: T,
+    lr_hi: T,
+    range_lo: T,
+    range_hi: T,
+    force: T,
+    lmin: T,
+    lmax: T,
+    vmax: T,
+    fvmax: T,
+) -> T {
+    // optimum length
+    let l0 = mju_muscle_optimum_length(lr_lo, lr_hi, range_lo, range_hi);
+    // normalized length and velocity
+    let l = mju_muscle_norm_length(len, lr_lo, range_lo, l0);
+    let v = mju_muscle_norm_velocity(vel, l0, vmax);
+    // length and velocity curves
+    let fl = mju_muscle_gain_length(l, lmin, lmax);
+    let fv = mju_muscle_gain_velocity(v, fvmax);
+    // compute FVL and scale, make it negative
+    -force * fl * fv
+}
+
+/// `mju_muscleBias`: `−force FP(L)` [N] (negative: MuJoCo's sign).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn mju_muscle_bias<T: Real>(
+    len: T,
+    lr_lo: T,
+    lr_hi: T,
+    range_lo: T,
+    range_hi: T,
+    force: T,
+    lmax: T,
+    fpmax: T,
+) -> T {
+    // optimum length
+    let l0 = mju_muscle_optimum_length(lr_lo, lr_hi, range_lo, range_hi);
+    // normalized length
+    let l = mju_muscle_norm_length(len, lr_lo, range_lo, l0);
+    // half-quadratic to (1 + lmax)/2, linear beyond
+    -force * mju_muscle_bias_length(l, lmax, fpmax)
+}
+
+/// `mju_muscleDynamicsTimescale`: `tau_act` if `dctrl > 0` else
+/// `tau_deact` (hard switch, `smoothing_width < mjMINVAL`), else
+/// `tau_deact + (tau_act − tau_deact) s(dctrl/width + 1/2)`.
+#[inline(always)]
+pub fn mju_muscle_dynamics_timescale<T: Real>(
+    dctrl: T,
+    tau_act: T,
+    tau_deact: T,
+    smoothing_width: T,
+) -> T {
+    let minval = T::c(MJ_MINVAL);
+    // hard switching
+    let tau_hard = T::select(tau_deact, tau_act, dctrl > T::zero());
+    // smooth switching: scale by width, center around 0.5, rescale to bounds
+    let s = mju_sigmoid(dctrl / smoothing_width.max(minval) + T::c(0.5));
+    let tau_smooth = tau_deact + (tau_act - tau_deact) * s;
+    T::select(tau_smooth, tau_hard, smoothing_width < minval)
+}
+
+/// `mju_muscleDynamics`: `act_dot = (ctrl − act)/τ` [1/s] with
+/// `ctrl = clip(ctrl, 0, 1)` and the Millard (2013) time constants.
+#[inline(always)]
+pub fn mju_muscle_dynamics<T: Real>(
+    ctrl: T,
+    act: T,
+    tau_act: T,
+    tau_deact: T,
+    smoothing_width: T,
+) -> T {
+    // clamp control and activation
+    let ctrlclamp = ctrl.clampr(T::zero(), T::one());
+    let actclamp = act.clampr(T::zero(), T::one());
+    // timescales as in Millard et al. (2013)
+    let scale = T::c(0.5) + T::c(1.5) * actclamp;
+    let tau_a = tau_act * scale;
+    let tau_d = tau_deact / scale;
+    let dctrl = ctrlclamp - act;
+    let tau = mju_muscle_dynamics_timescale(dctrl, tau_a, tau_d, smoothing_width);
+    // filter output
+    dctrl / tau.max(T::c(MJ_MINVAL))
+}
+
 impl Model for Mujoco {
     fn info() -> &'static ModelInfo {
         &INFO
     }
+
     fn init<T: Real>(
         _p: &[T],
         _cv: &Curves<T>,
-        _inp: &Inputs<T>,
-        _given: Option<&State<T>>,
+        inp: &Inputs<T>,
+        given: Option<&State<T>>,
     ) -> State<T> {
-        [T::zero(); MAX_STATE]
-    }
-    fn deriv<T: Real>(_p: &[T], _cv: &Curves<T>, _inp: &Inputs<T>, _x: &State<T>) -> State<T> {
-        [T::zero(); MAX_STATE]
-    }
-    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, _x: &State<T>) -> Outputs<T> {
         let zero = T::zero();
-        let force = p[F_MAX] * inp.drive;
-        let mut channels = [zero; MAX_CHANNELS];
-        channels[0] = force;
+        if let Some(g) = given {
+            // given act, as is
+            return [g[0], zero, zero, zero];
+        }
+        // steady activation for the control at t = 0
+        [inp.drive.clampr(zero, T::one()), zero, zero, zero]
+    }
+
+    fn deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
+        let (tau_act, tau_deact, tausmooth) = (p[TAU_ACT], p[TAU_DEACT], p[TAUSMOOTH]);
+        let zero = T::zero();
+        // activation dynamics
+        let act_dot = mju_muscle_dynamics(inp.drive, x[0], tau_act, tau_deact, tausmooth);
+        [act_dot, zero, zero, zero]
+    }
+
+    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
+        let (f0, lr_lo, lr_span, range_lo, range_span) = (
+            p[F0],
+            p[LENGTHRANGE_LO],
+            p[LENGTHRANGE_SPAN],
+            p[RANGE_LO],
+            p[RANGE_SPAN],
+        );
+        let (lmin, lmax, vmax, fpmax, fvmax) = (p[LMIN], p[LMAX], p[VMAX], p[FPMAX], p[FVMAX]);
+        let zero = T::zero();
+        let act = x[0];
+        // mujoco's ranges
+        let lr_hi = lr_lo + lr_span;
+        let range_hi = range_lo + range_span;
+        // mujoco's gain and bias (negative)
+        let len = inp.length;
+        let vel = inp.velocity;
+        let gain = mju_muscle_gain(
+            len, vel, lr_lo, lr_hi, range_lo, range_hi, f0, lmin, lmax, vmax, fvmax,
+        );
+        let bias = mju_muscle_bias(len, lr_lo, lr_hi, range_lo, range_hi, f0, lmax, fpmax);
+        // normalised length, velocity and curves for the channels
+        let l0 = mju_muscle_optimum_length(lr_lo, lr_hi, range_lo, range_hi);
+        let l = mju_muscle_norm_length(len, lr_lo, range_lo, l0);
+        let v = mju_muscle_norm_velocity(vel, l0, vmax);
+        let fl = mju_muscle_gain_length(l, lmin, lmax);
+        let fv = mju_muscle_gain_velocity(v, fvmax);
+        // tension positive
+        let force = -(gain * act + bias);
         Outputs {
             force,
-            channels,
-            state: [zero; MAX_STATE],
+            channels: [force, act, l, v, -gain, -bias, fl, fv],
+            state: [act, zero, zero, zero],
         }
     }
+
     fn force_scale<T: Real>(p: &[T]) -> T {
-        p[F_MAX]
+        p[F0]
     }
-    fn curve(_name: &str, _x: f64, _p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
-        None
+
+    fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
+        Some(match name {
+            "active-force-length" => mju_muscle_gain_length(x, p[LMIN], p[LMAX]),
+            "force-velocity" => mju_muscle_gain_velocity(x, p[FVMAX]),
+            "passive-force-length" => mju_muscle_bias_length(x, p[LMAX], p[FPMAX]),
+            "sigmoid" => mju_sigmoid(x),
+            _ => return None,
+        })
+    }
+
+    /// The musculotendon length at `L = 1`: `lengthrange_lo + (1 − range_lo) L0`.
+    fn reference_length(p: &[f64]) -> f64 {
+        let (lr_lo, lr_span, range_lo, range_span) = (
+            p[LENGTHRANGE_LO],
+            p[LENGTHRANGE_SPAN],
+            p[RANGE_LO],
+            p[RANGE_SPAN],
+        );
+        let l0 = mju_muscle_optimum_length(lr_lo, lr_lo + lr_span, range_lo, range_lo + range_span);
+        lr_lo + (1.0 - range_lo) * l0
     }
 }

@@ -136,6 +136,11 @@ fn wgsl_twins_mirror_rust_functions() {
             include_str!("../../shaders/lsdyna_mat15.wgsl"),
         ),
         (
+            "mju_",
+            include_str!("../../src/models/mujoco.rs"),
+            include_str!("../../shaders/mujoco.wgsl"),
+        ),
+        (
             "curve_lookup",
             include_str!("../../src/curves.rs"),
             include_str!("../../shaders/paths.wgsl"),
