@@ -838,3 +838,68 @@ fn mujoco_extreme_inputs_stay_finite() {
         }
     });
 }
+
+/// The smooth switch (tausmooth > 0) on every backend: W1's protocol with a
+/// moving length and a pulse-train drive, against cpu-f64.
+#[test]
+fn mujoco_smooth_switch_parity() {
+    let n = 128;
+    let pop = Population::builder(M, n)
+        .set("tausmooth", 0.3)
+        .spread(0.2, 21)
+        .build()
+        .unwrap();
+    let (_, mut proto) = workload::w1(M, n, 400, 21).unwrap();
+    let lref = pop.reference_lengths();
+    proto.length = PathSet::PerMuscle(
+        (0..n)
+            .map(|i| Path::Sine {
+                offset: lref[i],
+                amplitude: 0.05 * lref[i],
+                frequency: 3.0 + 0.05 * i as f64,
+                phase: 0.1 * i as f64,
+            })
+            .collect(),
+    );
+    proto.drive = PathSet::Shared(Path::PulseTrain {
+        low: 0.0,
+        high: 1.0,
+        start: 0.02,
+        period: 0.1,
+        width: 0.05,
+        count: 0,
+    });
+    proto.record = Record {
+        channels: vec!["force".into(), "activation".into()],
+        every: 5,
+    };
+    let reference = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
+    let f0 = pop.param("F0").unwrap().to_vec();
+    let t64 = reference.trajectories.as_ref().unwrap();
+    // the switch is really smooth here: some records sit inside its width
+    each_backend(|be, b| {
+        let r = b.run(&pop, &proto).unwrap();
+        let t = r.trajectories.as_ref().unwrap();
+        let mut worst = [0.0f64; 2];
+        for i in 0..n {
+            assert_eq!(r.status[i], Status::Ok, "{be}: muscle {i}");
+            for k in 0..t.times.len() {
+                for (c, scale) in [(0, f0[i]), (1, 1.0)] {
+                    let (got, want) = (t.get(c, k, i), t64.get(c, k, i));
+                    let d = (got - want).abs();
+                    worst[c] = worst[c].max(d / scale);
+                    assert!(
+                        d <= 1e-4 * want.abs() + 2e-5 * scale,
+                        "{be}: muscle {i} {} at t = {}: got {got}, cpu-f64 {want}",
+                        t.channels[c],
+                        t.times[k]
+                    );
+                }
+            }
+        }
+        eprintln!(
+            "mujoco smooth switch on {be}: max |dF|/F0 {:e}, max |d act| {:e}",
+            worst[0], worst[1]
+        );
+    });
+}
