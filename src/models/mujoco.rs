@@ -59,6 +59,8 @@
 //! - The other checks of MuJoCo's compiler (`lmin < 1 < lmax`;
 //!   `vmax, fpmax, fvmax > 0`) are the parameter ranges; `fvmax < 1` is
 //!   allowed as in MuJoCo (FV then jumps from 1 to `fvmax` at V = 0).
+//! - `fpmax`: MuJoCo's documentation calls it the passive force at `lmax`;
+//!   the C (followed here) gives `FP(b) = fpmax/2` and `FP(lmax) = 1.5 fpmax`.
 //!
 //! Defaults: the W-mujoco muscle of WORKLOADS.md (`F0` = 1000 N,
 //! lengthrange 0.25–0.35 m, MJCF defaults otherwise).
@@ -101,7 +103,8 @@ pub const LMIN: usize = 5;
 pub const LMAX: usize = 6;
 /// Parameter index: `vmax`, shortening speed where FV = 0 [L0/s].
 pub const VMAX: usize = 7;
-/// Parameter index: `fpmax`, passive force at `b = (1 + lmax)/2` is `fpmax/2` [1].
+/// Parameter index: `fpmax` [1]: the passive force is `fpmax/2` at
+/// `b = (1 + lmax)/2` and `1.5 fpmax` at `lmax` (MuJoCo's docs: "at lmax").
 pub const FPMAX: usize = 8;
 /// Parameter index: `fvmax`, FV's plateau when lengthening [1].
 pub const FVMAX: usize = 9;
@@ -198,7 +201,7 @@ static PARAMS: &[ParamSpec] = &[
         min: 0.0,
         max: 100.0,
         nonzero: true,
-        doc: "passive force at lmax, relative to F0 (fpmax/2 at (1 + lmax)/2)",
+        doc: "passive scale: FP = fpmax/2 at (1 + lmax)/2 and 1.5 fpmax at lmax (per the C; MuJoCo's docs say fpmax at lmax)",
     },
     ParamSpec {
         name: "fvmax",
