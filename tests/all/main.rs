@@ -13,3 +13,4 @@ mod parity;
 mod properties;
 mod shaders;
 mod thelen2003;
+mod w_mujoco;
