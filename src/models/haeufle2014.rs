@@ -1,102 +1,873 @@
-//! Haeufle et al. 2014: work in progress (stub; not yet a usable model).
+//! A4: the Günther-group muscle of Haeufle, Günther, Bayer & Schmitt (2014),
+//! "Hill-type muscle model with serial damping and eccentric force–velocity
+//! relation", J. Biomech. 47, 1531–1536, as in the authors' public MATLAB
+//! release (`mtc_model_matlab.m`, revision 1.23; parameters of
+//! `muscle_param_mus01.m`), with Hatze's activation dynamics as in the
+//! release's Simulink library (`Library_mtu_simulink_actdyn_standard_parameters.m`,
+//! `init_muscle_force_equilib_with_Hatze_ActDyn.m`). MODELS.md row A4.
+//!
+//! Elements: contractile element (CE) in parallel with a parallel elastic
+//! element (PEE), both in series with a serial elastic element (SEE) and a
+//! serial damping element (SDE) in parallel with it. The input length is the
+//! whole musculotendon length `L(t)` (CE + SEE), `v_M = dL/dt`.
+//!
+//! - `F_isom(l̃) = exp(−|(l̃ − 1)/ΔW|^ν)`, `l̃ = l_CE/l_opt`, with the
+//!   descending parameters for `l̃ >= 1`, the ascending ones below.
+//! - `A_rel = L_Arel A_rel0 (1 + 3q)/4` (`L_Arel = 1` below `l_opt`, else
+//!   `F_isom`), `B_rel = B_rel0 (3 + 4q)/7`.
+//! - `F_PEE = F_PEE F_max ((l_CE − L_PEE0 l_opt)/(l_opt (ΔW_des + 1 − L_PEE0)))^ν_PEE`
+//!   above `L_PEE0 l_opt`, else 0 (the release's `K_PEE (l_CE − l_PEE0)^ν_PEE`
+//!   written normalised, which keeps `K_PEE ≈ 8e6` out of f32).
+//! - `F_SEE` of `l_SEE = |L − l_CE|`: 0 up to `l_SEE0`, `ΔF_SEE0 (e/(ΔU_nll l_SEE0))^ν_SEE`
+//!   (`e = l_SEE − l_SEE0`, `ν_SEE = ΔU_nll/ΔU_l`) up to `l_nll = (1 + ΔU_nll) l_SEE0`,
+//!   then linear, `ΔF_SEE0 (1 + (e − ΔU_nll l_SEE0)/(ΔU_l l_SEE0))` (the
+//!   release's `K_nl`, `K_l` written normalised; C¹ at `l_nll`).
+//! - `d_SEmax = D_SE F_max A_rel0/(l_opt B_rel0)`,
+//!   `F_SDE = d_SEmax ((1 − R_SE)(F_CE + F_PEE)/F_max + R_SE)(v_M − v_CE)`.
+//! - The CE velocity `v_CE = dl_CE/dt` makes `F_CE + F_PEE = F_SEE + F_SDE`:
+//!   the root of `C2 v² + C1 v + C0 = 0` (D0, C2, C1, C0 as in the release),
+//!   the `−√` root with the concentric hyperbola; where that root is > 0 the
+//!   eccentric hyperbola (`B_rel := q F_isom (1 − F_ecc)/(q F_isom + A_rel) B_rel/S_ecc`,
+//!   `A_rel := −F_ecc q F_isom`) and its `+√` root.
+//! - `F_CE = F_max ((q F_isom + A_rel) l_opt B_rel/(l_opt B_rel − v_CE) − A_rel)`,
+//!   the release's `(q F_isom + A_rel)/(1 − v_CE/(l_opt B_rel))` multiplied out
+//!   so that `B_rel = 0` (no activity, eccentric) divides by nothing.
+//! - Hatze: `dγ/dt = m (u − γ)`, `ρ = c η (k − 1) l̃/(k − l̃)`,
+//!   `q = (q0 + (ρ γ)^ν)/(1 + (ρ γ)^ν)`. The muscle force is `F_SEE + F_SDE`.
+//!
+//! Guards (**choices**, documented as ours): the quadratic's roots are taken
+//! in the cancellation-free form (`(−C1 ∓ √D)/(2 C2)` or, algebraically the
+//! same, `2 C0/(−C1 ± √D)`, whichever adds like signs), so `C2 → 0` (which
+//! happens for a passive CE near `l_opt`, where `A_rel ≈ F_PEE/F_max`) gives
+//! the linear root `−C0/C1` instead of 0/0; a negative discriminant sets
+//! `v_CE = 0`, as the release does; divisions by `C2`, by `l_opt B_rel − v_CE`
+//! and by `q F_isom + A_rel` use a sign-keeping floor of [`TINY`]; powers take
+//! `max(x, TINY)` (WGSL's `pow(0, y)` is undefined); Hatze's `l̃` is clamped to
+//! `[0, HATZE_LREL_MAX k]` (ρ has a pole at `l̃ = k`) and `γ` to `>= 0`.
+//!
+//! Reference length ([`Model::reference_length`]): `l_opt + l_SEE0`, the
+//! musculotendon length with the CE at its optimum and the SEE just slack,
+//! so W1's `L = U(0.9, 1.1) × (l_opt + l_SEE0)`.
+//!
+//! Default initial state: `γ = u(0)` (steady Hatze state), and `l_CE` from
+//! the static equilibrium `F_SEE(L − l_CE) = q F_max F_isom + F_PEE` (the
+//! release's `init_muscle_force_equilib_with_Hatze_ActDyn`, `fzero` on
+//! `[0, L]`), here by [`INIT_ITERS`] bisection steps on `[0, L − l_SEE0]`,
+//! where the residual changes sign (the SEE is taut at 0, slack at the top).
+//!
+//! Integrator state and public state: `(l_CE, γ)`. Channels: force, activation
+//! `q`, `l_CE`, `v_CE` and the four element forces.
+//!
+//! Substeps: the CE–SEE loop relaxes at `λ ≈ −k_SEE/(∂F_CE/∂v + d_SE)`,
+//! from about −20 /s (tetanised, linear SEE) to a few 1000 /s (passive CE at
+//! long lengths, where `∂F_CE/∂v ∝ A_rel ∝ F_isom` is small). Measured on W1
+//! (300 muscles, ±20 % spread, RK4, cpu-f64) against 4× the substeps: see
+//! [`INFO`]'s `default_substeps` and the module's test `substeps_are_enough`.
 //! WGSL twin: `shaders/haeufle2014.wgsl`.
 
 use crate::model::*;
 use crate::real::Real;
 
-/// Parameter index: peak isometric force [N].
+/// Parameter index: maximum isometric force F_max [N].
 pub const F_MAX: usize = 0;
-/// Parameter index: optimal fiber length [m].
+/// Parameter index: optimal CE length l_opt [m].
 pub const L_OPT: usize = 1;
+/// Parameter index: width of the ascending limb ΔW_asc [1].
+pub const DW_ASC: usize = 2;
+/// Parameter index: width of the descending limb ΔW_des [1].
+pub const DW_DES: usize = 3;
+/// Parameter index: exponent of the ascending limb ν_asc [1].
+pub const NU_ASC: usize = 4;
+/// Parameter index: exponent of the descending limb ν_des [1].
+pub const NU_DES: usize = 5;
+/// Parameter index: A_rel0 [1].
+pub const A_REL0: usize = 6;
+/// Parameter index: B_rel0 [1/s].
+pub const B_REL0: usize = 7;
+/// Parameter index: eccentric slope ratio S_ecc [1].
+pub const S_ECC: usize = 8;
+/// Parameter index: eccentric force ratio F_ecc [1].
+pub const F_ECC: usize = 9;
+/// Parameter index: PEE rest length L_PEE0 [l_opt].
+pub const L_PEE0: usize = 10;
+/// Parameter index: PEE exponent ν_PEE [1].
+pub const NU_PEE: usize = 11;
+/// Parameter index: PEE force at l_opt (1 + ΔW_des), F_PEE [F_max].
+pub const F_PEE: usize = 12;
+/// Parameter index: SDE scale D_SE [1].
+pub const D_SE: usize = 13;
+/// Parameter index: SDE minimum R_SE [1].
+pub const R_SE: usize = 14;
+/// Parameter index: SEE rest length l_SEE0 [m].
+pub const L_SEE0: usize = 15;
+/// Parameter index: SEE strain at the nonlinear-linear transition ΔU_SEEnll [1].
+pub const DU_SEENLL: usize = 16;
+/// Parameter index: SEE strain of the linear part per ΔF_SEE0, ΔU_SEEl [1].
+pub const DU_SEEL: usize = 17;
+/// Parameter index: SEE force at the transition ΔF_SEE0 [N].
+pub const DF_SEE0: usize = 18;
+/// Parameter index: Hatze rate constant m [1/s].
+pub const HATZE_M: usize = 19;
+/// Parameter index: Hatze c [mol/l].
+pub const HATZE_C: usize = 20;
+/// Parameter index: Hatze η [l/mol].
+pub const HATZE_ETA: usize = 21;
+/// Parameter index: Hatze k [1].
+pub const HATZE_K: usize = 22;
+/// Parameter index: Hatze resting activation q0 [1].
+pub const HATZE_Q0: usize = 23;
+/// Parameter index: Hatze exponent ν [1].
+pub const HATZE_NU: usize = 24;
+
+/// Floor of the guarded divisions and powers (**choice**; a normal f32).
+pub const TINY: f64 = 1.0e-30;
+/// Hatze's `l̃` is clamped to at most this fraction of `k` (**choice**).
+pub const HATZE_LREL_MAX: f64 = 0.95;
+/// Bisection iterations for the initial static equilibrium.
+pub const INIT_ITERS: u32 = 60;
 
 /// The model.
 pub struct Haeufle2014;
 
+const fn ps(
+    name: &'static str,
+    unit: &'static str,
+    default: f64,
+    min: f64,
+    max: f64,
+    nonzero: bool,
+    doc: &'static str,
+) -> ParamSpec {
+    ParamSpec {
+        name,
+        unit,
+        default,
+        min,
+        max,
+        nonzero,
+        doc,
+    }
+}
+
 static PARAMS: &[ParamSpec] = &[
-    ParamSpec {
-        name: "F_max",
-        unit: "N",
-        default: 1000.0,
-        min: 0.0,
-        max: 1.0e7,
-        nonzero: true,
-        doc: "peak isometric force",
-    },
-    ParamSpec {
-        name: "l_opt",
+    ps(
+        "F_max",
+        "N",
+        1420.0,
+        0.0,
+        1.0e7,
+        true,
+        "maximum isometric force",
+    ),
+    ps("l_opt", "m", 0.092, 1.0e-4, 10.0, true, "optimal CE length"),
+    ps(
+        "dW_asc",
+        "1",
+        0.35,
+        0.0,
+        10.0,
+        true,
+        "width of the ascending limb of F_isom",
+    ),
+    ps(
+        "dW_des",
+        "1",
+        0.35,
+        0.0,
+        10.0,
+        true,
+        "width of the descending limb of F_isom",
+    ),
+    ps(
+        "nu_asc",
+        "1",
+        3.0,
+        0.0,
+        20.0,
+        true,
+        "exponent of the ascending limb of F_isom",
+    ),
+    ps(
+        "nu_des",
+        "1",
+        1.5,
+        0.0,
+        20.0,
+        true,
+        "exponent of the descending limb of F_isom",
+    ),
+    ps(
+        "A_rel0",
+        "1",
+        0.25,
+        0.0,
+        10.0,
+        true,
+        "Hill constant A_rel at full activation, l_CE < l_opt",
+    ),
+    ps(
+        "B_rel0",
+        "1/s",
+        2.25,
+        0.0,
+        1.0e3,
+        true,
+        "Hill constant B_rel at full activation",
+    ),
+    ps(
+        "S_ecc",
+        "1",
+        2.0,
+        0.0,
+        100.0,
+        true,
+        "ratio of the eccentric to concentric F(v) slope at v = 0",
+    ),
+    ps(
+        "F_ecc",
+        "1",
+        1.5,
+        1.0,
+        100.0,
+        true,
+        "eccentric force asymptote over q F_isom F_max (must exceed 1)",
+    ),
+    ps(
+        "L_PEE0",
+        "1",
+        0.9,
+        0.0,
+        10.0,
+        false,
+        "PEE rest length over l_opt",
+    ),
+    ps("nu_PEE", "1", 2.5, 0.0, 20.0, true, "exponent of F_PEE"),
+    ps(
+        "F_PEE",
+        "1",
+        2.0,
+        0.0,
+        1.0e3,
+        false,
+        "F_PEE over F_max at l_CE = (1 + dW_des) l_opt",
+    ),
+    ps(
+        "D_SE",
+        "1",
+        0.3,
+        0.0,
+        100.0,
+        true,
+        "SDE damping scale: d_SEmax = D_SE F_max A_rel0/(l_opt B_rel0)",
+    ),
+    ps(
+        "R_SE",
+        "1",
+        0.01,
+        0.0,
+        1.0,
+        true,
+        "minimum SDE damping over d_SEmax",
+    ),
+    ps(
+        "l_SEE0",
+        "m",
+        0.172,
+        1.0e-4,
+        10.0,
+        true,
+        "SEE rest (slack) length",
+    ),
+    ps(
+        "dU_SEEnll",
+        "1",
+        0.0425,
+        0.0,
+        1.0,
+        true,
+        "SEE strain at the nonlinear-linear transition",
+    ),
+    ps(
+        "dU_SEEl",
+        "1",
+        0.017,
+        0.0,
+        1.0,
+        true,
+        "SEE strain of the linear part per dF_SEE0",
+    ),
+    ps(
+        "dF_SEE0",
+        "N",
+        568.0,
+        0.0,
+        1.0e7,
+        true,
+        "SEE force at the transition",
+    ),
+    ps(
+        "hatze_m",
+        "1/s",
+        11.3,
+        0.0,
+        1.0e4,
+        true,
+        "Hatze rate constant m",
+    ),
+    ps("hatze_c", "mol/l", 1.37e-4, 0.0, 1.0, true, "Hatze c"),
+    ps("hatze_eta", "l/mol", 5.27e4, 0.0, 1.0e9, true, "Hatze eta"),
+    ps(
+        "hatze_k",
+        "1",
+        2.9,
+        1.0,
+        100.0,
+        true,
+        "Hatze k (must exceed 1)",
+    ),
+    ps(
+        "hatze_q0",
+        "1",
+        0.005,
+        0.0,
+        0.99,
+        false,
+        "Hatze resting activation q0",
+    ),
+    ps("hatze_nu", "1", 3.0, 0.0, 20.0, true, "Hatze exponent nu"),
+];
+
+static STATES: &[NamedQuantity] = &[
+    NamedQuantity {
+        name: "l_ce",
         unit: "m",
-        default: 0.1,
-        min: 1.0e-4,
-        max: 10.0,
-        nonzero: true,
-        doc: "optimal fiber length",
+        doc: "contractile element length",
+    },
+    NamedQuantity {
+        name: "gamma",
+        unit: "1",
+        doc: "Hatze's free calcium concentration over its maximum",
     },
 ];
 
-static STATES: &[NamedQuantity] = &[NamedQuantity {
-    name: "a",
-    unit: "1",
-    doc: "activation",
-}];
+static CHANNELS: &[NamedQuantity] = &[
+    NamedQuantity {
+        name: "force",
+        unit: "N",
+        doc: "musculotendon force F_SEE + F_SDE",
+    },
+    NamedQuantity {
+        name: "activation",
+        unit: "1",
+        doc: "Hatze activation q",
+    },
+    NamedQuantity {
+        name: "l_ce",
+        unit: "m",
+        doc: "contractile element length",
+    },
+    NamedQuantity {
+        name: "v_ce",
+        unit: "m/s",
+        doc: "contractile element velocity (lengthening > 0)",
+    },
+    NamedQuantity {
+        name: "force_ce",
+        unit: "N",
+        doc: "contractile element force",
+    },
+    NamedQuantity {
+        name: "force_pee",
+        unit: "N",
+        doc: "parallel elastic element force",
+    },
+    NamedQuantity {
+        name: "force_see",
+        unit: "N",
+        doc: "serial elastic element force",
+    },
+    NamedQuantity {
+        name: "force_sde",
+        unit: "N",
+        doc: "serial damping element force",
+    },
+];
 
-static CHANNELS: &[NamedQuantity] = &[NamedQuantity {
-    name: "force",
-    unit: "N",
-    doc: "force",
-}];
+static CURVES: &[CurveInfo] = &[
+    CurveInfo {
+        name: "active-force-length",
+        x: "l_CE/l_opt [1]",
+        y: "F_isom [1]",
+    },
+    CurveInfo {
+        name: "force-velocity",
+        x: "v_CE/l_opt [1/s], lengthening > 0 (q = 1, l_CE = l_opt)",
+        y: "F_CE/F_max [1]",
+    },
+    CurveInfo {
+        name: "force-velocity-inverse",
+        x: "F_CE/F_max [1] in (-A_rel0, F_ecc) (q = 1, l_CE = l_opt)",
+        y: "v_CE/l_opt [1/s], lengthening > 0 (NaN outside the range)",
+    },
+    CurveInfo {
+        name: "passive-force-length",
+        x: "l_CE/l_opt [1]",
+        y: "F_PEE/F_max [1]",
+    },
+    CurveInfo {
+        name: "tendon-force-length",
+        x: "l_SEE/l_SEE0 [1]",
+        y: "F_SEE/F_max [1]",
+    },
+    CurveInfo {
+        name: "hatze-activation",
+        x: "gamma [1] (l_CE = l_opt)",
+        y: "q [1]",
+    },
+];
 
 fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
-    vec![]
+    vec![
+        ("TINY", WgslConst::F32(TINY)),
+        ("HATZE_LREL_MAX", WgslConst::F32(HATZE_LREL_MAX)),
+        ("INIT_ITERS", WgslConst::U32(INIT_ITERS)),
+    ]
 }
 
 static INFO: ModelInfo = ModelInfo {
     id: "haeufle2014",
-    title: "Haeufle et al. 2014 (stub)",
-    source: "MODELS.md A4",
+    title: "Haeufle et al. 2014 (Günther group): CE, PEE, SEE, SDE, Hatze activation",
+    source: "Haeufle et al. 2014 J Biomech 47:1531, MATLAB release mtc_model_matlab.m rev 1.23; MODELS.md A4",
     params: PARAMS,
     states: STATES,
     channels: CHANNELS,
-    curves: &[],
+    curves: CURVES,
     curve_slots: &[],
     drive: DriveKind::Excitation,
     length_param: "l_opt",
     force_param: "F_max",
-    default_substeps: 1,
+    default_substeps: 4,
     presets: &[],
     shader: include_str!("../../shaders/haeufle2014.wgsl"),
     wgsl_consts,
 };
 
+/// `x` with its magnitude floored at [`TINY`], sign kept (0 counts as +).
+#[inline(always)]
+pub fn haeufle_guard<T: Real>(x: T) -> T {
+    let tiny = T::c(TINY);
+    T::select(x, T::select(tiny, -tiny, x < T::zero()), x.abs() < tiny)
+}
+
+/// Isometric force-length `F_isom(l̃) = exp(−|(l̃ − 1)/ΔW|^ν)` [1], the
+/// descending parameters for `l̃ >= 1`.
+#[inline(always)]
+pub fn haeufle_f_isom<T: Real>(l_rel: T, dw_asc: T, dw_des: T, nu_asc: T, nu_des: T) -> T {
+    let des = l_rel >= T::one();
+    let dw = T::select(dw_asc, dw_des, des);
+    let nu = T::select(nu_asc, nu_des, des);
+    // |x|^nu with x floored (pow(0, nu) is undefined in wgsl)
+    let r = ((l_rel - T::one()).abs() / dw).max(T::c(TINY));
+    (-r.powf(nu)).exp()
+}
+
+/// Concentric Hill constants `(A_rel [1], B_rel [1/s])` at activation `q`.
+#[inline(always)]
+pub fn haeufle_arel_brel<T: Real>(l_rel: T, f_isom: T, q: T, a_rel0: T, b_rel0: T) -> (T, T) {
+    // length factor: 1 on the ascending limb, f_isom on the descending
+    let l_arel = T::select(f_isom, T::one(), l_rel < T::one());
+    let a_rel = l_arel * a_rel0 * (T::one() + T::c(3.0) * q) / T::c(4.0);
+    let b_rel = b_rel0 * (T::c(3.0) + T::c(4.0) * q) / T::c(7.0);
+    (a_rel, b_rel)
+}
+
+/// Eccentric Hill constants `(A_rel, B_rel)` from the concentric ones:
+/// `B := q F_isom (1 − F_ecc)/(q F_isom + A) B/S_ecc`, `A := −F_ecc q F_isom`.
+#[inline(always)]
+pub fn haeufle_ecc_arel_brel<T: Real>(
+    q_fisom: T,
+    a_rel: T,
+    b_rel: T,
+    s_ecc: T,
+    f_ecc: T,
+) -> (T, T) {
+    let b_ecc = q_fisom * (T::one() - f_ecc) / haeufle_guard(q_fisom + a_rel) * b_rel / s_ecc;
+    let a_ecc = -f_ecc * q_fisom;
+    (a_ecc, b_ecc)
+}
+
+/// Parallel elastic force [N]: `F_PEE F_max (Δl/(l_opt (ΔW_des + 1 − L_PEE0)))^ν_PEE`
+/// for `Δl = l_CE − L_PEE0 l_opt >= 0`, else 0.
+#[inline(always)]
+pub fn haeufle_f_pee<T: Real>(
+    l_ce: T,
+    l_opt: T,
+    f_max: T,
+    l_pee0: T,
+    nu_pee: T,
+    f_pee: T,
+    dw_des: T,
+) -> T {
+    let dl = l_ce - l_pee0 * l_opt;
+    let span = haeufle_guard(l_opt * (dw_des + T::one() - l_pee0));
+    // power law above the rest length
+    let r = (dl / span).max(T::c(TINY));
+    T::select(T::zero(), f_pee * f_max * r.powf(nu_pee), dl >= T::zero())
+}
+
+/// Serial elastic force [N] of `l_SEE`: slack, power law, then linear.
+#[inline(always)]
+pub fn haeufle_f_see<T: Real>(l_see: T, l_see0: T, du_nll: T, du_l: T, df_see0: T) -> T {
+    let e = l_see - l_see0;
+    let e_nll = du_nll * l_see0;
+    let nu_see = du_nll / du_l;
+    // nonlinear part below l_nll, linear above
+    let nl = df_see0 * (e / e_nll).max(T::c(TINY)).powf(nu_see);
+    let lin = df_see0 * (T::one() + (e - e_nll) / (du_l * l_see0));
+    T::select(T::select(T::zero(), nl, e > T::zero()), lin, e >= e_nll)
+}
+
+/// Maximum SDE damping `d_SEmax = D_SE F_max A_rel0/(l_opt B_rel0)` [N s/m].
+#[inline(always)]
+pub fn haeufle_d_semax<T: Real>(f_max: T, l_opt: T, a_rel0: T, b_rel0: T, d_se: T) -> T {
+    d_se * f_max * a_rel0 / (l_opt * b_rel0)
+}
+
+/// Root `(−c1 + s √(c1² − 4 c2 c0))/(2 c2)` (`s = ±1`) in the form without
+/// cancellation; 0 when the discriminant is negative (as the release does).
+#[inline(always)]
+pub fn haeufle_quad_root<T: Real>(c2: T, c1: T, c0: T, s: T) -> T {
+    let disc = c1 * c1 - T::c(4.0) * c2 * c0;
+    let sq = disc.max(T::zero()).sqrt();
+    // like signs add in -c1 + s sq: divide by 2 c2, else use 2 c0/(-c1 - s sq)
+    let direct = (-c1 + s * sq) / (T::c(2.0) * haeufle_guard(c2));
+    let other = T::c(2.0) * c0 / haeufle_guard(-c1 - s * sq);
+    let root = T::select(other, direct, s * (-c1) > T::zero());
+    T::select(root, T::zero(), disc < T::zero())
+}
+
+/// CE velocity [m/s] of one hyperbola (`s = −1` concentric, `+1` eccentric):
+/// the root of the force balance `F_CE + F_PEE = F_SEE + F_SDE`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn haeufle_branch_velocity<T: Real>(
+    f_see: T,
+    f_pee: T,
+    q_fisom: T,
+    a_rel: T,
+    b_rel: T,
+    l_opt: T,
+    f_max: T,
+    d_semax: T,
+    r_se: T,
+    v_m: T,
+    s: T,
+) -> T {
+    // quadratic coefficients, as in the release
+    let d0 = l_opt * b_rel * d_semax * (r_se + (T::one() - r_se) * (q_fisom + f_pee / f_max));
+    let c2 = d_semax * (r_se - (a_rel - f_pee / f_max) * (T::one() - r_se));
+    let c1 = -c2 * v_m - d0 - f_see + f_pee - f_max * a_rel;
+    let c0 = d0 * v_m + l_opt * b_rel * (f_see - f_pee - f_max * q_fisom);
+    haeufle_quad_root(c2, c1, c0, s)
+}
+
+/// CE velocity `v_CE` [m/s] and the Hill constants `(A_rel, B_rel)` it was
+/// found with: the concentric root, and the eccentric one where that is > 0.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn haeufle_ce_velocity<T: Real>(
+    f_see: T,
+    f_pee: T,
+    q_fisom: T,
+    a_rel: T,
+    b_rel: T,
+    l_opt: T,
+    f_max: T,
+    d_semax: T,
+    r_se: T,
+    v_m: T,
+    s_ecc: T,
+    f_ecc: T,
+) -> (T, T, T) {
+    let one = T::one();
+    // concentric hyperbola, -sqrt root
+    let v_con = haeufle_branch_velocity(
+        f_see, f_pee, q_fisom, a_rel, b_rel, l_opt, f_max, d_semax, r_se, v_m, -one,
+    );
+    // eccentric hyperbola, +sqrt root
+    let (a_ecc, b_ecc) = haeufle_ecc_arel_brel(q_fisom, a_rel, b_rel, s_ecc, f_ecc);
+    let v_ecc = haeufle_branch_velocity(
+        f_see, f_pee, q_fisom, a_ecc, b_ecc, l_opt, f_max, d_semax, r_se, v_m, one,
+    );
+    let ecc = v_con > T::zero();
+    (
+        T::select(v_con, v_ecc, ecc),
+        T::select(a_rel, a_ecc, ecc),
+        T::select(b_rel, b_ecc, ecc),
+    )
+}
+
+/// CE force [N] `F_max ((q F_isom + A_rel) l_opt B_rel/(l_opt B_rel − v_CE) − A_rel)`.
+#[inline(always)]
+pub fn haeufle_f_ce<T: Real>(q_fisom: T, a_rel: T, b_rel: T, l_opt: T, f_max: T, v_ce: T) -> T {
+    let lb = l_opt * b_rel;
+    f_max * ((q_fisom + a_rel) * lb / haeufle_guard(lb - v_ce) - a_rel)
+}
+
+/// Serial damping force [N] `d_SEmax ((1 − R_SE)(F_CE + F_PEE)/F_max + R_SE)(v_M − v_CE)`.
+#[inline(always)]
+pub fn haeufle_f_sde<T: Real>(
+    d_semax: T,
+    r_se: T,
+    f_ce: T,
+    f_pee: T,
+    f_max: T,
+    v_m: T,
+    v_ce: T,
+) -> T {
+    d_semax * ((T::one() - r_se) * (f_ce + f_pee) / f_max + r_se) * (v_m - v_ce)
+}
+
+/// Hatze's activation `q = (q0 + (ρ γ)^ν)/(1 + (ρ γ)^ν)`,
+/// `ρ = c η (k − 1) l̃/(k − l̃)` [1].
+#[inline(always)]
+pub fn haeufle_hatze_q<T: Real>(gamma: T, l_rel: T, c: T, eta: T, k: T, q0: T, nu: T) -> T {
+    // l_rel kept below the pole of rho at k
+    let l = l_rel.clampr(T::zero(), T::c(HATZE_LREL_MAX) * k);
+    let rho = c * eta * (k - T::one()) * l / (k - l);
+    let rg = (rho * gamma).max(T::c(TINY)).powf(nu);
+    (q0 + rg) / (T::one() + rg)
+}
+
+/// Hatze's calcium dynamics `dγ/dt = m (u − γ)` [1/s].
+#[inline(always)]
+pub fn haeufle_hatze_rate<T: Real>(u: T, gamma: T, m: T) -> T {
+    m * (u - gamma)
+}
+
+/// Every element at one instant (the twin of WGSL's `HaeufleMech`).
+#[derive(Debug, Clone, Copy)]
+pub struct HaeufleMech<T> {
+    /// Activation q [1].
+    pub q: T,
+    /// CE velocity [m/s].
+    pub v_ce: T,
+    /// CE force [N].
+    pub f_ce: T,
+    /// PEE force [N].
+    pub f_pee: T,
+    /// SEE force [N].
+    pub f_see: T,
+    /// SDE force [N].
+    pub f_sde: T,
+}
+
+/// All element forces and the CE velocity at CE length `l_ce`, Hatze state
+/// `gamma`, musculotendon length `l_mtu` and rate `v_m`.
+#[inline(always)]
+pub fn haeufle_mechanics<T: Real>(p: &[T], l_ce: T, gamma: T, l_mtu: T, v_m: T) -> HaeufleMech<T> {
+    let (f_max, l_opt, dw_asc, dw_des, nu_asc, nu_des) = (
+        p[F_MAX], p[L_OPT], p[DW_ASC], p[DW_DES], p[NU_ASC], p[NU_DES],
+    );
+    let (a_rel0, b_rel0, s_ecc, f_ecc) = (p[A_REL0], p[B_REL0], p[S_ECC], p[F_ECC]);
+    let (l_pee0, nu_pee, f_pee_rel, d_se, r_se) =
+        (p[L_PEE0], p[NU_PEE], p[F_PEE], p[D_SE], p[R_SE]);
+    let (l_see0, du_nll, du_l, df_see0) = (p[L_SEE0], p[DU_SEENLL], p[DU_SEEL], p[DF_SEE0]);
+    let (h_c, h_eta, h_k, h_q0, h_nu) = (
+        p[HATZE_C],
+        p[HATZE_ETA],
+        p[HATZE_K],
+        p[HATZE_Q0],
+        p[HATZE_NU],
+    );
+    // activation and force-length
+    let l_rel = l_ce / l_opt;
+    let q = haeufle_hatze_q(gamma, l_rel, h_c, h_eta, h_k, h_q0, h_nu);
+    let f_isom = haeufle_f_isom(l_rel, dw_asc, dw_des, nu_asc, nu_des);
+    let q_fisom = q * f_isom;
+    // elastic elements
+    let f_pee = haeufle_f_pee(l_ce, l_opt, f_max, l_pee0, nu_pee, f_pee_rel, dw_des);
+    let f_see = haeufle_f_see((l_mtu - l_ce).abs(), l_see0, du_nll, du_l, df_see0);
+    // ce velocity from the force balance
+    let (a_rel, b_rel) = haeufle_arel_brel(l_rel, f_isom, q, a_rel0, b_rel0);
+    let d_semax = haeufle_d_semax(f_max, l_opt, a_rel0, b_rel0, d_se);
+    let (v_ce, a_used, b_used) = haeufle_ce_velocity(
+        f_see, f_pee, q_fisom, a_rel, b_rel, l_opt, f_max, d_semax, r_se, v_m, s_ecc, f_ecc,
+    );
+    // ce and damper forces
+    let f_ce = haeufle_f_ce(q_fisom, a_used, b_used, l_opt, f_max, v_ce);
+    let f_sde = haeufle_f_sde(d_semax, r_se, f_ce, f_pee, f_max, v_m, v_ce);
+    HaeufleMech {
+        q,
+        v_ce,
+        f_ce,
+        f_pee,
+        f_see,
+        f_sde,
+    }
+}
+
+/// Static residual `F_SEE − q F_max F_isom − F_PEE` [N] at CE length `l_ce`
+/// (the release's `init_muscle_force_equilib_with_Hatze_ActDyn`).
+#[inline(always)]
+pub fn haeufle_static_residual<T: Real>(p: &[T], l_ce: T, gamma: T, l_mtu: T) -> T {
+    let (f_max, l_opt, dw_asc, dw_des, nu_asc, nu_des) = (
+        p[F_MAX], p[L_OPT], p[DW_ASC], p[DW_DES], p[NU_ASC], p[NU_DES],
+    );
+    let (l_pee0, nu_pee, f_pee_rel) = (p[L_PEE0], p[NU_PEE], p[F_PEE]);
+    let (l_see0, du_nll, du_l, df_see0) = (p[L_SEE0], p[DU_SEENLL], p[DU_SEEL], p[DF_SEE0]);
+    let (h_c, h_eta, h_k, h_q0, h_nu) = (
+        p[HATZE_C],
+        p[HATZE_ETA],
+        p[HATZE_K],
+        p[HATZE_Q0],
+        p[HATZE_NU],
+    );
+    let l_rel = l_ce / l_opt;
+    let q = haeufle_hatze_q(gamma, l_rel, h_c, h_eta, h_k, h_q0, h_nu);
+    let f_isom = haeufle_f_isom(l_rel, dw_asc, dw_des, nu_asc, nu_des);
+    let f_pee = haeufle_f_pee(l_ce, l_opt, f_max, l_pee0, nu_pee, f_pee_rel, dw_des);
+    let f_see = haeufle_f_see((l_mtu - l_ce).abs(), l_see0, du_nll, du_l, df_see0);
+    f_see - f_max * q * f_isom - f_pee
+}
+
 impl Model for Haeufle2014 {
     fn info() -> &'static ModelInfo {
         &INFO
     }
+
     fn init<T: Real>(
-        _p: &[T],
+        p: &[T],
         _cv: &Curves<T>,
-        _inp: &Inputs<T>,
-        _given: Option<&State<T>>,
+        inp: &Inputs<T>,
+        given: Option<&State<T>>,
     ) -> State<T> {
-        [T::zero(); MAX_STATE]
-    }
-    fn deriv<T: Real>(_p: &[T], _cv: &Curves<T>, _inp: &Inputs<T>, _x: &State<T>) -> State<T> {
-        [T::zero(); MAX_STATE]
-    }
-    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, _x: &State<T>) -> Outputs<T> {
+        let l_see0 = p[L_SEE0];
         let zero = T::zero();
-        let force = p[F_MAX] * inp.drive;
-        let mut channels = [zero; MAX_CHANNELS];
-        channels[0] = force;
+        if let Some(g) = given {
+            // given (l_ce, gamma): the integrator state itself
+            return [g[0], g[1], zero, zero];
+        }
+        // steady hatze state for the excitation at t = 0
+        let gamma = inp.drive.clampr(zero, T::one());
+        // static equilibrium by bisection on [0, L - l_see0]
+        let mut lo = zero;
+        let mut hi = (inp.length - l_see0).max(zero);
+        for _ in 0..INIT_ITERS {
+            let mid = T::c(0.5) * (lo + hi);
+            let g = haeufle_static_residual(p, mid, gamma, inp.length);
+            if g > zero {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        [T::c(0.5) * (lo + hi), gamma, zero, zero]
+    }
+
+    fn deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
+        let h_m = p[HATZE_M];
+        let zero = T::zero();
+        let l_ce = x[0];
+        let gamma = x[1];
+        // hatze calcium dynamics
+        let u = inp.drive.clampr(zero, T::one());
+        let gamma_dot = haeufle_hatze_rate(u, gamma, h_m);
+        // ce velocity from the force balance
+        let m = haeufle_mechanics(p, l_ce, gamma, inp.length, inp.velocity);
+        [m.v_ce, gamma_dot, zero, zero]
+    }
+
+    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
+        let zero = T::zero();
+        let l_ce = x[0];
+        let gamma = x[1];
+        let m = haeufle_mechanics(p, l_ce, gamma, inp.length, inp.velocity);
+        // force at the ends: tendon and its damper
+        let force = m.f_see + m.f_sde;
         Outputs {
             force,
-            channels,
-            state: [zero; MAX_STATE],
+            channels: [force, m.q, l_ce, m.v_ce, m.f_ce, m.f_pee, m.f_see, m.f_sde],
+            state: [l_ce, gamma, zero, zero],
         }
     }
+
     fn force_scale<T: Real>(p: &[T]) -> T {
         p[F_MAX]
     }
-    fn curve(_name: &str, _x: f64, _p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
-        None
+
+    fn reference_length(p: &[f64]) -> f64 {
+        p[L_OPT] + p[L_SEE0]
     }
+
+    fn check(p: &[f64]) -> std::result::Result<(), (String, String)> {
+        if p[F_ECC] <= 1.0 {
+            return Err(("F_ecc".into(), format!("must exceed 1, got {}", p[F_ECC])));
+        }
+        if p[DW_DES] + 1.0 - p[L_PEE0] <= 0.0 {
+            return Err((
+                "L_PEE0".into(),
+                format!(
+                    "must be below 1 + dW_des = {}, got {}",
+                    1.0 + p[DW_DES],
+                    p[L_PEE0]
+                ),
+            ));
+        }
+        if p[HATZE_K] <= 1.0 {
+            return Err((
+                "hatze_k".into(),
+                format!("must exceed 1, got {}", p[HATZE_K]),
+            ));
+        }
+        Ok(())
+    }
+
+    fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
+        let (a0, b0, s_ecc, f_ecc) = (p[A_REL0], p[B_REL0], p[S_ECC], p[F_ECC]);
+        Some(match name {
+            "active-force-length" => haeufle_f_isom(x, p[DW_ASC], p[DW_DES], p[NU_ASC], p[NU_DES]),
+            "force-velocity" => {
+                // q = 1 at l_opt: A_rel = A_rel0, B_rel = B_rel0
+                let (a, b) = if x > 0.0 {
+                    haeufle_ecc_arel_brel(1.0, a0, b0, s_ecc, f_ecc)
+                } else {
+                    (a0, b0)
+                };
+                haeufle_f_ce(1.0, a, b, 1.0, 1.0, x)
+            }
+            "force-velocity-inverse" => fv_inverse(x, a0, b0, s_ecc, f_ecc),
+            "passive-force-length" => {
+                haeufle_f_pee(x, 1.0, 1.0, p[L_PEE0], p[NU_PEE], p[F_PEE], p[DW_DES])
+            }
+            "tendon-force-length" => {
+                // the normalised law is scale-free: l_SEE0 = 1
+                haeufle_f_see(x, 1.0, p[DU_SEENLL], p[DU_SEEL], p[DF_SEE0]) / p[F_MAX]
+            }
+            "hatze-activation" => haeufle_hatze_q(
+                x,
+                1.0,
+                p[HATZE_C],
+                p[HATZE_ETA],
+                p[HATZE_K],
+                p[HATZE_Q0],
+                p[HATZE_NU],
+            ),
+            _ => return None,
+        })
+    }
+}
+
+/// The normalised hyperbola solved for the velocity (q = 1, l_opt):
+/// `v/l_opt = B (f − 1)/(f + A)` with the branch's constants.
+fn fv_inverse(f: f64, a0: f64, b0: f64, s_ecc: f64, f_ecc: f64) -> f64 {
+    if f <= -a0 || f >= f_ecc {
+        return f64::NAN;
+    }
+    let (a, b) = if f > 1.0 {
+        haeufle_ecc_arel_brel(1.0, a0, b0, s_ecc, f_ecc)
+    } else {
+        (a0, b0)
+    };
+    b * (f - 1.0) / (f + a)
 }
