@@ -58,11 +58,18 @@
 //! Integrator state and public state: `(l_CE, γ)`. Channels: force, activation
 //! `q`, `l_CE`, `v_CE` and the four element forces.
 //!
-//! Substeps: the CE–SEE loop relaxes at `λ ≈ −k_SEE/(∂F_CE/∂v + d_SE)`,
-//! from about −20 /s (tetanised, linear SEE) to a few 1000 /s (passive CE at
-//! long lengths, where `∂F_CE/∂v ∝ A_rel ∝ F_isom` is small). Measured on W1
-//! (300 muscles, ±20 % spread, RK4, cpu-f64) against 4× the substeps: see
-//! [`INFO`]'s `default_substeps` and the module's test `substeps_are_enough`.
+//! Substeps: 2 per 1 ms step (RK4). The CE–SEE loop relaxes at
+//! `λ ≈ −(k_SEE + k_PEE)/(∂F_CE/∂v + d_SE)`, from about −20 /s (tetanised,
+//! linear SEE) to a few 100 /s (passive CE at long lengths, where
+//! `∂F_CE/∂v ∝ A_rel ∝ F_isom` is small but the PEE loads the SDE), well
+//! inside RK4's stability limit `|λ h| < 2.8` at `h = 0.5 ms`. Measured on
+//! W1 (300 muscles, ±20 % spread, cpu-f64) with a smooth excitation
+//! (the pulse's edges cost every model an O(h) error, see the tests):
+//! largest force deviation from 64 substeps over the trajectories is
+//! 2.6e-6 F_max at 1 substep, 9.2e-7 at 2, 2.4e-7 at 4 (the order is about
+//! 2, not 4, because F_CE(v) has a kink at v = 0, where the concentric and
+//! eccentric hyperbolas meet with slopes 1 : S_ecc); f32 round-off is
+//! 3.5e-5 F_max. 2 keeps a factor 2 of margin on the stiffest muscles.
 //! WGSL twin: `shaders/haeufle2014.wgsl`.
 
 use crate::model::*;
@@ -446,7 +453,7 @@ static INFO: ModelInfo = ModelInfo {
     drive: DriveKind::Excitation,
     length_param: "l_opt",
     force_param: "F_max",
-    default_substeps: 4,
+    default_substeps: 2,
     presets: &[],
     shader: include_str!("../../shaders/haeufle2014.wgsl"),
     wgsl_consts,

@@ -431,8 +431,8 @@ fn quadratic_guards() {
     }
     // a passive CE where C2 = 0: the balance still closes (f64 and f32)
     let p = defaults();
-    let (r_se, d) = (0.01, 0.3 * 1420.0 * 0.25 / (0.092 * 2.25));
-    let (a_rel, b_rel, q_fisom) = (0.1, 1.0, 0.004);
+    let (r_se, d): (f64, f64) = (0.01, 0.3 * 1420.0 * 0.25 / (0.092 * 2.25));
+    let (a_rel, b_rel, q_fisom): (f64, f64, f64) = (0.1, 1.0, 0.004);
     let f_pee = 1420.0 * (a_rel - r_se / (1.0 - r_se));
     for f_see in [f_pee + 3.0, f_pee - 3.0] {
         for v_m in [0.0, 0.05] {
@@ -567,31 +567,53 @@ fn isometric_tetanus_balance() {
     }
 }
 
-/// The default substeps are accurate on W1: 4x as many change the summaries
-/// by less than 1e-5 of F_max (cpu-f64).
+/// W1 with a smooth excitation `u = (1 − cos 4πt)/2` instead of the pulse: a
+/// step of u at a step boundary costs every model an O(h) error (RK4's last
+/// stage of the step ending at the edge already sees the new input), which
+/// would hide the model's own time-step error.
+fn w1_smooth(n: usize) -> (Population, Protocol) {
+    let (pop, mut proto) = workload::w1(M, n, 600, 11).unwrap();
+    proto.drive = PathSet::Shared(Path::Sine {
+        offset: 0.5,
+        amplitude: 0.5,
+        frequency: 2.0,
+        phase: -std::f64::consts::FRAC_PI_2,
+    });
+    proto.record = Record {
+        channels: vec!["force".into()],
+        every: 5,
+    };
+    (pop, proto)
+}
+
+/// The default substeps are accurate on W1 (smooth drive): 4x as many
+/// change the force trajectories by less than 1e-5 of F_max (cpu-f64;
+/// measured 9e-7 at 2 substeps, 2.6e-6 at 1, against 64).
 #[test]
 fn substeps_are_enough() {
-    let (pop, mut proto) = workload::w1(M, 100, 600, 11).unwrap();
+    let (pop, mut proto) = w1_smooth(300);
     let sub = M.info().default_substeps;
     let a = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
     proto.substeps = Some(4 * sub);
     let b = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
     let fmax = pop.param("F_max").unwrap();
-    for i in 0..pop.n() {
+    let (ta, tb) = (a.trajectories.unwrap(), b.trajectories.unwrap());
+    for i in 0..pop.len() {
         assert_eq!(a.status[i], Status::Ok, "muscle {i}");
-        for (what, x, y) in [
-            ("peak", a.summary.peak_force[i], b.summary.peak_force[i]),
-            ("final", a.summary.final_force[i], b.summary.final_force[i]),
-        ] {
+        for k in 0..ta.times.len() {
+            let (x, y) = (ta.get(0, k, i), tb.get(0, k, i));
             assert!(
                 (x - y).abs() <= 1e-5 * fmax[i],
-                "muscle {i} {what}: {sub} substeps {x}, {} substeps {y}",
+                "muscle {i} t = {}: {sub} substeps {x}, {} substeps {y}",
+                ta.times[k],
                 4 * sub
             );
         }
     }
 }
 
+/// Parity on the three backends (W1), every channel but v_ce, which is
+/// checked on its own below.
 #[test]
 fn parity_haeufle2014() {
     crate::parity::parity_body(
@@ -600,13 +622,47 @@ fn parity_haeufle2014() {
             "force",
             "activation",
             "l_ce",
-            "v_ce",
             "force_ce",
             "force_pee",
             "force_see",
             "force_sde",
         ],
     );
+}
+
+/// v_CE is a force residual at f32 resolution divided by the CE's damping
+/// (`∂F_CE/∂v + d_SE`, down to about `F_max A_rel/(l_opt B_rel)`), so near
+/// isometric equilibria f32 resolves it only to about 1e-4 `l_opt B_rel0`
+/// (measured: 1.4e-5 m/s on cpu-f32 and the GPU, W1 defaults 0.2 m/s).
+/// Tolerance: `2e-4 l_opt B_rel0 + 1e-3 |v_CE|`.
+#[test]
+fn parity_v_ce() {
+    let (pop, mut proto) = workload::w1(M, 300, 600, 11).unwrap();
+    proto.record = Record {
+        channels: vec!["v_ce".into()],
+        every: 5,
+    };
+    let reference = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
+    let t64 = reference.trajectories.as_ref().unwrap();
+    let (l_opt, b_rel0) = (pop.param("l_opt").unwrap(), pop.param("B_rel0").unwrap());
+    crate::common::each_backend(|name, b| {
+        let r = b.run(&pop, &proto).unwrap();
+        let t = r.trajectories.as_ref().unwrap();
+        let mut worst = 0.0f64;
+        for i in 0..pop.len() {
+            let atol = 2e-4 * l_opt[i] * b_rel0[i];
+            for k in 0..t.times.len() {
+                let (got, want) = (t.get(0, k, i), t64.get(0, k, i));
+                worst = worst.max((got - want).abs());
+                assert!(
+                    (got - want).abs() <= atol + 1e-3 * want.abs(),
+                    "{name}: v_ce of muscle {i} at t = {}: got {got}, cpu-f64 {want}",
+                    t.times[k]
+                );
+            }
+        }
+        println!("{name}: largest |v_ce - v_ce(f64)| = {worst:e} m/s");
+    });
 }
 
 // ------------------------------------------------------------------ bad input
