@@ -8,7 +8,9 @@ Two jobs:
   bench      time MuJoCo's batch API (mujoco.rollout, all cores) on N
              muscles x 1000 steps and print muscle-steps per second.
 
-Usage: pip install mujoco==4.0.1; python3 tools/mujoco_w_mujoco.py reference|bench [N]
+  bench-one-model  N independent systems in one mjModel, one thread.
+
+Usage: pip install mujoco==4.0.1; python3 tools/mujoco_w_mujoco.py reference|bench|bench-one-model [N]
 """
 import sys
 import time
@@ -88,9 +90,30 @@ def bench(n):
     print(f"MuJoCo {mujoco.__version__} rollout, {nthread} threads: {n} muscles x {STEPS} steps in {dt:.3f} s = {n * STEPS / dt:.3e} muscle-steps/s")
 
 
+def bench_one_model(n):
+    """N independent mass-muscle systems in one mjModel: one mj_step advances all."""
+    bodies = "".join(
+        f'<body name="b{i}"><joint name="x{i}" type="slide" axis="1 0 0" stiffness="1e4" springref="0.4" damping="100"/>'
+        f'<inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body>' for i in range(n))
+    acts = "".join(f'<muscle joint="x{i}" force="1000" lengthrange="0.25 0.35" ctrllimited="true" ctrlrange="0 1"/>' for i in range(n))
+    xml = (f'<mujoco><option timestep="0.001" integrator="Euler" gravity="0 0 0"><flag eulerdamp="disable" contact="disable"/></option>'
+           f'<worldbody>{bodies}</worldbody><actuator>{acts}</actuator></mujoco>')
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    data.qpos[:] = 0.3
+    t0 = time.perf_counter()
+    for k in range(STEPS):
+        data.ctrl[:] = 1.0 if 100 <= k < 600 else 0.0
+        mujoco.mj_step(model, data)
+    dt = time.perf_counter() - t0
+    print(f"MuJoCo {mujoco.__version__} one model with {n} muscles, 1 thread: {STEPS} steps in {dt:.3f} s = {n * STEPS / dt:.3e} muscle-steps/s")
+
+
 if __name__ == "__main__":
     job = sys.argv[1] if len(sys.argv) > 1 else "reference"
     if job == "reference":
         reference()
+    elif job == "bench-one-model":
+        bench_one_model(int(sys.argv[2]) if len(sys.argv) > 2 else 1000)
     else:
         bench(int(sys.argv[2]) if len(sys.argv) > 2 else 10000)
