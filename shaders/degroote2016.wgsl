@@ -1,18 +1,216 @@
-// DeGroote-Fregly 2016: stub. twin of src/models/degroote2016.rs.
+// a1: degroote-fregly 2016 (opensim degrootefregly2016muscle), models.md a1.
+// twin of src/models/degroote2016.rs: same functions, names and guards.
+// state: x = (a, f_t, 0, 0), f_t the normalised tendon force (0 if rigid).
+
+// one gaussian-like term of the active force-length curve
+fn degroote_gauss(x: f32, b1: f32, b2: f32, b3: f32, b4: f32) -> f32 {
+    let d = x - b2;
+    let s = b3 + b4 * x;
+    // squared width floored: a vanishing width gives exp(-inf) = 0
+    let s2 = max(s * s, 1.0e-20);
+    return b1 * exp(-0.5 * d * d / s2);
+}
+
+// active force-length, three gaussian-like terms at the width-scaled length
+fn degroote_fl(l_norm: f32, width: f32) -> f32 {
+    let x = (l_norm - 1.0) / width + 1.0;
+    return degroote_gauss(x, DG_B11, DG_B21, DG_B31, DG_B41)
+        + degroote_gauss(x, DG_B12, DG_B22, DG_B32, DG_B42)
+        + degroote_gauss(x, DG_B13, DG_B23, DG_B33, DG_B43);
+}
+
+// force-velocity d1 asinh(d2 v + d3) + d4, lengthening > 0
+fn degroote_fv(v_norm: f32) -> f32 {
+    let t = DG_D2 * v_norm + DG_D3;
+    let at = abs(t);
+    // asinh(t) = sign(t) ln(|t| + sqrt(t^2 + 1))
+    let ash = log(at + sqrt(at * at + 1.0));
+    let sgn = select(-1.0, 1.0, t >= 0.0);
+    return DG_D1 * sgn * ash + DG_D4;
+}
+
+// slope of the force-velocity curve (positive)
+fn degroote_fv_slope(v_norm: f32) -> f32 {
+    let t = DG_D2 * v_norm + DG_D3;
+    return (DG_D1 * DG_D2) / sqrt(t * t + 1.0);
+}
+
+// inverse force-velocity
+fn degroote_fv_inverse(fv: f32) -> f32 {
+    return (sinh((fv - DG_D4) / DG_D1) - DG_D3) / DG_D2;
+}
+
+// passive force-length, zero at 0.2, written with expm1 (no overflow)
+fn degroote_fpe(l_norm: f32, e0_m: f32) -> f32 {
+    let offset = exp(DG_KPE * (DG_L_NORM_MIN - 1.0) / e0_m);
+    let e = exp(DG_KPE * (l_norm - 1.0) / e0_m);
+    let num = -e * expm1(-DG_KPE * (l_norm - DG_L_NORM_MIN) / e0_m);
+    return num / (exp(DG_KPE) - offset);
+}
+
+// tendon stiffness kt
+fn degroote_kt(e0_t: f32) -> f32 {
+    return log((1.0 + DG_C3) / DG_C1) / (1.0 + e0_t - DG_C2);
+}
+
+// tendon force-length
+fn degroote_ft(lt_norm: f32, kt: f32) -> f32 {
+    return DG_C1 * exp(kt * (lt_norm - DG_C2)) - DG_C3;
+}
+
+// tendon strain at a normalised tendon force (inverse tendon curve minus one)
+fn degroote_ft_inverse(ft: f32, kt: f32) -> f32 {
+    return log((ft + DG_C3) / DG_C1) / kt + (DG_C2 - 1.0);
+}
+
+// tanh-smoothed activation rate
+fn degroote_activation_rate(u: f32, a: f32, tau_act: f32, tau_deact: f32, b: f32) -> f32 {
+    let z = 0.5 + 1.5 * clamp(a, 0.0, 1.0);
+    // tanh argument bounded: tanh(20) = 1 in f32 and f64, and no inf/inf
+    let f = 0.5 * tanh(clamp(b * (u - a), -DG_TANH_ARG_MAX, DG_TANH_ARG_MAX));
+    return ((f + 0.5) / (tau_act * z) + (0.5 - f) * z / tau_deact) * (u - a);
+}
+
+// normalised fiber velocity in [-1, 1] from the fiber force balance
+fn degroote_fiber_velocity(y: f32, afl: f32, beta: f32) -> f32 {
+    let vm = DG_V_NORM_MAX;
+    // undamped: closed-form inverse, the f_v target clamped to f_v([-1, 1])
+    let fv_target = clamp(y / max(afl, DG_ACTIVE_EPS), degroote_fv(-vm), degroote_fv(vm));
+    var v = clamp(degroote_fv_inverse(fv_target), -vm, vm);
+    if (beta > 0.0) {
+        // damped: bracketed newton on g(v) = a f_l f_v(v) + beta v - y
+        var lo = -vm;
+        var hi = vm;
+        for (var it = 0u; it < DG_NEWTON_ITERS; it++) {
+            let g = afl * degroote_fv(v) + beta * v - y;
+            let dg = afl * degroote_fv_slope(v) + beta;
+            lo = select(lo, v, g < 0.0);
+            hi = select(hi, v, g > 0.0);
+            let step = v - g / max(dg, DG_ACTIVE_EPS);
+            v = select(0.5 * (lo + hi), step, step > lo && step < hi);
+        }
+        // root outside [-1, 1]: the bound
+        let g_lo = afl * degroote_fv(-vm) - beta * vm - y;
+        let g_hi = afl * degroote_fv(vm) + beta * vm - y;
+        v = select(v, -vm, g_lo >= 0.0);
+        v = select(v, vm, g_hi <= 0.0);
+    }
+    return v;
+}
+
+struct DeGrooteEval {
+    l_m: f32,
+    cos_a: f32,
+    alpha: f32,
+    v_m: f32,
+    f_act: f32,
+    f_pas: f32,
+    f_t: f32,
+    f_t_dot: f32,
+}
+
+// one evaluation of the muscle (normalised forces)
+fn degroote_eval(p: Params, len: f32, len_dot: f32, a: f32, ft_state: f32, kin_v: bool) -> DeGrooteEval {
+    let l_opt = p.l_opt;
+    let l_slack = p.l_slack;
+    let alpha_opt = p.alpha_opt;
+    let v_max = p.v_max;
+    let e0_t = p.e0_t;
+    let e0_m = p.e0_m;
+    let width = p.fl_width;
+    let beta = p.fiber_damping;
+    let rigid = p.rigid_tendon >= 0.5;
+    let kt = degroote_kt(e0_t);
+    let v_scale = v_max * l_opt;
+    // tendon: slack length if rigid, else from the clamped force state
+    let ft_c = clamp(ft_state, DG_FT_MIN, DG_FT_MAX);
+    let strain = select(degroote_ft_inverse(ft_c, kt), 0.0, rigid);
+    // fiber at constant thickness h, cos(alpha) >= cos_alpha_min
+    let h = l_opt * sin(alpha_opt);
+    let l_m_min = max(DG_L_NORM_MIN * l_opt, h / DG_SIN_ALPHA_MAX);
+    let l_along = max((len - l_slack) - l_slack * strain, 0.0);
+    let l_m = max(sqrt(l_along * l_along + h * h), l_m_min);
+    let s = h / l_m;
+    let cos_a = sqrt(max(1.0 - s * s, 0.0));
+    // curves at the clamped normalised length
+    let l_norm = clamp(l_m / l_opt, DG_L_NORM_MIN, DG_L_NORM_MAX);
+    let afl = a * degroote_fl(l_norm, width);
+    let fp = degroote_fpe(l_norm, e0_m);
+    // fiber velocity: kinematic (tendon length fixed) or from the force balance
+    let v_kin = cos_a * len_dot / v_scale;
+    let v_eq = degroote_fiber_velocity(ft_c / cos_a - fp, afl, beta);
+    let kin = kin_v || rigid;
+    let v_norm = select(v_eq, clamp(v_kin, -DG_V_NORM_MAX, DG_V_NORM_MAX), kin);
+    // fiber forces along the fiber
+    let f_act = afl * degroote_fv(v_norm);
+    let f_pas = fp + beta * v_norm;
+    let f_t = select(ft_c, (f_act + f_pas) * cos_a, rigid);
+    // tendon force rate from the tendon stretch rate, f_t' = kt (f_t + c3)
+    let v_m = select(v_norm * v_scale, cos_a * len_dot, kin);
+    let v_t = len_dot - v_m / cos_a;
+    let f_t_dot = select(kt * (ft_c + DG_C3) * v_t / l_slack, 0.0, rigid);
+    var ev: DeGrooteEval;
+    ev.l_m = l_m;
+    ev.cos_a = cos_a;
+    ev.alpha = asin(s);
+    ev.v_m = v_m;
+    ev.f_act = f_act;
+    ev.f_pas = f_pas;
+    ev.f_t = f_t;
+    ev.f_t_dot = f_t_dot;
+    return ev;
+}
 
 fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {
-    return vec4<f32>(0.0);
+    let a_min = p.a_min;
+    let rigid = p.rigid_tendon >= 0.5;
+    if (has_given) {
+        // given (a, f_t); the rigid tendon carries no force state
+        let ft = select(clamp(given.y, DG_FT_MIN, DG_FT_MAX), 0.0, rigid);
+        return vec4<f32>(clamp(given.x, 0.0, 1.0), ft, 0.0, 0.0);
+    }
+    // steady activation for the excitation at t = 0
+    let a = clamp(inp.drive, a_min, 1.0);
+    // equilibrium f_t = fiber force along the tendon, tendon rate zero: bisection on [0, 5]
+    var lo = DG_FT_MIN;
+    var hi = DG_FT_MAX;
+    for (var it = 0u; it < DG_INIT_ITERS; it++) {
+        let mid = 0.5 * (lo + hi);
+        let ev = degroote_eval(p, inp.length, inp.velocity, a, mid, true);
+        let r = mid - (ev.f_act + ev.f_pas) * ev.cos_a;
+        lo = select(lo, mid, r <= 0.0);
+        hi = select(hi, mid, r > 0.0);
+    }
+    let ft = select(0.5 * (lo + hi), 0.0, rigid);
+    return vec4<f32>(a, ft, 0.0, 0.0);
 }
 
 fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
-    return vec4<f32>(0.0);
+    let tau_act = p.tau_act;
+    let tau_deact = p.tau_deact;
+    let b = p.b_act;
+    let a_min = p.a_min;
+    let a = x.x;
+    // activation dynamics, excitation floored at a_min
+    let u = clamp(inp.drive, a_min, 1.0);
+    let a_dot = degroote_activation_rate(u, a, tau_act, tau_deact, b);
+    // tendon force rate (zero for the rigid tendon)
+    let ev = degroote_eval(p, inp.length, inp.velocity, clamp(a, 0.0, 1.0), x.y, false);
+    return vec4<f32>(a_dot, ev.f_t_dot, 0.0, 0.0);
 }
 
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
+    let f_max = p.f_max;
+    let a = x.x;
+    let rigid = p.rigid_tendon >= 0.5;
+    let ev = degroote_eval(p, inp.length, inp.velocity, clamp(a, 0.0, 1.0), x.y, false);
+    // forces in newtons
+    let force = f_max * ev.f_t;
+    let ft_pub = select(x.y, ev.f_t, rigid);
     var o: Outputs;
-    o.force = p.f_max * inp.drive;
-    o.ch = array<f32, MAX_CHANNELS>(o.force, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    o.state = vec4<f32>(0.0);
+    o.force = force;
+    o.ch = array<f32, MAX_CHANNELS>(force, a, ev.l_m, ev.v_m, f_max * ev.f_act, f_max * ev.f_pas, ev.alpha, ev.f_t);
+    o.state = vec4<f32>(a, ft_pub, 0.0, 0.0);
     return o;
 }
 

@@ -1,13 +1,194 @@
-//! DeGroote-Fregly 2016: work in progress (stub; not yet a usable model).
-//! WGSL twin: `shaders/degroote2016.wgsl`.
+//! A1: DeGroote–Fregly 2016, as OpenSim implements it
+//! (`OpenSim/Actuators/DeGrooteFregly2016Muscle.{h,cpp}`, opensim-core) and
+//! MODELS.md row A1. WGSL twin: `shaders/degroote2016.wgsl`.
+//!
+//! Curves (normalised; `l̃ = l_M/l_opt`, `ṽ = v_M/(v_max l_opt)`):
+//! - active FL: three Gaussian-like terms `b1 exp(−½ (x − b2)²/(b3 + b4 x)²)`,
+//!   `x = (l̃ − 1)/fl_width + 1` (OpenSim's `active_force_width_scale`);
+//! - FV: `f_V = d1 asinh(d2 ṽ + d3) + d4` (OpenSim writes the asinh as
+//!   `log(t + sqrt(t² + 1))`; we use the odd form `sign(t) log(|t| + …)`,
+//!   the same function without the cancellation at t ≪ 0), inverse
+//!   `ṽ = (sinh((f_V − d4)/d1) − d3)/d2`;
+//! - passive: `(exp(kPE (l̃ − 1)/e0_M) − o)/(exp(kPE) − o)`,
+//!   `o = exp(kPE (0.2 − 1)/e0_M)`, written `o expm1(kPE (l̃ − 0.2)/e0_M)/(…)`;
+//! - tendon: `f_T = c1 exp(kT (l̃_T − c2)) − c3`, `kT = ln((1 + c3)/c1)/e0_T`.
+//!
+//! Two tendons, chosen per muscle by the numeric flag `rigid_tendon`
+//! (≥ 0.5 = rigid; a number so that it lives in the parameter table and WGSL
+//! selects on it):
+//! - **rigid** (OpenSim `ignore_tendon_compliance`): `l_T = l_slack`, the fiber
+//!   follows `L` through the pennation geometry, `v_M = cos α · dL/dt`; the
+//!   force is `F_max (a f_L f_V + f_P + β ṽ) cos α`. State: `a`.
+//! - **compliant** (OpenSim's explicit mode): the integrator carries the
+//!   normalised tendon force `f̃_T` (OpenSim's state). `l̃_T` comes from the
+//!   inverse tendon curve, the fiber length from `L − l_T` at constant
+//!   thickness, and the fiber velocity from the force equilibrium
+//!   `f̃_T/cos α = a f_L f_V(ṽ) + f_P + β ṽ` solved for `ṽ`: in closed form
+//!   (the inverse FV) when `fiber_damping` β = 0 (as OpenSim does), else by a
+//!   bracketed Newton iteration on [−1, 1] with a fixed count
+//!   ([`NEWTON_ITERS`]). (OpenSim's explicit mode leaves the damping out of
+//!   this inversion; we include it so the equilibrium the tendon sees is the
+//!   one the force reports: **choice**.) Then
+//!   `df̃_T/dt = f_T'(l̃_T) (dL/dt − v_M/cos α)/l_slack`, with
+//!   `f_T' = kT (f̃_T + c3)`. The force is `F_max f̃_T`.
+//!
+//! Public state: `(a, norm_tendon_force)`; for the rigid tendon the second
+//! entry reports `F/F_max` (what OpenSim's `getNormalizedTendonForce` returns
+//! there) and is ignored when given.
+//!
+//! Activation (OpenSim): `f = ½ tanh(b (u − a))`, `z = ½ + 3a/2`,
+//! `da/dt = ((f + ½)/(τ_act z) + (½ − f) z/τ_deact)(u − a)`.
+//! `b_act` defaults to **0.1**: OpenSim's default for `DeGrooteFregly2016Muscle`
+//! (`tanhSteepness = 0.1` hard-coded before 4.5.1, then the property
+//! `activation_dynamics_smoothing` whose default "is 0.1 to match the
+//! originally published model"; OpenSim recommends 10 for speeds closer to
+//! the time constants). An imported model without the property therefore
+//! behaves as in OpenSim.
+//!
+//! Minimum activation: OpenSim's DeGroote muscle has none (it only requires
+//! `default_activation > 0`). Its explicit tendon dynamics divides by
+//! `a f_L`, which is singular at `a = 0`: with β = 0 the fiber velocity is
+//! then undefined and the model chatters between ±v_max. **Choice**: `a_min`
+//! (default 0.01, the `minimum_activation` of OpenSim's Thelen and Millard
+//! muscles) floors the excitation, `u ← clamp(u, a_min, 1)` (Thelen does the
+//! same with `setMinControl(minimum_activation)`), so `a` rests at `a_min`.
+//!
+//! Bounds (each from OpenSim unless marked):
+//! - `f̃_T` is read clamped to [0, 5] (`m_min/maxNormTendonForce`,
+//!   `getMin/MaxNormalizedTendonForce`); so `l̃_T ∈ [1, 1 + ln 26/kT]`, well
+//!   inside the [0.2, 1.8] range MODELS.md names (that range is OpenSim's
+//!   `m_min/maxNormFiberLength`, a *fiber* bound).
+//! - the normalised fiber length that the curves see is clamped to
+//!   [0.2, 1.8] (`m_min/maxNormFiberLength`; OpenSim only reports them as
+//!   bounds for solvers: **choice** to enforce them), and the fiber length is
+//!   bounded below by `max(0.2 l_opt, h/sin α_max)` with `cos α_max = 0.1`
+//!   (`maximum_pennation_angle = acos(0.1)` of OpenSim's
+//!   `MuscleFixedWidthPennationModel`; DeGroote's own code has no clamp), so
+//!   `cos α ≥ 0.1` and the pennation geometry never divides by zero.
+//! - `ṽ` is clamped to [−1, 1], the FV domain OpenSim documents ("Domain:
+//!   [−1, 1]", the inverse "returns the normalized fiber velocity (in
+//!   [−1, 1])"; OpenSim only logs when it is exceeded: **choice** to clamp),
+//!   for the rigid tendon too, so `f_V ∈ [0, f_V(1)]`.
+//! - `a f_L` is floored at [`ACTIVE_EPS`] in the closed-form inversion.
+//!
+//! Initial state, unless given: `a` steady for `u(0)`, i.e.
+//! `clamp(u(0), a_min, 1)`; `f̃_T` from OpenSim's
+//! `computeInitialFiberEquilibrium`: bisection on [0, 5] for
+//! `f̃_T = (a f_L f_V + f_P + β ṽ) cos α` with the tendon length rate zero
+//! (`v_M = cos α dL/dt`; for an isometric start the static equilibrium at
+//! v = 0), [`INIT_ITERS`] halvings.
+//!
+//! Parameters (OpenSim XML name): `F_max` (max_isometric_force),
+//! `l_opt` (optimal_fiber_length), `l_slack` (tendon_slack_length),
+//! `alpha_opt` (pennation_angle_at_optimal), `v_max` [l_opt/s]
+//! (max_contraction_velocity), `tau_act`, `tau_deact`, `e0_T`
+//! (tendon_strain_at_one_norm_force), `e0_M`
+//! (passive_fiber_strain_at_one_norm_force), `fl_width`
+//! (active_force_width_scale; OpenSim requires ≥ 1, we accept ≥ 0.5 so that
+//! W1's ±20 % spread stays valid: **choice**), `fiber_damping`, `b_act`
+//! (activation_dynamics_smoothing), `rigid_tendon` (ignore_tendon_compliance),
+//! `a_min` (none in OpenSim, see above).
+//!
+//! Substeps: `default_substeps` = 4. The stiff mode is the compliant
+//! tendon at rest: its rate is `f_T'/l_slack · v_max l_opt/(a f_L f_V')`,
+//! ≈ 3·10³ /s at `a = a_min` (≈ 90 /s at full activation), so one RK4 step of
+//! 1 ms (λh ≈ 3 > 2.8) is unstable. Measured on W1 (300 muscles, 600 steps,
+//! cpu-f64 against 16 substeps): see the module's test
+//! `substeps_are_converged` and the numbers in the report (max relative
+//! peak-force deviation ≤ 1e-6 at 4 substeps, ≈ 1e-4 at 2).
 
 use crate::model::*;
 use crate::real::Real;
 
-/// Parameter index: peak isometric force [N].
+/// Parameter index: peak isometric force F_max [N].
 pub const F_MAX: usize = 0;
-/// Parameter index: optimal fiber length [m].
+/// Parameter index: optimal fiber length l_opt [m].
 pub const L_OPT: usize = 1;
+/// Parameter index: tendon slack length l_slack [m].
+pub const L_SLACK: usize = 2;
+/// Parameter index: pennation angle at optimal fiber length [rad].
+pub const ALPHA_OPT: usize = 3;
+/// Parameter index: maximum contraction velocity [l_opt/s].
+pub const V_MAX: usize = 4;
+/// Parameter index: activation time constant [s].
+pub const TAU_ACT: usize = 5;
+/// Parameter index: deactivation time constant [s].
+pub const TAU_DEACT: usize = 6;
+/// Parameter index: tendon strain at one normalised force [1].
+pub const E0_T: usize = 7;
+/// Parameter index: passive fiber strain at one normalised force [1].
+pub const E0_M: usize = 8;
+/// Parameter index: active force-length width scale [1].
+pub const FL_WIDTH: usize = 9;
+/// Parameter index: fiber damping β [1] (normalised force per ṽ).
+pub const FIBER_DAMPING: usize = 10;
+/// Parameter index: activation smoothing b [1].
+pub const B_ACT: usize = 11;
+/// Parameter index: rigid-tendon flag (≥ 0.5 = rigid).
+pub const RIGID_TENDON: usize = 12;
+/// Parameter index: minimum activation [1].
+pub const A_MIN: usize = 13;
+
+/// Active FL, first Gaussian-like term (OpenSim `b11`, modified so f_L(1) = 1).
+pub const B11: f64 = 0.8150671134243542;
+/// Active FL, first term centre.
+pub const B21: f64 = 1.055033428970575;
+/// Active FL, first term width offset.
+pub const B31: f64 = 0.162384573599574;
+/// Active FL, first term width slope.
+pub const B41: f64 = 0.063303448465465;
+/// Active FL, second term height.
+pub const B12: f64 = 0.433004984392647;
+/// Active FL, second term centre.
+pub const B22: f64 = 0.716775413397760;
+/// Active FL, second term width offset.
+pub const B32: f64 = -0.029947116970696;
+/// Active FL, second term width slope.
+pub const B42: f64 = 0.200356847296188;
+/// Active FL, third term height.
+pub const B13: f64 = 0.1;
+/// Active FL, third term centre.
+pub const B23: f64 = 1.0;
+/// Active FL, third term width offset (0.5 sqrt(0.5)).
+pub const B33: f64 = 0.353553390593274;
+/// Active FL, third term width slope.
+pub const B43: f64 = 0.0;
+/// FV constant d1 (OpenSim, solved so f_V(−1) = 0 and f_V(0) = 1).
+pub const D1: f64 = -0.3211346127989808;
+/// FV constant d2.
+pub const D2: f64 = -8.149;
+/// FV constant d3.
+pub const D3: f64 = -0.374;
+/// FV constant d4.
+pub const D4: f64 = 0.8825327733249912;
+/// Passive exponential shape factor kPE.
+pub const KPE: f64 = 4.0;
+/// Tendon curve c1.
+pub const C1: f64 = 0.2;
+/// Tendon curve c2.
+pub const C2: f64 = 1.0;
+/// Tendon curve c3.
+pub const C3: f64 = 0.2;
+/// Smallest normalised fiber length (OpenSim `m_minNormFiberLength`).
+pub const L_NORM_MIN: f64 = 0.2;
+/// Largest normalised fiber length (OpenSim `m_maxNormFiberLength`).
+pub const L_NORM_MAX: f64 = 1.8;
+/// Smallest normalised tendon force (OpenSim `m_minNormTendonForce`).
+pub const FT_MIN: f64 = 0.0;
+/// Largest normalised tendon force (OpenSim `m_maxNormTendonForce`).
+pub const FT_MAX: f64 = 5.0;
+/// Largest |ṽ| (the FV domain OpenSim documents).
+pub const V_NORM_MAX: f64 = 1.0;
+/// Smallest cos α (OpenSim `maximum_pennation_angle = acos(0.1)`).
+pub const COS_ALPHA_MIN: f64 = 0.1;
+/// Floor of `a f_L` in the closed-form FV inversion, and of the Newton slope.
+pub const ACTIVE_EPS: f64 = 1.0e-9;
+/// Bound of the tanh argument of the activation switch.
+pub const TANH_ARG_MAX: f64 = 20.0;
+/// Bisection halvings of the initial equilibrium on [0, 5].
+pub const INIT_ITERS: u32 = 40;
+/// Newton iterations of the damped fiber velocity.
+pub const NEWTON_ITERS: u32 = 8;
 
 /// The model.
 pub struct DeGroote2016;
@@ -20,7 +201,7 @@ static PARAMS: &[ParamSpec] = &[
         min: 0.0,
         max: 1.0e7,
         nonzero: true,
-        doc: "peak isometric force",
+        doc: "peak isometric force (max_isometric_force)",
     },
     ParamSpec {
         name: "l_opt",
@@ -29,74 +210,581 @@ static PARAMS: &[ParamSpec] = &[
         min: 1.0e-4,
         max: 10.0,
         nonzero: true,
-        doc: "optimal fiber length",
+        doc: "optimal fiber length (optimal_fiber_length)",
+    },
+    ParamSpec {
+        name: "l_slack",
+        unit: "m",
+        default: 0.2,
+        min: 1.0e-4,
+        max: 10.0,
+        nonzero: true,
+        doc: "tendon slack length (tendon_slack_length)",
+    },
+    ParamSpec {
+        name: "alpha_opt",
+        unit: "rad",
+        default: 0.1,
+        min: 0.0,
+        max: 1.5,
+        nonzero: false,
+        doc: "pennation angle at optimal fiber length (pennation_angle_at_optimal)",
+    },
+    ParamSpec {
+        name: "v_max",
+        unit: "l_opt/s",
+        default: 10.0,
+        min: 0.0,
+        max: 1000.0,
+        nonzero: true,
+        doc: "maximum contraction velocity in optimal lengths per second",
+    },
+    ParamSpec {
+        name: "tau_act",
+        unit: "s",
+        default: 0.015,
+        min: 1.0e-5,
+        max: 10.0,
+        nonzero: true,
+        doc: "activation time constant",
+    },
+    ParamSpec {
+        name: "tau_deact",
+        unit: "s",
+        default: 0.060,
+        min: 1.0e-5,
+        max: 10.0,
+        nonzero: true,
+        doc: "deactivation time constant",
+    },
+    ParamSpec {
+        name: "e0_T",
+        unit: "1",
+        default: 0.049,
+        min: 5.0e-3,
+        max: 1.0,
+        nonzero: true,
+        doc: "tendon strain at one normalised force (tendon_strain_at_one_norm_force)",
+    },
+    ParamSpec {
+        name: "e0_M",
+        unit: "1",
+        default: 0.6,
+        min: 0.1,
+        max: 10.0,
+        nonzero: true,
+        doc: "passive fiber strain at one normalised force",
+    },
+    ParamSpec {
+        name: "fl_width",
+        unit: "1",
+        default: 1.0,
+        min: 0.5,
+        max: 10.0,
+        nonzero: true,
+        doc: "active force-length width scale (OpenSim: >= 1; choice: >= 0.5)",
+    },
+    ParamSpec {
+        name: "fiber_damping",
+        unit: "1",
+        default: 0.0,
+        min: 0.0,
+        max: 100.0,
+        nonzero: false,
+        doc: "fiber damping: normalised force per normalised fiber velocity",
+    },
+    ParamSpec {
+        name: "b_act",
+        unit: "1",
+        default: 0.1,
+        min: 1.0e-3,
+        max: 1000.0,
+        nonzero: true,
+        doc: "activation smoothing b (OpenSim default 0.1; 10 recommended)",
+    },
+    ParamSpec {
+        name: "rigid_tendon",
+        unit: "1",
+        default: 0.0,
+        min: 0.0,
+        max: 2.0,
+        nonzero: false,
+        doc: "tendon flag: >= 0.5 rigid (state a), else compliant (state a, f_T)",
+    },
+    ParamSpec {
+        name: "a_min",
+        unit: "1",
+        default: 0.01,
+        min: 0.0,
+        max: 0.99,
+        nonzero: false,
+        doc: "minimum activation: floor of the excitation (choice; OpenSim has none)",
     },
 ];
 
-static STATES: &[NamedQuantity] = &[NamedQuantity {
-    name: "a",
-    unit: "1",
-    doc: "activation",
-}];
+static STATES: &[NamedQuantity] = &[
+    NamedQuantity {
+        name: "a",
+        unit: "1",
+        doc: "activation",
+    },
+    NamedQuantity {
+        name: "norm_tendon_force",
+        unit: "1",
+        doc: "normalised tendon force (compliant tendon; rigid: F/F_max, ignored when given)",
+    },
+];
 
-static CHANNELS: &[NamedQuantity] = &[NamedQuantity {
-    name: "force",
-    unit: "N",
-    doc: "force",
-}];
+static CHANNELS: &[NamedQuantity] = &[
+    NamedQuantity {
+        name: "force",
+        unit: "N",
+        doc: "tendon force F_max f_T",
+    },
+    NamedQuantity {
+        name: "activation",
+        unit: "1",
+        doc: "activation a",
+    },
+    NamedQuantity {
+        name: "l_fiber",
+        unit: "m",
+        doc: "fiber length",
+    },
+    NamedQuantity {
+        name: "v_fiber",
+        unit: "m/s",
+        doc: "fiber velocity (lengthening > 0)",
+    },
+    NamedQuantity {
+        name: "force_active",
+        unit: "N",
+        doc: "active fiber force F_max a f_L f_V, along the fiber",
+    },
+    NamedQuantity {
+        name: "force_passive",
+        unit: "N",
+        doc: "passive fiber force F_max (f_P + beta v), along the fiber",
+    },
+    NamedQuantity {
+        name: "pennation",
+        unit: "rad",
+        doc: "pennation angle",
+    },
+    NamedQuantity {
+        name: "norm_tendon_force",
+        unit: "1",
+        doc: "normalised tendon force F/F_max",
+    },
+];
+
+static CURVES: &[CurveInfo] = &[
+    CurveInfo {
+        name: "active-force-length",
+        x: "l_M/l_opt [1]",
+        y: "f_L [1]",
+    },
+    CurveInfo {
+        name: "force-velocity",
+        x: "v_M/(v_max l_opt) [1], lengthening > 0",
+        y: "f_V [1]",
+    },
+    CurveInfo {
+        name: "force-velocity-inverse",
+        x: "f_V [1]",
+        y: "v_M/(v_max l_opt) [1]",
+    },
+    CurveInfo {
+        name: "passive-force-length",
+        x: "l_M/l_opt [1]",
+        y: "f_P [1]",
+    },
+    CurveInfo {
+        name: "tendon-force-length",
+        x: "l_T/l_slack [1]",
+        y: "f_T [1]",
+    },
+    CurveInfo {
+        name: "tendon-force-length-inverse",
+        x: "f_T [1]",
+        y: "l_T/l_slack [1]",
+    },
+];
 
 fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
-    vec![]
+    let f = |v| WgslConst::F32(v);
+    vec![
+        ("DG_B11", f(B11)),
+        ("DG_B21", f(B21)),
+        ("DG_B31", f(B31)),
+        ("DG_B41", f(B41)),
+        ("DG_B12", f(B12)),
+        ("DG_B22", f(B22)),
+        ("DG_B32", f(B32)),
+        ("DG_B42", f(B42)),
+        ("DG_B13", f(B13)),
+        ("DG_B23", f(B23)),
+        ("DG_B33", f(B33)),
+        ("DG_B43", f(B43)),
+        ("DG_D1", f(D1)),
+        ("DG_D2", f(D2)),
+        ("DG_D3", f(D3)),
+        ("DG_D4", f(D4)),
+        ("DG_KPE", f(KPE)),
+        ("DG_C1", f(C1)),
+        ("DG_C2", f(C2)),
+        ("DG_C3", f(C3)),
+        ("DG_L_NORM_MIN", f(L_NORM_MIN)),
+        ("DG_L_NORM_MAX", f(L_NORM_MAX)),
+        ("DG_FT_MIN", f(FT_MIN)),
+        ("DG_FT_MAX", f(FT_MAX)),
+        ("DG_V_NORM_MAX", f(V_NORM_MAX)),
+        (
+            "DG_SIN_ALPHA_MAX",
+            f((1.0 - COS_ALPHA_MIN * COS_ALPHA_MIN).sqrt()),
+        ),
+        ("DG_ACTIVE_EPS", f(ACTIVE_EPS)),
+        ("DG_TANH_ARG_MAX", f(TANH_ARG_MAX)),
+        ("DG_INIT_ITERS", WgslConst::U32(INIT_ITERS)),
+        ("DG_NEWTON_ITERS", WgslConst::U32(NEWTON_ITERS)),
+    ]
 }
 
 static INFO: ModelInfo = ModelInfo {
     id: "degroote2016",
-    title: "DeGroote-Fregly 2016 (stub)",
-    source: "MODELS.md A1",
+    title: "DeGroote-Fregly 2016 (OpenSim DeGrooteFregly2016Muscle)",
+    source: "MODELS.md A1; opensim-core OpenSim/Actuators/DeGrooteFregly2016Muscle.{h,cpp}",
     params: PARAMS,
     states: STATES,
     channels: CHANNELS,
-    curves: &[],
+    curves: CURVES,
     curve_slots: &[],
     drive: DriveKind::Excitation,
     length_param: "l_opt",
     force_param: "F_max",
-    default_substeps: 1,
+    default_substeps: 4,
     presets: &[],
     shader: include_str!("../../shaders/degroote2016.wgsl"),
     wgsl_consts,
 };
 
+/// One Gaussian-like term `b1 exp(−½ (x − b2)²/(b3 + b4 x)²)` of the active
+/// FL (OpenSim `calcGaussianLikeCurve`); the squared width is floored so a
+/// vanishing width gives 0, not 0/0.
+#[inline(always)]
+pub fn degroote_gauss<T: Real>(x: T, b1: T, b2: T, b3: T, b4: T) -> T {
+    let d = x - b2;
+    let s = b3 + b4 * x;
+    // squared width floored: a vanishing width gives exp(-inf) = 0
+    let s2 = (s * s).max(T::c(1.0e-20));
+    b1 * (T::c(-0.5) * d * d / s2).exp()
+}
+
+/// Active force-length `f_L(l̃)`, the sum of three Gaussian-like terms at
+/// `x = (l̃ − 1)/width + 1` (OpenSim `calcActiveForceLengthMultiplier`).
+#[inline(always)]
+pub fn degroote_fl<T: Real>(l_norm: T, width: T) -> T {
+    let x = (l_norm - T::one()) / width + T::one();
+    degroote_gauss(x, T::c(B11), T::c(B21), T::c(B31), T::c(B41))
+        + degroote_gauss(x, T::c(B12), T::c(B22), T::c(B32), T::c(B42))
+        + degroote_gauss(x, T::c(B13), T::c(B23), T::c(B33), T::c(B43))
+}
+
+/// Force-velocity `f_V(ṽ) = d1 asinh(d2 ṽ + d3) + d4`, ṽ lengthening > 0
+/// (OpenSim `calcForceVelocityMultiplier`, asinh in its odd, cancellation-free
+/// form).
+#[inline(always)]
+pub fn degroote_fv<T: Real>(v_norm: T) -> T {
+    let t = T::c(D2) * v_norm + T::c(D3);
+    let at = t.abs();
+    // asinh(t) = sign(t) ln(|t| + sqrt(t^2 + 1))
+    let ash = (at + (at * at + T::one()).sqrt()).ln();
+    let sgn = T::select(-T::one(), T::one(), t >= T::zero());
+    T::c(D1) * sgn * ash + T::c(D4)
+}
+
+/// Slope `df_V/dṽ = d1 d2/sqrt((d2 ṽ + d3)² + 1)` (positive).
+#[inline(always)]
+pub fn degroote_fv_slope<T: Real>(v_norm: T) -> T {
+    let t = T::c(D2) * v_norm + T::c(D3);
+    T::c(D1 * D2) / (t * t + T::one()).sqrt()
+}
+
+/// Inverse force-velocity `ṽ = (sinh((f_V − d4)/d1) − d3)/d2`
+/// (OpenSim `calcForceVelocityInverseCurve`).
+#[inline(always)]
+pub fn degroote_fv_inverse<T: Real>(fv: T) -> T {
+    (((fv - T::c(D4)) / T::c(D1)).sinh() - T::c(D3)) / T::c(D2)
+}
+
+/// Passive force-length `f_P(l̃)` (OpenSim `calcPassiveForceMultiplier`),
+/// zero at l̃ = 0.2 and one at `1 + e0_M`; the numerator
+/// `exp(kPE(l̃−1)/e0) − exp(kPE(0.2−1)/e0)` is written as
+/// `−exp(kPE(l̃−1)/e0) expm1(−kPE (l̃ − 0.2)/e0)`: exact near 0.2 in f32 and
+/// no larger than the first exponential (`e0_M ≥ 0.1` keeps it finite).
+#[inline(always)]
+pub fn degroote_fpe<T: Real>(l_norm: T, e0_m: T) -> T {
+    let kpe = T::c(KPE);
+    let offset = (kpe * (T::c(L_NORM_MIN) - T::one()) / e0_m).exp();
+    let e = (kpe * (l_norm - T::one()) / e0_m).exp();
+    let num = -e * crate::real::expm1(-kpe * (l_norm - T::c(L_NORM_MIN)) / e0_m);
+    num / (kpe.exp() - offset)
+}
+
+/// Tendon stiffness `kT = ln((1 + c3)/c1)/(1 + e0_T − c2)` [1].
+#[inline(always)]
+pub fn degroote_kt<T: Real>(e0_t: T) -> T {
+    (T::c((1.0 + C3) / C1)).ln() / (T::one() + e0_t - T::c(C2))
+}
+
+/// Tendon force-length `f_T(l̃_T) = c1 exp(kT (l̃_T − c2)) − c3`
+/// (OpenSim `calcTendonForceMultiplier`).
+#[inline(always)]
+pub fn degroote_ft<T: Real>(lt_norm: T, kt: T) -> T {
+    T::c(C1) * (kt * (lt_norm - T::c(C2))).exp() - T::c(C3)
+}
+
+/// Tendon strain `l̃_T − 1` at normalised tendon force `f_T`: the inverse
+/// tendon curve `ln((f_T + c3)/c1)/kT + c2 − 1` (OpenSim
+/// `calcTendonForceLengthInverseCurve` minus one, kept as a strain for f32).
+#[inline(always)]
+pub fn degroote_ft_inverse<T: Real>(ft: T, kt: T) -> T {
+    ((ft + T::c(C3)) / T::c(C1)).ln() / kt + T::c(C2 - 1.0)
+}
+
+/// Activation rate (OpenSim `computeStateVariableDerivatives`):
+/// `f = ½ tanh(b(u − a))`, `z = ½ + 3a/2`,
+/// `da/dt = ((f + ½)/(τ_act z) + (½ − f) z/τ_deact)(u − a)`.
+#[inline(always)]
+pub fn degroote_activation_rate<T: Real>(u: T, a: T, tau_act: T, tau_deact: T, b: T) -> T {
+    let half = T::c(0.5);
+    let z = half + T::c(1.5) * a.clampr(T::zero(), T::one());
+    // tanh argument bounded: tanh(20) = 1 in f32 and f64, and no inf/inf
+    let f = half
+        * (b * (u - a))
+            .clampr(-T::c(TANH_ARG_MAX), T::c(TANH_ARG_MAX))
+            .tanh();
+    ((f + half) / (tau_act * z) + (half - f) * z / tau_deact) * (u - a)
+}
+
+/// Normalised fiber velocity ṽ ∈ [−1, 1] that balances the fiber force
+/// `y = f̃_T/cos α − f_P` with `a f_L f_V(ṽ) + β ṽ`: the inverse FV in closed
+/// form (exact when β = 0), then for β > 0 a bracketed Newton iteration on
+/// [−1, 1] (a bisection step where Newton leaves the bracket), and the bound
+/// where the root lies outside [−1, 1].
+#[inline(always)]
+pub fn degroote_fiber_velocity<T: Real>(y: T, afl: T, beta: T) -> T {
+    let vm = T::c(V_NORM_MAX);
+    // undamped: closed-form inverse, the f_v target clamped to f_v([-1, 1])
+    let fv_target = (y / afl.max(T::c(ACTIVE_EPS))).clampr(degroote_fv(-vm), degroote_fv(vm));
+    let mut v = degroote_fv_inverse(fv_target).clampr(-vm, vm);
+    if beta > T::zero() {
+        // damped: bracketed newton on g(v) = a f_l f_v(v) + beta v - y
+        let mut lo = -vm;
+        let mut hi = vm;
+        for _ in 0..NEWTON_ITERS {
+            let g = afl * degroote_fv(v) + beta * v - y;
+            let dg = afl * degroote_fv_slope(v) + beta;
+            lo = T::select(lo, v, g < T::zero());
+            hi = T::select(hi, v, g > T::zero());
+            let step = v - g / dg.max(T::c(ACTIVE_EPS));
+            v = T::select(T::c(0.5) * (lo + hi), step, step > lo && step < hi);
+        }
+        // root outside [-1, 1]: the bound
+        let g_lo = afl * degroote_fv(-vm) - beta * vm - y;
+        let g_hi = afl * degroote_fv(vm) + beta * vm - y;
+        v = T::select(v, -vm, g_lo >= T::zero());
+        v = T::select(v, vm, g_hi <= T::zero());
+    }
+    v
+}
+
+/// Everything one evaluation of the muscle produces (normalised forces).
+#[derive(Debug, Clone, Copy)]
+pub struct DeGrooteEval<T> {
+    /// Fiber length [m].
+    pub l_m: T,
+    /// cos of the pennation angle.
+    pub cos_a: T,
+    /// Pennation angle [rad].
+    pub alpha: T,
+    /// Fiber velocity [m/s].
+    pub v_m: T,
+    /// Active fiber force `a f_L f_V` [1].
+    pub f_act: T,
+    /// Passive fiber force `f_P + β ṽ` [1].
+    pub f_pas: T,
+    /// Normalised tendon force [1].
+    pub f_t: T,
+    /// Rate of the normalised tendon force [1/s] (compliant; 0 if rigid).
+    pub f_t_dot: T,
+}
+
+/// Evaluates the muscle at MT length `len`, rate `len_dot`, activation `a`
+/// and tendon-force state `ft_state`; `kin_v` takes the fiber velocity from
+/// the kinematics with the tendon length fixed (`v_M = cos α dL/dt`, the
+/// rigid tendon and the initial equilibrium) instead of the force balance.
+#[inline(always)]
+pub fn degroote_eval<T: Real>(
+    p: &[T],
+    len: T,
+    len_dot: T,
+    a: T,
+    ft_state: T,
+    kin_v: bool,
+) -> DeGrooteEval<T> {
+    let (l_opt, l_slack, alpha_opt, v_max) = (p[L_OPT], p[L_SLACK], p[ALPHA_OPT], p[V_MAX]);
+    let (e0_t, e0_m, width, beta) = (p[E0_T], p[E0_M], p[FL_WIDTH], p[FIBER_DAMPING]);
+    let zero = T::zero();
+    let one = T::one();
+    let rigid = p[RIGID_TENDON] >= T::c(0.5);
+    let kt = degroote_kt(e0_t);
+    let v_scale = v_max * l_opt;
+    // tendon: slack length if rigid, else from the clamped force state
+    let ft_c = ft_state.clampr(T::c(FT_MIN), T::c(FT_MAX));
+    let strain = T::select(degroote_ft_inverse(ft_c, kt), zero, rigid);
+    // fiber at constant thickness h, cos(alpha) >= COS_ALPHA_MIN
+    let h = l_opt * alpha_opt.sin();
+    let sin_max = T::c((1.0 - COS_ALPHA_MIN * COS_ALPHA_MIN).sqrt());
+    let l_m_min = (T::c(L_NORM_MIN) * l_opt).max(h / sin_max);
+    let l_along = ((len - l_slack) - l_slack * strain).max(zero);
+    let l_m = (l_along * l_along + h * h).sqrt().max(l_m_min);
+    let s = h / l_m;
+    let cos_a = (one - s * s).max(zero).sqrt();
+    // curves at the clamped normalised length
+    let l_norm = (l_m / l_opt).clampr(T::c(L_NORM_MIN), T::c(L_NORM_MAX));
+    let afl = a * degroote_fl(l_norm, width);
+    let fp = degroote_fpe(l_norm, e0_m);
+    // fiber velocity: kinematic (tendon length fixed) or from the force balance
+    let v_kin = cos_a * len_dot / v_scale;
+    let v_eq = degroote_fiber_velocity(ft_c / cos_a - fp, afl, beta);
+    let kin = kin_v || rigid;
+    let v_norm = T::select(v_eq, v_kin.clampr(-T::c(V_NORM_MAX), T::c(V_NORM_MAX)), kin);
+    // fiber forces along the fiber
+    let f_act = afl * degroote_fv(v_norm);
+    let f_pas = fp + beta * v_norm;
+    let f_t = T::select(ft_c, (f_act + f_pas) * cos_a, rigid);
+    // tendon force rate from the tendon stretch rate, f_t' = kt (f_t + c3)
+    let v_m = T::select(v_norm * v_scale, cos_a * len_dot, kin);
+    let v_t = len_dot - v_m / cos_a;
+    let f_t_dot = T::select(kt * (ft_c + T::c(C3)) * v_t / l_slack, zero, rigid);
+    DeGrooteEval {
+        l_m,
+        cos_a,
+        alpha: s.asin(),
+        v_m,
+        f_act,
+        f_pas,
+        f_t,
+        f_t_dot,
+    }
+}
+
 impl Model for DeGroote2016 {
     fn info() -> &'static ModelInfo {
         &INFO
     }
+
     fn init<T: Real>(
-        _p: &[T],
+        p: &[T],
         _cv: &Curves<T>,
-        _inp: &Inputs<T>,
-        _given: Option<&State<T>>,
+        inp: &Inputs<T>,
+        given: Option<&State<T>>,
     ) -> State<T> {
-        [T::zero(); MAX_STATE]
-    }
-    fn deriv<T: Real>(_p: &[T], _cv: &Curves<T>, _inp: &Inputs<T>, _x: &State<T>) -> State<T> {
-        [T::zero(); MAX_STATE]
-    }
-    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, _x: &State<T>) -> Outputs<T> {
+        let a_min = p[A_MIN];
         let zero = T::zero();
-        let force = p[F_MAX] * inp.drive;
-        let mut channels = [zero; MAX_CHANNELS];
-        channels[0] = force;
+        let one = T::one();
+        let rigid = p[RIGID_TENDON] >= T::c(0.5);
+        if let Some(g) = given {
+            // given (a, f_t); the rigid tendon carries no force state
+            let ft = T::select(g[1].clampr(T::c(FT_MIN), T::c(FT_MAX)), zero, rigid);
+            return [g[0].clampr(zero, one), ft, zero, zero];
+        }
+        // steady activation for the excitation at t = 0
+        let a = inp.drive.clampr(a_min, one);
+        // equilibrium f_t = fiber force along the tendon, tendon rate zero: bisection on [0, 5]
+        let mut lo = T::c(FT_MIN);
+        let mut hi = T::c(FT_MAX);
+        for _ in 0..INIT_ITERS {
+            let mid = T::c(0.5) * (lo + hi);
+            let ev = degroote_eval(p, inp.length, inp.velocity, a, mid, true);
+            let r = mid - (ev.f_act + ev.f_pas) * ev.cos_a;
+            lo = T::select(lo, mid, r <= zero);
+            hi = T::select(hi, mid, r > zero);
+        }
+        let ft = T::select(T::c(0.5) * (lo + hi), zero, rigid);
+        [a, ft, zero, zero]
+    }
+
+    fn deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
+        let (tau_act, tau_deact, b, a_min) = (p[TAU_ACT], p[TAU_DEACT], p[B_ACT], p[A_MIN]);
+        let zero = T::zero();
+        let a = x[0];
+        // activation dynamics, excitation floored at a_min
+        let u = inp.drive.clampr(a_min, T::one());
+        let a_dot = degroote_activation_rate(u, a, tau_act, tau_deact, b);
+        // tendon force rate (zero for the rigid tendon)
+        let ev = degroote_eval(
+            p,
+            inp.length,
+            inp.velocity,
+            a.clampr(zero, T::one()),
+            x[1],
+            false,
+        );
+        [a_dot, ev.f_t_dot, zero, zero]
+    }
+
+    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
+        let f_max = p[F_MAX];
+        let zero = T::zero();
+        let a = x[0];
+        let rigid = p[RIGID_TENDON] >= T::c(0.5);
+        let ev = degroote_eval(
+            p,
+            inp.length,
+            inp.velocity,
+            a.clampr(zero, T::one()),
+            x[1],
+            false,
+        );
+        // forces in newtons
+        let force = f_max * ev.f_t;
+        let ft_pub = T::select(x[1], ev.f_t, rigid);
         Outputs {
             force,
-            channels,
-            state: [zero; MAX_STATE],
+            channels: [
+                force,
+                a,
+                ev.l_m,
+                ev.v_m,
+                f_max * ev.f_act,
+                f_max * ev.f_pas,
+                ev.alpha,
+                ev.f_t,
+            ],
+            state: [a, ft_pub, zero, zero],
         }
     }
+
     fn force_scale<T: Real>(p: &[T]) -> T {
         p[F_MAX]
     }
-    fn curve(_name: &str, _x: f64, _p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
-        None
+
+    fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
+        let kt = degroote_kt(p[E0_T]);
+        Some(match name {
+            "active-force-length" => degroote_fl(x, p[FL_WIDTH]),
+            "force-velocity" => degroote_fv(x),
+            "force-velocity-inverse" => degroote_fv_inverse(x),
+            "passive-force-length" => degroote_fpe(x, p[E0_M]),
+            "tendon-force-length" => degroote_ft(x, kt),
+            "tendon-force-length-inverse" => 1.0 + degroote_ft_inverse(x, kt),
+            _ => return None,
+        })
+    }
+
+    fn reference_length(p: &[f64]) -> f64 {
+        p[L_SLACK] + p[L_OPT] * p[ALPHA_OPT].cos()
     }
 }

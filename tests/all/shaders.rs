@@ -136,6 +136,11 @@ fn wgsl_twins_mirror_rust_functions() {
             include_str!("../../shaders/lsdyna_mat15.wgsl"),
         ),
         (
+            "degroote_",
+            include_str!("../../src/models/degroote2016.rs"),
+            include_str!("../../shaders/degroote2016.wgsl"),
+        ),
+        (
             "curve_lookup",
             include_str!("../../src/curves.rs"),
             include_str!("../../shaders/paths.wgsl"),
