@@ -87,7 +87,7 @@ fn degroote_fiber_velocity(y: f32, afl: f32, beta: f32) -> f32 {
             lo = select(lo, v, g < 0.0);
             hi = select(hi, v, g > 0.0);
             let step = v - g / max(dg, DG_ACTIVE_EPS);
-            v = select(0.5 * (lo + hi), step, step > lo && step < hi);
+            v = select(0.5 * (lo + hi), step, step >= lo && step <= hi);
         }
         // root outside [-1, 1]: the bound
         let g_lo = afl * degroote_fv(-vm) - beta * vm - y;

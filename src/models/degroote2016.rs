@@ -570,7 +570,8 @@ pub fn degroote_activation_rate<T: Real>(u: T, a: T, tau_act: T, tau_deact: T, b
 /// Normalised fiber velocity ṽ ∈ [−1, 1] that balances the fiber force
 /// `y = f̃_T/cos α − f_P` with `a f_L f_V(ṽ) + β ṽ`: the inverse FV in closed
 /// form (exact when β = 0), then for β > 0 a bracketed Newton iteration on
-/// [−1, 1] (a bisection step where Newton leaves the bracket), and the bound
+/// [−1, 1] (a bisection step where Newton leaves the closed bracket; closed,
+/// so a converged iterate that lands on a bracket end stays), and the bound
 /// where the root lies outside [−1, 1].
 #[inline(always)]
 pub fn degroote_fiber_velocity<T: Real>(y: T, afl: T, beta: T) -> T {
@@ -588,7 +589,7 @@ pub fn degroote_fiber_velocity<T: Real>(y: T, afl: T, beta: T) -> T {
             lo = T::select(lo, v, g < T::zero());
             hi = T::select(hi, v, g > T::zero());
             let step = v - g / dg.max(T::c(ACTIVE_EPS));
-            v = T::select(T::c(0.5) * (lo + hi), step, step > lo && step < hi);
+            v = T::select(T::c(0.5) * (lo + hi), step, step >= lo && step <= hi);
         }
         // root outside [-1, 1]: the bound
         let g_lo = afl * degroote_fv(-vm) - beta * vm - y;
