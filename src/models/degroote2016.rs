@@ -90,12 +90,16 @@
 //! `a_min` (none in OpenSim, see above).
 //!
 //! Substeps: `default_substeps` = 4. The stiff mode is the compliant
-//! tendon at rest: its rate is `f_T'/l_slack · v_max l_opt/(a f_L f_V')`,
-//! ≈ 3·10³ /s at `a = a_min` (≈ 90 /s at full activation), so one RK4 step of
-//! 1 ms (λh ≈ 3 > 2.8) is unstable. Measured on W1 (300 muscles, 600 steps,
-//! cpu-f64 against 16 substeps): see the module's test
-//! `substeps_are_converged` and the numbers in the report (max relative
-//! peak-force deviation ≤ 1e-6 at 4 substeps, ≈ 1e-4 at 2).
+//! tendon at rest: its rate is `f_T'/l_slack · v_max l_opt/(cos²α a f_L f_V')`,
+//! ≈ 2–6·10³ /s at `a = a_min` (≈ 90 /s at full activation), so one RK4
+//! step of 1 ms (λh ≈ 3–6 > 2.8) is unstable. Measured on W1 (300 muscles,
+//! 1000 steps, cpu-f64) against 32 substeps, worst |Δ| of peak, final force
+//! and impulse over F_max: 1 substep 3.5e-2, 2: 1.7e-2, 3: 8.3e-6,
+//! 4: 6.0e-6, 8: 2.6e-6. 4 is the first count with a margin past the
+//! stability edge (test `substeps_are_converged` keeps it below 1e-5).
+//!
+//! Parameter ranges that keep f32 finite (**choice**): `e0_M ≥ 0.1`
+//! (`exp(kPE (l̃ − 1)/e0_M)` at l̃ = 1.8 stays below 1e14), `e0_T ≥ 0.005`.
 
 use crate::model::*;
 use crate::real::Real;
