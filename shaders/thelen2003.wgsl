@@ -1,18 +1,212 @@
-// Thelen 2003: stub. twin of src/models/thelen2003.rs.
+// a2: thelen (2003) compliant-tendon muscle, opensim thelen2003muscle.
+// twin of src/models/thelen2003.rs: same functions, names and guards.
+// state: x = (a, l_m, 0, 0), l_m the fiber length [m].
+
+// active force-length exp(-(l - 1)^2 / k_active)
+fn thelen_fl(l_norm: f32, k_active: f32) -> f32 {
+    let d = l_norm - 1.0;
+    return exp(-(d * d) / k_active);
+}
+
+// passive force-length, expm1 form
+fn thelen_fpe(l_norm: f32, e0_m: f32, k_passive: f32) -> f32 {
+    let d = l_norm - 1.0;
+    // zero at and below l_opt
+    return select(0.0, expm1(k_passive * d / e0_m) / expm1(k_passive), d > 0.0);
+}
+
+// tendon force-length of the strain: zero, toe, linear
+fn thelen_ft(strain: f32, e0_t: f32) -> f32 {
+    let e_toe = TOE_RATIO * e0_t;
+    let k_lin = (1.0 - F_TOE) / (e0_t - e_toe);
+    // toe and linear regions
+    let toe = F_TOE / EXPM1_K_TOE * expm1(K_TOE * strain / e_toe);
+    let lin = k_lin * (strain - e_toe) + F_TOE;
+    return select(select(0.0, toe, strain > 0.0), lin, strain > e_toe);
+}
+
+// eccentric extrapolation threshold, clamped to [1/f_len, fv_linear_max]
+fn thelen_fv_threshold(f_len: f32, fv_linear: f32) -> f32 {
+    return clamp(fv_linear, 1.0 / f_len, FV_LINEAR_MAX);
+}
+
+// inverse force-velocity: normalised fiber velocity holding fm
+fn thelen_fv_inverse(a: f32, afl_in: f32, fm: f32, a_f: f32, f_len: f32, fv_linear: f32) -> f32 {
+    let k = 0.25 + 0.75 * a;
+    let afl = max(afl_in, AFL_MIN);
+    let c_ecc = (2.0 + 2.0 / a_f) / (f_len - 1.0);
+    let fm_ecc = thelen_fv_threshold(f_len, fv_linear) * afl * f_len;
+    // the curve, at fm clamped into its valid range
+    let fc = clamp(fm, 0.0, fm_ecc);
+    let b = select(c_ecc * (afl * f_len - fc), afl + fc / a_f, fc <= afl);
+    let curve = k * (fc - afl) / b;
+    // the tangent at the end of the range that fm lies beyond
+    let con = fm <= 0.0;
+    let fm0 = select(fm_ecc, 0.0, con);
+    let b0 = select(c_ecc * (afl * f_len - fm0), afl + fm0 / a_f, con);
+    let db0 = select(-c_ecc, 1.0 / a_f, con);
+    let v0 = k * (fm0 - afl) / b0;
+    let slope = k / b0 - k * (fm0 - afl) / (b0 * b0) * db0;
+    let ext = v0 + slope * (fm - fm0);
+    return select(curve, ext, con || fm >= fm_ecc);
+}
+
+// forward force-velocity (a f_l = 1), closed form per branch
+fn thelen_fv(a: f32, v_norm: f32, a_f: f32, f_len: f32, fv_linear: f32) -> f32 {
+    let k = 0.25 + 0.75 * a;
+    let c = 2.0 + 2.0 / a_f;
+    let fm_ecc = thelen_fv_threshold(f_len, fv_linear) * f_len;
+    // velocities at the ends of the valid range
+    let v_con = -k;
+    let v_ecc = thelen_fv_inverse(a, 1.0, fm_ecc, a_f, f_len, fv_linear);
+    let vc = clamp(v_norm, v_con, v_ecc);
+    let con = (k + vc) / (k - vc / a_f);
+    let ecc = (vc * c * f_len + k * (f_len - 1.0)) / (vc * c + k * (f_len - 1.0));
+    let curve = select(ecc, con, vc <= 0.0);
+    // beyond the range: invert the tangent of the inverse curve
+    let lo = v_norm < v_con;
+    let f0 = select(fm_ecc, 0.0, lo);
+    let v0 = select(v_ecc, v_con, lo);
+    let b0 = select(c / (f_len - 1.0) * (f_len - f0), 1.0 + f0 / a_f, lo);
+    let db0 = select(-c / (f_len - 1.0), 1.0 / a_f, lo);
+    let slope = k / b0 - k * (f0 - 1.0) / (b0 * b0) * db0;
+    let ext = f0 + (v_norm - v0) / slope;
+    return select(curve, ext, lo || v_norm > v_ecc);
+}
+
+// first-order activation rate
+fn thelen_activation_rate(u: f32, a: f32, tau_act: f32, tau_deact: f32) -> f32 {
+    let s = 0.5 + 1.5 * a;
+    let tau = select(tau_deact / s, tau_act * s, u > a);
+    return (u - a) / tau;
+}
+
+// smallest fiber length
+fn thelen_min_fiber_length(l_opt: f32, h: f32) -> f32 {
+    return max(h / SIN_PENNATION_MAX, MIN_FIBER_FRAC * l_opt);
+}
+
+// cosine of the pennation angle at constant thickness h
+fn thelen_cos_pennation(l_m: f32, h: f32) -> f32 {
+    let s = h / l_m;
+    return sqrt(max(1.0 - s * s, COS_PENNATION_MIN * COS_PENNATION_MIN));
+}
+
+// tendon strain, l - l_slack first
+fn thelen_tendon_strain(length: f32, l_slack: f32, l_m: f32, cos_a: f32) -> f32 {
+    return ((length - l_slack) - l_m * cos_a) / l_slack;
+}
+
+// everything the derivative and the outputs share
+struct ThelenEval {
+    a: f32,
+    l_m: f32,
+    v_m: f32,
+    fpe: f32,
+    ft: f32,
+    fm: f32,
+    sin_a: f32,
+    strain: f32,
+    clamped: bool,
+}
+
+fn eval_thelen(p: Params, inp: Inputs, x: vec4<f32>) -> ThelenEval {
+    let l_opt = p.l_opt;
+    let l_slack = p.l_slack;
+    let alpha_opt = p.alpha_opt;
+    let v_max = p.v_max;
+    let e0_t = p.e0_t;
+    let e0_m = p.e0_m;
+    let k_active = p.k_active;
+    let k_passive = p.k_passive;
+    let a_f = p.a_f;
+    let f_len = p.f_len;
+    let a_min = p.a_min;
+    let fv_linear = p.fv_linear;
+    // clamped activation and fiber length
+    let a = clamp(x.x, a_min, 1.0);
+    let h = l_opt * sin(alpha_opt);
+    let l_min = thelen_min_fiber_length(l_opt, h);
+    let l_m = max(x.y, l_min);
+    // pennation and tendon
+    let cos_a = thelen_cos_pennation(l_m, h);
+    let sin_a = h / l_m;
+    let strain = thelen_tendon_strain(inp.length, l_slack, l_m, cos_a);
+    let ft = thelen_ft(strain, e0_t);
+    // fiber multipliers
+    let l_norm = l_m / l_opt;
+    let fal = thelen_fl(l_norm, k_active);
+    let fpe = thelen_fpe(l_norm, e0_m, k_passive);
+    // equilibrium fiber force and velocity
+    let fm = ft / cos_a - fpe;
+    let v_norm = thelen_fv_inverse(a, a * fal, fm, a_f, f_len, fv_linear);
+    // fiber at its minimum length and shortening: held there
+    let clamped = x.y <= l_min && v_norm <= 0.0;
+    let v_m = select(v_norm * v_max * l_opt, 0.0, clamped);
+    return ThelenEval(a, l_m, v_m, fpe, ft, fm, sin_a, strain, clamped);
+}
 
 fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {
-    return vec4<f32>(0.0);
+    let l_opt = p.l_opt;
+    let l_slack = p.l_slack;
+    let alpha_opt = p.alpha_opt;
+    let e0_t = p.e0_t;
+    let e0_m = p.e0_m;
+    let k_active = p.k_active;
+    let k_passive = p.k_passive;
+    let a_min = p.a_min;
+    if (has_given) {
+        // given (a, l_fiber), activation clamped into range
+        return vec4<f32>(clamp(given.x, a_min, 1.0), given.y, 0.0, 0.0);
+    }
+    // steady activation for the excitation at t = 0
+    let a = clamp(inp.drive, a_min, 1.0);
+    // static equilibrium cos(alpha) (a f_l + f_pe) = f_t by bisection on
+    // [l_min, l_hi], l_hi where the tendon goes slack
+    let h = l_opt * sin(alpha_opt);
+    let l_min = thelen_min_fiber_length(l_opt, h);
+    let l_at = max(inp.length - l_slack, 0.0);
+    var lo = l_min;
+    var hi = max(sqrt(h * h + l_at * l_at), l_min);
+    for (var it = 0u; it < INIT_ITERS; it++) {
+        let mid = 0.5 * (lo + hi);
+        let cos_a = thelen_cos_pennation(mid, h);
+        let ft = thelen_ft(thelen_tendon_strain(inp.length, l_slack, mid, cos_a), e0_t);
+        let l_norm = mid / l_opt;
+        let fm = a * thelen_fl(l_norm, k_active) + thelen_fpe(l_norm, e0_m, k_passive);
+        if (cos_a * fm - ft > 0.0) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    return vec4<f32>(a, 0.5 * (lo + hi), 0.0, 0.0);
 }
 
 fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
-    return vec4<f32>(0.0);
+    let tau_act = p.tau_act;
+    let tau_deact = p.tau_deact;
+    let a_min = p.a_min;
+    // activation dynamics on the clamped excitation
+    let u = clamp(inp.drive, a_min, 1.0);
+    let e = eval_thelen(p, inp, x);
+    let a_dot = thelen_activation_rate(u, e.a, tau_act, tau_deact);
+    // fiber velocity from the equilibrium
+    return vec4<f32>(a_dot, e.v_m, 0.0, 0.0);
 }
 
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
+    let f_max = p.f_max;
+    let e = eval_thelen(p, inp, x);
+    // forces: the tendon's at the ends, the fiber's zero when clamped
+    let force = f_max * e.ft;
+    let f_active = select(f_max * e.fm, 0.0, e.clamped);
+    let f_passive = select(f_max * e.fpe, 0.0, e.clamped);
+    let alpha = asin(min(e.sin_a, 1.0));
     var o: Outputs;
-    o.force = p.f_max * inp.drive;
-    o.ch = array<f32, MAX_CHANNELS>(o.force, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    o.state = vec4<f32>(0.0);
+    o.force = force;
+    o.ch = array<f32, MAX_CHANNELS>(force, e.a, e.l_m, e.v_m, f_active, f_passive, alpha, e.strain);
+    o.state = vec4<f32>(e.a, e.l_m, 0.0, 0.0);
     return o;
 }
 

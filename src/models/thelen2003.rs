@@ -1,13 +1,101 @@
-//! Thelen 2003: work in progress (stub; not yet a usable model).
+//! A2: Thelen (2003) muscle with a compliant tendon, as implemented in
+//! OpenSim's `Thelen2003Muscle` (opensim-core `OpenSim/Actuators/
+//! Thelen2003Muscle.cpp`, `MuscleFixedWidthPennationModel.cpp`,
+//! `MuscleFirstOrderActivationDynamicModel.cpp`) and MODELS.md row A2.
+//!
+//! State `(a, l_M)`: activation and fiber length [m] (public state `a`,
+//! `l_fiber`). The musculotendon length is `L = l_M cos α + l_T`.
+//!
+//! - Pennation at constant thickness: `h = l_opt sin(α_opt)`, `sin α = h/l_M`.
+//! - Tendon strain `ε_T = (L − l_slack − l_M cos α)/l_slack`, force `f_T(ε_T)`
+//!   (toe `F_toe/(e³ − 1)(exp(3ε/ε_toe) − 1)`, then linear, 0 when slack).
+//! - Active FL `f_L = exp(−(l̃ − 1)²/k_active)`, passive
+//!   `f_PE = (exp(k_passive (l̃ − 1)/e0_M) − 1)/(exp(k_passive) − 1)` for l̃ > 1.
+//! - Equilibrium: the fiber force that balances the tendon is
+//!   `F_m = f_T/cos α − f_PE` (over F_max); the fiber velocity is Thelen's
+//!   inverse force–velocity at that `F_m` (eqs. 6–7), with the activation
+//!   dependent maximum velocity `(0.25 + 0.75 a) v_max l_opt` and OpenSim's
+//!   linear extrapolation for `F_m <= 0` and `F_m >= fv_linear a f_L F_len`.
+//! - Activation `da/dt = (u − a)/τ`, `τ = τ_act (0.5 + 1.5 a)` if u > a else
+//!   `τ_deact/(0.5 + 1.5 a)`.
+//!
+//! Guards (OpenSim's unless marked **choice**), so that no valid input gives
+//! a NaN:
+//! - activation is clamped to `[a_min, 1]` wherever it is used
+//!   (`clampActivation`); the excitation is clamped to `[a_min, 1]`
+//!   (OpenSim sets `min_control = minimum_activation`), so the state stays in
+//!   range; a given initial activation is clamped too.
+//! - fiber length is clamped to `l_min = max(h/sin(α_max), MIN_FIBER_FRAC
+//!   l_opt)` (`clampFiberLength`; OpenSim uses the first term for pennated and
+//!   `0.01 l_opt` for unpennated fibers, the max of both is the **choice**),
+//!   with the maximum pennation `α_max = acos(COS_PENNATION_MIN)` (OpenSim's
+//!   default `maximum_pennation_angle = acos(0.1)`), so `cos α >= 0.1`.
+//! - at `l_M <= l_min` while the fiber would shorten, the fiber velocity and
+//!   the fiber forces are zero (`isFiberStateClamped`); the tendon force stays.
+//! - `a f_L` is floored at `AFL_MIN` (**choice**: f32 underflows `f_L` far
+//!   from l_opt; OpenSim has no floor, `f_L > 0` in f64).
+//! - the eccentric extrapolation threshold is clamped to
+//!   `[1/F_len, FV_LINEAR_MAX]` (**choice**: OpenSim rejects
+//!   `fv_linear <= 1/F_len` and has no upper bound, but `fv_linear >= 1`
+//!   makes Thelen's eq. 7 singular; W1's ±20 % spread produces both cases).
+//!
+//! `default_substeps` = 4 (**measured**, see `tests/all/thelen2003.rs`,
+//! `substeps_converge_on_w1`): the fiber equation is stiff at low activation
+//! (its rate scales like `v_max (0.25 + 0.75 a)/(a f_L)` times the tendon
+//! stiffness); with RK4 at 1 ms, 4 substeps run all 300 W1 muscles (±20 %
+//! spread) without divergence and match 16 substeps on cpu-f64 to about 1e-5
+//! of F_max in peak and final force, while 1 substep diverges.
 //! WGSL twin: `shaders/thelen2003.wgsl`.
 
 use crate::model::*;
-use crate::real::Real;
+use crate::real::{expm1, Real};
 
-/// Parameter index: peak isometric force [N].
+/// Parameter index: peak isometric force F_max [N].
 pub const F_MAX: usize = 0;
-/// Parameter index: optimal fiber length [m].
+/// Parameter index: optimal fiber length l_opt [m].
 pub const L_OPT: usize = 1;
+/// Parameter index: tendon slack length l_slack [m].
+pub const L_SLACK: usize = 2;
+/// Parameter index: pennation angle at optimal fiber length [rad].
+pub const ALPHA_OPT: usize = 3;
+/// Parameter index: maximum contraction velocity [l_opt/s].
+pub const V_MAX: usize = 4;
+/// Parameter index: activation time constant [s].
+pub const TAU_ACT: usize = 5;
+/// Parameter index: deactivation time constant [s].
+pub const TAU_DEACT: usize = 6;
+/// Parameter index: tendon strain at F_max (FmaxTendonStrain) [1].
+pub const E0_T: usize = 7;
+/// Parameter index: passive fiber strain at F_max (FmaxMuscleStrain) [1].
+pub const E0_M: usize = 8;
+/// Parameter index: active force-length shape (KshapeActive) [1].
+pub const K_ACTIVE: usize = 9;
+/// Parameter index: passive force-length shape (KshapePassive) [1].
+pub const K_PASSIVE: usize = 10;
+/// Parameter index: force-velocity shape (Af) [1].
+pub const A_F: usize = 11;
+/// Parameter index: maximum eccentric force over isometric (Flen) [1].
+pub const F_LEN: usize = 12;
+/// Parameter index: minimum activation [1].
+pub const A_MIN: usize = 13;
+/// Parameter index: FV linear extrapolation threshold [1].
+pub const FV_LINEAR: usize = 14;
+
+/// Toe-region shape of the tendon curve (Thelen 2003: k_toe = 3).
+pub const K_TOE: f64 = 3.0;
+/// Tendon force at the end of the toe region over F_max (F_toe = 0.33).
+pub const F_TOE: f64 = 0.33;
+/// Smallest cosine of the pennation angle (OpenSim's default
+/// `maximum_pennation_angle = acos(0.1)`).
+pub const COS_PENNATION_MIN: f64 = 0.1;
+/// Smallest fiber length over l_opt, for unpennated fibers (OpenSim: 0.01).
+pub const MIN_FIBER_FRAC: f64 = 0.01;
+/// Floor of `a f_L` in the inverse force-velocity (**choice**).
+pub const AFL_MIN: f64 = 1.0e-6;
+/// Largest eccentric extrapolation threshold used (**choice**, < 1).
+pub const FV_LINEAR_MAX: f64 = 0.99;
+/// Bisection iterations for the initial static equilibrium.
+pub const INIT_ITERS: u32 = 48;
 
 /// The model.
 pub struct Thelen2003;
@@ -20,7 +108,7 @@ static PARAMS: &[ParamSpec] = &[
         min: 0.0,
         max: 1.0e7,
         nonzero: true,
-        doc: "peak isometric force",
+        doc: "peak isometric force (max_isometric_force)",
     },
     ParamSpec {
         name: "l_opt",
@@ -29,74 +117,526 @@ static PARAMS: &[ParamSpec] = &[
         min: 1.0e-4,
         max: 10.0,
         nonzero: true,
-        doc: "optimal fiber length",
+        doc: "optimal fiber length (optimal_fiber_length)",
+    },
+    ParamSpec {
+        name: "l_slack",
+        unit: "m",
+        default: 0.2,
+        min: 1.0e-4,
+        max: 10.0,
+        nonzero: true,
+        doc: "tendon slack length (tendon_slack_length)",
+    },
+    ParamSpec {
+        name: "alpha_opt",
+        unit: "rad",
+        default: 0.1,
+        min: 0.0,
+        max: 1.4,
+        nonzero: false,
+        doc: "pennation angle at optimal fiber length (pennation_angle_at_optimal)",
+    },
+    ParamSpec {
+        name: "v_max",
+        unit: "l_opt/s",
+        default: 10.0,
+        min: 0.01,
+        max: 100.0,
+        nonzero: true,
+        doc: "maximum contraction velocity (max_contraction_velocity)",
+    },
+    ParamSpec {
+        name: "tau_act",
+        unit: "s",
+        default: 0.015,
+        min: 1.0e-4,
+        max: 10.0,
+        nonzero: true,
+        doc: "activation time constant (activation_time_constant)",
+    },
+    ParamSpec {
+        name: "tau_deact",
+        unit: "s",
+        default: 0.050,
+        min: 1.0e-4,
+        max: 10.0,
+        nonzero: true,
+        doc: "deactivation time constant (deactivation_time_constant)",
+    },
+    ParamSpec {
+        name: "e0_T",
+        unit: "1",
+        default: 0.04,
+        min: 1.0e-3,
+        max: 1.0,
+        nonzero: true,
+        doc: "tendon strain at F_max (FmaxTendonStrain)",
+    },
+    ParamSpec {
+        name: "e0_M",
+        unit: "1",
+        default: 0.6,
+        min: 1.0e-2,
+        max: 10.0,
+        nonzero: true,
+        doc: "passive fiber strain at F_max (FmaxMuscleStrain)",
+    },
+    ParamSpec {
+        name: "k_active",
+        unit: "1",
+        default: 0.45,
+        min: 1.0e-2,
+        max: 10.0,
+        nonzero: true,
+        doc: "active force-length shape (KshapeActive)",
+    },
+    ParamSpec {
+        name: "k_passive",
+        unit: "1",
+        default: 5.0,
+        min: 1.0e-2,
+        max: 50.0,
+        nonzero: true,
+        doc: "passive force-length shape (KshapePassive)",
+    },
+    ParamSpec {
+        name: "A_f",
+        unit: "1",
+        default: 0.25,
+        min: 1.0e-2,
+        max: 10.0,
+        nonzero: true,
+        doc: "force-velocity shape (Af)",
+    },
+    ParamSpec {
+        name: "F_len",
+        unit: "1",
+        default: 1.4,
+        min: 1.05,
+        max: 10.0,
+        nonzero: true,
+        doc: "maximum lengthening force over isometric (Flen), > 1",
+    },
+    ParamSpec {
+        name: "a_min",
+        unit: "1",
+        default: 0.01,
+        min: 1.0e-3,
+        max: 0.5,
+        nonzero: true,
+        doc: "minimum activation (minimum_activation; OpenSim requires >= 0.01)",
+    },
+    ParamSpec {
+        name: "fv_linear",
+        unit: "1",
+        default: 0.95,
+        min: 0.1,
+        max: 2.0,
+        nonzero: true,
+        doc: "FV linear extrapolation threshold (fv_linear_extrap_threshold), used clamped to [1/F_len, 0.99]",
     },
 ];
 
-static STATES: &[NamedQuantity] = &[NamedQuantity {
-    name: "a",
-    unit: "1",
-    doc: "activation",
-}];
+static STATES: &[NamedQuantity] = &[
+    NamedQuantity {
+        name: "a",
+        unit: "1",
+        doc: "activation, in [a_min, 1]",
+    },
+    NamedQuantity {
+        name: "l_fiber",
+        unit: "m",
+        doc: "fiber length l_M",
+    },
+];
 
-static CHANNELS: &[NamedQuantity] = &[NamedQuantity {
-    name: "force",
-    unit: "N",
-    doc: "force",
-}];
+static CHANNELS: &[NamedQuantity] = &[
+    NamedQuantity {
+        name: "force",
+        unit: "N",
+        doc: "tendon force F_max f_T (the force at the ends)",
+    },
+    NamedQuantity {
+        name: "activation",
+        unit: "1",
+        doc: "activation a (clamped to [a_min, 1])",
+    },
+    NamedQuantity {
+        name: "l_fiber",
+        unit: "m",
+        doc: "fiber length l_M (clamped to its minimum)",
+    },
+    NamedQuantity {
+        name: "v_fiber",
+        unit: "m/s",
+        doc: "fiber velocity dl_M/dt (lengthening > 0)",
+    },
+    NamedQuantity {
+        name: "force_active",
+        unit: "N",
+        doc: "active fiber force F_max a f_L f_V, along the fiber",
+    },
+    NamedQuantity {
+        name: "force_passive",
+        unit: "N",
+        doc: "passive fiber force F_max f_PE, along the fiber",
+    },
+    NamedQuantity {
+        name: "pennation",
+        unit: "rad",
+        doc: "pennation angle alpha",
+    },
+    NamedQuantity {
+        name: "tendon_strain",
+        unit: "1",
+        doc: "tendon strain (l_T - l_slack)/l_slack",
+    },
+];
+
+static CURVES: &[CurveInfo] = &[
+    CurveInfo {
+        name: "active-force-length",
+        x: "l_M/l_opt [1]",
+        y: "f_L [1]",
+    },
+    CurveInfo {
+        name: "force-velocity",
+        x: "v_M/(v_max l_opt) [1], lengthening > 0, at a = 1",
+        y: "f_V [1]",
+    },
+    CurveInfo {
+        name: "force-velocity-inverse",
+        x: "f_V = F_m/(a f_L) [1], at a = 1",
+        y: "v_M/(v_max l_opt) [1], lengthening > 0",
+    },
+    CurveInfo {
+        name: "passive-force-length",
+        x: "l_M/l_opt [1]",
+        y: "f_PE [1]",
+    },
+    CurveInfo {
+        name: "tendon-force-length",
+        x: "tendon strain (l_T - l_slack)/l_slack [1]",
+        y: "f_T [1]",
+    },
+];
 
 fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
-    vec![]
+    vec![
+        ("K_TOE", WgslConst::F32(K_TOE)),
+        ("F_TOE", WgslConst::F32(F_TOE)),
+        ("EXPM1_K_TOE", WgslConst::F32(K_TOE.exp_m1())),
+        ("TOE_RATIO", WgslConst::F32(toe_ratio())),
+        ("COS_PENNATION_MIN", WgslConst::F32(COS_PENNATION_MIN)),
+        (
+            "SIN_PENNATION_MAX",
+            WgslConst::F32((1.0 - COS_PENNATION_MIN * COS_PENNATION_MIN).sqrt()),
+        ),
+        ("MIN_FIBER_FRAC", WgslConst::F32(MIN_FIBER_FRAC)),
+        ("AFL_MIN", WgslConst::F32(AFL_MIN)),
+        ("FV_LINEAR_MAX", WgslConst::F32(FV_LINEAR_MAX)),
+        ("INIT_ITERS", WgslConst::U32(INIT_ITERS)),
+    ]
+}
+
+/// `ε_toe/e0_T = 99 e³/(166 e³ − 67)` (OpenSim's exact form of Thelen's 0.609).
+fn toe_ratio() -> f64 {
+    let e3 = K_TOE.exp();
+    99.0 * e3 / (166.0 * e3 - 67.0)
 }
 
 static INFO: ModelInfo = ModelInfo {
     id: "thelen2003",
-    title: "Thelen 2003 (stub)",
-    source: "MODELS.md A2",
+    title: "Thelen 2003 compliant-tendon muscle (OpenSim Thelen2003Muscle)",
+    source: "MODELS.md A2; OpenSim Thelen2003Muscle.cpp, MuscleFixedWidthPennationModel.cpp, MuscleFirstOrderActivationDynamicModel.cpp",
     params: PARAMS,
     states: STATES,
     channels: CHANNELS,
-    curves: &[],
+    curves: CURVES,
     curve_slots: &[],
     drive: DriveKind::Excitation,
     length_param: "l_opt",
     force_param: "F_max",
-    default_substeps: 1,
+    default_substeps: 4,
     presets: &[],
     shader: include_str!("../../shaders/thelen2003.wgsl"),
     wgsl_consts,
 };
 
+/// Active force-length `f_L(l̃) = exp(−(l̃ − 1)²/k_active)`.
+#[inline(always)]
+pub fn thelen_fl<T: Real>(l_norm: T, k_active: T) -> T {
+    let d = l_norm - T::one();
+    (-(d * d) / k_active).exp()
+}
+
+/// Passive force-length `f_PE(l̃) = (exp(k (l̃ − 1)/e0_M) − 1)/(exp(k) − 1)`
+/// for l̃ > 1, else 0 (written with expm1 for f32).
+#[inline(always)]
+pub fn thelen_fpe<T: Real>(l_norm: T, e0_m: T, k_passive: T) -> T {
+    let d = l_norm - T::one();
+    // zero at and below l_opt
+    T::select(
+        T::zero(),
+        expm1(k_passive * d / e0_m) / expm1(k_passive),
+        d > T::zero(),
+    )
+}
+
+/// Tendon force-length `f_T(ε)`, ε the tendon strain: 0 for ε <= 0, toe
+/// `F_toe/(e^k_toe − 1)(exp(k_toe ε/ε_toe) − 1)` up to ε_toe, then linear
+/// `k_lin (ε − ε_toe) + F_toe`; `ε_toe = 99 e0_T e³/(166 e³ − 67)`,
+/// `k_lin = 0.67/(e0_T − ε_toe)`.
+#[inline(always)]
+pub fn thelen_ft<T: Real>(strain: T, e0_t: T) -> T {
+    let e_toe = T::c(toe_ratio()) * e0_t;
+    let k_lin = (T::one() - T::c(F_TOE)) / (e0_t - e_toe);
+    // toe and linear regions
+    let toe = T::c(F_TOE) / T::c(K_TOE.exp_m1()) * expm1(T::c(K_TOE) * strain / e_toe);
+    let lin = k_lin * (strain - e_toe) + T::c(F_TOE);
+    T::select(
+        T::select(T::zero(), toe, strain > T::zero()),
+        lin,
+        strain > e_toe,
+    )
+}
+
+/// The eccentric extrapolation threshold in use: `fv_linear` clamped to
+/// `[1/F_len, FV_LINEAR_MAX]` (see the module doc).
+#[inline(always)]
+pub fn thelen_fv_threshold<T: Real>(f_len: T, fv_linear: T) -> T {
+    fv_linear.clampr(T::one() / f_len, T::c(FV_LINEAR_MAX))
+}
+
+/// Thelen's inverse force-velocity (eqs. 6–7, OpenSim `calcdlceN`): the
+/// normalised fiber velocity `v_M/(v_max l_opt)` at which the fiber with
+/// activation `a` and capacity `afl = a f_L` holds the force `fm`
+/// (`= a f_L f_V`, over F_max). Linear extrapolation (the curve's tangent)
+/// for `fm <= 0` and `fm >= thr a f_L F_len`.
+#[inline(always)]
+pub fn thelen_fv_inverse<T: Real>(a: T, afl: T, fm: T, a_f: T, f_len: T, fv_linear: T) -> T {
+    let k = T::c(0.25) + T::c(0.75) * a;
+    let afl = afl.max(T::c(AFL_MIN));
+    let c_ecc = (T::c(2.0) + T::c(2.0) / a_f) / (f_len - T::one());
+    let fm_ecc = thelen_fv_threshold(f_len, fv_linear) * afl * f_len;
+    // the curve, at fm clamped into its valid range
+    let fc = fm.clampr(T::zero(), fm_ecc);
+    let b = T::select(c_ecc * (afl * f_len - fc), afl + fc / a_f, fc <= afl);
+    let curve = k * (fc - afl) / b;
+    // the tangent at the end of the range that fm lies beyond
+    let con = fm <= T::zero();
+    let fm0 = T::select(fm_ecc, T::zero(), con);
+    let b0 = T::select(c_ecc * (afl * f_len - fm0), afl + fm0 / a_f, con);
+    let db0 = T::select(-c_ecc, T::one() / a_f, con);
+    let v0 = k * (fm0 - afl) / b0;
+    let slope = k / b0 - k * (fm0 - afl) / (b0 * b0) * db0;
+    let ext = v0 + slope * (fm - fm0);
+    T::select(curve, ext, con || fm >= fm_ecc)
+}
+
+/// Forward force-velocity `f_V(ṽ)` (for curves): the inverse of
+/// [`thelen_fv_inverse`] with `a f_L = 1`, in closed form on each branch:
+/// `(k + ṽ)/(k − ṽ/A_f)` shortening, `(ṽ c F_len + k (F_len − 1))/(ṽ c +
+/// k (F_len − 1))` lengthening (`c = 2 + 2/A_f`), linear beyond the
+/// thresholds, `k = 0.25 + 0.75 a`.
+#[inline(always)]
+pub fn thelen_fv<T: Real>(a: T, v_norm: T, a_f: T, f_len: T, fv_linear: T) -> T {
+    let one = T::one();
+    let k = T::c(0.25) + T::c(0.75) * a;
+    let c = T::c(2.0) + T::c(2.0) / a_f;
+    let fm_ecc = thelen_fv_threshold(f_len, fv_linear) * f_len;
+    // velocities at the ends of the valid range
+    let v_con = -k;
+    let v_ecc = thelen_fv_inverse(a, one, fm_ecc, a_f, f_len, fv_linear);
+    let vc = v_norm.clampr(v_con, v_ecc);
+    let con = (k + vc) / (k - vc / a_f);
+    let ecc = (vc * c * f_len + k * (f_len - one)) / (vc * c + k * (f_len - one));
+    let curve = T::select(ecc, con, vc <= T::zero());
+    // beyond the range: invert the tangent of the inverse curve
+    let lo = v_norm < v_con;
+    let f0 = T::select(fm_ecc, T::zero(), lo);
+    let v0 = T::select(v_ecc, v_con, lo);
+    let b0 = T::select(c / (f_len - one) * (f_len - f0), one + f0 / a_f, lo);
+    let db0 = T::select(-c / (f_len - one), one / a_f, lo);
+    let slope = k / b0 - k * (f0 - one) / (b0 * b0) * db0;
+    let ext = f0 + (v_norm - v0) / slope;
+    T::select(curve, ext, lo || v_norm > v_ecc)
+}
+
+/// First-order activation rate (OpenSim `MuscleFirstOrderActivationDynamicModel`):
+/// `(u − a)/τ`, `τ = τ_act (0.5 + 1.5 a)` if u > a, else `τ_deact/(0.5 + 1.5 a)`.
+#[inline(always)]
+pub fn thelen_activation_rate<T: Real>(u: T, a: T, tau_act: T, tau_deact: T) -> T {
+    let s = T::c(0.5) + T::c(1.5) * a;
+    let tau = T::select(tau_deact / s, tau_act * s, u > a);
+    (u - a) / tau
+}
+
+/// Smallest fiber length [m]: `max(h/sin(α_max), MIN_FIBER_FRAC l_opt)`.
+#[inline(always)]
+pub fn thelen_min_fiber_length<T: Real>(l_opt: T, h: T) -> T {
+    let sin_max = T::c((1.0 - COS_PENNATION_MIN * COS_PENNATION_MIN).sqrt());
+    (h / sin_max).max(T::c(MIN_FIBER_FRAC) * l_opt)
+}
+
+/// Cosine of the pennation angle at fiber length `l_m` (constant thickness
+/// `h`), at least `COS_PENNATION_MIN`.
+#[inline(always)]
+pub fn thelen_cos_pennation<T: Real>(l_m: T, h: T) -> T {
+    let s = h / l_m;
+    let cmin = T::c(COS_PENNATION_MIN);
+    (T::one() - s * s).max(cmin * cmin).sqrt()
+}
+
+/// Tendon strain `(L − l_slack − l_M cos α)/l_slack` (the difference
+/// `L − l_slack` first, for f32).
+#[inline(always)]
+pub fn thelen_tendon_strain<T: Real>(length: T, l_slack: T, l_m: T, cos_a: T) -> T {
+    ((length - l_slack) - l_m * cos_a) / l_slack
+}
+
+/// Everything the derivative and the outputs share, at one instant.
+struct ThelenEval<T> {
+    a: T,
+    l_m: T,
+    v_m: T,
+    fpe: T,
+    ft: T,
+    fm: T,
+    sin_a: T,
+    strain: T,
+    clamped: bool,
+}
+
+#[inline(always)]
+fn eval_thelen<T: Real>(p: &[T], inp: &Inputs<T>, x: &State<T>) -> ThelenEval<T> {
+    let (l_opt, l_slack, alpha_opt, v_max) = (p[L_OPT], p[L_SLACK], p[ALPHA_OPT], p[V_MAX]);
+    let (e0_t, e0_m, k_active, k_passive) = (p[E0_T], p[E0_M], p[K_ACTIVE], p[K_PASSIVE]);
+    let (a_f, f_len, a_min, fv_linear) = (p[A_F], p[F_LEN], p[A_MIN], p[FV_LINEAR]);
+    // clamped activation and fiber length
+    let a = x[0].clampr(a_min, T::one());
+    let h = l_opt * alpha_opt.sin();
+    let l_min = thelen_min_fiber_length(l_opt, h);
+    let l_m = x[1].max(l_min);
+    // pennation and tendon
+    let cos_a = thelen_cos_pennation(l_m, h);
+    let sin_a = h / l_m;
+    let strain = thelen_tendon_strain(inp.length, l_slack, l_m, cos_a);
+    let ft = thelen_ft(strain, e0_t);
+    // fiber multipliers
+    let l_norm = l_m / l_opt;
+    let fal = thelen_fl(l_norm, k_active);
+    let fpe = thelen_fpe(l_norm, e0_m, k_passive);
+    // equilibrium fiber force and velocity
+    let fm = ft / cos_a - fpe;
+    let v_norm = thelen_fv_inverse(a, a * fal, fm, a_f, f_len, fv_linear);
+    // fiber at its minimum length and shortening: held there
+    let clamped = x[1] <= l_min && v_norm <= T::zero();
+    let v_m = T::select(v_norm * v_max * l_opt, T::zero(), clamped);
+    ThelenEval {
+        a,
+        l_m,
+        v_m,
+        fpe,
+        ft,
+        fm,
+        sin_a,
+        strain,
+        clamped,
+    }
+}
+
 impl Model for Thelen2003 {
     fn info() -> &'static ModelInfo {
         &INFO
     }
+
     fn init<T: Real>(
-        _p: &[T],
+        p: &[T],
         _cv: &Curves<T>,
-        _inp: &Inputs<T>,
-        _given: Option<&State<T>>,
+        inp: &Inputs<T>,
+        given: Option<&State<T>>,
     ) -> State<T> {
-        [T::zero(); MAX_STATE]
-    }
-    fn deriv<T: Real>(_p: &[T], _cv: &Curves<T>, _inp: &Inputs<T>, _x: &State<T>) -> State<T> {
-        [T::zero(); MAX_STATE]
-    }
-    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, _x: &State<T>) -> Outputs<T> {
+        let (l_opt, l_slack, alpha_opt) = (p[L_OPT], p[L_SLACK], p[ALPHA_OPT]);
+        let (e0_t, e0_m, k_active, k_passive, a_min) =
+            (p[E0_T], p[E0_M], p[K_ACTIVE], p[K_PASSIVE], p[A_MIN]);
         let zero = T::zero();
-        let force = p[F_MAX] * inp.drive;
-        let mut channels = [zero; MAX_CHANNELS];
-        channels[0] = force;
+        if let Some(g) = given {
+            // given (a, l_fiber), activation clamped into range
+            return [g[0].clampr(a_min, T::one()), g[1], zero, zero];
+        }
+        // steady activation for the excitation at t = 0
+        let a = inp.drive.clampr(a_min, T::one());
+        // static equilibrium cos α (a f_L + f_PE) = f_T by bisection on
+        // [l_min, l_hi], l_hi where the tendon goes slack
+        let h = l_opt * alpha_opt.sin();
+        let l_min = thelen_min_fiber_length(l_opt, h);
+        let l_at = (inp.length - l_slack).max(zero);
+        let mut lo = l_min;
+        let mut hi = (h * h + l_at * l_at).sqrt().max(l_min);
+        for _ in 0..INIT_ITERS {
+            let mid = T::c(0.5) * (lo + hi);
+            let cos_a = thelen_cos_pennation(mid, h);
+            let ft = thelen_ft(thelen_tendon_strain(inp.length, l_slack, mid, cos_a), e0_t);
+            let l_norm = mid / l_opt;
+            let fm = a * thelen_fl(l_norm, k_active) + thelen_fpe(l_norm, e0_m, k_passive);
+            if cos_a * fm - ft > zero {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        [a, T::c(0.5) * (lo + hi), zero, zero]
+    }
+
+    fn deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
+        let (tau_act, tau_deact, a_min) = (p[TAU_ACT], p[TAU_DEACT], p[A_MIN]);
+        let zero = T::zero();
+        // activation dynamics on the clamped excitation
+        let u = inp.drive.clampr(a_min, T::one());
+        let e = eval_thelen(p, inp, x);
+        let a_dot = thelen_activation_rate(u, e.a, tau_act, tau_deact);
+        // fiber velocity from the equilibrium
+        [a_dot, e.v_m, zero, zero]
+    }
+
+    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
+        let f_max = p[F_MAX];
+        let zero = T::zero();
+        let e = eval_thelen(p, inp, x);
+        // forces: the tendon's at the ends, the fiber's zero when clamped
+        let force = f_max * e.ft;
+        let f_active = T::select(f_max * e.fm, zero, e.clamped);
+        let f_passive = T::select(f_max * e.fpe, zero, e.clamped);
+        let alpha = e.sin_a.min(T::one()).asin();
         Outputs {
             force,
-            channels,
-            state: [zero; MAX_STATE],
+            channels: [
+                force, e.a, e.l_m, e.v_m, f_active, f_passive, alpha, e.strain,
+            ],
+            state: [e.a, e.l_m, zero, zero],
         }
     }
+
     fn force_scale<T: Real>(p: &[T]) -> T {
         p[F_MAX]
     }
-    fn curve(_name: &str, _x: f64, _p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
-        None
+
+    fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
+        Some(match name {
+            "active-force-length" => thelen_fl(x, p[K_ACTIVE]),
+            "force-velocity" => thelen_fv(1.0, x, p[A_F], p[F_LEN], p[FV_LINEAR]),
+            "force-velocity-inverse" => {
+                thelen_fv_inverse(1.0, 1.0, x, p[A_F], p[F_LEN], p[FV_LINEAR])
+            }
+            "passive-force-length" => thelen_fpe(x, p[E0_M], p[K_PASSIVE]),
+            "tendon-force-length" => thelen_ft(x, p[E0_T]),
+            _ => return None,
+        })
+    }
+
+    fn reference_length(p: &[f64]) -> f64 {
+        p[L_SLACK] + p[L_OPT] * p[ALPHA_OPT].cos()
     }
 }

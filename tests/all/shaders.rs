@@ -136,6 +136,11 @@ fn wgsl_twins_mirror_rust_functions() {
             include_str!("../../shaders/lsdyna_mat15.wgsl"),
         ),
         (
+            "thelen_",
+            include_str!("../../src/models/thelen2003.rs"),
+            include_str!("../../shaders/thelen2003.wgsl"),
+        ),
+        (
             "curve_lookup",
             include_str!("../../src/curves.rs"),
             include_str!("../../shaders/paths.wgsl"),
