@@ -1,6 +1,6 @@
 // a2: thelen (2003) compliant-tendon muscle, opensim thelen2003muscle.
 // twin of src/models/thelen2003.rs: same functions, names and guards.
-// state: x = (a, l_m, 0, 0), l_m the fiber length [m].
+// state: x = (a, d, 0, 0), d = l_t - l_slack the tendon stretch [m].
 
 // active force-length exp(-(l - 1)^2 / k_active)
 fn thelen_fl(l_norm: f32, k_active: f32) -> f32 {
@@ -92,9 +92,14 @@ fn thelen_cos_pennation(l_m: f32, h: f32) -> f32 {
     return sqrt(max(1.0 - s * s, COS_PENNATION_MIN * COS_PENNATION_MIN));
 }
 
-// tendon strain, l - l_slack first
-fn thelen_tendon_strain(length: f32, l_slack: f32, l_m: f32, cos_a: f32) -> f32 {
-    return ((length - l_slack) - l_m * cos_a) / l_slack;
+// tendon stretch l_t - l_slack, l - l_slack first
+fn thelen_tendon_stretch(length: f32, l_slack: f32, l_m: f32, cos_a: f32) -> f32 {
+    return (length - l_slack) - l_m * cos_a;
+}
+
+// smallest fiber length along the tendon
+fn thelen_min_fiber_along(l_min: f32, h: f32) -> f32 {
+    return sqrt(max(l_min * l_min - h * h, 0.0));
 }
 
 // everything the derivative and the outputs share
@@ -102,6 +107,7 @@ struct ThelenEval {
     a: f32,
     l_m: f32,
     v_m: f32,
+    d_dot: f32,
     fpe: f32,
     ft: f32,
     fm: f32,
@@ -123,15 +129,22 @@ fn eval_thelen(p: Params, inp: Inputs, x: vec4<f32>) -> ThelenEval {
     let f_len = p.f_len;
     let a_min = p.a_min;
     let fv_linear = p.fv_linear;
-    // clamped activation and fiber length
+    // clamped activation
     let a = clamp(x.x, a_min, 1.0);
+    // fiber along the tendon from the tendon stretch, clamped to its minimum
     let h = l_opt * sin(alpha_opt);
     let l_min = thelen_min_fiber_length(l_opt, h);
-    let l_m = max(x.y, l_min);
-    // pennation and tendon
-    let cos_a = thelen_cos_pennation(l_m, h);
+    let at_min = thelen_min_fiber_along(l_min, h);
+    let l_at_raw = (inp.length - l_slack) - x.y;
+    let at_limit = l_at_raw <= at_min;
+    let l_at = max(l_at_raw, at_min);
+    // fiber length and pennation at constant thickness
+    let l_m = max(sqrt(h * h + l_at * l_at), l_min);
+    let cos_a = max(l_at / l_m, COS_PENNATION_MIN);
     let sin_a = h / l_m;
-    let strain = thelen_tendon_strain(inp.length, l_slack, l_m, cos_a);
+    // tendon: the state itself unless the fiber is at its minimum
+    let d = select(x.y, (inp.length - l_slack) - at_min, at_limit);
+    let strain = d / l_slack;
     let ft = thelen_ft(strain, e0_t);
     // fiber multipliers
     let l_norm = l_m / l_opt;
@@ -141,9 +154,11 @@ fn eval_thelen(p: Params, inp: Inputs, x: vec4<f32>) -> ThelenEval {
     let fm = ft / cos_a - fpe;
     let v_norm = thelen_fv_inverse(a, a * fal, fm, a_f, f_len, fv_linear);
     // fiber at its minimum length and shortening: held there
-    let clamped = x.y <= l_min && v_norm <= 0.0;
+    let clamped = at_limit && v_norm <= 0.0;
     let v_m = select(v_norm * v_max * l_opt, 0.0, clamped);
-    return ThelenEval(a, l_m, v_m, fpe, ft, fm, sin_a, strain, clamped);
+    // tendon stretch rate: l' minus the fiber's rate along the tendon v_m/cos
+    let d_dot = inp.velocity - v_m / cos_a;
+    return ThelenEval(a, l_m, v_m, d_dot, fpe, ft, fm, sin_a, strain, clamped);
 }
 
 fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {
@@ -155,29 +170,32 @@ fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4
     let k_active = p.k_active;
     let k_passive = p.k_passive;
     let a_min = p.a_min;
+    let h = l_opt * sin(alpha_opt);
     if (has_given) {
-        // given (a, l_fiber), activation clamped into range
-        return vec4<f32>(clamp(given.x, a_min, 1.0), given.y, 0.0, 0.0);
+        // given (a, l_fiber): activation clamped, fiber length to the tendon stretch
+        let d = thelen_tendon_stretch(inp.length, l_slack, given.y, thelen_cos_pennation(given.y, h));
+        return vec4<f32>(clamp(given.x, a_min, 1.0), d, 0.0, 0.0);
     }
     // steady activation for the excitation at t = 0
     let a = clamp(inp.drive, a_min, 1.0);
-    // static equilibrium cos(alpha) (a f_l + f_pe) = f_t by bisection on
-    // [l_min, l_hi], l_hi where the tendon goes slack
-    let h = l_opt * sin(alpha_opt);
+    // static equilibrium cos(alpha) (a f_l + f_pe) = f_t by bisection on the
+    // tendon stretch in [0, d_hi], d_hi where the fiber is at its minimum
     let l_min = thelen_min_fiber_length(l_opt, h);
-    let l_at = max(inp.length - l_slack, 0.0);
-    var lo = l_min;
-    var hi = max(sqrt(h * h + l_at * l_at), l_min);
+    let at_min = thelen_min_fiber_along(l_min, h);
+    var lo = 0.0;
+    var hi = max((inp.length - l_slack) - at_min, 0.0);
     for (var it = 0u; it < INIT_ITERS; it++) {
         let mid = 0.5 * (lo + hi);
-        let cos_a = thelen_cos_pennation(mid, h);
-        let ft = thelen_ft(thelen_tendon_strain(inp.length, l_slack, mid, cos_a), e0_t);
-        let l_norm = mid / l_opt;
+        let l_at = (inp.length - l_slack) - mid;
+        let l_m = max(sqrt(h * h + l_at * l_at), l_min);
+        let cos_a = max(l_at / l_m, COS_PENNATION_MIN);
+        let ft = thelen_ft(mid / l_slack, e0_t);
+        let l_norm = l_m / l_opt;
         let fm = a * thelen_fl(l_norm, k_active) + thelen_fpe(l_norm, e0_m, k_passive);
         if (cos_a * fm - ft > 0.0) {
-            hi = mid;
-        } else {
             lo = mid;
+        } else {
+            hi = mid;
         }
     }
     return vec4<f32>(a, 0.5 * (lo + hi), 0.0, 0.0);
@@ -191,8 +209,8 @@ fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
     let u = clamp(inp.drive, a_min, 1.0);
     let e = eval_thelen(p, inp, x);
     let a_dot = thelen_activation_rate(u, e.a, tau_act, tau_deact);
-    // fiber velocity from the equilibrium
-    return vec4<f32>(a_dot, e.v_m, 0.0, 0.0);
+    // tendon stretch rate from the fiber velocity of the equilibrium
+    return vec4<f32>(a_dot, e.d_dot, 0.0, 0.0);
 }
 
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {

@@ -3,8 +3,15 @@
 //! Thelen2003Muscle.cpp`, `MuscleFixedWidthPennationModel.cpp`,
 //! `MuscleFirstOrderActivationDynamicModel.cpp`) and MODELS.md row A2.
 //!
-//! State `(a, l_M)`: activation and fiber length [m] (public state `a`,
-//! `l_fiber`). The musculotendon length is `L = l_M cos α + l_T`.
+//! Public state `(a, l_fiber)`: activation and fiber length l_M [m]. The
+//! musculotendon length is `L = l_M cos α + l_T`. The integrator carries
+//! `(a, d)` with `d = l_T − l_slack` the tendon stretch [m], which is l_M
+//! written so that f32 keeps the precision of the stiff tendon force (as
+//! martins1998 carries its SE stretch): with l_M itself, one f32 ulp of
+//! l_M ≈ 0.1 m moves the equilibrium fiber velocity at low activation by
+//! more than the parity tolerance. `l_M cos α = (L − l_slack) − d`, and
+//! `dd/dt = dL/dt − v_M/cos α` (constant thickness: the fiber's rate along
+//! the tendon is `v_M/cos α`).
 //!
 //! - Pennation at constant thickness: `h = l_opt sin(α_opt)`, `sin α = h/l_M`.
 //! - Tendon strain `ε_T = (L − l_slack − l_M cos α)/l_slack`, force `f_T(ε_T)`
@@ -489,11 +496,17 @@ pub fn thelen_cos_pennation<T: Real>(l_m: T, h: T) -> T {
     (T::one() - s * s).max(cmin * cmin).sqrt()
 }
 
-/// Tendon strain `(L − l_slack − l_M cos α)/l_slack` (the difference
-/// `L − l_slack` first, for f32).
+/// Tendon stretch `l_T − l_slack = (L − l_slack) − l_M cos α` [m] (the
+/// difference `L − l_slack` first, for f32).
 #[inline(always)]
-pub fn thelen_tendon_strain<T: Real>(length: T, l_slack: T, l_m: T, cos_a: T) -> T {
-    ((length - l_slack) - l_m * cos_a) / l_slack
+pub fn thelen_tendon_stretch<T: Real>(length: T, l_slack: T, l_m: T, cos_a: T) -> T {
+    (length - l_slack) - l_m * cos_a
+}
+
+/// Smallest fiber length along the tendon [m], `sqrt(l_min² − h²)`.
+#[inline(always)]
+pub fn thelen_min_fiber_along<T: Real>(l_min: T, h: T) -> T {
+    (l_min * l_min - h * h).max(T::zero()).sqrt()
 }
 
 /// Everything the derivative and the outputs share, at one instant.
@@ -501,6 +514,7 @@ struct ThelenEval<T> {
     a: T,
     l_m: T,
     v_m: T,
+    d_dot: T,
     fpe: T,
     ft: T,
     fm: T,
@@ -514,15 +528,22 @@ fn eval_thelen<T: Real>(p: &[T], inp: &Inputs<T>, x: &State<T>) -> ThelenEval<T>
     let (l_opt, l_slack, alpha_opt, v_max) = (p[L_OPT], p[L_SLACK], p[ALPHA_OPT], p[V_MAX]);
     let (e0_t, e0_m, k_active, k_passive) = (p[E0_T], p[E0_M], p[K_ACTIVE], p[K_PASSIVE]);
     let (a_f, f_len, a_min, fv_linear) = (p[A_F], p[F_LEN], p[A_MIN], p[FV_LINEAR]);
-    // clamped activation and fiber length
+    // clamped activation
     let a = x[0].clampr(a_min, T::one());
+    // fiber along the tendon from the tendon stretch, clamped to its minimum
     let h = l_opt * alpha_opt.sin();
     let l_min = thelen_min_fiber_length(l_opt, h);
-    let l_m = x[1].max(l_min);
-    // pennation and tendon
-    let cos_a = thelen_cos_pennation(l_m, h);
+    let at_min = thelen_min_fiber_along(l_min, h);
+    let l_at_raw = (inp.length - l_slack) - x[1];
+    let at_limit = l_at_raw <= at_min;
+    let l_at = l_at_raw.max(at_min);
+    // fiber length and pennation at constant thickness
+    let l_m = (h * h + l_at * l_at).sqrt().max(l_min);
+    let cos_a = (l_at / l_m).max(T::c(COS_PENNATION_MIN));
     let sin_a = h / l_m;
-    let strain = thelen_tendon_strain(inp.length, l_slack, l_m, cos_a);
+    // tendon: the state itself unless the fiber is at its minimum
+    let d = T::select(x[1], (inp.length - l_slack) - at_min, at_limit);
+    let strain = d / l_slack;
     let ft = thelen_ft(strain, e0_t);
     // fiber multipliers
     let l_norm = l_m / l_opt;
@@ -532,12 +553,15 @@ fn eval_thelen<T: Real>(p: &[T], inp: &Inputs<T>, x: &State<T>) -> ThelenEval<T>
     let fm = ft / cos_a - fpe;
     let v_norm = thelen_fv_inverse(a, a * fal, fm, a_f, f_len, fv_linear);
     // fiber at its minimum length and shortening: held there
-    let clamped = x[1] <= l_min && v_norm <= T::zero();
+    let clamped = at_limit && v_norm <= T::zero();
     let v_m = T::select(v_norm * v_max * l_opt, T::zero(), clamped);
+    // tendon stretch rate: L' minus the fiber's rate along the tendon v_M/cos α
+    let d_dot = inp.velocity - v_m / cos_a;
     ThelenEval {
         a,
         l_m,
         v_m,
+        d_dot,
         fpe,
         ft,
         fm,
@@ -562,29 +586,32 @@ impl Model for Thelen2003 {
         let (e0_t, e0_m, k_active, k_passive, a_min) =
             (p[E0_T], p[E0_M], p[K_ACTIVE], p[K_PASSIVE], p[A_MIN]);
         let zero = T::zero();
+        let h = l_opt * alpha_opt.sin();
         if let Some(g) = given {
-            // given (a, l_fiber), activation clamped into range
-            return [g[0].clampr(a_min, T::one()), g[1], zero, zero];
+            // given (a, l_fiber): activation clamped, fiber length to the tendon stretch
+            let d = thelen_tendon_stretch(inp.length, l_slack, g[1], thelen_cos_pennation(g[1], h));
+            return [g[0].clampr(a_min, T::one()), d, zero, zero];
         }
         // steady activation for the excitation at t = 0
         let a = inp.drive.clampr(a_min, T::one());
-        // static equilibrium cos α (a f_L + f_PE) = f_T by bisection on
-        // [l_min, l_hi], l_hi where the tendon goes slack
-        let h = l_opt * alpha_opt.sin();
+        // static equilibrium cos α (a f_L + f_PE) = f_T by bisection on the
+        // tendon stretch in [0, d_hi], d_hi where the fiber is at its minimum
         let l_min = thelen_min_fiber_length(l_opt, h);
-        let l_at = (inp.length - l_slack).max(zero);
-        let mut lo = l_min;
-        let mut hi = (h * h + l_at * l_at).sqrt().max(l_min);
+        let at_min = thelen_min_fiber_along(l_min, h);
+        let mut lo = zero;
+        let mut hi = ((inp.length - l_slack) - at_min).max(zero);
         for _ in 0..INIT_ITERS {
             let mid = T::c(0.5) * (lo + hi);
-            let cos_a = thelen_cos_pennation(mid, h);
-            let ft = thelen_ft(thelen_tendon_strain(inp.length, l_slack, mid, cos_a), e0_t);
-            let l_norm = mid / l_opt;
+            let l_at = (inp.length - l_slack) - mid;
+            let l_m = (h * h + l_at * l_at).sqrt().max(l_min);
+            let cos_a = (l_at / l_m).max(T::c(COS_PENNATION_MIN));
+            let ft = thelen_ft(mid / l_slack, e0_t);
+            let l_norm = l_m / l_opt;
             let fm = a * thelen_fl(l_norm, k_active) + thelen_fpe(l_norm, e0_m, k_passive);
             if cos_a * fm - ft > zero {
-                hi = mid;
-            } else {
                 lo = mid;
+            } else {
+                hi = mid;
             }
         }
         [a, T::c(0.5) * (lo + hi), zero, zero]
@@ -597,8 +624,8 @@ impl Model for Thelen2003 {
         let u = inp.drive.clampr(a_min, T::one());
         let e = eval_thelen(p, inp, x);
         let a_dot = thelen_activation_rate(u, e.a, tau_act, tau_deact);
-        // fiber velocity from the equilibrium
-        [a_dot, e.v_m, zero, zero]
+        // tendon stretch rate from the fiber velocity of the equilibrium
+        [a_dot, e.d_dot, zero, zero]
     }
 
     fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {

@@ -8,7 +8,7 @@
 use crate::common::*;
 use approx::assert_relative_eq;
 use hillbatch::backend::{cpu::CpuBackend, Backend};
-use hillbatch::model::{Curves, Inputs, Model, MAX_CURVE_SLOTS, MAX_STATE};
+use hillbatch::model::{Curves, Inputs, Model, MAX_CURVE_SLOTS};
 use hillbatch::models::thelen2003::*;
 use hillbatch::{
     workload, Error, Integrator, ModelId, Path, PathSet, Population, Protocol, Record, Results,
@@ -352,21 +352,34 @@ fn static_equilibrium_init_at_optimal_length() {
         velocity: 0.0,
         drive: 1.0,
     };
-    let x = Thelen2003::init(&p, &no_curves(), &inp, None);
-    assert_relative_eq!(x[0], 1.0, max_relative = 1e-15);
-    assert_relative_eq!(x[1], p[L_OPT], max_relative = 1e-9);
+    let cv = no_curves::<f64>();
+    let x = Thelen2003::init(&p, &cv, &inp, None);
+    let o = Thelen2003::outputs(&p, &cv, &inp, &x);
+    assert_relative_eq!(o.state[0], 1.0, max_relative = 1e-15);
+    assert_relative_eq!(o.state[1], p[L_OPT], max_relative = 1e-9);
+    assert_relative_eq!(o.force, p[F_MAX] * p[ALPHA_OPT].cos(), max_relative = 1e-9);
+    // in equilibrium the fiber does not move
+    assert!(o.channels[3].abs() < 1e-9, "v_fiber {}", o.channels[3]);
     // steady activation of a sub-minimum excitation is a_min
     let inp0 = Inputs { drive: 0.0, ..inp };
-    let x0 = Thelen2003::init(&p, &no_curves(), &inp0, None);
-    assert_eq!(x0[0], p[A_MIN]);
+    let x0 = Thelen2003::init(&p, &cv, &inp0, None);
+    let o0 = Thelen2003::outputs(&p, &cv, &inp0, &x0);
+    assert_eq!(o0.state[0], p[A_MIN]);
     // the passive fiber at a_min balances: cos(a)(a_min f_L + f_PE) = f_T
+    let l_m = o0.state[1];
     let h = p[L_OPT] * p[ALPHA_OPT].sin();
-    let c = thelen_cos_pennation(x0[1], h);
-    let ln = x0[1] / p[L_OPT];
-    let ft = thelen_ft(thelen_tendon_strain(len, p[L_SLACK], x0[1], c), p[E0_T]);
+    let c = thelen_cos_pennation(l_m, h);
+    let ln = l_m / p[L_OPT];
+    let d = thelen_tendon_stretch(len, p[L_SLACK], l_m, c);
+    let ft = thelen_ft(d / p[L_SLACK], p[E0_T]);
     let fm = p[A_MIN] * thelen_fl(ln, p[K_ACTIVE]) + thelen_fpe(ln, p[E0_M], p[K_PASSIVE]);
     check("passive balance", c * fm, ft, 1e-9, 1e-12);
-    let _ = MAX_STATE;
+    // a given state round-trips through the public state
+    let g = [0.3, 0.095, 0.0, 0.0];
+    let xg = Thelen2003::init(&p, &cv, &inp, Some(&g));
+    let og = Thelen2003::outputs(&p, &cv, &inp, &xg);
+    assert_relative_eq!(og.state[0], 0.3, max_relative = 1e-15);
+    assert_relative_eq!(og.state[1], 0.095, max_relative = 1e-12);
 }
 
 /// Isometric tetanus at the optimal MT length: the force is F_max cos(alpha_opt)
@@ -419,12 +432,13 @@ fn isometric_tetanus_balances_fmax_cos_alpha() {
             1e-4,
             1e-7,
         );
+        // f32 stalls where h (1 - a)/tau drops below half an ulp of 1
         check(
             &format!("{name} a"),
             r.summary.final_state[0][0],
             1.0,
-            1e-6,
-            1e-6,
+            1e-5,
+            1e-5,
         );
     });
 }
