@@ -42,16 +42,26 @@
 //! - `a f_L` is floored at `AFL_MIN` (**choice**: f32 underflows `f_L` far
 //!   from l_opt; OpenSim has no floor, `f_L > 0` in f64).
 //! - the eccentric extrapolation threshold is clamped to
-//!   `[1/F_len, FV_LINEAR_MAX]` (**choice**: OpenSim rejects
+//!   `[1/F_len, FV_LINEAR_MAX = 0.95]` (**choice**: OpenSim rejects
 //!   `fv_linear <= 1/F_len` and has no upper bound, but `fv_linear >= 1`
-//!   makes Thelen's eq. 7 singular; W1's ±20 % spread produces both cases).
+//!   makes Thelen's eq. 7 singular and the tangent beyond the threshold
+//!   grows like `1/(1 − fv_linear)²`, too stiff for fixed-step RK4 above
+//!   OpenSim's default 0.95; W1's ±20 % spread produces both cases, so
+//!   values above 0.95 act as 0.95 and below 1/F_len as 1/F_len).
 //!
-//! `default_substeps` = 4 (**measured**, see `tests/all/thelen2003.rs`,
-//! `substeps_converge_on_w1`): the fiber equation is stiff at low activation
-//! (its rate scales like `v_max (0.25 + 0.75 a)/(a f_L)` times the tendon
-//! stiffness); with RK4 at 1 ms, 4 substeps run all 300 W1 muscles (±20 %
-//! spread) without divergence and match 16 substeps on cpu-f64 to about 1e-5
-//! of F_max in peak and final force, while 1 substep diverges.
+//! `default_substeps` = 8 (**measured**): the fiber equation is stiff at
+//! low activation and beyond the eccentric threshold: its rate constant is
+//! about `v_max l_opt k (F_len − 1)/(c a f_L F_len² (1 − thr)²)` times the
+//! tendon stiffness (`k = 0.25 + 0.75 a`, `c = 2 + 2/A_f`), ≈ 9e3 /s for a
+//! passive default muscle being stretched (it lives in the extrapolation,
+//! since its curve cannot lengthen faster than ≈ 0.05 m/s), up to about
+//! twice that over W1's spread; RK4 is stable for λh < 2.78, so h = 1/8 ms.
+//! Measured: on W1 (300 muscles, 600 steps) 8 substeps match 32 to 5e-6
+//! F_max in peak and final force (`substeps_converge_on_w1`); 4 substeps also
+//! pass W1 and `parity_moving_inputs` but sit at the stability edge; with a
+//! threshold cap of 0.99 instead of 0.95 even 16 substeps were not enough in
+//! `parity_moving_inputs` (f32 and f64 apart by 1.6e-3 in force while
+//! passive), which is why the cap is 0.95 (OpenSim's default).
 //! WGSL twin: `shaders/thelen2003.wgsl`.
 
 use crate::model::*;
@@ -99,8 +109,8 @@ pub const COS_PENNATION_MIN: f64 = 0.1;
 pub const MIN_FIBER_FRAC: f64 = 0.01;
 /// Floor of `a f_L` in the inverse force-velocity (**choice**).
 pub const AFL_MIN: f64 = 1.0e-6;
-/// Largest eccentric extrapolation threshold used (**choice**, < 1).
-pub const FV_LINEAR_MAX: f64 = 0.99;
+/// Largest eccentric extrapolation threshold used (**choice**: OpenSim's default; see the module doc).
+pub const FV_LINEAR_MAX: f64 = 0.95;
 /// Bisection iterations for the initial static equilibrium.
 pub const INIT_ITERS: u32 = 48;
 
@@ -241,7 +251,7 @@ static PARAMS: &[ParamSpec] = &[
         min: 0.1,
         max: 2.0,
         nonzero: true,
-        doc: "FV linear extrapolation threshold (fv_linear_extrap_threshold), used clamped to [1/F_len, 0.99]",
+        doc: "FV linear extrapolation threshold (fv_linear_extrap_threshold), used clamped to [1/F_len, 0.95]",
     },
 ];
 
@@ -365,7 +375,7 @@ static INFO: ModelInfo = ModelInfo {
     drive: DriveKind::Excitation,
     length_param: "l_opt",
     force_param: "F_max",
-    default_substeps: 4,
+    default_substeps: 8,
     presets: &[],
     shader: include_str!("../../shaders/thelen2003.wgsl"),
     wgsl_consts,

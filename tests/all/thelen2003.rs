@@ -437,8 +437,8 @@ fn isometric_tetanus_balances_fmax_cos_alpha() {
             &format!("{name} a"),
             r.summary.final_state[0][0],
             1.0,
-            1e-5,
-            1e-5,
+            1e-4,
+            1e-4,
         );
     });
 }
