@@ -155,6 +155,11 @@ fn wgsl_twins_mirror_rust_functions() {
             include_str!("../../shaders/degroote2016.wgsl"),
         ),
         (
+            "thelen_",
+            include_str!("../../src/models/thelen2003.rs"),
+            include_str!("../../shaders/thelen2003.wgsl"),
+        ),
+        (
             "curve_lookup",
             include_str!("../../src/curves.rs"),
             include_str!("../../shaders/paths.wgsl"),
