@@ -327,6 +327,7 @@ fn run_one(
             channels: channels.iter().map(|s| s.to_string()).collect(),
             every: 10,
         },
+        load: None,
     };
     b.run(pop, &proto).unwrap()
 }
