@@ -27,6 +27,7 @@ pub mod hill;
 pub mod integrate;
 pub mod model;
 pub mod models;
+pub mod osim;
 pub mod output;
 pub mod paths;
 pub mod plan;

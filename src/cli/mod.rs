@@ -15,6 +15,7 @@ macro_rules! out {
 mod bench;
 mod curves;
 mod demo;
+mod import;
 mod info;
 mod models;
 mod run;
@@ -74,6 +75,8 @@ enum Command {
     Models(models::Args),
     /// Run 100 000 gastrocnemius-like twitches and print their statistics.
     Demo(demo::Args),
+    /// Import the muscles of an OpenSim model (.osim) and show their parameters.
+    Import(import::Args),
 }
 
 /// Parses the command line; `run --help` lists the model ids.
@@ -123,6 +126,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Info => info::main(),
         Command::Models(a) => models::main(a),
         Command::Demo(a) => demo::main(a),
+        Command::Import(a) => import::main(a),
     }
 }
 

@@ -1,0 +1,928 @@
+//! OpenSim model import: the muscles of an `.osim` file (OpenSim's XML model
+//! format) as hillbatch parameter sets.
+//!
+//! [`import_osim`] reads a file, [`from_str`] a string. Every element under
+//! the document whose name is a muscle class is looked at, wherever it sits
+//! (`ForceSet/objects` in practice); elements inside `<defaults>` are not
+//! muscles but templates (see below). Three classes are imported:
+//!
+//! | OpenSim class                  | hillbatch model | how                                      |
+//! |--------------------------------|-----------------|------------------------------------------|
+//! | `Thelen2003Muscle`             | `thelen2003`    | same model                               |
+//! | `DeGrooteFregly2016Muscle`     | `degroote2016`  | same model                               |
+//! | `Millard2012EquilibriumMuscle` | `degroote2016`  | closest available (see below); noted     |
+//!
+//! Every other element whose name ends in `Muscle` or `Muscle_Deprecated`, and
+//! the known muscle-like actuators (`McKibbenActuator`), is listed in
+//! [`OsimImport::skipped`] with its class, e.g. `RigidTendonMuscle`,
+//! `Schutte1993Muscle_Deprecated`, `Millard2012AccelerationMuscle`.
+//!
+//! ## Fields read (direct children of the muscle element) and their defaults
+//!
+//! A field missing from a muscle takes, in this order, the value of the
+//! same-class template in the document's `<defaults>` section (OpenSim
+//! registers those as the default objects of their class before it reads the
+//! model), else OpenSim 4.x's own default (from the classes'
+//! `constructProperties`), listed here. Each muscle's notes name the fields
+//! that were defaulted.
+//!
+//! All classes (OpenSim `Muscle`): `max_isometric_force` → `F_max` (1000 N),
+//! `optimal_fiber_length` → `l_opt` (0.1 m), `tendon_slack_length` →
+//! `l_slack` (0.2 m), `pennation_angle_at_optimal` → `alpha_opt` (0 rad),
+//! `max_contraction_velocity` → `v_max` (10 l_opt/s).
+//!
+//! `Thelen2003Muscle`: `activation_time_constant` → `tau_act` (0.015 s),
+//! `deactivation_time_constant` → `tau_deact` (0.050 s), `FmaxTendonStrain` →
+//! `e0_T` (0.04), `FmaxMuscleStrain` → `e0_M` (0.6), `KshapeActive` →
+//! `k_active` (0.45), `KshapePassive` → `k_passive` (5.0), `Af` → `A_f`
+//! (0.25), `Flen` → `F_len` (1.4), `minimum_activation` → `a_min` (0.01),
+//! `fv_linear_extrap_threshold` → `fv_linear` (0.95). (OpenSim 3.x used
+//! FmaxTendonStrain 0.033 and Flen 1.8 as defaults; a file that leaves them
+//! out gets 4.x's values, as it would in OpenSim 4.)
+//!
+//! `DeGrooteFregly2016Muscle`: `activation_time_constant` → `tau_act`
+//! (0.015 s), `deactivation_time_constant` → `tau_deact` (0.060 s),
+//! `tendon_strain_at_one_norm_force` → `e0_T` (0.049),
+//! `passive_fiber_strain_at_one_norm_force` → `e0_M` (0.6),
+//! `active_force_width_scale` → `fl_width` (1.0), `fiber_damping` →
+//! `fiber_damping` (0.0), `activation_dynamics_smoothing` → `b_act` (0.1,
+//! OpenSim's default, the published model's value), `ignore_tendon_compliance`
+//! → `rigid_tendon` (false → 0). OpenSim's DeGroote muscle has no minimum
+//! activation, so `a_min` is not set (the model's default applies).
+//!
+//! `Millard2012EquilibriumMuscle` → `degroote2016`: `activation_time_constant`
+//! → `tau_act` (0.010 s), `deactivation_time_constant` → `tau_deact`
+//! (0.040 s), `minimum_activation` → `a_min` (0.01) (OpenSim 3.x files keep
+//! these three inside a `MuscleFirstOrderActivationDynamicModel` child; both
+//! places are read), `TendonForceLengthCurve/strain_at_one_norm_force` → `e0_T`
+//! (0.049), `FiberForceLengthCurve/strain_at_one_norm_force` → `e0_M` (0.7),
+//! `fiber_damping` → `fiber_damping` (0.1; both models add the same damping
+//! force `F_max · β · ṽ`, ṽ the fiber velocity in l_opt·v_max units),
+//! `ignore_tendon_compliance` → `rigid_tendon` (false → 0: a compliant tendon
+//! unless the file says the tendon is rigid). Not from the file (choices):
+//! `b_act` = 10 (a sharp tanh switch, the closest the DeGroote activation form
+//! comes to Millard's first-order switch between τ_act and τ_deact) and
+//! `fl_width` = 1. Not carried, and said so in the notes: Millard's quintic
+//! Bézier curves (the shapes of its active force-length, force-velocity,
+//! passive and tendon curves beyond the two strains above; DeGroote's
+//! analytic curves are used instead), its activation-dependent time constant
+//! form, and its damped-equilibrium fiber solve.
+//!
+//! Also not carried, and noted where the file sets them:
+//! `ignore_activation_dynamics` (hillbatch always drives these models by
+//! excitation), `ignore_passive_fiber_force`,
+//! `tendon_compliance_dynamics_mode = implicit` (hillbatch integrates the same
+//! equations explicitly), Thelen's `ignore_tendon_compliance` (thelen2003
+//! always has an elastic tendon), `default_activation` and
+//! `default_fiber_length` (initial states: give `[initial_state]` instead).
+//!
+//! Parameters are mapped onto the model **by name**
+//! ([`crate::model::ModelInfo::param_index`]); a name the model does not
+//! have is not carried, and the muscle's notes say which.
+//!
+//! ## Out of scope
+//!
+//! Path geometry (`GeometryPath`, path points, wrap objects, coordinates) is
+//! not imported: hillbatch has no skeleton. Give each muscle's musculotendon
+//! length as a length path (`[protocol.length]`, e.g. relative to each
+//! muscle's reference length `l_slack + l_opt cos(alpha_opt)`).
+//!
+//! ## Errors
+//!
+//! Malformed XML is an error with the line, the column and the element it
+//! happened in; a field that is not a number (or not `true`/`false` for a
+//! flag) is an error naming the muscle, the element and its line.
+//!
+//! ```
+//! let xml = r#"<OpenSimDocument Version="40000"><Model name="m"><ForceSet><objects>
+//!   <Thelen2003Muscle name="soleus">
+//!     <max_isometric_force>3549</max_isometric_force>
+//!     <optimal_fiber_length>0.05</optimal_fiber_length>
+//!   </Thelen2003Muscle>
+//!   <RigidTendonMuscle name="tibant"/>
+//! </objects></ForceSet></Model></OpenSimDocument>"#;
+//! let imp = hillbatch::osim::from_str(xml, "inline.osim").unwrap();
+//! assert_eq!(imp.muscles[0].name, "soleus");
+//! assert_eq!(imp.muscles[0].param("F_max"), Some(3549.0));
+//! assert_eq!(imp.muscles[0].param("l_slack"), Some(0.2)); // OpenSim's default
+//! assert_eq!(imp.skipped, vec![("tibant".to_string(), "RigidTendonMuscle".to_string())]);
+//! ```
+
+use crate::error::{Error, Result};
+use crate::model::ModelId;
+use crate::population::{Population, PopulationBuilder};
+use std::collections::HashMap;
+
+/// The OpenSim classes that are imported, and the model each maps to.
+pub const IMPORTED_CLASSES: &[(&str, ModelId)] = &[
+    ("Thelen2003Muscle", ModelId::Thelen2003),
+    ("DeGrooteFregly2016Muscle", ModelId::DeGroote2016),
+    ("Millard2012EquilibriumMuscle", ModelId::DeGroote2016),
+];
+
+/// Muscle-like OpenSim classes whose names do not end in `Muscle`; listed as
+/// skipped when found.
+pub const OTHER_MUSCLE_CLASSES: &[&str] = &["McKibbenActuator"];
+
+/// The note every Millard muscle carries.
+pub const MILLARD_NOTE: &str = "Millard2012EquilibriumMuscle mapped to degroote2016 (the closest model \
+available) with a compliant tendon; not carried: Millard's quintic Bezier curves (active force-length, \
+force-velocity, passive and tendon curve shapes beyond the two strains), its activation time-constant \
+form (approximated with b_act = 10) and its damped-equilibrium fiber solve; fiber_damping is carried \
+(same F_max*beta*v_norm term)";
+
+/// One imported muscle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImportedMuscle {
+    /// The muscle's `name` attribute.
+    pub name: String,
+    /// Its OpenSim class (element name), e.g. `Thelen2003Muscle`.
+    pub class: String,
+    /// The hillbatch model it maps to.
+    pub model: ModelId,
+    /// Parameter values in SI units (N, m, s, rad; `v_max` in l_opt/s) under
+    /// the model's final parameter names, in the model's order. Names the
+    /// model does not have (yet) are kept here and left out by
+    /// [`OsimImport::population`].
+    pub params: Vec<(String, f64)>,
+    /// What the mapping changed, approximated, defaulted or left out.
+    pub notes: Vec<String>,
+    /// Line of the muscle's element in the file (1-based).
+    pub line: u32,
+}
+
+impl ImportedMuscle {
+    /// A parameter value by name.
+    pub fn param(&self, name: &str) -> Option<f64> {
+        self.params.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
+    }
+    /// The parameter names the muscle has that `model` does not.
+    pub fn unmapped(&self, model: ModelId) -> Vec<&str> {
+        let info = model.info();
+        self.params
+            .iter()
+            .filter(|(n, _)| info.param_index(n).is_none())
+            .map(|(n, _)| n.as_str())
+            .collect()
+    }
+}
+
+/// The muscles of one `.osim` document.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OsimImport {
+    /// Where the document came from (file path or the name given to [`from_str`]).
+    pub source: String,
+    /// The `name` attribute of the `<Model>` element (empty if none).
+    pub model_name: String,
+    /// The imported muscles, in document order.
+    pub muscles: Vec<ImportedMuscle>,
+    /// Muscles of classes that are not imported: `(name, class)`.
+    pub skipped: Vec<(String, String)>,
+}
+
+/// Reads and imports an `.osim` file (see the module docs).
+pub fn import_osim(path: impl AsRef<std::path::Path>) -> Result<OsimImport> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    from_str(&text, &path.display().to_string())
+}
+
+/// Imports the muscles of an `.osim` document given as text; `name` is used
+/// in messages (e.g. the file name).
+pub fn from_str(xml: &str, name: &str) -> Result<OsimImport> {
+    let doc = roxmltree::Document::parse(xml).map_err(|e| xml_error(xml, name, &e))?;
+    let root = doc.root_element();
+    let model_el = if root.has_tag_name("Model") {
+        Some(root)
+    } else {
+        root.children().find(|c| c.has_tag_name("Model"))
+    };
+    let model_name = model_el
+        .and_then(|m| m.attribute("name"))
+        .unwrap_or("")
+        .to_string();
+
+    // templates: <defaults><Class name="default">...</Class></defaults>
+    let mut templates: HashMap<String, roxmltree::Node> = HashMap::new();
+    for d in root.descendants().filter(|n| n.has_tag_name("defaults")) {
+        for t in d.children().filter(|c| c.is_element()) {
+            templates
+                .entry(t.tag_name().name().to_string())
+                .or_insert(t);
+        }
+    }
+
+    let cx = Cx { doc: &doc, name };
+    let mut muscles: Vec<ImportedMuscle> = Vec::new();
+    let mut skipped = Vec::new();
+    let mut stack = vec![root];
+    // depth-first in document order, not entering <defaults>
+    while let Some(node) = stack.pop() {
+        let tag = node.tag_name().name();
+        if node != root && tag == "defaults" {
+            continue;
+        }
+        if let Some(&(_, model)) = IMPORTED_CLASSES.iter().find(|(c, _)| *c == tag) {
+            let m = read_muscle(&cx, node, model, templates.get(tag).copied())?;
+            if let Some(prev) = muscles.iter().find(|p| p.name == m.name) {
+                return Err(cx.error(
+                    node,
+                    format!(
+                        "two muscles are named `{}` (lines {} and {}): OpenSim requires unique names",
+                        m.name, prev.line, m.line
+                    ),
+                ));
+            }
+            muscles.push(m);
+            continue;
+        }
+        if node != root && is_muscle_class(tag) {
+            let n = node
+                .attribute("name")
+                .map(str::to_string)
+                .unwrap_or_else(|| format!("(unnamed, line {})", cx.line(node)));
+            skipped.push((n, tag.to_string()));
+            continue;
+        }
+        let kids: Vec<_> = node.children().filter(|c| c.is_element()).collect();
+        stack.extend(kids.into_iter().rev());
+    }
+    Ok(OsimImport {
+        source: name.to_string(),
+        model_name,
+        muscles,
+        skipped,
+    })
+}
+
+/// True for an element name that is an OpenSim muscle class.
+fn is_muscle_class(tag: &str) -> bool {
+    tag.ends_with("Muscle")
+        || tag.ends_with("Muscle_Deprecated")
+        || OTHER_MUSCLE_CLASSES.contains(&tag)
+}
+
+struct Cx<'a, 'input> {
+    doc: &'a roxmltree::Document<'input>,
+    name: &'a str,
+}
+
+impl Cx<'_, '_> {
+    fn line(&self, n: roxmltree::Node) -> u32 {
+        self.doc.text_pos_at(n.range().start).row
+    }
+    fn error(&self, n: roxmltree::Node, msg: String) -> Error {
+        let p = self.doc.text_pos_at(n.range().start);
+        osim_error(self.name, p.row, p.col, msg)
+    }
+}
+
+fn osim_error(source: &str, line: u32, col: u32, msg: String) -> Error {
+    Error::setting(source, format!("line {line}, column {col}: {msg}"))
+}
+
+/// Where a field's value comes from.
+enum Src {
+    /// A child path under the muscle (or its template), with OpenSim's default.
+    Xml(&'static [&'static str], f64),
+    /// A flag (`true`/`false` → 1/0) under the muscle, with its default.
+    Flag(&'static str, bool),
+    /// Two alternative places (4.x direct child, 3.x activation-model child).
+    Either(&'static str, &'static [&'static str], f64),
+}
+
+const FIRST_ORDER: &str = "MuscleFirstOrderActivationDynamicModel";
+
+fn common(tau_act: f64, tau_deact: f64, millard: bool) -> Vec<(&'static str, Src)> {
+    let (ta, td): (Src, Src) = if millard {
+        (
+            Src::Either(
+                "activation_time_constant",
+                &[FIRST_ORDER, "activation_time_constant"],
+                tau_act,
+            ),
+            Src::Either(
+                "deactivation_time_constant",
+                &[FIRST_ORDER, "deactivation_time_constant"],
+                tau_deact,
+            ),
+        )
+    } else {
+        (
+            Src::Xml(&["activation_time_constant"], tau_act),
+            Src::Xml(&["deactivation_time_constant"], tau_deact),
+        )
+    };
+    vec![
+        ("F_max", Src::Xml(&["max_isometric_force"], 1000.0)),
+        ("l_opt", Src::Xml(&["optimal_fiber_length"], 0.1)),
+        ("l_slack", Src::Xml(&["tendon_slack_length"], 0.2)),
+        ("alpha_opt", Src::Xml(&["pennation_angle_at_optimal"], 0.0)),
+        ("v_max", Src::Xml(&["max_contraction_velocity"], 10.0)),
+        ("tau_act", ta),
+        ("tau_deact", td),
+    ]
+}
+
+/// The field table of one class: `(parameter name, source)` in model order.
+fn fields(class: &str) -> Vec<(&'static str, Src)> {
+    match class {
+        "Thelen2003Muscle" => {
+            let mut f = common(0.015, 0.050, false);
+            f.extend([
+                ("e0_T", Src::Xml(&["FmaxTendonStrain"], 0.04)),
+                ("e0_M", Src::Xml(&["FmaxMuscleStrain"], 0.6)),
+                ("k_active", Src::Xml(&["KshapeActive"], 0.45)),
+                ("k_passive", Src::Xml(&["KshapePassive"], 5.0)),
+                ("A_f", Src::Xml(&["Af"], 0.25)),
+                ("F_len", Src::Xml(&["Flen"], 1.4)),
+                ("a_min", Src::Xml(&["minimum_activation"], 0.01)),
+                ("fv_linear", Src::Xml(&["fv_linear_extrap_threshold"], 0.95)),
+            ]);
+            f
+        }
+        "DeGrooteFregly2016Muscle" => {
+            let mut f = common(0.015, 0.060, false);
+            f.extend([
+                (
+                    "e0_T",
+                    Src::Xml(&["tendon_strain_at_one_norm_force"], 0.049),
+                ),
+                (
+                    "e0_M",
+                    Src::Xml(&["passive_fiber_strain_at_one_norm_force"], 0.6),
+                ),
+                ("fl_width", Src::Xml(&["active_force_width_scale"], 1.0)),
+                ("fiber_damping", Src::Xml(&["fiber_damping"], 0.0)),
+                ("b_act", Src::Xml(&["activation_dynamics_smoothing"], 0.1)),
+                ("rigid_tendon", Src::Flag("ignore_tendon_compliance", false)),
+            ]);
+            f
+        }
+        "Millard2012EquilibriumMuscle" => {
+            let mut f = common(0.010, 0.040, true);
+            f.extend([
+                (
+                    "e0_T",
+                    Src::Xml(
+                        &["TendonForceLengthCurve", "strain_at_one_norm_force"],
+                        0.049,
+                    ),
+                ),
+                (
+                    "e0_M",
+                    Src::Xml(&["FiberForceLengthCurve", "strain_at_one_norm_force"], 0.7),
+                ),
+                ("fiber_damping", Src::Xml(&["fiber_damping"], 0.1)),
+                (
+                    "a_min",
+                    Src::Either(
+                        "minimum_activation",
+                        &[FIRST_ORDER, "minimum_activation"],
+                        0.01,
+                    ),
+                ),
+                ("rigid_tendon", Src::Flag("ignore_tendon_compliance", false)),
+            ]);
+            f
+        }
+        _ => vec![],
+    }
+}
+
+/// The element at `path` under `el` (direct children, step by step).
+fn child<'a, 'i>(el: roxmltree::Node<'a, 'i>, path: &[&str]) -> Option<roxmltree::Node<'a, 'i>> {
+    let mut cur = el;
+    for p in path {
+        cur = cur
+            .children()
+            .find(|c| c.is_element() && c.has_tag_name(*p))?;
+    }
+    Some(cur)
+}
+
+/// The text of an element (its text children, trimmed).
+fn text_of(el: roxmltree::Node) -> String {
+    el.children()
+        .filter(|c| c.is_text())
+        .filter_map(|c| c.text())
+        .collect::<String>()
+        .trim()
+        .to_string()
+}
+
+fn read_muscle(
+    cx: &Cx,
+    el: roxmltree::Node,
+    model: ModelId,
+    template: Option<roxmltree::Node>,
+) -> Result<ImportedMuscle> {
+    let class = el.tag_name().name().to_string();
+    let line = cx.line(el);
+    let name = match el.attribute("name") {
+        Some(n) if !n.trim().is_empty() => n.to_string(),
+        _ => {
+            return Err(cx.error(
+                el,
+                format!("<{class}> has no `name` attribute (every OpenSim muscle needs one)"),
+            ))
+        }
+    };
+    let number = |e: roxmltree::Node| -> Result<f64> {
+        let t = text_of(e);
+        t.parse::<f64>().map_err(|_| {
+            cx.error(
+                e,
+                format!(
+                    "muscle `{name}`, element <{}> (line {}): expected a number, got `{t}`",
+                    e.tag_name().name(),
+                    cx.line(e)
+                ),
+            )
+        })
+    };
+    let flag = |e: roxmltree::Node| -> Result<bool> {
+        let t = text_of(e);
+        match t.to_ascii_lowercase().as_str() {
+            "true" | "1" => Ok(true),
+            "false" | "0" => Ok(false),
+            _ => Err(cx.error(
+                e,
+                format!(
+                    "muscle `{name}`, element <{}> (line {}): expected true or false, got `{t}`",
+                    e.tag_name().name(),
+                    cx.line(e)
+                ),
+            )),
+        }
+    };
+    // the muscle's own element, else its class template's
+    let find = |path: &[&str]| -> Option<roxmltree::Node> {
+        child(el, path).or_else(|| template.and_then(|t| child(t, path)))
+    };
+
+    let mut params: Vec<(String, f64)> = Vec::new();
+    let mut defaulted: Vec<String> = Vec::new();
+    let mut notes: Vec<String> = Vec::new();
+    for (pname, src) in fields(&class) {
+        let v = match src {
+            Src::Xml(path, d) => match find(path) {
+                Some(e) => number(e)?,
+                None => {
+                    defaulted.push(format!("{} = {d}", path.join("/")));
+                    d
+                }
+            },
+            Src::Either(direct, old, d) => match find(&[direct]).or_else(|| find(old)) {
+                Some(e) => number(e)?,
+                None => {
+                    defaulted.push(format!("{direct} = {d}"));
+                    d
+                }
+            },
+            Src::Flag(f, d) => match find(&[f]) {
+                Some(e) => {
+                    if flag(e)? {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                }
+                None => {
+                    defaulted.push(format!("{f} = {d}"));
+                    if d {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                }
+            },
+        };
+        params.push((pname.to_string(), v));
+    }
+
+    // class-specific notes, choices and flags that are not carried
+    let set_flag = |f: &str| -> Result<bool> {
+        match find(&[f]) {
+            Some(e) => flag(e),
+            None => Ok(false),
+        }
+    };
+    match class.as_str() {
+        "Millard2012EquilibriumMuscle" => {
+            params.push(("b_act".into(), 10.0));
+            params.push(("fl_width".into(), 1.0));
+            let rigid = params.iter().any(|(n, v)| n == "rigid_tendon" && *v != 0.0);
+            if rigid {
+                notes.push(MILLARD_NOTE.replace(
+                    "with a compliant tendon",
+                    "with a rigid tendon (ignore_tendon_compliance = true in the file)",
+                ));
+            } else {
+                notes.push(MILLARD_NOTE.to_string());
+            }
+            if let Some(e) = find(&["FiberForceLengthCurve", "strain_at_zero_force"]) {
+                let z = number(e)?;
+                if z != 0.0 {
+                    notes.push(format!(
+                        "FiberForceLengthCurve strain_at_zero_force = {z} not carried (degroote2016's passive curve has no offset)"
+                    ));
+                }
+            }
+        }
+        "Thelen2003Muscle" => {
+            if set_flag("ignore_tendon_compliance")? {
+                notes.push("ignore_tendon_compliance = true not carried: thelen2003 always has an elastic tendon".into());
+            }
+        }
+        "DeGrooteFregly2016Muscle" => {
+            if set_flag("ignore_passive_fiber_force")? {
+                notes.push(
+                    "ignore_passive_fiber_force = true not carried: degroote2016 always has its passive fiber force"
+                        .into(),
+                );
+            }
+            if let Some(e) = find(&["tendon_compliance_dynamics_mode"]) {
+                if text_of(e) == "implicit" {
+                    notes.push("tendon_compliance_dynamics_mode = implicit: hillbatch integrates the same equations explicitly".into());
+                }
+            }
+        }
+        _ => {}
+    }
+    if set_flag("ignore_activation_dynamics")? {
+        notes.push(
+            "ignore_activation_dynamics = true not carried: hillbatch drives the muscle by excitation through its activation dynamics".into(),
+        );
+    }
+    if !defaulted.is_empty() {
+        notes.push(format!(
+            "not in the file, OpenSim defaults used: {}",
+            defaulted.join(", ")
+        ));
+    }
+    let mut m = ImportedMuscle {
+        name,
+        class,
+        model,
+        params,
+        notes,
+        line,
+    };
+    // keep the model's order where it has the names
+    let info = model.info();
+    m.params
+        .sort_by_key(|(n, _)| info.param_index(n).unwrap_or(usize::MAX));
+    let missing = m.unmapped(model);
+    if !missing.is_empty() {
+        let msg = format!(
+            "model {} has no parameter {} (yet): not carried",
+            model.id(),
+            missing.join(", ")
+        );
+        m.notes.push(msg);
+    }
+    Ok(m)
+}
+
+impl OsimImport {
+    /// The muscles named in `names` (all imported muscles for `None`), in
+    /// the order given; a name that is skipped or unknown is an error.
+    pub fn select(&self, names: Option<&[&str]>) -> Result<Vec<&ImportedMuscle>> {
+        let Some(names) = names else {
+            if self.muscles.is_empty() {
+                return Err(Error::setting(
+                    self.source.as_str(),
+                    format!(
+                        "no importable muscle (hillbatch imports {}){}",
+                        IMPORTED_CLASSES
+                            .iter()
+                            .map(|(c, _)| *c)
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                        if self.skipped.is_empty() {
+                            String::new()
+                        } else {
+                            format!("; skipped: {}", skipped_list(&self.skipped))
+                        }
+                    ),
+                ));
+            }
+            return Ok(self.muscles.iter().collect());
+        };
+        if names.is_empty() {
+            return Err(Error::setting(
+                "osim.muscles",
+                "is empty: name at least one muscle, or leave `muscles` out for all",
+            ));
+        }
+        let mut out = Vec::with_capacity(names.len());
+        for (k, n) in names.iter().enumerate() {
+            if names[..k].contains(n) {
+                return Err(Error::setting(
+                    "osim.muscles",
+                    format!("`{n}` is named twice"),
+                ));
+            }
+            match self.muscles.iter().find(|m| m.name == *n) {
+                Some(m) => out.push(m),
+                None => {
+                    let reason =
+                        match self.skipped.iter().find(|(s, _)| s == n) {
+                            Some((_, class)) => format!(
+                            "`{n}` is a {class}, which hillbatch does not import (it imports {})",
+                            IMPORTED_CLASSES.iter().map(|(c, _)| *c).collect::<Vec<_>>().join(", ")
+                        ),
+                            None => format!(
+                                "{} has no muscle `{n}` (it has: {})",
+                                self.source,
+                                self.muscles
+                                    .iter()
+                                    .map(|m| m.name.as_str())
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            ),
+                        };
+                    return Err(Error::setting("osim.muscles", reason));
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// A population builder with one muscle per selected muscle (see
+    /// [`OsimImport::select`]), parameters set by name. `model`: `None` for
+    /// the model the muscles map to (they must all map to the same one; the
+    /// error names them otherwise), or a model to force: every parameter
+    /// whose name it has is carried, the others keep its defaults.
+    pub fn builder(
+        &self,
+        model: Option<ModelId>,
+        names: Option<&[&str]>,
+    ) -> Result<(PopulationBuilder, Vec<&ImportedMuscle>)> {
+        let sel = self.select(names)?;
+        let model = match model {
+            Some(m) => m,
+            None => {
+                let first = sel[0].model;
+                if let Some(other) = sel.iter().find(|m| m.model != first) {
+                    let group = |id: ModelId| {
+                        sel.iter()
+                            .filter(|m| m.model == id)
+                            .map(|m| format!("{} ({})", m.name, m.class))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    };
+                    return Err(Error::setting(
+                        "osim.muscles",
+                        format!(
+                            "the muscles map to different models: {} -> {}; {} -> {}. \
+                             Select muscles of one model with `muscles = [...]`, or force one with `model = \"...\"`",
+                            group(first),
+                            first.id(),
+                            group(other.model),
+                            other.model.id()
+                        ),
+                    ));
+                }
+                first
+            }
+        };
+        let info = model.info();
+        let mut b = Population::builder(model, sel.len());
+        for spec in info.params {
+            if !sel.iter().any(|m| m.param(spec.name).is_some()) {
+                continue;
+            }
+            let vals = sel
+                .iter()
+                .map(|m| m.param(spec.name).unwrap_or(spec.default))
+                .collect();
+            b = b.set_each(spec.name, vals);
+        }
+        Ok((b, sel))
+    }
+
+    /// A population of `model` (or of the model the muscles map to, for
+    /// `None`) with one muscle per selected muscle (all for `None`), in the
+    /// order selected. Parameter errors name the OpenSim muscle.
+    pub fn population(&self, model: Option<ModelId>, names: Option<&[&str]>) -> Result<Population> {
+        let (b, sel) = self.builder(model, names)?;
+        b.build().map_err(|e| name_muscle(e, &sel))
+    }
+}
+
+/// Adds the OpenSim muscle name to a per-muscle error.
+pub fn name_muscle(e: Error, sel: &[&ImportedMuscle]) -> Error {
+    match e {
+        Error::InvalidField {
+            muscle,
+            field,
+            reason,
+        } if muscle < sel.len() => Error::InvalidField {
+            muscle,
+            field,
+            reason: format!("(OpenSim muscle `{}`) {reason}", sel[muscle].name),
+        },
+        e => e,
+    }
+}
+
+fn skipped_list(s: &[(String, String)]) -> String {
+    s.iter()
+        .map(|(n, c)| format!("{n} ({c})"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// A malformed-XML error with line, column and the element it is in.
+fn xml_error(xml: &str, source: &str, e: &roxmltree::Error) -> Error {
+    let pos = e.pos();
+    let (line, col) = match e {
+        roxmltree::Error::UnclosedRootNode | roxmltree::Error::UnexpectedEndOfStream => {
+            let line = xml.lines().count().max(1) as u32;
+            let col = xml
+                .lines()
+                .last()
+                .map(|l| l.chars().count() + 1)
+                .unwrap_or(1) as u32;
+            (line, col)
+        }
+        _ => (pos.row, pos.col),
+    };
+    let offset = offset_of(xml, line, col);
+    let mut msg = e.to_string();
+    // roxmltree appends " at R:C"; the position is given in front instead
+    if let Some(k) = msg.rfind(" at ") {
+        if msg[k + 4..].chars().all(|c| c.is_ascii_digit() || c == ':') {
+            msg.truncate(k);
+        }
+    }
+    let ctx = match open_elements(xml, offset).as_slice() {
+        [] => String::new(),
+        stack => {
+            let inner = &stack[stack.len() - 1];
+            let mut s = format!(" (in <{}> opened at line {}", inner.0, inner.2);
+            if let Some(named) = stack.iter().rev().find(|t| t.1.is_some()) {
+                if !std::ptr::eq(named, inner) {
+                    s.push_str(&format!(
+                        ", inside <{} name=\"{}\"> at line {}",
+                        named.0,
+                        named.1.as_deref().unwrap_or(""),
+                        named.2
+                    ));
+                } else {
+                    s = format!(
+                        " (in <{} name=\"{}\"> opened at line {}",
+                        inner.0,
+                        inner.1.as_deref().unwrap_or(""),
+                        inner.2
+                    );
+                }
+            }
+            s.push(')');
+            s
+        }
+    };
+    osim_error(source, line, col, format!("malformed XML: {msg}{ctx}"))
+}
+
+/// Byte offset of (1-based) line and column.
+fn offset_of(xml: &str, line: u32, col: u32) -> usize {
+    let mut off = 0;
+    for (k, l) in xml.split_inclusive('\n').enumerate() {
+        if k + 1 == line as usize {
+            let c = l
+                .char_indices()
+                .nth(col.saturating_sub(1) as usize)
+                .map(|(i, _)| i)
+                .unwrap_or(l.len());
+            return off + c;
+        }
+        off += l.len();
+    }
+    xml.len()
+}
+
+/// The elements open at byte `end`: (tag, name attribute, line), outermost
+/// first. A tolerant scan (comments, CDATA, declarations, quoted `>`), for
+/// error messages only.
+fn open_elements(xml: &str, end: usize) -> Vec<(String, Option<String>, u32)> {
+    let b = xml.as_bytes();
+    let end = end.min(b.len());
+    let mut stack: Vec<(String, Option<String>, u32)> = Vec::new();
+    let mut i = 0;
+    let mut line = 1u32;
+    let skip_to = |from: usize, pat: &str| -> usize {
+        xml[from..]
+            .find(pat)
+            .map(|k| from + k + pat.len())
+            .unwrap_or(b.len())
+    };
+    while i < end {
+        if b[i] == b'\n' {
+            line += 1;
+            i += 1;
+            continue;
+        }
+        if b[i] != b'<' {
+            i += 1;
+            continue;
+        }
+        let rest = &xml[i..];
+        let next = if rest.starts_with("<!--") {
+            skip_to(i, "-->")
+        } else if rest.starts_with("<![CDATA[") {
+            skip_to(i, "]]>")
+        } else if rest.starts_with("<?") {
+            skip_to(i, "?>")
+        } else if rest.starts_with("<!") {
+            skip_to(i, ">")
+        } else {
+            // a tag: find its end outside quotes
+            let mut j = i + 1;
+            let mut quote = 0u8;
+            while j < b.len() {
+                let c = b[j];
+                if quote != 0 {
+                    if c == quote {
+                        quote = 0;
+                    }
+                } else if c == b'"' || c == b'\'' {
+                    quote = c;
+                } else if c == b'>' {
+                    break;
+                }
+                j += 1;
+            }
+            let tag = &xml[i + 1..j.min(b.len())];
+            if let Some(closing) = tag.strip_prefix('/') {
+                let n = closing.trim();
+                if let Some(k) = stack.iter().rposition(|t| t.0 == n) {
+                    stack.truncate(k);
+                }
+            } else if j < end || j >= b.len() {
+                let self_closing = tag.ends_with('/');
+                let name: String = tag
+                    .chars()
+                    .take_while(|c| !c.is_whitespace() && *c != '/' && *c != '>')
+                    .collect();
+                if !self_closing && !name.is_empty() {
+                    stack.push((name, attr_name(tag), line));
+                }
+            }
+            j + 1
+        };
+        // count the newlines skipped over
+        let stop = next.min(end);
+        line += xml[i..stop.max(i)].bytes().filter(|&c| c == b'\n').count() as u32;
+        i = next;
+    }
+    stack
+}
+
+/// The value of a `name="..."` attribute in a tag's text.
+fn attr_name(tag: &str) -> Option<String> {
+    let mut s = tag;
+    while let Some(k) = s.find("name") {
+        let before_ok = k == 0 || s.as_bytes()[k - 1].is_ascii_whitespace();
+        let after = s[k + 4..].trim_start();
+        if before_ok {
+            if let Some(v) = after.strip_prefix('=') {
+                let v = v.trim_start();
+                let q = v.chars().next()?;
+                if q == '"' || q == '\'' {
+                    let inner = &v[1..];
+                    return inner.find(q).map(|e| inner[..e].to_string());
+                }
+            }
+        }
+        s = &s[k + 4..];
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn open_elements_tracks_nesting() {
+        let x = "<a>\n<!-- <x> -->\n<b name=\"q>r\">\n<c/>\n<d>";
+        let st = open_elements(x, x.len());
+        let tags: Vec<_> = st.iter().map(|t| t.0.as_str()).collect();
+        assert_eq!(tags, ["a", "b", "d"]);
+        assert_eq!(st[1].1.as_deref(), Some("q>r"));
+        assert_eq!(st[1].2, 3);
+        assert_eq!(st[2].2, 5);
+    }
+
+    #[test]
+    fn attr_name_ignores_other_attributes() {
+        assert_eq!(attr_name("X type=\"1\" name='m'"), Some("m".into()));
+        assert_eq!(attr_name("X surname=\"no\""), None);
+    }
+}
