@@ -662,7 +662,7 @@ impl OsimImport {
         &self,
         model: Option<ModelId>,
         names: Option<&[&str]>,
-    ) -> Result<(PopulationBuilder, Vec<&ImportedMuscle>)> {
+    ) -> Result<OsimSelection<'_>> {
         let sel = self.select(names)?;
         let model = match model {
             Some(m) => m,
@@ -703,16 +703,31 @@ impl OsimImport {
                 .collect();
             b = b.set_each(spec.name, vals);
         }
-        Ok((b, sel))
+        Ok(OsimSelection {
+            builder: b,
+            model,
+            muscles: sel,
+        })
     }
 
     /// A population of `model` (or of the model the muscles map to, for
     /// `None`) with one muscle per selected muscle (all for `None`), in the
     /// order selected. Parameter errors name the OpenSim muscle.
     pub fn population(&self, model: Option<ModelId>, names: Option<&[&str]>) -> Result<Population> {
-        let (b, sel) = self.builder(model, names)?;
-        b.build().map_err(|e| name_muscle(e, &sel))
+        let s = self.builder(model, names)?;
+        s.builder.build().map_err(|e| name_muscle(e, &s.muscles))
     }
+}
+
+/// What [`OsimImport::builder`] returns.
+#[derive(Debug)]
+pub struct OsimSelection<'a> {
+    /// A builder with the imported parameters set (one muscle per selected muscle).
+    pub builder: PopulationBuilder,
+    /// The model of the population.
+    pub model: ModelId,
+    /// The selected muscles, in population order.
+    pub muscles: Vec<&'a ImportedMuscle>,
 }
 
 /// Adds the OpenSim muscle name to a per-muscle error.

@@ -69,6 +69,29 @@
 //! ([`crate::model::Model::reference_length`], after the
 //! spread), which makes the path per-muscle when those lengths differ.
 //!
+//! ## Muscles from an OpenSim model
+//!
+//! Instead of `model`, `muscles` and `preset`, a spec may take its muscles
+//! from an OpenSim model file ([`crate::osim`]): one muscle per imported
+//! muscle, of the model they map to (`Thelen2003Muscle` → `thelen2003`,
+//! `DeGrooteFregly2016Muscle` and `Millard2012EquilibriumMuscle` →
+//! `degroote2016`), with the file's parameters.
+//!
+//! ```toml
+//! [osim]
+//! file = "arm26.osim"                 # relative to the spec file's directory
+//! muscles = ["BIClong", "BICshort"]   # optional: default all importable muscles
+//! # model = "degroote2016"            # optional: force one model (parameters by name)
+//!
+//! [params]                            # optional: overrides the imported values
+//! tau_act = 0.015
+//! ```
+//!
+//! Muscles whose classes map to different models cannot share a population:
+//! that is an error naming them (select with `muscles`, or force `model`).
+//! Path geometry is not imported: give the musculotendon lengths as the length
+//! path (`relative = true` scales by each muscle's reference length).
+//!
 //! Unknown keys are errors, and every error names the key to fix.
 
 use crate::error::{Error, Result};
@@ -91,8 +114,9 @@ pub struct Spec {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawSpec {
-    model: String,
-    muscles: usize,
+    model: Option<String>,
+    muscles: Option<usize>,
+    osim: Option<RawOsim>,
     #[serde(default)]
     seed: u64,
     preset: Option<String>,
@@ -103,6 +127,14 @@ struct RawSpec {
     #[serde(default)]
     curves: toml::Table,
     protocol: RawProtocol,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawOsim {
+    file: String,
+    muscles: Option<Vec<String>>,
+    model: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -158,23 +190,91 @@ pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Spec> {
         path: path.display().to_string(),
         source,
     })?;
-    from_toml_str(&text).map_err(|e| match e {
+    let dir = path.parent().unwrap_or(std::path::Path::new(""));
+    parse(&text, dir).map_err(|e| match e {
         Error::Spec(msg) => Error::Spec(format!("{}: {msg}", path.display())),
         e => e,
     })
 }
 
 /// Parses a spec from TOML text (see the module docs for the format) and
-/// validates the population and the protocol against each other.
+/// validates the population and the protocol against each other. An
+/// `[osim] file` is taken relative to the current directory.
 pub fn from_toml_str(s: &str) -> Result<Spec> {
+    parse(s, std::path::Path::new(""))
+}
+
+/// The population builder of an `[osim]` spec, its model and size.
+fn osim_builder(
+    raw: &RawSpec,
+    o: &RawOsim,
+    dir: &std::path::Path,
+) -> Result<(
+    crate::population::PopulationBuilder,
+    ModelId,
+    usize,
+    Vec<String>,
+)> {
+    for (key, given) in [
+        ("model", raw.model.is_some()),
+        ("muscles", raw.muscles.is_some()),
+        ("preset", raw.preset.is_some()),
+    ] {
+        if given {
+            return Err(Error::setting(
+                key,
+                "cannot be combined with [osim]: the muscles, their model and parameters come from the OpenSim file \
+                 (choose muscles with [osim] muscles = [...], force a model with [osim] model = \"...\", \
+                 override parameters in [params])",
+            ));
+        }
+    }
+    let path = dir.join(&o.file);
+    let imp = crate::osim::import_osim(&path).map_err(|e| match e {
+        Error::Io { path, source } => {
+            Error::setting("osim.file", format!("cannot read {path}: {source}"))
+        }
+        e => e,
+    })?;
+    let forced = o.model.as_deref().map(str::parse::<ModelId>).transpose()?;
+    let names: Option<Vec<&str>> = o
+        .muscles
+        .as_ref()
+        .map(|v| v.iter().map(String::as_str).collect());
+    let sel = imp.builder(forced, names.as_deref())?;
+    let n = sel.muscles.len();
+    let muscle_names = sel.muscles.iter().map(|m| m.name.clone()).collect();
+    Ok((sel.builder, sel.model, n, muscle_names))
+}
+
+fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
     let raw: RawSpec =
         toml::from_str(s).map_err(|e| Error::Spec(e.to_string().trim_end().to_string()))?;
-    let model: ModelId = raw.model.parse()?;
+    let (mut b, model, n, osim_names) = match &raw.osim {
+        Some(o) => {
+            let (b, model, n, names) = osim_builder(&raw, o, dir)?;
+            (b, model, n, Some(names))
+        }
+        None => {
+            let model: ModelId = raw
+                .model
+                .as_deref()
+                .ok_or_else(|| {
+                    Error::setting(
+                        "model",
+                        "missing: give the model id (see `hillbatch models`), or an [osim] file",
+                    )
+                })?
+                .parse()?;
+            let n = raw
+                .muscles
+                .ok_or_else(|| Error::setting("muscles", "missing: give the number of muscles"))?;
+            (Population::builder(model, n), model, n, None)
+        }
+    };
     let info = model.info();
-    let n = raw.muscles;
 
     // population
-    let mut b = Population::builder(model, n);
     if let Some(p) = &raw.preset {
         b = b.preset(p);
     }
@@ -204,7 +304,21 @@ pub fn from_toml_str(s: &str) -> Result<Spec> {
     for (name, v) in &raw.curves {
         b = b.curve(name, load_curve(&format!("curves.{name}"), v)?);
     }
-    let population = b.build()?;
+    let population = match &osim_names {
+        Some(names) => b.build().map_err(|e| match e {
+            Error::InvalidField {
+                muscle,
+                field,
+                reason,
+            } if muscle < names.len() => Error::InvalidField {
+                muscle,
+                field,
+                reason: format!("(OpenSim muscle `{}`) {reason}", names[muscle]),
+            },
+            e => e,
+        })?,
+        None => b.build()?,
+    };
 
     // protocol
     let rp = &raw.protocol;
