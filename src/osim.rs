@@ -73,8 +73,9 @@
 //! excitation), `ignore_passive_fiber_force`,
 //! `tendon_compliance_dynamics_mode = implicit` (hillbatch integrates the same
 //! equations explicitly), Thelen's `ignore_tendon_compliance` (thelen2003
-//! always has an elastic tendon), `default_activation` and
-//! `default_fiber_length` (initial states: give `[initial_state]` instead).
+//! has no rigid-tendon option), and the initial states `default_activation`,
+//! `default_fiber_length`, `default_normalized_tendon_force` (each model
+//! starts from its own default; give `[initial_state]` in a spec instead).
 //!
 //! Parameters are mapped onto the model **by name**
 //! ([`crate::model::ModelInfo::param_index`]); a name the model does not
@@ -533,10 +534,11 @@ fn read_muscle(
                 }
             }
         }
-        "Thelen2003Muscle" => {
-            if set_flag("ignore_tendon_compliance")? {
-                notes.push("ignore_tendon_compliance = true not carried: thelen2003 always has an elastic tendon".into());
-            }
+        "Thelen2003Muscle" if set_flag("ignore_tendon_compliance")? => {
+            notes.push(
+                "ignore_tendon_compliance = true not carried: thelen2003 has no rigid-tendon option (its tendon is elastic)"
+                    .into(),
+            );
         }
         "DeGrooteFregly2016Muscle" => {
             if set_flag("ignore_passive_fiber_force")? {
@@ -552,6 +554,20 @@ fn read_muscle(
             }
         }
         _ => {}
+    }
+    let initial: Vec<String> = [
+        "default_activation",
+        "default_fiber_length",
+        "default_normalized_tendon_force",
+    ]
+    .iter()
+    .filter_map(|f| child(el, &[f]).map(|e| format!("{f} = {}", text_of(e))))
+    .collect();
+    if !initial.is_empty() {
+        notes.push(format!(
+            "initial state not carried: {} (the model starts from its own default; set [initial_state] instead)",
+            initial.join(", ")
+        ));
     }
     if set_flag("ignore_activation_dynamics")? {
         notes.push(

@@ -7,6 +7,9 @@
 //! while `thelen2003`/`degroote2016` are stubs (only `F_max`, `l_opt`) and
 //! once they have their full parameter tables.
 
+// expected values are the files' text, digit for digit
+#![allow(clippy::excessive_precision)]
+
 use approx::assert_relative_eq;
 use hillbatch::backend::{cpu::CpuBackend, Backend};
 use hillbatch::osim::{self, ImportedMuscle, OsimImport};
