@@ -534,6 +534,29 @@ fn spec_with_osim_runs_on_cpu_f64() {
         assert!(pk.is_finite() && pk > 0.0, "muscle {i}: peak force {pk}");
     }
 
+    // the nine Millard muscles of squatToStand, as one degroote2016 population
+    std::fs::copy(
+        shared_osim("squatToStand_3dof9musc.osim"),
+        dir.path().join("squat.osim"),
+    )
+    .unwrap();
+    let spec = write(
+        dir.path(),
+        "squat.toml",
+        &format!("[osim]\nfile = \"squat.osim\"\n{PROTOCOL}"),
+    );
+    let s = hillbatch::spec::from_file(&spec).unwrap();
+    assert_eq!(s.population.model(), ModelId::DeGroote2016);
+    assert_eq!(s.population.len(), 9);
+    let res = CpuBackend::<f64>::new()
+        .run(&s.population, &s.protocol)
+        .unwrap();
+    for i in 0..9 {
+        assert_eq!(res.status[i], Status::Ok, "muscle {i}");
+        let pk = res.summary.peak_force[i];
+        assert!(pk.is_finite() && pk > 0.0, "muscle {i}: peak force {pk}");
+    }
+
     // the shipped example runs too (all six arm26 muscles)
     let ex = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/arm26.toml");
     let s = hillbatch::spec::from_file(&ex).unwrap();
