@@ -85,5 +85,14 @@ pub fn main(a: Args) -> Result<()> {
         out.push_str(&format!("{x},{y}\n"));
     }
     out!("{out}");
+    // say so when part of the range lies outside the curve's domain
+    let undefined = ys.iter().filter(|y| !y.is_finite()).count();
+    if undefined > 0 {
+        eprintln!(
+            "note: {undefined} of {} points lie outside the domain of `{}` and are written as NaN",
+            ys.len(),
+            a.curve
+        );
+    }
     Ok(())
 }
