@@ -541,54 +541,51 @@ impl GpuBackend {
     }
 }
 
-fn pack_paths(paths: &[PackedPath<f64>], lo: usize, hi: usize, out: &mut Vec<u32>) -> (u32, u32) {
-    let base = out.len() as u32;
-    if paths.len() == 1 {
-        let p = paths[0].cast::<f32>();
-        out.push(p.kind);
-        out.extend(p.p.iter().map(|v| v.to_bits()));
-        (base, 1)
-    } else {
-        let m = hi - lo;
-        let start = out.len();
-        out.resize(start + PATH_WORDS * m, 0);
-        for (j, pp) in paths[lo..hi].iter().enumerate() {
-            let p = pp.cast::<f32>();
-            out[start + j] = p.kind;
-            for w in 0..PATH_WORDS - 1 {
-                out[start + (w + 1) * m + j] = p.p[w].to_bits();
-            }
-        }
-        (base, m as u32)
-    }
-}
-
-fn pack_loads(
-    loads: &[crate::plan::PackedLoad<f64>],
+/// Appends rows of `W` words to `out` for muscles `lo..hi`: one row when
+/// the set is shared (stride 1), else structure-of-arrays, word `w` of row
+/// `j` at `base + w * m + j` (stride `m`). Returns (base, stride) as the
+/// shader's `load_path` / `load_load` read them. An empty set writes nothing.
+fn pack_soa<const W: usize>(
+    count: usize,
+    row: impl Fn(usize) -> [u32; W],
     lo: usize,
     hi: usize,
     out: &mut Vec<u32>,
 ) -> (u32, u32) {
-    use crate::plan::LOAD_WORDS;
     let base = out.len() as u32;
-    match loads.len() {
+    match count {
         0 => (base, 1),
         1 => {
-            out.extend(loads[0].words().iter().map(|&v| (v as f32).to_bits()));
+            out.extend(row(0));
             (base, 1)
         }
         _ => {
             let m = hi - lo;
             let start = out.len();
-            out.resize(start + LOAD_WORDS * m, 0);
-            for (j, l) in loads[lo..hi].iter().enumerate() {
-                for (w, v) in l.words().iter().enumerate() {
-                    out[start + w * m + j] = (*v as f32).to_bits();
+            out.resize(start + W * m, 0);
+            for j in 0..m {
+                for (w, v) in row(lo + j).into_iter().enumerate() {
+                    out[start + w * m + j] = v;
                 }
             }
             (base, m as u32)
         }
     }
+}
+
+/// A packed path as its words: the kind, then the f32 bits of its numbers.
+fn path_words(pp: &PackedPath<f64>) -> [u32; PATH_WORDS] {
+    let p = pp.cast::<f32>();
+    let mut w = [p.kind; PATH_WORDS];
+    for k in 0..PATH_WORDS - 1 {
+        w[k + 1] = p.p[k].to_bits();
+    }
+    w
+}
+
+/// A packed load as its words: the f32 bits of its numbers.
+fn load_words(l: &crate::plan::PackedLoad<f64>) -> [u32; crate::plan::LOAD_WORDS] {
+    l.words().map(|v| (v as f32).to_bits())
 }
 
 impl Backend for GpuBackend {
@@ -684,9 +681,27 @@ impl Backend for GpuBackend {
                 }
             }
             let mut words = Vec::new();
-            let (len_base, len_stride) = pack_paths(&plan.length, lo, hi, &mut words);
-            let (drv_base, drv_stride) = pack_paths(&plan.drive, lo, hi, &mut words);
-            let (load_base, load_stride) = pack_loads(&plan.loads, lo, hi, &mut words);
+            let (len_base, len_stride) = pack_soa(
+                plan.length.len(),
+                |i| path_words(&plan.length[i]),
+                lo,
+                hi,
+                &mut words,
+            );
+            let (drv_base, drv_stride) = pack_soa(
+                plan.drive.len(),
+                |i| path_words(&plan.drive[i]),
+                lo,
+                hi,
+                &mut words,
+            );
+            let (load_base, load_stride) = pack_soa(
+                plan.loads.len(),
+                |i| load_words(&plan.loads[i]),
+                lo,
+                hi,
+                &mut words,
+            );
             q.write_buffer(&b.bufs[2], 0, bytemuck::cast_slice(&words));
             let cfg = GpuConfig {
                 n: m as u32,

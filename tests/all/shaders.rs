@@ -179,6 +179,11 @@ fn wgsl_twins_mirror_rust_functions() {
             include_str!("../../src/integrate.rs"),
             include_str!("../../shaders/integrate.wgsl"),
         ),
+        (
+            "held_kind",
+            include_str!("../../src/integrate.rs"),
+            include_str!("../../shaders/integrate.wgsl"),
+        ),
     ];
     for (prefix, rust, wgsl) in pairs {
         let r = fn_names(rust, prefix);
