@@ -21,20 +21,24 @@
 #![warn(missing_docs)]
 
 pub mod backend;
+pub mod chain;
 pub mod curves;
 pub mod error;
 pub mod hill;
 pub mod integrate;
 pub mod model;
 pub mod models;
+pub mod montecarlo;
 pub mod osim;
 pub mod output;
 pub mod paths;
 pub mod plan;
+pub mod plot;
 pub mod population;
 pub mod protocol;
 pub mod real;
 pub mod results;
+pub mod session;
 pub mod shader;
 pub mod spec;
 pub mod workload;

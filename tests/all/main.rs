@@ -1,16 +1,20 @@
 //! hillbatch's integration tests: one binary, a module per topic.
 mod bad_input;
+mod chain;
 mod cli;
 mod closed_form;
 mod common;
 mod degroote2016;
 mod gpu;
 mod haeufle2014;
+mod lifemod;
 mod loads;
+mod montecarlo;
 mod mujoco;
 mod osim;
 mod parity;
 mod properties;
+mod session;
 mod shaders;
 mod thelen2003;
 mod w_mujoco;

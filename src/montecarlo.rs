@@ -1,0 +1,1 @@
+//! Monte Carlo parameter-uncertainty studies (stub; being built).

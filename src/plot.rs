@@ -1,0 +1,135 @@
+//! PNG figures (plotters, bitmap backend). The font (DejaVu Sans, see
+//! `assets/fonts/DejaVuSans-LICENSE.txt`) is compiled in, so figures need no
+//! system font library.
+
+use crate::error::{Error, Result};
+use plotters::prelude::*;
+use std::path::Path as FsPath;
+use std::sync::Once;
+
+/// Font family name every figure uses.
+pub const FONT: &str = "sans-serif";
+
+static FONT_INIT: Once = Once::new();
+
+/// Registers the compiled-in font once per process.
+pub fn ensure_font() {
+    FONT_INIT.call_once(|| {
+        // the font is a fixed, valid file: registration cannot fail at run time
+        let _ = plotters::style::register_font(
+            FONT,
+            FontStyle::Normal,
+            include_bytes!("../assets/fonts/DejaVuSans.ttf"),
+        );
+    });
+}
+
+/// Turns a plotters drawing error into [`Error::Io`]-like text.
+pub fn draw_err<E: std::fmt::Display>(path: &FsPath, e: E) -> Error {
+    Error::Io {
+        path: path.display().to_string(),
+        source: std::io::Error::other(e.to_string()),
+    }
+}
+
+/// One line of a line chart.
+#[derive(Debug, Clone)]
+pub struct Line {
+    /// Legend label.
+    pub label: String,
+    /// x values.
+    pub x: Vec<f64>,
+    /// y values (same length as `x`).
+    pub y: Vec<f64>,
+}
+
+/// A palette of distinguishable colours (cycled).
+pub fn colour(k: usize) -> RGBColor {
+    const P: [RGBColor; 10] = [
+        RGBColor(31, 119, 180),
+        RGBColor(255, 127, 14),
+        RGBColor(44, 160, 44),
+        RGBColor(214, 39, 40),
+        RGBColor(148, 103, 189),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(127, 127, 127),
+        RGBColor(188, 189, 34),
+        RGBColor(23, 190, 207),
+    ];
+    P[k % P.len()]
+}
+
+/// Range of finite values with a 5 % margin (a degenerate range is widened).
+pub fn padded_range<'a>(vals: impl IntoIterator<Item = &'a f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &v in vals {
+        if v.is_finite() {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo <= 1e-12 * (1.0 + lo.abs()) {
+        return (lo - 0.5 - 0.05 * lo.abs(), hi + 0.5 + 0.05 * hi.abs());
+    }
+    let m = 0.05 * (hi - lo);
+    (lo - m, hi + m)
+}
+
+/// Writes a PNG line chart of `lines` (`width` × `height` pixels).
+pub fn lines_png(
+    path: &FsPath,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    lines: &[Line],
+    (width, height): (u32, u32),
+) -> Result<()> {
+    ensure_font();
+    let (x0, x1) = padded_range(lines.iter().flat_map(|l| l.x.iter()));
+    let (y0, y1) = padded_range(lines.iter().flat_map(|l| l.y.iter()));
+    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FONT, 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| draw_err(path, e))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style((FONT, 14))
+        .draw()
+        .map_err(|e| draw_err(path, e))?;
+    for (k, l) in lines.iter().enumerate() {
+        let c = colour(k);
+        chart
+            .draw_series(LineSeries::new(
+                l.x.iter()
+                    .zip(&l.y)
+                    .filter(|(x, y)| x.is_finite() && y.is_finite())
+                    .map(|(x, y)| (*x, *y)),
+                c.stroke_width(2),
+            ))
+            .map_err(|e| draw_err(path, e))?
+            .label(l.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    if lines.len() > 1 || lines.first().is_some_and(|l| !l.label.is_empty()) {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font((FONT, 14))
+            .draw()
+            .map_err(|e| draw_err(path, e))?;
+    }
+    root.present().map_err(|e| draw_err(path, e))?;
+    Ok(())
+}

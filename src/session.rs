@@ -1,0 +1,1 @@
+//! Optimisation sessions: persistent evaluation, objectives, gradients (stub; being built).

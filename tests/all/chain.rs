@@ -1,0 +1,1 @@
+//! Tests: chain (being built).

@@ -1,0 +1,1 @@
+//! Tests: montecarlo (being built).

@@ -1,0 +1,1 @@
+//! Tests: session (being built).
