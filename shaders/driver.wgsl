@@ -1,7 +1,11 @@
 // the per-muscle time loop: twin of run_muscle in src/integrate.rs.
-// one invocation = one muscle; the whole time loop runs here with the state
-// in registers; summaries accumulate in registers and are written once;
-// trajectories are written at the recording stride only.
+// one invocation = one muscle; a dispatch runs time steps k_begin..k_end
+// with the state in registers; summaries accumulate in registers and are
+// written at the end of the dispatch, together with the integrator state,
+// so the next dispatch resumes where this one stopped (the host splits long
+// runs into such segments: llvmpipe ends every loop of an invocation after
+// 65 535 iterations in all); trajectories are written at the recording
+// stride only.
 
 // layout checked against GpuConfig in src/backend/gpu.rs by a naga test
 struct Config {
@@ -23,8 +27,8 @@ struct Config {
     pad0: f32,
     load_base: u32,
     load_stride: u32,
-    pad1: u32,
-    pad2: u32,
+    k_begin: u32,
+    k_end: u32,
     channels: array<vec4<u32>, 2>,
     slots: array<vec4<u32>, MAX_CURVE_SLOTS>,
 }
@@ -131,42 +135,83 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let sub = cfg.substeps;
     let limit = DIVERGENCE_FACTOR * abs(model_force_scale(p));
 
-    // initial state and outputs at t = 0 (a load starts at x0, v0)
-    var x0 = vec4<f32>(0.0);
-    x0[NS] = c.ld.x0;
-    x0[NS + 1u] = c.ld.v0;
-    let in0 = inputs_at(c, 0.0, 0.0, x0);
-    var given = vec4<f32>(0.0);
-    if (cfg.has_init != 0u) {
-        given = load_init(i, n);
-    }
-    var x = model_init(p, in0, given, cfg.has_init != 0u);
-    if (HAS_LOAD != 0u) {
-        x[NS] = c.ld.x0;
-        x[NS + 1u] = c.ld.v0;
-    }
-    var out = model_outputs(p, in0, x);
-    var inp_out = in0;
+    var x = vec4<f32>(0.0);
+    var out: Outputs;
+    var inp_out: Inputs;
     var status = STATUS_OK;
     var div_step = 0u;
-    if (diverged(x, out, limit)) {
-        // the start itself is not finite: flag and report zeros
-        status = STATUS_DIVERGED;
-        x = vec4<f32>(0.0);
-        out.force = 0.0;
-        out.ch = array<f32, MAX_CHANNELS>();
-        out.state = x;
-    }
-    var peak = out.force;
+    var peak = 0.0;
     var t_peak = 0.0;
     var impulse = 0.0;
-    var prev_f = out.force;
-    if (cfg.n_records > 0u) {
-        record(0u, out, inp_out, i);
+    var prev_f = 0.0;
+    var reached = 0u;
+    if (cfg.k_begin == 0u) {
+        // initial state and outputs at t = 0 (a load starts at x0, v0)
+        var x0 = vec4<f32>(0.0);
+        x0[NS] = c.ld.x0;
+        x0[NS + 1u] = c.ld.v0;
+        let in0 = inputs_at(c, 0.0, 0.0, x0);
+        var given = vec4<f32>(0.0);
+        if (cfg.has_init != 0u) {
+            given = load_init(i, n);
+        }
+        x = model_init(p, in0, given, cfg.has_init != 0u);
+        if (HAS_LOAD != 0u) {
+            x[NS] = c.ld.x0;
+            x[NS + 1u] = c.ld.v0;
+        }
+        out = model_outputs(p, in0, x);
+        inp_out = in0;
+        if (diverged(x, out, limit)) {
+            // the start itself is not finite: flag and report zeros
+            status = STATUS_DIVERGED;
+            x = vec4<f32>(0.0);
+            out.force = 0.0;
+            out.ch = array<f32, MAX_CHANNELS>();
+            out.state = x;
+        }
+        peak = out.force;
+        prev_f = out.force;
+        if (cfg.n_records > 0u) {
+            record(0u, out, inp_out, i);
+        }
+    } else {
+        // resume from the previous segment's summary and integrator state
+        peak = bitcast<f32>(summary[0u * n + i]);
+        t_peak = bitcast<f32>(summary[1u * n + i]);
+        prev_f = bitcast<f32>(summary[2u * n + i]);
+        impulse = bitcast<f32>(summary[3u * n + i]);
+        status = summary[8u * n + i];
+        div_step = summary[9u * n + i];
+        x = vec4<f32>(
+            bitcast<f32>(summary[10u * n + i]),
+            bitcast<f32>(summary[11u * n + i]),
+            bitcast<f32>(summary[12u * n + i]),
+            bitcast<f32>(summary[13u * n + i]),
+        );
+        reached = summary[14u * n + i];
+        if (reached != cfg.k_begin) {
+            // the previous segment stopped early: leave everything as it is,
+            // the host sees the shortfall and reports it
+            return;
+        }
+        // outputs at the last good step, exactly as that step computed them
+        var k_last = cfg.k_begin;
+        if (status != STATUS_OK) {
+            k_last = max(div_step, 1u) - 1u;
+        }
+        let sl = f32(k_last * sub);
+        inp_out = inputs_at(c, sl, sl, x);
+        out = model_outputs(p, inp_out, x);
+        if (status != STATUS_OK && div_step == 0u) {
+            out.force = 0.0;
+            out.ch = array<f32, MAX_CHANNELS>();
+            out.state = x;
+        }
     }
 
     // time loop
-    for (var k = 0u; k < cfg.steps; k++) {
+    for (var k = cfg.k_begin; k < cfg.k_end; k++) {
         if (status == STATUS_OK) {
             var xn = x;
             for (var j = 0u; j < sub; j++) {
@@ -196,9 +241,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (cfg.n_records > 0u && (k + 1u) % cfg.every == 0u) {
             record((k + 1u) / cfg.every, out, inp_out, i);
         }
+        reached = k + 1u;
     }
 
-    // write the summary once
+    // write the summary and the state the next segment resumes from
     summary[0u * n + i] = bitcast<u32>(peak);
     summary[1u * n + i] = bitcast<u32>(t_peak);
     summary[2u * n + i] = bitcast<u32>(prev_f);
@@ -209,4 +255,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     summary[7u * n + i] = bitcast<u32>(out.state.w);
     summary[8u * n + i] = status;
     summary[9u * n + i] = div_step;
+    summary[10u * n + i] = bitcast<u32>(x.x);
+    summary[11u * n + i] = bitcast<u32>(x.y);
+    summary[12u * n + i] = bitcast<u32>(x.z);
+    summary[13u * n + i] = bitcast<u32>(x.w);
+    summary[14u * n + i] = reached;
 }

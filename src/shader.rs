@@ -15,8 +15,15 @@ pub const PATHS_WGSL: &str = include_str!("../shaders/paths.wgsl");
 pub const INTEGRATE_WGSL: &str = include_str!("../shaders/integrate.wgsl");
 /// Shared WGSL: bindings and the per-muscle time loop.
 pub const DRIVER_WGSL: &str = include_str!("../shaders/driver.wgsl");
-/// Words per muscle in the summary buffer.
-pub const SUMMARY_WORDS: usize = 10;
+/// Words per muscle in the summary buffer: peak, time of peak, final force,
+/// impulse, public state (4), status, divergence step, integrator state (4)
+/// and the step reached (the last five let the next time segment resume).
+pub const SUMMARY_WORDS: usize = 15;
+/// Loop iterations one dispatch may spend on its time steps. llvmpipe ends
+/// every loop of an invocation after 65 535 iterations in all (its loop
+/// limiter), so long runs are split into time segments within this budget,
+/// which leaves room for the models' own loops (initialisation, Newton).
+pub const SEGMENT_LOOP_BUDGET: u64 = 16_384;
 /// Workgroup size (reaches WGSL as the `WG_SIZE` override).
 pub const WORKGROUP_SIZE: u32 = 64;
 

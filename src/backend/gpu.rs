@@ -16,7 +16,7 @@ use crate::paths::{PackedPath, PATH_WORDS};
 use crate::plan::Plan;
 use crate::population::Population;
 use crate::protocol::{Integrator, Protocol};
-use crate::shader::{module_source, SUMMARY_WORDS, WORKGROUP_SIZE};
+use crate::shader::{module_source, SEGMENT_LOOP_BUDGET, SUMMARY_WORDS, WORKGROUP_SIZE};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -62,10 +62,10 @@ pub struct GpuConfig {
     pub load_base: u32,
     /// Stride of the loads (chunk size if per muscle, else 1).
     pub load_stride: u32,
-    /// Padding.
-    pub pad1: u32,
-    /// Padding.
-    pub pad2: u32,
+    /// First time step of this dispatch (0: start from the initial state).
+    pub k_begin: u32,
+    /// One past the last time step of this dispatch.
+    pub k_end: u32,
     /// Recorded channel ids.
     pub channels: [[u32; 4]; 2],
     /// Load-curve slots: (mode, offset, length, constant's bits).
@@ -541,6 +541,33 @@ impl GpuBackend {
     }
 }
 
+/// Time steps per dispatch for a plan: a run is split into segments whose
+/// loop iterations (time steps, substeps, RK4 stages, table bisections and
+/// the models' own iterations) stay within [`SEGMENT_LOOP_BUDGET`].
+pub fn steps_per_segment(plan: &Plan) -> u32 {
+    let stages: u64 = match plan.integrator {
+        Integrator::Rk4 => 4,
+        _ => 1,
+    };
+    // bisection steps of one table lookup, and lookups per derivative
+    let points = (plan.tables.data.len() / 2).max(1) as u64;
+    let bisect = if plan.tables.data.is_empty() {
+        0
+    } else {
+        (64 - points.leading_zeros()) as u64 + 2
+    };
+    let lookups = 2 + crate::model::MAX_CURVE_SLOTS as u64;
+    // a model's own loops per derivative (degroote2016's damped Newton solve)
+    let own: u64 = match plan.model {
+        ModelId::DeGroote2016 => crate::models::degroote2016::NEWTON_ITERS as u64 + 1,
+        _ => 0,
+    };
+    let per_step = 4
+        + plan.channels.len() as u64
+        + plan.substeps as u64 * (2 + stages * (own + lookups * bisect));
+    (SEGMENT_LOOP_BUDGET / per_step.max(1)).clamp(1, plan.steps.max(1) as u64) as u32
+}
+
 /// Appends rows of `W` words to `out` for muscles `lo..hi`: one row when
 /// the set is shared (stride 1), else structure-of-arrays, word `w` of row
 /// `j` at `base + w * m + j` (stride `m`). Returns (base, stride) as the
@@ -722,32 +749,48 @@ impl Backend for GpuBackend {
                 pad0: 0.0,
                 load_base,
                 load_stride,
-                pad1: 0,
-                pad2: 0,
+                k_begin: 0,
+                k_end: plan.steps,
                 channels,
                 slots,
             };
-            q.write_buffer(&b.cfg, 0, bytemuck::bytes_of(&cfg));
-            // dispatch and copy back
+            // dispatch the time segments, one submission each (the uniform
+            // block changes between them), then copy back
             let scope = self
                 .ctx
                 .device
                 .push_error_scope(wgpu::ErrorFilter::Validation);
-            let mut enc = self
-                .ctx
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                    label: Some("hillbatch run"),
-                });
-            {
-                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("hillbatch"),
-                    timestamp_writes: None,
-                });
-                pass.set_pipeline(&pipeline);
-                pass.set_bind_group(0, &bind, &[]);
-                pass.dispatch_workgroups((m as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
-            }
+            let seg = steps_per_segment(&plan);
+            let mut k0 = 0u32;
+            let mut enc = loop {
+                let k1 = k0.saturating_add(seg).min(plan.steps);
+                let cfg = GpuConfig {
+                    k_begin: k0,
+                    k_end: k1,
+                    ..cfg
+                };
+                q.write_buffer(&b.cfg, 0, bytemuck::bytes_of(&cfg));
+                let mut enc =
+                    self.ctx
+                        .device
+                        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                            label: Some("hillbatch run"),
+                        });
+                {
+                    let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some("hillbatch"),
+                        timestamp_writes: None,
+                    });
+                    pass.set_pipeline(&pipeline);
+                    pass.set_bind_group(0, &bind, &[]);
+                    pass.dispatch_workgroups((m as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
+                }
+                if k1 >= plan.steps {
+                    break enc;
+                }
+                q.submit(Some(enc.finish()));
+                k0 = k1;
+            };
             let sum_bytes = (SUMMARY_WORDS * m * 4) as u64;
             let traj_bytes = (nrec * nch * m * 4) as u64;
             enc.copy_buffer_to_buffer(&b.bufs[4], 0, &b.staging_summary, 0, sum_bytes);
@@ -765,6 +808,17 @@ impl Backend for GpuBackend {
             } else {
                 Vec::new()
             };
+            // every muscle must have reached the last step: an adapter that
+            // cut the time loop short (a loop limit) must not pass for a result
+            if let Some(j) = (0..m).find(|&j| sum[14 * m + j] != plan.steps) {
+                return Err(Error::Device(format!(
+                    "muscle {}: the GPU stopped the time loop at step {} of {} \
+                     (the adapter's loop limit?); run on a CPU backend or report this",
+                    lo + j,
+                    sum[14 * m + j],
+                    plan.steps
+                )));
+            }
             for j in 0..m {
                 let w = |k: usize| f32::from_bits(sum[k * m + j]);
                 let mut st = [0.0f32; MAX_STATE];

@@ -160,3 +160,68 @@ fn invalid_muscles_can_be_flagged_instead_of_failing() {
         .to_string();
     assert!(e.contains("muscle 4") && e.contains("F0"), "{e}");
 }
+
+/// Runs far longer than one dispatch may loop (llvmpipe stops every loop of
+/// an invocation after 65 535 iterations in all) are split into time
+/// segments that resume from the saved state: a 40 000-step run with a
+/// 101-point drive table must match cpu-f32 at every record, to the end.
+#[test]
+fn long_runs_are_split_into_time_segments() {
+    let n = 8;
+    let pop = Population::builder(ModelId::LinearHill, n)
+        .spread(0.2, 4)
+        .build()
+        .unwrap();
+    // a rectified-sine-like activation envelope over 4 s, 101 points
+    let t: Vec<f64> = (0..101).map(|k| k as f64 * 0.04).collect();
+    let values: Vec<f64> = t
+        .iter()
+        .map(|&t| (std::f64::consts::PI * t).sin().abs())
+        .collect();
+    let proto = Protocol {
+        duration: 4.0,
+        dt: 1e-4,
+        substeps: None,
+        integrator: Integrator::Rk4,
+        length: PathSet::Shared(Path::Ramp {
+            start_value: 0.01,
+            rate: 0.0005,
+            t0: 0.0,
+            t1: 4.0,
+        }),
+        drive: PathSet::Shared(Path::Table { t, values }),
+        record: Record {
+            channels: vec!["force".into()],
+            every: 1000,
+        },
+        load: None,
+    };
+    with_gpu(|b| {
+        let g = b.run(&pop, &proto).unwrap();
+        let c = CpuBackend::<f32>::new().run(&pop, &proto).unwrap();
+        assert_eq!(g.steps, 40_000);
+        let (gt, ct) = (g.trajectories.unwrap(), c.trajectories.unwrap());
+        assert_eq!(gt.times.len(), 41);
+        let scale = c
+            .summary
+            .peak_force
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        for i in 0..n {
+            assert_eq!(g.status[i], Status::Ok, "muscle {i}");
+            for r in 0..gt.times.len() {
+                let (x, y) = (gt.get(0, r, i), ct.get(0, r, i));
+                assert!(
+                    (x - y).abs() <= 1e-3 * y.abs() + 1e-5 * scale,
+                    "muscle {i} record {r} (t = {} s): gpu {x} vs cpu-f32 {y}",
+                    gt.times[r]
+                );
+            }
+            let (x, y) = (g.summary.impulse[i], c.summary.impulse[i]);
+            assert!(
+                (x - y).abs() <= 1e-3 * y.abs() + 1e-6 * scale,
+                "muscle {i} impulse: gpu {x} vs cpu-f32 {y}"
+            );
+        }
+    });
+}

@@ -88,8 +88,8 @@ fn config_layout_matches_rust() {
         ("pad0", offset_of!(GpuConfig, pad0)),
         ("load_base", offset_of!(GpuConfig, load_base)),
         ("load_stride", offset_of!(GpuConfig, load_stride)),
-        ("pad1", offset_of!(GpuConfig, pad1)),
-        ("pad2", offset_of!(GpuConfig, pad2)),
+        ("k_begin", offset_of!(GpuConfig, k_begin)),
+        ("k_end", offset_of!(GpuConfig, k_end)),
         ("channels", offset_of!(GpuConfig, channels)),
         ("slots", offset_of!(GpuConfig, slots)),
     ];
