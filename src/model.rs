@@ -45,8 +45,8 @@ pub struct Inputs<T> {
     pub length: T,
     /// Length rate `dL/dt` [m/s], positive when lengthening.
     pub velocity: T,
-    /// The drive path's value: excitation, activation, both in [0, 1]
-    /// (see [`ModelInfo::drive`]).
+    /// The drive path's value: excitation or activation in [0, 1], or a
+    /// target length [m] (see [`ModelInfo::drive`]).
     pub drive: T,
 }
 
@@ -57,6 +57,9 @@ pub enum DriveKind {
     Excitation,
     /// Prescribed activation `a(t)` in [0, 1].
     Activation,
+    /// A target muscle length `l_target(t)` [m], > 0, that a closed-loop
+    /// controller tracks (`lifemod-pid`); needs a mechanical load.
+    TargetLength,
 }
 
 impl DriveKind {
@@ -65,6 +68,7 @@ impl DriveKind {
         match self {
             DriveKind::Excitation => "excitation",
             DriveKind::Activation => "activation",
+            DriveKind::TargetLength => "target length",
         }
     }
 }
@@ -408,6 +412,12 @@ pub enum ModelId {
     Mujoco,
     /// A4: Haeufle et al. 2014 (Günther group), with Hatze activation.
     Haeufle2014,
+    /// S3: LifeMOD simple muscle (seed 004).
+    LifemodSimple,
+    /// S3: LifeMOD open-loop Hill muscle (seed 004).
+    LifemodHill,
+    /// S3: LifeMOD closed-loop (PID) muscle (seed 004).
+    LifemodPid,
 }
 
 /// All model ids, in `hillbatch models` order.
@@ -419,6 +429,9 @@ pub const MODEL_IDS: &[&str] = &[
     "thelen2003",
     "mujoco",
     "haeufle2014",
+    "lifemod-simple",
+    "lifemod-hill",
+    "lifemod-pid",
 ];
 
 /// Calls `$body` with `$M` bound to the model type of `$id`.
@@ -455,13 +468,25 @@ macro_rules! with_model {
                 type $M = $crate::models::haeufle2014::Haeufle2014;
                 $body
             }
+            $crate::model::ModelId::LifemodSimple => {
+                type $M = $crate::models::lifemod_simple::LifemodSimple;
+                $body
+            }
+            $crate::model::ModelId::LifemodHill => {
+                type $M = $crate::models::lifemod_hill::LifemodHill;
+                $body
+            }
+            $crate::model::ModelId::LifemodPid => {
+                type $M = $crate::models::lifemod_pid::LifemodPid;
+                $body
+            }
         }
     };
 }
 
 impl ModelId {
     /// All models.
-    pub const ALL: [ModelId; 7] = [
+    pub const ALL: [ModelId; 10] = [
         ModelId::Martins1998,
         ModelId::LsdynaMat15,
         ModelId::LinearHill,
@@ -469,6 +494,9 @@ impl ModelId {
         ModelId::Thelen2003,
         ModelId::Mujoco,
         ModelId::Haeufle2014,
+        ModelId::LifemodSimple,
+        ModelId::LifemodHill,
+        ModelId::LifemodPid,
     ];
     /// The seed models of the core engine.
     pub const SEEDS: [ModelId; 3] = [

@@ -165,7 +165,8 @@ pub struct Protocol {
     pub integrator: Integrator,
     /// Muscle length path `L(t)` [m].
     pub length: PathSet,
-    /// Drive path: excitation or activation in [0, 1], by model.
+    /// Drive path: excitation or activation in [0, 1], or a target length
+    /// [m], by model ([`crate::model::ModelInfo::drive`]).
     pub drive: PathSet,
     /// Trajectory recording.
     pub record: Record,
@@ -300,13 +301,28 @@ impl Protocol {
                         "a muscle length must stay > 0 m, but this path reaches {lo} m"
                     )));
                 }
-                if name == "protocol.drive" && (lo < 0.0 || hi > 1.0) {
+                if name == "protocol.drive" && info.drive == DriveKind::TargetLength {
+                    if lo <= 0.0 {
+                        return Err(bad(format!(
+                            "is a target length here and must stay > 0 m, but this path reaches {lo} m"
+                        )));
+                    }
+                } else if name == "protocol.drive" && (lo < 0.0 || hi > 1.0) {
                     return Err(bad(format!(
                         "{} must lie in [0, 1], but this path spans [{lo}, {hi}]",
                         info.drive.name()
                     )));
                 }
             }
+        }
+        if info.drive == DriveKind::TargetLength && self.load.is_none() {
+            return Err(Error::setting(
+                "protocol.load",
+                format!(
+                    "missing: model `{}` tracks a target length (the drive path, in m) and needs a mechanical load (a mass) whose position is the muscle length",
+                    info.id
+                ),
+            ));
         }
         if let Some(load) = &self.load {
             if info.states.len() + 2 > crate::model::MAX_STATE {
@@ -337,7 +353,6 @@ impl Protocol {
                 }
             }
         }
-        let _ = DriveKind::Excitation;
         Ok(())
     }
 }

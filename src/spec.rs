@@ -336,6 +336,12 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
     .into_iter()
     .filter_map(|(k, v)| v.as_ref().map(|t| (k, t)))
     .collect();
+    // the drive's own table name ([protocol.drive] for a target length)
+    let own_key = match info.drive {
+        DriveKind::Excitation => "excitation",
+        DriveKind::Activation => "activation",
+        DriveKind::TargetLength => "drive",
+    };
     let (key, table) = match given.as_slice() {
         [] => {
             return Err(Error::setting(
@@ -343,7 +349,7 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
                 format!(
                     "missing: give the {} path as [protocol.drive] (or [protocol.{}])",
                     info.drive.name(),
-                    info.drive.name()
+                    own_key
                 ),
             ))
         }
@@ -360,7 +366,13 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
     };
     let wrong = matches!(
         (key, info.drive),
-        ("excitation", DriveKind::Activation) | ("activation", DriveKind::Excitation)
+        (
+            "excitation",
+            DriveKind::Activation | DriveKind::TargetLength
+        ) | (
+            "activation",
+            DriveKind::Excitation | DriveKind::TargetLength
+        )
     );
     if wrong {
         return Err(Error::setting(
@@ -369,7 +381,7 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
                 "model `{}` is driven by {}, not {key}: write [protocol.{}] or [protocol.drive]",
                 info.id,
                 info.drive.name(),
-                info.drive.name()
+                own_key
             ),
         ));
     }

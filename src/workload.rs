@@ -86,8 +86,57 @@ pub fn w_mujoco(n: usize, steps: u32) -> Result<(Population, Protocol)> {
     Ok((pop, proto))
 }
 
+/// W-lifemod-pid: the LifeMOD closed-loop muscle needs a load, so W1's
+/// isometric lengths do not apply. `n` muscles of the model's defaults, each
+/// parameter uniform within ±20 % (seeded), each holding a 5 kg mass under
+/// gravity (9.81 m/s², stretching) from its reference length `l_ref`; the
+/// target length (the drive path) steps from `l_ref` to `0.97 l_ref` at
+/// 0.1 s. RK4 at 1 ms, `steps` steps, summaries only.
+pub fn w_lifemod_pid(n: usize, steps: u32, seed: u64) -> Result<(Population, Protocol)> {
+    let pop = Population::builder(ModelId::LifemodPid, n)
+        .spread(0.2, seed)
+        .build()?;
+    let lref = pop.reference_lengths();
+    let loads = (0..n)
+        .map(|i| crate::protocol::Load {
+            mass: 5.0,
+            x0: lref[i],
+            v0: 0.0,
+            force: 0.0,
+            force_after: None,
+            t_step: 0.0,
+            gravity: 9.81,
+            stiffness: 0.0,
+            rest: 0.0,
+            damping: 0.0,
+        })
+        .collect();
+    let drive = (0..n)
+        .map(|i| Path::Step {
+            before: lref[i],
+            after: 0.97 * lref[i],
+            t0: 0.1,
+        })
+        .collect();
+    let proto = Protocol {
+        duration: steps as f64 * 1e-3,
+        dt: 1e-3,
+        substeps: None,
+        integrator: Integrator::Rk4,
+        length: PathSet::Shared(Path::Constant { value: 0.1 }),
+        drive: PathSet::PerMuscle(drive),
+        record: Record {
+            channels: vec![],
+            every: 1,
+        },
+        load: Some(crate::protocol::LoadSet::PerMuscle(loads)),
+    };
+    Ok((pop, proto))
+}
+
 /// The default workload of a model for `hillbatch bench`: W-mujoco for
-/// `mujoco`, W1 for every other model. Returns its name too.
+/// `mujoco`, W-lifemod-pid for `lifemod-pid`, W1 for every other model.
+/// Returns its name too.
 pub fn default_for(
     model: ModelId,
     n: usize,
@@ -97,6 +146,9 @@ pub fn default_for(
     if model == ModelId::Mujoco {
         let (p, q) = w_mujoco(n, steps)?;
         Ok(("W-mujoco", p, q))
+    } else if model == ModelId::LifemodPid {
+        let (p, q) = w_lifemod_pid(n, steps, seed)?;
+        Ok(("W-lifemod-pid", p, q))
     } else {
         let (p, q) = w1(model, n, steps, seed)?;
         Ok(("W1", p, q))

@@ -2,6 +2,10 @@
 
 pub mod degroote2016;
 pub mod haeufle2014;
+pub mod lifemod_common;
+pub mod lifemod_hill;
+pub mod lifemod_pid;
+pub mod lifemod_simple;
 pub mod linear_hill;
 pub mod lsdyna_mat15;
 pub mod martins1998;

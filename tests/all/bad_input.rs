@@ -472,6 +472,10 @@ fn negative_lengths() {
 #[test]
 fn drive_outside_unit_interval() {
     for model in ModelId::ALL {
+        if model.info().drive == hillbatch::model::DriveKind::TargetLength {
+            // a target length in m, not in [0, 1]: see tests/all/lifemod.rs
+            continue;
+        }
         let pop = builder(model).build().unwrap();
         for drive in [
             Path::Constant { value: 1.5 },

@@ -194,6 +194,10 @@ fn parity_linear_hill() {
 fn parity_moving_inputs() {
     use hillbatch::Path;
     for model in ModelId::ALL {
+        if model.info().drive == hillbatch::model::DriveKind::TargetLength {
+            // needs a load: its parity body is in tests/all/lifemod.rs
+            continue;
+        }
         let n = 64;
         let mut b = Population::builder(model, n).spread(0.2, 5);
         if model == ModelId::Martins1998 {

@@ -160,6 +160,21 @@ fn wgsl_twins_mirror_rust_functions() {
             include_str!("../../shaders/thelen2003.wgsl"),
         ),
         (
+            "lifemod_",
+            include_str!("../../src/models/lifemod_common.rs"),
+            include_str!("../../shaders/lifemod_common.wgsl"),
+        ),
+        (
+            "lifemod_simple_",
+            include_str!("../../src/models/lifemod_simple.rs"),
+            include_str!("../../shaders/lifemod_simple.wgsl"),
+        ),
+        (
+            "lifemod_pid_",
+            include_str!("../../src/models/lifemod_pid.rs"),
+            include_str!("../../shaders/lifemod_pid.wgsl"),
+        ),
+        (
             "curve_lookup",
             include_str!("../../src/curves.rs"),
             include_str!("../../shaders/paths.wgsl"),

@@ -1,0 +1,232 @@
+//! S3: LifeMOD closed-loop (PID) muscle (seed `004_cef439df26e1a474.txt`,
+//! "Closed Loop Muscle Formulas"; MODELS.md row S3.3).
+//!
+//! The activation is computed, not given:
+//! `A = clamp(u, 0, 1)`, `u = K_p e + K_i ∫e dt + K_d de/dt`, with
+//! `e = l_curr − l_target(t)` (positive when the muscle is too long, so it
+//! pulls; **choice of sign**). The force is the open-loop Hill force
+//! ([`super::lifemod_common`]) at that activation; since `A ≤ 1` it never
+//! exceeds the Hill force at `A = 1`, which is recorded as `force_cap`
+//! (the seed's "limited by the muscle strength conditioning formulas with
+//! A(t) = 1").
+//!
+//! **Target**: the protocol's drive path is `l_target(t)` in metres
+//! ([`DriveKind::TargetLength`]); the muscle needs a mechanical load
+//! (`protocol.load`) so that its length responds to its force.
+//!
+//! **Derivative** (choice): on the measurement, `de/dt ≈ dL/dt` (the load's
+//! velocity); a step in the target then gives no derivative kick.
+//!
+//! **Anti-windup** (choice): conditional integration. While the command is
+//! saturated and the error drives it further out (`u > 1` and `e > 0`, or
+//! `u < 0` and `e < 0`) the integral grows at `windup · e` instead of `e`:
+//! `windup = 0` (default) stops it (anti-windup on), `windup = 1` is a plain
+//! integral (no anti-windup). State: `∫e dt` [m s].
+//! WGSL twin: `shaders/lifemod_pid.wgsl` (after `shaders/lifemod_common.wgsl`).
+
+use super::lifemod_common::*;
+use crate::model::*;
+use crate::real::Real;
+
+/// Parameter index: proportional gain K_p [1/m].
+pub const K_P: usize = N_HILL_PARAMS;
+/// Parameter index: integral gain K_i [1/(m s)].
+pub const K_I: usize = N_HILL_PARAMS + 1;
+/// Parameter index: derivative gain K_d [s/m].
+pub const K_D: usize = N_HILL_PARAMS + 2;
+/// Parameter index: integration kept while saturated, windup [1].
+pub const WINDUP: usize = N_HILL_PARAMS + 3;
+
+/// The model.
+pub struct LifemodPid;
+
+static PARAMS: &[ParamSpec] = crate::lifemod_hill_params!(
+    ParamSpec {
+        name: "K_p",
+        unit: "1/m",
+        default: 100.0,
+        min: 0.0,
+        max: 1.0e9,
+        nonzero: false,
+        doc: "proportional gain: activation per metre of length error",
+    },
+    ParamSpec {
+        name: "K_i",
+        unit: "1/(m s)",
+        default: 200.0,
+        min: 0.0,
+        max: 1.0e9,
+        nonzero: false,
+        doc: "integral gain: activation per metre-second of integrated error",
+    },
+    ParamSpec {
+        name: "K_d",
+        unit: "s/m",
+        default: 5.0,
+        min: 0.0,
+        max: 1.0e9,
+        nonzero: false,
+        doc: "derivative gain: activation per m/s of lengthening (on the measurement)",
+    },
+    ParamSpec {
+        name: "windup",
+        unit: "1",
+        default: 0.0,
+        min: 0.0,
+        max: 1.0,
+        nonzero: false,
+        doc:
+            "integration kept while saturated: 0 = anti-windup (conditional integration), 1 = none",
+    },
+);
+
+static STATES: &[NamedQuantity] = &[NamedQuantity {
+    name: "integral",
+    unit: "m s",
+    doc: "integrated length error, int e dt",
+}];
+
+static CHANNELS: &[NamedQuantity] = &[
+    NamedQuantity {
+        name: "force",
+        unit: "N",
+        doc: "muscle force: the Hill force at the computed activation",
+    },
+    NamedQuantity {
+        name: "activation",
+        unit: "1",
+        doc: "computed activation A = clamp(u, 0, 1)",
+    },
+    NamedQuantity {
+        name: "error",
+        unit: "m",
+        doc: "length error e = l_curr - l_target (too long > 0)",
+    },
+    NamedQuantity {
+        name: "integral",
+        unit: "m s",
+        doc: "integrated error int e dt",
+    },
+    NamedQuantity {
+        name: "command",
+        unit: "1",
+        doc: "unclamped PID output u = K_p e + K_i int e + K_d dL/dt",
+    },
+    NamedQuantity {
+        name: "force_cap",
+        unit: "N",
+        doc: "open-loop Hill force at A = 1 (the force limit)",
+    },
+    NamedQuantity {
+        name: "target",
+        unit: "m",
+        doc: "target length l_target(t) (the drive path)",
+    },
+    NamedQuantity {
+        name: "strain",
+        unit: "1",
+        doc: "passive strain (l - l_free)/l_free",
+    },
+];
+
+static PRESETS: &[Preset] = &[Preset {
+    name: "figure-5",
+    doc: "seed 004 figure 5 force-velocity curve: CE_sh = 0.5, CE_shl = 0.075, CE_ml = 1.5",
+    values: FIGURE_5,
+}];
+
+static INFO: ModelInfo = ModelInfo {
+    id: "lifemod-pid",
+    title: "LifeMOD closed-loop (PID) muscle",
+    source: "seed 004_cef439df26e1a474.txt, Closed Loop Muscle Formulas and the Hill formulation; MODELS.md S3",
+    params: PARAMS,
+    states: STATES,
+    channels: CHANNELS,
+    curves: HILL_CURVES,
+    curve_slots: &[],
+    drive: DriveKind::TargetLength,
+    length_param: "l_rest",
+    force_param: "sigma_max",
+    default_substeps: 1,
+    presets: PRESETS,
+    shader: concat!(
+        include_str!("../../shaders/lifemod_common.wgsl"),
+        include_str!("../../shaders/lifemod_pid.wgsl")
+    ),
+    wgsl_consts: hill_wgsl_consts,
+};
+
+/// Length error `e = l − l_target` [m], positive when too long.
+#[inline(always)]
+pub fn lifemod_pid_error<T: Real>(l: T, target: T) -> T {
+    l - target
+}
+
+/// Unclamped PID command `u = K_p e + K_i ∫e + K_d de/dt` [1].
+#[inline(always)]
+pub fn lifemod_pid_command<T: Real>(k_p: T, k_i: T, k_d: T, e: T, integral: T, e_dot: T) -> T {
+    k_p * e + k_i * integral + k_d * e_dot
+}
+
+/// Rate of the integral [m]: `e`, or `windup · e` while the command is
+/// saturated and `e` drives it further out (conditional integration).
+#[inline(always)]
+pub fn lifemod_pid_integral_rate<T: Real>(e: T, u: T, windup: T) -> T {
+    let pushing_out = (u > T::one() && e > T::zero()) || (u < T::zero() && e < T::zero());
+    T::select(e, windup * e, pushing_out)
+}
+
+impl Model for LifemodPid {
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn init<T: Real>(
+        _p: &[T],
+        _cv: &Curves<T>,
+        _inp: &Inputs<T>,
+        given: Option<&State<T>>,
+    ) -> State<T> {
+        let zero = T::zero();
+        // the given integral, else zero
+        [given.map(|g| g[0]).unwrap_or(zero), zero, zero, zero]
+    }
+
+    fn deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
+        let zero = T::zero();
+        // error and command (derivative on the measurement)
+        let e = lifemod_pid_error(inp.length, inp.drive);
+        let u = lifemod_pid_command(p[K_P], p[K_I], p[K_D], e, x[0], inp.velocity);
+        [lifemod_pid_integral_rate(e, u, p[WINDUP]), zero, zero, zero]
+    }
+
+    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
+        let zero = T::zero();
+        // error, command and activation
+        let e = lifemod_pid_error(inp.length, inp.drive);
+        let u = lifemod_pid_command(p[K_P], p[K_I], p[K_D], e, x[0], inp.velocity);
+        let a = u.clampr(zero, T::one());
+        // the hill force at a, limited by the hill force at a = 1
+        let h = lifemod_hill_forces(p, inp.length, inp.velocity, a);
+        let cap = lifemod_hill_forces(p, inp.length, inp.velocity, T::one()).force;
+        let f = h.force.min(cap);
+        Outputs {
+            force: f,
+            channels: [f, a, e, x[0], u, cap, inp.drive, h.strain],
+            state: [x[0], zero, zero, zero],
+        }
+    }
+
+    fn force_scale<T: Real>(p: &[T]) -> T {
+        // F_max
+        lifemod_f_max(p[SIGMA_MAX], p[PCSA])
+    }
+
+    fn reference_length(p: &[f64]) -> f64 {
+        l_ref_of(p)
+    }
+
+    fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
+        hill_curve(name, x, p)
+    }
+}
