@@ -3,8 +3,8 @@
 // state: x = (int e dt, l, v, 0) with the load's position and velocity.
 
 // length error, positive when too long
-fn lifemod_pid_error(l: f32, target: f32) -> f32 {
-    return l - target;
+fn lifemod_pid_error(l: f32, l_target: f32) -> f32 {
+    return l - l_target;
 }
 
 // unclamped pid command

@@ -158,8 +158,8 @@ static INFO: ModelInfo = ModelInfo {
 
 /// Length error `e = l − l_target` [m], positive when too long.
 #[inline(always)]
-pub fn lifemod_pid_error<T: Real>(l: T, target: T) -> T {
-    l - target
+pub fn lifemod_pid_error<T: Real>(l: T, l_target: T) -> T {
+    l - l_target
 }
 
 /// Unclamped PID command `u = K_p e + K_i ∫e + K_d de/dt` [1].

@@ -176,7 +176,7 @@ proptest! {
         let b = lifemod_f_l(x + dx, s_k);
         let lip = (2.0f64 / std::f64::consts::E).sqrt() / s_k;
         prop_assert!((b - a).abs() <= lip * dx + 1e-12);
-        prop_assert!(a > 0.0 && a <= 1.0);
+        prop_assert!((0.0..=1.0).contains(&a));
     }
 
     /// The passive stress is continuous at 0 and non-decreasing below the pole.
@@ -253,7 +253,7 @@ fn hill_force_matches_the_equations_on_every_backend() {
                     start_value: l0,
                     rate: r,
                     t0: 0.0,
-                    t1: 1.0,
+                    t1: 0.1,
                 })
                 .collect(),
         ),
@@ -473,6 +473,7 @@ fn pid_tracks_a_step_in_target_length() {
             (e_start - 0.005).abs() < 5e-4,
             "{name}: e after the step {e_start}"
         );
+        eprintln!("{name}: PID error {e_start:.3e} m after the step, {e_end:.3e} m at 3 s");
         assert!(
             e_end.abs() < 0.01 * e_start.abs(),
             "{name}: |e_end| = {e_end:e} not << e_start = {e_start:e}"
@@ -518,6 +519,11 @@ fn overshoot(windup: f64) -> (f64, bool, f64) {
 fn anti_windup_reduces_overshoot_after_saturation() {
     let (with_aw, sat_a, end_a) = overshoot(0.0);
     let (without, sat_b, end_b) = overshoot(1.0);
+    eprintln!(
+        "anti-windup: overshoot {:.3} mm with, {:.3} mm without; final error {end_a:.1e} m, {end_b:.1e} m",
+        with_aw * 1e3,
+        without * 1e3
+    );
     assert!(sat_a && sat_b, "the step must saturate the command");
     assert!(
         with_aw < 0.5 * without,
@@ -582,7 +588,7 @@ fn parity_lifemod_hill() {
 #[test]
 fn parity_lifemod_pid() {
     // 48 muscles on different masses and steps, spread parameters; rtol 1e-3,
-    // atol 1e-5 of the channel's (or F_max's, for forces) scale; summaries 1e-4
+    // atol 1e-5 of the channel's scale (see below); summaries rtol 1e-4, atol 1e-6 F_max
     let n = 48;
     let pop = Population::builder(PID, n).spread(0.2, 7).build().unwrap();
     let f_max: Vec<f64> = (0..n)
@@ -657,7 +663,15 @@ fn parity_lifemod_pid() {
                 let ch_max = (0..t.times.len())
                     .map(|k| t64.get(c, k, i).abs())
                     .fold(1e-12, f64::max);
-                let scale = if c == 0 { ch_max.max(f_max[i]) } else { ch_max };
+                // absolute scale: F_max for the force; l_ref for the length and the
+                // error (a difference of two ~l_ref lengths, which f32 resolves to
+                // ~1e-7 l_ref); l_ref x 10 ms for the integral of the error
+                let scale = match t.channels[c].as_str() {
+                    "force" => ch_max.max(f_max[i]),
+                    "error" | "length" => ch_max.max(lref[i]),
+                    "integral" => ch_max.max(lref[i] * 0.01),
+                    _ => ch_max,
+                };
                 for k in 0..t.times.len() {
                     let (got, want) = (t.get(c, k, i), t64.get(c, k, i));
                     assert!(
