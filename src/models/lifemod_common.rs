@@ -99,7 +99,7 @@ macro_rules! lifemod_hill_params {
                 min: 1.0e-6,
                 max: 10.0,
                 nonzero: true,
-                doc: "muscle length at its initial position in the body",
+                doc: "muscle length at its initial position in the body (relative length paths scale by l_ref = l_rest S_ref/S_rest)",
             },
             $crate::model::ParamSpec {
                 name: "S_free",
