@@ -67,7 +67,7 @@ enum Command {
     Run(run::Args),
     /// Print a model's normalised curve as CSV (`x,y`).
     Curves(curves::Args),
-    /// Benchmark backends on the model's workload (W-mujoco for mujoco, W1 otherwise) against cpu-f64.
+    /// Benchmark backends on the model's workload (W-mujoco for mujoco, W-lifemod-pid for lifemod-pid, W1 otherwise) against cpu-f64.
     Bench(bench::Args),
     /// Show the GPU adapters wgpu sees and the CPU.
     Info,

@@ -753,3 +753,103 @@ fn activation_paths_outside_the_unit_interval_are_rejected() {
         assert!(e.to_string().contains("protocol.drive"), "{model}: {e}");
     }
 }
+
+// ------------------------------------------------------------------ spec files
+
+fn example(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("examples")
+        .join(name)
+}
+
+#[test]
+fn pid_tracking_example_tracks_its_target() {
+    let spec = hillbatch::spec::Spec::from_file(example("lifemod_pid_tracking.toml")).unwrap();
+    let r = CpuBackend::<f64>::new()
+        .run(&spec.population, &spec.protocol)
+        .unwrap();
+    let t = r.trajectories.as_ref().unwrap();
+    let k_end = t.times.len() - 1;
+    // the target: 0.105 m, 0.098 m on [0.8, 2.0) s, 0.105 m again
+    for i in 0..r.n {
+        assert_eq!(r.status[i], Status::Ok);
+        let e = series(&r, "error", i);
+        let target = series(&r, "target", i);
+        let k15 = t
+            .times
+            .iter()
+            .position(|&x| (x - 1.5).abs() < 1e-9)
+            .unwrap();
+        close("target at 1.5 s", target[k15], 0.098, 1e-12);
+        close("target at 3 s", target[k_end], 0.105, 1e-12);
+        // within 5 % of the 7 mm step about 1 s after each step
+        let k195 = t
+            .times
+            .iter()
+            .position(|&x| (x - 1.95).abs() < 1e-9)
+            .unwrap();
+        assert!(
+            e[k195].abs() < 3.5e-4,
+            "muscle {i}: e(1.95 s) = {}",
+            e[k195]
+        );
+        assert!(e[k_end].abs() < 3.5e-4, "muscle {i}: e(3 s) = {}", e[k_end]);
+        // holding 5 kg at the end
+        close("final force", r.summary.final_force[i], 5.0 * 9.81, 1e-2);
+    }
+}
+
+#[test]
+fn emg_example_follows_its_activation_table() {
+    let spec = hillbatch::spec::Spec::from_file(example("lifemod_openloop_emg.toml")).unwrap();
+    let r = CpuBackend::<f64>::new()
+        .run(&spec.population, &spec.protocol)
+        .unwrap();
+    assert!(r.status.iter().all(|s| *s == Status::Ok));
+    let t = r.trajectories.as_ref().unwrap();
+    // the table's knots: A(0.42) = 0.567, A(1.34) = 0.840
+    for (time, want) in [(0.42, 0.567), (1.34, 0.840)] {
+        let k = t
+            .times
+            .iter()
+            .position(|&x| (x - time).abs() < 1e-9)
+            .unwrap();
+        for i in 0..r.n {
+            close(
+                &format!("A({time})"),
+                series(&r, "activation", i)[k],
+                want,
+                1e-12,
+            );
+        }
+    }
+    // the force scales with tone (0.5, 1, 1.5, 2): same length and activation
+    let f: Vec<Vec<f64>> = (0..r.n).map(|i| series(&r, "force", i)).collect();
+    for k in 0..t.times.len() {
+        for (i, tone) in [0.5, 1.0, 1.5, 2.0].into_iter().enumerate() {
+            close("force / tone", f[i][k] / tone, f[1][k], 1e-12);
+        }
+    }
+}
+
+#[test]
+fn target_length_specs_name_the_missing_or_wrong_table() {
+    let base = |drive_table: &str, load: bool| {
+        format!(
+            "model = \"lifemod-pid\"\nmuscles = 2\n[protocol]\nduration = 0.01\ndt = 0.001\n{}[{drive_table}]\nkind = \"constant\"\nvalue = 0.1\n",
+            if load {
+                "[protocol.load]\nmass = 1.0\nx0 = 0.1\n"
+            } else {
+                ""
+            }
+        )
+    };
+    assert!(hillbatch::spec::Spec::from_toml_str(&base("protocol.drive", true)).is_ok());
+    let e = hillbatch::spec::Spec::from_toml_str(&base("protocol.activation", true)).unwrap_err();
+    assert!(
+        e.to_string().contains("protocol.activation") && e.to_string().contains("target length"),
+        "{e}"
+    );
+    let e = hillbatch::spec::Spec::from_toml_str(&base("protocol.drive", false)).unwrap_err();
+    assert!(e.to_string().contains("protocol.load"), "{e}");
+}
