@@ -236,7 +236,25 @@ pub fn run_muscle<T: Real, M: Model>(
     for (k, col) in pop.params().iter().enumerate() {
         p[k] = T::c(col[i]);
     }
-    let p = &p[..np.max(1)];
+    run_muscle_with::<T, M>(plan, pt, i, &p[..np.max(1)], &|_, x| x, traj)
+}
+
+/// Hook applied to the initial state `M::init` returned, given the inputs
+/// at t = 0 (the session's dual-number path fixes the tangents of iterative
+/// initial solves with it).
+pub type InitHook<'a, T> = &'a dyn Fn(&Inputs<T>, State<T>) -> State<T>;
+
+/// As [`run_muscle`], with the parameters `p` given (in storage order)
+/// instead of read from the plan's population, and a hook on the initial state.
+pub fn run_muscle_with<T: Real, M: Model>(
+    plan: &Plan,
+    pt: &PlanT<T>,
+    i: usize,
+    p: &[T],
+    init_hook: InitHook<T>,
+    traj: &mut [T],
+) -> MuscleSummary<T> {
+    let pop = plan.pop;
     let given = pop.muscle_init(i).map(|s| s.map(T::c));
     let lp = &pt.length[if pt.length.len() == 1 { 0 } else { i }];
     let dp = &pt.drive[if pt.drive.len() == 1 { 0 } else { i }];
@@ -279,7 +297,7 @@ pub fn run_muscle<T: Real, M: Model>(
     x0[ns] = c.ld.x0;
     x0[ns + 1] = c.ld.v0;
     let in0 = inputs_at(&c, cv.tables, T::zero(), T::zero(), &x0);
-    let mut x = M::init(p, &cv, &in0, given.as_ref());
+    let mut x = init_hook(&in0, M::init(p, &cv, &in0, given.as_ref()));
     if c.has_load {
         x[ns] = c.ld.x0;
         x[ns + 1] = c.ld.v0;

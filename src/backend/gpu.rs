@@ -309,7 +309,16 @@ impl GpuContext {
         )
     }
 
-    fn check_lost(&self) -> Result<()> {
+    /// The queue (for sessions' own buffers).
+    pub(crate) fn queue(&self) -> &wgpu::Queue {
+        &self.queue
+    }
+    /// The driver's bind-group layout (for sessions' own bind groups).
+    pub(crate) fn layout(&self) -> &wgpu::BindGroupLayout {
+        &self.layout
+    }
+
+    pub(crate) fn check_lost(&self) -> Result<()> {
         if let Some(m) = self.lost.lock().unwrap().as_ref() {
             return Err(Error::Device(format!("device lost: {m}")));
         }
@@ -545,7 +554,7 @@ impl GpuBackend {
 /// the set is shared (stride 1), else structure-of-arrays, word `w` of row
 /// `j` at `base + w * m + j` (stride `m`). Returns (base, stride) as the
 /// shader's `load_path` / `load_load` read them. An empty set writes nothing.
-fn pack_soa<const W: usize>(
+pub(crate) fn pack_soa<const W: usize>(
     count: usize,
     row: impl Fn(usize) -> [u32; W],
     lo: usize,
@@ -574,7 +583,7 @@ fn pack_soa<const W: usize>(
 }
 
 /// A packed path as its words: the kind, then the f32 bits of its numbers.
-fn path_words(pp: &PackedPath<f64>) -> [u32; PATH_WORDS] {
+pub(crate) fn path_words(pp: &PackedPath<f64>) -> [u32; PATH_WORDS] {
     let p = pp.cast::<f32>();
     let mut w = [p.kind; PATH_WORDS];
     for k in 0..PATH_WORDS - 1 {
@@ -584,7 +593,7 @@ fn path_words(pp: &PackedPath<f64>) -> [u32; PATH_WORDS] {
 }
 
 /// A packed load as its words: the f32 bits of its numbers.
-fn load_words(l: &crate::plan::PackedLoad<f64>) -> [u32; crate::plan::LOAD_WORDS] {
+pub(crate) fn load_words(l: &crate::plan::PackedLoad<f64>) -> [u32; crate::plan::LOAD_WORDS] {
     l.words().map(|v| (v as f32).to_bits())
 }
 

@@ -1,1 +1,444 @@
-//! Tests: session (being built).
+//! Tests: optimisation sessions (persistent evaluation, objectives,
+//! gradients, identification, bad input).
+
+use crate::common::{shared_gpu_context, with_gpu};
+use hillbatch::backend::cpu::CpuBackend;
+use hillbatch::backend::Backend;
+use hillbatch::session::identify::{identify, IdentifyConfig};
+use hillbatch::session::{Objective, Session, SummaryKind};
+use hillbatch::{BackendKind, Error, ModelId, Path, Population, Protocol, Record};
+
+/// A 60 ms protocol: a slow stretch of the rest length under a 30 ms pulse.
+fn proto(model: ModelId) -> Protocol {
+    let info = model.info();
+    let lref = model.reference_length(&info.defaults());
+    let mut p = Protocol::new(
+        0.06,
+        1e-3,
+        Path::Sine {
+            offset: lref,
+            amplitude: 0.05 * lref,
+            frequency: 5.0,
+            phase: 0.0,
+        },
+        Path::Pulse {
+            low: 0.0,
+            high: 1.0,
+            t_on: 0.005,
+            t_off: 0.035,
+        },
+    );
+    if info.drive == hillbatch::model::DriveKind::Activation {
+        p.drive = hillbatch::PathSet::Shared(Path::Pulse {
+            low: 0.05,
+            high: 0.9,
+            t_on: 0.005,
+            t_off: 0.035,
+        });
+    }
+    p
+}
+
+const VARY: [&str; 4] = ["F0", "L0", "tau_rise", "tau_fall"];
+
+/// Candidates around the defaults: F0, L0, tau_rise, tau_fall scaled per candidate.
+fn candidates(b: usize) -> Vec<f64> {
+    let mut c = Vec::new();
+    for j in 0..b {
+        let s = 1.0 + 0.05 * j as f64;
+        c.extend([
+            1000.0 * s,
+            0.1 * (1.0 + 0.02 * j as f64),
+            0.01 * s,
+            0.04 / s,
+        ]);
+    }
+    c
+}
+
+/// The force trajectories `[candidate][sample]` of a one-shot `run`.
+fn run_forces(backend: &mut dyn Backend, cands: &[f64], proto: &Protocol) -> Vec<Vec<f64>> {
+    let b = cands.len() / 4;
+    let mut pb = Population::builder(ModelId::Martins1998, b);
+    for (q, n) in VARY.iter().enumerate() {
+        pb = pb.set_each(n, (0..b).map(|j| cands[4 * j + q]).collect());
+    }
+    let pop = pb.build().unwrap();
+    let mut p = proto.clone();
+    p.record = Record {
+        channels: vec!["force".into()],
+        every: 1,
+    };
+    let r = backend.run(&pop, &p).unwrap();
+    let tr = r.trajectories.unwrap();
+    let ns = tr.times.len();
+    (0..b)
+        .map(|j| (0..ns).map(|k| tr.data[0][k * b + j]).collect())
+        .collect()
+}
+
+/// A target: the default muscle's force, plus a ramp so no candidate fits exactly.
+fn target(proto: &Protocol) -> Vec<f64> {
+    let f = run_forces(&mut CpuBackend::<f64>::new(), &candidates(1), proto);
+    f[0].iter()
+        .enumerate()
+        .map(|(k, v)| v * 0.9 + 2.0 * k as f64)
+        .collect()
+}
+
+fn open(name: &str, b: Session_Builder) -> Session {
+    match name {
+        "cpu-f64" => b.build(BackendKind::CpuF64).unwrap(),
+        "cpu-f32" => b.build(BackendKind::CpuF32).unwrap(),
+        _ => b.build_gpu(shared_gpu_context()).unwrap(),
+    }
+}
+
+#[allow(non_camel_case_types)]
+type Session_Builder = hillbatch::session::SessionBuilder;
+
+/// Runs `f(name, backend)` on cpu-f64, cpu-f32 and gpu (gpu inside `with_gpu`).
+fn each(mut f: impl FnMut(&str, &mut dyn Backend)) {
+    f("cpu-f64", &mut CpuBackend::<f64>::new());
+    f("cpu-f32", &mut CpuBackend::<f32>::new());
+    with_gpu(|b| f("gpu", b));
+}
+
+fn close(what: &str, i: usize, a: f64, b: f64, rtol: f64, atol: f64) {
+    assert!(
+        (a - b).abs() <= atol + rtol * b.abs(),
+        "{what}: index {i}: session {a} vs reference {b} (rtol {rtol}, atol {atol})"
+    );
+}
+
+/// Session objectives equal the objective recomputed from one-shot `run`
+/// trajectories of the same candidates on the same backend. Tolerances:
+/// cpu-f64 rtol 1e-12; cpu-f32 rtol 1e-5; gpu rtol 1e-4 (f32 sum on the device).
+#[test]
+fn session_matches_one_shot_run() {
+    let pr = proto(ModelId::Martins1998);
+    let y = target(&pr);
+    let n = y.len();
+    let w: Vec<f64> = (0..n).map(|k| 1.0 + (k % 3) as f64).collect();
+    let (t0, t1) = (0.01, 0.05);
+    let c = candidates(6);
+    each(|name, backend| {
+        let rtol = match name {
+            "cpu-f64" => 1e-12,
+            "cpu-f32" => 1e-5,
+            _ => 1e-4,
+        };
+        let forces = run_forces(backend, &c, &pr);
+        let objectives = [
+            Objective::sse(y.clone())
+                .with_weights(w.clone())
+                .with_window(t0, t1),
+            Objective::sse(y.clone()),
+            Objective::Summary(SummaryKind::PeakForce),
+            Objective::Summary(SummaryKind::Impulse),
+            Objective::Summary(SummaryKind::FinalForce),
+        ];
+        for (o, obj) in objectives.into_iter().enumerate() {
+            let b = Session::builder(ModelId::Martins1998, pr.clone(), 6)
+                .vary(&VARY)
+                .objective(obj);
+            let mut s = open(name, b);
+            let v = s.evaluate(&c).unwrap();
+            for (j, f) in forces.iter().enumerate() {
+                // the objective from the trajectory, by its definition
+                let want = match o {
+                    0 => (0..n)
+                        .filter(|&k| {
+                            let t = k as f64 * 1e-3;
+                            t >= t0 - 1e-9 && t <= t1 + 1e-9
+                        })
+                        .map(|k| w[k] * (f[k] - y[k]).powi(2))
+                        .sum::<f64>(),
+                    1 => (0..n).map(|k| (f[k] - y[k]).powi(2)).sum::<f64>(),
+                    2 => f.iter().cloned().fold(f64::MIN, f64::max),
+                    3 => (1..n).map(|k| 0.5e-3 * (f[k] + f[k - 1])).sum::<f64>(),
+                    _ => f[n - 1],
+                };
+                close(&format!("{name} objective {o}"), j, v[j], want, rtol, 1e-9);
+            }
+        }
+    });
+}
+
+/// Repeated calls reuse the session: the same candidates give the same
+/// answer bit for bit, other candidates give what a fresh session gives.
+#[test]
+fn repeated_evaluate_reuses_state() {
+    let pr = proto(ModelId::Martins1998);
+    let y = target(&pr);
+    each(|name, _| {
+        let mk = || {
+            open(
+                name,
+                Session::builder(ModelId::Martins1998, pr.clone(), 4)
+                    .vary(&VARY)
+                    .objective(Objective::sse(y.clone())),
+            )
+        };
+        let mut s = mk();
+        let a = candidates(4);
+        let mut b = candidates(4);
+        b.reverse();
+        let b: Vec<f64> = b.chunks(4).flat_map(|r| [r[3], r[2], r[1], r[0]]).collect();
+        let va = s.evaluate(&a).unwrap();
+        let vb = s.evaluate(&b).unwrap();
+        let va2 = s.evaluate(&a).unwrap();
+        assert_eq!(va, va2, "{name}: same candidates, different answers");
+        let fresh = mk().evaluate(&b).unwrap();
+        assert_eq!(vb, fresh, "{name}: reused session differs from a fresh one");
+        assert_ne!(va, vb, "{name}: different candidates gave the same values");
+        // a new target is uploaded and used
+        s.set_target(vec![0.0; y.len()]).unwrap();
+        let v0 = s.evaluate(&a).unwrap();
+        let mut s2 = open(
+            name,
+            Session::builder(ModelId::Martins1998, pr.clone(), 4)
+                .vary(&VARY)
+                .objective(Objective::sse(vec![0.0; y.len()])),
+        );
+        assert_eq!(
+            v0,
+            s2.evaluate(&a).unwrap(),
+            "{name}: set_target not applied"
+        );
+    });
+}
+
+/// The parameters each model's gradient test varies: its force and length
+/// parameters and, where it has one, an activation time constant.
+fn grad_params(model: ModelId) -> Vec<&'static str> {
+    let info = model.info();
+    let mut v = vec![info.force_param, info.length_param];
+    for cand in [
+        "tau_rise",
+        "tau_act",
+        "tau_a",
+        "timeconst_act",
+        "T_act",
+        "tau_fall",
+    ] {
+        if info.param_index(cand).is_some() && !v.contains(&cand) {
+            v.push(info.params[info.param_index(cand).unwrap()].name);
+            break;
+        }
+    }
+    v.dedup();
+    v
+}
+
+/// Central differences of a cpu-f64 session objective at `x`, relative step `rel`.
+fn central(s: &mut Session, x: &[f64], rel: f64) -> Vec<f64> {
+    let nv = x.len();
+    let mut g = vec![0.0; nv];
+    for q in 0..nv {
+        let h = rel * x[q].abs();
+        let mut xp = x.to_vec();
+        xp[q] += h;
+        let mut xm = x.to_vec();
+        xm[q] -= h;
+        g[q] = (s.evaluate(&xp).unwrap()[0] - s.evaluate(&xm).unwrap()[0]) / (2.0 * h);
+    }
+    g
+}
+
+/// cpu-f64 dual-number gradients of the SSE and the impulse match central
+/// differences (relative step 1e-6) for every model: |g − g_fd| ≤ 1e-5 |g_fd|
+/// + 1e-7 · max |g_fd|.
+#[test]
+fn cpu_f64_gradients_match_central_differences_every_model() {
+    for model in ModelId::ALL {
+        let info = model.info();
+        let pr = proto(model);
+        let names = grad_params(model);
+        let x: Vec<f64> = names
+            .iter()
+            .map(|n| info.params[info.param_index(n).unwrap()].default * 1.03)
+            .collect();
+        // target: the default muscle's force scaled, so the residual is not zero
+        let mut t = Session::builder(model, pr.clone(), 1)
+            .objective(Objective::Summary(SummaryKind::PeakForce))
+            .build(BackendKind::CpuF64)
+            .unwrap();
+        let _ = t.evaluate(&[]).unwrap();
+        let n = t.samples();
+        let pop = Population::builder(model, 1).build().unwrap();
+        let mut p2 = pr.clone();
+        p2.record = Record {
+            channels: vec!["force".into()],
+            every: 1,
+        };
+        let y: Vec<f64> = CpuBackend::<f64>::new()
+            .run(&pop, &p2)
+            .unwrap()
+            .trajectories
+            .unwrap()
+            .data[0]
+            .iter()
+            .map(|v| 0.8 * v)
+            .collect();
+        assert_eq!(y.len(), n);
+        for obj in [Objective::sse(y), Objective::Summary(SummaryKind::Impulse)] {
+            let mut s = Session::builder(model, pr.clone(), 1)
+                .vary(&names)
+                .objective(obj.clone())
+                .build(BackendKind::CpuF64)
+                .unwrap();
+            let (v, g) = s.evaluate_with_gradient(&x).unwrap();
+            assert!(v[0].is_finite());
+            let fd = central(&mut s, &x, 1e-6);
+            let scale = fd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for q in 0..names.len() {
+                assert!(
+                    (g[q] - fd[q]).abs() <= 1e-5 * fd[q].abs() + 1e-7 * scale,
+                    "{model} {obj:?}: d/d{}: dual {} vs central {}",
+                    names[q],
+                    g[q],
+                    fd[q]
+                );
+            }
+        }
+    }
+}
+
+/// The GPU's dual twin of martins1998 matches central differences of the
+/// cpu-f64 objective (relative step 1e-6) for F0, L0, tau_rise, tau_fall
+/// and each objective kind, for several candidates in one batch:
+/// |g − g_fd| ≤ 2e-3 |g_fd| + 1e-4 · max |g_fd| (f32 tangents over 60 steps).
+#[test]
+fn gpu_gradients_match_central_differences_martins1998() {
+    let pr = proto(ModelId::Martins1998);
+    let y = target(&pr);
+    let c = candidates(3);
+    with_gpu(|_| {
+        for obj in [
+            Objective::sse(y.clone()),
+            Objective::Summary(SummaryKind::PeakForce),
+            Objective::Summary(SummaryKind::Impulse),
+            Objective::Summary(SummaryKind::FinalForce),
+        ] {
+            let mut g = Session::builder(ModelId::Martins1998, pr.clone(), 3)
+                .vary(&VARY)
+                .objective(obj.clone())
+                .build_gpu(shared_gpu_context())
+                .unwrap();
+            let (vg, gg) = g.evaluate_with_gradient(&c).unwrap();
+            let mut cpu = Session::builder(ModelId::Martins1998, pr.clone(), 1)
+                .vary(&VARY)
+                .objective(obj.clone())
+                .build(BackendKind::CpuF64)
+                .unwrap();
+            for j in 0..3 {
+                let x = &c[4 * j..4 * j + 4];
+                let v = cpu.evaluate(x).unwrap()[0];
+                close(&format!("gpu {obj:?} value"), j, vg[j], v, 1e-4, 1e-6);
+                let fd = central(&mut cpu, x, 1e-6);
+                let scale = fd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for q in 0..4 {
+                    assert!(
+                        (gg[4 * j + q] - fd[q]).abs() <= 2e-3 * fd[q].abs() + 1e-4 * scale,
+                        "gpu {obj:?}: candidate {j} d/d{}: dual {} vs central {}",
+                        VARY[q],
+                        gg[4 * j + q],
+                        fd[q]
+                    );
+                }
+            }
+        }
+    });
+}
+
+/// L-BFGS restarts in one batch recover F0, L0, tau_rise and tau_fall of a
+/// noisy (1 % of peak, seed 7) martins1998 trace within 3 % (cpu-f64).
+#[test]
+fn identification_recovers_known_parameters() {
+    let cfg = IdentifyConfig {
+        restarts: 8,
+        max_iters: 40,
+        duration: 0.3,
+        backend: BackendKind::CpuF64,
+        ..IdentifyConfig::default()
+    };
+    let r = identify(&cfg).unwrap();
+    for q in 0..4 {
+        assert!(
+            r.rel_err[q].abs() < 0.03,
+            "parameter {q}: recovered {} vs truth {} (rel err {})",
+            r.recovered[q],
+            r.truth[q],
+            r.rel_err[q]
+        );
+    }
+}
+
+/// Bad input is a clear error: wrong candidate count, NaN or out-of-range
+/// candidate, target length mismatch, unknown or duplicate parameter,
+/// gradients where there are none.
+#[test]
+fn session_bad_input_errors() {
+    let pr = proto(ModelId::Martins1998);
+    let mk = |obj: Objective, vary: &[&str], kind| {
+        Session::builder(ModelId::Martins1998, pr.clone(), 2)
+            .vary(vary)
+            .objective(obj)
+            .build(kind)
+    };
+    let peak = Objective::Summary(SummaryKind::PeakForce);
+    let mut s = mk(peak.clone(), &["F0", "L0"], BackendKind::CpuF64).unwrap();
+    let e = s.evaluate(&[1000.0, 0.1, 1000.0]).unwrap_err().to_string();
+    assert!(e.contains("candidates") && e.contains("3"), "{e}");
+    let e = s.evaluate(&[1000.0, 0.1, f64::NAN, 0.1]).unwrap_err();
+    assert!(
+        matches!(&e, Error::InvalidField { muscle: 1, field, .. } if field == "F0"),
+        "{e}"
+    );
+    let e = s.evaluate(&[1000.0, -0.1, 1000.0, 0.1]).unwrap_err();
+    assert!(
+        matches!(&e, Error::InvalidField { muscle: 0, field, .. } if field == "L0"),
+        "{e}"
+    );
+    let e = mk(Objective::sse(vec![0.0; 5]), &["F0"], BackendKind::CpuF64)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("objective.target") && e.contains("61"), "{e}");
+    let e = mk(peak.clone(), &["F0", "nope"], BackendKind::CpuF64)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("nope") && e.contains("tau_rise"), "{e}");
+    let e = mk(peak.clone(), &["F0", "F0"], BackendKind::CpuF64)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("twice"), "{e}");
+    let e = mk(
+        Objective::sse(vec![0.0; 61]).with_weights(vec![-1.0; 61]),
+        &["F0"],
+        BackendKind::CpuF64,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("weights"), "{e}");
+    let mut s32 = mk(peak.clone(), &["F0"], BackendKind::CpuF32).unwrap();
+    let e = s32
+        .evaluate_with_gradient(&[1000.0, 1000.0])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("cpu-f32"), "{e}");
+    with_gpu(|_| {
+        let mut g = Session::builder(ModelId::Martins1998, pr.clone(), 2)
+            .vary(&["F0", "k_D"])
+            .objective(peak.clone())
+            .build_gpu(shared_gpu_context())
+            .unwrap();
+        let e = g
+            .evaluate_with_gradient(&[1000.0, 0.0, 1000.0, 0.0])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("k_D"), "{e}");
+        let e = g.evaluate(&[1000.0, 0.0, f64::INFINITY, 0.0]).unwrap_err();
+        assert!(matches!(e, Error::InvalidField { muscle: 1, .. }), "{e}");
+    });
+}

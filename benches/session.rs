@@ -1,0 +1,81 @@
+//! W-session (WORKLOADS.md): wall time of one `Session::evaluate` call for
+//! B = 1, 64, 1024, 16384 martins1998 candidates × 200 steps of W1's
+//! protocol (isometric at L0 = 0.1 m, excitation pulse on [0.1 s, 0.3 s)),
+//! objective = SSE against a fixed target trace; session creation excluded.
+//!
+//! `cargo bench --bench session` (`HILLBATCH_BENCH_MAX_B` caps B).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use hillbatch::backend::gpu::GpuContext;
+use hillbatch::session::{Objective, Session};
+use hillbatch::{BackendKind, ModelId, Path, Protocol};
+use std::sync::Arc;
+
+fn w_session(c: &mut Criterion) {
+    let max_b: usize = std::env::var("HILLBATCH_BENCH_MAX_B")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(16384);
+    let proto = Protocol::new(
+        0.2,
+        1e-3,
+        Path::Constant { value: 0.1 },
+        Path::Pulse {
+            low: 0.0,
+            high: 1.0,
+            t_on: 0.1,
+            t_off: 0.3,
+        },
+    );
+    let target: Vec<f64> = (0..=200).map(|k| 5.0 * k as f64).collect();
+    let ctx = GpuContext::new().ok().map(Arc::new);
+    let mut g = c.benchmark_group("W-session");
+    g.sample_size(10);
+    for b in [1usize, 64, 1024, 16384] {
+        if b > max_b {
+            continue;
+        }
+        // candidates: F0, L0, tau_rise, tau_fall within ±20 % of the defaults
+        let cands: Vec<f64> = (0..b)
+            .flat_map(|j| {
+                let s = 0.8 + 0.4 * (j as f64 + 0.5) / b as f64;
+                [1000.0 * s, 0.1 * (2.0 - s), 0.01 * s, 0.04 / s]
+            })
+            .collect();
+        let mk = || {
+            Session::builder(ModelId::Martins1998, proto.clone(), b)
+                .vary(&["F0", "L0", "tau_rise", "tau_fall"])
+                .objective(Objective::sse(target.clone()))
+        };
+        let mut sessions = vec![
+            ("cpu-f64", mk().build(BackendKind::CpuF64).unwrap()),
+            ("cpu-f32", mk().build(BackendKind::CpuF32).unwrap()),
+        ];
+        if let Some(ctx) = &ctx {
+            sessions.push(("gpu", mk().build_gpu(ctx.clone()).unwrap()));
+        }
+        for (name, s) in sessions.iter_mut() {
+            s.evaluate(&cands).unwrap(); // warm up outside the timing
+            g.bench_function(format!("B={b}/{name}"), |bch| {
+                bch.iter(|| s.evaluate(&cands).unwrap())
+            });
+        }
+        if b <= 1024 {
+            let mut s = mk().build(BackendKind::CpuF64).unwrap();
+            g.bench_function(format!("B={b}/cpu-f64 gradient"), |bch| {
+                bch.iter(|| s.evaluate_with_gradient(&cands).unwrap())
+            });
+        }
+        if let Some(ctx) = &ctx {
+            let mut s = mk().build_gpu(ctx.clone()).unwrap();
+            s.evaluate_with_gradient(&cands).unwrap();
+            g.bench_function(format!("B={b}/gpu gradient"), |bch| {
+                bch.iter(|| s.evaluate_with_gradient(&cands).unwrap())
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, w_session);
+criterion_main!(benches);

@@ -1,1 +1,0 @@
-//! Optimisation sessions: persistent evaluation, objectives, gradients (stub; being built).

@@ -1,0 +1,120 @@
+//! Forward-mode gradients on `cpu-f64`: every model's generic code run on
+//! [`Dual<4>`](super::dual::Dual), four varied parameters per pass.
+//!
+//! Iterative initial solves (e.g. Martins' bisection for the isometric
+//! equilibrium) do not carry the implicit derivative through their
+//! comparisons, so the initial state's tangents are replaced by central
+//! differences of the model's `init` in f64 (relative step 1e-6); the time
+//! loop's tangents are exact dual arithmetic.
+
+use super::dual::Dual;
+use super::objective::Resolved;
+use crate::error::Result;
+use crate::integrate::{run_muscle_with, PlanT, STATUS_OK};
+use crate::model::{Curves, Inputs, Model, State, MAX_PARAMS};
+use crate::plan::Plan;
+use crate::population::Population;
+use crate::protocol::Protocol;
+use rayon::prelude::*;
+
+/// Tangent directions per pass.
+const N: usize = 4;
+type D = Dual<N>;
+
+/// `(values, grads)`: objective values and gradients (row-major
+/// `batch × vary`) of the candidates in `params` (row-major full vectors).
+pub(super) fn evaluate(
+    pop: &Population,
+    proto: &Protocol,
+    r: &Resolved,
+    params: &[f64],
+    vary: &[usize],
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    let plan = Plan::new(pop, proto)?;
+    Ok(crate::with_model!(plan.model, M => run::<M>(&plan, r, params, vary)))
+}
+
+fn run<M: Model>(
+    plan: &Plan,
+    r: &Resolved,
+    params: &[f64],
+    vary: &[usize],
+) -> (Vec<f64>, Vec<f64>) {
+    let pt = PlanT::<D>::new(plan);
+    let pt64 = PlanT::<f64>::new(plan);
+    let np = plan.pop.params().len().max(1);
+    let nv = vary.len();
+    let nrec = plan.n_records as usize;
+    let b = params.len() / np;
+    let given = plan.pop.muscle_init(0);
+    let rows: Vec<(f64, Vec<f64>)> = (0..b)
+        .into_par_iter()
+        .map_init(
+            || vec![D::cst(0.0); nrec],
+            |traj, j| {
+                let row = &params[j * np..(j + 1) * np];
+                let mut value = 0.0;
+                let mut g = vec![0.0; nv];
+                // one pass per group of up to four varied parameters
+                let groups: Vec<&[usize]> = if nv == 0 {
+                    vec![&[]]
+                } else {
+                    vary.chunks(N).collect()
+                };
+                for (c, group) in groups.into_iter().enumerate() {
+                    let mut p = [D::cst(0.0); MAX_PARAMS];
+                    for k in 0..np {
+                        p[k] = D::cst(row[k]);
+                    }
+                    for (q, &k) in group.iter().enumerate() {
+                        p[k] = D::var(row[k], q);
+                    }
+                    // initial-state tangents by central differences of init in f64
+                    let hook = |inp: &Inputs<D>, x: State<D>| -> State<D> {
+                        let cv = Curves {
+                            slots: pt64.slots,
+                            tables: &pt64.tables,
+                        };
+                        let i64 = Inputs {
+                            t: inp.t.re,
+                            length: inp.length.re,
+                            velocity: inp.velocity.re,
+                            drive: inp.drive.re,
+                        };
+                        let mut x = x;
+                        for (q, &k) in group.iter().enumerate() {
+                            let step = 1e-6 * row[k].abs().max(1e-6);
+                            let mut pp = [0.0; MAX_PARAMS];
+                            pp[..np].copy_from_slice(row);
+                            pp[k] = row[k] + step;
+                            let xp = M::init(&pp[..np], &cv, &i64, given.as_ref());
+                            pp[k] = row[k] - step;
+                            let xm = M::init(&pp[..np], &cv, &i64, given.as_ref());
+                            for s in 0..x.len() {
+                                x[s].eps[q] = (xp[s] - xm[s]) / (2.0 * step);
+                            }
+                        }
+                        x
+                    };
+                    let s = run_muscle_with::<D, M>(plan, &pt, 0, &p[..np], &hook, traj);
+                    if s.status != STATUS_OK {
+                        return (f64::INFINITY, vec![0.0; nv]);
+                    }
+                    let o = r.reduce(traj, &s);
+                    value = o.re;
+                    for (q, _) in group.iter().enumerate() {
+                        g[c * N + q] = o.eps[q];
+                    }
+                }
+                (value, g)
+            },
+        )
+        .collect();
+    let mut values = Vec::with_capacity(b);
+    let mut grads = Vec::with_capacity(b * nv);
+    for (v, g) in rows {
+        values.push(v);
+        grads.extend(g);
+    }
+    (values, grads)
+}
