@@ -46,9 +46,10 @@ fn candidates(b: usize) -> Vec<f64> {
     let mut c = Vec::new();
     for j in 0..b {
         let s = 1.0 + 0.05 * j as f64;
+        // L0 such that lambda_f = L/L0 never hits f_PE's kink at 1 on a sample (t = 0, sine peak)
         c.extend([
             1000.0 * s,
-            0.1 * (1.0 + 0.02 * j as f64),
+            0.1 * (1.013 + 0.021 * j as f64),
             0.01 * s,
             0.04 / s,
         ]);
