@@ -32,6 +32,7 @@ pub mod objective;
 
 mod cpu;
 mod gpu;
+pub use gpu::{grad_source, objective_source};
 mod grad;
 
 pub use objective::{Objective, SummaryKind};

@@ -443,3 +443,38 @@ fn session_bad_input_errors() {
         assert!(matches!(e, Error::InvalidField { muscle: 1, .. }), "{e}");
     });
 }
+
+fn naga_module(label: &str, src: &str) -> naga::Module {
+    let module = naga::front::wgsl::parse_str(src)
+        .unwrap_or_else(|e| panic!("{label}: WGSL parse error:\n{}", e.emit_to_string(src)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::default(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{label}: WGSL validation error: {e:?}"));
+    module
+}
+
+fn struct_span(m: &naga::Module, name: &str) -> usize {
+    m.types
+        .iter()
+        .find_map(|(_, t)| match (&t.name, &t.inner) {
+            (Some(n), naga::TypeInner::Struct { span, .. }) if n == name => Some(*span as usize),
+            _ => None,
+        })
+        .unwrap_or_else(|| panic!("struct {name}"))
+}
+
+/// The session's shaders parse and validate with naga; the gradient twin's
+/// `Config` has `GpuConfig`'s size, the objective pass's `ObjConfig` 16 bytes.
+#[test]
+fn session_shaders_validate() {
+    let g = naga_module("grad_martins1998", &hillbatch::session::grad_source());
+    assert_eq!(
+        struct_span(&g, "Config"),
+        std::mem::size_of::<hillbatch::backend::gpu::GpuConfig>()
+    );
+    let o = naga_module("objective", &hillbatch::session::objective_source());
+    assert_eq!(struct_span(&o, "ObjConfig"), 16);
+}
