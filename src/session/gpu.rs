@@ -75,7 +75,6 @@ pub(super) struct GpuEngine {
     n_samples: usize,
     kind: u32,
     key: PipelineKey,
-    cfg: GpuConfig,
     driver: wgpu::ComputePipeline,
     objective: wgpu::ComputePipeline,
     grad: Option<(Vec<usize>, wgpu::ComputePipeline)>,
@@ -83,7 +82,8 @@ pub(super) struct GpuEngine {
     objective_bind: wgpu::BindGroup,
     grad_layout: wgpu::BindGroupLayout,
     grad_bind: wgpu::BindGroup,
-    cfg_buf: wgpu::Buffer,
+    /// Kept with the session (the bind groups read it).
+    _cfg_buf: wgpu::Buffer,
     params: wgpu::Buffer,
     tw: wgpu::Buffer,
     out: wgpu::Buffer,
@@ -398,7 +398,6 @@ impl GpuEngine {
             n_samples: nrec,
             kind,
             key,
-            cfg,
             driver,
             objective,
             grad: None,
@@ -406,7 +405,7 @@ impl GpuEngine {
             objective_bind,
             grad_layout,
             grad_bind,
-            cfg_buf,
+            _cfg_buf: cfg_buf,
             params,
             tw,
             out,
@@ -542,7 +541,6 @@ impl GpuEngine {
                 grads.push(v[j * OUT_WORDS + 1 + q] as f64);
             }
         }
-        let _ = (&self.cfg, &self.cfg_buf);
         Ok((values, grads))
     }
 }
