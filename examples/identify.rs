@@ -38,10 +38,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "{:<10} {:>12} {:>12} {:>10}",
         "parameter", "truth", "recovered", "rel. error"
     );
-    for q in 0..4 {
+    for (q, name) in NAMES.iter().enumerate() {
         println!(
             "{:<10} {:>12.6} {:>12.6} {:>+9.3}%",
-            NAMES[q],
+            name,
             r.truth[q],
             r.recovered[q],
             100.0 * r.rel_err[q]

@@ -47,8 +47,8 @@ impl<const N: usize> Dual<N> {
     #[inline(always)]
     fn zip(self, o: Self, a: f64, b: f64, re: f64) -> Self {
         let mut eps = [0.0; N];
-        for j in 0..N {
-            eps[j] = a * self.eps[j] + b * o.eps[j];
+        for ((e, x), y) in eps.iter_mut().zip(&self.eps).zip(&o.eps) {
+            *e = a * x + b * y;
         }
         Dual { re, eps }
     }

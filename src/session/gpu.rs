@@ -204,7 +204,7 @@ impl GpuEngine {
             )));
         }
         let nrec = plan.n_records as usize;
-        let binding = (lim.max_storage_buffer_binding_size as u64).min(lim.max_buffer_size);
+        let binding = lim.max_storage_buffer_binding_size.min(lim.max_buffer_size);
         let traj_bytes = (nrec * batch * 4) as u64;
         if traj_bytes > binding {
             return Err(Error::TooLarge(format!(

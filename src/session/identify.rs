@@ -143,8 +143,13 @@ fn to_params(theta: &[f64]) -> ([f64; 4], [f64; 4]) {
     (p, dp)
 }
 
+/// Where a restart's (cost, gradient) answer goes.
+type Reply = mpsc::Sender<(f64, Vec<f64>)>;
+/// A restart's last evaluation: point, cost, gradient.
+type Cached = Option<(Vec<f64>, f64, Vec<f64>)>;
+
 enum Msg {
-    Eval(usize, Vec<f64>, mpsc::Sender<(f64, Vec<f64>)>),
+    Eval(usize, Vec<f64>, Reply),
     Done(usize),
 }
 
@@ -152,7 +157,7 @@ enum Msg {
 struct Restart {
     id: usize,
     tx: mpsc::Sender<Msg>,
-    cache: Mutex<Option<(Vec<f64>, f64, Vec<f64>)>>,
+    cache: Mutex<Cached>,
 }
 
 impl Restart {
@@ -236,8 +241,7 @@ pub fn identify(cfg: &IdentifyConfig) -> Result<Identified> {
         drop(tx);
         // the coordinator: one batched call per round of requests
         let mut last = starts.clone();
-        let mut pending: Vec<Option<mpsc::Sender<(f64, Vec<f64>)>>> =
-            (0..k).map(|_| None).collect();
+        let mut pending: Vec<Option<Reply>> = (0..k).map(|_| None).collect();
         let mut active = vec![true; k];
         let mut n_active = k;
         let mut cands = vec![0.0; 4 * k];
