@@ -24,8 +24,8 @@ struct Config {
     pad0: f32,
     load_base: u32,
     load_stride: u32,
-    pad1: u32,
-    pad2: u32,
+    k_begin: u32,
+    k_end: u32,
     channels: array<vec4<u32>, 2>,
     slots: array<vec4<u32>, MAX_CURVE_SLOTS>,
 }

@@ -203,6 +203,16 @@ impl GpuEngine {
                 "a GPU session of {batch} candidates needs more than {max_wg} workgroups of {WORKGROUP_SIZE}"
             )));
         }
+        // a session runs its protocol in one dispatch: it must fit the loop
+        // budget that long runs are otherwise split by
+        let seg = crate::backend::gpu::steps_per_segment(plan);
+        if seg < plan.steps {
+            return Err(Error::TooLarge(format!(
+                "a GPU session runs its {} steps in one dispatch, but this protocol allows {seg} \
+                 per dispatch (the loop limit of software adapters): use fewer steps or cpu-f64",
+                plan.steps
+            )));
+        }
         let nrec = plan.n_records as usize;
         let binding = lim.max_storage_buffer_binding_size.min(lim.max_buffer_size);
         let traj_bytes = (nrec * batch * 4) as u64;
@@ -302,8 +312,8 @@ impl GpuEngine {
             pad0: 0.0,
             load_base,
             load_stride,
-            pad1: 0,
-            pad2: 0,
+            k_begin: 0,
+            k_end: plan.steps,
             channels,
             slots,
         };
