@@ -293,6 +293,15 @@ impl GpuContext {
     pub fn device(&self) -> &wgpu::Device {
         &self.device
     }
+    /// The queue.
+    pub fn queue(&self) -> &wgpu::Queue {
+        &self.queue
+    }
+    /// The bind-group layout of every pipeline from [`GpuContext::compile_wgsl`]:
+    /// binding 0 uniform, 1–4 read-only storage, 5–6 read-write storage.
+    pub fn bind_group_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.layout
+    }
     /// The adapter's description.
     pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
         &self.info

@@ -13,11 +13,13 @@ macro_rules! out {
 }
 
 mod bench;
+mod chain;
 mod curves;
 mod demo;
 mod import;
 mod info;
 mod models;
+mod plot;
 mod run;
 
 use anyhow::Result;
@@ -77,6 +79,8 @@ enum Command {
     Demo(demo::Args),
     /// Import the muscles of an OpenSim model (.osim) and show their parameters.
     Import(import::Args),
+    /// Run a spec (any model, or the gunther2012-chain) and plot channels vs time as PNG.
+    Plot(plot::Args),
 }
 
 /// Parses the command line; `run --help` lists the model ids.
@@ -127,6 +131,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Models(a) => models::main(a),
         Command::Demo(a) => demo::main(a),
         Command::Import(a) => import::main(a),
+        Command::Plot(a) => plot::main(a),
     }
 }
 

@@ -14,13 +14,26 @@ pub struct Args {
 pub fn main(a: Args) -> Result<()> {
     match a.id {
         None => {
-            let w = ModelId::ALL.iter().map(|m| m.id().len()).max().unwrap_or(0);
+            let w = ModelId::ALL
+                .iter()
+                .map(|m| m.id().len())
+                .max()
+                .unwrap_or(0)
+                .max(hillbatch::chain::CHAIN_ID.len());
             for m in ModelId::ALL {
                 let i = m.info();
                 outln!("{:<w$}  {}", i.id, i.title);
                 outln!("{:<w$}  source: {}", "", i.source);
             }
+            outln!(
+                "{:<w$}  Günther et al. 2012 Hill-type CE chain with distributed mass (own engine)",
+                hillbatch::chain::CHAIN_ID
+            );
+            outln!("{:<w$}  source: seed 003_445530c3b5c0eda2.txt; MODELS.md S5", "");
             outln!("\n`hillbatch models ID` describes one model.");
+        }
+        Some(id) if id == hillbatch::chain::CHAIN_ID => {
+            out!("{}", super::chain::describe());
         }
         Some(id) => {
             let m: ModelId = id.parse()?;

@@ -19,6 +19,13 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn main(a: Args) -> Result<()> {
+    // the gunther2012-chain is its own engine with its own spec sections
+    if std::fs::read_to_string(&a.spec).is_ok_and(|t| hillbatch::chain::spec::is_chain_spec(&t)) {
+        if let Some(out) = &a.out {
+            check_ext(out)?;
+        }
+        return super::chain::run(&a.spec, a.backend, a.out.as_deref());
+    }
     let spec = hillbatch::spec::from_file(&a.spec)
         .with_context(|| format!("reading spec {}", a.spec.display()))?;
     if let Some(out) = &a.out {
@@ -59,4 +66,19 @@ pub fn main(a: Args) -> Result<()> {
         }
     }
     Ok(())
+}
+
+fn check_ext(out: &std::path::Path) -> Result<()> {
+    match out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .as_deref()
+    {
+        Some("csv" | "npy" | "npz") => Ok(()),
+        _ => anyhow::bail!(
+            "--out {}: the file name must end in .csv, .npy or .npz",
+            out.display()
+        ),
+    }
 }

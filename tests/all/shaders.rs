@@ -246,3 +246,50 @@ fn prelude_loads_every_parameter_in_order() {
         }
     }
 }
+
+/// The gunther2012-chain shader (its own module, not a `ModelId`) parses
+/// and validates, has one entry point and the `WG_SIZE` override, its
+/// `Config` matches `ChainGpuConfig`, and it has every function of its
+/// Rust twin (`src/chain/mod.rs`).
+#[test]
+fn chain_module_validates_and_mirrors_rust() {
+    let src = hillbatch::chain::gpu::module_source();
+    let module = naga::front::wgsl::parse_str(&src)
+        .unwrap_or_else(|e| panic!("chain: WGSL parse error:\n{}", e.emit_to_string(&src)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("chain: WGSL validation error:\n{}", e.emit_to_string(&src)));
+    assert_eq!(module.entry_points.len(), 1);
+    assert!(module
+        .overrides
+        .iter()
+        .any(|(_, o)| o.name.as_deref() == Some("WG_SIZE")));
+    let span = module
+        .types
+        .iter()
+        .find_map(|(_, t)| match (&t.name, &t.inner) {
+            (Some(n), naga::TypeInner::Struct { span, .. }) if n == "Config" => Some(*span),
+            _ => None,
+        })
+        .expect("struct Config");
+    assert_eq!(
+        span as usize,
+        size_of::<hillbatch::chain::gpu::ChainGpuConfig>()
+    );
+    let rust = include_str!("../../src/chain/mod.rs");
+    let wgsl_fns: BTreeSet<String> = module
+        .functions
+        .iter()
+        .filter_map(|(_, f)| f.name.clone())
+        .filter(|n| n.starts_with("chain_"))
+        .collect();
+    let rust_fns: BTreeSet<String> = rust
+        .lines()
+        .filter_map(|l| l.trim_start().strip_prefix("pub fn chain_"))
+        .map(|l| format!("chain_{}", l.split(['<', '(']).next().unwrap()))
+        .collect();
+    assert_eq!(wgsl_fns, rust_fns, "chain functions: WGSL vs Rust");
+}

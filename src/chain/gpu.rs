@@ -1,0 +1,298 @@
+//! The chain on the GPU: `shaders/gunther2012_chain.wgsl`, one invocation
+//! per chain, fixed-step ROS2 in f32 (the twin of [`super::run_fixed`] in
+//! f32), the whole time loop in one dispatch per chunk.
+
+use super::{
+    assemble, prepare, ChainPopulation, ChainProtocol, ChainResults, MuscleRun, CHANNELS, MAX_CE,
+    N_PARAMS, P_A_REL, P_B_REL, P_DW_ASC, P_DW_DES, P_FV_LINEAR, P_F_ECC, P_F_MAX, P_I_M,
+    P_L_M_OPT, P_M, P_NU_ASC, P_NU_DES, P_Q, P_S_ECC, ROS2_GAMMA, TINY,
+};
+use crate::backend::gpu::GpuContext;
+use crate::error::{Error, Result};
+use crate::integrate::{STATUS_DIVERGED, STATUS_OK};
+use crate::model::DIVERGENCE_FACTOR;
+use crate::results::Status;
+use std::time::{Duration, Instant};
+
+/// The chain's WGSL file.
+pub const CHAIN_WGSL: &str = include_str!("../../shaders/gunther2012_chain.wgsl");
+/// Words per chain in the summary buffer.
+pub const SUMMARY_WORDS: usize = 8;
+/// Workgroup size (the `WG_SIZE` override).
+pub const WORKGROUP_SIZE: u32 = 64;
+
+/// The uniform block; mirrors `struct Config` in the chain shader.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct ChainGpuConfig {
+    /// Chains in this chunk.
+    pub n: u32,
+    /// Output steps.
+    pub steps: u32,
+    /// ROS2 steps per output step.
+    pub substeps: u32,
+    /// Record stride in output steps.
+    pub every: u32,
+    /// Records.
+    pub n_records: u32,
+    /// Recorded channels.
+    pub n_channels: u32,
+    /// Padding.
+    pub pad0: u32,
+    /// Padding.
+    pub pad1: u32,
+    /// ROS2 step [s].
+    pub h: f32,
+    /// Output step [s].
+    pub dt: f32,
+    /// Padding.
+    pub pad2: f32,
+    /// Padding.
+    pub pad3: f32,
+}
+
+fn f32_lit(v: f64) -> String {
+    let s = format!("{:?}", v as f32);
+    if s.contains('.') || s.contains('e') {
+        s
+    } else {
+        format!("{s}.0")
+    }
+}
+
+/// The generated prelude: every constant from its Rust home.
+pub fn prelude() -> String {
+    let mut s = String::from("// generated from the Rust constants by src/chain/gpu.rs: do not edit\n");
+    s.push_str(&format!("override WG_SIZE: u32 = {WORKGROUP_SIZE}u;\n"));
+    let u = |s: &mut String, n: &str, v: usize| s.push_str(&format!("const {n}: u32 = {v}u;\n"));
+    u(&mut s, "MAX_CE", MAX_CE);
+    u(&mut s, "N_PARAMS", N_PARAMS);
+    u(&mut s, "SUMMARY_WORDS", SUMMARY_WORDS);
+    u(&mut s, "N_BASE_CHANNELS", CHANNELS.len());
+    u(&mut s, "STATUS_OK", STATUS_OK as usize);
+    u(&mut s, "STATUS_DIVERGED", STATUS_DIVERGED as usize);
+    for (n, v) in [
+        ("P_M", P_M),
+        ("P_F_MAX", P_F_MAX),
+        ("P_L_M_OPT", P_L_M_OPT),
+        ("P_A_REL", P_A_REL),
+        ("P_B_REL", P_B_REL),
+        ("P_DW_ASC", P_DW_ASC),
+        ("P_NU_ASC", P_NU_ASC),
+        ("P_DW_DES", P_DW_DES),
+        ("P_NU_DES", P_NU_DES),
+        ("P_Q", P_Q),
+        ("P_S_ECC", P_S_ECC),
+        ("P_F_ECC", P_F_ECC),
+        ("P_I_M", P_I_M),
+        ("P_FV_LINEAR", P_FV_LINEAR),
+    ] {
+        u(&mut s, n, v);
+    }
+    for (n, v) in [
+        ("TINY", TINY),
+        ("ROS2_GAMMA", ROS2_GAMMA),
+        ("DIVERGENCE_FACTOR", DIVERGENCE_FACTOR),
+    ] {
+        s.push_str(&format!("const {n}: f32 = {};\n", f32_lit(v)));
+    }
+    s
+}
+
+/// The complete WGSL module of the chain.
+pub fn module_source() -> String {
+    format!("{}\n{}", prelude(), CHAIN_WGSL)
+}
+
+fn read(ctx: &GpuContext, buf: &wgpu::Buffer, bytes: u64) -> Result<Vec<u32>> {
+    let slice = buf.slice(..bytes);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.device()
+        .poll(wgpu::PollType::Wait {
+            submission_index: None,
+            timeout: Some(Duration::from_secs(3600)),
+        })
+        .map_err(|e| Error::Device(format!("waiting for the GPU failed: {e}")))?;
+    match rx.recv_timeout(Duration::from_secs(60)) {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => return Err(Error::Device(format!("readback failed: {e}"))),
+        Err(_) => return Err(Error::Device("readback never completed".into())),
+    }
+    let view = slice
+        .get_mapped_range()
+        .map_err(|e| Error::Device(format!("readback mapping failed: {e:?}")))?;
+    let v = bytemuck::cast_slice::<u8, u32>(&view).to_vec();
+    drop(view);
+    buf.unmap();
+    Ok(v)
+}
+
+/// Runs every chain on the GPU of `ctx` (f32, fixed-step ROS2 with the
+/// protocol's `substeps`); chunks to the device's binding and dispatch limits.
+pub fn run_gpu(
+    ctx: &GpuContext,
+    pop: &ChainPopulation,
+    proto: &ChainProtocol,
+) -> Result<ChainResults> {
+    let t0 = Instant::now();
+    let (names, codes) = prepare(pop, proto)?;
+    let pipeline = ctx.compile_wgsl(
+        super::CHAIN_ID,
+        &module_source(),
+        &[("WG_SIZE", WORKGROUP_SIZE as f64)],
+    )?;
+    let dev = ctx.device();
+    let q = ctx.queue();
+    let n = pop.len();
+    let nch = codes.len();
+    let nrec = proto.n_records();
+    let lim = dev.limits();
+    let binding = (lim.max_storage_buffer_binding_size as u64).min(lim.max_buffer_size);
+    let per_traj = (nrec * nch * 4) as u64;
+    let per = per_traj.max((N_PARAMS * 4) as u64).max(SUMMARY_WORDS as u64 * 4);
+    if per > binding {
+        return Err(Error::TooLarge(format!(
+            "one chain needs {per} bytes of trajectories ({nrec} records x {nch} channels), more than \
+             this device's storage binding limit of {binding} bytes: record fewer channels or a larger `every`"
+        )));
+    }
+    let by_dispatch = lim.max_compute_workgroups_per_dimension as usize * WORKGROUP_SIZE as usize;
+    let chunk = ((binding / per) as usize).min(by_dispatch).min(n).max(1);
+    let storage = |label: &str, size: u64, usage: wgpu::BufferUsages| {
+        dev.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: size.max(16).next_multiple_of(16),
+            usage,
+            mapped_at_creation: false,
+        })
+    };
+    let s_in = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
+    let s_out = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
+    let rd = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
+    let cfg_buf = dev.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("chain config"),
+        size: std::mem::size_of::<ChainGpuConfig>() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let prm_buf = storage("chain params", (chunk * N_PARAMS * 4) as u64, s_in);
+    let chan_buf = storage("chain channels", (nch.max(1) * 4) as u64, s_in);
+    let dummy3 = storage("chain unused 3", 16, s_in);
+    let dummy4 = storage("chain unused 4", 16, s_in);
+    let sum_bytes_max = (chunk * SUMMARY_WORDS * 4) as u64;
+    let traj_bytes_max = chunk as u64 * per_traj;
+    let sum_buf = storage("chain summary", sum_bytes_max, s_out);
+    let traj_buf = storage("chain traj", traj_bytes_max, s_out);
+    let sum_stage = storage("chain summary readback", sum_bytes_max, rd);
+    let traj_stage = storage("chain traj readback", traj_bytes_max, rd);
+    if nch > 0 {
+        q.write_buffer(&chan_buf, 0, bytemuck::cast_slice(&codes));
+    }
+    let bufs = [
+        &cfg_buf, &prm_buf, &chan_buf, &dummy3, &dummy4, &sum_buf, &traj_buf,
+    ];
+    let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("chain bind group"),
+        layout: ctx.bind_group_layout(),
+        entries: &bufs
+            .iter()
+            .enumerate()
+            .map(|(k, b)| wgpu::BindGroupEntry {
+                binding: k as u32,
+                resource: b.as_entire_binding(),
+            })
+            .collect::<Vec<_>>(),
+    });
+    let mut runs = Vec::with_capacity(n);
+    let mut lo = 0;
+    while lo < n {
+        let hi = (lo + chunk).min(n);
+        let m = hi - lo;
+        let prm: Vec<f32> = (lo..hi)
+            .flat_map(|i| pop.params(i).iter().map(|&v| v as f32))
+            .collect();
+        q.write_buffer(&prm_buf, 0, bytemuck::cast_slice(&prm));
+        let cfg = ChainGpuConfig {
+            n: m as u32,
+            steps: proto.steps(),
+            substeps: proto.substeps,
+            every: proto.every,
+            n_records: nrec as u32,
+            n_channels: nch as u32,
+            pad0: 0,
+            pad1: 0,
+            h: (proto.dt / proto.substeps as f64) as f32,
+            dt: proto.dt as f32,
+            pad2: 0.0,
+            pad3: 0.0,
+        };
+        q.write_buffer(&cfg_buf, 0, bytemuck::bytes_of(&cfg));
+        let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
+        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("chain run"),
+        });
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("chain"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups((m as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
+        }
+        let sb = (m * SUMMARY_WORDS * 4) as u64;
+        let tb = m as u64 * per_traj;
+        enc.copy_buffer_to_buffer(&sum_buf, 0, &sum_stage, 0, sb);
+        if tb > 0 {
+            enc.copy_buffer_to_buffer(&traj_buf, 0, &traj_stage, 0, tb);
+        }
+        q.submit(Some(enc.finish()));
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::GpuValidation(e.to_string()));
+        }
+        let sum = read(ctx, &sum_stage, sb)?;
+        let traj = if tb > 0 {
+            read(ctx, &traj_stage, tb)?
+        } else {
+            vec![]
+        };
+        for j in 0..m {
+            let w = |k: usize| f32::from_bits(sum[j * SUMMARY_WORDS + k]) as f64;
+            let status = match sum[j * SUMMARY_WORDS + 6] {
+                STATUS_OK => Status::Ok,
+                _ => Status::Diverged {
+                    step: sum[j * SUMMARY_WORDS + 7],
+                },
+            };
+            let mut records: Vec<f64> = traj[j * nrec * nch..(j + 1) * nrec * nch]
+                .iter()
+                .map(|&b| f32::from_bits(b) as f64)
+                .collect();
+            if let Status::Diverged { step } = status {
+                // records after the divergence were never written
+                let first = step.div_ceil(proto.every) as usize;
+                for v in records.iter_mut().skip(first * nch) {
+                    *v = f64::NAN;
+                }
+            }
+            runs.push(MuscleRun {
+                summary: [w(0), w(1), w(2), w(3), w(4), w(5)],
+                status,
+                records,
+                steps: proto.steps() as u64 * proto.substeps as u64,
+            });
+        }
+        lo = hi;
+    }
+    Ok(assemble(
+        runs,
+        proto,
+        names,
+        "gpu",
+        ctx.adapter_summary(),
+        t0.elapsed().as_secs_f64(),
+    ))
+}

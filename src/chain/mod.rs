@@ -1,0 +1,1224 @@
+//! The Günther et al. 2012 Hill-type CE chain with distributed mass
+//! (seed `003_445530c3b5c0eda2.txt`, section 2, section 3 and appendix A;
+//! MODELS.md row S5), model id `gunther2012-chain`.
+//!
+//! `I_M` contractile elements (CEs) alternate with `I_M + 1` point masses of
+//! `M/(I_M + 1)` each. Mass 0 is fixed at x = 0, mass `I_M` is free; no
+//! elasticity, no gravity, constant activity `q`; every CE starts at its
+//! optimal length `l_opt = l_M_opt/I_M`, at rest, pulling with `q F_max`.
+//! This is its own engine: the chain carries `2 I_M` states (up to 64), more
+//! than the `Model` trait's `MAX_STATE`.
+//!
+//! State (per muscle): `d_k = l_k − l_opt` [m], the CE length deviations, and
+//! `w_k` [m/s], the velocities of the movable masses `k + 1` (k = 0 … I_M−1).
+//! CE k joins mass k and mass k + 1, its velocity is `v_k = w_k − w_{k−1}`
+//! (`w_{−1} = 0`), positive when lengthening. Equations of motion:
+//! `d_k' = v_k`, `m w_k' = F_{k+1} − F_k` (`F_{I_M} = 0`: the free end).
+//!
+//! CE force (each from its own length and velocity):
+//! - `f_isom(l) = exp(−|(l/l_opt − 1)/ΔW|^ν)`, ascending (`l < l_opt`) and
+//!   descending branch parameters (MODELS.md choice 0.35/3.0 and 0.35/1.5).
+//! - concentric (`v ≤ 0`): `F = F_max ((q f_isom + A_rel)/(1 − v/(l_opt B_rel)) − A_rel)`,
+//!   extrapolated beyond v_max (compressive down to `−A_rel F_max`, as the seed allows).
+//! - eccentric (`v > 0`), **our choice** (the seed is silent: its CEs only
+//!   shorten): the Haeufle et al. 2014 eccentric hyperbola of the same group,
+//!   the same formula with `A_e = −F_ecc q f_isom`,
+//!   `B_e = q f_isom (1 − F_ecc)/(q f_isom + A_rel) · B_rel/S_ecc`: continuous in F
+//!   at v = 0, slope ratio `S_ecc` (default 2), asymptote `F_ecc q f_isom F_max` (1.5).
+//! - `fv_linear = 1` replaces both by the linearisation at v = 0 (seed eq. A.1),
+//!   `F = F0 + (F0 + A) v/B`, `F0 = q f_isom F_max`, `A = A_rel F_max`, `B = B_rel l_opt`.
+//!
+//! Integrators (see [`ros2`]): the system is stiff (τ ≈ 3e-6 s at v = 0 for
+//! the small muscle with I_M = 1, down to ≈ 3e-9 s for I_M = 32), so all
+//! paths use the L-stable two-stage Rosenbrock–W method ROS2 (γ = 1 + 1/√2,
+//! Verwer et al. 1999) with the exact Jacobian; its linear system reduces to
+//! one tridiagonal (Thomas) solve of size I_M. The `cpu-f64` reference steps
+//! adaptively (embedded first-order estimate, weighted RMS error ≤ 1 with
+//! `rtol`, `atol` relative to the muscle's length and velocity scales,
+//! default 1e-9); `cpu-f32` and `gpu` take `substeps` fixed steps per output
+//! step, the same code (`cpu-f32` is the Rust twin of
+//! `shaders/gunther2012_chain.wgsl`).
+
+pub mod gpu;
+pub mod output;
+pub mod spec;
+
+use crate::error::{Error, Result};
+use crate::model::{ParamSpec, Preset, DIVERGENCE_FACTOR};
+use crate::real::Real;
+use crate::results::{Status, Summary, Trajectories};
+use rayon::prelude::*;
+
+/// The model id.
+pub const CHAIN_ID: &str = "gunther2012-chain";
+/// Largest number of CEs per chain (GPU arrays are this long).
+pub const MAX_CE: usize = 32;
+/// Largest population.
+pub const MAX_MUSCLES: usize = 1 << 24;
+/// Number of parameters.
+pub const N_PARAMS: usize = 14;
+/// Floor of magnitudes that are divided by (sign kept).
+pub const TINY: f64 = 1.0e-30;
+/// ROS2's γ = 1 + 1/√2.
+pub const ROS2_GAMMA: f64 = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
+
+/// Parameter index: muscle mass M [kg].
+pub const P_M: usize = 0;
+/// Parameter index: F_max [N].
+pub const P_F_MAX: usize = 1;
+/// Parameter index: optimal muscle length l_M_opt [m].
+pub const P_L_M_OPT: usize = 2;
+/// Parameter index: A_rel [1].
+pub const P_A_REL: usize = 3;
+/// Parameter index: B_rel [1/s].
+pub const P_B_REL: usize = 4;
+/// Parameter index: ΔW_asc [1].
+pub const P_DW_ASC: usize = 5;
+/// Parameter index: ν_asc [1].
+pub const P_NU_ASC: usize = 6;
+/// Parameter index: ΔW_des [1].
+pub const P_DW_DES: usize = 7;
+/// Parameter index: ν_des [1].
+pub const P_NU_DES: usize = 8;
+/// Parameter index: activity q [1].
+pub const P_Q: usize = 9;
+/// Parameter index: eccentric slope ratio S_ecc [1].
+pub const P_S_ECC: usize = 10;
+/// Parameter index: eccentric force ratio F_ecc [1].
+pub const P_F_ECC: usize = 11;
+/// Parameter index: number of CEs I_M [1].
+pub const P_I_M: usize = 12;
+/// Parameter index: linearised force–velocity flag [1].
+pub const P_FV_LINEAR: usize = 13;
+
+const fn ps(
+    name: &'static str,
+    unit: &'static str,
+    default: f64,
+    min: f64,
+    max: f64,
+    nonzero: bool,
+    doc: &'static str,
+) -> ParamSpec {
+    ParamSpec {
+        name,
+        unit,
+        default,
+        min,
+        max,
+        nonzero,
+        doc,
+    }
+}
+
+/// The parameter table (names, SI units, defaults = preset `small`, ranges).
+pub static PARAMS: [ParamSpec; N_PARAMS] = [
+    ps("M", "kg", 0.0065, 0.0, 1e3, true, "muscle mass, spread over I_M + 1 equal point masses"),
+    ps("F_max", "N", 30.0, 0.0, 1e7, true, "maximum isometric force of every CE"),
+    ps("l_M_opt", "m", 0.015, 0.0, 10.0, true, "optimal muscle length; each CE's is l_M_opt/I_M"),
+    ps("A_rel", "1", 0.1, 0.0, 10.0, true, "Hill constant A/F_max (concentric)"),
+    ps("B_rel", "1/s", 1.0, 0.0, 1e3, true, "Hill constant B/l_opt (concentric)"),
+    ps("dW_asc", "1", 0.35, 0.0, 1e3, true, "width of the ascending force-length branch (choice)"),
+    ps("nu_asc", "1", 3.0, 1.0, 10.0, false, "exponent of the ascending branch (choice)"),
+    ps("dW_des", "1", 0.35, 0.0, 1e3, true, "width of the descending force-length branch (choice)"),
+    ps("nu_des", "1", 1.5, 1.0, 10.0, false, "exponent of the descending branch (choice)"),
+    ps("q", "1", 1.0, 0.0, 1.0, true, "activity of every CE (constant)"),
+    ps("S_ecc", "1", 2.0, 0.0, 100.0, true, "eccentric/concentric F(v) slope ratio at v = 0 (choice)"),
+    ps("F_ecc", "1", 1.5, 1.0, 10.0, false, "eccentric force asymptote over q f_isom F_max, > 1 (choice)"),
+    ps("I_M", "1", 1.0, 1.0, MAX_CE as f64, false, "number of CEs (integer 1..32)"),
+    ps("fv_linear", "1", 0.0, 0.0, 1.0, false, "1: force-velocity linearised at v = 0 (seed eq. A.1), 0: hyperbola"),
+];
+
+/// Presets: the seed's two muscles (section 2).
+pub static PRESETS: [Preset; 2] = [
+    Preset {
+        name: "small",
+        doc: "piglet plantar flexors: M = 6.5 g, F_max = 30 N, l_M_opt = 0.015 m (v_M_max = 0.15 m/s)",
+        values: &[("M", 0.0065), ("F_max", 30.0), ("l_M_opt", 0.015)],
+    },
+    Preset {
+        name: "big",
+        doc: "upscaled: M = 650 g, F_max = 300 N, l_M_opt = 0.15 m (v_M_max = 1.5 m/s)",
+        values: &[("M", 0.65), ("F_max", 300.0), ("l_M_opt", 0.15)],
+    },
+];
+
+/// A recordable quantity.
+#[derive(Debug, Clone, Copy)]
+pub struct ChannelSpec {
+    /// Name in spec files.
+    pub name: &'static str,
+    /// SI unit.
+    pub unit: &'static str,
+    /// Meaning.
+    pub doc: &'static str,
+}
+
+/// Whole-chain channels (ids 0..).
+pub static CHANNELS: [ChannelSpec; 5] = [
+    ChannelSpec {
+        name: "v_free",
+        unit: "m/s",
+        doc: "velocity of the free end (negative when the muscle shortens)",
+    },
+    ChannelSpec {
+        name: "f_fixed",
+        unit: "N",
+        doc: "force at the fixed end, F(x = 0) = F of CE 1",
+    },
+    ChannelSpec {
+        name: "mu_eff",
+        unit: "kg",
+        doc: "effective mass F(x=0)/|acceleration of the free end| (seed eq. 5), sign of the ratio kept",
+    },
+    ChannelSpec {
+        name: "a_free",
+        unit: "m/s^2",
+        doc: "acceleration of the free end",
+    },
+    ChannelSpec {
+        name: "l_m",
+        unit: "m",
+        doc: "muscle length (position of the free end)",
+    },
+];
+
+/// Per-CE channel families: `l_ce` expands to `l_ce_1 … l_ce_K` (K = the
+/// largest I_M in the population; NaN for muscles with fewer CEs).
+pub static CE_CHANNELS: [ChannelSpec; 3] = [
+    ChannelSpec {
+        name: "l_ce",
+        unit: "m",
+        doc: "length of each CE (l_ce_1 at the fixed end)",
+    },
+    ChannelSpec {
+        name: "f_ce",
+        unit: "N",
+        doc: "force of each CE",
+    },
+    ChannelSpec {
+        name: "v_ce",
+        unit: "m/s",
+        doc: "velocity of each CE, lengthening > 0",
+    },
+];
+
+/// Index of a parameter by name (exact, then case-insensitive).
+pub fn param_index(name: &str) -> Option<usize> {
+    PARAMS
+        .iter()
+        .position(|p| p.name == name)
+        .or_else(|| PARAMS.iter().position(|p| p.name.eq_ignore_ascii_case(name)))
+}
+
+/// Default parameter values.
+pub fn defaults() -> [f64; N_PARAMS] {
+    let mut p = [0.0; N_PARAMS];
+    for (k, s) in PARAMS.iter().enumerate() {
+        p[k] = s.default;
+    }
+    p
+}
+
+/// Preset by name.
+pub fn preset(name: &str) -> Result<&'static Preset> {
+    PRESETS.iter().find(|p| p.name == name).ok_or_else(|| {
+        Error::setting(
+            "preset",
+            format!("model `{CHAIN_ID}` has no preset `{name}` (it has: small, big)"),
+        )
+    })
+}
+
+/// A population of chains: one parameter row per muscle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainPopulation {
+    rows: Vec<[f64; N_PARAMS]>,
+}
+
+impl ChainPopulation {
+    /// `n` muscles with the default parameters (preset `small`, I_M = 1).
+    pub fn new(n: usize) -> Self {
+        ChainPopulation {
+            rows: vec![defaults(); n],
+        }
+    }
+    /// `n` muscles with a preset.
+    pub fn with_preset(n: usize, name: &str) -> Result<Self> {
+        let mut p = Self::new(n);
+        p.apply_preset(name)?;
+        Ok(p)
+    }
+    /// Applies a preset to every muscle.
+    pub fn apply_preset(&mut self, name: &str) -> Result<()> {
+        let pr = preset(name)?;
+        for &(k, v) in pr.values {
+            self.set(k, &[v])?;
+        }
+        Ok(())
+    }
+    /// Sets a parameter: one value for all muscles, or one per muscle.
+    pub fn set(&mut self, name: &str, values: &[f64]) -> Result<()> {
+        let k = param_index(name).ok_or_else(|| {
+            Error::setting(
+                format!("params.{name}"),
+                format!(
+                    "model `{CHAIN_ID}` has no parameter `{name}` (it has: {})",
+                    PARAMS.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+                ),
+            )
+        })?;
+        match values.len() {
+            1 => self.rows.iter_mut().for_each(|r| r[k] = values[0]),
+            m if m == self.rows.len() => {
+                for (r, v) in self.rows.iter_mut().zip(values) {
+                    r[k] = *v;
+                }
+            }
+            m => {
+                return Err(Error::setting(
+                    format!("params.{name}"),
+                    format!("give 1 value or {} (one per muscle), got {m}", self.rows.len()),
+                ))
+            }
+        }
+        Ok(())
+    }
+    /// Sets one muscle's parameter.
+    pub fn set_muscle(&mut self, i: usize, name: &str, v: f64) -> Result<()> {
+        let k = param_index(name)
+            .ok_or_else(|| Error::field(i, name, "is not a parameter of the chain"))?;
+        let row = self
+            .rows
+            .get_mut(i)
+            .ok_or_else(|| Error::setting("muscle", format!("no muscle {i}")))?;
+        row[k] = v;
+        Ok(())
+    }
+    /// Number of muscles.
+    pub fn len(&self) -> usize {
+        self.rows.len()
+    }
+    /// True if there are no muscles.
+    pub fn is_empty(&self) -> bool {
+        self.rows.is_empty()
+    }
+    /// Parameters of muscle `i`, in [`PARAMS`] order.
+    pub fn params(&self, i: usize) -> &[f64; N_PARAMS] {
+        &self.rows[i]
+    }
+    /// Number of CEs of muscle `i`.
+    pub fn n_ce(&self, i: usize) -> usize {
+        self.rows[i][P_I_M] as usize
+    }
+    /// Largest I_M in the population.
+    pub fn max_ce(&self) -> usize {
+        (0..self.len()).map(|i| self.n_ce(i)).max().unwrap_or(1)
+    }
+    /// Checks every muscle; the first bad field is an error naming the
+    /// muscle and the field.
+    pub fn validate(&self) -> Result<()> {
+        if self.rows.is_empty() {
+            return Err(Error::EmptyPopulation);
+        }
+        if self.rows.len() > MAX_MUSCLES {
+            return Err(Error::TooLarge(format!(
+                "{} chains, at most {MAX_MUSCLES}",
+                self.rows.len()
+            )));
+        }
+        for (i, r) in self.rows.iter().enumerate() {
+            check_row(r).map_err(|(f, why)| Error::field(i, f, why))?;
+        }
+        Ok(())
+    }
+}
+
+/// Checks one parameter row: `(field, reason)` of the first bad field.
+pub fn check_row(r: &[f64; N_PARAMS]) -> std::result::Result<(), (String, String)> {
+    for (k, p) in PARAMS.iter().enumerate() {
+        let v = r[k];
+        let bad = |why: String| Err((p.name.to_string(), why));
+        if !v.is_finite() {
+            return bad(format!("must be finite, got {v}"));
+        }
+        if v < p.min || v > p.max {
+            return bad(format!("must lie in [{}, {}] {}, got {v}", p.min, p.max, p.unit));
+        }
+        if p.nonzero && v == 0.0 {
+            return bad("must not be zero".into());
+        }
+        if (k == P_I_M || k == P_FV_LINEAR) && v.fract() != 0.0 {
+            return bad(format!("must be an integer, got {v}"));
+        }
+        if k == P_F_ECC && v <= 1.0 {
+            return bad(format!("must exceed 1, got {v}"));
+        }
+    }
+    Ok(())
+}
+
+/// The protocol of a chain run: the force step at t = 0 (the seed's only
+/// load case), observed for `duration`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainProtocol {
+    /// Simulated time [s].
+    pub duration: f64,
+    /// Output step [s]: summaries are taken and records may be written here.
+    pub dt: f64,
+    /// Record every `every`-th output step (≥ 1), starting at t = 0.
+    pub every: u32,
+    /// Fixed ROS2 steps per output step (`cpu-f32`, `gpu`, [`run_fixed`]).
+    pub substeps: u32,
+    /// Relative tolerance of the adaptive reference (`cpu-f64`).
+    pub rtol: f64,
+    /// Absolute tolerance of the adaptive reference, as a fraction of the
+    /// muscle's length scale `l_M_opt` and velocity scale `v_M_max`.
+    pub atol: f64,
+    /// Channels to record (names from [`CHANNELS`] and [`CE_CHANNELS`]); empty: none.
+    pub channels: Vec<String>,
+}
+
+impl ChainProtocol {
+    /// A protocol of `duration` with output step `dt`, 8 substeps, tolerances 1e-9, no records.
+    pub fn new(duration: f64, dt: f64) -> Self {
+        ChainProtocol {
+            duration,
+            dt,
+            every: 1,
+            substeps: 8,
+            rtol: 1e-9,
+            atol: 1e-9,
+            channels: vec![],
+        }
+    }
+    /// Records these channels every `every` output steps.
+    pub fn record(mut self, channels: &[&str], every: u32) -> Self {
+        self.channels = channels.iter().map(|s| s.to_string()).collect();
+        self.every = every;
+        self
+    }
+    /// Number of output steps.
+    pub fn steps(&self) -> u32 {
+        (self.duration / self.dt).round().max(1.0) as u32
+    }
+    /// Number of records (0 without channels).
+    pub fn n_records(&self) -> usize {
+        if self.channels.is_empty() {
+            0
+        } else {
+            (self.steps() / self.every) as usize + 1
+        }
+    }
+    /// Checks every setting.
+    pub fn validate(&self) -> Result<()> {
+        let pos = |f: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::setting(
+                    format!("protocol.{f}"),
+                    format!("must be finite and > 0, got {v}"),
+                ))
+            }
+        };
+        pos("duration", self.duration)?;
+        pos("dt", self.dt)?;
+        pos("rtol", self.rtol)?;
+        pos("atol", self.atol)?;
+        if self.dt > self.duration {
+            return Err(Error::setting(
+                "protocol.dt",
+                format!("must not exceed duration {}, got {}", self.duration, self.dt),
+            ));
+        }
+        if self.duration / self.dt > 1e8 {
+            return Err(Error::TooLarge(format!(
+                "protocol: {} output steps, at most 1e8",
+                self.duration / self.dt
+            )));
+        }
+        if self.rtol > 0.1 {
+            return Err(Error::setting("protocol.rtol", "must be <= 0.1"));
+        }
+        if self.every == 0 {
+            return Err(Error::setting("protocol.record.every", "must be >= 1"));
+        }
+        if self.substeps == 0 || self.substeps > 100_000 {
+            return Err(Error::setting(
+                "protocol.substeps",
+                format!("must lie in [1, 100000], got {}", self.substeps),
+            ));
+        }
+        for c in &self.channels {
+            channel_code(c, MAX_CE)?;
+        }
+        Ok(())
+    }
+}
+
+/// Channel id of a record name: `CHANNELS` index, or
+/// `CHANNELS.len() + family × MAX_CE + (k − 1)` for `l_ce_k`, `f_ce_k`, `v_ce_k`.
+pub fn channel_code(name: &str, max_ce: usize) -> Result<u32> {
+    if let Some(k) = CHANNELS.iter().position(|c| c.name == name) {
+        return Ok(k as u32);
+    }
+    for (fam, c) in CE_CHANNELS.iter().enumerate() {
+        if let Some(rest) = name.strip_prefix(c.name).and_then(|r| r.strip_prefix('_')) {
+            if let Ok(k) = rest.parse::<usize>() {
+                if (1..=max_ce).contains(&k) {
+                    return Ok((CHANNELS.len() + fam * MAX_CE + k - 1) as u32);
+                }
+            }
+        }
+    }
+    Err(Error::UnknownChannel {
+        model: CHAIN_ID.into(),
+        channel: name.into(),
+        known: CHANNELS
+            .iter()
+            .map(|c| c.name.to_string())
+            .chain(CE_CHANNELS.iter().map(|c| format!("{} (= {0}_1 … {0}_I_M)", c.name)))
+            .collect::<Vec<_>>()
+            .join(", "),
+    })
+}
+
+/// Expands channel families (`l_ce` → `l_ce_1 … l_ce_K`) with `K = max_ce`.
+pub fn expand_channels(channels: &[String], max_ce: usize) -> Vec<String> {
+    let mut out = vec![];
+    for c in channels {
+        if CE_CHANNELS.iter().any(|f| f.name == c) {
+            out.extend((1..=max_ce).map(|k| format!("{c}_{k}")));
+        } else {
+            out.push(c.clone());
+        }
+    }
+    out
+}
+
+/// Results of a chain run: the same summary, status and trajectory types as
+/// the other models (`peak_force`, `final_force`, `impulse` are of the
+/// fixed-end force; final states `v_free` [m/s] and `l_m` [m]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainResults {
+    /// Number of muscles.
+    pub n: usize,
+    /// Output steps.
+    pub steps: u32,
+    /// Output step [s].
+    pub dt: f64,
+    /// Backend name (`cpu-f64`, `cpu-f32`, `gpu`).
+    pub backend: String,
+    /// Device description.
+    pub device: String,
+    /// Wall time [s].
+    pub seconds: f64,
+    /// Final-state names (`v_free`, `l_m`).
+    pub state_names: Vec<String>,
+    /// Summaries.
+    pub summary: Summary,
+    /// Status per muscle.
+    pub status: Vec<Status>,
+    /// Trajectories (`data[c][r * n + i]`), if recorded.
+    pub trajectories: Option<Trajectories>,
+    /// Accepted integrator steps per muscle (fixed paths: steps × substeps).
+    pub integrator_steps: Vec<u64>,
+}
+
+impl ChainResults {
+    /// Channel `name`'s trajectory for muscle `i`.
+    pub fn channel(&self, name: &str, i: usize) -> Option<Vec<f64>> {
+        let tr = self.trajectories.as_ref()?;
+        let c = tr.channels.iter().position(|x| x == name)?;
+        Some((0..tr.times.len()).map(|r| tr.get(c, r, i)).collect())
+    }
+    /// Record times [s].
+    pub fn times(&self) -> &[f64] {
+        self.trajectories
+            .as_ref()
+            .map(|t| t.times.as_slice())
+            .unwrap_or(&[])
+    }
+}
+
+// ---------------------------------------------------------------------------
+// the math (twins of shaders/gunther2012_chain.wgsl, function for function)
+
+/// One chain's constants in the float type of a path.
+#[derive(Debug, Clone, Copy)]
+pub struct ChainConsts<T> {
+    /// Number of CEs.
+    pub n: usize,
+    /// Point mass M/(I_M + 1) [kg].
+    pub m: T,
+    /// F_max [N].
+    pub f_max: T,
+    /// CE optimal length l_M_opt/I_M [m].
+    pub l_opt: T,
+    /// A_rel [1].
+    pub a_rel: T,
+    /// B_rel [1/s].
+    pub b_rel: T,
+    /// ΔW_asc.
+    pub dw_asc: T,
+    /// ν_asc.
+    pub nu_asc: T,
+    /// ΔW_des.
+    pub dw_des: T,
+    /// ν_des.
+    pub nu_des: T,
+    /// q.
+    pub q: T,
+    /// S_ecc.
+    pub s_ecc: T,
+    /// F_ecc.
+    pub f_ecc: T,
+    /// 1 for the linearised force–velocity relation.
+    pub fv_linear: T,
+}
+
+impl<T: Real> ChainConsts<T> {
+    /// From a validated parameter row.
+    pub fn from_row(r: &[f64; N_PARAMS]) -> Self {
+        let n = r[P_I_M] as usize;
+        ChainConsts {
+            n,
+            m: T::c(r[P_M] / (n as f64 + 1.0)),
+            f_max: T::c(r[P_F_MAX]),
+            l_opt: T::c(r[P_L_M_OPT] / n as f64),
+            a_rel: T::c(r[P_A_REL]),
+            b_rel: T::c(r[P_B_REL]),
+            dw_asc: T::c(r[P_DW_ASC]),
+            nu_asc: T::c(r[P_NU_ASC]),
+            dw_des: T::c(r[P_DW_DES]),
+            nu_des: T::c(r[P_NU_DES]),
+            q: T::c(r[P_Q]),
+            s_ecc: T::c(r[P_S_ECC]),
+            f_ecc: T::c(r[P_F_ECC]),
+            fv_linear: T::c(r[P_FV_LINEAR]),
+        }
+    }
+}
+
+/// Per-muscle working arrays (WGSL: `var<private>` arrays of the same names).
+#[derive(Debug, Clone)]
+pub struct ChainWork<T> {
+    /// State: CE length deviations d = l − l_opt [m].
+    pub d: [T; MAX_CE],
+    /// State: velocities of the movable masses [m/s].
+    pub w: [T; MAX_CE],
+    /// Argument state of an evaluation (and the step's result).
+    pub td: [T; MAX_CE],
+    /// Argument velocities of an evaluation (and the step's result).
+    pub tw: [T; MAX_CE],
+    /// CE forces at the last evaluation [N].
+    pub f: [T; MAX_CE],
+    /// dF/dl at the last evaluation [N/m].
+    pub kap: [T; MAX_CE],
+    /// dF/dv at the last evaluation [N s/m].
+    pub del: [T; MAX_CE],
+    /// Right-hand side / solution, length part.
+    pub rd: [T; MAX_CE],
+    /// Right-hand side / solution, velocity part.
+    pub rw: [T; MAX_CE],
+    /// Stage 1, length part.
+    pub k1d: [T; MAX_CE],
+    /// Stage 1, velocity part.
+    pub k1w: [T; MAX_CE],
+    /// Factorisation: dF/dl at the step's start.
+    pub sk: [T; MAX_CE],
+    /// Factorisation: the coefficients c_k = dF/dv + γ h dF/dl.
+    pub cc: [T; MAX_CE],
+    /// Factorisation: Thomas super-diagonal ratios.
+    pub cp: [T; MAX_CE],
+    /// Factorisation: Thomas inverse pivots.
+    pub den: [T; MAX_CE],
+    /// Error estimate, length part.
+    pub ed: [T; MAX_CE],
+    /// Error estimate, velocity part.
+    pub ew: [T; MAX_CE],
+}
+
+impl<T: Real> ChainWork<T> {
+    /// Zeroed arrays: every CE at l_opt, at rest.
+    pub fn new() -> Self {
+        let z = [T::zero(); MAX_CE];
+        ChainWork {
+            d: z,
+            w: z,
+            td: z,
+            tw: z,
+            f: z,
+            kap: z,
+            del: z,
+            rd: z,
+            rw: z,
+            k1d: z,
+            k1w: z,
+            sk: z,
+            cc: z,
+            cp: z,
+            den: z,
+            ed: z,
+            ew: z,
+        }
+    }
+}
+
+impl<T: Real> Default for ChainWork<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// `x` with its magnitude floored at [`TINY`], sign kept (0 counts as +).
+#[inline(always)]
+pub fn chain_guard<T: Real>(x: T) -> T {
+    let tiny = T::c(TINY);
+    T::select(x, T::select(tiny, -tiny, x < T::zero()), x.abs() < tiny)
+}
+
+/// Isometric force–length `f_isom(l_rel)` [1] and its slope d f/d l_rel.
+#[inline(always)]
+pub fn chain_f_isom<T: Real>(l_rel: T, dw_asc: T, nu_asc: T, dw_des: T, nu_des: T) -> (T, T) {
+    let x = l_rel - T::one();
+    let asc = x < T::zero();
+    let dw = T::select(dw_des, dw_asc, asc);
+    let nu = T::select(nu_des, nu_asc, asc);
+    // |x|/dw floored (pow(0, nu) is undefined in wgsl)
+    let z = (x.abs() / dw).max(T::c(TINY));
+    let zn = z.powf(nu);
+    let f = (-zn).exp();
+    // slope: -f nu z^(nu-1) sign(x) / dw
+    let sgn = T::select(T::one(), -T::one(), asc);
+    let df = -f * nu * zn / z * sgn / dw;
+    (f, df)
+}
+
+/// CE force [N] of length deviation `d` [m] and velocity `v` [m/s], with
+/// dF/dl [N/m] and dF/dv [N s/m]: `[F, dF/dl, dF/dv]`.
+#[inline(always)]
+pub fn chain_ce_force<T: Real>(c: &ChainConsts<T>, d: T, v: T) -> [T; 3] {
+    let one = T::one();
+    let (fi, dfi) = chain_f_isom(
+        one + d / c.l_opt,
+        c.dw_asc,
+        c.nu_asc,
+        c.dw_des,
+        c.nu_des,
+    );
+    let qf = c.q * fi;
+    let dqf = c.q * dfi / c.l_opt;
+    // eccentric constants (haeufle 2014), concentric ones below v = 0
+    let a_ecc = -c.f_ecc * qf;
+    let b_ecc = (qf * (one - c.f_ecc) / chain_guard(qf + c.a_rel) * c.b_rel / c.s_ecc)
+        .min(-T::c(TINY));
+    let ecc = v > T::zero();
+    let a = T::select(c.a_rel, a_ecc, ecc);
+    let b = T::select(c.b_rel, b_ecc, ecc);
+    // hyperbola: F = F_max ((qf + A)/(1 - v/(l_opt B)) - A)
+    let lb = c.l_opt * b;
+    let u = chain_guard(one - v / lb);
+    let num = qf + a;
+    let f_h = c.f_max * (num / u - a);
+    let dl_h = c.f_max * dqf / u;
+    let dv_h = c.f_max * num / (u * u * lb);
+    // linearised at v = 0: F = F0 + (F0 + A) v / B
+    let lb0 = c.l_opt * c.b_rel;
+    let f_l = c.f_max * (qf + (qf + c.a_rel) * v / lb0);
+    let dl_l = c.f_max * dqf * (one + v / lb0);
+    let dv_l = c.f_max * (qf + c.a_rel) / lb0;
+    let lin = c.fv_linear > T::c(0.5);
+    [
+        T::select(f_h, f_l, lin),
+        T::select(dl_h, dl_l, lin),
+        T::select(dv_h, dv_l, lin),
+    ]
+}
+
+/// Evaluates the chain at the state in `td`, `tw`: forces and their slopes
+/// into `f`, `kap`, `del`, the derivative into `rd`, `rw`.
+#[inline(always)]
+pub fn chain_eval<T: Real>(c: &ChainConsts<T>, s: &mut ChainWork<T>) {
+    let n = c.n;
+    // forces of every CE from its own length and velocity
+    let mut w_prev = T::zero();
+    for k in 0..n {
+        let v = s.tw[k] - w_prev;
+        let r = chain_ce_force(c, s.td[k], v);
+        s.f[k] = r[0];
+        s.kap[k] = r[1];
+        s.del[k] = r[2];
+        s.rd[k] = v;
+        w_prev = s.tw[k];
+    }
+    // mass k+1 is pulled back by CE k and forward by CE k+1
+    let inv_m = T::one() / chain_guard(c.m);
+    for k in 0..n {
+        let f_next = if k + 1 < n { s.f[k + 1] } else { T::zero() };
+        s.rw[k] = (f_next - s.f[k]) * inv_m;
+    }
+}
+
+/// Factorises `I − γ h J` from the slopes in `kap`, `del`: the velocity
+/// Schur complement `I + (γ h/m) Dᵀ diag(del + γ h kap) D` is tridiagonal.
+#[inline(always)]
+pub fn chain_factor<T: Real>(c: &ChainConsts<T>, s: &mut ChainWork<T>, h: T) {
+    let n = c.n;
+    let gh = T::c(ROS2_GAMMA) * h;
+    let sm = gh / chain_guard(c.m);
+    // coefficients of the weighted laplacian
+    for k in 0..n {
+        s.sk[k] = s.kap[k];
+        s.cc[k] = s.del[k] + gh * s.kap[k];
+    }
+    // thomas forward sweep on the matrix
+    let mut cp_prev = T::zero();
+    for j in 0..n {
+        let c_next = if j + 1 < n { s.cc[j + 1] } else { T::zero() };
+        let diag = T::one() + sm * (s.cc[j] + c_next);
+        let sub = -sm * s.cc[j];
+        let piv = chain_guard(diag - T::select(T::zero(), sub * cp_prev, j > 0));
+        s.den[j] = T::one() / piv;
+        s.cp[j] = -sm * c_next * s.den[j];
+        cp_prev = s.cp[j];
+    }
+}
+
+/// Solves `(I − γ h J) k = r` in place on `rd`, `rw` with the factorisation.
+#[inline(always)]
+pub fn chain_solve<T: Real>(c: &ChainConsts<T>, s: &mut ChainWork<T>, h: T) {
+    let n = c.n;
+    let gh = T::c(ROS2_GAMMA) * h;
+    let sm = gh / chain_guard(c.m);
+    // reduced right-hand side: rw - (γh/m) Dᵀ(kap rd)
+    for j in 0..n {
+        let g_next = if j + 1 < n {
+            s.sk[j + 1] * s.rd[j + 1]
+        } else {
+            T::zero()
+        };
+        s.rw[j] = s.rw[j] - sm * (s.sk[j] * s.rd[j] - g_next);
+    }
+    // forward substitution
+    let mut y_prev = T::zero();
+    for j in 0..n {
+        let sub = -sm * s.cc[j];
+        let y = (s.rw[j] - T::select(T::zero(), sub * y_prev, j > 0)) * s.den[j];
+        s.rw[j] = y;
+        y_prev = y;
+    }
+    // back substitution
+    let mut x_next = T::zero();
+    for jj in 0..n {
+        let j = n - 1 - jj;
+        let x = s.rw[j] - T::select(T::zero(), s.cp[j] * x_next, j + 1 < n);
+        s.rw[j] = x;
+        x_next = x;
+    }
+    // lengths: kd = rd + γh D kw
+    let mut kw_prev = T::zero();
+    for j in 0..n {
+        s.rd[j] = s.rd[j] + gh * (s.rw[j] - kw_prev);
+        kw_prev = s.rw[j];
+    }
+}
+
+/// One ROS2 step of size `h` from (`d`, `w`): the new state into `td`, `tw`,
+/// the embedded error estimate `h/2 (k1 + k2)` into `ed`, `ew`.
+///
+/// ROS2: `(I − γhJ) k1 = f(y)`, `(I − γhJ) k2 = f(y + h k1) − 2 k1`,
+/// `y⁺ = y + 3/2 h k1 + 1/2 h k2`; L-stable, order 2 for any J (a W-method).
+#[inline(always)]
+pub fn chain_ros2_step<T: Real>(c: &ChainConsts<T>, s: &mut ChainWork<T>, h: T) {
+    let n = c.n;
+    let two = T::c(2.0);
+    let half = T::c(0.5);
+    // stage 1 at the step's start
+    for k in 0..n {
+        s.td[k] = s.d[k];
+        s.tw[k] = s.w[k];
+    }
+    chain_eval(c, s);
+    chain_factor(c, s, h);
+    chain_solve(c, s, h);
+    for k in 0..n {
+        s.k1d[k] = s.rd[k];
+        s.k1w[k] = s.rw[k];
+        s.td[k] = s.d[k] + h * s.rd[k];
+        s.tw[k] = s.w[k] + h * s.rw[k];
+    }
+    // stage 2 at y + h k1
+    chain_eval(c, s);
+    for k in 0..n {
+        s.rd[k] = s.rd[k] - two * s.k1d[k];
+        s.rw[k] = s.rw[k] - two * s.k1w[k];
+    }
+    chain_solve(c, s, h);
+    // new state and error estimate
+    for k in 0..n {
+        s.td[k] = s.d[k] + h * (T::c(1.5) * s.k1d[k] + half * s.rd[k]);
+        s.tw[k] = s.w[k] + h * (T::c(1.5) * s.k1w[k] + half * s.rw[k]);
+        s.ed[k] = half * h * (s.k1d[k] + s.rd[k]);
+        s.ew[k] = half * h * (s.k1w[k] + s.rw[k]);
+    }
+}
+
+/// Checks the candidate state `td`, `tw`: finite, every CE longer than 0.
+#[inline(always)]
+pub fn chain_state_ok<T: Real>(c: &ChainConsts<T>, s: &ChainWork<T>) -> bool {
+    let mut ok = true;
+    for k in 0..c.n {
+        ok = ok && s.td[k].is_finite() && s.tw[k].is_finite() && c.l_opt + s.td[k] > T::zero();
+    }
+    ok
+}
+
+/// Outputs at the state (`d`, `w`): evaluates the forces (into `f`) and
+/// returns `[v_free, f_fixed, mu_eff, a_free, l_m]`.
+#[inline(always)]
+pub fn chain_outputs<T: Real>(c: &ChainConsts<T>, s: &mut ChainWork<T>) -> [T; 5] {
+    let n = c.n;
+    let mut l_m = T::zero();
+    for k in 0..n {
+        s.td[k] = s.d[k];
+        s.tw[k] = s.w[k];
+        l_m = l_m + c.l_opt + s.d[k];
+    }
+    chain_eval(c, s);
+    // free end: pulled back by the last CE only
+    let a_free = s.rw[n - 1];
+    let mu_eff = s.f[0] / chain_guard(-a_free);
+    [s.w[n - 1], s.f[0], mu_eff, a_free, l_m]
+}
+
+/// Value of channel `code` (see [`channel_code`]) after [`chain_outputs`].
+pub fn chain_channel<T: Real>(c: &ChainConsts<T>, s: &ChainWork<T>, out: &[T; 5], code: u32) -> f64 {
+    let code = code as usize;
+    if code < CHANNELS.len() {
+        return out[code].f();
+    }
+    let fam = (code - CHANNELS.len()) / MAX_CE;
+    let k = (code - CHANNELS.len()) % MAX_CE;
+    if k >= c.n {
+        return f64::NAN;
+    }
+    match fam {
+        0 => (c.l_opt + s.d[k]).f(),
+        1 => s.f[k].f(),
+        _ => (s.w[k] - if k > 0 { s.w[k - 1] } else { T::zero() }).f(),
+    }
+}
+
+// ---------------------------------------------------------------------------
+// the time loops
+
+/// How a muscle is integrated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Stepping {
+    /// Adaptive ROS2 (reference) with relative and scaled absolute tolerance.
+    Adaptive {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance (fraction of l_M_opt and v_M_max).
+        atol: f64,
+    },
+    /// `substeps` fixed ROS2 steps per output step.
+    Fixed {
+        /// Steps per output step.
+        substeps: u32,
+    },
+}
+
+/// One muscle's run: summary values, status, records `[record][channel]`, steps.
+#[derive(Debug, Clone)]
+pub struct MuscleRun {
+    /// `[peak_force, time_of_peak, final_force, impulse, v_free, l_m]`.
+    pub summary: [f64; 6],
+    /// Status.
+    pub status: Status,
+    /// Records, `[record * n_channels + channel]`.
+    pub records: Vec<f64>,
+    /// Accepted integrator steps.
+    pub steps: u64,
+}
+
+/// Runs one chain on the float type `T`.
+pub fn run_muscle<T: Real>(
+    row: &[f64; N_PARAMS],
+    proto: &ChainProtocol,
+    codes: &[u32],
+    stepping: Stepping,
+) -> MuscleRun {
+    let c = ChainConsts::<T>::from_row(row);
+    let mut s = ChainWork::<T>::new();
+    let steps = proto.steps();
+    let dt = proto.dt;
+    let n_rec = proto.n_records();
+    let mut records = vec![f64::NAN; n_rec * codes.len()];
+    let f_scale = row[P_F_MAX];
+    let l_scale = row[P_L_M_OPT];
+    let v_scale = row[P_B_REL] / row[P_A_REL] * row[P_L_M_OPT];
+    let mut out = chain_outputs(&c, &mut s);
+    let write = |records: &mut Vec<f64>, r: usize, s: &ChainWork<T>, out: &[T; 5]| {
+        for (q, &code) in codes.iter().enumerate() {
+            records[r * codes.len() + q] = chain_channel(&c, s, out, code);
+        }
+    };
+    if n_rec > 0 {
+        write(&mut records, 0, &s, &out);
+    }
+    let mut peak = out[1].f();
+    let mut t_peak = 0.0;
+    let mut f_prev = peak;
+    let mut impulse = 0.0;
+    let mut status = Status::Ok;
+    let mut n_steps = 0u64;
+    let mut h_ad = dt * 1e-6;
+    'outer: for k in 0..steps {
+        match stepping {
+            Stepping::Fixed { substeps } => {
+                let h = T::c(dt / substeps as f64);
+                for _ in 0..substeps {
+                    chain_ros2_step(&c, &mut s, h);
+                    if !chain_state_ok(&c, &s) {
+                        status = Status::Diverged { step: k + 1 };
+                        break 'outer;
+                    }
+                    s.d = s.td;
+                    s.w = s.tw;
+                    n_steps += 1;
+                }
+            }
+            Stepping::Adaptive { rtol, atol } => {
+                let mut t = 0.0;
+                let mut rejects = 0u32;
+                while t < dt * (1.0 - 1e-12) {
+                    let h = h_ad.min(dt - t);
+                    chain_ros2_step(&c, &mut s, T::c(h));
+                    let mut e2 = 0.0;
+                    for q in 0..c.n {
+                        let sd = atol * l_scale + rtol * s.d[q].f().abs().max(s.td[q].f().abs());
+                        let sw = atol * v_scale + rtol * s.w[q].f().abs().max(s.tw[q].f().abs());
+                        e2 += (s.ed[q].f() / sd).powi(2) + (s.ew[q].f() / sw).powi(2);
+                    }
+                    let err = (e2 / (2 * c.n) as f64).sqrt();
+                    let ok = chain_state_ok(&c, &s) && err.is_finite();
+                    let fac = if ok && err > 0.0 {
+                        (0.9 * err.powf(-0.5)).clamp(0.2, 4.0)
+                    } else if ok {
+                        4.0
+                    } else {
+                        0.2
+                    };
+                    if ok && err <= 1.0 {
+                        s.d = s.td;
+                        s.w = s.tw;
+                        t += h;
+                        n_steps += 1;
+                        rejects = 0;
+                        // a step cut short by the output time keeps the old size
+                        if h == h_ad {
+                            h_ad = h * fac;
+                        }
+                    } else {
+                        h_ad = h * fac;
+                        rejects += 1;
+                        if rejects > 60 || h_ad < dt * 1e-14 {
+                            status = Status::Diverged { step: k + 1 };
+                            break 'outer;
+                        }
+                    }
+                }
+            }
+        }
+        out = chain_outputs(&c, &mut s);
+        let f_now = out[1].f();
+        let mut bad = !f_now.is_finite() || f_now.abs() > DIVERGENCE_FACTOR * f_scale;
+        for q in 0..c.n {
+            bad = bad || !(s.f[q].f().is_finite());
+        }
+        if bad {
+            status = Status::Diverged { step: k + 1 };
+            break;
+        }
+        impulse += 0.5 * (f_prev + f_now) * dt;
+        f_prev = f_now;
+        if f_now > peak {
+            peak = f_now;
+            t_peak = (k + 1) as f64 * dt;
+        }
+        if n_rec > 0 && (k + 1) % proto.every == 0 {
+            write(&mut records, ((k + 1) / proto.every) as usize, &s, &out);
+        }
+    }
+    if status != Status::Ok {
+        // frozen at the last good output step
+        out = chain_outputs(&c, &mut s);
+    }
+    MuscleRun {
+        summary: [peak, t_peak, out[1].f(), impulse, out[0].f(), out[4].f()],
+        status,
+        records,
+        steps: n_steps,
+    }
+}
+
+/// Assembles per-muscle runs into [`ChainResults`].
+pub fn assemble(
+    runs: Vec<MuscleRun>,
+    proto: &ChainProtocol,
+    names: Vec<String>,
+    backend: &str,
+    device: String,
+    seconds: f64,
+) -> ChainResults {
+    let n = runs.len();
+    let n_rec = proto.n_records();
+    let nc = names.len();
+    let mut summary = Summary {
+        final_state: vec![vec![0.0; n]; 2],
+        ..Default::default()
+    };
+    let mut status = vec![];
+    let mut data = vec![vec![0.0; n_rec * n]; nc];
+    let mut isteps = vec![];
+    for (i, r) in runs.into_iter().enumerate() {
+        summary.peak_force.push(r.summary[0]);
+        summary.time_of_peak.push(r.summary[1]);
+        summary.final_force.push(r.summary[2]);
+        summary.impulse.push(r.summary[3]);
+        summary.final_state[0][i] = r.summary[4];
+        summary.final_state[1][i] = r.summary[5];
+        status.push(r.status);
+        isteps.push(r.steps);
+        for rec in 0..n_rec {
+            for (c, col) in data.iter_mut().enumerate() {
+                col[rec * n + i] = r.records[rec * nc + c];
+            }
+        }
+    }
+    let trajectories = (n_rec > 0).then(|| Trajectories {
+        channels: names,
+        times: (0..n_rec)
+            .map(|r| (r as u64 * proto.every as u64) as f64 * proto.dt)
+            .collect(),
+        data,
+    });
+    ChainResults {
+        n,
+        steps: proto.steps(),
+        dt: proto.dt,
+        backend: backend.into(),
+        device,
+        seconds,
+        state_names: vec!["v_free".into(), "l_m".into()],
+        summary,
+        status,
+        trajectories,
+        integrator_steps: isteps,
+    }
+}
+
+/// Validates and prepares a run: the expanded channel names and their codes.
+pub fn prepare(pop: &ChainPopulation, proto: &ChainProtocol) -> Result<(Vec<String>, Vec<u32>)> {
+    pop.validate()?;
+    proto.validate()?;
+    let names = expand_channels(&proto.channels, pop.max_ce());
+    let codes = names
+        .iter()
+        .map(|c| channel_code(c, MAX_CE))
+        .collect::<Result<Vec<_>>>()?;
+    Ok((names, codes))
+}
+
+fn cpu_name() -> String {
+    format!("CPU ({} threads)", rayon::current_num_threads())
+}
+
+/// Runs every chain on the CPU in `T` with the given stepping (rayon over muscles).
+pub fn run_cpu<T: Real>(
+    pop: &ChainPopulation,
+    proto: &ChainProtocol,
+    stepping: Stepping,
+    backend: &str,
+) -> Result<ChainResults> {
+    let t0 = std::time::Instant::now();
+    let (names, codes) = prepare(pop, proto)?;
+    let runs: Vec<MuscleRun> = (0..pop.len())
+        .into_par_iter()
+        .map(|i| run_muscle::<T>(pop.params(i), proto, &codes, stepping))
+        .collect();
+    Ok(assemble(
+        runs,
+        proto,
+        names,
+        backend,
+        cpu_name(),
+        t0.elapsed().as_secs_f64(),
+    ))
+}
+
+/// The `cpu-f64` reference: adaptive ROS2 with the protocol's tolerances.
+pub fn run_reference(pop: &ChainPopulation, proto: &ChainProtocol) -> Result<ChainResults> {
+    run_cpu::<f64>(
+        pop,
+        proto,
+        Stepping::Adaptive {
+            rtol: proto.rtol,
+            atol: proto.atol,
+        },
+        "cpu-f64",
+    )
+}
+
+/// Fixed-step ROS2 in `T` (`f32`: the `cpu-f32` path, twin of the GPU;
+/// `f64`: the same scheme without round-off, to separate the two errors).
+pub fn run_fixed<T: Real>(pop: &ChainPopulation, proto: &ChainProtocol) -> Result<ChainResults> {
+    let name = if std::mem::size_of::<T>() == 4 {
+        "cpu-f32"
+    } else {
+        "cpu-f64-fixed"
+    };
+    run_cpu::<T>(
+        pop,
+        proto,
+        Stepping::Fixed {
+            substeps: proto.substeps,
+        },
+        name,
+    )
+}
+
+/// Which backend a chain runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ChainBackend {
+    /// Adaptive f64 reference.
+    CpuF64,
+    /// Fixed-step f32 on the CPU.
+    CpuF32,
+    /// Fixed-step f32 on the GPU.
+    Gpu,
+}
+
+/// Runs on a backend (`Gpu` opens its own context; use [`gpu::run_gpu`] to share one).
+pub fn run(pop: &ChainPopulation, proto: &ChainProtocol, b: ChainBackend) -> Result<ChainResults> {
+    match b {
+        ChainBackend::CpuF64 => run_reference(pop, proto),
+        ChainBackend::CpuF32 => run_fixed::<f32>(pop, proto),
+        ChainBackend::Gpu => {
+            let ctx = crate::backend::gpu::GpuContext::new()?;
+            gpu::run_gpu(&ctx, pop, proto)
+        }
+    }
+}
+
+/// Model time constants of the seed's appendix A for the whole muscle mass:
+/// `(τ(v=0), τ(v=−v_max))` [s], eqs. A.11 and A.12 with F0 = q F_max.
+pub fn time_constants(row: &[f64; N_PARAMS]) -> (f64, f64) {
+    let (m, f0, l) = (row[P_M], row[P_Q] * row[P_F_MAX], row[P_L_M_OPT]);
+    let (a, b) = (row[P_A_REL], row[P_B_REL]);
+    let t0 = m * l / f0 * b / (1.0 + a);
+    (t0, m * l / f0 * b / a * (1.0 + a) / a)
+}
