@@ -8,8 +8,8 @@ struct Config {
     every: u32,
     n_records: u32,
     n_channels: u32,
-    pad0: u32,
-    pad1: u32,
+    k0: u32,
+    k1: u32,
     h: f32,
     dt: f32,
     pad2: f32,
@@ -21,7 +21,8 @@ struct Config {
 @group(0) @binding(1) var<storage, read> params: array<f32>;
 // recorded channel codes
 @group(0) @binding(2) var<storage, read> chan: array<u32>;
-// summaries, [muscle * SUMMARY_WORDS + k] (f32 bits, status and step as u32)
+// summaries and the state between dispatches, [muscle * SUMMARY_WORDS + k]
+// (f32 bits; status and step as u32; f_prev at 8, d at 9.., w at 9 + MAX_CE..)
 @group(0) @binding(5) var<storage, read_write> summary: array<u32>;
 // trajectories, [(muscle * n_records + record) * n_channels + channel]
 @group(0) @binding(6) var<storage, read_write> traj: array<f32>;
@@ -306,23 +307,45 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let c = load_consts(i);
-    // every ce at l_opt, at rest
-    for (var k = 0u; k < MAX_CE; k++) {
-        d[k] = 0.0;
-        w[k] = 0.0;
-    }
-    var o = chain_outputs(c);
-    if (cfg.n_records > 0u) {
-        write_record(i, 0u, c, o);
-    }
-    var peak = o[1];
+    let sb = i * SUMMARY_WORDS;
+    var o: array<f32, 5>;
+    var peak = 0.0;
     var t_peak = 0.0;
-    var f_prev = o[1];
+    var f_prev = 0.0;
     var impulse = 0.0;
     var status = STATUS_OK;
     var bad_step = 0u;
+    if (cfg.k0 == 0u) {
+        // every ce at l_opt, at rest
+        for (var k = 0u; k < MAX_CE; k++) {
+            d[k] = 0.0;
+            w[k] = 0.0;
+        }
+        o = chain_outputs(c);
+        if (cfg.n_records > 0u) {
+            write_record(i, 0u, c, o);
+        }
+        peak = o[1];
+        f_prev = o[1];
+    } else {
+        // the state and accumulators of the previous dispatch
+        peak = bitcast<f32>(summary[sb + 0u]);
+        t_peak = bitcast<f32>(summary[sb + 1u]);
+        impulse = bitcast<f32>(summary[sb + 3u]);
+        status = summary[sb + 6u];
+        bad_step = summary[sb + 7u];
+        f_prev = bitcast<f32>(summary[sb + 8u]);
+        for (var k = 0u; k < c.n; k++) {
+            d[k] = bitcast<f32>(summary[sb + 9u + k]);
+            w[k] = bitcast<f32>(summary[sb + 9u + MAX_CE + k]);
+        }
+        if (status != STATUS_OK) {
+            // frozen since it diverged
+            return;
+        }
+    }
     let h = cfg.h;
-    for (var k = 0u; k < cfg.steps; k++) {
+    for (var k = cfg.k0; k < cfg.k1; k++) {
         // substeps of fixed ros2
         var ok = true;
         for (var s = 0u; s < cfg.substeps; s++) {
@@ -363,11 +386,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             write_record(i, (k + 1u) / cfg.every, c, o);
         }
     }
-    if (status != STATUS_OK) {
-        // frozen at the last good output step
-        o = chain_outputs(c);
-    }
-    let sb = i * SUMMARY_WORDS;
+    // outputs at the (last good) state
+    o = chain_outputs(c);
     summary[sb + 0u] = bitcast<u32>(peak);
     summary[sb + 1u] = bitcast<u32>(t_peak);
     summary[sb + 2u] = bitcast<u32>(o[1]);
@@ -376,4 +396,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     summary[sb + 5u] = bitcast<u32>(o[4]);
     summary[sb + 6u] = status;
     summary[sb + 7u] = bad_step;
+    summary[sb + 8u] = bitcast<u32>(f_prev);
+    for (var k = 0u; k < c.n; k++) {
+        summary[sb + 9u + k] = bitcast<u32>(d[k]);
+        summary[sb + 9u + MAX_CE + k] = bitcast<u32>(w[k]);
+    }
 }

@@ -16,8 +16,14 @@ use std::time::{Duration, Instant};
 
 /// The chain's WGSL file.
 pub const CHAIN_WGSL: &str = include_str!("../../shaders/gunther2012_chain.wgsl");
-/// Words per chain in the summary buffer.
-pub const SUMMARY_WORDS: usize = 8;
+/// Words per chain in the summary buffer: 9 summary words, then the state
+/// (d, w) carried from one dispatch to the next.
+pub const SUMMARY_WORDS: usize = 9 + 2 * MAX_CE;
+/// Loop iterations one invocation may run: Mesa's llvmpipe stops every loop
+/// of an invocation after 65 535 iterations in all (`LP_MAX_TGSI_LOOP_ITERATIONS`),
+/// so the time loop is split into dispatches that stay below this budget
+/// (half the limit: the count of the compiled loops is an estimate).
+pub const LOOP_BUDGET: u64 = 30_000;
 /// Workgroup size (the `WG_SIZE` override).
 pub const WORKGROUP_SIZE: u32 = 64;
 
@@ -37,10 +43,10 @@ pub struct ChainGpuConfig {
     pub n_records: u32,
     /// Recorded channels.
     pub n_channels: u32,
-    /// Padding.
-    pub pad0: u32,
-    /// Padding.
-    pub pad1: u32,
+    /// First output step of this dispatch.
+    pub k0: u32,
+    /// End (exclusive) of this dispatch's output steps.
+    pub k1: u32,
     /// ROS2 step [s].
     pub h: f32,
     /// Output step [s].
@@ -62,7 +68,8 @@ fn f32_lit(v: f64) -> String {
 
 /// The generated prelude: every constant from its Rust home.
 pub fn prelude() -> String {
-    let mut s = String::from("// generated from the Rust constants by src/chain/gpu.rs: do not edit\n");
+    let mut s =
+        String::from("// generated from the Rust constants by src/chain/gpu.rs: do not edit\n");
     s.push_str(&format!("override WG_SIZE: u32 = {WORKGROUP_SIZE}u;\n"));
     let u = |s: &mut String, n: &str, v: usize| s.push_str(&format!("const {n}: u32 = {v}u;\n"));
     u(&mut s, "MAX_CE", MAX_CE);
@@ -152,7 +159,9 @@ pub fn run_gpu(
     let lim = dev.limits();
     let binding = (lim.max_storage_buffer_binding_size as u64).min(lim.max_buffer_size);
     let per_traj = (nrec * nch * 4) as u64;
-    let per = per_traj.max((N_PARAMS * 4) as u64).max(SUMMARY_WORDS as u64 * 4);
+    let per = per_traj
+        .max((N_PARAMS * 4) as u64)
+        .max(SUMMARY_WORDS as u64 * 4);
     if per > binding {
         return Err(Error::TooLarge(format!(
             "one chain needs {per} bytes of trajectories ({nrec} records x {nch} channels), more than \
@@ -215,34 +224,56 @@ pub fn run_gpu(
             .flat_map(|i| pop.params(i).iter().map(|&v| v as f32))
             .collect();
         q.write_buffer(&prm_buf, 0, bytemuck::cast_slice(&prm));
-        let cfg = ChainGpuConfig {
-            n: m as u32,
-            steps: proto.steps(),
-            substeps: proto.substeps,
-            every: proto.every,
-            n_records: nrec as u32,
-            n_channels: nch as u32,
-            pad0: 0,
-            pad1: 0,
-            h: (proto.dt / proto.substeps as f64) as f32,
-            dt: proto.dt as f32,
-            pad2: 0.0,
-            pad3: 0.0,
-        };
-        q.write_buffer(&cfg_buf, 0, bytemuck::bytes_of(&cfg));
-        let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
-        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("chain run"),
-        });
-        {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("chain"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&pipeline);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.dispatch_workgroups((m as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
+        // output steps per dispatch within the loop budget of one invocation
+        let n_ce = (lo..hi).map(|i| pop.n_ce(i)).max().unwrap_or(1) as u64;
+        let per_step = proto.substeps as u64 * (20 * n_ce + 1) + 4 * n_ce + nch as u64 + 1;
+        let fixed = MAX_CE as u64 + 4 * n_ce + nch as u64 + 2 * n_ce;
+        let k_per = (LOOP_BUDGET.saturating_sub(fixed) / per_step).max(1) as u32;
+        if per_step + fixed > LOOP_BUDGET && ctx.is_software() {
+            return Err(Error::TooLarge(format!(
+                "one output step of a chain with I_M = {n_ce} and {} substeps needs ~{per_step} loop                  iterations, more than the software adapter runs in one invocation (65535): use fewer substeps                  (at most {}) or a smaller dt",
+                proto.substeps,
+                (LOOP_BUDGET - fixed) / (20 * n_ce + 1)
+            )));
         }
+        let steps = proto.steps();
+        let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
+        let mut k0 = 0u32;
+        while k0 < steps {
+            let k1 = (k0 + k_per).min(steps);
+            let cfg = ChainGpuConfig {
+                n: m as u32,
+                steps,
+                substeps: proto.substeps,
+                every: proto.every,
+                n_records: nrec as u32,
+                n_channels: nch as u32,
+                k0,
+                k1,
+                h: (proto.dt / proto.substeps as f64) as f32,
+                dt: proto.dt as f32,
+                pad2: 0.0,
+                pad3: 0.0,
+            };
+            q.write_buffer(&cfg_buf, 0, bytemuck::bytes_of(&cfg));
+            let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("chain run"),
+            });
+            {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("chain"),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(&pipeline);
+                pass.set_bind_group(0, &bind, &[]);
+                pass.dispatch_workgroups((m as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
+            }
+            q.submit(Some(enc.finish()));
+            k0 = k1;
+        }
+        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("chain readback"),
+        });
         let sb = (m * SUMMARY_WORDS * 4) as u64;
         let tb = m as u64 * per_traj;
         enc.copy_buffer_to_buffer(&sum_buf, 0, &sum_stage, 0, sb);

@@ -113,20 +113,132 @@ const fn ps(
 
 /// The parameter table (names, SI units, defaults = preset `small`, ranges).
 pub static PARAMS: [ParamSpec; N_PARAMS] = [
-    ps("M", "kg", 0.0065, 0.0, 1e3, true, "muscle mass, spread over I_M + 1 equal point masses"),
-    ps("F_max", "N", 30.0, 0.0, 1e7, true, "maximum isometric force of every CE"),
-    ps("l_M_opt", "m", 0.015, 0.0, 10.0, true, "optimal muscle length; each CE's is l_M_opt/I_M"),
-    ps("A_rel", "1", 0.1, 0.0, 10.0, true, "Hill constant A/F_max (concentric)"),
-    ps("B_rel", "1/s", 1.0, 0.0, 1e3, true, "Hill constant B/l_opt (concentric)"),
-    ps("dW_asc", "1", 0.35, 0.0, 1e3, true, "width of the ascending force-length branch (choice)"),
-    ps("nu_asc", "1", 3.0, 1.0, 10.0, false, "exponent of the ascending branch (choice)"),
-    ps("dW_des", "1", 0.35, 0.0, 1e3, true, "width of the descending force-length branch (choice)"),
-    ps("nu_des", "1", 1.5, 1.0, 10.0, false, "exponent of the descending branch (choice)"),
-    ps("q", "1", 1.0, 0.0, 1.0, true, "activity of every CE (constant)"),
-    ps("S_ecc", "1", 2.0, 0.0, 100.0, true, "eccentric/concentric F(v) slope ratio at v = 0 (choice)"),
-    ps("F_ecc", "1", 1.5, 1.0, 10.0, false, "eccentric force asymptote over q f_isom F_max, > 1 (choice)"),
-    ps("I_M", "1", 1.0, 1.0, MAX_CE as f64, false, "number of CEs (integer 1..32)"),
-    ps("fv_linear", "1", 0.0, 0.0, 1.0, false, "1: force-velocity linearised at v = 0 (seed eq. A.1), 0: hyperbola"),
+    ps(
+        "M",
+        "kg",
+        0.0065,
+        0.0,
+        1e3,
+        true,
+        "muscle mass, spread over I_M + 1 equal point masses",
+    ),
+    ps(
+        "F_max",
+        "N",
+        30.0,
+        0.0,
+        1e7,
+        true,
+        "maximum isometric force of every CE",
+    ),
+    ps(
+        "l_M_opt",
+        "m",
+        0.015,
+        0.0,
+        10.0,
+        true,
+        "optimal muscle length; each CE's is l_M_opt/I_M",
+    ),
+    ps(
+        "A_rel",
+        "1",
+        0.1,
+        0.0,
+        10.0,
+        true,
+        "Hill constant A/F_max (concentric)",
+    ),
+    ps(
+        "B_rel",
+        "1/s",
+        1.0,
+        0.0,
+        1e3,
+        true,
+        "Hill constant B/l_opt (concentric)",
+    ),
+    ps(
+        "dW_asc",
+        "1",
+        0.35,
+        0.0,
+        1e3,
+        true,
+        "width of the ascending force-length branch (choice)",
+    ),
+    ps(
+        "nu_asc",
+        "1",
+        3.0,
+        1.0,
+        10.0,
+        false,
+        "exponent of the ascending branch (choice)",
+    ),
+    ps(
+        "dW_des",
+        "1",
+        0.35,
+        0.0,
+        1e3,
+        true,
+        "width of the descending force-length branch (choice)",
+    ),
+    ps(
+        "nu_des",
+        "1",
+        1.5,
+        1.0,
+        10.0,
+        false,
+        "exponent of the descending branch (choice)",
+    ),
+    ps(
+        "q",
+        "1",
+        1.0,
+        0.0,
+        1.0,
+        true,
+        "activity of every CE (constant)",
+    ),
+    ps(
+        "S_ecc",
+        "1",
+        2.0,
+        0.0,
+        100.0,
+        true,
+        "eccentric/concentric F(v) slope ratio at v = 0 (choice)",
+    ),
+    ps(
+        "F_ecc",
+        "1",
+        1.5,
+        1.0,
+        10.0,
+        false,
+        "eccentric force asymptote over q f_isom F_max, > 1 (choice)",
+    ),
+    ps(
+        "I_M",
+        "1",
+        1.0,
+        1.0,
+        MAX_CE as f64,
+        false,
+        "number of CEs (integer 1..32)",
+    ),
+    ps(
+        "fv_linear",
+        "1",
+        0.0,
+        0.0,
+        1.0,
+        false,
+        "1: force-velocity linearised at v = 0 (seed eq. A.1), 0: hyperbola",
+    ),
 ];
 
 /// Presets: the seed's two muscles (section 2).
@@ -205,10 +317,11 @@ pub static CE_CHANNELS: [ChannelSpec; 3] = [
 
 /// Index of a parameter by name (exact, then case-insensitive).
 pub fn param_index(name: &str) -> Option<usize> {
-    PARAMS
-        .iter()
-        .position(|p| p.name == name)
-        .or_else(|| PARAMS.iter().position(|p| p.name.eq_ignore_ascii_case(name)))
+    PARAMS.iter().position(|p| p.name == name).or_else(|| {
+        PARAMS
+            .iter()
+            .position(|p| p.name.eq_ignore_ascii_case(name))
+    })
 }
 
 /// Default parameter values.
@@ -278,7 +391,10 @@ impl ChainPopulation {
             m => {
                 return Err(Error::setting(
                     format!("params.{name}"),
-                    format!("give 1 value or {} (one per muscle), got {m}", self.rows.len()),
+                    format!(
+                        "give 1 value or {} (one per muscle), got {m}",
+                        self.rows.len()
+                    ),
                 ))
             }
         }
@@ -343,7 +459,10 @@ pub fn check_row(r: &[f64; N_PARAMS]) -> std::result::Result<(), (String, String
             return bad(format!("must be finite, got {v}"));
         }
         if v < p.min || v > p.max {
-            return bad(format!("must lie in [{}, {}] {}, got {v}", p.min, p.max, p.unit));
+            return bad(format!(
+                "must lie in [{}, {}] {}, got {v}",
+                p.min, p.max, p.unit
+            ));
         }
         if p.nonzero && v == 0.0 {
             return bad("must not be zero".into());
@@ -429,7 +548,10 @@ impl ChainProtocol {
         if self.dt > self.duration {
             return Err(Error::setting(
                 "protocol.dt",
-                format!("must not exceed duration {}, got {}", self.duration, self.dt),
+                format!(
+                    "must not exceed duration {}, got {}",
+                    self.duration, self.dt
+                ),
             ));
         }
         if self.duration / self.dt > 1e8 {
@@ -450,8 +572,8 @@ impl ChainProtocol {
                 format!("must lie in [1, 100000], got {}", self.substeps),
             ));
         }
-        for c in &self.channels {
-            channel_code(c, MAX_CE)?;
+        for c in expand_channels(&self.channels, MAX_CE) {
+            channel_code(&c, MAX_CE)?;
         }
         Ok(())
     }
@@ -478,7 +600,11 @@ pub fn channel_code(name: &str, max_ce: usize) -> Result<u32> {
         known: CHANNELS
             .iter()
             .map(|c| c.name.to_string())
-            .chain(CE_CHANNELS.iter().map(|c| format!("{} (= {0}_1 … {0}_I_M)", c.name)))
+            .chain(
+                CE_CHANNELS
+                    .iter()
+                    .map(|c| format!("{} (= {0}_1 … {0}_I_M)", c.name)),
+            )
             .collect::<Vec<_>>()
             .join(", "),
     })
@@ -701,19 +827,13 @@ pub fn chain_f_isom<T: Real>(l_rel: T, dw_asc: T, nu_asc: T, dw_des: T, nu_des: 
 #[inline(always)]
 pub fn chain_ce_force<T: Real>(c: &ChainConsts<T>, d: T, v: T) -> [T; 3] {
     let one = T::one();
-    let (fi, dfi) = chain_f_isom(
-        one + d / c.l_opt,
-        c.dw_asc,
-        c.nu_asc,
-        c.dw_des,
-        c.nu_des,
-    );
+    let (fi, dfi) = chain_f_isom(one + d / c.l_opt, c.dw_asc, c.nu_asc, c.dw_des, c.nu_des);
     let qf = c.q * fi;
     let dqf = c.q * dfi / c.l_opt;
     // eccentric constants (haeufle 2014), concentric ones below v = 0
     let a_ecc = -c.f_ecc * qf;
-    let b_ecc = (qf * (one - c.f_ecc) / chain_guard(qf + c.a_rel) * c.b_rel / c.s_ecc)
-        .min(-T::c(TINY));
+    let b_ecc =
+        (qf * (one - c.f_ecc) / chain_guard(qf + c.a_rel) * c.b_rel / c.s_ecc).min(-T::c(TINY));
     let ecc = v > T::zero();
     let a = T::select(c.a_rel, a_ecc, ecc);
     let b = T::select(c.b_rel, b_ecc, ecc);
@@ -894,7 +1014,12 @@ pub fn chain_outputs<T: Real>(c: &ChainConsts<T>, s: &mut ChainWork<T>) -> [T; 5
 }
 
 /// Value of channel `code` (see [`channel_code`]) after [`chain_outputs`].
-pub fn chain_channel<T: Real>(c: &ChainConsts<T>, s: &ChainWork<T>, out: &[T; 5], code: u32) -> f64 {
+pub fn chain_channel<T: Real>(
+    c: &ChainConsts<T>,
+    s: &ChainWork<T>,
+    out: &[T; 5],
+    code: u32,
+) -> f64 {
     let code = code as usize;
     if code < CHANNELS.len() {
         return out[code].f();

@@ -91,7 +91,10 @@ pub fn write_results(path: &Path, r: &ChainResults) -> Result<Vec<PathBuf>> {
             w.flush().map_err(&e)?;
             let mut files = vec![path.to_path_buf()];
             if let Some(tr) = &r.trajectories {
-                let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("results");
+                let stem = path
+                    .file_stem()
+                    .and_then(|s| s.to_str())
+                    .unwrap_or("results");
                 let tp = path.with_file_name(format!("{stem}_traj.csv"));
                 let e = io_err(&tp);
                 let mut w = BufWriter::new(std::fs::File::create(&tp).map_err(&e)?);
@@ -172,7 +175,13 @@ fn write_npz(path: &Path, r: &ChainResults) -> Result<()> {
         put(&mut npz, name, &[n], col.iter().copied()).map_err(&e)?;
     }
     put(&mut npz, "status", &[n], r.status.iter().map(|x| x.code())).map_err(&e)?;
-    put(&mut npz, "diverged_step", &[n], r.status.iter().map(|x| x.step())).map_err(&e)?;
+    put(
+        &mut npz,
+        "diverged_step",
+        &[n],
+        r.status.iter().map(|x| x.step()),
+    )
+    .map_err(&e)?;
     if let Some(tr) = &r.trajectories {
         let nr = tr.times.len() as u64;
         put(&mut npz, "time", &[nr], tr.times.iter().copied()).map_err(&e)?;

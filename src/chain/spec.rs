@@ -38,7 +38,10 @@ pub struct ChainSpec {
 pub fn is_chain_spec(text: &str) -> bool {
     text.parse::<Table>()
         .ok()
-        .and_then(|t| t.get("model").and_then(|v| v.as_str().map(|s| s == CHAIN_ID)))
+        .and_then(|t| {
+            t.get("model")
+                .and_then(|v| v.as_str().map(|s| s == CHAIN_ID))
+        })
         .unwrap_or(false)
 }
 
@@ -77,7 +80,11 @@ pub fn from_str(text: &str) -> Result<ChainSpec> {
     let t: Table = text
         .parse()
         .map_err(|e: toml::de::Error| Error::Spec(e.to_string()))?;
-    unknown(&t, &["model", "muscles", "preset", "params", "protocol"], "")?;
+    unknown(
+        &t,
+        &["model", "muscles", "preset", "params", "protocol"],
+        "",
+    )?;
     match t.get("model").and_then(|v| v.as_str()) {
         Some(CHAIN_ID) => {}
         other => {
@@ -89,7 +96,11 @@ pub fn from_str(text: &str) -> Result<ChainSpec> {
     let n = match t.get("muscles") {
         None => 1,
         Some(Value::Integer(i)) if *i >= 1 => *i as usize,
-        Some(v) => return Err(Error::Spec(format!("`muscles` must be an integer >= 1, got {v}"))),
+        Some(v) => {
+            return Err(Error::Spec(format!(
+                "`muscles` must be an integer >= 1, got {v}"
+            )))
+        }
     };
     let mut pop = ChainPopulation::new(n);
     if let Some(p) = t.get("preset") {
@@ -121,15 +132,20 @@ pub fn from_str(text: &str) -> Result<ChainSpec> {
         "protocol.",
     )?;
     let get = |k: &str| -> Result<Option<f64>> {
-        pt.get(k).map(|v| num(v, &format!("protocol.{k}"))).transpose()
+        pt.get(k)
+            .map(|v| num(v, &format!("protocol.{k}")))
+            .transpose()
     };
-    let duration = get("duration")?
-        .ok_or_else(|| Error::Spec("missing `protocol.duration` [s]".into()))?;
+    let duration =
+        get("duration")?.ok_or_else(|| Error::Spec("missing `protocol.duration` [s]".into()))?;
     let dt = get("dt")?.ok_or_else(|| Error::Spec("missing `protocol.dt` [s]".into()))?;
     let mut proto = ChainProtocol::new(duration, dt);
     if let Some(s) = get("substeps")? {
         if s < 1.0 || s.fract() != 0.0 || s > 1e5 {
-            return Err(Error::setting("protocol.substeps", format!("must be an integer in [1, 100000], got {s}")));
+            return Err(Error::setting(
+                "protocol.substeps",
+                format!("must be an integer in [1, 100000], got {s}"),
+            ));
         }
         proto.substeps = s as u32;
     }
@@ -145,15 +161,15 @@ pub fn from_str(text: &str) -> Result<ChainSpec> {
             .ok_or_else(|| Error::Spec("`protocol.record` must be a table".into()))?;
         unknown(r, &["channels", "every"], "protocol.record.")?;
         if let Some(c) = r.get("channels") {
-            let a = c
-                .as_array()
-                .ok_or_else(|| Error::Spec("`protocol.record.channels` must be an array of names".into()))?;
+            let a = c.as_array().ok_or_else(|| {
+                Error::Spec("`protocol.record.channels` must be an array of names".into())
+            })?;
             proto.channels = a
                 .iter()
                 .map(|x| {
-                    x.as_str()
-                        .map(String::from)
-                        .ok_or_else(|| Error::Spec("`protocol.record.channels`: names are strings".into()))
+                    x.as_str().map(String::from).ok_or_else(|| {
+                        Error::Spec("`protocol.record.channels`: names are strings".into())
+                    })
                 })
                 .collect::<Result<_>>()?;
         }

@@ -9,19 +9,29 @@ use std::path::Path;
 /// The chain backend for a `--backend` choice, and why.
 pub fn backend(b: BackendArg) -> Result<(ChainBackend, String)> {
     Ok(match b {
-        BackendArg::CpuF64 => (ChainBackend::CpuF64, "cpu-f64 as asked (adaptive ROS2 reference)".into()),
-        BackendArg::CpuF32 => (ChainBackend::CpuF32, "cpu-f32 as asked (fixed-step ROS2)".into()),
+        BackendArg::CpuF64 => (
+            ChainBackend::CpuF64,
+            "cpu-f64 as asked (adaptive ROS2 reference)".into(),
+        ),
+        BackendArg::CpuF32 => (
+            ChainBackend::CpuF32,
+            "cpu-f32 as asked (fixed-step ROS2)".into(),
+        ),
         BackendArg::Gpu => (ChainBackend::Gpu, "gpu as asked (fixed-step ROS2)".into()),
         BackendArg::Auto => match hillbatch::backend::gpu::GpuContext::new() {
             Ok(c) => (ChainBackend::Gpu, format!("gpu ({})", c.adapter_summary())),
-            Err(e) => (ChainBackend::CpuF32, format!("no GPU adapter ({e}); using cpu-f32")),
+            Err(e) => (
+                ChainBackend::CpuF32,
+                format!("no GPU adapter ({e}); using cpu-f32"),
+            ),
         },
     })
 }
 
 /// Runs a chain spec file on a backend.
 pub fn run_spec(spec: &Path, b: BackendArg) -> Result<(chain::spec::ChainSpec, ChainResults)> {
-    let s = chain::spec::from_file(spec).with_context(|| format!("reading spec {}", spec.display()))?;
+    let s =
+        chain::spec::from_file(spec).with_context(|| format!("reading spec {}", spec.display()))?;
     let (cb, why) = backend(b)?;
     eprintln!("backend: {why}");
     let r = chain::run(&s.population, &s.protocol, cb)
@@ -32,7 +42,9 @@ pub fn run_spec(spec: &Path, b: BackendArg) -> Result<(chain::spec::ChainSpec, C
 /// `hillbatch run` for a chain spec.
 pub fn run(spec: &Path, b: BackendArg, out: Option<&Path>) -> Result<()> {
     let (s, r) = run_spec(spec, b)?;
-    let im: Vec<usize> = (0..s.population.len()).map(|i| s.population.n_ce(i)).collect();
+    let im: Vec<usize> = (0..s.population.len())
+        .map(|i| s.population.n_ce(i))
+        .collect();
     out!("{}", chain::output::summary_table(&r, &im));
     if let Some(out) = out {
         let files = chain::output::write_results(out, &r)

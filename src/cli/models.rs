@@ -29,7 +29,10 @@ pub fn main(a: Args) -> Result<()> {
                 "{:<w$}  Günther et al. 2012 Hill-type CE chain with distributed mass (own engine)",
                 hillbatch::chain::CHAIN_ID
             );
-            outln!("{:<w$}  source: seed 003_445530c3b5c0eda2.txt; MODELS.md S5", "");
+            outln!(
+                "{:<w$}  source: seed 003_445530c3b5c0eda2.txt; MODELS.md S5",
+                ""
+            );
             outln!("\n`hillbatch models ID` describes one model.");
         }
         Some(id) if id == hillbatch::chain::CHAIN_ID => {
