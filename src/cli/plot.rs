@@ -26,15 +26,10 @@ pub struct Args {
     #[arg(long, default_value_t = 12)]
     max_lines: usize,
     /// Clip the y axis to LO,HI (values outside are not drawn).
-    #[arg(
-        long,
-        value_delimiter = ',',
-        num_args = 2,
-        allow_negative_numbers = true
-    )]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     ylim: Option<Vec<f64>>,
     /// Image size WIDTH,HEIGHT in pixels.
-    #[arg(long, value_delimiter = ',', num_args = 2, default_values_t = [900u32, 600u32])]
+    #[arg(long, value_delimiter = ',', default_values_t = [900u32, 600u32])]
     size: Vec<u32>,
 }
 
@@ -54,6 +49,15 @@ pub fn main(a: Args) -> Result<()> {
         .is_some_and(|e| e.eq_ignore_ascii_case("png"))
     {
         bail!("--out {}: the file name must end in .png", a.out.display());
+    }
+    if a.ylim
+        .as_ref()
+        .is_some_and(|l| l.len() != 2 || !(l[0] < l[1]))
+    {
+        bail!("--ylim takes LO,HI with LO < HI");
+    }
+    if a.size.len() != 2 || a.size.iter().any(|&p| !(16..=8192).contains(&p)) {
+        bail!("--size takes WIDTH,HEIGHT in pixels (16..8192)");
     }
     let text = std::fs::read_to_string(&a.spec)
         .with_context(|| format!("reading spec {}", a.spec.display()))?;
