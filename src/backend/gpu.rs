@@ -318,14 +318,6 @@ impl GpuContext {
         )
     }
 
-    /// The queue (for sessions' own buffers).
-    pub(crate) fn queue(&self) -> &wgpu::Queue {
-        &self.queue
-    }
-    /// The driver's bind-group layout (for sessions' own bind groups).
-    pub(crate) fn layout(&self) -> &wgpu::BindGroupLayout {
-        &self.layout
-    }
 
     pub(crate) fn check_lost(&self) -> Result<()> {
         if let Some(m) = self.lost.lock().unwrap().as_ref() {

@@ -340,7 +340,7 @@ impl GpuEngine {
         // the driver pass, on the context's layout
         let driver_bind = bind(
             d,
-            ctx.layout(),
+            ctx.bind_group_layout(),
             "session driver",
             &[
                 &cfg_buf,

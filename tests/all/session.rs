@@ -36,6 +36,29 @@ fn proto(model: ModelId) -> Protocol {
             t_off: 0.035,
         });
     }
+    if info.drive == hillbatch::model::DriveKind::TargetLength {
+        // lifemod-pid: the drive is a target length, and the length follows a
+        // 5 kg hanging mass (the PID model needs a load)
+        p.drive = hillbatch::PathSet::Shared(Path::Step {
+            before: lref,
+            after: 0.97 * lref,
+            t0: 0.01,
+        });
+        p.load = Some(hillbatch::protocol::LoadSet::Shared(
+            hillbatch::protocol::Load {
+                mass: 5.0,
+                x0: lref,
+                v0: 0.0,
+                force: 0.0,
+                force_after: None,
+                t_step: 0.0,
+                gravity: 9.81,
+                stiffness: 0.0,
+                rest: 0.0,
+                damping: 0.0,
+            },
+        ));
+    }
     p
 }
 
