@@ -1,1 +1,0 @@
-//! Monte Carlo parameter-uncertainty studies (stub; being built).
