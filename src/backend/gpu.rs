@@ -289,6 +289,10 @@ impl GpuContext {
         })
     }
 
+    /// The queue (for `gpu_reduce`).
+    pub(crate) fn queue(&self) -> &wgpu::Queue {
+        &self.queue
+    }
     /// The device.
     pub fn device(&self) -> &wgpu::Device {
         &self.device
@@ -309,7 +313,7 @@ impl GpuContext {
         )
     }
 
-    fn check_lost(&self) -> Result<()> {
+    pub(crate) fn check_lost(&self) -> Result<()> {
         if let Some(m) = self.lost.lock().unwrap().as_ref() {
             return Err(Error::Device(format!("device lost: {m}")));
         }
@@ -422,6 +426,9 @@ pub struct GpuBackend {
     buffers: Option<Buffers>,
     /// Upper bound on muscles per dispatch (smaller chunks give finer progress).
     pub chunk_limit: usize,
+    /// Hook for `gpu_reduce`: leave the last chunk's trajectories in the
+    /// device buffer (no copy, no readback; results carry no trajectories).
+    pub(crate) keep_traj_on_device: bool,
 }
 
 impl std::fmt::Debug for GpuBackend {
@@ -446,6 +453,7 @@ impl GpuBackend {
             ctx,
             buffers: None,
             chunk_limit: DEFAULT_CHUNK_LIMIT,
+            keep_traj_on_device: false,
         }
     }
     /// The context.
@@ -512,7 +520,13 @@ impl GpuBackend {
         });
     }
 
-    fn read(&self, buf: &wgpu::Buffer, bytes: u64) -> Result<Vec<u32>> {
+    /// The trajectory buffer (layout `[(record * n_channels + channel) * m + j]`
+    /// for the last chunk of `m` muscles), once a run has allocated it.
+    pub(crate) fn traj_buffer(&self) -> Option<&wgpu::Buffer> {
+        self.buffers.as_ref().map(|b| &b.bufs[5])
+    }
+
+    pub(crate) fn read(&self, buf: &wgpu::Buffer, bytes: u64) -> Result<Vec<u32>> {
         let slice = buf.slice(..bytes);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
@@ -749,7 +763,11 @@ impl Backend for GpuBackend {
                 pass.dispatch_workgroups((m as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
             }
             let sum_bytes = (SUMMARY_WORDS * m * 4) as u64;
-            let traj_bytes = (nrec * nch * m * 4) as u64;
+            let traj_bytes = if self.keep_traj_on_device {
+                0
+            } else {
+                (nrec * nch * m * 4) as u64
+            };
             enc.copy_buffer_to_buffer(&b.bufs[4], 0, &b.staging_summary, 0, sum_bytes);
             if traj_bytes > 0 {
                 enc.copy_buffer_to_buffer(&b.bufs[5], 0, &b.staging_traj, 0, traj_bytes);
@@ -780,8 +798,8 @@ impl Backend for GpuBackend {
                     status: sum[8 * m + j],
                     step: sum[9 * m + j],
                 };
-                let mut tj = vec![0.0f32; nrec * nch];
-                for r in 0..nrec {
+                let mut tj = vec![0.0f32; if traj_bytes > 0 { nrec * nch } else { 0 }];
+                for r in 0..if traj_bytes > 0 { nrec } else { 0 } {
                     for c in 0..nch {
                         tj[r * nch + c] = f32::from_bits(traj[(r * nch + c) * m + j]);
                     }
@@ -791,7 +809,14 @@ impl Backend for GpuBackend {
             lo = hi;
             progress(lo, n);
         }
-        let mut r = super::cpu::assemble_results(&plan, out, "gpu", self.device());
+        let mut r = if self.keep_traj_on_device {
+            // trajectories stayed on the device (gpu_reduce)
+            let mut p = plan.clone();
+            p.channels.clear();
+            super::cpu::assemble_results(&p, out, "gpu", self.device())
+        } else {
+            super::cpu::assemble_results(&plan, out, "gpu", self.device())
+        };
         r.seconds = t0.elapsed().as_secs_f64();
         Ok(r)
     }

@@ -3,6 +3,7 @@
 
 pub mod cpu;
 pub mod gpu;
+pub mod gpu_reduce;
 
 use crate::error::Result;
 use crate::population::Population;

@@ -17,7 +17,9 @@ mod curves;
 mod demo;
 mod import;
 mod info;
+mod merge;
 mod models;
+mod montecarlo;
 mod run;
 
 use anyhow::Result;
@@ -77,6 +79,10 @@ enum Command {
     Demo(demo::Args),
     /// Import the muscles of an OpenSim model (.osim) and show their parameters.
     Import(import::Args),
+    /// Monte Carlo parameter-uncertainty study: a spec with [montecarlo] and [distributions].
+    Montecarlo(montecarlo::Args),
+    /// Merge the shard results (state.json) of one Monte Carlo study.
+    Merge(merge::Args),
 }
 
 /// Parses the command line; `run --help` lists the model ids.
@@ -127,6 +133,8 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Models(a) => models::main(a),
         Command::Demo(a) => demo::main(a),
         Command::Import(a) => import::main(a),
+        Command::Montecarlo(a) => montecarlo::main(a),
+        Command::Merge(a) => merge::main(a),
     }
 }
 

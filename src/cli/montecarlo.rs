@@ -1,0 +1,135 @@
+//! `hillbatch montecarlo STUDY.toml`: a Monte Carlo parameter-uncertainty study.
+
+use super::BackendArg;
+use anyhow::{Context, Result};
+use hillbatch::montecarlo::{self, report, shard, Engine, RunOptions, Study};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// Arguments of `hillbatch montecarlo`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The study file (a spec with [montecarlo] and [distributions]; see examples/gastrocnemius_mc.toml).
+    spec: PathBuf,
+    /// Population size N (overrides [montecarlo] samples).
+    #[arg(long)]
+    samples: Option<u64>,
+    /// Seed (overrides [montecarlo] seed).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Backend to run on.
+    #[arg(long, value_enum, default_value = "auto")]
+    backend: BackendArg,
+    /// Output directory (montecarlo.npz, stats.csv, sensitivity.csv, state.json, PNGs).
+    #[arg(long, value_name = "DIR", default_value = "montecarlo_out")]
+    out: PathBuf,
+    /// Run only shard k of n (0-based, e.g. 0/4): the k-th of n disjoint index ranges.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+    /// Muscles per chunk (overrides [montecarlo] chunk).
+    #[arg(long)]
+    chunk: Option<usize>,
+}
+
+/// Runs the subcommand.
+pub fn main(a: Args) -> Result<()> {
+    let mut study =
+        Study::from_file(&a.spec).with_context(|| format!("reading study {}", a.spec.display()))?;
+    if let Some(n) = a.samples {
+        study = study.with_samples(n);
+    }
+    if let Some(s) = a.seed {
+        study = study.with_seed(s);
+    }
+    if let Some(c) = a.chunk {
+        anyhow::ensure!(c > 0, "--chunk must be >= 1");
+        study.settings.chunk = Some(c);
+    }
+    study.validate()?;
+    let n = study.settings.samples;
+    let range = match &a.shard {
+        Some(s) => {
+            let (k, m) = shard::parse_shard(s)?;
+            Some(shard::shard_range(k, m, n))
+        }
+        None => None,
+    };
+    let (mut engine, why) = Engine::open(a.backend.into())?;
+    eprintln!("backend: {} ({why})", engine.name());
+    let (lo, hi) = range.unwrap_or((0, n));
+    eprintln!(
+        "study: {} muscles of {} ({} uncertain parameters), seed {}; running [{lo}, {hi})",
+        n,
+        study.model(),
+        study.param_names.len(),
+        study.settings.seed
+    );
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let _ = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                eprintln!("\nsecond Ctrl-C: exiting without writing");
+                std::process::exit(130);
+            }
+            eprintln!("\nCtrl-C: stopping after the current chunk and writing what finished (Ctrl-C again to abort)");
+        });
+    }
+    let bar = ProgressBar::new(hi - lo);
+    if let Ok(style) = ProgressStyle::with_template(
+        "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} muscles, {per_sec}, ETA {eta_precise}",
+    ) {
+        bar.set_style(style);
+    }
+    let cb = |done: u64, _total: u64| bar.set_position(done);
+    let t0 = std::time::Instant::now();
+    let acc = montecarlo::run(
+        &study,
+        &mut engine,
+        &RunOptions {
+            range,
+            stop: Some(&stop),
+            progress: &cb,
+        },
+    )
+    .with_context(|| format!("running {}", a.spec.display()))?;
+    bar.finish_and_clear();
+    let secs = t0.elapsed().as_secs_f64();
+    let done = acc.n_done();
+    if done < hi - lo {
+        eprintln!(
+            "stopped early: {done} of {} muscles finished; writing their statistics (state.json records the range, so the rest can be run as shards and merged)",
+            hi - lo
+        );
+    }
+    let (rep, files) =
+        report::write_all(&a.out, &acc).with_context(|| format!("writing {}", a.out.display()))?;
+    out!("{}", report::summary_table(&acc, &rep));
+    if !rep.params.is_empty() {
+        out!("{}", report::sensitivity_table(&rep));
+    }
+    eprintln!("{done} muscles in {secs:.2} s");
+    if let Some(kb) = peak_rss_kib() {
+        eprintln!(
+            "peak resident memory (VmHWM): {:.1} MiB",
+            kb as f64 / 1024.0
+        );
+    }
+    for f in &files {
+        eprintln!("wrote {}", f.display());
+    }
+    Ok(())
+}
+
+/// Peak resident set size [KiB] from /proc/self/status (Linux).
+pub fn peak_rss_kib() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    s.lines()
+        .find(|l| l.starts_with("VmHWM:"))?
+        .split_whitespace()
+        .nth(1)?
+        .parse()
+        .ok()
+}

@@ -1,0 +1,860 @@
+//! Monte Carlo parameter-uncertainty studies, at any population size,
+//! reproducibly.
+//!
+//! A study is a spec file ([`crate::spec`]) whose parameters give the
+//! *nominal* muscle, plus a `[montecarlo]` table (size, seed, design,
+//! statistics) and a `[distributions]` table (one entry per uncertain
+//! parameter). See the README's Monte Carlo section for the syntax.
+//!
+//! ```toml
+//! model = "linear-hill"
+//! preset = "comsol-row-1"
+//! [protocol]              # as in any spec
+//! duration = 2.0
+//! dt = 0.01
+//! [protocol.activation]
+//! kind = "constant"
+//! value = 1.0
+//! [protocol.record]
+//! channels = ["force"]
+//! every = 10
+//! [montecarlo]
+//! samples = 10000         # N (--samples overrides)
+//! seed = 1                # --seed overrides
+//! sampling = "random"     # or "latin-hypercube"
+//! invalid = "flag"        # or "truncate", "resample"
+//! quantiles = [0.05, 0.5, 0.95]
+//! bins = 1024             # histogram bins per quantity (quantile error <= bin width)
+//! # chunk = 65536         # muscles per chunk (default by backend)
+//! # subsample = 100000    # muscles kept for Spearman ranks
+//! # pilot = 1000          # muscles 0..pilot set the histogram ranges
+//! # correlation = { params = ["A_max", "L_rest"], matrix = [[1.0, 0.3], [0.3, 1.0]] }
+//! [distributions]
+//! A_max = { dist = "normal", rel_sd = 0.1 }          # mean = nominal
+//! L_rest = { dist = "uniform", rel = 0.05 }           # nominal × (1 ± 5 %)
+//! ```
+//!
+//! The population is processed in chunks on every backend, so memory stays
+//! bounded whatever N; on the gpu backend the per-record moments and
+//! histograms are reduced on the device ([`crate::backend::gpu_reduce`]).
+
+pub mod dist;
+pub mod figures;
+pub mod report;
+pub mod sample;
+pub mod sensitivity;
+pub mod shard;
+pub mod stats;
+
+use crate::backend::gpu_reduce::GpuReducer;
+use crate::backend::Backend;
+use crate::error::{Error, Result};
+use crate::model::ModelId;
+use crate::paths::PathSet;
+use crate::population::{Population, Values};
+use crate::protocol::{LoadSet, Protocol};
+use crate::results::{Results, Status};
+use dist::{Dist, RawDist};
+use sample::{Copula, Design, Policy, Sampler};
+use serde::{Deserialize, Serialize};
+use stats::{CoMoments, Hist, Moments};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The per-muscle summaries a study reports, in this order everywhere
+/// (arrays `summary_*` of the `.npz`, rows of `sensitivity.csv`).
+pub const SUMMARIES: [&str; 4] = ["peak_force", "time_of_peak", "impulse", "final_force"];
+/// Units of [`SUMMARIES`].
+pub const SUMMARY_UNITS: [&str; 4] = ["N", "s", "N s", "N"];
+
+/// The `[montecarlo]` table.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMc {
+    samples: Option<u64>,
+    #[serde(default)]
+    seed: u64,
+    #[serde(default)]
+    sampling: Option<String>,
+    #[serde(default)]
+    invalid: Option<String>,
+    quantiles: Option<Vec<f64>>,
+    bins: Option<usize>,
+    chunk: Option<usize>,
+    subsample: Option<usize>,
+    pilot: Option<usize>,
+    correlation: Option<RawCorr>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCorr {
+    params: Vec<String>,
+    matrix: Vec<Vec<f64>>,
+}
+
+/// Study settings (from `[montecarlo]`, command-line overrides applied).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    /// Population size N.
+    pub samples: u64,
+    /// Seed.
+    pub seed: u64,
+    /// Sampling design.
+    pub design: Design,
+    /// Invalid-draw policy.
+    pub policy: Policy,
+    /// Quantile levels in (0, 1).
+    pub quantiles: Vec<f64>,
+    /// Histogram bins per quantity.
+    pub bins: usize,
+    /// Muscles per chunk (`None`: by backend).
+    pub chunk: Option<usize>,
+    /// Target size of the Spearman subsample.
+    pub subsample: usize,
+    /// Pilot size (histogram ranges).
+    pub pilot: usize,
+}
+
+/// A parsed study.
+#[derive(Debug, Clone)]
+pub struct Study {
+    /// The nominal muscle (population of one) of the base spec.
+    pub base: Population,
+    /// The base protocol (shared paths).
+    pub protocol: Protocol,
+    /// Whether the length path is relative to each muscle's reference length.
+    pub length_relative: bool,
+    /// Settings.
+    pub settings: Settings,
+    /// Sampled parameter names, in [`Sampler::dims`] order.
+    pub param_names: Vec<String>,
+    /// The sampler (its seed and N follow the settings).
+    pub sampler: Sampler,
+    /// A hash of everything that defines the statistics except N's split
+    /// (checked by merge).
+    pub fingerprint: u64,
+}
+
+fn shared_path(field: &str, p: &PathSet) -> Result<PathSet> {
+    match p {
+        PathSet::Shared(_) => Ok(p.clone()),
+        PathSet::PerMuscle(v) if v.len() == 1 => Ok(PathSet::Shared(v[0].clone())),
+        _ => Err(Error::setting(
+            field,
+            "a Monte Carlo study needs one path for all muscles",
+        )),
+    }
+}
+
+impl Study {
+    /// Reads a study file.
+    pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Study> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Study::from_toml_str(&text).map_err(|e| match e {
+            Error::Spec(m) => Error::Spec(format!("{}: {m}", path.display())),
+            e => e,
+        })
+    }
+
+    /// Parses a study from TOML text.
+    pub fn from_toml_str(text: &str) -> Result<Study> {
+        let mut t: toml::Table =
+            toml::from_str(text).map_err(|e| Error::Spec(e.to_string().trim_end().to_string()))?;
+        let mc = t.remove("montecarlo").ok_or_else(|| {
+            Error::setting("montecarlo", "missing: a study needs a [montecarlo] table")
+        })?;
+        let raw: RawMc = mc
+            .try_into()
+            .map_err(|e: toml::de::Error| Error::Spec(format!("[montecarlo]: {}", e.message())))?;
+        let dists = match t.remove("distributions") {
+            Some(toml::Value::Table(d)) => d,
+            Some(_) => return Err(Error::setting("distributions", "must be a table")),
+            None => toml::Table::new(),
+        };
+        for key in ["muscles", "spread", "osim"] {
+            if t.contains_key(key) {
+                return Err(Error::setting(
+                    key,
+                    match key {
+                        "muscles" => "not used in a study: give the population size as [montecarlo] samples",
+                        "spread" => "not used in a study: give each parameter's distribution in [distributions]",
+                        _ => "a study's nominal muscle must be given by `model` (and `preset`, [params]), not [osim]",
+                    },
+                ));
+            }
+        }
+        let length_relative = t
+            .get("protocol")
+            .and_then(|p| p.get("length"))
+            .and_then(|l| l.get("relative"))
+            .and_then(|r| r.as_bool())
+            .unwrap_or(false);
+        t.insert("muscles".into(), toml::Value::Integer(1));
+        let spec = crate::spec::from_toml_str(
+            &toml::to_string(&t).map_err(|e| Error::Spec(e.to_string()))?,
+        )?;
+        let base = spec.population;
+        let mut protocol = spec.protocol;
+        protocol.length = shared_path("protocol.length", &protocol.length)?;
+        protocol.drive = shared_path("protocol.drive", &protocol.drive)?;
+        if let Some(LoadSet::PerMuscle(v)) = &protocol.load {
+            if v.len() == 1 {
+                protocol.load = Some(LoadSet::Shared(v[0].clone()));
+            }
+        }
+        let model = base.model();
+        let info = model.info();
+        let nominal = base.muscle_params(0);
+
+        // settings
+        let design = match raw.sampling.as_deref() {
+            None | Some("random") => Design::Random,
+            Some("latin-hypercube") | Some("lhs") => Design::LatinHypercube,
+            Some(o) => {
+                return Err(Error::setting(
+                    "montecarlo.sampling",
+                    format!("unknown design `{o}` (use \"random\" or \"latin-hypercube\")"),
+                ))
+            }
+        };
+        let policy = match raw.invalid.as_deref() {
+            None | Some("flag") => Policy::Flag,
+            Some("truncate") => Policy::Truncate,
+            Some("resample") => Policy::Resample,
+            Some(o) => {
+                return Err(Error::setting(
+                    "montecarlo.invalid",
+                    format!("unknown policy `{o}` (use \"flag\", \"truncate\" or \"resample\")"),
+                ))
+            }
+        };
+        let quantiles = raw.quantiles.unwrap_or_else(|| vec![0.05, 0.5, 0.95]);
+        if quantiles.is_empty() || quantiles.iter().any(|q| !(*q > 0.0 && *q < 1.0)) {
+            return Err(Error::setting(
+                "montecarlo.quantiles",
+                format!("give levels strictly between 0 and 1, got {quantiles:?}"),
+            ));
+        }
+        let bins = raw.bins.unwrap_or(1024);
+        if !(2..=crate::backend::gpu_reduce::MAX_BINS).contains(&bins) {
+            return Err(Error::setting(
+                "montecarlo.bins",
+                format!(
+                    "must lie in [2, {}], got {bins}",
+                    crate::backend::gpu_reduce::MAX_BINS
+                ),
+            ));
+        }
+        if raw.chunk == Some(0) {
+            return Err(Error::setting("montecarlo.chunk", "must be >= 1"));
+        }
+        let settings = Settings {
+            samples: raw.samples.unwrap_or(0),
+            seed: raw.seed,
+            design,
+            policy,
+            quantiles,
+            bins,
+            chunk: raw.chunk,
+            subsample: raw.subsample.unwrap_or(100_000),
+            pilot: raw.pilot.unwrap_or(1000).max(1),
+        };
+
+        // distributions
+        let mut dims = Vec::new();
+        let mut names = Vec::new();
+        for (name, v) in &dists {
+            let field = format!("distributions.{name}");
+            let k = info.param_index(name).ok_or_else(|| {
+                Error::setting(
+                    &field,
+                    format!(
+                        "model `{}` has no parameter `{name}` (it has: {})",
+                        info.id,
+                        info.params
+                            .iter()
+                            .map(|p| p.name)
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })?;
+            let rd: RawDist = v
+                .clone()
+                .try_into()
+                .map_err(|e: toml::de::Error| Error::setting(&field, e.message().to_string()))?;
+            let mut d = rd.resolve(&field, nominal[k])?;
+            if policy == Policy::Truncate {
+                d = d.truncated(&field, info.params[k].min, info.params[k].max)?;
+            }
+            if let Dist::Fixed { value } = d {
+                info.check_param(k, value)
+                    .map_err(|r| Error::setting(&field, r))?;
+            }
+            dims.push((k, d));
+            names.push(name.clone());
+        }
+        let copula = match raw.correlation {
+            None => None,
+            Some(c) => {
+                let mut idx = Vec::new();
+                for p in &c.params {
+                    let d = names.iter().position(|n| n == p).ok_or_else(|| {
+                        Error::setting(
+                            "montecarlo.correlation.params",
+                            format!("`{p}` has no entry in [distributions]"),
+                        )
+                    })?;
+                    if idx.contains(&d) {
+                        return Err(Error::setting(
+                            "montecarlo.correlation.params",
+                            format!("`{p}` is listed twice"),
+                        ));
+                    }
+                    idx.push(d);
+                }
+                if c.matrix.len() != idx.len() {
+                    return Err(Error::setting(
+                        "montecarlo.correlation.matrix",
+                        format!("has {} rows for {} parameters", c.matrix.len(), idx.len()),
+                    ));
+                }
+                let chol = sample::cholesky(&c.matrix, "montecarlo.correlation.matrix")?;
+                Some(Copula { dims: idx, chol })
+            }
+        };
+        let sampler = Sampler {
+            model,
+            nominal: nominal.clone(),
+            dims,
+            copula,
+            seed: settings.seed,
+            n_total: settings.samples.max(1),
+            design,
+            policy,
+        };
+        let mut s = Study {
+            base,
+            protocol,
+            length_relative,
+            settings,
+            param_names: names,
+            sampler,
+            fingerprint: 0,
+        };
+        s.refresh();
+        Ok(s)
+    }
+
+    /// Re-derives the sampler and the fingerprint after a settings change.
+    pub fn refresh(&mut self) {
+        self.sampler.seed = self.settings.seed;
+        self.sampler.n_total = self.settings.samples.max(1);
+        let text = format!(
+            "{:?}|{:?}|{:?}|{:?}|{}|{:?}|{:?}|{}|{}|{}",
+            self.base.model(),
+            self.sampler.nominal,
+            self.sampler.dims,
+            self.sampler.copula.as_ref().map(|c| (&c.dims, &c.chol)),
+            self.length_relative,
+            self.protocol,
+            self.settings.quantiles,
+            self.settings.bins,
+            self.settings.subsample,
+            self.settings.pilot
+        );
+        let mut h = 0u64;
+        for b in text.bytes() {
+            h = sample::splitmix64(h ^ b as u64);
+        }
+        self.fingerprint = h;
+    }
+
+    /// Sets N (and refreshes).
+    pub fn with_samples(mut self, n: u64) -> Self {
+        self.settings.samples = n;
+        self.refresh();
+        self
+    }
+    /// Sets the seed (and refreshes).
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.settings.seed = seed;
+        self.refresh();
+        self
+    }
+
+    /// The model.
+    pub fn model(&self) -> ModelId {
+        self.base.model()
+    }
+
+    /// Checks the settings that the file may leave to the command line.
+    pub fn validate(&self) -> Result<()> {
+        if self.settings.samples == 0 {
+            return Err(Error::setting(
+                "montecarlo.samples",
+                "missing or 0: give the population size (or --samples N)",
+            ));
+        }
+        if self.settings.samples > 1u64 << 40 {
+            return Err(Error::TooLarge(format!(
+                "{} samples",
+                self.settings.samples
+            )));
+        }
+        Ok(())
+    }
+
+    /// The population of muscles `lo..lo + m` from their sampled columns,
+    /// and the protocol to run them (relative length paths per muscle).
+    pub fn chunk(&self, cols: &[Vec<f64>], m: usize) -> Result<(Population, Protocol)> {
+        let info = self.model().info();
+        let mut b = Population::builder(self.model(), m);
+        for (k, p) in info.params.iter().enumerate() {
+            b = b.set(p.name, self.sampler.nominal[k]);
+        }
+        for ((k, _), col) in self.sampler.dims.iter().zip(cols) {
+            b = b.set_each(info.params[*k].name, col.clone());
+        }
+        for (slot, c) in info.curve_slots.iter().zip(self.base.curves()) {
+            b = b.curve(slot.name, c.clone());
+        }
+        if let Some(init) = self.base.initial_state() {
+            b = b.initial_state(init.iter().map(|c| Values::Scalar(c[0])).collect());
+        }
+        let pop = b.flag_invalid(true).build()?;
+        let mut proto = self.protocol.clone();
+        if self.length_relative {
+            let lref0 = self.base.reference_lengths()[0];
+            let lref = pop.reference_lengths();
+            if lref.iter().any(|&l| l != lref0) {
+                if let PathSet::Shared(p) = &self.protocol.length {
+                    proto.length = PathSet::PerMuscle(
+                        lref.iter()
+                            .map(|&l| {
+                                crate::spec::scale_path(
+                                    p,
+                                    if lref0 != 0.0 { l / lref0 } else { 1.0 },
+                                )
+                            })
+                            .collect(),
+                    );
+                }
+            }
+        }
+        Ok((pop, proto))
+    }
+}
+
+/// Everything a (partial) run has gathered; merges exactly with another
+/// over a disjoint index range of the same study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Accum {
+    /// [`Study::fingerprint`].
+    pub fingerprint: u64,
+    /// Settings of the study.
+    pub settings: Settings,
+    /// Model id.
+    pub model: String,
+    /// Backend that ran it.
+    pub backend: String,
+    /// Sampled parameter names.
+    pub params: Vec<String>,
+    /// Nominal values of the sampled parameters.
+    pub nominal: Vec<f64>,
+    /// Recorded channel names.
+    pub channels: Vec<String>,
+    /// Record times [s].
+    pub times: Vec<f64>,
+    /// `traj[c][r]`: moments of channel `c` at record `r`.
+    pub traj: Vec<Vec<Moments>>,
+    /// `traj_hist[c][r]`.
+    pub traj_hist: Vec<Vec<Hist>>,
+    /// Moments of each summary ([`SUMMARIES`]).
+    pub summary: Vec<Moments>,
+    /// Histograms of each summary.
+    pub summary_hist: Vec<Hist>,
+    /// Moments of each sampled parameter over the valid muscles.
+    pub param_moments: Vec<Moments>,
+    /// Co-moments of (parameters…, summaries…) over the valid muscles.
+    pub co: CoMoments,
+    /// Spearman subsample: (index, parameters…, summaries…).
+    pub sub: Vec<(u64, Vec<f64>)>,
+    /// Index ranges done, `[lo, hi)`.
+    pub ranges: Vec<(u64, u64)>,
+    /// Muscles that ran to the end.
+    pub n_ok: u64,
+    /// Muscles flagged invalid (not run).
+    pub n_invalid: u64,
+    /// Muscles that diverged.
+    pub n_diverged: u64,
+    /// Redraws (`resample` policy).
+    pub redraws: u64,
+    /// Order-independent checksum of every sample drawn ([`sample::checksum`]).
+    pub checksum: u64,
+}
+
+impl Accum {
+    /// Empty accumulator with histogram edges `(traj_edges[c], summary_edges[s])`.
+    pub fn new(
+        study: &Study,
+        backend: &str,
+        channels: Vec<String>,
+        times: Vec<f64>,
+        traj_edges: &[(f64, f64)],
+        summary_edges: &[(f64, f64)],
+    ) -> Self {
+        let bins = study.settings.bins;
+        let nrec = times.len();
+        let p = study.param_names.len();
+        Accum {
+            fingerprint: study.fingerprint,
+            settings: study.settings.clone(),
+            model: study.model().id().to_string(),
+            backend: backend.to_string(),
+            params: study.param_names.clone(),
+            nominal: study
+                .sampler
+                .dims
+                .iter()
+                .map(|(k, _)| study.sampler.nominal[*k])
+                .collect(),
+            traj: vec![vec![Moments::default(); nrec]; channels.len()],
+            traj_hist: traj_edges
+                .iter()
+                .map(|&(lo, hi)| vec![Hist::new(lo, hi, bins); nrec])
+                .collect(),
+            channels,
+            times,
+            summary: vec![Moments::default(); SUMMARIES.len()],
+            summary_hist: summary_edges
+                .iter()
+                .map(|&(lo, hi)| Hist::new(lo, hi, bins))
+                .collect(),
+            param_moments: vec![Moments::default(); p],
+            co: CoMoments::new(p + SUMMARIES.len()),
+            sub: Vec::new(),
+            ranges: Vec::new(),
+            n_ok: 0,
+            n_invalid: 0,
+            n_diverged: 0,
+            redraws: 0,
+            checksum: 0,
+        }
+    }
+
+    /// Muscles done.
+    pub fn n_done(&self) -> u64 {
+        self.ranges.iter().map(|(a, b)| b - a).sum()
+    }
+
+    fn keep_in_subsample(&self, i: u64) -> bool {
+        let n = self.settings.samples;
+        let target = self.settings.subsample as u64;
+        if target >= n {
+            return true;
+        }
+        let h =
+            sample::splitmix64(self.settings.seed ^ sample::splitmix64(i ^ 0x5AB5_A3B1_E000_0000));
+        (h as f64) < (target as f64 / n as f64) * 18446744073709551616.0
+    }
+
+    /// Adds the host-side part of a chunk: counts, summaries, parameters,
+    /// co-moments, subsample, checksum, and (when `res` carries them) the
+    /// trajectories.
+    pub fn add_chunk(&mut self, lo: u64, cols: &[Vec<f64>], redraws: u64, res: &Results) {
+        let m = res.n;
+        let ok: Vec<bool> = res.status.iter().map(|s| *s == Status::Ok).collect();
+        for s in &res.status {
+            match s {
+                Status::Ok => self.n_ok += 1,
+                Status::InvalidInput => self.n_invalid += 1,
+                Status::Diverged { .. } => self.n_diverged += 1,
+            }
+        }
+        self.redraws += redraws;
+        self.checksum = self.checksum.wrapping_add(sample::checksum(lo, cols));
+        self.ranges.push((lo, lo + m as u64));
+        let sm = &res.summary;
+        let sums: [&[f64]; 4] = [
+            &sm.peak_force,
+            &sm.time_of_peak,
+            &sm.impulse,
+            &sm.final_force,
+        ];
+        for (s, v) in sums.iter().enumerate() {
+            let it = v.iter().zip(&ok).filter(|(_, &k)| k).map(|(x, _)| *x);
+            self.summary[s].merge(&Moments::of(it.clone()));
+            for x in it {
+                self.summary_hist[s].add(x);
+            }
+        }
+        for (d, c) in cols.iter().enumerate() {
+            self.param_moments[d].merge(&Moments::of(
+                c.iter().zip(&ok).filter(|(_, &k)| k).map(|(x, _)| *x),
+            ));
+        }
+        let all: Vec<&[f64]> = cols.iter().map(|c| c.as_slice()).chain(sums).collect();
+        self.co.merge(&CoMoments::of(&all, &ok));
+        for j in 0..m {
+            let i = lo + j as u64;
+            if ok[j] && self.keep_in_subsample(i) {
+                self.sub.push((i, all.iter().map(|c| c[j]).collect()));
+            }
+        }
+        if let Some(t) = &res.trajectories {
+            let nrec = t.times.len();
+            for c in 0..t.channels.len() {
+                for r in 0..nrec {
+                    let row = &t.data[c][r * m..(r + 1) * m];
+                    let it = row.iter().zip(&ok).filter(|(_, &k)| k).map(|(x, _)| *x);
+                    self.traj[c][r].merge(&Moments::of(it.clone()));
+                    let h = &mut self.traj_hist[c][r];
+                    for x in it {
+                        h.add(x);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Adds device-reduced rows (row = record × n_channels + channel).
+    pub fn add_rows(&mut self, rows: &crate::backend::gpu_reduce::RowPartials) {
+        let nch = self.channels.len();
+        for (row, (mo, h)) in rows.moments.iter().zip(&rows.hist).enumerate() {
+            let (r, c) = (row / nch, row % nch);
+            self.traj[c][r].merge(mo);
+            for (a, b) in self.traj_hist[c][r].counts.iter_mut().zip(h) {
+                *a += b;
+            }
+        }
+    }
+
+    /// Merges another accumulator of the same study over disjoint indices.
+    pub fn merge(&mut self, o: &Accum) -> Result<()> {
+        if self.fingerprint != o.fingerprint
+            || self.settings.seed != o.settings.seed
+            || self.settings.samples != o.settings.samples
+            || self.settings.design != o.settings.design
+            || self.settings.policy != o.settings.policy
+        {
+            return Err(Error::setting(
+                "merge",
+                "the results come from different studies (spec, seed, N, design or policy differ)",
+            ));
+        }
+        for &(a, b) in &o.ranges {
+            if let Some(&(c, d)) = self.ranges.iter().find(|&&(c, d)| a < d && c < b) {
+                return Err(Error::setting(
+                    "merge",
+                    format!(
+                        "index ranges overlap: [{a}, {b}) and [{c}, {d}) (the same shard twice?)"
+                    ),
+                ));
+            }
+        }
+        for c in 0..self.traj.len() {
+            for r in 0..self.traj[c].len() {
+                self.traj[c][r].merge(&o.traj[c][r]);
+                self.traj_hist[c][r].merge(&o.traj_hist[c][r])?;
+            }
+        }
+        for s in 0..self.summary.len() {
+            self.summary[s].merge(&o.summary[s]);
+            self.summary_hist[s].merge(&o.summary_hist[s])?;
+        }
+        for d in 0..self.param_moments.len() {
+            self.param_moments[d].merge(&o.param_moments[d]);
+        }
+        self.co.merge(&o.co);
+        self.sub.extend(o.sub.iter().cloned());
+        self.sub.sort_by_key(|(i, _)| *i);
+        self.ranges.extend(o.ranges.iter().copied());
+        self.ranges.sort();
+        self.n_ok += o.n_ok;
+        self.n_invalid += o.n_invalid;
+        self.n_diverged += o.n_diverged;
+        self.redraws += o.redraws;
+        self.checksum = self.checksum.wrapping_add(o.checksum);
+        if self.backend != o.backend {
+            self.backend = format!("{}+{}", self.backend, o.backend);
+        }
+        Ok(())
+    }
+}
+
+/// How to run a study.
+pub enum Engine {
+    /// A CPU (or any) backend: trajectories come back per chunk and are
+    /// reduced on the host.
+    Host(Box<dyn Backend>),
+    /// The gpu backend with device-side reduction.
+    Gpu(Box<GpuReducer>),
+}
+
+impl std::fmt::Debug for Engine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Engine({})", self.name())
+    }
+}
+
+impl Engine {
+    /// Backend name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Engine::Host(b) => b.name(),
+            Engine::Gpu(_) => "gpu",
+        }
+    }
+    /// Opens an engine for a backend kind (gpu → device reduction).
+    pub fn open(kind: crate::BackendKind) -> Result<(Engine, String)> {
+        let (b, why) = crate::backend::open(kind)?;
+        if b.name() == "gpu" {
+            drop(b);
+            let g = crate::backend::gpu::GpuBackend::new()?;
+            return Ok((Engine::Gpu(Box::new(GpuReducer::new(g))), why));
+        }
+        Ok((Engine::Host(b), why))
+    }
+    fn run_full(&mut self, pop: &Population, proto: &Protocol) -> Result<Results> {
+        match self {
+            Engine::Host(b) => b.run(pop, proto),
+            Engine::Gpu(g) => g.backend_mut().run(pop, proto),
+        }
+    }
+}
+
+/// Options of [`run`].
+pub struct RunOptions<'a> {
+    /// Global index range `[lo, hi)` to run (a shard; default all).
+    pub range: Option<(u64, u64)>,
+    /// Set to stop after the current chunk (Ctrl-C).
+    pub stop: Option<&'a AtomicBool>,
+    /// Progress `(muscles done in this range, range size)`.
+    pub progress: &'a (dyn Fn(u64, u64) + Sync),
+}
+
+impl Default for RunOptions<'_> {
+    fn default() -> Self {
+        RunOptions {
+            range: None,
+            stop: None,
+            progress: &|_, _| {},
+        }
+    }
+}
+
+/// Default chunk of host engines: bounded by 64 MiB of f64 trajectories.
+fn host_chunk(rows: usize) -> usize {
+    ((64usize << 20) / (8 * rows.max(1))).clamp(1024, 65536)
+}
+
+/// Runs a study over `opts.range` (default all N muscles) and returns its
+/// statistics. The pilot (muscles `0..pilot`, whatever the range) sets the
+/// histogram edges and the shifts of the device sums.
+pub fn run(study: &Study, engine: &mut Engine, opts: &RunOptions) -> Result<Accum> {
+    study.validate()?;
+    let n = study.settings.samples;
+    let (lo, hi) = opts.range.unwrap_or((0, n));
+    if lo > hi || hi > n {
+        return Err(Error::setting(
+            "shard",
+            format!("index range [{lo}, {hi}) is not inside [0, {n})"),
+        ));
+    }
+    // pilot: histogram edges and shifts
+    let np = (study.settings.pilot as u64).min(n) as usize;
+    let (pcols, _) = study.sampler.block(0, np as u64);
+    let (ppop, pproto) = study.chunk(&pcols, np)?;
+    let pres = engine.run_full(&ppop, &pproto)?;
+    let ok: Vec<bool> = pres.status.iter().map(|s| *s == Status::Ok).collect();
+    let range_of = |v: &[f64]| {
+        let m = Moments::of(
+            v.iter()
+                .zip(&ok)
+                .filter(|(_, &k)| k)
+                .map(|(x, _)| *x)
+                .filter(|x| x.is_finite()),
+        );
+        (m, stats::nice_edges(m.min, m.max))
+    };
+    let (channels, times, traj_edges, shifts) = match &pres.trajectories {
+        Some(t) => {
+            let nrec = t.times.len();
+            let mut edges = Vec::new();
+            let mut shifts = vec![0.0f32; nrec * t.channels.len()];
+            for c in 0..t.channels.len() {
+                let (_, e) = range_of(&t.data[c]);
+                edges.push(e);
+                for r in 0..nrec {
+                    let (m, _) = range_of(&t.data[c][r * np..(r + 1) * np]);
+                    shifts[r * t.channels.len() + c] = if m.n > 0 { m.mean as f32 } else { 0.0 };
+                }
+            }
+            (t.channels.clone(), t.times.clone(), edges, shifts)
+        }
+        None => (vec![], vec![], vec![], vec![]),
+    };
+    let sm = &pres.summary;
+    let summary_edges: Vec<(f64, f64)> = [
+        &sm.peak_force,
+        &sm.time_of_peak,
+        &sm.impulse,
+        &sm.final_force,
+    ]
+    .iter()
+    .map(|v| range_of(v).1)
+    .collect();
+    let mut acc = Accum::new(
+        study,
+        engine.name(),
+        channels.clone(),
+        times.clone(),
+        &traj_edges,
+        &summary_edges,
+    );
+    let bins = study.settings.bins;
+    let nch = channels.len();
+    let gpu_edges: Vec<[f32; 2]> = (0..times.len() * nch)
+        .map(|row| {
+            let (a, b) = traj_edges[row % nch];
+            [a as f32, (bins as f64 / (b - a)) as f32]
+        })
+        .collect();
+    let chunk = match (&*engine, study.settings.chunk) {
+        (Engine::Gpu(g), c) => {
+            let cap = g.max_chunk(&ppop, &pproto)?;
+            c.unwrap_or(cap).min(cap)
+        }
+        (Engine::Host(_), Some(c)) => c,
+        (Engine::Host(_), None) => host_chunk(times.len() * nch),
+    } as u64;
+    let mut at = lo;
+    while at < hi {
+        if opts.stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
+            break;
+        }
+        let end = (at + chunk).min(hi);
+        let m = (end - at) as usize;
+        let (cols, redraws) = study.sampler.block(at, end);
+        let (pop, proto) = study.chunk(&cols, m)?;
+        match engine {
+            Engine::Host(b) => {
+                let res = b.run(&pop, &proto)?;
+                acc.add_chunk(at, &cols, redraws, &res);
+            }
+            Engine::Gpu(g) => {
+                let (res, rows) = g.run_chunk(&pop, &proto, &shifts, &gpu_edges, bins)?;
+                acc.add_chunk(at, &cols, redraws, &res);
+                acc.add_rows(&rows);
+            }
+        }
+        at = end;
+        (opts.progress)(at - lo, hi - lo);
+    }
+    Ok(acc)
+}

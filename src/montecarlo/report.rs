@@ -1,0 +1,419 @@
+//! Finished statistics of a study and their files.
+//!
+//! `montecarlo.npz` arrays (float64 unless noted; `Q` quantile levels,
+//! `R` records, `P` sampled parameters, `S` = 4 summaries in the order
+//! `peak_force, time_of_peak, impulse, final_force`):
+//!
+//! | array | shape | meaning |
+//! |---|---|---|
+//! | `quantile_levels` | `(Q,)` | the levels, e.g. 0.05, 0.5, 0.95 |
+//! | `time` | `(R,)` | record times [s] |
+//! | `<channel>_mean`, `<channel>_sd` | `(R,)` | across the valid muscles |
+//! | `<channel>_min`, `<channel>_max` | `(R,)` | exact extremes |
+//! | `<channel>_quantiles` | `(Q, R)` | histogram quantiles |
+//! | `<channel>_count` | `(R,)` int64 | valid muscles |
+//! | `summary_mean`, `summary_sd`, `summary_min`, `summary_max` | `(S,)` | |
+//! | `summary_quantiles` | `(S, Q)` | |
+//! | `param_nominal`, `param_mean`, `param_sd` | `(P,)` | sampled parameters (order of `sensitivity.csv`) |
+//! | `src`, `spearman` | `(S, P)` | sensitivities |
+//! | `counts` | `(5,)` int64 | N done, ok, invalid, diverged, redraws |
+
+use super::sensitivity;
+use super::{Accum, SUMMARIES, SUMMARY_UNITS};
+use crate::error::{Error, Result};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Statistics of one quantity over time (or a single value for summaries).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Name.
+    pub name: String,
+    /// Valid values per point.
+    pub count: Vec<u64>,
+    /// Mean per point.
+    pub mean: Vec<f64>,
+    /// Sample standard deviation per point.
+    pub sd: Vec<f64>,
+    /// Minimum.
+    pub min: Vec<f64>,
+    /// Maximum.
+    pub max: Vec<f64>,
+    /// `quantiles[q][point]`.
+    pub quantiles: Vec<Vec<f64>>,
+    /// Histogram bin width per point (the quantile error bound).
+    pub bin_width: Vec<f64>,
+}
+
+/// Finished statistics.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// Record times [s].
+    pub times: Vec<f64>,
+    /// Quantile levels.
+    pub levels: Vec<f64>,
+    /// One series per recorded channel.
+    pub channels: Vec<Series>,
+    /// One single-point series per summary.
+    pub summaries: Vec<Series>,
+    /// Sampled parameter names.
+    pub params: Vec<String>,
+    /// `src[s][p]`.
+    pub src: Vec<Vec<f64>>,
+    /// `spearman[s][p]`.
+    pub spearman: Vec<Vec<f64>>,
+}
+
+fn series(
+    name: &str,
+    ms: &[super::stats::Moments],
+    hs: &[super::stats::Hist],
+    levels: &[f64],
+) -> Series {
+    let nanify = |m: &super::stats::Moments, v: f64| if m.n == 0 { f64::NAN } else { v };
+    Series {
+        name: name.to_string(),
+        count: ms.iter().map(|m| m.n).collect(),
+        mean: ms.iter().map(|m| nanify(m, m.mean)).collect(),
+        sd: ms.iter().map(|m| nanify(m, m.sd())).collect(),
+        min: ms.iter().map(|m| nanify(m, m.min)).collect(),
+        max: ms.iter().map(|m| nanify(m, m.max)).collect(),
+        quantiles: levels
+            .iter()
+            .map(|&q| {
+                ms.iter()
+                    .zip(hs)
+                    .map(|(m, h)| h.quantile(q, m.min, m.max))
+                    .collect()
+            })
+            .collect(),
+        bin_width: hs.iter().map(|h| h.width()).collect(),
+    }
+}
+
+/// Computes the statistics of an accumulator.
+pub fn report(acc: &Accum) -> Report {
+    let levels = acc.settings.quantiles.clone();
+    let channels = acc
+        .channels
+        .iter()
+        .enumerate()
+        .map(|(c, name)| series(name, &acc.traj[c], &acc.traj_hist[c], &levels))
+        .collect();
+    let summaries = (0..SUMMARIES.len())
+        .map(|s| {
+            series(
+                SUMMARIES[s],
+                &acc.summary[s..s + 1],
+                &acc.summary_hist[s..s + 1],
+                &levels,
+            )
+        })
+        .collect();
+    let p = acc.params.len();
+    let src = (0..SUMMARIES.len())
+        .map(|s| sensitivity::src(&acc.co, p, p + s))
+        .collect();
+    let spearman = (0..SUMMARIES.len())
+        .map(|s| {
+            let y: Vec<f64> = acc.sub.iter().map(|(_, v)| v[p + s]).collect();
+            (0..p)
+                .map(|j| {
+                    let x: Vec<f64> = acc.sub.iter().map(|(_, v)| v[j]).collect();
+                    sensitivity::spearman(&x, &y)
+                })
+                .collect()
+        })
+        .collect();
+    Report {
+        times: acc.times.clone(),
+        levels,
+        channels,
+        summaries,
+        params: acc.params.clone(),
+        src,
+        spearman,
+    }
+}
+
+/// The sensitivity table: per summary, parameters by decreasing |SRC|.
+pub fn sensitivity_table(r: &Report) -> String {
+    let mut s = String::new();
+    for (k, name) in SUMMARIES.iter().enumerate() {
+        let _ = writeln!(s, "{name} [{}]:", SUMMARY_UNITS[k]);
+        let _ = writeln!(
+            s,
+            "  {:<4} {:<16} {:>9} {:>9}",
+            "rank", "parameter", "SRC", "Spearman"
+        );
+        let mut order: Vec<usize> = (0..r.params.len()).collect();
+        order.sort_by(|&a, &b| {
+            let v = |j: usize| r.src[k][j].abs();
+            v(b).total_cmp(&v(a)).then(a.cmp(&b))
+        });
+        for (rank, &j) in order.iter().enumerate() {
+            let f = |v: f64| {
+                if v.is_finite() {
+                    format!("{v:>9.4}")
+                } else {
+                    format!("{:>9}", "no spread")
+                }
+            };
+            let _ = writeln!(
+                s,
+                "  {:<4} {:<16} {} {}",
+                rank + 1,
+                r.params[j],
+                f(r.src[k][j]),
+                f(r.spearman[k][j])
+            );
+        }
+    }
+    s
+}
+
+/// Short statistics of the summaries.
+pub fn summary_table(acc: &Accum, r: &Report) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{} muscles: {} ok, {} invalid (flagged, not in the statistics), {} diverged (not in the statistics){}",
+        acc.n_done(),
+        acc.n_ok,
+        acc.n_invalid,
+        acc.n_diverged,
+        if acc.redraws > 0 { format!(", {} redraws", acc.redraws) } else { String::new() }
+    );
+    let qh: String = r
+        .levels
+        .iter()
+        .map(|q| format!(" {:>11}", format!("q{:.0}%", q * 100.0)))
+        .collect();
+    let _ = writeln!(s, "{:<14} {:>12} {:>12}{qh}", "summary", "mean", "sd");
+    for (k, se) in r.summaries.iter().enumerate() {
+        let qs: String = se
+            .quantiles
+            .iter()
+            .map(|q| format!(" {:>11.5}", q[0]))
+            .collect();
+        let _ = writeln!(
+            s,
+            "{:<14} {:>12.5} {:>12.5}{qs}   [{}]",
+            se.name, se.mean[0], se.sd[0], SUMMARY_UNITS[k]
+        );
+    }
+    s
+}
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
+    move |source| Error::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+fn put<T: npyz::AutoSerialize + Copy, W: std::io::Write + std::io::Seek>(
+    npz: &mut npyz::npz::NpzWriter<W>,
+    name: &str,
+    shape: &[u64],
+    data: impl IntoIterator<Item = T>,
+) -> std::io::Result<()> {
+    use npyz::WriterBuilder;
+    let opts = npyz::zip::write::FileOptions::default()
+        .compression_method(npyz::zip::CompressionMethod::Stored);
+    let mut w = npz
+        .array::<T>(name, opts)?
+        .default_dtype()
+        .shape(shape)
+        .begin_nd()?;
+    w.extend(data)?;
+    w.finish()
+}
+
+/// Writes `montecarlo.npz`.
+pub fn write_npz(path: &Path, acc: &Accum, r: &Report) -> Result<()> {
+    let e = io(path);
+    let mut z = npyz::npz::NpzWriter::create(path).map_err(&e)?;
+    let nq = r.levels.len() as u64;
+    let nr = r.times.len() as u64;
+    let ns = SUMMARIES.len() as u64;
+    let np = r.params.len() as u64;
+    put(&mut z, "quantile_levels", &[nq], r.levels.iter().copied()).map_err(&e)?;
+    put(&mut z, "time", &[nr], r.times.iter().copied()).map_err(&e)?;
+    for c in &r.channels {
+        let n = &c.name;
+        put(&mut z, &format!("{n}_mean"), &[nr], c.mean.iter().copied()).map_err(&e)?;
+        put(&mut z, &format!("{n}_sd"), &[nr], c.sd.iter().copied()).map_err(&e)?;
+        put(&mut z, &format!("{n}_min"), &[nr], c.min.iter().copied()).map_err(&e)?;
+        put(&mut z, &format!("{n}_max"), &[nr], c.max.iter().copied()).map_err(&e)?;
+        put(
+            &mut z,
+            &format!("{n}_quantiles"),
+            &[nq, nr],
+            c.quantiles.iter().flatten().copied(),
+        )
+        .map_err(&e)?;
+        put(
+            &mut z,
+            &format!("{n}_count"),
+            &[nr],
+            c.count.iter().map(|&v| v as i64),
+        )
+        .map_err(&e)?;
+    }
+    let sv =
+        |f: &dyn Fn(&super::report::Series) -> f64| r.summaries.iter().map(f).collect::<Vec<f64>>();
+    put(&mut z, "summary_mean", &[ns], sv(&|s| s.mean[0])).map_err(&e)?;
+    put(&mut z, "summary_sd", &[ns], sv(&|s| s.sd[0])).map_err(&e)?;
+    put(&mut z, "summary_min", &[ns], sv(&|s| s.min[0])).map_err(&e)?;
+    put(&mut z, "summary_max", &[ns], sv(&|s| s.max[0])).map_err(&e)?;
+    put(
+        &mut z,
+        "summary_quantiles",
+        &[ns, nq],
+        r.summaries
+            .iter()
+            .flat_map(|s| s.quantiles.iter().map(|q| q[0])),
+    )
+    .map_err(&e)?;
+    put(&mut z, "param_nominal", &[np], acc.nominal.iter().copied()).map_err(&e)?;
+    put(
+        &mut z,
+        "param_mean",
+        &[np],
+        acc.param_moments.iter().map(|m| m.mean),
+    )
+    .map_err(&e)?;
+    put(
+        &mut z,
+        "param_sd",
+        &[np],
+        acc.param_moments.iter().map(|m| m.sd()),
+    )
+    .map_err(&e)?;
+    put(&mut z, "src", &[ns, np], r.src.iter().flatten().copied()).map_err(&e)?;
+    put(
+        &mut z,
+        "spearman",
+        &[ns, np],
+        r.spearman.iter().flatten().copied(),
+    )
+    .map_err(&e)?;
+    put(
+        &mut z,
+        "counts",
+        &[5],
+        [
+            acc.n_done(),
+            acc.n_ok,
+            acc.n_invalid,
+            acc.n_diverged,
+            acc.redraws,
+        ]
+        .map(|v| v as i64),
+    )
+    .map_err(&e)?;
+    z.zip_writer().finish().map_err(|x| Error::Io {
+        path: path.display().to_string(),
+        source: x.into(),
+    })?;
+    Ok(())
+}
+
+fn csv_num(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.10e}")
+    } else {
+        "nan".into()
+    }
+}
+
+/// Writes `stats.csv`: `quantity,time_s,count,mean,sd,min,max,q<level>...,bin_width`
+/// (summaries have an empty `time_s`).
+pub fn write_stats_csv(path: &Path, r: &Report) -> Result<()> {
+    let mut s = String::from("quantity,time_s,count,mean,sd,min,max");
+    for q in &r.levels {
+        let _ = write!(s, ",q{}", q * 100.0);
+    }
+    s.push_str(",bin_width\n");
+    let row = |s: &mut String, name: &str, t: String, se: &Series, k: usize| {
+        let _ = write!(
+            s,
+            "{name},{t},{},{},{},{},{}",
+            se.count[k],
+            csv_num(se.mean[k]),
+            csv_num(se.sd[k]),
+            csv_num(se.min[k]),
+            csv_num(se.max[k])
+        );
+        for q in &se.quantiles {
+            let _ = write!(s, ",{}", csv_num(q[k]));
+        }
+        let _ = writeln!(s, ",{}", csv_num(se.bin_width[k]));
+    };
+    for se in &r.summaries {
+        row(&mut s, &se.name, String::new(), se, 0);
+    }
+    for se in &r.channels {
+        for (k, t) in r.times.iter().enumerate() {
+            row(&mut s, &se.name, format!("{t}"), se, k);
+        }
+    }
+    std::fs::write(path, s).map_err(io(path))
+}
+
+/// Writes `sensitivity.csv`: `summary,parameter,src,spearman,rank_src`.
+pub fn write_sensitivity_csv(path: &Path, r: &Report) -> Result<()> {
+    let mut s = String::from("summary,parameter,src,spearman,rank_src\n");
+    for (k, name) in SUMMARIES.iter().enumerate() {
+        let mut order: Vec<usize> = (0..r.params.len()).collect();
+        order.sort_by(|&a, &b| {
+            r.src[k][b]
+                .abs()
+                .total_cmp(&r.src[k][a].abs())
+                .then(a.cmp(&b))
+        });
+        for (j, p) in r.params.iter().enumerate() {
+            let rank = order.iter().position(|&o| o == j).unwrap_or(0) + 1;
+            let _ = writeln!(
+                s,
+                "{name},{p},{},{},{rank}",
+                csv_num(r.src[k][j]),
+                csv_num(r.spearman[k][j])
+            );
+        }
+    }
+    std::fs::write(path, s).map_err(io(path))
+}
+
+/// Writes every output into `dir`: `montecarlo.npz`, `stats.csv`,
+/// `sensitivity.csv`, `state.json` (for `hillbatch merge`), one
+/// `band_<channel>.png` per recorded channel and `tornado.png`.
+pub fn write_all(dir: &Path, acc: &Accum) -> Result<(Report, Vec<PathBuf>)> {
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let r = report(acc);
+    let mut files = Vec::new();
+    let f = dir.join("montecarlo.npz");
+    write_npz(&f, acc, &r)?;
+    files.push(f);
+    let f = dir.join("stats.csv");
+    write_stats_csv(&f, &r)?;
+    files.push(f);
+    let f = dir.join("sensitivity.csv");
+    write_sensitivity_csv(&f, &r)?;
+    files.push(f);
+    let f = dir.join("state.json");
+    super::shard::save_state(&f, acc)?;
+    files.push(f);
+    for c in &r.channels {
+        let f = dir.join(format!("band_{}.png", c.name));
+        super::figures::band_png(&f, &r, c, acc)?;
+        files.push(f);
+    }
+    if !r.params.is_empty() {
+        let f = dir.join("tornado.png");
+        super::figures::tornado_png(&f, &r)?;
+        files.push(f);
+    }
+    Ok((r, files))
+}
