@@ -175,18 +175,21 @@ pub fn tornado_png(path: &Path, r: &Report) -> Result<()> {
         chart
             .configure_mesh()
             .disable_y_mesh()
-            .y_labels(p.max(1))
-            .y_label_formatter(&|y| {
-                let i = (*y - 0.5).round();
-                if (y - 0.5 - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < names.len() {
-                    names[i as usize].clone()
-                } else {
-                    String::new()
-                }
-            })
+            .disable_y_axis()
             .label_style((FONT, 13))
             .draw()
             .map_err(|e| draw_err(path, e))?;
+        // parameter names left of the plot, centred on their bars
+        for (row, name) in names.iter().enumerate() {
+            let (px, py) = chart.backend_coord(&(-lim, row as f64 + 0.5));
+            let (ax, ay) = (area.get_base_pixel().0, area.get_base_pixel().1);
+            area.draw(&Text::new(
+                name.clone(),
+                (px - ax - 8 - 8 * name.chars().count() as i32, py - ay - 7),
+                (FONT, 14),
+            ))
+            .map_err(|e| draw_err(path, e))?;
+        }
         for (row, &j) in order.iter().enumerate() {
             let v = r.src[k][j];
             if v.is_finite() {

@@ -505,7 +505,7 @@ impl Accum {
         backend: &str,
         channels: Vec<String>,
         times: Vec<f64>,
-        traj_edges: &[(f64, f64)],
+        traj_edges: &[Vec<(f64, f64)>],
         summary_edges: &[(f64, f64)],
     ) -> Self {
         let bins = study.settings.bins;
@@ -526,7 +526,7 @@ impl Accum {
             traj: vec![vec![Moments::default(); nrec]; channels.len()],
             traj_hist: traj_edges
                 .iter()
-                .map(|&(lo, hi)| vec![Hist::new(lo, hi, bins); nrec])
+                .map(|ce| ce.iter().map(|&(lo, hi)| Hist::new(lo, hi, bins)).collect())
                 .collect(),
             channels,
             times,
@@ -775,7 +775,7 @@ pub fn run(study: &Study, engine: &mut Engine, opts: &RunOptions) -> Result<Accu
     let range_of = |v: &[f64]| {
         let m = Moments::of(
             v.iter()
-                .zip(&ok)
+                .zip(ok.iter().cycle())
                 .filter(|(_, &k)| k)
                 .map(|(x, _)| *x)
                 .filter(|x| x.is_finite()),
@@ -788,12 +788,13 @@ pub fn run(study: &Study, engine: &mut Engine, opts: &RunOptions) -> Result<Accu
             let mut edges = Vec::new();
             let mut shifts = vec![0.0f32; nrec * t.channels.len()];
             for c in 0..t.channels.len() {
-                let (_, e) = range_of(&t.data[c]);
-                edges.push(e);
+                let mut ce = Vec::with_capacity(nrec);
                 for r in 0..nrec {
-                    let (m, _) = range_of(&t.data[c][r * np..(r + 1) * np]);
+                    let (m, e) = range_of(&t.data[c][r * np..(r + 1) * np]);
+                    ce.push(e);
                     shifts[r * t.channels.len() + c] = if m.n > 0 { m.mean as f32 } else { 0.0 };
                 }
+                edges.push(ce);
             }
             (t.channels.clone(), t.times.clone(), edges, shifts)
         }
@@ -821,7 +822,7 @@ pub fn run(study: &Study, engine: &mut Engine, opts: &RunOptions) -> Result<Accu
     let nch = channels.len();
     let gpu_edges: Vec<[f32; 2]> = (0..times.len() * nch)
         .map(|row| {
-            let (a, b) = traj_edges[row % nch];
+            let (a, b) = traj_edges[row % nch][row / nch];
             [a as f32, (bins as f64 / (b - a)) as f32]
         })
         .collect();

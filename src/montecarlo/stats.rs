@@ -3,10 +3,11 @@
 //! regression, and a keyed subsample for rank correlations.
 //!
 //! **Quantiles** come from a histogram of `bins` equal bins on `[lo, hi)`
-//! plus an underflow and an overflow bin. The edges are set from a pilot
-//! run (muscles `0..pilot` of the population, the same in every shard):
-//! the pilot's range widened by 25 % on each side and rounded outwards to a
-//! round number. Inside `[lo, hi)` a reported quantile lies in the same bin
+//! plus an underflow and an overflow bin, one histogram per quantity and
+//! record time. The edges are set from a pilot run (muscles `0..pilot` of
+//! the population, the same in every shard): the pilot's range at that
+//! record, widened by 25 % on each side and rounded outwards to a round
+//! number. Inside `[lo, hi)` a reported quantile lies in the same bin
 //! as the empirical one, so its error is at most one bin width
 //! `w = (hi − lo)/bins` (reported in `stats.csv` as `bin_width`); a quantile
 //! that falls in the under- or overflow bin is interpolated between the

@@ -536,3 +536,70 @@ fn bad_study_input_is_a_clear_error() {
     assert!(e.contains("montecarlo.samples"), "{e}");
     assert!(shard::parse_shard("4/4").is_err() && shard::parse_shard("1/4").is_ok());
 }
+
+#[test]
+fn histogram_quantiles_lie_within_one_bin_of_the_exact_ones() {
+    // exact: the sorted values of the same population from one full run;
+    // a histogram quantile inside the edges is within one bin width of it
+    let n = 3000u64;
+    let s = Study::from_toml_str(&lh_study(
+        n,
+        "chunk = 700\nbins = 256\npilot = 200",
+        "A_max = { dist = \"lognormal\", sigma = 0.3 }\nL_rest = { dist = \"normal\", rel_sd = 0.05 }",
+        0.5,
+        0.01,
+    ))
+    .unwrap();
+    let acc = run_range(&s, &mut cpu64(), None);
+    let rep = montecarlo::report::report(&acc);
+    let (cols, _) = s.sampler.block(0, n);
+    let (pop, proto) = s.chunk(&cols, n as usize).unwrap();
+    let full = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
+    let exact = |v: &[f64], q: f64| {
+        let mut v = v.to_vec();
+        v.sort_by(|a, b| a.total_cmp(b));
+        v[((q * n as f64).ceil() as usize).clamp(1, n as usize) - 1]
+    };
+    let sums = [
+        &full.summary.peak_force,
+        &full.summary.time_of_peak,
+        &full.summary.impulse,
+        &full.summary.final_force,
+    ];
+    let mut checked = 0;
+    for (k, v) in sums.iter().enumerate() {
+        let se = &rep.summaries[k];
+        let h = &acc.summary_hist[k];
+        for (qi, &q) in rep.levels.iter().enumerate() {
+            let (got, want) = (se.quantiles[qi][0], exact(v, q));
+            if want >= h.lo && want < h.hi {
+                assert!(
+                    (got - want).abs() <= h.width() * 1.0001,
+                    "{} q{q}: {got} vs exact {want} (bin {})",
+                    se.name,
+                    h.width()
+                );
+                checked += 1;
+            }
+        }
+    }
+    let t = full.trajectories.as_ref().unwrap();
+    for r in 0..t.times.len() {
+        let row = &t.data[0][r * n as usize..(r + 1) * n as usize];
+        let h = &acc.traj_hist[0][r];
+        for (qi, &q) in rep.levels.iter().enumerate() {
+            let (got, want) = (rep.channels[0].quantiles[qi][r], exact(row, q));
+            if want >= h.lo && want < h.hi {
+                assert!(
+                    (got - want).abs() <= h.width() * 1.0001,
+                    "record {r} q{q}: {got} vs exact {want}"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(
+        checked > 3 * t.times.len(),
+        "only {checked} quantiles fell inside the edges"
+    );
+}
