@@ -603,3 +603,88 @@ fn histogram_quantiles_lie_within_one_bin_of_the_exact_ones() {
         "only {checked} quantiles fell inside the edges"
     );
 }
+
+#[test]
+fn cli_runs_shards_and_merges_them_into_one_run() {
+    // hillbatch montecarlo (whole, and 2 shards) + hillbatch merge: the merged
+    // state has the single run's counts, histograms and moments (1e-12)
+    let dir = tempfile::tempdir().unwrap();
+    let spec = dir.path().join("study.toml");
+    std::fs::write(
+        &spec,
+        lh_study(
+            600,
+            "chunk = 128",
+            "A_max = { dist = \"normal\", rel_sd = 0.1 }\nK_pe = { dist = \"uniform\", rel = 0.2 }",
+            0.3,
+            0.01,
+        ),
+    )
+    .unwrap();
+    let exe = env!("CARGO_BIN_EXE_hillbatch");
+    let run = |args: &[&str]| {
+        let o = std::process::Command::new(exe)
+            .args(args)
+            .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        String::from_utf8_lossy(&o.stdout).to_string()
+    };
+    let d = |s: &str| dir.path().join(s).display().to_string();
+    let spec_s = spec.display().to_string();
+    let out = run(&[
+        "montecarlo",
+        &spec_s,
+        "--backend",
+        "cpu-f64",
+        "--out",
+        &d("one"),
+    ]);
+    assert!(out.contains("SRC") && out.contains("A_max"), "{out}");
+    for k in 0..2 {
+        run(&[
+            "montecarlo",
+            &spec_s,
+            "--backend",
+            "cpu-f64",
+            "--shard",
+            &format!("{k}/2"),
+            "--out",
+            &d(&format!("s{k}")),
+        ]);
+    }
+    run(&["merge", &d("s0"), &d("s1"), "--out", &d("merged")]);
+    for f in [
+        "montecarlo.npz",
+        "stats.csv",
+        "sensitivity.csv",
+        "state.json",
+        "band_force.png",
+        "tornado.png",
+    ] {
+        assert!(
+            dir.path().join("merged").join(f).is_file(),
+            "merged/{f} missing"
+        );
+        assert!(dir.path().join("one").join(f).is_file(), "one/{f} missing");
+    }
+    let one = shard::load_state(&dir.path().join("one")).unwrap();
+    let merged = shard::load_state(&dir.path().join("merged")).unwrap();
+    assert_eq!((merged.n_done(), merged.n_ok), (one.n_done(), one.n_ok));
+    assert_eq!(merged.traj_hist, one.traj_hist);
+    assert_eq!(merged.checksum, one.checksum);
+    for (a, b) in merged.summary.iter().zip(&one.summary) {
+        assert!(rel(a.mean, b.mean) < 1e-12 && (rel(a.m2, b.m2) < 1e-9 || a.m2 == b.m2));
+    }
+    // a bad shard argument is refused with the expected form
+    let o = std::process::Command::new(exe)
+        .args(["montecarlo", &spec_s, "--shard", "2/2"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("k/n"));
+}
