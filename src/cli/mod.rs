@@ -18,7 +18,9 @@ mod curves;
 mod demo;
 mod import;
 mod info;
+mod merge;
 mod models;
+mod montecarlo;
 mod plot;
 mod run;
 
@@ -81,6 +83,10 @@ enum Command {
     Import(import::Args),
     /// Run a spec (any model, or the gunther2012-chain) and plot channels vs time as PNG.
     Plot(plot::Args),
+    /// Monte Carlo parameter-uncertainty study: a spec with [montecarlo] and [distributions].
+    Montecarlo(montecarlo::Args),
+    /// Merge the shard results (state.json) of one Monte Carlo study.
+    Merge(merge::Args),
 }
 
 /// Parses the command line; `run --help` lists the model ids.
@@ -132,6 +138,8 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Demo(a) => demo::main(a),
         Command::Import(a) => import::main(a),
         Command::Plot(a) => plot::main(a),
+        Command::Montecarlo(a) => montecarlo::main(a),
+        Command::Merge(a) => merge::main(a),
     }
 }
 
