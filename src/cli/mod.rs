@@ -95,9 +95,10 @@ pub fn parse() -> Cli {
     let cmd = Cli::command()
         .mut_subcommand("run", |c| {
             c.after_help(format!(
-                "Models (the spec's `model` key): {ids}\n\
+                "Models (the spec's `model` key): {ids}, {chain} (its own engine)\n\
                  See `hillbatch models ID` for a model's parameters, states and channels,\n\
-                 and the `hillbatch::spec` docs or examples/*.toml for the spec format."
+                 and the `hillbatch::spec` docs or examples/*.toml for the spec format.",
+                chain = hillbatch::chain::CHAIN_ID
             ))
         })
         .mut_subcommand("curves", |c| {
