@@ -4,44 +4,7 @@
 // and its gradient accumulated in the loop. twin of src/session/grad.rs
 // running src/models/martins1998.rs on Dual<4>. prescribed length only.
 
-// layout checked against GpuConfig in src/backend/gpu.rs (same as driver.wgsl)
-struct Config {
-    n: u32,
-    steps: u32,
-    substeps: u32,
-    every: u32,
-    n_records: u32,
-    n_channels: u32,
-    has_init: u32,
-    n_params: u32,
-    len_base: u32,
-    len_stride: u32,
-    drv_base: u32,
-    drv_stride: u32,
-    h: f32,
-    inv_h: f32,
-    dt: f32,
-    pad0: f32,
-    load_base: u32,
-    load_stride: u32,
-    k_begin: u32,
-    k_end: u32,
-    channels: array<vec4<u32>, 2>,
-    slots: array<vec4<u32>, MAX_CURVE_SLOTS>,
-}
-
-struct Inputs {
-    t: f32,
-    length: f32,
-    velocity: f32,
-    drive: f32,
-}
-
-struct Outputs {
-    force: f32,
-    ch: array<f32, MAX_CHANNELS>,
-    state: vec4<f32>,
-}
+// Config, Inputs and Outputs: shaders/types.wgsl (shared with driver.wgsl)
 
 override WG_SIZE: u32 = 64u;
 override INTEGRATOR: u32 = 1u;

@@ -13,6 +13,9 @@ use crate::paths::*;
 pub const PATHS_WGSL: &str = include_str!("../shaders/paths.wgsl");
 /// Shared WGSL: integrators.
 pub const INTEGRATE_WGSL: &str = include_str!("../shaders/integrate.wgsl");
+/// Shared WGSL: the uniform block and the inputs/outputs types of every
+/// time-loop shader.
+pub const TYPES_WGSL: &str = include_str!("../shaders/types.wgsl");
 /// Shared WGSL: bindings and the per-muscle time loop.
 pub const DRIVER_WGSL: &str = include_str!("../shaders/driver.wgsl");
 /// Words per muscle in the summary buffer: peak, time of peak, final force,
@@ -124,6 +127,7 @@ pub fn module_source(model: ModelId) -> String {
     let info = model.info();
     [
         prelude(model).as_str(),
+        TYPES_WGSL,
         PATHS_WGSL,
         INTEGRATE_WGSL,
         info.shader,

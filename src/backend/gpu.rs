@@ -22,7 +22,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// The uniform block of one dispatch; mirrors `struct Config` in
-/// `shaders/driver.wgsl` (layout checked by a naga test).
+/// `shaders/types.wgsl` (layout checked by a naga test).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct GpuConfig {
@@ -560,6 +560,57 @@ impl GpuBackend {
     }
 }
 
+impl GpuConfig {
+    /// The uniform block of a dispatch of `m` muscles over the whole run
+    /// (`k_begin = 0`, `k_end = steps`), with the (base, stride) of the
+    /// length, drive and load words in the path buffer.
+    pub(crate) fn for_plan(
+        plan: &Plan,
+        m: usize,
+        has_init: bool,
+        n_params: usize,
+        [(len_base, len_stride), (drv_base, drv_stride), (load_base, load_stride)]: [(u32, u32); 3],
+    ) -> Self {
+        let mut channels = [[0u32; 4]; 2];
+        for (c, &id) in plan.channels.iter().enumerate() {
+            channels[c / 4][c % 4] = id as u32;
+        }
+        let mut slots = [[0u32; 4]; crate::model::MAX_CURVE_SLOTS];
+        for (k, s) in plan.slots.iter().enumerate() {
+            slots[k] = [
+                s.mode,
+                s.off as u32,
+                s.len as u32,
+                (s.value as f32).to_bits(),
+            ];
+        }
+        GpuConfig {
+            n: m as u32,
+            steps: plan.steps,
+            substeps: plan.substeps,
+            every: plan.every,
+            n_records: plan.n_records,
+            n_channels: plan.channels.len() as u32,
+            has_init: has_init as u32,
+            n_params: n_params as u32,
+            len_base,
+            len_stride,
+            drv_base,
+            drv_stride,
+            h: plan.h as f32,
+            inv_h: (1.0 / plan.h) as f32,
+            dt: plan.dt as f32,
+            pad0: 0.0,
+            load_base,
+            load_stride,
+            k_begin: 0,
+            k_end: plan.steps,
+            channels,
+            slots,
+        }
+    }
+}
+
 /// Time steps per dispatch for a plan: a run is split into segments whose
 /// loop iterations (time steps, substeps, RK4 stages, table bisections and
 /// the models' own iterations) stay within [`SEGMENT_LOOP_BUDGET`].
@@ -692,19 +743,6 @@ impl Backend for GpuBackend {
                     })
                     .collect::<Vec<_>>(),
             });
-        let mut channels = [[0u32; 4]; 2];
-        for (c, &id) in plan.channels.iter().enumerate() {
-            channels[c / 4][c % 4] = id as u32;
-        }
-        let mut slots = [[0u32; 4]; crate::model::MAX_CURVE_SLOTS];
-        for (k, s) in plan.slots.iter().enumerate() {
-            slots[k] = [
-                s.mode,
-                s.off as u32,
-                s.len as u32,
-                (s.value as f32).to_bits(),
-            ];
-        }
         let mut out: Vec<(MuscleSummary<f32>, Vec<f32>)> = Vec::with_capacity(n);
         let mut lo = 0usize;
         while lo < n {
@@ -749,30 +787,17 @@ impl Backend for GpuBackend {
                 &mut words,
             );
             q.write_buffer(&b.bufs[2], 0, bytemuck::cast_slice(&words));
-            let cfg = GpuConfig {
-                n: m as u32,
-                steps: plan.steps,
-                substeps: plan.substeps,
-                every: plan.every,
-                n_records: plan.n_records,
-                n_channels: nch as u32,
-                has_init: has_init as u32,
-                n_params: np as u32,
-                len_base,
-                len_stride,
-                drv_base,
-                drv_stride,
-                h: plan.h as f32,
-                inv_h: (1.0 / plan.h) as f32,
-                dt: plan.dt as f32,
-                pad0: 0.0,
-                load_base,
-                load_stride,
-                k_begin: 0,
-                k_end: plan.steps,
-                channels,
-                slots,
-            };
+            let cfg = GpuConfig::for_plan(
+                &plan,
+                m,
+                has_init,
+                np,
+                [
+                    (len_base, len_stride),
+                    (drv_base, drv_stride),
+                    (load_base, load_stride),
+                ],
+            );
             // dispatch the time segments, one submission each (the uniform
             // block changes between them), then copy back
             let scope = self

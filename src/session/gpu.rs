@@ -181,6 +181,7 @@ pub fn objective_source() -> String {
 pub fn grad_source() -> String {
     [
         crate::shader::prelude(ModelId::Martins1998).as_str(),
+        crate::shader::TYPES_WGSL,
         crate::shader::PATHS_WGSL,
         ModelId::Martins1998.info().shader,
         GRAD_MARTINS1998_WGSL,
@@ -280,43 +281,17 @@ impl GpuEngine {
             usage: wgpu::BufferUsages::MAP_READ | cd,
             mapped_at_creation: false,
         });
-        let mut channels = [[0u32; 4]; 2];
-        for (c, &id) in plan.channels.iter().enumerate() {
-            channels[c / 4][c % 4] = id as u32;
-        }
-        let mut slots = [[0u32; 4]; crate::model::MAX_CURVE_SLOTS];
-        for (k, s) in plan.slots.iter().enumerate() {
-            slots[k] = [
-                s.mode,
-                s.off as u32,
-                s.len as u32,
-                (s.value as f32).to_bits(),
-            ];
-        }
-        let cfg = GpuConfig {
-            n: batch as u32,
-            steps: plan.steps,
-            substeps: plan.substeps,
-            every: plan.every,
-            n_records: plan.n_records,
-            n_channels: plan.channels.len() as u32,
-            has_init: 0,
-            n_params: np as u32,
-            len_base,
-            len_stride,
-            drv_base,
-            drv_stride,
-            h: plan.h as f32,
-            inv_h: (1.0 / plan.h) as f32,
-            dt: plan.dt as f32,
-            pad0: 0.0,
-            load_base,
-            load_stride,
-            k_begin: 0,
-            k_end: plan.steps,
-            channels,
-            slots,
-        };
+        let cfg = GpuConfig::for_plan(
+            plan,
+            batch,
+            false,
+            np,
+            [
+                (len_base, len_stride),
+                (drv_base, drv_stride),
+                (load_base, load_stride),
+            ],
+        );
         let cfg_buf = d.create_buffer(&wgpu::BufferDescriptor {
             label: Some("session config"),
             size: std::mem::size_of::<GpuConfig>() as u64,

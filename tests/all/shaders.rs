@@ -63,7 +63,7 @@ fn config_layout_matches_rust() {
             }
             _ => None,
         })
-        .expect("struct Config in driver.wgsl");
+        .expect("struct Config in types.wgsl");
     assert_eq!(
         span as usize,
         size_of::<GpuConfig>(),
