@@ -236,49 +236,50 @@ fn write_npy(path: &Path, r: &Results) -> Result<()> {
     w.finish().map_err(&e)
 }
 
+/// Writes one array of an `.npz` archive (stored, zip64 when large).
+pub(crate) fn npz_put<T: npyz::AutoSerialize + Copy, W: std::io::Write + std::io::Seek>(
+    npz: &mut npyz::npz::NpzWriter<W>,
+    name: &str,
+    shape: &[u64],
+    data: impl IntoIterator<Item = T>,
+) -> std::io::Result<()> {
+    let bytes = shape.iter().product::<u64>() * std::mem::size_of::<T>() as u64;
+    let opts = npyz::zip::write::FileOptions::default()
+        .compression_method(npyz::zip::CompressionMethod::Stored)
+        .large_file(bytes >= (u32::MAX as u64) / 2);
+    let mut w = npz
+        .array::<T>(name, opts)?
+        .default_dtype()
+        .shape(shape)
+        .begin_nd()?;
+    w.extend(data)?;
+    w.finish()
+}
+
 fn write_npz(path: &Path, r: &Results) -> Result<()> {
     let e = io_err(path);
     let mut npz = npyz::npz::NpzWriter::create(path).map_err(&e)?;
     let n = r.n as u64;
     let s = &r.summary;
 
-    fn put<T: npyz::AutoSerialize + Copy, W: std::io::Write + std::io::Seek>(
-        npz: &mut npyz::npz::NpzWriter<W>,
-        name: &str,
-        shape: &[u64],
-        data: impl IntoIterator<Item = T>,
-    ) -> std::io::Result<()> {
-        let bytes = shape.iter().product::<u64>() * std::mem::size_of::<T>() as u64;
-        let opts = npyz::zip::write::FileOptions::default()
-            .compression_method(npyz::zip::CompressionMethod::Stored)
-            .large_file(bytes >= (u32::MAX as u64) / 2);
-        let mut w = npz
-            .array::<T>(name, opts)?
-            .default_dtype()
-            .shape(shape)
-            .begin_nd()?;
-        w.extend(data)?;
-        w.finish()
-    }
-
-    put(&mut npz, "peak_force", &[n], s.peak_force.iter().copied()).map_err(&e)?;
-    put(
+    npz_put(&mut npz, "peak_force", &[n], s.peak_force.iter().copied()).map_err(&e)?;
+    npz_put(
         &mut npz,
         "time_of_peak",
         &[n],
         s.time_of_peak.iter().copied(),
     )
     .map_err(&e)?;
-    put(&mut npz, "final_force", &[n], s.final_force.iter().copied()).map_err(&e)?;
-    put(&mut npz, "impulse", &[n], s.impulse.iter().copied()).map_err(&e)?;
-    put(
+    npz_put(&mut npz, "final_force", &[n], s.final_force.iter().copied()).map_err(&e)?;
+    npz_put(&mut npz, "impulse", &[n], s.impulse.iter().copied()).map_err(&e)?;
+    npz_put(
         &mut npz,
         "status",
         &[n],
         r.status.iter().map(|st| st.code()),
     )
     .map_err(&e)?;
-    put(
+    npz_put(
         &mut npz,
         "diverged_step",
         &[n],
@@ -287,12 +288,12 @@ fn write_npz(path: &Path, r: &Results) -> Result<()> {
     .map_err(&e)?;
     let mut names: Vec<String> = SUMMARY_KEYS.map(String::from).to_vec();
     for (key, col) in final_state_keys(r).into_iter().zip(&s.final_state) {
-        put(&mut npz, &key, &[n], col.iter().copied()).map_err(&e)?;
+        npz_put(&mut npz, &key, &[n], col.iter().copied()).map_err(&e)?;
         names.push(key);
     }
     if let Some(tr) = &r.trajectories {
         let nr = tr.times.len() as u64;
-        put(&mut npz, "time", &[nr], tr.times.iter().copied()).map_err(&e)?;
+        npz_put(&mut npz, "time", &[nr], tr.times.iter().copied()).map_err(&e)?;
         for (c, col) in tr.channels.iter().zip(&tr.data) {
             // a channel never shadows a summary array
             let key = if names.contains(c) {
@@ -300,7 +301,7 @@ fn write_npz(path: &Path, r: &Results) -> Result<()> {
             } else {
                 c.clone()
             };
-            put(&mut npz, &key, &[nr, n], col.iter().copied()).map_err(&e)?;
+            npz_put(&mut npz, &key, &[nr, n], col.iter().copied()).map_err(&e)?;
             names.push(key);
         }
     }

@@ -318,6 +318,35 @@ impl GpuContext {
         )
     }
 
+    /// Maps the first `bytes` of a MAP_READ buffer after the queue's work
+    /// and returns them as words (waits for the device; errors if it is lost).
+    pub(crate) fn read_buffer(&self, buf: &wgpu::Buffer, bytes: u64) -> Result<Vec<u32>> {
+        let slice = buf.slice(..bytes);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: Some(Duration::from_secs(3600)),
+            })
+            .map_err(|e| Error::Device(format!("waiting for the GPU failed: {e}")))?;
+        self.check_lost()?;
+        match rx.recv_timeout(Duration::from_secs(60)) {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(Error::Device(format!("readback failed: {e}"))),
+            Err(_) => return Err(Error::Device("readback never completed".into())),
+        }
+        let view = slice
+            .get_mapped_range()
+            .map_err(|e| Error::Device(format!("readback mapping failed: {e:?}")))?;
+        let v = bytemuck::cast_slice::<u8, u32>(&view).to_vec();
+        drop(view);
+        buf.unmap();
+        Ok(v)
+    }
+
     pub(crate) fn check_lost(&self) -> Result<()> {
         if let Some(m) = self.lost.lock().unwrap().as_ref() {
             return Err(Error::Device(format!("device lost: {m}")));
@@ -532,31 +561,7 @@ impl GpuBackend {
     }
 
     pub(crate) fn read(&self, buf: &wgpu::Buffer, bytes: u64) -> Result<Vec<u32>> {
-        let slice = buf.slice(..bytes);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        self.ctx
-            .device
-            .poll(wgpu::PollType::Wait {
-                submission_index: None,
-                timeout: Some(Duration::from_secs(3600)),
-            })
-            .map_err(|e| Error::Device(format!("waiting for the GPU failed: {e}")))?;
-        self.ctx.check_lost()?;
-        match rx.recv_timeout(Duration::from_secs(60)) {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(Error::Device(format!("readback failed: {e}"))),
-            Err(_) => return Err(Error::Device("readback never completed".into())),
-        }
-        let view = slice
-            .get_mapped_range()
-            .map_err(|e| Error::Device(format!("readback mapping failed: {e:?}")))?;
-        let v = bytemuck::cast_slice::<u8, u32>(&view).to_vec();
-        drop(view);
-        buf.unmap();
-        Ok(v)
+        self.ctx.read_buffer(buf, bytes)
     }
 }
 

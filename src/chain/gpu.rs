@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::integrate::{STATUS_DIVERGED, STATUS_OK};
 use crate::model::DIVERGENCE_FACTOR;
 use crate::results::Status;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// The chain's WGSL file.
 pub const CHAIN_WGSL: &str = include_str!("../../shaders/gunther2012_chain.wgsl");
@@ -112,29 +112,7 @@ pub fn module_source() -> String {
 }
 
 fn read(ctx: &GpuContext, buf: &wgpu::Buffer, bytes: u64) -> Result<Vec<u32>> {
-    let slice = buf.slice(..bytes);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    ctx.device()
-        .poll(wgpu::PollType::Wait {
-            submission_index: None,
-            timeout: Some(Duration::from_secs(3600)),
-        })
-        .map_err(|e| Error::Device(format!("waiting for the GPU failed: {e}")))?;
-    match rx.recv_timeout(Duration::from_secs(60)) {
-        Ok(Ok(())) => {}
-        Ok(Err(e)) => return Err(Error::Device(format!("readback failed: {e}"))),
-        Err(_) => return Err(Error::Device("readback never completed".into())),
-    }
-    let view = slice
-        .get_mapped_range()
-        .map_err(|e| Error::Device(format!("readback mapping failed: {e:?}")))?;
-    let v = bytemuck::cast_slice::<u8, u32>(&view).to_vec();
-    drop(view);
-    buf.unmap();
-    Ok(v)
+    ctx.read_buffer(buf, bytes)
 }
 
 /// Runs every chain on the GPU of `ctx` (f32, fixed-step ROS2 with the

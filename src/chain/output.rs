@@ -144,24 +144,6 @@ pub fn write_results(path: &Path, r: &ChainResults) -> Result<Vec<PathBuf>> {
 fn write_npz(path: &Path, r: &ChainResults) -> Result<()> {
     let e = io_err(path);
     let mut npz = npyz::npz::NpzWriter::create(path).map_err(&e)?;
-    fn put<T: npyz::AutoSerialize + Copy, W: std::io::Write + std::io::Seek>(
-        npz: &mut npyz::npz::NpzWriter<W>,
-        name: &str,
-        shape: &[u64],
-        data: impl IntoIterator<Item = T>,
-    ) -> std::io::Result<()> {
-        let bytes = shape.iter().product::<u64>() * std::mem::size_of::<T>() as u64;
-        let opts = npyz::zip::write::FileOptions::default()
-            .compression_method(npyz::zip::CompressionMethod::Stored)
-            .large_file(bytes >= (u32::MAX as u64) / 2);
-        let mut w = npz
-            .array::<T>(name, opts)?
-            .default_dtype()
-            .shape(shape)
-            .begin_nd()?;
-        w.extend(data)?;
-        w.finish()
-    }
     let n = r.n as u64;
     let s = &r.summary;
     for (name, col) in [
@@ -172,10 +154,11 @@ fn write_npz(path: &Path, r: &ChainResults) -> Result<()> {
         ("final_v_free", &s.final_state[0]),
         ("final_l_m", &s.final_state[1]),
     ] {
-        put(&mut npz, name, &[n], col.iter().copied()).map_err(&e)?;
+        crate::output::npz_put(&mut npz, name, &[n], col.iter().copied()).map_err(&e)?;
     }
-    put(&mut npz, "status", &[n], r.status.iter().map(|x| x.code())).map_err(&e)?;
-    put(
+    crate::output::npz_put(&mut npz, "status", &[n], r.status.iter().map(|x| x.code()))
+        .map_err(&e)?;
+    crate::output::npz_put(
         &mut npz,
         "diverged_step",
         &[n],
@@ -184,9 +167,9 @@ fn write_npz(path: &Path, r: &ChainResults) -> Result<()> {
     .map_err(&e)?;
     if let Some(tr) = &r.trajectories {
         let nr = tr.times.len() as u64;
-        put(&mut npz, "time", &[nr], tr.times.iter().copied()).map_err(&e)?;
+        crate::output::npz_put(&mut npz, "time", &[nr], tr.times.iter().copied()).map_err(&e)?;
         for (c, col) in tr.channels.iter().zip(&tr.data) {
-            put(&mut npz, c, &[nr, n], col.iter().copied()).map_err(&e)?;
+            crate::output::npz_put(&mut npz, c, &[nr, n], col.iter().copied()).map_err(&e)?;
         }
     }
     npz.zip_writer().finish().map_err(|z| Error::Io {

@@ -212,24 +212,6 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
     }
 }
 
-fn put<T: npyz::AutoSerialize + Copy, W: std::io::Write + std::io::Seek>(
-    npz: &mut npyz::npz::NpzWriter<W>,
-    name: &str,
-    shape: &[u64],
-    data: impl IntoIterator<Item = T>,
-) -> std::io::Result<()> {
-    use npyz::WriterBuilder;
-    let opts = npyz::zip::write::FileOptions::default()
-        .compression_method(npyz::zip::CompressionMethod::Stored);
-    let mut w = npz
-        .array::<T>(name, opts)?
-        .default_dtype()
-        .shape(shape)
-        .begin_nd()?;
-    w.extend(data)?;
-    w.finish()
-}
-
 /// Writes `montecarlo.npz`.
 pub fn write_npz(path: &Path, acc: &Accum, r: &Report) -> Result<()> {
     let e = io(path);
@@ -238,22 +220,27 @@ pub fn write_npz(path: &Path, acc: &Accum, r: &Report) -> Result<()> {
     let nr = r.times.len() as u64;
     let ns = SUMMARIES.len() as u64;
     let np = r.params.len() as u64;
-    put(&mut z, "quantile_levels", &[nq], r.levels.iter().copied()).map_err(&e)?;
-    put(&mut z, "time", &[nr], r.times.iter().copied()).map_err(&e)?;
+    crate::output::npz_put(&mut z, "quantile_levels", &[nq], r.levels.iter().copied())
+        .map_err(&e)?;
+    crate::output::npz_put(&mut z, "time", &[nr], r.times.iter().copied()).map_err(&e)?;
     for c in &r.channels {
         let n = &c.name;
-        put(&mut z, &format!("{n}_mean"), &[nr], c.mean.iter().copied()).map_err(&e)?;
-        put(&mut z, &format!("{n}_sd"), &[nr], c.sd.iter().copied()).map_err(&e)?;
-        put(&mut z, &format!("{n}_min"), &[nr], c.min.iter().copied()).map_err(&e)?;
-        put(&mut z, &format!("{n}_max"), &[nr], c.max.iter().copied()).map_err(&e)?;
-        put(
+        crate::output::npz_put(&mut z, &format!("{n}_mean"), &[nr], c.mean.iter().copied())
+            .map_err(&e)?;
+        crate::output::npz_put(&mut z, &format!("{n}_sd"), &[nr], c.sd.iter().copied())
+            .map_err(&e)?;
+        crate::output::npz_put(&mut z, &format!("{n}_min"), &[nr], c.min.iter().copied())
+            .map_err(&e)?;
+        crate::output::npz_put(&mut z, &format!("{n}_max"), &[nr], c.max.iter().copied())
+            .map_err(&e)?;
+        crate::output::npz_put(
             &mut z,
             &format!("{n}_quantiles"),
             &[nq, nr],
             c.quantiles.iter().flatten().copied(),
         )
         .map_err(&e)?;
-        put(
+        crate::output::npz_put(
             &mut z,
             &format!("{n}_count"),
             &[nr],
@@ -263,11 +250,11 @@ pub fn write_npz(path: &Path, acc: &Accum, r: &Report) -> Result<()> {
     }
     let sv =
         |f: &dyn Fn(&super::report::Series) -> f64| r.summaries.iter().map(f).collect::<Vec<f64>>();
-    put(&mut z, "summary_mean", &[ns], sv(&|s| s.mean[0])).map_err(&e)?;
-    put(&mut z, "summary_sd", &[ns], sv(&|s| s.sd[0])).map_err(&e)?;
-    put(&mut z, "summary_min", &[ns], sv(&|s| s.min[0])).map_err(&e)?;
-    put(&mut z, "summary_max", &[ns], sv(&|s| s.max[0])).map_err(&e)?;
-    put(
+    crate::output::npz_put(&mut z, "summary_mean", &[ns], sv(&|s| s.mean[0])).map_err(&e)?;
+    crate::output::npz_put(&mut z, "summary_sd", &[ns], sv(&|s| s.sd[0])).map_err(&e)?;
+    crate::output::npz_put(&mut z, "summary_min", &[ns], sv(&|s| s.min[0])).map_err(&e)?;
+    crate::output::npz_put(&mut z, "summary_max", &[ns], sv(&|s| s.max[0])).map_err(&e)?;
+    crate::output::npz_put(
         &mut z,
         "summary_quantiles",
         &[ns, nq],
@@ -276,30 +263,32 @@ pub fn write_npz(path: &Path, acc: &Accum, r: &Report) -> Result<()> {
             .flat_map(|s| s.quantiles.iter().map(|q| q[0])),
     )
     .map_err(&e)?;
-    put(&mut z, "param_nominal", &[np], acc.nominal.iter().copied()).map_err(&e)?;
-    put(
+    crate::output::npz_put(&mut z, "param_nominal", &[np], acc.nominal.iter().copied())
+        .map_err(&e)?;
+    crate::output::npz_put(
         &mut z,
         "param_mean",
         &[np],
         acc.param_moments.iter().map(|m| m.mean),
     )
     .map_err(&e)?;
-    put(
+    crate::output::npz_put(
         &mut z,
         "param_sd",
         &[np],
         acc.param_moments.iter().map(|m| m.sd()),
     )
     .map_err(&e)?;
-    put(&mut z, "src", &[ns, np], r.src.iter().flatten().copied()).map_err(&e)?;
-    put(
+    crate::output::npz_put(&mut z, "src", &[ns, np], r.src.iter().flatten().copied())
+        .map_err(&e)?;
+    crate::output::npz_put(
         &mut z,
         "spearman",
         &[ns, np],
         r.spearman.iter().flatten().copied(),
     )
     .map_err(&e)?;
-    put(
+    crate::output::npz_put(
         &mut z,
         "counts",
         &[5],

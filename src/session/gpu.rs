@@ -15,7 +15,6 @@ use crate::plan::Plan;
 use crate::protocol::Protocol;
 use crate::shader::{SUMMARY_WORDS, WORKGROUP_SIZE};
 use std::sync::Arc;
-use std::time::Duration;
 
 /// WGSL of the objective pass.
 pub const OBJECTIVE_WGSL: &str = include_str!("../../shaders/objective.wgsl");
@@ -450,28 +449,8 @@ impl GpuEngine {
             return Err(Error::GpuValidation(e.to_string()));
         }
         self.ctx.check_lost()?;
-        let slice = self.staging.slice(..bytes);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        d.poll(wgpu::PollType::Wait {
-            submission_index: None,
-            timeout: Some(Duration::from_secs(3600)),
-        })
-        .map_err(|e| Error::Device(format!("waiting for the GPU failed: {e}")))?;
-        self.ctx.check_lost()?;
-        match rx.recv_timeout(Duration::from_secs(60)) {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(Error::Device(format!("readback failed: {e}"))),
-            Err(_) => return Err(Error::Device("readback never completed".into())),
-        }
-        let view = slice
-            .get_mapped_range()
-            .map_err(|e| Error::Device(format!("readback mapping failed: {e:?}")))?;
-        let v = bytemuck::cast_slice::<u8, f32>(&view).to_vec();
-        drop(view);
-        self.staging.unmap();
+        let v = self.ctx.read_buffer(&self.staging, bytes)?;
+        let v = v.into_iter().map(f32::from_bits).collect();
         Ok(v)
     }
 
