@@ -185,6 +185,8 @@ pub struct GpuContext {
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     pipelines: Mutex<HashMap<PipelineKey, wgpu::ComputePipeline>>,
+    /// Pipelines of other engines' modules, by label and override constants.
+    named: Mutex<HashMap<(String, Vec<(String, u64)>), wgpu::ComputePipeline>>,
     lost: Arc<Mutex<Option<String>>>,
     uncaptured: Arc<Mutex<Option<String>>>,
 }
@@ -284,6 +286,7 @@ impl GpuContext {
             layout,
             pipeline_layout,
             pipelines: Mutex::new(HashMap::new()),
+            named: Mutex::new(HashMap::new()),
             lost,
             uncaptured,
         })
@@ -365,6 +368,31 @@ impl GpuContext {
         let pipeline =
             self.compile_wgsl(key.model.id(), &module_source(key.model), &key.constants())?;
         self.pipelines.lock().unwrap().insert(key, pipeline.clone());
+        Ok(pipeline)
+    }
+
+    /// As [`GpuContext::compile_wgsl`], built once per context: a module whose
+    /// source depends only on `label` is compiled on the first call and the
+    /// pipeline reused after that (for engines outside the driver, such as
+    /// the Günther chain).
+    pub fn cached_wgsl(
+        &self,
+        label: &str,
+        src: impl FnOnce() -> String,
+        constants: &[(&str, f64)],
+    ) -> Result<wgpu::ComputePipeline> {
+        let key = (
+            label.to_string(),
+            constants
+                .iter()
+                .map(|(k, v)| (k.to_string(), v.to_bits()))
+                .collect::<Vec<_>>(),
+        );
+        if let Some(p) = self.named.lock().unwrap().get(&key) {
+            return Ok(p.clone());
+        }
+        let pipeline = self.compile_wgsl(label, &src(), constants)?;
+        self.named.lock().unwrap().insert(key, pipeline.clone());
         Ok(pipeline)
     }
 

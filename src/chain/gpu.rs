@@ -124,9 +124,9 @@ pub fn run_gpu(
 ) -> Result<ChainResults> {
     let t0 = Instant::now();
     let (names, codes) = prepare(pop, proto)?;
-    let pipeline = ctx.compile_wgsl(
+    let pipeline = ctx.cached_wgsl(
         super::CHAIN_ID,
-        &module_source(),
+        module_source,
         &[("WG_SIZE", WORKGROUP_SIZE as f64)],
     )?;
     let dev = ctx.device();
