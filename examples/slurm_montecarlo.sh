@@ -5,8 +5,8 @@
 #   sbatch examples/slurm_montecarlo.sh            # submits the array and the merge
 #
 # Each array task runs shard $SLURM_ARRAY_TASK_ID of $SHARDS (0-based) and
-# writes its results, state.json included, to $OUT/shard_<k>; the merge job
-# reads every $OUT/shard_*/state.json and writes the merged study to $OUT/merged.
+# writes its results, state.bin included, to $OUT/shard_<k>; the merge job
+# reads every $OUT/shard_*/state.bin and writes the merged study to $OUT/merged.
 # Every shard draws its muscles from the same (seed, index) streams and sets
 # its histogram edges from the same pilot muscles, so the split does not
 # change a single sample and the merged quantiles equal one run's.
@@ -39,5 +39,5 @@ K=$SLURM_ARRAY_TASK_ID
 if [[ "$K" == "0" ]]; then
     sbatch --dependency=afterok:"$SLURM_ARRAY_JOB_ID" --job-name=hillbatch-mc-merge \
         --output=mc_%j_merge.log \
-        --wrap="$HILLBATCH merge $OUT/shard_*/state.json --out $OUT/merged"
+        --wrap="$HILLBATCH merge $OUT/shard_*/state.bin --out $OUT/merged"
 fi

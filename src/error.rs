@@ -32,7 +32,7 @@ pub enum Error {
         reason: String,
     },
     /// A model id that hillbatch does not know.
-    #[error("unknown model `{0}` (known: {known})", known = crate::model::MODEL_IDS.join(", "))]
+    #[error("unknown model `{0}` (known: {known}, and {chain} with its own engine)", known = crate::model::MODEL_IDS.join(", "), chain = crate::chain::CHAIN_ID)]
     UnknownModel(String),
     /// A curve name that the model does not have.
     #[error("model `{model}` has no curve `{curve}` (it has: {known})")]

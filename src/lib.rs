@@ -20,12 +20,14 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod atomic;
 pub mod backend;
 pub mod chain;
 pub mod curves;
 pub mod error;
 pub mod hill;
 pub mod integrate;
+pub mod limits;
 pub mod model;
 pub mod models;
 pub mod montecarlo;

@@ -31,21 +31,66 @@ use crate::error::{Error, Result};
 use crate::results::{Results, Status};
 use npyz::WriterBuilder;
 use std::fmt::Write as _;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Writes `r` to `path`, choosing the format by extension (`.csv`, `.npy`,
 /// `.npz`); returns every file written (a trajectory CSV may come with a
 /// summary CSV).
 pub fn write_results(path: &Path, r: &Results) -> Result<Vec<PathBuf>> {
+    write_results_impl(path, r, &[])
+}
+
+// ---- per-muscle parameters (issue 12): `param_<name>_<unit>` CSV columns and
+// `param_<name>` .npz arrays, in SI units, after every other column/array ----
+
+/// A per-muscle parameter column: CSV header, `.npz` array name, values.
+type ParamColumn<'a> = (String, String, &'a [f64]);
+
+/// The parameter columns of `pop` (one per model parameter, storage order).
+fn param_columns(pop: &crate::population::Population) -> Vec<ParamColumn<'_>> {
+    let info = pop.model().info();
+    info.params
+        .iter()
+        .zip(pop.params())
+        .map(|(p, col)| {
+            (
+                format!("param_{}{}", p.name, unit_suffix(p.unit)),
+                format!("param_{}", p.name),
+                col.as_slice(),
+            )
+        })
+        .collect()
+}
+
+/// As [`write_results`], and also writes the parameters each muscle ran with
+/// (after `[spread]` or sampling; SI units): columns
+/// `param_<name>[_<unit>]` at the end of the CSV summary table, arrays
+/// `param_<name>` (float64, `(n,)`) in the `.npz` (`.npy` keeps the summary
+/// table only). `pop` must be the population that produced `r`.
+pub fn write_results_with_params(
+    path: &Path,
+    r: &Results,
+    pop: &crate::population::Population,
+) -> Result<Vec<PathBuf>> {
+    if pop.len() != r.n {
+        return Err(Error::setting(
+            "population",
+            format!("has {} muscles but the results {}", pop.len(), r.n),
+        ));
+    }
+    write_results_impl(path, r, &param_columns(pop))
+}
+
+fn write_results_impl(path: &Path, r: &Results, extra: &[ParamColumn]) -> Result<Vec<PathBuf>> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(|e| e.to_ascii_lowercase());
     match ext.as_deref() {
-        Some("csv") => write_csv(path, r),
+        Some("csv") => write_csv(path, r, extra),
         Some("npy") => write_npy(path, r).map(|()| vec![path.to_path_buf()]),
-        Some("npz") => write_npz(path, r).map(|()| vec![path.to_path_buf()]),
+        Some("npz") => write_npz(path, r, extra).map(|()| vec![path.to_path_buf()]),
         _ => Err(Error::setting(
             "--out",
             format!(
@@ -136,6 +181,41 @@ const SUMMARY_KEYS: [&str; 7] = [
     "time",
 ];
 
+/// Text of an f64 that reads back exactly, with an exponent when very large
+/// or very small (`1e87`, not 88 digits).
+pub fn fmt_f64(x: f64) -> String {
+    let a = x.abs();
+    if x.is_finite() && a != 0.0 && !(1e-5..1e16).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// Text of a result of an f32 backend: its shortest f32 digits (`0.15`,
+/// not `0.15000000596046448`), which read back to the same f32 value.
+pub fn fmt_f32(x: f64) -> String {
+    let f = x as f32;
+    if f as f64 != x {
+        return fmt_f64(x);
+    }
+    let a = f.abs();
+    if f.is_finite() && a != 0.0 && !(1e-5..1e16).contains(&a) {
+        format!("{f:e}")
+    } else {
+        format!("{f}")
+    }
+}
+
+/// The number format of a run's values: f32 digits for the f32 backends.
+fn number_format(r: &Results) -> fn(f64) -> String {
+    if r.backend == "cpu-f64" {
+        fmt_f64
+    } else {
+        fmt_f32
+    }
+}
+
 fn status_word(s: Status) -> &'static str {
     match s {
         Status::Ok => "ok",
@@ -144,10 +224,14 @@ fn status_word(s: Status) -> &'static str {
     }
 }
 
-fn write_csv(path: &Path, r: &Results) -> Result<Vec<PathBuf>> {
+fn write_csv(path: &Path, r: &Results, extra: &[ParamColumn]) -> Result<Vec<PathBuf>> {
     let e = io_err(path);
-    let mut w = BufWriter::new(std::fs::File::create(path).map_err(&e)?);
-    writeln!(w, "{}", summary_columns(r).join(",")).map_err(&e)?;
+    let num = number_format(r);
+    let af = crate::atomic::AtomicFile::create(path)?;
+    let mut w = af.writer()?;
+    let mut header = summary_columns(r);
+    header.extend(extra.iter().map(|(h, _, _)| h.clone()));
+    writeln!(w, "{}", header.join(",")).map_err(&e)?;
     let s = &r.summary;
     let mut line = String::new();
     for i in 0..r.n {
@@ -158,18 +242,23 @@ fn write_csv(path: &Path, r: &Results) -> Result<Vec<PathBuf>> {
             "{i},{},{},{},{},{},{}",
             status_word(st),
             st.step(),
-            s.peak_force[i],
-            s.time_of_peak[i],
-            s.final_force[i],
-            s.impulse[i]
+            num(s.peak_force[i]),
+            num(s.time_of_peak[i]),
+            num(s.final_force[i]),
+            num(s.impulse[i])
         );
         for col in &s.final_state {
+            let _ = write!(line, ",{}", num(col[i]));
+        }
+        for (_, _, col) in extra {
             let _ = write!(line, ",{}", col[i]);
         }
         writeln!(w, "{line}").map_err(&e)?;
     }
     w.flush().map_err(&e)?;
+    drop(w);
     let mut written = vec![path.to_path_buf()];
+    let mut parts = vec![af];
     if let Some(tr) = &r.trajectories {
         let stem = path
             .file_stem()
@@ -177,7 +266,8 @@ fn write_csv(path: &Path, r: &Results) -> Result<Vec<PathBuf>> {
             .unwrap_or("results");
         let tpath = path.with_file_name(format!("{stem}_traj.csv"));
         let e = io_err(&tpath);
-        let mut w = BufWriter::new(std::fs::File::create(&tpath).map_err(&e)?);
+        let taf = crate::atomic::AtomicFile::create(&tpath)?;
+        let mut w = taf.writer()?;
         let mut header = String::from("muscle,time_s");
         for c in &tr.channels {
             header.push(',');
@@ -188,9 +278,9 @@ fn write_csv(path: &Path, r: &Results) -> Result<Vec<PathBuf>> {
         for i in 0..n {
             for (k, t) in tr.times.iter().enumerate() {
                 line.clear();
-                let _ = write!(line, "{i},{t}");
+                let _ = write!(line, "{i},{}", fmt_f64(*t));
                 for col in &tr.data {
-                    let _ = write!(line, ",{}", col[k * n + i]);
+                    let _ = write!(line, ",{}", num(col[k * n + i]));
                 }
                 writeln!(w, "{line}").map_err(&e)?;
             }
@@ -198,7 +288,12 @@ fn write_csv(path: &Path, r: &Results) -> Result<Vec<PathBuf>> {
         w.flush().map_err(&e)?;
         drop(w);
         drop(e);
+        parts.push(taf);
         written.push(tpath);
+    }
+    // rename only once every part is complete
+    for af in parts {
+        af.commit()?;
     }
     Ok(written)
 }
@@ -225,7 +320,8 @@ fn summary_rows(r: &Results) -> impl Iterator<Item = f64> + '_ {
 fn write_npy(path: &Path, r: &Results) -> Result<()> {
     let e = io_err(path);
     let cols = summary_columns(r).len() as u64;
-    let file = BufWriter::new(std::fs::File::create(path).map_err(&e)?);
+    let af = crate::atomic::AtomicFile::create(path)?;
+    let file = af.writer()?;
     let mut w = npyz::WriteOptions::<f64>::new()
         .default_dtype()
         .shape(&[r.n as u64, cols])
@@ -233,7 +329,8 @@ fn write_npy(path: &Path, r: &Results) -> Result<()> {
         .begin_nd()
         .map_err(&e)?;
     w.extend(summary_rows(r)).map_err(&e)?;
-    w.finish().map_err(&e)
+    w.finish().map_err(&e)?;
+    af.commit().map(|_| ())
 }
 
 /// Writes one array of an `.npz` archive (stored, zip64 when large).
@@ -256,9 +353,10 @@ pub(crate) fn npz_put<T: npyz::AutoSerialize + Copy, W: std::io::Write + std::io
     w.finish()
 }
 
-fn write_npz(path: &Path, r: &Results) -> Result<()> {
+fn write_npz(path: &Path, r: &Results, extra: &[ParamColumn]) -> Result<()> {
     let e = io_err(path);
-    let mut npz = npyz::npz::NpzWriter::create(path).map_err(&e)?;
+    let af = crate::atomic::AtomicFile::create(path)?;
+    let mut npz = npyz::npz::NpzWriter::new(af.writer()?);
     let n = r.n as u64;
     let s = &r.summary;
 
@@ -291,6 +389,10 @@ fn write_npz(path: &Path, r: &Results) -> Result<()> {
         npz_put(&mut npz, &key, &[n], col.iter().copied()).map_err(&e)?;
         names.push(key);
     }
+    for (_, key, col) in extra {
+        npz_put(&mut npz, key, &[n], col.iter().copied()).map_err(&e)?;
+        names.push(key.clone());
+    }
     if let Some(tr) = &r.trajectories {
         let nr = tr.times.len() as u64;
         npz_put(&mut npz, "time", &[nr], tr.times.iter().copied()).map_err(&e)?;
@@ -305,11 +407,13 @@ fn write_npz(path: &Path, r: &Results) -> Result<()> {
             names.push(key);
         }
     }
-    npz.zip_writer().finish().map_err(|z| Error::Io {
+    let mut w = npz.zip_writer().finish().map_err(|z| Error::Io {
         path: path.display().to_string(),
         source: z.into(),
     })?;
-    Ok(())
+    w.flush().map_err(&e)?;
+    drop(w);
+    af.commit().map(|_| ())
 }
 
 /// Mean, min and max of the finite values of `xs` at `idx`.

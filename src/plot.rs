@@ -86,12 +86,31 @@ pub fn lines_png(
     x_label: &str,
     y_label: &str,
     lines: &[Line],
+    size: (u32, u32),
+) -> Result<()> {
+    lines_png_ylim(path, title, x_label, y_label, lines, size, None)
+}
+
+/// As [`lines_png`], with the y axis fixed to `ylim` (`(lo, hi)`) when given
+/// instead of fitted to the data.
+pub fn lines_png_ylim(
+    path: &FsPath,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    lines: &[Line],
     (width, height): (u32, u32),
+    ylim: Option<(f64, f64)>,
 ) -> Result<()> {
     ensure_font();
     let (x0, x1) = padded_range(lines.iter().flat_map(|l| l.x.iter()));
-    let (y0, y1) = padded_range(lines.iter().flat_map(|l| l.y.iter()));
-    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
+    let (y0, y1) = match ylim {
+        Some((lo, hi)) if lo < hi => (lo, hi),
+        _ => padded_range(lines.iter().flat_map(|l| l.y.iter())),
+    };
+    let af = crate::atomic::AtomicFile::create(path)?;
+    let tmp = af.tmp_path().to_path_buf();
+    let root = BitMapBackend::new(&tmp, (width, height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, (FONT, 22))
@@ -131,5 +150,6 @@ pub fn lines_png(
             .map_err(|e| draw_err(path, e))?;
     }
     root.present().map_err(|e| draw_err(path, e))?;
-    Ok(())
+    drop(root);
+    af.commit().map(|_| ())
 }

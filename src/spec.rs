@@ -115,7 +115,7 @@ pub struct Spec {
 #[serde(deny_unknown_fields)]
 struct RawSpec {
     model: Option<String>,
-    muscles: Option<usize>,
+    muscles: Option<toml::Value>,
     osim: Option<RawOsim>,
     #[serde(default)]
     seed: u64,
@@ -268,9 +268,31 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
                     )
                 })?
                 .parse()?;
-            let n = raw
-                .muscles
-                .ok_or_else(|| Error::setting("muscles", "missing: give the number of muscles"))?;
+            let n = match &raw.muscles {
+                None => return Err(Error::setting("muscles", "missing: give the number of muscles")),
+                Some(toml::Value::Integer(i)) => *i,
+                Some(v) => {
+                    return Err(Error::setting(
+                        "muscles",
+                        format!("must be a whole number >= 1, got {v}"),
+                    ))
+                }
+            };
+            if n < 1 {
+                return Err(Error::setting(
+                    "muscles",
+                    format!("must be a whole number >= 1, got {n}"),
+                ));
+            }
+            let info = model.info();
+            let rp = &raw.protocol;
+            let per = crate::limits::bytes_per_muscle(
+                info.params.len(),
+                info.states.len(),
+                recorded_values(rp),
+            );
+            crate::limits::check_population("muscles", n as u64, per)?;
+            let n = n as usize;
             (Population::builder(model, n), model, n, None)
         }
     };
@@ -406,11 +428,41 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
         record,
         load: rp.load.clone().map(LoadSet::Shared),
     };
-    protocol.validate(&population)?;
+    // name the table the drive was given in ([protocol.excitation], ...)
+    protocol.validate(&population).map_err(|e| {
+        let own = format!("protocol.{key}");
+        match e {
+            Error::InvalidSetting { field, reason } if field == "protocol.drive" => {
+                Error::InvalidSetting { field: own, reason }
+            }
+            Error::InvalidField {
+                muscle,
+                field,
+                reason,
+            } if field == "protocol.drive" => Error::InvalidField {
+                muscle,
+                field: own,
+                reason,
+            },
+            e => e,
+        }
+    })?;
     Ok(Spec {
         population,
         protocol,
     })
+}
+
+/// Values recorded per muscle by a raw protocol (records × channels), for
+/// the memory check; 0 when the protocol is not valid yet (it is checked later).
+fn recorded_values(rp: &RawProtocol) -> u64 {
+    let Some(r) = &rp.record else { return 0 };
+    let steps = rp.duration / rp.dt;
+    if !(steps.is_finite() && steps >= 0.0) || r.every == 0 {
+        return 0;
+    }
+    let recs = (steps / r.every as f64).min(1e15) as u64 + 1;
+    recs.saturating_mul(r.channels.len() as u64)
 }
 
 /// A TOML value as an `f64`, with an error naming `field`.

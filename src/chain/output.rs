@@ -15,7 +15,7 @@ use crate::error::{Error, Result};
 use crate::results::Status;
 use npyz::WriterBuilder;
 use std::fmt::Write as _;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Summary column names.
@@ -70,7 +70,8 @@ pub fn write_results(path: &Path, r: &ChainResults) -> Result<Vec<PathBuf>> {
     let e = io_err(path);
     match ext.as_deref() {
         Some("csv") => {
-            let mut w = BufWriter::new(std::fs::File::create(path).map_err(&e)?);
+            let af = crate::atomic::AtomicFile::create(path)?;
+            let mut w = af.writer()?;
             writeln!(w, "{}", COLUMNS.join(",")).map_err(&e)?;
             for i in 0..r.n {
                 let v = row(r, i);
@@ -89,6 +90,8 @@ pub fn write_results(path: &Path, r: &ChainResults) -> Result<Vec<PathBuf>> {
                 .map_err(&e)?;
             }
             w.flush().map_err(&e)?;
+            drop(w);
+            let mut parts = vec![af];
             let mut files = vec![path.to_path_buf()];
             if let Some(tr) = &r.trajectories {
                 let stem = path
@@ -97,7 +100,8 @@ pub fn write_results(path: &Path, r: &ChainResults) -> Result<Vec<PathBuf>> {
                     .unwrap_or("results");
                 let tp = path.with_file_name(format!("{stem}_traj.csv"));
                 let e = io_err(&tp);
-                let mut w = BufWriter::new(std::fs::File::create(&tp).map_err(&e)?);
+                let taf = crate::atomic::AtomicFile::create(&tp)?;
+                let mut w = taf.writer()?;
                 writeln!(w, "muscle,time_s,{}", tr.channels.join(",")).map_err(&e)?;
                 let mut line = String::new();
                 for i in 0..r.n {
@@ -111,12 +115,19 @@ pub fn write_results(path: &Path, r: &ChainResults) -> Result<Vec<PathBuf>> {
                     }
                 }
                 w.flush().map_err(&e)?;
+                drop(w);
+                parts.push(taf);
                 files.push(tp.clone());
+            }
+            // rename only once every part is complete
+            for af in parts {
+                af.commit()?;
             }
             Ok(files)
         }
         Some("npy") => {
-            let file = BufWriter::new(std::fs::File::create(path).map_err(&e)?);
+            let af = crate::atomic::AtomicFile::create(path)?;
+            let file = af.writer()?;
             let mut w = npyz::WriteOptions::<f64>::new()
                 .default_dtype()
                 .shape(&[r.n as u64, COLUMNS.len() as u64])
@@ -125,6 +136,7 @@ pub fn write_results(path: &Path, r: &ChainResults) -> Result<Vec<PathBuf>> {
                 .map_err(&e)?;
             w.extend((0..r.n).flat_map(|i| row(r, i))).map_err(&e)?;
             w.finish().map_err(&e)?;
+            af.commit()?;
             Ok(vec![path.to_path_buf()])
         }
         Some("npz") => {
@@ -143,7 +155,8 @@ pub fn write_results(path: &Path, r: &ChainResults) -> Result<Vec<PathBuf>> {
 
 fn write_npz(path: &Path, r: &ChainResults) -> Result<()> {
     let e = io_err(path);
-    let mut npz = npyz::npz::NpzWriter::create(path).map_err(&e)?;
+    let af = crate::atomic::AtomicFile::create(path)?;
+    let mut npz = npyz::npz::NpzWriter::new(af.writer()?);
     let n = r.n as u64;
     let s = &r.summary;
     for (name, col) in [
@@ -172,11 +185,13 @@ fn write_npz(path: &Path, r: &ChainResults) -> Result<()> {
             crate::output::npz_put(&mut npz, c, &[nr, n], col.iter().copied()).map_err(&e)?;
         }
     }
-    npz.zip_writer().finish().map_err(|z| Error::Io {
+    let mut w = npz.zip_writer().finish().map_err(|z| Error::Io {
         path: path.display().to_string(),
         source: z.into(),
     })?;
-    Ok(())
+    w.flush().map_err(&e)?;
+    drop(w);
+    af.commit().map(|_| ())
 }
 
 /// A short summary for the terminal: one line per muscle (up to 20).

@@ -82,7 +82,11 @@ pub fn main(a: Args) -> Result<()> {
     let mut out = String::with_capacity(32 * xs.len());
     out.push_str("x,y\n");
     for (x, y) in xs.iter().zip(&ys) {
-        out.push_str(&format!("{x},{y}\n"));
+        out.push_str(&format!(
+            "{},{}\n",
+            hillbatch::output::fmt_f64(*x),
+            hillbatch::output::fmt_f64(*y)
+        ));
     }
     out!("{out}");
     // say so when part of the range lies outside the curve's domain

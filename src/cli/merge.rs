@@ -7,7 +7,7 @@ use std::path::PathBuf;
 /// Arguments of `hillbatch merge`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Shard output directories (or their state.json files).
+    /// Shard (or merged) output directories, or their state.bin files.
     #[arg(required = true)]
     shards: Vec<PathBuf>,
     /// Output directory of the merged study.
@@ -17,11 +17,11 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn main(a: Args) -> Result<()> {
-    let mut accs = Vec::new();
-    for p in &a.shards {
-        accs.push(shard::load_state(p).with_context(|| format!("reading shard {}", p.display()))?);
-    }
-    let acc = shard::merge_all(accs)?;
+    hillbatch::atomic::check_writable_dir("--out", &a.out)?;
+    // one state at a time: memory stays at two states whatever the count
+    let t0 = std::time::Instant::now();
+    let acc = shard::merge_files(&a.shards)?;
+    let merge_s = t0.elapsed().as_secs_f64();
     let n = acc.settings.samples;
     let done = acc.n_done();
     if done < n {
@@ -35,8 +35,26 @@ pub fn main(a: Args) -> Result<()> {
     if !rep.params.is_empty() {
         out!("{}", report::sensitivity_table(&rep));
     }
+    eprintln!(
+        "merged {} states in {merge_s:.2} s ({:.2} s with the outputs)",
+        a.shards.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    if let Some(kb) = super::montecarlo::peak_rss_kib() {
+        eprintln!(
+            "peak resident memory (VmHWM): {:.1} MiB",
+            kb as f64 / 1024.0
+        );
+    }
     for f in &files {
         eprintln!("wrote {}", f.display());
+    }
+    if acc.n_ok == 0 {
+        anyhow::bail!(
+            "no valid sample in the merged study: of {done} muscles, {} invalid and {} diverged",
+            acc.n_invalid,
+            acc.n_diverged
+        );
     }
     Ok(())
 }

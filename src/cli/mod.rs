@@ -85,7 +85,7 @@ enum Command {
     Plot(plot::Args),
     /// Monte Carlo parameter-uncertainty study: a spec with [montecarlo] and [distributions].
     Montecarlo(montecarlo::Args),
-    /// Merge the shard results (state.json) of one Monte Carlo study.
+    /// Merge the shard (or merged) results (state.bin) of one Monte Carlo study.
     Merge(merge::Args),
 }
 
@@ -164,6 +164,20 @@ pub fn quiet_vulkan_runtime_dir() {
     }
     // single-threaded here: called first thing in main
     std::env::set_var("XDG_RUNTIME_DIR", &dir);
+}
+
+/// Installs a Ctrl-C handler that removes the partial output files of this
+/// process (see `hillbatch::atomic`) and exits with status 130 at once.
+pub fn interrupt_removes_partial_files() {
+    let _ = ctrlc::set_handler(|| {
+        let k = hillbatch::atomic::remove_partial_files();
+        if k > 0 {
+            eprintln!("\ninterrupted: removed {k} partial output file(s); nothing was written");
+        } else {
+            eprintln!("\ninterrupted");
+        }
+        std::process::exit(130);
+    });
 }
 
 /// Opens a backend; also returns why it was chosen.

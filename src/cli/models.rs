@@ -93,8 +93,12 @@ fn curve_text(c: &LoadCurve) -> String {
 fn describe(i: &ModelInfo) -> String {
     let mut o = String::new();
     o.push_str(&format!("{}: {}\nsource: {}\n", i.id, i.title, i.source));
+    let range = match i.drive {
+        hillbatch::model::DriveKind::TargetLength => "in m",
+        _ => "in [0, 1]",
+    };
     o.push_str(&format!(
-        "drive: {} path in [0, 1]; length path L(t) in m (relative lengths scale by `{}`); force scale `{}`; default substeps {}\n",
+        "drive: {} path {range}; length path L(t) in m (relative lengths scale by `{}`); force scale `{}`; default substeps {}\n",
         i.drive.name(),
         i.length_param,
         i.force_param,

@@ -22,13 +22,16 @@ pub struct Args {
     /// Backend to run on.
     #[arg(long, value_enum, default_value = "auto")]
     backend: BackendArg,
-    /// Output directory (montecarlo.npz, stats.csv, sensitivity.csv, state.json, PNGs).
-    #[arg(long, value_name = "DIR", default_value = "montecarlo_out")]
-    out: PathBuf,
+    /// Output directory (montecarlo.npz, stats.csv, sensitivity.csv, state.bin, PNGs); default montecarlo_out, or the --resume directory.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Continue the stopped study whose outputs are in DIR (its state.bin records what is done); same spec, seed, N and backend.
+    #[arg(long, value_name = "DIR", conflicts_with = "shard")]
+    resume: Option<PathBuf>,
     /// Run only shard k of n (0-based, e.g. 0/4): the k-th of n disjoint index ranges.
     #[arg(long, value_name = "K/N")]
     shard: Option<String>,
-    /// Muscles per chunk (overrides [montecarlo] chunk).
+    /// Muscles per chunk (overrides [montecarlo] chunk; default: about a second of work per chunk).
     #[arg(long)]
     chunk: Option<usize>,
 }
@@ -48,6 +51,19 @@ pub fn main(a: Args) -> Result<()> {
         study.settings.chunk = Some(c);
     }
     study.validate()?;
+    let out = a
+        .out
+        .clone()
+        .or_else(|| a.resume.clone())
+        .unwrap_or_else(|| PathBuf::from("montecarlo_out"));
+    // a bad --out fails now, not after the run
+    hillbatch::atomic::check_writable_dir("--out", &out)?;
+    let prev = match &a.resume {
+        Some(d) => Some(
+            shard::load_state(d).with_context(|| format!("--resume {}", d.display()))?,
+        ),
+        None => None,
+    };
     let n = study.settings.samples;
     let range = match &a.shard {
         Some(s) => {
@@ -58,19 +74,27 @@ pub fn main(a: Args) -> Result<()> {
     };
     let (mut engine, why) = Engine::open(a.backend.into())?;
     eprintln!("backend: {} ({why})", engine.name());
-    let (lo, hi) = range.unwrap_or((0, n));
+    let (lo, hi) = match &prev {
+        Some(p) => p.span,
+        None => range.unwrap_or((0, n)),
+    };
     eprintln!(
-        "study: {} muscles of {} ({} uncertain parameters), seed {}; running [{lo}, {hi})",
+        "study: {} muscles of {} ({} uncertain parameters), seed {}; running [{lo}, {hi}){}",
         n,
         study.model(),
         study.param_names.len(),
-        study.settings.seed
+        study.settings.seed,
+        match &prev {
+            Some(p) => format!(", resuming: {} done, {} left", p.n_done(), (hi - lo).saturating_sub(p.n_done())),
+            None => String::new(),
+        }
     );
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
         let _ = ctrlc::set_handler(move || {
             if stop.swap(true, Ordering::SeqCst) {
+                hillbatch::atomic::remove_partial_files();
                 eprintln!("\nsecond Ctrl-C: exiting without writing");
                 std::process::exit(130);
             }
@@ -85,27 +109,30 @@ pub fn main(a: Args) -> Result<()> {
     }
     let cb = |done: u64, _total: u64| bar.set_position(done);
     let t0 = std::time::Instant::now();
-    let acc = montecarlo::run(
-        &study,
-        &mut engine,
-        &RunOptions {
-            range,
-            stop: Some(&stop),
-            progress: &cb,
-        },
-    )
+    let opts = RunOptions {
+        range,
+        stop: Some(&stop),
+        progress: &cb,
+    };
+    let acc = match prev {
+        Some(p) => montecarlo::resume(&study, &mut engine, &opts, p),
+        None => montecarlo::run(&study, &mut engine, &opts),
+    }
     .with_context(|| format!("running {}", a.spec.display()))?;
     bar.finish_and_clear();
     let secs = t0.elapsed().as_secs_f64();
     let done = acc.n_done();
-    if done < hi - lo {
+    let stopped = done < hi - lo;
+    if stopped {
         eprintln!(
-            "stopped early: {done} of {} muscles finished; writing their statistics (state.json records the range, so the rest can be run as shards and merged)",
-            hi - lo
+            "stopped early: {done} of {} muscles finished; writing their statistics (continue with: hillbatch montecarlo {} --resume {})",
+            hi - lo,
+            a.spec.display(),
+            out.display()
         );
     }
     let (rep, files) =
-        report::write_all(&a.out, &acc).with_context(|| format!("writing {}", a.out.display()))?;
+        report::write_all(&out, &acc).with_context(|| format!("writing {}", out.display()))?;
     out!("{}", report::summary_table(&acc, &rep));
     if !rep.params.is_empty() {
         out!("{}", report::sensitivity_table(&rep));
@@ -119,6 +146,17 @@ pub fn main(a: Args) -> Result<()> {
     }
     for f in &files {
         eprintln!("wrote {}", f.display());
+    }
+    if acc.n_ok == 0 {
+        anyhow::bail!(
+            "no valid sample: of {done} muscles run, {} were invalid and {} diverged (the files hold no statistics)",
+            acc.n_invalid,
+            acc.n_diverged
+        );
+    }
+    if stopped {
+        eprintln!("interrupted: the study is incomplete");
+        std::process::exit(130);
     }
     Ok(())
 }

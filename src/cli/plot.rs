@@ -5,7 +5,7 @@
 
 use super::{open_backend, run_with_bar, BackendArg};
 use anyhow::{bail, Context, Result};
-use hillbatch::plot::{lines_png, Line};
+use hillbatch::plot::{lines_png_ylim, Line};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `hillbatch plot`.
@@ -50,6 +50,9 @@ pub fn main(a: Args) -> Result<()> {
     {
         bail!("--out {}: the file name must end in .png", a.out.display());
     }
+    // a missing directory is made, an unwritable one fails before the run
+    hillbatch::atomic::check_writable_file("--out", &a.out)?;
+    super::interrupt_removes_partial_files();
     if a.ylim
         .as_ref()
         .is_some_and(|l| l.len() != 2 || !(l[0] < l[1]))
@@ -165,13 +168,14 @@ pub fn main(a: Args) -> Result<()> {
             })
             .collect();
         let path = out_path(&a.out, name, several);
-        lines_png(
+        lines_png_ylim(
             &path,
             &format!("{name}: {title}"),
             &format!("t [{t_unit}]"),
             &format!("{name} [{}]", units[c]),
             &lines,
             (a.size[0], a.size[1]),
+            a.ylim.as_ref().map(|l| (l[0], l[1])),
         )
         .with_context(|| format!("writing {}", path.display()))?;
         eprintln!("wrote {}", path.display());

@@ -20,9 +20,11 @@ pub struct Args {
 /// Runs the subcommand.
 pub fn main(a: Args) -> Result<()> {
     // the gunther2012-chain is its own engine with its own spec sections
+    super::interrupt_removes_partial_files();
     if std::fs::read_to_string(&a.spec).is_ok_and(|t| hillbatch::chain::spec::is_chain_spec(&t)) {
         if let Some(out) = &a.out {
             check_ext(out)?;
+            hillbatch::atomic::check_writable_file("--out", out)?;
         }
         return super::chain::run(&a.spec, a.backend, a.out.as_deref());
     }
@@ -42,6 +44,8 @@ pub fn main(a: Args) -> Result<()> {
                 out.display()
             ),
         }
+        // a missing directory is made, an unwritable one fails now, not after the run
+        hillbatch::atomic::check_writable_file("--out", out)?;
     }
     let (mut backend, why) = open_backend(a.backend)?;
     eprintln!(
@@ -53,7 +57,7 @@ pub fn main(a: Args) -> Result<()> {
         .with_context(|| format!("running {} on {}", a.spec.display(), backend.name()))?;
     out!("{}", hillbatch::output::summary_table(&res));
     if let Some(out) = &a.out {
-        let files = hillbatch::output::write_results(out, &res)
+        let files = hillbatch::output::write_results_with_params(out, &res, &spec.population)
             .with_context(|| format!("writing {}", out.display()))?;
         for f in &files {
             eprintln!("wrote {}", f.display());
@@ -64,6 +68,23 @@ pub fn main(a: Args) -> Result<()> {
         if npy && res.trajectories.is_some() {
             eprintln!("note: .npy holds the summary table only; the recorded trajectories were not written (use .npz or .csv)");
         }
+    }
+    no_muscle_finished(&res)
+}
+
+/// An error (non-zero exit) when no muscle ran to the end, with the reason.
+fn no_muscle_finished(res: &hillbatch::Results) -> Result<()> {
+    if res.n > 0 && res.n_flagged() == res.n {
+        let diverged = res
+            .status
+            .iter()
+            .filter(|s| matches!(s, hillbatch::Status::Diverged { .. }))
+            .count();
+        anyhow::bail!(
+            "no muscle ran to the end: {diverged} of {} diverged, {} had invalid input (the output records each muscle's status)",
+            res.n,
+            res.n - diverged
+        );
     }
     Ok(())
 }

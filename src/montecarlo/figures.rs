@@ -35,7 +35,9 @@ pub fn band_png(path: &Path, r: &Report, c: &Series, acc: &Accum) -> Result<()> 
                 .map(|k| info.channel(k).unit)
         })
         .unwrap_or("");
-    let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
+    let af = crate::atomic::AtomicFile::create(path)?;
+    let tmp = af.tmp_path().to_path_buf();
+    let root = BitMapBackend::new(&tmp, (900, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
     let title = format!(
         "{}: {} over {} muscles ({} valid)",
@@ -127,7 +129,8 @@ pub fn band_png(path: &Path, r: &Report, c: &Series, acc: &Accum) -> Result<()> 
         .draw()
         .map_err(|e| draw_err(path, e))?;
     root.present().map_err(|e| draw_err(path, e))?;
-    Ok(())
+    drop(root);
+    af.commit().map(|_| ())
 }
 
 /// Writes the tornado chart: one panel per summary, parameters sorted by
@@ -136,7 +139,9 @@ pub fn tornado_png(path: &Path, r: &Report) -> Result<()> {
     ensure_font();
     let p = r.params.len();
     let h = (140 + 34 * p as u32).max(260);
-    let root = BitMapBackend::new(path, (1100, 2 * h + 40)).into_drawing_area();
+    let af = crate::atomic::AtomicFile::create(path)?;
+    let tmp = af.tmp_path().to_path_buf();
+    let root = BitMapBackend::new(&tmp, (1100, 2 * h + 40)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
     let (top, rest) = root.split_vertically(40);
     top.draw(&Text::new(
@@ -221,5 +226,6 @@ pub fn tornado_png(path: &Path, r: &Report) -> Result<()> {
             .map_err(|e| draw_err(path, e))?;
     }
     root.present().map_err(|e| draw_err(path, e))?;
-    Ok(())
+    drop(root);
+    af.commit().map(|_| ())
 }

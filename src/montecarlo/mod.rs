@@ -44,6 +44,7 @@ pub mod report;
 pub mod sample;
 pub mod sensitivity;
 pub mod shard;
+pub mod state;
 pub mod stats;
 
 use crate::backend::gpu_reduce::GpuReducer;
@@ -133,6 +134,9 @@ pub struct Study {
     /// A hash of everything that defines the statistics except N's split
     /// (checked by merge).
     pub fingerprint: u64,
+    /// The hash of each part of the study (`protocol`, `distributions`, …),
+    /// so that merge and resume can name the part that differs.
+    pub identity: Vec<(String, u64)>,
 }
 
 fn shared_path(field: &str, p: &PathSet) -> Result<PathSet> {
@@ -345,6 +349,7 @@ impl Study {
             param_names: names,
             sampler,
             fingerprint: 0,
+            identity: Vec::new(),
         };
         s.refresh();
         Ok(s)
@@ -367,11 +372,23 @@ impl Study {
             self.settings.subsample,
             self.settings.pilot
         );
-        let mut h = 0u64;
-        for b in text.bytes() {
-            h = sample::splitmix64(h ^ b as u64);
-        }
-        self.fingerprint = h;
+        self.fingerprint = text_hash(&text);
+        let part = |name: &str, text: String| (name.to_string(), text_hash(&text));
+        self.identity = vec![
+            part("model", format!("{:?}", self.base.model())),
+            part("params (nominal muscle)", format!("{:?}", self.sampler.nominal)),
+            part("distributions", format!("{:?}", self.sampler.dims)),
+            part(
+                "montecarlo.correlation",
+                format!("{:?}", self.sampler.copula.as_ref().map(|c| (&c.dims, &c.chol))),
+            ),
+            part("protocol.length.relative", format!("{}", self.length_relative)),
+            part("protocol", format!("{:?}", self.protocol)),
+            part("montecarlo.quantiles", format!("{:?}", self.settings.quantiles)),
+            part("montecarlo.bins", format!("{}", self.settings.bins)),
+            part("montecarlo.subsample", format!("{}", self.settings.subsample)),
+            part("montecarlo.pilot", format!("{}", self.settings.pilot)),
+        ];
     }
 
     /// Sets N (and refreshes).
@@ -401,10 +418,14 @@ impl Study {
             ));
         }
         if self.settings.samples > 1u64 << 40 {
-            return Err(Error::TooLarge(format!(
-                "{} samples",
-                self.settings.samples
-            )));
+            return Err(Error::setting(
+                "montecarlo.samples",
+                format!(
+                    "{} samples is more than the limit of 2^40 = {} (the sample indices are kept exactly)",
+                    self.settings.samples,
+                    1u64 << 40
+                ),
+            ));
         }
         Ok(())
     }
@@ -450,12 +471,25 @@ impl Study {
     }
 }
 
+fn text_hash(text: &str) -> u64 {
+    let mut h = 0u64;
+    for b in text.bytes() {
+        h = sample::splitmix64(h ^ b as u64);
+    }
+    h
+}
+
 /// Everything a (partial) run has gathered; merges exactly with another
 /// over a disjoint index range of the same study.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Accum {
     /// [`Study::fingerprint`].
     pub fingerprint: u64,
+    /// [`Study::identity`].
+    pub identity: Vec<(String, u64)>,
+    /// The index range `[lo, hi)` this run (or merge) set out to cover;
+    /// `ranges` says which parts of it are done (`--resume` runs the rest).
+    pub span: (u64, u64),
     /// Settings of the study.
     pub settings: Settings,
     /// Model id.
@@ -513,6 +547,8 @@ impl Accum {
         let p = study.param_names.len();
         Accum {
             fingerprint: study.fingerprint,
+            identity: study.identity.clone(),
+            span: (0, study.settings.samples),
             settings: study.settings.clone(),
             model: study.model().id().to_string(),
             backend: backend.to_string(),
@@ -578,7 +614,7 @@ impl Accum {
         }
         self.redraws += redraws;
         self.checksum = self.checksum.wrapping_add(sample::checksum(lo, cols));
-        self.ranges.push((lo, lo + m as u64));
+        self.push_range(lo, lo + m as u64);
         let sm = &res.summary;
         let sums: [&[f64]; 4] = [
             &sm.peak_force,
@@ -600,11 +636,16 @@ impl Accum {
         }
         let all: Vec<&[f64]> = cols.iter().map(|c| c.as_slice()).chain(sums).collect();
         self.co.merge(&CoMoments::of(&all, &ok));
+        let last = self.sub.last().map(|x| x.0);
         for j in 0..m {
             let i = lo + j as u64;
             if ok[j] && self.keep_in_subsample(i) {
                 self.sub.push((i, all.iter().map(|c| c[j]).collect()));
             }
+        }
+        if last.is_some_and(|l| l > lo) {
+            // a resumed gap before indices already kept: keep the order
+            self.sub.sort_by_key(|(i, _)| *i);
         }
         if let Some(t) = &res.trajectories {
             let nrec = t.times.len();
@@ -634,21 +675,92 @@ impl Accum {
         }
     }
 
+    /// Records that `[lo, hi)` is done, joining it to a range it touches.
+    fn push_range(&mut self, lo: u64, hi: u64) {
+        if lo == hi {
+            return;
+        }
+        match self.ranges.last_mut() {
+            Some(last) if last.1 == lo => last.1 = hi,
+            _ => self.ranges.push((lo, hi)),
+        }
+    }
+
+    /// Index ranges of `span` not done yet, in order.
+    pub fn missing(&self) -> Vec<(u64, u64)> {
+        let mut done = self.ranges.clone();
+        done.sort();
+        let (mut at, end) = self.span;
+        let mut out = Vec::new();
+        for (a, b) in done {
+            if b <= at || a >= end {
+                continue;
+            }
+            if a > at {
+                out.push((at, a));
+            }
+            at = at.max(b);
+        }
+        if at < end {
+            out.push((at, end));
+        }
+        out
+    }
+
+    /// Why `o` is not a part of the same study as `self` (`None` if it is):
+    /// names the first field that differs, with both values where short.
+    pub fn differs(&self, o: &Accum) -> Option<String> {
+        let (a, b) = (&self.settings, &o.settings);
+        let pair = |f: &str, x: String, y: String| Some(format!("`{f}` differs ({x} vs {y})"));
+        if a.samples != b.samples {
+            return pair("montecarlo.samples", a.samples.to_string(), b.samples.to_string());
+        }
+        if a.seed != b.seed {
+            return pair("montecarlo.seed", a.seed.to_string(), b.seed.to_string());
+        }
+        if a.design != b.design {
+            return pair("montecarlo.sampling", format!("{:?}", a.design), format!("{:?}", b.design));
+        }
+        if a.policy != b.policy {
+            return pair("montecarlo.invalid", format!("{:?}", a.policy), format!("{:?}", b.policy));
+        }
+        if self.model != o.model {
+            return pair("model", self.model.clone(), o.model.clone());
+        }
+        if self.params != o.params {
+            return pair("distributions", self.params.join(","), o.params.join(","));
+        }
+        if self.channels != o.channels {
+            return pair("protocol.record.channels", self.channels.join(","), o.channels.join(","));
+        }
+        for ((k, h), (k2, h2)) in self.identity.iter().zip(&o.identity) {
+            if k != k2 || h != h2 {
+                return Some(format!("`{k}` differs (another spec)"));
+            }
+        }
+        if self.identity.len() != o.identity.len() || self.fingerprint != o.fingerprint {
+            return Some("the study's identity differs (another spec or hillbatch version)".into());
+        }
+        if self.times != o.times {
+            return Some("`protocol.record` times differ".into());
+        }
+        None
+    }
+
     /// Merges another accumulator of the same study over disjoint indices.
     pub fn merge(&mut self, o: &Accum) -> Result<()> {
-        if self.fingerprint != o.fingerprint
-            || self.settings.seed != o.settings.seed
-            || self.settings.samples != o.settings.samples
-            || self.settings.design != o.settings.design
-            || self.settings.policy != o.settings.policy
-        {
+        if let Some(why) = self.differs(o) {
             return Err(Error::setting(
                 "merge",
-                "the results come from different studies (spec, seed, N, design or policy differ)",
+                format!("the results come from different studies: {why}"),
             ));
         }
+        let mut mine = self.ranges.clone();
+        mine.sort();
         for &(a, b) in &o.ranges {
-            if let Some(&(c, d)) = self.ranges.iter().find(|&&(c, d)| a < d && c < b) {
+            // the first of mine ending after a
+            let k = mine.partition_point(|&(_, d)| d <= a);
+            if let Some(&(c, d)) = mine.get(k).filter(|&&(c, _)| c < b) {
                 return Err(Error::setting(
                     "merge",
                     format!(
@@ -671,14 +783,34 @@ impl Accum {
             self.param_moments[d].merge(&o.param_moments[d]);
         }
         self.co.merge(&o.co);
-        self.sub.extend(o.sub.iter().cloned());
-        self.sub.sort_by_key(|(i, _)| *i);
-        self.ranges.extend(o.ranges.iter().copied());
-        self.ranges.sort();
-        self.n_ok += o.n_ok;
-        self.n_invalid += o.n_invalid;
-        self.n_diverged += o.n_diverged;
-        self.redraws += o.redraws;
+        // both are sorted by index: a linear merge
+        let mine = std::mem::take(&mut self.sub);
+        let mut merged = Vec::with_capacity(mine.len() + o.sub.len());
+        let (mut x, mut y) = (mine.into_iter().peekable(), o.sub.iter().peekable());
+        loop {
+            let take_x = match (x.peek(), y.peek()) {
+                (Some(a), Some(b)) => a.0 <= b.0,
+                (Some(_), None) => true,
+                (None, Some(_)) => false,
+                (None, None) => break,
+            };
+            if take_x {
+                merged.extend(x.next());
+            } else {
+                merged.extend(y.next().cloned());
+            }
+        }
+        self.sub = merged;
+        let mut all: Vec<(u64, u64)> = self.ranges.drain(..).chain(o.ranges.iter().copied()).collect();
+        all.sort();
+        for (a, b) in all {
+            self.push_range(a, b);
+        }
+        self.span = (self.span.0.min(o.span.0), self.span.1.max(o.span.1));
+        self.n_ok = self.n_ok.saturating_add(o.n_ok);
+        self.n_invalid = self.n_invalid.saturating_add(o.n_invalid);
+        self.n_diverged = self.n_diverged.saturating_add(o.n_diverged);
+        self.redraws = self.redraws.saturating_add(o.redraws);
         self.checksum = self.checksum.wrapping_add(o.checksum);
         if self.backend != o.backend {
             self.backend = format!("{}+{}", self.backend, o.backend);
@@ -748,18 +880,62 @@ impl Default for RunOptions<'_> {
     }
 }
 
-/// Default chunk of host engines: bounded by 64 MiB of f64 trajectories.
+/// Default upper bound on the chunk of host engines: 64 MiB of f64 trajectories.
 fn host_chunk(rows: usize) -> usize {
     ((64usize << 20) / (8 * rows.max(1))).clamp(1024, 65536)
 }
 
+/// Seconds of work a chunk aims at when `[montecarlo] chunk` is not given:
+/// a stop request (Ctrl-C) acts within about this time, and the progress
+/// bar moves at least this often.
+pub const CHUNK_SECONDS: f64 = 1.0;
+
+/// Smallest time-sized chunk (fewer muscles per dispatch cost more than they gain).
+const MIN_CHUNK: usize = 256;
+
+/// The next time-sized chunk: `rate` muscles/s × [`CHUNK_SECONDS`], at most
+/// 4 × the last one and at most `cap`.
+fn timed_chunk(rate: f64, last: usize, cap: usize) -> usize {
+    let want = if rate.is_finite() && rate > 0.0 {
+        (rate * CHUNK_SECONDS) as usize
+    } else {
+        MIN_CHUNK
+    };
+    want.min(last.saturating_mul(4))
+        .clamp(MIN_CHUNK.min(cap), cap.max(1))
+}
+
 /// Runs a study over `opts.range` (default all N muscles) and returns its
 /// statistics. The pilot (muscles `0..pilot`, whatever the range) sets the
-/// histogram edges and the shifts of the device sums.
+/// histogram edges and the shifts of the device sums. Without `[montecarlo]
+/// chunk`, chunks are sized by time (about [`CHUNK_SECONDS`] of work each,
+/// measured on the pilot and on every chunk), so `opts.stop` acts within
+/// seconds on every backend.
 pub fn run(study: &Study, engine: &mut Engine, opts: &RunOptions) -> Result<Accum> {
+    run_from(study, engine, opts, None)
+}
+
+/// Continues a stopped (or partly merged) study from its state `prev`: runs
+/// the index ranges of `prev.span` that `prev.ranges` lacks, on the same
+/// backend, and returns the completed accumulator (counts and quantiles
+/// equal an uninterrupted run's, moments up to round-off). `opts.range` is
+/// ignored: the state says what is left.
+pub fn resume(study: &Study, engine: &mut Engine, opts: &RunOptions, prev: Accum) -> Result<Accum> {
+    run_from(study, engine, opts, Some(prev))
+}
+
+fn run_from(
+    study: &Study,
+    engine: &mut Engine,
+    opts: &RunOptions,
+    prev: Option<Accum>,
+) -> Result<Accum> {
     study.validate()?;
     let n = study.settings.samples;
-    let (lo, hi) = opts.range.unwrap_or((0, n));
+    let (lo, hi) = match &prev {
+        Some(p) => p.span,
+        None => opts.range.unwrap_or((0, n)),
+    };
     if lo > hi || hi > n {
         return Err(Error::setting(
             "shard",
@@ -770,7 +946,9 @@ pub fn run(study: &Study, engine: &mut Engine, opts: &RunOptions) -> Result<Accu
     let np = (study.settings.pilot as u64).min(n) as usize;
     let (pcols, _) = study.sampler.block(0, np as u64);
     let (ppop, pproto) = study.chunk(&pcols, np)?;
+    let t_pilot = std::time::Instant::now();
     let pres = engine.run_full(&ppop, &pproto)?;
+    let pilot_rate = np as f64 / t_pilot.elapsed().as_secs_f64().max(1e-6);
     let ok: Vec<bool> = pres.status.iter().map(|s| *s == Status::Ok).collect();
     let range_of = |v: &[f64]| {
         let m = Moments::of(
@@ -826,36 +1004,88 @@ pub fn run(study: &Study, engine: &mut Engine, opts: &RunOptions) -> Result<Accu
             [a as f32, (bins as f64 / (b - a)) as f32]
         })
         .collect();
-    let chunk = match (&*engine, study.settings.chunk) {
+    acc.span = (lo, hi);
+    let todo = match prev {
+        Some(p) => {
+            if let Some(why) = acc.differs(&p) {
+                return Err(Error::setting(
+                    "--resume",
+                    format!("the state is of another study: {why}"),
+                ));
+            }
+            let edges = |a: &Accum| -> Vec<(f64, f64)> {
+                a.traj_hist
+                    .iter()
+                    .flatten()
+                    .chain(&a.summary_hist)
+                    .map(|h| (h.lo, h.hi))
+                    .collect()
+            };
+            if edges(&acc) != edges(&p) {
+                return Err(Error::setting(
+                    "--resume",
+                    format!(
+                        "the state was written on backend `{}` (its pilot set other histogram edges than `{}` does): resume with --backend {}",
+                        p.backend,
+                        engine.name(),
+                        p.backend.split('+').next().unwrap_or("")
+                    ),
+                ));
+            }
+            acc = p;
+            acc.missing()
+        }
+        None => vec![(lo, hi)],
+    };
+    let total = hi - lo;
+    let done_in_span = |a: &Accum| {
+        a.ranges
+            .iter()
+            .map(|&(x, y)| y.min(hi).saturating_sub(x.max(lo)))
+            .sum::<u64>()
+    };
+    // chunk size: as given, else by time
+    let fixed = match (&*engine, study.settings.chunk) {
         (Engine::Gpu(g), c) => {
             let cap = g.max_chunk(&ppop, &pproto)?;
-            c.unwrap_or(cap).min(cap)
+            c.map(|c| c.min(cap)).ok_or(cap)
         }
-        (Engine::Host(_), Some(c)) => c,
-        (Engine::Host(_), None) => host_chunk(times.len() * nch),
-    } as u64;
-    let mut at = lo;
-    while at < hi {
-        if opts.stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
-            break;
-        }
-        let end = (at + chunk).min(hi);
-        let m = (end - at) as usize;
-        let (cols, redraws) = study.sampler.block(at, end);
-        let (pop, proto) = study.chunk(&cols, m)?;
-        match engine {
-            Engine::Host(b) => {
-                let res = b.run(&pop, &proto)?;
-                acc.add_chunk(at, &cols, redraws, &res);
+        (Engine::Host(_), Some(c)) => Ok(c),
+        (Engine::Host(_), None) => Err(host_chunk(times.len() * nch)),
+    };
+    let mut chunk = match fixed {
+        Ok(c) => c,
+        Err(cap) => timed_chunk(pilot_rate, cap, cap),
+    };
+    'ranges: for (rlo, rhi) in todo {
+        let mut at = rlo;
+        while at < rhi {
+            if opts.stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
+                break 'ranges;
             }
-            Engine::Gpu(g) => {
-                let (res, rows) = g.run_chunk(&pop, &proto, &shifts, &gpu_edges, bins)?;
-                acc.add_chunk(at, &cols, redraws, &res);
-                acc.add_rows(&rows);
+            let end = (at + chunk as u64).min(rhi);
+            let m = (end - at) as usize;
+            let t0 = std::time::Instant::now();
+            let (cols, redraws) = study.sampler.block(at, end);
+            let (pop, proto) = study.chunk(&cols, m)?;
+            match engine {
+                Engine::Host(b) => {
+                    let res = b.run(&pop, &proto)?;
+                    acc.add_chunk(at, &cols, redraws, &res);
+                }
+                Engine::Gpu(g) => {
+                    let (res, rows) = g.run_chunk(&pop, &proto, &shifts, &gpu_edges, bins)?;
+                    acc.add_chunk(at, &cols, redraws, &res);
+                    acc.add_rows(&rows);
+                }
             }
+            if let Err(cap) = fixed {
+                let rate = m as f64 / t0.elapsed().as_secs_f64().max(1e-6);
+                chunk = timed_chunk(rate, chunk, cap);
+            }
+            at = end;
+            (opts.progress)(done_in_span(&acc), total);
         }
-        at = end;
-        (opts.progress)(at - lo, hi - lo);
     }
     Ok(acc)
 }

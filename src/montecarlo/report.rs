@@ -215,7 +215,8 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
 /// Writes `montecarlo.npz`.
 pub fn write_npz(path: &Path, acc: &Accum, r: &Report) -> Result<()> {
     let e = io(path);
-    let mut z = npyz::npz::NpzWriter::create(path).map_err(&e)?;
+    let af = crate::atomic::AtomicFile::create(path)?;
+    let mut z = npyz::npz::NpzWriter::new(af.writer()?);
     let nq = r.levels.len() as u64;
     let nr = r.times.len() as u64;
     let ns = SUMMARIES.len() as u64;
@@ -302,11 +303,13 @@ pub fn write_npz(path: &Path, acc: &Accum, r: &Report) -> Result<()> {
         .map(|v| v as i64),
     )
     .map_err(&e)?;
-    z.zip_writer().finish().map_err(|x| Error::Io {
+    let mut w = z.zip_writer().finish().map_err(|x| Error::Io {
         path: path.display().to_string(),
         source: x.into(),
     })?;
-    Ok(())
+    std::io::Write::flush(&mut w).map_err(&e)?;
+    drop(w);
+    af.commit().map(|_| ())
 }
 
 fn csv_num(x: f64) -> String {
@@ -348,7 +351,7 @@ pub fn write_stats_csv(path: &Path, r: &Report) -> Result<()> {
             row(&mut s, &se.name, format!("{t}"), se, k);
         }
     }
-    std::fs::write(path, s).map_err(io(path))
+    crate::atomic::write_bytes(path, s.as_bytes()).map(|_| ())
 }
 
 /// Writes `sensitivity.csv`: `summary,parameter,src,spearman,rank_src`.
@@ -372,11 +375,11 @@ pub fn write_sensitivity_csv(path: &Path, r: &Report) -> Result<()> {
             );
         }
     }
-    std::fs::write(path, s).map_err(io(path))
+    crate::atomic::write_bytes(path, s.as_bytes()).map(|_| ())
 }
 
 /// Writes every output into `dir`: `montecarlo.npz`, `stats.csv`,
-/// `sensitivity.csv`, `state.json` (for `hillbatch merge`), one
+/// `sensitivity.csv`, `state.bin` (for `hillbatch merge` and `--resume`), one
 /// `band_<channel>.png` per recorded channel and `tornado.png`.
 pub fn write_all(dir: &Path, acc: &Accum) -> Result<(Report, Vec<PathBuf>)> {
     std::fs::create_dir_all(dir).map_err(io(dir))?;
@@ -391,7 +394,7 @@ pub fn write_all(dir: &Path, acc: &Accum) -> Result<(Report, Vec<PathBuf>)> {
     let f = dir.join("sensitivity.csv");
     write_sensitivity_csv(&f, &r)?;
     files.push(f);
-    let f = dir.join("state.json");
+    let f = dir.join(super::shard::STATE_FILE);
     super::shard::save_state(&f, acc)?;
     files.push(f);
     for c in &r.channels {

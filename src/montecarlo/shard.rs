@@ -1,6 +1,8 @@
 //! Shards: `--shard k/n` runs the k-th (0-based) of n disjoint, contiguous
 //! index ranges `[⌊kN/n⌋, ⌊(k+1)N/n⌋)`; each writes its full accumulator to
-//! `state.json` (f64 written shortest-round-trip, so it reads back exactly).
+//! `state.bin` (binary, versioned and checksummed, see [`super::state`]; f64
+//! stored as bits, so it reads back exactly). A merged state is a state too
+//! (merges can be merged: tree merges).
 //! `hillbatch merge` adds the accumulators: counts and histograms add
 //! exactly, moments and co-moments merge pairwise (equal to one run's up to
 //! f64 round-off), the Spearman subsample is the union (the same muscles
@@ -35,34 +37,53 @@ pub fn shard_range(k: u64, n: u64, total: u64) -> (u64, u64) {
     (f(k), f(k + 1))
 }
 
-/// Writes an accumulator as JSON.
+/// File name of a study's state in its output directory.
+pub const STATE_FILE: &str = "state.bin";
+
+/// Writes an accumulator as a binary state ([`super::state`]), atomically.
 pub fn save_state(path: &Path, acc: &Accum) -> Result<()> {
-    let f = std::fs::File::create(path).map_err(|source| Error::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
-    serde_json::to_writer(std::io::BufWriter::new(f), acc)
-        .map_err(|e| Error::Spec(format!("{}: {e}", path.display())))
+    crate::atomic::write_bytes(path, &super::state::encode(acc)).map(|_| ())
 }
 
-/// Reads an accumulator written by [`save_state`] (a `state.json`, or a
-/// directory holding one).
+/// Reads a state written by [`save_state`] (a `state.bin`, or a directory
+/// holding one), refusing a failed checksum or inconsistent contents.
 pub fn load_state(path: &Path) -> Result<Accum> {
     let p = if path.is_dir() {
-        path.join("state.json")
+        path.join(STATE_FILE)
     } else {
         path.to_path_buf()
     };
-    let f = std::fs::File::open(&p).map_err(|source| Error::Io {
+    let b = std::fs::read(&p).map_err(|source| Error::Io {
         path: p.display().to_string(),
         source,
     })?;
-    serde_json::from_reader(std::io::BufReader::new(f)).map_err(|e| {
-        Error::Spec(format!(
-            "{}: not a Monte Carlo state file: {e}",
-            p.display()
-        ))
-    })
+    let mut a = super::state::decode(&b).map_err(|e| match e {
+        Error::Spec(m) => Error::Spec(format!("{}: {m}", p.display())),
+        e => e,
+    })?;
+    a.sub.sort_by_key(|(i, _)| *i);
+    Ok(a)
+}
+
+/// Merges the states at `paths` one at a time (memory: the running total
+/// plus one state), naming the file that does not fit.
+pub fn merge_files(paths: &[impl AsRef<Path>]) -> Result<Accum> {
+    let mut acc: Option<Accum> = None;
+    for p in paths {
+        let p = p.as_ref();
+        let b = load_state(p)?;
+        match &mut acc {
+            None => acc = Some(b),
+            Some(a) => a.merge(&b).map_err(|e| match e {
+                Error::InvalidSetting { field, reason } => Error::InvalidSetting {
+                    field,
+                    reason: format!("{}: {reason}", p.display()),
+                },
+                e => e,
+            })?,
+        }
+    }
+    acc.ok_or_else(|| Error::setting("merge", "give at least one shard result"))
 }
 
 /// Merges accumulators (in the given order).

@@ -96,7 +96,7 @@ impl Moments {
         let d = o.mean - self.mean;
         self.mean += d * nb / n;
         self.m2 += o.m2 + d * d * na * nb / n;
-        self.n += o.n;
+        self.n = self.n.saturating_add(o.n);
         self.min = self.min.min(o.min);
         self.max = self.max.max(o.max);
     }
@@ -177,15 +177,15 @@ impl Hist {
             ));
         }
         for (a, b) in self.counts.iter_mut().zip(&o.counts) {
-            *a += b;
+            *a = a.saturating_add(*b);
         }
         Ok(())
     }
     /// Quantile `q` ∈ [0, 1] at rank `q·n`, linear within the bin; `min`
     /// and `max` (exact) bound the under- and overflow bins. NaN if empty.
     pub fn quantile(&self, q: f64, min: f64, max: f64) -> f64 {
-        let n: u64 = self.counts.iter().sum();
-        if n == 0 {
+        let n: u64 = self.counts.iter().fold(0u64, |a, &c| a.saturating_add(c));
+        if n == 0 || !(min <= max) {
             return f64::NAN;
         }
         let target = (q * n as f64).clamp(0.0, n as f64);
@@ -312,6 +312,6 @@ impl CoMoments {
         for k in 0..d {
             self.mean[k] += delta[k] * nb / n;
         }
-        self.n += o.n;
+        self.n = self.n.saturating_add(o.n);
     }
 }

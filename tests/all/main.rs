@@ -14,6 +14,8 @@ mod mujoco;
 mod osim;
 mod parity;
 mod properties;
+mod robust;
+mod fuzz;
 mod session;
 mod shaders;
 mod thelen2003;

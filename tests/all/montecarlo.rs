@@ -663,7 +663,7 @@ fn cli_runs_shards_and_merges_them_into_one_run() {
         "montecarlo.npz",
         "stats.csv",
         "sensitivity.csv",
-        "state.json",
+        "state.bin",
         "band_force.png",
         "tornado.png",
     ] {

@@ -1,0 +1,254 @@
+//! Atomic outputs and checks before work.
+//!
+//! Every file hillbatch writes (run results, chain results, Monte Carlo
+//! statistics and states, plots, merges) goes through [`AtomicFile`]: the
+//! bytes are written to a temporary name in the destination's directory
+//! (`.<stem>.part-<pid>-<k>.<ext>`, hidden, same extension so format-picking
+//! encoders still work), flushed and `fsync`ed, then renamed over the
+//! destination. A run that is interrupted or killed leaves the old file or
+//! none, never a partial file under the destination's name. Temporary files
+//! of a process are registered, so a Ctrl-C handler can remove them
+//! ([`remove_partial_files`]); an error or a panic removes them on drop.
+//!
+//! [`check_writable_file`] and [`check_writable_dir`] create the output's
+//! directory and try a temporary file there before any simulation, so a bad
+//! `--out` fails in milliseconds, not after the run.
+
+use crate::error::{Error, Result};
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+
+/// Temporary files of this process not yet renamed or removed.
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+static COUNTER: AtomicU64 = AtomicU64::new(0);
+
+fn io_err(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
+    move |source| Error::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// The temporary name used for `dest`: same directory, hidden, same extension.
+fn temp_name(dest: &Path) -> PathBuf {
+    let k = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let stem = dest
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("output");
+    let name = match dest.extension().and_then(|e| e.to_str()) {
+        Some(ext) => format!(".{stem}.part-{}-{k}.{ext}", std::process::id()),
+        None => format!(".{stem}.part-{}-{k}", std::process::id()),
+    };
+    dest.with_file_name(name)
+}
+
+fn unregister(p: &Path) {
+    if let Ok(mut v) = LIVE.lock() {
+        v.retain(|x| x != p);
+    }
+}
+
+/// Removes every temporary file this process has open (for a Ctrl-C
+/// handler that then exits); returns how many were removed.
+pub fn remove_partial_files() -> usize {
+    let v = match LIVE.lock() {
+        Ok(mut v) => std::mem::take(&mut *v),
+        Err(_) => return 0,
+    };
+    v.iter().filter(|p| std::fs::remove_file(p).is_ok()).count()
+}
+
+/// A file written under a temporary name and renamed onto its destination
+/// by [`AtomicFile::commit`]; dropped without commit, it is removed.
+#[derive(Debug)]
+pub struct AtomicFile {
+    dest: PathBuf,
+    tmp: PathBuf,
+    file: Option<File>,
+    done: bool,
+}
+
+impl AtomicFile {
+    /// Creates the temporary file for `dest` (its directory must exist).
+    pub fn create(dest: impl AsRef<Path>) -> Result<AtomicFile> {
+        let dest = dest.as_ref().to_path_buf();
+        if dest.is_dir() {
+            return Err(Error::setting(
+                "--out",
+                format!("`{}` is a directory, not a file name", dest.display()),
+            ));
+        }
+        let tmp = temp_name(&dest);
+        let file = File::create(&tmp).map_err(io_err(&dest))?;
+        if let Ok(mut v) = LIVE.lock() {
+            v.push(tmp.clone());
+        }
+        Ok(AtomicFile {
+            dest,
+            tmp,
+            file: Some(file),
+            done: false,
+        })
+    }
+    /// The destination.
+    pub fn dest(&self) -> &Path {
+        &self.dest
+    }
+    /// The temporary file's path (for encoders that open a path themselves).
+    pub fn tmp_path(&self) -> &Path {
+        &self.tmp
+    }
+    /// A buffered writer on the temporary file (a second handle to it).
+    pub fn writer(&self) -> Result<BufWriter<File>> {
+        let f = match &self.file {
+            Some(f) => f.try_clone().map_err(io_err(&self.dest))?,
+            None => File::create(&self.tmp).map_err(io_err(&self.dest))?,
+        };
+        Ok(BufWriter::new(f))
+    }
+    /// Flushes the data to disk and renames the file onto its destination.
+    pub fn commit(mut self) -> Result<PathBuf> {
+        let e = io_err(&self.dest);
+        // re-open: an encoder may have replaced the file at tmp_path
+        drop(self.file.take());
+        let f = File::options().write(true).open(&self.tmp).map_err(&e)?;
+        f.sync_all().map_err(&e)?;
+        drop(f);
+        std::fs::rename(&self.tmp, &self.dest).map_err(&e)?;
+        self.done = true;
+        unregister(&self.tmp);
+        if let Some(dir) = self.dest.parent() {
+            let dir = if dir.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                dir
+            };
+            // make the rename itself durable (best effort: not on every fs)
+            if let Ok(d) = File::open(dir) {
+                let _ = d.sync_all();
+            }
+        }
+        Ok(self.dest.clone())
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if !self.done {
+            drop(self.file.take());
+            let _ = std::fs::remove_file(&self.tmp);
+            unregister(&self.tmp);
+        }
+    }
+}
+
+/// Writes `dest` atomically with `f` writing into a buffered writer.
+pub fn write_with(
+    dest: &Path,
+    f: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
+) -> Result<PathBuf> {
+    let af = AtomicFile::create(dest)?;
+    let mut w = af.writer()?;
+    f(&mut w)
+        .and_then(|()| w.flush())
+        .map_err(io_err(dest))?;
+    drop(w);
+    af.commit()
+}
+
+/// Writes `bytes` to `dest` atomically.
+pub fn write_bytes(dest: &Path, bytes: &[u8]) -> Result<PathBuf> {
+    write_with(dest, |w| w.write_all(bytes))
+}
+
+/// Creates `dir` (and its parents) and checks that a file can be written in
+/// it, before any work; the error names `field` (e.g. `--out`).
+pub fn check_writable_dir(field: &str, dir: &Path) -> Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(Error::setting(
+            field,
+            format!(
+                "`{}` exists and is not a directory (give a directory for the outputs)",
+                dir.display()
+            ),
+        ));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| {
+        Error::setting(
+            field,
+            format!("cannot create the directory `{}`: {e}", dir.display()),
+        )
+    })?;
+    let probe = temp_name(&dir.join("write-test"));
+    match File::create(&probe) {
+        Ok(f) => {
+            drop(f);
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(Error::setting(
+            field,
+            format!("cannot write in `{}`: {e}", dir.display()),
+        )),
+    }
+}
+
+/// Checks before any work that the file `path` can be written: creates its
+/// directory, refuses a directory in its place, and tries a temporary file
+/// next to it; the error names `field`.
+pub fn check_writable_file(field: &str, path: &Path) -> Result<()> {
+    if path.as_os_str().is_empty() || path.file_name().is_none() {
+        return Err(Error::setting(field, "give a file name"));
+    }
+    if path.is_dir() {
+        return Err(Error::setting(
+            field,
+            format!("`{}` is a directory, not a file name", path.display()),
+        ));
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    check_writable_dir(field, dir)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn commit_renames_and_drop_removes() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("a.csv");
+        write_bytes(&p, b"x,y\n").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"x,y\n");
+        {
+            let af = AtomicFile::create(&p).unwrap();
+            let mut w = af.writer().unwrap();
+            w.write_all(b"partial").unwrap();
+            w.flush().unwrap();
+            assert!(af.tmp_path().exists());
+        }
+        // the old file is untouched, no temporary is left
+        assert_eq!(std::fs::read(&p).unwrap(), b"x,y\n");
+        assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn bad_dirs_are_named() {
+        let d = tempfile::tempdir().unwrap();
+        let f = d.path().join("file");
+        std::fs::write(&f, "x").unwrap();
+        let e = check_writable_dir("--out", &f).unwrap_err().to_string();
+        assert!(e.contains("--out") && e.contains("not a directory"), "{e}");
+        let e = check_writable_file("--out", d.path()).unwrap_err().to_string();
+        assert!(e.contains("is a directory"), "{e}");
+        check_writable_file("--out", &d.path().join("new/sub/x.csv")).unwrap();
+        assert!(d.path().join("new/sub").is_dir());
+    }
+}
