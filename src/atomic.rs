@@ -153,9 +153,7 @@ pub fn write_with(
 ) -> Result<PathBuf> {
     let af = AtomicFile::create(dest)?;
     let mut w = af.writer()?;
-    f(&mut w)
-        .and_then(|()| w.flush())
-        .map_err(io_err(dest))?;
+    f(&mut w).and_then(|()| w.flush()).map_err(io_err(dest))?;
     drop(w);
     af.commit()
 }
@@ -246,7 +244,9 @@ mod tests {
         std::fs::write(&f, "x").unwrap();
         let e = check_writable_dir("--out", &f).unwrap_err().to_string();
         assert!(e.contains("--out") && e.contains("not a directory"), "{e}");
-        let e = check_writable_file("--out", d.path()).unwrap_err().to_string();
+        let e = check_writable_file("--out", d.path())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("is a directory"), "{e}");
         check_writable_file("--out", &d.path().join("new/sub/x.csv")).unwrap();
         assert!(d.path().join("new/sub").is_dir());

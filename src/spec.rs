@@ -269,7 +269,12 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
                 })?
                 .parse()?;
             let n = match &raw.muscles {
-                None => return Err(Error::setting("muscles", "missing: give the number of muscles")),
+                None => {
+                    return Err(Error::setting(
+                        "muscles",
+                        "missing: give the number of muscles",
+                    ))
+                }
                 Some(toml::Value::Integer(i)) => *i,
                 Some(v) => {
                     return Err(Error::setting(

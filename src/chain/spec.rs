@@ -103,7 +103,11 @@ pub fn from_str(text: &str) -> Result<ChainSpec> {
         }
     };
     // parameters, two states per CE element (up to 4 here) and the results
-    crate::limits::check_population("muscles", n as u64, crate::limits::bytes_per_muscle(32, 8, 0))?;
+    crate::limits::check_population(
+        "muscles",
+        n as u64,
+        crate::limits::bytes_per_muscle(32, 8, 0),
+    )?;
     let mut pop = ChainPopulation::new(n);
     if let Some(p) = t.get("preset") {
         let name = p

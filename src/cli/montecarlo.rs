@@ -59,9 +59,7 @@ pub fn main(a: Args) -> Result<()> {
     // a bad --out fails now, not after the run
     hillbatch::atomic::check_writable_dir("--out", &out)?;
     let prev = match &a.resume {
-        Some(d) => Some(
-            shard::load_state(d).with_context(|| format!("--resume {}", d.display()))?,
-        ),
+        Some(d) => Some(shard::load_state(d).with_context(|| format!("--resume {}", d.display()))?),
         None => None,
     };
     let n = study.settings.samples;
@@ -85,7 +83,11 @@ pub fn main(a: Args) -> Result<()> {
         study.param_names.len(),
         study.settings.seed,
         match &prev {
-            Some(p) => format!(", resuming: {} done, {} left", p.n_done(), (hi - lo).saturating_sub(p.n_done())),
+            Some(p) => format!(
+                ", resuming: {} done, {} left",
+                p.n_done(),
+                (hi - lo).saturating_sub(p.n_done())
+            ),
             None => String::new(),
         }
     );

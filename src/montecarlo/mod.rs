@@ -376,17 +376,32 @@ impl Study {
         let part = |name: &str, text: String| (name.to_string(), text_hash(&text));
         self.identity = vec![
             part("model", format!("{:?}", self.base.model())),
-            part("params (nominal muscle)", format!("{:?}", self.sampler.nominal)),
+            part(
+                "params (nominal muscle)",
+                format!("{:?}", self.sampler.nominal),
+            ),
             part("distributions", format!("{:?}", self.sampler.dims)),
             part(
                 "montecarlo.correlation",
-                format!("{:?}", self.sampler.copula.as_ref().map(|c| (&c.dims, &c.chol))),
+                format!(
+                    "{:?}",
+                    self.sampler.copula.as_ref().map(|c| (&c.dims, &c.chol))
+                ),
             ),
-            part("protocol.length.relative", format!("{}", self.length_relative)),
+            part(
+                "protocol.length.relative",
+                format!("{}", self.length_relative),
+            ),
             part("protocol", format!("{:?}", self.protocol)),
-            part("montecarlo.quantiles", format!("{:?}", self.settings.quantiles)),
+            part(
+                "montecarlo.quantiles",
+                format!("{:?}", self.settings.quantiles),
+            ),
             part("montecarlo.bins", format!("{}", self.settings.bins)),
-            part("montecarlo.subsample", format!("{}", self.settings.subsample)),
+            part(
+                "montecarlo.subsample",
+                format!("{}", self.settings.subsample),
+            ),
             part("montecarlo.pilot", format!("{}", self.settings.pilot)),
         ];
     }
@@ -713,16 +728,28 @@ impl Accum {
         let (a, b) = (&self.settings, &o.settings);
         let pair = |f: &str, x: String, y: String| Some(format!("`{f}` differs ({x} vs {y})"));
         if a.samples != b.samples {
-            return pair("montecarlo.samples", a.samples.to_string(), b.samples.to_string());
+            return pair(
+                "montecarlo.samples",
+                a.samples.to_string(),
+                b.samples.to_string(),
+            );
         }
         if a.seed != b.seed {
             return pair("montecarlo.seed", a.seed.to_string(), b.seed.to_string());
         }
         if a.design != b.design {
-            return pair("montecarlo.sampling", format!("{:?}", a.design), format!("{:?}", b.design));
+            return pair(
+                "montecarlo.sampling",
+                format!("{:?}", a.design),
+                format!("{:?}", b.design),
+            );
         }
         if a.policy != b.policy {
-            return pair("montecarlo.invalid", format!("{:?}", a.policy), format!("{:?}", b.policy));
+            return pair(
+                "montecarlo.invalid",
+                format!("{:?}", a.policy),
+                format!("{:?}", b.policy),
+            );
         }
         if self.model != o.model {
             return pair("model", self.model.clone(), o.model.clone());
@@ -731,7 +758,11 @@ impl Accum {
             return pair("distributions", self.params.join(","), o.params.join(","));
         }
         if self.channels != o.channels {
-            return pair("protocol.record.channels", self.channels.join(","), o.channels.join(","));
+            return pair(
+                "protocol.record.channels",
+                self.channels.join(","),
+                o.channels.join(","),
+            );
         }
         for ((k, h), (k2, h2)) in self.identity.iter().zip(&o.identity) {
             if k != k2 || h != h2 {
@@ -801,7 +832,11 @@ impl Accum {
             }
         }
         self.sub = merged;
-        let mut all: Vec<(u64, u64)> = self.ranges.drain(..).chain(o.ranges.iter().copied()).collect();
+        let mut all: Vec<(u64, u64)> = self
+            .ranges
+            .drain(..)
+            .chain(o.ranges.iter().copied())
+            .collect();
         all.sort();
         for (a, b) in all {
             self.push_range(a, b);

@@ -146,7 +146,9 @@ impl R<'_> {
     }
     fn f(&mut self) -> Result<f64> {
         let b = self.take(8)?;
-        Ok(f64::from_bits(u64::from_le_bytes(b.try_into().unwrap_or([0; 8]))))
+        Ok(f64::from_bits(u64::from_le_bytes(
+            b.try_into().unwrap_or([0; 8]),
+        )))
     }
     fn u(&mut self) -> Result<u64> {
         let b = self.take(8)?;
@@ -403,38 +405,86 @@ pub fn validate(a: &Accum) -> Result<()> {
         return fail("samples", "0".into());
     }
     if !(2..=crate::backend::gpu_reduce::MAX_BINS).contains(&s.bins) {
-        return fail("bins", format!("{} outside [2, {}]", s.bins, crate::backend::gpu_reduce::MAX_BINS));
+        return fail(
+            "bins",
+            format!(
+                "{} outside [2, {}]",
+                s.bins,
+                crate::backend::gpu_reduce::MAX_BINS
+            ),
+        );
     }
     if s.quantiles.is_empty() || s.quantiles.iter().any(|q| !(*q > 0.0 && *q < 1.0)) {
         return fail("quantiles", format!("{:?}", s.quantiles));
     }
     if a.nominal.len() != p || a.param_moments.len() != p {
-        return fail("params", format!("{p} names, {} nominal values, {} moments", a.nominal.len(), a.param_moments.len()));
+        return fail(
+            "params",
+            format!(
+                "{p} names, {} nominal values, {} moments",
+                a.nominal.len(),
+                a.param_moments.len()
+            ),
+        );
     }
     if a.traj.len() != nc || a.traj_hist.len() != nc {
-        return fail("channels", format!("{nc} names, {} moment rows, {} histogram rows", a.traj.len(), a.traj_hist.len()));
+        return fail(
+            "channels",
+            format!(
+                "{nc} names, {} moment rows, {} histogram rows",
+                a.traj.len(),
+                a.traj_hist.len()
+            ),
+        );
     }
     if a.traj.iter().any(|c| c.len() != nr) || a.traj_hist.iter().any(|c| c.len() != nr) {
-        return fail("times", format!("{nr} record times but rows of another length"));
+        return fail(
+            "times",
+            format!("{nr} record times but rows of another length"),
+        );
     }
     if a.summary.len() != SUMMARIES.len() || a.summary_hist.len() != SUMMARIES.len() {
         return fail("summary", format!("{} summaries", a.summary.len()));
     }
-    let moments = a.traj.iter().flatten().chain(&a.summary).chain(&a.param_moments);
+    let moments = a
+        .traj
+        .iter()
+        .flatten()
+        .chain(&a.summary)
+        .chain(&a.param_moments);
     for m in moments {
         if m.n > 0 && !(m.min <= m.max && m.m2 >= 0.0) {
-            return fail("moments", format!("min {} max {} M2 {} over {} values", m.min, m.max, m.m2, m.n));
+            return fail(
+                "moments",
+                format!(
+                    "min {} max {} M2 {} over {} values",
+                    m.min, m.max, m.m2, m.n
+                ),
+            );
         }
     }
     let hists = a.traj_hist.iter().flatten().chain(&a.summary_hist);
     for h in hists {
-        if h.counts.len() != s.bins + 2 || !(h.lo < h.hi) || !h.lo.is_finite() || !h.hi.is_finite() {
-            return fail("histogram", format!("[{}, {}) with {} slots for {} bins", h.lo, h.hi, h.counts.len(), s.bins));
+        if h.counts.len() != s.bins + 2 || !(h.lo < h.hi) || !h.lo.is_finite() || !h.hi.is_finite()
+        {
+            return fail(
+                "histogram",
+                format!(
+                    "[{}, {}) with {} slots for {} bins",
+                    h.lo,
+                    h.hi,
+                    h.counts.len(),
+                    s.bins
+                ),
+            );
         }
     }
     let d = p + SUMMARIES.len();
     if a.co.mean.len() != d || a.co.c.len() != d * d {
-        return fail("co-moments", format!("dimension {} for {d} quantities", a.co.mean.len()));
+        return fail(
+            "co-moments",
+            format!("dimension {} for {d} quantities", a.co.mean.len()),
+        );
     }
     if a.sub.iter().any(|(i, v)| v.len() != d || *i >= s.samples) {
         return fail("subsample", "a row of the wrong length or index".into());
@@ -443,22 +493,37 @@ pub fn validate(a: &Accum) -> Result<()> {
     ranges.sort();
     for (k, &(lo, hi)) in ranges.iter().enumerate() {
         if lo >= hi || hi > s.samples || (k > 0 && ranges[k - 1].1 > lo) {
-            return fail("ranges", format!("[{lo}, {hi}) is empty, outside [0, {}) or overlaps", s.samples));
+            return fail(
+                "ranges",
+                format!(
+                    "[{lo}, {hi}) is empty, outside [0, {}) or overlaps",
+                    s.samples
+                ),
+            );
         }
     }
     if a.span.0 > a.span.1 || a.span.1 > s.samples {
         return fail("span", format!("[{}, {})", a.span.0, a.span.1));
     }
     let done = a.n_done();
-    let counted = a.n_ok.checked_add(a.n_invalid).and_then(|x| x.checked_add(a.n_diverged));
+    let counted = a
+        .n_ok
+        .checked_add(a.n_invalid)
+        .and_then(|x| x.checked_add(a.n_diverged));
     if counted != Some(done) {
         return fail(
             "n_ok",
-            format!("ok {} + invalid {} + diverged {} is not the {done} muscles done", a.n_ok, a.n_invalid, a.n_diverged),
+            format!(
+                "ok {} + invalid {} + diverged {} is not the {done} muscles done",
+                a.n_ok, a.n_invalid, a.n_diverged
+            ),
         );
     }
     if a.co.n != a.n_ok || a.summary.iter().any(|m| m.n != a.n_ok) {
-        return fail("n_ok", format!("{} muscles ok but the statistics hold {}", a.n_ok, a.co.n));
+        return fail(
+            "n_ok",
+            format!("{} muscles ok but the statistics hold {}", a.n_ok, a.co.n),
+        );
     }
     Ok(())
 }

@@ -139,7 +139,9 @@ fn check_outputs(name: &str, backend: &str) {
     // then the final states, then one `param_` column per model parameter
     let n_params = header.iter().filter(|h| h.starts_with("param_")).count();
     assert_eq!(header.len(), 7 + states.len() + n_params);
-    assert!(header[7 + states.len()..].iter().all(|h| h.starts_with("param_")));
+    assert!(header[7 + states.len()..]
+        .iter()
+        .all(|h| h.starts_with("param_")));
     for (i, l) in lines[1..].iter().enumerate() {
         let cells: Vec<&str> = l.split(',').collect();
         assert_eq!(cells.len(), header.len(), "{name}: row {i}");

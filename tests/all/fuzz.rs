@@ -49,9 +49,28 @@ fn parse_all(bytes: &[u8]) -> usize {
 
 /// A token a mutation may put in place of a number or a line.
 const INTERESTING: [&str; 22] = [
-    "0", "-1", "1", "3", "-10", "1e308", "-1e308", "nan", "inf", "-inf", "1e-320", "0.5",
-    "10000000000", "99999999999999999999", "\"x\"", "[]", "[1.0, 2.0]", "{}", "true", "\"\"",
-    "[[1.0]]", "4294967296",
+    "0",
+    "-1",
+    "1",
+    "3",
+    "-10",
+    "1e308",
+    "-1e308",
+    "nan",
+    "inf",
+    "-inf",
+    "1e-320",
+    "0.5",
+    "10000000000",
+    "99999999999999999999",
+    "\"x\"",
+    "[]",
+    "[1.0, 2.0]",
+    "{}",
+    "true",
+    "\"\"",
+    "[[1.0]]",
+    "4294967296",
 ];
 
 #[derive(Debug, Clone)]
@@ -97,7 +116,9 @@ fn apply(text: &[u8], muts: &[Mutation]) -> Vec<u8> {
                     while i < by.len() {
                         if by[i].is_ascii_digit() {
                             let j = (i..by.len())
-                                .find(|&j| !(by[j].is_ascii_digit() || by[j] == b'.' || by[j] == b'e'))
+                                .find(|&j| {
+                                    !(by[j].is_ascii_digit() || by[j] == b'.' || by[j] == b'e')
+                                })
                                 .unwrap_or(by.len());
                             v.push((i, j));
                             i = j;
@@ -115,7 +136,8 @@ fn apply(text: &[u8], muts: &[Mutation]) -> Vec<u8> {
                 }
             }
             Mutation::DeleteLine(k) | Mutation::DuplicateLine(k) => {
-                let mut lines: Vec<Vec<u8>> = b.split(|&c| c == b'\n').map(|l| l.to_vec()).collect();
+                let mut lines: Vec<Vec<u8>> =
+                    b.split(|&c| c == b'\n').map(|l| l.to_vec()).collect();
                 let k = k % lines.len();
                 if matches!(m, Mutation::DeleteLine(_)) {
                     lines.remove(k);
@@ -162,9 +184,7 @@ fn state_bytes() -> Vec<u8> {
     let s = Study::from_toml_str(&read("examples/gastrocnemius_mc.toml"))
         .unwrap()
         .with_samples(60);
-    let mut e = Engine::Host(Box::new(
-        hillbatch::backend::cpu::CpuBackend::<f64>::new(),
-    ));
+    let mut e = Engine::Host(Box::new(hillbatch::backend::cpu::CpuBackend::<f64>::new()));
     let a = montecarlo::run(&s, &mut e, &RunOptions::default()).unwrap();
     state::encode(&a)
 }

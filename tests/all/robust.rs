@@ -80,13 +80,21 @@ fn assert_same_study(resumed: &Accum, full: &Accum) {
 fn assert_same_study_to(resumed: &Accum, full: &Accum, tol_mean: f64, tol_m2: f64) {
     assert_eq!(resumed.n_done(), full.n_done(), "muscles done");
     assert_eq!(
-        (resumed.n_ok, resumed.n_invalid, resumed.n_diverged, resumed.redraws),
+        (
+            resumed.n_ok,
+            resumed.n_invalid,
+            resumed.n_diverged,
+            resumed.redraws
+        ),
         (full.n_ok, full.n_invalid, full.n_diverged, full.redraws),
         "counts"
     );
     assert_eq!(resumed.ranges, full.ranges, "ranges");
     assert_eq!(resumed.checksum, full.checksum, "sample checksum");
-    assert_eq!(resumed.summary_hist, full.summary_hist, "summary histograms");
+    assert_eq!(
+        resumed.summary_hist, full.summary_hist,
+        "summary histograms"
+    );
     assert_eq!(resumed.traj_hist, full.traj_hist, "trajectory histograms");
     assert_eq!(resumed.sub, full.sub, "Spearman subsample");
     let mo = resumed
@@ -120,7 +128,14 @@ fn interrupt_then_resume(backend: &str, samples: &str) {
     let spec = example("gastrocnemius_mc.toml");
     let part = dir.path().join("part").display().to_string();
     let full = dir.path().join("full").display().to_string();
-    let base = ["montecarlo", &spec, "--samples", samples, "--backend", backend];
+    let base = [
+        "montecarlo",
+        &spec,
+        "--samples",
+        samples,
+        "--backend",
+        backend,
+    ];
     let mut child = cmd(&[&base[..], &["--out", &part]].concat())
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -137,7 +152,10 @@ fn interrupt_then_resume(backend: &str, samples: &str) {
     std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut err).unwrap();
     eprintln!("{backend}: stopped {latency:.2?} after Ctrl-C (exit {status})");
     assert_eq!(status.code(), Some(130), "{backend}: {err}");
-    assert!(err.contains("stopped early") && err.contains("--resume"), "{err}");
+    assert!(
+        err.contains("stopped early") && err.contains("--resume"),
+        "{err}"
+    );
     let stopped = shard::load_state(Path::new(&part)).unwrap();
     let n: u64 = samples.parse().unwrap();
     assert!(
@@ -175,13 +193,47 @@ fn resume_refuses_another_study_naming_the_field() {
     let dir = tempfile::tempdir().unwrap();
     let spec = example("gastrocnemius_mc.toml");
     let d = dir.path().join("a").display().to_string();
-    let o = out(&["montecarlo", &spec, "--samples", "300", "--backend", "cpu-f64", "--shard", "0/2", "--out", &d]);
+    let o = out(&[
+        "montecarlo",
+        &spec,
+        "--samples",
+        "300",
+        "--backend",
+        "cpu-f64",
+        "--shard",
+        "0/2",
+        "--out",
+        &d,
+    ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
-    let o = out(&["montecarlo", &spec, "--samples", "300", "--seed", "5", "--backend", "cpu-f64", "--resume", &d]);
+    let o = out(&[
+        "montecarlo",
+        &spec,
+        "--samples",
+        "300",
+        "--seed",
+        "5",
+        "--backend",
+        "cpu-f64",
+        "--resume",
+        &d,
+    ]);
     let err = text(&o.stderr);
-    assert!(!o.status.success() && err.contains("montecarlo.seed"), "{err}");
+    assert!(
+        !o.status.success() && err.contains("montecarlo.seed"),
+        "{err}"
+    );
     // a shard's state resumes its own range only: nothing left to do
-    let o = out(&["montecarlo", &spec, "--samples", "300", "--backend", "cpu-f64", "--resume", &d]);
+    let o = out(&[
+        "montecarlo",
+        &spec,
+        "--samples",
+        "300",
+        "--backend",
+        "cpu-f64",
+        "--resume",
+        &d,
+    ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let a = shard::load_state(Path::new(&d)).unwrap();
     assert_eq!((a.span, a.n_done()), ((0, 150), 150));
@@ -299,14 +351,22 @@ fn population_too_large_for_memory_names_muscles_and_the_limit() {
     let e = hillbatch::spec::from_toml_str(&spec("10000000000"))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("`muscles`") && e.contains("the limit here is"), "{e}");
+    assert!(
+        e.contains("`muscles`") && e.contains("the limit here is"),
+        "{e}"
+    );
     let e = hillbatch::spec::from_toml_str(&spec("-10"))
         .unwrap_err()
         .to_string();
     assert!(e.contains("`muscles`") && e.contains("-10"), "{e}");
     let chain = "model = \"gunther2012-chain\"\nmuscles = 10000000000\n[protocol]\nduration = 0.1\ndt = 0.001\n";
-    let e = hillbatch::chain::spec::from_str(chain).unwrap_err().to_string();
-    assert!(e.contains("`muscles`") && e.contains("the limit here is"), "{e}");
+    let e = hillbatch::chain::spec::from_str(chain)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`muscles`") && e.contains("the limit here is"),
+        "{e}"
+    );
     // and on the command line, an error, not an abort
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("huge.toml");
@@ -325,12 +385,34 @@ fn bad_out_fails_before_any_simulation() {
     let mc = example("gastrocnemius_mc.toml");
     let f = |p: &Path| p.display().to_string();
     let cases: Vec<Vec<String>> = vec![
-        vec!["run".into(), twitch.clone(), "--out".into(), "/proc/hillbatch-test/r.csv".into()],
-        vec!["run".into(), twitch.clone(), "--out".into(), f(&file.join("r.csv"))],
+        vec![
+            "run".into(),
+            twitch.clone(),
+            "--out".into(),
+            "/proc/hillbatch-test/r.csv".into(),
+        ],
+        vec![
+            "run".into(),
+            twitch.clone(),
+            "--out".into(),
+            f(&file.join("r.csv")),
+        ],
         vec!["run".into(), twitch.clone(), "--out".into(), f(dir.path())],
         vec!["montecarlo".into(), mc.clone(), "--out".into(), f(&file)],
-        vec!["montecarlo".into(), mc.clone(), "--out".into(), "/proc/hillbatch-test".into()],
-        vec!["plot".into(), twitch.clone(), "--channel".into(), "force".into(), "--out".into(), "/proc/x/f.png".into()],
+        vec![
+            "montecarlo".into(),
+            mc.clone(),
+            "--out".into(),
+            "/proc/hillbatch-test".into(),
+        ],
+        vec![
+            "plot".into(),
+            twitch.clone(),
+            "--channel".into(),
+            "force".into(),
+            "--out".into(),
+            "/proc/x/f.png".into(),
+        ],
     ];
     for c in &cases {
         let args: Vec<&str> = c.iter().map(String::as_str).collect();
@@ -344,7 +426,14 @@ fn bad_out_fails_before_any_simulation() {
         assert!(!err.contains("backend:"), "{args:?} ran first: {err}");
     }
     // a missing directory is created, and the run writes into it
-    let o = out(&["run", &twitch, "--backend", "cpu-f32", "--out", &f(&dir.path().join("new/sub/t.npz"))]);
+    let o = out(&[
+        "run",
+        &twitch,
+        "--backend",
+        "cpu-f32",
+        "--out",
+        &f(&dir.path().join("new/sub/t.npz")),
+    ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert!(dir.path().join("new/sub/t.npz").is_file());
 }
@@ -386,11 +475,17 @@ seed = 7
 fn a_study_with_no_valid_sample_exits_non_zero() {
     let dir = tempfile::tempdir().unwrap();
     // every draw of L_rest is negative (valid: [1e-6, 10] m): all flagged invalid
-    let s = small_study(dir.path(), "L_rest = { dist = \"uniform\", min = -2.0, max = -1.0 }");
+    let s = small_study(
+        dir.path(),
+        "L_rest = { dist = \"uniform\", min = -2.0, max = -1.0 }",
+    );
     let d = dir.path().join("o").display().to_string();
     let o = out(&["montecarlo", &s, "--backend", "cpu-f64", "--out", &d]);
     let err = text(&o.stderr);
-    assert!(!o.status.success() && err.contains("no valid sample"), "{err}");
+    assert!(
+        !o.status.success() && err.contains("no valid sample"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -399,13 +494,26 @@ fn state_is_checksummed_names_the_differing_field_and_merges_as_a_tree() {
     let s = small_study(dir.path(), "A_max = { dist = \"normal\", rel_sd = 0.1 }");
     let d = |x: &str| dir.path().join(x).display().to_string();
     for k in 0..4 {
-        let o = out(&["montecarlo", &s, "--backend", "cpu-f64", "--shard", &format!("{k}/4"), "--out", &d(&format!("s{k}"))]);
+        let o = out(&[
+            "montecarlo",
+            &s,
+            "--backend",
+            "cpu-f64",
+            "--shard",
+            &format!("{k}/4"),
+            "--out",
+            &d(&format!("s{k}")),
+        ]);
         assert!(o.status.success(), "{}", text(&o.stderr));
     }
     let o = out(&["montecarlo", &s, "--backend", "cpu-f64", "--out", &d("one")]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     // tree: (s0 + s1) + (s2 + s3) equals one merge of all four and one run
-    for (m, parts) in [("m01", ["s0", "s1"]), ("m23", ["s2", "s3"]), ("all", ["m01", "m23"])] {
+    for (m, parts) in [
+        ("m01", ["s0", "s1"]),
+        ("m23", ["s2", "s3"]),
+        ("all", ["m01", "m23"]),
+    ] {
         let o = out(&["merge", &d(parts[0]), &d(parts[1]), "--out", &d(m)]);
         assert!(o.status.success(), "{}", text(&o.stderr));
     }
@@ -433,12 +541,35 @@ fn state_is_checksummed_names_the_differing_field_and_merges_as_a_tree() {
     assert!(e.contains("n_ok"), "{e}");
     // merge of another study names what differs
     let s2 = small_study(dir.path(), "A_max = { dist = \"normal\", rel_sd = 0.2 }");
-    let o = out(&["montecarlo", &s2, "--backend", "cpu-f64", "--shard", "1/4", "--out", &d("other")]);
+    let o = out(&[
+        "montecarlo",
+        &s2,
+        "--backend",
+        "cpu-f64",
+        "--shard",
+        "1/4",
+        "--out",
+        &d("other"),
+    ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let o = out(&["merge", &d("s0"), &d("other"), "--out", &d("bad")]);
     let err = text(&o.stderr);
-    assert!(!o.status.success() && err.contains("`distributions` differs"), "{err}");
-    let o = out(&["montecarlo", &s, "--seed", "9", "--backend", "cpu-f64", "--shard", "1/4", "--out", &d("seed9")]);
+    assert!(
+        !o.status.success() && err.contains("`distributions` differs"),
+        "{err}"
+    );
+    let o = out(&[
+        "montecarlo",
+        &s,
+        "--seed",
+        "9",
+        "--backend",
+        "cpu-f64",
+        "--shard",
+        "1/4",
+        "--out",
+        &d("seed9"),
+    ]);
     assert!(o.status.success());
     let o = out(&["merge", &d("s0"), &d("seed9"), "--out", &d("bad")]);
     let err = text(&o.stderr);
@@ -457,7 +588,14 @@ fn outputs_carry_each_muscles_parameters() {
     let csv = dir.path().join("t.csv");
     let npz = dir.path().join("t.npz");
     for p in [&csv, &npz] {
-        let o = out(&["run", &twitch, "--backend", "cpu-f32", "--out", &p.display().to_string()]);
+        let o = out(&[
+            "run",
+            &twitch,
+            "--backend",
+            "cpu-f32",
+            "--out",
+            &p.display().to_string(),
+        ]);
         assert!(o.status.success(), "{}", text(&o.stderr));
     }
     let body = std::fs::read_to_string(&csv).unwrap();
@@ -473,7 +611,11 @@ fn outputs_carry_each_muscles_parameters() {
         } else {
             std::iter::once('_')
                 .chain(p.unit.replace('/', "_per_").chars().map(|c| {
-                    if c.is_ascii_alphanumeric() || c == '_' { c } else { '_' }
+                    if c.is_ascii_alphanumeric() || c == '_' {
+                        c
+                    } else {
+                        '_'
+                    }
                 }))
                 .collect()
         };
@@ -491,7 +633,12 @@ fn outputs_carry_each_muscles_parameters() {
         for (i, line) in body.lines().skip(1).enumerate() {
             let v: f64 = line.split(',').nth(j).unwrap().parse().unwrap();
             assert_eq!(v, pop.params()[k][i], "muscle {i} {col} in the CSV");
-            assert_eq!(arr[i], pop.params()[k][i], "muscle {i} param_{} in the npz", p.name);
+            assert_eq!(
+                arr[i],
+                pop.params()[k][i],
+                "muscle {i} param_{} in the npz",
+                p.name
+            );
         }
     }
     // the spread is visible: F0 differs between muscles
@@ -546,7 +693,12 @@ fn merge_of_1000_shard_states_of_a_1e9_study() {
         a.summary.iter_mut().for_each(scale);
         a.param_moments.iter_mut().for_each(scale);
         a.co.n = size;
-        for h in a.traj_hist.iter_mut().flatten().chain(a.summary_hist.iter_mut()) {
+        for h in a
+            .traj_hist
+            .iter_mut()
+            .flatten()
+            .chain(a.summary_hist.iter_mut())
+        {
             h.counts.iter_mut().for_each(|c| *c *= f);
         }
         let rows = t.sub.len().max(1);
@@ -573,7 +725,9 @@ fn merge_of_1000_shard_states_of_a_1e9_study() {
     let a = shard::load_state(&merged).unwrap();
     assert_eq!((a.n_done(), a.n_ok, a.ranges.len()), (n, n, 1));
     assert_eq!(a.sub.len(), 100 * shards as usize);
-    let merged_bytes = std::fs::metadata(merged.join(shard::STATE_FILE)).unwrap().len();
+    let merged_bytes = std::fs::metadata(merged.join(shard::STATE_FILE))
+        .unwrap()
+        .len();
     println!(
         "merge bench: {shards} shard states of a {n}-sample study ({} records x {} channels, {} bins): \
          {:.1} MB of states ({:.0} kB each, written in {write_s:.1} s), merged state {:.1} MB; \
@@ -585,7 +739,10 @@ fn merge_of_1000_shard_states_of_a_1e9_study() {
         bytes as f64 / 1e3 / shards as f64,
         merged_bytes as f64 / 1e6
     );
-    for l in err.lines().filter(|l| l.contains("merged") || l.contains("peak")) {
+    for l in err
+        .lines()
+        .filter(|l| l.contains("merged") || l.contains("peak"))
+    {
         println!("merge bench: {l}");
     }
 }
