@@ -8,6 +8,7 @@
 use hillbatch::montecarlo::{self, state, Engine, RunOptions, Study};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
+use std::io::Write as _;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
@@ -219,12 +220,10 @@ fn run_fuzz<S: Strategy>(name: &str, strat: S, f: impl Fn(S::Value) -> usize) {
         prop_assert_eq!(p, 0, "a parser panicked");
         Ok(())
     });
-    println!(
-        "fuzz {name}: {} cases, {} panics",
-        cases.get(),
-        panics.get()
-    );
-    eprintln!(
+    // straight to stderr, past the test harness' capture: the count shows
+    // in every `cargo test` output
+    let _ = writeln!(
+        std::io::stderr(),
         "fuzz {name}: {} cases, {} panics",
         cases.get(),
         panics.get()
@@ -324,6 +323,9 @@ fn regression_corpus_of_bad_inputs() {
         }
         n += 1;
     }
-    println!("regression corpus: {n} bad inputs, each refused with its message");
+    let _ = writeln!(
+        std::io::stderr(),
+        "regression corpus: {n} bad inputs, each refused with its message"
+    );
     assert!(n >= 5);
 }

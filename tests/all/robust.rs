@@ -300,7 +300,11 @@ fn kill_while_writing(sig: &str) {
     // wait for the writer's temporary file, then interrupt
     let t0 = Instant::now();
     loop {
-        if names_in(&outdir).iter().any(|n| n.contains(".part-")) {
+        // the writers' temporaries (not the --out probe made before the run)
+        if names_in(&outdir)
+            .iter()
+            .any(|n| n.starts_with(".r.part-") || n.starts_with(".r_traj.part-"))
+        {
             break;
         }
         assert!(
