@@ -705,9 +705,19 @@ fn merge_of_1000_shard_states_of_a_1e9_study() {
         {
             h.counts.iter_mut().for_each(|c| *c *= f);
         }
-        let rows = t.sub.len().max(1);
+        // 100 rows per shard (10^5 of 10^9), pseudo-random values
+        let d = t.params.len() + 4;
         a.sub = (0..100u64)
-            .map(|j| (lo + j * (size / 100), t.sub[j as usize % rows].1.clone()))
+            .map(|j| {
+                let i = lo + j * (size / 100);
+                let row = (0..d as u64)
+                    .map(|c| {
+                        let h = hillbatch::montecarlo::sample::splitmix64(i ^ (c << 40));
+                        (h >> 11) as f64 / (1u64 << 53) as f64
+                    })
+                    .collect();
+                (i, row)
+            })
             .collect();
         a.checksum = t.checksum.wrapping_mul(k + 1);
         let d = dir.path().join(format!("shard_{k:04}"));
