@@ -16,7 +16,7 @@ pub fn hill_force(v_norm: f64, k: f64) -> f64 {
 
 /// Hill's product `(v + b)(F + a)` in absolute units, for a shortening speed
 /// `v` [m/s] (positive when shortening, as in Hill's own equation) and force
-/// `f` [N]; constant `b (F0 + a)` along the curve, with `b = a v0/F0`.
+/// `f` \[N\]; constant `b (F0 + a)` along the curve, with `b = a v0/F0`.
 pub fn hill_product(v_shortening: f64, f: f64, a: f64, f0: f64, v0: f64) -> f64 {
     let b = a * v0 / f0;
     (v_shortening + b) * (f + a)

@@ -21,11 +21,11 @@ pub const STATUS_INVALID: u32 = 2;
 /// Summary of one muscle's run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MuscleSummary<T> {
-    /// Peak force [N].
+    /// Peak force \[N\].
     pub peak_force: T,
-    /// Time of peak [s].
+    /// Time of peak \[s\].
     pub time_of_peak: T,
-    /// Final force [N].
+    /// Final force \[N\].
     pub final_force: T,
     /// Impulse [N s].
     pub impulse: T,
@@ -81,7 +81,7 @@ pub struct Ctx<'a, T> {
     pub has_load: bool,
     /// Index of the load's position in the state (the model's state count, ≤ 2).
     pub ns: usize,
-    /// Substep [s].
+    /// Substep \[s\].
     pub h: T,
     /// 1/h [1/s].
     pub inv_h: T,
@@ -123,7 +123,7 @@ fn inputs_at<T: Real>(c: &Ctx<T>, tables: &[T], s: T, s0: T, x: &State<T>) -> In
     }
 }
 
-/// External force on a load at clock `s`, position `x`, velocity `v` [N]
+/// External force on a load at clock `s`, position `x`, velocity `v` \[N\]
 /// (positive stretching the muscle).
 #[inline(always)]
 pub fn load_force<T: Real>(ld: &PackedLoad<T>, s: T, x: T, v: T) -> T {

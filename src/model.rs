@@ -39,14 +39,14 @@ pub type State<T> = [T; MAX_STATE];
 /// The inputs of one muscle at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Inputs<T> {
-    /// Time [s].
+    /// Time \[s\].
     pub t: T,
-    /// Muscle (or musculotendon) length `L` [m].
+    /// Muscle (or musculotendon) length `L` \[m\].
     pub length: T,
     /// Length rate `dL/dt` [m/s], positive when lengthening.
     pub velocity: T,
     /// The drive path's value: excitation or activation in [0, 1], or a
-    /// target length [m] (see [`ModelInfo::drive`]).
+    /// target length \[m\] (see [`ModelInfo::drive`]).
     pub drive: T,
 }
 
@@ -57,7 +57,7 @@ pub enum DriveKind {
     Excitation,
     /// Prescribed activation `a(t)` in [0, 1].
     Activation,
-    /// A target muscle length `l_target(t)` [m], > 0, that a closed-loop
+    /// A target muscle length `l_target(t)` \[m\], > 0, that a closed-loop
     /// controller tracks (`lifemod-pid`); needs a mechanical load.
     TargetLength,
 }
@@ -351,7 +351,7 @@ impl<T: Real> Curves<'_, T> {
 /// What a model computes at one instant besides its derivative.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Outputs<T> {
-    /// Force at the muscle's ends [N], positive in tension.
+    /// Force at the muscle's ends \[N\], positive in tension.
     pub force: T,
     /// Values of the model's channels, in [`ModelInfo::channels`] order.
     pub channels: [T; MAX_CHANNELS],
@@ -375,11 +375,11 @@ pub trait Model: Send + Sync + 'static {
     fn deriv<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T>;
     /// Force, channels and public state.
     fn outputs<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T>;
-    /// Force scale of one muscle [N] (its F_max or equivalent).
+    /// Force scale of one muscle \[N\] (its F_max or equivalent).
     fn force_scale<T: Real>(p: &[T]) -> T;
     /// A named normalised curve at `x`, from the f64 code (for `hillbatch curves`).
     fn curve(name: &str, x: f64, p: &[f64], cv: &Curves<f64>) -> Option<f64>;
-    /// Reference length [m] of one muscle: what a "relative" length path and
+    /// Reference length \[m\] of one muscle: what a "relative" length path and
     /// workload W1 scale by. Default: the [`ModelInfo::length_param`]
     /// parameter; tendon models return their musculotendon length at
     /// optimal fiber length, `l_slack + l_opt cos(alpha_opt)`.
@@ -513,7 +513,7 @@ impl ModelId {
     pub fn id(self) -> &'static str {
         self.info().id
     }
-    /// Reference length [m] of a muscle with parameters `p` (see
+    /// Reference length \[m\] of a muscle with parameters `p` (see
     /// [`Model::reference_length`]).
     pub fn reference_length(self, p: &[f64]) -> f64 {
         with_model!(self, M => M::reference_length(p))

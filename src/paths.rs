@@ -46,7 +46,7 @@ pub fn common_kind(paths: &[PackedPath<f64>]) -> u32 {
     }
 }
 
-/// A scalar input as a function of time `t` [s]. Values are in the unit of
+/// A scalar input as a function of time `t` \[s\]. Values are in the unit of
 /// the input it drives (m for a length path, dimensionless for excitation or
 /// activation). The time derivative is exact for every kind (zero across a
 /// step edge: a length step carries no velocity impulse).
@@ -64,7 +64,7 @@ pub enum Path {
         before: f64,
         /// Value from `t0` on.
         after: f64,
-        /// Step time [s].
+        /// Step time \[s\].
         t0: f64,
     },
     /// `high` for `t_on <= t < t_off`, `low` otherwise.
@@ -74,9 +74,9 @@ pub enum Path {
         low: f64,
         /// Value inside the pulse.
         high: f64,
-        /// Pulse start [s].
+        /// Pulse start \[s\].
         t_on: f64,
-        /// Pulse end [s].
+        /// Pulse end \[s\].
         t_off: f64,
     },
     /// `count` pulses (0 = endless) of `width` seconds every `period` seconds
@@ -87,11 +87,11 @@ pub enum Path {
         low: f64,
         /// Value inside a pulse.
         high: f64,
-        /// Start of the first pulse [s].
+        /// Start of the first pulse \[s\].
         start: f64,
-        /// Pulse period [s].
+        /// Pulse period \[s\].
         period: f64,
-        /// Pulse width [s].
+        /// Pulse width \[s\].
         width: f64,
         /// Number of pulses (0 = no end).
         #[serde(default)]
@@ -104,9 +104,9 @@ pub enum Path {
         start_value: f64,
         /// Rate of change [unit/s] between `t0` and `t1`.
         rate: f64,
-        /// Ramp start [s].
+        /// Ramp start \[s\].
         t0: f64,
-        /// Ramp end [s].
+        /// Ramp end \[s\].
         t1: f64,
     },
     /// `offset + amplitude · sin(2π frequency t + phase)`.
@@ -115,16 +115,16 @@ pub enum Path {
         offset: f64,
         /// Amplitude.
         amplitude: f64,
-        /// Frequency [Hz].
+        /// Frequency \[Hz\].
         frequency: f64,
-        /// Phase [rad].
+        /// Phase \[rad\].
         #[serde(default)]
         phase: f64,
     },
     /// Linear interpolation in sampled `(t, value)` points, held beyond the
     /// ends. `t` must be strictly increasing.
     Table {
-        /// Sample times [s], strictly increasing.
+        /// Sample times \[s\], strictly increasing.
         t: Vec<f64>,
         /// Sample values.
         values: Vec<f64>,
@@ -257,7 +257,7 @@ impl Path {
         }
     }
 
-    /// Value and time derivative at `t` [s], evaluated directly in `f64`
+    /// Value and time derivative at `t` \[s\], evaluated directly in `f64`
     /// (not through the clock); used for initial conditions and plots.
     pub fn value_at(&self, t: f64) -> (f64, f64) {
         match self {
@@ -349,7 +349,7 @@ impl Path {
         }
     }
 
-    /// Packs the path onto the clock of substep `h` [s]; tables are appended to
+    /// Packs the path onto the clock of substep `h` \[s\]; tables are appended to
     /// `tables` (x in clock units).
     pub fn pack(&self, h: f64, tables: &mut Tables) -> PackedPath<f64> {
         let clk = |t: f64| to_clock(t, h);
@@ -429,7 +429,7 @@ impl Path {
     }
 }
 
-/// Converts a time [s] to clock units `t / h`, snapping onto the nearest
+/// Converts a time \[s\] to clock units `t / h`, snapping onto the nearest
 /// half-substep when within one part in 10⁶.
 pub fn to_clock(t: f64, h: f64) -> f64 {
     let s = t / h;

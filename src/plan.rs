@@ -24,9 +24,9 @@ pub struct Plan<'a> {
     pub steps: u32,
     /// Substeps per step.
     pub substeps: u32,
-    /// Time step [s].
+    /// Time step \[s\].
     pub dt: f64,
-    /// Substep [s].
+    /// Substep \[s\].
     pub h: f64,
     /// Integrator.
     pub integrator: Integrator,
@@ -55,15 +55,15 @@ pub const LOAD_WORDS: usize = 10;
 /// numbers of [`crate::protocol::Load`], `force_after` resolved.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PackedLoad<T> {
-    /// Point mass [kg].
+    /// Point mass \[kg\].
     pub mass: T,
-    /// Initial length [m].
+    /// Initial length \[m\].
     pub x0: T,
     /// Initial velocity [m/s].
     pub v0: T,
-    /// External force before the step [N].
+    /// External force before the step \[N\].
     pub force: T,
-    /// External force from the step on [N].
+    /// External force from the step on \[N\].
     pub force_after: T,
     /// Step time [substeps].
     pub t_step: T,
@@ -71,14 +71,14 @@ pub struct PackedLoad<T> {
     pub gravity: T,
     /// Spring stiffness [N/m].
     pub stiffness: T,
-    /// Spring rest position [m].
+    /// Spring rest position \[m\].
     pub rest: T,
     /// Damping [N s/m].
     pub damping: T,
 }
 
 impl PackedLoad<f64> {
-    /// Packs a load onto the clock of substep `h` [s].
+    /// Packs a load onto the clock of substep `h` \[s\].
     pub fn pack(l: &crate::protocol::Load, h: f64) -> Self {
         PackedLoad {
             mass: l.mass,
@@ -226,7 +226,7 @@ impl<'a> Plan<'a> {
         }
     }
 
-    /// Record times [s].
+    /// Record times \[s\].
     pub fn record_times(&self) -> Vec<f64> {
         (0..self.n_records)
             .map(|r| (r * self.every) as f64 * self.dt)

@@ -282,7 +282,7 @@ impl Population {
     pub fn muscle_params(&self, i: usize) -> Vec<f64> {
         self.params.iter().map(|c| c[i]).collect()
     }
-    /// Reference length [m] of every muscle (see [`crate::model::Model::reference_length`]).
+    /// Reference length \[m\] of every muscle (see [`crate::model::Model::reference_length`]).
     pub fn reference_lengths(&self) -> Vec<f64> {
         (0..self.n)
             .map(|i| self.model.reference_length(&self.muscle_params(i)))

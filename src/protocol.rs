@@ -42,7 +42,7 @@ impl Integrator {
 }
 
 /// A mechanical load on the muscle's free end: a point mass `mass` on a line
-/// whose position is the muscle length `L` [m], pushed by an external force
+/// whose position is the muscle length `L` \[m\], pushed by an external force
 /// (positive values stretch the muscle) and pulled back by the muscle's own
 /// force. With a load the length path of the protocol is not used: `L` and
 /// `dL/dt` are integrated states.
@@ -53,20 +53,20 @@ impl Integrator {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Load {
-    /// Point mass [kg], > 0.
+    /// Point mass \[kg\], > 0.
     pub mass: f64,
-    /// Initial length (mass position) [m], > 0.
+    /// Initial length (mass position) \[m\], > 0.
     pub x0: f64,
     /// Initial velocity [m/s], lengthening > 0.
     #[serde(default)]
     pub v0: f64,
-    /// External force before `t_step` [N], positive stretching the muscle.
+    /// External force before `t_step` \[N\], positive stretching the muscle.
     #[serde(default)]
     pub force: f64,
-    /// External force from `t_step` on [N] (default: `force`).
+    /// External force from `t_step` on \[N\] (default: `force`).
     #[serde(default)]
     pub force_after: Option<f64>,
-    /// Time of the force step [s].
+    /// Time of the force step \[s\].
     #[serde(default)]
     pub t_step: f64,
     /// Gravity along the line [m/s²], positive stretching the muscle.
@@ -75,7 +75,7 @@ pub struct Load {
     /// Stiffness of a linear spring on the mass [N/m].
     #[serde(default)]
     pub stiffness: f64,
-    /// Rest position of that spring [m].
+    /// Rest position of that spring \[m\].
     #[serde(default)]
     pub rest: f64,
     /// Linear damping on the mass [N s/m].
@@ -155,18 +155,18 @@ pub struct Record {
 /// taken at every step; trajectories every `record.every` steps.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Protocol {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub duration: f64,
-    /// Time step [s] (the output step).
+    /// Time step \[s\] (the output step).
     pub dt: f64,
     /// Integrator substeps per step (`None` = the model's default).
     pub substeps: Option<u32>,
     /// The integrator.
     pub integrator: Integrator,
-    /// Muscle length path `L(t)` [m].
+    /// Muscle length path `L(t)` \[m\].
     pub length: PathSet,
     /// Drive path: excitation or activation in [0, 1], or a target length
-    /// [m], by model ([`crate::model::ModelInfo::drive`]).
+    /// \[m\], by model ([`crate::model::ModelInfo::drive`]).
     pub drive: PathSet,
     /// Trajectory recording.
     pub record: Record,
@@ -176,7 +176,7 @@ pub struct Protocol {
 
 impl Protocol {
     /// A protocol of `duration` seconds at step `dt` with RK4, the given
-    /// length [m] and drive paths shared by all muscles, summaries only.
+    /// length \[m\] and drive paths shared by all muscles, summaries only.
     ///
     /// ```
     /// use hillbatch::{Path, Protocol};

@@ -55,11 +55,11 @@ impl Status {
 /// Per-muscle summaries, structure of arrays (index = muscle).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Summary {
-    /// Largest force over the run [N].
+    /// Largest force over the run \[N\].
     pub peak_force: Vec<f64>,
-    /// Time of the (first) largest force [s].
+    /// Time of the (first) largest force \[s\].
     pub time_of_peak: Vec<f64>,
-    /// Force at the end of the run [N].
+    /// Force at the end of the run \[N\].
     pub final_force: Vec<f64>,
     /// Impulse ∫F dt over the run, trapezoidal at the step [N·s].
     pub impulse: Vec<f64>,
@@ -72,7 +72,7 @@ pub struct Summary {
 pub struct Trajectories {
     /// Channel names.
     pub channels: Vec<String>,
-    /// Record times [s].
+    /// Record times \[s\].
     pub times: Vec<f64>,
     /// `data[c][r * n + i]`: channel `c`, record `r`, muscle `i`.
     pub data: Vec<Vec<f64>>,
@@ -95,13 +95,13 @@ pub struct Results {
     pub n: usize,
     /// Time steps.
     pub steps: u32,
-    /// Time step [s].
+    /// Time step \[s\].
     pub dt: f64,
     /// Backend name (`cpu-f64`, `cpu-f32`, `gpu`).
     pub backend: String,
     /// Adapter or CPU name.
     pub device: String,
-    /// Wall time of the run [s], upload and readback included.
+    /// Wall time of the run \[s\], upload and readback included.
     pub seconds: f64,
     /// Public state names.
     pub state_names: Vec<String>,

@@ -50,11 +50,11 @@ pub struct GpuConfig {
     pub drv_base: u32,
     /// Stride of the drive paths.
     pub drv_stride: u32,
-    /// Substep [s].
+    /// Substep \[s\].
     pub h: f32,
     /// 1/h [1/s].
     pub inv_h: f32,
-    /// Time step [s].
+    /// Time step \[s\].
     pub dt: f32,
     /// Padding.
     pub pad0: f32,

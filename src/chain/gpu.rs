@@ -47,9 +47,9 @@ pub struct ChainGpuConfig {
     pub k0: u32,
     /// End (exclusive) of this dispatch's output steps.
     pub k1: u32,
-    /// ROS2 step [s].
+    /// ROS2 step \[s\].
     pub h: f32,
-    /// Output step [s].
+    /// Output step \[s\].
     pub dt: f32,
     /// Padding.
     pub pad2: f32,

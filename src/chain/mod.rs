@@ -9,7 +9,7 @@
 //! This is its own engine: the chain carries `2 I_M` states (up to 64), more
 //! than the `Model` trait's `MAX_STATE`.
 //!
-//! State (per muscle): `d_k = l_k − l_opt` [m], the CE length deviations, and
+//! State (per muscle): `d_k = l_k − l_opt` \[m\], the CE length deviations, and
 //! `w_k` [m/s], the velocities of the movable masses `k + 1` (k = 0 … I_M−1).
 //! CE k joins mass k and mass k + 1, its velocity is `v_k = w_k − w_{k−1}`
 //! (`w_{−1} = 0`), positive when lengthening. Equations of motion:
@@ -62,11 +62,11 @@ pub const TINY: f64 = 1.0e-30;
 /// ROS2's γ = 1 + 1/√2.
 pub const ROS2_GAMMA: f64 = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
 
-/// Parameter index: muscle mass M [kg].
+/// Parameter index: muscle mass M \[kg\].
 pub const P_M: usize = 0;
-/// Parameter index: F_max [N].
+/// Parameter index: F_max \[N\].
 pub const P_F_MAX: usize = 1;
-/// Parameter index: optimal muscle length l_M_opt [m].
+/// Parameter index: optimal muscle length l_M_opt \[m\].
 pub const P_L_M_OPT: usize = 2;
 /// Parameter index: A_rel [1].
 pub const P_A_REL: usize = 3;
@@ -481,7 +481,7 @@ pub fn check_row(r: &[f64; N_PARAMS]) -> std::result::Result<(), (String, String
 /// load case), observed for `duration`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChainProtocol {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub duration: f64,
     /// Output step [s]: summaries are taken and records may be written here.
     pub dt: f64,
@@ -625,20 +625,20 @@ pub fn expand_channels(channels: &[String], max_ce: usize) -> Vec<String> {
 
 /// Results of a chain run: the same summary, status and trajectory types as
 /// the other models (`peak_force`, `final_force`, `impulse` are of the
-/// fixed-end force; final states `v_free` [m/s] and `l_m` [m]).
+/// fixed-end force; final states `v_free` [m/s] and `l_m` \[m\]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChainResults {
     /// Number of muscles.
     pub n: usize,
     /// Output steps.
     pub steps: u32,
-    /// Output step [s].
+    /// Output step \[s\].
     pub dt: f64,
     /// Backend name (`cpu-f64`, `cpu-f32`, `gpu`).
     pub backend: String,
     /// Device description.
     pub device: String,
-    /// Wall time [s].
+    /// Wall time \[s\].
     pub seconds: f64,
     /// Final-state names (`v_free`, `l_m`).
     pub state_names: Vec<String>,
@@ -659,7 +659,7 @@ impl ChainResults {
         let c = tr.channels.iter().position(|x| x == name)?;
         Some((0..tr.times.len()).map(|r| tr.get(c, r, i)).collect())
     }
-    /// Record times [s].
+    /// Record times \[s\].
     pub fn times(&self) -> &[f64] {
         self.trajectories
             .as_ref()
@@ -676,11 +676,11 @@ impl ChainResults {
 pub struct ChainConsts<T> {
     /// Number of CEs.
     pub n: usize,
-    /// Point mass M/(I_M + 1) [kg].
+    /// Point mass M/(I_M + 1) \[kg\].
     pub m: T,
-    /// F_max [N].
+    /// F_max \[N\].
     pub f_max: T,
-    /// CE optimal length l_M_opt/I_M [m].
+    /// CE optimal length l_M_opt/I_M \[m\].
     pub l_opt: T,
     /// A_rel [1].
     pub a_rel: T,
@@ -730,7 +730,7 @@ impl<T: Real> ChainConsts<T> {
 /// Per-muscle working arrays (WGSL: `var<private>` arrays of the same names).
 #[derive(Debug, Clone)]
 pub struct ChainWork<T> {
-    /// State: CE length deviations d = l − l_opt [m].
+    /// State: CE length deviations d = l − l_opt \[m\].
     pub d: [T; MAX_CE],
     /// State: velocities of the movable masses [m/s].
     pub w: [T; MAX_CE],
@@ -738,7 +738,7 @@ pub struct ChainWork<T> {
     pub td: [T; MAX_CE],
     /// Argument velocities of an evaluation (and the step's result).
     pub tw: [T; MAX_CE],
-    /// CE forces at the last evaluation [N].
+    /// CE forces at the last evaluation \[N\].
     pub f: [T; MAX_CE],
     /// dF/dl at the last evaluation [N/m].
     pub kap: [T; MAX_CE],
@@ -822,7 +822,7 @@ pub fn chain_f_isom<T: Real>(l_rel: T, dw_asc: T, nu_asc: T, dw_des: T, nu_des: 
     (f, df)
 }
 
-/// CE force [N] of length deviation `d` [m] and velocity `v` [m/s], with
+/// CE force \[N\] of length deviation `d` \[m\] and velocity `v` [m/s], with
 /// dF/dl [N/m] and dF/dv [N s/m]: `[F, dF/dl, dF/dv]`.
 #[inline(always)]
 pub fn chain_ce_force<T: Real>(c: &ChainConsts<T>, d: T, v: T) -> [T; 3] {
@@ -1340,7 +1340,7 @@ pub fn run(pop: &ChainPopulation, proto: &ChainProtocol, b: ChainBackend) -> Res
 }
 
 /// Model time constants of the seed's appendix A for the whole muscle mass:
-/// `(τ(v=0), τ(v=−v_max))` [s], eqs. A.11 and A.12 with F0 = q F_max.
+/// `(τ(v=0), τ(v=−v_max))` \[s\], eqs. A.11 and A.12 with F0 = q F_max.
 pub fn time_constants(row: &[f64; N_PARAMS]) -> (f64, f64) {
     let (m, f0, l) = (row[P_M], row[P_Q] * row[P_F_MAX], row[P_L_M_OPT]);
     let (a, b) = (row[P_A_REL], row[P_B_REL]);

@@ -163,7 +163,7 @@ pub fn main(a: Args) -> Result<()> {
     Ok(())
 }
 
-/// Peak resident set size [KiB] from /proc/self/status (Linux).
+/// Peak resident set size \[KiB\] from /proc/self/status (Linux).
 pub fn peak_rss_kib() -> Option<u64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
     s.lines()

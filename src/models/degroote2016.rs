@@ -104,19 +104,19 @@
 use crate::model::*;
 use crate::real::Real;
 
-/// Parameter index: peak isometric force F_max [N].
+/// Parameter index: peak isometric force F_max \[N\].
 pub const F_MAX: usize = 0;
-/// Parameter index: optimal fiber length l_opt [m].
+/// Parameter index: optimal fiber length l_opt \[m\].
 pub const L_OPT: usize = 1;
-/// Parameter index: tendon slack length l_slack [m].
+/// Parameter index: tendon slack length l_slack \[m\].
 pub const L_SLACK: usize = 2;
-/// Parameter index: pennation angle at optimal fiber length [rad].
+/// Parameter index: pennation angle at optimal fiber length \[rad\].
 pub const ALPHA_OPT: usize = 3;
 /// Parameter index: maximum contraction velocity [l_opt/s].
 pub const V_MAX: usize = 4;
-/// Parameter index: activation time constant [s].
+/// Parameter index: activation time constant \[s\].
 pub const TAU_ACT: usize = 5;
-/// Parameter index: deactivation time constant [s].
+/// Parameter index: deactivation time constant \[s\].
 pub const TAU_DEACT: usize = 6;
 /// Parameter index: tendon strain at one normalised force [1].
 pub const E0_T: usize = 7;
@@ -607,11 +607,11 @@ pub fn degroote_fiber_velocity<T: Real>(y: T, afl: T, beta: T) -> T {
 /// Everything one evaluation of the muscle produces (normalised forces).
 #[derive(Debug, Clone, Copy)]
 pub struct DeGrooteEval<T> {
-    /// Fiber length [m].
+    /// Fiber length \[m\].
     pub l_m: T,
     /// cos of the pennation angle.
     pub cos_a: T,
-    /// Pennation angle [rad].
+    /// Pennation angle \[rad\].
     pub alpha: T,
     /// Fiber velocity [m/s].
     pub v_m: T,

@@ -75,9 +75,9 @@
 use crate::model::*;
 use crate::real::Real;
 
-/// Parameter index: maximum isometric force F_max [N].
+/// Parameter index: maximum isometric force F_max \[N\].
 pub const F_MAX: usize = 0;
-/// Parameter index: optimal CE length l_opt [m].
+/// Parameter index: optimal CE length l_opt \[m\].
 pub const L_OPT: usize = 1;
 /// Parameter index: width of the ascending limb ΔW_asc [1].
 pub const DW_ASC: usize = 2;
@@ -105,13 +105,13 @@ pub const F_PEE: usize = 12;
 pub const D_SE: usize = 13;
 /// Parameter index: SDE minimum R_SE [1].
 pub const R_SE: usize = 14;
-/// Parameter index: SEE rest length l_SEE0 [m].
+/// Parameter index: SEE rest length l_SEE0 \[m\].
 pub const L_SEE0: usize = 15;
 /// Parameter index: SEE strain at the nonlinear-linear transition ΔU_SEEnll [1].
 pub const DU_SEENLL: usize = 16;
 /// Parameter index: SEE strain of the linear part per ΔF_SEE0, ΔU_SEEl [1].
 pub const DU_SEEL: usize = 17;
-/// Parameter index: SEE force at the transition ΔF_SEE0 [N].
+/// Parameter index: SEE force at the transition ΔF_SEE0 \[N\].
 pub const DF_SEE0: usize = 18;
 /// Parameter index: Hatze rate constant m [1/s].
 pub const HATZE_M: usize = 19;
@@ -522,7 +522,7 @@ pub fn haeufle_f_pee<T: Real>(
     T::select(T::zero(), f_pee * f_max * r.powf(nu_pee), dl >= T::zero())
 }
 
-/// Serial elastic force [N] of `l_SEE`: slack, power law, then linear.
+/// Serial elastic force \[N\] of `l_SEE`: slack, power law, then linear.
 #[inline(always)]
 pub fn haeufle_f_see<T: Real>(l_see: T, l_see0: T, du_nll: T, du_l: T, df_see0: T) -> T {
     let e = l_see - l_see0;
@@ -614,14 +614,14 @@ pub fn haeufle_ce_velocity<T: Real>(
     )
 }
 
-/// CE force [N] `F_max ((q F_isom + A_rel) l_opt B_rel/(l_opt B_rel − v_CE) − A_rel)`.
+/// CE force \[N\] `F_max ((q F_isom + A_rel) l_opt B_rel/(l_opt B_rel − v_CE) − A_rel)`.
 #[inline(always)]
 pub fn haeufle_f_ce<T: Real>(q_fisom: T, a_rel: T, b_rel: T, l_opt: T, f_max: T, v_ce: T) -> T {
     let lb = l_opt * b_rel;
     f_max * ((q_fisom + a_rel) * lb / haeufle_guard(lb - v_ce) - a_rel)
 }
 
-/// Serial damping force [N] `d_SEmax ((1 − R_SE)(F_CE + F_PEE)/F_max + R_SE)(v_M − v_CE)`.
+/// Serial damping force \[N\] `d_SEmax ((1 − R_SE)(F_CE + F_PEE)/F_max + R_SE)(v_M − v_CE)`.
 #[inline(always)]
 pub fn haeufle_f_sde<T: Real>(
     d_semax: T,
@@ -659,13 +659,13 @@ pub struct HaeufleMech<T> {
     pub q: T,
     /// CE velocity [m/s].
     pub v_ce: T,
-    /// CE force [N].
+    /// CE force \[N\].
     pub f_ce: T,
-    /// PEE force [N].
+    /// PEE force \[N\].
     pub f_pee: T,
-    /// SEE force [N].
+    /// SEE force \[N\].
     pub f_see: T,
-    /// SDE force [N].
+    /// SDE force \[N\].
     pub f_sde: T,
 }
 
@@ -714,7 +714,7 @@ pub fn haeufle_mechanics<T: Real>(p: &[T], l_ce: T, gamma: T, l_mtu: T, v_m: T) 
     }
 }
 
-/// Static residual `F_SEE − q F_max F_isom − F_PEE` [N] at CE length `l_ce`
+/// Static residual `F_SEE − q F_max F_isom − F_PEE` \[N\] at CE length `l_ce`
 /// (the release's `init_muscle_force_equilib_with_Hatze_ActDyn`).
 #[inline(always)]
 pub fn haeufle_static_residual<T: Real>(p: &[T], l_ce: T, gamma: T, l_mtu: T) -> T {

@@ -25,17 +25,17 @@ use crate::real::Real;
 
 /// Parameter index: physiological cross-sectional area pCSA [m²].
 pub const PCSA: usize = 0;
-/// Parameter index: maximum isometric stress σ_max [Pa].
+/// Parameter index: maximum isometric stress σ_max \[Pa\].
 pub const SIGMA_MAX: usize = 1;
 /// Parameter index: tone [1], output factor in [0, 2].
 pub const TONE: usize = 2;
-/// Parameter index: rest length in the body l_rest [m].
+/// Parameter index: rest length in the body l_rest \[m\].
 pub const L_REST: usize = 3;
-/// Parameter index: sarcomere length of the free muscle S_free [m].
+/// Parameter index: sarcomere length of the free muscle S_free \[m\].
 pub const S_FREE: usize = 4;
-/// Parameter index: sarcomere length at rest S_rest [m].
+/// Parameter index: sarcomere length at rest S_rest \[m\].
 pub const S_REST: usize = 5;
-/// Parameter index: sarcomere length at optimal length S_ref [m].
+/// Parameter index: sarcomere length at optimal length S_ref \[m\].
 pub const S_REF: usize = 6;
 /// Parameter index: force-length width S_k [1].
 pub const S_K: usize = 7;
@@ -47,7 +47,7 @@ pub const CE_SH: usize = 9;
 pub const CE_SHL: usize = 10;
 /// Parameter index: maximum relative lengthening force CE_ml [1].
 pub const CE_ML: usize = 11;
-/// Parameter index: passive stiffness k [Pa].
+/// Parameter index: passive stiffness k \[Pa\].
 pub const K_PASS: usize = 12;
 /// Parameter index: strain asymptote asym [1].
 pub const ASYM: usize = 13;
@@ -199,13 +199,13 @@ macro_rules! lifemod_hill_params {
 /// The seed's figure-5 force-velocity values, as a preset.
 pub const FIGURE_5: &[(&str, f64)] = &[("CE_sh", 0.5), ("CE_shl", 0.075), ("CE_ml", 1.5)];
 
-/// `F_max = σ_max · pCSA` [N].
+/// `F_max = σ_max · pCSA` \[N\].
 #[inline(always)]
 pub fn lifemod_f_max<T: Real>(sigma_max: T, pcsa: T) -> T {
     sigma_max * pcsa
 }
 
-/// A length from a sarcomere length: `l_rest · s/S_rest` [m] (`S_rest > 0`
+/// A length from a sarcomere length: `l_rest · s/S_rest` \[m\] (`S_rest > 0`
 /// by its range).
 #[inline(always)]
 pub fn lifemod_sarcomere_length<T: Real>(l_rest: T, s: T, s_rest: T) -> T {
@@ -245,7 +245,7 @@ pub fn lifemod_in_pole<T: Real>(eps: T, asym: T) -> bool {
     eps >= asym
 }
 
-/// Deng (1987) passive stress `σ = k ε/(1 − ε/asym)` [Pa] for
+/// Deng (1987) passive stress `σ = k ε/(1 − ε/asym)` \[Pa\] for
 /// `0 < ε < asym`; 0 for `ε ≤ 0` and (flagged by the caller) at the pole.
 #[inline(always)]
 pub fn lifemod_passive_stress<T: Real>(eps: T, k: T, asym: T) -> T {
@@ -262,11 +262,11 @@ pub fn lifemod_passive_stress<T: Real>(eps: T, k: T, asym: T) -> T {
 /// The open-loop Hill muscle at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HillOut<T> {
-    /// Total force `tone (F_CE + F_PE)` [N], or the pole force.
+    /// Total force `tone (F_CE + F_PE)` \[N\], or the pole force.
     pub force: T,
-    /// `tone · F_CE` [N].
+    /// `tone · F_CE` \[N\].
     pub force_ce: T,
-    /// `tone · F_PE` [N].
+    /// `tone · F_PE` \[N\].
     pub force_pe: T,
     /// `f_L(l_r)` [1].
     pub f_l: T,
@@ -281,7 +281,7 @@ pub struct HillOut<T> {
 }
 
 /// The open-loop Hill muscle (parameters in the [`lifemod_hill_params!`]
-/// order) at length `l` [m], velocity `v` [m/s] and activation `a` [1].
+/// order) at length `l` \[m\], velocity `v` [m/s] and activation `a` [1].
 #[inline(always)]
 pub fn lifemod_hill_forces<T: Real>(p: &[T], l: T, v: T, a: T) -> HillOut<T> {
     // maximum force and the two reference lengths
@@ -362,7 +362,7 @@ pub static HILL_CURVES: &[crate::model::CurveInfo] = &[
     },
 ];
 
-/// Optimal length `l_ref = l_rest S_ref/S_rest` [m] (f64).
+/// Optimal length `l_ref = l_rest S_ref/S_rest` \[m\] (f64).
 pub fn l_ref_of(p: &[f64]) -> f64 {
     lifemod_sarcomere_length(p[L_REST], p[S_REF], p[S_REST])
 }

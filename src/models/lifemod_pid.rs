@@ -156,7 +156,7 @@ static INFO: ModelInfo = ModelInfo {
     wgsl_consts: hill_wgsl_consts,
 };
 
-/// Length error `e = l − l_target` [m], positive when too long.
+/// Length error `e = l − l_target` \[m\], positive when too long.
 #[inline(always)]
 pub fn lifemod_pid_error<T: Real>(l: T, l_target: T) -> T {
     l - l_target

@@ -12,13 +12,13 @@ use crate::real::Real;
 
 /// Parameter index: pCSA [m²].
 pub const PCSA: usize = 0;
-/// Parameter index: σ_max [Pa].
+/// Parameter index: σ_max \[Pa\].
 pub const SIGMA_MAX: usize = 1;
 /// Parameter index: tone [1].
 pub const TONE: usize = 2;
-/// Parameter index: preload [N].
+/// Parameter index: preload \[N\].
 pub const PRELOAD: usize = 3;
-/// Parameter index: l_rest [m].
+/// Parameter index: l_rest \[m\].
 pub const L_REST: usize = 4;
 
 /// The model.
@@ -118,7 +118,7 @@ static INFO: ModelInfo = ModelInfo {
     wgsl_consts,
 };
 
-/// The simple muscle's force `A F_max tone + preload` [N].
+/// The simple muscle's force `A F_max tone + preload` \[N\].
 #[inline(always)]
 pub fn lifemod_simple_force<T: Real>(a: T, f_max: T, tone: T, preload: T) -> T {
     a * f_max * tone + preload

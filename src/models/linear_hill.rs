@@ -18,9 +18,9 @@ pub const K_SE: usize = 0;
 pub const K_PE: usize = 1;
 /// Parameter index: damping p [N s/m].
 pub const P_DAMP: usize = 2;
-/// Parameter index: rest length L_rest [m].
+/// Parameter index: rest length L_rest \[m\].
 pub const L_REST: usize = 3;
-/// Parameter index: peak active force A_max [N].
+/// Parameter index: peak active force A_max \[N\].
 pub const A_MAX: usize = 4;
 
 /// One gram-force per centimetre in N/m (COMSOL table units).
@@ -201,7 +201,7 @@ static INFO: ModelInfo = ModelInfo {
     wgsl_consts,
 };
 
-/// Steady force `F∞ = K_se (K_pe ΔL + A)/(K_se + K_pe)` [N]; 0 where
+/// Steady force `F∞ = K_se (K_pe ΔL + A)/(K_se + K_pe)` \[N\]; 0 where
 /// `K_se + K_pe = 0` (no steady state).
 #[inline(always)]
 pub fn linear_steady_force<T: Real>(k_se: T, k_pe: T, delta_l: T, a_force: T) -> T {

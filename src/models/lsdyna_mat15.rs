@@ -19,11 +19,11 @@
 use crate::model::*;
 use crate::real::Real;
 
-/// Parameter index: initial (reference) length L0 [m].
+/// Parameter index: initial (reference) length L0 \[m\].
 pub const L0: usize = 0;
 /// Parameter index: maximum CE shortening velocity VMAX [m/s].
 pub const VMAX: usize = 1;
-/// Parameter index: peak isometric force FMAX [N].
+/// Parameter index: peak isometric force FMAX \[N\].
 pub const FMAX: usize = 2;
 /// Parameter index: passive strain LMAX at which F_PE = FMAX [1].
 pub const LMAX: usize = 3;

@@ -13,17 +13,17 @@
 use crate::model::*;
 use crate::real::Real;
 
-/// Parameter index: peak isometric force F0 [N].
+/// Parameter index: peak isometric force F0 \[N\].
 pub const F0: usize = 0;
-/// Parameter index: rest length L0 [m].
+/// Parameter index: rest length L0 \[m\].
 pub const L0: usize = 1;
 /// Parameter index: passive shape constant c [1].
 pub const C_PE: usize = 2;
 /// Parameter index: passive scale constant A [1].
 pub const A_PE: usize = 3;
-/// Parameter index: activation rise time constant [s].
+/// Parameter index: activation rise time constant \[s\].
 pub const TAU_RISE: usize = 4;
-/// Parameter index: activation fall time constant [s].
+/// Parameter index: activation fall time constant \[s\].
 pub const TAU_FALL: usize = 5;
 /// Parameter index: minimum activation [1].
 pub const A_MIN: usize = 6;
@@ -309,7 +309,7 @@ pub fn martins_activation_rate<T: Real>(u: T, a: T, tau_rise: T, tau_fall: T, a_
     (T::one() - a) * u / tau_rise + (a_min - a) * (T::one() - u) / tau_fall
 }
 
-/// Damper force `k_D sign(L̇)|L̇|^α_D` [N] (seed 000, eq. 11).
+/// Damper force `k_D sign(L̇)|L̇|^α_D` \[N\] (seed 000, eq. 11).
 #[inline(always)]
 pub fn martins_damper<T: Real>(l_dot: T, k_d: T, alpha_d: T) -> T {
     let mag = k_d * l_dot.abs().powf(alpha_d);

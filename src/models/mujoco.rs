@@ -43,7 +43,7 @@
 //! with the length (as in MuJoCo); no input gives NaN.
 //!
 //! **Parameters, and where they differ from MJCF** (choices):
-//! - `F0` [N] is MuJoCo's `force`, required > 0: MuJoCo's `force = −1`
+//! - `F0` \[N\] is MuJoCo's `force`, required > 0: MuJoCo's `force = −1`
 //!   (the force taken as `scale/acc0`, from the body's acceleration at
 //!   `qpos0`) needs a body and is out of scope here; `scale` is therefore
 //!   not a parameter.
@@ -87,11 +87,11 @@
 use crate::model::*;
 use crate::real::Real;
 
-/// Parameter index: MuJoCo's `force`, the peak active force F0 [N].
+/// Parameter index: MuJoCo's `force`, the peak active force F0 \[N\].
 pub const F0: usize = 0;
-/// Parameter index: `lengthrange[0]`, the shortest actuator length [m].
+/// Parameter index: `lengthrange[0]`, the shortest actuator length \[m\].
 pub const LENGTHRANGE_LO: usize = 1;
-/// Parameter index: `lengthrange[1] − lengthrange[0]` [m].
+/// Parameter index: `lengthrange[1] − lengthrange[0]` \[m\].
 pub const LENGTHRANGE_SPAN: usize = 2;
 /// Parameter index: `range[0]`, normalised length at `lengthrange[0]` [1].
 pub const RANGE_LO: usize = 3;
@@ -108,9 +108,9 @@ pub const VMAX: usize = 7;
 pub const FPMAX: usize = 8;
 /// Parameter index: `fvmax`, FV's plateau when lengthening [1].
 pub const FVMAX: usize = 9;
-/// Parameter index: `timeconst[0]`, activation time constant [s].
+/// Parameter index: `timeconst[0]`, activation time constant \[s\].
 pub const TAU_ACT: usize = 10;
-/// Parameter index: `timeconst[1]`, deactivation time constant [s].
+/// Parameter index: `timeconst[1]`, deactivation time constant \[s\].
 pub const TAU_DEACT: usize = 11;
 /// Parameter index: `tausmooth`, width of the smooth switch [1] (0 = hard).
 pub const TAUSMOOTH: usize = 12;
@@ -406,7 +406,7 @@ pub fn mju_muscle_bias_length<T: Real>(length: T, lmax: T, fpmax: T) -> T {
     T::select(f, T::zero(), length <= T::one())
 }
 
-/// Optimum length `L0 = (lengthrange_hi − lengthrange_lo)/(range_hi − range_lo)` [m].
+/// Optimum length `L0 = (lengthrange_hi − lengthrange_lo)/(range_hi − range_lo)` \[m\].
 #[inline(always)]
 pub fn mju_muscle_optimum_length<T: Real>(lr_lo: T, lr_hi: T, range_lo: T, range_hi: T) -> T {
     (lr_hi - lr_lo) / (range_hi - range_lo).max(T::c(MJ_MINVAL))
@@ -424,7 +424,7 @@ pub fn mju_muscle_norm_velocity<T: Real>(vel: T, l0: T, vmax: T) -> T {
     vel / (l0 * vmax).max(T::c(MJ_MINVAL))
 }
 
-/// `mju_muscleGain`: `−force FL(L) FV(V)` [N] (negative: MuJoCo's sign).
+/// `mju_muscleGain`: `−force FL(L) FV(V)` \[N\] (negative: MuJoCo's sign).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn mju_muscle_gain<T: Real>(
@@ -452,7 +452,7 @@ pub fn mju_muscle_gain<T: Real>(
     -force * fl * fv
 }
 
-/// `mju_muscleBias`: `−force FP(L)` [N] (negative: MuJoCo's sign).
+/// `mju_muscleBias`: `−force FP(L)` \[N\] (negative: MuJoCo's sign).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn mju_muscle_bias<T: Real>(

@@ -3,9 +3,9 @@
 //! Thelen2003Muscle.cpp`, `MuscleFixedWidthPennationModel.cpp`,
 //! `MuscleFirstOrderActivationDynamicModel.cpp`) and MODELS.md row A2.
 //!
-//! Public state `(a, l_fiber)`: activation and fiber length l_M [m]. The
+//! Public state `(a, l_fiber)`: activation and fiber length l_M \[m\]. The
 //! musculotendon length is `L = l_M cos α + l_T`. The integrator carries
-//! `(a, d)` with `d = l_T − l_slack` the tendon stretch [m], which is l_M
+//! `(a, d)` with `d = l_T − l_slack` the tendon stretch \[m\], which is l_M
 //! written so that f32 keeps the precision of the stiff tendon force (as
 //! martins1998 carries its SE stretch): with l_M itself, one f32 ulp of
 //! l_M ≈ 0.1 m moves the equilibrium fiber velocity at low activation by
@@ -67,19 +67,19 @@
 use crate::model::*;
 use crate::real::{expm1, Real};
 
-/// Parameter index: peak isometric force F_max [N].
+/// Parameter index: peak isometric force F_max \[N\].
 pub const F_MAX: usize = 0;
-/// Parameter index: optimal fiber length l_opt [m].
+/// Parameter index: optimal fiber length l_opt \[m\].
 pub const L_OPT: usize = 1;
-/// Parameter index: tendon slack length l_slack [m].
+/// Parameter index: tendon slack length l_slack \[m\].
 pub const L_SLACK: usize = 2;
-/// Parameter index: pennation angle at optimal fiber length [rad].
+/// Parameter index: pennation angle at optimal fiber length \[rad\].
 pub const ALPHA_OPT: usize = 3;
 /// Parameter index: maximum contraction velocity [l_opt/s].
 pub const V_MAX: usize = 4;
-/// Parameter index: activation time constant [s].
+/// Parameter index: activation time constant \[s\].
 pub const TAU_ACT: usize = 5;
-/// Parameter index: deactivation time constant [s].
+/// Parameter index: deactivation time constant \[s\].
 pub const TAU_DEACT: usize = 6;
 /// Parameter index: tendon strain at F_max (FmaxTendonStrain) [1].
 pub const E0_T: usize = 7;
@@ -506,14 +506,14 @@ pub fn thelen_cos_pennation<T: Real>(l_m: T, h: T) -> T {
     (T::one() - s * s).max(cmin * cmin).sqrt()
 }
 
-/// Tendon stretch `l_T − l_slack = (L − l_slack) − l_M cos α` [m] (the
+/// Tendon stretch `l_T − l_slack = (L − l_slack) − l_M cos α` \[m\] (the
 /// difference `L − l_slack` first, for f32).
 #[inline(always)]
 pub fn thelen_tendon_stretch<T: Real>(length: T, l_slack: T, l_m: T, cos_a: T) -> T {
     (length - l_slack) - l_m * cos_a
 }
 
-/// Smallest fiber length along the tendon [m], `sqrt(l_min² − h²)`.
+/// Smallest fiber length along the tendon \[m\], `sqrt(l_min² − h²)`.
 #[inline(always)]
 pub fn thelen_min_fiber_along<T: Real>(l_min: T, h: T) -> T {
     (l_min * l_min - h * h).max(T::zero()).sqrt()

@@ -517,7 +517,7 @@ pub struct Accum {
     pub nominal: Vec<f64>,
     /// Recorded channel names.
     pub channels: Vec<String>,
-    /// Record times [s].
+    /// Record times \[s\].
     pub times: Vec<f64>,
     /// `traj[c][r]`: moments of channel `c` at record `r`.
     pub traj: Vec<Vec<Moments>>,

@@ -7,7 +7,7 @@
 //! | array | shape | meaning |
 //! |---|---|---|
 //! | `quantile_levels` | `(Q,)` | the levels, e.g. 0.05, 0.5, 0.95 |
-//! | `time` | `(R,)` | record times [s] |
+//! | `time` | `(R,)` | record times \[s\] |
 //! | `<channel>_mean`, `<channel>_sd` | `(R,)` | across the valid muscles |
 //! | `<channel>_min`, `<channel>_max` | `(R,)` | exact extremes |
 //! | `<channel>_quantiles` | `(Q, R)` | histogram quantiles |
@@ -48,7 +48,7 @@ pub struct Series {
 /// Finished statistics.
 #[derive(Debug, Clone)]
 pub struct Report {
-    /// Record times [s].
+    /// Record times \[s\].
     pub times: Vec<f64>,
     /// Quantile levels.
     pub levels: Vec<f64>,

@@ -33,7 +33,7 @@ pub const BOUND: f64 = 2.5;
 /// Settings of one identification run.
 #[derive(Debug, Clone)]
 pub struct IdentifyConfig {
-    /// Known parameters F0 [N], L0 [m], tau_rise [s], tau_fall [s].
+    /// Known parameters F0 \[N\], L0 \[m\], tau_rise \[s\], tau_fall \[s\].
     pub truth: [f64; 4],
     /// Restarts, one candidate each.
     pub restarts: usize,
@@ -43,7 +43,7 @@ pub struct IdentifyConfig {
     pub noise: f64,
     /// Seed of the noise and the start points.
     pub seed: u64,
-    /// Duration of the protocol [s] (1 ms steps).
+    /// Duration of the protocol \[s\] (1 ms steps).
     pub duration: f64,
     /// Backend of the session (`Auto`: GPU if an adapter opens, else cpu-f64).
     pub backend: BackendKind,
@@ -80,7 +80,7 @@ pub struct Identified {
     pub converged: usize,
     /// Batched session calls (each evaluates every restart once, with gradients).
     pub calls: usize,
-    /// Wall time [s].
+    /// Wall time \[s\].
     pub seconds: f64,
 }
 
@@ -110,7 +110,7 @@ pub fn protocol(duration: f64) -> Protocol {
     p
 }
 
-/// The noisy force trace [N] of a muscle with the known parameters (cpu-f64).
+/// The noisy force trace \[N\] of a muscle with the known parameters (cpu-f64).
 pub fn synthetic_trace(cfg: &IdentifyConfig) -> Result<Vec<f64>> {
     let mut b = Population::builder(ModelId::Martins1998, 1);
     for (q, n) in NAMES.iter().enumerate() {

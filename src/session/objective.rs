@@ -10,11 +10,11 @@ use crate::real::Real;
 /// A scalar summary of one candidate's force trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SummaryKind {
-    /// Peak force [N] over the run (t = 0 included).
+    /// Peak force \[N\] over the run (t = 0 included).
     PeakForce,
     /// Impulse ∫F dt [N s] (trapezoidal rule over the steps).
     Impulse,
-    /// Force at the end of the run [N].
+    /// Force at the end of the run \[N\].
     FinalForce,
 }
 
@@ -37,11 +37,11 @@ pub enum Objective {
     /// with `w_k` = `weights[k]` (default 1) where `t_k` lies in `window`
     /// (`[t0, t1]` in s, default the whole run), else 0.
     Sse {
-        /// Target force trajectory `y_k` [N], `steps + 1` values.
+        /// Target force trajectory `y_k` \[N\], `steps + 1` values.
         target: Vec<f64>,
         /// Per-sample weights (≥ 0, `steps + 1` values); `None` = all 1.
         weights: Option<Vec<f64>>,
-        /// Time window `[t0, t1]` [s]; `None` = the whole run.
+        /// Time window `[t0, t1]` \[s\]; `None` = the whole run.
         window: Option<(f64, f64)>,
     },
     /// A scalar summary of the force.
@@ -49,7 +49,7 @@ pub enum Objective {
 }
 
 impl Objective {
-    /// The unweighted sum of squared errors against `target` [N].
+    /// The unweighted sum of squared errors against `target` \[N\].
     pub fn sse(target: Vec<f64>) -> Self {
         Objective::Sse {
             target,
@@ -64,7 +64,7 @@ impl Objective {
         }
         self
     }
-    /// This SSE objective restricted to `[t0, t1]` [s] (no effect on a summary).
+    /// This SSE objective restricted to `[t0, t1]` \[s\] (no effect on a summary).
     pub fn with_window(mut self, t0: f64, t1: f64) -> Self {
         if let Objective::Sse { window, .. } = &mut self {
             *window = Some((t0, t1));
@@ -90,7 +90,7 @@ pub(crate) struct Resolved {
 }
 
 impl Resolved {
-    /// Checks the objective against `n = steps + 1` samples at step `dt` [s].
+    /// Checks the objective against `n = steps + 1` samples at step `dt` \[s\].
     pub fn new(obj: &Objective, n: usize, dt: f64) -> Result<Self> {
         match obj {
             Objective::Summary(k) => Ok(Resolved {
