@@ -53,6 +53,12 @@ pub fn run(spec: &Path, b: BackendArg, out: Option<&Path>) -> Result<()> {
             eprintln!("wrote {}", f.display());
         }
     }
+    if r.n > 0 && r.status.iter().all(|s| *s != hillbatch::Status::Ok) {
+        anyhow::bail!(
+            "no chain ran to the end: all {} diverged or had invalid input (the output records each one's status)",
+            r.n
+        );
+    }
     Ok(())
 }
 

@@ -453,7 +453,9 @@ pub fn validate(a: &Accum) -> Result<()> {
         .chain(&a.summary)
         .chain(&a.param_moments);
     for m in moments {
-        if m.n > 0 && !(m.min <= m.max && m.m2 >= 0.0) {
+        if m.n > 0
+            && (m.min.is_nan() || m.max.is_nan() || m.min > m.max || m.m2.is_nan() || m.m2 < 0.0)
+        {
             return fail(
                 "moments",
                 format!(
@@ -465,8 +467,7 @@ pub fn validate(a: &Accum) -> Result<()> {
     }
     let hists = a.traj_hist.iter().flatten().chain(&a.summary_hist);
     for h in hists {
-        if h.counts.len() != s.bins + 2 || !(h.lo < h.hi) || !h.lo.is_finite() || !h.hi.is_finite()
-        {
+        if h.counts.len() != s.bins + 2 || !h.lo.is_finite() || !h.hi.is_finite() || h.lo >= h.hi {
             return fail(
                 "histogram",
                 format!(

@@ -185,7 +185,7 @@ impl Hist {
     /// and `max` (exact) bound the under- and overflow bins. NaN if empty.
     pub fn quantile(&self, q: f64, min: f64, max: f64) -> f64 {
         let n: u64 = self.counts.iter().fold(0u64, |a, &c| a.saturating_add(c));
-        if n == 0 || !(min <= max) {
+        if n == 0 || min.is_nan() || max.is_nan() || min > max {
             return f64::NAN;
         }
         let target = (q * n as f64).clamp(0.0, n as f64);
