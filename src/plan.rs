@@ -65,7 +65,7 @@ pub struct PackedLoad<T> {
     pub force: T,
     /// External force from the step on \[N\].
     pub force_after: T,
-    /// Step time [substeps].
+    /// Step time \[substeps\].
     pub t_step: T,
     /// Gravity along the line [m/s²].
     pub gravity: T,

@@ -28,7 +28,7 @@
 //! - `fv_linear = 1` replaces both by the linearisation at v = 0 (seed eq. A.1),
 //!   `F = F0 + (F0 + A) v/B`, `F0 = q f_isom F_max`, `A = A_rel F_max`, `B = B_rel l_opt`.
 //!
-//! Integrators (see [`ros2`]): the system is stiff (τ ≈ 3e-6 s at v = 0 for
+//! Integrators (see [`chain_ros2_step`]): the system is stiff (τ ≈ 3e-6 s at v = 0 for
 //! the small muscle with I_M = 1, down to ≈ 3e-9 s for I_M = 32), so all
 //! paths use the L-stable two-stage Rosenbrock–W method ROS2 (γ = 1 + 1/√2,
 //! Verwer et al. 1999) with the exact Jacobian; its linear system reduces to
@@ -68,27 +68,27 @@ pub const P_M: usize = 0;
 pub const P_F_MAX: usize = 1;
 /// Parameter index: optimal muscle length l_M_opt \[m\].
 pub const P_L_M_OPT: usize = 2;
-/// Parameter index: A_rel [1].
+/// Parameter index: A_rel \[1\].
 pub const P_A_REL: usize = 3;
 /// Parameter index: B_rel [1/s].
 pub const P_B_REL: usize = 4;
-/// Parameter index: ΔW_asc [1].
+/// Parameter index: ΔW_asc \[1\].
 pub const P_DW_ASC: usize = 5;
-/// Parameter index: ν_asc [1].
+/// Parameter index: ν_asc \[1\].
 pub const P_NU_ASC: usize = 6;
-/// Parameter index: ΔW_des [1].
+/// Parameter index: ΔW_des \[1\].
 pub const P_DW_DES: usize = 7;
-/// Parameter index: ν_des [1].
+/// Parameter index: ν_des \[1\].
 pub const P_NU_DES: usize = 8;
-/// Parameter index: activity q [1].
+/// Parameter index: activity q \[1\].
 pub const P_Q: usize = 9;
-/// Parameter index: eccentric slope ratio S_ecc [1].
+/// Parameter index: eccentric slope ratio S_ecc \[1\].
 pub const P_S_ECC: usize = 10;
-/// Parameter index: eccentric force ratio F_ecc [1].
+/// Parameter index: eccentric force ratio F_ecc \[1\].
 pub const P_F_ECC: usize = 11;
-/// Parameter index: number of CEs I_M [1].
+/// Parameter index: number of CEs I_M \[1\].
 pub const P_I_M: usize = 12;
-/// Parameter index: linearised force–velocity flag [1].
+/// Parameter index: linearised force–velocity flag \[1\].
 pub const P_FV_LINEAR: usize = 13;
 
 const fn ps(
@@ -483,7 +483,7 @@ pub fn check_row(r: &[f64; N_PARAMS]) -> std::result::Result<(), (String, String
 pub struct ChainProtocol {
     /// Simulated time \[s\].
     pub duration: f64,
-    /// Output step [s]: summaries are taken and records may be written here.
+    /// Output step \[s\]: summaries are taken and records may be written here.
     pub dt: f64,
     /// Record every `every`-th output step (≥ 1), starting at t = 0.
     pub every: u32,
@@ -682,7 +682,7 @@ pub struct ChainConsts<T> {
     pub f_max: T,
     /// CE optimal length l_M_opt/I_M \[m\].
     pub l_opt: T,
-    /// A_rel [1].
+    /// A_rel \[1\].
     pub a_rel: T,
     /// B_rel [1/s].
     pub b_rel: T,
@@ -805,7 +805,7 @@ pub fn chain_guard<T: Real>(x: T) -> T {
     T::select(x, T::select(tiny, -tiny, x < T::zero()), x.abs() < tiny)
 }
 
-/// Isometric force–length `f_isom(l_rel)` [1] and its slope d f/d l_rel.
+/// Isometric force–length `f_isom(l_rel)` \[1\] and its slope d f/d l_rel.
 #[inline(always)]
 pub fn chain_f_isom<T: Real>(l_rel: T, dw_asc: T, nu_asc: T, dw_des: T, nu_des: T) -> (T, T) {
     let x = l_rel - T::one();

@@ -118,19 +118,19 @@ pub const V_MAX: usize = 4;
 pub const TAU_ACT: usize = 5;
 /// Parameter index: deactivation time constant \[s\].
 pub const TAU_DEACT: usize = 6;
-/// Parameter index: tendon strain at one normalised force [1].
+/// Parameter index: tendon strain at one normalised force \[1\].
 pub const E0_T: usize = 7;
-/// Parameter index: passive fiber strain at one normalised force [1].
+/// Parameter index: passive fiber strain at one normalised force \[1\].
 pub const E0_M: usize = 8;
-/// Parameter index: active force-length width scale [1].
+/// Parameter index: active force-length width scale \[1\].
 pub const FL_WIDTH: usize = 9;
-/// Parameter index: fiber damping β [1] (normalised force per ṽ).
+/// Parameter index: fiber damping β \[1\] (normalised force per ṽ).
 pub const FIBER_DAMPING: usize = 10;
-/// Parameter index: activation smoothing b [1].
+/// Parameter index: activation smoothing b \[1\].
 pub const B_ACT: usize = 11;
 /// Parameter index: rigid-tendon flag (≥ 0.5 = rigid).
 pub const RIGID_TENDON: usize = 12;
-/// Parameter index: minimum activation [1].
+/// Parameter index: minimum activation \[1\].
 pub const A_MIN: usize = 13;
 
 /// Active FL, first Gaussian-like term (OpenSim `b11`, modified so f_L(1) = 1).
@@ -535,7 +535,7 @@ pub fn degroote_fpe<T: Real>(l_norm: T, e0_m: T) -> T {
     num / (kpe.exp() - offset)
 }
 
-/// Tendon stiffness `kT = ln((1 + c3)/c1)/(1 + e0_T − c2)` [1].
+/// Tendon stiffness `kT = ln((1 + c3)/c1)/(1 + e0_T − c2)` \[1\].
 #[inline(always)]
 pub fn degroote_kt<T: Real>(e0_t: T) -> T {
     (T::c((1.0 + C3) / C1)).ln() / (T::one() + e0_t - T::c(C2))
@@ -615,11 +615,11 @@ pub struct DeGrooteEval<T> {
     pub alpha: T,
     /// Fiber velocity [m/s].
     pub v_m: T,
-    /// Active fiber force `a f_L f_V` [1].
+    /// Active fiber force `a f_L f_V` \[1\].
     pub f_act: T,
-    /// Passive fiber force `f_P + β ṽ` [1].
+    /// Passive fiber force `f_P + β ṽ` \[1\].
     pub f_pas: T,
-    /// Normalised tendon force [1].
+    /// Normalised tendon force \[1\].
     pub f_t: T,
     /// Rate of the normalised tendon force [1/s] (compliant; 0 if rigid).
     pub f_t_dot: T,

@@ -79,37 +79,37 @@ use crate::real::Real;
 pub const F_MAX: usize = 0;
 /// Parameter index: optimal CE length l_opt \[m\].
 pub const L_OPT: usize = 1;
-/// Parameter index: width of the ascending limb ΔW_asc [1].
+/// Parameter index: width of the ascending limb ΔW_asc \[1\].
 pub const DW_ASC: usize = 2;
-/// Parameter index: width of the descending limb ΔW_des [1].
+/// Parameter index: width of the descending limb ΔW_des \[1\].
 pub const DW_DES: usize = 3;
-/// Parameter index: exponent of the ascending limb ν_asc [1].
+/// Parameter index: exponent of the ascending limb ν_asc \[1\].
 pub const NU_ASC: usize = 4;
-/// Parameter index: exponent of the descending limb ν_des [1].
+/// Parameter index: exponent of the descending limb ν_des \[1\].
 pub const NU_DES: usize = 5;
-/// Parameter index: A_rel0 [1].
+/// Parameter index: A_rel0 \[1\].
 pub const A_REL0: usize = 6;
 /// Parameter index: B_rel0 [1/s].
 pub const B_REL0: usize = 7;
-/// Parameter index: eccentric slope ratio S_ecc [1].
+/// Parameter index: eccentric slope ratio S_ecc \[1\].
 pub const S_ECC: usize = 8;
-/// Parameter index: eccentric force ratio F_ecc [1].
+/// Parameter index: eccentric force ratio F_ecc \[1\].
 pub const F_ECC: usize = 9;
-/// Parameter index: PEE rest length L_PEE0 [l_opt].
+/// Parameter index: PEE rest length L_PEE0 \[l_opt\].
 pub const L_PEE0: usize = 10;
-/// Parameter index: PEE exponent ν_PEE [1].
+/// Parameter index: PEE exponent ν_PEE \[1\].
 pub const NU_PEE: usize = 11;
-/// Parameter index: PEE force at l_opt (1 + ΔW_des), F_PEE [F_max].
+/// Parameter index: PEE force at l_opt (1 + ΔW_des), F_PEE \[F_max\].
 pub const F_PEE: usize = 12;
-/// Parameter index: SDE scale D_SE [1].
+/// Parameter index: SDE scale D_SE \[1\].
 pub const D_SE: usize = 13;
-/// Parameter index: SDE minimum R_SE [1].
+/// Parameter index: SDE minimum R_SE \[1\].
 pub const R_SE: usize = 14;
 /// Parameter index: SEE rest length l_SEE0 \[m\].
 pub const L_SEE0: usize = 15;
-/// Parameter index: SEE strain at the nonlinear-linear transition ΔU_SEEnll [1].
+/// Parameter index: SEE strain at the nonlinear-linear transition ΔU_SEEnll \[1\].
 pub const DU_SEENLL: usize = 16;
-/// Parameter index: SEE strain of the linear part per ΔF_SEE0, ΔU_SEEl [1].
+/// Parameter index: SEE strain of the linear part per ΔF_SEE0, ΔU_SEEl \[1\].
 pub const DU_SEEL: usize = 17;
 /// Parameter index: SEE force at the transition ΔF_SEE0 \[N\].
 pub const DF_SEE0: usize = 18;
@@ -119,11 +119,11 @@ pub const HATZE_M: usize = 19;
 pub const HATZE_C: usize = 20;
 /// Parameter index: Hatze η [l/mol].
 pub const HATZE_ETA: usize = 21;
-/// Parameter index: Hatze k [1].
+/// Parameter index: Hatze k \[1\].
 pub const HATZE_K: usize = 22;
-/// Parameter index: Hatze resting activation q0 [1].
+/// Parameter index: Hatze resting activation q0 \[1\].
 pub const HATZE_Q0: usize = 23;
-/// Parameter index: Hatze exponent ν [1].
+/// Parameter index: Hatze exponent ν \[1\].
 pub const HATZE_NU: usize = 24;
 
 /// Floor of the guarded divisions and powers (**choice**; a normal f32).
@@ -466,7 +466,7 @@ pub fn haeufle_guard<T: Real>(x: T) -> T {
     T::select(x, T::select(tiny, -tiny, x < T::zero()), x.abs() < tiny)
 }
 
-/// Isometric force-length `F_isom(l̃) = exp(−|(l̃ − 1)/ΔW|^ν)` [1], the
+/// Isometric force-length `F_isom(l̃) = exp(−|(l̃ − 1)/ΔW|^ν)` \[1\], the
 /// descending parameters for `l̃ >= 1`.
 #[inline(always)]
 pub fn haeufle_f_isom<T: Real>(l_rel: T, dw_asc: T, dw_des: T, nu_asc: T, nu_des: T) -> T {
@@ -503,7 +503,7 @@ pub fn haeufle_ecc_arel_brel<T: Real>(
     (a_ecc, b_ecc)
 }
 
-/// Parallel elastic force [N]: `F_PEE F_max (Δl/(l_opt (ΔW_des + 1 − L_PEE0)))^ν_PEE`
+/// Parallel elastic force \[N\]: `F_PEE F_max (Δl/(l_opt (ΔW_des + 1 − L_PEE0)))^ν_PEE`
 /// for `Δl = l_CE − L_PEE0 l_opt >= 0`, else 0.
 #[inline(always)]
 pub fn haeufle_f_pee<T: Real>(
@@ -636,7 +636,7 @@ pub fn haeufle_f_sde<T: Real>(
 }
 
 /// Hatze's activation `q = (q0 + (ρ γ)^ν)/(1 + (ρ γ)^ν)`,
-/// `ρ = c η (k − 1) l̃/(k − l̃)` [1].
+/// `ρ = c η (k − 1) l̃/(k − l̃)` \[1\].
 #[inline(always)]
 pub fn haeufle_hatze_q<T: Real>(gamma: T, l_rel: T, c: T, eta: T, k: T, q0: T, nu: T) -> T {
     // l_rel kept below the pole of rho at k
@@ -655,7 +655,7 @@ pub fn haeufle_hatze_rate<T: Real>(u: T, gamma: T, m: T) -> T {
 /// Every element at one instant (the twin of WGSL's `HaeufleMech`).
 #[derive(Debug, Clone, Copy)]
 pub struct HaeufleMech<T> {
-    /// Activation q [1].
+    /// Activation q \[1\].
     pub q: T,
     /// CE velocity [m/s].
     pub v_ce: T,

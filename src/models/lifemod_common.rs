@@ -23,11 +23,11 @@
 use crate::model::DIVERGENCE_FACTOR;
 use crate::real::Real;
 
-/// Parameter index: physiological cross-sectional area pCSA [m²].
+/// Parameter index: physiological cross-sectional area pCSA \[m²\].
 pub const PCSA: usize = 0;
 /// Parameter index: maximum isometric stress σ_max \[Pa\].
 pub const SIGMA_MAX: usize = 1;
-/// Parameter index: tone [1], output factor in [0, 2].
+/// Parameter index: tone \[1\], output factor in [0, 2].
 pub const TONE: usize = 2;
 /// Parameter index: rest length in the body l_rest \[m\].
 pub const L_REST: usize = 3;
@@ -37,19 +37,19 @@ pub const S_FREE: usize = 4;
 pub const S_REST: usize = 5;
 /// Parameter index: sarcomere length at optimal length S_ref \[m\].
 pub const S_REF: usize = 6;
-/// Parameter index: force-length width S_k [1].
+/// Parameter index: force-length width S_k \[1\].
 pub const S_K: usize = 7;
 /// Parameter index: maximum shortening velocity V_max [m/s].
 pub const V_MAX: usize = 8;
-/// Parameter index: force-velocity shape, shortening CE_sh [1].
+/// Parameter index: force-velocity shape, shortening CE_sh \[1\].
 pub const CE_SH: usize = 9;
-/// Parameter index: force-velocity shape, lengthening CE_shl [1].
+/// Parameter index: force-velocity shape, lengthening CE_shl \[1\].
 pub const CE_SHL: usize = 10;
-/// Parameter index: maximum relative lengthening force CE_ml [1].
+/// Parameter index: maximum relative lengthening force CE_ml \[1\].
 pub const CE_ML: usize = 11;
 /// Parameter index: passive stiffness k \[Pa\].
 pub const K_PASS: usize = 12;
-/// Parameter index: strain asymptote asym [1].
+/// Parameter index: strain asymptote asym \[1\].
 pub const ASYM: usize = 13;
 /// Number of Hill parameters (the PID muscle appends its gains).
 pub const N_HILL_PARAMS: usize = 14;
@@ -212,7 +212,7 @@ pub fn lifemod_sarcomere_length<T: Real>(l_rest: T, s: T, s_rest: T) -> T {
     l_rest * s / s_rest
 }
 
-/// Active force-length `f_L(l_r) = exp(−((l_r − 1)/S_k)²)` [1] (`S_k > 0`
+/// Active force-length `f_L(l_r) = exp(−((l_r − 1)/S_k)²)` \[1\] (`S_k > 0`
 /// by its range).
 #[inline(always)]
 pub fn lifemod_f_l<T: Real>(l_r: T, s_k: T) -> T {
@@ -220,7 +220,7 @@ pub fn lifemod_f_l<T: Real>(l_r: T, s_k: T) -> T {
     (-(d * d)).exp()
 }
 
-/// Force-velocity `f_H(v_r)` [1], `v_r` lengthening > 0 (see the module doc).
+/// Force-velocity `f_H(v_r)` \[1\], `v_r` lengthening > 0 (see the module doc).
 #[inline(always)]
 pub fn lifemod_f_h<T: Real>(v_r: T, ce_sh: T, ce_shl: T, ce_ml: T) -> T {
     let one = T::one();
@@ -233,7 +233,7 @@ pub fn lifemod_f_h<T: Real>(v_r: T, ce_sh: T, ce_shl: T, ce_ml: T) -> T {
     T::select(short, long, v_r > T::zero())
 }
 
-/// Strain `ε = (l − l_free)/l_free` [1] (`l_free > 0` by the ranges).
+/// Strain `ε = (l − l_free)/l_free` \[1\] (`l_free > 0` by the ranges).
 #[inline(always)]
 pub fn lifemod_strain<T: Real>(l: T, l_free: T) -> T {
     (l - l_free) / l_free
@@ -268,20 +268,20 @@ pub struct HillOut<T> {
     pub force_ce: T,
     /// `tone · F_PE` \[N\].
     pub force_pe: T,
-    /// `f_L(l_r)` [1].
+    /// `f_L(l_r)` \[1\].
     pub f_l: T,
-    /// `f_H(v_r)` [1].
+    /// `f_H(v_r)` \[1\].
     pub f_h: T,
-    /// Passive strain ε [1].
+    /// Passive strain ε \[1\].
     pub strain: T,
-    /// Relative velocity `v_r = v/V_max` [1].
+    /// Relative velocity `v_r = v/V_max` \[1\].
     pub v_r: T,
     /// 1 at or beyond the Deng pole, else 0.
     pub pole: T,
 }
 
 /// The open-loop Hill muscle (parameters in the [`lifemod_hill_params!`]
-/// order) at length `l` \[m\], velocity `v` [m/s] and activation `a` [1].
+/// order) at length `l` \[m\], velocity `v` [m/s] and activation `a` \[1\].
 #[inline(always)]
 pub fn lifemod_hill_forces<T: Real>(p: &[T], l: T, v: T, a: T) -> HillOut<T> {
     // maximum force and the two reference lengths

@@ -34,7 +34,7 @@ pub const K_P: usize = N_HILL_PARAMS;
 pub const K_I: usize = N_HILL_PARAMS + 1;
 /// Parameter index: derivative gain K_d [s/m].
 pub const K_D: usize = N_HILL_PARAMS + 2;
-/// Parameter index: integration kept while saturated, windup [1].
+/// Parameter index: integration kept while saturated, windup \[1\].
 pub const WINDUP: usize = N_HILL_PARAMS + 3;
 
 /// The model.
@@ -162,13 +162,13 @@ pub fn lifemod_pid_error<T: Real>(l: T, l_target: T) -> T {
     l - l_target
 }
 
-/// Unclamped PID command `u = K_p e + K_i ∫e + K_d de/dt` [1].
+/// Unclamped PID command `u = K_p e + K_i ∫e + K_d de/dt` \[1\].
 #[inline(always)]
 pub fn lifemod_pid_command<T: Real>(k_p: T, k_i: T, k_d: T, e: T, integral: T, e_dot: T) -> T {
     k_p * e + k_i * integral + k_d * e_dot
 }
 
-/// Rate of the integral [m]: `e`, or `windup · e` while the command is
+/// Rate of the integral \[m\]: `e`, or `windup · e` while the command is
 /// saturated and `e` drives it further out (conditional integration).
 #[inline(always)]
 pub fn lifemod_pid_integral_rate<T: Real>(e: T, u: T, windup: T) -> T {

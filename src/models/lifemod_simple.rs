@@ -10,11 +10,11 @@
 use crate::model::*;
 use crate::real::Real;
 
-/// Parameter index: pCSA [m²].
+/// Parameter index: pCSA \[m²\].
 pub const PCSA: usize = 0;
 /// Parameter index: σ_max \[Pa\].
 pub const SIGMA_MAX: usize = 1;
-/// Parameter index: tone [1].
+/// Parameter index: tone \[1\].
 pub const TONE: usize = 2;
 /// Parameter index: preload \[N\].
 pub const PRELOAD: usize = 3;

@@ -25,9 +25,9 @@ pub const L0: usize = 0;
 pub const VMAX: usize = 1;
 /// Parameter index: peak isometric force FMAX \[N\].
 pub const FMAX: usize = 2;
-/// Parameter index: passive strain LMAX at which F_PE = FMAX [1].
+/// Parameter index: passive strain LMAX at which F_PE = FMAX \[1\].
 pub const LMAX: usize = 3;
-/// Parameter index: passive shape constant KSH [1].
+/// Parameter index: passive shape constant KSH \[1\].
 pub const KSH: usize = 4;
 
 /// Slot index of SV(a).

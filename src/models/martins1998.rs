@@ -17,19 +17,19 @@ use crate::real::Real;
 pub const F0: usize = 0;
 /// Parameter index: rest length L0 \[m\].
 pub const L0: usize = 1;
-/// Parameter index: passive shape constant c [1].
+/// Parameter index: passive shape constant c \[1\].
 pub const C_PE: usize = 2;
-/// Parameter index: passive scale constant A [1].
+/// Parameter index: passive scale constant A \[1\].
 pub const A_PE: usize = 3;
 /// Parameter index: activation rise time constant \[s\].
 pub const TAU_RISE: usize = 4;
 /// Parameter index: activation fall time constant \[s\].
 pub const TAU_FALL: usize = 5;
-/// Parameter index: minimum activation [1].
+/// Parameter index: minimum activation \[1\].
 pub const A_MIN: usize = 6;
 /// Parameter index: damper coefficient k_D [N (s/m)^α_D].
 pub const K_D: usize = 7;
-/// Parameter index: damper exponent α_D [1].
+/// Parameter index: damper exponent α_D \[1\].
 pub const ALPHA_D: usize = 8;
 
 /// Slowest CE strain rate [1/s] of f_V (seed 000, eq. 9).

@@ -93,26 +93,26 @@ pub const F0: usize = 0;
 pub const LENGTHRANGE_LO: usize = 1;
 /// Parameter index: `lengthrange[1] − lengthrange[0]` \[m\].
 pub const LENGTHRANGE_SPAN: usize = 2;
-/// Parameter index: `range[0]`, normalised length at `lengthrange[0]` [1].
+/// Parameter index: `range[0]`, normalised length at `lengthrange[0]` \[1\].
 pub const RANGE_LO: usize = 3;
-/// Parameter index: `range[1] − range[0]` [1].
+/// Parameter index: `range[1] − range[0]` \[1\].
 pub const RANGE_SPAN: usize = 4;
-/// Parameter index: `lmin`, lower end of FL's support [1].
+/// Parameter index: `lmin`, lower end of FL's support \[1\].
 pub const LMIN: usize = 5;
-/// Parameter index: `lmax`, upper end of FL's support [1].
+/// Parameter index: `lmax`, upper end of FL's support \[1\].
 pub const LMAX: usize = 6;
 /// Parameter index: `vmax`, shortening speed where FV = 0 [L0/s].
 pub const VMAX: usize = 7;
-/// Parameter index: `fpmax` [1]: the passive force is `fpmax/2` at
+/// Parameter index: `fpmax` \[1\]: the passive force is `fpmax/2` at
 /// `b = (1 + lmax)/2` and `1.5 fpmax` at `lmax` (MuJoCo's docs: "at lmax").
 pub const FPMAX: usize = 8;
-/// Parameter index: `fvmax`, FV's plateau when lengthening [1].
+/// Parameter index: `fvmax`, FV's plateau when lengthening \[1\].
 pub const FVMAX: usize = 9;
 /// Parameter index: `timeconst[0]`, activation time constant \[s\].
 pub const TAU_ACT: usize = 10;
 /// Parameter index: `timeconst[1]`, deactivation time constant \[s\].
 pub const TAU_DEACT: usize = 11;
-/// Parameter index: `tausmooth`, width of the smooth switch [1] (0 = hard).
+/// Parameter index: `tausmooth`, width of the smooth switch \[1\] (0 = hard).
 pub const TAUSMOOTH: usize = 12;
 
 /// MuJoCo's `mjMINVAL`: the floor of every guarded denominator.
@@ -412,13 +412,13 @@ pub fn mju_muscle_optimum_length<T: Real>(lr_lo: T, lr_hi: T, range_lo: T, range
     (lr_hi - lr_lo) / (range_hi - range_lo).max(T::c(MJ_MINVAL))
 }
 
-/// Normalised length `L = range_lo + (len − lengthrange_lo)/L0` [1].
+/// Normalised length `L = range_lo + (len − lengthrange_lo)/L0` \[1\].
 #[inline(always)]
 pub fn mju_muscle_norm_length<T: Real>(len: T, lr_lo: T, range_lo: T, l0: T) -> T {
     range_lo + (len - lr_lo) / l0.max(T::c(MJ_MINVAL))
 }
 
-/// Normalised velocity `V = vel/(L0 vmax)` [1].
+/// Normalised velocity `V = vel/(L0 vmax)` \[1\].
 #[inline(always)]
 pub fn mju_muscle_norm_velocity<T: Real>(vel: T, l0: T, vmax: T) -> T {
     vel / (l0 * vmax).max(T::c(MJ_MINVAL))

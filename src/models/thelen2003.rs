@@ -81,21 +81,21 @@ pub const V_MAX: usize = 4;
 pub const TAU_ACT: usize = 5;
 /// Parameter index: deactivation time constant \[s\].
 pub const TAU_DEACT: usize = 6;
-/// Parameter index: tendon strain at F_max (FmaxTendonStrain) [1].
+/// Parameter index: tendon strain at F_max (FmaxTendonStrain) \[1\].
 pub const E0_T: usize = 7;
-/// Parameter index: passive fiber strain at F_max (FmaxMuscleStrain) [1].
+/// Parameter index: passive fiber strain at F_max (FmaxMuscleStrain) \[1\].
 pub const E0_M: usize = 8;
-/// Parameter index: active force-length shape (KshapeActive) [1].
+/// Parameter index: active force-length shape (KshapeActive) \[1\].
 pub const K_ACTIVE: usize = 9;
-/// Parameter index: passive force-length shape (KshapePassive) [1].
+/// Parameter index: passive force-length shape (KshapePassive) \[1\].
 pub const K_PASSIVE: usize = 10;
-/// Parameter index: force-velocity shape (Af) [1].
+/// Parameter index: force-velocity shape (Af) \[1\].
 pub const A_F: usize = 11;
-/// Parameter index: maximum eccentric force over isometric (Flen) [1].
+/// Parameter index: maximum eccentric force over isometric (Flen) \[1\].
 pub const F_LEN: usize = 12;
-/// Parameter index: minimum activation [1].
+/// Parameter index: minimum activation \[1\].
 pub const A_MIN: usize = 13;
-/// Parameter index: FV linear extrapolation threshold [1].
+/// Parameter index: FV linear extrapolation threshold \[1\].
 pub const FV_LINEAR: usize = 14;
 
 /// Toe-region shape of the tendon curve (Thelen 2003: k_toe = 3).
@@ -490,7 +490,7 @@ pub fn thelen_activation_rate<T: Real>(u: T, a: T, tau_act: T, tau_deact: T) -> 
     (u - a) / tau
 }
 
-/// Smallest fiber length [m]: `max(h/sin(α_max), MIN_FIBER_FRAC l_opt)`.
+/// Smallest fiber length \[m\]: `max(h/sin(α_max), MIN_FIBER_FRAC l_opt)`.
 #[inline(always)]
 pub fn thelen_min_fiber_length<T: Real>(l_opt: T, h: T) -> T {
     let sin_max = T::c((1.0 - COS_PENNATION_MIN * COS_PENNATION_MIN).sqrt());

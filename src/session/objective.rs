@@ -32,7 +32,7 @@ impl SummaryKind {
 /// What a session computes for each candidate.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Objective {
-    /// `J = Σ_k w_k (F_k − y_k)²` [N²] over the force samples `F_k` at
+    /// `J = Σ_k w_k (F_k − y_k)²` \[N²\] over the force samples `F_k` at
     /// `t_k = k dt`, `k = 0..=steps` (so `target` has `steps + 1` values),
     /// with `w_k` = `weights[k]` (default 1) where `t_k` lies in `window`
     /// (`[t0, t1]` in s, default the whole run), else 0.
