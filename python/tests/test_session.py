@@ -1,0 +1,120 @@
+"""Sessions: gradients against central differences, the scipy
+identification of the Rust example, shapes, errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import hillbatch as hb
+
+NAMES = ["F0", "L0", "tau_rise", "tau_fall"]
+# W-session's protocol (WORKLOADS.md), 0.2 s
+PROTO = {
+    "duration": 0.2,
+    "dt": 1e-3,
+    "substeps": 4,
+    "length": {"kind": "constant", "value": 0.1},
+    "excitation": {"kind": "pulse", "low": 0.0, "high": 1.0, "t_on": 0.05, "t_off": 0.15},
+}
+SPEC = {"model": "martins1998", "protocol": PROTO}
+
+
+def target(n: int) -> np.ndarray:
+    return 5.0 * np.arange(n)
+
+
+def candidates(b: int) -> np.ndarray:
+    s = 0.8 + 0.4 * (np.arange(b) + 0.5) / b
+    return np.stack([1000.0 * s, 0.1 * (2.0 - s), 0.01 * s, 0.04 / s], axis=1)
+
+
+def test_shapes_and_summary_objective():
+    s = hb.Session(SPEC, ["F0"], batch=3, objective="peak_force", backend="cpu-f64")
+    assert s.batch == 3 and s.vary == ["F0"] and s.backend == "cpu-f64" and s.samples == 201
+    x = np.array([[1000.0], [2000.0], [3000.0]])
+    v = s.evaluate(x)
+    assert v.shape == (3,) and v.dtype == np.float64
+    # the peak force scales with F0 (all forces are F0 times a normalised force)
+    np.testing.assert_allclose(v / v[0], [1.0, 2.0, 3.0], rtol=1e-12)
+    v2, g = s.evaluate(x, gradient=True)
+    assert g.shape == (3, 1) and g.dtype == np.float64
+    np.testing.assert_array_equal(v2, v)
+    np.testing.assert_allclose(g[:, 0], v / x[:, 0], rtol=1e-9)
+
+
+def test_bad_candidates_raise_valueerror():
+    s = hb.Session(SPEC, NAMES, batch=2, target=target(201), backend="cpu-f64")
+    with pytest.raises(ValueError, match="shape"):
+        s.evaluate(np.ones((3, 4)))
+    x = candidates(2)
+    x[1, 0] = -5.0
+    with pytest.raises(ValueError) as e:
+        s.evaluate(x)
+    assert "muscle 1" in str(e.value) and "`F0`" in str(e.value)
+    with pytest.raises(ValueError, match="no parameter `nope`"):
+        hb.Session(SPEC, ["nope"], backend="cpu-f64")
+    with pytest.raises(ValueError, match="target"):
+        hb.Session(SPEC, NAMES, objective="sse", backend="cpu-f64")
+    with pytest.raises(ValueError, match="cpu-f32 has no gradients"):
+        hb.Session(SPEC, NAMES, target=target(201), backend="cpu-f32").evaluate(x[:1], gradient=True)
+
+
+@pytest.mark.parametrize("backend", ["cpu-f64", "gpu"])
+def test_gradient_matches_central_differences(backend):
+    b = 4
+    s = hb.Session(SPEC, NAMES, batch=b, target=target(201), backend=backend)
+    assert s.backend == backend
+    x = candidates(b)
+    v, g = s.evaluate(x, gradient=True)
+    # central differences of the cpu-f64 objective (the GPU is f32: its
+    # own differences would be noise), step 1e-5 relative
+    ref = hb.Session(SPEC, NAMES, batch=b, target=target(201), backend="cpu-f64")
+    fd = np.empty_like(x)
+    for q in range(len(NAMES)):
+        h = 1e-5 * x[:, q]
+        xp, xm = x.copy(), x.copy()
+        xp[:, q] += h
+        xm[:, q] -= h
+        fd[:, q] = (ref.evaluate(xp) - ref.evaluate(xm)) / (2 * h)
+    # tolerance: f64 differences ~1e-6 relative; the GPU's f32 dual numbers ~1e-3
+    rtol = 1e-5 if backend == "cpu-f64" else 2e-2
+    scale = np.abs(fd).max(axis=0)
+    err = np.abs(g - fd) / scale
+    j, q = np.unravel_index(np.argmax(err), err.shape)
+    assert err.max() <= rtol, f"candidate {j} {NAMES[q]}: session {g[j, q]!r} central differences {fd[j, q]!r}"
+
+
+def test_scipy_minimize_direct():
+    # a session with batch 1 is a scipy objective with jac=True
+    from scipy.optimize import minimize
+
+    truth = np.array([1300.0, 0.1, 0.012, 0.05])
+    y = hb.run({**SPEC, "muscles": 1, "params": dict(zip(NAMES, truth.tolist())),
+                "protocol": {**PROTO, "record": {"channels": ["force"], "every": 1}}},
+               backend="cpu-f64").trajectories["force"][:, 0]
+    s = hb.Session(SPEC, ["F0"], target=y, backend="cpu-f64")
+    r = minimize(s, [1000.0], jac=True, method="L-BFGS-B", bounds=[(100.0, 5000.0)])
+    assert abs(r.x[0] / 1300.0 - 1.0) < 1e-6, r
+
+
+def test_scipy_identification_recovers_truth():
+    import identify_scipy
+
+    r = identify_scipy.identify(backend="cpu-f64")
+    for q, name in enumerate(identify_scipy.NAMES):
+        assert abs(r["rel_err"][q]) < 0.03, (
+            f"{name}: truth {r['truth'][q]!r} recovered {r['recovered'][q]!r} "
+            f"({100 * r['rel_err'][q]:+.2f} %)"
+        )
+
+
+def test_evaluate_many_pads_and_matches():
+    s = hb.Session(SPEC, NAMES, batch=3, target=target(201), backend="cpu-f64")
+    one = hb.Session(SPEC, NAMES, batch=1, target=target(201), backend="cpu-f64")
+    x = candidates(7)
+    v, g = s.evaluate_many(x, gradient=True)
+    for j in range(7):
+        vj, gj = one.evaluate(x[j], gradient=True)
+        assert v[j] == vj[0], j
+        np.testing.assert_array_equal(g[j], gj[0])
