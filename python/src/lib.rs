@@ -73,7 +73,9 @@ where
                 .map(|s| s.to_string())
                 .or_else(|| p.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".into());
-            PyRuntimeError::new_err(format!("hillbatch panicked (a bug, please report it): {msg}"))
+            PyRuntimeError::new_err(format!(
+                "hillbatch panicked (a bug, please report it): {msg}"
+            ))
         })
     };
     // the receiver moves into each detached wait and back (it is Send, not Sync)
@@ -141,8 +143,8 @@ fn parse_spec(spec: &str, is_path: bool) -> PyResult<Spec> {
 fn json_to_toml(json: &str) -> PyResult<String> {
     let v: serde_json::Value = serde_json::from_str(json)
         .map_err(|e| PyValueError::new_err(format!("spec error: {e}")))?;
-    let t = toml::Value::try_from(v)
-        .map_err(|e| PyValueError::new_err(format!("spec error: {e}")))?;
+    let t =
+        toml::Value::try_from(v).map_err(|e| PyValueError::new_err(format!("spec error: {e}")))?;
     if !t.is_table() {
         return Err(PyValueError::new_err(
             "spec error: a spec must be a dict (a TOML table)",
@@ -282,8 +284,7 @@ fn model_info<'py>(py: Python<'py>, id: &str) -> PyResult<Bound<'py, PyDict>> {
     }
     d.set_item("params", ps)?;
     d.set_item("states", quantities(py, info.states)?)?;
-    let mut ch: Vec<hillbatch::model::NamedQuantity> =
-        hillbatch::model::ENGINE_CHANNELS.to_vec();
+    let mut ch: Vec<hillbatch::model::NamedQuantity> = hillbatch::model::ENGINE_CHANNELS.to_vec();
     ch.extend_from_slice(info.channels);
     d.set_item("channels", quantities(py, &ch)?)?;
     let cs = PyList::empty(py);
@@ -422,17 +423,14 @@ impl PySession {
         let kind = backend_kind(backend)?;
         // a session describes one muscle: `muscles` may be left out
         let text = read_spec_text(spec, is_path)?;
-        let mut table: toml::Table = toml::from_str(&text).map_err(|e| {
-            py_err(Error::Spec(e.to_string().trim_end().to_string()))
-        })?;
+        let mut table: toml::Table = toml::from_str(&text)
+            .map_err(|e| py_err(Error::Spec(e.to_string().trim_end().to_string())))?;
         if table.contains_key("osim") {
             return Err(PyValueError::new_err(
                 "`osim`: a session's muscle is given by `model` (and `preset`, [params]), not [osim]",
             ));
         }
-        table
-            .entry("muscles")
-            .or_insert(toml::Value::Integer(1));
+        table.entry("muscles").or_insert(toml::Value::Integer(1));
         let text = toml::to_string(&table).map_err(|e| py_err(Error::Spec(e.to_string())))?;
         let parsed = Spec::from_toml_str(&text).map_err(py_err)?;
         let model = parsed.population.model();
@@ -546,7 +544,10 @@ impl PySession {
             })?
             .map_err(py_err)?;
             let g = g.into_pyarray(py).reshape([self.batch, p])?;
-            Ok((v.into_pyarray(py), g).into_pyobject(py)?.into_any().unbind())
+            Ok((v.into_pyarray(py), g)
+                .into_pyobject(py)?
+                .into_any()
+                .unbind())
         } else {
             let v = interruptible(py, None, false, move || {
                 let mut s = inner.lock().unwrap_or_else(|e| e.into_inner());

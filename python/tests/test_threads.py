@@ -11,10 +11,10 @@ import pytest
 
 import hillbatch as hb
 
-# a few seconds of cpu-f64 work: 20 000 muscles x 500 steps x 4 substeps
+# about a second of cpu-f64 work: 5 000 muscles x 500 steps x 4 substeps
 LONG_RUN = {
     "model": "martins1998",
-    "muscles": 20000,
+    "muscles": 5000,
     "protocol": {
         "duration": 0.5,
         "dt": 1e-3,
@@ -40,7 +40,7 @@ def test_call_does_not_block_other_threads():
         time.sleep(0.001)
         ticks += 1
     t.join()
-    assert out["r"].n == 20000
+    assert out["r"].n == 5000
     # with the GIL held for the whole call this loop would run about once;
     # released, it runs about once per millisecond of the call
     assert ticks >= 50, f"only {ticks} iterations of the other thread during the call"
@@ -48,11 +48,11 @@ def test_call_does_not_block_other_threads():
 
 def test_session_call_releases_gil():
     s = hb.Session(
-        {"model": "martins1998", "protocol": LONG_RUN["protocol"]}, ["F0"], batch=4000, backend="cpu-f64"
+        {"model": "martins1998", "protocol": LONG_RUN["protocol"]}, ["F0"], batch=2000, backend="cpu-f64"
     )
     import numpy as np
 
-    x = np.full((4000, 1), 1000.0)
+    x = np.full((2000, 1), 1000.0)
     done = threading.Event()
     t = threading.Thread(target=lambda: (s.evaluate(x), done.set()))
     ticks = 0
