@@ -5,10 +5,12 @@ candidates (F0, L0, tau_rise, tau_fall within +-20 % of the defaults) x 200
 steps (1 ms, RK4, 4 substeps, isometric at 0.1 m, excitation pulse on
 [0.1 s, 0.3 s)), objective = SSE against the target 5 k N, k = 0..200.
 
-Both figures come from the same build and the same session, alternating
-rounds, median over rounds; overhead = Python - Rust (numpy conversion,
-argument checks, the worker-thread hand-off with the GIL released, result
-arrays).
+Both figures come from the same build and the same session: one library
+call (timed inside the extension, no Python in the loop) alternates with one
+Python call, and the overhead is the median of the pairs' differences
+(numpy conversion, argument checks, the worker-thread hand-off with the GIL
+released, the result arrays), so that both sides of a pair see the same
+machine load.
 
     python tools/bench_python_session.py [--backends cpu-f64,gpu] [--sizes 1,64,1024]
 """
@@ -19,9 +21,14 @@ import argparse
 import statistics
 import time
 
+import os
+
 import numpy as np
 
-import hillbatch as hb
+os.environ.setdefault("XDG_RUNTIME_DIR", f"/tmp/hillbatch-xdg-{os.getuid()}")
+os.makedirs(os.environ["XDG_RUNTIME_DIR"], mode=0o700, exist_ok=True)
+
+import hillbatch as hb  # noqa: E402
 
 PROTO = {
     "duration": 0.2,
@@ -46,8 +53,8 @@ def main() -> None:
     ap.add_argument("--budget", type=float, default=2.0, help="seconds per (B, backend) and side")
     a = ap.parse_args()
     target = 5.0 * np.arange(201)
-    print("| B | backend | Rust call (in extension) | Python `evaluate` | overhead | overhead, gradient |")
-    print("|---|---|---|---|---|---|")
+    print("| B | backend | Rust `evaluate` | Python `evaluate` | overhead | Rust gradient | Python gradient | overhead | pairs |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for b in [int(x) for x in a.sizes.split(",")]:
         for backend in a.backends.split(","):
             s = hb.Session({"model": "martins1998", "protocol": PROTO}, NAMES, batch=b, target=target, backend=backend)
@@ -59,18 +66,25 @@ def main() -> None:
                 t0 = time.perf_counter()
                 s.evaluate(x, gradient=grad)
                 one = time.perf_counter() - t0
-                reps = max(1, min(500, int(a.budget / 5 / max(one, 1e-6))))
-                rust, py = [], []
-                for _ in range(5):
-                    rust.append(s._s._rust_seconds_per_call(flat, reps, grad))
+                pairs = max(5, min(300, int(a.budget / 2 / max(one, 1e-6))))
+                rust, py, diff = [], [], []
+                # alternate one library call and one Python call: the pair
+                # sees the same machine load (the machine is shared)
+                for _ in range(pairs):
+                    r = s._s._rust_seconds_per_call(flat, 1, grad)
                     t0 = time.perf_counter()
-                    for _ in range(reps):
-                        s.evaluate(x, gradient=grad)
-                    py.append((time.perf_counter() - t0) / reps)
-                row.append((statistics.median(rust), statistics.median(py)))
-            (r0, p0), (r1, p1) = row
+                    s.evaluate(x, gradient=grad)
+                    p = time.perf_counter() - t0
+                    rust.append(r)
+                    py.append(p)
+                    diff.append(p - r)
+                row.append((statistics.median(rust), statistics.median(py), statistics.median(diff), pairs))
+            (r0, p0, d0, n0), (r1, p1, d1, n1) = row
             fmt = lambda t: f"{t * 1e6:.0f} µs" if t < 1e-2 else f"{t * 1e3:.1f} ms"  # noqa: E731
-            print(f"| {b} | {s.backend} | {fmt(r0)} | {fmt(p0)} | {(p0 - r0) * 1e6:+.0f} µs | {(p1 - r1) * 1e6:+.0f} µs |")
+            print(
+                f"| {b} | {s.backend} | {fmt(r0)} | {fmt(p0)} | {d0 * 1e6:+.0f} µs | {fmt(r1)} | {fmt(p1)} | {d1 * 1e6:+.0f} µs | {n0}/{n1} |",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":
