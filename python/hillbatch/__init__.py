@@ -361,8 +361,11 @@ class MonteCarloResult:
     mergeable state.
 
     Attributes:
-        state: the full accumulator as JSON text (what ``state.json`` holds);
-            picklable, mergeable with :func:`merge`.
+        state: the full accumulator as ``bytes``: exactly what the CLI writes
+            to ``state.bin`` (binary, versioned, checksummed over its content
+            and the study's identity); picklable, mergeable with
+            :func:`merge`, and loadable by ``hillbatch merge`` once saved
+            with :meth:`save_state`.
         model, backend: model id and the backend that ran it.
         samples: the study's N; ``n_done``: muscles gathered here (a shard's
             share); ``n_ok``, ``n_invalid``, ``n_diverged``; ``ranges``: the
@@ -379,8 +382,8 @@ class MonteCarloResult:
             Spearman rank coefficients of each summary on each parameter.
     """
 
-    def __init__(self, state: str) -> None:
-        self.state: str = state
+    def __init__(self, state: bytes) -> None:
+        self.state: bytes = bytes(state)
         d = _hb.montecarlo_report(state)
         self.model: str = d["model"]
         self.backend: str = d["backend"]
@@ -403,6 +406,12 @@ class MonteCarloResult:
 
     def __reduce__(self) -> Any:
         return (MonteCarloResult, (self.state,))
+
+    def save_state(self, path: Union[str, "os.PathLike[str]"]) -> None:
+        """Writes :attr:`state` to ``path`` (a ``state.bin`` that ``hillbatch
+        merge`` and ``hillbatch montecarlo --resume`` read)."""
+        with open(path, "wb") as f:
+            f.write(self.state)
 
     def to_pandas(self) -> Any:
         """The summary statistics: one row per summary, columns ``unit, count,
@@ -472,9 +481,22 @@ def montecarlo(
     return MonteCarloResult(state)
 
 
-def merge(states: Sequence[Union[str, MonteCarloResult]]) -> MonteCarloResult:
-    """Merges the results (or their ``state`` JSON texts) of disjoint shards
-    of one study: counts and histograms add exactly, moments merge pairwise
-    (equal to one run's up to round-off)."""
-    texts = [s.state if isinstance(s, MonteCarloResult) else str(s) for s in states]
-    return MonteCarloResult(_hb.merge_states(texts))
+def merge(
+    states: Sequence[Union[bytes, MonteCarloResult, str, "os.PathLike[str]"]],
+) -> MonteCarloResult:
+    """Merges the results of disjoint shards (or of merged shards) of one
+    study: each item a :class:`MonteCarloResult`, its ``state`` bytes, or the
+    path of a ``state.bin`` the CLI wrote. Counts and histograms add exactly,
+    moments merge pairwise (equal to one run's up to round-off). States of
+    different studies raise ``ValueError`` naming the field that differs; a
+    state whose checksum fails raises ``ValueError``."""
+    blobs: List[bytes] = []
+    for s in states:
+        if isinstance(s, MonteCarloResult):
+            blobs.append(s.state)
+        elif isinstance(s, (bytes, bytearray, memoryview)):
+            blobs.append(bytes(s))
+        else:
+            with open(os.fspath(s), "rb") as f:
+                blobs.append(f.read())
+    return MonteCarloResult(_hb.merge_states(blobs))

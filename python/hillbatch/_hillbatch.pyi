@@ -75,11 +75,11 @@ def montecarlo_state(
     shard: Optional[Tuple[int, int]] = None,
     chunk: Optional[int] = None,
     backend: str = "auto",
-) -> str:
-    """Runs a study (or one shard); returns the mergeable state as JSON text."""
+) -> bytes:
+    """Runs a study (or one shard); returns the mergeable state (``state.bin`` bytes)."""
 
-def merge_states(states: List[str]) -> str:
-    """Merges shard states (JSON texts)."""
+def merge_states(states: List[bytes]) -> bytes:
+    """Merges shard states (``state.bin`` bytes)."""
 
-def montecarlo_report(state: str) -> Dict[str, Any]:
+def montecarlo_report(state: bytes) -> Dict[str, Any]:
     """The statistics of a state as numpy arrays."""

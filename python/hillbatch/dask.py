@@ -43,7 +43,7 @@ def run_shard(
     backend: str = "auto",
 ) -> str:
     """One shard ``k`` of ``n`` of a study given as TOML text; returns its
-    state (JSON text). This is the task each worker runs."""
+    state (``state.bin`` bytes). This is the task each worker runs."""
     return _hb.montecarlo_state(study_toml, False, samples, seed, (k, n), chunk, backend)
 
 

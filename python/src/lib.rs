@@ -25,7 +25,7 @@ use hillbatch::{BackendKind, ModelId};
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyBytes, PyDict, PyList};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{sync_channel, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
@@ -606,12 +606,13 @@ impl PySession {
 }
 
 /// Runs a Monte Carlo study (TOML text, or a file when `is_path`), or one
-/// shard `(k, n)` of it; returns the mergeable state as JSON text.
+/// shard `(k, n)` of it; returns the mergeable state: the bytes of the
+/// binary, checksummed `state.bin` ([`hillbatch::montecarlo::state`]).
 #[pyfunction]
 #[pyo3(signature = (study, is_path, samples=None, seed=None, shard=None, chunk=None, backend="auto"))]
 #[allow(clippy::too_many_arguments)]
-fn montecarlo_state(
-    py: Python<'_>,
+fn montecarlo_state<'py>(
+    py: Python<'py>,
     study: &str,
     is_path: bool,
     samples: Option<u64>,
@@ -619,7 +620,7 @@ fn montecarlo_state(
     shard: Option<(u64, u64)>,
     chunk: Option<usize>,
     backend: &str,
-) -> PyResult<String> {
+) -> PyResult<Bound<'py, PyBytes>> {
     let kind = backend_kind(backend)?;
     let mut st = if is_path {
         Study::from_file(study)
@@ -666,25 +667,28 @@ fn montecarlo_state(
         )
     })?
     .map_err(py_err)?;
-    serde_json::to_string(&acc).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    Ok(PyBytes::new(py, &montecarlo::state::encode(&acc)))
 }
 
-fn load_acc(json: &str) -> PyResult<Accum> {
-    serde_json::from_str(json)
-        .map_err(|e| PyValueError::new_err(format!("not a Monte Carlo state: {e}")))
+/// Decodes a state (checksum, version and shapes checked; a bad one is a
+/// `ValueError` with the library's message).
+fn load_acc(bytes: &[u8]) -> PyResult<Accum> {
+    montecarlo::state::decode(bytes).map_err(py_err)
 }
 
-/// Merges Monte Carlo states (JSON texts) of disjoint shards of one study.
+/// Merges Monte Carlo states (the bytes of `state.bin`) of disjoint shards,
+/// or of merged states, of one study.
 #[pyfunction]
-fn merge_states(py: Python<'_>, states: Vec<String>) -> PyResult<String> {
-    py.detach(|| {
+fn merge_states<'py>(py: Python<'py>, states: Vec<Vec<u8>>) -> PyResult<Bound<'py, PyBytes>> {
+    let bytes = py.detach(|| {
         let accs = states
             .iter()
             .map(|s| load_acc(s))
             .collect::<PyResult<Vec<_>>>()?;
         let acc = shard::merge_all(accs).map_err(py_err)?;
-        serde_json::to_string(&acc).map_err(|e| PyRuntimeError::new_err(e.to_string()))
-    })
+        Ok::<_, PyErr>(montecarlo::state::encode(&acc))
+    })?;
+    Ok(PyBytes::new(py, &bytes))
 }
 
 fn series<'py>(py: Python<'py>, s: report::Series) -> PyResult<Bound<'py, PyDict>> {
@@ -702,9 +706,9 @@ fn series<'py>(py: Python<'py>, s: report::Series) -> PyResult<Bound<'py, PyDict
     Ok(d)
 }
 
-/// The statistics of a Monte Carlo state (JSON text) as numpy arrays.
+/// The statistics of a Monte Carlo state (`state.bin` bytes) as numpy arrays.
 #[pyfunction]
-fn montecarlo_report<'py>(py: Python<'py>, state: &str) -> PyResult<Bound<'py, PyDict>> {
+fn montecarlo_report<'py>(py: Python<'py>, state: &[u8]) -> PyResult<Bound<'py, PyDict>> {
     let acc = load_acc(state)?;
     let r = report::report(&acc);
     let d = PyDict::new(py);

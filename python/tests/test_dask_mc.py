@@ -60,7 +60,7 @@ def test_shards_merge_to_single(root, single):
     assert sum(p.n_done for p in parts) == N
     merged = hb.merge(parts)
     assert_same_stats(merged, single)
-    # states (JSON text) merge the same way
+    # states (state.bin bytes) merge the same way
     assert_same_stats(hb.merge([p.state for p in parts]), single)
 
 
