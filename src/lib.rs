@@ -26,6 +26,7 @@ pub mod curves;
 pub mod error;
 pub mod hill;
 pub mod integrate;
+pub mod mjcf;
 pub mod model;
 pub mod models;
 pub mod montecarlo;
@@ -41,6 +42,7 @@ pub mod results;
 pub mod session;
 pub mod shader;
 pub mod spec;
+pub mod sto;
 pub mod workload;
 
 pub use backend::{Backend, BackendKind};

@@ -196,6 +196,23 @@ pub fn import_osim(path: impl AsRef<std::path::Path>) -> Result<OsimImport> {
 pub fn from_str(xml: &str, name: &str) -> Result<OsimImport> {
     let doc = roxmltree::Document::parse(xml).map_err(|e| xml_error(xml, name, &e))?;
     let root = doc.root_element();
+    if !(root.has_tag_name("OpenSimDocument") || root.has_tag_name("Model")) {
+        let p = doc.text_pos_at(root.range().start);
+        let hint = if root.has_tag_name("mujoco") {
+            " (it is an MJCF model: see hillbatch::mjcf, `hillbatch import` reads both)"
+        } else {
+            ""
+        };
+        return Err(osim_error(
+            name,
+            p.row,
+            p.col,
+            format!(
+                "the root element is <{}>, not <OpenSimDocument> or <Model>: not an OpenSim model{hint}",
+                root.tag_name().name()
+            ),
+        ));
+    }
     let model_el = if root.has_tag_name("Model") {
         Some(root)
     } else {
@@ -394,6 +411,40 @@ fn fields(class: &str) -> Vec<(&'static str, Src)> {
     }
 }
 
+/// The start of the note that lists the properties a muscle lacks and the
+/// OpenSim defaults used for them (printed at `import` and at `run`).
+pub const DEFAULTS_NOTE: &str = "not in the file, OpenSim defaults used: ";
+
+/// Checks a value read from element `e` against the range of the model
+/// parameter it maps to (when the model has it): a non-finite, negative or
+/// zero value where the model needs a positive one, or one out of range, is
+/// an error naming the file, the element's line, the muscle and the property.
+fn check_value(
+    cx: &Cx,
+    e: roxmltree::Node,
+    muscle: &str,
+    model: ModelId,
+    pname: &str,
+    v: f64,
+) -> Result<f64> {
+    let info = model.info();
+    let Some(k) = info.param_index(pname) else {
+        return Ok(v);
+    };
+    match info.check_param(k, v) {
+        Ok(()) => Ok(v),
+        Err(why) => Err(cx.error(
+            e,
+            format!(
+                "muscle `{muscle}`, property <{}> (line {}, {} parameter `{pname}`): {why}",
+                e.tag_name().name(),
+                cx.line(e),
+                model.id()
+            ),
+        )),
+    }
+}
+
 /// The element at `path` under `el` (direct children, step by step).
 fn child<'a, 'i>(el: roxmltree::Node<'a, 'i>, path: &[&str]) -> Option<roxmltree::Node<'a, 'i>> {
     let mut cur = el;
@@ -471,14 +522,14 @@ fn read_muscle(
     for (pname, src) in fields(&class) {
         let v = match src {
             Src::Xml(path, d) => match find(path) {
-                Some(e) => number(e)?,
+                Some(e) => check_value(cx, e, &name, model, pname, number(e)?)?,
                 None => {
                     defaulted.push(format!("{} = {d}", path.join("/")));
                     d
                 }
             },
             Src::Either(direct, old, d) => match find(&[direct]).or_else(|| find(old)) {
-                Some(e) => number(e)?,
+                Some(e) => check_value(cx, e, &name, model, pname, number(e)?)?,
                 None => {
                     defaulted.push(format!("{direct} = {d}"));
                     d
@@ -575,10 +626,7 @@ fn read_muscle(
         );
     }
     if !defaulted.is_empty() {
-        notes.push(format!(
-            "not in the file, OpenSim defaults used: {}",
-            defaulted.join(", ")
-        ));
+        notes.push(format!("{DEFAULTS_NOTE}{}", defaulted.join(", ")));
     }
     let mut m = ImportedMuscle {
         name,

@@ -14,14 +14,17 @@
 //! column would repeat a summary's is written `final_state_<state>`
 //! (linear-hill: `final_state_force_N`).
 //!
-//! - `.csv`: that table with a header; with trajectories also
-//!   `<stem>_traj.csv`, long format `muscle,time_s,<channel>...`
+//! - `.csv`: that table with a header, with a `name` column (the muscle's
+//!   name from the imported model, else `muscle_<i>`) after `muscle`; with
+//!   trajectories also `<stem>_traj.csv`, long format
+//!   `muscle,name,time_s,<channel>...`
 //!   (muscle-major: all records of muscle 0, then muscle 1, …).
 //! - `.npy`: that table as one float64 array of shape `(n, columns)`
 //!   (summaries only; trajectories need `.npz` or `.csv`).
 //! - `.npz`: one array per quantity: `peak_force`, `time_of_peak`,
 //!   `final_force`, `impulse` (float64, `(n,)`), `status` (int32),
-//!   `diverged_step` (int64, −1 if none), `final_<state>` (float64;
+//!   `diverged_step` (int64, −1 if none), `names` (`<U`, NumPy `str`: each
+//!   muscle's name, else `muscle_<i>`), `final_<state>` (float64;
 //!   `final_state_<state>` where that would repeat a summary's name), and
 //!   with trajectories `time` (`(n_records,)`, s) and one `<channel>` array
 //!   of shape `(n_records, n)` per recorded channel (`traj_<channel>` if that
@@ -147,7 +150,7 @@ fn status_word(s: Status) -> &'static str {
 fn write_csv(path: &Path, r: &Results) -> Result<Vec<PathBuf>> {
     let e = io_err(path);
     let mut w = BufWriter::new(std::fs::File::create(path).map_err(&e)?);
-    writeln!(w, "{}", summary_columns(r).join(",")).map_err(&e)?;
+    writeln!(w, "{}", csv_header(summary_columns(r))).map_err(&e)?;
     let s = &r.summary;
     let mut line = String::new();
     for i in 0..r.n {
@@ -155,7 +158,8 @@ fn write_csv(path: &Path, r: &Results) -> Result<Vec<PathBuf>> {
         let st = r.status[i];
         let _ = write!(
             line,
-            "{i},{},{},{},{},{},{}",
+            "{i},{},{},{},{},{},{},{}",
+            csv_name(r, i),
             status_word(st),
             st.step(),
             s.peak_force[i],
@@ -178,7 +182,7 @@ fn write_csv(path: &Path, r: &Results) -> Result<Vec<PathBuf>> {
         let tpath = path.with_file_name(format!("{stem}_traj.csv"));
         let e = io_err(&tpath);
         let mut w = BufWriter::new(std::fs::File::create(&tpath).map_err(&e)?);
-        let mut header = String::from("muscle,time_s");
+        let mut header = String::from("muscle,name,time_s");
         for c in &tr.channels {
             header.push(',');
             header.push_str(c);
@@ -186,9 +190,10 @@ fn write_csv(path: &Path, r: &Results) -> Result<Vec<PathBuf>> {
         writeln!(w, "{header}").map_err(&e)?;
         let n = r.n;
         for i in 0..n {
+            let name = csv_name(r, i);
             for (k, t) in tr.times.iter().enumerate() {
                 line.clear();
-                let _ = write!(line, "{i},{t}");
+                let _ = write!(line, "{i},{name},{t}");
                 for col in &tr.data {
                     let _ = write!(line, ",{}", col[k * n + i]);
                 }
@@ -201,6 +206,50 @@ fn write_csv(path: &Path, r: &Results) -> Result<Vec<PathBuf>> {
         written.push(tpath);
     }
     Ok(written)
+}
+
+/// The CSV header: the summary columns with `name` after `muscle`.
+fn csv_header(mut cols: Vec<String>) -> String {
+    cols.insert(1, "name".into());
+    cols.join(",")
+}
+
+/// Muscle `i`'s name as a CSV cell (quoted when it holds a comma or a quote).
+fn csv_name(r: &Results, i: usize) -> String {
+    let n = r.name(i);
+    if n.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", n.replace('"', "\"\""))
+    } else {
+        n
+    }
+}
+
+/// Writes the `names` array of an `.npz` archive (`<U` unicode, NumPy's `str`).
+fn npz_put_names<W: std::io::Write + std::io::Seek>(
+    npz: &mut npyz::npz::NpzWriter<W>,
+    r: &Results,
+) -> std::io::Result<()> {
+    let names: Vec<String> = (0..r.n).map(|i| r.name(i)).collect();
+    let width = names
+        .iter()
+        .map(|s| s.chars().count())
+        .max()
+        .unwrap_or(1)
+        .max(1);
+    let ts: npyz::TypeStr = format!("<U{width}").parse().expect("a valid type string");
+    let bytes = (names.len() * width * 4) as u64;
+    let opts = npyz::zip::write::FileOptions::default()
+        .compression_method(npyz::zip::CompressionMethod::Stored)
+        .large_file(bytes >= (u32::MAX as u64) / 2);
+    let mut w = npz
+        .array::<String>("names", opts)?
+        .dtype(npyz::DType::Plain(ts))
+        .shape(&[names.len() as u64])
+        .begin_nd()?;
+    for n in &names {
+        w.push(n)?;
+    }
+    w.finish()
 }
 
 /// The summary table as rows of f64, row-major (`n × summary_columns(r).len()`).
@@ -286,7 +335,9 @@ fn write_npz(path: &Path, r: &Results) -> Result<()> {
         r.status.iter().map(|st| st.step()),
     )
     .map_err(&e)?;
+    npz_put_names(&mut npz, r).map_err(&e)?;
     let mut names: Vec<String> = SUMMARY_KEYS.map(String::from).to_vec();
+    names.push("names".into());
     for (key, col) in final_state_keys(r).into_iter().zip(&s.final_state) {
         npz_put(&mut npz, &key, &[n], col.iter().copied()).map_err(&e)?;
         names.push(key);

@@ -37,6 +37,7 @@ pub struct Population {
     init: Option<Vec<Vec<f64>>>,
     curves: Vec<LoadCurve>,
     invalid: Vec<(usize, String)>,
+    names: Option<Vec<String>>,
 }
 
 /// Builds a [`Population`]; see [`Population::builder`].
@@ -50,6 +51,7 @@ pub struct PopulationBuilder {
     spread: Option<(f64, u64)>,
     errors: Vec<Error>,
     flag_invalid: bool,
+    names: Option<Vec<String>>,
 }
 
 impl PopulationBuilder {
@@ -151,6 +153,12 @@ impl PopulationBuilder {
         self.flag_invalid = yes;
         self
     }
+    /// Names the muscles (one per muscle, e.g. from an imported model);
+    /// outputs carry them. Unnamed muscles are `muscle_<i>`.
+    pub fn names(mut self, names: Vec<String>) -> Self {
+        self.names = Some(names);
+        self
+    }
     /// Validates and builds.
     pub fn build(self) -> Result<Population> {
         if let Some(e) = self.errors.into_iter().next() {
@@ -206,7 +214,11 @@ impl PopulationBuilder {
             init,
             curves: self.curves,
             invalid: Vec::new(),
+            names: None,
         };
+        if let Some(names) = self.names {
+            pop.set_names(names)?;
+        }
         if self.flag_invalid {
             // flag each bad muscle and give it runnable defaults
             let defaults = info.defaults();
@@ -236,6 +248,37 @@ impl PopulationBuilder {
 }
 
 impl Population {
+    /// The muscles' names, if they were given ([`PopulationBuilder::names`]).
+    pub fn names(&self) -> Option<&[String]> {
+        self.names.as_deref()
+    }
+    /// Muscle `i`'s name: the given one, else `muscle_<i>`.
+    pub fn name(&self, i: usize) -> String {
+        muscle_name(self.names.as_deref(), i)
+    }
+    /// Sets the muscles' names (exactly one per muscle, unique, not empty).
+    pub fn set_names(&mut self, names: Vec<String>) -> Result<()> {
+        if names.len() != self.n {
+            return Err(Error::setting(
+                "names",
+                format!("{} names for {} muscles", names.len(), self.n),
+            ));
+        }
+        for (i, n) in names.iter().enumerate() {
+            if n.trim().is_empty() {
+                return Err(Error::field(i, "name", "is empty"));
+            }
+            if let Some(j) = names[..i].iter().position(|m| m == n) {
+                return Err(Error::field(
+                    i,
+                    "name",
+                    format!("`{n}` is also muscle {j}'s name"),
+                ));
+            }
+        }
+        self.names = Some(names);
+        Ok(())
+    }
     /// Starts a population of `n` muscles of `model` with default parameters.
     pub fn builder(model: ModelId, n: usize) -> PopulationBuilder {
         let info = model.info();
@@ -252,6 +295,7 @@ impl Population {
             spread: None,
             errors: Vec::new(),
             flag_invalid: false,
+            names: None,
         }
     }
 
@@ -373,5 +417,13 @@ impl Population {
             }
         }
         Ok(())
+    }
+}
+
+/// Muscle `i`'s name from an optional name list: the name, else `muscle_<i>`.
+pub fn muscle_name(names: Option<&[String]>, i: usize) -> String {
+    match names.and_then(|n| n.get(i)) {
+        Some(n) => n.clone(),
+        None => format!("muscle_{i}"),
     }
 }

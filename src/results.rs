@@ -111,9 +111,15 @@ pub struct Results {
     pub status: Vec<Status>,
     /// Trajectories, if recorded.
     pub trajectories: Option<Trajectories>,
+    /// The muscles' names, if the population has them (see [`Results::name`]).
+    pub names: Option<Vec<String>>,
 }
 
 impl Results {
+    /// Muscle `i`'s name: the population's, else `muscle_<i>`.
+    pub fn name(&self, i: usize) -> String {
+        crate::population::muscle_name(self.names.as_deref(), i)
+    }
     /// Number of muscles whose status is not ok.
     pub fn n_flagged(&self) -> usize {
         self.status.iter().filter(|s| **s != Status::Ok).count()

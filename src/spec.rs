@@ -109,6 +109,9 @@ pub struct Spec {
     pub population: Population,
     /// How they are driven and what is recorded.
     pub protocol: Protocol,
+    /// What an imported model left to defaults, one line per muscle, naming
+    /// the file, line, muscle and the defaults used (printed by `run`).
+    pub notes: Vec<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -117,6 +120,7 @@ struct RawSpec {
     model: Option<String>,
     muscles: Option<usize>,
     osim: Option<RawOsim>,
+    mjcf: Option<RawMjcf>,
     #[serde(default)]
     seed: u64,
     preset: Option<String>,
@@ -135,6 +139,14 @@ struct RawOsim {
     file: String,
     muscles: Option<Vec<String>>,
     model: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMjcf {
+    file: String,
+    muscles: Option<Vec<String>>,
+    compiled: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -207,30 +219,8 @@ pub fn from_toml_str(s: &str) -> Result<Spec> {
 }
 
 /// The population builder of an `[osim]` spec, its model and size.
-fn osim_builder(
-    raw: &RawSpec,
-    o: &RawOsim,
-    dir: &std::path::Path,
-) -> Result<(
-    crate::population::PopulationBuilder,
-    ModelId,
-    usize,
-    Vec<String>,
-)> {
-    for (key, given) in [
-        ("model", raw.model.is_some()),
-        ("muscles", raw.muscles.is_some()),
-        ("preset", raw.preset.is_some()),
-    ] {
-        if given {
-            return Err(Error::setting(
-                key,
-                "cannot be combined with [osim]: the muscles, their model and parameters come from the OpenSim file \
-                 (choose muscles with [osim] muscles = [...], force a model with [osim] model = \"...\", \
-                 override parameters in [params])",
-            ));
-        }
-    }
+fn osim_builder(raw: &RawSpec, o: &RawOsim, dir: &std::path::Path) -> Result<Imported> {
+    not_with_import(raw, "[osim]")?;
     let path = dir.join(&o.file);
     let imp = crate::osim::import_osim(&path).map_err(|e| match e {
         Error::Io { path, source } => {
@@ -246,16 +236,101 @@ fn osim_builder(
     let sel = imp.builder(forced, names.as_deref())?;
     let n = sel.muscles.len();
     let muscle_names = sel.muscles.iter().map(|m| m.name.clone()).collect();
-    Ok((sel.builder, sel.model, n, muscle_names))
+    let notes = sel
+        .muscles
+        .iter()
+        .flat_map(|m| {
+            m.notes
+                .iter()
+                .filter(|t| t.starts_with(crate::osim::DEFAULTS_NOTE))
+                .map(|t| format!("{} line {}: muscle `{}`: {t}", imp.source, m.line, m.name))
+        })
+        .collect();
+    Ok((sel.builder, sel.model, n, muscle_names, notes))
+}
+
+/// What an imported model gives a spec: builder, model, size, names, notes.
+type Imported = (
+    crate::population::PopulationBuilder,
+    ModelId,
+    usize,
+    Vec<String>,
+    Vec<String>,
+);
+
+/// The population builder of an `[mjcf]` spec.
+fn mjcf_builder(raw: &RawSpec, o: &RawMjcf, dir: &std::path::Path) -> Result<Imported> {
+    not_with_import(raw, "[mjcf]")?;
+    let path = dir.join(&o.file);
+    let compiled = o.compiled.as_ref().map(|c| dir.join(c));
+    let imp = crate::mjcf::import_mjcf(&path, compiled.as_deref()).map_err(|e| match e {
+        Error::Io { path, source } => {
+            Error::setting("mjcf.file", format!("cannot read {path}: {source}"))
+        }
+        e => e,
+    })?;
+    let names: Option<Vec<&str>> = o
+        .muscles
+        .as_ref()
+        .map(|v| v.iter().map(String::as_str).collect());
+    let (b, names) = imp.builder(names.as_deref())?;
+    let notes = imp
+        .muscles
+        .iter()
+        .filter(|m| names.contains(&m.name))
+        .flat_map(|m| {
+            m.notes
+                .iter()
+                .filter(|t| t.starts_with("not in the file"))
+                .map(|t| format!("{} line {}: muscle `{}`: {t}", m.file, m.line, m.name))
+        })
+        .collect();
+    Ok((b, ModelId::Mujoco, names.len(), names, notes))
+}
+
+/// `model`, `muscles` and `preset` cannot come with an imported model.
+fn not_with_import(raw: &RawSpec, table: &str) -> Result<()> {
+    if raw.osim.is_some() && raw.mjcf.is_some() {
+        return Err(Error::setting(
+            "mjcf",
+            "cannot be combined with [osim]: take the muscles from one model file",
+        ));
+    }
+    for (key, given) in [
+        ("model", raw.model.is_some()),
+        ("muscles", raw.muscles.is_some()),
+        ("preset", raw.preset.is_some()),
+    ] {
+        if given {
+            return Err(Error::setting(
+                key,
+                if table == "[osim]" {
+                    "cannot be combined with [osim]: the muscles, their model and parameters come from the OpenSim file \
+                     (choose muscles with [osim] muscles = [...], force a model with [osim] model = \"...\", \
+                     override parameters in [params])"
+                } else {
+                    "cannot be combined with [mjcf]: the muscles (model mujoco) and their parameters come from the MJCF file \
+                     (choose muscles with [mjcf] muscles = [...], override parameters in [params])"
+                },
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
     let raw: RawSpec =
         toml::from_str(s).map_err(|e| Error::Spec(e.to_string().trim_end().to_string()))?;
-    let (mut b, model, n, osim_names) = match &raw.osim {
-        Some(o) => {
-            let (b, model, n, names) = osim_builder(&raw, o, dir)?;
-            (b, model, n, Some(names))
+    let mut notes = Vec::new();
+    let imported = match (&raw.osim, &raw.mjcf) {
+        (Some(o), _) => Some(osim_builder(&raw, o, dir)?),
+        (None, Some(m)) => Some(mjcf_builder(&raw, m, dir)?),
+        (None, None) => None,
+    };
+    let (mut b, model, n, osim_names) = match imported {
+        Some((b, model, n, names, nt)) => {
+            notes = nt;
+            (b.names(names.clone()), model, n, Some(names))
         }
         None => {
             let model: ModelId = raw
@@ -315,7 +390,15 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
             } if muscle < names.len() => Error::InvalidField {
                 muscle,
                 field,
-                reason: format!("(OpenSim muscle `{}`) {reason}", names[muscle]),
+                reason: format!(
+                    "({} muscle `{}`) {reason}",
+                    if raw.mjcf.is_some() {
+                        "MuJoCo"
+                    } else {
+                        "OpenSim"
+                    },
+                    names[muscle]
+                ),
             },
             e => e,
         })?,
@@ -324,7 +407,13 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
 
     // protocol
     let rp = &raw.protocol;
+    let sto = |field: &str, t: &toml::Table, q: crate::sto::Quantity| {
+        sto_path_set(field, t, osim_names.as_deref(), q, dir, rp.duration)
+    };
     let length = match &rp.length {
+        Some(t) if t.contains_key("sto") => {
+            sto("protocol.length", t, crate::sto::Quantity::Length)?
+        }
         Some(t) => path_set("protocol.length", t, n, Some(&population))?,
         None => relative(&population, &PathSet::Shared(Path::Constant { value: 1.0 }))?,
     };
@@ -385,7 +474,29 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
             ),
         ));
     }
-    let drive = path_set(&format!("protocol.{key}"), table, n, None)?;
+    let drive = if table.contains_key("sto") {
+        let q = match (key, info.drive) {
+            ("activation", _) | ("drive", DriveKind::Activation) => {
+                crate::sto::Quantity::Activation
+            }
+            ("excitation", _) | ("drive", DriveKind::Excitation) => {
+                crate::sto::Quantity::Excitation
+            }
+            _ => {
+                return Err(Error::setting(
+                    format!("protocol.{key}.sto"),
+                    format!(
+                        "model `{}` is driven by a {}, which a storage file does not hold",
+                        info.id,
+                        info.drive.name()
+                    ),
+                ))
+            }
+        };
+        sto(&format!("protocol.{key}"), table, q)?
+    } else {
+        path_set(&format!("protocol.{key}"), table, n, None)?
+    };
     let record = match &rp.record {
         Some(r) => Record {
             channels: r.channels.clone(),
@@ -410,7 +521,56 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
     Ok(Spec {
         population,
         protocol,
+        notes,
     })
+}
+
+/// A path table `{ sto = "file.sto" }`: one table path per muscle, from the
+/// storage file's column for that muscle's name ([`crate::sto`]). Needs the
+/// names of an imported model; the file must cover `[0, duration]`.
+fn sto_path_set(
+    field: &str,
+    t: &toml::Table,
+    names: Option<&[String]>,
+    q: crate::sto::Quantity,
+    dir: &std::path::Path,
+    duration: f64,
+) -> Result<PathSet> {
+    if let Some(k) = t.keys().find(|k| *k != "sto") {
+        return Err(Error::setting(
+            format!("{field}.{k}"),
+            "not allowed next to `sto` (the storage file gives every muscle's path; its columns are in SI units)",
+        ));
+    }
+    let file = match t.get("sto") {
+        Some(toml::Value::String(f)) => f,
+        Some(other) => {
+            return Err(Error::Spec(format!(
+                "`{field}.sto`: expected a file name, got a {}",
+                other.type_str()
+            )))
+        }
+        None => unreachable!("checked by the caller"),
+    };
+    let Some(names) = names else {
+        return Err(Error::setting(
+            format!("{field}.sto"),
+            "columns are matched to muscles by name: take the muscles from a model file ([osim] or [mjcf])",
+        ));
+    };
+    let st = crate::sto::read_storage(dir.join(file)).map_err(|e| match e {
+        Error::Io { path, source } => Error::setting(
+            format!("{field}.sto"),
+            format!("cannot read {path}: {source}"),
+        ),
+        e => e,
+    })?;
+    st.check_covers(duration)?;
+    let paths = names
+        .iter()
+        .map(|m| st.path_for(m, q))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(PathSet::PerMuscle(paths))
 }
 
 /// A TOML value as an `f64`, with an error naming `field`.

@@ -171,6 +171,7 @@ fn assemble<T: Real>(
         summary,
         status,
         trajectories,
+        names: plan.pop.names().map(<[String]>::to_vec),
     }
 }
 

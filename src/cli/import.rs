@@ -1,5 +1,6 @@
-//! `hillbatch import FILE.osim [--json]`: the muscles of an OpenSim model and
-//! the hillbatch parameters they map to.
+//! `hillbatch import FILE.osim|FILE.xml [--compiled DUMP.json] [--json]`: the
+//! muscles of an OpenSim model, or the muscle actuators of an MJCF (MuJoCo,
+//! MyoSuite) model, and the hillbatch parameters they map to.
 
 use anyhow::{Context, Result};
 use hillbatch::osim::{ImportedMuscle, OsimImport};
@@ -8,8 +9,12 @@ use std::path::PathBuf;
 /// Arguments of `hillbatch import`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The OpenSim model file (.osim, XML).
+    /// The model file: OpenSim (.osim) or MJCF (MuJoCo/MyoSuite .xml), told apart by its root element.
     file: PathBuf,
+    /// MJCF only: MuJoCo's compiled actuator parameters (lengthrange, acc0), written by
+    /// `python3 tools/mjcf_compiled.py MODEL.xml DUMP.json`.
+    #[arg(long, value_name = "DUMP.json")]
+    compiled: Option<PathBuf>,
     /// Print one JSON object per muscle (one a line) instead of a table.
     #[arg(long)]
     json: bool,
@@ -17,6 +22,17 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn main(a: Args) -> Result<()> {
+    let text = std::fs::read_to_string(&a.file)
+        .with_context(|| format!("reading {}", a.file.display()))?;
+    if hillbatch::mjcf::is_mjcf(&text) {
+        return mjcf(&a);
+    }
+    if a.compiled.is_some() {
+        anyhow::bail!(
+            "--compiled is for MJCF models; {} is not one",
+            a.file.display()
+        );
+    }
     let imp = hillbatch::osim::import_osim(&a.file)
         .with_context(|| format!("importing {}", a.file.display()))?;
     if a.json {
@@ -164,4 +180,143 @@ fn table(imp: &OsimImport) -> String {
          musculotendon length as a length path ([protocol.length] in a spec).\n",
     );
     o
+}
+
+fn mjcf(a: &Args) -> Result<()> {
+    use hillbatch::mjcf::MjcfMuscle;
+    let imp = hillbatch::mjcf::import_mjcf(&a.file, a.compiled.as_deref())
+        .with_context(|| format!("importing {}", a.file.display()))?;
+    let num = |m: &MjcfMuscle, n: &str| {
+        m.param(n)
+            .map(|v| format!("{v}"))
+            .unwrap_or_else(|| "-".into())
+    };
+    if a.json {
+        for m in &imp.muscles {
+            let params: serde_json::Map<String, serde_json::Value> = m
+                .params
+                .iter()
+                .map(|(n, v)| (n.clone(), serde_json::json!(v)))
+                .collect();
+            let o = serde_json::json!({
+                "name": m.name, "form": m.form, "model": "mujoco", "file": m.file, "line": m.line,
+                "params": params, "needs_compiled": m.needs, "notes": m.notes,
+            });
+            outln!("{o}");
+        }
+        for (name, why) in &imp.skipped {
+            outln!(
+                "{}",
+                serde_json::json!({"name": name, "skipped": true, "reason": why})
+            );
+        }
+        return Ok(());
+    }
+    let mut o = String::new();
+    let model = if imp.model_name.is_empty() {
+        String::new()
+    } else {
+        format!("model `{}`, ", imp.model_name)
+    };
+    o.push_str(&format!(
+        "{}: {model}{} muscle actuator(s) imported (model mujoco), {} other actuator(s) skipped{}\n",
+        imp.source,
+        imp.muscles.len(),
+        imp.skipped.len(),
+        imp.compiled
+            .as_ref()
+            .map(|c| format!("; compiled model: {c}"))
+            .unwrap_or_default()
+    ));
+    let mut notes: Vec<String> = Vec::new();
+    let mut rows = Vec::new();
+    for m in &imp.muscles {
+        let mut refs = String::new();
+        for n in m.notes.iter().chain(m.needs.iter()) {
+            let k = match notes.iter().position(|x| x == n) {
+                Some(k) => k,
+                None => {
+                    notes.push(n.clone());
+                    notes.len() - 1
+                }
+            };
+            refs.push_str(&format!("[{}]", k + 1));
+        }
+        let lr = match (m.param("lengthrange_lo"), m.param("lengthrange_span")) {
+            (Some(lo), Some(s)) => format!("{lo}-{}", lo + s),
+            _ => "needs compiled".into(),
+        };
+        let range = match (m.param("range_lo"), m.param("range_span")) {
+            (Some(lo), Some(s)) => format!("{lo}-{}", lo + s),
+            _ => "-".into(),
+        };
+        rows.push(vec![
+            m.name.clone(),
+            m.form.clone(),
+            format!("{}", m.line),
+            m.param("F0")
+                .map(|v| format!("{v}"))
+                .unwrap_or_else(|| "scale/acc0".into()),
+            lr,
+            range,
+            format!("{}/{}", num(m, "lmin"), num(m, "lmax")),
+            num(m, "vmax"),
+            num(m, "fpmax"),
+            num(m, "fvmax"),
+            format!("{}/{}", num(m, "tau_act"), num(m, "tau_deact")),
+            if m.needs.is_empty() {
+                "yes".into()
+            } else {
+                "no".into()
+            },
+            refs,
+        ]);
+    }
+    if !rows.is_empty() {
+        o.push_str(&render(
+            &[
+                "name",
+                "form",
+                "line",
+                "F0 [N]",
+                "lengthrange [m]",
+                "range",
+                "lmin/lmax",
+                "vmax [L0/s]",
+                "fpmax",
+                "fvmax",
+                "tau_act/tau_deact [s]",
+                "runnable",
+                "notes",
+            ],
+            &rows,
+        ));
+    }
+    if !notes.is_empty() {
+        o.push_str("notes:\n");
+        for (k, n) in notes.iter().enumerate() {
+            o.push_str(&format!("  [{}] {n}\n", k + 1));
+        }
+    }
+    if imp.muscles.iter().any(|m| !m.needs.is_empty()) {
+        o.push_str(
+            "muscles marked `runnable: no` need MuJoCo's compiled model: write a dump with \
+             `python3 tools/mjcf_compiled.py MODEL.xml compiled.json` and pass --compiled compiled.json\n",
+        );
+    }
+    if !imp.skipped.is_empty() {
+        o.push_str("skipped (not muscle actuators):\n");
+        let rows: Vec<Vec<String>> = imp
+            .skipped
+            .iter()
+            .map(|(n, c)| vec![n.clone(), c.clone()])
+            .collect();
+        o.push_str(&render(&["name", "why"], &rows));
+    }
+    o.push_str(
+        "tendon and joint geometry is not imported: give each actuator's length (gear included) \
+         as a length path ([protocol.length] in a spec).\n",
+    );
+    out!("{o}");
+    Ok(())
 }

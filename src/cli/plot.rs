@@ -129,7 +129,7 @@ pub fn main(a: Args) -> Result<()> {
             .as_ref()
             .context("the run recorded no trajectories")?;
         let n = r.n.min(a.max_lines);
-        let labels = (0..n).map(|i| format!("muscle {i}")).collect();
+        let labels = (0..n).map(|i| r.name(i)).collect();
         let series = (0..a.channel.len())
             .map(|c| {
                 (0..n)

@@ -43,6 +43,9 @@ pub fn main(a: Args) -> Result<()> {
             ),
         }
     }
+    for n in &spec.notes {
+        eprintln!("note: {n}");
+    }
     let (mut backend, why) = open_backend(a.backend)?;
     eprintln!(
         "backend: {} ({why})\ndevice: {}",
