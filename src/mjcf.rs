@@ -644,7 +644,8 @@ fn map_muscle(el: &El, act: &Act, name: String) -> Result<MjcfMuscle> {
     }
     let mut notes = Vec::new();
     let mut needs = Vec::new();
-    let mut params: Vec<(String, f64, String)> = Vec::new(); // (param, value, src key)
+    // (param, value, src key, the MJCF value as written)
+    let mut params: Vec<(String, f64, String, f64)> = Vec::new();
     let force = g[2];
     if force < 0.0 {
         needs.push(format!(
@@ -652,14 +653,15 @@ fn map_muscle(el: &El, act: &Act, name: String) -> Result<MjcfMuscle> {
             g[3]
         ));
     } else {
-        params.push(("F0".into(), force, "gainprm2".into()));
+        params.push(("F0".into(), force, "gainprm2".into(), force));
     }
     if lr[0] < lr[1] {
-        params.push(("lengthrange_lo".into(), lr[0], "lengthrange0".into()));
+        params.push(("lengthrange_lo".into(), lr[0], "lengthrange0".into(), lr[0]));
         params.push((
             "lengthrange_span".into(),
             lr[1] - lr[0],
             "lengthrange1".into(),
+            lr[1],
         ));
     } else if act.src.contains_key("lengthrange0") {
         let (f, l, _, _) = whence(act, "lengthrange0", el, "lengthrange");
@@ -674,8 +676,8 @@ fn map_muscle(el: &El, act: &Act, name: String) -> Result<MjcfMuscle> {
     } else {
         needs.push("no lengthrange: MuJoCo's compiler computes it from the skeleton".to_string());
     }
-    params.push(("range_lo".into(), g[0], "gainprm0".into()));
-    params.push(("range_span".into(), g[1] - g[0], "gainprm1".into()));
+    params.push(("range_lo".into(), g[0], "gainprm0".into(), g[0]));
+    params.push(("range_span".into(), g[1] - g[0], "gainprm1".into(), g[1]));
     for (k, p) in [
         (4, "lmin"),
         (5, "lmax"),
@@ -683,14 +685,14 @@ fn map_muscle(el: &El, act: &Act, name: String) -> Result<MjcfMuscle> {
         (7, "fpmax"),
         (8, "fvmax"),
     ] {
-        params.push((p.into(), g[k], format!("gainprm{k}")));
+        params.push((p.into(), g[k], format!("gainprm{k}"), g[k]));
     }
-    params.push(("tau_act".into(), d[0], "dynprm0".into()));
-    params.push(("tau_deact".into(), d[1], "dynprm1".into()));
-    params.push(("tausmooth".into(), d[2], "dynprm2".into()));
+    params.push(("tau_act".into(), d[0], "dynprm0".into(), d[0]));
+    params.push(("tau_deact".into(), d[1], "dynprm1".into(), d[1]));
+    params.push(("tausmooth".into(), d[2], "dynprm2".into(), d[2]));
 
     let mut defaulted = Vec::new();
-    for (p, v, key) in &params {
+    for (p, v, key, raw) in &params {
         let k = info.param_index(p).expect("mujoco parameter");
         let default_prop = match key.as_str() {
             "dynprm0" if !general => "timeconst[0]".to_string(),
@@ -720,7 +722,7 @@ fn map_muscle(el: &El, act: &Act, name: String) -> Result<MjcfMuscle> {
             ));
         }
         if !given {
-            defaulted.push(format!("{default_prop} = {v}"));
+            defaulted.push(format!("{default_prop} = {raw}"));
         }
     }
     if !defaulted.is_empty() {
@@ -752,7 +754,7 @@ fn map_muscle(el: &El, act: &Act, name: String) -> Result<MjcfMuscle> {
             ));
         }
     }
-    let mut out: Vec<(String, f64)> = params.into_iter().map(|(p, v, _)| (p, v)).collect();
+    let mut out: Vec<(String, f64)> = params.into_iter().map(|(p, v, _, _)| (p, v)).collect();
     out.sort_by_key(|(n, _)| info.param_index(n).unwrap_or(usize::MAX));
     Ok(MjcfMuscle {
         name,

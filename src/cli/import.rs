@@ -243,11 +243,11 @@ fn mjcf(a: &Args) -> Result<()> {
             refs.push_str(&format!("[{}]", k + 1));
         }
         let lr = match (m.param("lengthrange_lo"), m.param("lengthrange_span")) {
-            (Some(lo), Some(s)) => format!("{lo}-{}", lo + s),
+            (Some(lo), Some(s)) => format!("{lo}-{}", short(lo + s)),
             _ => "needs compiled".into(),
         };
         let range = match (m.param("range_lo"), m.param("range_span")) {
-            (Some(lo), Some(s)) => format!("{lo}-{}", lo + s),
+            (Some(lo), Some(s)) => format!("{lo}-{}", short(lo + s)),
             _ => "-".into(),
         };
         rows.push(vec![
@@ -319,4 +319,10 @@ fn mjcf(a: &Args) -> Result<()> {
     );
     out!("{o}");
     Ok(())
+}
+
+/// A sum shown with 9 significant digits (lo + span is not always hi to the last bit).
+fn short(x: f64) -> String {
+    let s = format!("{x:.8e}");
+    s.parse::<f64>().map(|v| format!("{v}")).unwrap_or(s)
 }
