@@ -5,11 +5,11 @@
 The model is examples/arm26.osim (OpenSim's example arm, unchanged). Each of
 its six Thelen2003Muscle is driven by a smooth excitation
 u(t) = offset + amplitude sin(2 pi f t + phase) (a PrescribedController with
-OpenSim Sine functions); the arm moves freely under gravity and the muscle
+OpenSim Sine functions); the forearm moves under gravity and the muscle
 forces. Each muscle's default activation is set to u(0), so that OpenSim's
 initial equilibrium and hillbatch's (static equilibrium at the initial
 length, activation = drive at t = 0) start from the same state; the arm
-starts at rest. Integrated with OpenSim's default integrator
+starts at rest. The shoulder is locked (see below), the elbow swings. Integrated with OpenSim's default integrator
 (Runge-Kutta-Merson) at accuracy 1e-9, reported every 1 ms for 1 s.
 
 Writes (OpenSim's STOFileAdapter, OpenSim's own storage format):
@@ -31,7 +31,7 @@ DURATION = 1.0
 DT = 0.001
 # (offset, amplitude, frequency Hz, phase rad) per muscle
 EXC = {
-    "TRIlong": (0.30, 0.20, 2.0, 0.0),
+    "TRIlong": (0.30, 0.20, 2.0, 1.0),
     "TRIlat": (0.25, 0.20, 3.0, 1.0),
     "TRImed": (0.20, 0.15, 1.5, 2.0),
     "BIClong": (0.45, 0.30, 2.5, -0.5),
@@ -51,6 +51,10 @@ def main():
         ctrl.addActuator(m)
         ctrl.prescribeControlForActuator(name, osim.Sine(amp, 2 * math.pi * f, ph, off))
     model.addController(ctrl)
+    # the shoulder is locked: with it free, TRIlong's wrap cylinder at the
+    # glenoid (TRIlongglen) switches sides in some poses and its length jumps
+    # by 8.5 mm for one sample, which no length path can replay
+    model.getCoordinateSet().get("r_shoulder_elev").setDefaultLocked(True)
     state = model.initSystem()
     ms = model.getMuscles()
     for name, (off, amp, f, ph) in EXC.items():
@@ -73,7 +77,7 @@ def main():
     manager.initialize(state)
     steps = int(round(DURATION / DT))
     for k in range(steps + 1):
-        t = k * DT
+        t = k / round(1 / DT)
         if k > 0:
             state = manager.integrate(t)
         model.realizeDynamics(state)
@@ -86,6 +90,13 @@ def main():
         lengths.appendRow(t, osim.RowVector(row_l))
         controls.appendRow(t, osim.RowVector(row_c))
         forces.appendRow(t, osim.RowVector(row_f))
+    # the replay interpolates lengths linearly between samples: a path whose
+    # length jumps (a wrap-object switch; TRIlong's wrap cylinder at the
+    # shoulder does so in some poses) would not be a clean comparison
+    for j, n in enumerate(muscles):
+        col = [lengths.getRowAtIndex(k)[j] for k in range(lengths.getNumRows())]
+        worst, k = max((abs(col[k + 1] - 2 * col[k] + col[k - 1]), k) for k in range(1, len(col) - 1))
+        assert worst < 1e-4, f"{n}: the length jumps at t = {k * DT} s (second difference {worst} m)"
     for table, path, what in [
         (lengths, "examples/arm26_trial_Length.sto", "Length"),
         (controls, "examples/arm26_trial_controls.sto", "controls"),

@@ -190,7 +190,7 @@ fn defaults_childclass_include_and_forms() {
     <include file="acts.xml"/>
     <general name="g" class="gen" gainprm="0.5 1.5 300" biasprm="0.5 1.5 300 200 0.4 1.7 2 1 1.3" lengthrange="0.1 0.2"/>
     <motor name="mot" joint="j"/>
-    <general name="lin" joint="j" gainprm="10"/>
+    <general name="lin" joint="j" dyntype="none" gaintype="fixed" biastype="none" gainprm="10"/>
   </actuator>
 </mujoco>"#;
     let defaults = r#"<mujocoinclude>

@@ -86,5 +86,115 @@ fn arm26_trial_forces_match_opensim() {
     });
 }
 
-const TOL_F64: (f64, f64) = (1.0, 1.0);
-const TOL_F32: (f64, f64) = (1.0, 1.0);
+const TOL_F64: (f64, f64) = (2.5e-3, 3e-5);
+const TOL_F32: (f64, f64) = (2.5e-3, 3e-5);
+
+/// Every output carries the muscles' names: the CSV summary's and the
+/// trajectory CSV's `name` column and the .npz `names` array (from the
+/// OpenSim file), `muscle_<i>` for a population without names.
+#[test]
+fn outputs_carry_muscle_names() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/arm26.toml");
+    let s = hillbatch::spec::from_file(p).unwrap();
+    let mut be = hillbatch::backend::cpu::CpuBackend::<f64>::new();
+    let r = hillbatch::Backend::run(&mut be, &s.population, &s.protocol).unwrap();
+    let want = ["TRIlong", "TRIlat", "TRImed", "BIClong", "BICshort", "BRA"];
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("r.csv");
+    hillbatch::output::write_results(&csv, &r).unwrap();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert!(lines.next().unwrap().starts_with("muscle,name,status,"));
+    let names: Vec<&str> = lines.map(|l| l.split(',').nth(1).unwrap()).collect();
+    assert_eq!(names, want);
+    let traj = std::fs::read_to_string(dir.path().join("r_traj.csv")).unwrap();
+    assert!(
+        traj.starts_with("muscle,name,time_s,force\n0,TRIlong,0,"),
+        "{}",
+        &traj[..60]
+    );
+    assert!(traj.lines().last().unwrap().starts_with("5,BRA,"));
+    let npz = dir.path().join("r.npz");
+    hillbatch::output::write_results(&npz, &r).unwrap();
+    let mut a = npyz::npz::NpzArchive::open(&npz).unwrap();
+    let arr = a.by_name("names").unwrap().unwrap();
+    assert_eq!(arr.shape(), &[6]);
+    let got: Vec<String> = arr.into_vec().unwrap();
+    assert_eq!(got, want);
+    // no names: muscle_<i>
+    let s = hillbatch::spec::from_toml_str(
+        "model = \"thelen2003\"\nmuscles = 2\n[protocol]\nduration = 0.01\ndt = 0.001\n\
+         [protocol.excitation]\nkind = \"constant\"\nvalue = 0.5\n",
+    )
+    .unwrap();
+    let r = hillbatch::Backend::run(&mut be, &s.population, &s.protocol).unwrap();
+    assert_eq!(
+        (r.name(0), r.name(1)),
+        ("muscle_0".to_string(), "muscle_1".to_string())
+    );
+}
+
+/// A storage path names the muscle without a column, and a time range that
+/// does not cover the protocol, with the file and line; `sto` needs names.
+#[test]
+fn sto_paths_name_missing_columns_and_short_files() {
+    let ex = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(ex.join("arm26.osim"), dir.path().join("arm26.osim")).unwrap();
+    let lengths = std::fs::read_to_string(ex.join("arm26_trial_Length.sto")).unwrap();
+    // drop the BRA column
+    let cut: String = lengths
+        .lines()
+        .map(|l| {
+            if l.contains('\t') && !l.contains('=') {
+                let mut c: Vec<&str> = l.split('\t').collect();
+                c.pop();
+                c.join("\t") + "\n"
+            } else {
+                l.to_string() + "\n"
+            }
+        })
+        .collect();
+    std::fs::write(dir.path().join("cut.sto"), cut).unwrap();
+    std::fs::copy(
+        ex.join("arm26_trial_controls.sto"),
+        dir.path().join("c.sto"),
+    )
+    .unwrap();
+    let spec = |length: &str, duration: f64| {
+        let p = dir.path().join("s.toml");
+        std::fs::write(
+            &p,
+            format!(
+                "[osim]\nfile = \"arm26.osim\"\n[protocol]\nduration = {duration}\ndt = 0.001\n\
+                 [protocol.length]\nsto = \"{length}\"\n[protocol.excitation]\nsto = \"c.sto\"\n"
+            ),
+        )
+        .unwrap();
+        hillbatch::spec::from_file(&p)
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+    };
+    let label_line = lengths.lines().position(|l| l.starts_with("time")).unwrap() + 1;
+    let e = spec("cut.sto", 1.0);
+    assert!(
+        e.contains("cut.sto") && e.contains(&format!("line {label_line}")) && e.contains("`BRA`"),
+        "{e}"
+    );
+    let e = spec("c.sto", 1.5);
+    assert!(
+        e.contains("c.sto") && e.contains("does not cover") && e.contains("1.5"),
+        "{e}"
+    );
+    let e = hillbatch::spec::from_toml_str(
+        "model = \"thelen2003\"\nmuscles = 1\n[protocol]\nduration = 0.01\ndt = 0.001\n\
+         [protocol.length]\nsto = \"x.sto\"\n[protocol.excitation]\nkind = \"constant\"\nvalue = 0.5\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("protocol.length.sto") && e.contains("by name"),
+        "{e}"
+    );
+}
