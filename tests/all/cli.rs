@@ -125,9 +125,10 @@ fn check_outputs(name: &str, backend: &str) {
     assert_eq!(lines.len(), n + 1, "{name}: CSV rows");
     let header: Vec<&str> = lines[0].split(',').collect();
     assert_eq!(
-        &header[..7],
+        &header[..8],
         &[
             "muscle",
+            "name",
             "status",
             "diverged_step",
             "peak_force_N",
@@ -136,13 +137,14 @@ fn check_outputs(name: &str, backend: &str) {
             "impulse_Ns"
         ]
     );
-    assert_eq!(header.len(), 7 + states.len());
+    assert_eq!(header.len(), 8 + states.len());
     for (i, l) in lines[1..].iter().enumerate() {
         let cells: Vec<&str> = l.split(',').collect();
         assert_eq!(cells.len(), header.len(), "{name}: row {i}");
         assert_eq!(cells[0], i.to_string());
-        assert_eq!(cells[1], "ok", "{name}: muscle {i} flagged");
-        for c in &cells[3..] {
+        assert_eq!(cells[1], format!("muscle_{i}"), "{name}: unnamed muscle {i}");
+        assert_eq!(cells[2], "ok", "{name}: muscle {i} flagged");
+        for c in &cells[4..] {
             let v: f64 = c
                 .parse()
                 .unwrap_or_else(|_| panic!("{name}: `{c}` is not a number"));
@@ -154,7 +156,7 @@ fn check_outputs(name: &str, backend: &str) {
         let body = std::fs::read_to_string(&traj).unwrap();
         let lines: Vec<&str> = body.lines().collect();
         assert_eq!(lines.len(), n * rec + 1, "{name}: trajectory CSV rows");
-        assert_eq!(lines[0], format!("muscle,time_s,{}", channels.join(",")));
+        assert_eq!(lines[0], format!("muscle,name,time_s,{}", channels.join(",")));
     } else {
         assert!(!traj.exists());
     }
