@@ -710,7 +710,7 @@ fn map_muscle(el: &El, act: &Act, name: String) -> Result<MjcfMuscle> {
             let what = match p.as_str() {
                 "range_span" => format!("range[1] − range[0] ({p})"),
                 "lengthrange_span" => format!("lengthrange[1] − lengthrange[0] ({p})"),
-                _ => format!("{p}"),
+                _ => p.clone(),
             };
             return Err(err_at(
                 &f,
@@ -873,7 +873,7 @@ pub fn apply_compiled(imp: &mut MjcfImport, path: &Path) -> Result<()> {
             ));
         }
         let (lo, hi) = (a.lengthrange[0], a.lengthrange[1]);
-        if !(lo < hi) {
+        if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
             return Err(Error::setting(
                 src.as_str(),
                 format!(

@@ -142,7 +142,11 @@ fn check_outputs(name: &str, backend: &str) {
         let cells: Vec<&str> = l.split(',').collect();
         assert_eq!(cells.len(), header.len(), "{name}: row {i}");
         assert_eq!(cells[0], i.to_string());
-        assert_eq!(cells[1], format!("muscle_{i}"), "{name}: unnamed muscle {i}");
+        assert_eq!(
+            cells[1],
+            format!("muscle_{i}"),
+            "{name}: unnamed muscle {i}"
+        );
         assert_eq!(cells[2], "ok", "{name}: muscle {i} flagged");
         for c in &cells[4..] {
             let v: f64 = c
@@ -156,7 +160,10 @@ fn check_outputs(name: &str, backend: &str) {
         let body = std::fs::read_to_string(&traj).unwrap();
         let lines: Vec<&str> = body.lines().collect();
         assert_eq!(lines.len(), n * rec + 1, "{name}: trajectory CSV rows");
-        assert_eq!(lines[0], format!("muscle,name,time_s,{}", channels.join(",")));
+        assert_eq!(
+            lines[0],
+            format!("muscle,name,time_s,{}", channels.join(","))
+        );
     } else {
         assert!(!traj.exists());
     }

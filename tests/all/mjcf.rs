@@ -25,8 +25,11 @@ fn myoarm(compiled: bool) -> MjcfImport {
         .expect("the MyoSuite arm imports")
 }
 
-/// MuJoCo's compiled actuators: (name, gainprm, dynprm, lengthrange, acc0).
-fn compiled() -> Vec<(String, Vec<f64>, Vec<f64>, Vec<f64>, f64)> {
+/// One compiled actuator: (name, gainprm, dynprm, lengthrange, acc0).
+type CompiledActuator = (String, Vec<f64>, Vec<f64>, Vec<f64>, f64);
+
+/// MuJoCo's compiled actuators.
+fn compiled() -> Vec<CompiledActuator> {
     let text = std::fs::read_to_string(data("compiled.json")).unwrap();
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     let nums = |x: &serde_json::Value| -> Vec<f64> {

@@ -7,8 +7,11 @@
 use crate::common::each_backend;
 use std::path::Path;
 
+/// One muscle's reference: (name, tendon force [N], activation) per sample.
+type MuscleRef = (String, Vec<f64>, Vec<f64>);
+
 /// OpenSim's reference: time and, per muscle, (tendon force, activation).
-fn reference() -> (Vec<f64>, Vec<(String, Vec<f64>, Vec<f64>)>) {
+fn reference() -> (Vec<f64>, Vec<MuscleRef>) {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/arm26_trial_forces.sto");
     let text = std::fs::read_to_string(p).unwrap();
     let mut lines = text.lines().skip_while(|l| *l != "endheader").skip(1);
