@@ -99,6 +99,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let limit = DIVERGENCE_FACTOR * abs(model_force_scale(p));
 
     var x = vec4<f32>(0.0);
+    // compensation of the state's sum (compensated_add), carried across segments
+    var comp = vec4<f32>(0.0);
     var out: Outputs;
     var inp_out: Inputs;
     var status = STATUS_OK;
@@ -153,6 +155,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             bitcast<f32>(summary[13u * n + i]),
         );
         reached = summary[14u * n + i];
+        comp = vec4<f32>(
+            bitcast<f32>(summary[15u * n + i]),
+            bitcast<f32>(summary[16u * n + i]),
+            bitcast<f32>(summary[17u * n + i]),
+            bitcast<f32>(summary[18u * n + i]),
+        );
         if (reached != cfg.k_begin) {
             // the previous segment stopped early: leave everything as it is,
             // the host sees the shortfall and reports it
@@ -173,13 +181,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
     }
 
-    // time loop
+    // time loop; the state is updated with a compensated sum
     for (var k = cfg.k_begin; k < cfg.k_end; k++) {
         if (status == STATUS_OK) {
             var xn = x;
+            var cn = comp;
             for (var j = 0u; j < sub; j++) {
                 let s = f32(k * sub + j);
-                xn = integrate_step(p, c, xn, s);
+                let r = compensated_add(xn, step_increment(p, c, xn, s), cn, cfg.one);
+                xn = r.x;
+                cn = r.c;
             }
             let s1 = f32((k + 1u) * sub);
             let in1 = inputs_at(c, s1, s1, xn);
@@ -190,6 +201,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                 div_step = k + 1u;
             } else {
                 x = xn;
+                comp = cn;
                 out = on;
                 inp_out = in1;
                 // summaries
@@ -223,4 +235,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     summary[12u * n + i] = bitcast<u32>(x.z);
     summary[13u * n + i] = bitcast<u32>(x.w);
     summary[14u * n + i] = reached;
+    summary[15u * n + i] = bitcast<u32>(comp.x);
+    summary[16u * n + i] = bitcast<u32>(comp.y);
+    summary[17u * n + i] = bitcast<u32>(comp.z);
+    summary[18u * n + i] = bitcast<u32>(comp.w);
 }

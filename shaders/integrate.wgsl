@@ -62,26 +62,52 @@ fn stage(p: Params, c: Ctx, s: f32, s0: f32, x: vec4<f32>) -> vec4<f32> {
     return d;
 }
 
-// one explicit euler, semi-implicit euler or rk4 substep of h from clock s
-fn integrate_step(p: Params, c: Ctx, x: vec4<f32>, s: f32) -> vec4<f32> {
+// the increment of one explicit euler, semi-implicit euler or rk4 substep
+// of h from clock s
+fn step_increment(p: Params, c: Ctx, x: vec4<f32>, s: f32) -> vec4<f32> {
     let h = c.h;
     let k1 = stage(p, c, s, s, x);
     if (INTEGRATOR == INTEGRATOR_EULER) {
         // explicit euler
-        return x + h * k1;
+        return h * k1;
     }
     if (INTEGRATOR == INTEGRATOR_SEMI_IMPLICIT_EULER) {
         // semi-implicit euler: the load's velocity first, its position with the new velocity
-        var r = x + h * k1;
+        var d = h * k1;
         if (HAS_LOAD != 0u) {
-            r[NS] = x[NS] + h * r[NS + 1u];
+            d[NS] = h * (x[NS + 1u] + d[NS + 1u]);
         }
-        return r;
+        return d;
     }
     // classical rk4
     let k2 = stage(p, c, s + 0.5, s, x + (0.5 * h) * k1);
     let k3 = stage(p, c, s + 0.5, s, x + (0.5 * h) * k2);
     let k4 = stage(p, c, s + 1.0, s, x + h * k3);
     let sixth = h / 6.0;
-    return x + sixth * (k1 + 2.0 * (k2 + k3) + k4);
+    return sixth * (k1 + 2.0 * (k2 + k3) + k4);
+}
+
+// one substep: x plus the increment, rounded once
+fn integrate_step(p: Params, c: Ctx, x: vec4<f32>, s: f32) -> vec4<f32> {
+    return x + step_increment(p, c, x, s);
+}
+
+// a state and the compensation of its sum
+struct Compensated {
+    x: vec4<f32>,
+    c: vec4<f32>,
+}
+
+// compensated (kahan) state update: x + d with the rounding error of the
+// earlier updates fed back (see compensated_add in src/integrate.rs).
+// one = 1.0 from the uniform block: multiplying by it is exact, and since
+// the compiler cannot see that it is 1 it cannot simplify (t - x) - y to 0
+// (llvmpipe does, with a literal: the activation then stalls as without it)
+fn compensated_add(x: vec4<f32>, d: vec4<f32>, comp: vec4<f32>, one: f32) -> Compensated {
+    // the increment corrected by the error of the last update
+    let y = d - comp;
+    let t = (x + y) * one;
+    // what the rounding of t lost of y (exactly representable)
+    let c = (t - x) - y;
+    return Compensated(t, c);
 }

@@ -74,22 +74,22 @@ fn thelen_fv(a: f32, v_norm: f32, a_f: f32, f_len: f32, fv_linear: f32) -> f32 {
     return select(curve, ext, lo || v_norm > v_ecc);
 }
 
-// first-order activation rate
+// first-order activation rate (opensim calcderivative), a the clamped activation
 fn thelen_activation_rate(u: f32, a: f32, tau_act: f32, tau_deact: f32) -> f32 {
     let s = 0.5 + 1.5 * a;
     let tau = select(tau_deact / s, tau_act * s, u > a);
     return (u - a) / tau;
 }
 
-// smallest fiber length
-fn thelen_min_fiber_length(l_opt: f32, h: f32) -> f32 {
-    return max(h / SIN_PENNATION_MAX, MIN_FIBER_FRAC * l_opt);
+// smallest fiber length (sin_max = sin alpha_max)
+fn thelen_min_fiber_length(l_opt: f32, h: f32, sin_max: f32) -> f32 {
+    return max(h / sin_max, MIN_FIBER_FRAC * l_opt);
 }
 
-// cosine of the pennation angle at constant thickness h
-fn thelen_cos_pennation(l_m: f32, h: f32) -> f32 {
+// cosine of the pennation angle at constant thickness h, at least cos_min
+fn thelen_cos_pennation(l_m: f32, h: f32, cos_min: f32) -> f32 {
     let s = h / l_m;
-    return sqrt(max(1.0 - s * s, COS_PENNATION_MIN * COS_PENNATION_MIN));
+    return sqrt(max(1.0 - s * s, cos_min * cos_min));
 }
 
 // tendon stretch l_t - l_slack, l - l_slack first
@@ -129,18 +129,21 @@ fn eval_thelen(p: Params, inp: Inputs, x: vec4<f32>) -> ThelenEval {
     let f_len = p.f_len;
     let a_min = p.a_min;
     let fv_linear = p.fv_linear;
+    let alpha_max = min(p.alpha_max, ALPHA_MAX_LIMIT);
+    let cos_min = cos(alpha_max);
+    let sin_max = sin(alpha_max);
     // clamped activation
     let a = clamp(x.x, a_min, 1.0);
     // fiber along the tendon from the tendon stretch, clamped to its minimum
     let h = l_opt * sin(alpha_opt);
-    let l_min = thelen_min_fiber_length(l_opt, h);
+    let l_min = thelen_min_fiber_length(l_opt, h, sin_max);
     let at_min = thelen_min_fiber_along(l_min, h);
     let l_at_raw = (inp.length - l_slack) - x.y;
     let at_limit = l_at_raw <= at_min;
     let l_at = max(l_at_raw, at_min);
     // fiber length and pennation at constant thickness
     let l_m = max(sqrt(h * h + l_at * l_at), l_min);
-    let cos_a = max(l_at / l_m, COS_PENNATION_MIN);
+    let cos_a = max(l_at / l_m, cos_min);
     let sin_a = h / l_m;
     // tendon: the state itself unless the fiber is at its minimum
     let d = select(x.y, (inp.length - l_slack) - at_min, at_limit);
@@ -170,17 +173,21 @@ fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4
     let k_active = p.k_active;
     let k_passive = p.k_passive;
     let a_min = p.a_min;
+    let alpha_max = min(p.alpha_max, ALPHA_MAX_LIMIT);
+    let cos_min = cos(alpha_max);
+    let sin_max = sin(alpha_max);
     let h = l_opt * sin(alpha_opt);
     if (has_given) {
         // given (a, l_fiber): activation clamped, fiber length to the tendon stretch
-        let d = thelen_tendon_stretch(inp.length, l_slack, given.y, thelen_cos_pennation(given.y, h));
+        let cos_a = thelen_cos_pennation(given.y, h, cos_min);
+        let d = thelen_tendon_stretch(inp.length, l_slack, given.y, cos_a);
         return vec4<f32>(clamp(given.x, a_min, 1.0), d, 0.0, 0.0);
     }
     // steady activation for the excitation at t = 0
     let a = clamp(inp.drive, a_min, 1.0);
     // static equilibrium cos(alpha) (a f_l + f_pe) = f_t by bisection on the
     // tendon stretch in [0, d_hi], d_hi where the fiber is at its minimum
-    let l_min = thelen_min_fiber_length(l_opt, h);
+    let l_min = thelen_min_fiber_length(l_opt, h, sin_max);
     let at_min = thelen_min_fiber_along(l_min, h);
     var lo = 0.0;
     var hi = max((inp.length - l_slack) - at_min, 0.0);
@@ -188,7 +195,7 @@ fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4
         let mid = 0.5 * (lo + hi);
         let l_at = (inp.length - l_slack) - mid;
         let l_m = max(sqrt(h * h + l_at * l_at), l_min);
-        let cos_a = max(l_at / l_m, COS_PENNATION_MIN);
+        let cos_a = max(l_at / l_m, cos_min);
         let ft = thelen_ft(mid / l_slack, e0_t);
         let l_norm = l_m / l_opt;
         let fm = a * thelen_fl(l_norm, k_active) + thelen_fpe(l_norm, e0_m, k_passive);
@@ -204,9 +211,9 @@ fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4
 fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
     let tau_act = p.tau_act;
     let tau_deact = p.tau_deact;
-    let a_min = p.a_min;
-    // activation dynamics on the clamped excitation
-    let u = clamp(inp.drive, a_min, 1.0);
+    // activation dynamics (opensim's): excitation in [0, 1], the rate at
+    // the clamped activation e.a, the state itself unclamped
+    let u = clamp(inp.drive, 0.0, 1.0);
     let e = eval_thelen(p, inp, x);
     let a_dot = thelen_activation_rate(u, e.a, tau_act, tau_deact);
     // tendon stretch rate from the fiber velocity of the equilibrium

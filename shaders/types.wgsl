@@ -19,7 +19,8 @@ struct Config {
     h: f32,
     inv_h: f32,
     dt: f32,
-    pad0: f32,
+    // 1.0 (opaque to the shader compiler: see compensated_add)
+    one: f32,
     load_base: u32,
     load_stride: u32,
     k_begin: u32,

@@ -162,10 +162,11 @@ fn axpy<T: Real>(x: &State<T>, a: T, k: &State<T>) -> State<T> {
     r
 }
 
-/// One explicit Euler, semi-implicit Euler or RK4 substep of `h` from
-/// clock `s`. Twin of `integrate_step` in `shaders/integrate.wgsl`.
+/// The increment of one explicit Euler, semi-implicit Euler or RK4 substep
+/// of `h` from clock `s` (the new state is `x` plus it). Twin of
+/// `step_increment` in `shaders/integrate.wgsl`.
 #[inline(always)]
-pub fn integrate_step<T: Real, M: Model>(
+pub fn step_increment<T: Real, M: Model>(
     integrator: Integrator,
     p: &[T],
     cv: &Curves<T>,
@@ -176,28 +177,88 @@ pub fn integrate_step<T: Real, M: Model>(
     let h = c.h;
     let half = T::c(0.5);
     let k1 = stage::<T, M>(p, cv, c, s, s, x);
+    let mut d = [T::zero(); MAX_STATE];
     if integrator == Integrator::Euler {
         // explicit euler
-        return axpy(x, h, &k1);
+        for j in 0..MAX_STATE {
+            d[j] = h * k1[j];
+        }
+        return d;
     }
     if integrator == Integrator::SemiImplicitEuler {
         // semi-implicit euler: the load's velocity first, its position with the new velocity
-        let mut r = axpy(x, h, &k1);
-        if c.has_load {
-            r[c.ns] = x[c.ns] + h * r[c.ns + 1];
+        for j in 0..MAX_STATE {
+            d[j] = h * k1[j];
         }
-        return r;
+        if c.has_load {
+            d[c.ns] = h * (x[c.ns + 1] + d[c.ns + 1]);
+        }
+        return d;
     }
     // classical rk4
     let k2 = stage::<T, M>(p, cv, c, s + half, s, &axpy(x, half * h, &k1));
     let k3 = stage::<T, M>(p, cv, c, s + half, s, &axpy(x, half * h, &k2));
     let k4 = stage::<T, M>(p, cv, c, s + T::one(), s, &axpy(x, h, &k3));
-    let mut r = *x;
     let sixth = h / T::c(6.0);
     for j in 0..MAX_STATE {
-        r[j] = x[j] + sixth * (k1[j] + T::c(2.0) * (k2[j] + k3[j]) + k4[j]);
+        d[j] = sixth * (k1[j] + T::c(2.0) * (k2[j] + k3[j]) + k4[j]);
     }
-    r
+    d
+}
+
+/// One explicit Euler, semi-implicit Euler or RK4 substep of `h` from
+/// clock `s`: `x` plus [`step_increment`], rounded once (the time loop adds
+/// the increment with [`compensated_add`] instead). Twin of
+/// `integrate_step` in `shaders/integrate.wgsl`.
+#[inline(always)]
+pub fn integrate_step<T: Real, M: Model>(
+    integrator: Integrator,
+    p: &[T],
+    cv: &Curves<T>,
+    c: &Ctx<T>,
+    x: &State<T>,
+    s: T,
+) -> State<T> {
+    axpy(
+        x,
+        T::one(),
+        &step_increment::<T, M>(integrator, p, cv, c, x, s),
+    )
+}
+
+/// Compensated (Kahan) state update: `x + d` with the rounding error of every
+/// earlier update carried in `comp` and fed back into the next, so that
+/// increments far below the rounding of `x` still add up. Returns the new
+/// state and the new compensation.
+///
+/// Why: in f32 a state near 1 has a spacing of 6e-8; an activation that
+/// approaches 1 by `(1 − a) h/τ` per substep stops moving once that
+/// increment is below half the spacing, and more substeps (smaller
+/// increments) stop it earlier (issue 10: a(0.6 s) = 0.99977 at 256
+/// substeps vs 0.99999996 in f64). With the compensation the sum of the
+/// increments is kept to about one rounding of `x` whatever their size, for
+/// every state of every model (activation, fiber or tendon states, a load),
+/// at the cost of three additions per state entry and substep. The
+/// alternatives fix one model at a time (integrating `1 − a`, an exact
+/// exponential update of a first-order law) and none covers a state whose
+/// target moves. Twin of `compensated_add` in `shaders/integrate.wgsl`.
+#[inline(always)]
+pub fn compensated_add<T: Real>(
+    x: &State<T>,
+    d: &State<T>,
+    comp: &State<T>,
+) -> (State<T>, State<T>) {
+    let mut r = *x;
+    let mut c = *comp;
+    for j in 0..MAX_STATE {
+        // the increment corrected by the error of the last update
+        let y = d[j] - comp[j];
+        let t = x[j] + y;
+        // what the rounding of t lost of y (exactly representable)
+        c[j] = (t - x[j]) - y;
+        r[j] = t;
+    }
+    (r, c)
 }
 
 /// A recorded channel: the model's, or the engine's length and velocity.
@@ -329,13 +390,16 @@ pub fn run_muscle_with<T: Real, M: Model>(
         record(traj, 0, &out, &inp_out);
     }
 
-    // time loop
+    // time loop; the state is updated with a compensated sum
+    let mut comp = [T::zero(); MAX_STATE];
     for k in 0..plan.steps {
         if status == STATUS_OK {
             let mut xn = x;
+            let mut cn = comp;
             for j in 0..sub {
                 let s = T::c((k * sub + j) as f64);
-                xn = integrate_step::<T, M>(plan.integrator, p, &cv, &c, &xn, s);
+                let d = step_increment::<T, M>(plan.integrator, p, &cv, &c, &xn, s);
+                (xn, cn) = compensated_add(&xn, &d, &cn);
             }
             let s1 = T::c(((k + 1) * sub) as f64);
             let in1 = inputs_at(&c, cv.tables, s1, s1, &xn);
@@ -346,6 +410,7 @@ pub fn run_muscle_with<T: Real, M: Model>(
                 div_step = k + 1;
             } else {
                 x = xn;
+                comp = cn;
                 out = on;
                 inp_out = in1;
                 // summaries

@@ -36,7 +36,8 @@
 //! `e0_T` (0.04), `FmaxMuscleStrain` → `e0_M` (0.6), `KshapeActive` →
 //! `k_active` (0.45), `KshapePassive` → `k_passive` (5.0), `Af` → `A_f`
 //! (0.25), `Flen` → `F_len` (1.4), `minimum_activation` → `a_min` (0.01),
-//! `fv_linear_extrap_threshold` → `fv_linear` (0.95). (OpenSim 3.x used
+//! `fv_linear_extrap_threshold` → `fv_linear` (0.95), `maximum_pennation_angle`
+//! → `alpha_max` (acos(0.1) ≈ 1.4706 rad). (OpenSim 3.x used
 //! FmaxTendonStrain 0.033 and Flen 1.8 as defaults; a file that leaves them
 //! out gets 4.x's values, as it would in OpenSim 4.)
 //!
@@ -342,6 +343,10 @@ fn fields(class: &str) -> Vec<(&'static str, Src)> {
                 ("F_len", Src::Xml(&["Flen"], 1.4)),
                 ("a_min", Src::Xml(&["minimum_activation"], 0.01)),
                 ("fv_linear", Src::Xml(&["fv_linear_extrap_threshold"], 0.95)),
+                (
+                    "alpha_max",
+                    Src::Xml(&["maximum_pennation_angle"], 1.470_628_905_633_336_8),
+                ),
             ]);
             f
         }

@@ -19,9 +19,11 @@ pub const TYPES_WGSL: &str = include_str!("../shaders/types.wgsl");
 /// Shared WGSL: bindings and the per-muscle time loop.
 pub const DRIVER_WGSL: &str = include_str!("../shaders/driver.wgsl");
 /// Words per muscle in the summary buffer: peak, time of peak, final force,
-/// impulse, public state (4), status, divergence step, integrator state (4)
-/// and the step reached (the last five let the next time segment resume).
-pub const SUMMARY_WORDS: usize = 15;
+/// impulse, public state (4), status, divergence step, integrator state (4),
+/// the step reached and the compensation of the state's sum (4) (the
+/// integrator state, the step and the compensation let the next time
+/// segment resume).
+pub const SUMMARY_WORDS: usize = 19;
 /// Loop iterations one dispatch may spend on its time steps. llvmpipe ends
 /// every loop of an invocation after 65 535 iterations in all (its loop
 /// limiter), so long runs are split into time segments within this budget,

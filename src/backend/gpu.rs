@@ -56,8 +56,9 @@ pub struct GpuConfig {
     pub inv_h: f32,
     /// Time step [s].
     pub dt: f32,
-    /// Padding.
-    pub pad0: f32,
+    /// 1.0, read by the shader where a constant 1 would let its compiler
+    /// cancel the compensation of `compensated_add` (see there).
+    pub one: f32,
     /// Word offset of the loads in the path buffer.
     pub load_base: u32,
     /// Stride of the loads (chunk size if per muscle, else 1).
@@ -633,7 +634,7 @@ impl GpuConfig {
             h: plan.h as f32,
             inv_h: (1.0 / plan.h) as f32,
             dt: plan.dt as f32,
-            pad0: 0.0,
+            one: 1.0,
             load_base,
             load_stride,
             k_begin: 0,

@@ -23,20 +23,32 @@
 //!   inverse force–velocity at that `F_m` (eqs. 6–7), with the activation
 //!   dependent maximum velocity `(0.25 + 0.75 a) v_max l_opt` and OpenSim's
 //!   linear extrapolation for `F_m <= 0` and `F_m >= fv_linear a f_L F_len`.
-//! - Activation `da/dt = (u − a)/τ`, `τ = τ_act (0.5 + 1.5 a)` if u > a else
-//!   `τ_deact/(0.5 + 1.5 a)`.
+//! - Activation, exactly as OpenSim (`Thelen2003Muscle::calcActivationRate`,
+//!   `MuscleFirstOrderActivationDynamicModel::calcDerivative`): the state `a`
+//!   is free; the rate uses `â = clamp(a, a_min, 1)`:
+//!   `da/dt = (u − â)/τ`, `τ = τ_act (0.5 + 1.5 â)` if u > â else
+//!   `τ_deact/(0.5 + 1.5 â)`, with the excitation `u` clamped to `[0, 1]`
+//!   only; the activation reported and used by the fiber is `â`. At rest
+//!   (u = 0) the state therefore falls below `a_min` at the constant rate
+//!   `−a_min (0.5 + 1.5 a_min)/τ_deact` while `â` stays at `a_min`, and a
+//!   new excitation first has to bring it back up to `a_min`: OpenSim's
+//!   behaviour. (Earlier versions clamped the excitation to `[a_min, 1]`,
+//!   which makes `a_min` a steady state that the activation approaches only
+//!   exponentially: 0.0142 instead of OpenSim's 0.0100 at 0.4 s after a
+//!   tetanus.)
 //!
 //! Guards (OpenSim's unless marked **choice**), so that no valid input gives
 //! a NaN:
 //! - activation is clamped to `[a_min, 1]` wherever it is used
-//!   (`clampActivation`); the excitation is clamped to `[a_min, 1]`
-//!   (OpenSim sets `min_control = minimum_activation`), so the state stays in
-//!   range; a given initial activation is clamped too.
+//!   (`clampActivation`); the excitation to `[0, 1]` (OpenSim's
+//!   `min_control = minimum_activation` only bounds optimisers, it does not
+//!   clamp a controller's excitation; `[0, 1]` is the **choice** that keeps
+//!   `u > 1` finite); a given initial activation is clamped to `[a_min, 1]`.
 //! - fiber length is clamped to `l_min = max(h/sin(α_max), MIN_FIBER_FRAC
 //!   l_opt)` (`clampFiberLength`; OpenSim uses the first term for pennated and
 //!   `0.01 l_opt` for unpennated fibers, the max of both is the **choice**),
-//!   with the maximum pennation `α_max = acos(COS_PENNATION_MIN)` (OpenSim's
-//!   default `maximum_pennation_angle = acos(0.1)`), so `cos α >= 0.1`.
+//!   with the maximum pennation `α_max` the parameter `alpha_max` (OpenSim's
+//!   `maximum_pennation_angle`, default `acos(0.1)`), so `cos α >= cos α_max`.
 //! - at `l_M <= l_min` while the fiber would shorten, the fiber velocity and
 //!   the fiber forces are zero (`isFiberStateClamped`); the tendon force stays.
 //! - `a f_L` is floored at `AFL_MIN` (**choice**: f32 underflows `f_L` far
@@ -97,14 +109,20 @@ pub const F_LEN: usize = 12;
 pub const A_MIN: usize = 13;
 /// Parameter index: FV linear extrapolation threshold [1].
 pub const FV_LINEAR: usize = 14;
+/// Parameter index: maximum pennation angle α_max [rad].
+pub const ALPHA_MAX: usize = 15;
 
 /// Toe-region shape of the tendon curve (Thelen 2003: k_toe = 3).
 pub const K_TOE: f64 = 3.0;
 /// Tendon force at the end of the toe region over F_max (F_toe = 0.33).
 pub const F_TOE: f64 = 0.33;
-/// Smallest cosine of the pennation angle (OpenSim's default
-/// `maximum_pennation_angle = acos(0.1)`).
+/// Cosine of OpenSim's default `maximum_pennation_angle = acos(0.1)` (the
+/// default of the parameter `alpha_max`).
 pub const COS_PENNATION_MIN: f64 = 0.1;
+/// Largest maximum pennation angle used, acos(0.01) [rad] (**choice**: W1's
+/// ±20 % spread takes the default acos(0.1) beyond π/2; larger values act
+/// as this one, so `cos α >= 0.01` and the geometry stays finite).
+pub const ALPHA_MAX_LIMIT: f64 = 1.560_796_660_108_231;
 /// Smallest fiber length over l_opt, for unpennated fibers (OpenSim: 0.01).
 pub const MIN_FIBER_FRAC: f64 = 0.01;
 /// Floor of `a f_L` in the inverse force-velocity (**choice**).
@@ -253,6 +271,16 @@ static PARAMS: &[ParamSpec] = &[
         nonzero: true,
         doc: "FV linear extrapolation threshold (fv_linear_extrap_threshold), used clamped to [1/F_len, 0.95]",
     },
+    ParamSpec {
+        name: "alpha_max",
+        unit: "rad",
+        // acos(0.1)
+        default: 1.470_628_905_633_336_8,
+        min: 0.1,
+        max: 2.0,
+        nonzero: true,
+        doc: "maximum pennation angle (maximum_pennation_angle; default acos(0.1)), used clamped to at most acos(0.01)",
+    },
 ];
 
 static STATES: &[NamedQuantity] = &[
@@ -334,7 +362,7 @@ static CURVES: &[CurveInfo] = &[
     },
     CurveInfo {
         name: "tendon-force-length",
-        x: "tendon strain (l_T - l_slack)/l_slack [1]",
+        x: "l_T/l_slack [1]",
         y: "f_T [1]",
     },
 ];
@@ -345,12 +373,8 @@ fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
         ("F_TOE", WgslConst::F32(F_TOE)),
         ("EXPM1_K_TOE", WgslConst::F32(K_TOE.exp_m1())),
         ("TOE_RATIO", WgslConst::F32(toe_ratio())),
-        ("COS_PENNATION_MIN", WgslConst::F32(COS_PENNATION_MIN)),
-        (
-            "SIN_PENNATION_MAX",
-            WgslConst::F32((1.0 - COS_PENNATION_MIN * COS_PENNATION_MIN).sqrt()),
-        ),
         ("MIN_FIBER_FRAC", WgslConst::F32(MIN_FIBER_FRAC)),
+        ("ALPHA_MAX_LIMIT", WgslConst::F32(ALPHA_MAX_LIMIT)),
         ("AFL_MIN", WgslConst::F32(AFL_MIN)),
         ("FV_LINEAR_MAX", WgslConst::F32(FV_LINEAR_MAX)),
         ("INIT_ITERS", WgslConst::U32(INIT_ITERS)),
@@ -481,8 +505,9 @@ pub fn thelen_fv<T: Real>(a: T, v_norm: T, a_f: T, f_len: T, fv_linear: T) -> T 
     T::select(curve, ext, lo || v_norm > v_ecc)
 }
 
-/// First-order activation rate (OpenSim `MuscleFirstOrderActivationDynamicModel`):
-/// `(u − a)/τ`, `τ = τ_act (0.5 + 1.5 a)` if u > a, else `τ_deact/(0.5 + 1.5 a)`.
+/// First-order activation rate (OpenSim `MuscleFirstOrderActivationDynamicModel::calcDerivative`):
+/// `(u − a)/τ`, `τ = τ_act (0.5 + 1.5 a)` if u > a, else `τ_deact/(0.5 + 1.5 a)`;
+/// `a` is the clamped activation `clamp(state, a_min, 1)`, `u` the excitation.
 #[inline(always)]
 pub fn thelen_activation_rate<T: Real>(u: T, a: T, tau_act: T, tau_deact: T) -> T {
     let s = T::c(0.5) + T::c(1.5) * a;
@@ -490,20 +515,19 @@ pub fn thelen_activation_rate<T: Real>(u: T, a: T, tau_act: T, tau_deact: T) -> 
     (u - a) / tau
 }
 
-/// Smallest fiber length [m]: `max(h/sin(α_max), MIN_FIBER_FRAC l_opt)`.
+/// Smallest fiber length [m]: `max(h/sin(α_max), MIN_FIBER_FRAC l_opt)`
+/// (`sin_max = sin α_max`).
 #[inline(always)]
-pub fn thelen_min_fiber_length<T: Real>(l_opt: T, h: T) -> T {
-    let sin_max = T::c((1.0 - COS_PENNATION_MIN * COS_PENNATION_MIN).sqrt());
+pub fn thelen_min_fiber_length<T: Real>(l_opt: T, h: T, sin_max: T) -> T {
     (h / sin_max).max(T::c(MIN_FIBER_FRAC) * l_opt)
 }
 
 /// Cosine of the pennation angle at fiber length `l_m` (constant thickness
-/// `h`), at least `COS_PENNATION_MIN`.
+/// `h`), at least `cos_min = cos α_max`.
 #[inline(always)]
-pub fn thelen_cos_pennation<T: Real>(l_m: T, h: T) -> T {
+pub fn thelen_cos_pennation<T: Real>(l_m: T, h: T, cos_min: T) -> T {
     let s = h / l_m;
-    let cmin = T::c(COS_PENNATION_MIN);
-    (T::one() - s * s).max(cmin * cmin).sqrt()
+    (T::one() - s * s).max(cos_min * cos_min).sqrt()
 }
 
 /// Tendon stretch `l_T − l_slack = (L − l_slack) − l_M cos α` [m] (the
@@ -538,18 +562,20 @@ fn eval_thelen<T: Real>(p: &[T], inp: &Inputs<T>, x: &State<T>) -> ThelenEval<T>
     let (l_opt, l_slack, alpha_opt, v_max) = (p[L_OPT], p[L_SLACK], p[ALPHA_OPT], p[V_MAX]);
     let (e0_t, e0_m, k_active, k_passive) = (p[E0_T], p[E0_M], p[K_ACTIVE], p[K_PASSIVE]);
     let (a_f, f_len, a_min, fv_linear) = (p[A_F], p[F_LEN], p[A_MIN], p[FV_LINEAR]);
+    let alpha_max = p[ALPHA_MAX].min(T::c(ALPHA_MAX_LIMIT));
+    let (cos_min, sin_max) = (alpha_max.cos(), alpha_max.sin());
     // clamped activation
     let a = x[0].clampr(a_min, T::one());
     // fiber along the tendon from the tendon stretch, clamped to its minimum
     let h = l_opt * alpha_opt.sin();
-    let l_min = thelen_min_fiber_length(l_opt, h);
+    let l_min = thelen_min_fiber_length(l_opt, h, sin_max);
     let at_min = thelen_min_fiber_along(l_min, h);
     let l_at_raw = (inp.length - l_slack) - x[1];
     let at_limit = l_at_raw <= at_min;
     let l_at = l_at_raw.max(at_min);
     // fiber length and pennation at constant thickness
     let l_m = (h * h + l_at * l_at).sqrt().max(l_min);
-    let cos_a = (l_at / l_m).max(T::c(COS_PENNATION_MIN));
+    let cos_a = (l_at / l_m).max(cos_min);
     let sin_a = h / l_m;
     // tendon: the state itself unless the fiber is at its minimum
     let d = T::select(x[1], (inp.length - l_slack) - at_min, at_limit);
@@ -596,17 +622,20 @@ impl Model for Thelen2003 {
         let (e0_t, e0_m, k_active, k_passive, a_min) =
             (p[E0_T], p[E0_M], p[K_ACTIVE], p[K_PASSIVE], p[A_MIN]);
         let zero = T::zero();
+        let alpha_max = p[ALPHA_MAX].min(T::c(ALPHA_MAX_LIMIT));
+        let (cos_min, sin_max) = (alpha_max.cos(), alpha_max.sin());
         let h = l_opt * alpha_opt.sin();
         if let Some(g) = given {
             // given (a, l_fiber): activation clamped, fiber length to the tendon stretch
-            let d = thelen_tendon_stretch(inp.length, l_slack, g[1], thelen_cos_pennation(g[1], h));
+            let cos_a = thelen_cos_pennation(g[1], h, cos_min);
+            let d = thelen_tendon_stretch(inp.length, l_slack, g[1], cos_a);
             return [g[0].clampr(a_min, T::one()), d, zero, zero];
         }
         // steady activation for the excitation at t = 0
         let a = inp.drive.clampr(a_min, T::one());
         // static equilibrium cos α (a f_L + f_PE) = f_T by bisection on the
         // tendon stretch in [0, d_hi], d_hi where the fiber is at its minimum
-        let l_min = thelen_min_fiber_length(l_opt, h);
+        let l_min = thelen_min_fiber_length(l_opt, h, sin_max);
         let at_min = thelen_min_fiber_along(l_min, h);
         let mut lo = zero;
         let mut hi = ((inp.length - l_slack) - at_min).max(zero);
@@ -614,7 +643,7 @@ impl Model for Thelen2003 {
             let mid = T::c(0.5) * (lo + hi);
             let l_at = (inp.length - l_slack) - mid;
             let l_m = (h * h + l_at * l_at).sqrt().max(l_min);
-            let cos_a = (l_at / l_m).max(T::c(COS_PENNATION_MIN));
+            let cos_a = (l_at / l_m).max(cos_min);
             let ft = thelen_ft(mid / l_slack, e0_t);
             let l_norm = l_m / l_opt;
             let fm = a * thelen_fl(l_norm, k_active) + thelen_fpe(l_norm, e0_m, k_passive);
@@ -628,10 +657,11 @@ impl Model for Thelen2003 {
     }
 
     fn deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
-        let (tau_act, tau_deact, a_min) = (p[TAU_ACT], p[TAU_DEACT], p[A_MIN]);
+        let (tau_act, tau_deact) = (p[TAU_ACT], p[TAU_DEACT]);
         let zero = T::zero();
-        // activation dynamics on the clamped excitation
-        let u = inp.drive.clampr(a_min, T::one());
+        // activation dynamics (OpenSim's): excitation in [0, 1], the rate at
+        // the clamped activation e.a, the state itself unclamped
+        let u = inp.drive.clampr(T::zero(), T::one());
         let e = eval_thelen(p, inp, x);
         let a_dot = thelen_activation_rate(u, e.a, tau_act, tau_deact);
         // tendon stretch rate from the fiber velocity of the equilibrium
@@ -668,7 +698,7 @@ impl Model for Thelen2003 {
                 thelen_fv_inverse(1.0, 1.0, x, p[A_F], p[F_LEN], p[FV_LINEAR])
             }
             "passive-force-length" => thelen_fpe(x, p[E0_M], p[K_PASSIVE]),
-            "tendon-force-length" => thelen_ft(x, p[E0_T]),
+            "tendon-force-length" => thelen_ft(x - 1.0, p[E0_T]),
             _ => return None,
         })
     }

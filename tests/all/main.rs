@@ -1,4 +1,5 @@
 //! hillbatch's integration tests: one binary, a module per topic.
+mod activation_f32;
 mod bad_input;
 mod chain;
 mod cli;
@@ -11,6 +12,7 @@ mod lifemod;
 mod loads;
 mod montecarlo;
 mod mujoco;
+mod opensim_reference;
 mod osim;
 mod parity;
 mod properties;

@@ -85,7 +85,7 @@ fn config_layout_matches_rust() {
         ("h", offset_of!(GpuConfig, h)),
         ("inv_h", offset_of!(GpuConfig, inv_h)),
         ("dt", offset_of!(GpuConfig, dt)),
-        ("pad0", offset_of!(GpuConfig, pad0)),
+        ("one", offset_of!(GpuConfig, one)),
         ("load_base", offset_of!(GpuConfig, load_base)),
         ("load_stride", offset_of!(GpuConfig, load_stride)),
         ("k_begin", offset_of!(GpuConfig, k_begin)),
@@ -186,6 +186,16 @@ fn wgsl_twins_mirror_rust_functions() {
         ),
         (
             "integrate_step",
+            include_str!("../../src/integrate.rs"),
+            include_str!("../../shaders/integrate.wgsl"),
+        ),
+        (
+            "step_increment",
+            include_str!("../../src/integrate.rs"),
+            include_str!("../../shaders/integrate.wgsl"),
+        ),
+        (
+            "compensated_add",
             include_str!("../../src/integrate.rs"),
             include_str!("../../shaders/integrate.wgsl"),
         ),

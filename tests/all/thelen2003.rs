@@ -213,23 +213,28 @@ fn pennation_reference_values() {
     let (l_opt, alpha) = (0.1f64, 0.3f64);
     let h = l_opt * alpha.sin();
     // constant thickness: cos at l_opt is cos(alpha_opt)
+    let (cmin, smax) = (COS_PENNATION_MIN, (1.0f64 - 0.01).sqrt());
     assert_relative_eq!(
-        thelen_cos_pennation(l_opt, h),
+        thelen_cos_pennation(l_opt, h, cmin),
         alpha.cos(),
         max_relative = 1e-12
     );
     // minimum fiber length: h/sin(acos 0.1), with cos there 0.1
-    let l_min = thelen_min_fiber_length(l_opt, h);
+    let l_min = thelen_min_fiber_length(l_opt, h, smax);
     assert_relative_eq!(l_min, h / (1.0f64 - 0.01).sqrt(), max_relative = 1e-12);
-    assert_relative_eq!(thelen_cos_pennation(l_min, h), 0.1, max_relative = 1e-9);
     assert_relative_eq!(
-        thelen_cos_pennation(0.5 * l_min, h),
+        thelen_cos_pennation(l_min, h, cmin),
+        0.1,
+        max_relative = 1e-9
+    );
+    assert_relative_eq!(
+        thelen_cos_pennation(0.5 * l_min, h, cmin),
         0.1,
         max_relative = 1e-12
     );
     // unpennated: 1 % of l_opt
     assert_relative_eq!(
-        thelen_min_fiber_length(l_opt, 0.0),
+        thelen_min_fiber_length(l_opt, 0.0, smax),
         0.001,
         max_relative = 1e-12
     );
@@ -369,7 +374,7 @@ fn static_equilibrium_init_at_optimal_length() {
     // the passive fiber at a_min balances: cos(a)(a_min f_L + f_PE) = f_T
     let l_m = o0.state[1];
     let h = p[L_OPT] * p[ALPHA_OPT].sin();
-    let c = thelen_cos_pennation(l_m, h);
+    let c = thelen_cos_pennation(l_m, h, p[ALPHA_MAX].cos());
     let ln = l_m / p[L_OPT];
     let d = thelen_tendon_stretch(len, p[L_SLACK], l_m, c);
     let ft = thelen_ft(d / p[L_SLACK], p[E0_T]);
@@ -512,7 +517,8 @@ fn minimum_fiber_length_guard() {
         &["l_fiber", "v_fiber", "force_active", "force"],
     );
     assert_eq!(r.status[0], Status::Ok);
-    let l_min = thelen_min_fiber_length(p[L_OPT], p[L_OPT] * p[ALPHA_OPT].sin());
+    let l_min =
+        thelen_min_fiber_length(p[L_OPT], p[L_OPT] * p[ALPHA_OPT].sin(), p[ALPHA_MAX].sin());
     let last = r.trajectories.as_ref().unwrap().times.len() - 1;
     let t = r.trajectories.as_ref().unwrap();
     check("l_fiber", t.get(0, last, 0), l_min, 1e-12, 1e-15);
@@ -598,6 +604,8 @@ fn bad_parameters_name_muscle_and_field() {
         ("a_min", 0.0),
         ("a_min", 1.0),
         ("fv_linear", 0.0),
+        ("alpha_max", 0.0),
+        ("alpha_max", 2.1),
         ("fv_linear", f64::NAN),
         ("e0_T", f64::INFINITY),
     ];

@@ -1,0 +1,391 @@
+//! hillbatch against OpenSim 4.6 itself: the trajectories that
+//! `tools/opensim_reference.py` wrote to `tests/data/opensim/` (OpenSim's
+//! RungeKuttaMerson at accuracy 1e-9; format in that script's docstring).
+//!
+//! Each case is imported as a user would: its class and properties become a
+//! one-muscle `.osim` document read by [`hillbatch::osim::from_str`], so the
+//! importer's mapping and OpenSim's defaults for everything the case leaves
+//! out are part of what is compared. The protocol (musculotendon length,
+//! excitation pulse) is the case's; dt = 1 ms, every model at its default
+//! substeps and integrator.
+//!
+//! The helpers are public so that other test modules (millard2012) compare
+//! their cases the same way: [`OsimCase::load`], [`compare_case`],
+//! [`assert_case`].
+
+use crate::common::*;
+use hillbatch::backend::Backend;
+use hillbatch::{ModelId, Path, Population, Protocol, Record, Values};
+use serde_json::Value;
+
+/// Folder of the reference data.
+pub const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/opensim");
+
+/// Columns of a case file, in order.
+pub const COLUMNS: [&str; 9] = [
+    "time",
+    "excitation",
+    "mt_length",
+    "mt_speed",
+    "activation",
+    "fiber_length",
+    "pennation_angle",
+    "fiber_velocity",
+    "tendon_force",
+];
+
+/// One OpenSim reference case: its entry in `cases.json` and its rows.
+#[derive(Debug, Clone)]
+pub struct OsimCase {
+    /// Case name, e.g. `thelen2003_iso`.
+    pub name: String,
+    /// OpenSim class.
+    pub class: String,
+    /// Every property the case sets (OpenSim names; numbers or flags).
+    pub properties: serde_json::Map<String, Value>,
+    /// The case's protocol object.
+    pub protocol: Value,
+    /// Rows of [`COLUMNS`], every 1 ms.
+    pub rows: Vec<[f64; 9]>,
+}
+
+fn num(v: &Value, what: &str) -> f64 {
+    v.as_f64()
+        .unwrap_or_else(|| panic!("cases.json: {what} is not a number: {v}"))
+}
+
+impl OsimCase {
+    /// Reads case `name` from `tests/data/opensim/`.
+    pub fn load(name: &str) -> OsimCase {
+        let text = std::fs::read_to_string(format!("{DATA}/cases.json"))
+            .expect("tests/data/opensim/cases.json (run tools/opensim_reference.py)");
+        let cases: Vec<Value> = serde_json::from_str(&text).expect("cases.json parses");
+        let c = cases
+            .iter()
+            .find(|c| c["case"] == name)
+            .unwrap_or_else(|| panic!("no case {name} in cases.json"));
+        let file = c["file"].as_str().expect("file");
+        let csv = std::fs::read_to_string(format!("{DATA}/{file}")).expect("case file");
+        let mut lines = csv.lines();
+        let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+        assert_eq!(header, COLUMNS, "{file}: columns");
+        let rows = lines
+            .map(|l| {
+                let mut r = [0.0; 9];
+                for (k, v) in l.split(',').enumerate() {
+                    r[k] = v
+                        .parse()
+                        .unwrap_or_else(|_| panic!("{file}: bad value {v}"));
+                }
+                r
+            })
+            .collect();
+        OsimCase {
+            name: name.into(),
+            class: c["class"].as_str().expect("class").into(),
+            properties: c["properties"].as_object().expect("properties").clone(),
+            protocol: c["protocol"].clone(),
+            rows,
+        }
+    }
+
+    /// A one-muscle `.osim` document of this case (the muscle is `muscle`).
+    pub fn osim_xml(&self) -> String {
+        let mut props = String::new();
+        for (k, v) in &self.properties {
+            let text = match v {
+                Value::Bool(b) => b.to_string(),
+                Value::Number(n) => n.to_string(),
+                other => panic!(
+                    "{}: property {k} = {other} is neither a number nor a flag",
+                    self.name
+                ),
+            };
+            props.push_str(&format!("<{k}>{text}</{k}>"));
+        }
+        format!(
+            r#"<OpenSimDocument Version="40600"><Model name="{n}"><ForceSet><objects><{c} name="muscle">{props}</{c}></objects></ForceSet></Model></OpenSimDocument>"#,
+            n = self.name,
+            c = self.class,
+        )
+    }
+
+    /// The imported population (`model`: `None` for the model the importer
+    /// maps the class to) with `set` applied on top (`(parameter, value)`),
+    /// and the initial public state `init` if given.
+    pub fn population(
+        &self,
+        model: Option<ModelId>,
+        set: &[(&str, f64)],
+        init: Option<&[f64]>,
+    ) -> Population {
+        let imp = hillbatch::osim::from_str(&self.osim_xml(), &self.name).expect("imports");
+        let mut b = imp.builder(model, None).expect("maps").builder;
+        for (k, v) in set {
+            b = b.set(k, *v);
+        }
+        if let Some(x) = init {
+            b = b.initial_state(x.iter().map(|v| Values::Scalar(*v)).collect());
+        }
+        b.build().expect("valid parameters")
+    }
+
+    /// The value of column `col` at row `r`.
+    pub fn at(&self, r: usize, col: &str) -> f64 {
+        let c = COLUMNS.iter().position(|c| *c == col).expect("column");
+        self.rows[r][c]
+    }
+
+    /// Duration [s].
+    pub fn t_end(&self) -> f64 {
+        num(&self.protocol["t_end"], "t_end")
+    }
+
+    /// The case's protocol at dt = 1 ms, recording force and activation
+    /// every step, at the model's default substeps and integrator.
+    pub fn protocol(&self) -> Protocol {
+        let mt = &self.protocol["mt_length"];
+        let length = match mt["kind"].as_str() {
+            Some("constant") => Path::Constant {
+                value: num(&mt["value"], "mt_length.value"),
+            },
+            Some("sine") => Path::Sine {
+                offset: num(&mt["mean"], "mean"),
+                amplitude: num(&mt["amplitude"], "amplitude"),
+                frequency: num(&mt["frequency_hz"], "frequency_hz"),
+                phase: 0.0,
+            },
+            other => panic!("{}: unknown mt_length kind {other:?}", self.name),
+        };
+        let ex = &self.protocol["excitation"];
+        assert_eq!(ex["kind"], "pulse", "{}: excitation kind", self.name);
+        let drive = Path::Pulse {
+            low: ex.get("rest").map_or(0.0, |v| num(v, "rest")),
+            high: num(&ex["value"], "value"),
+            t_on: num(&ex["on"], "on"),
+            t_off: num(&ex["off"], "off"),
+        };
+        let mut p = Protocol::new(self.t_end(), 1e-3, length, drive);
+        p.record = Record {
+            channels: vec!["force".into(), "activation".into()],
+            every: 1,
+        };
+        p
+    }
+}
+
+/// The largest differences of one run from OpenSim.
+#[derive(Debug, Clone, Copy)]
+pub struct Comparison {
+    /// max |F − F_OpenSim| / F_max.
+    pub force: f64,
+    /// Row of that maximum.
+    pub force_row: usize,
+    /// hillbatch's and OpenSim's force there [N].
+    pub force_values: (f64, f64),
+    /// max |a − a_OpenSim|.
+    pub activation: f64,
+    /// Row of that maximum.
+    pub activation_row: usize,
+    /// hillbatch's and OpenSim's activation there.
+    pub activation_values: (f64, f64),
+}
+
+/// Runs `case` on `backend` (model, parameters and initial state as
+/// [`OsimCase::population`]) and measures it against OpenSim's rows.
+pub fn compare_case(
+    case: &OsimCase,
+    model: Option<ModelId>,
+    set: &[(&str, f64)],
+    init: Option<&[f64]>,
+    backend: &mut dyn Backend,
+) -> Comparison {
+    let pop = case.population(model, set, init);
+    let f_max = pop.param("F_max").expect("F_max")[0];
+    let res = backend.run(&pop, &case.protocol()).expect("runs");
+    assert_eq!(
+        res.status[0],
+        hillbatch::Status::Ok,
+        "{}: status",
+        case.name
+    );
+    let t = res.trajectories.as_ref().expect("trajectories");
+    assert_eq!(t.times.len(), case.rows.len(), "{}: rows", case.name);
+    let mut c = Comparison {
+        force: 0.0,
+        force_row: 0,
+        force_values: (0.0, 0.0),
+        activation: 0.0,
+        activation_row: 0,
+        activation_values: (0.0, 0.0),
+    };
+    for (r, row) in case.rows.iter().enumerate() {
+        let (f, a) = (t.get(0, r, 0), t.get(1, r, 0));
+        let df = (f - row[8]).abs() / f_max;
+        if !(df <= c.force) {
+            c.force = df;
+            c.force_row = r;
+            c.force_values = (f, row[8]);
+        }
+        let da = (a - row[4]).abs();
+        if !(da <= c.activation) {
+            c.activation = da;
+            c.activation_row = r;
+            c.activation_values = (a, row[4]);
+        }
+    }
+    c
+}
+
+/// Compares `case_name` on every backend: force within `f_cpu` F_max on
+/// cpu-f64, `f_f32` on cpu-f32 and gpu; activation within `act`. `init`
+/// makes the initial public state from the case (`None`: the model's own
+/// initial equilibrium). Prints the figures of every backend; a failure
+/// names the row, time and both values.
+pub fn assert_case(
+    case_name: &str,
+    model: Option<ModelId>,
+    set: &[(&str, f64)],
+    init: Option<fn(&OsimCase) -> Vec<f64>>,
+    f_cpu: f64,
+    f_f32: f64,
+    act: f64,
+) {
+    let case = OsimCase::load(case_name);
+    let x0 = init.map(|f| f(&case));
+    each_backend(|name, b| {
+        let c = compare_case(&case, model, set, x0.as_deref(), b);
+        let (fr, ar) = (c.force_row, c.activation_row);
+        println!(
+            "{case_name} {name}: max |dF| {:.3e} F_max at t = {:.3} s ({} vs OpenSim {}), max |da| {:.3e} at t = {:.3} s",
+            c.force, case.rows[fr][0], c.force_values.0, c.force_values.1,
+            c.activation, case.rows[ar][0],
+        );
+        let ftol = if name == "cpu-f64" { f_cpu } else { f_f32 };
+        assert!(
+            c.force <= ftol,
+            "{case_name} {name}: force at row {fr} (t = {} s): hillbatch {} N, OpenSim {} N: |dF| = {:.3e} F_max > {ftol:e}",
+            case.rows[fr][0], c.force_values.0, c.force_values.1, c.force
+        );
+        assert!(
+            c.activation <= act,
+            "{case_name} {name}: activation at row {ar} (t = {} s): hillbatch {}, OpenSim {}: |da| = {:.3e} > {act:e}",
+            case.rows[ar][0], c.activation_values.0, c.activation_values.1, c.activation
+        );
+    });
+}
+
+/// The tolerances of issue 10: force 1e-3 F_max on cpu-f64, 2e-3 on f32
+/// (cpu-f32 and gpu); activation 1e-3.
+const F_CPU: f64 = 1e-3;
+const F_F32: f64 = 2e-3;
+const ACT: f64 = 1e-3;
+
+/// OpenSim's initial state `(a, l_fiber)` of a Thelen case. For a moving
+/// musculotendon OpenSim's `Thelen2003Muscle::initMuscleState` starts from a
+/// heuristic fiber velocity (the path speed shared between fiber and tendon
+/// by their stiffnesses), which thelen2003's static initial equilibrium does
+/// not reproduce (15.7 N vs 10.0 N at t = 0 in thelen2003_sine, gone within
+/// a few ms); the sine cases therefore start from OpenSim's state, as a
+/// user's `[initial_state]` would.
+fn thelen_start(c: &OsimCase) -> Vec<f64> {
+    vec![c.at(0, "activation"), c.at(0, "fiber_length")]
+}
+
+#[test]
+fn thelen2003_iso_matches_opensim() {
+    assert_case("thelen2003_iso", None, &[], None, F_CPU, F_F32, ACT);
+}
+
+#[test]
+fn thelen2003_sine_matches_opensim() {
+    assert_case(
+        "thelen2003_sine",
+        None,
+        &[],
+        Some(thelen_start),
+        F_CPU,
+        F_F32,
+        ACT,
+    );
+}
+
+#[test]
+fn thelen2003_pennated_iso_matches_opensim() {
+    assert_case(
+        "thelen2003_pennated_iso",
+        None,
+        &[],
+        None,
+        F_CPU,
+        F_F32,
+        ACT,
+    );
+}
+
+#[test]
+fn thelen2003_pennated_sine_matches_opensim() {
+    assert_case(
+        "thelen2003_pennated_sine",
+        None,
+        &[],
+        Some(thelen_start),
+        F_CPU,
+        F_F32,
+        ACT,
+    );
+}
+
+#[test]
+fn degroote2016_iso_matches_opensim() {
+    assert_case("degroote2016_iso", None, &[], None, F_CPU, F_F32, ACT);
+}
+
+#[test]
+fn degroote2016_sine_matches_opensim() {
+    assert_case("degroote2016_sine", None, &[], None, F_CPU, F_F32, ACT);
+}
+
+#[test]
+fn degroote2016_rigid_iso_matches_opensim() {
+    assert_case("degroote2016_rigid_iso", None, &[], None, F_CPU, F_F32, ACT);
+}
+
+#[test]
+fn degroote2016_rigid_sine_matches_opensim() {
+    assert_case(
+        "degroote2016_rigid_sine",
+        None,
+        &[],
+        None,
+        F_CPU,
+        F_F32,
+        ACT,
+    );
+}
+
+#[test]
+fn degroote2016_pennated_iso_matches_opensim() {
+    assert_case(
+        "degroote2016_pennated_iso",
+        None,
+        &[],
+        None,
+        F_CPU,
+        F_F32,
+        ACT,
+    );
+}
+
+#[test]
+fn degroote2016_pennated_sine_matches_opensim() {
+    assert_case(
+        "degroote2016_pennated_sine",
+        None,
+        &[],
+        None,
+        F_CPU,
+        F_F32,
+        ACT,
+    );
+}
