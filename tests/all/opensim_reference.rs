@@ -389,3 +389,19 @@ fn degroote2016_pennated_sine_matches_opensim() {
         ACT,
     );
 }
+
+/// DeGroote at rest excitation 0 (OpenSim has no activation floor): with
+/// `a_min = 0` hillbatch's activation follows OpenSim's down to a ≈ 2e-4
+/// (the case ends at 0.75 s, where OpenSim's run time grows like 1/a).
+#[test]
+fn degroote2016_zero_rest_matches_opensim_with_a_min_0() {
+    assert_case(
+        "degroote2016_zero_rest_iso",
+        None,
+        &[("a_min", 0.0)],
+        None,
+        F_CPU,
+        F_F32,
+        ACT,
+    );
+}
