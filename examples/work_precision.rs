@@ -141,7 +141,13 @@ fn main() -> Result<()> {
     }
     let scales: Vec<Vec<f64>> = cases
         .iter()
-        .map(|(_, pop, _)| pop.param(info.force_param).unwrap().iter().map(|f| f.abs().max(1e-300)).collect())
+        .map(|(_, pop, _)| {
+            pop.param(info.force_param)
+                .unwrap()
+                .iter()
+                .map(|f| f.abs().max(1e-300))
+                .collect()
+        })
         .collect();
     for (integ, stages, name) in [(Integrator::Euler, 1, "euler"), (Integrator::Rk4, 4, "rk4")] {
         let subs: Vec<u32> = if integ == Integrator::Rk4 {
