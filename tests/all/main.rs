@@ -1,4 +1,5 @@
 //! hillbatch's integration tests: one binary, a module per topic.
+mod activation_f32;
 mod bad_input;
 mod chain;
 mod cli;
@@ -13,6 +14,7 @@ mod loads;
 mod mjcf;
 mod montecarlo;
 mod mujoco;
+mod opensim_reference;
 mod osim;
 mod osim_trial;
 mod parity;
