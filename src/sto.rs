@@ -315,6 +315,28 @@ time\t/forceset/BIClong\tBICshort\t/forceset/TRIlong/activation\n\
     }
 
     #[test]
+    fn nan_and_non_increasing_time_are_errors() {
+        let e = parse_storage(&STO.replace("0.21", "NaN"), "x.sto")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 9") && e.contains("BICshort") && e.contains("finite"),
+            "{e}"
+        );
+        let e = parse_storage(&STO.replace("\n1\t", "\n0.5\t"), "x.sto")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 10") && e.contains("does not increase"),
+            "{e}"
+        );
+        let e = parse_storage("time\tA\n0\t1\n", "y.sto")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("y.sto") && e.contains("endheader"), "{e}");
+    }
+
+    #[test]
     fn bad_cell_names_line_and_column() {
         let e = parse_storage(&STO.replace("0.21", "abc"), "x.sto")
             .unwrap_err()

@@ -339,3 +339,40 @@ fn xml_that_is_not_mjcf_is_refused() {
         "{e}"
     );
 }
+
+/// The general form names the `gainprm` entry (and its meaning) that is bad,
+/// and a `gainprm`/`biasprm` mismatch is refused with both values.
+#[test]
+fn general_form_bad_values_name_the_gainprm_entry() {
+    let xml = |g: &str, b: &str| {
+        format!(
+            "<mujoco>\n<actuator>\n<general name=\"g1\" dyntype=\"muscle\" gaintype=\"muscle\" biastype=\"muscle\"\n \
+             gainprm=\"{g}\" biasprm=\"{b}\" lengthrange=\"0.1 0.2\"/>\n</actuator>\n</mujoco>\n"
+        )
+    };
+    let ok = "0.75 1.05 100 200 0.5 1.6 1.5 1.3 1.2";
+    let bad_lmin = "0.75 1.05 100 200 -0.5 1.6 1.5 1.3 1.2";
+    let e = mjcf::from_str(&xml(bad_lmin, bad_lmin), "g.xml", Path::new("."))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("g.xml")
+            && e.contains("line 3")
+            && e.contains("`g1`")
+            && e.contains("gainprm[4] (lmin)"),
+        "{e}"
+    );
+    let e = mjcf::from_str(
+        &xml(ok, "0.75 1.05 200 200 0.5 1.6 1.5 1.3 1.2"),
+        "g.xml",
+        Path::new("."),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("gainprm[2] = 100") && e.contains("biasprm[2] = 200") && e.contains("`g1`"),
+        "{e}"
+    );
+    let imp = mjcf::from_str(&xml(ok, ok), "g.xml", Path::new(".")).unwrap();
+    assert_eq!(imp.muscles[0].param("F0"), Some(100.0));
+}
