@@ -359,7 +359,7 @@ fn general_form_bad_values_name_the_gainprm_entry() {
         e.contains("g.xml")
             && e.contains("line 3")
             && e.contains("`g1`")
-            && e.contains("gainprm[4] (lmin)"),
+            && e.contains("property `gainprm[4]` (lmin"),
         "{e}"
     );
     let e = mjcf::from_str(
