@@ -347,7 +347,7 @@ fn general_form_bad_values_name_the_gainprm_entry() {
     let xml = |g: &str, b: &str| {
         format!(
             "<mujoco>\n<actuator>\n<general name=\"g1\" dyntype=\"muscle\" gaintype=\"muscle\" biastype=\"muscle\"\n \
-             gainprm=\"{g}\" biasprm=\"{b}\" lengthrange=\"0.1 0.2\"/>\n</actuator>\n</mujoco>\n"
+             gainprm=\"{g}\" biasprm=\"{b}\" dynprm=\"0.01 0.04\" lengthrange=\"0.1 0.2\"/>\n</actuator>\n</mujoco>\n"
         )
     };
     let ok = "0.75 1.05 100 200 0.5 1.6 1.5 1.3 1.2";
