@@ -28,6 +28,7 @@ pub mod error;
 pub mod hill;
 pub mod integrate;
 pub mod limits;
+pub mod mjcf;
 pub mod model;
 pub mod models;
 pub mod montecarlo;
@@ -43,6 +44,7 @@ pub mod results;
 pub mod session;
 pub mod shader;
 pub mod spec;
+pub mod sto;
 pub mod workload;
 
 pub use backend::{Backend, BackendKind};

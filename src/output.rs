@@ -14,14 +14,17 @@
 //! column would repeat a summary's is written `final_state_<state>`
 //! (linear-hill: `final_state_force_N`).
 //!
-//! - `.csv`: that table with a header; with trajectories also
-//!   `<stem>_traj.csv`, long format `muscle,time_s,<channel>...`
+//! - `.csv`: that table with a header, with a `name` column (the muscle's
+//!   name from the imported model, else `muscle_<i>`) after `muscle`; with
+//!   trajectories also `<stem>_traj.csv`, long format
+//!   `muscle,name,time_s,<channel>...`
 //!   (muscle-major: all records of muscle 0, then muscle 1, …).
 //! - `.npy`: that table as one float64 array of shape `(n, columns)`
 //!   (summaries only; trajectories need `.npz` or `.csv`).
 //! - `.npz`: one array per quantity: `peak_force`, `time_of_peak`,
 //!   `final_force`, `impulse` (float64, `(n,)`), `status` (int32),
-//!   `diverged_step` (int64, −1 if none), `final_<state>` (float64;
+//!   `diverged_step` (int64, −1 if none), `names` (`<U`, NumPy `str`: each
+//!   muscle's name, else `muscle_<i>`), `final_<state>` (float64;
 //!   `final_state_<state>` where that would repeat a summary's name), and
 //!   with trajectories `time` (`(n_records,)`, s) and one `<channel>` array
 //!   of shape `(n_records, n)` per recorded channel (`traj_<channel>` if that
@@ -231,7 +234,7 @@ fn write_csv(path: &Path, r: &Results, extra: &[ParamColumn]) -> Result<Vec<Path
     let mut w = af.writer()?;
     let mut header = summary_columns(r);
     header.extend(extra.iter().map(|(h, _, _)| h.clone()));
-    writeln!(w, "{}", header.join(",")).map_err(&e)?;
+    writeln!(w, "{}", csv_header(header)).map_err(&e)?;
     let s = &r.summary;
     let mut line = String::new();
     for i in 0..r.n {
@@ -239,7 +242,8 @@ fn write_csv(path: &Path, r: &Results, extra: &[ParamColumn]) -> Result<Vec<Path
         let st = r.status[i];
         let _ = write!(
             line,
-            "{i},{},{},{},{},{},{}",
+            "{i},{},{},{},{},{},{},{}",
+            csv_name(r, i),
             status_word(st),
             st.step(),
             num(s.peak_force[i]),
@@ -268,7 +272,7 @@ fn write_csv(path: &Path, r: &Results, extra: &[ParamColumn]) -> Result<Vec<Path
         let e = io_err(&tpath);
         let taf = crate::atomic::AtomicFile::create(&tpath)?;
         let mut w = taf.writer()?;
-        let mut header = String::from("muscle,time_s");
+        let mut header = String::from("muscle,name,time_s");
         for c in &tr.channels {
             header.push(',');
             header.push_str(c);
@@ -276,9 +280,10 @@ fn write_csv(path: &Path, r: &Results, extra: &[ParamColumn]) -> Result<Vec<Path
         writeln!(w, "{header}").map_err(&e)?;
         let n = r.n;
         for i in 0..n {
+            let name = csv_name(r, i);
             for (k, t) in tr.times.iter().enumerate() {
                 line.clear();
-                let _ = write!(line, "{i},{}", fmt_f64(*t));
+                let _ = write!(line, "{i},{name},{}", fmt_f64(*t));
                 for col in &tr.data {
                     let _ = write!(line, ",{}", num(col[k * n + i]));
                 }
@@ -296,6 +301,50 @@ fn write_csv(path: &Path, r: &Results, extra: &[ParamColumn]) -> Result<Vec<Path
         af.commit()?;
     }
     Ok(written)
+}
+
+/// The CSV header: the summary columns with `name` after `muscle`.
+fn csv_header(mut cols: Vec<String>) -> String {
+    cols.insert(1, "name".into());
+    cols.join(",")
+}
+
+/// Muscle `i`'s name as a CSV cell (quoted when it holds a comma or a quote).
+fn csv_name(r: &Results, i: usize) -> String {
+    let n = r.name(i);
+    if n.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", n.replace('"', "\"\""))
+    } else {
+        n
+    }
+}
+
+/// Writes the `names` array of an `.npz` archive (`<U` unicode, NumPy's `str`).
+fn npz_put_names<W: std::io::Write + std::io::Seek>(
+    npz: &mut npyz::npz::NpzWriter<W>,
+    r: &Results,
+) -> std::io::Result<()> {
+    let names: Vec<String> = (0..r.n).map(|i| r.name(i)).collect();
+    let width = names
+        .iter()
+        .map(|s| s.chars().count())
+        .max()
+        .unwrap_or(1)
+        .max(1);
+    let ts: npyz::TypeStr = format!("<U{width}").parse().expect("a valid type string");
+    let bytes = (names.len() * width * 4) as u64;
+    let opts = npyz::zip::write::FileOptions::default()
+        .compression_method(npyz::zip::CompressionMethod::Stored)
+        .large_file(bytes >= (u32::MAX as u64) / 2);
+    let mut w = npz
+        .array::<String>("names", opts)?
+        .dtype(npyz::DType::Plain(ts))
+        .shape(&[names.len() as u64])
+        .begin_nd()?;
+    for n in &names {
+        w.push(n)?;
+    }
+    w.finish()
 }
 
 /// The summary table as rows of f64, row-major (`n × summary_columns(r).len()`).
@@ -384,7 +433,9 @@ fn write_npz(path: &Path, r: &Results, extra: &[ParamColumn]) -> Result<()> {
         r.status.iter().map(|st| st.step()),
     )
     .map_err(&e)?;
+    npz_put_names(&mut npz, r).map_err(&e)?;
     let mut names: Vec<String> = SUMMARY_KEYS.map(String::from).to_vec();
+    names.push("names".into());
     for (key, col) in final_state_keys(r).into_iter().zip(&s.final_state) {
         npz_put(&mut npz, &key, &[n], col.iter().copied()).map_err(&e)?;
         names.push(key);

@@ -47,6 +47,9 @@ pub fn main(a: Args) -> Result<()> {
         // a missing directory is made, an unwritable one fails now, not after the run
         hillbatch::atomic::check_writable_file("--out", out)?;
     }
+    for n in &spec.notes {
+        eprintln!("note: {n}");
+    }
     let (mut backend, why) = open_backend(a.backend)?;
     eprintln!(
         "backend: {} ({why})\ndevice: {}",

@@ -1,4 +1,5 @@
 //! hillbatch's integration tests: one binary, a module per topic.
+mod activation_f32;
 mod bad_input;
 mod chain;
 mod cli;
@@ -8,11 +9,15 @@ mod degroote2016;
 mod fuzz;
 mod gpu;
 mod haeufle2014;
+mod import_bad;
 mod lifemod;
 mod loads;
+mod mjcf;
 mod montecarlo;
 mod mujoco;
+mod opensim_reference;
 mod osim;
+mod osim_trial;
 mod parity;
 mod properties;
 mod robust;
