@@ -2,8 +2,10 @@
 //! against a converged f64 reference versus substeps and integrator, on W1
 //! (WORKLOADS.md: N muscles, ±20 % parameter spread, isometric at 0.9–1.1 ×
 //! the reference length, drive pulse 0.1–0.3 s) and on the OpenSim protocol
-//! of issue 10 (one muscle at the model's defaults, musculotendon length
-//! 0.3 m, drive 1 for 0.1 <= t < 0.6 s, 1 s).
+//! of issue 10 (one muscle at the model's defaults, drive 1 for
+//! 0.1 <= t < 0.6 s, 1 s, held at the model's reference length: 0.3 m for
+//! OpenSim's defaults l_slack 0.2 m + l_opt 0.1 m, and a length the model
+//! can hold for the others).
 //!
 //! The error is the largest |F − F_ref| over every muscle and every 1 ms
 //! record, over that muscle's force scale (F_max), on cpu-f64. The reference
@@ -106,7 +108,9 @@ fn main() -> Result<()> {
     let os_proto = Protocol::new(
         1.0,
         1e-3,
-        Path::Constant { value: 0.3 },
+        Path::Constant {
+            value: os_pop.reference_lengths()[0],
+        },
         Path::Pulse {
             low: 0.0,
             high: 1.0,

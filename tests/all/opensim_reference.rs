@@ -418,3 +418,73 @@ fn degroote2016_zero_rest_matches_opensim_with_a_min_0() {
         ACT,
     );
 }
+
+/// Compares model `model` (parameters `p`, storage order) with OpenSim's own
+/// curve samples in `curves_<class>.csv`, rows whose `params` column is
+/// `params`: every curve hillbatch has under the same name, value within
+/// `tol` (absolute, normalised units). Returns the largest difference per
+/// curve. The x of every curve is OpenSim's (l_T/l_slack for the tendon).
+pub fn assert_curves(class: &str, params: &str, model: ModelId, p: &[f64], tol: f64) {
+    let text = std::fs::read_to_string(format!("{DATA}/curves_{class}.csv")).expect("curves file");
+    let cv = hillbatch::model::Curves {
+        slots: [hillbatch::model::CurveSlot {
+            mode: hillbatch::model::CURVE_ZERO,
+            off: 0,
+            len: 0,
+            value: 0.0,
+        }; hillbatch::model::MAX_CURVE_SLOTS],
+        tables: &[],
+    };
+    let mut worst: std::collections::BTreeMap<String, f64> = Default::default();
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        if f[4] != params {
+            continue;
+        }
+        let (name, x, want): (&str, f64, f64) =
+            (f[0], f[1].parse().unwrap(), f[2].parse().unwrap());
+        let Ok(got) = model.curve(name, x, p, &cv) else {
+            continue;
+        };
+        let d = (got - want).abs();
+        assert!(
+            d <= tol,
+            "{class} {name}({x}): hillbatch {} {got}, OpenSim {want}: |d| = {d:.3e} > {tol:e}",
+            model.id()
+        );
+        let w = worst.entry(name.to_string()).or_insert(0.0);
+        *w = w.max(d);
+    }
+    assert!(
+        !worst.is_empty(),
+        "{class}: no curve of {} compared",
+        model.id()
+    );
+    println!("{class} vs {}: largest |d| per curve {worst:?}", model.id());
+}
+
+/// thelen2003's curves at OpenSim's defaults against Thelen2003Muscle's own
+/// multipliers (active and passive force-length of l_M/l_opt, tendon force
+/// of l_T/l_slack: the tendon curve's x is l_T/l_slack, as in every model).
+#[test]
+fn thelen2003_curves_match_opensim() {
+    let case = OsimCase::load("thelen2003_iso");
+    let pop = case.population(None, &[], None);
+    let p: Vec<f64> = pop.params().iter().map(|c| c[0]).collect();
+    assert_curves("Thelen2003Muscle", "default", ModelId::Thelen2003, &p, 1e-9);
+}
+
+/// degroote2016's curves against DeGrooteFregly2016Muscle's own functions.
+#[test]
+fn degroote2016_curves_match_opensim() {
+    let case = OsimCase::load("degroote2016_iso");
+    let pop = case.population(None, &[], None);
+    let p: Vec<f64> = pop.params().iter().map(|c| c[0]).collect();
+    assert_curves(
+        "DeGrooteFregly2016Muscle",
+        "default",
+        ModelId::DeGroote2016,
+        &p,
+        1e-9,
+    );
+}
