@@ -58,7 +58,7 @@
 //! Integrator state and public state: `(l_CE, γ)`. Channels: force, activation
 //! `q`, `l_CE`, `v_CE` and the four element forces.
 //!
-//! Substeps: 2 per 1 ms step (RK4). The CE–SEE loop relaxes at
+//! Substeps: 1 per 1 ms step (RK4). The CE–SEE loop relaxes at
 //! `λ ≈ −(k_SEE + k_PEE)/(∂F_CE/∂v + d_SE)`, from about −20 /s (tetanised,
 //! linear SEE) to a few 100 /s (passive CE at long lengths, where
 //! `∂F_CE/∂v ∝ A_rel ∝ F_isom` is small but the PEE loads the SDE), well
@@ -69,7 +69,12 @@
 //! 2.6e-6 F_max at 1 substep, 9.2e-7 at 2, 2.4e-7 at 4 (the order is about
 //! 2, not 4, because F_CE(v) has a kink at v = 0, where the concentric and
 //! eccentric hyperbolas meet with slopes 1 : S_ecc); f32 round-off is
-//! 3.5e-5 F_max. 2 keeps a factor 2 of margin on the stiffest muscles.
+//! 3.5e-5 F_max. Default: 1 (issue 10's rule, the cheapest count within
+//! 1e-4 F_max of a converged reference): `examples/work_precision.rs` on W1
+//! (pulse drive, N = 20) and on the OpenSim protocol measured 9.7e-7 and
+//! 1.0e-7 F_max at 1 substep against RK4 × 512 (BENCHMARKS.md); the
+//! earlier 2 kept a factor 2 of stability margin on the stiffest muscles,
+//! which 1 still has (|λ h| ≤ a few 0.1 at h = 1 ms).
 //! WGSL twin: `shaders/haeufle2014.wgsl`.
 
 use crate::model::*;
@@ -453,7 +458,7 @@ static INFO: ModelInfo = ModelInfo {
     drive: DriveKind::Excitation,
     length_param: "l_opt",
     force_param: "F_max",
-    default_substeps: 2,
+    default_substeps: 1,
     presets: &[],
     shader: include_str!("../../shaders/haeufle2014.wgsl"),
     wgsl_consts,

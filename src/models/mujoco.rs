@@ -71,7 +71,11 @@
 //! (`[0.9, 1.1]` by default, within `[0.82, 1.18]` over W1's ±20 % spread),
 //! well inside `[lmin, lmax]`.
 //!
-//! **Substeps**: `default_substeps = 1` (measured). The only state is
+//! **Substeps**: `default_substeps = 2` (measured, issue 10's rule: the
+//! cheapest count within 1e-4 F0 of RK4 × 512 on W1 and on the OpenSim
+//! protocol; `examples/work_precision.rs` measured 4.2e-4 / 1.9e-4 F0 at 1
+//! substep, 2.5e-5 / 1.1e-5 at 2, BENCHMARKS.md; W-mujoco sets its own
+//! semi-implicit Euler at 1 substep, as MuJoCo steps). The only state is
 //! `act`, with time constants at least `0.5 tau_act` = 5 ms (4 ms at
 //! −20 %), so RK4 at h = 1 ms has `h/τ ≤ 0.25`, far inside its stability
 //! interval. On W1 (300 muscles, 1 s, cpu-f64) substeps 1 vs 4 differ by
@@ -329,7 +333,7 @@ static INFO: ModelInfo = ModelInfo {
     drive: DriveKind::Excitation,
     length_param: "lengthrange_lo",
     force_param: "F0",
-    default_substeps: 1,
+    default_substeps: 2,
     presets: &[],
     shader: include_str!("../../shaders/mujoco.wgsl"),
     wgsl_consts,

@@ -74,6 +74,11 @@
 //! threshold cap of 0.99 instead of 0.95 even 16 substeps were not enough in
 //! `parity_moving_inputs` (f32 and f64 apart by 1.6e-3 in force while
 //! passive), which is why the cap is 0.95 (OpenSim's default).
+//! Issue 10's work-precision table (`examples/work_precision.rs`,
+//! BENCHMARKS.md) finds 2 substeps within 1e-4 F_max of RK4 × 512 on W1
+//! (N = 100: 7.3e-5) and on the OpenSim protocol (3.0e-5); both are
+//! isometric, so the stability limit above, not that table, sets the
+//! default.
 //! WGSL twin: `shaders/thelen2003.wgsl`.
 
 use crate::model::*;

@@ -670,14 +670,15 @@ fn deviation(pop: &Population, a: &Results, b: &Results) -> (f64, f64, f64) {
     (traj_dev, peak_dev, imp_dev)
 }
 
-/// default_substeps = 1: RK4 at 1 ms against substeps 4 (cpu-f64) on W1,
+/// default_substeps is 2 (issue 10: within 1e-4 F0 of a converged
+/// reference, BENCHMARKS.md); here RK4 at 1 substep against 4 (cpu-f64) on W1,
 /// and on W1 with a smooth drive. W1's largest sample difference sits at the
 /// pulse edge (RK4's last stage reads the drive at the step's end, so an
 /// edge leaks k4/6 into the step before it): first order in h for any
 /// substep count, hence only bounded loosely and checked to shrink 4x.
 #[test]
 fn mujoco_default_substeps_are_accurate() {
-    assert_eq!(M.info().default_substeps, 1);
+    assert_eq!(M.info().default_substeps, 2);
     let (pop, mut proto) = workload::w1(M, 300, 1000, 11).unwrap();
     proto.record = Record {
         channels: vec!["force".into()],
