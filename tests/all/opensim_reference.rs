@@ -222,13 +222,14 @@ pub fn compare_case(
     for (r, row) in case.rows.iter().enumerate() {
         let (f, a) = (t.get(0, r, 0), t.get(1, r, 0));
         let df = (f - row[8]).abs() / f_max;
-        if !(df <= c.force) {
+        // a NaN counts as the largest difference
+        if df > c.force || df.is_nan() {
             c.force = df;
             c.force_row = r;
             c.force_values = (f, row[8]);
         }
         let da = (a - row[4]).abs();
-        if !(da <= c.activation) {
+        if da > c.activation || da.is_nan() {
             c.activation = da;
             c.activation_row = r;
             c.activation_values = (a, row[4]);
