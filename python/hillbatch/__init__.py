@@ -99,7 +99,8 @@ class RunResult:
         backend_reason: why that backend was chosen (``auto``).
         device: adapter or CPU name.
         seconds: wall time of the run [s].
-        muscle_names: one name per muscle (``muscle_<i>``).
+        muscle_names: one name per muscle: from the model file ([osim],
+            [mjcf]), else ``muscle_<i>`` (the CLI's ``name`` column).
         state_names: the model's public states.
         status: int32 ``(n,)``: 0 ok, 1 diverged, 2 invalid input.
         diverged_step: int64 ``(n,)``: 1-based step of divergence, -1 if none.

@@ -189,9 +189,11 @@ fn run<'py>(
     d.set_item("device", &res.device)?;
     d.set_item("seconds", res.seconds)?;
     d.set_item("state_names", res.state_names.clone())?;
+    // the names from the model file (.osim, MJCF), else `muscle_<i>`, as
+    // the CLI's `name` column and `names` array
     d.set_item(
         "muscle_names",
-        (0..n).map(|i| format!("muscle_{i}")).collect::<Vec<_>>(),
+        (0..n).map(|i| res.name(i)).collect::<Vec<_>>(),
     )?;
     let status: Vec<i32> = res.status.iter().map(|s| s.code()).collect();
     let step: Vec<i64> = res.status.iter().map(|s| s.step()).collect();

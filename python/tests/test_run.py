@@ -185,3 +185,17 @@ def test_import_osim(root):
     assert m["class"] == "Thelen2003Muscle" and m["model"] == "thelen2003"
     with pytest.raises(OSError):
         hb.import_osim(root / "does-not-exist.osim")
+
+
+def test_osim_names_reach_python(root):
+    """Muscles taken from an .osim file carry their names, the same as the
+    CLI's `name` column; the names come from the file itself."""
+    import xml.etree.ElementTree as ET
+
+    osim = root / "examples" / "arm26.osim"
+    want = [e.get("name") for e in ET.parse(osim).iter("Thelen2003Muscle")]
+    assert len(want) == 6
+    r = hb.run(root / "examples" / "arm26.toml", backend="cpu-f64")
+    assert r.muscle_names == want
+    df = r.to_pandas()
+    assert list(df.index) == want
