@@ -11,7 +11,7 @@ pub const MAX_STATE: usize = 4;
 /// Largest number of output channels of any model.
 pub const MAX_CHANNELS: usize = 8;
 /// Largest number of parameters of any model.
-pub const MAX_PARAMS: usize = 32;
+pub const MAX_PARAMS: usize = 40;
 /// Largest number of load-curve slots of any model.
 pub const MAX_CURVE_SLOTS: usize = 4;
 /// A muscle is flagged as diverged when its force exceeds this many times its
@@ -412,6 +412,8 @@ pub enum ModelId {
     Mujoco,
     /// A4: Haeufle et al. 2014 (Günther group), with Hatze activation.
     Haeufle2014,
+    /// A5: Millard 2012 (OpenSim `Millard2012EquilibriumMuscle`).
+    Millard2012,
     /// S3: LifeMOD simple muscle (seed 004).
     LifemodSimple,
     /// S3: LifeMOD open-loop Hill muscle (seed 004).
@@ -429,6 +431,7 @@ pub const MODEL_IDS: &[&str] = &[
     "thelen2003",
     "mujoco",
     "haeufle2014",
+    "millard2012",
     "lifemod-simple",
     "lifemod-hill",
     "lifemod-pid",
@@ -468,6 +471,10 @@ macro_rules! with_model {
                 type $M = $crate::models::haeufle2014::Haeufle2014;
                 $body
             }
+            $crate::model::ModelId::Millard2012 => {
+                type $M = $crate::models::millard2012::Millard2012;
+                $body
+            }
             $crate::model::ModelId::LifemodSimple => {
                 type $M = $crate::models::lifemod_simple::LifemodSimple;
                 $body
@@ -486,7 +493,7 @@ macro_rules! with_model {
 
 impl ModelId {
     /// All models.
-    pub const ALL: [ModelId; 10] = [
+    pub const ALL: [ModelId; 11] = [
         ModelId::Martins1998,
         ModelId::LsdynaMat15,
         ModelId::LinearHill,
@@ -494,6 +501,7 @@ impl ModelId {
         ModelId::Thelen2003,
         ModelId::Mujoco,
         ModelId::Haeufle2014,
+        ModelId::Millard2012,
         ModelId::LifemodSimple,
         ModelId::LifemodHill,
         ModelId::LifemodPid,

@@ -10,7 +10,7 @@
 //! |--------------------------------|-----------------|------------------------------------------|
 //! | `Thelen2003Muscle`             | `thelen2003`    | same model                               |
 //! | `DeGrooteFregly2016Muscle`     | `degroote2016`  | same model                               |
-//! | `Millard2012EquilibriumMuscle` | `degroote2016`  | closest available (see below); noted     |
+//! | `Millard2012EquilibriumMuscle` | `millard2012`   | same model, curve parameters included    |
 //!
 //! Every other element whose name ends in `Muscle` or `Muscle_Deprecated`, and
 //! the known muscle-like actuators (`McKibbenActuator`), is listed in
@@ -50,23 +50,20 @@
 //! → `rigid_tendon` (false → 0). OpenSim's DeGroote muscle has no minimum
 //! activation, so `a_min` is not set (the model's default applies).
 //!
-//! `Millard2012EquilibriumMuscle` → `degroote2016`: `activation_time_constant`
+//! `Millard2012EquilibriumMuscle` → `millard2012`: `activation_time_constant`
 //! → `tau_act` (0.010 s), `deactivation_time_constant` → `tau_deact`
 //! (0.040 s), `minimum_activation` → `a_min` (0.01) (OpenSim 3.x files keep
 //! these three inside a `MuscleFirstOrderActivationDynamicModel` child; both
-//! places are read), `TendonForceLengthCurve/strain_at_one_norm_force` → `e0_T`
-//! (0.049), `FiberForceLengthCurve/strain_at_one_norm_force` → `e0_M` (0.7),
-//! `fiber_damping` → `fiber_damping` (0.1; both models add the same damping
-//! force `F_max · β · ṽ`, ṽ the fiber velocity in l_opt·v_max units),
-//! `ignore_tendon_compliance` → `rigid_tendon` (false → 0: a compliant tendon
-//! unless the file says the tendon is rigid). Not from the file (choices):
-//! `b_act` = 10 (a sharp tanh switch, the closest the DeGroote activation form
-//! comes to Millard's first-order switch between τ_act and τ_deact) and
-//! `fl_width` = 1. Not carried, and said so in the notes: Millard's quintic
-//! Bézier curves (the shapes of its active force-length, force-velocity,
-//! passive and tendon curves beyond the two strains above; DeGroote's
-//! analytic curves are used instead), its activation-dependent time constant
-//! form, and its damped-equilibrium fiber solve.
+//! places are read), `fiber_damping` (0.1), `ignore_tendon_compliance` →
+//! `rigid_tendon`, `maximum_pennation_angle` → `alpha_max` (acos 0.1), and
+//! every parameter of the four curve objects, from the muscle's
+//! `<ActiveForceLengthCurve>`, `<ForceVelocityCurve>`,
+//! `<FiberForceLengthCurve>` and `<TendonForceLengthCurve>` children
+//! ([`MILLARD_CURVE_FIELDS`]; OpenSim's defaults where absent; the optional
+//! stiffness/curviness properties left empty mean OpenSim's fitted curve,
+//! `fpe_k_iso` = `tfl_k_iso` = 0). `max_eccentric_velocity_force_multiplier`
+//! is stored as `fv_ecc_gain` = multiplier − 1 (see `millard2012`). A note
+//! lists the curve parameters as read.
 //!
 //! Also not carried, and noted where the file sets them:
 //! `ignore_activation_dynamics` (hillbatch always drives these models by
@@ -118,19 +115,140 @@ use std::collections::HashMap;
 pub const IMPORTED_CLASSES: &[(&str, ModelId)] = &[
     ("Thelen2003Muscle", ModelId::Thelen2003),
     ("DeGrooteFregly2016Muscle", ModelId::DeGroote2016),
-    ("Millard2012EquilibriumMuscle", ModelId::DeGroote2016),
+    ("Millard2012EquilibriumMuscle", ModelId::Millard2012),
 ];
 
 /// Muscle-like OpenSim classes whose names do not end in `Muscle`; listed as
 /// skipped when found.
 pub const OTHER_MUSCLE_CLASSES: &[&str] = &["McKibbenActuator"];
 
-/// The note every Millard muscle carries.
-pub const MILLARD_NOTE: &str = "Millard2012EquilibriumMuscle mapped to degroote2016 (the closest model \
-available) with a compliant tendon; not carried: Millard's quintic Bezier curves (active force-length, \
-force-velocity, passive and tendon curve shapes beyond the two strains), its activation time-constant \
-form (approximated with b_act = 10) and its damped-equilibrium fiber solve; fiber_damping is carried \
-(same F_max*beta*v_norm term)";
+/// The curve parameters of `Millard2012EquilibriumMuscle`: (parameter,
+/// curve object, property, OpenSim's default; `None`: optional, fitted when
+/// empty).
+pub const MILLARD_CURVE_FIELDS: &[(&str, &str, &str, Option<f64>)] = &[
+    (
+        "afl_l_min",
+        "ActiveForceLengthCurve",
+        "min_norm_active_fiber_length",
+        Some(0.4441),
+    ),
+    (
+        "afl_l_trans",
+        "ActiveForceLengthCurve",
+        "transition_norm_fiber_length",
+        Some(0.73),
+    ),
+    (
+        "afl_l_max",
+        "ActiveForceLengthCurve",
+        "max_norm_active_fiber_length",
+        Some(1.8123),
+    ),
+    (
+        "afl_slope",
+        "ActiveForceLengthCurve",
+        "shallow_ascending_slope",
+        Some(0.8616),
+    ),
+    (
+        "afl_min",
+        "ActiveForceLengthCurve",
+        "minimum_value",
+        Some(0.1),
+    ),
+    (
+        "fv_conc_slope_vmax",
+        "ForceVelocityCurve",
+        "concentric_slope_at_vmax",
+        Some(0.0),
+    ),
+    (
+        "fv_conc_slope_near",
+        "ForceVelocityCurve",
+        "concentric_slope_near_vmax",
+        Some(0.25),
+    ),
+    (
+        "fv_iso_slope",
+        "ForceVelocityCurve",
+        "isometric_slope",
+        Some(5.0),
+    ),
+    (
+        "fv_ecc_slope_vmax",
+        "ForceVelocityCurve",
+        "eccentric_slope_at_vmax",
+        Some(0.0),
+    ),
+    (
+        "fv_ecc_slope_near",
+        "ForceVelocityCurve",
+        "eccentric_slope_near_vmax",
+        Some(0.15),
+    ),
+    (
+        "fv_ecc_gain",
+        "ForceVelocityCurve",
+        "max_eccentric_velocity_force_multiplier",
+        Some(1.4),
+    ),
+    (
+        "fv_conc_curv",
+        "ForceVelocityCurve",
+        "concentric_curviness",
+        Some(0.6),
+    ),
+    (
+        "fv_ecc_curv",
+        "ForceVelocityCurve",
+        "eccentric_curviness",
+        Some(0.9),
+    ),
+    (
+        "fpe_e_zero",
+        "FiberForceLengthCurve",
+        "strain_at_zero_force",
+        Some(0.0),
+    ),
+    (
+        "fpe_e_iso",
+        "FiberForceLengthCurve",
+        "strain_at_one_norm_force",
+        Some(0.7),
+    ),
+    (
+        "fpe_k_low",
+        "FiberForceLengthCurve",
+        "stiffness_at_low_force",
+        None,
+    ),
+    (
+        "fpe_k_iso",
+        "FiberForceLengthCurve",
+        "stiffness_at_one_norm_force",
+        None,
+    ),
+    ("fpe_curv", "FiberForceLengthCurve", "curviness", None),
+    (
+        "tfl_e_iso",
+        "TendonForceLengthCurve",
+        "strain_at_one_norm_force",
+        Some(0.049),
+    ),
+    (
+        "tfl_k_iso",
+        "TendonForceLengthCurve",
+        "stiffness_at_one_norm_force",
+        None,
+    ),
+    (
+        "tfl_f_toe",
+        "TendonForceLengthCurve",
+        "norm_force_at_toe_end",
+        None,
+    ),
+    ("tfl_curv", "TendonForceLengthCurve", "curviness", None),
+];
 
 /// One imported muscle.
 #[derive(Debug, Clone, PartialEq)]
@@ -367,18 +485,6 @@ fn fields(class: &str) -> Vec<(&'static str, Src)> {
             let mut f = common(0.010, 0.040, true);
             f.extend([
                 (
-                    "e0_T",
-                    Src::Xml(
-                        &["TendonForceLengthCurve", "strain_at_one_norm_force"],
-                        0.049,
-                    ),
-                ),
-                (
-                    "e0_M",
-                    Src::Xml(&["FiberForceLengthCurve", "strain_at_one_norm_force"], 0.7),
-                ),
-                ("fiber_damping", Src::Xml(&["fiber_damping"], 0.1)),
-                (
                     "a_min",
                     Src::Either(
                         "minimum_activation",
@@ -386,7 +492,12 @@ fn fields(class: &str) -> Vec<(&'static str, Src)> {
                         0.01,
                     ),
                 ),
+                ("fiber_damping", Src::Xml(&["fiber_damping"], 0.1)),
                 ("rigid_tendon", Src::Flag("ignore_tendon_compliance", false)),
+                (
+                    "alpha_max",
+                    Src::Xml(&["maximum_pennation_angle"], 0.1f64.acos()),
+                ),
             ]);
             f
         }
@@ -514,25 +625,7 @@ fn read_muscle(
     };
     match class.as_str() {
         "Millard2012EquilibriumMuscle" => {
-            params.push(("b_act".into(), 10.0));
-            params.push(("fl_width".into(), 1.0));
-            let rigid = params.iter().any(|(n, v)| n == "rigid_tendon" && *v != 0.0);
-            if rigid {
-                notes.push(MILLARD_NOTE.replace(
-                    "with a compliant tendon",
-                    "with a rigid tendon (ignore_tendon_compliance = true in the file)",
-                ));
-            } else {
-                notes.push(MILLARD_NOTE.to_string());
-            }
-            if let Some(e) = find(&["FiberForceLengthCurve", "strain_at_zero_force"]) {
-                let z = number(e)?;
-                if z != 0.0 {
-                    notes.push(format!(
-                        "FiberForceLengthCurve strain_at_zero_force = {z} not carried (degroote2016's passive curve has no offset)"
-                    ));
-                }
-            }
+            millard_curve_params(&find, &number, &mut params, &mut notes)?;
         }
         "Thelen2003Muscle" if set_flag("ignore_tendon_compliance")? => {
             notes.push(
@@ -602,6 +695,50 @@ fn read_muscle(
         m.notes.push(msg);
     }
     Ok(m)
+}
+
+/// Reads the curve parameters of a Millard muscle ([`MILLARD_CURVE_FIELDS`])
+/// into `params` and lists them in a note. An optional property that is
+/// absent or empty takes OpenSim's fitted value (0 for the fitted
+/// stiffnesses, the constants 0.2, 0.75, 2/3 and 0.5 otherwise); OpenSim
+/// requires the optional properties of one curve to be all set or all empty.
+fn millard_curve_params<'a, 'i>(
+    find: &dyn Fn(&[&str]) -> Option<roxmltree::Node<'a, 'i>>,
+    number: &dyn Fn(roxmltree::Node) -> Result<f64>,
+    params: &mut Vec<(String, f64)>,
+    notes: &mut Vec<String>,
+) -> Result<()> {
+    let fitted = |pname: &str| match pname {
+        "fpe_k_low" => 0.2,
+        "fpe_curv" => 0.75,
+        "tfl_f_toe" => 2.0 / 3.0,
+        "tfl_curv" => 0.5,
+        _ => 0.0, // fpe_k_iso, tfl_k_iso: fitted from the strains
+    };
+    // one group per curve object: `Obj(prop = v, ...)`
+    let mut groups: Vec<(String, Vec<String>)> = Vec::new();
+    for (pname, obj, prop, default) in MILLARD_CURVE_FIELDS {
+        let el = find(&[obj, prop]).filter(|e| !text_of(*e).is_empty());
+        let (v, src) = match (el, default) {
+            (Some(e), _) => (number(e)?, ""),
+            (None, Some(d)) => (*d, " (default)"),
+            (None, None) => (fitted(pname), " (fitted)"),
+        };
+        if groups.last().map(|g| g.0.as_str()) != Some(*obj) {
+            groups.push((obj.to_string(), Vec::new()));
+        }
+        if let Some(g) = groups.last_mut() {
+            g.1.push(format!("{prop} = {v}{src}"));
+        }
+        let v = if *pname == "fv_ecc_gain" { v - 1.0 } else { v };
+        params.push((pname.to_string(), v));
+    }
+    let text: Vec<String> = groups
+        .iter()
+        .map(|(o, ps)| format!("{o}({})", ps.join(", ")))
+        .collect();
+    notes.push(format!("curve parameters read: {}", text.join("; ")));
+    Ok(())
 }
 
 impl OsimImport {

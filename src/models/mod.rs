@@ -9,5 +9,6 @@ pub mod lifemod_simple;
 pub mod linear_hill;
 pub mod lsdyna_mat15;
 pub mod martins1998;
+pub mod millard2012;
 pub mod mujoco;
 pub mod thelen2003;

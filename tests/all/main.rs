@@ -9,6 +9,7 @@ mod gpu;
 mod haeufle2014;
 mod lifemod;
 mod loads;
+mod millard2012;
 mod montecarlo;
 mod mujoco;
 mod osim;

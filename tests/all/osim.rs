@@ -146,7 +146,7 @@ fn arm26_six_thelen_muscles_with_the_files_values() {
 }
 
 #[test]
-fn squat_to_stand_nine_millard_muscles_map_to_degroote() {
+fn squat_to_stand_nine_millard_muscles_map_to_millard2012() {
     let imp = squat();
     let names: Vec<&str> = imp.muscles.iter().map(|m| m.name.as_str()).collect();
     // the <defaults> template `default` is not a muscle
@@ -167,14 +167,17 @@ fn squat_to_stand_nine_millard_muscles_map_to_degroote() {
     assert!(imp.skipped.is_empty(), "skipped: {:?}", imp.skipped);
     for m in &imp.muscles {
         assert_eq!(m.class, "Millard2012EquilibriumMuscle");
-        assert_eq!(m.model, ModelId::DeGroote2016);
+        assert_eq!(m.model, ModelId::Millard2012);
         let all = m.notes.join("\n");
         assert!(
-            all.contains("mapped to degroote2016") && all.contains("closest"),
+            all.contains("curve parameters read")
+                && all.contains(
+                    "ActiveForceLengthCurve(min_norm_active_fiber_length = 0.4441 (default)"
+                ),
             "{}: {all}",
             m.name
         );
-        assert!(all.contains("Bezier"), "{}: {all}", m.name);
+        assert!(m.unmapped(ModelId::Millard2012).is_empty(), "{}", m.name);
     }
     // squatToStand_3dof9musc.osim lines 2414-2501
     check_params(
@@ -186,17 +189,18 @@ fn squat_to_stand_nine_millard_muscles_map_to_degroote() {
             ("alpha_opt", 0.38142888000000003),
             ("fiber_damping", 0.01),
             ("a_min", 0.01),
-            ("e0_M", 0.69999999999999996),
+            ("fpe_e_iso", 0.69999999999999996),
             ("rigid_tendon", 0.0),
             // from the <defaults> template (line 102), equal to OpenSim's default
             ("v_max", 10.0),
             // not in the file: OpenSim defaults for Millard2012EquilibriumMuscle
             ("tau_act", 0.010),
             ("tau_deact", 0.040),
-            ("e0_T", 0.049),
-            // chosen for the mapping
-            ("b_act", 10.0),
-            ("fl_width", 1.0),
+            ("tfl_e_iso", 0.049),
+            ("afl_l_min", 0.4441),
+            ("fv_ecc_gain", 0.4),
+            ("fpe_k_iso", 0.0), // fitted
+            ("alpha_max", 0.1f64.acos()),
         ],
     );
     // lines 1782-1878: ignore_tendon_compliance = true
@@ -211,7 +215,6 @@ fn squat_to_stand_nine_millard_muscles_map_to_degroote() {
             ("rigid_tendon", 1.0),
         ],
     );
-    assert!(bif.notes.iter().any(|n| n.contains("rigid tendon")));
     check_params(
         muscle(&imp, "vas_int_r"),
         &[
@@ -334,8 +337,8 @@ fn millard_opensim3_activation_child_is_read() {
             ("tau_act", 0.02),
             ("tau_deact", 0.07),
             ("a_min", 0.05),
-            ("e0_T", 0.05),
-            ("e0_M", 0.7),          // FiberForceLengthCurve default
+            ("tfl_e_iso", 0.05),
+            ("fpe_e_iso", 0.7),     // FiberForceLengthCurve default
             ("fiber_damping", 0.1), // Millard2012EquilibriumMuscle default
         ],
     );
@@ -460,9 +463,9 @@ fn population_by_name_on_the_current_models() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("deltoid") && e.contains("BIClong"), "{e}");
-    // Millard muscles become a degroote2016 population
+    // Millard muscles become a millard2012 population
     let pop = squat().population(None, None).unwrap();
-    assert_eq!(pop.model(), ModelId::DeGroote2016);
+    assert_eq!(pop.model(), ModelId::Millard2012);
     assert_eq!(pop.len(), 9);
     assert_eq!(pop.param("F_max").unwrap()[6], 7924.9967210000004);
 }
@@ -480,7 +483,7 @@ fn classes_of_different_models_cannot_share_a_population() {
         e.contains("bic")
             && e.contains("sol")
             && e.contains("thelen2003")
-            && e.contains("degroote2016"),
+            && e.contains("millard2012"),
         "{e}"
     );
     // each alone, or a forced model, is fine
@@ -534,7 +537,7 @@ fn spec_with_osim_runs_on_cpu_f64() {
         assert!(pk.is_finite() && pk > 0.0, "muscle {i}: peak force {pk}");
     }
 
-    // the nine Millard muscles of squatToStand, as one degroote2016 population
+    // the nine Millard muscles of squatToStand, as one millard2012 population
     std::fs::copy(
         shared_osim("squatToStand_3dof9musc.osim"),
         dir.path().join("squat.osim"),
@@ -546,7 +549,7 @@ fn spec_with_osim_runs_on_cpu_f64() {
         &format!("[osim]\nfile = \"squat.osim\"\n{PROTOCOL}"),
     );
     let s = hillbatch::spec::from_file(&spec).unwrap();
-    assert_eq!(s.population.model(), ModelId::DeGroote2016);
+    assert_eq!(s.population.model(), ModelId::Millard2012);
     assert_eq!(s.population.len(), 9);
     let res = CpuBackend::<f64>::new()
         .run(&s.population, &s.protocol)
@@ -606,7 +609,7 @@ fn spec_osim_errors_name_the_problem() {
     );
     assert_eq!(
         hillbatch::spec::from_file(&p).unwrap().population.model(),
-        ModelId::DeGroote2016
+        ModelId::Millard2012
     );
     let p = write(
         dir.path(),
@@ -695,10 +698,18 @@ fn cli_import_arm26_table_and_json() {
     ]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success());
-    assert!(
-        out.contains("mapped to degroote2016") && out.contains("soleus_r"),
-        "{out}"
-    );
+    let sol = out.lines().find(|l| l.contains("soleus_r ")).unwrap();
+    assert!(sol.contains("millard2012"), "{sol}");
+    for want in [
+        "curve parameters read",
+        "ActiveForceLengthCurve(min_norm_active_fiber_length = 0.4441 (default)",
+        "ForceVelocityCurve(",
+        "max_eccentric_velocity_force_multiplier = 1.4 (default)",
+        "FiberForceLengthCurve(strain_at_zero_force = 0, strain_at_one_norm_force = 0.7,",
+        "TendonForceLengthCurve(strain_at_one_norm_force = 0.049 (default), stiffness_at_one_norm_force = 0 (fitted)",
+    ] {
+        assert!(out.contains(want), "`{want}` not in:\n{out}");
+    }
 
     // a malformed file fails with the line
     let dir = tempfile::tempdir().unwrap();

@@ -160,6 +160,11 @@ fn wgsl_twins_mirror_rust_functions() {
             include_str!("../../shaders/thelen2003.wgsl"),
         ),
         (
+            "millard_",
+            include_str!("../../src/models/millard2012.rs"),
+            include_str!("../../shaders/millard2012.wgsl"),
+        ),
+        (
             "lifemod_",
             include_str!("../../src/models/lifemod_common.rs"),
             include_str!("../../shaders/lifemod_common.wgsl"),

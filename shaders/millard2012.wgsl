@@ -1,0 +1,453 @@
+// a5: millard 2012 equilibrium muscle (opensim millard2012equilibriummuscle).
+// twin of src/models/millard2012.rs: same functions, names and guards.
+// state: x = (a, d, 0, 0), d = l - l_slack - l_m cos(alpha) the tendon stretch (0 if rigid).
+
+// a smooth segmented curve as knots (x, y, slope d), scaled curviness per corner
+struct MillardCurve {
+    x: array<f32, 6>,
+    y: array<f32, 6>,
+    d: array<f32, 6>,
+    c: array<f32, 5>,
+    n: u32,
+}
+
+// the six control points of one quintic bezier corner
+struct MillardCorner {
+    px: array<f32, 6>,
+    py: array<f32, 6>,
+}
+
+// 0.1 + 0.8 curviness (opensim scalecurviness)
+fn millard_scale_curviness(curviness: f32) -> f32 {
+    return 0.1 + 0.8 * curviness;
+}
+
+// control points of the corner between two knots (calcquinticbeziercornercontrolpoints)
+fn millard_corner(x0: f32, y0: f32, d0: f32, x1: f32, y1: f32, d1: f32, c: f32) -> MillardCorner {
+    // tangent intersection; parallel tangents meet at the midpoint
+    let par = abs(d0 - d1) <= MIL_ROOT_EPS;
+    let den = select(d0 - d1, 1.0, par);
+    let xc = select((y1 - y0 - x1 * d1 + x0 * d0) / den, 0.5 * (x1 + x0), par);
+    let yc = (xc - x1) * d1 + y1;
+    let x0m = x0 + c * (xc - x0);
+    let y0m = y0 + c * (yc - y0);
+    let x1m = x1 + c * (xc - x1);
+    let y1m = y1 + c * (yc - y1);
+    var cn: MillardCorner;
+    cn.px = array<f32, 6>(x0, x0m, x0m, x1m, x1m, x1);
+    cn.py = array<f32, 6>(y0, y0m, y0m, y1m, y1m, y1);
+    return cn;
+}
+
+// quintic bezier value at u (bernstein form)
+fn millard_bezier(u: f32, p: array<f32, 6>) -> f32 {
+    let v = 1.0 - u;
+    let u2 = u * u;
+    let v2 = v * v;
+    let u3 = u2 * u;
+    let v3 = v2 * v;
+    return p[0] * v2 * v3 + 5.0 * p[1] * u * v2 * v2 + 10.0 * p[2] * u2 * v3 + 10.0 * p[3] * u3 * v2
+        + 5.0 * p[4] * u2 * u2 * v + p[5] * u2 * u3;
+}
+
+// quintic bezier derivative d/du
+fn millard_bezier_du(u: f32, p: array<f32, 6>) -> f32 {
+    let v = 1.0 - u;
+    let u2 = u * u;
+    let v2 = v * v;
+    return 5.0 * ((p[1] - p[0]) * v2 * v2 + 4.0 * (p[2] - p[1]) * u * v2 * v + 6.0 * (p[3] - p[2]) * u2 * v2
+        + 4.0 * (p[4] - p[3]) * u2 * u * v + (p[5] - p[4]) * u2 * u2);
+}
+
+// the bezier parameter u with x(u) = x: bracketed newton, fixed count (opensim calcu)
+fn millard_bezier_u(x: f32, px: array<f32, 6>) -> f32 {
+    let span = max(px[5] - px[0], 1.0e-30);
+    var u = clamp((x - px[0]) / span, 0.0, 1.0);
+    var lo = 0.0;
+    var hi = 1.0;
+    for (var it = 0u; it < MIL_BEZIER_ITERS; it++) {
+        let f = millard_bezier(u, px) - x;
+        lo = select(lo, u, f < 0.0);
+        hi = select(hi, u, f >= 0.0);
+        let df = millard_bezier_du(u, px);
+        let step = u - f / select(df, 1.0, df <= 0.0);
+        let ok = df > 0.0 && step >= lo && step <= hi;
+        u = select(0.5 * (lo + hi), step, ok);
+    }
+    return u;
+}
+
+// value and slope of a curve at x (inverse: x and y exchanged), linear outside the end knots
+fn millard_curve_eval(k: MillardCurve, x: f32, inverse: bool) -> vec2<f32> {
+    let n = k.n;
+    var kxs = k.x;
+    var kys = k.y;
+    var kds = k.d;
+    var kcs = k.c;
+    // segment: the number of interior knots at or left of x
+    var i = 0u;
+    for (var j = 1u; j < n - 1u; j++) {
+        let xj = select(kxs[j], kys[j], inverse);
+        if (x >= xj) {
+            i = j;
+        }
+    }
+    let cn = millard_corner(kxs[i], kys[i], kds[i], kxs[i + 1u], kys[i + 1u], kds[i + 1u], kcs[i]);
+    var px = cn.px;
+    var py = cn.py;
+    if (inverse) {
+        px = cn.py;
+        py = cn.px;
+    }
+    let u = millard_bezier_u(x, px);
+    let y_in = millard_bezier(u, py);
+    let dxdu = millard_bezier_du(u, px);
+    let dy_in = millard_bezier_du(u, py) / select(dxdu, 1.0, dxdu == 0.0);
+    // linear continuation outside the end knots
+    let x_first = select(kxs[0], kys[0], inverse);
+    let y_first = select(kys[0], kxs[0], inverse);
+    let d_first = select(kds[0], 1.0 / kds[0], inverse);
+    let x_last = select(kxs[n - 1u], kys[n - 1u], inverse);
+    let y_last = select(kys[n - 1u], kxs[n - 1u], inverse);
+    let d_last = select(kds[n - 1u], 1.0 / kds[n - 1u], inverse);
+    let below = x < x_first;
+    let above = x > x_last;
+    let y_lo = y_first + d_first * (x - x_first);
+    let y_hi = y_last + d_last * (x - x_last);
+    let y = select(select(y_in, y_hi, above), y_lo, below);
+    let dy = select(select(dy_in, d_last, above), d_first, below);
+    return vec2<f32>(y, dy);
+}
+
+// active force-length knots (createfiberactiveforcelengthcurve, x2 = 1, curviness 1)
+fn millard_afl_curve(x0: f32, x1: f32, x3: f32, dydx: f32, ylow: f32) -> MillardCurve {
+    let c = millard_scale_curviness(1.0);
+    let x2 = 1.0;
+    let x_delta = 0.05 * x2;
+    let xs = x2 - x_delta;
+    let y0 = 0.0;
+    let y1 = 1.0 - dydx * (xs - x1);
+    let dydx01 = 1.25 * (y1 - y0) / (x1 - x0);
+    let x01 = x0 + 0.5 * (x1 - x0);
+    let y01 = y0 + 0.5 * (y1 - y0);
+    let x1s = x1 + 0.5 * (xs - x1);
+    let y1s = y1 + 0.5 * (1.0 - y1);
+    let y2 = 1.0;
+    let y3 = 0.0;
+    let x23 = (x2 + x_delta) + 0.5 * (x3 - (x2 + x_delta));
+    let y23 = y2 + 0.5 * (y3 - y2);
+    let dydx23 = (y3 - y2) / ((x3 - x_delta) - (x2 + x_delta));
+    var k: MillardCurve;
+    k.x = array<f32, 6>(x0, x01, x1s, x2, x23, x3);
+    k.y = array<f32, 6>(ylow, y01, y1s, y2, y23, ylow);
+    k.d = array<f32, 6>(0.0, dydx01, dydx, 0.0, dydx23, 0.0);
+    k.c = array<f32, 5>(c, c, c, c, c);
+    k.n = 6u;
+    return k;
+}
+
+// force-velocity knots (createfiberforcevelocitycurve; the inverse curve uses the same knots)
+fn millard_fv_curve(fmax_e: f32, dydx_c: f32, dydx_near_c: f32, dydx_iso: f32, dydx_e: f32, dydx_near_e: f32, conc_curv: f32, ecc_curv: f32) -> MillardCurve {
+    let cc = millard_scale_curviness(conc_curv);
+    let ce = millard_scale_curviness(ecc_curv);
+    let xc = -1.0;
+    let yc = 0.0;
+    let x_near_c = -0.9;
+    let y_near_c = yc + 0.5 * dydx_near_c * (x_near_c - xc) + 0.5 * dydx_c * (x_near_c - xc);
+    let xe = 1.0;
+    let ye = fmax_e;
+    let x_near_e = 0.9;
+    let y_near_e = ye + 0.5 * dydx_near_e * (x_near_e - xe) + 0.5 * dydx_e * (x_near_e - xe);
+    var k: MillardCurve;
+    k.x = array<f32, 6>(xc, x_near_c, 0.0, x_near_e, xe, xe);
+    k.y = array<f32, 6>(yc, y_near_c, 1.0, y_near_e, ye, ye);
+    k.d = array<f32, 6>(dydx_c, dydx_near_c, dydx_iso, dydx_near_e, dydx_e, dydx_e);
+    k.c = array<f32, 5>(cc, cc, ce, ce, ce);
+    k.n = 5u;
+    return k;
+}
+
+// passive fiber force-length knots (createfiberforcelengthcurve)
+fn millard_fpe_curve(e_zero: f32, e_iso: f32, k_low: f32, k_iso: f32, curv: f32) -> MillardCurve {
+    let c = millard_scale_curviness(curv);
+    let x_zero = 1.0 + e_zero;
+    let x_iso = 1.0 + e_iso;
+    let delta_x = min(0.1 * (1.0 / k_iso), 0.1 * (x_iso - x_zero));
+    let x_low = x_zero + delta_x;
+    let x_foot = x_zero + 0.5 * (x_low - x_zero);
+    let y_low = k_low * (x_low - x_foot);
+    var k: MillardCurve;
+    k.x = array<f32, 6>(x_zero, x_low, x_iso, x_iso, x_iso, x_iso);
+    k.y = array<f32, 6>(0.0, y_low, 1.0, 1.0, 1.0, 1.0);
+    k.d = array<f32, 6>(0.0, k_low, k_iso, k_iso, k_iso, k_iso);
+    k.c = array<f32, 5>(c, c, c, c, c);
+    k.n = 3u;
+    return k;
+}
+
+// tendon force-length knots in l_t/l_slack (createtendonforcelengthcurve)
+fn millard_tfl_curve(e_iso: f32, k_iso: f32, f_toe: f32, curv: f32) -> MillardCurve {
+    let c = millard_scale_curviness(curv);
+    let x_iso = 1.0 + e_iso;
+    let x_toe = (f_toe - 1.0) / k_iso + x_iso;
+    let x_foot = 1.0 + (x_toe - 1.0) / 10.0;
+    let y_toe_mid = f_toe * 0.5;
+    let x_toe_mid = (y_toe_mid - 1.0) / k_iso + x_iso;
+    let dydx_toe_mid = y_toe_mid / (x_toe_mid - x_foot);
+    let x_toe_ctrl = x_foot + 0.5 * (x_toe_mid - x_foot);
+    let y_toe_ctrl = dydx_toe_mid * (x_toe_ctrl - x_foot);
+    var k: MillardCurve;
+    k.x = array<f32, 6>(1.0, x_toe_ctrl, x_toe, x_toe, x_toe, x_toe);
+    k.y = array<f32, 6>(0.0, y_toe_ctrl, f_toe, f_toe, f_toe, f_toe);
+    k.d = array<f32, 6>(0.0, dydx_toe_mid, k_iso, k_iso, k_iso, k_iso);
+    k.c = array<f32, 5>(c, c, c, c, c);
+    k.n = 3u;
+    return k;
+}
+
+// the muscle's curves as its mode makes them
+struct MillardCurves {
+    afl: MillardCurve,
+    fv: MillardCurve,
+    fvi: MillardCurve,
+    fpe: MillardCurve,
+    tfl: MillardCurve,
+}
+
+// true for the undamped elastic ("classic") model
+fn millard_is_classic(p: Params) -> bool {
+    return p.rigid_tendon < 0.5 && p.fiber_damping < MIL_MIN_DAMPING;
+}
+
+// the curves with the mode changes of extendfinalizefromproperties and the fitted stiffnesses
+fn millard_curves(p: Params) -> MillardCurves {
+    let classic = millard_is_classic(p);
+    let ylow = select(0.0, max(p.afl_min, MIL_AFL_MIN_CLASSIC), classic);
+    var cv: MillardCurves;
+    cv.afl = millard_afl_curve(p.afl_l_min, p.afl_l_trans, p.afl_l_max, p.afl_slope, ylow);
+    let near_c = p.fv_conc_slope_near;
+    let near_e = p.fv_ecc_slope_near;
+    let at_c = select(0.0, max(p.fv_conc_slope_vmax, 0.5 * near_c), classic);
+    let at_e = select(0.0, max(p.fv_ecc_slope_vmax, 0.5 * near_e), classic);
+    let fmax_e = 1.0 + p.fv_ecc_gain;
+    cv.fv = millard_fv_curve(fmax_e, at_c, near_c, p.fv_iso_slope, at_e, near_e, p.fv_conc_curv, p.fv_ecc_curv);
+    cv.fvi = millard_fv_curve(fmax_e, 0.5 * near_c, near_c, p.fv_iso_slope, 0.5 * near_e, near_e, p.fv_conc_curv, p.fv_ecc_curv);
+    let e0 = p.fpe_e_zero;
+    let e1 = p.fpe_e_iso;
+    let fpe_k = select(p.fpe_k_iso, 2.0 / (e1 - e0), p.fpe_k_iso <= 0.0);
+    cv.fpe = millard_fpe_curve(e0, e1, p.fpe_k_low, fpe_k, p.fpe_curv);
+    let et = p.tfl_e_iso;
+    let tfl_k = select(p.tfl_k_iso, 1.375 / et, p.tfl_k_iso <= 0.0);
+    cv.tfl = millard_tfl_curve(et, tfl_k, p.tfl_f_toe, p.tfl_curv);
+    return cv;
+}
+
+// activation rate of the first-order model (musclefirstorderactivationdynamicmodel)
+fn millard_activation_rate(u: f32, a: f32, a_min: f32, tau_act: f32, tau_deact: f32) -> f32 {
+    let ac = clamp(a, a_min, 1.0);
+    let k = 0.5 + 1.5 * ac;
+    let tau = select(tau_deact / k, tau_act * k, u > ac);
+    return (u - ac) / tau;
+}
+
+// pennation geometry: (h, sin alpha_max, cos alpha_max, l_min, l_pen)
+struct MillardGeometry {
+    h: f32,
+    sin_max: f32,
+    cos_max: f32,
+    l_min: f32,
+    l_pen: f32,
+}
+
+fn millard_geometry(p: Params) -> MillardGeometry {
+    let l_opt = p.l_opt;
+    let amax = min(p.alpha_max, MIL_HALF_PI);
+    var g: MillardGeometry;
+    g.h = l_opt * sin(p.alpha_opt);
+    g.sin_max = sin(amax);
+    g.cos_max = cos(amax);
+    g.l_pen = select(0.01 * l_opt, g.h / max(g.sin_max, 1.0e-30), amax > MIL_SIGNIFICANT_REAL);
+    g.l_min = max(max(p.afl_l_min * l_opt, g.l_pen), MIL_SIGNIFICANT_REAL);
+    return g;
+}
+
+// (sin alpha, cos alpha, alpha) at fiber length l_m (calcpennationangle)
+fn millard_pennation(p: Params, l_m: f32, h: f32, sin_max: f32, l_pen: f32) -> vec3<f32> {
+    let amax = min(p.alpha_max, MIL_HALF_PI);
+    let s = h / l_m;
+    let capped = s >= sin_max || l_m <= l_pen;
+    let penn = p.alpha_opt > 1.1920929e-7;
+    let alpha = select(0.0, select(asin(min(s, 1.0)), amax, capped), penn);
+    return vec3<f32>(sin(alpha), cos(alpha), alpha);
+}
+
+// the damped fiber velocity (v, f_v(v)): (a f_l f_v(v) + f_pe + beta v) cos = f_t (calcdampednormfibervelocity)
+fn millard_damped_velocity(a: f32, fal: f32, fpe: f32, fse: f32, beta: f32, cos_a: f32, cv: MillardCurves) -> vec2<f32> {
+    let g = MIL_GUESS_FLOOR;
+    // guess: the undamped solution with floored a, f_l, cos(alpha), clamped to [-1, 1]
+    let fv_guess = (fse / max(cos_a, g) - fpe) / (max(a, g) * max(fal, g));
+    var v = clamp(millard_curve_eval(cv.fvi, fv_guess, true).x, -1.0, 1.0);
+    // the residual rises at least at beta cos(alpha): bracket from the guess
+    let c = max(cos_a, MIL_COS_MIN);
+    let r0 = (a * fal * millard_curve_eval(cv.fv, v, false).x + fpe + beta * v) * c - fse;
+    let w = r0 / (beta * c);
+    var lo = select(v, v - w, r0 > 0.0);
+    var hi = select(v - w, v, r0 > 0.0);
+    for (var it = 0u; it < MIL_DAMPED_ITERS; it++) {
+        let fv = millard_curve_eval(cv.fv, v, false);
+        let r = (a * fal * fv.x + fpe + beta * v) * c - fse;
+        let dr = (a * fal * fv.y + beta) * c;
+        lo = select(lo, v, r < 0.0);
+        hi = select(hi, v, r >= 0.0);
+        let step = v - r / dr;
+        v = select(0.5 * (lo + hi), step, step >= lo && step <= hi);
+    }
+    return vec2<f32>(v, millard_curve_eval(cv.fv, v, false).x);
+}
+
+// everything one evaluation of the muscle produces (normalised forces)
+struct MillardEval {
+    l_m: f32,
+    alpha: f32,
+    cos_a: f32,
+    v_m: f32,
+    f_act: f32,
+    f_pas: f32,
+    f_t: f32,
+    d_dot: f32,
+}
+
+// the muscle at mt length len, rate len_dot, activation state a, stretch state d
+fn millard_eval(p: Params, len: f32, len_dot: f32, a: f32, d: f32) -> MillardEval {
+    let l_opt = p.l_opt;
+    let l_slack = p.l_slack;
+    let v_max = p.v_max;
+    let rigid = p.rigid_tendon >= 0.5;
+    let damped = p.fiber_damping >= MIL_MIN_DAMPING;
+    let beta = select(0.0, p.fiber_damping, damped);
+    let cv = millard_curves(p);
+    let ac = clamp(a, p.a_min, 1.0);
+    let geo = millard_geometry(p);
+    let h = geo.h;
+    // fiber length along the tendon: from the stretch state, or the slack tendon if rigid
+    let stretch = select(d, 0.0, rigid);
+    let l_at = len - l_slack - stretch;
+    // below the pennation model's along-tendon minimum the fiber takes its minimum (calcfiberlength)
+    let short = l_at < geo.l_pen * geo.cos_max;
+    let l_raw = select(sqrt(h * h + l_at * l_at), geo.l_pen, short);
+    let l_m = max(l_raw, geo.l_min);
+    // on the bound the tendon takes the rest of the length (and is slack if rigid)
+    let at_min = l_raw < geo.l_min || short;
+    let pen = millard_pennation(p, l_m, h, geo.sin_max, geo.l_pen);
+    let cos_a = pen.y;
+    let alpha = pen.z;
+    let cos_d = max(cos_a, MIL_COS_MIN);
+    let strain = select(stretch, len - l_m * cos_a - l_slack, at_min) / l_slack;
+    let l_norm = l_m / l_opt;
+    let fal = millard_curve_eval(cv.afl, l_norm, false).x;
+    let fpe = millard_curve_eval(cv.fpe, l_norm, false).x;
+    let fse = millard_curve_eval(cv.tfl, 1.0 + strain, false).x;
+    let v_scale = v_max * l_opt;
+    // fiber velocity: kinematic (rigid), closed form (undamped) or damped equilibrium
+    var v_norm: f32;
+    var fv: f32;
+    if (rigid) {
+        v_norm = select(cos_a * len_dot / v_scale, 0.0, at_min);
+        fv = select(millard_curve_eval(cv.fv, v_norm, false).x, 1.0, at_min);
+    } else if (damped) {
+        let dv = millard_damped_velocity(ac, fal, fpe, fse, beta, cos_a, cv);
+        v_norm = dv.x;
+        fv = dv.y;
+    } else {
+        fv = (fse / cos_d - fpe) / max(ac * fal, 1.0e-30);
+        v_norm = millard_curve_eval(cv.fvi, fv, true).x;
+    }
+    // fiber on its lower bound and shortening: clamped (isfiberstateclamped)
+    let clamped = (l_m <= geo.l_min && v_norm <= 0.0) || l_m < geo.l_min;
+    v_norm = select(v_norm, 0.0, clamped);
+    fv = select(fv, 1.0, clamped);
+    let f_act = select(ac * fal * fv, 0.0, clamped);
+    let f_pas = select(fpe + beta * v_norm, 0.0, clamped);
+    // rigid: a fiber force below zero is cut to zero
+    let f_fiber = select(f_act + f_pas, max(f_act + f_pas, 0.0), rigid);
+    var ev: MillardEval;
+    ev.l_m = l_m;
+    ev.alpha = alpha;
+    ev.cos_a = cos_a;
+    ev.v_m = v_norm * v_scale;
+    ev.f_act = f_act;
+    ev.f_pas = f_pas;
+    ev.f_t = select(fse, f_fiber * cos_a, rigid);
+    ev.d_dot = select(len_dot - ev.v_m / cos_d, 0.0, rigid);
+    return ev;
+}
+
+// tendon stretch d = l - l_slack - l_m cos(alpha) of fiber length l_m
+fn millard_stretch_of(p: Params, len: f32, l_m: f32) -> f32 {
+    let geo = millard_geometry(p);
+    let l = max(l_m, geo.l_min);
+    let pen = millard_pennation(p, l, geo.h, geo.sin_max, geo.l_pen);
+    return len - p.l_slack - l * pen.y;
+}
+
+// opensim's static fiber equilibrium at activation ac: (ac f_l + f_pe) cos = f_t, by bisection
+fn millard_equilibrium(p: Params, len: f32, ac: f32) -> f32 {
+    let cv = millard_curves(p);
+    let geo = millard_geometry(p);
+    let h = geo.h;
+    let l_at = max(len - p.l_slack, 0.0);
+    var lo = geo.l_min;
+    var hi = max(sqrt(h * h + l_at * l_at), geo.l_min);
+    for (var it = 0u; it < MIL_INIT_ITERS; it++) {
+        let mid = 0.5 * (lo + hi);
+        let pen = millard_pennation(p, mid, h, geo.sin_max, geo.l_pen);
+        let l_norm = mid / p.l_opt;
+        let fal = millard_curve_eval(cv.afl, l_norm, false).x;
+        let fpe = millard_curve_eval(cv.fpe, l_norm, false).x;
+        let lt_norm = (len - mid * pen.y) / p.l_slack;
+        let fse = millard_curve_eval(cv.tfl, lt_norm, false).x;
+        let r = (ac * fal + fpe) * pen.y - fse;
+        lo = select(lo, mid, r < 0.0);
+        hi = select(hi, mid, r >= 0.0);
+    }
+    return 0.5 * (lo + hi);
+}
+
+fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {
+    let rigid = p.rigid_tendon >= 0.5;
+    if (has_given) {
+        // given (a, l_fiber), both clamped as opensim's setters do
+        let a = clamp(given.x, p.a_min, 1.0);
+        let d = select(millard_stretch_of(p, inp.length, given.y), 0.0, rigid);
+        return vec4<f32>(a, d, 0.0, 0.0);
+    }
+    // activation steady for u(0), then the static fiber equilibrium
+    let a = clamp(inp.drive, p.a_min, 1.0);
+    let l_m = millard_equilibrium(p, inp.length, a);
+    let d = select(millard_stretch_of(p, inp.length, l_m), 0.0, rigid);
+    return vec4<f32>(a, d, 0.0, 0.0);
+}
+
+fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
+    let u = clamp(inp.drive, 0.0, 1.0);
+    let a_dot = millard_activation_rate(u, x.x, p.a_min, p.tau_act, p.tau_deact);
+    let ev = millard_eval(p, inp.length, inp.velocity, x.x, x.y);
+    return vec4<f32>(a_dot, ev.d_dot, 0.0, 0.0);
+}
+
+fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
+    let f_max = p.f_max;
+    let ac = clamp(x.x, p.a_min, 1.0);
+    let ev = millard_eval(p, inp.length, inp.velocity, x.x, x.y);
+    // forces in newtons
+    let force = f_max * ev.f_t;
+    var o: Outputs;
+    o.force = force;
+    o.ch = array<f32, MAX_CHANNELS>(force, ac, ev.l_m, ev.v_m, f_max * ev.f_act, f_max * ev.f_pas, ev.alpha, ev.f_t);
+    o.state = vec4<f32>(x.x, ev.l_m, 0.0, 0.0);
+    return o;
+}
+
+fn model_force_scale(p: Params) -> f32 {
+    return p.f_max;
+}

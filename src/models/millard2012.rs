@@ -1,0 +1,1440 @@
+//! A5: Millard et al. (2013) equilibrium muscle, as OpenSim 4.6 implements
+//! it: `Millard2012EquilibriumMuscle` (opensim-core
+//! `OpenSim/Actuators/Millard2012EquilibriumMuscle.cpp`), its curves
+//! (`ActiveForceLengthCurve`, `ForceVelocityCurve`,
+//! `ForceVelocityInverseCurve`, `FiberForceLengthCurve`,
+//! `TendonForceLengthCurve`, built by `SmoothSegmentedFunctionFactory.cpp`
+//! from `SegmentedQuinticBezierToolkit.cpp` corners),
+//! `MuscleFixedWidthPennationModel.cpp` and
+//! `MuscleFirstOrderActivationDynamicModel.cpp`. WGSL twin:
+//! `shaders/millard2012.wgsl`.
+//!
+//! ## Curves
+//!
+//! Every curve is a chain of quintic Bézier "corners" through knots
+//! `(x_k, y_k, dy/dx_k)`: the corner between two knots has the control
+//! points `x0, x0m, x0m, x1m, x1m, x1` (and the same in y) with
+//! `x0m = x0 + c (xC − x0)`, `x1m = x1 + c (xC − x1)`, `(xC, yC)` the
+//! intersection of the two knots' tangents and `c = 0.1 + 0.8 curviness`
+//! (`calcQuinticBezierCornerControlPoints`, `scaleCurviness`). Outside its
+//! first and last knot a curve is continued linearly with the end slopes.
+//! The knots are computed here from the curve parameters exactly as the
+//! factory does ([`millard_afl_curve`], [`millard_fv_curve`],
+//! [`millard_fpe_curve`], [`millard_tfl_curve`]); a curve is never stored as
+//! control points (the GPU holds 32-odd numbers per muscle, not 60 control
+//! points): each evaluation finds the segment, builds its corner in closed
+//! form and inverts `x(u)` by a bracketed Newton iteration with a fixed
+//! count ([`BEZIER_ITERS`]; OpenSim iterates to 2.2e-14 from a spline
+//! guess: 8 iterations from the linear guess reach 1e-13 of OpenSim's
+//! values on all four default curves). The inverse force-velocity curve is
+//! the same corners with x and y exchanged (`createFiberForceVelocityInverseCurve`).
+//!
+//! Mode-dependent curve changes, as `extendFinalizeFromProperties` makes them:
+//! - elastic tendon without damping (the "classic" model, `fiber_damping` <
+//!   0.001): the active force-length minimum is raised to 0.1 and the
+//!   force-velocity slopes at ±v_max to at least half the "near" slopes;
+//!   requires `minimum_activation >= 0.01`;
+//! - otherwise (damped, or rigid tendon): the active force-length minimum is
+//!   0 and the force-velocity slopes at ±v_max are 0;
+//! - the inverse force-velocity curve always has end slopes of half the near
+//!   slopes.
+//!
+//! ## Dynamics
+//!
+//! - Activation (first-order): `ã = clamp(a, a_min, 1)`,
+//!   `da/dt = (u − ã)/τ`, `τ = τ_act (0.5 + 1.5 ã)` if `u > ã` else
+//!   `τ_deact/(0.5 + 1.5 ã)`. The state itself is not clamped (as in
+//!   OpenSim: with `u = 0` it keeps falling below `a_min`); every use
+//!   and the reported activation is `ã`. The excitation is clamped to [0, 1]
+//!   (a no-op for valid drives; OpenSim does not clamp it).
+//! - Fixed-width pennation: `h = l_opt sin α_opt`, `sin α = h/l_M`, α capped
+//!   at `alpha_max`; the fiber length is clamped below at
+//!   `l_min = max(afl_l_min l_opt, h/sin(alpha_max))` (OpenSim's
+//!   `m_minimumFiberLength`; `0.01 l_opt` replaces the pennation term when
+//!   `alpha_max` = 0); at `l_M <= l_min` while shortening the fiber velocity
+//!   is 0 and `f_V = 1` (`isFiberStateClamped`).
+//! - Elastic tendon, damped (`fiber_damping` β >= 0.001): the normalised
+//!   fiber velocity ṽ solves `(ã f_L f_V(ṽ) + f_PE + β ṽ) cos α = f_T`
+//!   (`calcDampedNormFiberVelocity`), by Newton from the inverse-curve
+//!   guess, bracketed (the residual's slope is at least β cos α), with a
+//!   fixed count ([`DAMPED_ITERS`]); undamped: `ṽ = f_V⁻¹((f_T/cos α −
+//!   f_PE)/(ã f_L))`. The force is `F_max f_T(l_T/l_slack)`.
+//! - Rigid tendon (`rigid_tendon` >= 0.5, OpenSim `ignore_tendon_compliance`):
+//!   `l_T = l_slack`, `v_M = cos α dL/dt` (0 and `f_V = 1` while the clamped
+//!   fiber leaves the tendon slack), the force
+//!   `F_max max(ã f_L f_V + f_PE + β ṽ, 0) cos α`; a clamped fiber gives 0.
+//! - Initial state unless given: `a = clamp(u(0), a_min, 1)` and OpenSim's
+//!   static fiber equilibrium (`computeInitialFiberEquilibrium` →
+//!   `estimateMuscleFiberState` with zero speed): `(ã f_L + f_PE) cos α =
+//!   f_T` solved for `l_M` by bisection on `[l_min, l_M(l_T = l_slack)]`
+//!   ([`INIT_ITERS`] halvings), `l_min` when the fiber force exceeds the
+//!   tendon's even there (OpenSim's `Warning_FiberAtLowerBound`).
+//!
+//! The integrator carries `(a, d)` with `d = L − l_slack − l_M cos α`, the
+//! tendon stretch [m] (zero for the rigid tendon), instead of OpenSim's
+//! `l_M`: the same dynamics (`dd/dt = dL/dt − v_M/cos α`), written so that
+//! f32 keeps the tendon strain without the cancellation of `L − l_M cos α`
+//! (as thelen2003 does). Public state: `(a, l_fiber)`.
+//!
+//! ## Parameters
+//!
+//! OpenSim property names are given in each parameter's doc. **Choices**
+//! forced by the engine (W1 spreads every parameter by ±20 %):
+//! `fv_ecc_gain` is `max_eccentric_velocity_force_multiplier − 1`
+//! (OpenSim requires `eccentric_slope_near_vmax < multiplier − 1`, which a
+//! multiplicative spread of 1.4 breaks); `alpha_max` is accepted up to 2 and
+//! acts as π/2 above it; `fpe_k_iso` = 0 and `tfl_k_iso` = 0 mean OpenSim's
+//! fitted stiffness (`2/(e_iso − e_zero)`, `1.375/e_iso`), used when a file
+//! leaves the optional curve properties empty. Every other constraint of the
+//! factory functions is checked and reported with the parameter's name.
+//!
+//! `default_substeps` = 2 (**measured**, see README/BENCHMARKS: the
+//! cheapest count whose W1 and OpenSim-protocol forces stay within 1e-4
+//! F_max of 64 substeps on cpu-f64).
+
+use crate::model::*;
+use crate::real::Real;
+
+/// Parameter index: peak isometric force F_max [N] (`max_isometric_force`).
+pub const F_MAX: usize = 0;
+/// Parameter index: optimal fiber length l_opt [m].
+pub const L_OPT: usize = 1;
+/// Parameter index: tendon slack length l_slack [m].
+pub const L_SLACK: usize = 2;
+/// Parameter index: pennation angle at optimal fiber length [rad].
+pub const ALPHA_OPT: usize = 3;
+/// Parameter index: maximum contraction velocity [l_opt/s].
+pub const V_MAX: usize = 4;
+/// Parameter index: activation time constant [s].
+pub const TAU_ACT: usize = 5;
+/// Parameter index: deactivation time constant [s].
+pub const TAU_DEACT: usize = 6;
+/// Parameter index: minimum activation [1].
+pub const A_MIN: usize = 7;
+/// Parameter index: fiber damping β [1].
+pub const FIBER_DAMPING: usize = 8;
+/// Parameter index: rigid-tendon flag (>= 0.5 rigid).
+pub const RIGID_TENDON: usize = 9;
+/// Parameter index: maximum pennation angle [rad].
+pub const ALPHA_MAX: usize = 10;
+/// Parameter index: active FL, minimum active normalised fiber length.
+pub const AFL_L_MIN: usize = 11;
+/// Parameter index: active FL, transition normalised fiber length.
+pub const AFL_L_TRANS: usize = 12;
+/// Parameter index: active FL, maximum active normalised fiber length.
+pub const AFL_L_MAX: usize = 13;
+/// Parameter index: active FL, shallow ascending slope.
+pub const AFL_SLOPE: usize = 14;
+/// Parameter index: active FL, minimum value.
+pub const AFL_MIN: usize = 15;
+/// Parameter index: FV, concentric slope at v_max.
+pub const FV_CONC_SLOPE_VMAX: usize = 16;
+/// Parameter index: FV, concentric slope near v_max.
+pub const FV_CONC_SLOPE_NEAR: usize = 17;
+/// Parameter index: FV, isometric slope.
+pub const FV_ISO_SLOPE: usize = 18;
+/// Parameter index: FV, eccentric slope at v_max.
+pub const FV_ECC_SLOPE_VMAX: usize = 19;
+/// Parameter index: FV, eccentric slope near v_max.
+pub const FV_ECC_SLOPE_NEAR: usize = 20;
+/// Parameter index: FV, max eccentric force multiplier minus one.
+pub const FV_ECC_GAIN: usize = 21;
+/// Parameter index: FV, concentric curviness.
+pub const FV_CONC_CURV: usize = 22;
+/// Parameter index: FV, eccentric curviness.
+pub const FV_ECC_CURV: usize = 23;
+/// Parameter index: passive FL, strain at zero force.
+pub const FPE_E_ZERO: usize = 24;
+/// Parameter index: passive FL, strain at one normalised force.
+pub const FPE_E_ISO: usize = 25;
+/// Parameter index: passive FL, stiffness at low force.
+pub const FPE_K_LOW: usize = 26;
+/// Parameter index: passive FL, stiffness at one normalised force (0 = fitted).
+pub const FPE_K_ISO: usize = 27;
+/// Parameter index: passive FL, curviness.
+pub const FPE_CURV: usize = 28;
+/// Parameter index: tendon, strain at one normalised force.
+pub const TFL_E_ISO: usize = 29;
+/// Parameter index: tendon, stiffness at one normalised force (0 = fitted).
+pub const TFL_K_ISO: usize = 30;
+/// Parameter index: tendon, normalised force at the toe end.
+pub const TFL_F_TOE: usize = 31;
+/// Parameter index: tendon, curviness.
+pub const TFL_CURV: usize = 32;
+
+/// Damping below this is the undamped model (OpenSim `MIN_NONZERO_DAMPING_COEFFICIENT`).
+pub const MIN_DAMPING: f64 = 0.001;
+/// Smallest minimum activation of the undamped elastic model (OpenSim).
+pub const A_MIN_CLASSIC: f64 = 0.01;
+/// Smallest active FL minimum of the undamped elastic model (OpenSim).
+pub const AFL_MIN_CLASSIC: f64 = 0.1;
+/// `sqrt(eps)`: tangents closer than this are parallel (OpenSim's `rootEPS`).
+pub const ROOT_EPS: f64 = 1.4901161193847656e-8;
+/// SimTK's `SignificantReal` (eps^(7/8)) for f64.
+pub const SIGNIFICANT_REAL: f64 = 1.7763568394002505e-15 * 10.0;
+/// Floor of `max(a, .)`, `max(f_L, .)` and `max(cos α, .)` in the damped
+/// solve's initial guess (OpenSim's 0.01).
+pub const GUESS_FLOOR: f64 = 0.01;
+/// Floor of cos α wherever it divides (**choice**: OpenSim errors at
+/// `cos α <= SignificantReal`; `alpha_max` = π/2 would reach it).
+pub const COS_MIN: f64 = 1.0e-3;
+/// Newton iterations of the Bézier parameter `u(x)`.
+pub const BEZIER_ITERS: u32 = 8;
+/// Newton iterations of the damped fiber velocity.
+pub const DAMPED_ITERS: u32 = 10;
+/// Bisection halvings of the initial fiber equilibrium.
+pub const INIT_ITERS: u32 = 60;
+
+/// The model.
+pub struct Millard2012;
+
+const fn prm(
+    name: &'static str,
+    unit: &'static str,
+    default: f64,
+    min: f64,
+    max: f64,
+    nonzero: bool,
+    doc: &'static str,
+) -> ParamSpec {
+    ParamSpec {
+        name,
+        unit,
+        default,
+        min,
+        max,
+        nonzero,
+        doc,
+    }
+}
+
+static PARAMS: &[ParamSpec] = &[
+    prm(
+        "F_max",
+        "N",
+        1000.0,
+        0.0,
+        1.0e7,
+        true,
+        "peak isometric force (max_isometric_force)",
+    ),
+    prm(
+        "l_opt",
+        "m",
+        0.1,
+        1.0e-4,
+        10.0,
+        true,
+        "optimal fiber length (optimal_fiber_length)",
+    ),
+    prm(
+        "l_slack",
+        "m",
+        0.2,
+        1.0e-4,
+        10.0,
+        true,
+        "tendon slack length (tendon_slack_length)",
+    ),
+    prm(
+        "alpha_opt",
+        "rad",
+        0.0,
+        0.0,
+        1.5,
+        false,
+        "pennation angle at optimal fiber length (pennation_angle_at_optimal)",
+    ),
+    prm(
+        "v_max",
+        "l_opt/s",
+        10.0,
+        0.0,
+        1000.0,
+        true,
+        "maximum contraction velocity (max_contraction_velocity)",
+    ),
+    prm(
+        "tau_act",
+        "s",
+        0.010,
+        1.0e-5,
+        10.0,
+        true,
+        "activation time constant (activation_time_constant)",
+    ),
+    prm(
+        "tau_deact",
+        "s",
+        0.040,
+        1.0e-5,
+        10.0,
+        true,
+        "deactivation time constant (deactivation_time_constant)",
+    ),
+    prm(
+        "a_min",
+        "1",
+        0.01,
+        0.0,
+        0.99,
+        false,
+        "minimum activation (minimum_activation; >= 0.01 when undamped and elastic)",
+    ),
+    prm(
+        "fiber_damping",
+        "1",
+        0.1,
+        0.0,
+        100.0,
+        false,
+        "fiber damping beta (fiber_damping; < 0.001: undamped model)",
+    ),
+    prm(
+        "rigid_tendon",
+        "1",
+        0.0,
+        0.0,
+        2.0,
+        false,
+        "tendon flag: >= 0.5 rigid (ignore_tendon_compliance), else elastic",
+    ),
+    prm(
+        "alpha_max",
+        "rad",
+        1.4706289056333368,
+        0.0,
+        2.0,
+        false,
+        "maximum pennation angle (maximum_pennation_angle; above pi/2 acts as pi/2)",
+    ),
+    prm(
+        "afl_l_min",
+        "1",
+        0.4441,
+        0.0,
+        10.0,
+        false,
+        "ActiveForceLengthCurve min_norm_active_fiber_length",
+    ),
+    prm(
+        "afl_l_trans",
+        "1",
+        0.73,
+        0.0,
+        10.0,
+        false,
+        "ActiveForceLengthCurve transition_norm_fiber_length",
+    ),
+    prm(
+        "afl_l_max",
+        "1",
+        1.8123,
+        0.0,
+        10.0,
+        false,
+        "ActiveForceLengthCurve max_norm_active_fiber_length",
+    ),
+    prm(
+        "afl_slope",
+        "1",
+        0.8616,
+        0.0,
+        100.0,
+        false,
+        "ActiveForceLengthCurve shallow_ascending_slope",
+    ),
+    prm(
+        "afl_min",
+        "1",
+        0.1,
+        0.0,
+        1.0,
+        false,
+        "ActiveForceLengthCurve minimum_value (damped/rigid: 0; undamped: >= 0.1)",
+    ),
+    prm(
+        "fv_conc_slope_vmax",
+        "1",
+        0.0,
+        0.0,
+        1.0,
+        false,
+        "ForceVelocityCurve concentric_slope_at_vmax",
+    ),
+    prm(
+        "fv_conc_slope_near",
+        "1",
+        0.25,
+        0.0,
+        1.0,
+        true,
+        "ForceVelocityCurve concentric_slope_near_vmax",
+    ),
+    prm(
+        "fv_iso_slope",
+        "1",
+        5.0,
+        0.0,
+        1000.0,
+        true,
+        "ForceVelocityCurve isometric_slope",
+    ),
+    prm(
+        "fv_ecc_slope_vmax",
+        "1",
+        0.0,
+        0.0,
+        100.0,
+        false,
+        "ForceVelocityCurve eccentric_slope_at_vmax",
+    ),
+    prm(
+        "fv_ecc_slope_near",
+        "1",
+        0.15,
+        0.0,
+        100.0,
+        true,
+        "ForceVelocityCurve eccentric_slope_near_vmax",
+    ),
+    prm(
+        "fv_ecc_gain",
+        "1",
+        0.4,
+        0.0,
+        100.0,
+        true,
+        "ForceVelocityCurve max_eccentric_velocity_force_multiplier minus 1",
+    ),
+    prm(
+        "fv_conc_curv",
+        "1",
+        0.6,
+        0.0,
+        1.0,
+        false,
+        "ForceVelocityCurve concentric_curviness",
+    ),
+    prm(
+        "fv_ecc_curv",
+        "1",
+        0.9,
+        0.0,
+        1.0,
+        false,
+        "ForceVelocityCurve eccentric_curviness",
+    ),
+    prm(
+        "fpe_e_zero",
+        "1",
+        0.0,
+        -0.9,
+        10.0,
+        false,
+        "FiberForceLengthCurve strain_at_zero_force",
+    ),
+    prm(
+        "fpe_e_iso",
+        "1",
+        0.7,
+        -0.9,
+        10.0,
+        false,
+        "FiberForceLengthCurve strain_at_one_norm_force",
+    ),
+    prm(
+        "fpe_k_low",
+        "1",
+        0.2,
+        0.0,
+        1000.0,
+        true,
+        "FiberForceLengthCurve stiffness_at_low_force",
+    ),
+    prm(
+        "fpe_k_iso",
+        "1",
+        0.0,
+        0.0,
+        1.0e4,
+        false,
+        "FiberForceLengthCurve stiffness_at_one_norm_force (0: fitted, 2/(e_iso - e_zero))",
+    ),
+    prm(
+        "fpe_curv",
+        "1",
+        0.75,
+        0.0,
+        1.0,
+        false,
+        "FiberForceLengthCurve curviness",
+    ),
+    prm(
+        "tfl_e_iso",
+        "1",
+        0.049,
+        1.0e-4,
+        10.0,
+        true,
+        "TendonForceLengthCurve strain_at_one_norm_force",
+    ),
+    prm(
+        "tfl_k_iso",
+        "1",
+        0.0,
+        0.0,
+        1.0e5,
+        false,
+        "TendonForceLengthCurve stiffness_at_one_norm_force (0: fitted, 1.375/e_iso)",
+    ),
+    prm(
+        "tfl_f_toe",
+        "1",
+        2.0 / 3.0,
+        0.0,
+        1.0,
+        true,
+        "TendonForceLengthCurve norm_force_at_toe_end",
+    ),
+    prm(
+        "tfl_curv",
+        "1",
+        0.5,
+        0.0,
+        1.0,
+        false,
+        "TendonForceLengthCurve curviness",
+    ),
+];
+
+static STATES: &[NamedQuantity] = &[
+    NamedQuantity {
+        name: "a",
+        unit: "1",
+        doc: "activation state (unclamped; used as clamp(a, a_min, 1))",
+    },
+    NamedQuantity {
+        name: "l_fiber",
+        unit: "m",
+        doc: "fiber length (elastic tendon; rigid: from the kinematics, ignored when given)",
+    },
+];
+
+static CHANNELS: &[NamedQuantity] = &[
+    NamedQuantity {
+        name: "force",
+        unit: "N",
+        doc: "tendon force (the actuator force)",
+    },
+    NamedQuantity {
+        name: "activation",
+        unit: "1",
+        doc: "activation clamp(a, a_min, 1)",
+    },
+    NamedQuantity {
+        name: "l_fiber",
+        unit: "m",
+        doc: "fiber length",
+    },
+    NamedQuantity {
+        name: "v_fiber",
+        unit: "m/s",
+        doc: "fiber velocity (lengthening > 0)",
+    },
+    NamedQuantity {
+        name: "force_active",
+        unit: "N",
+        doc: "active fiber force F_max a f_L f_V, along the fiber",
+    },
+    NamedQuantity {
+        name: "force_passive",
+        unit: "N",
+        doc: "passive fiber force F_max (f_PE + beta v), along the fiber",
+    },
+    NamedQuantity {
+        name: "pennation",
+        unit: "rad",
+        doc: "pennation angle",
+    },
+    NamedQuantity {
+        name: "norm_tendon_force",
+        unit: "1",
+        doc: "normalised tendon force F/F_max",
+    },
+];
+
+static CURVES: &[CurveInfo] = &[
+    CurveInfo {
+        name: "active-force-length",
+        x: "l_M/l_opt [1]",
+        y: "f_L [1]",
+    },
+    CurveInfo {
+        name: "active-force-length-derivative",
+        x: "l_M/l_opt [1]",
+        y: "df_L/dx [1]",
+    },
+    CurveInfo {
+        name: "force-velocity",
+        x: "v_M/(v_max l_opt) [1], lengthening > 0",
+        y: "f_V [1]",
+    },
+    CurveInfo {
+        name: "force-velocity-derivative",
+        x: "v_M/(v_max l_opt) [1]",
+        y: "df_V/dx [1]",
+    },
+    CurveInfo {
+        name: "force-velocity-inverse",
+        x: "f_V [1]",
+        y: "v_M/(v_max l_opt) [1]",
+    },
+    CurveInfo {
+        name: "force-velocity-inverse-derivative",
+        x: "f_V [1]",
+        y: "dv/df_V [1]",
+    },
+    CurveInfo {
+        name: "passive-force-length",
+        x: "l_M/l_opt [1]",
+        y: "f_PE [1]",
+    },
+    CurveInfo {
+        name: "passive-force-length-derivative",
+        x: "l_M/l_opt [1]",
+        y: "df_PE/dx [1]",
+    },
+    CurveInfo {
+        name: "tendon-force-length",
+        x: "l_T/l_slack [1]",
+        y: "f_T [1]",
+    },
+    CurveInfo {
+        name: "tendon-force-length-derivative",
+        x: "l_T/l_slack [1]",
+        y: "df_T/dx [1]",
+    },
+];
+
+fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
+    let f = |v| WgslConst::F32(v);
+    vec![
+        ("MIL_MIN_DAMPING", f(MIN_DAMPING)),
+        ("MIL_AFL_MIN_CLASSIC", f(AFL_MIN_CLASSIC)),
+        ("MIL_ROOT_EPS", f(ROOT_EPS)),
+        ("MIL_SIGNIFICANT_REAL", f(SIGNIFICANT_REAL)),
+        ("MIL_GUESS_FLOOR", f(GUESS_FLOOR)),
+        ("MIL_COS_MIN", f(COS_MIN)),
+        ("MIL_HALF_PI", f(std::f64::consts::FRAC_PI_2)),
+        ("MIL_BEZIER_ITERS", WgslConst::U32(BEZIER_ITERS)),
+        ("MIL_DAMPED_ITERS", WgslConst::U32(DAMPED_ITERS)),
+        ("MIL_INIT_ITERS", WgslConst::U32(INIT_ITERS)),
+    ]
+}
+
+static INFO: ModelInfo = ModelInfo {
+    id: "millard2012",
+    title: "Millard 2012 equilibrium muscle (OpenSim Millard2012EquilibriumMuscle)",
+    source: "opensim-core OpenSim/Actuators/Millard2012EquilibriumMuscle.cpp, \
+             OpenSim/Common/SmoothSegmentedFunctionFactory.cpp, SegmentedQuinticBezierToolkit.cpp",
+    params: PARAMS,
+    states: STATES,
+    channels: CHANNELS,
+    curves: CURVES,
+    curve_slots: &[],
+    drive: DriveKind::Excitation,
+    length_param: "l_opt",
+    force_param: "F_max",
+    default_substeps: 2,
+    presets: &[],
+    shader: include_str!("../../shaders/millard2012.wgsl"),
+    wgsl_consts,
+};
+
+/// A smooth segmented curve as knots: up to six points `(x, y)` with slopes
+/// `d`, the curviness `c` (already scaled) of each of the `n − 1` corners.
+#[derive(Debug, Clone, Copy)]
+pub struct MillardCurve<T> {
+    /// Knot abscissae, increasing.
+    pub x: [T; 6],
+    /// Knot ordinates.
+    pub y: [T; 6],
+    /// Slopes dy/dx at the knots.
+    pub d: [T; 6],
+    /// Scaled curviness of each corner.
+    pub c: [T; 5],
+    /// Number of knots (2..=6).
+    pub n: usize,
+}
+
+/// The six control points of one quintic Bézier corner, in x and in y.
+#[derive(Debug, Clone, Copy)]
+pub struct MillardCorner<T> {
+    /// x control points.
+    pub px: [T; 6],
+    /// y control points.
+    pub py: [T; 6],
+}
+
+/// `0.1 + 0.8 curviness` (OpenSim `scaleCurviness`).
+#[inline(always)]
+pub fn millard_scale_curviness<T: Real>(curviness: T) -> T {
+    T::c(0.1) + T::c(0.8) * curviness
+}
+
+/// Control points of the corner from `(x0, y0)` with slope `d0` to `(x1, y1)`
+/// with slope `d1`, curviness `c` (`calcQuinticBezierCornerControlPoints`).
+#[inline(always)]
+pub fn millard_corner<T: Real>(x0: T, y0: T, d0: T, x1: T, y1: T, d1: T, c: T) -> MillardCorner<T> {
+    // tangent intersection; parallel tangents meet at the midpoint
+    let par = (d0 - d1).abs() <= T::c(ROOT_EPS);
+    let den = T::select(d0 - d1, T::one(), par);
+    let xc = T::select(
+        (y1 - y0 - x1 * d1 + x0 * d0) / den,
+        T::c(0.5) * (x1 + x0),
+        par,
+    );
+    let yc = (xc - x1) * d1 + y1;
+    let x0m = x0 + c * (xc - x0);
+    let y0m = y0 + c * (yc - y0);
+    let x1m = x1 + c * (xc - x1);
+    let y1m = y1 + c * (yc - y1);
+    MillardCorner {
+        px: [x0, x0m, x0m, x1m, x1m, x1],
+        py: [y0, y0m, y0m, y1m, y1m, y1],
+    }
+}
+
+/// Quintic Bézier value at `u` in [0, 1] (Bernstein form).
+#[inline(always)]
+pub fn millard_bezier<T: Real>(u: T, p: &[T; 6]) -> T {
+    let v = T::one() - u;
+    let (u2, v2) = (u * u, v * v);
+    let (u3, v3) = (u2 * u, v2 * v);
+    p[0] * v2 * v3
+        + T::c(5.0) * p[1] * u * v2 * v2
+        + T::c(10.0) * p[2] * u2 * v3
+        + T::c(10.0) * p[3] * u3 * v2
+        + T::c(5.0) * p[4] * u2 * u2 * v
+        + p[5] * u2 * u3
+}
+
+/// Quintic Bézier derivative d/du at `u`.
+#[inline(always)]
+pub fn millard_bezier_du<T: Real>(u: T, p: &[T; 6]) -> T {
+    let v = T::one() - u;
+    let (u2, v2) = (u * u, v * v);
+    T::c(5.0)
+        * ((p[1] - p[0]) * v2 * v2
+            + T::c(4.0) * (p[2] - p[1]) * u * v2 * v
+            + T::c(6.0) * (p[3] - p[2]) * u2 * v2
+            + T::c(4.0) * (p[4] - p[3]) * u2 * u * v
+            + (p[5] - p[4]) * u2 * u2)
+}
+
+/// The Bézier parameter `u` with `x(u) = x` (x(u) increasing): Newton from
+/// the linear guess, bracketed in [0, 1] (a bisection step where Newton
+/// leaves the bracket), [`BEZIER_ITERS`] iterations (OpenSim `calcU`).
+#[inline(always)]
+pub fn millard_bezier_u<T: Real>(x: T, px: &[T; 6]) -> T {
+    let zero = T::zero();
+    let one = T::one();
+    let span = (px[5] - px[0]).max(T::c(1.0e-30));
+    let mut u = ((x - px[0]) / span).clampr(zero, one);
+    let mut lo = zero;
+    let mut hi = one;
+    for _ in 0..BEZIER_ITERS {
+        let f = millard_bezier(u, px) - x;
+        lo = T::select(lo, u, f < zero);
+        hi = T::select(hi, u, f >= zero);
+        let df = millard_bezier_du(u, px);
+        let step = u - f / T::select(df, one, df <= zero);
+        let ok = df > zero && step >= lo && step <= hi;
+        u = T::select(T::c(0.5) * (lo + hi), step, ok);
+    }
+    u
+}
+
+/// Value and slope `[y, dy/dx]` of a curve at `x`; with `inverse` the curve
+/// with x and y exchanged (the knots' y increasing), as
+/// `SmoothSegmentedFunction::calcValue`/`calcDerivative`: linear outside
+/// the end knots, else the corner of the segment holding `x`.
+#[inline(always)]
+pub fn millard_curve_eval<T: Real>(k: &MillardCurve<T>, x: T, inverse: bool) -> [T; 2] {
+    let n = k.n;
+    let kx = |j: usize| if inverse { k.y[j] } else { k.x[j] };
+    let ky = |j: usize| if inverse { k.x[j] } else { k.y[j] };
+    let kd = |j: usize| if inverse { T::one() / k.d[j] } else { k.d[j] };
+    // segment: the number of interior knots at or left of x
+    let mut i = 0;
+    for j in 1..n - 1 {
+        if x >= kx(j) {
+            i = j;
+        }
+    }
+    let cn = millard_corner(
+        k.x[i],
+        k.y[i],
+        k.d[i],
+        k.x[i + 1],
+        k.y[i + 1],
+        k.d[i + 1],
+        k.c[i],
+    );
+    let (px, py) = if inverse {
+        (cn.py, cn.px)
+    } else {
+        (cn.px, cn.py)
+    };
+    let u = millard_bezier_u(x, &px);
+    let y_in = millard_bezier(u, &py);
+    let dxdu = millard_bezier_du(u, &px);
+    let dy_in = millard_bezier_du(u, &py) / T::select(dxdu, T::one(), dxdu == T::zero());
+    // linear continuation outside the end knots
+    let below = x < kx(0);
+    let above = x > kx(n - 1);
+    let y_lo = ky(0) + kd(0) * (x - kx(0));
+    let y_hi = ky(n - 1) + kd(n - 1) * (x - kx(n - 1));
+    let y = T::select(T::select(y_in, y_hi, above), y_lo, below);
+    let dy = T::select(T::select(dy_in, kd(n - 1), above), kd(0), below);
+    [y, dy]
+}
+
+/// Active force-length knots (`createFiberActiveForceLengthCurve` with
+/// x2 = 1 and curviness 1), minimum value `ylow`.
+#[inline(always)]
+pub fn millard_afl_curve<T: Real>(x0: T, x1: T, x3: T, dydx: T, ylow: T) -> MillardCurve<T> {
+    let one = T::one();
+    let zero = T::zero();
+    let half = T::c(0.5);
+    let c = millard_scale_curviness(one);
+    let x2 = one;
+    let x_delta = T::c(0.05) * x2;
+    let xs = x2 - x_delta;
+    let y0 = zero;
+    let y1 = one - dydx * (xs - x1);
+    let dydx01 = T::c(1.25) * (y1 - y0) / (x1 - x0);
+    let x01 = x0 + half * (x1 - x0);
+    let y01 = y0 + half * (y1 - y0);
+    let x1s = x1 + half * (xs - x1);
+    let y1s = y1 + half * (one - y1);
+    let y2 = one;
+    let y3 = zero;
+    let x23 = (x2 + x_delta) + half * (x3 - (x2 + x_delta));
+    let y23 = y2 + half * (y3 - y2);
+    let dydx23 = (y3 - y2) / ((x3 - x_delta) - (x2 + x_delta));
+    MillardCurve {
+        x: [x0, x01, x1s, x2, x23, x3],
+        y: [ylow, y01, y1s, y2, y23, ylow],
+        d: [zero, dydx01, dydx, zero, dydx23, zero],
+        c: [c, c, c, c, c],
+        n: 6,
+    }
+}
+
+/// Force-velocity knots (`createFiberForceVelocityCurve`; the same knots
+/// serve the inverse curve): `fmax_e` the eccentric force multiplier.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn millard_fv_curve<T: Real>(
+    fmax_e: T,
+    dydx_c: T,
+    dydx_near_c: T,
+    dydx_iso: T,
+    dydx_e: T,
+    dydx_near_e: T,
+    conc_curv: T,
+    ecc_curv: T,
+) -> MillardCurve<T> {
+    let half = T::c(0.5);
+    let cc = millard_scale_curviness(conc_curv);
+    let ce = millard_scale_curviness(ecc_curv);
+    let (xc, yc) = (-T::one(), T::zero());
+    let x_near_c = T::c(-0.9);
+    let y_near_c = yc + half * dydx_near_c * (x_near_c - xc) + half * dydx_c * (x_near_c - xc);
+    let (xe, ye) = (T::one(), fmax_e);
+    let x_near_e = T::c(0.9);
+    let y_near_e = ye + half * dydx_near_e * (x_near_e - xe) + half * dydx_e * (x_near_e - xe);
+    let z = T::zero();
+    MillardCurve {
+        x: [xc, x_near_c, z, x_near_e, xe, xe],
+        y: [yc, y_near_c, T::one(), y_near_e, ye, ye],
+        d: [dydx_c, dydx_near_c, dydx_iso, dydx_near_e, dydx_e, dydx_e],
+        c: [cc, cc, ce, ce, ce],
+        n: 5,
+    }
+}
+
+/// Passive fiber force-length knots (`createFiberForceLengthCurve`).
+#[inline(always)]
+pub fn millard_fpe_curve<T: Real>(
+    e_zero: T,
+    e_iso: T,
+    k_low: T,
+    k_iso: T,
+    curv: T,
+) -> MillardCurve<T> {
+    let one = T::one();
+    let c = millard_scale_curviness(curv);
+    let x_zero = one + e_zero;
+    let x_iso = one + e_iso;
+    let delta_x = (T::c(0.1) * (one / k_iso)).min(T::c(0.1) * (x_iso - x_zero));
+    let x_low = x_zero + delta_x;
+    let x_foot = x_zero + T::c(0.5) * (x_low - x_zero);
+    let y_low = k_low * (x_low - x_foot);
+    MillardCurve {
+        x: [x_zero, x_low, x_iso, x_iso, x_iso, x_iso],
+        y: [T::zero(), y_low, one, one, one, one],
+        d: [T::zero(), k_low, k_iso, k_iso, k_iso, k_iso],
+        c: [c, c, c, c, c],
+        n: 3,
+    }
+}
+
+/// Tendon force-length knots in `l_T/l_slack` (`createTendonForceLengthCurve`).
+#[inline(always)]
+pub fn millard_tfl_curve<T: Real>(e_iso: T, k_iso: T, f_toe: T, curv: T) -> MillardCurve<T> {
+    let one = T::one();
+    let zero = T::zero();
+    let c = millard_scale_curviness(curv);
+    let x_iso = one + e_iso;
+    let x_toe = (f_toe - one) / k_iso + x_iso;
+    let x_foot = one + (x_toe - one) / T::c(10.0);
+    let y_toe_mid = f_toe * T::c(0.5);
+    let x_toe_mid = (y_toe_mid - one) / k_iso + x_iso;
+    let dydx_toe_mid = y_toe_mid / (x_toe_mid - x_foot);
+    let x_toe_ctrl = x_foot + T::c(0.5) * (x_toe_mid - x_foot);
+    let y_toe_ctrl = dydx_toe_mid * (x_toe_ctrl - x_foot);
+    MillardCurve {
+        x: [one, x_toe_ctrl, x_toe, x_toe, x_toe, x_toe],
+        y: [zero, y_toe_ctrl, f_toe, f_toe, f_toe, f_toe],
+        d: [zero, dydx_toe_mid, k_iso, k_iso, k_iso, k_iso],
+        c: [c, c, c, c, c],
+        n: 3,
+    }
+}
+
+/// The muscle's curves as its mode makes them.
+#[derive(Debug, Clone, Copy)]
+pub struct MillardCurves<T> {
+    /// Active force-length.
+    pub afl: MillardCurve<T>,
+    /// Force-velocity.
+    pub fv: MillardCurve<T>,
+    /// The knots of the inverse force-velocity curve (evaluate with `inverse`).
+    pub fvi: MillardCurve<T>,
+    /// Passive fiber force-length.
+    pub fpe: MillardCurve<T>,
+    /// Tendon force-length.
+    pub tfl: MillardCurve<T>,
+}
+
+/// True for the undamped elastic ("classic") model.
+#[inline(always)]
+pub fn millard_is_classic<T: Real>(p: &[T]) -> bool {
+    p[RIGID_TENDON] < T::c(0.5) && p[FIBER_DAMPING] < T::c(MIN_DAMPING)
+}
+
+/// The curves of a muscle with the mode changes of
+/// `extendFinalizeFromProperties` (module docs) and the fitted stiffnesses.
+#[inline(always)]
+pub fn millard_curves<T: Real>(p: &[T]) -> MillardCurves<T> {
+    let zero = T::zero();
+    let half = T::c(0.5);
+    let classic = millard_is_classic(p);
+    let ylow = T::select(zero, p[AFL_MIN].max(T::c(AFL_MIN_CLASSIC)), classic);
+    let afl = millard_afl_curve(
+        p[AFL_L_MIN],
+        p[AFL_L_TRANS],
+        p[AFL_L_MAX],
+        p[AFL_SLOPE],
+        ylow,
+    );
+    let (near_c, near_e) = (p[FV_CONC_SLOPE_NEAR], p[FV_ECC_SLOPE_NEAR]);
+    let at_c = T::select(zero, p[FV_CONC_SLOPE_VMAX].max(half * near_c), classic);
+    let at_e = T::select(zero, p[FV_ECC_SLOPE_VMAX].max(half * near_e), classic);
+    let fmax_e = T::one() + p[FV_ECC_GAIN];
+    let (iso, cc, ce) = (p[FV_ISO_SLOPE], p[FV_CONC_CURV], p[FV_ECC_CURV]);
+    let fv = millard_fv_curve(fmax_e, at_c, near_c, iso, at_e, near_e, cc, ce);
+    let fvi = millard_fv_curve(
+        fmax_e,
+        half * near_c,
+        near_c,
+        iso,
+        half * near_e,
+        near_e,
+        cc,
+        ce,
+    );
+    let (e0, e1) = (p[FPE_E_ZERO], p[FPE_E_ISO]);
+    let fpe_k = T::select(p[FPE_K_ISO], T::c(2.0) / (e1 - e0), p[FPE_K_ISO] <= zero);
+    let fpe = millard_fpe_curve(e0, e1, p[FPE_K_LOW], fpe_k, p[FPE_CURV]);
+    let et = p[TFL_E_ISO];
+    let tfl_k = T::select(p[TFL_K_ISO], T::c(1.375) / et, p[TFL_K_ISO] <= zero);
+    let tfl = millard_tfl_curve(et, tfl_k, p[TFL_F_TOE], p[TFL_CURV]);
+    MillardCurves {
+        afl,
+        fv,
+        fvi,
+        fpe,
+        tfl,
+    }
+}
+
+/// Activation rate of the first-order model (OpenSim
+/// `MuscleFirstOrderActivationDynamicModel::calcDerivative`).
+#[inline(always)]
+pub fn millard_activation_rate<T: Real>(u: T, a: T, a_min: T, tau_act: T, tau_deact: T) -> T {
+    let ac = a.clampr(a_min, T::one());
+    let k = T::c(0.5) + T::c(1.5) * ac;
+    let tau = T::select(tau_deact / k, tau_act * k, u > ac);
+    (u - ac) / tau
+}
+
+/// Pennation geometry: `[h, sin α_max, cos α_max, l_min, l_pen]`: the
+/// parallelogram height, the cap, the fiber's lower bound
+/// (`m_minimumFiberLength`) and the pennation model's own minimum
+/// (`MuscleFixedWidthPennationModel::m_minimumFiberLength`).
+#[inline(always)]
+pub fn millard_geometry<T: Real>(p: &[T]) -> [T; 5] {
+    let l_opt = p[L_OPT];
+    let amax = p[ALPHA_MAX].min(T::c(std::f64::consts::FRAC_PI_2));
+    let h = l_opt * p[ALPHA_OPT].sin();
+    let sin_max = amax.sin();
+    let l_pen = T::select(
+        T::c(0.01) * l_opt,
+        h / sin_max.max(T::c(1.0e-30)),
+        amax > T::c(SIGNIFICANT_REAL),
+    );
+    let l_min = (p[AFL_L_MIN] * l_opt)
+        .max(l_pen)
+        .max(T::c(SIGNIFICANT_REAL));
+    [h, sin_max, amax.cos(), l_min, l_pen]
+}
+
+/// `[sin α, cos α, α]` at fiber length `l_m` (`calcPennationAngle`; `l_pen`
+/// from [`millard_geometry`]).
+#[inline(always)]
+pub fn millard_pennation<T: Real>(p: &[T], l_m: T, h: T, sin_max: T, l_pen: T) -> [T; 3] {
+    let amax = p[ALPHA_MAX].min(T::c(std::f64::consts::FRAC_PI_2));
+    let s = h / l_m;
+    let capped = s >= sin_max || l_m <= l_pen;
+    let penn = p[ALPHA_OPT] > T::c(f64::EPSILON);
+    let alpha = T::select(
+        T::zero(),
+        T::select(s.min(T::one()).asin(), amax, capped),
+        penn,
+    );
+    [alpha.sin(), alpha.cos(), alpha]
+}
+
+/// The damped fiber velocity: `[ṽ, f_V(ṽ)]` solving
+/// `(a f_L f_V(ṽ) + f_PE + β ṽ) cos α = f_T` (`calcDampedNormFiberVelocity`).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn millard_damped_velocity<T: Real>(
+    a: T,
+    fal: T,
+    fpe: T,
+    fse: T,
+    beta: T,
+    cos_a: T,
+    cv: &MillardCurves<T>,
+) -> [T; 2] {
+    let g = T::c(GUESS_FLOOR);
+    let one = T::one();
+    let zero = T::zero();
+    // guess: the undamped solution with floored a, f_L, cos(alpha), clamped to [-1, 1]
+    let fv_guess = (fse / cos_a.max(g) - fpe) / (a.max(g) * fal.max(g));
+    let mut v = millard_curve_eval(&cv.fvi, fv_guess, true)[0].clampr(-one, one);
+    // the residual rises at least at beta cos(alpha): bracket from the guess
+    let c = cos_a.max(T::c(COS_MIN));
+    let r0 = (a * fal * millard_curve_eval(&cv.fv, v, false)[0] + fpe + beta * v) * c - fse;
+    let w = r0 / (beta * c);
+    let mut lo = T::select(v, v - w, r0 > zero);
+    let mut hi = T::select(v - w, v, r0 > zero);
+    for _ in 0..DAMPED_ITERS {
+        let fv = millard_curve_eval(&cv.fv, v, false);
+        let r = (a * fal * fv[0] + fpe + beta * v) * c - fse;
+        let dr = (a * fal * fv[1] + beta) * c;
+        lo = T::select(lo, v, r < zero);
+        hi = T::select(hi, v, r >= zero);
+        let step = v - r / dr;
+        v = T::select(T::c(0.5) * (lo + hi), step, step >= lo && step <= hi);
+    }
+    [v, millard_curve_eval(&cv.fv, v, false)[0]]
+}
+
+/// Everything one evaluation of the muscle produces (normalised forces).
+#[derive(Debug, Clone, Copy)]
+pub struct MillardEval<T> {
+    /// Fiber length [m].
+    pub l_m: T,
+    /// Pennation angle [rad].
+    pub alpha: T,
+    /// cos α.
+    pub cos_a: T,
+    /// Fiber velocity [m/s].
+    pub v_m: T,
+    /// Active fiber force `a f_L f_V` [1].
+    pub f_act: T,
+    /// Passive fiber force `f_PE + β ṽ` [1].
+    pub f_pas: T,
+    /// Normalised tendon force (the actuator force over F_max) [1].
+    pub f_t: T,
+    /// Tendon stretch rate `dd/dt` [m/s] (0 for the rigid tendon).
+    pub d_dot: T,
+}
+
+/// Evaluates the muscle at MT length `len`, rate `len_dot`, activation
+/// state `a` and tendon stretch state `d` (`calcMuscleLengthInfo`,
+/// `calcFiberVelocityInfo`, `calcMuscleDynamicsInfo`).
+#[inline(always)]
+pub fn millard_eval<T: Real>(p: &[T], len: T, len_dot: T, a: T, d: T) -> MillardEval<T> {
+    let (l_opt, l_slack, v_max) = (p[L_OPT], p[L_SLACK], p[V_MAX]);
+    let zero = T::zero();
+    let one = T::one();
+    let rigid = p[RIGID_TENDON] >= T::c(0.5);
+    let damped = p[FIBER_DAMPING] >= T::c(MIN_DAMPING);
+    let beta = T::select(zero, p[FIBER_DAMPING], damped);
+    let cv = millard_curves(p);
+    let ac = a.clampr(p[A_MIN], one);
+    let geo = millard_geometry(p);
+    let (h, sin_max, cos_max, l_min, l_pen) = (geo[0], geo[1], geo[2], geo[3], geo[4]);
+    // fiber length along the tendon: from the stretch state, or the slack tendon if rigid
+    let stretch = T::select(d, zero, rigid);
+    let l_at = len - l_slack - stretch;
+    // below the pennation model's along-tendon minimum the fiber takes its minimum (calcFiberLength)
+    let short = l_at < l_pen * cos_max;
+    let l_raw = T::select((h * h + l_at * l_at).sqrt(), l_pen, short);
+    let l_m = l_raw.max(l_min);
+    // on the bound the tendon takes the rest of the length (and is slack if rigid)
+    let at_min = l_raw < l_min || short;
+    let pen = millard_pennation(p, l_m, h, sin_max, l_pen);
+    let (cos_a, alpha) = (pen[1], pen[2]);
+    let cos_d = cos_a.max(T::c(COS_MIN));
+    let strain = T::select(stretch, len - l_m * cos_a - l_slack, at_min) / l_slack;
+    let l_norm = l_m / l_opt;
+    let fal = millard_curve_eval(&cv.afl, l_norm, false)[0];
+    let fpe = millard_curve_eval(&cv.fpe, l_norm, false)[0];
+    let fse = millard_curve_eval(&cv.tfl, one + strain, false)[0];
+    let v_scale = v_max * l_opt;
+    // fiber velocity: kinematic (rigid), closed form (undamped) or damped equilibrium
+    let mut v_norm;
+    let mut fv;
+    if rigid {
+        v_norm = T::select(cos_a * len_dot / v_scale, zero, at_min);
+        fv = T::select(millard_curve_eval(&cv.fv, v_norm, false)[0], one, at_min);
+    } else if damped {
+        let dv = millard_damped_velocity(ac, fal, fpe, fse, beta, cos_a, &cv);
+        v_norm = dv[0];
+        fv = dv[1];
+    } else {
+        fv = (fse / cos_d - fpe) / (ac * fal).max(T::c(1.0e-30));
+        v_norm = millard_curve_eval(&cv.fvi, fv, true)[0];
+    }
+    // fiber on its lower bound and shortening: clamped (isFiberStateClamped)
+    let clamped = (l_m <= l_min && v_norm <= zero) || l_m < l_min;
+    v_norm = T::select(v_norm, zero, clamped);
+    fv = T::select(fv, one, clamped);
+    let f_act = T::select(ac * fal * fv, zero, clamped);
+    let f_pas = T::select(fpe + beta * v_norm, zero, clamped);
+    // rigid: a fiber force below zero is cut to zero
+    let f_fiber = T::select(f_act + f_pas, (f_act + f_pas).max(zero), rigid);
+    let f_t = T::select(fse, f_fiber * cos_a, rigid);
+    let v_m = v_norm * v_scale;
+    let d_dot = T::select(len_dot - v_m / cos_d, zero, rigid);
+    MillardEval {
+        l_m,
+        alpha,
+        cos_a,
+        v_m,
+        f_act,
+        f_pas,
+        f_t,
+        d_dot,
+    }
+}
+
+/// Tendon stretch `d = L − l_slack − l_M cos α` of fiber length `l_m`.
+#[inline(always)]
+pub fn millard_stretch_of<T: Real>(p: &[T], len: T, l_m: T) -> T {
+    let geo = millard_geometry(p);
+    let l = l_m.max(geo[3]);
+    let pen = millard_pennation(p, l, geo[0], geo[1], geo[4]);
+    len - p[L_SLACK] - l * pen[1]
+}
+
+/// OpenSim's static fiber equilibrium at activation `ac` (clamped): the
+/// fiber length where `(ac f_L + f_PE) cos α = f_T`, by bisection.
+#[inline(always)]
+pub fn millard_equilibrium<T: Real>(p: &[T], len: T, ac: T) -> T {
+    let cv = millard_curves(p);
+    let geo = millard_geometry(p);
+    let (h, sin_max, l_min, l_pen) = (geo[0], geo[1], geo[3], geo[4]);
+    let l_at = (len - p[L_SLACK]).max(T::zero());
+    let mut lo = l_min;
+    let mut hi = (h * h + l_at * l_at).sqrt().max(l_min);
+    for _ in 0..INIT_ITERS {
+        let mid = T::c(0.5) * (lo + hi);
+        let pen = millard_pennation(p, mid, h, sin_max, l_pen);
+        let l_norm = mid / p[L_OPT];
+        let fal = millard_curve_eval(&cv.afl, l_norm, false)[0];
+        let fpe = millard_curve_eval(&cv.fpe, l_norm, false)[0];
+        let lt_norm = (len - mid * pen[1]) / p[L_SLACK];
+        let fse = millard_curve_eval(&cv.tfl, lt_norm, false)[0];
+        let r = (ac * fal + fpe) * pen[1] - fse;
+        lo = T::select(lo, mid, r < T::zero());
+        hi = T::select(hi, mid, r >= T::zero());
+    }
+    T::c(0.5) * (lo + hi)
+}
+
+impl Model for Millard2012 {
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn init<T: Real>(
+        p: &[T],
+        _cv: &Curves<T>,
+        inp: &Inputs<T>,
+        given: Option<&State<T>>,
+    ) -> State<T> {
+        let zero = T::zero();
+        let one = T::one();
+        let rigid = p[RIGID_TENDON] >= T::c(0.5);
+        if let Some(g) = given {
+            // given (a, l_fiber), both clamped as OpenSim's setters do
+            let a = g[0].clampr(p[A_MIN], one);
+            let d = T::select(millard_stretch_of(p, inp.length, g[1]), zero, rigid);
+            return [a, d, zero, zero];
+        }
+        // activation steady for u(0), then the static fiber equilibrium
+        let a = inp.drive.clampr(p[A_MIN], one);
+        let l_m = millard_equilibrium(p, inp.length, a);
+        let d = T::select(millard_stretch_of(p, inp.length, l_m), zero, rigid);
+        [a, d, zero, zero]
+    }
+
+    fn deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
+        let zero = T::zero();
+        let u = inp.drive.clampr(zero, T::one());
+        let a_dot = millard_activation_rate(u, x[0], p[A_MIN], p[TAU_ACT], p[TAU_DEACT]);
+        let ev = millard_eval(p, inp.length, inp.velocity, x[0], x[1]);
+        [a_dot, ev.d_dot, zero, zero]
+    }
+
+    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
+        let f_max = p[F_MAX];
+        let zero = T::zero();
+        let ac = x[0].clampr(p[A_MIN], T::one());
+        let ev = millard_eval(p, inp.length, inp.velocity, x[0], x[1]);
+        // forces in newtons
+        let force = f_max * ev.f_t;
+        Outputs {
+            force,
+            channels: [
+                force,
+                ac,
+                ev.l_m,
+                ev.v_m,
+                f_max * ev.f_act,
+                f_max * ev.f_pas,
+                ev.alpha,
+                ev.f_t,
+            ],
+            state: [x[0], ev.l_m, zero, zero],
+        }
+    }
+
+    fn force_scale<T: Real>(p: &[T]) -> T {
+        p[F_MAX]
+    }
+
+    fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
+        let cv = millard_curves(p);
+        Some(match name {
+            "active-force-length" => millard_curve_eval(&cv.afl, x, false)[0],
+            "active-force-length-derivative" => millard_curve_eval(&cv.afl, x, false)[1],
+            "force-velocity" => millard_curve_eval(&cv.fv, x, false)[0],
+            "force-velocity-derivative" => millard_curve_eval(&cv.fv, x, false)[1],
+            "force-velocity-inverse" => millard_curve_eval(&cv.fvi, x, true)[0],
+            "force-velocity-inverse-derivative" => millard_curve_eval(&cv.fvi, x, true)[1],
+            "passive-force-length" => millard_curve_eval(&cv.fpe, x, false)[0],
+            "passive-force-length-derivative" => millard_curve_eval(&cv.fpe, x, false)[1],
+            "tendon-force-length" => millard_curve_eval(&cv.tfl, x, false)[0],
+            "tendon-force-length-derivative" => millard_curve_eval(&cv.tfl, x, false)[1],
+            _ => return None,
+        })
+    }
+
+    fn reference_length(p: &[f64]) -> f64 {
+        p[L_SLACK] + p[L_OPT] * p[ALPHA_OPT].cos()
+    }
+
+    fn check(p: &[f64]) -> std::result::Result<(), (String, String)> {
+        check_params(p)
+    }
+}
+
+fn err(field: &str, msg: String) -> std::result::Result<(), (String, String)> {
+    Err((field.to_string(), msg))
+}
+
+/// Every corner of a curve is C-shaped (the tangent intersection lies
+/// between its knots: `calcQuinticBezierCornerControlPoints`' check).
+fn check_corners(
+    k: &MillardCurve<f64>,
+    field: &str,
+    curve: &str,
+) -> std::result::Result<(), (String, String)> {
+    for i in 0..k.n - 1 {
+        let (x0, y0, d0, x1, y1, d1) = (k.x[i], k.y[i], k.d[i], k.x[i + 1], k.y[i + 1], k.d[i + 1]);
+        let xc = if (d0 - d1).abs() > ROOT_EPS {
+            (y1 - y0 - x1 * d1 + x0 * d0) / (d0 - d1)
+        } else {
+            0.5 * (x1 + x0)
+        };
+        let yc = (xc - x1) * d1 + y1;
+        let a = (xc - x0).powi(2) + (yc - y0).powi(2);
+        let b = (xc - x1).powi(2) + (yc - y1).powi(2);
+        let c = (x1 - x0).powi(2) + (y1 - y0).powi(2);
+        if !(c > a && c > b) || x1 <= x0 {
+            return err(
+                field,
+                format!("the {curve} parameters give a corner {i} that is not C-shaped (OpenSim rejects them)"),
+            );
+        }
+    }
+    Ok(())
+}
+
+/// OpenSim's checks of the curve parameters (the factory functions'
+/// `SimTK_ERRCHK`s and the muscle's), each naming its parameter.
+pub fn check_params(p: &[f64]) -> std::result::Result<(), (String, String)> {
+    let re = ROOT_EPS;
+    let (x0, x1, x3) = (p[AFL_L_MIN], p[AFL_L_TRANS], p[AFL_L_MAX]);
+    if !(x1 > x0 + re) {
+        return err(
+            "afl_l_trans",
+            format!("must exceed afl_l_min = {x0}, got {x1}"),
+        );
+    }
+    if !(1.0 > x1 + re) {
+        return err("afl_l_trans", format!("must be below 1, got {x1}"));
+    }
+    if !(x3 > 1.0 + re) {
+        return err("afl_l_max", format!("must exceed 1, got {x3}"));
+    }
+    let ub = (1.0 - p[AFL_MIN]) / (1.0 - x1);
+    if p[AFL_SLOPE] >= ub {
+        return err(
+            "afl_slope",
+            format!(
+                "must be below (1 - afl_min)/(1 - afl_l_trans) = {ub}, got {}",
+                p[AFL_SLOPE]
+            ),
+        );
+    }
+    let (at_c, near_c) = (p[FV_CONC_SLOPE_VMAX], p[FV_CONC_SLOPE_NEAR]);
+    let (at_e, near_e, gain) = (p[FV_ECC_SLOPE_VMAX], p[FV_ECC_SLOPE_NEAR], p[FV_ECC_GAIN]);
+    if near_c <= at_c {
+        return err(
+            "fv_conc_slope_near",
+            format!("must exceed fv_conc_slope_vmax = {at_c}, got {near_c}"),
+        );
+    }
+    if p[FV_ISO_SLOPE] <= 1.0 {
+        return err(
+            "fv_iso_slope",
+            format!("must exceed 1, got {}", p[FV_ISO_SLOPE]),
+        );
+    }
+    if at_e >= gain {
+        return err(
+            "fv_ecc_slope_vmax",
+            format!("must be below fv_ecc_gain = {gain}, got {at_e}"),
+        );
+    }
+    if near_e < at_e || near_e >= gain {
+        return err(
+            "fv_ecc_slope_near",
+            format!(
+                "must lie in [fv_ecc_slope_vmax, fv_ecc_gain) = [{at_e}, {gain}), got {near_e}"
+            ),
+        );
+    }
+    if near_c < 1.49e-8 || near_e < 1.49e-8 {
+        return err(
+            "fv_conc_slope_near",
+            "the slopes near v_max must be at least 1.49e-8".into(),
+        );
+    }
+    let (e0, e1) = (p[FPE_E_ZERO], p[FPE_E_ISO]);
+    if e1 <= e0 {
+        return err(
+            "fpe_e_iso",
+            format!("must exceed fpe_e_zero = {e0}, got {e1}"),
+        );
+    }
+    if p[FPE_K_ISO] > 0.0 && p[FPE_K_ISO] <= 1.0 / (e1 - e0) {
+        return err(
+            "fpe_k_iso",
+            format!(
+                "must exceed 1/(fpe_e_iso - fpe_e_zero) = {}, got {}",
+                1.0 / (e1 - e0),
+                p[FPE_K_ISO]
+            ),
+        );
+    }
+    if p[FPE_K_LOW] >= 1.0 / (e1 - e0) {
+        return err(
+            "fpe_k_low",
+            format!(
+                "must be below 1/(fpe_e_iso - fpe_e_zero) = {}, got {}",
+                1.0 / (e1 - e0),
+                p[FPE_K_LOW]
+            ),
+        );
+    }
+    if p[TFL_K_ISO] > 0.0 && p[TFL_K_ISO] <= 1.0 / p[TFL_E_ISO] {
+        return err(
+            "tfl_k_iso",
+            format!(
+                "must exceed 1/tfl_e_iso = {}, got {}",
+                1.0 / p[TFL_E_ISO],
+                p[TFL_K_ISO]
+            ),
+        );
+    }
+    if p[TFL_F_TOE] >= 1.0 {
+        return err(
+            "tfl_f_toe",
+            format!("must be below 1, got {}", p[TFL_F_TOE]),
+        );
+    }
+    if millard_is_classic(p) && p[A_MIN] < A_MIN_CLASSIC {
+        return err(
+            "a_min",
+            format!("must be at least {A_MIN_CLASSIC} for the undamped model with an elastic tendon (OpenSim's singularity guard), got {}", p[A_MIN]),
+        );
+    }
+    if p[ALPHA_OPT] >= p[ALPHA_MAX].min(std::f64::consts::FRAC_PI_2) && p[ALPHA_OPT] > 0.0 {
+        return err(
+            "alpha_opt",
+            format!(
+                "must be below alpha_max = {}, got {}",
+                p[ALPHA_MAX], p[ALPHA_OPT]
+            ),
+        );
+    }
+    let cv = millard_curves(p);
+    check_corners(&cv.afl, "afl_l_min", "ActiveForceLengthCurve")?;
+    check_corners(&cv.fv, "fv_iso_slope", "ForceVelocityCurve")?;
+    check_corners(&cv.fvi, "fv_iso_slope", "ForceVelocityInverseCurve")?;
+    check_corners(&cv.fpe, "fpe_k_low", "FiberForceLengthCurve")?;
+    check_corners(&cv.tfl, "tfl_f_toe", "TendonForceLengthCurve")?;
+    Ok(())
+}
