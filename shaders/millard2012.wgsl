@@ -17,9 +17,9 @@ struct MillardCorner {
     py: array<f32, 6>,
 }
 
-// 0.1 + 0.8 curviness (opensim scalecurviness)
+// 0.1 + 0.8 curviness (opensim scalecurviness), curviness above 1 acting as 1
 fn millard_scale_curviness(curviness: f32) -> f32 {
-    return 0.1 + 0.8 * curviness;
+    return 0.1 + 0.8 * min(curviness, 1.0);
 }
 
 // control points of the corner between two knots (calcquinticbeziercornercontrolpoints)

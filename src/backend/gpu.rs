@@ -663,6 +663,7 @@ pub fn steps_per_segment(plan: &Plan) -> u32 {
     // a model's own loops per derivative (degroote2016's damped Newton solve)
     let own: u64 = match plan.model {
         ModelId::DeGroote2016 => crate::models::degroote2016::NEWTON_ITERS as u64 + 1,
+        ModelId::Millard2012 => crate::models::millard2012::LOOPS_PER_DERIV,
         _ => 0,
     };
     let per_step = 4

@@ -83,14 +83,21 @@
 //! `fv_ecc_gain` is `max_eccentric_velocity_force_multiplier − 1`
 //! (OpenSim requires `eccentric_slope_near_vmax < multiplier − 1`, which a
 //! multiplicative spread of 1.4 breaks); `alpha_max` is accepted up to 2 and
-//! acts as π/2 above it; `fpe_k_iso` = 0 and `tfl_k_iso` = 0 mean OpenSim's
+//! acts as π/2 above it, and the curvinesses up to 1.25, acting as 1 above
+//! 1 (0.9 × 1.2 > 1); `fpe_k_iso` = 0 and `tfl_k_iso` = 0 mean OpenSim's
 //! fitted stiffness (`2/(e_iso − e_zero)`, `1.375/e_iso`), used when a file
 //! leaves the optional curve properties empty. Every other constraint of the
 //! factory functions is checked and reported with the parameter's name.
 //!
-//! `default_substeps` = 2 (**measured**, see README/BENCHMARKS: the
-//! cheapest count whose W1 and OpenSim-protocol forces stay within 1e-4
-//! F_max of 64 substeps on cpu-f64).
+//! `default_substeps` = 8 (**measured**, test `default_substeps_are_converged`):
+//! the cheapest count whose cpu-f64 RK4 force stays within 1e-4 F_max of 64
+//! substeps at every 1 ms record, on W1 (100 muscles, 600 steps) and on every
+//! OpenSim protocol case. Worst |ΔF|/F_max at 1, 2, 4, 8, 16 substeps: W1
+//! 2.4e-4, 1.3e-4, 5.1e-5, 3.2e-5, 5.5e-6; undamped sine 10 (unstable),
+//! 10, 4.5e-3, 5.9e-5, 3.3e-6 (the undamped elastic model is the stiff one:
+//! its fiber velocity is `f_V⁻¹(f_T/(a f_L))` with `a` near `a_min`); the
+//! damped and rigid cases are below 1e-4 from 4 substeps. The remainder at
+//! 4–8 substeps sits at the excitation pulse's edges.
 
 use crate::model::*;
 use crate::real::Real;
@@ -184,6 +191,15 @@ pub const BEZIER_ITERS: u32 = 8;
 pub const DAMPED_ITERS: u32 = 10;
 /// Bisection halvings of the initial fiber equilibrium.
 pub const INIT_ITERS: u32 = 60;
+
+/// Loop iterations of one curve evaluation: the segment search (at most 4)
+/// and the Bézier inversion.
+pub const LOOPS_PER_CURVE: u64 = 4 + BEZIER_ITERS as u64 + 1;
+/// Loop iterations of one derivative on the GPU (for the driver's time
+/// segments, which llvmpipe's loop limiter bounds): three curves, the damped
+/// solve's guess, bracket and final evaluations and its Newton steps.
+pub const LOOPS_PER_DERIV: u64 =
+    3 * LOOPS_PER_CURVE + 3 * LOOPS_PER_CURVE + DAMPED_ITERS as u64 * (LOOPS_PER_CURVE + 1) + 1;
 
 /// The model.
 pub struct Millard2012;
@@ -412,7 +428,7 @@ static PARAMS: &[ParamSpec] = &[
         "1",
         0.6,
         0.0,
-        1.0,
+        1.25,
         false,
         "ForceVelocityCurve concentric_curviness",
     ),
@@ -421,7 +437,7 @@ static PARAMS: &[ParamSpec] = &[
         "1",
         0.9,
         0.0,
-        1.0,
+        1.25,
         false,
         "ForceVelocityCurve eccentric_curviness",
     ),
@@ -466,7 +482,7 @@ static PARAMS: &[ParamSpec] = &[
         "1",
         0.75,
         0.0,
-        1.0,
+        1.25,
         false,
         "FiberForceLengthCurve curviness",
     ),
@@ -502,7 +518,7 @@ static PARAMS: &[ParamSpec] = &[
         "1",
         0.5,
         0.0,
-        1.0,
+        1.25,
         false,
         "TendonForceLengthCurve curviness",
     ),
@@ -646,7 +662,7 @@ static INFO: ModelInfo = ModelInfo {
     drive: DriveKind::Excitation,
     length_param: "l_opt",
     force_param: "F_max",
-    default_substeps: 2,
+    default_substeps: 8,
     presets: &[],
     shader: include_str!("../../shaders/millard2012.wgsl"),
     wgsl_consts,
@@ -677,10 +693,11 @@ pub struct MillardCorner<T> {
     pub py: [T; 6],
 }
 
-/// `0.1 + 0.8 curviness` (OpenSim `scaleCurviness`).
+/// `0.1 + 0.8 curviness` (OpenSim `scaleCurviness`), curviness above 1
+/// acting as 1 (**choice**, see the module docs).
 #[inline(always)]
 pub fn millard_scale_curviness<T: Real>(curviness: T) -> T {
-    T::c(0.1) + T::c(0.8) * curviness
+    T::c(0.1) + T::c(0.8) * curviness.min(T::one())
 }
 
 /// Control points of the corner from `(x0, y0)` with slope `d0` to `(x1, y1)`

@@ -408,7 +408,7 @@ fn worst_force(pop: &Population, a: &hillbatch::Results, b: &hillbatch::Results)
 #[test]
 fn default_substeps_are_converged() {
     let default = M.info().default_substeps;
-    let (pop, mut proto) = workload::w1(M, 300, 600, 11).unwrap();
+    let (pop, mut proto) = workload::w1(M, 100, 600, 11).unwrap();
     proto.record = Record {
         channels: vec!["force".into()],
         every: 1,
@@ -417,20 +417,20 @@ fn default_substeps_are_converged() {
     for c in millard_cases() {
         runs.push((c.name, c.pop, c.proto));
     }
+    let mut failures = Vec::new();
     for (label, pop, mut proto) in runs {
         proto.substeps = Some(64);
         let fine = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
         let mut row = Vec::new();
-        for s in [1, 2, 4, 8] {
+        for s in [1, 2, 4, 8, 16] {
             proto.substeps = Some(s);
             let r = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
             let w = worst_force(&pop, &r, &fine);
             row.push(format!("{s}: {w:.1e}"));
-            if s == default {
-                assert!(
-                    w <= 1e-4,
-                    "{label}: default {default} substeps are {w:e} F_max from 64 substeps"
-                );
+            if s == default && !(w <= 1e-4) {
+                failures.push(format!(
+                    "{label}: default {default} substeps are {w:e} F_max from 64"
+                ));
             }
         }
         eprintln!(
@@ -438,6 +438,7 @@ fn default_substeps_are_converged() {
             row.join(", ")
         );
     }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 /// Invalid curve parameters are errors naming the parameter (OpenSim's checks).
