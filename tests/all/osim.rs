@@ -197,7 +197,12 @@ fn squat_to_stand_nine_millard_muscles_map_to_millard2012() {
             ("tau_act", 0.010),
             ("tau_deact", 0.040),
             ("tfl_e_iso", 0.049),
-            ("afl_l_min", 0.4441),
+            // the file's ActiveForceLengthCurve (line 2463)
+            ("afl_l_min", 0.25),
+            ("afl_l_trans", 0.77),
+            ("afl_l_max", 1.9),
+            ("afl_slope", 0.75),
+            ("afl_min", 0.0),
             ("fv_ecc_gain", 0.4),
             ("fpe_k_iso", 0.0), // fitted
             ("alpha_max", 0.1f64.acos()),
@@ -702,9 +707,9 @@ fn cli_import_arm26_table_and_json() {
     assert!(sol.contains("millard2012"), "{sol}");
     for want in [
         "curve parameters read",
-        "ActiveForceLengthCurve(min_norm_active_fiber_length = 0.4441 (default)",
+        "ActiveForceLengthCurve(min_norm_active_fiber_length = 0.25, transition_norm_fiber_length = 0.77,",
         "ForceVelocityCurve(",
-        "max_eccentric_velocity_force_multiplier = 1.4 (default)",
+        "max_eccentric_velocity_force_multiplier = 1.4, concentric_curviness = 0.6 (default)",
         "FiberForceLengthCurve(strain_at_zero_force = 0, strain_at_one_norm_force = 0.7,",
         "TendonForceLengthCurve(strain_at_one_norm_force = 0.049 (default), stiffness_at_one_norm_force = 0 (fitted)",
     ] {
