@@ -198,6 +198,11 @@ fn parity_moving_inputs() {
             // needs a load: its parity body is in tests/all/lifemod.rs
             continue;
         }
+        if model == ModelId::Millard2012 {
+            // moving inputs with its own tolerance (1e-5 F_max):
+            // tests/all/millard2012.rs squat_to_stand_agrees_on_three_backends
+            continue;
+        }
         let n = 64;
         let mut b = Population::builder(model, n).spread(0.2, 5);
         if model == ModelId::Martins1998 {
