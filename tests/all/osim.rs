@@ -171,9 +171,7 @@ fn squat_to_stand_nine_millard_muscles_map_to_millard2012() {
         let all = m.notes.join("\n");
         assert!(
             all.contains("curve parameters read")
-                && all.contains(
-                    "ActiveForceLengthCurve(min_norm_active_fiber_length = 0.4441 (default)"
-                ),
+                && all.contains("ActiveForceLengthCurve(min_norm_active_fiber_length = 0.25,"),
             "{}: {all}",
             m.name
         );
