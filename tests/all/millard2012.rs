@@ -379,7 +379,7 @@ fn squat() -> Population {
 /// (measured 7.5e-6); on the GPU within 5e-5 F_max (measured 2.1e-5 on
 /// llvmpipe, soleus_r near t = 0.2 s while its force rises: its light
 /// damping, fiber_damping 0.01, makes the fiber velocity solve sensitive to
-/// llvmpipe's f32 transcendentals; the other eight muscles stay below 1e-5).
+/// llvmpipe's f32 transcendentals).
 /// Issue 10 asks 1e-5 on every backend: open for the GPU.
 #[test]
 fn squat_to_stand_agrees_on_three_backends() {
