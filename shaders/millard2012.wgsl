@@ -277,8 +277,12 @@ fn millard_pennation(p: Params, l_m: f32, h: f32, sin_max: f32, l_pen: f32) -> v
     let s = h / l_m;
     let capped = s >= sin_max || l_m <= l_pen;
     let penn = p.alpha_opt > 1.1920929e-7;
+    // sin of the angle, and cos as sqrt(1 - sin^2) (= cos(asin): no
+    // transcendental in the force path, llvmpipe's f32 ones are coarse)
+    let sin_a = select(0.0, select(min(s, 1.0), sin_max, capped), penn);
+    let cos_a = sqrt(max(1.0 - sin_a * sin_a, 0.0));
     let alpha = select(0.0, select(asin(min(s, 1.0)), amax, capped), penn);
-    return vec3<f32>(sin(alpha), cos(alpha), alpha);
+    return vec3<f32>(sin_a, cos_a, alpha);
 }
 
 // the damped fiber velocity (v, f_v(v)): (a f_l f_v(v) + f_pe + beta v) cos = f_t (calcdampednormfibervelocity)

@@ -1038,12 +1038,16 @@ pub fn millard_pennation<T: Real>(p: &[T], l_m: T, h: T, sin_max: T, l_pen: T) -
     let s = h / l_m;
     let capped = s >= sin_max || l_m <= l_pen;
     let penn = p[ALPHA_OPT] > T::c(f64::EPSILON);
+    // sin of the angle, and cos as sqrt(1 - sin^2) (= cos(asin): no
+    // transcendental in the force path, llvmpipe's f32 ones are coarse)
+    let sin_a = T::select(T::zero(), T::select(s.min(T::one()), sin_max, capped), penn);
+    let cos_a = (T::one() - sin_a * sin_a).max(T::zero()).sqrt();
     let alpha = T::select(
         T::zero(),
         T::select(s.min(T::one()).asin(), amax, capped),
         penn,
     );
-    [alpha.sin(), alpha.cos(), alpha]
+    [sin_a, cos_a, alpha]
 }
 
 /// The damped fiber velocity: `[ṽ, f_V(ṽ)]` solving

@@ -375,12 +375,9 @@ fn squat() -> Population {
 
 /// All nine muscles of squatToStand_3dof9musc.osim (damped, rigid
 /// tendons, pennated, fiber_damping 0.01 on soleus_r) on three backends:
-/// force within 1e-5 F_max of cpu-f64 at every record on cpu-f32
-/// (measured 7.5e-6); on the GPU within 5e-5 F_max (measured 2.1e-5 on
-/// llvmpipe, soleus_r near t = 0.2 s while its force rises: its light
-/// damping, fiber_damping 0.01, makes the fiber velocity solve sensitive to
-/// llvmpipe's f32 transcendentals).
-/// Issue 10 asks 1e-5 on every backend: open for the GPU.
+/// force within 1e-5 F_max of cpu-f64 at every record (measured 7.8e-6 on
+/// cpu-f32 and on llvmpipe, once cos α is `sqrt(1 − sin²α)` instead of
+/// llvmpipe's coarse f32 `cos(asin)`, which had reached 5e-5 on soleus_r).
 #[test]
 fn squat_to_stand_agrees_on_three_backends() {
     let pop = squat();
@@ -430,7 +427,7 @@ fn squat_to_stand_agrees_on_three_backends() {
                 let (got, want) = (t.get(0, k, i), t64.get(0, k, i));
                 let e = (got - want).abs() / fmax[i];
                 worst = worst.max(e);
-                let tol = if name == "gpu" { 5e-5 } else { 1e-5 };
+                let tol = 1e-5;
                 assert!(
                     e <= tol,
                     "squatToStand on {name}: muscle {i} force at t = {}: {got} vs cpu-f64 {want} (|diff| {e:e} F_max)",
