@@ -12,6 +12,7 @@ mod haeufle2014;
 mod import_bad;
 mod lifemod;
 mod loads;
+mod millard2012;
 mod mjcf;
 mod montecarlo;
 mod mujoco;
