@@ -14,12 +14,13 @@ use hillbatch::backend::cpu::CpuBackend;
 use hillbatch::{ModelId, Path, Population, Protocol, Record, Results, Status};
 
 /// Models whose drive is an excitation filtered by activation dynamics.
-const MODELS: [ModelId; 5] = [
+const MODELS: [ModelId; 6] = [
     ModelId::Martins1998,
     ModelId::DeGroote2016,
     ModelId::Thelen2003,
     ModelId::Mujoco,
     ModelId::Haeufle2014,
+    ModelId::Millard2012,
 ];
 const SUBSTEPS: [u32; 5] = [1, 4, 16, 64, 256];
 const TOL: f64 = 1e-6;
@@ -112,5 +113,13 @@ fn degroote2016_rigid_activation_does_not_stall_in_f32() {
     check(
         "degroote2016 rigid",
         &population(ModelId::DeGroote2016, true),
+    );
+}
+
+#[test]
+fn millard2012_rigid_activation_does_not_stall_in_f32() {
+    check(
+        "millard2012 rigid",
+        &population(ModelId::Millard2012, true),
     );
 }

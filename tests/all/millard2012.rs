@@ -258,7 +258,8 @@ fn trajectories_match_opensim() {
 
 /// W1 parity (300 muscles, 600 steps), cpu-f32 and the GPU against cpu-f64:
 /// force at every record and the summaries within 1e-5 F_max, activation
-/// within 1e-5 (f32's activation stall near 1 is ~1.3e-6, issue 10 item 3). (Not the shared body: its summary tolerance, 1e-4 of the
+/// within 1e-6 (the compensated state update keeps f32's activation from
+/// stalling near 1, issue 10 item 3). (Not the shared body: its summary tolerance, 1e-4 of the
 /// value plus 1e-6 F_max, is below what f32 resolves of this model's resting
 /// force, 1 % of F_max held by the tendon's toe: measured 2.3e-6 F_max on
 /// cpu-f32.)
@@ -309,10 +310,10 @@ fn parity_millard2012() {
                     t.times[k]
                 );
                 let (got, want) = (t.get(1, k, i), t64.get(1, k, i));
-                // f32 activation near 1 stalls by ~1e-6 (issue 10 item 3,
-                // the integrators' f32 activation formulation): 1e-5 here
+                // no f32 stall near a = 1 (compensated state update,
+                // issue 10 item 3): 1e-6 as in tests/all/activation_f32.rs
                 assert!(
-                    (got - want).abs() <= 1e-5,
+                    (got - want).abs() <= 1e-6,
                     "{name}: muscle {i} activation at t = {}: {got} vs cpu-f64 {want}",
                     t.times[k]
                 );
