@@ -75,7 +75,9 @@ fn degroote_activation_rate(u: f32, a: f32, tau_act: f32, tau_deact: f32, b: f32
 fn degroote_fiber_velocity(y: f32, afl: f32, beta: f32) -> f32 {
     let vm = DG_V_NORM_MAX;
     // undamped: closed-form inverse, the f_v target clamped to f_v([-1, 1])
-    let fv_target = clamp(y / max(afl, DG_ACTIVE_EPS), degroote_fv(-vm), degroote_fv(vm));
+    let fv_lo = degroote_fv(-vm);
+    let fv_hi = degroote_fv(vm);
+    let fv_target = clamp(y / max(afl, DG_ACTIVE_EPS), fv_lo, fv_hi);
     var v = clamp(degroote_fv_inverse(fv_target), -vm, vm);
     if (beta > 0.0) {
         // damped: bracketed newton on g(v) = a f_l f_v(v) + beta v - y
@@ -90,12 +92,27 @@ fn degroote_fiber_velocity(y: f32, afl: f32, beta: f32) -> f32 {
             v = select(0.5 * (lo + hi), step, step >= lo && step <= hi);
         }
         // root outside [-1, 1]: the bound
-        let g_lo = afl * degroote_fv(-vm) - beta * vm - y;
-        let g_hi = afl * degroote_fv(vm) + beta * vm - y;
+        let g_lo = afl * fv_lo - beta * vm - y;
+        let g_hi = afl * fv_hi + beta * vm - y;
         v = select(v, -vm, g_lo >= 0.0);
         v = select(v, vm, g_hi <= 0.0);
     }
     return v;
+}
+
+// the balance has no root in [-1, 1]: the velocity is the bound
+fn degroote_velocity_clamped(y: f32, afl: f32, beta: f32) -> bool {
+    let vm = DG_V_NORM_MAX;
+    let g_lo = afl * degroote_fv(-vm) - beta * vm - y;
+    let g_hi = afl * degroote_fv(vm) + beta * vm - y;
+    return g_lo > 0.0 || g_hi < 0.0;
+}
+
+// damping of the velocity solve: beta, floored so that the fiber-tendon
+// relaxation is no faster than tau_relax_min (see the rust twin)
+fn degroote_damping(beta: f32, afl: f32, ft_slope: f32, v_scale: f32, l_slack: f32, cos_a: f32) -> f32 {
+    let d_min = ft_slope * v_scale * DG_TAU_RELAX_MIN / (l_slack * cos_a * cos_a);
+    return max(beta, d_min - afl * DG_FV_SLOPE0);
 }
 
 struct DeGrooteEval {
@@ -107,6 +124,7 @@ struct DeGrooteEval {
     f_pas: f32,
     f_t: f32,
     f_t_dot: f32,
+    clamped: bool,
 }
 
 // one evaluation of the muscle (normalised forces)
@@ -137,18 +155,23 @@ fn degroote_eval(p: Params, len: f32, len_dot: f32, a: f32, ft_state: f32, kin_v
     let afl = a * degroote_fl(l_norm, width);
     let fp = degroote_fpe(l_norm, e0_m);
     // fiber velocity: kinematic (tendon length fixed) or from the force balance
-    let v_kin = cos_a * len_dot / v_scale;
-    let v_eq = degroote_fiber_velocity(ft_c / cos_a - fp, afl, beta);
+    // (compliant: the damping floored for the relaxation time, f_t' = kt (f_t + c3))
     let kin = kin_v || rigid;
+    let ft_slope = kt * (ft_c + DG_C3);
+    let beta_eff = select(degroote_damping(beta, afl, ft_slope, v_scale, l_slack, cos_a), beta, kin);
+    let v_kin = cos_a * len_dot / v_scale;
+    let y = ft_c / cos_a - fp;
+    let v_eq = degroote_fiber_velocity(y, afl, beta_eff);
+    let clamped = degroote_velocity_clamped(y, afl, beta_eff);
     let v_norm = select(v_eq, clamp(v_kin, -DG_V_NORM_MAX, DG_V_NORM_MAX), kin);
     // fiber forces along the fiber
     let f_act = afl * degroote_fv(v_norm);
-    let f_pas = fp + beta * v_norm;
+    let f_pas = fp + beta_eff * v_norm;
     let f_t = select(ft_c, (f_act + f_pas) * cos_a, rigid);
-    // tendon force rate from the tendon stretch rate, f_t' = kt (f_t + c3)
+    // tendon force rate from the tendon stretch rate
     let v_m = select(v_norm * v_scale, cos_a * len_dot, kin);
     let v_t = len_dot - v_m / cos_a;
-    let f_t_dot = select(kt * (ft_c + DG_C3) * v_t / l_slack, 0.0, rigid);
+    let f_t_dot = select(ft_slope * v_t / l_slack, 0.0, rigid);
     var ev: DeGrooteEval;
     ev.l_m = l_m;
     ev.cos_a = cos_a;
@@ -158,6 +181,7 @@ fn degroote_eval(p: Params, len: f32, len_dot: f32, a: f32, ft_state: f32, kin_v
     ev.f_pas = f_pas;
     ev.f_t = f_t;
     ev.f_t_dot = f_t_dot;
+    ev.clamped = clamped && !kin;
     return ev;
 }
 

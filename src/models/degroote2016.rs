@@ -193,6 +193,9 @@ pub const TANH_ARG_MAX: f64 = 20.0;
 pub const INIT_ITERS: u32 = 40;
 /// Newton iterations of the damped fiber velocity.
 pub const NEWTON_ITERS: u32 = 8;
+/// Shortest fiber–tendon relaxation time the velocity solve allows \[s\]
+/// ([`degroote_damping`]; one default substep, 1 ms/4).
+pub const TAU_RELAX_MIN: f64 = 2.5e-4;
 
 /// The model.
 pub struct DeGroote2016;
@@ -451,6 +454,8 @@ fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
         ("DG_TANH_ARG_MAX", f(TANH_ARG_MAX)),
         ("DG_INIT_ITERS", WgslConst::U32(INIT_ITERS)),
         ("DG_NEWTON_ITERS", WgslConst::U32(NEWTON_ITERS)),
+        ("DG_TAU_RELAX_MIN", f(TAU_RELAX_MIN)),
+        ("DG_FV_SLOPE0", f(D1 * D2 / (1.0 + D3 * D3).sqrt())),
     ]
 }
 
@@ -576,12 +581,14 @@ pub fn degroote_activation_rate<T: Real>(u: T, a: T, tau_act: T, tau_deact: T, b
 /// form (exact when β = 0), then for β > 0 a bracketed Newton iteration on
 /// [−1, 1] (a bisection step where Newton leaves the closed bracket; closed,
 /// so a converged iterate that lands on a bracket end stays), and the bound
-/// where the root lies outside [−1, 1].
+/// where the root lies outside [−1, 1] ([`degroote_velocity_clamped`]).
 #[inline(always)]
 pub fn degroote_fiber_velocity<T: Real>(y: T, afl: T, beta: T) -> T {
     let vm = T::c(V_NORM_MAX);
     // undamped: closed-form inverse, the f_v target clamped to f_v([-1, 1])
-    let fv_target = (y / afl.max(T::c(ACTIVE_EPS))).clampr(degroote_fv(-vm), degroote_fv(vm));
+    let fv_lo = degroote_fv(-vm);
+    let fv_hi = degroote_fv(vm);
+    let fv_target = (y / afl.max(T::c(ACTIVE_EPS))).clampr(fv_lo, fv_hi);
     let mut v = degroote_fv_inverse(fv_target).clampr(-vm, vm);
     if beta > T::zero() {
         // damped: bracketed newton on g(v) = a f_l f_v(v) + beta v - y
@@ -596,12 +603,52 @@ pub fn degroote_fiber_velocity<T: Real>(y: T, afl: T, beta: T) -> T {
             v = T::select(T::c(0.5) * (lo + hi), step, step >= lo && step <= hi);
         }
         // root outside [-1, 1]: the bound
-        let g_lo = afl * degroote_fv(-vm) - beta * vm - y;
-        let g_hi = afl * degroote_fv(vm) + beta * vm - y;
+        let g_lo = afl * fv_lo - beta * vm - y;
+        let g_hi = afl * fv_hi + beta * vm - y;
         v = T::select(v, -vm, g_lo >= T::zero());
         v = T::select(v, vm, g_hi <= T::zero());
     }
     v
+}
+
+/// True when the balance `a f_L f_V(ṽ) + β ṽ = y` of
+/// [`degroote_fiber_velocity`] has no root in [−1, 1], so that the velocity
+/// returned is the bound ±1 (the muscle's velocity solve is on its clamp).
+#[inline(always)]
+pub fn degroote_velocity_clamped<T: Real>(y: T, afl: T, beta: T) -> bool {
+    let vm = T::c(V_NORM_MAX);
+    let g_lo = afl * degroote_fv(-vm) - beta * vm - y;
+    let g_hi = afl * degroote_fv(vm) + beta * vm - y;
+    g_lo > T::zero() || g_hi < T::zero()
+}
+
+/// Damping the fiber-velocity solve uses: the fiber's own β, raised where
+/// the fiber–tendon relaxation would be faster than [`TAU_RELAX_MIN`]
+/// (**choice**, issue 10 item 4). Linearised at ṽ = 0, the compliant
+/// tendon's force relaxes at the rate
+/// `λ = f_T'(l̃_T) v_max l_opt/(l_slack cos²α (a f_L f_V'(0) + β))`,
+/// which grows like 1/a: at a = 1e-4 it is ≈ 10⁶ /s and no explicit step of
+/// 0.25 ms is stable (the velocity then flips between ±v_max every step).
+/// The slope `a f_L f_V'(0) + β` is therefore floored at
+/// `d_min = f_T' v_max l_opt τ_min/(l_slack cos²α)`, i.e.
+/// `β_eff = max(β, d_min − a f_L f_V'(0))`, so λ ≤ 1/τ_min. Where the
+/// muscle's own rate is slower (a ≳ 5e-3 at the defaults, every active
+/// state) `β_eff = β` and nothing changes; where it applies the fiber is
+/// within τ_min of its passive equilibrium, ṽ ≈ 0, and the extra damping
+/// force `(β_eff − β) ṽ` stays below 1e-4 (OpenSim's own answer to the
+/// same stiffness is RungeKuttaMerson's step shrinking like a).
+#[inline(always)]
+pub fn degroote_damping<T: Real>(
+    beta: T,
+    afl: T,
+    ft_slope: T,
+    v_scale: T,
+    l_slack: T,
+    cos_a: T,
+) -> T {
+    let d_min = ft_slope * v_scale * T::c(TAU_RELAX_MIN) / (l_slack * cos_a * cos_a);
+    let slope0 = T::c(D1 * D2 / (1.0 + D3 * D3).sqrt());
+    beta.max(d_min - afl * slope0)
 }
 
 /// Everything one evaluation of the muscle produces (normalised forces).
@@ -623,6 +670,8 @@ pub struct DeGrooteEval<T> {
     pub f_t: T,
     /// Rate of the normalised tendon force [1/s] (compliant; 0 if rigid).
     pub f_t_dot: T,
+    /// The velocity solve has no root in [−1, 1]: ṽ is the bound.
+    pub clamped: bool,
 }
 
 /// Evaluates the muscle at MT length `len`, rate `len_dot`, activation `a`
@@ -661,18 +710,27 @@ pub fn degroote_eval<T: Real>(
     let afl = a * degroote_fl(l_norm, width);
     let fp = degroote_fpe(l_norm, e0_m);
     // fiber velocity: kinematic (tendon length fixed) or from the force balance
-    let v_kin = cos_a * len_dot / v_scale;
-    let v_eq = degroote_fiber_velocity(ft_c / cos_a - fp, afl, beta);
+    // (compliant: the damping floored for the relaxation time, f_t' = kt (f_t + c3))
     let kin = kin_v || rigid;
+    let ft_slope = kt * (ft_c + T::c(C3));
+    let beta_eff = T::select(
+        degroote_damping(beta, afl, ft_slope, v_scale, l_slack, cos_a),
+        beta,
+        kin,
+    );
+    let v_kin = cos_a * len_dot / v_scale;
+    let y = ft_c / cos_a - fp;
+    let v_eq = degroote_fiber_velocity(y, afl, beta_eff);
+    let clamped = degroote_velocity_clamped(y, afl, beta_eff);
     let v_norm = T::select(v_eq, v_kin.clampr(-T::c(V_NORM_MAX), T::c(V_NORM_MAX)), kin);
     // fiber forces along the fiber
     let f_act = afl * degroote_fv(v_norm);
-    let f_pas = fp + beta * v_norm;
+    let f_pas = fp + beta_eff * v_norm;
     let f_t = T::select(ft_c, (f_act + f_pas) * cos_a, rigid);
-    // tendon force rate from the tendon stretch rate, f_t' = kt (f_t + c3)
+    // tendon force rate from the tendon stretch rate
     let v_m = T::select(v_norm * v_scale, cos_a * len_dot, kin);
     let v_t = len_dot - v_m / cos_a;
-    let f_t_dot = T::select(kt * (ft_c + T::c(C3)) * v_t / l_slack, zero, rigid);
+    let f_t_dot = T::select(ft_slope * v_t / l_slack, zero, rigid);
     DeGrooteEval {
         l_m,
         cos_a,
@@ -682,6 +740,7 @@ pub fn degroote_eval<T: Real>(
         f_pas,
         f_t,
         f_t_dot,
+        clamped: clamped && !kin,
     }
 }
 

@@ -403,11 +403,12 @@ fn degroote_start(c: &OsimCase) -> Vec<f64> {
 /// down to a ≈ 1e-5 before the pulse and 2e-4 after it (the case ends at
 /// 0.75 s: OpenSim's run time grows like 1/a).
 ///
-/// Not yet met (issue 10, item 4): once a < 1e-3 the fiber velocity of the
-/// compliant tendon sits on the ±v_max clamp and chatters, 4.9e-3 F_max
-/// from OpenSim at t = 0.063 s (a ≈ 1e-4) at the default 4 substeps.
+/// Issue 10, item 4: below a ≈ 1e-3 the compliant tendon's relaxation is
+/// faster than an explicit substep can follow (the velocity used to flip
+/// between ±v_max, 4.9e-3 F_max at t = 0.063 s); the velocity solve's
+/// damping floor (`degroote_damping`, relaxation time ≥ 0.25 ms) keeps it
+/// within the tolerances at the default 4 substeps.
 #[test]
-#[ignore = "issue 10 item 4 open: degroote2016 at a < 1e-3 chatters on the v_max clamp (4.9e-3 F_max)"]
 fn degroote2016_zero_rest_matches_opensim_with_a_min_0() {
     assert_case(
         "degroote2016_zero_rest_iso",
