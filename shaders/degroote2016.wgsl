@@ -238,6 +238,12 @@ fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
     return o;
 }
 
+// the compliant fiber velocity solve on its +-v_max bound
+fn model_clamped(p: Params, inp: Inputs, x: vec4<f32>) -> bool {
+    let ev = degroote_eval(p, inp.length, inp.velocity, clamp(x.x, 0.0, 1.0), x.y, false);
+    return ev.clamped;
+}
+
 fn model_force_scale(p: Params) -> f32 {
     return p.f_max;
 }

@@ -110,6 +110,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var impulse = 0.0;
     var prev_f = 0.0;
     var reached = 0u;
+    // steps whose state has the model's algebraic solve on a bound (model_clamped)
+    var clamped_steps = 0u;
     if (cfg.k_begin == 0u) {
         // initial state and outputs at t = 0 (a load starts at x0, v0)
         var x0 = vec4<f32>(0.0);
@@ -161,6 +163,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             bitcast<f32>(summary[17u * n + i]),
             bitcast<f32>(summary[18u * n + i]),
         );
+        clamped_steps = summary[19u * n + i];
         if (reached != cfg.k_begin) {
             // the previous segment stopped early: leave everything as it is,
             // the host sees the shortfall and reports it
@@ -211,6 +214,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                     t_peak = f32(k + 1u) * dt;
                 }
                 prev_f = out.force;
+                clamped_steps += select(0u, 1u, model_clamped(p, in1, xn));
             }
         }
         if (cfg.n_records > 0u && (k + 1u) % cfg.every == 0u) {
@@ -239,4 +243,5 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     summary[16u * n + i] = bitcast<u32>(comp.y);
     summary[17u * n + i] = bitcast<u32>(comp.z);
     summary[18u * n + i] = bitcast<u32>(comp.w);
+    summary[19u * n + i] = clamped_steps;
 }

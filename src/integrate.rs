@@ -35,6 +35,8 @@ pub struct MuscleSummary<T> {
     pub status: u32,
     /// Step of divergence (0 if none).
     pub step: u32,
+    /// Steps whose state had the model's solve on a bound ([`Model::clamped`]).
+    pub clamped_steps: u32,
 }
 
 /// The packed run narrowed to `T`, shared by all muscles.
@@ -381,6 +383,7 @@ pub fn run_muscle_with<T: Real, M: Model>(
     let mut t_peak = T::zero();
     let mut impulse = T::zero();
     let mut prev_f = out.force;
+    let mut clamped_steps = 0u32;
     let record = |traj: &mut [T], r: usize, o: &Outputs<T>, inp: &Inputs<T>| {
         for (k, &ch) in plan.channels.iter().enumerate() {
             traj[r * nch + k] = pick_channel(o, inp, ch);
@@ -420,6 +423,7 @@ pub fn run_muscle_with<T: Real, M: Model>(
                     t_peak = T::c((k + 1) as f64) * dt;
                 }
                 prev_f = out.force;
+                clamped_steps += M::clamped(p, &cv, &in1, &xn) as u32;
             }
         }
         if plan.n_records > 0 && (k + 1) % plan.every == 0 {
@@ -434,5 +438,6 @@ pub fn run_muscle_with<T: Real, M: Model>(
         final_state: out.state,
         status,
         step: div_step,
+        clamped_steps,
     }
 }

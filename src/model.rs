@@ -389,6 +389,13 @@ pub trait Model: Send + Sync + 'static {
             .map(|k| p[k])
             .unwrap_or(1.0)
     }
+    /// True when the model's algebraic solve at this state sits on a bound
+    /// instead of a root (e.g. a fiber velocity clamped to ±v_max), counted
+    /// per step in `Summary::clamped_steps`. WGSL twin `model_clamped`
+    /// (optional; absent means never). Default: never.
+    fn clamped<T: Real>(_p: &[T], _cv: &Curves<T>, _inp: &Inputs<T>, _x: &State<T>) -> bool {
+        false
+    }
     /// Cross-field checks beyond the per-parameter ranges: `(field, reason)`.
     fn check(_p: &[f64]) -> std::result::Result<(), (String, String)> {
         Ok(())

@@ -49,7 +49,9 @@
 //! `fiber_damping` (0.0), `activation_dynamics_smoothing` → `b_act` (0.1,
 //! OpenSim's default, the published model's value), `ignore_tendon_compliance`
 //! → `rigid_tendon` (false → 0). OpenSim's DeGroote muscle has no minimum
-//! activation, so `a_min` is not set (the model's default applies).
+//! activation, so `a_min` is set to 0 (the model's own default, 0.01, is for
+//! hand-built populations; at a → 0 its velocity solve's damping floor
+//! keeps the compliant tendon stable).
 //!
 //! `Millard2012EquilibriumMuscle` → `degroote2016`: `activation_time_constant`
 //! → `tau_act` (0.010 s), `deactivation_time_constant` → `tau_deact`
@@ -597,6 +599,9 @@ fn read_muscle(
             );
         }
         "DeGrooteFregly2016Muscle" => {
+            // no activation floor in OpenSim: a_min = 0 (degroote2016's
+            // damping floor keeps it stable at a -> 0, issue 10 item 4)
+            params.push(("a_min".into(), 0.0));
             if set_flag("ignore_passive_fiber_force")? {
                 notes.push(
                     "ignore_passive_fiber_force = true not carried: degroote2016 always has its passive fiber force"

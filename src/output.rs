@@ -23,7 +23,9 @@
 //!   (summaries only; trajectories need `.npz` or `.csv`).
 //! - `.npz`: one array per quantity: `peak_force`, `time_of_peak`,
 //!   `final_force`, `impulse` (float64, `(n,)`), `status` (int32),
-//!   `diverged_step` (int64, −1 if none), `names` (`<U`, NumPy `str`: each
+//!   `diverged_step` (int64, −1 if none), `clamped_steps` (int64: steps
+//!   whose state had the model's algebraic solve on a bound, see
+//!   `Summary::clamped_steps`; the CLI warns when any is nonzero), `names` (`<U`, NumPy `str`: each
 //!   muscle's name, else `muscle_<i>`), `final_<state>` (float64;
 //!   `final_state_<state>` where that would repeat a summary's name), and
 //!   with trajectories `time` (`(n_records,)`, s) and one `<channel>` array
@@ -174,13 +176,14 @@ pub fn final_state_keys(r: &Results) -> Vec<String> {
 
 /// Names of the per-muscle summary arrays of an `.npz` file (besides the
 /// final states), plus `time`.
-const SUMMARY_KEYS: [&str; 7] = [
+const SUMMARY_KEYS: [&str; 8] = [
     "peak_force",
     "time_of_peak",
     "final_force",
     "impulse",
     "status",
     "diverged_step",
+    "clamped_steps",
     "time",
 ];
 
@@ -431,6 +434,13 @@ fn write_npz(path: &Path, r: &Results, extra: &[ParamColumn]) -> Result<()> {
         "diverged_step",
         &[n],
         r.status.iter().map(|st| st.step()),
+    )
+    .map_err(&e)?;
+    npz_put(
+        &mut npz,
+        "clamped_steps",
+        &[n],
+        (0..r.n).map(|i| s.clamped_steps.get(i).copied().unwrap_or(0) as i64),
     )
     .map_err(&e)?;
     npz_put_names(&mut npz, r).map_err(&e)?;

@@ -65,6 +65,18 @@ pub struct Summary {
     pub impulse: Vec<f64>,
     /// Final public state, `[state][muscle]` (units: see `hillbatch models`).
     pub final_state: Vec<Vec<f64>>,
+    /// Steps at which the model's algebraic solve sat on a bound instead of
+    /// a root (degroote2016: the compliant fiber velocity at ±v_max); 0 for
+    /// models without such a solve. Nonzero means the trajectory there is
+    /// not the model's equilibrium: refine the step.
+    pub clamped_steps: Vec<u32>,
+}
+
+impl Summary {
+    /// Number of muscles with at least one clamped step.
+    pub fn clamped_muscles(&self) -> usize {
+        self.clamped_steps.iter().filter(|&&c| c > 0).count()
+    }
 }
 
 /// Recorded trajectories.

@@ -22,8 +22,9 @@ pub const DRIVER_WGSL: &str = include_str!("../shaders/driver.wgsl");
 /// impulse, public state (4), status, divergence step, integrator state (4),
 /// the step reached and the compensation of the state's sum (4) (the
 /// integrator state, the step and the compensation let the next time
-/// segment resume).
-pub const SUMMARY_WORDS: usize = 19;
+/// segment resume), and the count of steps whose state had the model's
+/// algebraic solve on a bound ([`crate::model::Model::clamped`]).
+pub const SUMMARY_WORDS: usize = 20;
 /// Loop iterations one dispatch may spend on its time steps. llvmpipe ends
 /// every loop of an invocation after 65 535 iterations in all (its loop
 /// limiter), so long runs are split into time segments within this budget,
@@ -127,12 +128,19 @@ pub fn prelude(model: ModelId) -> String {
 /// The complete WGSL module of `model`.
 pub fn module_source(model: ModelId) -> String {
     let info = model.info();
+    // a model without a clamped solve: never on a bound (Model::clamped's default)
+    let clamped_default = if info.shader.contains("fn model_clamped(") {
+        ""
+    } else {
+        "fn model_clamped(p: Params, inp: Inputs, x: vec4<f32>) -> bool {\n    return false;\n}\n"
+    };
     [
         prelude(model).as_str(),
         TYPES_WGSL,
         PATHS_WGSL,
         INTEGRATE_WGSL,
         info.shader,
+        clamped_default,
         DRIVER_WGSL,
     ]
     .join("\n")

@@ -113,6 +113,7 @@ fn assemble<T: Real>(
         final_force: Vec::with_capacity(n),
         impulse: Vec::with_capacity(n),
         final_state: vec![Vec::with_capacity(n); ns],
+        clamped_steps: Vec::with_capacity(n),
     };
     let mut status = Vec::with_capacity(n);
     let nch = plan.channels.len();
@@ -127,6 +128,7 @@ fn assemble<T: Real>(
             col.push(s.final_state[q].f());
         }
         status.push(Status::from_code(s.status, s.step));
+        summary.clamped_steps.push(s.clamped_steps);
         for r in 0..nrec {
             for c in 0..nch {
                 data[c][r * n + i] = traj[r * nch + c].f();
@@ -141,6 +143,7 @@ fn assemble<T: Real>(
         summary.time_of_peak[i] = 0.0;
         summary.final_force[i] = 0.0;
         summary.impulse[i] = 0.0;
+        summary.clamped_steps[i] = 0;
         for col in summary.final_state.iter_mut() {
             col[i] = 0.0;
         }

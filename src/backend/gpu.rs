@@ -915,6 +915,7 @@ impl Backend for GpuBackend {
                     final_state: st,
                     status: sum[8 * m + j],
                     step: sum[9 * m + j],
+                    clamped_steps: sum[19 * m + j],
                 };
                 let mut tj = vec![0.0f32; if traj_bytes > 0 { nrec * nch } else { 0 }];
                 for r in 0..if traj_bytes > 0 { nrec } else { 0 } {

@@ -59,6 +59,7 @@ pub fn main(a: Args) -> Result<()> {
     let res = run_with_bar(backend.as_mut(), &spec.population, &spec.protocol)
         .with_context(|| format!("running {} on {}", a.spec.display(), backend.name()))?;
     out!("{}", hillbatch::output::summary_table(&res));
+    warn_clamped(&res);
     if let Some(out) = &a.out {
         let files = hillbatch::output::write_results_with_params(out, &res, &spec.population)
             .with_context(|| format!("writing {}", out.display()))?;
@@ -73,6 +74,20 @@ pub fn main(a: Args) -> Result<()> {
         }
     }
     no_muscle_finished(&res)
+}
+
+/// A warning when some muscle's algebraic solve sat on a bound (degroote2016:
+/// the compliant fiber velocity at ±v_max): those steps are not the model's
+/// equilibrium.
+fn warn_clamped(res: &hillbatch::Results) {
+    let muscles = res.summary.clamped_muscles();
+    if muscles > 0 {
+        let steps: u64 = res.summary.clamped_steps.iter().map(|&c| c as u64).sum();
+        eprintln!(
+            "warning: {muscles} of {} muscles had their velocity solve on its bound (clamped_steps: {steps} steps in all); there the state is not the model's equilibrium: use a smaller dt or more substeps",
+            res.n
+        );
+    }
 }
 
 /// An error (non-zero exit) when no muscle ran to the end, with the reason.

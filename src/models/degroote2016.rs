@@ -23,12 +23,18 @@
 //!   normalised tendon force `f̃_T` (OpenSim's state). `l̃_T` comes from the
 //!   inverse tendon curve, the fiber length from `L − l_T` at constant
 //!   thickness, and the fiber velocity from the force equilibrium
-//!   `f̃_T/cos α = a f_L f_V(ṽ) + f_P + β ṽ` solved for `ṽ`: in closed form
-//!   (the inverse FV) when `fiber_damping` β = 0 (as OpenSim does), else by a
+//!   `f̃_T/cos α = a f_L f_V(ṽ) + f_P + β_eff ṽ` solved for `ṽ`: in closed
+//!   form (the inverse FV) when β_eff = 0 (as OpenSim does), else by a
 //!   bracketed Newton iteration on [−1, 1] with a fixed count
 //!   ([`NEWTON_ITERS`]). (OpenSim's explicit mode leaves the damping out of
 //!   this inversion; we include it so the equilibrium the tendon sees is the
-//!   one the force reports: **choice**.) Then
+//!   one the force reports: **choice**.) `β_eff` is `fiber_damping` β,
+//!   raised at low activation so that the fiber–tendon relaxation is no
+//!   faster than [`TAU_RELAX_MIN`] ([`degroote_damping`]: OpenSim's step
+//!   control shrinks its step like `a` instead; **choice**, issue 10 item 4).
+//!   Where the balance has no root in [−1, 1], ṽ is the bound and the step
+//!   is counted in the results' `clamped_steps` ([`degroote_velocity_clamped`]).
+//!   Then
 //!   `df̃_T/dt = f_T'(l̃_T) (dL/dt − v_M/cos α)/l_slack`, with
 //!   `f_T' = kT (f̃_T + c3)`. The force is `F_max f̃_T`.
 //!
@@ -48,10 +54,16 @@
 //! Minimum activation: OpenSim's DeGroote muscle has none (it only requires
 //! `default_activation > 0`). Its explicit tendon dynamics divides by
 //! `a f_L`, which is singular at `a = 0`: with β = 0 the fiber velocity is
-//! then undefined and the model chatters between ±v_max. **Choice**: `a_min`
-//! (default 0.01, the `minimum_activation` of OpenSim's Thelen and Millard
-//! muscles) floors the excitation, `u ← clamp(u, a_min, 1)` (Thelen does the
-//! same with `setMinControl(minimum_activation)`), so `a` rests at `a_min`.
+//! then undefined, and below a ≈ 1e-3 the relaxation is too fast for an
+//! explicit substep (the velocity used to chatter between ±v_max). The
+//! damping floor of the velocity solve ([`degroote_damping`]) makes `a → 0`
+//! well posed: with `a_min = 0` (what the importer sets, as OpenSim) the
+//! model follows OpenSim's trajectory to 1.7e-4 F_max at the default 4
+//! substeps (test `degroote2016_zero_rest_matches_opensim_with_a_min_0`).
+//! `a_min` (default 0.01 for hand-built populations, the
+//! `minimum_activation` of OpenSim's Thelen and Millard muscles) floors the
+//! excitation, `u ← clamp(u, a_min, 1)` (Thelen does the same with
+//! `setMinControl(minimum_activation)`), so `a` rests at `a_min`.
 //!
 //! Bounds (each from OpenSim unless marked):
 //! - `f̃_T` is read clamped to [0, 5] (`m_min/maxNormTendonForce`,
@@ -371,7 +383,7 @@ static CHANNELS: &[NamedQuantity] = &[
     NamedQuantity {
         name: "force_passive",
         unit: "N",
-        doc: "passive fiber force F_max (f_P + beta v), along the fiber",
+        doc: "passive fiber force F_max (f_P + beta_eff v), along the fiber (beta_eff: the damping floor)",
     },
     NamedQuantity {
         name: "pennation",
@@ -833,6 +845,12 @@ impl Model for DeGroote2016 {
 
     fn force_scale<T: Real>(p: &[T]) -> T {
         p[F_MAX]
+    }
+
+    fn clamped<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> bool {
+        // the compliant fiber velocity solve on its +-v_max bound
+        let a = x[0].clampr(T::zero(), T::one());
+        degroote_eval(p, inp.length, inp.velocity, a, x[1], false).clamped
     }
 
     fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {

@@ -957,3 +957,61 @@ fn extreme_inputs_stay_finite() {
         }
     });
 }
+
+/// Issue 10, item 4: a muscle whose velocity solve sits on its bound is
+/// reported (`Summary::clamped_steps`), never silent. Started at full
+/// activation with the tendon force 3 F_max, more than the fiber can hold
+/// at any ṽ ≤ 1 (`f_V(1) ≈ 1.79`), the fiber lengthens at +v_max until the
+/// tendon force falls to what it can hold, (3 − 1.8)/(kT (3 + c3) v_max
+/// l_opt/l_slack) ≈ 2 ms: a few clamped steps, then none. The same muscle
+/// from its equilibrium, and at rest with `a_min = 0` (from a = 0.01 near
+/// its equilibrium, a falling to ≈ 1e-9 in 0.3 s: the low-activation regime
+/// of the damping floor), has none.
+#[test]
+fn velocity_clamp_is_counted() {
+    let run = |given: Option<(f64, f64)>, a_min: f64, u: f64, t_end: f64| {
+        let mut b = Population::builder(M, 1).set("a_min", a_min);
+        if let Some((a, ft)) = given {
+            b = b.initial_state(vec![Values::Scalar(a), Values::Scalar(ft)]);
+        }
+        let pop = b.build().unwrap();
+        let lref = pop.reference_lengths()[0];
+        let proto = Protocol::new(
+            t_end,
+            1e-3,
+            Path::Constant { value: lref },
+            Path::Constant { value: u },
+        );
+        (pop, proto)
+    };
+    let cases = [
+        (
+            "overloaded start",
+            run(Some((1.0, 3.0)), 0.01, 1.0, 0.1),
+            1u32,
+            10u32,
+        ),
+        ("equilibrium start", run(None, 0.01, 1.0, 0.1), 0, 0),
+        (
+            "rest, a_min 0",
+            run(Some((0.01, 0.025)), 0.0, 0.0, 0.3),
+            0,
+            0,
+        ),
+    ];
+    each_backend(|name, b| {
+        for (what, (pop, proto), lo, hi) in &cases {
+            let r = b.run(pop, proto).unwrap();
+            let c = r.summary.clamped_steps[0];
+            assert!(
+                (*lo..=*hi).contains(&c),
+                "{name} {what}: {c} clamped steps, expected {lo}..={hi}"
+            );
+            assert_eq!(
+                r.summary.clamped_muscles(),
+                (c > 0) as usize,
+                "{name} {what}"
+            );
+        }
+    });
+}

@@ -306,8 +306,8 @@ fn degroote_fields_and_defaults() {
     );
     assert_eq!(
         d.param("a_min"),
-        None,
-        "OpenSim's DeGroote has no minimum activation"
+        Some(0.0),
+        "OpenSim's DeGroote has no minimum activation: imported at a_min = 0"
     );
     assert!(!d.notes.iter().any(|n| n.contains("Millard")));
 }

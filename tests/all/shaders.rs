@@ -216,9 +216,17 @@ fn wgsl_twins_mirror_rust_functions() {
         assert!(!r.is_empty(), "no `{prefix}*` functions found in Rust");
         assert_eq!(r, w, "`{prefix}*` functions differ between Rust and WGSL");
     }
-    // every model file provides the four entry points the driver calls
+    // every model file provides the four entry points the driver calls, and
+    // optionally `model_clamped` (Model::clamped; module_source adds a
+    // `false` one where it is absent); degroote2016 has one
     for m in ModelId::ALL {
-        let w = fn_names(m.info().shader, "model_");
+        let mut w = fn_names(m.info().shader, "model_");
+        let clamped = w.remove("model_clamped");
+        assert_eq!(
+            clamped,
+            m == ModelId::DeGroote2016,
+            "{m}: model_clamped present: {clamped}"
+        );
         let want: BTreeSet<String> = [
             "model_init",
             "model_deriv",
