@@ -104,6 +104,9 @@ class RunResult:
         state_names: the model's public states.
         status: int32 ``(n,)``: 0 ok, 1 diverged, 2 invalid input.
         diverged_step: int64 ``(n,)``: 1-based step of divergence, -1 if none.
+        clamped_steps: int64 ``(n,)``: steps whose velocity solve sat on its
+            bound (the model's state was not its equilibrium there; 0 is
+            the normal case; the CLI warns when any is nonzero).
         summaries: ``(n,)`` arrays by name: ``peak_force`` [N],
             ``time_of_peak`` [s], ``final_force`` [N], ``impulse`` [N s],
             ``final_<state>`` (units as ``model_info(model)["states"]``), named
@@ -127,6 +130,7 @@ class RunResult:
     state_names: List[str]
     status: np.ndarray
     diverged_step: np.ndarray
+    clamped_steps: np.ndarray
     summaries: Dict[str, np.ndarray]
     params: Dict[str, np.ndarray]
     time: np.ndarray
@@ -137,7 +141,11 @@ class RunResult:
         step, summaries, then parameters (prefixed ``param_``)."""
         import pandas as pd
 
-        cols: Dict[str, Any] = {"status": self.status, "diverged_step": self.diverged_step}
+        cols: Dict[str, Any] = {
+            "status": self.status,
+            "diverged_step": self.diverged_step,
+            "clamped_steps": self.clamped_steps,
+        }
         cols.update(self.summaries)
         cols.update({f"param_{k}": v for k, v in self.params.items()})
         return pd.DataFrame(cols, index=pd.Index(self.muscle_names, name="muscle"))

@@ -199,6 +199,10 @@ fn run<'py>(
     let step: Vec<i64> = res.status.iter().map(|s| s.step()).collect();
     d.set_item("status", status.into_pyarray(py))?;
     d.set_item("diverged_step", step.into_pyarray(py))?;
+    let clamped: Vec<i64> = (0..n)
+        .map(|i| res.summary.clamped_steps.get(i).copied().unwrap_or(0) as i64)
+        .collect();
+    d.set_item("clamped_steps", clamped.into_pyarray(py))?;
 
     // summaries, keyed as in the CLI's .npz
     let keys = hillbatch::output::final_state_keys(&res);

@@ -27,6 +27,9 @@ def as_npz_dict(r: hb.RunResult) -> dict:
     d = dict(r.summaries)
     d["status"] = r.status
     d["diverged_step"] = r.diverged_step
+    d["clamped_steps"] = r.clamped_steps
+    d["names"] = np.asarray(r.muscle_names, dtype=str)
+    d.update({f"param_{k}": v for k, v in r.params.items()})
     if r.trajectories:
         d["time"] = r.time
         d.update(r.trajectories)
