@@ -118,8 +118,5 @@ fn degroote2016_rigid_activation_does_not_stall_in_f32() {
 
 #[test]
 fn millard2012_rigid_activation_does_not_stall_in_f32() {
-    check(
-        "millard2012 rigid",
-        &population(ModelId::Millard2012, true),
-    );
+    check("millard2012 rigid", &population(ModelId::Millard2012, true));
 }
