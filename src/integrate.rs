@@ -6,7 +6,7 @@
 //! a diverged lane frozen by `select` while the others go on.
 
 use crate::model::{
-    CurveSlot, Curves, Inputs, Model, Outputs, State, DIVERGENCE_FACTOR, MAX_CHANNELS,
+    CurveSlot, Curves, Evaluation, Inputs, Model, Outputs, State, DIVERGENCE_FACTOR, MAX_CHANNELS,
     MAX_CURVE_SLOTS, MAX_PARAMS, MAX_STATE,
 };
 use crate::paths::{
@@ -145,10 +145,12 @@ fn stage<T: Real, M: Model>(
     x: &State<T>,
 ) -> State<T> {
     let inp = inputs_at(c, cv.tables, s, s0, x);
-    let mut d = M::deriv(p, cv, &inp, x);
+    // one evaluation for the derivative and the force
+    let e = M::eval(p, cv, &inp, x);
+    let mut d = e.deriv();
     if c.has_load {
         // the load: position, then velocity from the force balance on the mass
-        let f = M::force(p, cv, &inp, x);
+        let f = e.force();
         d[c.ns] = x[c.ns + 1];
         d[c.ns + 1] = (load_force(&c.ld, s, x[c.ns], x[c.ns + 1]) - f) / c.ld.mass;
     }
@@ -536,7 +538,8 @@ fn run_lanes<T: Real, M: Model>(
             }
             let s1 = T::c(((k + 1) * sub) as f64);
             let in1 = inputs_at(&c, cv.tables, s1, s1, &xn);
-            let on = M::outputs(p, &cv, &in1, &xn);
+            let en = M::eval(p, &cv, &in1, &xn);
+            let on = en.outputs();
             let bad = diverged(&xn, &on, limit, &c) & ok;
             if bad.any() {
                 // freeze these lanes at their last good step
@@ -558,7 +561,7 @@ fn run_lanes<T: Real, M: Model>(
             peak = T::select(peak, out.force, new_peak);
             t_peak = T::select(t_peak, T::c((k + 1) as f64) * dt, new_peak);
             prev_f = T::select(prev_f, out.force, ok);
-            let cl = M::clamped(p, &cv, &in1, &xn) & ok;
+            let cl = en.clamped() & ok;
             if cl.any() {
                 for (l, n) in clamped_steps.iter_mut().enumerate().take(T::LANES) {
                     *n += cl.lane(l) as u32;

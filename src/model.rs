@@ -368,28 +368,85 @@ pub struct Outputs<T> {
     pub state: State<T>,
 }
 
-/// The math of a model, generic over the float type.
+/// One evaluation of a model at one instant (OpenSim's realised stage): the
+/// strains, forces and algebraic solves that the derivative, the outputs,
+/// the force and the clamp flag all read, computed once by [`Model::eval`].
+/// What only the outputs report (extra channels) is computed by
+/// [`Evaluation::outputs`] from it, so that a stage needing the derivative
+/// and the force does not compute every output channel.
+pub trait Evaluation<T: Real>: Sized {
+    /// Time derivative of the integrator state. Default (a stateless
+    /// model): zero.
+    #[inline(always)]
+    fn deriv(&self) -> State<T> {
+        [T::zero(); MAX_STATE]
+    }
+    /// The force at the muscle's ends \[N\], positive in tension (what a
+    /// stage with a load needs): the same value as `outputs().force`.
+    fn force(&self) -> T;
+    /// Force, channels and public state.
+    fn outputs(&self) -> Outputs<T>;
+    /// True when the model's algebraic solve at this state sits on a bound
+    /// instead of a root (e.g. a fiber velocity clamped to ±v_max), counted
+    /// per step in `Summary::clamped_steps`, lane by lane (a mask). WGSL twin
+    /// `model_clamped` (optional; absent means never). Default: never.
+    #[inline(always)]
+    fn clamped(&self) -> T::Mask {
+        <T::Mask as crate::real::Mask>::splat(false)
+    }
+}
+
+/// The math of a model, generic over the float type, in OpenSim's staged
+/// shape: [`Model::eval`] realises one instant (parameters, inputs, state)
+/// into the model's [`Evaluation`], from which the derivative, the force,
+/// the outputs and the clamp flag are read; `deriv`, `outputs`, `force` and
+/// `clamped` are that, one evaluation each.
 pub trait Model: Send + Sync + 'static {
+    /// The model's evaluation at one instant (it may borrow the parameter
+    /// row and the curves for what only some readers need).
+    type Eval<'a, T: Real>: Evaluation<T>;
     /// The model's description.
     fn info() -> &'static ModelInfo;
     /// Integrator state at t = 0, from the public initial state if given,
-    /// else the model's default (e.g. isometric equilibrium).
+    /// else the model's default (e.g. isometric equilibrium). Default (a
+    /// stateless model): zero.
+    #[inline(always)]
     fn init<T: Real>(
-        p: &[T],
-        cv: &Curves<T>,
+        _p: &[T],
+        _cv: &Curves<T>,
+        _inp: &Inputs<T>,
+        _given: Option<&State<T>>,
+    ) -> State<T> {
+        [T::zero(); MAX_STATE]
+    }
+    /// The model at one instant: what the derivative, the force, the
+    /// outputs and the clamp flag read.
+    fn eval<'a, T: Real>(
+        p: &'a [T],
+        cv: &'a Curves<'a, T>,
         inp: &Inputs<T>,
-        given: Option<&State<T>>,
-    ) -> State<T>;
-    /// Time derivative of the integrator state.
-    fn deriv<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T>;
-    /// Force, channels and public state.
-    fn outputs<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T>;
-    /// The force alone \[N\] (what a stage with a load needs): the same value
-    /// as `outputs(..).force`. Default: `outputs(..).force`; a model whose
-    /// `outputs` computes much more than the force overrides it.
+        x: &State<T>,
+    ) -> Self::Eval<'a, T>;
+    /// Time derivative of the integrator state ([`Evaluation::deriv`]).
+    #[inline(always)]
+    fn deriv<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
+        Self::eval(p, cv, inp, x).deriv()
+    }
+    /// Force, channels and public state ([`Evaluation::outputs`]).
+    #[inline(always)]
+    fn outputs<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
+        Self::eval(p, cv, inp, x).outputs()
+    }
+    /// The force alone \[N\] ([`Evaluation::force`]): the same value as
+    /// `outputs(..).force`.
     #[inline(always)]
     fn force<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> T {
-        Self::outputs(p, cv, inp, x).force
+        Self::eval(p, cv, inp, x).force()
+    }
+    /// True when the algebraic solve sits on a bound ([`Evaluation::clamped`]).
+    #[inline(always)]
+    fn clamped<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> T::Mask {
+        Self::eval(p, cv, inp, x).clamped()
     }
     /// Force scale of one muscle \[N\] (its F_max or equivalent).
     fn force_scale<T: Real>(p: &[T]) -> T;
@@ -405,16 +462,82 @@ pub trait Model: Send + Sync + 'static {
             .map(|k| p[k])
             .unwrap_or(1.0)
     }
-    /// True when the model's algebraic solve at this state sits on a bound
-    /// instead of a root (e.g. a fiber velocity clamped to ±v_max), counted
-    /// per step in `Summary::clamped_steps`, lane by lane (a mask). WGSL twin
-    /// `model_clamped` (optional; absent means never). Default: never.
-    fn clamped<T: Real>(_p: &[T], _cv: &Curves<T>, _inp: &Inputs<T>, _x: &State<T>) -> T::Mask {
-        <T::Mask as crate::real::Mask>::splat(false)
-    }
     /// Cross-field checks beyond the per-parameter ranges: `(field, reason)`.
     fn check(_p: &[f64]) -> std::result::Result<(), (String, String)> {
         Ok(())
+    }
+}
+
+/// The math of a model written as separate functions (no shared
+/// evaluation); [`Direct`] makes it a [`Model::Eval`].
+pub trait Unstaged: 'static {
+    /// Time derivative of the integrator state.
+    fn unstaged_deriv<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T>;
+    /// Force, channels and public state.
+    fn unstaged_outputs<T: Real>(
+        p: &[T],
+        cv: &Curves<T>,
+        inp: &Inputs<T>,
+        x: &State<T>,
+    ) -> Outputs<T>;
+    /// The force alone \[N\]. Default: `unstaged_outputs(..).force`.
+    #[inline(always)]
+    fn unstaged_force<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> T {
+        Self::unstaged_outputs(p, cv, inp, x).force
+    }
+    /// See [`Evaluation::clamped`]. Default: never.
+    #[inline(always)]
+    fn unstaged_clamped<T: Real>(
+        _p: &[T],
+        _cv: &Curves<T>,
+        _inp: &Inputs<T>,
+        _x: &State<T>,
+    ) -> T::Mask {
+        <T::Mask as crate::real::Mask>::splat(false)
+    }
+}
+
+/// The evaluation of an [`Unstaged`] model: its arguments, each reader
+/// calling the model's own function.
+#[derive(Debug, Clone, Copy)]
+pub struct Direct<'a, M, T: Real> {
+    p: &'a [T],
+    cv: &'a Curves<'a, T>,
+    inp: Inputs<T>,
+    x: State<T>,
+    model: std::marker::PhantomData<M>,
+}
+
+impl<'a, M, T: Real> Direct<'a, M, T> {
+    /// The evaluation at `(p, cv, inp, x)`.
+    #[inline(always)]
+    pub fn new(p: &'a [T], cv: &'a Curves<'a, T>, inp: &Inputs<T>, x: &State<T>) -> Self {
+        Direct {
+            p,
+            cv,
+            inp: *inp,
+            x: *x,
+            model: std::marker::PhantomData,
+        }
+    }
+}
+
+impl<M: Unstaged, T: Real> Evaluation<T> for Direct<'_, M, T> {
+    #[inline(always)]
+    fn deriv(&self) -> State<T> {
+        M::unstaged_deriv(self.p, self.cv, &self.inp, &self.x)
+    }
+    #[inline(always)]
+    fn force(&self) -> T {
+        M::unstaged_force(self.p, self.cv, &self.inp, &self.x)
+    }
+    #[inline(always)]
+    fn outputs(&self) -> Outputs<T> {
+        M::unstaged_outputs(self.p, self.cv, &self.inp, &self.x)
+    }
+    #[inline(always)]
+    fn clamped(&self) -> T::Mask {
+        M::unstaged_clamped(self.p, self.cv, &self.inp, &self.x)
     }
 }
 
@@ -478,4 +601,88 @@ impl std::fmt::Display for ModelId {
 #[inline(always)]
 pub fn prm<T: Real>(p: &[T], k: usize) -> T {
     p[k]
+}
+
+/// Declares a model's parameters once, one entry per parameter:
+///
+/// ```text
+/// params! {
+///     F0 f0 = ("F0", "N", 1000.0, 0.0, 1.0e7, true, "peak isometric force");
+///     //  ^ index constant, ^ field of `Params` (the WGSL field name),
+///     //  then name, unit, default, min, max, nonzero, doc (a ParamSpec)
+/// }
+/// ```
+///
+/// and generates, in the calling module: the index constants (`pub const
+/// F0: usize = 0`, in entry order), `N_PARAMS`, the `PARAMS` table
+/// ([`ParamSpec`]s in the same order), `PARAM_FIELDS` (the field names), and
+/// the typed parameter struct `Params<T>` with one field per parameter,
+/// named as the WGSL `Params` struct of [`crate::shader::prelude`] names it
+/// (`p.f0` in Rust as in WGSL), read from a parameter row by
+/// `Params::from_slice`. A unit test checks the field names against
+/// [`crate::shader::param_field_name`].
+#[macro_export]
+macro_rules! params {
+    ($(
+        $konst:ident $field:ident = (
+            $name:literal, $unit:literal, $def:expr, $min:expr, $max:expr, $nz:expr, $doc:literal $(,)?
+        )
+    );* $(;)?) => {
+        #[allow(non_camel_case_types, clippy::upper_case_acronyms, dead_code)]
+        #[repr(usize)]
+        enum ParamIndex {
+            $( $konst, )*
+            Count,
+        }
+        $(
+            #[doc = concat!("Parameter index: ", $doc, " (`", $name, "`, unit `", $unit, "`).")]
+            pub const $konst: usize = ParamIndex::$konst as usize;
+        )*
+        /// Number of parameters.
+        pub const N_PARAMS: usize = ParamIndex::Count as usize;
+        /// The parameter table: names, units, defaults, ranges, in storage
+        /// order (the index constants' order).
+        pub static PARAMS: &[$crate::model::ParamSpec] = &[
+            $( $crate::model::ParamSpec {
+                name: $name,
+                unit: $unit,
+                default: $def,
+                min: $min,
+                max: $max,
+                nonzero: $nz,
+                doc: $doc,
+            }, )*
+        ];
+        /// The fields of [`Params`], in [`PARAMS`] order.
+        pub const PARAM_FIELDS: [&str; N_PARAMS] = [ $( stringify!($field), )* ];
+        /// The parameters of one muscle (or lane group), by name: the
+        /// fields of the WGSL `Params` struct.
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub struct Params<T> {
+            $(
+                #[doc = concat!($doc, " (`", $name, "`, unit `", $unit, "`).")]
+                pub $field: T,
+            )*
+        }
+        impl<T: Copy> Params<T> {
+            /// Reads the parameters from a row in [`PARAMS`] order.
+            #[inline(always)]
+            pub fn from_slice(p: &[T]) -> Self {
+                Self { $( $field: p[$konst], )* }
+            }
+        }
+        #[cfg(test)]
+        #[test]
+        fn params_fields_are_the_wgsl_names() {
+            assert_eq!(PARAMS.len(), N_PARAMS);
+            for (k, spec) in PARAMS.iter().enumerate() {
+                assert_eq!(
+                    PARAM_FIELDS[k],
+                    $crate::shader::param_field_name(spec.name),
+                    "parameter {k} `{}`",
+                    spec.name
+                );
+            }
+        }
+    };
 }

@@ -116,34 +116,6 @@
 use crate::model::*;
 use crate::real::{Mask, Real};
 
-/// Parameter index: peak isometric force F_max \[N\].
-pub const F_MAX: usize = 0;
-/// Parameter index: optimal fiber length l_opt \[m\].
-pub const L_OPT: usize = 1;
-/// Parameter index: tendon slack length l_slack \[m\].
-pub const L_SLACK: usize = 2;
-/// Parameter index: pennation angle at optimal fiber length \[rad\].
-pub const ALPHA_OPT: usize = 3;
-/// Parameter index: maximum contraction velocity [l_opt/s].
-pub const V_MAX: usize = 4;
-/// Parameter index: activation time constant \[s\].
-pub const TAU_ACT: usize = 5;
-/// Parameter index: deactivation time constant \[s\].
-pub const TAU_DEACT: usize = 6;
-/// Parameter index: tendon strain at one normalised force \[1\].
-pub const E0_T: usize = 7;
-/// Parameter index: passive fiber strain at one normalised force \[1\].
-pub const E0_M: usize = 8;
-/// Parameter index: active force-length width scale \[1\].
-pub const FL_WIDTH: usize = 9;
-/// Parameter index: fiber damping β \[1\] (normalised force per ṽ).
-pub const FIBER_DAMPING: usize = 10;
-/// Parameter index: activation smoothing b \[1\].
-pub const B_ACT: usize = 11;
-/// Parameter index: rigid-tendon flag (≥ 0.5 = rigid).
-pub const RIGID_TENDON: usize = 12;
-/// Parameter index: minimum activation \[1\].
-pub const A_MIN: usize = 13;
 
 /// Active FL, first Gaussian-like term (OpenSim `b11`, modified so f_L(1) = 1).
 pub const B11: f64 = 0.8150671134243542;
@@ -212,134 +184,22 @@ pub const TAU_RELAX_MIN: f64 = 2.5e-4;
 /// The model.
 pub struct DeGroote2016;
 
-static PARAMS: &[ParamSpec] = &[
-    ParamSpec {
-        name: "F_max",
-        unit: "N",
-        default: 1000.0,
-        min: 0.0,
-        max: 1.0e7,
-        nonzero: true,
-        doc: "peak isometric force (max_isometric_force)",
-    },
-    ParamSpec {
-        name: "l_opt",
-        unit: "m",
-        default: 0.1,
-        min: 1.0e-4,
-        max: 10.0,
-        nonzero: true,
-        doc: "optimal fiber length (optimal_fiber_length)",
-    },
-    ParamSpec {
-        name: "l_slack",
-        unit: "m",
-        default: 0.2,
-        min: 1.0e-4,
-        max: 10.0,
-        nonzero: true,
-        doc: "tendon slack length (tendon_slack_length)",
-    },
-    ParamSpec {
-        name: "alpha_opt",
-        unit: "rad",
-        default: 0.1,
-        min: 0.0,
-        max: 1.5,
-        nonzero: false,
-        doc: "pennation angle at optimal fiber length (pennation_angle_at_optimal)",
-    },
-    ParamSpec {
-        name: "v_max",
-        unit: "l_opt/s",
-        default: 10.0,
-        min: 0.0,
-        max: 1000.0,
-        nonzero: true,
-        doc: "maximum contraction velocity in optimal lengths per second",
-    },
-    ParamSpec {
-        name: "tau_act",
-        unit: "s",
-        default: 0.015,
-        min: 1.0e-5,
-        max: 10.0,
-        nonzero: true,
-        doc: "activation time constant",
-    },
-    ParamSpec {
-        name: "tau_deact",
-        unit: "s",
-        default: 0.060,
-        min: 1.0e-5,
-        max: 10.0,
-        nonzero: true,
-        doc: "deactivation time constant",
-    },
-    ParamSpec {
-        name: "e0_T",
-        unit: "1",
-        default: 0.049,
-        min: 5.0e-3,
-        max: 1.0,
-        nonzero: true,
-        doc: "tendon strain at one normalised force (tendon_strain_at_one_norm_force)",
-    },
-    ParamSpec {
-        name: "e0_M",
-        unit: "1",
-        default: 0.6,
-        min: 0.1,
-        max: 10.0,
-        nonzero: true,
-        doc: "passive fiber strain at one normalised force",
-    },
-    ParamSpec {
-        name: "fl_width",
-        unit: "1",
-        default: 1.0,
-        min: 0.5,
-        max: 10.0,
-        nonzero: true,
-        doc: "active force-length width scale (OpenSim: >= 1; choice: >= 0.5)",
-    },
-    ParamSpec {
-        name: "fiber_damping",
-        unit: "1",
-        default: 0.0,
-        min: 0.0,
-        max: 100.0,
-        nonzero: false,
-        doc: "fiber damping: normalised force per normalised fiber velocity",
-    },
-    ParamSpec {
-        name: "b_act",
-        unit: "1",
-        default: 0.1,
-        min: 1.0e-3,
-        max: 1000.0,
-        nonzero: true,
-        doc: "activation smoothing b (OpenSim default 0.1; 10 recommended)",
-    },
-    ParamSpec {
-        name: "rigid_tendon",
-        unit: "1",
-        default: 0.0,
-        min: 0.0,
-        max: 2.0,
-        nonzero: false,
-        doc: "tendon flag: >= 0.5 rigid (state a), else compliant (state a, f_T)",
-    },
-    ParamSpec {
-        name: "a_min",
-        unit: "1",
-        default: 0.01,
-        min: 0.0,
-        max: 0.99,
-        nonzero: false,
-        doc: "minimum activation: floor of the excitation (choice; OpenSim has none)",
-    },
-];
+crate::params! {
+    F_MAX f_max = ("F_max", "N", 1000.0, 0.0, 1.0e7, true, "peak isometric force (max_isometric_force)");
+    L_OPT l_opt = ("l_opt", "m", 0.1, 1.0e-4, 10.0, true, "optimal fiber length (optimal_fiber_length)");
+    L_SLACK l_slack = ("l_slack", "m", 0.2, 1.0e-4, 10.0, true, "tendon slack length (tendon_slack_length)");
+    ALPHA_OPT alpha_opt = ("alpha_opt", "rad", 0.1, 0.0, 1.5, false, "pennation angle at optimal fiber length (pennation_angle_at_optimal)");
+    V_MAX v_max = ("v_max", "l_opt/s", 10.0, 0.0, 1000.0, true, "maximum contraction velocity in optimal lengths per second");
+    TAU_ACT tau_act = ("tau_act", "s", 0.015, 1.0e-5, 10.0, true, "activation time constant");
+    TAU_DEACT tau_deact = ("tau_deact", "s", 0.060, 1.0e-5, 10.0, true, "deactivation time constant");
+    E0_T e0_t = ("e0_T", "1", 0.049, 5.0e-3, 1.0, true, "tendon strain at one normalised force (tendon_strain_at_one_norm_force)");
+    E0_M e0_m = ("e0_M", "1", 0.6, 0.1, 10.0, true, "passive fiber strain at one normalised force");
+    FL_WIDTH fl_width = ("fl_width", "1", 1.0, 0.5, 10.0, true, "active force-length width scale (OpenSim: >= 1; choice: >= 0.5)");
+    FIBER_DAMPING fiber_damping = ("fiber_damping", "1", 0.0, 0.0, 100.0, false, "fiber damping: normalised force per normalised fiber velocity");
+    B_ACT b_act = ("b_act", "1", 0.1, 1.0e-3, 1000.0, true, "activation smoothing b (OpenSim default 0.1; 10 recommended)");
+    RIGID_TENDON rigid_tendon = ("rigid_tendon", "1", 0.0, 0.0, 2.0, false, "tendon flag: >= 0.5 rigid (state a), else compliant (state a, f_T)");
+    A_MIN a_min = ("a_min", "1", 0.01, 0.0, 0.99, false, "minimum activation: floor of the excitation (choice; OpenSim has none)");
+}
 
 static STATES: &[NamedQuantity] = &[
     NamedQuantity {
@@ -709,11 +569,12 @@ pub fn degroote_eval<T: Real>(
     ft_state: T,
     kin_v: bool,
 ) -> DeGrooteEval<T> {
-    let (l_opt, l_slack, alpha_opt, v_max) = (p[L_OPT], p[L_SLACK], p[ALPHA_OPT], p[V_MAX]);
-    let (e0_t, e0_m, width, beta) = (p[E0_T], p[E0_M], p[FL_WIDTH], p[FIBER_DAMPING]);
+    let p = Params::from_slice(p);
+    let (l_opt, l_slack, alpha_opt, v_max) = (p.l_opt, p.l_slack, p.alpha_opt, p.v_max);
+    let (e0_t, e0_m, width, beta) = (p.e0_t, p.e0_m, p.fl_width, p.fiber_damping);
     let zero = T::zero();
     let one = T::one();
-    let rigid = p[RIGID_TENDON].cmp_ge(T::c(0.5));
+    let rigid = p.rigid_tendon.cmp_ge(T::c(0.5));
     let kt = degroote_kt(e0_t);
     let v_scale = v_max * l_opt;
     // tendon: slack length if rigid, else from the clamped force state
@@ -773,74 +634,45 @@ pub fn degroote_eval<T: Real>(
     }
 }
 
-impl Model for DeGroote2016 {
-    fn info() -> &'static ModelInfo {
-        &INFO
-    }
+/// DeGroote2016 at one instant: the fiber solve ([`degroote_eval`] at the
+/// state's activation and tendon force), which the derivative, the force,
+/// the outputs and the clamp flag all read.
+#[derive(Debug, Clone, Copy)]
+pub struct DeGrooteStage<T: Real> {
+    p: Params<T>,
+    inp: Inputs<T>,
+    x: State<T>,
+    /// The fiber solve.
+    ev: DeGrooteEval<T>,
+}
 
-    fn init<T: Real>(
-        p: &[T],
-        _cv: &Curves<T>,
-        inp: &Inputs<T>,
-        given: Option<&State<T>>,
-    ) -> State<T> {
-        let a_min = p[A_MIN];
+impl<T: Real> Evaluation<T> for DeGrooteStage<T> {
+    #[inline(always)]
+    fn deriv(&self) -> State<T> {
+        let p = &self.p;
         let zero = T::zero();
-        let one = T::one();
-        let rigid = p[RIGID_TENDON].cmp_ge(T::c(0.5));
-        if let Some(g) = given {
-            // given (a, f_t); the rigid tendon carries no force state
-            let ft = T::select(g[1].clampr(T::c(FT_MIN), T::c(FT_MAX)), zero, rigid);
-            return [g[0].clampr(zero, one), ft, zero, zero];
-        }
-        // steady activation for the excitation at t = 0
-        let a = inp.drive.clampr(a_min, one);
-        // equilibrium f_t = fiber force along the tendon, tendon rate zero: bisection on [0, 5]
-        let mut lo = T::c(FT_MIN);
-        let mut hi = T::c(FT_MAX);
-        for _ in 0..INIT_ITERS {
-            let mid = T::c(0.5) * (lo + hi);
-            let ev = degroote_eval(p, inp.length, inp.velocity, a, mid, true);
-            let r = mid - (ev.f_act + ev.f_pas) * ev.cos_a;
-            lo = T::select(lo, mid, r.cmp_le(zero));
-            hi = T::select(hi, mid, r.cmp_gt(zero));
-        }
-        let ft = T::select(T::c(0.5) * (lo + hi), zero, rigid);
-        [a, ft, zero, zero]
-    }
-
-    fn deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
-        let (tau_act, tau_deact, b, a_min) = (p[TAU_ACT], p[TAU_DEACT], p[B_ACT], p[A_MIN]);
-        let zero = T::zero();
-        let a = x[0];
+        let a = self.x[0];
         // activation dynamics, excitation floored at a_min
-        let u = inp.drive.clampr(a_min, T::one());
-        let a_dot = degroote_activation_rate(u, a, tau_act, tau_deact, b);
+        let u = self.inp.drive.clampr(p.a_min, T::one());
+        let a_dot = degroote_activation_rate(u, a, p.tau_act, p.tau_deact, p.b_act);
         // tendon force rate (zero for the rigid tendon)
-        let ev = degroote_eval(
-            p,
-            inp.length,
-            inp.velocity,
-            a.clampr(zero, T::one()),
-            x[1],
-            false,
-        );
-        [a_dot, ev.f_t_dot, zero, zero]
+        [a_dot, self.ev.f_t_dot, zero, zero]
     }
 
-    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
-        let f_max = p[F_MAX];
+    /// The force: the compliant tendon's is its clamped state (the fiber
+    /// solve's `f_t` there), the rigid tendon's the fiber force along it.
+    #[inline(always)]
+    fn force(&self) -> T {
+        self.p.f_max * self.ev.f_t
+    }
+
+    #[inline(always)]
+    fn outputs(&self) -> Outputs<T> {
+        let (p, ev, x) = (&self.p, &self.ev, &self.x);
+        let f_max = p.f_max;
         let zero = T::zero();
         let a = x[0];
-        let rigid = p[RIGID_TENDON].cmp_ge(T::c(0.5));
-        let ev = degroote_eval(
-            p,
-            inp.length,
-            inp.velocity,
-            a.clampr(zero, T::one()),
-            x[1],
-            false,
-        );
+        let rigid = p.rigid_tendon.cmp_ge(T::c(0.5));
         // forces in newtons
         let force = f_max * ev.f_t;
         let ft_pub = T::select(x[1], ev.f_t, rigid);
@@ -860,38 +692,81 @@ impl Model for DeGroote2016 {
         }
     }
 
-    fn force<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> T {
-        // the compliant tendon's force is its clamped state (degroote_eval's
-        // f_t): the fiber solve runs only where a lane has the rigid tendon
-        let rigid = p[RIGID_TENDON].cmp_ge(T::c(0.5));
-        let ft_c = x[1].clampr(T::c(FT_MIN), T::c(FT_MAX));
-        let f_t = if rigid.any() {
-            let a = x[0].clampr(T::zero(), T::one());
-            let ev = degroote_eval(p, inp.length, inp.velocity, a, x[1], false);
-            T::select(ft_c, ev.f_t, rigid)
-        } else {
-            ft_c
-        };
-        p[F_MAX] * f_t
+    /// The compliant fiber velocity solve on its ±v_max bound.
+    #[inline(always)]
+    fn clamped(&self) -> T::Mask {
+        self.ev.clamped
+    }
+}
+
+impl Model for DeGroote2016 {
+    type Eval<'a, T: Real> = DeGrooteStage<T>;
+
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn init<T: Real>(
+        p: &[T],
+        _cv: &Curves<T>,
+        inp: &Inputs<T>,
+        given: Option<&State<T>>,
+    ) -> State<T> {
+        let q = Params::from_slice(p);
+        let zero = T::zero();
+        let one = T::one();
+        let rigid = q.rigid_tendon.cmp_ge(T::c(0.5));
+        if let Some(g) = given {
+            // given (a, f_t); the rigid tendon carries no force state
+            let ft = T::select(g[1].clampr(T::c(FT_MIN), T::c(FT_MAX)), zero, rigid);
+            return [g[0].clampr(zero, one), ft, zero, zero];
+        }
+        // steady activation for the excitation at t = 0
+        let a = inp.drive.clampr(q.a_min, one);
+        // equilibrium f_t = fiber force along the tendon, tendon rate zero: bisection on [0, 5]
+        let mut lo = T::c(FT_MIN);
+        let mut hi = T::c(FT_MAX);
+        for _ in 0..INIT_ITERS {
+            let mid = T::c(0.5) * (lo + hi);
+            let ev = degroote_eval(p, inp.length, inp.velocity, a, mid, true);
+            let r = mid - (ev.f_act + ev.f_pas) * ev.cos_a;
+            lo = T::select(lo, mid, r.cmp_le(zero));
+            hi = T::select(hi, mid, r.cmp_gt(zero));
+        }
+        let ft = T::select(T::c(0.5) * (lo + hi), zero, rigid);
+        [a, ft, zero, zero]
+    }
+
+    #[inline(always)]
+    fn eval<'a, T: Real>(
+        p: &'a [T],
+        _cv: &'a Curves<'a, T>,
+        inp: &Inputs<T>,
+        x: &State<T>,
+    ) -> DeGrooteStage<T> {
+        // the fiber solve at the clamped activation and the force state
+        let a = x[0].clampr(T::zero(), T::one());
+        let ev = degroote_eval(p, inp.length, inp.velocity, a, x[1], false);
+        DeGrooteStage {
+            p: Params::from_slice(p),
+            inp: *inp,
+            x: *x,
+            ev,
+        }
     }
 
     fn force_scale<T: Real>(p: &[T]) -> T {
-        p[F_MAX]
-    }
-
-    fn clamped<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> T::Mask {
-        // the compliant fiber velocity solve on its +-v_max bound
-        let a = x[0].clampr(T::zero(), T::one());
-        degroote_eval(p, inp.length, inp.velocity, a, x[1], false).clamped
+        Params::from_slice(p).f_max
     }
 
     fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
-        let kt = degroote_kt(p[E0_T]);
+        let p = Params::from_slice(p);
+        let kt = degroote_kt(p.e0_t);
         Some(match name {
-            "active-force-length" => degroote_fl(x, p[FL_WIDTH]),
+            "active-force-length" => degroote_fl(x, p.fl_width),
             "force-velocity" => degroote_fv(x),
             "force-velocity-inverse" => degroote_fv_inverse(x),
-            "passive-force-length" => degroote_fpe(x, p[E0_M]),
+            "passive-force-length" => degroote_fpe(x, p.e0_m),
             "tendon-force-length" => degroote_ft(x, kt),
             "tendon-force-length-inverse" => 1.0 + degroote_ft_inverse(x, kt),
             _ => return None,
@@ -899,6 +774,7 @@ impl Model for DeGroote2016 {
     }
 
     fn reference_length(p: &[f64]) -> f64 {
-        p[L_SLACK] + p[L_OPT] * p[ALPHA_OPT].cos()
+        let p = Params::from_slice(p);
+        p.l_slack + p.l_opt * p.alpha_opt.cos()
     }
 }

@@ -80,56 +80,6 @@
 use crate::model::*;
 use crate::real::Real;
 
-/// Parameter index: maximum isometric force F_max \[N\].
-pub const F_MAX: usize = 0;
-/// Parameter index: optimal CE length l_opt \[m\].
-pub const L_OPT: usize = 1;
-/// Parameter index: width of the ascending limb ΔW_asc \[1\].
-pub const DW_ASC: usize = 2;
-/// Parameter index: width of the descending limb ΔW_des \[1\].
-pub const DW_DES: usize = 3;
-/// Parameter index: exponent of the ascending limb ν_asc \[1\].
-pub const NU_ASC: usize = 4;
-/// Parameter index: exponent of the descending limb ν_des \[1\].
-pub const NU_DES: usize = 5;
-/// Parameter index: A_rel0 \[1\].
-pub const A_REL0: usize = 6;
-/// Parameter index: B_rel0 [1/s].
-pub const B_REL0: usize = 7;
-/// Parameter index: eccentric slope ratio S_ecc \[1\].
-pub const S_ECC: usize = 8;
-/// Parameter index: eccentric force ratio F_ecc \[1\].
-pub const F_ECC: usize = 9;
-/// Parameter index: PEE rest length L_PEE0 \[l_opt\].
-pub const L_PEE0: usize = 10;
-/// Parameter index: PEE exponent ν_PEE \[1\].
-pub const NU_PEE: usize = 11;
-/// Parameter index: PEE force at l_opt (1 + ΔW_des), F_PEE \[F_max\].
-pub const F_PEE: usize = 12;
-/// Parameter index: SDE scale D_SE \[1\].
-pub const D_SE: usize = 13;
-/// Parameter index: SDE minimum R_SE \[1\].
-pub const R_SE: usize = 14;
-/// Parameter index: SEE rest length l_SEE0 \[m\].
-pub const L_SEE0: usize = 15;
-/// Parameter index: SEE strain at the nonlinear-linear transition ΔU_SEEnll \[1\].
-pub const DU_SEENLL: usize = 16;
-/// Parameter index: SEE strain of the linear part per ΔF_SEE0, ΔU_SEEl \[1\].
-pub const DU_SEEL: usize = 17;
-/// Parameter index: SEE force at the transition ΔF_SEE0 \[N\].
-pub const DF_SEE0: usize = 18;
-/// Parameter index: Hatze rate constant m [1/s].
-pub const HATZE_M: usize = 19;
-/// Parameter index: Hatze c [mol/l].
-pub const HATZE_C: usize = 20;
-/// Parameter index: Hatze η [l/mol].
-pub const HATZE_ETA: usize = 21;
-/// Parameter index: Hatze k \[1\].
-pub const HATZE_K: usize = 22;
-/// Parameter index: Hatze resting activation q0 \[1\].
-pub const HATZE_Q0: usize = 23;
-/// Parameter index: Hatze exponent ν \[1\].
-pub const HATZE_NU: usize = 24;
 
 /// Floor of the guarded divisions and powers (**choice**; a normal f32).
 pub const TINY: f64 = 1.0e-30;
@@ -141,213 +91,33 @@ pub const INIT_ITERS: u32 = 60;
 /// The model.
 pub struct Haeufle2014;
 
-const fn ps(
-    name: &'static str,
-    unit: &'static str,
-    default: f64,
-    min: f64,
-    max: f64,
-    nonzero: bool,
-    doc: &'static str,
-) -> ParamSpec {
-    ParamSpec {
-        name,
-        unit,
-        default,
-        min,
-        max,
-        nonzero,
-        doc,
-    }
+crate::params! {
+    F_MAX f_max = ("F_max", "N", 1420.0, 0.0, 1.0e7, true, "maximum isometric force");
+    L_OPT l_opt = ("l_opt", "m", 0.092, 1.0e-4, 10.0, true, "optimal CE length");
+    DW_ASC dw_asc = ("dW_asc", "1", 0.35, 0.0, 10.0, true, "width of the ascending limb of F_isom");
+    DW_DES dw_des = ("dW_des", "1", 0.35, 0.0, 10.0, true, "width of the descending limb of F_isom");
+    NU_ASC nu_asc = ("nu_asc", "1", 3.0, 0.0, 20.0, true, "exponent of the ascending limb of F_isom");
+    NU_DES nu_des = ("nu_des", "1", 1.5, 0.0, 20.0, true, "exponent of the descending limb of F_isom");
+    A_REL0 a_rel0 = ("A_rel0", "1", 0.25, 0.0, 10.0, true, "Hill constant A_rel at full activation, l_CE < l_opt");
+    B_REL0 b_rel0 = ("B_rel0", "1/s", 2.25, 0.0, 1.0e3, true, "Hill constant B_rel at full activation");
+    S_ECC s_ecc = ("S_ecc", "1", 2.0, 0.0, 100.0, true, "ratio of the eccentric to concentric F(v) slope at v = 0");
+    F_ECC f_ecc = ("F_ecc", "1", 1.5, 1.0, 100.0, true, "eccentric force asymptote over q F_isom F_max (must exceed 1)");
+    L_PEE0 l_pee0 = ("L_PEE0", "1", 0.9, 0.0, 10.0, false, "PEE rest length over l_opt");
+    NU_PEE nu_pee = ("nu_PEE", "1", 2.5, 0.0, 20.0, true, "exponent of F_PEE");
+    F_PEE f_pee = ("F_PEE", "1", 2.0, 0.0, 1.0e3, false, "F_PEE over F_max at l_CE = (1 + dW_des) l_opt");
+    D_SE d_se = ("D_SE", "1", 0.3, 0.0, 100.0, true, "SDE damping scale: d_SEmax = D_SE F_max A_rel0/(l_opt B_rel0)");
+    R_SE r_se = ("R_SE", "1", 0.01, 0.0, 1.0, true, "minimum SDE damping over d_SEmax");
+    L_SEE0 l_see0 = ("l_SEE0", "m", 0.172, 1.0e-4, 10.0, true, "SEE rest (slack) length");
+    DU_SEENLL du_seenll = ("dU_SEEnll", "1", 0.0425, 0.0, 1.0, true, "SEE strain at the nonlinear-linear transition");
+    DU_SEEL du_seel = ("dU_SEEl", "1", 0.017, 0.0, 1.0, true, "SEE strain of the linear part per dF_SEE0");
+    DF_SEE0 df_see0 = ("dF_SEE0", "N", 568.0, 0.0, 1.0e7, true, "SEE force at the transition");
+    HATZE_M hatze_m = ("hatze_m", "1/s", 11.3, 0.0, 1.0e4, true, "Hatze rate constant m");
+    HATZE_C hatze_c = ("hatze_c", "mol/l", 1.37e-4, 0.0, 1.0, true, "Hatze c");
+    HATZE_ETA hatze_eta = ("hatze_eta", "l/mol", 5.27e4, 0.0, 1.0e9, true, "Hatze eta");
+    HATZE_K hatze_k = ("hatze_k", "1", 2.9, 1.0, 100.0, true, "Hatze k (must exceed 1)");
+    HATZE_Q0 hatze_q0 = ("hatze_q0", "1", 0.005, 0.0, 0.99, false, "Hatze resting activation q0");
+    HATZE_NU hatze_nu = ("hatze_nu", "1", 3.0, 0.0, 20.0, true, "Hatze exponent nu");
 }
-
-static PARAMS: &[ParamSpec] = &[
-    ps(
-        "F_max",
-        "N",
-        1420.0,
-        0.0,
-        1.0e7,
-        true,
-        "maximum isometric force",
-    ),
-    ps("l_opt", "m", 0.092, 1.0e-4, 10.0, true, "optimal CE length"),
-    ps(
-        "dW_asc",
-        "1",
-        0.35,
-        0.0,
-        10.0,
-        true,
-        "width of the ascending limb of F_isom",
-    ),
-    ps(
-        "dW_des",
-        "1",
-        0.35,
-        0.0,
-        10.0,
-        true,
-        "width of the descending limb of F_isom",
-    ),
-    ps(
-        "nu_asc",
-        "1",
-        3.0,
-        0.0,
-        20.0,
-        true,
-        "exponent of the ascending limb of F_isom",
-    ),
-    ps(
-        "nu_des",
-        "1",
-        1.5,
-        0.0,
-        20.0,
-        true,
-        "exponent of the descending limb of F_isom",
-    ),
-    ps(
-        "A_rel0",
-        "1",
-        0.25,
-        0.0,
-        10.0,
-        true,
-        "Hill constant A_rel at full activation, l_CE < l_opt",
-    ),
-    ps(
-        "B_rel0",
-        "1/s",
-        2.25,
-        0.0,
-        1.0e3,
-        true,
-        "Hill constant B_rel at full activation",
-    ),
-    ps(
-        "S_ecc",
-        "1",
-        2.0,
-        0.0,
-        100.0,
-        true,
-        "ratio of the eccentric to concentric F(v) slope at v = 0",
-    ),
-    ps(
-        "F_ecc",
-        "1",
-        1.5,
-        1.0,
-        100.0,
-        true,
-        "eccentric force asymptote over q F_isom F_max (must exceed 1)",
-    ),
-    ps(
-        "L_PEE0",
-        "1",
-        0.9,
-        0.0,
-        10.0,
-        false,
-        "PEE rest length over l_opt",
-    ),
-    ps("nu_PEE", "1", 2.5, 0.0, 20.0, true, "exponent of F_PEE"),
-    ps(
-        "F_PEE",
-        "1",
-        2.0,
-        0.0,
-        1.0e3,
-        false,
-        "F_PEE over F_max at l_CE = (1 + dW_des) l_opt",
-    ),
-    ps(
-        "D_SE",
-        "1",
-        0.3,
-        0.0,
-        100.0,
-        true,
-        "SDE damping scale: d_SEmax = D_SE F_max A_rel0/(l_opt B_rel0)",
-    ),
-    ps(
-        "R_SE",
-        "1",
-        0.01,
-        0.0,
-        1.0,
-        true,
-        "minimum SDE damping over d_SEmax",
-    ),
-    ps(
-        "l_SEE0",
-        "m",
-        0.172,
-        1.0e-4,
-        10.0,
-        true,
-        "SEE rest (slack) length",
-    ),
-    ps(
-        "dU_SEEnll",
-        "1",
-        0.0425,
-        0.0,
-        1.0,
-        true,
-        "SEE strain at the nonlinear-linear transition",
-    ),
-    ps(
-        "dU_SEEl",
-        "1",
-        0.017,
-        0.0,
-        1.0,
-        true,
-        "SEE strain of the linear part per dF_SEE0",
-    ),
-    ps(
-        "dF_SEE0",
-        "N",
-        568.0,
-        0.0,
-        1.0e7,
-        true,
-        "SEE force at the transition",
-    ),
-    ps(
-        "hatze_m",
-        "1/s",
-        11.3,
-        0.0,
-        1.0e4,
-        true,
-        "Hatze rate constant m",
-    ),
-    ps("hatze_c", "mol/l", 1.37e-4, 0.0, 1.0, true, "Hatze c"),
-    ps("hatze_eta", "l/mol", 5.27e4, 0.0, 1.0e9, true, "Hatze eta"),
-    ps(
-        "hatze_k",
-        "1",
-        2.9,
-        1.0,
-        100.0,
-        true,
-        "Hatze k (must exceed 1)",
-    ),
-    ps(
-        "hatze_q0",
-        "1",
-        0.005,
-        0.0,
-        0.99,
-        false,
-        "Hatze resting activation q0",
-    ),
-    ps("hatze_nu", "1", 3.0, 0.0, 20.0, true, "Hatze exponent nu"),
-];
 
 static STATES: &[NamedQuantity] = &[
     NamedQuantity {
@@ -690,19 +460,20 @@ pub struct HaeufleMech<T> {
 /// `gamma`, musculotendon length `l_mtu` and rate `v_m`.
 #[inline(always)]
 pub fn haeufle_mechanics<T: Real>(p: &[T], l_ce: T, gamma: T, l_mtu: T, v_m: T) -> HaeufleMech<T> {
+    let p = Params::from_slice(p);
     let (f_max, l_opt, dw_asc, dw_des, nu_asc, nu_des) = (
-        p[F_MAX], p[L_OPT], p[DW_ASC], p[DW_DES], p[NU_ASC], p[NU_DES],
+        p.f_max, p.l_opt, p.dw_asc, p.dw_des, p.nu_asc, p.nu_des,
     );
-    let (a_rel0, b_rel0, s_ecc, f_ecc) = (p[A_REL0], p[B_REL0], p[S_ECC], p[F_ECC]);
+    let (a_rel0, b_rel0, s_ecc, f_ecc) = (p.a_rel0, p.b_rel0, p.s_ecc, p.f_ecc);
     let (l_pee0, nu_pee, f_pee_rel, d_se, r_se) =
-        (p[L_PEE0], p[NU_PEE], p[F_PEE], p[D_SE], p[R_SE]);
-    let (l_see0, du_nll, du_l, df_see0) = (p[L_SEE0], p[DU_SEENLL], p[DU_SEEL], p[DF_SEE0]);
+        (p.l_pee0, p.nu_pee, p.f_pee, p.d_se, p.r_se);
+    let (l_see0, du_nll, du_l, df_see0) = (p.l_see0, p.du_seenll, p.du_seel, p.df_see0);
     let (h_c, h_eta, h_k, h_q0, h_nu) = (
-        p[HATZE_C],
-        p[HATZE_ETA],
-        p[HATZE_K],
-        p[HATZE_Q0],
-        p[HATZE_NU],
+        p.hatze_c,
+        p.hatze_eta,
+        p.hatze_k,
+        p.hatze_q0,
+        p.hatze_nu,
     );
     // activation and force-length
     let l_rel = l_ce / l_opt;
@@ -735,17 +506,18 @@ pub fn haeufle_mechanics<T: Real>(p: &[T], l_ce: T, gamma: T, l_mtu: T, v_m: T) 
 /// (the release's `init_muscle_force_equilib_with_Hatze_ActDyn`).
 #[inline(always)]
 pub fn haeufle_static_residual<T: Real>(p: &[T], l_ce: T, gamma: T, l_mtu: T) -> T {
+    let p = Params::from_slice(p);
     let (f_max, l_opt, dw_asc, dw_des, nu_asc, nu_des) = (
-        p[F_MAX], p[L_OPT], p[DW_ASC], p[DW_DES], p[NU_ASC], p[NU_DES],
+        p.f_max, p.l_opt, p.dw_asc, p.dw_des, p.nu_asc, p.nu_des,
     );
-    let (l_pee0, nu_pee, f_pee_rel) = (p[L_PEE0], p[NU_PEE], p[F_PEE]);
-    let (l_see0, du_nll, du_l, df_see0) = (p[L_SEE0], p[DU_SEENLL], p[DU_SEEL], p[DF_SEE0]);
+    let (l_pee0, nu_pee, f_pee_rel) = (p.l_pee0, p.nu_pee, p.f_pee);
+    let (l_see0, du_nll, du_l, df_see0) = (p.l_see0, p.du_seenll, p.du_seel, p.df_see0);
     let (h_c, h_eta, h_k, h_q0, h_nu) = (
-        p[HATZE_C],
-        p[HATZE_ETA],
-        p[HATZE_K],
-        p[HATZE_Q0],
-        p[HATZE_NU],
+        p.hatze_c,
+        p.hatze_eta,
+        p.hatze_k,
+        p.hatze_q0,
+        p.hatze_nu,
     );
     let l_rel = l_ce / l_opt;
     let q = haeufle_hatze_q(gamma, l_rel, h_c, h_eta, h_k, h_q0, h_nu);
@@ -755,7 +527,57 @@ pub fn haeufle_static_residual<T: Real>(p: &[T], l_ce: T, gamma: T, l_mtu: T) ->
     f_see - f_max * q * f_isom - f_pee
 }
 
+/// Haeufle2014 at one instant: the force balance ([`haeufle_mechanics`]),
+/// which the derivative (its CE velocity) and the force (tendon and damper)
+/// both read.
+#[derive(Debug, Clone, Copy)]
+pub struct HaeufleStage<T> {
+    /// Hatze rate constant m [1/s].
+    hatze_m: T,
+    /// Excitation u \[1\].
+    drive: T,
+    /// CE length \[m\].
+    l_ce: T,
+    /// Hatze calcium γ \[1\].
+    gamma: T,
+    /// The force balance.
+    m: HaeufleMech<T>,
+}
+
+impl<T: Real> Evaluation<T> for HaeufleStage<T> {
+    #[inline(always)]
+    fn deriv(&self) -> State<T> {
+        let zero = T::zero();
+        // hatze calcium dynamics
+        let u = self.drive.clampr(zero, T::one());
+        let gamma_dot = haeufle_hatze_rate(u, self.gamma, self.hatze_m);
+        // ce velocity from the force balance
+        [self.m.v_ce, gamma_dot, zero, zero]
+    }
+
+    /// Force at the ends: tendon and its damper.
+    #[inline(always)]
+    fn force(&self) -> T {
+        self.m.f_see + self.m.f_sde
+    }
+
+    #[inline(always)]
+    fn outputs(&self) -> Outputs<T> {
+        let (m, l_ce) = (&self.m, self.l_ce);
+        let zero = T::zero();
+        // force at the ends: tendon and its damper
+        let force = m.f_see + m.f_sde;
+        Outputs {
+            force,
+            channels: [force, m.q, l_ce, m.v_ce, m.f_ce, m.f_pee, m.f_see, m.f_sde],
+            state: [l_ce, self.gamma, zero, zero],
+        }
+    }
+}
+
 impl Model for Haeufle2014 {
+    type Eval<'a, T: Real> = HaeufleStage<T>;
+
     fn info() -> &'static ModelInfo {
         &INFO
     }
@@ -766,7 +588,8 @@ impl Model for Haeufle2014 {
         inp: &Inputs<T>,
         given: Option<&State<T>>,
     ) -> State<T> {
-        let l_see0 = p[L_SEE0];
+        let q = Params::from_slice(p);
+        let l_see0 = q.l_see0;
         let zero = T::zero();
         if let Some(g) = given {
             // given (l_ce, gamma): the integrator state itself
@@ -787,75 +610,63 @@ impl Model for Haeufle2014 {
         [T::c(0.5) * (lo + hi), gamma, zero, zero]
     }
 
-    fn deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
-        let h_m = p[HATZE_M];
-        let zero = T::zero();
-        let l_ce = x[0];
-        let gamma = x[1];
-        // hatze calcium dynamics
-        let u = inp.drive.clampr(zero, T::one());
-        let gamma_dot = haeufle_hatze_rate(u, gamma, h_m);
-        // ce velocity from the force balance
-        let m = haeufle_mechanics(p, l_ce, gamma, inp.length, inp.velocity);
-        [m.v_ce, gamma_dot, zero, zero]
-    }
-
-    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
-        let zero = T::zero();
-        let l_ce = x[0];
-        let gamma = x[1];
-        let m = haeufle_mechanics(p, l_ce, gamma, inp.length, inp.velocity);
-        // force at the ends: tendon and its damper
-        let force = m.f_see + m.f_sde;
-        Outputs {
-            force,
-            channels: [force, m.q, l_ce, m.v_ce, m.f_ce, m.f_pee, m.f_see, m.f_sde],
-            state: [l_ce, gamma, zero, zero],
-        }
-    }
-
-    fn force<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> T {
-        // force at the ends: tendon and its damper (the damper needs the
-        // whole force balance, so only the channels are saved)
+    #[inline(always)]
+    fn eval<'a, T: Real>(
+        p: &'a [T],
+        _cv: &'a Curves<'a, T>,
+        inp: &Inputs<T>,
+        x: &State<T>,
+    ) -> HaeufleStage<T> {
+        // the force balance (its CE velocity) at the state
         let m = haeufle_mechanics(p, x[0], x[1], inp.length, inp.velocity);
-        m.f_see + m.f_sde
+        HaeufleStage {
+            hatze_m: Params::from_slice(p).hatze_m,
+            drive: inp.drive,
+            l_ce: x[0],
+            gamma: x[1],
+            m,
+        }
     }
 
     fn force_scale<T: Real>(p: &[T]) -> T {
-        p[F_MAX]
+        let p = Params::from_slice(p);
+        p.f_max
     }
 
     fn reference_length(p: &[f64]) -> f64 {
-        p[L_OPT] + p[L_SEE0]
+        let p = Params::from_slice(p);
+        p.l_opt + p.l_see0
     }
 
     fn check(p: &[f64]) -> std::result::Result<(), (String, String)> {
-        if p[F_ECC] <= 1.0 {
-            return Err(("F_ecc".into(), format!("must exceed 1, got {}", p[F_ECC])));
+        let p = Params::from_slice(p);
+        if p.f_ecc <= 1.0 {
+            return Err(("F_ecc".into(), format!("must exceed 1, got {}", p.f_ecc)));
         }
-        if p[DW_DES] + 1.0 - p[L_PEE0] <= 0.0 {
+        if p.dw_des + 1.0 - p.l_pee0 <= 0.0 {
             return Err((
                 "L_PEE0".into(),
                 format!(
                     "must be below 1 + dW_des = {}, got {}",
-                    1.0 + p[DW_DES],
-                    p[L_PEE0]
+                    1.0 + p.dw_des,
+                    p.l_pee0
                 ),
             ));
         }
-        if p[HATZE_K] <= 1.0 {
+        if p.hatze_k <= 1.0 {
             return Err((
                 "hatze_k".into(),
-                format!("must exceed 1, got {}", p[HATZE_K]),
+                format!("must exceed 1, got {}", p.hatze_k),
             ));
         }
         Ok(())
     }
 
     fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
-        let (a0, b0, s_ecc, f_ecc) = (p[A_REL0], p[B_REL0], p[S_ECC], p[F_ECC]);
+        let p = Params::from_slice(p);
+        let (a0, b0, s_ecc, f_ecc) = (p.a_rel0, p.b_rel0, p.s_ecc, p.f_ecc);
         Some(match name {
-            "active-force-length" => haeufle_f_isom(x, p[DW_ASC], p[DW_DES], p[NU_ASC], p[NU_DES]),
+            "active-force-length" => haeufle_f_isom(x, p.dw_asc, p.dw_des, p.nu_asc, p.nu_des),
             "force-velocity" => {
                 // q = 1 at l_opt: A_rel = A_rel0, B_rel = B_rel0
                 let (a, b) = if x > 0.0 {
@@ -867,20 +678,20 @@ impl Model for Haeufle2014 {
             }
             "force-velocity-inverse" => fv_inverse(x, a0, b0, s_ecc, f_ecc),
             "passive-force-length" => {
-                haeufle_f_pee(x, 1.0, 1.0, p[L_PEE0], p[NU_PEE], p[F_PEE], p[DW_DES])
+                haeufle_f_pee(x, 1.0, 1.0, p.l_pee0, p.nu_pee, p.f_pee, p.dw_des)
             }
             "tendon-force-length" => {
                 // the normalised law is scale-free: l_SEE0 = 1
-                haeufle_f_see(x, 1.0, p[DU_SEENLL], p[DU_SEEL], p[DF_SEE0]) / p[F_MAX]
+                haeufle_f_see(x, 1.0, p.du_seenll, p.du_seel, p.df_see0) / p.f_max
             }
             "hatze-activation" => haeufle_hatze_q(
                 x,
                 1.0,
-                p[HATZE_C],
-                p[HATZE_ETA],
-                p[HATZE_K],
-                p[HATZE_Q0],
-                p[HATZE_NU],
+                p.hatze_c,
+                p.hatze_eta,
+                p.hatze_k,
+                p.hatze_q0,
+                p.hatze_nu,
             ),
             _ => return None,
         })

@@ -23,178 +23,42 @@
 use crate::model::DIVERGENCE_FACTOR;
 use crate::real::Real;
 
-/// Parameter index: physiological cross-sectional area pCSA \[m²\].
-pub const PCSA: usize = 0;
-/// Parameter index: maximum isometric stress σ_max \[Pa\].
-pub const SIGMA_MAX: usize = 1;
-/// Parameter index: tone \[1\], output factor in [0, 2].
-pub const TONE: usize = 2;
-/// Parameter index: rest length in the body l_rest \[m\].
-pub const L_REST: usize = 3;
-/// Parameter index: sarcomere length of the free muscle S_free \[m\].
-pub const S_FREE: usize = 4;
-/// Parameter index: sarcomere length at rest S_rest \[m\].
-pub const S_REST: usize = 5;
-/// Parameter index: sarcomere length at optimal length S_ref \[m\].
-pub const S_REF: usize = 6;
-/// Parameter index: force-length width S_k \[1\].
-pub const S_K: usize = 7;
-/// Parameter index: maximum shortening velocity V_max [m/s].
-pub const V_MAX: usize = 8;
-/// Parameter index: force-velocity shape, shortening CE_sh \[1\].
-pub const CE_SH: usize = 9;
-/// Parameter index: force-velocity shape, lengthening CE_shl \[1\].
-pub const CE_SHL: usize = 10;
-/// Parameter index: maximum relative lengthening force CE_ml \[1\].
-pub const CE_ML: usize = 11;
-/// Parameter index: passive stiffness k \[Pa\].
-pub const K_PASS: usize = 12;
-/// Parameter index: strain asymptote asym \[1\].
-pub const ASYM: usize = 13;
-/// Number of Hill parameters (the PID muscle appends its gains).
-pub const N_HILL_PARAMS: usize = 14;
-
 /// Force of a muscle at the Deng pole (`ε ≥ asym`), as a multiple of
 /// `F_max`: four times the engine's divergence limit, so the muscle is
 /// flagged diverged (the sign of a state outside the law's domain).
 pub const LIFEMOD_POLE_FACTOR: f64 = 4.0 * DIVERGENCE_FACTOR;
 
-/// The Hill parameter table (14 entries) followed by `$extra` entries.
+/// Declares the Hill parameters (14 entries, [`crate::params!`]) followed by
+/// `$extra` entries, in the calling module.
 #[doc(hidden)]
 #[macro_export]
 macro_rules! lifemod_hill_params {
-    ($($extra:expr),* $(,)?) => {
-        &[
-            $crate::model::ParamSpec {
-                name: "pCSA",
-                unit: "m^2",
-                default: 5.0e-4,
-                min: 1.0e-8,
-                max: 1.0,
-                nonzero: true,
-                doc: "physiological cross-sectional area (choice: 5 cm^2)",
-            },
-            $crate::model::ParamSpec {
-                name: "sigma_max",
-                unit: "Pa",
-                default: 0.5e6,
-                min: 0.0,
-                max: 1.0e8,
-                nonzero: true,
-                doc: "maximum isometric stress; F_max = sigma_max pCSA (choice: 0.5 MPa)",
-            },
-            $crate::model::ParamSpec {
-                name: "tone",
-                unit: "1",
-                default: 1.0,
-                min: 0.0,
-                max: 2.0,
-                nonzero: false,
-                doc: "output factor multiplying the force, in [0, 2] (seed 004)",
-            },
-            $crate::model::ParamSpec {
-                name: "l_rest",
-                unit: "m",
-                default: 0.1,
-                min: 1.0e-6,
-                max: 10.0,
-                nonzero: true,
-                doc: "muscle length at its initial position in the body (relative length paths scale by l_ref = l_rest S_ref/S_rest)",
-            },
-            $crate::model::ParamSpec {
-                name: "S_free",
-                unit: "m",
-                default: 2.4e-6,
-                min: 1.0e-7,
-                max: 1.0e-4,
-                nonzero: true,
-                doc: "mean sarcomere length of the free muscle (choice: 2.4 um); l_free = l_rest S_free/S_rest",
-            },
-            $crate::model::ParamSpec {
-                name: "S_rest",
-                unit: "m",
-                default: 2.6e-6,
-                min: 1.0e-7,
-                max: 1.0e-4,
-                nonzero: true,
-                doc: "sarcomere length at rest (choice: 2.6 um)",
-            },
-            $crate::model::ParamSpec {
-                name: "S_ref",
-                unit: "m",
-                default: 2.7e-6,
-                min: 1.0e-7,
-                max: 1.0e-4,
-                nonzero: true,
-                doc: "sarcomere length at optimal length (choice: 2.7 um); l_ref = l_rest S_ref/S_rest",
-            },
-            $crate::model::ParamSpec {
-                name: "S_k",
-                unit: "1",
-                default: 0.5,
-                min: 1.0e-3,
-                max: 10.0,
-                nonzero: true,
-                doc: "width of f_L = exp(-((l_r - 1)/S_k)^2) (choice: 0.5)",
-            },
-            $crate::model::ParamSpec {
-                name: "V_max",
-                unit: "m/s",
-                default: 1.0,
-                min: 1.0e-6,
-                max: 1.0e3,
-                nonzero: true,
-                doc: "maximum shortening velocity; v_r = v/V_max (choice: 1 m/s, ~10 l_ref/s)",
-            },
-            $crate::model::ParamSpec {
-                name: "CE_sh",
-                unit: "1",
-                default: 0.5,
-                min: 1.0e-3,
-                max: 100.0,
-                nonzero: true,
-                doc: "force-velocity shape, shortening (seed fig. 5: 0.5)",
-            },
-            $crate::model::ParamSpec {
-                name: "CE_shl",
-                unit: "1",
-                default: 0.075,
-                min: 1.0e-4,
-                max: 100.0,
-                nonzero: true,
-                doc: "force-velocity shape, lengthening (seed fig. 5: 0.075)",
-            },
-            $crate::model::ParamSpec {
-                name: "CE_ml",
-                unit: "1",
-                default: 1.5,
-                min: 1.0,
-                max: 100.0,
-                nonzero: true,
-                doc: "maximum lengthening force / F_max (seed fig. 5: 1.5)",
-            },
-            $crate::model::ParamSpec {
-                name: "k",
-                unit: "Pa",
-                default: 1.0e5,
-                min: 0.0,
-                max: 1.0e9,
-                nonzero: false,
-                doc: "passive stiffness of sigma = k eps/(1 - eps/asym) (Deng 1987; choice: 0.1 MPa)",
-            },
-            $crate::model::ParamSpec {
-                name: "asym",
-                unit: "1",
-                default: 1.5,
-                min: 1.0e-3,
-                max: 100.0,
-                nonzero: true,
-                doc: "strain asymptote (pole) of the passive law (choice: 1.5)",
-            },
-            $($extra),*
-        ]
+    ($($extra:tt)*) => {
+        $crate::params! {
+            PCSA pcsa = ("pCSA", "m^2", 5.0e-4, 1.0e-8, 1.0, true, "physiological cross-sectional area (choice: 5 cm^2)");
+            SIGMA_MAX sigma_max = ("sigma_max", "Pa", 0.5e6, 0.0, 1.0e8, true, "maximum isometric stress; F_max = sigma_max pCSA (choice: 0.5 MPa)");
+            TONE tone = ("tone", "1", 1.0, 0.0, 2.0, false, "output factor multiplying the force, in [0, 2] (seed 004)");
+            L_REST l_rest = ("l_rest", "m", 0.1, 1.0e-6, 10.0, true, "muscle length at its initial position in the body (relative length paths scale by l_ref = l_rest S_ref/S_rest)");
+            S_FREE s_free = ("S_free", "m", 2.4e-6, 1.0e-7, 1.0e-4, true, "mean sarcomere length of the free muscle (choice: 2.4 um); l_free = l_rest S_free/S_rest");
+            S_REST s_rest = ("S_rest", "m", 2.6e-6, 1.0e-7, 1.0e-4, true, "sarcomere length at rest (choice: 2.6 um)");
+            S_REF s_ref = ("S_ref", "m", 2.7e-6, 1.0e-7, 1.0e-4, true, "sarcomere length at optimal length (choice: 2.7 um); l_ref = l_rest S_ref/S_rest");
+            S_K s_k = ("S_k", "1", 0.5, 1.0e-3, 10.0, true, "width of f_L = exp(-((l_r - 1)/S_k)^2) (choice: 0.5)");
+            V_MAX v_max = ("V_max", "m/s", 1.0, 1.0e-6, 1.0e3, true, "maximum shortening velocity; v_r = v/V_max (choice: 1 m/s, ~10 l_ref/s)");
+            CE_SH ce_sh = ("CE_sh", "1", 0.5, 1.0e-3, 100.0, true, "force-velocity shape, shortening (seed fig. 5: 0.5)");
+            CE_SHL ce_shl = ("CE_shl", "1", 0.075, 1.0e-4, 100.0, true, "force-velocity shape, lengthening (seed fig. 5: 0.075)");
+            CE_ML ce_ml = ("CE_ml", "1", 1.5, 1.0, 100.0, true, "maximum lengthening force / F_max (seed fig. 5: 1.5)");
+            K_PASS k = ("k", "Pa", 1.0e5, 0.0, 1.0e9, false, "passive stiffness of sigma = k eps/(1 - eps/asym) (Deng 1987; choice: 0.1 MPa)");
+            ASYM asym = ("asym", "1", 1.5, 1.0e-3, 100.0, true, "strain asymptote (pole) of the passive law (choice: 1.5)");
+            $($extra)*
+        }
     };
 }
+
+// the Hill parameters, for the functions here
+crate::lifemod_hill_params!();
+
+/// Number of Hill parameters (the PID muscle appends its gains).
+pub const N_HILL_PARAMS: usize = N_PARAMS;
 
 /// The seed's figure-5 force-velocity values, as a preset.
 pub const FIGURE_5: &[(&str, f64)] = &[("CE_sh", 0.5), ("CE_shl", 0.075), ("CE_ml", 1.5)];
@@ -284,21 +148,22 @@ pub struct HillOut<T> {
 /// order) at length `l` \[m\], velocity `v` [m/s] and activation `a` \[1\].
 #[inline(always)]
 pub fn lifemod_hill_forces<T: Real>(p: &[T], l: T, v: T, a: T) -> HillOut<T> {
+    let p = Params::from_slice(p);
     // maximum force and the two reference lengths
-    let f_max = lifemod_f_max(p[SIGMA_MAX], p[PCSA]);
-    let l_free = lifemod_sarcomere_length(p[L_REST], p[S_FREE], p[S_REST]);
-    let l_ref = lifemod_sarcomere_length(p[L_REST], p[S_REF], p[S_REST]);
+    let f_max = lifemod_f_max(p.sigma_max, p.pcsa);
+    let l_free = lifemod_sarcomere_length(p.l_rest, p.s_free, p.s_rest);
+    let l_ref = lifemod_sarcomere_length(p.l_rest, p.s_ref, p.s_rest);
     // contractile element
     let l_r = l / l_ref;
-    let v_r = v / p[V_MAX];
-    let f_l = lifemod_f_l(l_r, p[S_K]);
-    let f_h = lifemod_f_h(v_r, p[CE_SH], p[CE_SHL], p[CE_ML]);
+    let v_r = v / p.v_max;
+    let f_l = lifemod_f_l(l_r, p.s_k);
+    let f_h = lifemod_f_h(v_r, p.ce_sh, p.ce_shl, p.ce_ml);
     let f_ce = a * f_max * f_h * f_l;
     // passive element, with the pole flagged
     let strain = lifemod_strain(l, l_free);
-    let pole = lifemod_in_pole(strain, p[ASYM]);
-    let f_pe = lifemod_passive_stress(strain, p[K_PASS], p[ASYM]) * p[PCSA];
-    let tone = p[TONE];
+    let pole = lifemod_in_pole(strain, p.asym);
+    let f_pe = lifemod_passive_stress(strain, p.k, p.asym) * p.pcsa;
+    let tone = p.tone;
     let force = T::select(
         tone * (f_ce + f_pe),
         T::c(LIFEMOD_POLE_FACTOR) * f_max,
@@ -319,20 +184,21 @@ pub fn lifemod_hill_forces<T: Real>(p: &[T], l: T, v: T, a: T) -> HillOut<T> {
 /// The normalised curves of the Hill and PID muscles (f64, for
 /// `hillbatch curves`); NaN outside the passive law's domain (`ε ≥ asym`).
 pub fn hill_curve(name: &str, x: f64, p: &[f64]) -> Option<f64> {
-    let f_max = lifemod_f_max(p[SIGMA_MAX], p[PCSA]);
-    let l_free = lifemod_sarcomere_length(p[L_REST], p[S_FREE], p[S_REST]);
-    let l_ref = lifemod_sarcomere_length(p[L_REST], p[S_REF], p[S_REST]);
+    let p = Params::from_slice(p);
+    let f_max = lifemod_f_max(p.sigma_max, p.pcsa);
+    let l_free = lifemod_sarcomere_length(p.l_rest, p.s_free, p.s_rest);
+    let l_ref = lifemod_sarcomere_length(p.l_rest, p.s_ref, p.s_rest);
     let passive = |eps: f64| {
-        if lifemod_in_pole(eps, p[ASYM]) {
+        if lifemod_in_pole(eps, p.asym) {
             f64::NAN
         } else {
-            lifemod_passive_stress(eps, p[K_PASS], p[ASYM])
+            lifemod_passive_stress(eps, p.k, p.asym)
         }
     };
     Some(match name {
-        "active-force-length" => lifemod_f_l(x, p[S_K]),
-        "force-velocity" => lifemod_f_h(x, p[CE_SH], p[CE_SHL], p[CE_ML]),
-        "passive-force-length" => passive(lifemod_strain(x * l_ref, l_free)) * p[PCSA] / f_max,
+        "active-force-length" => lifemod_f_l(x, p.s_k),
+        "force-velocity" => lifemod_f_h(x, p.ce_sh, p.ce_shl, p.ce_ml),
+        "passive-force-length" => passive(lifemod_strain(x * l_ref, l_free)) * p.pcsa / f_max,
         "passive-stress-strain" => passive(x),
         _ => return None,
     })
@@ -364,7 +230,8 @@ pub static HILL_CURVES: &[crate::model::CurveInfo] = &[
 
 /// Optimal length `l_ref = l_rest S_ref/S_rest` \[m\] (f64).
 pub fn l_ref_of(p: &[f64]) -> f64 {
-    lifemod_sarcomere_length(p[L_REST], p[S_REF], p[S_REST])
+    let p = Params::from_slice(p);
+    lifemod_sarcomere_length(p.l_rest, p.s_ref, p.s_rest)
 }
 
 /// The WGSL constants of the Hill and PID muscles.

@@ -16,7 +16,7 @@ use crate::real::Real;
 /// The model.
 pub struct LifemodHill;
 
-static PARAMS: &[ParamSpec] = crate::lifemod_hill_params!();
+crate::lifemod_hill_params!();
 
 static CHANNELS: &[NamedQuantity] = &[
     NamedQuantity {
@@ -88,41 +88,59 @@ static INFO: ModelInfo = ModelInfo {
     wgsl_consts: hill_wgsl_consts,
 };
 
-impl Model for LifemodHill {
-    fn info() -> &'static ModelInfo {
-        &INFO
+/// The open-loop Hill muscle at one instant: no state; the force is the
+/// Hill force at the prescribed activation.
+#[derive(Debug, Clone, Copy)]
+pub struct LifemodHillEval<T> {
+    /// Activation, clamped to [0, 1] \[1\].
+    a: T,
+    /// The Hill forces.
+    h: HillOut<T>,
+}
+
+impl<T: Real> Evaluation<T> for LifemodHillEval<T> {
+    #[inline(always)]
+    fn force(&self) -> T {
+        self.h.force
     }
 
-    fn init<T: Real>(
-        _p: &[T],
-        _cv: &Curves<T>,
-        _inp: &Inputs<T>,
-        _given: Option<&State<T>>,
-    ) -> State<T> {
-        [T::zero(); MAX_STATE]
-    }
-
-    fn deriv<T: Real>(_p: &[T], _cv: &Curves<T>, _inp: &Inputs<T>, _x: &State<T>) -> State<T> {
-        [T::zero(); MAX_STATE]
-    }
-
-    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, _x: &State<T>) -> Outputs<T> {
-        let zero = T::zero();
-        // prescribed activation, then the hill forces
-        let a = inp.drive.clampr(zero, T::one());
-        let h = lifemod_hill_forces(p, inp.length, inp.velocity, a);
+    #[inline(always)]
+    fn outputs(&self) -> Outputs<T> {
+        let (a, h) = (self.a, &self.h);
         Outputs {
             force: h.force,
             channels: [
                 h.force, h.force_ce, h.force_pe, a, h.f_l, h.f_h, h.strain, h.v_r,
             ],
-            state: [zero; MAX_STATE],
+            state: [T::zero(); MAX_STATE],
         }
+    }
+}
+
+impl Model for LifemodHill {
+    type Eval<'a, T: Real> = LifemodHillEval<T>;
+
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    #[inline(always)]
+    fn eval<'a, T: Real>(
+        p: &'a [T],
+        _cv: &'a Curves<'a, T>,
+        inp: &Inputs<T>,
+        _x: &State<T>,
+    ) -> LifemodHillEval<T> {
+        // prescribed activation, then the hill forces
+        let a = inp.drive.clampr(T::zero(), T::one());
+        let h = lifemod_hill_forces(p, inp.length, inp.velocity, a);
+        LifemodHillEval { a, h }
     }
 
     fn force_scale<T: Real>(p: &[T]) -> T {
         // F_max
-        lifemod_f_max(p[SIGMA_MAX], p[PCSA])
+        let p = Params::from_slice(p);
+        lifemod_f_max(p.sigma_max, p.pcsa)
     }
 
     fn reference_length(p: &[f64]) -> f64 {

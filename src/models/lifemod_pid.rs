@@ -28,57 +28,16 @@ use super::lifemod_common::*;
 use crate::model::*;
 use crate::real::Real;
 
-/// Parameter index: proportional gain K_p [1/m].
-pub const K_P: usize = N_HILL_PARAMS;
-/// Parameter index: integral gain K_i [1/(m s)].
-pub const K_I: usize = N_HILL_PARAMS + 1;
-/// Parameter index: derivative gain K_d [s/m].
-pub const K_D: usize = N_HILL_PARAMS + 2;
-/// Parameter index: integration kept while saturated, windup \[1\].
-pub const WINDUP: usize = N_HILL_PARAMS + 3;
 
 /// The model.
 pub struct LifemodPid;
 
-static PARAMS: &[ParamSpec] = crate::lifemod_hill_params!(
-    ParamSpec {
-        name: "K_p",
-        unit: "1/m",
-        default: 100.0,
-        min: 0.0,
-        max: 1.0e9,
-        nonzero: false,
-        doc: "proportional gain: activation per metre of length error",
-    },
-    ParamSpec {
-        name: "K_i",
-        unit: "1/(m s)",
-        default: 200.0,
-        min: 0.0,
-        max: 1.0e9,
-        nonzero: false,
-        doc: "integral gain: activation per metre-second of integrated error",
-    },
-    ParamSpec {
-        name: "K_d",
-        unit: "s/m",
-        default: 5.0,
-        min: 0.0,
-        max: 1.0e9,
-        nonzero: false,
-        doc: "derivative gain: activation per m/s of lengthening (on the measurement)",
-    },
-    ParamSpec {
-        name: "windup",
-        unit: "1",
-        default: 0.0,
-        min: 0.0,
-        max: 1.0,
-        nonzero: false,
-        doc:
-            "integration kept while saturated: 0 = anti-windup (conditional integration), 1 = none",
-    },
-);
+crate::lifemod_hill_params! {
+    K_P k_p = ("K_p", "1/m", 100.0, 0.0, 1.0e9, false, "proportional gain: activation per metre of length error");
+    K_I k_i = ("K_i", "1/(m s)", 200.0, 0.0, 1.0e9, false, "integral gain: activation per metre-second of integrated error");
+    K_D k_d = ("K_d", "s/m", 5.0, 0.0, 1.0e9, false, "derivative gain: activation per m/s of lengthening (on the measurement)");
+    WINDUP windup = ("windup", "1", 0.0, 0.0, 1.0, false, "integration kept while saturated: 0 = anti-windup (conditional integration), 1 = none");
+}
 
 static STATES: &[NamedQuantity] = &[NamedQuantity {
     name: "integral",
@@ -177,7 +136,66 @@ pub fn lifemod_pid_integral_rate<T: Real>(e: T, u: T, windup: T) -> T {
     T::select(e, windup * e, pushing_out)
 }
 
+/// The PID muscle at one instant: the error, the command and the
+/// integral (what the derivative and the outputs share); the Hill forces
+/// are computed by the force and the outputs alone.
+#[derive(Debug, Clone, Copy)]
+pub struct LifemodPidEval<'a, T> {
+    p: &'a [T],
+    inp: Inputs<T>,
+    /// Integral of the error ∫e dt [m s].
+    integral: T,
+    /// Length error e \[m\].
+    e: T,
+    /// Command u \[1\].
+    u: T,
+}
+
+impl<T: Real> LifemodPidEval<'_, T> {
+    /// Activation, the Hill forces at it and the force cap (the Hill
+    /// force at `a = 1`).
+    #[inline(always)]
+    fn hill(&self) -> (T, HillOut<T>, T) {
+        let inp = &self.inp;
+        let a = self.u.clampr(T::zero(), T::one());
+        // the hill force at a, limited by the hill force at a = 1
+        let h = lifemod_hill_forces(self.p, inp.length, inp.velocity, a);
+        let cap = lifemod_hill_forces(self.p, inp.length, inp.velocity, T::one()).force;
+        (a, h, cap)
+    }
+}
+
+impl<T: Real> Evaluation<T> for LifemodPidEval<'_, T> {
+    #[inline(always)]
+    fn deriv(&self) -> State<T> {
+        let zero = T::zero();
+        let windup = Params::from_slice(self.p).windup;
+        [lifemod_pid_integral_rate(self.e, self.u, windup), zero, zero, zero]
+    }
+
+    #[inline(always)]
+    fn force(&self) -> T {
+        let (_, h, cap) = self.hill();
+        h.force.min(cap)
+    }
+
+    #[inline(always)]
+    fn outputs(&self) -> Outputs<T> {
+        let zero = T::zero();
+        let (a, h, cap) = self.hill();
+        let f = h.force.min(cap);
+        let (e, u, i) = (self.e, self.u, self.integral);
+        Outputs {
+            force: f,
+            channels: [f, a, e, i, u, cap, self.inp.drive, h.strain],
+            state: [i, zero, zero, zero],
+        }
+    }
+}
+
 impl Model for LifemodPid {
+    type Eval<'a, T: Real> = LifemodPidEval<'a, T>;
+
     fn info() -> &'static ModelInfo {
         &INFO
     }
@@ -193,34 +211,30 @@ impl Model for LifemodPid {
         [given.map(|g| g[0]).unwrap_or(zero), zero, zero, zero]
     }
 
-    fn deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
-        let zero = T::zero();
+    #[inline(always)]
+    fn eval<'a, T: Real>(
+        p: &'a [T],
+        _cv: &'a Curves<'a, T>,
+        inp: &Inputs<T>,
+        x: &State<T>,
+    ) -> LifemodPidEval<'a, T> {
+        let q = Params::from_slice(p);
         // error and command (derivative on the measurement)
         let e = lifemod_pid_error(inp.length, inp.drive);
-        let u = lifemod_pid_command(p[K_P], p[K_I], p[K_D], e, x[0], inp.velocity);
-        [lifemod_pid_integral_rate(e, u, p[WINDUP]), zero, zero, zero]
-    }
-
-    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
-        let zero = T::zero();
-        // error, command and activation
-        let e = lifemod_pid_error(inp.length, inp.drive);
-        let u = lifemod_pid_command(p[K_P], p[K_I], p[K_D], e, x[0], inp.velocity);
-        let a = u.clampr(zero, T::one());
-        // the hill force at a, limited by the hill force at a = 1
-        let h = lifemod_hill_forces(p, inp.length, inp.velocity, a);
-        let cap = lifemod_hill_forces(p, inp.length, inp.velocity, T::one()).force;
-        let f = h.force.min(cap);
-        Outputs {
-            force: f,
-            channels: [f, a, e, x[0], u, cap, inp.drive, h.strain],
-            state: [x[0], zero, zero, zero],
+        let u = lifemod_pid_command(q.k_p, q.k_i, q.k_d, e, x[0], inp.velocity);
+        LifemodPidEval {
+            p,
+            inp: *inp,
+            integral: x[0],
+            e,
+            u,
         }
     }
 
     fn force_scale<T: Real>(p: &[T]) -> T {
         // F_max
-        lifemod_f_max(p[SIGMA_MAX], p[PCSA])
+        let p = Params::from_slice(p);
+        lifemod_f_max(p.sigma_max, p.pcsa)
     }
 
     fn reference_length(p: &[f64]) -> f64 {

@@ -10,67 +10,17 @@
 use crate::model::*;
 use crate::real::Real;
 
-/// Parameter index: pCSA \[m²\].
-pub const PCSA: usize = 0;
-/// Parameter index: σ_max \[Pa\].
-pub const SIGMA_MAX: usize = 1;
-/// Parameter index: tone \[1\].
-pub const TONE: usize = 2;
-/// Parameter index: preload \[N\].
-pub const PRELOAD: usize = 3;
-/// Parameter index: l_rest \[m\].
-pub const L_REST: usize = 4;
 
 /// The model.
 pub struct LifemodSimple;
 
-static PARAMS: &[ParamSpec] = &[
-    ParamSpec {
-        name: "pCSA",
-        unit: "m^2",
-        default: 5.0e-4,
-        min: 1.0e-8,
-        max: 1.0,
-        nonzero: true,
-        doc: "physiological cross-sectional area (choice: 5 cm^2)",
-    },
-    ParamSpec {
-        name: "sigma_max",
-        unit: "Pa",
-        default: 0.5e6,
-        min: 0.0,
-        max: 1.0e8,
-        nonzero: true,
-        doc: "maximum isometric stress; F_max = sigma_max pCSA (choice: 0.5 MPa)",
-    },
-    ParamSpec {
-        name: "tone",
-        unit: "1",
-        default: 1.0,
-        min: 0.0,
-        max: 2.0,
-        nonzero: false,
-        doc: "output factor multiplying A F_max, in [0, 2] (seed 004)",
-    },
-    ParamSpec {
-        name: "preload",
-        unit: "N",
-        default: 0.0,
-        min: 0.0,
-        max: 1.0e9,
-        nonzero: false,
-        doc: "constant force added to A F_max tone (a pretension, >= 0)",
-    },
-    ParamSpec {
-        name: "l_rest",
-        unit: "m",
-        default: 0.1,
-        min: 1.0e-6,
-        max: 10.0,
-        nonzero: true,
-        doc: "rest length: scales relative length paths (the force ignores length)",
-    },
-];
+crate::params! {
+    PCSA pcsa = ("pCSA", "m^2", 5.0e-4, 1.0e-8, 1.0, true, "physiological cross-sectional area (choice: 5 cm^2)");
+    SIGMA_MAX sigma_max = ("sigma_max", "Pa", 0.5e6, 0.0, 1.0e8, true, "maximum isometric stress; F_max = sigma_max pCSA (choice: 0.5 MPa)");
+    TONE tone = ("tone", "1", 1.0, 0.0, 2.0, false, "output factor multiplying A F_max, in [0, 2] (seed 004)");
+    PRELOAD preload = ("preload", "N", 0.0, 0.0, 1.0e9, false, "constant force added to A F_max tone (a pretension, >= 0)");
+    L_REST l_rest = ("l_rest", "m", 0.1, 1.0e-6, 10.0, true, "rest length: scales relative length paths (the force ignores length)");
+}
 
 static CHANNELS: &[NamedQuantity] = &[
     NamedQuantity {
@@ -124,47 +74,69 @@ pub fn lifemod_simple_force<T: Real>(a: T, f_max: T, tone: T, preload: T) -> T {
     a * f_max * tone + preload
 }
 
+/// The simple muscle at one instant: no state; the force of the
+/// prescribed activation.
+#[derive(Debug, Clone, Copy)]
+pub struct LifemodSimpleEval<T> {
+    /// Activation, clamped to [0, 1] \[1\].
+    a: T,
+    /// `F_max = σ_max pCSA` \[N\].
+    f_max: T,
+    /// The force \[N\].
+    f: T,
+}
+
+impl<T: Real> Evaluation<T> for LifemodSimpleEval<T> {
+    #[inline(always)]
+    fn force(&self) -> T {
+        self.f
+    }
+
+    #[inline(always)]
+    fn outputs(&self) -> Outputs<T> {
+        let zero = T::zero();
+        Outputs {
+            force: self.f,
+            channels: [self.f, self.a, self.f_max, zero, zero, zero, zero, zero],
+            state: [zero; MAX_STATE],
+        }
+    }
+}
+
 impl Model for LifemodSimple {
+    type Eval<'a, T: Real> = LifemodSimpleEval<T>;
+
     fn info() -> &'static ModelInfo {
         &INFO
     }
 
-    fn init<T: Real>(
-        _p: &[T],
-        _cv: &Curves<T>,
-        _inp: &Inputs<T>,
-        _given: Option<&State<T>>,
-    ) -> State<T> {
-        [T::zero(); MAX_STATE]
-    }
-
-    fn deriv<T: Real>(_p: &[T], _cv: &Curves<T>, _inp: &Inputs<T>, _x: &State<T>) -> State<T> {
-        [T::zero(); MAX_STATE]
-    }
-
-    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, _x: &State<T>) -> Outputs<T> {
-        let zero = T::zero();
+    #[inline(always)]
+    fn eval<'a, T: Real>(
+        p: &'a [T],
+        _cv: &'a Curves<'a, T>,
+        inp: &Inputs<T>,
+        _x: &State<T>,
+    ) -> LifemodSimpleEval<T> {
+        let p = Params::from_slice(p);
         // prescribed activation, f_max = sigma_max pcsa and the force
-        let a = inp.drive.clampr(zero, T::one());
-        let f_max = p[SIGMA_MAX] * p[PCSA];
-        let f = lifemod_simple_force(a, f_max, p[TONE], p[PRELOAD]);
-        Outputs {
-            force: f,
-            channels: [f, a, f_max, zero, zero, zero, zero, zero],
-            state: [zero; MAX_STATE],
-        }
+        let a = inp.drive.clampr(T::zero(), T::one());
+        let f_max = p.sigma_max * p.pcsa;
+        let f = lifemod_simple_force(a, f_max, p.tone, p.preload);
+        LifemodSimpleEval { a, f_max, f }
     }
 
     fn force_scale<T: Real>(p: &[T]) -> T {
         // f_max = sigma_max pcsa, plus the preload
-        p[SIGMA_MAX] * p[PCSA] + p[PRELOAD]
+        let p = Params::from_slice(p);
+        p.sigma_max * p.pcsa + p.preload
     }
 
     fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
-        let f_max = p[SIGMA_MAX] * p[PCSA];
+        let p = Params::from_slice(p);
+        let f_max = p.sigma_max * p.pcsa;
         match name {
             "force-activation" => {
-                Some(lifemod_simple_force(x.clamp(0.0, 1.0), f_max, p[TONE], p[PRELOAD]) / f_max)
+                Some(lifemod_simple_force(x.clamp(0.0, 1.0), f_max, p.tone, p.preload) / f_max)
             }
             _ => None,
         }

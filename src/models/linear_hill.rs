@@ -12,16 +12,6 @@
 use crate::model::*;
 use crate::real::Real;
 
-/// Parameter index: series stiffness K_se [N/m].
-pub const K_SE: usize = 0;
-/// Parameter index: parallel stiffness K_pe [N/m].
-pub const K_PE: usize = 1;
-/// Parameter index: damping p [N s/m].
-pub const P_DAMP: usize = 2;
-/// Parameter index: rest length L_rest \[m\].
-pub const L_REST: usize = 3;
-/// Parameter index: peak active force A_max \[N\].
-pub const A_MAX: usize = 4;
 
 /// One gram-force per centimetre in N/m (COMSOL table units).
 pub const G_PER_CM: f64 = 9.80665e-3 / 1.0e-2;
@@ -31,53 +21,13 @@ pub const GRAM_FORCE: f64 = 9.80665e-3;
 /// The model.
 pub struct LinearHill;
 
-static PARAMS: &[ParamSpec] = &[
-    ParamSpec {
-        name: "K_se",
-        unit: "N/m",
-        default: 136.0 * G_PER_CM,
-        min: -1.0e9,
-        max: 1.0e9,
-        nonzero: true,
-        doc: "series elastic stiffness",
-    },
-    ParamSpec {
-        name: "K_pe",
-        unit: "N/m",
-        default: 75.0 * G_PER_CM,
-        min: -1.0e9,
-        max: 1.0e9,
-        nonzero: false,
-        doc: "parallel elastic stiffness",
-    },
-    ParamSpec {
-        name: "p",
-        unit: "N s/m",
-        default: 50.0 * G_PER_CM,
-        min: -1.0e9,
-        max: 1.0e9,
-        nonzero: true,
-        doc: "parallel damping coefficient",
-    },
-    ParamSpec {
-        name: "L_rest",
-        unit: "m",
-        default: 0.01,
-        min: 1.0e-6,
-        max: 10.0,
-        nonzero: true,
-        doc: "rest length (seed: 1 cm)",
-    },
-    ParamSpec {
-        name: "A_max",
-        unit: "N",
-        default: 200.0 * GRAM_FORCE,
-        min: -1.0e9,
-        max: 1.0e9,
-        nonzero: false,
-        doc: "active force at activation 1 (table 4.2 column A1)",
-    },
-];
+crate::params! {
+    K_SE k_se = ("K_se", "N/m", 136.0 * G_PER_CM, -1.0e9, 1.0e9, true, "series elastic stiffness");
+    K_PE k_pe = ("K_pe", "N/m", 75.0 * G_PER_CM, -1.0e9, 1.0e9, false, "parallel elastic stiffness");
+    P_DAMP p = ("p", "N s/m", 50.0 * G_PER_CM, -1.0e9, 1.0e9, true, "parallel damping coefficient");
+    L_REST l_rest = ("L_rest", "m", 0.01, 1.0e-6, 10.0, true, "rest length (seed: 1 cm)");
+    A_MAX a_max = ("A_max", "N", 200.0 * GRAM_FORCE, -1.0e9, 1.0e9, false, "active force at activation 1 (table 4.2 column A1)");
+}
 
 static STATES: &[NamedQuantity] = &[NamedQuantity {
     name: "force",
@@ -227,7 +177,47 @@ pub fn linear_force_rate<T: Real>(
     (k_se / p) * (k_pe * delta_l + p * l_dot - (T::one() + k_pe / k_se) * f + a_force)
 }
 
+/// The linear Hill model at one instant: the stretch, the active force and
+/// the force rate.
+#[derive(Debug, Clone, Copy)]
+pub struct LinearHillEval<T> {
+    /// The force state F \[N\].
+    f: T,
+    /// Stretch ΔL = L − L_rest \[m\].
+    delta_l: T,
+    /// Active force A = A_max a \[N\].
+    a_force: T,
+    /// dF/dt [N/s] (eq. 3.4).
+    rate: T,
+}
+
+impl<T: Real> Evaluation<T> for LinearHillEval<T> {
+    #[inline(always)]
+    fn deriv(&self) -> State<T> {
+        let zero = T::zero();
+        [self.rate, zero, zero, zero]
+    }
+
+    #[inline(always)]
+    fn force(&self) -> T {
+        self.f
+    }
+
+    #[inline(always)]
+    fn outputs(&self) -> Outputs<T> {
+        let zero = T::zero();
+        let f = self.f;
+        Outputs {
+            force: f,
+            channels: [f, self.a_force, self.delta_l, self.rate, zero, zero, zero, zero],
+            state: [f, zero, zero, zero],
+        }
+    }
+}
+
 impl Model for LinearHill {
+    type Eval<'a, T: Real> = LinearHillEval<T>;
+
     fn info() -> &'static ModelInfo {
         &INFO
     }
@@ -238,63 +228,55 @@ impl Model for LinearHill {
         inp: &Inputs<T>,
         given: Option<&State<T>>,
     ) -> State<T> {
-        let (k_se, k_pe, l_rest, a_max) = (p[K_SE], p[K_PE], p[L_REST], p[A_MAX]);
+        let p = Params::from_slice(p);
         let zero = T::zero();
         if let Some(g) = given {
             return [g[0], zero, zero, zero];
         }
         // steady force for the inputs at t = 0
-        let delta_l = inp.length - l_rest;
+        let delta_l = inp.length - p.l_rest;
         [
-            linear_steady_force(k_se, k_pe, delta_l, a_max * inp.drive),
+            linear_steady_force(p.k_se, p.k_pe, delta_l, p.a_max * inp.drive),
             zero,
             zero,
             zero,
         ]
     }
 
-    fn deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
-        let (k_se, k_pe, p_damp, l_rest, a_max) =
-            (p[K_SE], p[K_PE], p[P_DAMP], p[L_REST], p[A_MAX]);
-        let zero = T::zero();
+    #[inline(always)]
+    fn eval<'a, T: Real>(
+        p: &'a [T],
+        _cv: &'a Curves<'a, T>,
+        inp: &Inputs<T>,
+        x: &State<T>,
+    ) -> LinearHillEval<T> {
+        let p = Params::from_slice(p);
         // stretch and active force
-        let delta_l = inp.length - l_rest;
-        let a_force = a_max * inp.drive;
+        let delta_l = inp.length - p.l_rest;
+        let a_force = p.a_max * inp.drive;
         // force rate (eq. 3.4)
-        [
-            linear_force_rate(k_se, k_pe, p_damp, delta_l, inp.velocity, x[0], a_force),
-            zero,
-            zero,
-            zero,
-        ]
-    }
-
-    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
-        let (k_se, k_pe, p_damp, l_rest, a_max) =
-            (p[K_SE], p[K_PE], p[P_DAMP], p[L_REST], p[A_MAX]);
-        let zero = T::zero();
-        // stretch and active force
-        let delta_l = inp.length - l_rest;
-        let a_force = a_max * inp.drive;
-        let rate = linear_force_rate(k_se, k_pe, p_damp, delta_l, inp.velocity, x[0], a_force);
-        Outputs {
-            force: x[0],
-            channels: [x[0], a_force, delta_l, rate, zero, zero, zero, zero],
-            state: [x[0], zero, zero, zero],
+        let rate = linear_force_rate(p.k_se, p.k_pe, p.p, delta_l, inp.velocity, x[0], a_force);
+        LinearHillEval {
+            f: x[0],
+            delta_l,
+            a_force,
+            rate,
         }
     }
 
     fn force_scale<T: Real>(p: &[T]) -> T {
         // the largest of the active force and the two springs at one rest length
-        (p[A_MAX].abs())
-            .max((p[K_SE] * p[L_REST]).abs())
-            .max((p[K_PE] * p[L_REST]).abs())
+        let p = Params::from_slice(p);
+        (p.a_max.abs())
+            .max((p.k_se * p.l_rest).abs())
+            .max((p.k_pe * p.l_rest).abs())
     }
 
     fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
+        let p = Params::from_slice(p);
         Some(match name {
-            "steady-force-length" => linear_steady_force(p[K_SE], p[K_PE], x, 0.0),
-            "steady-force-activation" => linear_steady_force(p[K_SE], p[K_PE], 0.0, p[A_MAX] * x),
+            "steady-force-length" => linear_steady_force(p.k_se, p.k_pe, x, 0.0),
+            "steady-force-activation" => linear_steady_force(p.k_se, p.k_pe, 0.0, p.a_max * x),
             _ => return None,
         })
     }

@@ -257,26 +257,13 @@ pub fn lsdyna_fpe<T: Real>(cv: &Curves<T>, l: T, strain: T, lmax: T, ksh: T) -> 
     cv.eval(SLOT_FPE, l)
 }
 
-impl Model for LsdynaMat15 {
-    fn info() -> &'static ModelInfo {
-        &INFO
-    }
-
-    fn init<T: Real>(
-        _p: &[T],
-        _cv: &Curves<T>,
-        _inp: &Inputs<T>,
-        _given: Option<&State<T>>,
-    ) -> State<T> {
-        [T::zero(); MAX_STATE]
-    }
-
-    fn deriv<T: Real>(_p: &[T], _cv: &Curves<T>, _inp: &Inputs<T>, _x: &State<T>) -> State<T> {
+impl Unstaged for LsdynaMat15 {
+    fn unstaged_deriv<T: Real>(_p: &[T], _cv: &Curves<T>, _inp: &Inputs<T>, _x: &State<T>) -> State<T> {
         // no state: the force is an algebraic function of L, V and a(t)
         [T::zero(); MAX_STATE]
     }
 
-    fn outputs<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, _x: &State<T>) -> Outputs<T> {
+    fn unstaged_outputs<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, _x: &State<T>) -> Outputs<T> {
         let (l0, vmax, fmax, lmax, ksh) = (p[L0], p[VMAX], p[FMAX], p[LMAX], p[KSH]);
         let zero = T::zero();
         // prescribed activation
@@ -295,6 +282,32 @@ impl Model for LsdynaMat15 {
             channels: [force, a, f_ce, f_pe, l, v, zero, zero],
             state: [zero; MAX_STATE],
         }
+    }
+}
+
+impl Model for LsdynaMat15 {
+    type Eval<'a, T: Real> = Direct<'a, Self, T>;
+
+    #[inline(always)]
+    fn eval<'a, T: Real>(
+        p: &'a [T],
+        cv: &'a Curves<'a, T>,
+        inp: &Inputs<T>,
+        x: &State<T>,
+    ) -> Self::Eval<'a, T> {
+        Direct::new(p, cv, inp, x)
+    }
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn init<T: Real>(
+        _p: &[T],
+        _cv: &Curves<T>,
+        _inp: &Inputs<T>,
+        _given: Option<&State<T>>,
+    ) -> State<T> {
+        [T::zero(); MAX_STATE]
     }
 
     fn force_scale<T: Real>(p: &[T]) -> T {

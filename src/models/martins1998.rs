@@ -13,24 +13,6 @@
 use crate::model::*;
 use crate::real::Real;
 
-/// Parameter index: peak isometric force F0 \[N\].
-pub const F0: usize = 0;
-/// Parameter index: rest length L0 \[m\].
-pub const L0: usize = 1;
-/// Parameter index: passive shape constant c \[1\].
-pub const C_PE: usize = 2;
-/// Parameter index: passive scale constant A \[1\].
-pub const A_PE: usize = 3;
-/// Parameter index: activation rise time constant \[s\].
-pub const TAU_RISE: usize = 4;
-/// Parameter index: activation fall time constant \[s\].
-pub const TAU_FALL: usize = 5;
-/// Parameter index: minimum activation \[1\].
-pub const A_MIN: usize = 6;
-/// Parameter index: damper coefficient k_D [N (s/m)^α_D].
-pub const K_D: usize = 7;
-/// Parameter index: damper exponent α_D \[1\].
-pub const ALPHA_D: usize = 8;
 
 /// Slowest CE strain rate [1/s] of f_V (seed 000, eq. 9).
 pub const LAMBDA_DOT_MIN: f64 = -10.0;
@@ -44,89 +26,17 @@ pub const INIT_ITERS: u32 = 48;
 /// The model.
 pub struct Martins1998;
 
-static PARAMS: &[ParamSpec] = &[
-    ParamSpec {
-        name: "F0",
-        unit: "N",
-        default: 1000.0,
-        min: 0.0,
-        max: 1.0e7,
-        nonzero: true,
-        doc: "peak isometric force",
-    },
-    ParamSpec {
-        name: "L0",
-        unit: "m",
-        default: 0.1,
-        min: 1.0e-4,
-        max: 10.0,
-        nonzero: true,
-        doc: "rest length of the muscle",
-    },
-    ParamSpec {
-        name: "c",
-        unit: "1",
-        default: 4.0,
-        min: 0.0,
-        max: 100.0,
-        nonzero: false,
-        doc: "passive shape constant (choice: 4)",
-    },
-    ParamSpec {
-        name: "A",
-        unit: "1",
-        default: 0.091_969_860_292_860_58,
-        min: 0.0,
-        max: 100.0,
-        nonzero: false,
-        doc: "passive scale constant (choice: 1/(4e), so f_PE(1.5) = 1)",
-    },
-    ParamSpec {
-        name: "tau_rise",
-        unit: "s",
-        default: 0.01,
-        min: 1.0e-5,
-        max: 10.0,
-        nonzero: true,
-        doc: "activation rise time constant",
-    },
-    ParamSpec {
-        name: "tau_fall",
-        unit: "s",
-        default: 0.04,
-        min: 1.0e-5,
-        max: 10.0,
-        nonzero: true,
-        doc: "activation fall time constant",
-    },
-    ParamSpec {
-        name: "a_min",
-        unit: "1",
-        default: 0.01,
-        min: 0.0,
-        max: 0.99,
-        nonzero: false,
-        doc: "minimum activation",
-    },
-    ParamSpec {
-        name: "k_D",
-        unit: "N (s/m)^alpha_D",
-        default: 0.0,
-        min: 0.0,
-        max: 1.0e9,
-        nonzero: false,
-        doc: "damper coefficient (0 = no damper)",
-    },
-    ParamSpec {
-        name: "alpha_D",
-        unit: "1",
-        default: 1.0,
-        min: 0.0,
-        max: 10.0,
-        nonzero: false,
-        doc: "damper exponent",
-    },
-];
+crate::params! {
+    F0 f0 = ("F0", "N", 1000.0, 0.0, 1.0e7, true, "peak isometric force");
+    L0 l0 = ("L0", "m", 0.1, 1.0e-4, 10.0, true, "rest length of the muscle");
+    C_PE c = ("c", "1", 4.0, 0.0, 100.0, false, "passive shape constant (choice: 4)");
+    A_PE a = ("A", "1", 0.091_969_860_292_860_58, 0.0, 100.0, false, "passive scale constant (choice: 1/(4e), so f_PE(1.5) = 1)");
+    TAU_RISE tau_rise = ("tau_rise", "s", 0.01, 1.0e-5, 10.0, true, "activation rise time constant");
+    TAU_FALL tau_fall = ("tau_fall", "s", 0.04, 1.0e-5, 10.0, true, "activation fall time constant");
+    A_MIN a_min = ("a_min", "1", 0.01, 0.0, 0.99, false, "minimum activation");
+    K_D k_d = ("k_D", "N (s/m)^alpha_D", 0.0, 0.0, 1.0e9, false, "damper coefficient (0 = no damper)");
+    ALPHA_D alpha_d = ("alpha_D", "1", 1.0, 0.0, 10.0, false, "damper exponent");
+}
 
 static STATES: &[NamedQuantity] = &[
     NamedQuantity {
@@ -320,7 +230,81 @@ pub fn martins_damper<T: Real>(l_dot: T, k_d: T, alpha_d: T) -> T {
     )
 }
 
+/// Martins1998 at one instant: the strains, the series force and the CE
+/// rate its force balance gives (what the derivative and the outputs share).
+#[derive(Debug, Clone, Copy)]
+pub struct MartinsEval<T> {
+    p: Params<T>,
+    inp: Inputs<T>,
+    /// Activation a \[1\].
+    a: T,
+    /// λ_f = L/L0 \[1\].
+    lam_f: T,
+    /// λ_CE = λ_f − e_SE \[1\].
+    lam_ce: T,
+    /// f_SE(e_SE) \[1\].
+    f_se_n: T,
+    /// a f_L(λ_CE) \[1\].
+    af_l: T,
+    /// λ̇_CE [1/s].
+    lam_ce_dot: T,
+}
+
+impl<T: Real> MartinsEval<T> {
+    /// Passive and damper forces \[N\] (the force's parts besides the SE).
+    #[inline(always)]
+    fn pe_damper(&self) -> (T, T) {
+        let p = &self.p;
+        let f_pe = p.f0 * martins_fpe(self.lam_f, p.c, p.a);
+        let f_d = martins_damper(self.inp.velocity, p.k_d, p.alpha_d);
+        (f_pe, f_d)
+    }
+}
+
+impl<T: Real> Evaluation<T> for MartinsEval<T> {
+    #[inline(always)]
+    fn deriv(&self) -> State<T> {
+        let p = &self.p;
+        let zero = T::zero();
+        // activation dynamics
+        let u = self.inp.drive.clampr(zero, T::one());
+        let a_dot = martins_activation_rate(u, self.a, p.tau_rise, p.tau_fall, p.a_min);
+        // series stretch rate
+        let lam_f_dot = self.inp.velocity / p.l0;
+        [a_dot, lam_f_dot - self.lam_ce_dot, zero, zero]
+    }
+
+    /// The force alone: `f_PE + f_SE + f_D` (the CE's own force, which
+    /// `outputs` also reports, is not needed).
+    #[inline(always)]
+    fn force(&self) -> T {
+        let (f_pe, f_d) = self.pe_damper();
+        f_pe + self.p.f0 * self.f_se_n + f_d
+    }
+
+    #[inline(always)]
+    fn outputs(&self) -> Outputs<T> {
+        let p = &self.p;
+        let zero = T::zero();
+        let a = self.a;
+        // element forces
+        let (f_pe, f_d) = self.pe_damper();
+        let f_se = p.f0 * self.f_se_n;
+        let f_ce = p.f0 * self.af_l * martins_fv(self.lam_ce_dot);
+        // total force at the ends
+        let force = f_pe + f_se + f_d;
+        let l_ce = self.lam_ce * p.l0;
+        Outputs {
+            force,
+            channels: [force, a, l_ce, self.lam_ce_dot * p.l0, f_pe, f_se, f_ce, f_d],
+            state: [a, l_ce, zero, zero],
+        }
+    }
+}
+
 impl Model for Martins1998 {
+    type Eval<'a, T: Real> = MartinsEval<T>;
+
     fn info() -> &'static ModelInfo {
         &INFO
     }
@@ -331,19 +315,19 @@ impl Model for Martins1998 {
         inp: &Inputs<T>,
         given: Option<&State<T>>,
     ) -> State<T> {
-        let (l0, tau_rise, tau_fall, a_min) = (p[L0], p[TAU_RISE], p[TAU_FALL], p[A_MIN]);
+        let p = Params::from_slice(p);
         let zero = T::zero();
         if let Some(g) = given {
             // given (a, l_CE): convert l_CE to the series stretch
-            return [g[0], (inp.length - g[1]) / l0, zero, zero];
+            return [g[0], (inp.length - g[1]) / p.l0, zero, zero];
         }
         // steady activation for the excitation at t = 0
         let u = inp.drive.clampr(zero, T::one());
-        let num = u / tau_rise + a_min * (T::one() - u) / tau_fall;
-        let den = u / tau_rise + (T::one() - u) / tau_fall;
+        let num = u / p.tau_rise + p.a_min * (T::one() - u) / p.tau_fall;
+        let den = u / p.tau_rise + (T::one() - u) / p.tau_fall;
         let a = num / den;
         // isometric equilibrium f_SE(e) = a f_L(λ_f − e) by bisection on [0, e_hi]
-        let lam_f = inp.length / l0;
+        let lam_f = inp.length / p.l0;
         let mut lo = zero;
         let mut hi = (T::one() + T::c(10.0) * a).ln() / T::c(100.0);
         for _ in 0..INIT_ITERS {
@@ -356,75 +340,45 @@ impl Model for Martins1998 {
         [a, T::c(0.5) * (lo + hi), zero, zero]
     }
 
-    fn deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
-        let (l0, tau_rise, tau_fall, a_min) = (p[L0], p[TAU_RISE], p[TAU_FALL], p[A_MIN]);
-        let zero = T::zero();
-        let a = x[0];
-        let e_se = x[1];
-        // activation dynamics
-        let u = inp.drive.clampr(zero, T::one());
-        let a_dot = martins_activation_rate(u, a, tau_rise, tau_fall, a_min);
+    #[inline(always)]
+    fn eval<'a, T: Real>(
+        p: &'a [T],
+        _cv: &'a Curves<'a, T>,
+        inp: &Inputs<T>,
+        x: &State<T>,
+    ) -> MartinsEval<T> {
+        let p = Params::from_slice(p);
+        let (a, e_se) = (x[0], x[1]);
         // strains
-        let lam_f = inp.length / l0;
-        let lam_f_dot = inp.velocity / l0;
+        let lam_f = inp.length / p.l0;
+        let lam_f_dot = inp.velocity / p.l0;
         let lam_ce = lam_f - e_se;
         // CE rate from the CE–SE force balance
-        let f_se = martins_fse(e_se);
-        let af_l = a * martins_fl(lam_ce);
-        let lam_ce_dot = martins_ce_rate(f_se, af_l, e_se, lam_f_dot);
-        // series stretch rate
-        [a_dot, lam_f_dot - lam_ce_dot, zero, zero]
-    }
-
-    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
-        let (f0, l0, c, a_pe, k_d, alpha_d) = (p[F0], p[L0], p[C_PE], p[A_PE], p[K_D], p[ALPHA_D]);
-        let zero = T::zero();
-        let a = x[0];
-        let e_se = x[1];
-        // strains
-        let lam_f = inp.length / l0;
-        let lam_f_dot = inp.velocity / l0;
-        let lam_ce = lam_f - e_se;
-        // element forces
-        let f_pe = f0 * martins_fpe(lam_f, c, a_pe);
         let f_se_n = martins_fse(e_se);
-        let f_se = f0 * f_se_n;
         let af_l = a * martins_fl(lam_ce);
         let lam_ce_dot = martins_ce_rate(f_se_n, af_l, e_se, lam_f_dot);
-        let f_ce = f0 * af_l * martins_fv(lam_ce_dot);
-        let f_d = martins_damper(inp.velocity, k_d, alpha_d);
-        // total force at the ends
-        let force = f_pe + f_se + f_d;
-        let l_ce = lam_ce * l0;
-        Outputs {
-            force,
-            channels: [force, a, l_ce, lam_ce_dot * l0, f_pe, f_se, f_ce, f_d],
-            state: [a, l_ce, zero, zero],
+        MartinsEval {
+            p,
+            inp: *inp,
+            a,
+            lam_f,
+            lam_ce,
+            f_se_n,
+            af_l,
+            lam_ce_dot,
         }
     }
 
-    /// The force alone: `f_PE + f_SE + f_D` (the CE's own force and rate,
-    /// which `outputs` also reports, are not needed).
-    #[inline(always)]
-    fn force<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> T {
-        let (f0, l0, c, a_pe, k_d, alpha_d) = (p[F0], p[L0], p[C_PE], p[A_PE], p[K_D], p[ALPHA_D]);
-        let e_se = x[1];
-        let lam_f = inp.length / l0;
-        let f_pe = f0 * martins_fpe(lam_f, c, a_pe);
-        let f_se = f0 * martins_fse(e_se);
-        let f_d = martins_damper(inp.velocity, k_d, alpha_d);
-        f_pe + f_se + f_d
-    }
-
     fn force_scale<T: Real>(p: &[T]) -> T {
-        p[F0]
+        Params::from_slice(p).f0
     }
 
     fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
+        let p = Params::from_slice(p);
         Some(match name {
             "active-force-length" => martins_fl(x),
             "force-velocity" => martins_fv(x),
-            "passive-force-length" => martins_fpe(x, p[C_PE], p[A_PE]),
+            "passive-force-length" => martins_fpe(x, p.c, p.a),
             "tendon-force-length" => martins_fse(x),
             _ => return None,
         })

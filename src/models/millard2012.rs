@@ -1232,34 +1232,8 @@ pub fn millard_equilibrium<T: Real>(p: &[T], len: T, ac: T) -> T {
     T::c(0.5) * (lo + hi)
 }
 
-impl Model for Millard2012 {
-    fn info() -> &'static ModelInfo {
-        &INFO
-    }
-
-    fn init<T: Real>(
-        p: &[T],
-        _cv: &Curves<T>,
-        inp: &Inputs<T>,
-        given: Option<&State<T>>,
-    ) -> State<T> {
-        let zero = T::zero();
-        let one = T::one();
-        let rigid = p[RIGID_TENDON].cmp_ge(T::c(0.5));
-        if let Some(g) = given {
-            // given (a, l_fiber), both clamped as OpenSim's setters do
-            let a = g[0].clampr(p[A_MIN], one);
-            let d = T::select(millard_stretch_of(p, inp.length, g[1]), zero, rigid);
-            return [a, d, zero, zero];
-        }
-        // activation steady for u(0), then the static fiber equilibrium
-        let a = inp.drive.clampr(p[A_MIN], one);
-        let l_m = millard_equilibrium(p, inp.length, a);
-        let d = T::select(millard_stretch_of(p, inp.length, l_m), zero, rigid);
-        [a, d, zero, zero]
-    }
-
-    fn deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
+impl Unstaged for Millard2012 {
+    fn unstaged_deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
         let zero = T::zero();
         let u = inp.drive.clampr(zero, T::one());
         let a_dot = millard_activation_rate(u, x[0], p[A_MIN], p[TAU_ACT], p[TAU_DEACT]);
@@ -1267,7 +1241,7 @@ impl Model for Millard2012 {
         [a_dot, ev.d_dot, zero, zero]
     }
 
-    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
+    fn unstaged_outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
         let f_max = p[F_MAX];
         let zero = T::zero();
         let ac = x[0].clampr(p[A_MIN], T::one());
@@ -1290,7 +1264,7 @@ impl Model for Millard2012 {
         }
     }
 
-    fn force<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> T {
+    fn unstaged_force<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> T {
         let rigid = p[RIGID_TENDON].cmp_ge(T::c(0.5));
         if rigid.any() {
             // the rigid tendon carries the fiber's force: the whole evaluation
@@ -1318,6 +1292,45 @@ impl Model for Millard2012 {
         );
         let tfl = millard_tfl_curve(et, tfl_k, p[TFL_F_TOE], p[TFL_CURV]);
         p[F_MAX] * millard_curve_eval(&tfl, T::one() + strain, false)[0]
+    }
+}
+
+impl Model for Millard2012 {
+    type Eval<'a, T: Real> = Direct<'a, Self, T>;
+
+    #[inline(always)]
+    fn eval<'a, T: Real>(
+        p: &'a [T],
+        cv: &'a Curves<'a, T>,
+        inp: &Inputs<T>,
+        x: &State<T>,
+    ) -> Self::Eval<'a, T> {
+        Direct::new(p, cv, inp, x)
+    }
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn init<T: Real>(
+        p: &[T],
+        _cv: &Curves<T>,
+        inp: &Inputs<T>,
+        given: Option<&State<T>>,
+    ) -> State<T> {
+        let zero = T::zero();
+        let one = T::one();
+        let rigid = p[RIGID_TENDON].cmp_ge(T::c(0.5));
+        if let Some(g) = given {
+            // given (a, l_fiber), both clamped as OpenSim's setters do
+            let a = g[0].clampr(p[A_MIN], one);
+            let d = T::select(millard_stretch_of(p, inp.length, g[1]), zero, rigid);
+            return [a, d, zero, zero];
+        }
+        // activation steady for u(0), then the static fiber equilibrium
+        let a = inp.drive.clampr(p[A_MIN], one);
+        let l_m = millard_equilibrium(p, inp.length, a);
+        let d = T::select(millard_stretch_of(p, inp.length, l_m), zero, rigid);
+        [a, d, zero, zero]
     }
 
     fn force_scale<T: Real>(p: &[T]) -> T {

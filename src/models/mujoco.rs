@@ -91,33 +91,6 @@
 use crate::model::*;
 use crate::real::Real;
 
-/// Parameter index: MuJoCo's `force`, the peak active force F0 \[N\].
-pub const F0: usize = 0;
-/// Parameter index: `lengthrange[0]`, the shortest actuator length \[m\].
-pub const LENGTHRANGE_LO: usize = 1;
-/// Parameter index: `lengthrange[1] − lengthrange[0]` \[m\].
-pub const LENGTHRANGE_SPAN: usize = 2;
-/// Parameter index: `range[0]`, normalised length at `lengthrange[0]` \[1\].
-pub const RANGE_LO: usize = 3;
-/// Parameter index: `range[1] − range[0]` \[1\].
-pub const RANGE_SPAN: usize = 4;
-/// Parameter index: `lmin`, lower end of FL's support \[1\].
-pub const LMIN: usize = 5;
-/// Parameter index: `lmax`, upper end of FL's support \[1\].
-pub const LMAX: usize = 6;
-/// Parameter index: `vmax`, shortening speed where FV = 0 [L0/s].
-pub const VMAX: usize = 7;
-/// Parameter index: `fpmax` \[1\]: the passive force is `fpmax/2` at
-/// `b = (1 + lmax)/2` and `1.5 fpmax` at `lmax` (MuJoCo's docs: "at lmax").
-pub const FPMAX: usize = 8;
-/// Parameter index: `fvmax`, FV's plateau when lengthening \[1\].
-pub const FVMAX: usize = 9;
-/// Parameter index: `timeconst[0]`, activation time constant \[s\].
-pub const TAU_ACT: usize = 10;
-/// Parameter index: `timeconst[1]`, deactivation time constant \[s\].
-pub const TAU_DEACT: usize = 11;
-/// Parameter index: `tausmooth`, width of the smooth switch \[1\] (0 = hard).
-pub const TAUSMOOTH: usize = 12;
 
 /// MuJoCo's `mjMINVAL`: the floor of every guarded denominator.
 pub const MJ_MINVAL: f64 = 1.0e-15;
@@ -125,125 +98,21 @@ pub const MJ_MINVAL: f64 = 1.0e-15;
 /// The model.
 pub struct Mujoco;
 
-static PARAMS: &[ParamSpec] = &[
-    ParamSpec {
-        name: "F0",
-        unit: "N",
-        default: 1000.0,
-        min: 0.0,
-        max: 1.0e7,
-        nonzero: true,
-        doc: "peak active force (MuJoCo `force`; its -1 = scale/acc0 needs a body: not supported)",
-    },
-    ParamSpec {
-        name: "lengthrange_lo",
-        unit: "m",
-        default: 0.25,
-        min: 0.0,
-        max: 100.0,
-        nonzero: false,
-        doc: "lengthrange[0]: actuator length mapped to range_lo",
-    },
-    ParamSpec {
-        name: "lengthrange_span",
-        unit: "m",
-        default: 0.1,
-        min: 1.0e-6,
-        max: 100.0,
-        nonzero: true,
-        doc: "lengthrange[1] - lengthrange[0]",
-    },
-    ParamSpec {
-        name: "range_lo",
-        unit: "1",
-        default: 0.75,
-        min: 0.0,
-        max: 10.0,
-        nonzero: false,
-        doc: "range[0]: normalised length at lengthrange[0]",
-    },
-    ParamSpec {
-        name: "range_span",
-        unit: "1",
-        default: 0.3,
-        min: 1.0e-6,
-        max: 10.0,
-        nonzero: true,
-        doc: "range[1] - range[0] (MJCF default range 0.75-1.05)",
-    },
-    ParamSpec {
-        name: "lmin",
-        unit: "1",
-        default: 0.5,
-        min: 0.0,
-        max: 0.999,
-        nonzero: false,
-        doc: "lower end of the active force-length support (lmin < 1)",
-    },
-    ParamSpec {
-        name: "lmax",
-        unit: "1",
-        default: 1.6,
-        min: 1.001,
-        max: 100.0,
-        nonzero: false,
-        doc: "upper end of the active force-length support (lmax > 1)",
-    },
-    ParamSpec {
-        name: "vmax",
-        unit: "L0/s",
-        default: 1.5,
-        min: 0.0,
-        max: 1.0e3,
-        nonzero: true,
-        doc: "shortening velocity at which FV = 0, in optimal lengths per second",
-    },
-    ParamSpec {
-        name: "fpmax",
-        unit: "1",
-        default: 1.3,
-        min: 0.0,
-        max: 100.0,
-        nonzero: true,
-        doc: "passive scale: FP = fpmax/2 at (1 + lmax)/2 and 1.5 fpmax at lmax (per the C; MuJoCo's docs say fpmax at lmax)",
-    },
-    ParamSpec {
-        name: "fvmax",
-        unit: "1",
-        default: 1.2,
-        min: 0.0,
-        max: 100.0,
-        nonzero: true,
-        doc: "active force at saturating lengthening velocity, relative to F0",
-    },
-    ParamSpec {
-        name: "tau_act",
-        unit: "s",
-        default: 0.01,
-        min: 1.0e-5,
-        max: 10.0,
-        nonzero: true,
-        doc: "activation time constant (timeconst[0])",
-    },
-    ParamSpec {
-        name: "tau_deact",
-        unit: "s",
-        default: 0.04,
-        min: 1.0e-5,
-        max: 10.0,
-        nonzero: true,
-        doc: "deactivation time constant (timeconst[1])",
-    },
-    ParamSpec {
-        name: "tausmooth",
-        unit: "1",
-        default: 0.0,
-        min: 0.0,
-        max: 10.0,
-        nonzero: false,
-        doc: "width in ctrl - act of the smooth tau switch (0 = hard switch)",
-    },
-];
+crate::params! {
+    F0 f0 = ("F0", "N", 1000.0, 0.0, 1.0e7, true, "peak active force (MuJoCo `force`; its -1 = scale/acc0 needs a body: not supported)");
+    LENGTHRANGE_LO lengthrange_lo = ("lengthrange_lo", "m", 0.25, 0.0, 100.0, false, "lengthrange[0]: actuator length mapped to range_lo");
+    LENGTHRANGE_SPAN lengthrange_span = ("lengthrange_span", "m", 0.1, 1.0e-6, 100.0, true, "lengthrange[1] - lengthrange[0]");
+    RANGE_LO range_lo = ("range_lo", "1", 0.75, 0.0, 10.0, false, "range[0]: normalised length at lengthrange[0]");
+    RANGE_SPAN range_span = ("range_span", "1", 0.3, 1.0e-6, 10.0, true, "range[1] - range[0] (MJCF default range 0.75-1.05)");
+    LMIN lmin = ("lmin", "1", 0.5, 0.0, 0.999, false, "lower end of the active force-length support (lmin < 1)");
+    LMAX lmax = ("lmax", "1", 1.6, 1.001, 100.0, false, "upper end of the active force-length support (lmax > 1)");
+    VMAX vmax = ("vmax", "L0/s", 1.5, 0.0, 1.0e3, true, "shortening velocity at which FV = 0, in optimal lengths per second");
+    FPMAX fpmax = ("fpmax", "1", 1.3, 0.0, 100.0, true, "passive scale: FP = fpmax/2 at (1 + lmax)/2 and 1.5 fpmax at lmax (per the C; MuJoCo's docs say fpmax at lmax)");
+    FVMAX fvmax = ("fvmax", "1", 1.2, 0.0, 100.0, true, "active force at saturating lengthening velocity, relative to F0");
+    TAU_ACT tau_act = ("tau_act", "s", 0.01, 1.0e-5, 10.0, true, "activation time constant (timeconst[0])");
+    TAU_DEACT tau_deact = ("tau_deact", "s", 0.04, 1.0e-5, 10.0, true, "deactivation time constant (timeconst[1])");
+    TAUSMOOTH tausmooth = ("tausmooth", "1", 0.0, 0.0, 10.0, false, "width in ctrl - act of the smooth tau switch (0 = hard switch)");
+}
 
 static STATES: &[NamedQuantity] = &[NamedQuantity {
     name: "act",
@@ -531,7 +400,100 @@ pub fn mju_muscle_dynamics<T: Real>(
     dctrl / tau.max(T::c(MJ_MINVAL))
 }
 
+/// MuJoCo's muscle at one instant. The derivative (activation dynamics)
+/// and the force (gain and bias) share nothing but the activation, so the
+/// evaluation holds the parameters and computes each on demand.
+#[derive(Debug, Clone, Copy)]
+pub struct MujocoEval<T> {
+    p: Params<T>,
+    inp: Inputs<T>,
+    /// Activation act \[1\].
+    act: T,
+}
+
+impl<T: Real> MujocoEval<T> {
+    /// MuJoCo's gain and bias (both negative in tension) at the length and
+    /// velocity.
+    #[inline(always)]
+    fn gain_bias(&self) -> (T, T) {
+        let p = &self.p;
+        // mujoco's ranges
+        let lr_hi = p.lengthrange_lo + p.lengthrange_span;
+        let range_hi = p.range_lo + p.range_span;
+        let (len, vel) = (self.inp.length, self.inp.velocity);
+        let gain = mju_muscle_gain(
+            len,
+            vel,
+            p.lengthrange_lo,
+            lr_hi,
+            p.range_lo,
+            range_hi,
+            p.f0,
+            p.lmin,
+            p.lmax,
+            p.vmax,
+            p.fvmax,
+        );
+        let bias = mju_muscle_bias(
+            len,
+            p.lengthrange_lo,
+            lr_hi,
+            p.range_lo,
+            range_hi,
+            p.f0,
+            p.lmax,
+            p.fpmax,
+        );
+        (gain, bias)
+    }
+}
+
+impl<T: Real> Evaluation<T> for MujocoEval<T> {
+    #[inline(always)]
+    fn deriv(&self) -> State<T> {
+        let p = &self.p;
+        let zero = T::zero();
+        // activation dynamics
+        let act_dot =
+            mju_muscle_dynamics(self.inp.drive, self.act, p.tau_act, p.tau_deact, p.tausmooth);
+        [act_dot, zero, zero, zero]
+    }
+
+    /// The force alone, `−(gain act + bias)` (without the channels' curves).
+    #[inline(always)]
+    fn force(&self) -> T {
+        let (gain, bias) = self.gain_bias();
+        -(gain * self.act + bias)
+    }
+
+    #[inline(always)]
+    fn outputs(&self) -> Outputs<T> {
+        let p = &self.p;
+        let zero = T::zero();
+        let act = self.act;
+        // mujoco's gain and bias (negative)
+        let (gain, bias) = self.gain_bias();
+        // normalised length, velocity and curves for the channels
+        let lr_hi = p.lengthrange_lo + p.lengthrange_span;
+        let range_hi = p.range_lo + p.range_span;
+        let l0 = mju_muscle_optimum_length(p.lengthrange_lo, lr_hi, p.range_lo, range_hi);
+        let l = mju_muscle_norm_length(self.inp.length, p.lengthrange_lo, p.range_lo, l0);
+        let v = mju_muscle_norm_velocity(self.inp.velocity, l0, p.vmax);
+        let fl = mju_muscle_gain_length(l, p.lmin, p.lmax);
+        let fv = mju_muscle_gain_velocity(v, p.fvmax);
+        // tension positive
+        let force = -(gain * act + bias);
+        Outputs {
+            force,
+            channels: [force, act, l, v, -gain, -bias, fl, fv],
+            state: [act, zero, zero, zero],
+        }
+    }
+}
+
 impl Model for Mujoco {
+    type Eval<'a, T: Real> = MujocoEval<T>;
+
     fn info() -> &'static ModelInfo {
         &INFO
     }
@@ -551,80 +513,30 @@ impl Model for Mujoco {
         [inp.drive.clampr(zero, T::one()), zero, zero, zero]
     }
 
-    fn deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
-        let (tau_act, tau_deact, tausmooth) = (p[TAU_ACT], p[TAU_DEACT], p[TAUSMOOTH]);
-        let zero = T::zero();
-        // activation dynamics
-        let act_dot = mju_muscle_dynamics(inp.drive, x[0], tau_act, tau_deact, tausmooth);
-        [act_dot, zero, zero, zero]
-    }
-
-    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
-        let (f0, lr_lo, lr_span, range_lo, range_span) = (
-            p[F0],
-            p[LENGTHRANGE_LO],
-            p[LENGTHRANGE_SPAN],
-            p[RANGE_LO],
-            p[RANGE_SPAN],
-        );
-        let (lmin, lmax, vmax, fpmax, fvmax) = (p[LMIN], p[LMAX], p[VMAX], p[FPMAX], p[FVMAX]);
-        let zero = T::zero();
-        let act = x[0];
-        // mujoco's ranges
-        let lr_hi = lr_lo + lr_span;
-        let range_hi = range_lo + range_span;
-        // mujoco's gain and bias (negative)
-        let len = inp.length;
-        let vel = inp.velocity;
-        let gain = mju_muscle_gain(
-            len, vel, lr_lo, lr_hi, range_lo, range_hi, f0, lmin, lmax, vmax, fvmax,
-        );
-        let bias = mju_muscle_bias(len, lr_lo, lr_hi, range_lo, range_hi, f0, lmax, fpmax);
-        // normalised length, velocity and curves for the channels
-        let l0 = mju_muscle_optimum_length(lr_lo, lr_hi, range_lo, range_hi);
-        let l = mju_muscle_norm_length(len, lr_lo, range_lo, l0);
-        let v = mju_muscle_norm_velocity(vel, l0, vmax);
-        let fl = mju_muscle_gain_length(l, lmin, lmax);
-        let fv = mju_muscle_gain_velocity(v, fvmax);
-        // tension positive
-        let force = -(gain * act + bias);
-        Outputs {
-            force,
-            channels: [force, act, l, v, -gain, -bias, fl, fv],
-            state: [act, zero, zero, zero],
+    #[inline(always)]
+    fn eval<'a, T: Real>(
+        p: &'a [T],
+        _cv: &'a Curves<'a, T>,
+        inp: &Inputs<T>,
+        x: &State<T>,
+    ) -> MujocoEval<T> {
+        MujocoEval {
+            p: Params::from_slice(p),
+            inp: *inp,
+            act: x[0],
         }
     }
 
-    /// The force alone, `−(gain act + bias)` (without the channels' curves).
-    #[inline(always)]
-    fn force<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> T {
-        let (f0, lr_lo, lr_span, range_lo, range_span) = (
-            p[F0],
-            p[LENGTHRANGE_LO],
-            p[LENGTHRANGE_SPAN],
-            p[RANGE_LO],
-            p[RANGE_SPAN],
-        );
-        let (lmin, lmax, vmax, fpmax, fvmax) = (p[LMIN], p[LMAX], p[VMAX], p[FPMAX], p[FVMAX]);
-        let lr_hi = lr_lo + lr_span;
-        let range_hi = range_lo + range_span;
-        let (len, vel) = (inp.length, inp.velocity);
-        let gain = mju_muscle_gain(
-            len, vel, lr_lo, lr_hi, range_lo, range_hi, f0, lmin, lmax, vmax, fvmax,
-        );
-        let bias = mju_muscle_bias(len, lr_lo, lr_hi, range_lo, range_hi, f0, lmax, fpmax);
-        -(gain * x[0] + bias)
-    }
-
     fn force_scale<T: Real>(p: &[T]) -> T {
-        p[F0]
+        Params::from_slice(p).f0
     }
 
     fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
+        let p = Params::from_slice(p);
         Some(match name {
-            "active-force-length" => mju_muscle_gain_length(x, p[LMIN], p[LMAX]),
-            "force-velocity" => mju_muscle_gain_velocity(x, p[FVMAX]),
-            "passive-force-length" => mju_muscle_bias_length(x, p[LMAX], p[FPMAX]),
+            "active-force-length" => mju_muscle_gain_length(x, p.lmin, p.lmax),
+            "force-velocity" => mju_muscle_gain_velocity(x, p.fvmax),
+            "passive-force-length" => mju_muscle_bias_length(x, p.lmax, p.fpmax),
             "sigmoid" => mju_sigmoid(x),
             _ => return None,
         })
@@ -632,12 +544,9 @@ impl Model for Mujoco {
 
     /// The musculotendon length at `L = 1`: `lengthrange_lo + (1 − range_lo) L0`.
     fn reference_length(p: &[f64]) -> f64 {
-        let (lr_lo, lr_span, range_lo, range_span) = (
-            p[LENGTHRANGE_LO],
-            p[LENGTHRANGE_SPAN],
-            p[RANGE_LO],
-            p[RANGE_SPAN],
-        );
+        let p = Params::from_slice(p);
+        let (lr_lo, lr_span, range_lo, range_span) =
+            (p.lengthrange_lo, p.lengthrange_span, p.range_lo, p.range_span);
         let l0 = mju_muscle_optimum_length(lr_lo, lr_lo + lr_span, range_lo, range_lo + range_span);
         lr_lo + (1.0 - range_lo) * l0
     }

@@ -612,7 +612,64 @@ fn eval_thelen<T: Real>(p: &[T], inp: &Inputs<T>, x: &State<T>) -> ThelenEval<T>
     }
 }
 
+impl Unstaged for Thelen2003 {
+    fn unstaged_deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
+        let (tau_act, tau_deact) = (p[TAU_ACT], p[TAU_DEACT]);
+        let zero = T::zero();
+        // activation dynamics (OpenSim's): excitation in [0, 1], the rate at
+        // the clamped activation e.a, the state itself unclamped
+        let u = inp.drive.clampr(T::zero(), T::one());
+        let e = eval_thelen(p, inp, x);
+        let a_dot = thelen_activation_rate(u, e.a, tau_act, tau_deact);
+        // tendon stretch rate from the fiber velocity of the equilibrium
+        [a_dot, e.d_dot, zero, zero]
+    }
+
+    fn unstaged_outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
+        let f_max = p[F_MAX];
+        let zero = T::zero();
+        let e = eval_thelen(p, inp, x);
+        // forces: the tendon's at the ends, the fiber's zero when clamped
+        let force = f_max * e.ft;
+        let f_active = T::select(f_max * e.fm, zero, e.clamped);
+        let f_passive = T::select(f_max * e.fpe, zero, e.clamped);
+        let alpha = e.sin_a.min(T::one()).asin();
+        Outputs {
+            force,
+            channels: [
+                force, e.a, e.l_m, e.v_m, f_active, f_passive, alpha, e.strain,
+            ],
+            state: [e.a, e.l_m, zero, zero],
+        }
+    }
+
+    fn unstaged_force<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> T {
+        // the tendon force alone: eval_thelen's tendon stretch and f_T, no
+        // fiber curves or velocity
+        let (l_opt, l_slack, alpha_opt, e0_t) = (p[L_OPT], p[L_SLACK], p[ALPHA_OPT], p[E0_T]);
+        let sin_max = p[ALPHA_MAX].min(T::c(ALPHA_MAX_LIMIT)).sin();
+        let h = l_opt * alpha_opt.sin();
+        let l_min = thelen_min_fiber_length(l_opt, h, sin_max);
+        let at_min = thelen_min_fiber_along(l_min, h);
+        let l_at_raw = (inp.length - l_slack) - x[1];
+        let at_limit = l_at_raw.cmp_le(at_min);
+        let d = T::select(x[1], (inp.length - l_slack) - at_min, at_limit);
+        p[F_MAX] * thelen_ft(d / l_slack, e0_t)
+    }
+}
+
 impl Model for Thelen2003 {
+    type Eval<'a, T: Real> = Direct<'a, Self, T>;
+
+    #[inline(always)]
+    fn eval<'a, T: Real>(
+        p: &'a [T],
+        cv: &'a Curves<'a, T>,
+        inp: &Inputs<T>,
+        x: &State<T>,
+    ) -> Self::Eval<'a, T> {
+        Direct::new(p, cv, inp, x)
+    }
     fn info() -> &'static ModelInfo {
         &INFO
     }
@@ -657,50 +714,6 @@ impl Model for Thelen2003 {
             hi = T::select(mid, hi, below);
         }
         [a, T::c(0.5) * (lo + hi), zero, zero]
-    }
-
-    fn deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
-        let (tau_act, tau_deact) = (p[TAU_ACT], p[TAU_DEACT]);
-        let zero = T::zero();
-        // activation dynamics (OpenSim's): excitation in [0, 1], the rate at
-        // the clamped activation e.a, the state itself unclamped
-        let u = inp.drive.clampr(T::zero(), T::one());
-        let e = eval_thelen(p, inp, x);
-        let a_dot = thelen_activation_rate(u, e.a, tau_act, tau_deact);
-        // tendon stretch rate from the fiber velocity of the equilibrium
-        [a_dot, e.d_dot, zero, zero]
-    }
-
-    fn outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
-        let f_max = p[F_MAX];
-        let zero = T::zero();
-        let e = eval_thelen(p, inp, x);
-        // forces: the tendon's at the ends, the fiber's zero when clamped
-        let force = f_max * e.ft;
-        let f_active = T::select(f_max * e.fm, zero, e.clamped);
-        let f_passive = T::select(f_max * e.fpe, zero, e.clamped);
-        let alpha = e.sin_a.min(T::one()).asin();
-        Outputs {
-            force,
-            channels: [
-                force, e.a, e.l_m, e.v_m, f_active, f_passive, alpha, e.strain,
-            ],
-            state: [e.a, e.l_m, zero, zero],
-        }
-    }
-
-    fn force<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> T {
-        // the tendon force alone: eval_thelen's tendon stretch and f_T, no
-        // fiber curves or velocity
-        let (l_opt, l_slack, alpha_opt, e0_t) = (p[L_OPT], p[L_SLACK], p[ALPHA_OPT], p[E0_T]);
-        let sin_max = p[ALPHA_MAX].min(T::c(ALPHA_MAX_LIMIT)).sin();
-        let h = l_opt * alpha_opt.sin();
-        let l_min = thelen_min_fiber_length(l_opt, h, sin_max);
-        let at_min = thelen_min_fiber_along(l_min, h);
-        let l_at_raw = (inp.length - l_slack) - x[1];
-        let at_limit = l_at_raw.cmp_le(at_min);
-        let d = T::select(x[1], (inp.length - l_slack) - at_min, at_limit);
-        p[F_MAX] * thelen_ft(d / l_slack, e0_t)
     }
 
     fn force_scale<T: Real>(p: &[T]) -> T {
