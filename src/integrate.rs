@@ -6,8 +6,8 @@
 //! a diverged lane frozen by `select` while the others go on.
 
 use crate::model::{
-    CurveSlot, Curves, Evaluation, Inputs, Model, Outputs, State, DIVERGENCE_FACTOR, MAX_CHANNELS,
-    MAX_CURVE_SLOTS, MAX_PARAMS, MAX_STATE,
+    At, CurveSlot, Curves, Evaluation, Inputs, Model, Outputs, State, DIVERGENCE_FACTOR,
+    MAX_CHANNELS, MAX_CURVE_SLOTS, MAX_PARAMS, MAX_STATE,
 };
 use crate::paths::{
     path_lanes_eval, PackedPath, PathLanes, PATH_PULSE, PATH_PULSE_TRAIN, PATH_STEP,
@@ -146,7 +146,12 @@ fn stage<T: Real, M: Model>(
 ) -> State<T> {
     let inp = inputs_at(c, cv.tables, s, s0, x);
     // one evaluation for the derivative and the force
-    let e = M::eval(p, cv, &inp, x);
+    let e = M::eval(At {
+        p,
+        cv,
+        inp: &inp,
+        x,
+    });
     let mut d = e.deriv();
     if c.has_load {
         // the load: position, then velocity from the force balance on the mass
@@ -538,7 +543,12 @@ fn run_lanes<T: Real, M: Model>(
             }
             let s1 = T::c(((k + 1) * sub) as f64);
             let in1 = inputs_at(&c, cv.tables, s1, s1, &xn);
-            let en = M::eval(p, &cv, &in1, &xn);
+            let en = M::eval(At {
+                p,
+                cv: &cv,
+                inp: &in1,
+                x: &xn,
+            });
             let on = en.outputs();
             let bad = diverged(&xn, &on, limit, &c) & ok;
             if bad.any() {

@@ -368,6 +368,21 @@ pub struct Outputs<T> {
     pub state: State<T>,
 }
 
+/// One instant of one muscle (or lane group), what [`Model::eval`] reads
+/// (OpenSim's `State`): its parameters (in [`ModelInfo::params`] order),
+/// the run's load curves, the inputs and the integrator state.
+#[derive(Debug, Clone, Copy)]
+pub struct At<'a, T: Real> {
+    /// Parameters, in storage order.
+    pub p: &'a [T],
+    /// Load curves.
+    pub cv: &'a Curves<'a, T>,
+    /// Inputs.
+    pub inp: &'a Inputs<T>,
+    /// Integrator state.
+    pub x: &'a State<T>,
+}
+
 /// One evaluation of a model at one instant (OpenSim's realised stage): the
 /// strains, forces and algebraic solves that the derivative, the outputs,
 /// the force and the clamp flag all read, computed once by [`Model::eval`].
@@ -421,32 +436,27 @@ pub trait Model: Send + Sync + 'static {
     }
     /// The model at one instant: what the derivative, the force, the
     /// outputs and the clamp flag read.
-    fn eval<'a, T: Real>(
-        p: &'a [T],
-        cv: &'a Curves<'a, T>,
-        inp: &Inputs<T>,
-        x: &State<T>,
-    ) -> Self::Eval<'a, T>;
+    fn eval<'a, T: Real>(at: At<'a, T>) -> Self::Eval<'a, T>;
     /// Time derivative of the integrator state ([`Evaluation::deriv`]).
     #[inline(always)]
     fn deriv<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
-        Self::eval(p, cv, inp, x).deriv()
+        Self::eval(At { p, cv, inp, x }).deriv()
     }
     /// Force, channels and public state ([`Evaluation::outputs`]).
     #[inline(always)]
     fn outputs<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
-        Self::eval(p, cv, inp, x).outputs()
+        Self::eval(At { p, cv, inp, x }).outputs()
     }
     /// The force alone \[N\] ([`Evaluation::force`]): the same value as
     /// `outputs(..).force`.
     #[inline(always)]
     fn force<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> T {
-        Self::eval(p, cv, inp, x).force()
+        Self::eval(At { p, cv, inp, x }).force()
     }
     /// True when the algebraic solve sits on a bound ([`Evaluation::clamped`]).
     #[inline(always)]
     fn clamped<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> T::Mask {
-        Self::eval(p, cv, inp, x).clamped()
+        Self::eval(At { p, cv, inp, x }).clamped()
     }
     /// Force scale of one muscle \[N\] (its F_max or equivalent).
     fn force_scale<T: Real>(p: &[T]) -> T;
@@ -465,79 +475,6 @@ pub trait Model: Send + Sync + 'static {
     /// Cross-field checks beyond the per-parameter ranges: `(field, reason)`.
     fn check(_p: &[f64]) -> std::result::Result<(), (String, String)> {
         Ok(())
-    }
-}
-
-/// The math of a model written as separate functions (no shared
-/// evaluation); [`Direct`] makes it a [`Model::Eval`].
-pub trait Unstaged: 'static {
-    /// Time derivative of the integrator state.
-    fn unstaged_deriv<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T>;
-    /// Force, channels and public state.
-    fn unstaged_outputs<T: Real>(
-        p: &[T],
-        cv: &Curves<T>,
-        inp: &Inputs<T>,
-        x: &State<T>,
-    ) -> Outputs<T>;
-    /// The force alone \[N\]. Default: `unstaged_outputs(..).force`.
-    #[inline(always)]
-    fn unstaged_force<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> T {
-        Self::unstaged_outputs(p, cv, inp, x).force
-    }
-    /// See [`Evaluation::clamped`]. Default: never.
-    #[inline(always)]
-    fn unstaged_clamped<T: Real>(
-        _p: &[T],
-        _cv: &Curves<T>,
-        _inp: &Inputs<T>,
-        _x: &State<T>,
-    ) -> T::Mask {
-        <T::Mask as crate::real::Mask>::splat(false)
-    }
-}
-
-/// The evaluation of an [`Unstaged`] model: its arguments, each reader
-/// calling the model's own function.
-#[derive(Debug, Clone, Copy)]
-pub struct Direct<'a, M, T: Real> {
-    p: &'a [T],
-    cv: &'a Curves<'a, T>,
-    inp: Inputs<T>,
-    x: State<T>,
-    model: std::marker::PhantomData<M>,
-}
-
-impl<'a, M, T: Real> Direct<'a, M, T> {
-    /// The evaluation at `(p, cv, inp, x)`.
-    #[inline(always)]
-    pub fn new(p: &'a [T], cv: &'a Curves<'a, T>, inp: &Inputs<T>, x: &State<T>) -> Self {
-        Direct {
-            p,
-            cv,
-            inp: *inp,
-            x: *x,
-            model: std::marker::PhantomData,
-        }
-    }
-}
-
-impl<M: Unstaged, T: Real> Evaluation<T> for Direct<'_, M, T> {
-    #[inline(always)]
-    fn deriv(&self) -> State<T> {
-        M::unstaged_deriv(self.p, self.cv, &self.inp, &self.x)
-    }
-    #[inline(always)]
-    fn force(&self) -> T {
-        M::unstaged_force(self.p, self.cv, &self.inp, &self.x)
-    }
-    #[inline(always)]
-    fn outputs(&self) -> Outputs<T> {
-        M::unstaged_outputs(self.p, self.cv, &self.inp, &self.x)
-    }
-    #[inline(always)]
-    fn clamped(&self) -> T::Mask {
-        M::unstaged_clamped(self.p, self.cv, &self.inp, &self.x)
     }
 }
 
@@ -597,11 +534,6 @@ impl std::fmt::Display for ModelId {
     }
 }
 
-/// Reads parameter `k` (helper for the models' unpacking).
-#[inline(always)]
-pub fn prm<T: Real>(p: &[T], k: usize) -> T {
-    p[k]
-}
 
 /// Declares a model's parameters once, one entry per parameter:
 ///
@@ -642,7 +574,7 @@ macro_rules! params {
         pub const N_PARAMS: usize = ParamIndex::Count as usize;
         /// The parameter table: names, units, defaults, ranges, in storage
         /// order (the index constants' order).
-        pub static PARAMS: &[$crate::model::ParamSpec] = &[
+        pub static PARAMS: [$crate::model::ParamSpec; N_PARAMS] = [
             $( $crate::model::ParamSpec {
                 name: $name,
                 unit: $unit,
@@ -665,9 +597,13 @@ macro_rules! params {
             )*
         }
         impl<T: Copy> Params<T> {
-            /// Reads the parameters from a row in [`PARAMS`] order.
+            /// Reads the parameters from a row in [`PARAMS`] order (at
+            /// least [`N_PARAMS`] long: one bounds check).
             #[inline(always)]
             pub fn from_slice(p: &[T]) -> Self {
+                let p: &[T; N_PARAMS] = p[..N_PARAMS]
+                    .try_into()
+                    .expect("a slice of N_PARAMS is an array of N_PARAMS");
                 Self { $( $field: p[$konst], )* }
             }
         }

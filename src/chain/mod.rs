@@ -44,7 +44,7 @@ pub mod output;
 pub mod spec;
 
 use crate::error::{Error, Result};
-use crate::model::{ParamSpec, Preset, DIVERGENCE_FACTOR};
+use crate::model::{Preset, DIVERGENCE_FACTOR};
 // the chain stays scalar (f64 reference, f32 twin): ordered, one lane
 use crate::real::RealScalar as Real;
 use crate::results::{Status, Summary, Trajectories};
@@ -56,191 +56,29 @@ pub const CHAIN_ID: &str = "gunther2012-chain";
 pub const MAX_CE: usize = 32;
 /// Largest population.
 pub const MAX_MUSCLES: usize = 1 << 24;
-/// Number of parameters.
-pub const N_PARAMS: usize = 14;
 /// Floor of magnitudes that are divided by (sign kept).
 pub const TINY: f64 = 1.0e-30;
 /// ROS2's γ = 1 + 1/√2.
 pub const ROS2_GAMMA: f64 = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
 
-/// Parameter index: muscle mass M \[kg\].
-pub const P_M: usize = 0;
-/// Parameter index: F_max \[N\].
-pub const P_F_MAX: usize = 1;
-/// Parameter index: optimal muscle length l_M_opt \[m\].
-pub const P_L_M_OPT: usize = 2;
-/// Parameter index: A_rel \[1\].
-pub const P_A_REL: usize = 3;
-/// Parameter index: B_rel [1/s].
-pub const P_B_REL: usize = 4;
-/// Parameter index: ΔW_asc \[1\].
-pub const P_DW_ASC: usize = 5;
-/// Parameter index: ν_asc \[1\].
-pub const P_NU_ASC: usize = 6;
-/// Parameter index: ΔW_des \[1\].
-pub const P_DW_DES: usize = 7;
-/// Parameter index: ν_des \[1\].
-pub const P_NU_DES: usize = 8;
-/// Parameter index: activity q \[1\].
-pub const P_Q: usize = 9;
-/// Parameter index: eccentric slope ratio S_ecc \[1\].
-pub const P_S_ECC: usize = 10;
-/// Parameter index: eccentric force ratio F_ecc \[1\].
-pub const P_F_ECC: usize = 11;
-/// Parameter index: number of CEs I_M \[1\].
-pub const P_I_M: usize = 12;
-/// Parameter index: linearised force–velocity flag \[1\].
-pub const P_FV_LINEAR: usize = 13;
-
-const fn ps(
-    name: &'static str,
-    unit: &'static str,
-    default: f64,
-    min: f64,
-    max: f64,
-    nonzero: bool,
-    doc: &'static str,
-) -> ParamSpec {
-    ParamSpec {
-        name,
-        unit,
-        default,
-        min,
-        max,
-        nonzero,
-        doc,
-    }
+// the parameters (names, SI units, defaults = preset `small`, ranges): the
+// index constants `P_*`, `N_PARAMS` and the table `PARAMS`
+crate::params! {
+    P_M m = ("M", "kg", 0.0065, 0.0, 1e3, true, "muscle mass, spread over I_M + 1 equal point masses");
+    P_F_MAX f_max = ("F_max", "N", 30.0, 0.0, 1e7, true, "maximum isometric force of every CE");
+    P_L_M_OPT l_m_opt = ("l_M_opt", "m", 0.015, 0.0, 10.0, true, "optimal muscle length; each CE's is l_M_opt/I_M");
+    P_A_REL a_rel = ("A_rel", "1", 0.1, 0.0, 10.0, true, "Hill constant A/F_max (concentric)");
+    P_B_REL b_rel = ("B_rel", "1/s", 1.0, 0.0, 1e3, true, "Hill constant B/l_opt (concentric)");
+    P_DW_ASC dw_asc = ("dW_asc", "1", 0.35, 0.0, 1e3, true, "width of the ascending force-length branch (choice)");
+    P_NU_ASC nu_asc = ("nu_asc", "1", 3.0, 1.0, 10.0, false, "exponent of the ascending branch (choice)");
+    P_DW_DES dw_des = ("dW_des", "1", 0.35, 0.0, 1e3, true, "width of the descending force-length branch (choice)");
+    P_NU_DES nu_des = ("nu_des", "1", 1.5, 1.0, 10.0, false, "exponent of the descending branch (choice)");
+    P_Q q = ("q", "1", 1.0, 0.0, 1.0, true, "activity of every CE (constant)");
+    P_S_ECC s_ecc = ("S_ecc", "1", 2.0, 0.0, 100.0, true, "eccentric/concentric F(v) slope ratio at v = 0 (choice)");
+    P_F_ECC f_ecc = ("F_ecc", "1", 1.5, 1.0, 10.0, false, "eccentric force asymptote over q f_isom F_max, > 1 (choice)");
+    P_I_M i_m = ("I_M", "1", 1.0, 1.0, MAX_CE as f64, false, "number of CEs (integer 1..32)");
+    P_FV_LINEAR fv_linear = ("fv_linear", "1", 0.0, 0.0, 1.0, false, "1: force-velocity linearised at v = 0 (seed eq. A.1), 0: hyperbola");
 }
-
-/// The parameter table (names, SI units, defaults = preset `small`, ranges).
-pub static PARAMS: [ParamSpec; N_PARAMS] = [
-    ps(
-        "M",
-        "kg",
-        0.0065,
-        0.0,
-        1e3,
-        true,
-        "muscle mass, spread over I_M + 1 equal point masses",
-    ),
-    ps(
-        "F_max",
-        "N",
-        30.0,
-        0.0,
-        1e7,
-        true,
-        "maximum isometric force of every CE",
-    ),
-    ps(
-        "l_M_opt",
-        "m",
-        0.015,
-        0.0,
-        10.0,
-        true,
-        "optimal muscle length; each CE's is l_M_opt/I_M",
-    ),
-    ps(
-        "A_rel",
-        "1",
-        0.1,
-        0.0,
-        10.0,
-        true,
-        "Hill constant A/F_max (concentric)",
-    ),
-    ps(
-        "B_rel",
-        "1/s",
-        1.0,
-        0.0,
-        1e3,
-        true,
-        "Hill constant B/l_opt (concentric)",
-    ),
-    ps(
-        "dW_asc",
-        "1",
-        0.35,
-        0.0,
-        1e3,
-        true,
-        "width of the ascending force-length branch (choice)",
-    ),
-    ps(
-        "nu_asc",
-        "1",
-        3.0,
-        1.0,
-        10.0,
-        false,
-        "exponent of the ascending branch (choice)",
-    ),
-    ps(
-        "dW_des",
-        "1",
-        0.35,
-        0.0,
-        1e3,
-        true,
-        "width of the descending force-length branch (choice)",
-    ),
-    ps(
-        "nu_des",
-        "1",
-        1.5,
-        1.0,
-        10.0,
-        false,
-        "exponent of the descending branch (choice)",
-    ),
-    ps(
-        "q",
-        "1",
-        1.0,
-        0.0,
-        1.0,
-        true,
-        "activity of every CE (constant)",
-    ),
-    ps(
-        "S_ecc",
-        "1",
-        2.0,
-        0.0,
-        100.0,
-        true,
-        "eccentric/concentric F(v) slope ratio at v = 0 (choice)",
-    ),
-    ps(
-        "F_ecc",
-        "1",
-        1.5,
-        1.0,
-        10.0,
-        false,
-        "eccentric force asymptote over q f_isom F_max, > 1 (choice)",
-    ),
-    ps(
-        "I_M",
-        "1",
-        1.0,
-        1.0,
-        MAX_CE as f64,
-        false,
-        "number of CEs (integer 1..32)",
-    ),
-    ps(
-        "fv_linear",
-        "1",
-        0.0,
-        0.0,
-        1.0,
-        false,
-        "1: force-velocity linearised at v = 0 (seed eq. A.1), 0: hyperbola",
-    ),
-];
 
 /// Presets: the seed's two muscles (section 2).
 pub static PRESETS: [Preset; 2] = [
@@ -690,22 +528,23 @@ pub struct ChainConsts<T> {
 impl<T: Real> ChainConsts<T> {
     /// From a validated parameter row.
     pub fn from_row(r: &[f64; N_PARAMS]) -> Self {
-        let n = r[P_I_M] as usize;
+        let r = Params::from_slice(r);
+        let n = r.i_m as usize;
         ChainConsts {
             n,
-            m: T::c(r[P_M] / (n as f64 + 1.0)),
-            f_max: T::c(r[P_F_MAX]),
-            l_opt: T::c(r[P_L_M_OPT] / n as f64),
-            a_rel: T::c(r[P_A_REL]),
-            b_rel: T::c(r[P_B_REL]),
-            dw_asc: T::c(r[P_DW_ASC]),
-            nu_asc: T::c(r[P_NU_ASC]),
-            dw_des: T::c(r[P_DW_DES]),
-            nu_des: T::c(r[P_NU_DES]),
-            q: T::c(r[P_Q]),
-            s_ecc: T::c(r[P_S_ECC]),
-            f_ecc: T::c(r[P_F_ECC]),
-            fv_linear: T::c(r[P_FV_LINEAR]),
+            m: T::c(r.m / (n as f64 + 1.0)),
+            f_max: T::c(r.f_max),
+            l_opt: T::c(r.l_m_opt / n as f64),
+            a_rel: T::c(r.a_rel),
+            b_rel: T::c(r.b_rel),
+            dw_asc: T::c(r.dw_asc),
+            nu_asc: T::c(r.nu_asc),
+            dw_des: T::c(r.dw_des),
+            nu_des: T::c(r.nu_des),
+            q: T::c(r.q),
+            s_ecc: T::c(r.s_ecc),
+            f_ecc: T::c(r.f_ecc),
+            fv_linear: T::c(r.fv_linear),
         }
     }
 }

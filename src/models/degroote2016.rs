@@ -335,7 +335,7 @@ static INFO: ModelInfo = ModelInfo {
     id: "degroote2016",
     title: "DeGroote-Fregly 2016 (OpenSim DeGrooteFregly2016Muscle)",
     source: "docs/models/degroote2016.md; opensim-core OpenSim/Actuators/DeGrooteFregly2016Muscle.{h,cpp}",
-    params: PARAMS,
+    params: &PARAMS,
     states: STATES,
     channels: CHANNELS,
     curves: CURVES,
@@ -738,12 +738,8 @@ impl Model for DeGroote2016 {
     }
 
     #[inline(always)]
-    fn eval<'a, T: Real>(
-        p: &'a [T],
-        _cv: &'a Curves<'a, T>,
-        inp: &Inputs<T>,
-        x: &State<T>,
-    ) -> DeGrooteStage<T> {
+    fn eval<'a, T: Real>(at: At<'a, T>) -> DeGrooteStage<T> {
+        let At { p, inp, x, .. } = at;
         // the fiber solve at the clamped activation and the force state
         let a = x[0].clampr(T::zero(), T::one());
         let ev = degroote_eval(p, inp.length, inp.velocity, a, x[1], false);

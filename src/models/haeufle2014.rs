@@ -220,7 +220,7 @@ static INFO: ModelInfo = ModelInfo {
     id: "haeufle2014",
     title: "Haeufle et al. 2014 (Günther group): CE, PEE, SEE, SDE, Hatze activation",
     source: "Haeufle et al. 2014 J Biomech 47:1531, MATLAB release mtc_model_matlab.m rev 1.23; docs/models/haeufle2014.md",
-    params: PARAMS,
+    params: &PARAMS,
     states: STATES,
     channels: CHANNELS,
     curves: CURVES,
@@ -611,12 +611,8 @@ impl Model for Haeufle2014 {
     }
 
     #[inline(always)]
-    fn eval<'a, T: Real>(
-        p: &'a [T],
-        _cv: &'a Curves<'a, T>,
-        inp: &Inputs<T>,
-        x: &State<T>,
-    ) -> HaeufleStage<T> {
+    fn eval<'a, T: Real>(at: At<'a, T>) -> HaeufleStage<T> {
+        let At { p, inp, x, .. } = at;
         // the force balance (its CE velocity) at the state
         let m = haeufle_mechanics(p, x[0], x[1], inp.length, inp.velocity);
         HaeufleStage {

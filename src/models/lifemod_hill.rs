@@ -71,7 +71,7 @@ static INFO: ModelInfo = ModelInfo {
     id: "lifemod-hill",
     title: "LifeMOD open-loop Hill muscle",
     source: "seed 004_cef439df26e1a474.txt, Open Loop Hill Muscle Formula, In-depth Hill-Based Muscle Formulation; docs/models/lifemod.md",
-    params: PARAMS,
+    params: &PARAMS,
     states: &[],
     channels: CHANNELS,
     curves: HILL_CURVES,
@@ -125,12 +125,8 @@ impl Model for LifemodHill {
     }
 
     #[inline(always)]
-    fn eval<'a, T: Real>(
-        p: &'a [T],
-        _cv: &'a Curves<'a, T>,
-        inp: &Inputs<T>,
-        _x: &State<T>,
-    ) -> LifemodHillEval<T> {
+    fn eval<'a, T: Real>(at: At<'a, T>) -> LifemodHillEval<T> {
+        let At { p, inp, .. } = at;
         // prescribed activation, then the hill forces
         let a = inp.drive.clampr(T::zero(), T::one());
         let h = lifemod_hill_forces(p, inp.length, inp.velocity, a);

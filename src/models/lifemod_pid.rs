@@ -98,7 +98,7 @@ static INFO: ModelInfo = ModelInfo {
     id: "lifemod-pid",
     title: "LifeMOD closed-loop (PID) muscle",
     source: "seed 004_cef439df26e1a474.txt, Closed Loop Muscle Formulas and the Hill formulation; docs/models/lifemod.md",
-    params: PARAMS,
+    params: &PARAMS,
     states: STATES,
     channels: CHANNELS,
     curves: HILL_CURVES,
@@ -212,12 +212,8 @@ impl Model for LifemodPid {
     }
 
     #[inline(always)]
-    fn eval<'a, T: Real>(
-        p: &'a [T],
-        _cv: &'a Curves<'a, T>,
-        inp: &Inputs<T>,
-        x: &State<T>,
-    ) -> LifemodPidEval<'a, T> {
+    fn eval<'a, T: Real>(at: At<'a, T>) -> LifemodPidEval<'a, T> {
+        let At { p, inp, x, .. } = at;
         let q = Params::from_slice(p);
         // error and command (derivative on the measurement)
         let e = lifemod_pid_error(inp.length, inp.drive);

@@ -54,7 +54,7 @@ static INFO: ModelInfo = ModelInfo {
     id: "lifemod-simple",
     title: "LifeMOD open-loop simple muscle",
     source: "seed 004_cef439df26e1a474.txt, Open Loop Simple Muscle Formula; docs/models/lifemod.md",
-    params: PARAMS,
+    params: &PARAMS,
     states: &[],
     channels: CHANNELS,
     curves: CURVES,
@@ -111,12 +111,8 @@ impl Model for LifemodSimple {
     }
 
     #[inline(always)]
-    fn eval<'a, T: Real>(
-        p: &'a [T],
-        _cv: &'a Curves<'a, T>,
-        inp: &Inputs<T>,
-        _x: &State<T>,
-    ) -> LifemodSimpleEval<T> {
+    fn eval<'a, T: Real>(at: At<'a, T>) -> LifemodSimpleEval<T> {
+        let At { p, inp, .. } = at;
         let p = Params::from_slice(p);
         // prescribed activation, f_max = sigma_max pcsa and the force
         let a = inp.drive.clampr(T::zero(), T::one());

@@ -137,7 +137,7 @@ static INFO: ModelInfo = ModelInfo {
     id: "linear-hill",
     title: "Linear Hill model, COMSOL gastrocnemius (Vivekanandan et al.)",
     source: "seed 002_23d445579cfea286.txt, eq. 3.4 and table 4.2; docs/models/linear_hill.md",
-    params: PARAMS,
+    params: &PARAMS,
     states: STATES,
     channels: CHANNELS,
     curves: CURVES,
@@ -244,12 +244,8 @@ impl Model for LinearHill {
     }
 
     #[inline(always)]
-    fn eval<'a, T: Real>(
-        p: &'a [T],
-        _cv: &'a Curves<'a, T>,
-        inp: &Inputs<T>,
-        x: &State<T>,
-    ) -> LinearHillEval<T> {
+    fn eval<'a, T: Real>(at: At<'a, T>) -> LinearHillEval<T> {
+        let At { p, inp, x, .. } = at;
         let p = Params::from_slice(p);
         // stretch and active force
         let delta_l = inp.length - p.l_rest;

@@ -19,16 +19,6 @@
 use crate::model::*;
 use crate::real::Real;
 
-/// Parameter index: initial (reference) length L0 \[m\].
-pub const L0: usize = 0;
-/// Parameter index: maximum CE shortening velocity VMAX [m/s].
-pub const VMAX: usize = 1;
-/// Parameter index: peak isometric force FMAX \[N\].
-pub const FMAX: usize = 2;
-/// Parameter index: passive strain LMAX at which F_PE = FMAX \[1\].
-pub const LMAX: usize = 3;
-/// Parameter index: passive shape constant KSH \[1\].
-pub const KSH: usize = 4;
 
 /// Slot index of SV(a).
 pub const SLOT_SV: usize = 0;
@@ -45,53 +35,13 @@ pub const VSCALE_EPS: f64 = 1.0e-9;
 /// The model.
 pub struct LsdynaMat15;
 
-static PARAMS: &[ParamSpec] = &[
-    ParamSpec {
-        name: "L0",
-        unit: "m",
-        default: 0.1,
-        min: 1.0e-6,
-        max: 10.0,
-        nonzero: true,
-        doc: "initial muscle length Lo",
-    },
-    ParamSpec {
-        name: "VMAX",
-        unit: "m/s",
-        default: 1.0,
-        min: 1.0e-6,
-        max: 1.0e3,
-        nonzero: true,
-        doc: "maximum CE shortening velocity",
-    },
-    ParamSpec {
-        name: "FMAX",
-        unit: "N",
-        default: 1000.0,
-        min: 0.0,
-        max: 1.0e7,
-        nonzero: true,
-        doc: "peak isometric force",
-    },
-    ParamSpec {
-        name: "LMAX",
-        unit: "1",
-        default: 0.5,
-        min: 1.0e-6,
-        max: 10.0,
-        nonzero: true,
-        doc: "relative length (strain) at which F_PE reaches FMAX (choice: 0.5)",
-    },
-    ParamSpec {
-        name: "KSH",
-        unit: "1",
-        default: 4.0,
-        min: 1.0e-6,
-        max: 100.0,
-        nonzero: true,
-        doc: "shape constant of the exponential F_PE (choice: 4)",
-    },
-];
+crate::params! {
+    L0 l0 = ("L0", "m", 0.1, 1.0e-6, 10.0, true, "initial muscle length Lo");
+    VMAX vmax = ("VMAX", "m/s", 1.0, 1.0e-6, 1.0e3, true, "maximum CE shortening velocity");
+    FMAX fmax = ("FMAX", "N", 1000.0, 0.0, 1.0e7, true, "peak isometric force");
+    LMAX lmax = ("LMAX", "1", 0.5, 1.0e-6, 10.0, true, "relative length (strain) at which F_PE reaches FMAX (choice: 0.5)");
+    KSH ksh = ("KSH", "1", 4.0, 1.0e-6, 100.0, true, "shape constant of the exponential F_PE (choice: 4)");
+}
 
 static CHANNELS: &[NamedQuantity] = &[
     NamedQuantity {
@@ -216,7 +166,7 @@ static INFO: ModelInfo = ModelInfo {
     id: "lsdyna-mat15",
     title: "LS-DYNA *MAT_SPRING_MUSCLE (material type 15)",
     source: "seed 001_e02ff407f7e633f5.txt (LS-DYNA manual 16.9); docs/models/lsdyna_mat15.md",
-    params: PARAMS,
+    params: &PARAMS,
     states: &[],
     channels: CHANNELS,
     curves: CURVES,
@@ -257,68 +207,74 @@ pub fn lsdyna_fpe<T: Real>(cv: &Curves<T>, l: T, strain: T, lmax: T, ksh: T) -> 
     cv.eval(SLOT_FPE, l)
 }
 
-impl Unstaged for LsdynaMat15 {
-    fn unstaged_deriv<T: Real>(_p: &[T], _cv: &Curves<T>, _inp: &Inputs<T>, _x: &State<T>) -> State<T> {
-        // no state: the force is an algebraic function of L, V and a(t)
-        [T::zero(); MAX_STATE]
+/// LS-DYNA material 15 at one instant: no state; the force is an
+/// algebraic function of L, V and a(t).
+#[derive(Debug, Clone, Copy)]
+pub struct LsdynaEval<T> {
+    /// Activation \[1\].
+    a: T,
+    /// Normalised length \[1\].
+    l: T,
+    /// Normalised velocity \[1\].
+    v: T,
+    /// Contractile force \[N\].
+    f_ce: T,
+    /// Passive force \[N\].
+    f_pe: T,
+}
+
+impl<T: Real> Evaluation<T> for LsdynaEval<T> {
+    #[inline(always)]
+    fn force(&self) -> T {
+        self.f_pe + self.f_ce
     }
 
-    fn unstaged_outputs<T: Real>(p: &[T], cv: &Curves<T>, inp: &Inputs<T>, _x: &State<T>) -> Outputs<T> {
-        let (l0, vmax, fmax, lmax, ksh) = (p[L0], p[VMAX], p[FMAX], p[LMAX], p[KSH]);
+    #[inline(always)]
+    fn outputs(&self) -> Outputs<T> {
         let zero = T::zero();
-        // prescribed activation
-        let a = inp.drive;
-        // normalised length (the strain from the exact difference L_M - L0) and velocity
-        let strain = (inp.length - l0) / l0;
-        let l = T::one() + strain;
-        let v_scale = (vmax * cv.eval(SLOT_SV, a)).max(T::c(VSCALE_EPS));
-        let v = inp.velocity / v_scale;
-        // contractile and passive forces
-        let f_ce = a * fmax * cv.eval(SLOT_TL, l) * cv.eval(SLOT_TV, v);
-        let f_pe = fmax * lsdyna_fpe(cv, l, strain, lmax, ksh);
-        let force = f_pe + f_ce;
+        let force = self.f_pe + self.f_ce;
         Outputs {
             force,
-            channels: [force, a, f_ce, f_pe, l, v, zero, zero],
+            channels: [force, self.a, self.f_ce, self.f_pe, self.l, self.v, zero, zero],
             state: [zero; MAX_STATE],
         }
     }
 }
 
 impl Model for LsdynaMat15 {
-    type Eval<'a, T: Real> = Direct<'a, Self, T>;
+    type Eval<'a, T: Real> = LsdynaEval<T>;
 
-    #[inline(always)]
-    fn eval<'a, T: Real>(
-        p: &'a [T],
-        cv: &'a Curves<'a, T>,
-        inp: &Inputs<T>,
-        x: &State<T>,
-    ) -> Self::Eval<'a, T> {
-        Direct::new(p, cv, inp, x)
-    }
     fn info() -> &'static ModelInfo {
         &INFO
     }
 
-    fn init<T: Real>(
-        _p: &[T],
-        _cv: &Curves<T>,
-        _inp: &Inputs<T>,
-        _given: Option<&State<T>>,
-    ) -> State<T> {
-        [T::zero(); MAX_STATE]
+    #[inline(always)]
+    fn eval<'a, T: Real>(at: At<'a, T>) -> LsdynaEval<T> {
+        let At { p, cv, inp, .. } = at;
+        let p = Params::from_slice(p);
+        // prescribed activation
+        let a = inp.drive;
+        // normalised length (the strain from the exact difference L_M - L0) and velocity
+        let strain = (inp.length - p.l0) / p.l0;
+        let l = T::one() + strain;
+        let v_scale = (p.vmax * cv.eval(SLOT_SV, a)).max(T::c(VSCALE_EPS));
+        let v = inp.velocity / v_scale;
+        // contractile and passive forces
+        let f_ce = a * p.fmax * cv.eval(SLOT_TL, l) * cv.eval(SLOT_TV, v);
+        let f_pe = p.fmax * lsdyna_fpe(cv, l, strain, p.lmax, p.ksh);
+        LsdynaEval { a, l, v, f_ce, f_pe }
     }
 
     fn force_scale<T: Real>(p: &[T]) -> T {
-        p[FMAX]
+        Params::from_slice(p).fmax
     }
 
     fn curve(name: &str, x: f64, p: &[f64], cv: &Curves<f64>) -> Option<f64> {
+        let p = Params::from_slice(p);
         Some(match name {
             "active-force-length" => cv.eval(SLOT_TL, x),
             "force-velocity" => cv.eval(SLOT_TV, x),
-            "passive-force-length" => lsdyna_fpe(cv, x, x - 1.0, p[LMAX], p[KSH]),
+            "passive-force-length" => lsdyna_fpe(cv, x, x - 1.0, p.lmax, p.ksh),
             "velocity-scale" => cv.eval(SLOT_SV, x),
             _ => return None,
         })

@@ -132,7 +132,7 @@ static INFO: ModelInfo = ModelInfo {
     id: "martins1998",
     title: "Three-element Hill model (Martins et al. 1998)",
     source: "seed 000_acdb0076dd24c5c4.txt, eqs. 2-11; docs/models/martins1998.md",
-    params: PARAMS,
+    params: &PARAMS,
     states: STATES,
     channels: CHANNELS,
     curves: CURVES,
@@ -341,12 +341,8 @@ impl Model for Martins1998 {
     }
 
     #[inline(always)]
-    fn eval<'a, T: Real>(
-        p: &'a [T],
-        _cv: &'a Curves<'a, T>,
-        inp: &Inputs<T>,
-        x: &State<T>,
-    ) -> MartinsEval<T> {
+    fn eval<'a, T: Real>(at: At<'a, T>) -> MartinsEval<T> {
+        let At { p, inp, x, .. } = at;
         let p = Params::from_slice(p);
         let (a, e_se) = (x[0], x[1]);
         // strains

@@ -102,72 +102,6 @@
 use crate::model::*;
 use crate::real::{Mask, Real};
 
-/// Parameter index: peak isometric force F_max \[N\] (`max_isometric_force`).
-pub const F_MAX: usize = 0;
-/// Parameter index: optimal fiber length l_opt \[m\].
-pub const L_OPT: usize = 1;
-/// Parameter index: tendon slack length l_slack \[m\].
-pub const L_SLACK: usize = 2;
-/// Parameter index: pennation angle at optimal fiber length \[rad\].
-pub const ALPHA_OPT: usize = 3;
-/// Parameter index: maximum contraction velocity [l_opt/s].
-pub const V_MAX: usize = 4;
-/// Parameter index: activation time constant \[s\].
-pub const TAU_ACT: usize = 5;
-/// Parameter index: deactivation time constant \[s\].
-pub const TAU_DEACT: usize = 6;
-/// Parameter index: minimum activation \[1\].
-pub const A_MIN: usize = 7;
-/// Parameter index: fiber damping β \[1\].
-pub const FIBER_DAMPING: usize = 8;
-/// Parameter index: rigid-tendon flag (>= 0.5 rigid).
-pub const RIGID_TENDON: usize = 9;
-/// Parameter index: maximum pennation angle \[rad\].
-pub const ALPHA_MAX: usize = 10;
-/// Parameter index: active FL, minimum active normalised fiber length.
-pub const AFL_L_MIN: usize = 11;
-/// Parameter index: active FL, transition normalised fiber length.
-pub const AFL_L_TRANS: usize = 12;
-/// Parameter index: active FL, maximum active normalised fiber length.
-pub const AFL_L_MAX: usize = 13;
-/// Parameter index: active FL, shallow ascending slope.
-pub const AFL_SLOPE: usize = 14;
-/// Parameter index: active FL, minimum value.
-pub const AFL_MIN: usize = 15;
-/// Parameter index: FV, concentric slope at v_max.
-pub const FV_CONC_SLOPE_VMAX: usize = 16;
-/// Parameter index: FV, concentric slope near v_max.
-pub const FV_CONC_SLOPE_NEAR: usize = 17;
-/// Parameter index: FV, isometric slope.
-pub const FV_ISO_SLOPE: usize = 18;
-/// Parameter index: FV, eccentric slope at v_max.
-pub const FV_ECC_SLOPE_VMAX: usize = 19;
-/// Parameter index: FV, eccentric slope near v_max.
-pub const FV_ECC_SLOPE_NEAR: usize = 20;
-/// Parameter index: FV, max eccentric force multiplier minus one.
-pub const FV_ECC_GAIN: usize = 21;
-/// Parameter index: FV, concentric curviness.
-pub const FV_CONC_CURV: usize = 22;
-/// Parameter index: FV, eccentric curviness.
-pub const FV_ECC_CURV: usize = 23;
-/// Parameter index: passive FL, strain at zero force.
-pub const FPE_E_ZERO: usize = 24;
-/// Parameter index: passive FL, strain at one normalised force.
-pub const FPE_E_ISO: usize = 25;
-/// Parameter index: passive FL, stiffness at low force.
-pub const FPE_K_LOW: usize = 26;
-/// Parameter index: passive FL, stiffness at one normalised force (0 = fitted).
-pub const FPE_K_ISO: usize = 27;
-/// Parameter index: passive FL, curviness.
-pub const FPE_CURV: usize = 28;
-/// Parameter index: tendon, strain at one normalised force.
-pub const TFL_E_ISO: usize = 29;
-/// Parameter index: tendon, stiffness at one normalised force (0 = fitted).
-pub const TFL_K_ISO: usize = 30;
-/// Parameter index: tendon, normalised force at the toe end.
-pub const TFL_F_TOE: usize = 31;
-/// Parameter index: tendon, curviness.
-pub const TFL_CURV: usize = 32;
 
 /// Damping below this is the undamped model (OpenSim `MIN_NONZERO_DAMPING_COEFFICIENT`).
 pub const MIN_DAMPING: f64 = 0.001;
@@ -204,325 +138,41 @@ pub const LOOPS_PER_DERIV: u64 =
 /// The model.
 pub struct Millard2012;
 
-const fn prm(
-    name: &'static str,
-    unit: &'static str,
-    default: f64,
-    min: f64,
-    max: f64,
-    nonzero: bool,
-    doc: &'static str,
-) -> ParamSpec {
-    ParamSpec {
-        name,
-        unit,
-        default,
-        min,
-        max,
-        nonzero,
-        doc,
-    }
+crate::params! {
+    F_MAX f_max = ("F_max", "N", 1000.0, 0.0, 1.0e7, true, "peak isometric force (max_isometric_force)");
+    L_OPT l_opt = ("l_opt", "m", 0.1, 1.0e-4, 10.0, true, "optimal fiber length (optimal_fiber_length)");
+    L_SLACK l_slack = ("l_slack", "m", 0.2, 1.0e-4, 10.0, true, "tendon slack length (tendon_slack_length)");
+    ALPHA_OPT alpha_opt = ("alpha_opt", "rad", 0.0, 0.0, 1.5, false, "pennation angle at optimal fiber length (pennation_angle_at_optimal)");
+    V_MAX v_max = ("v_max", "l_opt/s", 10.0, 0.0, 1000.0, true, "maximum contraction velocity (max_contraction_velocity)");
+    TAU_ACT tau_act = ("tau_act", "s", 0.010, 1.0e-5, 10.0, true, "activation time constant (activation_time_constant)");
+    TAU_DEACT tau_deact = ("tau_deact", "s", 0.040, 1.0e-5, 10.0, true, "deactivation time constant (deactivation_time_constant)");
+    A_MIN a_min = ("a_min", "1", 0.01, 0.0, 0.99, false, "minimum activation (minimum_activation; >= 0.01 when undamped and elastic)");
+    FIBER_DAMPING fiber_damping = ("fiber_damping", "1", 0.1, 0.0, 100.0, false, "fiber damping beta (fiber_damping; < 0.001: undamped model)");
+    RIGID_TENDON rigid_tendon = ("rigid_tendon", "1", 0.0, 0.0, 2.0, false, "tendon flag: >= 0.5 rigid (ignore_tendon_compliance), else elastic");
+    ALPHA_MAX alpha_max = ("alpha_max", "rad", 1.4706289056333368, 0.0, 2.0, false, "maximum pennation angle (maximum_pennation_angle; above pi/2 acts as pi/2)");
+    AFL_L_MIN afl_l_min = ("afl_l_min", "1", 0.4441, 0.0, 10.0, false, "ActiveForceLengthCurve min_norm_active_fiber_length");
+    AFL_L_TRANS afl_l_trans = ("afl_l_trans", "1", 0.73, 0.0, 10.0, false, "ActiveForceLengthCurve transition_norm_fiber_length");
+    AFL_L_MAX afl_l_max = ("afl_l_max", "1", 1.8123, 0.0, 10.0, false, "ActiveForceLengthCurve max_norm_active_fiber_length");
+    AFL_SLOPE afl_slope = ("afl_slope", "1", 0.8616, 0.0, 100.0, false, "ActiveForceLengthCurve shallow_ascending_slope");
+    AFL_MIN afl_min = ("afl_min", "1", 0.1, 0.0, 1.0, false, "ActiveForceLengthCurve minimum_value (damped/rigid: 0; undamped: >= 0.1)");
+    FV_CONC_SLOPE_VMAX fv_conc_slope_vmax = ("fv_conc_slope_vmax", "1", 0.0, 0.0, 1.0, false, "ForceVelocityCurve concentric_slope_at_vmax");
+    FV_CONC_SLOPE_NEAR fv_conc_slope_near = ("fv_conc_slope_near", "1", 0.25, 0.0, 1.0, true, "ForceVelocityCurve concentric_slope_near_vmax");
+    FV_ISO_SLOPE fv_iso_slope = ("fv_iso_slope", "1", 5.0, 0.0, 1000.0, true, "ForceVelocityCurve isometric_slope");
+    FV_ECC_SLOPE_VMAX fv_ecc_slope_vmax = ("fv_ecc_slope_vmax", "1", 0.0, 0.0, 100.0, false, "ForceVelocityCurve eccentric_slope_at_vmax");
+    FV_ECC_SLOPE_NEAR fv_ecc_slope_near = ("fv_ecc_slope_near", "1", 0.15, 0.0, 100.0, true, "ForceVelocityCurve eccentric_slope_near_vmax");
+    FV_ECC_GAIN fv_ecc_gain = ("fv_ecc_gain", "1", 0.4, 0.0, 100.0, true, "ForceVelocityCurve max_eccentric_velocity_force_multiplier minus 1");
+    FV_CONC_CURV fv_conc_curv = ("fv_conc_curv", "1", 0.6, 0.0, 1.25, false, "ForceVelocityCurve concentric_curviness");
+    FV_ECC_CURV fv_ecc_curv = ("fv_ecc_curv", "1", 0.9, 0.0, 1.25, false, "ForceVelocityCurve eccentric_curviness");
+    FPE_E_ZERO fpe_e_zero = ("fpe_e_zero", "1", 0.0, -0.9, 10.0, false, "FiberForceLengthCurve strain_at_zero_force");
+    FPE_E_ISO fpe_e_iso = ("fpe_e_iso", "1", 0.7, -0.9, 10.0, false, "FiberForceLengthCurve strain_at_one_norm_force");
+    FPE_K_LOW fpe_k_low = ("fpe_k_low", "1", 0.2, 0.0, 1000.0, true, "FiberForceLengthCurve stiffness_at_low_force");
+    FPE_K_ISO fpe_k_iso = ("fpe_k_iso", "1", 0.0, 0.0, 1.0e4, false, "FiberForceLengthCurve stiffness_at_one_norm_force (0: fitted, 2/(e_iso - e_zero))");
+    FPE_CURV fpe_curv = ("fpe_curv", "1", 0.75, 0.0, 1.25, false, "FiberForceLengthCurve curviness");
+    TFL_E_ISO tfl_e_iso = ("tfl_e_iso", "1", 0.049, 1.0e-4, 10.0, true, "TendonForceLengthCurve strain_at_one_norm_force");
+    TFL_K_ISO tfl_k_iso = ("tfl_k_iso", "1", 0.0, 0.0, 1.0e5, false, "TendonForceLengthCurve stiffness_at_one_norm_force (0: fitted, 1.375/e_iso)");
+    TFL_F_TOE tfl_f_toe = ("tfl_f_toe", "1", 2.0 / 3.0, 0.0, 1.0, true, "TendonForceLengthCurve norm_force_at_toe_end");
+    TFL_CURV tfl_curv = ("tfl_curv", "1", 0.5, 0.0, 1.25, false, "TendonForceLengthCurve curviness");
 }
-
-static PARAMS: &[ParamSpec] = &[
-    prm(
-        "F_max",
-        "N",
-        1000.0,
-        0.0,
-        1.0e7,
-        true,
-        "peak isometric force (max_isometric_force)",
-    ),
-    prm(
-        "l_opt",
-        "m",
-        0.1,
-        1.0e-4,
-        10.0,
-        true,
-        "optimal fiber length (optimal_fiber_length)",
-    ),
-    prm(
-        "l_slack",
-        "m",
-        0.2,
-        1.0e-4,
-        10.0,
-        true,
-        "tendon slack length (tendon_slack_length)",
-    ),
-    prm(
-        "alpha_opt",
-        "rad",
-        0.0,
-        0.0,
-        1.5,
-        false,
-        "pennation angle at optimal fiber length (pennation_angle_at_optimal)",
-    ),
-    prm(
-        "v_max",
-        "l_opt/s",
-        10.0,
-        0.0,
-        1000.0,
-        true,
-        "maximum contraction velocity (max_contraction_velocity)",
-    ),
-    prm(
-        "tau_act",
-        "s",
-        0.010,
-        1.0e-5,
-        10.0,
-        true,
-        "activation time constant (activation_time_constant)",
-    ),
-    prm(
-        "tau_deact",
-        "s",
-        0.040,
-        1.0e-5,
-        10.0,
-        true,
-        "deactivation time constant (deactivation_time_constant)",
-    ),
-    prm(
-        "a_min",
-        "1",
-        0.01,
-        0.0,
-        0.99,
-        false,
-        "minimum activation (minimum_activation; >= 0.01 when undamped and elastic)",
-    ),
-    prm(
-        "fiber_damping",
-        "1",
-        0.1,
-        0.0,
-        100.0,
-        false,
-        "fiber damping beta (fiber_damping; < 0.001: undamped model)",
-    ),
-    prm(
-        "rigid_tendon",
-        "1",
-        0.0,
-        0.0,
-        2.0,
-        false,
-        "tendon flag: >= 0.5 rigid (ignore_tendon_compliance), else elastic",
-    ),
-    prm(
-        "alpha_max",
-        "rad",
-        1.4706289056333368,
-        0.0,
-        2.0,
-        false,
-        "maximum pennation angle (maximum_pennation_angle; above pi/2 acts as pi/2)",
-    ),
-    prm(
-        "afl_l_min",
-        "1",
-        0.4441,
-        0.0,
-        10.0,
-        false,
-        "ActiveForceLengthCurve min_norm_active_fiber_length",
-    ),
-    prm(
-        "afl_l_trans",
-        "1",
-        0.73,
-        0.0,
-        10.0,
-        false,
-        "ActiveForceLengthCurve transition_norm_fiber_length",
-    ),
-    prm(
-        "afl_l_max",
-        "1",
-        1.8123,
-        0.0,
-        10.0,
-        false,
-        "ActiveForceLengthCurve max_norm_active_fiber_length",
-    ),
-    prm(
-        "afl_slope",
-        "1",
-        0.8616,
-        0.0,
-        100.0,
-        false,
-        "ActiveForceLengthCurve shallow_ascending_slope",
-    ),
-    prm(
-        "afl_min",
-        "1",
-        0.1,
-        0.0,
-        1.0,
-        false,
-        "ActiveForceLengthCurve minimum_value (damped/rigid: 0; undamped: >= 0.1)",
-    ),
-    prm(
-        "fv_conc_slope_vmax",
-        "1",
-        0.0,
-        0.0,
-        1.0,
-        false,
-        "ForceVelocityCurve concentric_slope_at_vmax",
-    ),
-    prm(
-        "fv_conc_slope_near",
-        "1",
-        0.25,
-        0.0,
-        1.0,
-        true,
-        "ForceVelocityCurve concentric_slope_near_vmax",
-    ),
-    prm(
-        "fv_iso_slope",
-        "1",
-        5.0,
-        0.0,
-        1000.0,
-        true,
-        "ForceVelocityCurve isometric_slope",
-    ),
-    prm(
-        "fv_ecc_slope_vmax",
-        "1",
-        0.0,
-        0.0,
-        100.0,
-        false,
-        "ForceVelocityCurve eccentric_slope_at_vmax",
-    ),
-    prm(
-        "fv_ecc_slope_near",
-        "1",
-        0.15,
-        0.0,
-        100.0,
-        true,
-        "ForceVelocityCurve eccentric_slope_near_vmax",
-    ),
-    prm(
-        "fv_ecc_gain",
-        "1",
-        0.4,
-        0.0,
-        100.0,
-        true,
-        "ForceVelocityCurve max_eccentric_velocity_force_multiplier minus 1",
-    ),
-    prm(
-        "fv_conc_curv",
-        "1",
-        0.6,
-        0.0,
-        1.25,
-        false,
-        "ForceVelocityCurve concentric_curviness",
-    ),
-    prm(
-        "fv_ecc_curv",
-        "1",
-        0.9,
-        0.0,
-        1.25,
-        false,
-        "ForceVelocityCurve eccentric_curviness",
-    ),
-    prm(
-        "fpe_e_zero",
-        "1",
-        0.0,
-        -0.9,
-        10.0,
-        false,
-        "FiberForceLengthCurve strain_at_zero_force",
-    ),
-    prm(
-        "fpe_e_iso",
-        "1",
-        0.7,
-        -0.9,
-        10.0,
-        false,
-        "FiberForceLengthCurve strain_at_one_norm_force",
-    ),
-    prm(
-        "fpe_k_low",
-        "1",
-        0.2,
-        0.0,
-        1000.0,
-        true,
-        "FiberForceLengthCurve stiffness_at_low_force",
-    ),
-    prm(
-        "fpe_k_iso",
-        "1",
-        0.0,
-        0.0,
-        1.0e4,
-        false,
-        "FiberForceLengthCurve stiffness_at_one_norm_force (0: fitted, 2/(e_iso - e_zero))",
-    ),
-    prm(
-        "fpe_curv",
-        "1",
-        0.75,
-        0.0,
-        1.25,
-        false,
-        "FiberForceLengthCurve curviness",
-    ),
-    prm(
-        "tfl_e_iso",
-        "1",
-        0.049,
-        1.0e-4,
-        10.0,
-        true,
-        "TendonForceLengthCurve strain_at_one_norm_force",
-    ),
-    prm(
-        "tfl_k_iso",
-        "1",
-        0.0,
-        0.0,
-        1.0e5,
-        false,
-        "TendonForceLengthCurve stiffness_at_one_norm_force (0: fitted, 1.375/e_iso)",
-    ),
-    prm(
-        "tfl_f_toe",
-        "1",
-        2.0 / 3.0,
-        0.0,
-        1.0,
-        true,
-        "TendonForceLengthCurve norm_force_at_toe_end",
-    ),
-    prm(
-        "tfl_curv",
-        "1",
-        0.5,
-        0.0,
-        1.25,
-        false,
-        "TendonForceLengthCurve curviness",
-    ),
-];
 
 static STATES: &[NamedQuantity] = &[
     NamedQuantity {
@@ -654,7 +304,7 @@ static INFO: ModelInfo = ModelInfo {
     title: "Millard 2012 equilibrium muscle (OpenSim Millard2012EquilibriumMuscle)",
     source: "opensim-core OpenSim/Actuators/Millard2012EquilibriumMuscle.cpp, \
              OpenSim/Common/SmoothSegmentedFunctionFactory.cpp, SegmentedQuinticBezierToolkit.cpp",
-    params: PARAMS,
+    params: &PARAMS,
     states: STATES,
     channels: CHANNELS,
     curves: CURVES,
@@ -953,29 +603,31 @@ pub struct MillardCurves<T> {
 /// True for the undamped elastic ("classic") model.
 #[inline(always)]
 pub fn millard_is_classic<T: Real>(p: &[T]) -> T::Mask {
-    p[RIGID_TENDON].cmp_lt(T::c(0.5)) & p[FIBER_DAMPING].cmp_lt(T::c(MIN_DAMPING))
+    let p = Params::from_slice(p);
+    p.rigid_tendon.cmp_lt(T::c(0.5)) & p.fiber_damping.cmp_lt(T::c(MIN_DAMPING))
 }
 
 /// The curves of a muscle with the mode changes of
 /// `extendFinalizeFromProperties` (module docs) and the fitted stiffnesses.
 #[inline(always)]
 pub fn millard_curves<T: Real>(p: &[T]) -> MillardCurves<T> {
+    let q = Params::from_slice(p);
     let zero = T::zero();
     let half = T::c(0.5);
     let classic = millard_is_classic(p);
-    let ylow = T::select(zero, p[AFL_MIN].max(T::c(AFL_MIN_CLASSIC)), classic);
+    let ylow = T::select(zero, q.afl_min.max(T::c(AFL_MIN_CLASSIC)), classic);
     let afl = millard_afl_curve(
-        p[AFL_L_MIN],
-        p[AFL_L_TRANS],
-        p[AFL_L_MAX],
-        p[AFL_SLOPE],
+        q.afl_l_min,
+        q.afl_l_trans,
+        q.afl_l_max,
+        q.afl_slope,
         ylow,
     );
-    let (near_c, near_e) = (p[FV_CONC_SLOPE_NEAR], p[FV_ECC_SLOPE_NEAR]);
-    let at_c = T::select(zero, p[FV_CONC_SLOPE_VMAX].max(half * near_c), classic);
-    let at_e = T::select(zero, p[FV_ECC_SLOPE_VMAX].max(half * near_e), classic);
-    let fmax_e = T::one() + p[FV_ECC_GAIN];
-    let (iso, cc, ce) = (p[FV_ISO_SLOPE], p[FV_CONC_CURV], p[FV_ECC_CURV]);
+    let (near_c, near_e) = (q.fv_conc_slope_near, q.fv_ecc_slope_near);
+    let at_c = T::select(zero, q.fv_conc_slope_vmax.max(half * near_c), classic);
+    let at_e = T::select(zero, q.fv_ecc_slope_vmax.max(half * near_e), classic);
+    let fmax_e = T::one() + q.fv_ecc_gain;
+    let (iso, cc, ce) = (q.fv_iso_slope, q.fv_conc_curv, q.fv_ecc_curv);
     let fv = millard_fv_curve(fmax_e, at_c, near_c, iso, at_e, near_e, cc, ce);
     let fvi = millard_fv_curve(
         fmax_e,
@@ -987,16 +639,16 @@ pub fn millard_curves<T: Real>(p: &[T]) -> MillardCurves<T> {
         cc,
         ce,
     );
-    let (e0, e1) = (p[FPE_E_ZERO], p[FPE_E_ISO]);
+    let (e0, e1) = (q.fpe_e_zero, q.fpe_e_iso);
     let fpe_k = T::select(
-        p[FPE_K_ISO],
+        q.fpe_k_iso,
         T::c(2.0) / (e1 - e0),
-        p[FPE_K_ISO].cmp_le(zero),
+        q.fpe_k_iso.cmp_le(zero),
     );
-    let fpe = millard_fpe_curve(e0, e1, p[FPE_K_LOW], fpe_k, p[FPE_CURV]);
-    let et = p[TFL_E_ISO];
-    let tfl_k = T::select(p[TFL_K_ISO], T::c(1.375) / et, p[TFL_K_ISO].cmp_le(zero));
-    let tfl = millard_tfl_curve(et, tfl_k, p[TFL_F_TOE], p[TFL_CURV]);
+    let fpe = millard_fpe_curve(e0, e1, q.fpe_k_low, fpe_k, q.fpe_curv);
+    let et = q.tfl_e_iso;
+    let tfl_k = T::select(q.tfl_k_iso, T::c(1.375) / et, q.tfl_k_iso.cmp_le(zero));
+    let tfl = millard_tfl_curve(et, tfl_k, q.tfl_f_toe, q.tfl_curv);
     MillardCurves {
         afl,
         fv,
@@ -1022,16 +674,17 @@ pub fn millard_activation_rate<T: Real>(u: T, a: T, a_min: T, tau_act: T, tau_de
 /// (`MuscleFixedWidthPennationModel::m_minimumFiberLength`).
 #[inline(always)]
 pub fn millard_geometry<T: Real>(p: &[T]) -> [T; 5] {
-    let l_opt = p[L_OPT];
-    let amax = p[ALPHA_MAX].min(T::c(std::f64::consts::FRAC_PI_2));
-    let h = l_opt * p[ALPHA_OPT].sin();
+    let p = Params::from_slice(p);
+    let l_opt = p.l_opt;
+    let amax = p.alpha_max.min(T::c(std::f64::consts::FRAC_PI_2));
+    let h = l_opt * p.alpha_opt.sin();
     let sin_max = amax.sin();
     let l_pen = T::select(
         T::c(0.01) * l_opt,
         h / sin_max.max(T::c(1.0e-30)),
         amax.cmp_gt(T::c(SIGNIFICANT_REAL)),
     );
-    let l_min = (p[AFL_L_MIN] * l_opt)
+    let l_min = (p.afl_l_min * l_opt)
         .max(l_pen)
         .max(T::c(SIGNIFICANT_REAL));
     [h, sin_max, amax.cos(), l_min, l_pen]
@@ -1041,10 +694,11 @@ pub fn millard_geometry<T: Real>(p: &[T]) -> [T; 5] {
 /// from [`millard_geometry`]).
 #[inline(always)]
 pub fn millard_pennation<T: Real>(p: &[T], l_m: T, h: T, sin_max: T, l_pen: T) -> [T; 3] {
-    let amax = p[ALPHA_MAX].min(T::c(std::f64::consts::FRAC_PI_2));
+    let p = Params::from_slice(p);
+    let amax = p.alpha_max.min(T::c(std::f64::consts::FRAC_PI_2));
     let s = h / l_m;
     let capped = s.cmp_ge(sin_max) | l_m.cmp_le(l_pen);
-    let penn = p[ALPHA_OPT].cmp_gt(T::c(f64::EPSILON));
+    let penn = p.alpha_opt.cmp_gt(T::c(f64::EPSILON));
     // sin of the angle, and cos as sqrt(1 - sin^2) (= cos(asin): no
     // transcendental in the force path, llvmpipe's f32 ones are coarse)
     let sin_a = T::select(T::zero(), T::select(s.min(T::one()), sin_max, capped), penn);
@@ -1124,14 +778,15 @@ pub struct MillardEval<T> {
 /// `calcFiberVelocityInfo`, `calcMuscleDynamicsInfo`).
 #[inline(always)]
 pub fn millard_eval<T: Real>(p: &[T], len: T, len_dot: T, a: T, d: T) -> MillardEval<T> {
-    let (l_opt, l_slack, v_max) = (p[L_OPT], p[L_SLACK], p[V_MAX]);
+    let q = Params::from_slice(p);
+    let (l_opt, l_slack, v_max) = (q.l_opt, q.l_slack, q.v_max);
     let zero = T::zero();
     let one = T::one();
-    let rigid = p[RIGID_TENDON].cmp_ge(T::c(0.5));
-    let damped = p[FIBER_DAMPING].cmp_ge(T::c(MIN_DAMPING));
-    let beta = T::select(zero, p[FIBER_DAMPING], damped);
+    let rigid = q.rigid_tendon.cmp_ge(T::c(0.5));
+    let damped = q.fiber_damping.cmp_ge(T::c(MIN_DAMPING));
+    let beta = T::select(zero, q.fiber_damping, damped);
     let cv = millard_curves(p);
-    let ac = a.clampr(p[A_MIN], one);
+    let ac = a.clampr(q.a_min, one);
     let geo = millard_geometry(p);
     let (h, sin_max, cos_max, l_min, l_pen) = (geo[0], geo[1], geo[2], geo[3], geo[4]);
     // fiber length along the tendon: from the stretch state, or the slack tendon if rigid
@@ -1201,29 +856,31 @@ pub fn millard_eval<T: Real>(p: &[T], len: T, len_dot: T, a: T, d: T) -> Millard
 /// Tendon stretch `d = L − l_slack − l_M cos α` of fiber length `l_m`.
 #[inline(always)]
 pub fn millard_stretch_of<T: Real>(p: &[T], len: T, l_m: T) -> T {
+    let q = Params::from_slice(p);
     let geo = millard_geometry(p);
     let l = l_m.max(geo[3]);
     let pen = millard_pennation(p, l, geo[0], geo[1], geo[4]);
-    len - p[L_SLACK] - l * pen[1]
+    len - q.l_slack - l * pen[1]
 }
 
 /// OpenSim's static fiber equilibrium at activation `ac` (clamped): the
 /// fiber length where `(ac f_L + f_PE) cos α = f_T`, by bisection.
 #[inline(always)]
 pub fn millard_equilibrium<T: Real>(p: &[T], len: T, ac: T) -> T {
+    let q = Params::from_slice(p);
     let cv = millard_curves(p);
     let geo = millard_geometry(p);
     let (h, sin_max, l_min, l_pen) = (geo[0], geo[1], geo[3], geo[4]);
-    let l_at = (len - p[L_SLACK]).max(T::zero());
+    let l_at = (len - q.l_slack).max(T::zero());
     let mut lo = l_min;
     let mut hi = (h * h + l_at * l_at).sqrt().max(l_min);
     for _ in 0..INIT_ITERS {
         let mid = T::c(0.5) * (lo + hi);
         let pen = millard_pennation(p, mid, h, sin_max, l_pen);
-        let l_norm = mid / p[L_OPT];
+        let l_norm = mid / q.l_opt;
         let fal = millard_curve_eval(&cv.afl, l_norm, false)[0];
         let fpe = millard_curve_eval(&cv.fpe, l_norm, false)[0];
-        let lt_norm = (len - mid * pen[1]) / p[L_SLACK];
+        let lt_norm = (len - mid * pen[1]) / q.l_slack;
         let fse = millard_curve_eval(&cv.tfl, lt_norm, false)[0];
         let r = (ac * fal + fpe) * pen[1] - fse;
         lo = T::select(lo, mid, r.cmp_lt(T::zero()));
@@ -1232,20 +889,38 @@ pub fn millard_equilibrium<T: Real>(p: &[T], len: T, ac: T) -> T {
     T::c(0.5) * (lo + hi)
 }
 
-impl Unstaged for Millard2012 {
-    fn unstaged_deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
+/// Millard2012 at one instant: the fiber equilibrium ([`millard_eval`]),
+/// which the derivative, the force and the outputs read.
+pub struct MillardStage<T: Real> {
+    p: Params<T>,
+    /// Excitation u \[1\].
+    drive: T,
+    x: State<T>,
+    ev: MillardEval<T>,
+}
+
+impl<T: Real> Evaluation<T> for MillardStage<T> {
+    #[inline(always)]
+    fn deriv(&self) -> State<T> {
+        let (p, x) = (&self.p, &self.x);
         let zero = T::zero();
-        let u = inp.drive.clampr(zero, T::one());
-        let a_dot = millard_activation_rate(u, x[0], p[A_MIN], p[TAU_ACT], p[TAU_DEACT]);
-        let ev = millard_eval(p, inp.length, inp.velocity, x[0], x[1]);
-        [a_dot, ev.d_dot, zero, zero]
+        let u = self.drive.clampr(zero, T::one());
+        let a_dot = millard_activation_rate(u, x[0], p.a_min, p.tau_act, p.tau_deact);
+        [a_dot, self.ev.d_dot, zero, zero]
     }
 
-    fn unstaged_outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
-        let f_max = p[F_MAX];
+    /// The tendon force.
+    #[inline(always)]
+    fn force(&self) -> T {
+        self.p.f_max * self.ev.f_t
+    }
+
+    #[inline(always)]
+    fn outputs(&self) -> Outputs<T> {
+        let (p, x, ev) = (&self.p, &self.x, &self.ev);
+        let f_max = p.f_max;
         let zero = T::zero();
-        let ac = x[0].clampr(p[A_MIN], T::one());
-        let ev = millard_eval(p, inp.length, inp.velocity, x[0], x[1]);
+        let ac = x[0].clampr(p.a_min, T::one());
         // forces in newtons
         let force = f_max * ev.f_t;
         Outputs {
@@ -1263,50 +938,11 @@ impl Unstaged for Millard2012 {
             state: [x[0], ev.l_m, zero, zero],
         }
     }
-
-    fn unstaged_force<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> T {
-        let rigid = p[RIGID_TENDON].cmp_ge(T::c(0.5));
-        if rigid.any() {
-            // the rigid tendon carries the fiber's force: the whole evaluation
-            return p[F_MAX] * millard_eval(p, inp.length, inp.velocity, x[0], x[1]).f_t;
-        }
-        // elastic: the tendon curve at millard_eval's tendon strain (the
-        // same steps), without the fiber curves and the velocity solve
-        let (l_slack, len) = (p[L_SLACK], inp.length);
-        let geo = millard_geometry(p);
-        let (h, sin_max, cos_max, l_min, l_pen) = (geo[0], geo[1], geo[2], geo[3], geo[4]);
-        let stretch = x[1];
-        let l_at = len - l_slack - stretch;
-        let short = l_at.cmp_lt(l_pen * cos_max);
-        let l_raw = T::select((h * h + l_at * l_at).sqrt(), l_pen, short);
-        let l_m = l_raw.max(l_min);
-        let at_min = l_raw.cmp_lt(l_min) | short;
-        let cos_a = millard_pennation(p, l_m, h, sin_max, l_pen)[1];
-        let strain = T::select(stretch, len - l_m * cos_a - l_slack, at_min) / l_slack;
-        // the tendon curve as millard_curves builds it
-        let et = p[TFL_E_ISO];
-        let tfl_k = T::select(
-            p[TFL_K_ISO],
-            T::c(1.375) / et,
-            p[TFL_K_ISO].cmp_le(T::zero()),
-        );
-        let tfl = millard_tfl_curve(et, tfl_k, p[TFL_F_TOE], p[TFL_CURV]);
-        p[F_MAX] * millard_curve_eval(&tfl, T::one() + strain, false)[0]
-    }
 }
 
 impl Model for Millard2012 {
-    type Eval<'a, T: Real> = Direct<'a, Self, T>;
+    type Eval<'a, T: Real> = MillardStage<T>;
 
-    #[inline(always)]
-    fn eval<'a, T: Real>(
-        p: &'a [T],
-        cv: &'a Curves<'a, T>,
-        inp: &Inputs<T>,
-        x: &State<T>,
-    ) -> Self::Eval<'a, T> {
-        Direct::new(p, cv, inp, x)
-    }
     fn info() -> &'static ModelInfo {
         &INFO
     }
@@ -1317,24 +953,37 @@ impl Model for Millard2012 {
         inp: &Inputs<T>,
         given: Option<&State<T>>,
     ) -> State<T> {
+        let q = Params::from_slice(p);
         let zero = T::zero();
         let one = T::one();
-        let rigid = p[RIGID_TENDON].cmp_ge(T::c(0.5));
+        let rigid = q.rigid_tendon.cmp_ge(T::c(0.5));
         if let Some(g) = given {
             // given (a, l_fiber), both clamped as OpenSim's setters do
-            let a = g[0].clampr(p[A_MIN], one);
+            let a = g[0].clampr(q.a_min, one);
             let d = T::select(millard_stretch_of(p, inp.length, g[1]), zero, rigid);
             return [a, d, zero, zero];
         }
         // activation steady for u(0), then the static fiber equilibrium
-        let a = inp.drive.clampr(p[A_MIN], one);
+        let a = inp.drive.clampr(q.a_min, one);
         let l_m = millard_equilibrium(p, inp.length, a);
         let d = T::select(millard_stretch_of(p, inp.length, l_m), zero, rigid);
         [a, d, zero, zero]
     }
 
+    #[inline(always)]
+    fn eval<'a, T: Real>(at: At<'a, T>) -> MillardStage<T> {
+        let At { p, inp, x, .. } = at;
+        MillardStage {
+            p: Params::from_slice(p),
+            drive: inp.drive,
+            x: *x,
+            ev: millard_eval(p, inp.length, inp.velocity, x[0], x[1]),
+        }
+    }
+
     fn force_scale<T: Real>(p: &[T]) -> T {
-        p[F_MAX]
+        let p = Params::from_slice(p);
+        p.f_max
     }
 
     fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
@@ -1355,7 +1004,8 @@ impl Model for Millard2012 {
     }
 
     fn reference_length(p: &[f64]) -> f64 {
-        p[L_SLACK] + p[L_OPT] * p[ALPHA_OPT].cos()
+        let p = Params::from_slice(p);
+        p.l_slack + p.l_opt * p.alpha_opt.cos()
     }
 
     fn check(p: &[f64]) -> std::result::Result<(), (String, String)> {
@@ -1398,8 +1048,9 @@ fn check_corners(
 /// OpenSim's checks of the curve parameters (the factory functions'
 /// `SimTK_ERRCHK`s and the muscle's), each naming its parameter.
 pub fn check_params(p: &[f64]) -> std::result::Result<(), (String, String)> {
+    let q = Params::from_slice(p);
     let re = ROOT_EPS;
-    let (x0, x1, x3) = (p[AFL_L_MIN], p[AFL_L_TRANS], p[AFL_L_MAX]);
+    let (x0, x1, x3) = (q.afl_l_min, q.afl_l_trans, q.afl_l_max);
     if !(x1 > x0 + re) {
         return err(
             "afl_l_trans",
@@ -1412,28 +1063,28 @@ pub fn check_params(p: &[f64]) -> std::result::Result<(), (String, String)> {
     if !(x3 > 1.0 + re) {
         return err("afl_l_max", format!("must exceed 1, got {x3}"));
     }
-    let ub = (1.0 - p[AFL_MIN]) / (1.0 - x1);
-    if p[AFL_SLOPE] >= ub {
+    let ub = (1.0 - q.afl_min) / (1.0 - x1);
+    if q.afl_slope >= ub {
         return err(
             "afl_slope",
             format!(
                 "must be below (1 - afl_min)/(1 - afl_l_trans) = {ub}, got {}",
-                p[AFL_SLOPE]
+                q.afl_slope
             ),
         );
     }
-    let (at_c, near_c) = (p[FV_CONC_SLOPE_VMAX], p[FV_CONC_SLOPE_NEAR]);
-    let (at_e, near_e, gain) = (p[FV_ECC_SLOPE_VMAX], p[FV_ECC_SLOPE_NEAR], p[FV_ECC_GAIN]);
+    let (at_c, near_c) = (q.fv_conc_slope_vmax, q.fv_conc_slope_near);
+    let (at_e, near_e, gain) = (q.fv_ecc_slope_vmax, q.fv_ecc_slope_near, q.fv_ecc_gain);
     if near_c <= at_c {
         return err(
             "fv_conc_slope_near",
             format!("must exceed fv_conc_slope_vmax = {at_c}, got {near_c}"),
         );
     }
-    if p[FV_ISO_SLOPE] <= 1.0 {
+    if q.fv_iso_slope <= 1.0 {
         return err(
             "fv_iso_slope",
-            format!("must exceed 1, got {}", p[FV_ISO_SLOPE]),
+            format!("must exceed 1, got {}", q.fv_iso_slope),
         );
     }
     if at_e >= gain {
@@ -1456,61 +1107,61 @@ pub fn check_params(p: &[f64]) -> std::result::Result<(), (String, String)> {
             "the slopes near v_max must be at least 1.49e-8".into(),
         );
     }
-    let (e0, e1) = (p[FPE_E_ZERO], p[FPE_E_ISO]);
+    let (e0, e1) = (q.fpe_e_zero, q.fpe_e_iso);
     if e1 <= e0 {
         return err(
             "fpe_e_iso",
             format!("must exceed fpe_e_zero = {e0}, got {e1}"),
         );
     }
-    if p[FPE_K_ISO] > 0.0 && p[FPE_K_ISO] <= 1.0 / (e1 - e0) {
+    if q.fpe_k_iso > 0.0 && q.fpe_k_iso <= 1.0 / (e1 - e0) {
         return err(
             "fpe_k_iso",
             format!(
                 "must exceed 1/(fpe_e_iso - fpe_e_zero) = {}, got {}",
                 1.0 / (e1 - e0),
-                p[FPE_K_ISO]
+                q.fpe_k_iso
             ),
         );
     }
-    if p[FPE_K_LOW] >= 1.0 / (e1 - e0) {
+    if q.fpe_k_low >= 1.0 / (e1 - e0) {
         return err(
             "fpe_k_low",
             format!(
                 "must be below 1/(fpe_e_iso - fpe_e_zero) = {}, got {}",
                 1.0 / (e1 - e0),
-                p[FPE_K_LOW]
+                q.fpe_k_low
             ),
         );
     }
-    if p[TFL_K_ISO] > 0.0 && p[TFL_K_ISO] <= 1.0 / p[TFL_E_ISO] {
+    if q.tfl_k_iso > 0.0 && q.tfl_k_iso <= 1.0 / q.tfl_e_iso {
         return err(
             "tfl_k_iso",
             format!(
                 "must exceed 1/tfl_e_iso = {}, got {}",
-                1.0 / p[TFL_E_ISO],
-                p[TFL_K_ISO]
+                1.0 / q.tfl_e_iso,
+                q.tfl_k_iso
             ),
         );
     }
-    if p[TFL_F_TOE] >= 1.0 {
+    if q.tfl_f_toe >= 1.0 {
         return err(
             "tfl_f_toe",
-            format!("must be below 1, got {}", p[TFL_F_TOE]),
+            format!("must be below 1, got {}", q.tfl_f_toe),
         );
     }
-    if millard_is_classic(p) && p[A_MIN] < A_MIN_CLASSIC {
+    if millard_is_classic(p) && q.a_min < A_MIN_CLASSIC {
         return err(
             "a_min",
-            format!("must be at least {A_MIN_CLASSIC} for the undamped model with an elastic tendon (OpenSim's singularity guard), got {}", p[A_MIN]),
+            format!("must be at least {A_MIN_CLASSIC} for the undamped model with an elastic tendon (OpenSim's singularity guard), got {}", q.a_min),
         );
     }
-    if p[ALPHA_OPT] >= p[ALPHA_MAX].min(std::f64::consts::FRAC_PI_2) && p[ALPHA_OPT] > 0.0 {
+    if q.alpha_opt >= q.alpha_max.min(std::f64::consts::FRAC_PI_2) && q.alpha_opt > 0.0 {
         return err(
             "alpha_opt",
             format!(
                 "must be below alpha_max = {}, got {}",
-                p[ALPHA_MAX], p[ALPHA_OPT]
+                q.alpha_max, q.alpha_opt
             ),
         );
     }

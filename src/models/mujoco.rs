@@ -194,7 +194,7 @@ static INFO: ModelInfo = ModelInfo {
     id: "mujoco",
     title: "MuJoCo muscle (mju_muscleGain, mju_muscleBias, mju_muscleDynamics)",
     source: "MuJoCo src/engine/engine_util_misc.c; docs/models/mujoco.md",
-    params: PARAMS,
+    params: &PARAMS,
     states: STATES,
     channels: CHANNELS,
     curves: CURVES,
@@ -514,12 +514,8 @@ impl Model for Mujoco {
     }
 
     #[inline(always)]
-    fn eval<'a, T: Real>(
-        p: &'a [T],
-        _cv: &'a Curves<'a, T>,
-        inp: &Inputs<T>,
-        x: &State<T>,
-    ) -> MujocoEval<T> {
+    fn eval<'a, T: Real>(at: At<'a, T>) -> MujocoEval<T> {
+        let At { p, inp, x, .. } = at;
         MujocoEval {
             p: Params::from_slice(p),
             inp: *inp,

@@ -84,38 +84,6 @@
 use crate::model::*;
 use crate::real::{expm1, Real};
 
-/// Parameter index: peak isometric force F_max \[N\].
-pub const F_MAX: usize = 0;
-/// Parameter index: optimal fiber length l_opt \[m\].
-pub const L_OPT: usize = 1;
-/// Parameter index: tendon slack length l_slack \[m\].
-pub const L_SLACK: usize = 2;
-/// Parameter index: pennation angle at optimal fiber length \[rad\].
-pub const ALPHA_OPT: usize = 3;
-/// Parameter index: maximum contraction velocity [l_opt/s].
-pub const V_MAX: usize = 4;
-/// Parameter index: activation time constant \[s\].
-pub const TAU_ACT: usize = 5;
-/// Parameter index: deactivation time constant \[s\].
-pub const TAU_DEACT: usize = 6;
-/// Parameter index: tendon strain at F_max (FmaxTendonStrain) \[1\].
-pub const E0_T: usize = 7;
-/// Parameter index: passive fiber strain at F_max (FmaxMuscleStrain) \[1\].
-pub const E0_M: usize = 8;
-/// Parameter index: active force-length shape (KshapeActive) \[1\].
-pub const K_ACTIVE: usize = 9;
-/// Parameter index: passive force-length shape (KshapePassive) \[1\].
-pub const K_PASSIVE: usize = 10;
-/// Parameter index: force-velocity shape (Af) \[1\].
-pub const A_F: usize = 11;
-/// Parameter index: maximum eccentric force over isometric (Flen) \[1\].
-pub const F_LEN: usize = 12;
-/// Parameter index: minimum activation \[1\].
-pub const A_MIN: usize = 13;
-/// Parameter index: FV linear extrapolation threshold \[1\].
-pub const FV_LINEAR: usize = 14;
-/// Parameter index: maximum pennation angle α_max \[rad\].
-pub const ALPHA_MAX: usize = 15;
 
 /// Toe-region shape of the tendon curve (Thelen 2003: k_toe = 3).
 pub const K_TOE: f64 = 3.0;
@@ -140,153 +108,24 @@ pub const INIT_ITERS: u32 = 48;
 /// The model.
 pub struct Thelen2003;
 
-static PARAMS: &[ParamSpec] = &[
-    ParamSpec {
-        name: "F_max",
-        unit: "N",
-        default: 1000.0,
-        min: 0.0,
-        max: 1.0e7,
-        nonzero: true,
-        doc: "peak isometric force (max_isometric_force)",
-    },
-    ParamSpec {
-        name: "l_opt",
-        unit: "m",
-        default: 0.1,
-        min: 1.0e-4,
-        max: 10.0,
-        nonzero: true,
-        doc: "optimal fiber length (optimal_fiber_length)",
-    },
-    ParamSpec {
-        name: "l_slack",
-        unit: "m",
-        default: 0.2,
-        min: 1.0e-4,
-        max: 10.0,
-        nonzero: true,
-        doc: "tendon slack length (tendon_slack_length)",
-    },
-    ParamSpec {
-        name: "alpha_opt",
-        unit: "rad",
-        default: 0.1,
-        min: 0.0,
-        max: 1.4,
-        nonzero: false,
-        doc: "pennation angle at optimal fiber length (pennation_angle_at_optimal)",
-    },
-    ParamSpec {
-        name: "v_max",
-        unit: "l_opt/s",
-        default: 10.0,
-        min: 0.01,
-        max: 100.0,
-        nonzero: true,
-        doc: "maximum contraction velocity (max_contraction_velocity)",
-    },
-    ParamSpec {
-        name: "tau_act",
-        unit: "s",
-        default: 0.015,
-        min: 1.0e-4,
-        max: 10.0,
-        nonzero: true,
-        doc: "activation time constant (activation_time_constant)",
-    },
-    ParamSpec {
-        name: "tau_deact",
-        unit: "s",
-        default: 0.050,
-        min: 1.0e-4,
-        max: 10.0,
-        nonzero: true,
-        doc: "deactivation time constant (deactivation_time_constant)",
-    },
-    ParamSpec {
-        name: "e0_T",
-        unit: "1",
-        default: 0.04,
-        min: 1.0e-3,
-        max: 1.0,
-        nonzero: true,
-        doc: "tendon strain at F_max (FmaxTendonStrain)",
-    },
-    ParamSpec {
-        name: "e0_M",
-        unit: "1",
-        default: 0.6,
-        min: 1.0e-2,
-        max: 10.0,
-        nonzero: true,
-        doc: "passive fiber strain at F_max (FmaxMuscleStrain)",
-    },
-    ParamSpec {
-        name: "k_active",
-        unit: "1",
-        default: 0.45,
-        min: 1.0e-2,
-        max: 10.0,
-        nonzero: true,
-        doc: "active force-length shape (KshapeActive)",
-    },
-    ParamSpec {
-        name: "k_passive",
-        unit: "1",
-        default: 5.0,
-        min: 1.0e-2,
-        max: 50.0,
-        nonzero: true,
-        doc: "passive force-length shape (KshapePassive)",
-    },
-    ParamSpec {
-        name: "A_f",
-        unit: "1",
-        default: 0.25,
-        min: 1.0e-2,
-        max: 10.0,
-        nonzero: true,
-        doc: "force-velocity shape (Af)",
-    },
-    ParamSpec {
-        name: "F_len",
-        unit: "1",
-        default: 1.4,
-        min: 1.05,
-        max: 10.0,
-        nonzero: true,
-        doc: "maximum lengthening force over isometric (Flen), > 1",
-    },
-    ParamSpec {
-        name: "a_min",
-        unit: "1",
-        default: 0.01,
-        min: 1.0e-3,
-        max: 0.5,
-        nonzero: true,
-        doc: "minimum activation (minimum_activation; OpenSim requires >= 0.01)",
-    },
-    ParamSpec {
-        name: "fv_linear",
-        unit: "1",
-        default: 0.95,
-        min: 0.1,
-        max: 2.0,
-        nonzero: true,
-        doc: "FV linear extrapolation threshold (fv_linear_extrap_threshold), used clamped to [1/F_len, 0.95]",
-    },
-    ParamSpec {
-        name: "alpha_max",
-        unit: "rad",
-        // acos(0.1)
-        default: 1.470_628_905_633_336_8,
-        min: 0.1,
-        max: 2.0,
-        nonzero: true,
-        doc: "maximum pennation angle (maximum_pennation_angle; default acos(0.1)), used clamped to at most acos(0.01)",
-    },
-];
+crate::params! {
+    F_MAX f_max = ("F_max", "N", 1000.0, 0.0, 1.0e7, true, "peak isometric force (max_isometric_force)");
+    L_OPT l_opt = ("l_opt", "m", 0.1, 1.0e-4, 10.0, true, "optimal fiber length (optimal_fiber_length)");
+    L_SLACK l_slack = ("l_slack", "m", 0.2, 1.0e-4, 10.0, true, "tendon slack length (tendon_slack_length)");
+    ALPHA_OPT alpha_opt = ("alpha_opt", "rad", 0.1, 0.0, 1.4, false, "pennation angle at optimal fiber length (pennation_angle_at_optimal)");
+    V_MAX v_max = ("v_max", "l_opt/s", 10.0, 0.01, 100.0, true, "maximum contraction velocity (max_contraction_velocity)");
+    TAU_ACT tau_act = ("tau_act", "s", 0.015, 1.0e-4, 10.0, true, "activation time constant (activation_time_constant)");
+    TAU_DEACT tau_deact = ("tau_deact", "s", 0.050, 1.0e-4, 10.0, true, "deactivation time constant (deactivation_time_constant)");
+    E0_T e0_t = ("e0_T", "1", 0.04, 1.0e-3, 1.0, true, "tendon strain at F_max (FmaxTendonStrain)");
+    E0_M e0_m = ("e0_M", "1", 0.6, 1.0e-2, 10.0, true, "passive fiber strain at F_max (FmaxMuscleStrain)");
+    K_ACTIVE k_active = ("k_active", "1", 0.45, 1.0e-2, 10.0, true, "active force-length shape (KshapeActive)");
+    K_PASSIVE k_passive = ("k_passive", "1", 5.0, 1.0e-2, 50.0, true, "passive force-length shape (KshapePassive)");
+    A_F a_f = ("A_f", "1", 0.25, 1.0e-2, 10.0, true, "force-velocity shape (Af)");
+    F_LEN f_len = ("F_len", "1", 1.4, 1.05, 10.0, true, "maximum lengthening force over isometric (Flen), > 1");
+    A_MIN a_min = ("a_min", "1", 0.01, 1.0e-3, 0.5, true, "minimum activation (minimum_activation; OpenSim requires >= 0.01)");
+    FV_LINEAR fv_linear = ("fv_linear", "1", 0.95, 0.1, 2.0, true, "FV linear extrapolation threshold (fv_linear_extrap_threshold), used clamped to [1/F_len, 0.95]");
+    ALPHA_MAX alpha_max = ("alpha_max", "rad", 1.470_628_905_633_336_8, 0.1, 2.0, true, "maximum pennation angle (maximum_pennation_angle; default acos(0.1)), used clamped to at most acos(0.01)");
+}
 
 static STATES: &[NamedQuantity] = &[
     NamedQuantity {
@@ -396,7 +235,7 @@ static INFO: ModelInfo = ModelInfo {
     id: "thelen2003",
     title: "Thelen 2003 compliant-tendon muscle (OpenSim Thelen2003Muscle)",
     source: "docs/models/thelen2003.md; OpenSim Thelen2003Muscle.cpp, MuscleFixedWidthPennationModel.cpp, MuscleFirstOrderActivationDynamicModel.cpp",
-    params: PARAMS,
+    params: &PARAMS,
     states: STATES,
     channels: CHANNELS,
     curves: CURVES,
@@ -564,10 +403,11 @@ struct ThelenEval<T: Real> {
 
 #[inline(always)]
 fn eval_thelen<T: Real>(p: &[T], inp: &Inputs<T>, x: &State<T>) -> ThelenEval<T> {
-    let (l_opt, l_slack, alpha_opt, v_max) = (p[L_OPT], p[L_SLACK], p[ALPHA_OPT], p[V_MAX]);
-    let (e0_t, e0_m, k_active, k_passive) = (p[E0_T], p[E0_M], p[K_ACTIVE], p[K_PASSIVE]);
-    let (a_f, f_len, a_min, fv_linear) = (p[A_F], p[F_LEN], p[A_MIN], p[FV_LINEAR]);
-    let alpha_max = p[ALPHA_MAX].min(T::c(ALPHA_MAX_LIMIT));
+    let p = Params::from_slice(p);
+    let (l_opt, l_slack, alpha_opt, v_max) = (p.l_opt, p.l_slack, p.alpha_opt, p.v_max);
+    let (e0_t, e0_m, k_active, k_passive) = (p.e0_t, p.e0_m, p.k_active, p.k_passive);
+    let (a_f, f_len, a_min, fv_linear) = (p.a_f, p.f_len, p.a_min, p.fv_linear);
+    let alpha_max = p.alpha_max.min(T::c(ALPHA_MAX_LIMIT));
     let (cos_min, sin_max) = (alpha_max.cos(), alpha_max.sin());
     // clamped activation
     let a = x[0].clampr(a_min, T::one());
@@ -612,23 +452,38 @@ fn eval_thelen<T: Real>(p: &[T], inp: &Inputs<T>, x: &State<T>) -> ThelenEval<T>
     }
 }
 
-impl Unstaged for Thelen2003 {
-    fn unstaged_deriv<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> State<T> {
-        let (tau_act, tau_deact) = (p[TAU_ACT], p[TAU_DEACT]);
+/// Thelen2003 at one instant: the fiber equilibrium ([`eval_thelen`]), which
+/// the derivative, the force and the outputs read.
+pub struct ThelenStage<T: Real> {
+    p: Params<T>,
+    /// Excitation u \[1\].
+    drive: T,
+    e: ThelenEval<T>,
+}
+
+impl<T: Real> Evaluation<T> for ThelenStage<T> {
+    #[inline(always)]
+    fn deriv(&self) -> State<T> {
+        let (p, e) = (&self.p, &self.e);
         let zero = T::zero();
         // activation dynamics (OpenSim's): excitation in [0, 1], the rate at
         // the clamped activation e.a, the state itself unclamped
-        let u = inp.drive.clampr(T::zero(), T::one());
-        let e = eval_thelen(p, inp, x);
-        let a_dot = thelen_activation_rate(u, e.a, tau_act, tau_deact);
+        let u = self.drive.clampr(T::zero(), T::one());
+        let a_dot = thelen_activation_rate(u, e.a, p.tau_act, p.tau_deact);
         // tendon stretch rate from the fiber velocity of the equilibrium
         [a_dot, e.d_dot, zero, zero]
     }
 
-    fn unstaged_outputs<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> Outputs<T> {
-        let f_max = p[F_MAX];
+    /// The tendon force.
+    #[inline(always)]
+    fn force(&self) -> T {
+        self.p.f_max * self.e.ft
+    }
+
+    #[inline(always)]
+    fn outputs(&self) -> Outputs<T> {
+        let (f_max, e) = (self.p.f_max, &self.e);
         let zero = T::zero();
-        let e = eval_thelen(p, inp, x);
         // forces: the tendon's at the ends, the fiber's zero when clamped
         let force = f_max * e.ft;
         let f_active = T::select(f_max * e.fm, zero, e.clamped);
@@ -642,34 +497,11 @@ impl Unstaged for Thelen2003 {
             state: [e.a, e.l_m, zero, zero],
         }
     }
-
-    fn unstaged_force<T: Real>(p: &[T], _cv: &Curves<T>, inp: &Inputs<T>, x: &State<T>) -> T {
-        // the tendon force alone: eval_thelen's tendon stretch and f_T, no
-        // fiber curves or velocity
-        let (l_opt, l_slack, alpha_opt, e0_t) = (p[L_OPT], p[L_SLACK], p[ALPHA_OPT], p[E0_T]);
-        let sin_max = p[ALPHA_MAX].min(T::c(ALPHA_MAX_LIMIT)).sin();
-        let h = l_opt * alpha_opt.sin();
-        let l_min = thelen_min_fiber_length(l_opt, h, sin_max);
-        let at_min = thelen_min_fiber_along(l_min, h);
-        let l_at_raw = (inp.length - l_slack) - x[1];
-        let at_limit = l_at_raw.cmp_le(at_min);
-        let d = T::select(x[1], (inp.length - l_slack) - at_min, at_limit);
-        p[F_MAX] * thelen_ft(d / l_slack, e0_t)
-    }
 }
 
 impl Model for Thelen2003 {
-    type Eval<'a, T: Real> = Direct<'a, Self, T>;
+    type Eval<'a, T: Real> = ThelenStage<T>;
 
-    #[inline(always)]
-    fn eval<'a, T: Real>(
-        p: &'a [T],
-        cv: &'a Curves<'a, T>,
-        inp: &Inputs<T>,
-        x: &State<T>,
-    ) -> Self::Eval<'a, T> {
-        Direct::new(p, cv, inp, x)
-    }
     fn info() -> &'static ModelInfo {
         &INFO
     }
@@ -680,11 +512,12 @@ impl Model for Thelen2003 {
         inp: &Inputs<T>,
         given: Option<&State<T>>,
     ) -> State<T> {
-        let (l_opt, l_slack, alpha_opt) = (p[L_OPT], p[L_SLACK], p[ALPHA_OPT]);
+        let p = Params::from_slice(p);
+        let (l_opt, l_slack, alpha_opt) = (p.l_opt, p.l_slack, p.alpha_opt);
         let (e0_t, e0_m, k_active, k_passive, a_min) =
-            (p[E0_T], p[E0_M], p[K_ACTIVE], p[K_PASSIVE], p[A_MIN]);
+            (p.e0_t, p.e0_m, p.k_active, p.k_passive, p.a_min);
         let zero = T::zero();
-        let alpha_max = p[ALPHA_MAX].min(T::c(ALPHA_MAX_LIMIT));
+        let alpha_max = p.alpha_max.min(T::c(ALPHA_MAX_LIMIT));
         let (cos_min, sin_max) = (alpha_max.cos(), alpha_max.sin());
         let h = l_opt * alpha_opt.sin();
         if let Some(g) = given {
@@ -716,24 +549,37 @@ impl Model for Thelen2003 {
         [a, T::c(0.5) * (lo + hi), zero, zero]
     }
 
+    #[inline(always)]
+    fn eval<'a, T: Real>(at: At<'a, T>) -> ThelenStage<T> {
+        let At { p, inp, x, .. } = at;
+        ThelenStage {
+            p: Params::from_slice(p),
+            drive: inp.drive,
+            e: eval_thelen(p, inp, x),
+        }
+    }
+
     fn force_scale<T: Real>(p: &[T]) -> T {
-        p[F_MAX]
+        let p = Params::from_slice(p);
+        p.f_max
     }
 
     fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
+        let p = Params::from_slice(p);
         Some(match name {
-            "active-force-length" => thelen_fl(x, p[K_ACTIVE]),
-            "force-velocity" => thelen_fv(1.0, x, p[A_F], p[F_LEN], p[FV_LINEAR]),
+            "active-force-length" => thelen_fl(x, p.k_active),
+            "force-velocity" => thelen_fv(1.0, x, p.a_f, p.f_len, p.fv_linear),
             "force-velocity-inverse" => {
-                thelen_fv_inverse(1.0, 1.0, x, p[A_F], p[F_LEN], p[FV_LINEAR])
+                thelen_fv_inverse(1.0, 1.0, x, p.a_f, p.f_len, p.fv_linear)
             }
-            "passive-force-length" => thelen_fpe(x, p[E0_M], p[K_PASSIVE]),
-            "tendon-force-length" => thelen_ft(x - 1.0, p[E0_T]),
+            "passive-force-length" => thelen_fpe(x, p.e0_m, p.k_passive),
+            "tendon-force-length" => thelen_ft(x - 1.0, p.e0_t),
             _ => return None,
         })
     }
 
     fn reference_length(p: &[f64]) -> f64 {
-        p[L_SLACK] + p[L_OPT] * p[ALPHA_OPT].cos()
+        let p = Params::from_slice(p);
+        p.l_slack + p.l_opt * p.alpha_opt.cos()
     }
 }
