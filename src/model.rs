@@ -422,17 +422,23 @@ pub trait Model: Send + Sync + 'static {
     type Eval<'a, T: Real>: Evaluation<T>;
     /// The model's description.
     fn info() -> &'static ModelInfo;
-    /// Integrator state at t = 0, from the public initial state if given,
-    /// else the model's default (e.g. isometric equilibrium). Default (a
-    /// stateless model): zero.
+    /// Integrator state at t = 0 at `at` (its `x` unused), from the public
+    /// initial state if given, else the model's default (e.g. isometric
+    /// equilibrium). Default (a stateless model): zero.
+    #[inline(always)]
+    fn init_at<T: Real>(_at: At<'_, T>, _given: Option<&State<T>>) -> State<T> {
+        [T::zero(); MAX_STATE]
+    }
+    /// [`Model::init_at`] at parameters `p`, curves `cv` and inputs `inp`.
     #[inline(always)]
     fn init<T: Real>(
-        _p: &[T],
-        _cv: &Curves<T>,
-        _inp: &Inputs<T>,
-        _given: Option<&State<T>>,
+        p: &[T],
+        cv: &Curves<T>,
+        inp: &Inputs<T>,
+        given: Option<&State<T>>,
     ) -> State<T> {
-        [T::zero(); MAX_STATE]
+        let x = [T::zero(); MAX_STATE];
+        Self::init_at(At { p, cv, inp, x: &x }, given)
     }
     /// The model at one instant: what the derivative, the force, the
     /// outputs and the clamp flag read.
@@ -533,7 +539,6 @@ impl std::fmt::Display for ModelId {
         f.write_str(self.id())
     }
 }
-
 
 /// Declares a model's parameters once, one entry per parameter:
 ///

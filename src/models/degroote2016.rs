@@ -702,16 +702,8 @@ impl<T: Real> Evaluation<T> for DeGrooteStage<T> {
 impl Model for DeGroote2016 {
     type Eval<'a, T: Real> = DeGrooteStage<T>;
 
-    fn info() -> &'static ModelInfo {
-        &INFO
-    }
-
-    fn init<T: Real>(
-        p: &[T],
-        _cv: &Curves<T>,
-        inp: &Inputs<T>,
-        given: Option<&State<T>>,
-    ) -> State<T> {
+    fn init_at<T: Real>(at: At<'_, T>, given: Option<&State<T>>) -> State<T> {
+        let At { p, inp, .. } = at;
         let q = Params::from_slice(p);
         let zero = T::zero();
         let one = T::one();
@@ -772,5 +764,9 @@ impl Model for DeGroote2016 {
     fn reference_length(p: &[f64]) -> f64 {
         let p = Params::from_slice(p);
         p.l_slack + p.l_opt * p.alpha_opt.cos()
+    }
+
+    fn info() -> &'static ModelInfo {
+        &INFO
     }
 }

@@ -461,37 +461,19 @@ pub struct HaeufleMech<T> {
 #[inline(always)]
 pub fn haeufle_mechanics<T: Real>(p: &[T], l_ce: T, gamma: T, l_mtu: T, v_m: T) -> HaeufleMech<T> {
     let p = Params::from_slice(p);
-    let (f_max, l_opt, dw_asc, dw_des, nu_asc, nu_des) = (
-        p.f_max, p.l_opt, p.dw_asc, p.dw_des, p.nu_asc, p.nu_des,
-    );
-    let (a_rel0, b_rel0, s_ecc, f_ecc) = (p.a_rel0, p.b_rel0, p.s_ecc, p.f_ecc);
-    let (l_pee0, nu_pee, f_pee_rel, d_se, r_se) =
-        (p.l_pee0, p.nu_pee, p.f_pee, p.d_se, p.r_se);
-    let (l_see0, du_nll, du_l, df_see0) = (p.l_see0, p.du_seenll, p.du_seel, p.df_see0);
-    let (h_c, h_eta, h_k, h_q0, h_nu) = (
-        p.hatze_c,
-        p.hatze_eta,
-        p.hatze_k,
-        p.hatze_q0,
-        p.hatze_nu,
-    );
-    // activation and force-length
-    let l_rel = l_ce / l_opt;
-    let q = haeufle_hatze_q(gamma, l_rel, h_c, h_eta, h_k, h_q0, h_nu);
-    let f_isom = haeufle_f_isom(l_rel, dw_asc, dw_des, nu_asc, nu_des);
+    let (f_max, l_opt) = (p.f_max, p.l_opt);
+    // activation, force-length and the elastic elements
+    let (l_rel, q, f_isom, f_pee, f_see) = static_forces(&p, l_ce, gamma, l_mtu);
     let q_fisom = q * f_isom;
-    // elastic elements
-    let f_pee = haeufle_f_pee(l_ce, l_opt, f_max, l_pee0, nu_pee, f_pee_rel, dw_des);
-    let f_see = haeufle_f_see((l_mtu - l_ce).abs(), l_see0, du_nll, du_l, df_see0);
     // ce velocity from the force balance
-    let (a_rel, b_rel) = haeufle_arel_brel(l_rel, f_isom, q, a_rel0, b_rel0);
-    let d_semax = haeufle_d_semax(f_max, l_opt, a_rel0, b_rel0, d_se);
+    let (a_rel, b_rel) = haeufle_arel_brel(l_rel, f_isom, q, p.a_rel0, p.b_rel0);
+    let d_semax = haeufle_d_semax(f_max, l_opt, p.a_rel0, p.b_rel0, p.d_se);
     let (v_ce, a_used, b_used) = haeufle_ce_velocity(
-        f_see, f_pee, q_fisom, a_rel, b_rel, l_opt, f_max, d_semax, r_se, v_m, s_ecc, f_ecc,
+        f_see, f_pee, q_fisom, a_rel, b_rel, l_opt, f_max, d_semax, p.r_se, v_m, p.s_ecc, p.f_ecc,
     );
     // ce and damper forces
     let f_ce = haeufle_f_ce(q_fisom, a_used, b_used, l_opt, f_max, v_ce);
-    let f_sde = haeufle_f_sde(d_semax, r_se, f_ce, f_pee, f_max, v_m, v_ce);
+    let f_sde = haeufle_f_sde(d_semax, p.r_se, f_ce, f_pee, f_max, v_m, v_ce);
     HaeufleMech {
         q,
         v_ce,
@@ -507,24 +489,30 @@ pub fn haeufle_mechanics<T: Real>(p: &[T], l_ce: T, gamma: T, l_mtu: T, v_m: T) 
 #[inline(always)]
 pub fn haeufle_static_residual<T: Real>(p: &[T], l_ce: T, gamma: T, l_mtu: T) -> T {
     let p = Params::from_slice(p);
-    let (f_max, l_opt, dw_asc, dw_des, nu_asc, nu_des) = (
-        p.f_max, p.l_opt, p.dw_asc, p.dw_des, p.nu_asc, p.nu_des,
-    );
-    let (l_pee0, nu_pee, f_pee_rel) = (p.l_pee0, p.nu_pee, p.f_pee);
-    let (l_see0, du_nll, du_l, df_see0) = (p.l_see0, p.du_seenll, p.du_seel, p.df_see0);
-    let (h_c, h_eta, h_k, h_q0, h_nu) = (
+    let (_, q, f_isom, f_pee, f_see) = static_forces(&p, l_ce, gamma, l_mtu);
+    f_see - p.f_max * q * f_isom - f_pee
+}
+
+/// What [`haeufle_mechanics`] and [`haeufle_static_residual`] share at CE
+/// length `l_ce`: `(l_rel, q, F_isom, F_PEE [N], F_SEE [N])` (in WGSL each
+/// of the two computes them inline).
+#[inline(always)]
+fn static_forces<T: Real>(p: &Params<T>, l_ce: T, gamma: T, l_mtu: T) -> (T, T, T, T, T) {
+    let (f_max, l_opt, dw_des) = (p.f_max, p.l_opt, p.dw_des);
+    let l_rel = l_ce / l_opt;
+    let q = haeufle_hatze_q(
+        gamma,
+        l_rel,
         p.hatze_c,
         p.hatze_eta,
         p.hatze_k,
         p.hatze_q0,
         p.hatze_nu,
     );
-    let l_rel = l_ce / l_opt;
-    let q = haeufle_hatze_q(gamma, l_rel, h_c, h_eta, h_k, h_q0, h_nu);
-    let f_isom = haeufle_f_isom(l_rel, dw_asc, dw_des, nu_asc, nu_des);
-    let f_pee = haeufle_f_pee(l_ce, l_opt, f_max, l_pee0, nu_pee, f_pee_rel, dw_des);
-    let f_see = haeufle_f_see((l_mtu - l_ce).abs(), l_see0, du_nll, du_l, df_see0);
-    f_see - f_max * q * f_isom - f_pee
+    let f_isom = haeufle_f_isom(l_rel, p.dw_asc, dw_des, p.nu_asc, p.nu_des);
+    let f_pee = haeufle_f_pee(l_ce, l_opt, f_max, p.l_pee0, p.nu_pee, p.f_pee, dw_des);
+    let f_see = haeufle_f_see((l_mtu - l_ce).abs(), p.l_see0, p.du_seenll, p.du_seel, p.df_see0);
+    (l_rel, q, f_isom, f_pee, f_see)
 }
 
 /// Haeufle2014 at one instant: the force balance ([`haeufle_mechanics`]),
@@ -578,16 +566,8 @@ impl<T: Real> Evaluation<T> for HaeufleStage<T> {
 impl Model for Haeufle2014 {
     type Eval<'a, T: Real> = HaeufleStage<T>;
 
-    fn info() -> &'static ModelInfo {
-        &INFO
-    }
-
-    fn init<T: Real>(
-        p: &[T],
-        _cv: &Curves<T>,
-        inp: &Inputs<T>,
-        given: Option<&State<T>>,
-    ) -> State<T> {
+    fn init_at<T: Real>(at: At<'_, T>, given: Option<&State<T>>) -> State<T> {
+        let At { p, inp, .. } = at;
         let q = Params::from_slice(p);
         let l_see0 = q.l_see0;
         let zero = T::zero();
@@ -691,6 +671,10 @@ impl Model for Haeufle2014 {
             ),
             _ => return None,
         })
+    }
+
+    fn info() -> &'static ModelInfo {
+        &INFO
     }
 }
 

@@ -120,10 +120,6 @@ impl<T: Real> Evaluation<T> for LifemodHillEval<T> {
 impl Model for LifemodHill {
     type Eval<'a, T: Real> = LifemodHillEval<T>;
 
-    fn info() -> &'static ModelInfo {
-        &INFO
-    }
-
     #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> LifemodHillEval<T> {
         let At { p, inp, .. } = at;
@@ -145,5 +141,9 @@ impl Model for LifemodHill {
 
     fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
         hill_curve(name, x, p)
+    }
+
+    fn info() -> &'static ModelInfo {
+        &INFO
     }
 }

@@ -196,16 +196,7 @@ impl<T: Real> Evaluation<T> for LifemodPidEval<'_, T> {
 impl Model for LifemodPid {
     type Eval<'a, T: Real> = LifemodPidEval<'a, T>;
 
-    fn info() -> &'static ModelInfo {
-        &INFO
-    }
-
-    fn init<T: Real>(
-        _p: &[T],
-        _cv: &Curves<T>,
-        _inp: &Inputs<T>,
-        given: Option<&State<T>>,
-    ) -> State<T> {
+    fn init_at<T: Real>(_at: At<'_, T>, given: Option<&State<T>>) -> State<T> {
         let zero = T::zero();
         // the given integral, else zero
         [given.map(|g| g[0]).unwrap_or(zero), zero, zero, zero]
@@ -239,5 +230,9 @@ impl Model for LifemodPid {
 
     fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
         hill_curve(name, x, p)
+    }
+
+    fn info() -> &'static ModelInfo {
+        &INFO
     }
 }

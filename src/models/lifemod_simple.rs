@@ -106,10 +106,6 @@ impl<T: Real> Evaluation<T> for LifemodSimpleEval<T> {
 impl Model for LifemodSimple {
     type Eval<'a, T: Real> = LifemodSimpleEval<T>;
 
-    fn info() -> &'static ModelInfo {
-        &INFO
-    }
-
     #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> LifemodSimpleEval<T> {
         let At { p, inp, .. } = at;
@@ -136,5 +132,9 @@ impl Model for LifemodSimple {
             }
             _ => None,
         }
+    }
+
+    fn info() -> &'static ModelInfo {
+        &INFO
     }
 }

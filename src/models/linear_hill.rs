@@ -218,16 +218,8 @@ impl<T: Real> Evaluation<T> for LinearHillEval<T> {
 impl Model for LinearHill {
     type Eval<'a, T: Real> = LinearHillEval<T>;
 
-    fn info() -> &'static ModelInfo {
-        &INFO
-    }
-
-    fn init<T: Real>(
-        p: &[T],
-        _cv: &Curves<T>,
-        inp: &Inputs<T>,
-        given: Option<&State<T>>,
-    ) -> State<T> {
+    fn init_at<T: Real>(at: At<'_, T>, given: Option<&State<T>>) -> State<T> {
+        let At { p, inp, .. } = at;
         let p = Params::from_slice(p);
         let zero = T::zero();
         if let Some(g) = given {
@@ -275,5 +267,9 @@ impl Model for LinearHill {
             "steady-force-activation" => linear_steady_force(p.k_se, p.k_pe, 0.0, p.a_max * x),
             _ => return None,
         })
+    }
+
+    fn info() -> &'static ModelInfo {
+        &INFO
     }
 }

@@ -244,10 +244,6 @@ impl<T: Real> Evaluation<T> for LsdynaEval<T> {
 impl Model for LsdynaMat15 {
     type Eval<'a, T: Real> = LsdynaEval<T>;
 
-    fn info() -> &'static ModelInfo {
-        &INFO
-    }
-
     #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> LsdynaEval<T> {
         let At { p, cv, inp, .. } = at;
@@ -278,5 +274,9 @@ impl Model for LsdynaMat15 {
             "velocity-scale" => cv.eval(SLOT_SV, x),
             _ => return None,
         })
+    }
+
+    fn info() -> &'static ModelInfo {
+        &INFO
     }
 }

@@ -305,16 +305,8 @@ impl<T: Real> Evaluation<T> for MartinsEval<T> {
 impl Model for Martins1998 {
     type Eval<'a, T: Real> = MartinsEval<T>;
 
-    fn info() -> &'static ModelInfo {
-        &INFO
-    }
-
-    fn init<T: Real>(
-        p: &[T],
-        _cv: &Curves<T>,
-        inp: &Inputs<T>,
-        given: Option<&State<T>>,
-    ) -> State<T> {
+    fn init_at<T: Real>(at: At<'_, T>, given: Option<&State<T>>) -> State<T> {
+        let At { p, inp, .. } = at;
         let p = Params::from_slice(p);
         let zero = T::zero();
         if let Some(g) = given {
@@ -378,5 +370,9 @@ impl Model for Martins1998 {
             "tendon-force-length" => martins_fse(x),
             _ => return None,
         })
+    }
+
+    fn info() -> &'static ModelInfo {
+        &INFO
     }
 }

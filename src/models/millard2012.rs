@@ -943,16 +943,8 @@ impl<T: Real> Evaluation<T> for MillardStage<T> {
 impl Model for Millard2012 {
     type Eval<'a, T: Real> = MillardStage<T>;
 
-    fn info() -> &'static ModelInfo {
-        &INFO
-    }
-
-    fn init<T: Real>(
-        p: &[T],
-        _cv: &Curves<T>,
-        inp: &Inputs<T>,
-        given: Option<&State<T>>,
-    ) -> State<T> {
+    fn init_at<T: Real>(at: At<'_, T>, given: Option<&State<T>>) -> State<T> {
+        let At { p, inp, .. } = at;
         let q = Params::from_slice(p);
         let zero = T::zero();
         let one = T::one();
@@ -1010,6 +1002,10 @@ impl Model for Millard2012 {
 
     fn check(p: &[f64]) -> std::result::Result<(), (String, String)> {
         check_params(p)
+    }
+
+    fn info() -> &'static ModelInfo {
+        &INFO
     }
 }
 

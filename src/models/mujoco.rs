@@ -494,16 +494,8 @@ impl<T: Real> Evaluation<T> for MujocoEval<T> {
 impl Model for Mujoco {
     type Eval<'a, T: Real> = MujocoEval<T>;
 
-    fn info() -> &'static ModelInfo {
-        &INFO
-    }
-
-    fn init<T: Real>(
-        _p: &[T],
-        _cv: &Curves<T>,
-        inp: &Inputs<T>,
-        given: Option<&State<T>>,
-    ) -> State<T> {
+    fn init_at<T: Real>(at: At<'_, T>, given: Option<&State<T>>) -> State<T> {
+        let At { inp, .. } = at;
         let zero = T::zero();
         if let Some(g) = given {
             // given act, as is
@@ -545,5 +537,9 @@ impl Model for Mujoco {
             (p.lengthrange_lo, p.lengthrange_span, p.range_lo, p.range_span);
         let l0 = mju_muscle_optimum_length(lr_lo, lr_lo + lr_span, range_lo, range_lo + range_span);
         lr_lo + (1.0 - range_lo) * l0
+    }
+
+    fn info() -> &'static ModelInfo {
+        &INFO
     }
 }

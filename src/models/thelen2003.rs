@@ -502,16 +502,8 @@ impl<T: Real> Evaluation<T> for ThelenStage<T> {
 impl Model for Thelen2003 {
     type Eval<'a, T: Real> = ThelenStage<T>;
 
-    fn info() -> &'static ModelInfo {
-        &INFO
-    }
-
-    fn init<T: Real>(
-        p: &[T],
-        _cv: &Curves<T>,
-        inp: &Inputs<T>,
-        given: Option<&State<T>>,
-    ) -> State<T> {
+    fn init_at<T: Real>(at: At<'_, T>, given: Option<&State<T>>) -> State<T> {
+        let At { p, inp, .. } = at;
         let p = Params::from_slice(p);
         let (l_opt, l_slack, alpha_opt) = (p.l_opt, p.l_slack, p.alpha_opt);
         let (e0_t, e0_m, k_active, k_passive, a_min) =
@@ -581,5 +573,9 @@ impl Model for Thelen2003 {
     fn reference_length(p: &[f64]) -> f64 {
         let p = Params::from_slice(p);
         p.l_slack + p.l_opt * p.alpha_opt.cos()
+    }
+
+    fn info() -> &'static ModelInfo {
+        &INFO
     }
 }
