@@ -105,17 +105,63 @@ pub fn curve_lookup<T: RealScalar>(tables: &[T], off: usize, len: usize, x: T) -
     (ys[lo] + slope * (x - xs[lo]), slope)
 }
 
-/// [`curve_lookup`] for every lane of `x`: each lane bisects the table on its
-/// own value (a data-dependent index), so the scalar lookup runs lane by lane
-/// and the values and slopes are packed back. For the scalar types this is
-/// [`curve_lookup`] itself.
+/// Longest table [`lookup_lanes`] scans with masks on the lane types; a
+/// longer one is bisected lane by lane. A scan costs one comparison and four
+/// selects per point for all lanes at once, a bisection about `log2(len)`
+/// dependent, data-dependent branches per lane.
+pub const LANE_SCAN_MAX: usize = 64;
+
+/// [`curve_lookup`] for every lane of `x`. The table is shared by all lanes
+/// (a run's curve slots are), so on the lane types a table of up to
+/// [`LANE_SCAN_MAX`] points is scanned once with masks: the segment of each
+/// lane is the last `k ≤ len − 2` with `xs[k] <= x`, the one the bisection
+/// finds, and the value and slope are computed with the same operations as
+/// [`curve_lookup`], so the result is the same bit for bit. A longer table
+/// is bisected lane by lane. For the scalar types this is [`curve_lookup`]
+/// itself.
 #[inline(always)]
 pub fn lookup_lanes<T: Real>(tables: &[T::Scalar], off: usize, len: usize, x: T) -> (T, T) {
-    let mut slope = [T::Scalar::zero(); MAX_LANES];
-    let y = T::from_fn(|i| {
-        let (y, s) = curve_lookup(tables, off, len, x.extract(i));
-        slope[i] = s;
-        y
-    });
-    (y, T::from_fn(|i| slope[i]))
+    if T::LANES == 1 || len > LANE_SCAN_MAX {
+        let mut slope = [T::Scalar::zero(); MAX_LANES];
+        let y = T::from_fn(|i| {
+            let (y, s) = curve_lookup(tables, off, len, x.extract(i));
+            slope[i] = s;
+            y
+        });
+        return (y, T::from_fn(|i| slope[i]));
+    }
+    let zero = T::zero();
+    // empty tables are rejected before a run; be safe anyway
+    if len == 0 {
+        return (zero, zero);
+    }
+    let xs = &tables[off..off + len];
+    let ys = &tables[off + len..off + 2 * len];
+    if len == 1 {
+        return (T::splat(ys[0]), zero);
+    }
+    // the segment xs[lo] <= x < xs[lo + 1] of each lane (lo = 0 below the table)
+    let (mut x_lo, mut y_lo) = (T::splat(xs[0]), T::splat(ys[0]));
+    let (mut x_hi, mut y_hi) = (T::splat(xs[1]), T::splat(ys[1]));
+    for k in 1..len - 1 {
+        let xk = T::splat(xs[k]);
+        let m = xk.cmp_le(x);
+        x_lo = T::select(x_lo, xk, m);
+        y_lo = T::select(y_lo, T::splat(ys[k]), m);
+        x_hi = T::select(x_hi, T::splat(xs[k + 1]), m);
+        y_hi = T::select(y_hi, T::splat(ys[k + 1]), m);
+    }
+    // linear interpolation, the segment width is > 0 by validation
+    let dx = x_hi - x_lo;
+    let slope = (y_hi - y_lo) / dx;
+    let y = y_lo + slope * (x - x_lo);
+    // held beyond the ends (below first, as in the scalar lookup)
+    let below = x.cmp_le(T::splat(xs[0]));
+    let above = x.cmp_ge(T::splat(xs[len - 1]));
+    let y = T::select(
+        T::select(y, T::splat(ys[len - 1]), above),
+        T::splat(ys[0]),
+        below,
+    );
+    (y, T::select(slope, zero, below | above))
 }

@@ -82,7 +82,7 @@
 //! WGSL twin: `shaders/thelen2003.wgsl`.
 
 use crate::model::*;
-use crate::real::{expm1, Real};
+use crate::real::{expm1, Mask, Real};
 
 /// Parameter index: peak isometric force F_max \[N\].
 pub const F_MAX: usize = 0;
@@ -376,8 +376,8 @@ fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
     vec![
         ("K_TOE", WgslConst::F32(K_TOE)),
         ("F_TOE", WgslConst::F32(F_TOE)),
-        ("EXPM1_K_TOE", WgslConst::F32(K_TOE.exp_m1())),
-        ("TOE_RATIO", WgslConst::F32(toe_ratio())),
+        ("EXPM1_K_TOE", WgslConst::F32(EXPM1_K_TOE)),
+        ("TOE_RATIO", WgslConst::F32(TOE_RATIO)),
         ("MIN_FIBER_FRAC", WgslConst::F32(MIN_FIBER_FRAC)),
         ("ALPHA_MAX_LIMIT", WgslConst::F32(ALPHA_MAX_LIMIT)),
         ("AFL_MIN", WgslConst::F32(AFL_MIN)),
@@ -386,10 +386,26 @@ fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
     ]
 }
 
-/// `ε_toe/e0_T = 99 e³/(166 e³ − 67)` (OpenSim's exact form of Thelen's 0.609).
-fn toe_ratio() -> f64 {
-    let e3 = K_TOE.exp();
-    99.0 * e3 / (166.0 * e3 - 67.0)
+/// `ε_toe/e0_T = 99 e³/(166 e³ − 67)` (OpenSim's exact form of Thelen's
+/// 0.609), written out: `exp` is not evaluated at compile time, and the
+/// time loop must not call it (the unit test below checks the digits).
+pub const TOE_RATIO: f64 = 0.6086155378758797;
+
+/// `e^k_toe − 1` for `k_toe = 3`, written out for the same reason (a libm
+/// `expm1` call per stage was 8 % of the lane backends' time).
+pub const EXPM1_K_TOE: f64 = 19.085536923187668;
+
+#[cfg(test)]
+mod constants {
+    use super::*;
+
+    #[test]
+    fn written_out_constants_are_the_formulas() {
+        let k = std::hint::black_box(K_TOE);
+        let e3 = k.exp();
+        assert_eq!(TOE_RATIO, 99.0 * e3 / (166.0 * e3 - 67.0));
+        assert_eq!(EXPM1_K_TOE, k.exp_m1());
+    }
 }
 
 static INFO: ModelInfo = ModelInfo {
@@ -422,11 +438,15 @@ pub fn thelen_fl<T: Real>(l_norm: T, k_active: T) -> T {
 #[inline(always)]
 pub fn thelen_fpe<T: Real>(l_norm: T, e0_m: T, k_passive: T) -> T {
     let d = l_norm - T::one();
-    // zero at and below l_opt
+    // zero at and below l_opt (and not computed when no lane is above it)
+    let stretched = d.cmp_gt(T::zero());
+    if !stretched.any() {
+        return T::zero();
+    }
     T::select(
         T::zero(),
         expm1(k_passive * d / e0_m) / expm1(k_passive),
-        d.cmp_gt(T::zero()),
+        stretched,
     )
 }
 
@@ -436,10 +456,10 @@ pub fn thelen_fpe<T: Real>(l_norm: T, e0_m: T, k_passive: T) -> T {
 /// `k_lin = 0.67/(e0_T − ε_toe)`.
 #[inline(always)]
 pub fn thelen_ft<T: Real>(strain: T, e0_t: T) -> T {
-    let e_toe = T::c(toe_ratio()) * e0_t;
+    let e_toe = T::c(TOE_RATIO) * e0_t;
     let k_lin = (T::one() - T::c(F_TOE)) / (e0_t - e_toe);
     // toe and linear regions
-    let toe = T::c(F_TOE) / T::c(K_TOE.exp_m1()) * expm1(T::c(K_TOE) * strain / e_toe);
+    let toe = T::c(F_TOE) / T::c(EXPM1_K_TOE) * expm1(T::c(K_TOE) * strain / e_toe);
     let lin = k_lin * (strain - e_toe) + T::c(F_TOE);
     T::select(
         T::select(T::zero(), toe, strain.cmp_gt(T::zero())),
@@ -470,15 +490,20 @@ pub fn thelen_fv_inverse<T: Real>(a: T, afl: T, fm: T, a_f: T, f_len: T, fv_line
     let fc = fm.clampr(T::zero(), fm_ecc);
     let b = T::select(c_ecc * (afl * f_len - fc), afl + fc / a_f, fc.cmp_le(afl));
     let curve = k * (fc - afl) / b;
-    // the tangent at the end of the range that fm lies beyond
+    // the tangent at the end of the range that fm lies beyond (not computed
+    // when every lane is inside the range: five divisions a stage)
     let con = fm.cmp_le(T::zero());
+    let beyond = con | fm.cmp_ge(fm_ecc);
+    if !beyond.any() {
+        return curve;
+    }
     let fm0 = T::select(fm_ecc, T::zero(), con);
     let b0 = T::select(c_ecc * (afl * f_len - fm0), afl + fm0 / a_f, con);
     let db0 = T::select(-c_ecc, T::one() / a_f, con);
     let v0 = k * (fm0 - afl) / b0;
     let slope = k / b0 - k * (fm0 - afl) / (b0 * b0) * db0;
     let ext = v0 + slope * (fm - fm0);
-    T::select(curve, ext, con | fm.cmp_ge(fm_ecc))
+    T::select(curve, ext, beyond)
 }
 
 /// Forward force-velocity `f_V(ṽ)` (for curves): the inverse of

@@ -388,3 +388,72 @@ macro_rules! lane_math_props {
 
 lane_math_props!(f64x4_math, f64x4, f64, 4, 1e-14, 1e-300);
 lane_math_props!(f32x8_math, f32x8, f32, 8, 4e-6, 1e-30);
+
+// the masked table scan of `lookup_lanes` (tables up to LANE_SCAN_MAX points)
+// and its per-lane bisection (longer ones) give the scalar `curve_lookup`'s
+// value and slope bit for bit in every lane: at knots, inside segments,
+// beyond both ends and at NaN
+mod lookup {
+    use super::*;
+    use hillbatch::curves::{curve_lookup, lookup_lanes, LANE_SCAN_MAX};
+
+    fn table() -> impl Strategy<Value = (Vec<f64>, Vec<f64>)> {
+        (1usize..(LANE_SCAN_MAX + 20)).prop_flat_map(|n| {
+            (
+                proptest::collection::vec(0.01f64..1.0, n),
+                proptest::collection::vec(-5.0f64..5.0, n),
+                -3.0f64..3.0,
+            )
+                .prop_map(|(steps, ys, x0)| {
+                    let mut xs = Vec::with_capacity(steps.len());
+                    let mut x = x0;
+                    for s in steps {
+                        xs.push(x);
+                        x += s;
+                    }
+                    (xs, ys)
+                })
+        })
+    }
+
+    fn check<T: Real>(flat: &[T::Scalar], off: usize, n: usize, q: [T::Scalar; 8]) -> Result<(), TestCaseError>
+    where
+        T::Scalar: PartialEq + std::fmt::Debug + Copy,
+    {
+        let x = T::from_fn(|l| q[l]);
+        let (y, s) = lookup_lanes::<T>(flat, off, n, x);
+        for l in 0..T::LANES {
+            let (yw, sw) = curve_lookup(flat, off, n, q[l]);
+            let same = |a: T::Scalar, b: T::Scalar| a == b || (a != a && b != b);
+            prop_assert!(
+                same(y.extract(l), yw) && same(s.extract(l), sw),
+                "n {n} lane {l} x {:?}: lanes ({:?}, {:?}), scalar ({yw:?}, {sw:?})",
+                q[l],
+                y.extract(l),
+                s.extract(l)
+            );
+        }
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+        #[test]
+        fn lookup_lanes_is_the_scalar_lookup((xs, ys) in table(), u in proptest::array::uniform8(-0.3f64..1.3), pick in proptest::array::uniform8(0usize..4)) {
+            let n = xs.len();
+            let mut flat = vec![9.0, 8.0]; // another table in front
+            flat.extend_from_slice(&xs);
+            flat.extend_from_slice(&ys);
+            let (x0, x1) = (xs[0], xs[n - 1]);
+            // inside or beyond the table, on a knot, or NaN
+            let q: [f64; 8] = std::array::from_fn(|l| match pick[l] {
+                0 | 1 => x0 + u[l] * (x1 - x0 + 0.5),
+                2 => xs[((u[l].abs() * n as f64) as usize).min(n - 1)],
+                _ => if l == 7 { f64::NAN } else { x1 + u[l] },
+            });
+            check::<f64x4>(&flat, 2, n, q)?;
+            let flat32: Vec<f32> = flat.iter().map(|&v| v as f32).collect();
+            check::<f32x8>(&flat32, 2, n, q.map(|v| v as f32))?;
+        }
+    }
+}
