@@ -9,23 +9,8 @@
 
 // Config, Inputs and Outputs: shaders/types.wgsl
 
-override WG_SIZE: u32 = 64u;
-override INTEGRATOR: u32 = 1u;
-override LEN_KIND: u32 = 255u;
-override DRV_KIND: u32 = 255u;
-override HAS_LOAD: u32 = 0u;
-override SLOT_MODE_0: u32 = 3u;
-override SLOT_MODE_1: u32 = 3u;
-override SLOT_MODE_2: u32 = 3u;
-override SLOT_MODE_3: u32 = 3u;
-
-@group(0) @binding(0) var<uniform> cfg: Config;
-@group(0) @binding(1) var<storage, read> params: array<f32>;
-@group(0) @binding(2) var<storage, read> init: array<f32>;
-@group(0) @binding(3) var<storage, read> paths: array<u32>;
-@group(0) @binding(4) var<storage, read> tables: array<f32>;
-@group(0) @binding(5) var<storage, read_write> summary: array<u32>;
-@group(0) @binding(6) var<storage, read_write> traj: array<f32>;
+// the overrides (PipelineKey::constants), the bindings (shader::DRIVER_BINDINGS),
+// the summary words SUM_* and load_load are generated into the prelude
 
 fn all_finite(x: vec4<f32>) -> bool {
     // x - x is 0 for finite x and nan otherwise
@@ -61,20 +46,27 @@ fn record(r: u32, o: Outputs, inp: Inputs, i: u32) {
     }
 }
 
-// one packed load: word w of the load of muscle idx is at base + w * stride + idx
-fn load_load(base: u32, stride: u32, idx: u32) -> Load {
-    var ld: Load;
-    ld.mass = bitcast<f32>(paths[base + 0u * stride + idx]);
-    ld.x0 = bitcast<f32>(paths[base + 1u * stride + idx]);
-    ld.v0 = bitcast<f32>(paths[base + 2u * stride + idx]);
-    ld.force = bitcast<f32>(paths[base + 3u * stride + idx]);
-    ld.force_after = bitcast<f32>(paths[base + 4u * stride + idx]);
-    ld.t_step = bitcast<f32>(paths[base + 5u * stride + idx]);
-    ld.gravity = bitcast<f32>(paths[base + 6u * stride + idx]);
-    ld.stiffness = bitcast<f32>(paths[base + 7u * stride + idx]);
-    ld.rest = bitcast<f32>(paths[base + 8u * stride + idx]);
-    ld.damping = bitcast<f32>(paths[base + 9u * stride + idx]);
-    return ld;
+// summary words of muscle i of n (word w at w * n + i)
+fn sum_get(w: u32, n: u32, i: u32) -> u32 {
+    return summary[w * n + i];
+}
+fn sum_get4(w: u32, n: u32, i: u32) -> vec4<f32> {
+    return bitcast<vec4<f32>>(vec4<u32>(
+        summary[w * n + i],
+        summary[(w + 1u) * n + i],
+        summary[(w + 2u) * n + i],
+        summary[(w + 3u) * n + i],
+    ));
+}
+fn sum_put(w: u32, n: u32, i: u32, v: u32) {
+    summary[w * n + i] = v;
+}
+fn sum_put4(w: u32, n: u32, i: u32, v: vec4<f32>) {
+    let b = bitcast<vec4<u32>>(v);
+    summary[w * n + i] = b.x;
+    summary[(w + 1u) * n + i] = b.y;
+    summary[(w + 2u) * n + i] = b.z;
+    summary[(w + 3u) * n + i] = b.w;
 }
 
 @compute @workgroup_size(WG_SIZE)
@@ -144,26 +136,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
     } else {
         // resume from the previous segment's summary and integrator state
-        peak = bitcast<f32>(summary[0u * n + i]);
-        t_peak = bitcast<f32>(summary[1u * n + i]);
-        prev_f = bitcast<f32>(summary[2u * n + i]);
-        impulse = bitcast<f32>(summary[3u * n + i]);
-        status = summary[8u * n + i];
-        div_step = summary[9u * n + i];
-        x = vec4<f32>(
-            bitcast<f32>(summary[10u * n + i]),
-            bitcast<f32>(summary[11u * n + i]),
-            bitcast<f32>(summary[12u * n + i]),
-            bitcast<f32>(summary[13u * n + i]),
-        );
-        reached = summary[14u * n + i];
-        comp = vec4<f32>(
-            bitcast<f32>(summary[15u * n + i]),
-            bitcast<f32>(summary[16u * n + i]),
-            bitcast<f32>(summary[17u * n + i]),
-            bitcast<f32>(summary[18u * n + i]),
-        );
-        clamped_steps = summary[19u * n + i];
+        peak = bitcast<f32>(sum_get(SUM_PEAK, n, i));
+        t_peak = bitcast<f32>(sum_get(SUM_T_PEAK, n, i));
+        prev_f = bitcast<f32>(sum_get(SUM_FINAL_FORCE, n, i));
+        impulse = bitcast<f32>(sum_get(SUM_IMPULSE, n, i));
+        status = sum_get(SUM_STATUS, n, i);
+        div_step = sum_get(SUM_DIV_STEP, n, i);
+        x = sum_get4(SUM_X, n, i);
+        reached = sum_get(SUM_REACHED, n, i);
+        comp = sum_get4(SUM_COMP, n, i);
+        clamped_steps = sum_get(SUM_CLAMPED, n, i);
         if (reached != cfg.k_begin) {
             // the previous segment stopped early: leave everything as it is,
             // the host sees the shortfall and reports it
@@ -224,24 +206,15 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
 
     // write the summary and the state the next segment resumes from
-    summary[0u * n + i] = bitcast<u32>(peak);
-    summary[1u * n + i] = bitcast<u32>(t_peak);
-    summary[2u * n + i] = bitcast<u32>(prev_f);
-    summary[3u * n + i] = bitcast<u32>(impulse);
-    summary[4u * n + i] = bitcast<u32>(out.state.x);
-    summary[5u * n + i] = bitcast<u32>(out.state.y);
-    summary[6u * n + i] = bitcast<u32>(out.state.z);
-    summary[7u * n + i] = bitcast<u32>(out.state.w);
-    summary[8u * n + i] = status;
-    summary[9u * n + i] = div_step;
-    summary[10u * n + i] = bitcast<u32>(x.x);
-    summary[11u * n + i] = bitcast<u32>(x.y);
-    summary[12u * n + i] = bitcast<u32>(x.z);
-    summary[13u * n + i] = bitcast<u32>(x.w);
-    summary[14u * n + i] = reached;
-    summary[15u * n + i] = bitcast<u32>(comp.x);
-    summary[16u * n + i] = bitcast<u32>(comp.y);
-    summary[17u * n + i] = bitcast<u32>(comp.z);
-    summary[18u * n + i] = bitcast<u32>(comp.w);
-    summary[19u * n + i] = clamped_steps;
+    sum_put(SUM_PEAK, n, i, bitcast<u32>(peak));
+    sum_put(SUM_T_PEAK, n, i, bitcast<u32>(t_peak));
+    sum_put(SUM_FINAL_FORCE, n, i, bitcast<u32>(prev_f));
+    sum_put(SUM_IMPULSE, n, i, bitcast<u32>(impulse));
+    sum_put4(SUM_STATE, n, i, out.state);
+    sum_put(SUM_STATUS, n, i, status);
+    sum_put(SUM_DIV_STEP, n, i, div_step);
+    sum_put4(SUM_X, n, i, x);
+    sum_put(SUM_REACHED, n, i, reached);
+    sum_put4(SUM_COMP, n, i, comp);
+    sum_put(SUM_CLAMPED, n, i, clamped_steps);
 }

@@ -6,14 +6,7 @@
 
 // Config, Inputs and Outputs: shaders/types.wgsl (shared with driver.wgsl)
 
-override WG_SIZE: u32 = 64u;
-override INTEGRATOR: u32 = 1u;
-override LEN_KIND: u32 = 255u;
-override DRV_KIND: u32 = 255u;
-override SLOT_MODE_0: u32 = 3u;
-override SLOT_MODE_1: u32 = 3u;
-override SLOT_MODE_2: u32 = 3u;
-override SLOT_MODE_3: u32 = 3u;
+// the driver's overrides (PipelineKey::constants) come with the prelude
 // 0: weighted sse, 1: peak force, 2: impulse, 3: final force
 override OBJ_KIND: u32 = 0u;
 // parameter index of tangent 0..3 (255: unused)
@@ -22,13 +15,8 @@ override GRAD_1: u32 = 255u;
 override GRAD_2: u32 = 255u;
 override GRAD_3: u32 = 255u;
 
-@group(0) @binding(0) var<uniform> cfg: Config;
-@group(0) @binding(1) var<storage, read> params: array<f32>;
-@group(0) @binding(2) var<storage, read> init: array<f32>;
-@group(0) @binding(3) var<storage, read> paths: array<u32>;
-@group(0) @binding(4) var<storage, read> tables: array<f32>;
-@group(0) @binding(5) var<storage, read> tw: array<vec2<f32>>;
-@group(0) @binding(6) var<storage, read_write> out: array<f32>;
+// the bindings (cfg, params, init, paths, tables, tw, out) are generated
+// from session::gpu::GRAD_BINDINGS
 
 // a dual number: value and tangents
 struct D {

@@ -1,19 +1,7 @@
 // integrators, written once over model_deriv: twin of src/integrate.rs
 // (Ctx, inputs_at, load_force, stage, integrate_step).
 
-// a mechanical load (twin of PackedLoad in src/plan.rs)
-struct Load {
-    mass: f32,
-    x0: f32,
-    v0: f32,
-    force: f32,
-    force_after: f32,
-    t_step: f32,
-    gravity: f32,
-    stiffness: f32,
-    rest: f32,
-    damping: f32,
-}
+// the load `Load` (twin of PackedLoad in src/plan.rs) is generated into the prelude
 
 // what a muscle's stages read besides its parameters
 struct Ctx {

@@ -1,33 +1,9 @@
 // the types every time-loop shader shares (driver.wgsl, grad_*.wgsl):
 // the uniform block and one muscle's inputs and outputs.
 
-// the uniform block; layout checked against GpuConfig in src/backend/gpu.rs
-// by a naga test
-struct Config {
-    n: u32,
-    steps: u32,
-    substeps: u32,
-    every: u32,
-    n_records: u32,
-    n_channels: u32,
-    has_init: u32,
-    n_params: u32,
-    len_base: u32,
-    len_stride: u32,
-    drv_base: u32,
-    drv_stride: u32,
-    h: f32,
-    inv_h: f32,
-    dt: f32,
-    // 1.0 (opaque to the shader compiler: see compensated_add)
-    one: f32,
-    load_base: u32,
-    load_stride: u32,
-    k_begin: u32,
-    k_end: u32,
-    channels: array<vec4<u32>, 2>,
-    slots: array<vec4<u32>, MAX_CURVE_SLOTS>,
-}
+// the uniform block `Config`, the summary words `SUM_*` and `struct Load`
+// are generated into the prelude from their Rust declarations
+// (GpuConfig in src/backend/gpu.rs, shader::summary, plan::PackedLoad).
 
 struct Inputs {
     t: f32,

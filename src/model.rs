@@ -412,6 +412,10 @@ pub trait Model: Send + Sync + 'static {
     fn clamped<T: Real>(_p: &[T], _cv: &Curves<T>, _inp: &Inputs<T>, _x: &State<T>) -> T::Mask {
         <T::Mask as crate::real::Mask>::splat(false)
     }
+    /// Iterations of the model's own WGSL loops per derivative (a Newton or
+    /// bisection solve), which the GPU's time segments budget for
+    /// ([`crate::backend::gpu::steps_per_segment`]). Default: none.
+    const GPU_LOOPS_PER_DERIV: u64 = 0;
     /// Cross-field checks beyond the per-parameter ranges: `(field, reason)`.
     fn check(_p: &[f64]) -> std::result::Result<(), (String, String)> {
         Ok(())

@@ -48,33 +48,76 @@ pub struct Plan<'a> {
     pub loads: Vec<PackedLoad<f64>>,
 }
 
-/// Number of numbers in one packed load.
-pub const LOAD_WORDS: usize = 10;
+/// Declares [`PackedLoad`] once: the struct, [`LOAD_FIELDS`] (its field
+/// order, which is the order of its words in the GPU's path buffer),
+/// `cast`, `words` and the WGSL `struct Load` with its loader
+/// ([`load_wgsl`]).
+macro_rules! packed_load {
+    ($( #[doc = $doc:literal] $field:ident, )*) => {
+        /// A mechanical load on the integrator clock (`t_step` in substeps); the
+        /// numbers of [`crate::protocol::Load`], `force_after` resolved.
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub struct PackedLoad<T> {
+            $( #[doc = $doc] pub $field: T, )*
+        }
+        /// The fields of [`PackedLoad`] in order (the WGSL `Load`'s, and the
+        /// words of a packed load).
+        pub const LOAD_FIELDS: &[&str] = &[$(stringify!($field)),*];
+        impl PackedLoad<f64> {
+            /// Narrows to `T`.
+            pub fn cast<T: crate::real::Real>(&self) -> PackedLoad<T> {
+                PackedLoad { $( $field: T::c(self.$field), )* }
+            }
+            /// The numbers in WGSL `Load` field order.
+            pub fn words(&self) -> [f64; LOAD_WORDS] {
+                [$( self.$field ),*]
+            }
+        }
+    };
+}
 
-/// A mechanical load on the integrator clock (`t_step` in substeps); the
-/// numbers of [`crate::protocol::Load`], `force_after` resolved.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PackedLoad<T> {
+packed_load! {
     /// Point mass \[kg\].
-    pub mass: T,
+    mass,
     /// Initial length \[m\].
-    pub x0: T,
+    x0,
     /// Initial velocity [m/s].
-    pub v0: T,
+    v0,
     /// External force before the step \[N\].
-    pub force: T,
+    force,
     /// External force from the step on \[N\].
-    pub force_after: T,
+    force_after,
     /// Step time \[substeps\].
-    pub t_step: T,
+    t_step,
     /// Gravity along the line [m/s²].
-    pub gravity: T,
+    gravity,
     /// Spring stiffness [N/m].
-    pub stiffness: T,
+    stiffness,
     /// Spring rest position \[m\].
-    pub rest: T,
+    rest,
     /// Damping [N s/m].
-    pub damping: T,
+    damping,
+}
+
+/// Number of numbers in one packed load.
+pub const LOAD_WORDS: usize = LOAD_FIELDS.len();
+
+/// The WGSL twin of [`PackedLoad`] (`struct Load`, f32 fields) and its
+/// loader `load_load(base, stride, idx)`: word `w` of the load of muscle
+/// `idx` at `paths[base + w * stride + idx]` (what `pack_soa` writes).
+pub fn load_wgsl() -> String {
+    let mut s = String::from("// a mechanical load (twin of PackedLoad in src/plan.rs)\nstruct Load {\n");
+    for f in LOAD_FIELDS {
+        s.push_str(&format!("    {f}: f32,\n"));
+    }
+    s.push_str("}\nfn load_load(base: u32, stride: u32, idx: u32) -> Load {\n    var ld: Load;\n");
+    for (w, f) in LOAD_FIELDS.iter().enumerate() {
+        s.push_str(&format!(
+            "    ld.{f} = bitcast<f32>(paths[base + {w}u * stride + idx]);\n"
+        ));
+    }
+    s.push_str("    return ld;\n}\n");
+    s
 }
 
 impl PackedLoad<f64> {
@@ -92,36 +135,6 @@ impl PackedLoad<f64> {
             rest: l.rest,
             damping: l.damping,
         }
-    }
-    /// Narrows to `T`.
-    pub fn cast<T: crate::real::Real>(&self) -> PackedLoad<T> {
-        PackedLoad {
-            mass: T::c(self.mass),
-            x0: T::c(self.x0),
-            v0: T::c(self.v0),
-            force: T::c(self.force),
-            force_after: T::c(self.force_after),
-            t_step: T::c(self.t_step),
-            gravity: T::c(self.gravity),
-            stiffness: T::c(self.stiffness),
-            rest: T::c(self.rest),
-            damping: T::c(self.damping),
-        }
-    }
-    /// The numbers in WGSL `Load` field order.
-    pub fn words(&self) -> [f64; LOAD_WORDS] {
-        [
-            self.mass,
-            self.x0,
-            self.v0,
-            self.force,
-            self.force_after,
-            self.t_step,
-            self.gravity,
-            self.stiffness,
-            self.rest,
-            self.damping,
-        ]
     }
 }
 

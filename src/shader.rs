@@ -7,6 +7,7 @@ use crate::model::{
     ModelId, WgslConst, CURVE_CONSTANT, CURVE_EXPONENTIAL, CURVE_TABLE, CURVE_ZERO,
     DIVERGENCE_FACTOR, MAX_CHANNELS, MAX_CURVE_SLOTS, MAX_PARAMS, MAX_STATE,
 };
+use crate::backend::kernel::{declarations, override_declarations, Binding};
 use crate::paths::*;
 
 /// Shared WGSL: sampled tables, load-curve slots, input paths.
@@ -18,20 +19,75 @@ pub const INTEGRATE_WGSL: &str = include_str!("../shaders/integrate.wgsl");
 pub const TYPES_WGSL: &str = include_str!("../shaders/types.wgsl");
 /// Shared WGSL: bindings and the per-muscle time loop.
 pub const DRIVER_WGSL: &str = include_str!("../shaders/driver.wgsl");
-/// Words per muscle in the summary buffer: peak, time of peak, final force,
-/// impulse, public state (4), status, divergence step, integrator state (4),
-/// the step reached and the compensation of the state's sum (4) (the
-/// integrator state, the step and the compensation let the next time
-/// segment resume), and the count of steps whose state had the model's
-/// algebraic solve on a bound ([`crate::model::Model::clamped`]).
-pub const SUMMARY_WORDS: usize = 20;
-/// Loop iterations one dispatch may spend on its time steps. llvmpipe ends
-/// every loop of an invocation after 65 535 iterations in all (its loop
-/// limiter), so long runs are split into time segments within this budget,
-/// which leaves room for the models' own loops (initialisation, Newton).
+crate::word_layout! {
+    /// The words of one muscle's summary (word `w` of muscle `j` of a
+    /// dispatch of `m` at `w * m + j`), declared once: the Rust offsets here,
+    /// the WGSL constants `SUM_*` in the prelude. The integrator state, the
+    /// step reached and the compensation let the next time segment resume.
+    pub mod summary {
+        /// Peak force \[N\] (f32 bits).
+        PEAK: 1,
+        /// Time of the peak \[s\].
+        T_PEAK: 1,
+        /// Final force \[N\] (the force of the last good step).
+        FINAL_FORCE: 1,
+        /// Impulse \[N s\].
+        IMPULSE: 1,
+        /// Public state, 4 words.
+        STATE: 4,
+        /// Status (`STATUS_*`).
+        STATUS: 1,
+        /// Step of the divergence (0: none).
+        DIV_STEP: 1,
+        /// Integrator state, 4 words.
+        X: 4,
+        /// The step reached.
+        REACHED: 1,
+        /// Compensation of the state's sum (`compensated_add`), 4 words.
+        COMP: 4,
+        /// Steps whose state had the model's algebraic solve on a bound
+        /// ([`crate::model::Model::clamped`]).
+        CLAMPED: 1,
+    }
+}
+/// Words per muscle in the summary buffer ([`summary`]).
+pub const SUMMARY_WORDS: usize = summary::COUNT;
+/// Loop iterations one dispatch may spend, for every time-loop engine (the
+/// driver's segments, [`crate::backend::gpu::steps_per_segment`], and the
+/// chain's, `chain::gpu`). llvmpipe ends every loop of an invocation after
+/// 65 535 iterations in all (its loop limiter, `LP_MAX_TGSI_LOOP_ITERATIONS`),
+/// so long runs are split into time segments within this budget. A quarter
+/// of the limit: the per-step counts are estimates, and the loops they do
+/// not count (a model's initialisation solve, the chain's set-up) need room.
 pub const SEGMENT_LOOP_BUDGET: u64 = 16_384;
-/// Workgroup size (reaches WGSL as the `WG_SIZE` override).
+/// Workgroup size of every time-loop kernel (the driver, the session's
+/// passes, the chain; reaches WGSL as the `WG_SIZE` override): 64 fills a
+/// wavefront on AMD and two warps on NVIDIA, and is the size llvmpipe's
+/// 8-wide (AVX2) / 16-wide (AVX-512) lanes split evenly.
 pub const WORKGROUP_SIZE: u32 = 64;
+
+/// The bindings of the driver (`shaders/driver.wgsl`), declared once: the
+/// prelude emits their WGSL declarations, the backend binds by these names.
+pub const DRIVER_BINDINGS: &[Binding] = &[
+    Binding::uniform("cfg", "Config"),
+    Binding::read("params", "array<f32>"),
+    Binding::read("init", "array<f32>"),
+    Binding::read("paths", "array<u32>"),
+    Binding::read("tables", "array<f32>"),
+    Binding::read_write("summary", "array<u32>"),
+    Binding::read_write("traj", "array<f32>"),
+];
+
+/// The layouts every time-loop shader shares, emitted from their Rust
+/// declarations: the uniform block ([`crate::backend::gpu::GpuConfig`]),
+/// the summary words ([`summary`], as `SUM_*`) and the load
+/// ([`crate::plan::PackedLoad`], as `struct Load` and its loader `load_load`).
+pub fn layouts() -> String {
+    let mut s = crate::backend::gpu::GpuConfig::wgsl();
+    s.push_str(&summary::wgsl("SUM_"));
+    s.push_str(&crate::plan::load_wgsl());
+    s
+}
 
 /// WGSL field name of a parameter in the generated `Params` struct: the
 /// lower-case name (`K_se` → `k_se`).
@@ -39,7 +95,8 @@ pub fn param_field_name(name: &str) -> String {
     name.to_ascii_lowercase()
 }
 
-fn f32_lit(v: f64) -> String {
+/// A WGSL f32 literal of `v`.
+pub(crate) fn f32_lit(v: f64) -> String {
     let s = format!("{:?}", v as f32);
     if s.contains('.') || s.contains('e') {
         s
@@ -122,6 +179,9 @@ pub fn prelude(model: ModelId) -> String {
         s.push_str(&format!("    x.{c} = init[{q}u * n + i];\n"));
     }
     s.push_str("    return x;\n}\n");
+    s.push_str(&layouts());
+    let key = crate::backend::gpu::PipelineKey::generic(model, crate::Integrator::Rk4);
+    s.push_str(&override_declarations(&key.constants()));
     s
 }
 
@@ -136,6 +196,7 @@ pub fn module_source(model: ModelId) -> String {
     };
     [
         prelude(model).as_str(),
+        declarations(DRIVER_BINDINGS).as_str(),
         TYPES_WGSL,
         PATHS_WGSL,
         INTEGRATE_WGSL,

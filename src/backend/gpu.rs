@@ -16,16 +16,20 @@ use crate::paths::{PackedPath, PATH_WORDS};
 use crate::plan::Plan;
 use crate::population::Population;
 use crate::protocol::{Integrator, Protocol};
-use crate::shader::{module_source, SEGMENT_LOOP_BUDGET, SUMMARY_WORDS, WORKGROUP_SIZE};
+use crate::shader::{
+    module_source, summary as sw, DRIVER_BINDINGS, SEGMENT_LOOP_BUDGET, SUMMARY_WORDS,
+    WORKGROUP_SIZE,
+};
+use super::kernel::{Binding, Kernel};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-/// The uniform block of one dispatch; mirrors `struct Config` in
-/// `shaders/types.wgsl` (layout checked by a naga test).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct GpuConfig {
+crate::wgsl_struct! {
+/// The uniform block of one dispatch, declared once: the WGSL `struct
+/// Config` of the prelude is generated from it (layout checked by a naga
+/// test, tests/all/shaders.rs).
+pub struct GpuConfig as "Config" {
     /// Muscles in this chunk.
     pub n: u32,
     /// Time steps.
@@ -72,9 +76,10 @@ pub struct GpuConfig {
     /// Load-curve slots: (mode, offset, length, constant's bits).
     pub slots: [[u32; 4]; crate::model::MAX_CURVE_SLOTS],
 }
+}
 
-/// Number of bindings of the compute pipeline.
-pub const N_BINDINGS: u32 = 7;
+/// Number of bindings of the driver ([`DRIVER_BINDINGS`]).
+pub const N_BINDINGS: u32 = DRIVER_BINDINGS.len() as u32;
 
 /// Describes one wgpu adapter.
 #[derive(Debug, Clone)]
@@ -189,16 +194,14 @@ pub fn adapter_requests() -> usize {
     ADAPTER_REQUESTS.load(std::sync::atomic::Ordering::SeqCst)
 }
 
-/// Device, queue, layout and pipeline cache, built once per process.
+/// Device, queue and kernel cache, built once per process.
 pub struct GpuContext {
     info: wgpu::AdapterInfo,
     device: wgpu::Device,
     queue: wgpu::Queue,
-    layout: wgpu::BindGroupLayout,
-    pipeline_layout: wgpu::PipelineLayout,
-    pipelines: Mutex<HashMap<PipelineKey, wgpu::ComputePipeline>>,
-    /// Pipelines of other engines' modules, by label and override constants.
-    named: Mutex<HashMap<(String, Vec<(String, u64)>), wgpu::ComputePipeline>>,
+    pipelines: Mutex<HashMap<PipelineKey, Kernel>>,
+    /// Kernels of other engines' modules, by label and override constants.
+    named: Mutex<HashMap<(String, Vec<(String, u64)>), Kernel>>,
     lost: Arc<Mutex<Option<String>>>,
     uncaptured: Arc<Mutex<Option<String>>>,
 }
@@ -263,41 +266,10 @@ impl GpuContext {
                 *g = Some(e.to_string());
             }
         }));
-        let entry = |binding: u32, ty: wgpu::BufferBindingType| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-        let ro = wgpu::BufferBindingType::Storage { read_only: true };
-        let rw = wgpu::BufferBindingType::Storage { read_only: false };
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("hillbatch layout"),
-            entries: &[
-                entry(0, wgpu::BufferBindingType::Uniform),
-                entry(1, ro),
-                entry(2, ro),
-                entry(3, ro),
-                entry(4, ro),
-                entry(5, rw),
-                entry(6, rw),
-            ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("hillbatch pipeline layout"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
         Ok(GpuContext {
             info,
             device,
             queue,
-            layout,
-            pipeline_layout,
             pipelines: Mutex::new(HashMap::new()),
             named: Mutex::new(HashMap::new()),
             lost,
@@ -312,11 +284,6 @@ impl GpuContext {
     /// The queue.
     pub fn queue(&self) -> &wgpu::Queue {
         &self.queue
-    }
-    /// The bind-group layout of every pipeline from [`GpuContext::compile_wgsl`]:
-    /// binding 0 uniform, 1–4 read-only storage, 5–6 read-write storage.
-    pub fn bind_group_layout(&self) -> &wgpu::BindGroupLayout {
-        &self.layout
     }
     /// The adapter's description.
     pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
@@ -373,27 +340,28 @@ impl GpuContext {
         Ok(())
     }
 
-    /// The compute pipeline for a key (compiled once, then cached).
-    pub fn pipeline(&self, key: PipelineKey) -> Result<wgpu::ComputePipeline> {
+    /// The driver kernel for a key (compiled once, then cached).
+    pub fn pipeline(&self, key: PipelineKey) -> Result<Kernel> {
         if let Some(p) = self.pipelines.lock().unwrap().get(&key) {
             return Ok(p.clone());
         }
-        let pipeline =
+        let kernel =
             self.compile_wgsl(key.model.id(), &module_source(key.model), &key.constants())?;
-        self.pipelines.lock().unwrap().insert(key, pipeline.clone());
-        Ok(pipeline)
+        self.pipelines.lock().unwrap().insert(key, kernel.clone());
+        Ok(kernel)
     }
 
-    /// As [`GpuContext::compile_wgsl`], built once per context: a module whose
-    /// source depends only on `label` is compiled on the first call and the
-    /// pipeline reused after that (for engines outside the driver, such as
-    /// the Günther chain).
+    /// A kernel built once per context: a module whose source depends only
+    /// on `label` is compiled on the first call (entry point `main`,
+    /// workgroup size [`WORKGROUP_SIZE`]) and reused after that (for
+    /// engines outside the driver, such as the Günther chain).
     pub fn cached_wgsl(
         &self,
         label: &str,
+        bindings: &[Binding],
         src: impl FnOnce() -> String,
         constants: &[(&str, f64)],
-    ) -> Result<wgpu::ComputePipeline> {
+    ) -> Result<Kernel> {
         let key = (
             label.to_string(),
             constants
@@ -404,45 +372,22 @@ impl GpuContext {
         if let Some(p) = self.named.lock().unwrap().get(&key) {
             return Ok(p.clone());
         }
-        let pipeline = self.compile_wgsl(label, &src(), constants)?;
-        self.named.lock().unwrap().insert(key, pipeline.clone());
-        Ok(pipeline)
+        let kernel = Kernel::compile(self, label, bindings, &src(), "main", constants, WORKGROUP_SIZE)?;
+        self.named.lock().unwrap().insert(key, kernel.clone());
+        Ok(kernel)
     }
 
-    /// Compiles a complete WGSL module (with the driver's bindings) into a
-    /// pipeline, with values for its override constants; a shader the device
-    /// rejects is an [`Error::GpuValidation`], never a panic.
+    /// Compiles a complete WGSL module with the driver's bindings
+    /// ([`DRIVER_BINDINGS`]) into a kernel, with values for its override
+    /// constants; a shader the device rejects is an [`Error::GpuValidation`],
+    /// never a panic.
     pub fn compile_wgsl(
         &self,
         label: &str,
         src: &str,
         constants: &[(&str, f64)],
-    ) -> Result<wgpu::ComputePipeline> {
-        self.check_lost()?;
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = self
-            .device
-            .create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(label),
-                source: wgpu::ShaderSource::Wgsl(src.into()),
-            });
-        let pipeline = self
-            .device
-            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(label),
-                layout: Some(&self.pipeline_layout),
-                module: &module,
-                entry_point: Some("main"),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants,
-                    zero_initialize_workgroup_memory: false,
-                },
-                cache: None,
-            });
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::GpuValidation(format!("{label}: {e}")));
-        }
-        Ok(pipeline)
+    ) -> Result<Kernel> {
+        Kernel::compile(self, label, DRIVER_BINDINGS, src, "main", constants, WORKGROUP_SIZE)
     }
 
     /// Largest chunk (muscles per dispatch) for a plan, from the device's
@@ -487,12 +432,62 @@ fn per_muscle_bytes(plan: &Plan) -> [u64; 5] {
     ]
 }
 
+/// The driver's device buffers, named as its bindings are.
 struct Buffers {
+    /// Capacities in bytes: params, init, paths, tables, summary, traj.
     cap: [u64; 6],
     cfg: wgpu::Buffer,
-    bufs: Vec<wgpu::Buffer>,
+    params: wgpu::Buffer,
+    init: wgpu::Buffer,
+    paths: wgpu::Buffer,
+    tables: wgpu::Buffer,
+    summary: wgpu::Buffer,
+    traj: wgpu::Buffer,
     staging_summary: wgpu::Buffer,
     staging_traj: wgpu::Buffer,
+}
+
+impl Buffers {
+    fn new(ctx: &GpuContext, cap: [u64; 6]) -> Self {
+        use wgpu::BufferUsages as U;
+        let storage =
+            |label: &str, size: u64, extra: U| super::kernel::buffer(ctx, label, size, U::STORAGE | extra);
+        let staging =
+            |label: &str, size: u64| super::kernel::buffer(ctx, label, size, U::MAP_READ | U::COPY_DST);
+        Buffers {
+            cap,
+            cfg: super::kernel::buffer(
+                ctx,
+                "config",
+                std::mem::size_of::<GpuConfig>() as u64,
+                U::UNIFORM | U::COPY_DST,
+            ),
+            params: storage("params", cap[0], U::COPY_DST),
+            init: storage("init", cap[1], U::COPY_DST),
+            paths: storage("paths", cap[2], U::COPY_DST),
+            tables: storage("tables", cap[3], U::COPY_DST),
+            summary: storage("summary", cap[4], U::COPY_SRC),
+            traj: storage("traj", cap[5], U::COPY_SRC),
+            staging_summary: staging("summary readback", cap[4]),
+            staging_traj: staging("traj readback", cap[5]),
+        }
+    }
+
+    /// The driver's bind group over these buffers.
+    fn bind(&self, ctx: &GpuContext, kernel: &Kernel) -> Result<wgpu::BindGroup> {
+        kernel.bind(
+            ctx,
+            &[
+                ("cfg", &self.cfg),
+                ("params", &self.params),
+                ("init", &self.init),
+                ("paths", &self.paths),
+                ("tables", &self.tables),
+                ("summary", &self.summary),
+                ("traj", &self.traj),
+            ],
+        )
+    }
 }
 
 /// The `gpu` backend.
@@ -536,69 +531,28 @@ impl GpuBackend {
         &self.ctx
     }
 
-    fn ensure_buffers(&mut self, need: [u64; 6]) {
+    fn ensure_buffers(&mut self, need: [u64; 6]) -> &Buffers {
         let fits = self
             .buffers
             .as_ref()
             .is_some_and(|b| b.cap.iter().zip(&need).all(|(c, n)| c >= n));
-        if fits {
-            return;
-        }
-        let d = &self.ctx.device;
-        let mut cap = need;
-        if let Some(b) = &self.buffers {
-            for k in 0..6 {
-                cap[k] = cap[k].max(b.cap[k]);
+        if !fits {
+            let mut cap = need;
+            if let Some(b) = &self.buffers {
+                for k in 0..6 {
+                    cap[k] = cap[k].max(b.cap[k]);
+                }
             }
+            let cap = cap.map(|c| c.max(16).next_multiple_of(16));
+            self.buffers = Some(Buffers::new(&self.ctx, cap));
         }
-        let cap = cap.map(|c| c.max(16).next_multiple_of(16));
-        let storage = |label: &str, size: u64, extra: wgpu::BufferUsages| {
-            d.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage: wgpu::BufferUsages::STORAGE | extra,
-                mapped_at_creation: false,
-            })
-        };
-        let cd = wgpu::BufferUsages::COPY_DST;
-        let cs = wgpu::BufferUsages::COPY_SRC;
-        let bufs = vec![
-            storage("params", cap[0], cd),
-            storage("init", cap[1], cd),
-            storage("paths", cap[2], cd),
-            storage("tables", cap[3], cd),
-            storage("summary", cap[4], cs),
-            storage("traj", cap[5], cs),
-        ];
-        let cfg = d.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("config"),
-            size: std::mem::size_of::<GpuConfig>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | cd,
-            mapped_at_creation: false,
-        });
-        let staging = |label: &str, size: u64| {
-            d.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage: wgpu::BufferUsages::MAP_READ | cd,
-                mapped_at_creation: false,
-            })
-        };
-        let staging_summary = staging("summary readback", cap[4]);
-        let staging_traj = staging("traj readback", cap[5]);
-        self.buffers = Some(Buffers {
-            cap,
-            cfg,
-            bufs,
-            staging_summary,
-            staging_traj,
-        });
+        self.buffers.as_ref().unwrap()
     }
 
     /// The trajectory buffer (layout `[(record * n_channels + channel) * m + j]`
     /// for the last chunk of `m` muscles), once a run has allocated it.
     pub(crate) fn traj_buffer(&self) -> Option<&wgpu::Buffer> {
-        self.buffers.as_ref().map(|b| &b.bufs[5])
+        self.buffers.as_ref().map(|b| &b.traj)
     }
 
     pub(crate) fn read(&self, buf: &wgpu::Buffer, bytes: u64) -> Result<Vec<u32>> {
@@ -673,12 +627,8 @@ pub fn steps_per_segment(plan: &Plan) -> u32 {
         (64 - points.leading_zeros()) as u64 + 2
     };
     let lookups = 2 + crate::model::MAX_CURVE_SLOTS as u64;
-    // a model's own loops per derivative (degroote2016's damped Newton solve)
-    let own: u64 = match plan.model {
-        ModelId::DeGroote2016 => crate::models::degroote2016::NEWTON_ITERS as u64 + 1,
-        ModelId::Millard2012 => crate::models::millard2012::LOOPS_PER_DERIV,
-        _ => 0,
-    };
+    // a model's own loops per derivative (Model::GPU_LOOPS_PER_DERIV)
+    let own: u64 = crate::models::with_model!(plan.model, M => <M as crate::model::Model>::GPU_LOOPS_PER_DERIV);
     let per_step = 4
         + plan.channels.len() as u64
         + plan.substeps as u64 * (2 + stages * (own + lookups * bisect));
@@ -732,6 +682,160 @@ pub(crate) fn load_words(l: &crate::plan::PackedLoad<f64>) -> [u32; crate::plan:
     l.words().map(|v| (v as f32).to_bits())
 }
 
+/// Packs the length paths, drive paths and loads of muscles `lo..hi` into
+/// `words` (see [`pack_soa`]) and returns their (base, stride) in that order,
+/// as [`GpuConfig::for_plan`] takes them.
+pub(crate) fn pack_inputs(plan: &Plan, lo: usize, hi: usize, words: &mut Vec<u32>) -> [(u32, u32); 3] {
+    let len = pack_soa(plan.length.len(), |i| path_words(&plan.length[i]), lo, hi, words);
+    let drv = pack_soa(plan.drive.len(), |i| path_words(&plan.drive[i]), lo, hi, words);
+    let load = pack_soa(plan.loads.len(), |i| load_words(&plan.loads[i]), lo, hi, words);
+    [len, drv, load]
+}
+
+/// Columns `lo..hi` of each column, concatenated, in f32.
+fn columns_f32(cols: &[Vec<f64>], lo: usize, hi: usize) -> Vec<f32> {
+    cols.iter()
+        .flat_map(|c| c[lo..hi].iter().map(|&v| v as f32))
+        .collect()
+}
+
+/// One muscle's summary and trajectory from the words read back for a
+/// chunk of `m` muscles (`traj` empty when trajectories stay on the device).
+fn unpack_muscle(
+    sum: &[u32],
+    traj: &[u32],
+    m: usize,
+    j: usize,
+    (nrec, nch): (usize, usize),
+) -> (MuscleSummary<f32>, Vec<f32>) {
+    let u = |k: usize| sum[k * m + j];
+    let w = |k: usize| f32::from_bits(u(k));
+    let s = MuscleSummary {
+        peak_force: w(sw::PEAK),
+        time_of_peak: w(sw::T_PEAK),
+        final_force: w(sw::FINAL_FORCE),
+        impulse: w(sw::IMPULSE),
+        final_state: std::array::from_fn::<f32, MAX_STATE, _>(|q| w(sw::STATE + q)),
+        status: u(sw::STATUS),
+        step: u(sw::DIV_STEP),
+        clamped_steps: u(sw::CLAMPED),
+    };
+    let tj = if traj.is_empty() {
+        Vec::new()
+    } else {
+        (0..nrec * nch)
+            .map(|rc| f32::from_bits(traj[rc * m + j]))
+            .collect()
+    };
+    (s, tj)
+}
+
+impl GpuBackend {
+    /// Allocates (or reuses) the buffers for chunks of `chunk` muscles and
+    /// uploads the plan's tables.
+    fn prepare(&mut self, plan: &Plan, chunk: usize) {
+        let per = per_muscle_bytes(plan);
+        let m0 = chunk.min(plan.n) as u64;
+        let tables: Vec<f32> = plan.tables.data.iter().map(|&v| v as f32).collect();
+        let shared_paths = (plan.length.len() == 1) as u64 + (plan.drive.len() == 1) as u64;
+        let paths_bytes =
+            m0 * per[2] + shared_paths * PATH_WORDS as u64 * 4 + crate::plan::LOAD_WORDS as u64 * 4;
+        let ctx = self.ctx.clone();
+        let b = self.ensure_buffers([
+            m0 * per[0],
+            m0 * per[1],
+            paths_bytes,
+            (tables.len().max(1) * 4) as u64,
+            m0 * per[3],
+            m0 * per[4],
+        ]);
+        if !tables.is_empty() {
+            ctx.queue.write_buffer(&b.tables, 0, bytemuck::cast_slice(&tables));
+        }
+    }
+
+    /// Uploads the parameters, initial states, paths and loads of muscles
+    /// `lo..hi` and returns their uniform block.
+    fn upload_chunk(&self, plan: &Plan, lo: usize, hi: usize) -> GpuConfig {
+        let (b, q, pop) = (self.buffers.as_ref().unwrap(), &self.ctx.queue, plan.pop);
+        let prm = columns_f32(pop.params(), lo, hi);
+        q.write_buffer(&b.params, 0, bytemuck::cast_slice(&prm));
+        if let Some(cols) = pop.initial_state() {
+            let init = columns_f32(cols, lo, hi);
+            if !init.is_empty() {
+                q.write_buffer(&b.init, 0, bytemuck::cast_slice(&init));
+            }
+        }
+        let mut words = Vec::new();
+        let bases = pack_inputs(plan, lo, hi, &mut words);
+        q.write_buffer(&b.paths, 0, bytemuck::cast_slice(&words));
+        let has_init = pop.initial_state().is_some();
+        GpuConfig::for_plan(plan, hi - lo, has_init, pop.params().len(), bases)
+    }
+
+    /// Runs one uploaded chunk of `m` muscles over its time segments and
+    /// reads back the summary words and (unless they stay on the device)
+    /// the trajectory words.
+    fn run_chunk(
+        &self,
+        plan: &Plan,
+        kernel: &Kernel,
+        bind: &wgpu::BindGroup,
+        cfg: GpuConfig,
+    ) -> Result<(Vec<u32>, Vec<u32>)> {
+        let b = self.buffers.as_ref().unwrap();
+        let m = cfg.n as usize;
+        let sum_bytes = (SUMMARY_WORDS * m * 4) as u64;
+        let traj_bytes = if self.keep_traj_on_device {
+            0
+        } else {
+            (plan.n_records as usize * plan.channels.len() * m * 4) as u64
+        };
+        // one submission per time segment (the uniform block changes
+        // between them), the copies after the last
+        kernel.run_segments(
+            &self.ctx,
+            bind,
+            m,
+            (plan.steps, steps_per_segment(plan)),
+            |k_begin, k_end| {
+                let mut c = cfg;
+                (c.k_begin, c.k_end) = (k_begin, k_end);
+                self.ctx.queue.write_buffer(&b.cfg, 0, bytemuck::bytes_of(&c));
+            },
+            |enc| {
+                enc.copy_buffer_to_buffer(&b.summary, 0, &b.staging_summary, 0, sum_bytes);
+                if traj_bytes > 0 {
+                    enc.copy_buffer_to_buffer(&b.traj, 0, &b.staging_traj, 0, traj_bytes);
+                }
+            },
+        )?;
+        let sum = self.read(&b.staging_summary, sum_bytes)?;
+        let traj = if traj_bytes > 0 {
+            self.read(&b.staging_traj, traj_bytes)?
+        } else {
+            Vec::new()
+        };
+        Ok((sum, traj))
+    }
+}
+
+/// Every muscle of a chunk starting at `lo` must have reached the last
+/// step: an adapter that cut the time loop short (a loop limit) must not
+/// pass for a result.
+fn check_reached(sum: &[u32], m: usize, lo: usize, steps: u32) -> Result<()> {
+    let reached = |j: usize| sum[sw::REACHED * m + j];
+    match (0..m).find(|&j| reached(j) != steps) {
+        None => Ok(()),
+        Some(j) => Err(Error::Device(format!(
+            "muscle {}: the GPU stopped the time loop at step {} of {steps} \
+             (the adapter's loop limit?); run on a CPU backend or report this",
+            lo + j,
+            reached(j),
+        ))),
+    }
+}
+
 impl Backend for GpuBackend {
     fn name(&self) -> &'static str {
         "gpu"
@@ -745,210 +849,27 @@ impl Backend for GpuBackend {
         proto: &Protocol,
         progress: Progress,
     ) -> Result<Results> {
-        let t0 = Instant::now();
-        let plan = Plan::new(pop, proto)?;
-        let pipeline = self.ctx.pipeline(PipelineKey::of(&plan))?;
+        let (t0, plan) = (Instant::now(), Plan::new(pop, proto)?);
+        let kernel = self.ctx.pipeline(PipelineKey::of(&plan))?;
         let chunk = self.ctx.max_chunk(&plan)?.min(self.chunk_limit).max(1);
-        let n = plan.n;
-        let info = plan.model.info();
-        let np = pop.params().len();
-        let ns = info.states.len();
-        let nch = plan.channels.len();
-        let nrec = plan.n_records as usize;
-        let tables: Vec<f32> = plan.tables.data.iter().map(|&v| v as f32).collect();
-        let per = per_muscle_bytes(&plan);
-        let m0 = chunk.min(n) as u64;
-        let tables_bytes = (tables.len().max(1) * 4) as u64;
-        let shared_paths = (plan.length.len() == 1) as u64 + (plan.drive.len() == 1) as u64;
-        let paths_bytes =
-            m0 * per[2] + shared_paths * PATH_WORDS as u64 * 4 + crate::plan::LOAD_WORDS as u64 * 4;
-        self.ensure_buffers([
-            m0 * per[0],
-            m0 * per[1],
-            paths_bytes,
-            tables_bytes,
-            m0 * per[3],
-            m0 * per[4],
-        ]);
-        let b = self.buffers.as_ref().unwrap();
-        let q = &self.ctx.queue;
-        if !tables.is_empty() {
-            q.write_buffer(&b.bufs[3], 0, bytemuck::cast_slice(&tables));
+        self.prepare(&plan, chunk);
+        let bind = self.buffers.as_ref().unwrap().bind(&self.ctx, &kernel)?;
+        let shape = (plan.n_records as usize, plan.channels.len());
+        let mut out: Vec<(MuscleSummary<f32>, Vec<f32>)> = Vec::with_capacity(plan.n);
+        for lo in (0..plan.n).step_by(chunk) {
+            let hi = (lo + chunk).min(plan.n);
+            let cfg = self.upload_chunk(&plan, lo, hi);
+            let (sum, traj) = self.run_chunk(&plan, &kernel, &bind, cfg)?;
+            check_reached(&sum, hi - lo, lo, plan.steps)?;
+            out.extend((0..hi - lo).map(|j| unpack_muscle(&sum, &traj, hi - lo, j, shape)));
+            progress(hi, plan.n);
         }
-        let bind = self
-            .ctx
-            .device
-            .create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("hillbatch bind group"),
-                layout: &self.ctx.layout,
-                entries: &std::iter::once(b.cfg.as_entire_binding())
-                    .chain(b.bufs.iter().map(|x| x.as_entire_binding()))
-                    .enumerate()
-                    .map(|(k, resource)| wgpu::BindGroupEntry {
-                        binding: k as u32,
-                        resource,
-                    })
-                    .collect::<Vec<_>>(),
-            });
-        let mut out: Vec<(MuscleSummary<f32>, Vec<f32>)> = Vec::with_capacity(n);
-        let mut lo = 0usize;
-        while lo < n {
-            let hi = (lo + chunk).min(n);
-            let m = hi - lo;
-            // upload this chunk's parameters, initial states and paths
-            let mut prm = Vec::with_capacity(np * m);
-            for col in pop.params() {
-                prm.extend(col[lo..hi].iter().map(|&v| v as f32));
-            }
-            q.write_buffer(&b.bufs[0], 0, bytemuck::cast_slice(&prm));
-            let has_init = pop.initial_state().is_some();
-            if let Some(cols) = pop.initial_state() {
-                let mut init = Vec::with_capacity(ns * m);
-                for col in cols {
-                    init.extend(col[lo..hi].iter().map(|&v| v as f32));
-                }
-                if !init.is_empty() {
-                    q.write_buffer(&b.bufs[1], 0, bytemuck::cast_slice(&init));
-                }
-            }
-            let mut words = Vec::new();
-            let (len_base, len_stride) = pack_soa(
-                plan.length.len(),
-                |i| path_words(&plan.length[i]),
-                lo,
-                hi,
-                &mut words,
-            );
-            let (drv_base, drv_stride) = pack_soa(
-                plan.drive.len(),
-                |i| path_words(&plan.drive[i]),
-                lo,
-                hi,
-                &mut words,
-            );
-            let (load_base, load_stride) = pack_soa(
-                plan.loads.len(),
-                |i| load_words(&plan.loads[i]),
-                lo,
-                hi,
-                &mut words,
-            );
-            q.write_buffer(&b.bufs[2], 0, bytemuck::cast_slice(&words));
-            let cfg = GpuConfig::for_plan(
-                &plan,
-                m,
-                has_init,
-                np,
-                [
-                    (len_base, len_stride),
-                    (drv_base, drv_stride),
-                    (load_base, load_stride),
-                ],
-            );
-            // dispatch the time segments, one submission each (the uniform
-            // block changes between them), then copy back
-            let scope = self
-                .ctx
-                .device
-                .push_error_scope(wgpu::ErrorFilter::Validation);
-            let seg = steps_per_segment(&plan);
-            let mut k0 = 0u32;
-            let mut enc = loop {
-                let k1 = k0.saturating_add(seg).min(plan.steps);
-                let cfg = GpuConfig {
-                    k_begin: k0,
-                    k_end: k1,
-                    ..cfg
-                };
-                q.write_buffer(&b.cfg, 0, bytemuck::bytes_of(&cfg));
-                let mut enc =
-                    self.ctx
-                        .device
-                        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                            label: Some("hillbatch run"),
-                        });
-                {
-                    let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                        label: Some("hillbatch"),
-                        timestamp_writes: None,
-                    });
-                    pass.set_pipeline(&pipeline);
-                    pass.set_bind_group(0, &bind, &[]);
-                    pass.dispatch_workgroups((m as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
-                }
-                if k1 >= plan.steps {
-                    break enc;
-                }
-                q.submit(Some(enc.finish()));
-                k0 = k1;
-            };
-            let sum_bytes = (SUMMARY_WORDS * m * 4) as u64;
-            let traj_bytes = if self.keep_traj_on_device {
-                0
-            } else {
-                (nrec * nch * m * 4) as u64
-            };
-            enc.copy_buffer_to_buffer(&b.bufs[4], 0, &b.staging_summary, 0, sum_bytes);
-            if traj_bytes > 0 {
-                enc.copy_buffer_to_buffer(&b.bufs[5], 0, &b.staging_traj, 0, traj_bytes);
-            }
-            q.submit(Some(enc.finish()));
-            if let Some(e) = pollster::block_on(scope.pop()) {
-                return Err(Error::GpuValidation(e.to_string()));
-            }
-            self.ctx.check_lost()?;
-            let sum = self.read(&b.staging_summary, sum_bytes)?;
-            let traj = if traj_bytes > 0 {
-                self.read(&b.staging_traj, traj_bytes)?
-            } else {
-                Vec::new()
-            };
-            // every muscle must have reached the last step: an adapter that
-            // cut the time loop short (a loop limit) must not pass for a result
-            if let Some(j) = (0..m).find(|&j| sum[14 * m + j] != plan.steps) {
-                return Err(Error::Device(format!(
-                    "muscle {}: the GPU stopped the time loop at step {} of {} \
-                     (the adapter's loop limit?); run on a CPU backend or report this",
-                    lo + j,
-                    sum[14 * m + j],
-                    plan.steps
-                )));
-            }
-            for j in 0..m {
-                let w = |k: usize| f32::from_bits(sum[k * m + j]);
-                let mut st = [0.0f32; MAX_STATE];
-                for (q, v) in st.iter_mut().enumerate() {
-                    *v = w(4 + q);
-                }
-                let s = MuscleSummary {
-                    peak_force: w(0),
-                    time_of_peak: w(1),
-                    final_force: w(2),
-                    impulse: w(3),
-                    final_state: st,
-                    status: sum[8 * m + j],
-                    step: sum[9 * m + j],
-                    clamped_steps: sum[19 * m + j],
-                };
-                let mut tj = vec![0.0f32; if traj_bytes > 0 { nrec * nch } else { 0 }];
-                for r in 0..if traj_bytes > 0 { nrec } else { 0 } {
-                    for c in 0..nch {
-                        tj[r * nch + c] = f32::from_bits(traj[(r * nch + c) * m + j]);
-                    }
-                }
-                out.push((s, tj));
-            }
-            lo = hi;
-            progress(lo, n);
-        }
-        let mut r = if self.keep_traj_on_device {
+        let mut p = plan.clone();
+        if self.keep_traj_on_device {
             // trajectories stayed on the device (gpu_reduce)
-            let mut p = plan.clone();
             p.channels.clear();
-            super::cpu::assemble_results(&p, out, "gpu", self.device())
-        } else {
-            super::cpu::assemble_results(&plan, out, "gpu", self.device())
-        };
+        }
+        let mut r = super::cpu::assemble_results(&p, out, "gpu", self.device());
         r.seconds = t0.elapsed().as_secs_f64();
         Ok(r)
     }

@@ -17,6 +17,7 @@
 //! round-off of a bin edge may land in the neighbouring bin.
 
 use super::gpu::GpuBackend;
+use super::kernel::{buffer, declarations, Binding, Kernel};
 use super::Backend;
 use crate::error::{Error, Result};
 use crate::montecarlo::stats::Moments;
@@ -43,7 +44,7 @@ pub struct RowPartials {
 /// The gpu backend plus the reduction pipeline.
 pub struct GpuReducer {
     backend: GpuBackend,
-    pipeline: Option<(usize, wgpu::ComputePipeline)>,
+    kernel: Option<(usize, Kernel)>,
 }
 
 impl std::fmt::Debug for GpuReducer {
@@ -52,11 +53,42 @@ impl std::fmt::Debug for GpuReducer {
     }
 }
 
-/// WGSL prelude of the reduction: the number of bins.
+crate::wgsl_struct! {
+/// The reduction's uniform block, declared once (`struct ReduceCfg` of
+/// `shaders/reduce.wgsl` is generated from it).
+struct ReduceCfg as "ReduceCfg" {
+    /// Muscles in the chunk.
+    pub m: u32,
+    /// (record, channel) rows.
+    pub rows: u32,
+    /// Blocks of [`REDUCE_BLOCK`] muscles.
+    pub blocks: u32,
+    /// Padding.
+    pub pad: u32,
+}
+}
+
+/// The reduction's bindings: its uniform block, the backend's trajectory
+/// buffer, the valid-muscle mask, the shifts, the histogram edges, the
+/// per-(row, workgroup) partials and the per-row histogram counts.
+pub const REDUCE_BINDINGS: &[Binding] = &[
+    Binding::uniform("rcfg", "ReduceCfg"),
+    Binding::read("traj", "array<f32>"),
+    Binding::read("mask", "array<u32>"),
+    Binding::read("shift", "array<f32>"),
+    Binding::read("edges", "array<vec2<f32>>"),
+    Binding::read_write("partials", "array<f32>"),
+    Binding::read_write("hist", "array<atomic<u32>>"),
+];
+
+/// WGSL prelude of the reduction: the number of bins, the uniform block and
+/// the bindings.
 pub fn prelude(bins: usize) -> String {
     format!(
-        "const NB: u32 = {bins}u;\nconst NB_SLOTS: u32 = {}u;\n",
-        bins + 2
+        "const NB: u32 = {bins}u;\nconst NB_SLOTS: u32 = {}u;\n{}{}",
+        bins + 2,
+        ReduceCfg::wgsl(),
+        declarations(REDUCE_BINDINGS)
     )
 }
 
@@ -65,7 +97,7 @@ impl GpuReducer {
     pub fn new(backend: GpuBackend) -> Self {
         GpuReducer {
             backend,
-            pipeline: None,
+            kernel: None,
         }
     }
     /// The backend (for full-trajectory runs, e.g. a pilot).
@@ -84,38 +116,28 @@ impl GpuReducer {
             .max(1))
     }
 
-    fn pipeline(&mut self, bins: usize) -> Result<wgpu::ComputePipeline> {
-        if let Some((b, p)) = &self.pipeline {
+    fn kernel(&mut self, bins: usize) -> Result<Kernel> {
+        if let Some((b, k)) = &self.kernel {
             if *b == bins {
-                return Ok(p.clone());
+                return Ok(k.clone());
             }
         }
-        let ctx = self.backend.context();
-        ctx.check_lost()?;
-        let d = ctx.device();
         let src = format!(
             "{}{}",
             prelude(bins),
             include_str!("../../shaders/reduce.wgsl")
         );
-        let scope = d.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("reduce"),
-            source: wgpu::ShaderSource::Wgsl(src.into()),
-        });
-        let p = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("reduce"),
-            layout: None,
-            module: &module,
-            entry_point: Some("reduce"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::GpuValidation(format!("reduce: {e}")));
-        }
-        self.pipeline = Some((bins, p.clone()));
-        Ok(p)
+        let k = Kernel::compile(
+            self.backend.context(),
+            "reduce",
+            REDUCE_BINDINGS,
+            &src,
+            "reduce",
+            &[],
+            256,
+        )?;
+        self.kernel = Some((bins, k.clone()));
+        Ok(k)
     }
 
     /// Runs one chunk (at most [`GpuReducer::max_chunk`] muscles) and
@@ -161,95 +183,67 @@ impl GpuReducer {
                 "{rows} (record, channel) rows: at most 65535 (record fewer or use a larger `every`)"
             )));
         }
-        let pipeline = self.pipeline(bins)?;
+        let kernel = self.kernel(bins)?;
         let ctx = self.backend.context().clone();
-        let d = ctx.device();
-        let q = ctx.queue();
         let traj = self
             .backend
             .traj_buffer()
             .ok_or_else(|| Error::Device("no trajectory buffer after the run".into()))?;
         use wgpu::util::DeviceExt;
+        use wgpu::BufferUsages as U;
         let blocks = m.div_ceil(REDUCE_BLOCK);
         let mask: Vec<u32> = res
             .status
             .iter()
             .map(|s| (*s == Status::Ok) as u32)
             .collect();
-        let cfg = [m as u32, rows as u32, blocks as u32, 0];
-        let init = |label: &str, bytes: &[u8], usage: wgpu::BufferUsages| {
-            d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents: bytes,
-                usage,
-            })
+        let cfg = ReduceCfg {
+            m: m as u32,
+            rows: rows as u32,
+            blocks: blocks as u32,
+            pad: 0,
         };
-        let st = wgpu::BufferUsages::STORAGE;
-        let cfg_buf = init(
-            "reduce cfg",
-            bytemuck::cast_slice(&cfg),
-            wgpu::BufferUsages::UNIFORM,
-        );
-        let mask_buf = init("reduce mask", bytemuck::cast_slice(&mask), st);
-        let shift_buf = init("reduce shift", bytemuck::cast_slice(shift), st);
-        let edge_buf = init("reduce edges", bytemuck::cast_slice(edges), st);
+        let init = |label: &str, bytes: &[u8], usage: U| {
+            ctx.device()
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(label),
+                    contents: bytes,
+                    usage,
+                })
+        };
+        let cfg_buf = init("reduce cfg", bytemuck::bytes_of(&cfg), U::UNIFORM);
+        let mask_buf = init("reduce mask", bytemuck::cast_slice(&mask), U::STORAGE);
+        let shift_buf = init("reduce shift", bytemuck::cast_slice(shift), U::STORAGE);
+        let edge_buf = init("reduce edges", bytemuck::cast_slice(edges), U::STORAGE);
         let part_bytes = (rows * blocks * 5 * 4) as u64;
         let hist_bytes = (rows * (bins + 2) * 4) as u64;
-        let out = |label: &str, size: u64, usage: wgpu::BufferUsages| {
-            d.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage,
-                mapped_at_creation: false,
-            })
-        };
-        let cs = wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
-        let part_buf = out("reduce partials", part_bytes, st | cs);
-        let hist_buf = out("reduce hist", hist_bytes, st | cs);
-        let rb = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
-        let part_rb = out("reduce partials readback", part_bytes, rb);
-        let hist_rb = out("reduce hist readback", hist_bytes, rb);
-        let layout = pipeline.get_bind_group_layout(0);
-        let bind = d.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("reduce"),
-            layout: &layout,
-            entries: &[
-                cfg_buf.as_entire_binding(),
-                traj.as_entire_binding(),
-                mask_buf.as_entire_binding(),
-                shift_buf.as_entire_binding(),
-                edge_buf.as_entire_binding(),
-                part_buf.as_entire_binding(),
-                hist_buf.as_entire_binding(),
-            ]
-            .into_iter()
-            .enumerate()
-            .map(|(k, resource)| wgpu::BindGroupEntry {
-                binding: k as u32,
-                resource,
-            })
-            .collect::<Vec<_>>(),
-        });
-        let scope = d.push_error_scope(wgpu::ErrorFilter::Validation);
-        let mut enc = d.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("reduce"),
-        });
-        enc.clear_buffer(&hist_buf, 0, None);
-        {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("reduce"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&pipeline);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.dispatch_workgroups(blocks as u32, rows as u32, 1);
-        }
-        enc.copy_buffer_to_buffer(&part_buf, 0, &part_rb, 0, part_bytes);
-        enc.copy_buffer_to_buffer(&hist_buf, 0, &hist_rb, 0, hist_bytes);
-        q.submit(Some(enc.finish()));
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::GpuValidation(format!("reduce: {e}")));
-        }
+        let out = U::STORAGE | U::COPY_SRC | U::COPY_DST;
+        let part_buf = buffer(&ctx, "reduce partials", part_bytes, out);
+        let hist_buf = buffer(&ctx, "reduce hist", hist_bytes, out);
+        let rb = U::MAP_READ | U::COPY_DST;
+        let part_rb = buffer(&ctx, "reduce partials readback", part_bytes, rb);
+        let hist_rb = buffer(&ctx, "reduce hist readback", hist_bytes, rb);
+        let bind = kernel.bind(
+            &ctx,
+            &[
+                ("rcfg", &cfg_buf),
+                ("traj", traj),
+                ("mask", &mask_buf),
+                ("shift", &shift_buf),
+                ("edges", &edge_buf),
+                ("partials", &part_buf),
+                ("hist", &hist_buf),
+            ],
+        )?;
+        // one workgroup per (block, row): rows <= 65535 (checked above)
+        Kernel::run_passes(
+            &ctx,
+            &[(&kernel, &bind, [blocks as u32, rows as u32, 1])],
+            |enc| {
+                enc.copy_buffer_to_buffer(&part_buf, 0, &part_rb, 0, part_bytes);
+                enc.copy_buffer_to_buffer(&hist_buf, 0, &hist_rb, 0, hist_bytes);
+            },
+        )?;
         let part = self.backend.read(&part_rb, part_bytes)?;
         let hist = self.backend.read(&hist_rb, hist_bytes)?;
         let f = |k: usize| f32::from_bits(part[k]) as f64;

@@ -4,6 +4,7 @@
 pub mod cpu;
 pub mod gpu;
 pub mod gpu_reduce;
+pub mod kernel;
 
 use crate::error::Result;
 use crate::population::Population;

@@ -8,6 +8,8 @@ use super::{
     P_L_M_OPT, P_M, P_NU_ASC, P_NU_DES, P_Q, P_S_ECC, ROS2_GAMMA, TINY,
 };
 use crate::backend::gpu::GpuContext;
+use crate::backend::kernel::{buffer, declarations, override_declarations, Binding};
+use crate::shader::{f32_lit, SEGMENT_LOOP_BUDGET as LOOP_BUDGET, WORKGROUP_SIZE};
 use crate::error::{Error, Result};
 use crate::integrate::{STATUS_DIVERGED, STATUS_OK};
 use crate::model::DIVERGENCE_FACTOR;
@@ -19,18 +21,10 @@ pub const CHAIN_WGSL: &str = include_str!("../../shaders/gunther2012_chain.wgsl"
 /// Words per chain in the summary buffer: 9 summary words, then the state
 /// (d, w) carried from one dispatch to the next.
 pub const SUMMARY_WORDS: usize = 9 + 2 * MAX_CE;
-/// Loop iterations one invocation may run: Mesa's llvmpipe stops every loop
-/// of an invocation after 65 535 iterations in all (`LP_MAX_TGSI_LOOP_ITERATIONS`),
-/// so the time loop is split into dispatches that stay below this budget
-/// (half the limit: the count of the compiled loops is an estimate).
-pub const LOOP_BUDGET: u64 = 30_000;
-/// Workgroup size (the `WG_SIZE` override).
-pub const WORKGROUP_SIZE: u32 = 64;
-
-/// The uniform block; mirrors `struct Config` in the chain shader.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct ChainGpuConfig {
+crate::wgsl_struct! {
+/// The uniform block, declared once: the chain shader's `struct Config` is
+/// generated from it into the prelude.
+pub struct ChainGpuConfig as "Config" {
     /// Chains in this chunk.
     pub n: u32,
     /// Output steps.
@@ -56,21 +50,28 @@ pub struct ChainGpuConfig {
     /// Padding.
     pub pad3: f32,
 }
-
-fn f32_lit(v: f64) -> String {
-    let s = format!("{:?}", v as f32);
-    if s.contains('.') || s.contains('e') {
-        s
-    } else {
-        format!("{s}.0")
-    }
 }
+
+/// The chain kernel's bindings, declared once (the prelude emits their
+/// WGSL declarations; the host binds by these names): the uniform block;
+/// the parameters `[chain * N_PARAMS + k]`; the recorded channel codes; the
+/// summaries and the state between dispatches `[chain * SUMMARY_WORDS + k]`;
+/// the trajectories `[(chain * n_records + record) * n_channels + channel]`.
+pub const CHAIN_BINDINGS: &[Binding] = &[
+    Binding::uniform("cfg", "Config"),
+    Binding::read("params", "array<f32>"),
+    Binding::read("chan", "array<u32>"),
+    Binding::read_write("summary", "array<u32>"),
+    Binding::read_write("traj", "array<f32>"),
+];
 
 /// The generated prelude: every constant from its Rust home.
 pub fn prelude() -> String {
     let mut s =
         String::from("// generated from the Rust constants by src/chain/gpu.rs: do not edit\n");
-    s.push_str(&format!("override WG_SIZE: u32 = {WORKGROUP_SIZE}u;\n"));
+    s.push_str(&override_declarations(&[("WG_SIZE", WORKGROUP_SIZE as f64)]));
+    s.push_str(&ChainGpuConfig::wgsl());
+    s.push_str(&declarations(CHAIN_BINDINGS));
     let u = |s: &mut String, n: &str, v: usize| s.push_str(&format!("const {n}: u32 = {v}u;\n"));
     u(&mut s, "MAX_CE", MAX_CE);
     u(&mut s, "N_PARAMS", N_PARAMS);
@@ -111,10 +112,6 @@ pub fn module_source() -> String {
     format!("{}\n{}", prelude(), CHAIN_WGSL)
 }
 
-fn read(ctx: &GpuContext, buf: &wgpu::Buffer, bytes: u64) -> Result<Vec<u32>> {
-    ctx.read_buffer(buf, bytes)
-}
-
 /// Runs every chain on the GPU of `ctx` (f32, fixed-step ROS2 with the
 /// protocol's `substeps`); chunks to the device's binding and dispatch limits.
 pub fn run_gpu(
@@ -124,8 +121,9 @@ pub fn run_gpu(
 ) -> Result<ChainResults> {
     let t0 = Instant::now();
     let (names, codes) = prepare(pop, proto)?;
-    let pipeline = ctx.cached_wgsl(
+    let kernel = ctx.cached_wgsl(
         super::CHAIN_ID,
+        CHAIN_BINDINGS,
         module_source,
         &[("WG_SIZE", WORKGROUP_SIZE as f64)],
     )?;
@@ -148,51 +146,32 @@ pub fn run_gpu(
     }
     let by_dispatch = lim.max_compute_workgroups_per_dimension as usize * WORKGROUP_SIZE as usize;
     let chunk = ((binding / per) as usize).min(by_dispatch).min(n).max(1);
-    let storage = |label: &str, size: u64, usage: wgpu::BufferUsages| {
-        dev.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size: size.max(16).next_multiple_of(16),
-            usage,
-            mapped_at_creation: false,
-        })
-    };
-    let s_in = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
-    let s_out = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
-    let rd = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
-    let cfg_buf = dev.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("chain config"),
-        size: std::mem::size_of::<ChainGpuConfig>() as u64,
-        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    let prm_buf = storage("chain params", (chunk * N_PARAMS * 4) as u64, s_in);
-    let chan_buf = storage("chain channels", (nch.max(1) * 4) as u64, s_in);
-    let dummy3 = storage("chain unused 3", 16, s_in);
-    let dummy4 = storage("chain unused 4", 16, s_in);
+    use wgpu::BufferUsages as U;
+    let (s_in, s_out) = (U::STORAGE | U::COPY_DST, U::STORAGE | U::COPY_SRC);
+    let cfg_bytes = std::mem::size_of::<ChainGpuConfig>() as u64;
+    let cfg_buf = buffer(ctx, "chain config", cfg_bytes, U::UNIFORM | U::COPY_DST);
+    let prm_buf = buffer(ctx, "chain params", (chunk * N_PARAMS * 4) as u64, s_in);
+    let chan_buf = buffer(ctx, "chain channels", (nch.max(1) * 4) as u64, s_in);
     let sum_bytes_max = (chunk * SUMMARY_WORDS * 4) as u64;
     let traj_bytes_max = chunk as u64 * per_traj;
-    let sum_buf = storage("chain summary", sum_bytes_max, s_out);
-    let traj_buf = storage("chain traj", traj_bytes_max, s_out);
-    let sum_stage = storage("chain summary readback", sum_bytes_max, rd);
-    let traj_stage = storage("chain traj readback", traj_bytes_max, rd);
+    let sum_buf = buffer(ctx, "chain summary", sum_bytes_max, s_out);
+    let traj_buf = buffer(ctx, "chain traj", traj_bytes_max, s_out);
+    let rd = U::MAP_READ | U::COPY_DST;
+    let sum_stage = buffer(ctx, "chain summary readback", sum_bytes_max, rd);
+    let traj_stage = buffer(ctx, "chain traj readback", traj_bytes_max, rd);
     if nch > 0 {
         q.write_buffer(&chan_buf, 0, bytemuck::cast_slice(&codes));
     }
-    let bufs = [
-        &cfg_buf, &prm_buf, &chan_buf, &dummy3, &dummy4, &sum_buf, &traj_buf,
-    ];
-    let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("chain bind group"),
-        layout: ctx.bind_group_layout(),
-        entries: &bufs
-            .iter()
-            .enumerate()
-            .map(|(k, b)| wgpu::BindGroupEntry {
-                binding: k as u32,
-                resource: b.as_entire_binding(),
-            })
-            .collect::<Vec<_>>(),
-    });
+    let bind = kernel.bind(
+        ctx,
+        &[
+            ("cfg", &cfg_buf),
+            ("params", &prm_buf),
+            ("chan", &chan_buf),
+            ("summary", &sum_buf),
+            ("traj", &traj_buf),
+        ],
+    )?;
     let mut runs = Vec::with_capacity(n);
     let mut lo = 0;
     while lo < n {
@@ -209,62 +188,48 @@ pub fn run_gpu(
         let k_per = (LOOP_BUDGET.saturating_sub(fixed) / per_step).max(1) as u32;
         if per_step + fixed > LOOP_BUDGET && ctx.is_software() {
             return Err(Error::TooLarge(format!(
-                "one output step of a chain with I_M = {n_ce} and {} substeps needs ~{per_step} loop                  iterations, more than the software adapter runs in one invocation (65535): use fewer substeps                  (at most {}) or a smaller dt",
+                "one output step of a chain with I_M = {n_ce} and {} substeps needs ~{per_step} loop \
+                 iterations, more than the software adapter runs in one invocation (65535): use fewer substeps \
+                 (at most {}) or a smaller dt",
                 proto.substeps,
                 (LOOP_BUDGET - fixed) / (20 * n_ce + 1)
             )));
         }
         let steps = proto.steps();
-        let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
-        let mut k0 = 0u32;
-        while k0 < steps {
-            let k1 = (k0 + k_per).min(steps);
-            let cfg = ChainGpuConfig {
-                n: m as u32,
-                steps,
-                substeps: proto.substeps,
-                every: proto.every,
-                n_records: nrec as u32,
-                n_channels: nch as u32,
-                k0,
-                k1,
-                h: (proto.dt / proto.substeps as f64) as f32,
-                dt: proto.dt as f32,
-                pad2: 0.0,
-                pad3: 0.0,
-            };
-            q.write_buffer(&cfg_buf, 0, bytemuck::bytes_of(&cfg));
-            let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("chain run"),
-            });
-            {
-                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("chain"),
-                    timestamp_writes: None,
-                });
-                pass.set_pipeline(&pipeline);
-                pass.set_bind_group(0, &bind, &[]);
-                pass.dispatch_workgroups((m as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
-            }
-            q.submit(Some(enc.finish()));
-            k0 = k1;
-        }
-        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("chain readback"),
-        });
         let sb = (m * SUMMARY_WORDS * 4) as u64;
         let tb = m as u64 * per_traj;
-        enc.copy_buffer_to_buffer(&sum_buf, 0, &sum_stage, 0, sb);
-        if tb > 0 {
-            enc.copy_buffer_to_buffer(&traj_buf, 0, &traj_stage, 0, tb);
-        }
-        q.submit(Some(enc.finish()));
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::GpuValidation(e.to_string()));
-        }
-        let sum = read(ctx, &sum_stage, sb)?;
+        kernel.run_segments(
+            ctx,
+            &bind,
+            m,
+            (steps, k_per),
+            |k0, k1| {
+                let cfg = ChainGpuConfig {
+                    n: m as u32,
+                    steps,
+                    substeps: proto.substeps,
+                    every: proto.every,
+                    n_records: nrec as u32,
+                    n_channels: nch as u32,
+                    k0,
+                    k1,
+                    h: (proto.dt / proto.substeps as f64) as f32,
+                    dt: proto.dt as f32,
+                    pad2: 0.0,
+                    pad3: 0.0,
+                };
+                q.write_buffer(&cfg_buf, 0, bytemuck::bytes_of(&cfg));
+            },
+            |enc| {
+                enc.copy_buffer_to_buffer(&sum_buf, 0, &sum_stage, 0, sb);
+                if tb > 0 {
+                    enc.copy_buffer_to_buffer(&traj_buf, 0, &traj_stage, 0, tb);
+                }
+            },
+        )?;
+        let sum = ctx.read_buffer(&sum_stage, sb)?;
         let traj = if tb > 0 {
-            read(ctx, &traj_stage, tb)?
+            ctx.read_buffer(&traj_stage, tb)?
         } else {
             vec![]
         };

@@ -774,6 +774,7 @@ pub fn degroote_eval<T: Real>(
 }
 
 impl Model for DeGroote2016 {
+    const GPU_LOOPS_PER_DERIV: u64 = NEWTON_ITERS as u64 + 1;
     fn info() -> &'static ModelInfo {
         &INFO
     }

@@ -1233,6 +1233,7 @@ pub fn millard_equilibrium<T: Real>(p: &[T], len: T, ac: T) -> T {
 }
 
 impl Model for Millard2012 {
+    const GPU_LOOPS_PER_DERIV: u64 = LOOPS_PER_DERIV;
     fn info() -> &'static ModelInfo {
         &INFO
     }

@@ -7,13 +7,14 @@
 
 use super::objective::Resolved;
 use super::{GPU_GRAD_PARAMS_MARTINS1998, GPU_MAX_GRAD};
-use crate::backend::gpu::{load_words, pack_soa, path_words, GpuConfig, GpuContext, PipelineKey};
+use crate::backend::gpu::{pack_inputs, GpuConfig, GpuContext, PipelineKey};
+use crate::backend::kernel::{buffer, declarations, Binding, Kernel};
 use crate::error::{Error, Result};
 use crate::integrate::STATUS_OK;
 use crate::model::ModelId;
 use crate::plan::Plan;
 use crate::protocol::Protocol;
-use crate::shader::{SUMMARY_WORDS, WORKGROUP_SIZE};
+use crate::shader::{summary, SUMMARY_WORDS, WORKGROUP_SIZE};
 use std::sync::Arc;
 
 /// WGSL of the objective pass.
@@ -24,15 +25,42 @@ pub const GRAD_MARTINS1998_WGSL: &str = include_str!("../../shaders/grad_martins
 /// Words per candidate in the output buffer: the objective and 4 tangents.
 const OUT_WORDS: usize = 1 + GPU_MAX_GRAD;
 
-/// Uniform of the objective pass; mirrors `struct ObjConfig` in `shaders/objective.wgsl`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct ObjConfig {
-    n: u32,
-    n_samples: u32,
-    pad0: u32,
-    pad1: u32,
+crate::wgsl_struct! {
+/// Uniform of the objective pass, declared once (`struct ObjConfig` of
+/// `shaders/objective.wgsl` is generated from it).
+struct ObjConfig as "ObjConfig" {
+    /// Candidates.
+    pub n: u32,
+    /// Force samples per candidate.
+    pub n_samples: u32,
+    /// Padding.
+    pub pad0: u32,
+    /// Padding.
+    pub pad1: u32,
 }
+}
+
+/// The objective pass's bindings: its uniform block, the driver's
+/// trajectories and summaries, the weights and target, the objectives.
+pub const OBJECTIVE_BINDINGS: &[Binding] = &[
+    Binding::uniform("ocfg", "ObjConfig"),
+    Binding::read("traj", "array<f32>"),
+    Binding::read("summary", "array<u32>"),
+    Binding::read("tw", "array<vec2<f32>>"),
+    Binding::read_write("out", "array<f32>"),
+];
+
+/// The gradient twin's bindings: the driver's inputs, the weights and
+/// target, the objectives and their tangents.
+pub const GRAD_BINDINGS: &[Binding] = &[
+    Binding::uniform("cfg", "Config"),
+    Binding::read("params", "array<f32>"),
+    Binding::read("init", "array<f32>"),
+    Binding::read("paths", "array<u32>"),
+    Binding::read("tables", "array<f32>"),
+    Binding::read("tw", "array<vec2<f32>>"),
+    Binding::read_write("out", "array<f32>"),
+];
 
 /// Why the GPU cannot give gradients for this model, parameters and protocol.
 pub(super) fn grad_support(
@@ -74,91 +102,22 @@ pub(super) struct GpuEngine {
     n_samples: usize,
     kind: u32,
     key: PipelineKey,
-    driver: wgpu::ComputePipeline,
-    objective: wgpu::ComputePipeline,
-    grad: Option<(Vec<usize>, wgpu::ComputePipeline)>,
+    driver: Kernel,
+    objective: Kernel,
+    /// The gradient kernel and its bind group, for the varied parameters.
+    grad: Option<(Vec<usize>, Kernel, wgpu::BindGroup)>,
     driver_bind: wgpu::BindGroup,
     objective_bind: wgpu::BindGroup,
-    grad_layout: wgpu::BindGroupLayout,
-    grad_bind: wgpu::BindGroup,
-    /// Kept with the session (the bind groups read it).
-    _cfg_buf: wgpu::Buffer,
+    cfg_buf: wgpu::Buffer,
     params: wgpu::Buffer,
+    init: wgpu::Buffer,
+    paths: wgpu::Buffer,
+    tables: wgpu::Buffer,
     tw: wgpu::Buffer,
     out: wgpu::Buffer,
     staging: wgpu::Buffer,
     /// Scratch: parameters column-major in f32.
     upload: Vec<f32>,
-}
-
-fn layout_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
-
-fn bind(
-    d: &wgpu::Device,
-    layout: &wgpu::BindGroupLayout,
-    label: &str,
-    bufs: &[&wgpu::Buffer],
-) -> wgpu::BindGroup {
-    d.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some(label),
-        layout,
-        entries: &bufs
-            .iter()
-            .enumerate()
-            .map(|(k, b)| wgpu::BindGroupEntry {
-                binding: k as u32,
-                resource: b.as_entire_binding(),
-            })
-            .collect::<Vec<_>>(),
-    })
-}
-
-/// Compiles `src` against `layout`; a rejected shader is an error, not a panic.
-fn compile(
-    ctx: &GpuContext,
-    layout: &wgpu::BindGroupLayout,
-    label: &str,
-    src: &str,
-    constants: &[(&str, f64)],
-) -> Result<wgpu::ComputePipeline> {
-    ctx.check_lost()?;
-    let d = ctx.device();
-    let scope = d.push_error_scope(wgpu::ErrorFilter::Validation);
-    let pl = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some(label),
-        bind_group_layouts: &[Some(layout)],
-        immediate_size: 0,
-    });
-    let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(src.into()),
-    });
-    let p = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some(label),
-        layout: Some(&pl),
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: wgpu::PipelineCompilationOptions {
-            constants,
-            zero_initialize_workgroup_memory: false,
-        },
-        cache: None,
-    });
-    if let Some(e) = pollster::block_on(scope.pop()) {
-        return Err(Error::GpuValidation(format!("{label}: {e}")));
-    }
-    Ok(p)
 }
 
 /// Weights and target interleaved as `vec2<f32>` (one dummy pair for a summary).
@@ -173,13 +132,21 @@ fn tw_words(r: &Resolved, n: usize) -> Vec<f32> {
 
 /// The WGSL module of the objective pass.
 pub fn objective_source() -> String {
-    format!("const STATUS_OK: u32 = {STATUS_OK}u;\n{OBJECTIVE_WGSL}")
+    [
+        format!("const STATUS_OK: u32 = {STATUS_OK}u;\n").as_str(),
+        &summary::wgsl("SUM_"),
+        &ObjConfig::wgsl(),
+        &declarations(OBJECTIVE_BINDINGS),
+        OBJECTIVE_WGSL,
+    ]
+    .join("")
 }
 
 /// The WGSL module of martins1998's gradient twin.
 pub fn grad_source() -> String {
     [
         crate::shader::prelude(ModelId::Martins1998).as_str(),
+        declarations(GRAD_BINDINGS).as_str(),
         crate::shader::TYPES_WGSL,
         crate::shader::PATHS_WGSL,
         ModelId::Martins1998.info().shader,
@@ -226,41 +193,14 @@ impl GpuEngine {
         let key = PipelineKey::of(plan);
         let driver = ctx.pipeline(key)?;
         // buffers, sized once
-        let storage = |label: &str, size: u64, usage: wgpu::BufferUsages| {
-            d.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: size.max(16).next_multiple_of(16),
-                usage: wgpu::BufferUsages::STORAGE | usage,
-                mapped_at_creation: false,
-            })
-        };
-        let cd = wgpu::BufferUsages::COPY_DST;
-        let cs = wgpu::BufferUsages::COPY_SRC;
+        use wgpu::BufferUsages as U;
+        let storage = |label: &str, size: u64, usage: U| buffer(&ctx, label, size, U::STORAGE | usage);
+        let (cd, cs) = (U::COPY_DST, U::COPY_SRC);
         let q = ctx.queue();
         let params = storage("session params", (np * batch * 4) as u64, cd);
         let init = storage("session init", 16, cd);
         let mut words = Vec::new();
-        let (len_base, len_stride) = pack_soa(
-            plan.length.len(),
-            |i| path_words(&plan.length[i]),
-            0,
-            1,
-            &mut words,
-        );
-        let (drv_base, drv_stride) = pack_soa(
-            plan.drive.len(),
-            |i| path_words(&plan.drive[i]),
-            0,
-            1,
-            &mut words,
-        );
-        let (load_base, load_stride) = pack_soa(
-            plan.loads.len(),
-            |i| load_words(&plan.loads[i]),
-            0,
-            1,
-            &mut words,
-        );
+        let bases = pack_inputs(plan, 0, 1, &mut words);
         let paths = storage("session paths", (words.len() * 4) as u64, cd);
         q.write_buffer(&paths, 0, bytemuck::cast_slice(&words));
         let tables: Vec<f32> = plan.tables.data.iter().map(|&v| v as f32).collect();
@@ -274,108 +214,57 @@ impl GpuEngine {
         let tw = storage("session target", (tw_data.len() * 4) as u64, cd);
         q.write_buffer(&tw, 0, bytemuck::cast_slice(&tw_data));
         let out = storage("session out", (OUT_WORDS * batch * 4) as u64, cs);
-        let staging = d.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("session readback"),
-            size: ((OUT_WORDS * batch * 4) as u64).next_multiple_of(16),
-            usage: wgpu::BufferUsages::MAP_READ | cd,
-            mapped_at_creation: false,
-        });
-        let cfg = GpuConfig::for_plan(
-            plan,
-            batch,
-            false,
-            np,
-            [
-                (len_base, len_stride),
-                (drv_base, drv_stride),
-                (load_base, load_stride),
-            ],
-        );
-        let cfg_buf = d.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("session config"),
-            size: std::mem::size_of::<GpuConfig>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | cd,
-            mapped_at_creation: false,
-        });
-        q.write_buffer(&cfg_buf, 0, bytemuck::bytes_of(&cfg));
+        let staging = buffer(&ctx, "session readback", (OUT_WORDS * batch * 4) as u64, U::MAP_READ | cd);
+        let cfg = GpuConfig::for_plan(plan, batch, false, np, bases);
+        let uniform = |label: &str, bytes: &[u8]| {
+            let b = buffer(&ctx, label, bytes.len() as u64, U::UNIFORM | cd);
+            q.write_buffer(&b, 0, bytes);
+            b
+        };
+        let cfg_buf = uniform("session config", bytemuck::bytes_of(&cfg));
         let ocfg = ObjConfig {
             n: batch as u32,
             n_samples: nrec as u32,
             pad0: 0,
             pad1: 0,
         };
-        let ocfg_buf = d.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("session objective config"),
-            size: std::mem::size_of::<ObjConfig>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | cd,
-            mapped_at_creation: false,
-        });
-        q.write_buffer(&ocfg_buf, 0, bytemuck::bytes_of(&ocfg));
-        // the driver pass, on the context's layout
-        let driver_bind = bind(
-            d,
-            ctx.bind_group_layout(),
-            "session driver",
-            &[
-                &cfg_buf,
-                &params,
-                &init,
-                &paths,
-                &tables_buf,
-                &summary,
-                &traj,
-            ],
-        );
-        // the objective pass
-        let ro = wgpu::BufferBindingType::Storage { read_only: true };
-        let rw = wgpu::BufferBindingType::Storage { read_only: false };
-        let uni = wgpu::BufferBindingType::Uniform;
-        let obj_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("session objective layout"),
-            entries: &[
-                layout_entry(0, uni),
-                layout_entry(1, ro),
-                layout_entry(2, ro),
-                layout_entry(3, ro),
-                layout_entry(4, rw),
-            ],
-        });
-        let kind = r.kind;
-        let objective = compile(
+        let ocfg_buf = uniform("session objective config", bytemuck::bytes_of(&ocfg));
+        let driver_bind = driver.bind(
             &ctx,
-            &obj_layout,
+            &[
+                ("cfg", &cfg_buf),
+                ("params", &params),
+                ("init", &init),
+                ("paths", &paths),
+                ("tables", &tables_buf),
+                ("summary", &summary),
+                ("traj", &traj),
+            ],
+        )?;
+        // the objective pass
+        let kind = r.kind;
+        let objective = Kernel::compile(
+            &ctx,
             "session objective",
+            OBJECTIVE_BINDINGS,
             &objective_source(),
+            "main",
             &[
                 ("WG_SIZE", WORKGROUP_SIZE as f64),
                 ("OBJ_KIND", kind as f64),
             ],
+            WORKGROUP_SIZE,
         )?;
-        let objective_bind = bind(
-            d,
-            &obj_layout,
-            "session objective",
-            &[&ocfg_buf, &traj, &summary, &tw, &out],
-        );
-        // the gradient pass's layout and bind group (its pipeline comes on first use)
-        let grad_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("session gradient layout"),
-            entries: &[
-                layout_entry(0, uni),
-                layout_entry(1, ro),
-                layout_entry(2, ro),
-                layout_entry(3, ro),
-                layout_entry(4, ro),
-                layout_entry(5, ro),
-                layout_entry(6, rw),
+        let objective_bind = objective.bind(
+            &ctx,
+            &[
+                ("ocfg", &ocfg_buf),
+                ("traj", &traj),
+                ("summary", &summary),
+                ("tw", &tw),
+                ("out", &out),
             ],
-        });
-        let grad_bind = bind(
-            d,
-            &grad_layout,
-            "session gradient",
-            &[&cfg_buf, &params, &init, &paths, &tables_buf, &tw, &out],
-        );
+        )?;
         Ok(GpuEngine {
             ctx: ctx.clone(),
             batch,
@@ -387,10 +276,11 @@ impl GpuEngine {
             grad: None,
             driver_bind,
             objective_bind,
-            grad_layout,
-            grad_bind,
-            _cfg_buf: cfg_buf,
+            cfg_buf,
             params,
+            init,
+            paths,
+            tables: tables_buf,
             tw,
             out,
             staging,
@@ -422,36 +312,17 @@ impl GpuEngine {
     }
 
     /// Runs the passes and reads back `words` f32 per candidate.
-    fn submit(
-        &self,
-        passes: &[(&wgpu::ComputePipeline, &wgpu::BindGroup)],
-        words: usize,
-    ) -> Result<Vec<f32>> {
-        let d = self.ctx.device();
-        let scope = d.push_error_scope(wgpu::ErrorFilter::Validation);
-        let mut enc = d.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("session evaluate"),
-        });
-        let groups = (self.batch as u32).div_ceil(WORKGROUP_SIZE);
-        for (p, bg) in passes {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("session"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(p);
-            pass.set_bind_group(0, *bg, &[]);
-            pass.dispatch_workgroups(groups, 1, 1);
-        }
+    fn submit(&self, passes: &[(&Kernel, &wgpu::BindGroup)], words: usize) -> Result<Vec<f32>> {
         let bytes = (words * self.batch * 4) as u64;
-        enc.copy_buffer_to_buffer(&self.out, 0, &self.staging, 0, bytes);
-        self.ctx.queue().submit(Some(enc.finish()));
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::GpuValidation(e.to_string()));
+        let mut runs = Vec::with_capacity(passes.len());
+        for (k, bind) in passes {
+            runs.push((*k, *bind, [k.groups(&self.ctx, self.batch)?, 1, 1]));
         }
-        self.ctx.check_lost()?;
+        Kernel::run_passes(&self.ctx, &runs, |enc| {
+            enc.copy_buffer_to_buffer(&self.out, 0, &self.staging, 0, bytes)
+        })?;
         let v = self.ctx.read_buffer(&self.staging, bytes)?;
-        let v = v.into_iter().map(f32::from_bits).collect();
-        Ok(v)
+        Ok(v.into_iter().map(f32::from_bits).collect())
     }
 
     pub(super) fn evaluate(&mut self, params: &[f64], np: usize) -> Result<Vec<f64>> {
@@ -474,28 +345,37 @@ impl GpuEngine {
     ) -> Result<(Vec<f64>, Vec<f64>)> {
         if self.grad.as_ref().map(|g| g.0.as_slice()) != Some(vary) {
             // specialised on the varied parameters and the objective; built once
-            let mut consts: Vec<(&str, f64)> = self
-                .key
-                .constants()
-                .into_iter()
-                .filter(|(n, _)| *n != "HAS_LOAD")
-                .collect();
+            let mut consts: Vec<(&str, f64)> = self.key.constants().to_vec();
             consts.push(("OBJ_KIND", self.kind as f64));
             for (q, name) in ["GRAD_0", "GRAD_1", "GRAD_2", "GRAD_3"].iter().enumerate() {
                 consts.push((name, vary.get(q).map_or(255.0, |&k| k as f64)));
             }
-            let p = compile(
+            let k = Kernel::compile(
                 &self.ctx,
-                &self.grad_layout,
                 "session gradient martins1998",
+                GRAD_BINDINGS,
                 &grad_source(),
+                "main",
                 &consts,
+                WORKGROUP_SIZE,
             )?;
-            self.grad = Some((vary.to_vec(), p));
+            let bind = k.bind(
+                &self.ctx,
+                &[
+                    ("cfg", &self.cfg_buf),
+                    ("params", &self.params),
+                    ("init", &self.init),
+                    ("paths", &self.paths),
+                    ("tables", &self.tables),
+                    ("tw", &self.tw),
+                    ("out", &self.out),
+                ],
+            )?;
+            self.grad = Some((vary.to_vec(), k, bind));
         }
         self.upload(params, np);
-        let g = &self.grad.as_ref().unwrap().1;
-        let v = self.submit(&[(g, &self.grad_bind)], OUT_WORDS)?;
+        let (_, g, bind) = self.grad.as_ref().unwrap();
+        let v = self.submit(&[(g, bind)], OUT_WORDS)?;
         let nv = vary.len();
         let mut values = Vec::with_capacity(self.batch);
         let mut grads = Vec::with_capacity(self.batch * nv);

@@ -248,3 +248,101 @@ fn chain_module_validates_and_mirrors_rust() {
         .collect();
     assert_eq!(wgsl_fns, rust_fns, "chain functions: WGSL vs Rust");
 }
+
+/// The members (name, offset) and size of WGSL struct `name` in `module`.
+fn wgsl_struct(module: &naga::Module, name: &str) -> (Vec<(String, usize)>, usize) {
+    module
+        .types
+        .iter()
+        .find_map(|(_, t)| match (&t.name, &t.inner) {
+            (Some(n), naga::TypeInner::Struct { members, span }) if n == name => Some((
+                members
+                    .iter()
+                    .map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize))
+                    .collect(),
+                *span as usize,
+            )),
+            _ => None,
+        })
+        .unwrap_or_else(|| panic!("struct {name}"))
+}
+
+/// The GPU layouts declared once in Rust and emitted into the WGSL
+/// preludes: each uniform block's WGSL members sit at the Rust offsets with
+/// the Rust size; the summary words' WGSL constants are the Rust offsets,
+/// contiguous and `SUMMARY_WORDS` in all; `struct Load` has the fields of
+/// `PackedLoad` in order and `load_load` reads field `w` from word `w`; and
+/// no shader file writes a layout or a binding of its own.
+#[test]
+fn gpu_layouts_are_declared_once() {
+    use hillbatch::backend::gpu::GpuConfig;
+    use hillbatch::chain::gpu::ChainGpuConfig;
+    let driver = parse(ModelId::Martins1998);
+    let chain_src = hillbatch::chain::gpu::module_source();
+    let chain = naga::front::wgsl::parse_str(&chain_src).expect("chain module parses");
+    for (what, module, rust, size) in [
+        (
+            "GpuConfig",
+            &driver,
+            GpuConfig::wgsl_offsets(),
+            size_of::<GpuConfig>(),
+        ),
+        (
+            "ChainGpuConfig",
+            &chain,
+            ChainGpuConfig::wgsl_offsets(),
+            size_of::<ChainGpuConfig>(),
+        ),
+    ] {
+        let (members, span) = wgsl_struct(module, "Config");
+        assert_eq!(span, size, "{what}: WGSL size {span} vs Rust {size}");
+        let rust: Vec<(String, usize)> = rust.iter().map(|(n, o)| (n.to_string(), *o)).collect();
+        assert_eq!(members, rust, "{what}: WGSL (member, offset) vs Rust");
+    }
+    // summary words: WGSL constants equal the Rust offsets, which tile 0..SUMMARY_WORDS
+    let words = hillbatch::shader::summary::WORDS;
+    let mut next = 0;
+    let prelude = hillbatch::shader::prelude(ModelId::Martins1998);
+    for (name, off, width) in words {
+        assert_eq!(*off, next, "summary word {name} follows the previous one");
+        next += width;
+        let c = format!("const SUM_{name}: u32 = {off}u;");
+        assert!(prelude.contains(&c), "prelude lacks `{c}`");
+    }
+    assert_eq!(next, hillbatch::shader::SUMMARY_WORDS, "summary words in all");
+    // the load: struct Load in PackedLoad's field order, word w -> field w
+    let (members, _) = wgsl_struct(&driver, "Load");
+    let names: Vec<&str> = members.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, hillbatch::plan::LOAD_FIELDS, "struct Load fields");
+    assert_eq!(hillbatch::plan::LOAD_WORDS, names.len());
+    let sample = hillbatch::plan::PackedLoad {
+        mass: 0.0,
+        x0: 1.0,
+        v0: 2.0,
+        force: 3.0,
+        force_after: 4.0,
+        t_step: 5.0,
+        gravity: 6.0,
+        stiffness: 7.0,
+        rest: 8.0,
+        damping: 9.0,
+    };
+    for (w, (f, v)) in names.iter().zip(sample.words()).enumerate() {
+        assert_eq!(v, w as f64, "PackedLoad::words puts `{f}` at word {w}");
+        let line = format!("ld.{f} = bitcast<f32>(paths[base + {w}u * stride + idx]);");
+        assert!(prelude.contains(&line), "load_load lacks `{line}`");
+    }
+    // no shader file declares a layout or binding of its own
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    for f in std::fs::read_dir(&root).unwrap() {
+        let p = f.unwrap().path();
+        let src = std::fs::read_to_string(&p).unwrap();
+        for banned in ["@binding(", "struct Config", "struct Load ", "struct ObjConfig", "struct ReduceCfg"] {
+            assert!(
+                !src.contains(banned),
+                "{}: `{banned}` belongs in the Rust declarations",
+                p.display()
+            );
+        }
+    }
+}

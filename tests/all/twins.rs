@@ -19,7 +19,8 @@
 //! function against a reference).
 
 use crate::common::{shared_gpu_context, with_gpu};
-use hillbatch::shader::module_source;
+use hillbatch::backend::kernel::Kernel;
+use hillbatch::shader::{module_source, DRIVER_BINDINGS};
 use hillbatch::ModelId;
 use naga::{ArraySize, Handle, Module, Scalar, ScalarKind, Type, TypeInner, VectorSize};
 use std::collections::BTreeSet;
@@ -629,86 +630,35 @@ fn dispatch(
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let entry = |binding: u32, ty: wgpu::BufferBindingType| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    };
-    let ro = wgpu::BufferBindingType::Storage { read_only: true };
-    let rw = wgpu::BufferBindingType::Storage { read_only: false };
-    let layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("twins layout"),
-        entries: &[
-            entry(0, wgpu::BufferBindingType::Uniform),
-            entry(1, ro),
-            entry(2, ro),
-            entry(3, ro),
-            entry(4, ro),
-            entry(5, rw),
-            entry(6, rw),
-        ],
-    });
-    let pl = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some("twins pipeline layout"),
-        bind_group_layouts: &[Some(&layout)],
-        immediate_size: 0,
-    });
-    let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
-    let sm = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(module_src.into()),
-    });
-    let pipeline = dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some(label),
-        layout: Some(&pl),
-        module: &sm,
-        entry_point: Some("main"),
-        compilation_options: wgpu::PipelineCompilationOptions {
-            constants: &setup.constants,
-            zero_initialize_workgroup_memory: false,
-        },
-        cache: None,
-    });
-    if let Some(e) = pollster::block_on(scope.pop()) {
-        panic!("{label}: pipeline error: {e}");
-    }
-    fn bind(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-        wgpu::BindGroupEntry {
-            binding,
-            resource: b.as_entire_binding(),
-        }
-    }
-    let bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("twins bind group"),
-        layout: &layout,
-        entries: &[
-            bind(0, &ubuf),
-            bind(1, &inb),
-            bind(2, &dummy),
-            bind(3, &dummy),
-            bind(4, &tables),
-            bind(5, &dummy_rw),
-            bind(6, &outb),
-        ],
-    });
-    let mut enc =
-        dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) });
-    {
-        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some(label),
-            timestamp_writes: None,
-        });
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &bg, &[]);
-        pass.dispatch_workgroups(n_inv.div_ceil(64), 1, 1);
-    }
-    enc.copy_buffer_to_buffer(&outb, 0, &readb, 0, out_bytes);
-    ctx.queue().submit([enc.finish()]);
+    // the driver's kernel runner: its declared bindings, bound by name
+    let kernel = Kernel::compile(
+        &ctx,
+        label,
+        DRIVER_BINDINGS,
+        module_src,
+        "main",
+        &setup.constants,
+        64,
+    )
+    .unwrap_or_else(|e| panic!("{label}: pipeline error: {e}"));
+    let bg = kernel
+        .bind(
+            &ctx,
+            &[
+                ("cfg", &ubuf),
+                ("params", &inb),
+                ("init", &dummy),
+                ("paths", &dummy),
+                ("tables", &tables),
+                ("summary", &dummy_rw),
+                ("traj", &outb),
+            ],
+        )
+        .expect("twins bind group");
+    Kernel::run_passes(&ctx, &[(&kernel, &bg, [n_inv.div_ceil(64), 1, 1])], |enc| {
+        enc.copy_buffer_to_buffer(&outb, 0, &readb, 0, out_bytes)
+    })
+    .unwrap_or_else(|e| panic!("{label}: dispatch error: {e}"));
     let slice = readb.slice(..);
     let (tx, rx) = std::sync::mpsc::channel();
     slice.map_async(wgpu::MapMode::Read, move |r| {
