@@ -106,7 +106,8 @@ pub const LOAD_WORDS: usize = LOAD_FIELDS.len();
 /// loader `load_load(base, stride, idx)`: word `w` of the load of muscle
 /// `idx` at `paths[base + w * stride + idx]` (what `pack_soa` writes).
 pub fn load_wgsl() -> String {
-    let mut s = String::from("// a mechanical load (twin of PackedLoad in src/plan.rs)\nstruct Load {\n");
+    let mut s =
+        String::from("// a mechanical load (twin of PackedLoad in src/plan.rs)\nstruct Load {\n");
     for f in LOAD_FIELDS {
         s.push_str(&format!("    {f}: f32,\n"));
     }

@@ -2,12 +2,12 @@
 //! constants (so each constant has one home), then `shaders/paths.wgsl`,
 //! `shaders/integrate.wgsl`, the model's own file and `shaders/driver.wgsl`.
 
+use crate::backend::kernel::{declarations, override_declarations, Binding};
 use crate::integrate::{STATUS_DIVERGED, STATUS_INVALID, STATUS_OK};
 use crate::model::{
     ModelId, WgslConst, CURVE_CONSTANT, CURVE_EXPONENTIAL, CURVE_TABLE, CURVE_ZERO,
     DIVERGENCE_FACTOR, MAX_CHANNELS, MAX_CURVE_SLOTS, MAX_PARAMS, MAX_STATE,
 };
-use crate::backend::kernel::{declarations, override_declarations, Binding};
 use crate::paths::*;
 
 /// Shared WGSL: sampled tables, load-curve slots, input paths.

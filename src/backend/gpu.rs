@@ -8,6 +8,7 @@
 //! dispatches and reads back. Populations larger than one storage binding or
 //! one dispatch dimension are split into chunks transparently.
 
+use super::kernel::{Binding, Kernel};
 use super::{Backend, Progress};
 use crate::error::{Error, Result};
 use crate::integrate::MuscleSummary;
@@ -20,7 +21,6 @@ use crate::shader::{
     module_source, summary as sw, DRIVER_BINDINGS, SEGMENT_LOOP_BUDGET, SUMMARY_WORDS,
     WORKGROUP_SIZE,
 };
-use super::kernel::{Binding, Kernel};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -372,7 +372,15 @@ impl GpuContext {
         if let Some(p) = self.named.lock().unwrap().get(&key) {
             return Ok(p.clone());
         }
-        let kernel = Kernel::compile(self, label, bindings, &src(), "main", constants, WORKGROUP_SIZE)?;
+        let kernel = Kernel::compile(
+            self,
+            label,
+            bindings,
+            &src(),
+            "main",
+            constants,
+            WORKGROUP_SIZE,
+        )?;
         self.named.lock().unwrap().insert(key, kernel.clone());
         Ok(kernel)
     }
@@ -387,7 +395,15 @@ impl GpuContext {
         src: &str,
         constants: &[(&str, f64)],
     ) -> Result<Kernel> {
-        Kernel::compile(self, label, DRIVER_BINDINGS, src, "main", constants, WORKGROUP_SIZE)
+        Kernel::compile(
+            self,
+            label,
+            DRIVER_BINDINGS,
+            src,
+            "main",
+            constants,
+            WORKGROUP_SIZE,
+        )
     }
 
     /// Largest chunk (muscles per dispatch) for a plan, from the device's
@@ -450,10 +466,12 @@ struct Buffers {
 impl Buffers {
     fn new(ctx: &GpuContext, cap: [u64; 6]) -> Self {
         use wgpu::BufferUsages as U;
-        let storage =
-            |label: &str, size: u64, extra: U| super::kernel::buffer(ctx, label, size, U::STORAGE | extra);
-        let staging =
-            |label: &str, size: u64| super::kernel::buffer(ctx, label, size, U::MAP_READ | U::COPY_DST);
+        let storage = |label: &str, size: u64, extra: U| {
+            super::kernel::buffer(ctx, label, size, U::STORAGE | extra)
+        };
+        let staging = |label: &str, size: u64| {
+            super::kernel::buffer(ctx, label, size, U::MAP_READ | U::COPY_DST)
+        };
         Buffers {
             cap,
             cfg: super::kernel::buffer(
@@ -685,10 +703,33 @@ pub(crate) fn load_words(l: &crate::plan::PackedLoad<f64>) -> [u32; crate::plan:
 /// Packs the length paths, drive paths and loads of muscles `lo..hi` into
 /// `words` (see [`pack_soa`]) and returns their (base, stride) in that order,
 /// as [`GpuConfig::for_plan`] takes them.
-pub(crate) fn pack_inputs(plan: &Plan, lo: usize, hi: usize, words: &mut Vec<u32>) -> [(u32, u32); 3] {
-    let len = pack_soa(plan.length.len(), |i| path_words(&plan.length[i]), lo, hi, words);
-    let drv = pack_soa(plan.drive.len(), |i| path_words(&plan.drive[i]), lo, hi, words);
-    let load = pack_soa(plan.loads.len(), |i| load_words(&plan.loads[i]), lo, hi, words);
+pub(crate) fn pack_inputs(
+    plan: &Plan,
+    lo: usize,
+    hi: usize,
+    words: &mut Vec<u32>,
+) -> [(u32, u32); 3] {
+    let len = pack_soa(
+        plan.length.len(),
+        |i| path_words(&plan.length[i]),
+        lo,
+        hi,
+        words,
+    );
+    let drv = pack_soa(
+        plan.drive.len(),
+        |i| path_words(&plan.drive[i]),
+        lo,
+        hi,
+        words,
+    );
+    let load = pack_soa(
+        plan.loads.len(),
+        |i| load_words(&plan.loads[i]),
+        lo,
+        hi,
+        words,
+    );
     [len, drv, load]
 }
 
@@ -750,7 +791,8 @@ impl GpuBackend {
             m0 * per[4],
         ]);
         if !tables.is_empty() {
-            ctx.queue.write_buffer(&b.tables, 0, bytemuck::cast_slice(&tables));
+            ctx.queue
+                .write_buffer(&b.tables, 0, bytemuck::cast_slice(&tables));
         }
     }
 
@@ -801,7 +843,9 @@ impl GpuBackend {
             |k_begin, k_end| {
                 let mut c = cfg;
                 (c.k_begin, c.k_end) = (k_begin, k_end);
-                self.ctx.queue.write_buffer(&b.cfg, 0, bytemuck::bytes_of(&c));
+                self.ctx
+                    .queue
+                    .write_buffer(&b.cfg, 0, bytemuck::bytes_of(&c));
             },
             |enc| {
                 enc.copy_buffer_to_buffer(&b.summary, 0, &b.staging_summary, 0, sum_bytes);

@@ -311,7 +311,11 @@ impl Kernel {
 
     /// A bind group holding `buffers`, each named by its binding's name;
     /// every binding must be given exactly once.
-    pub fn bind(&self, ctx: &GpuContext, buffers: &[(&str, &wgpu::Buffer)]) -> Result<wgpu::BindGroup> {
+    pub fn bind(
+        &self,
+        ctx: &GpuContext,
+        buffers: &[(&str, &wgpu::Buffer)],
+    ) -> Result<wgpu::BindGroup> {
         let mut entries = Vec::with_capacity(self.bindings.len());
         for (k, b) in self.bindings.iter().enumerate() {
             let mut given = buffers.iter().filter(|(n, _)| *n == b.name);
@@ -357,7 +361,12 @@ impl Kernel {
     }
 
     /// Records one dispatch of `groups` workgroups into `enc`.
-    pub fn dispatch(&self, enc: &mut wgpu::CommandEncoder, bind: &wgpu::BindGroup, groups: [u32; 3]) {
+    pub fn dispatch(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        bind: &wgpu::BindGroup,
+        groups: [u32; 3],
+    ) {
         let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some(&self.label),
             timestamp_writes: None,

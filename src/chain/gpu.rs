@@ -9,11 +9,11 @@ use super::{
 };
 use crate::backend::gpu::GpuContext;
 use crate::backend::kernel::{buffer, declarations, override_declarations, Binding};
-use crate::shader::{f32_lit, SEGMENT_LOOP_BUDGET as LOOP_BUDGET, WORKGROUP_SIZE};
 use crate::error::{Error, Result};
 use crate::integrate::{STATUS_DIVERGED, STATUS_OK};
 use crate::model::DIVERGENCE_FACTOR;
 use crate::results::Status;
+use crate::shader::{f32_lit, SEGMENT_LOOP_BUDGET as LOOP_BUDGET, WORKGROUP_SIZE};
 use std::time::Instant;
 
 /// The chain's WGSL file.
@@ -69,7 +69,10 @@ pub const CHAIN_BINDINGS: &[Binding] = &[
 pub fn prelude() -> String {
     let mut s =
         String::from("// generated from the Rust constants by src/chain/gpu.rs: do not edit\n");
-    s.push_str(&override_declarations(&[("WG_SIZE", WORKGROUP_SIZE as f64)]));
+    s.push_str(&override_declarations(&[(
+        "WG_SIZE",
+        WORKGROUP_SIZE as f64,
+    )]));
     s.push_str(&ChainGpuConfig::wgsl());
     s.push_str(&declarations(CHAIN_BINDINGS));
     let u = |s: &mut String, n: &str, v: usize| s.push_str(&format!("const {n}: u32 = {v}u;\n"));

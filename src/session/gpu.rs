@@ -194,7 +194,8 @@ impl GpuEngine {
         let driver = ctx.pipeline(key)?;
         // buffers, sized once
         use wgpu::BufferUsages as U;
-        let storage = |label: &str, size: u64, usage: U| buffer(&ctx, label, size, U::STORAGE | usage);
+        let storage =
+            |label: &str, size: u64, usage: U| buffer(&ctx, label, size, U::STORAGE | usage);
         let (cd, cs) = (U::COPY_DST, U::COPY_SRC);
         let q = ctx.queue();
         let params = storage("session params", (np * batch * 4) as u64, cd);
@@ -214,7 +215,12 @@ impl GpuEngine {
         let tw = storage("session target", (tw_data.len() * 4) as u64, cd);
         q.write_buffer(&tw, 0, bytemuck::cast_slice(&tw_data));
         let out = storage("session out", (OUT_WORDS * batch * 4) as u64, cs);
-        let staging = buffer(&ctx, "session readback", (OUT_WORDS * batch * 4) as u64, U::MAP_READ | cd);
+        let staging = buffer(
+            &ctx,
+            "session readback",
+            (OUT_WORDS * batch * 4) as u64,
+            U::MAP_READ | cd,
+        );
         let cfg = GpuConfig::for_plan(plan, batch, false, np, bases);
         let uniform = |label: &str, bytes: &[u8]| {
             let b = buffer(&ctx, label, bytes.len() as u64, U::UNIFORM | cd);

@@ -309,7 +309,11 @@ fn gpu_layouts_are_declared_once() {
         let c = format!("const SUM_{name}: u32 = {off}u;");
         assert!(prelude.contains(&c), "prelude lacks `{c}`");
     }
-    assert_eq!(next, hillbatch::shader::SUMMARY_WORDS, "summary words in all");
+    assert_eq!(
+        next,
+        hillbatch::shader::SUMMARY_WORDS,
+        "summary words in all"
+    );
     // the load: struct Load in PackedLoad's field order, word w -> field w
     let (members, _) = wgsl_struct(&driver, "Load");
     let names: Vec<&str> = members.iter().map(|(n, _)| n.as_str()).collect();
@@ -337,7 +341,13 @@ fn gpu_layouts_are_declared_once() {
     for f in std::fs::read_dir(&root).unwrap() {
         let p = f.unwrap().path();
         let src = std::fs::read_to_string(&p).unwrap();
-        for banned in ["@binding(", "struct Config", "struct Load ", "struct ObjConfig", "struct ReduceCfg"] {
+        for banned in [
+            "@binding(",
+            "struct Config",
+            "struct Load ",
+            "struct ObjConfig",
+            "struct ReduceCfg",
+        ] {
             assert!(
                 !src.contains(banned),
                 "{}: `{banned}` belongs in the Rust declarations",
