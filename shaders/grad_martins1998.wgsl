@@ -262,8 +262,8 @@ fn finite(v: f32) -> bool {
 
 @compute @workgroup_size(WG_SIZE)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let i = gid.x;
     let n = cfg.n;
+    let i = gid.x;
     if (i >= n) {
         return;
     }

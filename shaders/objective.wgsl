@@ -12,11 +12,11 @@ override OBJ_KIND: u32 = 0u;
 
 @compute @workgroup_size(WG_SIZE)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let i = gid.x;
-    let n = ocfg.n;
-    if (i >= n) {
+    if (gid.x >= ocfg.n) {
         return;
     }
+    let i = gid.x;
+    let n = ocfg.n;
     // a diverged candidate scores +inf
     if (summary[SUM_STATUS * n + i] != STATUS_OK) {
         out[i] = bitcast<f32>(0x7f800000u);

@@ -68,14 +68,10 @@ pub const WORKGROUP_SIZE: u32 = 64;
 
 /// The bindings of the driver (`shaders/driver.wgsl`), declared once: the
 /// prelude emits their WGSL declarations, the backend binds by these names.
-pub const DRIVER_BINDINGS: &[Binding] = &[
-    Binding::uniform("cfg", "Config"),
-    Binding::read("params", "array<f32>"),
-    Binding::read("init", "array<f32>"),
-    Binding::read("paths", "array<u32>"),
-    Binding::read("tables", "array<f32>"),
-    Binding::read_write("summary", "array<u32>"),
-    Binding::read_write("traj", "array<f32>"),
+pub const DRIVER_BINDINGS: &[Binding] = crate::bindings![
+    uniform cfg: "Config", read params: "array<f32>", read init: "array<f32>",
+    read paths: "array<u32>", read tables: "array<f32>",
+    read_write summary: "array<u32>", read_write traj: "array<f32>",
 ];
 
 /// The layouts every time-loop shader shares, emitted from their Rust
@@ -105,6 +101,20 @@ pub(crate) fn f32_lit(v: f64) -> String {
     }
 }
 
+/// WGSL `const NAME: u32 = v;` lines.
+pub(crate) fn u32_consts(list: &[(&str, u32)]) -> String {
+    list.iter()
+        .map(|(n, v)| format!("const {n}: u32 = {v}u;\n"))
+        .collect()
+}
+
+/// WGSL `const NAME: f32 = v;` lines.
+pub(crate) fn f32_consts(list: &[(&str, f64)]) -> String {
+    list.iter()
+        .map(|(n, v)| format!("const {n}: f32 = {};\n", f32_lit(*v)))
+        .collect()
+}
+
 /// The generated prelude for `model`.
 pub fn prelude(model: ModelId) -> String {
     let info = model.info();
@@ -115,12 +125,12 @@ pub fn prelude(model: ModelId) -> String {
     let f = |s: &mut String, name: &str, v: f64| {
         s.push_str(&format!("const {name}: f32 = {};\n", f32_lit(v)))
     };
-    u(&mut s, "MAX_STATE", MAX_STATE as u32);
-    u(&mut s, "MAX_CHANNELS", MAX_CHANNELS as u32);
-    u(&mut s, "MAX_PARAMS", MAX_PARAMS as u32);
-    u(&mut s, "MAX_CURVE_SLOTS", MAX_CURVE_SLOTS as u32);
-    u(&mut s, "PATH_PARAMS", PATH_PARAMS as u32);
-    for (n, v) in [
+    s.push_str(&u32_consts(&[
+        ("MAX_STATE", MAX_STATE as u32),
+        ("MAX_CHANNELS", MAX_CHANNELS as u32),
+        ("MAX_PARAMS", MAX_PARAMS as u32),
+        ("MAX_CURVE_SLOTS", MAX_CURVE_SLOTS as u32),
+        ("PATH_PARAMS", PATH_PARAMS as u32),
         ("PATH_CONSTANT", PATH_CONSTANT),
         ("PATH_STEP", PATH_STEP),
         ("PATH_PULSE", PATH_PULSE),
@@ -142,9 +152,7 @@ pub fn prelude(model: ModelId) -> String {
             "INTEGRATOR_SEMI_IMPLICIT_EULER",
             crate::Integrator::SemiImplicitEuler.code(),
         ),
-    ] {
-        u(&mut s, n, v);
-    }
+    ]));
     f(&mut s, "DIVERGENCE_FACTOR", DIVERGENCE_FACTOR);
     u(&mut s, "N_STATES", info.states.len() as u32);
     u(&mut s, "N_PARAMS", info.params.len() as u32);

@@ -448,23 +448,27 @@ fn per_muscle_bytes(plan: &Plan) -> [u64; 5] {
     ]
 }
 
-/// The driver's device buffers, named as its bindings are.
-struct Buffers {
+/// The driver's device buffers, named as its bindings are (the backend's,
+/// reused across runs, and a session's).
+pub(crate) struct Buffers {
     /// Capacities in bytes: params, init, paths, tables, summary, traj.
     cap: [u64; 6],
-    cfg: wgpu::Buffer,
-    params: wgpu::Buffer,
-    init: wgpu::Buffer,
-    paths: wgpu::Buffer,
-    tables: wgpu::Buffer,
-    summary: wgpu::Buffer,
-    traj: wgpu::Buffer,
+    pub(crate) cfg: wgpu::Buffer,
+    pub(crate) params: wgpu::Buffer,
+    pub(crate) init: wgpu::Buffer,
+    pub(crate) paths: wgpu::Buffer,
+    pub(crate) tables: wgpu::Buffer,
+    pub(crate) summary: wgpu::Buffer,
+    pub(crate) traj: wgpu::Buffer,
     staging_summary: wgpu::Buffer,
     staging_traj: wgpu::Buffer,
 }
 
 impl Buffers {
-    fn new(ctx: &GpuContext, cap: [u64; 6]) -> Self {
+    /// Buffers of capacities `cap` (bytes: params, init, paths, tables,
+    /// summary, traj), with readback buffers for the summary and
+    /// trajectories when `readback`.
+    pub(crate) fn new(ctx: &GpuContext, cap: [u64; 6], readback: bool) -> Self {
         use wgpu::BufferUsages as U;
         let storage = |label: &str, size: u64, extra: U| {
             super::kernel::buffer(ctx, label, size, U::STORAGE | extra)
@@ -486,25 +490,28 @@ impl Buffers {
             tables: storage("tables", cap[3], U::COPY_DST),
             summary: storage("summary", cap[4], U::COPY_SRC),
             traj: storage("traj", cap[5], U::COPY_SRC),
-            staging_summary: staging("summary readback", cap[4]),
-            staging_traj: staging("traj readback", cap[5]),
+            staging_summary: staging("summary readback", readback as u64 * cap[4]),
+            staging_traj: staging("traj readback", readback as u64 * cap[5]),
         }
     }
 
+    /// The driver's inputs: (binding name, buffer) of the uniform block,
+    /// parameters, initial states, paths and tables.
+    pub(crate) fn inputs(&self) -> [(&'static str, &wgpu::Buffer); 5] {
+        [
+            ("cfg", &self.cfg),
+            ("params", &self.params),
+            ("init", &self.init),
+            ("paths", &self.paths),
+            ("tables", &self.tables),
+        ]
+    }
+
     /// The driver's bind group over these buffers.
-    fn bind(&self, ctx: &GpuContext, kernel: &Kernel) -> Result<wgpu::BindGroup> {
-        kernel.bind(
-            ctx,
-            &[
-                ("cfg", &self.cfg),
-                ("params", &self.params),
-                ("init", &self.init),
-                ("paths", &self.paths),
-                ("tables", &self.tables),
-                ("summary", &self.summary),
-                ("traj", &self.traj),
-            ],
-        )
+    pub(crate) fn bind(&self, ctx: &GpuContext, kernel: &Kernel) -> Result<wgpu::BindGroup> {
+        let mut all = self.inputs().to_vec();
+        all.extend([("summary", &self.summary), ("traj", &self.traj)]);
+        kernel.bind(ctx, &all)
     }
 }
 
@@ -562,7 +569,7 @@ impl GpuBackend {
                 }
             }
             let cap = cap.map(|c| c.max(16).next_multiple_of(16));
-            self.buffers = Some(Buffers::new(&self.ctx, cap));
+            self.buffers = Some(Buffers::new(&self.ctx, cap, true));
         }
         self.buffers.as_ref().unwrap()
     }
@@ -709,20 +716,9 @@ pub(crate) fn pack_inputs(
     hi: usize,
     words: &mut Vec<u32>,
 ) -> [(u32, u32); 3] {
-    let len = pack_soa(
-        plan.length.len(),
-        |i| path_words(&plan.length[i]),
-        lo,
-        hi,
-        words,
-    );
-    let drv = pack_soa(
-        plan.drive.len(),
-        |i| path_words(&plan.drive[i]),
-        lo,
-        hi,
-        words,
-    );
+    let mut paths =
+        |set: &[PackedPath<f64>]| pack_soa(set.len(), |i| path_words(&set[i]), lo, hi, &mut *words);
+    let (len, drv) = (paths(&plan.length), paths(&plan.drive));
     let load = pack_soa(
         plan.loads.len(),
         |i| load_words(&plan.loads[i]),

@@ -57,28 +57,20 @@ crate::wgsl_struct! {
 /// The reduction's uniform block, declared once (`struct ReduceCfg` of
 /// `shaders/reduce.wgsl` is generated from it).
 struct ReduceCfg as "ReduceCfg" {
-    /// Muscles in the chunk.
-    pub m: u32,
-    /// (record, channel) rows.
-    pub rows: u32,
-    /// Blocks of [`REDUCE_BLOCK`] muscles.
-    pub blocks: u32,
-    /// Padding.
-    pub pad: u32,
+    #[doc = "Muscles in the chunk."] pub m: u32,
+    #[doc = "(record, channel) rows."] pub rows: u32,
+    #[doc = "Blocks of `REDUCE_BLOCK` muscles."] pub blocks: u32,
+    #[doc = "Padding."] pub pad: u32,
 }
 }
 
 /// The reduction's bindings: its uniform block, the backend's trajectory
 /// buffer, the valid-muscle mask, the shifts, the histogram edges, the
 /// per-(row, workgroup) partials and the per-row histogram counts.
-pub const REDUCE_BINDINGS: &[Binding] = &[
-    Binding::uniform("rcfg", "ReduceCfg"),
-    Binding::read("traj", "array<f32>"),
-    Binding::read("mask", "array<u32>"),
-    Binding::read("shift", "array<f32>"),
-    Binding::read("edges", "array<vec2<f32>>"),
-    Binding::read_write("partials", "array<f32>"),
-    Binding::read_write("hist", "array<atomic<u32>>"),
+pub const REDUCE_BINDINGS: &[Binding] = crate::bindings![
+    uniform rcfg: "ReduceCfg", read traj: "array<f32>", read mask: "array<u32>",
+    read shift: "array<f32>", read edges: "array<vec2<f32>>",
+    read_write partials: "array<f32>", read_write hist: "array<atomic<u32>>",
 ];
 
 /// WGSL prelude of the reduction: the number of bins, the uniform block and

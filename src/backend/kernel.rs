@@ -93,6 +93,24 @@ pub fn declarations(bindings: &[Binding]) -> String {
     s
 }
 
+/// A binding list, one `access name: "wgsl type"` per binding (`uniform`,
+/// `read` or `read_write`), binding `k` at position `k`:
+/// `bindings![uniform cfg: "Config", read params: "array<f32>"]`.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! bindings {
+    (@access uniform) => { $crate::backend::kernel::Access::Uniform };
+    (@access read) => { $crate::backend::kernel::Access::Read };
+    (@access read_write) => { $crate::backend::kernel::Access::ReadWrite };
+    ($($access:ident $name:ident : $ty:literal),* $(,)?) => {
+        &[$($crate::backend::kernel::Binding {
+            name: stringify!($name),
+            access: $crate::bindings!(@access $access),
+            ty: $ty,
+        }),*]
+    };
+}
+
 /// WGSL `override` declarations, `u32` with the given default values.
 pub fn override_declarations(constants: &[(&str, f64)]) -> String {
     constants
@@ -149,7 +167,7 @@ macro_rules! wgsl_struct {
             pub fn wgsl() -> String {
                 let mut s = format!("struct {} {{\n", $wgsl);
                 $(
-                    $( s.push_str(&format!("    //{}\n", $doc)); )*
+                    $( s.push_str(&format!("    // {}\n", $doc.trim())); )*
                     s.push_str(&format!(
                         "    {}: {},\n",
                         stringify!($field),

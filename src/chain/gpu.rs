@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 use crate::integrate::{STATUS_DIVERGED, STATUS_OK};
 use crate::model::DIVERGENCE_FACTOR;
 use crate::results::Status;
-use crate::shader::{f32_lit, SEGMENT_LOOP_BUDGET as LOOP_BUDGET, WORKGROUP_SIZE};
+use crate::shader::{f32_consts, u32_consts, SEGMENT_LOOP_BUDGET as LOOP_BUDGET, WORKGROUP_SIZE};
 use std::time::Instant;
 
 /// The chain's WGSL file.
@@ -25,30 +25,18 @@ crate::wgsl_struct! {
 /// The uniform block, declared once: the chain shader's `struct Config` is
 /// generated from it into the prelude.
 pub struct ChainGpuConfig as "Config" {
-    /// Chains in this chunk.
-    pub n: u32,
-    /// Output steps.
-    pub steps: u32,
-    /// ROS2 steps per output step.
-    pub substeps: u32,
-    /// Record stride in output steps.
-    pub every: u32,
-    /// Records.
-    pub n_records: u32,
-    /// Recorded channels.
-    pub n_channels: u32,
-    /// First output step of this dispatch.
-    pub k0: u32,
-    /// End (exclusive) of this dispatch's output steps.
-    pub k1: u32,
-    /// ROS2 step \[s\].
-    pub h: f32,
-    /// Output step \[s\].
-    pub dt: f32,
-    /// Padding.
-    pub pad2: f32,
-    /// Padding.
-    pub pad3: f32,
+    #[doc = "Chains in this chunk."] pub n: u32,
+    #[doc = "Output steps."] pub steps: u32,
+    #[doc = "ROS2 steps per output step."] pub substeps: u32,
+    #[doc = "Record stride in output steps."] pub every: u32,
+    #[doc = "Records."] pub n_records: u32,
+    #[doc = "Recorded channels."] pub n_channels: u32,
+    #[doc = "First output step of this dispatch."] pub k0: u32,
+    #[doc = "End (exclusive) of this dispatch's output steps."] pub k1: u32,
+    #[doc = "ROS2 step \\[s\\]."] pub h: f32,
+    #[doc = "Output step \\[s\\]."] pub dt: f32,
+    #[doc = "Padding."] pub pad2: f32,
+    #[doc = "Padding."] pub pad3: f32,
 }
 }
 
@@ -57,12 +45,9 @@ pub struct ChainGpuConfig as "Config" {
 /// the parameters `[chain * N_PARAMS + k]`; the recorded channel codes; the
 /// summaries and the state between dispatches `[chain * SUMMARY_WORDS + k]`;
 /// the trajectories `[(chain * n_records + record) * n_channels + channel]`.
-pub const CHAIN_BINDINGS: &[Binding] = &[
-    Binding::uniform("cfg", "Config"),
-    Binding::read("params", "array<f32>"),
-    Binding::read("chan", "array<u32>"),
-    Binding::read_write("summary", "array<u32>"),
-    Binding::read_write("traj", "array<f32>"),
+pub const CHAIN_BINDINGS: &[Binding] = crate::bindings![
+    uniform cfg: "Config", read params: "array<f32>", read chan: "array<u32>",
+    read_write summary: "array<u32>", read_write traj: "array<f32>",
 ];
 
 /// The generated prelude: every constant from its Rust home.
@@ -75,14 +60,13 @@ pub fn prelude() -> String {
     )]));
     s.push_str(&ChainGpuConfig::wgsl());
     s.push_str(&declarations(CHAIN_BINDINGS));
-    let u = |s: &mut String, n: &str, v: usize| s.push_str(&format!("const {n}: u32 = {v}u;\n"));
-    u(&mut s, "MAX_CE", MAX_CE);
-    u(&mut s, "N_PARAMS", N_PARAMS);
-    u(&mut s, "SUMMARY_WORDS", SUMMARY_WORDS);
-    u(&mut s, "N_BASE_CHANNELS", CHANNELS.len());
-    u(&mut s, "STATUS_OK", STATUS_OK as usize);
-    u(&mut s, "STATUS_DIVERGED", STATUS_DIVERGED as usize);
-    for (n, v) in [
+    let words: Vec<(&str, u32)> = [
+        ("MAX_CE", MAX_CE),
+        ("N_PARAMS", N_PARAMS),
+        ("SUMMARY_WORDS", SUMMARY_WORDS),
+        ("N_BASE_CHANNELS", CHANNELS.len()),
+        ("STATUS_OK", STATUS_OK as usize),
+        ("STATUS_DIVERGED", STATUS_DIVERGED as usize),
         ("P_M", P_M),
         ("P_F_MAX", P_F_MAX),
         ("P_L_M_OPT", P_L_M_OPT),
@@ -97,16 +81,16 @@ pub fn prelude() -> String {
         ("P_F_ECC", P_F_ECC),
         ("P_I_M", P_I_M),
         ("P_FV_LINEAR", P_FV_LINEAR),
-    ] {
-        u(&mut s, n, v);
-    }
-    for (n, v) in [
+    ]
+    .iter()
+    .map(|&(n, v)| (n, v as u32))
+    .collect();
+    s.push_str(&u32_consts(&words));
+    s.push_str(&f32_consts(&[
         ("TINY", TINY),
         ("ROS2_GAMMA", ROS2_GAMMA),
         ("DIVERGENCE_FACTOR", DIVERGENCE_FACTOR),
-    ] {
-        s.push_str(&format!("const {n}: f32 = {};\n", f32_lit(v)));
-    }
+    ]));
     s
 }
 

@@ -7,7 +7,7 @@
 
 use super::objective::Resolved;
 use super::{GPU_GRAD_PARAMS_MARTINS1998, GPU_MAX_GRAD};
-use crate::backend::gpu::{pack_inputs, GpuConfig, GpuContext, PipelineKey};
+use crate::backend::gpu::{pack_inputs, Buffers, GpuConfig, GpuContext, PipelineKey};
 use crate::backend::kernel::{buffer, declarations, Binding, Kernel};
 use crate::error::{Error, Result};
 use crate::integrate::STATUS_OK;
@@ -29,37 +29,27 @@ crate::wgsl_struct! {
 /// Uniform of the objective pass, declared once (`struct ObjConfig` of
 /// `shaders/objective.wgsl` is generated from it).
 struct ObjConfig as "ObjConfig" {
-    /// Candidates.
-    pub n: u32,
-    /// Force samples per candidate.
-    pub n_samples: u32,
-    /// Padding.
-    pub pad0: u32,
-    /// Padding.
-    pub pad1: u32,
+    #[doc = "Candidates."] pub n: u32,
+    #[doc = "Force samples per candidate."] pub n_samples: u32,
+    #[doc = "Padding."] pub pad0: u32,
+    #[doc = "Padding."] pub pad1: u32,
 }
 }
 
 /// The objective pass's bindings: its uniform block, the driver's
 /// trajectories and summaries, the weights and target, the objectives.
-pub const OBJECTIVE_BINDINGS: &[Binding] = &[
-    Binding::uniform("ocfg", "ObjConfig"),
-    Binding::read("traj", "array<f32>"),
-    Binding::read("summary", "array<u32>"),
-    Binding::read("tw", "array<vec2<f32>>"),
-    Binding::read_write("out", "array<f32>"),
+pub const OBJECTIVE_BINDINGS: &[Binding] = crate::bindings![
+    uniform ocfg: "ObjConfig", read traj: "array<f32>", read summary: "array<u32>",
+    read tw: "array<vec2<f32>>", read_write out: "array<f32>",
 ];
 
-/// The gradient twin's bindings: the driver's inputs, the weights and
-/// target, the objectives and their tangents.
-pub const GRAD_BINDINGS: &[Binding] = &[
-    Binding::uniform("cfg", "Config"),
-    Binding::read("params", "array<f32>"),
-    Binding::read("init", "array<f32>"),
-    Binding::read("paths", "array<u32>"),
-    Binding::read("tables", "array<f32>"),
-    Binding::read("tw", "array<vec2<f32>>"),
-    Binding::read_write("out", "array<f32>"),
+/// The gradient twin's bindings: the driver's inputs (the first five of
+/// [`crate::shader::DRIVER_BINDINGS`]), the weights and target, the
+/// objectives and their tangents.
+pub const GRAD_BINDINGS: &[Binding] = crate::bindings![
+    uniform cfg: "Config", read params: "array<f32>", read init: "array<f32>",
+    read paths: "array<u32>", read tables: "array<f32>",
+    read tw: "array<vec2<f32>>", read_write out: "array<f32>",
 ];
 
 /// Why the GPU cannot give gradients for this model, parameters and protocol.
@@ -108,11 +98,8 @@ pub(super) struct GpuEngine {
     grad: Option<(Vec<usize>, Kernel, wgpu::BindGroup)>,
     driver_bind: wgpu::BindGroup,
     objective_bind: wgpu::BindGroup,
-    cfg_buf: wgpu::Buffer,
-    params: wgpu::Buffer,
-    init: wgpu::Buffer,
-    paths: wgpu::Buffer,
-    tables: wgpu::Buffer,
+    /// The driver's buffers (its bind groups and the gradient's read them).
+    bufs: Buffers,
     tw: wgpu::Buffer,
     out: wgpu::Buffer,
     staging: wgpu::Buffer,
@@ -196,57 +183,53 @@ impl GpuEngine {
         use wgpu::BufferUsages as U;
         let storage =
             |label: &str, size: u64, usage: U| buffer(&ctx, label, size, U::STORAGE | usage);
-        let (cd, cs) = (U::COPY_DST, U::COPY_SRC);
         let q = ctx.queue();
-        let params = storage("session params", (np * batch * 4) as u64, cd);
-        let init = storage("session init", 16, cd);
         let mut words = Vec::new();
         let bases = pack_inputs(plan, 0, 1, &mut words);
-        let paths = storage("session paths", (words.len() * 4) as u64, cd);
-        q.write_buffer(&paths, 0, bytemuck::cast_slice(&words));
         let tables: Vec<f32> = plan.tables.data.iter().map(|&v| v as f32).collect();
-        let tables_buf = storage("session tables", (tables.len() * 4) as u64, cd);
+        let bufs = Buffers::new(
+            &ctx,
+            [
+                (np * batch * 4) as u64,
+                16,
+                (words.len() * 4) as u64,
+                (tables.len() * 4) as u64,
+                (SUMMARY_WORDS * batch * 4) as u64,
+                traj_bytes,
+            ],
+            false,
+        );
+        q.write_buffer(&bufs.paths, 0, bytemuck::cast_slice(&words));
         if !tables.is_empty() {
-            q.write_buffer(&tables_buf, 0, bytemuck::cast_slice(&tables));
+            q.write_buffer(&bufs.tables, 0, bytemuck::cast_slice(&tables));
         }
-        let summary = storage("session summary", (SUMMARY_WORDS * batch * 4) as u64, cd);
-        let traj = storage("session traj", traj_bytes, cd);
+        let cfg = GpuConfig::for_plan(plan, batch, false, np, bases);
+        q.write_buffer(&bufs.cfg, 0, bytemuck::bytes_of(&cfg));
         let tw_data = tw_words(r, nrec);
-        let tw = storage("session target", (tw_data.len() * 4) as u64, cd);
+        let tw = storage("session target", (tw_data.len() * 4) as u64, U::COPY_DST);
         q.write_buffer(&tw, 0, bytemuck::cast_slice(&tw_data));
-        let out = storage("session out", (OUT_WORDS * batch * 4) as u64, cs);
+        let out_bytes = (OUT_WORDS * batch * 4) as u64;
+        let out = storage("session out", out_bytes, U::COPY_SRC);
         let staging = buffer(
             &ctx,
             "session readback",
-            (OUT_WORDS * batch * 4) as u64,
-            U::MAP_READ | cd,
+            out_bytes,
+            U::MAP_READ | U::COPY_DST,
         );
-        let cfg = GpuConfig::for_plan(plan, batch, false, np, bases);
-        let uniform = |label: &str, bytes: &[u8]| {
-            let b = buffer(&ctx, label, bytes.len() as u64, U::UNIFORM | cd);
-            q.write_buffer(&b, 0, bytes);
-            b
-        };
-        let cfg_buf = uniform("session config", bytemuck::bytes_of(&cfg));
         let ocfg = ObjConfig {
             n: batch as u32,
             n_samples: nrec as u32,
             pad0: 0,
             pad1: 0,
         };
-        let ocfg_buf = uniform("session objective config", bytemuck::bytes_of(&ocfg));
-        let driver_bind = driver.bind(
+        let ocfg_buf = buffer(
             &ctx,
-            &[
-                ("cfg", &cfg_buf),
-                ("params", &params),
-                ("init", &init),
-                ("paths", &paths),
-                ("tables", &tables_buf),
-                ("summary", &summary),
-                ("traj", &traj),
-            ],
-        )?;
+            "session objective config",
+            16,
+            U::UNIFORM | U::COPY_DST,
+        );
+        q.write_buffer(&ocfg_buf, 0, bytemuck::bytes_of(&ocfg));
+        let driver_bind = bufs.bind(&ctx, &driver)?;
         // the objective pass
         let kind = r.kind;
         let objective = Kernel::compile(
@@ -265,8 +248,8 @@ impl GpuEngine {
             &ctx,
             &[
                 ("ocfg", &ocfg_buf),
-                ("traj", &traj),
-                ("summary", &summary),
+                ("traj", &bufs.traj),
+                ("summary", &bufs.summary),
                 ("tw", &tw),
                 ("out", &out),
             ],
@@ -282,11 +265,7 @@ impl GpuEngine {
             grad: None,
             driver_bind,
             objective_bind,
-            cfg_buf,
-            params,
-            init,
-            paths,
-            tables: tables_buf,
+            bufs,
             tw,
             out,
             staging,
@@ -314,7 +293,7 @@ impl GpuEngine {
         }
         self.ctx
             .queue()
-            .write_buffer(&self.params, 0, bytemuck::cast_slice(&self.upload));
+            .write_buffer(&self.bufs.params, 0, bytemuck::cast_slice(&self.upload));
     }
 
     /// Runs the passes and reads back `words` f32 per candidate.
@@ -365,18 +344,9 @@ impl GpuEngine {
                 &consts,
                 WORKGROUP_SIZE,
             )?;
-            let bind = k.bind(
-                &self.ctx,
-                &[
-                    ("cfg", &self.cfg_buf),
-                    ("params", &self.params),
-                    ("init", &self.init),
-                    ("paths", &self.paths),
-                    ("tables", &self.tables),
-                    ("tw", &self.tw),
-                    ("out", &self.out),
-                ],
-            )?;
+            let mut all = self.bufs.inputs().to_vec();
+            all.extend([("tw", &self.tw), ("out", &self.out)]);
+            let bind = k.bind(&self.ctx, &all)?;
             self.grad = Some((vary.to_vec(), k, bind));
         }
         self.upload(params, np);
