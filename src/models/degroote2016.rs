@@ -701,6 +701,7 @@ impl<T: Real> Evaluation<T> for DeGrooteStage<T> {
 
 impl Model for DeGroote2016 {
     type Eval<'a, T: Real> = DeGrooteStage<T>;
+    const GPU_LOOPS_PER_DERIV: u64 = NEWTON_ITERS as u64 + 1;
 
     fn init_at<T: Real>(at: At<'_, T>, given: Option<&State<T>>) -> State<T> {
         let At { p, inp, .. } = at;

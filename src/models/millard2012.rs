@@ -942,6 +942,7 @@ impl<T: Real> Evaluation<T> for MillardStage<T> {
 
 impl Model for Millard2012 {
     type Eval<'a, T: Real> = MillardStage<T>;
+    const GPU_LOOPS_PER_DERIV: u64 = LOOPS_PER_DERIV;
 
     fn init_at<T: Real>(at: At<'_, T>, given: Option<&State<T>>) -> State<T> {
         let At { p, inp, .. } = at;
