@@ -102,4 +102,21 @@ impl Error {
             reason: reason.into(),
         }
     }
+    /// Helper: the setting `field` names a parameter `name` that model `model`
+    /// does not have; the error lists the parameters of `known`.
+    pub fn unknown_param(
+        field: impl Into<String>,
+        model: &str,
+        name: &str,
+        known: &[crate::model::ParamSpec],
+    ) -> Self {
+        let known: Vec<&str> = known.iter().map(|p| p.name).collect();
+        Error::setting(
+            field,
+            format!(
+                "model `{model}` has no parameter `{name}` (it has: {})",
+                known.join(", ")
+            ),
+        )
+    }
 }

@@ -259,6 +259,12 @@ impl ModelInfo {
                 .position(|p| p.name.eq_ignore_ascii_case(name))
         })
     }
+    /// Index of a parameter by name as [`ModelInfo::param_index`], or the error
+    /// of the setting `field` naming the parameters the model has.
+    pub fn param_index_for(&self, field: impl Into<String>, name: &str) -> Result<usize> {
+        self.param_index(name)
+            .ok_or_else(|| Error::unknown_param(field, self.id, name, self.params))
+    }
     /// Index of a channel by name: the model's channels, then the engine's
     /// [`ENGINE_CHANNELS`] (`length`, `velocity`) at `MAX_CHANNELS + k`.
     pub fn channel_index(&self, name: &str) -> Result<usize> {

@@ -77,21 +77,13 @@ impl PopulationBuilder {
     }
     /// Sets a parameter.
     pub fn values(mut self, name: &str, v: Values) -> Self {
-        let info = self.model.info();
-        match info.param_index(name) {
-            Some(k) => self.params[k] = v,
-            None => self.errors.push(Error::setting(
-                format!("params.{name}"),
-                format!(
-                    "model `{}` has no parameter `{name}` (it has: {})",
-                    info.id,
-                    info.params
-                        .iter()
-                        .map(|p| p.name)
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            )),
+        match self
+            .model
+            .info()
+            .param_index_for(format!("params.{name}"), name)
+        {
+            Ok(k) => self.params[k] = v,
+            Err(e) => self.errors.push(e),
         }
         self
     }

@@ -429,20 +429,7 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
         b = b.preset(p);
     }
     for (name, v) in &raw.params {
-        if info.param_index(name).is_none() {
-            return Err(Error::setting(
-                format!("params.{name}"),
-                format!(
-                    "model `{}` has no parameter `{name}` (it has: {})",
-                    info.id,
-                    info.params
-                        .iter()
-                        .map(|p| p.name)
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            ));
-        }
+        info.param_index_for(format!("params.{name}"), name)?;
         b = b.values(name, values(&format!("params.{name}"), v, n)?);
     }
     if let Some(sp) = &raw.spread {

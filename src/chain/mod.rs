@@ -385,13 +385,7 @@ impl ChainPopulation {
     /// Sets a parameter: one value for all muscles, or one per muscle.
     pub fn set(&mut self, name: &str, values: &[f64]) -> Result<()> {
         let k = param_index(name).ok_or_else(|| {
-            Error::setting(
-                format!("params.{name}"),
-                format!(
-                    "model `{CHAIN_ID}` has no parameter `{name}` (it has: {})",
-                    PARAMS.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
-                ),
-            )
+            Error::unknown_param(format!("params.{name}"), CHAIN_ID, name, &PARAMS)
         })?;
         match values.len() {
             1 => self.rows.iter_mut().for_each(|r| r[k] = values[0]),
@@ -1249,10 +1243,6 @@ pub fn prepare(pop: &ChainPopulation, proto: &ChainProtocol) -> Result<(Vec<Stri
     Ok((names, codes))
 }
 
-fn cpu_name() -> String {
-    format!("CPU ({} threads)", rayon::current_num_threads())
-}
-
 /// Runs every chain on the CPU in `T` with the given stepping (rayon over muscles).
 pub fn run_cpu<T: Real>(
     pop: &ChainPopulation,
@@ -1272,7 +1262,7 @@ pub fn run_cpu<T: Real>(
         proto,
         names,
         backend,
-        cpu_name(),
+        crate::backend::cpu::cpu_name(),
         t0.elapsed().as_secs_f64(),
     ))
 }

@@ -322,16 +322,9 @@ impl Study {
         let mut names = Vec::new();
         for (name, v) in &dists {
             let field = format!("distributions.{name}");
-            let k = model.param_index(name).ok_or_else(|| {
-                Error::setting(
-                    &field,
-                    format!(
-                        "model `{}` has no parameter `{name}` (it has: {})",
-                        model.id(),
-                        params.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
-                    ),
-                )
-            })?;
+            let k = model
+                .param_index(name)
+                .ok_or_else(|| Error::unknown_param(&field, model.id(), name, params))?;
             let rd: RawDist = v
                 .clone()
                 .try_into()

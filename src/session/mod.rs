@@ -114,20 +114,7 @@ impl SessionBuilder {
         }
         let mut vary = Vec::with_capacity(self.vary.len());
         for name in &self.vary {
-            let k = info.param_index(name).ok_or_else(|| {
-                Error::setting(
-                    "session.vary",
-                    format!(
-                        "model `{}` has no parameter `{name}` (it has: {})",
-                        info.id,
-                        info.params
-                            .iter()
-                            .map(|p| p.name)
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                )
-            })?;
+            let k = info.param_index_for("session.vary", name)?;
             if vary.contains(&k) {
                 return Err(Error::setting(
                     "session.vary",
