@@ -102,6 +102,24 @@ impl Error {
             reason: reason.into(),
         }
     }
+    /// Puts a muscle's name in its source file before the reason of a
+    /// per-muscle error, as `(OpenSim muscle `soleus`) …`: `label` names the
+    /// kind, `names` the muscles in population order; other errors pass as
+    /// they are.
+    pub fn name_muscle<S: AsRef<str>>(self, label: &str, names: &[S]) -> Self {
+        match self {
+            Error::InvalidField {
+                muscle,
+                field,
+                reason,
+            } if muscle < names.len() => Error::InvalidField {
+                muscle,
+                field,
+                reason: format!("({label} `{}`) {reason}", names[muscle].as_ref()),
+            },
+            e => e,
+        }
+    }
     /// Helper: the setting `field` names a parameter `name` that model `model`
     /// does not have; the error lists the parameters of `known`.
     pub fn unknown_param(

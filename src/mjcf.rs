@@ -926,42 +926,16 @@ impl MjcfImport {
             }
             return Ok(self.muscles.iter().collect());
         };
-        let mut out = Vec::new();
-        for (k, n) in names.iter().enumerate() {
-            if names[..k].contains(n) {
-                return Err(Error::setting(
-                    "mjcf.muscles",
-                    format!("`{n}` is named twice"),
-                ));
-            }
-            match self.muscles.iter().find(|m| m.name == *n) {
-                Some(m) => out.push(m),
-                None => {
-                    return Err(Error::setting(
-                        "mjcf.muscles",
-                        match self.skipped.iter().find(|(s, _)| s == n) {
-                            Some((_, why)) => format!("`{n}` is not a muscle: {why}"),
-                            None => format!(
-                                "{} has no muscle actuator `{n}` (it has: {})",
-                                self.source,
-                                self.muscles
-                                    .iter()
-                                    .map(|m| m.name.as_str())
-                                    .collect::<Vec<_>>()
-                                    .join(", ")
-                            ),
-                        },
-                    ))
-                }
-            }
-        }
-        if out.is_empty() {
-            return Err(Error::setting(
-                "mjcf.muscles",
-                "is empty: name at least one muscle, or leave `muscles` out for all",
-            ));
-        }
-        Ok(out)
+        crate::osim::select_named(
+            &self.muscles,
+            |m| m.name.as_str(),
+            names,
+            ("mjcf.muscles", &self.source, "muscle actuator"),
+            |n| {
+                let (_, why) = self.skipped.iter().find(|(s, _)| s == n)?;
+                Some(format!("`{n}` is not a muscle: {why}"))
+            },
+        )
     }
 
     /// A `mujoco` population builder for the selected muscles; a muscle that
@@ -996,17 +970,6 @@ impl MjcfImport {
     /// A `mujoco` population of the selected muscles (all for `None`).
     pub fn population(&self, names: Option<&[&str]>) -> Result<Population> {
         let (b, n) = self.builder(names)?;
-        b.build().map_err(|e| match e {
-            Error::InvalidField {
-                muscle,
-                field,
-                reason,
-            } if muscle < n.len() => Error::InvalidField {
-                muscle,
-                field,
-                reason: format!("(MuJoCo actuator `{}`) {reason}", n[muscle]),
-            },
-            e => e,
-        })
+        b.build().map_err(|e| e.name_muscle("MuJoCo actuator", &n))
     }
 }

@@ -799,6 +799,54 @@ fn millard_curve_params<'a, 'i>(
     Ok(())
 }
 
+/// The class names hillbatch imports, listed for the errors.
+fn imported_classes() -> String {
+    IMPORTED_CLASSES
+        .iter()
+        .map(|(c, _)| *c)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The muscles of an import named in `names`, in the order given; the errors
+/// are settings of `field`: a list that is empty or names a muscle twice, or a
+/// name that is not among `all` (`skipped(name)` says why, for a name the
+/// import passed over; else the error lists the `what`s `source` has).
+pub(crate) fn select_named<'a, M>(
+    all: &'a [M],
+    name_of: impl Fn(&M) -> &str,
+    names: &[&str],
+    (field, source, what): (&str, &str, &str),
+    skipped: impl Fn(&str) -> Option<String>,
+) -> Result<Vec<&'a M>> {
+    if names.is_empty() {
+        return Err(Error::setting(
+            field,
+            "is empty: name at least one muscle, or leave `muscles` out for all",
+        ));
+    }
+    let mut out = Vec::with_capacity(names.len());
+    for (k, n) in names.iter().enumerate() {
+        if names[..k].contains(n) {
+            return Err(Error::setting(field, format!("`{n}` is named twice")));
+        }
+        match all.iter().find(|m| name_of(m) == *n) {
+            Some(m) => out.push(m),
+            None => {
+                let reason = skipped(n).unwrap_or_else(|| {
+                    let known: Vec<&str> = all.iter().map(&name_of).collect();
+                    format!(
+                        "{source} has no {what} `{n}` (it has: {})",
+                        known.join(", ")
+                    )
+                });
+                return Err(Error::setting(field, reason));
+            }
+        }
+    }
+    Ok(out)
+}
+
 impl OsimImport {
     /// The muscles named in `names` (all imported muscles for `None`), in
     /// the order given; a name that is skipped or unknown is an error.
@@ -809,11 +857,7 @@ impl OsimImport {
                     self.source.as_str(),
                     format!(
                         "no importable muscle (hillbatch imports {}){}",
-                        IMPORTED_CLASSES
-                            .iter()
-                            .map(|(c, _)| *c)
-                            .collect::<Vec<_>>()
-                            .join(", "),
+                        imported_classes(),
                         if self.skipped.is_empty() {
                             String::new()
                         } else {
@@ -824,44 +868,19 @@ impl OsimImport {
             }
             return Ok(self.muscles.iter().collect());
         };
-        if names.is_empty() {
-            return Err(Error::setting(
-                "osim.muscles",
-                "is empty: name at least one muscle, or leave `muscles` out for all",
-            ));
-        }
-        let mut out = Vec::with_capacity(names.len());
-        for (k, n) in names.iter().enumerate() {
-            if names[..k].contains(n) {
-                return Err(Error::setting(
-                    "osim.muscles",
-                    format!("`{n}` is named twice"),
-                ));
-            }
-            match self.muscles.iter().find(|m| m.name == *n) {
-                Some(m) => out.push(m),
-                None => {
-                    let reason =
-                        match self.skipped.iter().find(|(s, _)| s == n) {
-                            Some((_, class)) => format!(
-                            "`{n}` is a {class}, which hillbatch does not import (it imports {})",
-                            IMPORTED_CLASSES.iter().map(|(c, _)| *c).collect::<Vec<_>>().join(", ")
-                        ),
-                            None => format!(
-                                "{} has no muscle `{n}` (it has: {})",
-                                self.source,
-                                self.muscles
-                                    .iter()
-                                    .map(|m| m.name.as_str())
-                                    .collect::<Vec<_>>()
-                                    .join(", ")
-                            ),
-                        };
-                    return Err(Error::setting("osim.muscles", reason));
-                }
-            }
-        }
-        Ok(out)
+        select_named(
+            &self.muscles,
+            |m| m.name.as_str(),
+            names,
+            ("osim.muscles", &self.source, "muscle"),
+            |n| {
+                let (_, class) = self.skipped.iter().find(|(s, _)| s == n)?;
+                Some(format!(
+                    "`{n}` is a {class}, which hillbatch does not import (it imports {})",
+                    imported_classes()
+                ))
+            },
+        )
     }
 
     /// A population builder with one muscle per selected muscle (see
@@ -943,18 +962,8 @@ pub struct OsimSelection<'a> {
 
 /// Adds the OpenSim muscle name to a per-muscle error.
 pub fn name_muscle(e: Error, sel: &[&ImportedMuscle]) -> Error {
-    match e {
-        Error::InvalidField {
-            muscle,
-            field,
-            reason,
-        } if muscle < sel.len() => Error::InvalidField {
-            muscle,
-            field,
-            reason: format!("(OpenSim muscle `{}`) {reason}", sel[muscle].name),
-        },
-        e => e,
-    }
+    let names: Vec<&str> = sel.iter().map(|m| m.name.as_str()).collect();
+    e.name_muscle("OpenSim muscle", &names)
 }
 
 fn skipped_list(s: &[(String, String)]) -> String {

@@ -161,89 +161,150 @@ impl PathSet {
     }
 }
 
+/// What a number of a [`Path`] measures, which decides how [`Path::pack`]
+/// carries it onto the clock and whether [`Path::scaled`] scales it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Unit {
+    /// A value of the driven input (packed as is; scaled).
+    Value,
+    /// A rate of change [unit/s] (packed per substep, `× h`; scaled).
+    Rate,
+    /// A time \[s\] (packed in substeps, [`to_clock`]; not scaled).
+    Time,
+    /// A frequency \[Hz\] (packed as the angle per substep `2π f h`; not scaled).
+    Frequency,
+    /// An angle \[rad\] (packed as is; not scaled).
+    Angle,
+}
+
 impl Path {
-    /// Checks every number of the path; `name` is used in the error.
-    pub fn validate(&self, name: &str, muscle: Option<usize>) -> Result<()> {
-        let err = |field: &str, reason: &str| match muscle {
-            Some(m) => Error::field(m, format!("{name}.{field}"), reason),
-            None => Error::setting(format!("{name}.{field}"), reason),
-        };
-        let finite = |field: &str, v: f64| {
-            if v.is_finite() {
-                Ok(())
-            } else {
-                Err(err(field, &format!("must be finite, got {v}")))
-            }
-        };
+    /// The packed kind (`PATH_*`) of the path.
+    pub fn kind(&self) -> u32 {
         match self {
-            Path::Constant { value } => finite("value", *value),
+            Path::Constant { .. } => PATH_CONSTANT,
+            Path::Step { .. } => PATH_STEP,
+            Path::Pulse { .. } => PATH_PULSE,
+            Path::PulseTrain { .. } => PATH_PULSE_TRAIN,
+            Path::Ramp { .. } => PATH_RAMP,
+            Path::Sine { .. } => PATH_SINE,
+            Path::Table { .. } => PATH_TABLE,
+        }
+    }
+
+    /// The path's real-valued fields (a table's points and a pulse train's
+    /// count aside) with their spec names and units, in packing order: field
+    /// `k` is word `p[k]` of the packed path.
+    fn fields_mut(&mut self) -> Vec<(&'static str, &mut f64, Unit)> {
+        use Unit::*;
+        match self {
+            Path::Constant { value } => vec![("value", value, Value)],
             Path::Step { before, after, t0 } => {
-                finite("before", *before)?;
-                finite("after", *after)?;
-                finite("t0", *t0)
+                vec![
+                    ("before", before, Value),
+                    ("after", after, Value),
+                    ("t0", t0, Time),
+                ]
             }
             Path::Pulse {
                 low,
                 high,
                 t_on,
                 t_off,
-            } => {
-                finite("low", *low)?;
-                finite("high", *high)?;
-                finite("t_on", *t_on)?;
-                finite("t_off", *t_off)?;
-                if t_off < t_on {
-                    return Err(err("t_off", "must not be before t_on"));
-                }
-                Ok(())
-            }
+            } => vec![
+                ("low", low, Value),
+                ("high", high, Value),
+                ("t_on", t_on, Time),
+                ("t_off", t_off, Time),
+            ],
             Path::PulseTrain {
                 low,
                 high,
                 start,
                 period,
                 width,
-                ..
-            } => {
-                finite("low", *low)?;
-                finite("high", *high)?;
-                finite("start", *start)?;
-                finite("period", *period)?;
-                finite("width", *width)?;
-                if *period <= 0.0 {
-                    return Err(err("period", "must be > 0 s"));
-                }
-                if *width < 0.0 || width > period {
-                    return Err(err("width", "must lie in [0, period]"));
-                }
-                Ok(())
-            }
+                count: _,
+            } => vec![
+                ("low", low, Value),
+                ("high", high, Value),
+                ("start", start, Time),
+                ("period", period, Time),
+                ("width", width, Time),
+            ],
             Path::Ramp {
                 start_value,
                 rate,
                 t0,
                 t1,
-            } => {
-                finite("start_value", *start_value)?;
-                finite("rate", *rate)?;
-                finite("t0", *t0)?;
-                finite("t1", *t1)?;
-                if t1 < t0 {
-                    return Err(err("t1", "must not be before t0"));
-                }
-                Ok(())
-            }
+            } => vec![
+                ("start_value", start_value, Value),
+                ("rate", rate, Rate),
+                ("t0", t0, Time),
+                ("t1", t1, Time),
+            ],
             Path::Sine {
                 offset,
                 amplitude,
                 frequency,
                 phase,
-            } => {
-                finite("offset", *offset)?;
-                finite("amplitude", *amplitude)?;
-                finite("frequency", *frequency)?;
-                finite("phase", *phase)
+            } => vec![
+                ("offset", offset, Value),
+                ("amplitude", amplitude, Value),
+                ("frequency", frequency, Frequency),
+                ("phase", phase, Angle),
+            ],
+            Path::Table { .. } => vec![],
+        }
+    }
+
+    /// The values of [`Path::fields_mut`] (none for a table).
+    fn fields(&self) -> Vec<(&'static str, f64, Unit)> {
+        if let Path::Table { .. } = self {
+            return vec![];
+        }
+        let mut p = self.clone();
+        p.fields_mut()
+            .into_iter()
+            .map(|(name, v, unit)| (name, *v, unit))
+            .collect()
+    }
+
+    /// The path with every value-like field (values and rates, a table's
+    /// values; not its times, frequency or phase) multiplied by `k`.
+    pub fn scaled(&self, k: f64) -> Path {
+        let mut p = self.clone();
+        if let Path::Table { values, .. } = &mut p {
+            values.iter_mut().for_each(|v| *v *= k);
+        }
+        for (_, v, unit) in p.fields_mut() {
+            if matches!(unit, Unit::Value | Unit::Rate) {
+                *v *= k;
             }
+        }
+        p
+    }
+
+    /// Checks every number of the path; `name` is used in the error.
+    pub fn validate(&self, name: &str, muscle: Option<usize>) -> Result<()> {
+        let err = |field: &str, reason: &str| match muscle {
+            Some(m) => Error::field(m, format!("{name}.{field}"), reason),
+            None => Error::setting(format!("{name}.{field}"), reason),
+        };
+        for (field, v, _) in self.fields() {
+            if !v.is_finite() {
+                return Err(err(field, &format!("must be finite, got {v}")));
+            }
+        }
+        match self {
+            Path::Pulse { t_on, t_off, .. } if t_off < t_on => {
+                Err(err("t_off", "must not be before t_on"))
+            }
+            Path::PulseTrain { period, .. } if *period <= 0.0 => {
+                Err(err("period", "must be > 0 s"))
+            }
+            Path::PulseTrain { period, width, .. } if *width < 0.0 || width > period => {
+                Err(err("width", "must lie in [0, period]"))
+            }
+            Path::Ramp { t0, t1, .. } if t1 < t0 => Err(err("t1", "must not be before t0")),
             Path::Table { t, values } => {
                 crate::curves::validate_points(&format!("{name} (table)"), t, values).map_err(|e| {
                     match (muscle, e) {
@@ -254,6 +315,7 @@ impl Path {
                     }
                 })
             }
+            _ => Ok(()),
         }
     }
 
@@ -352,80 +414,28 @@ impl Path {
     /// Packs the path onto the clock of substep `h` \[s\]; tables are appended to
     /// `tables` (x in clock units).
     pub fn pack(&self, h: f64, tables: &mut Tables) -> PackedPath<f64> {
-        let clk = |t: f64| to_clock(t, h);
         let mut p = [0.0f64; PATH_PARAMS];
-        let kind = match self {
-            Path::Constant { value } => {
-                p[0] = *value;
-                PATH_CONSTANT
-            }
-            Path::Step { before, after, t0 } => {
-                p[0] = *before;
-                p[1] = *after;
-                p[2] = clk(*t0);
-                PATH_STEP
-            }
-            Path::Pulse {
-                low,
-                high,
-                t_on,
-                t_off,
-            } => {
-                p[0] = *low;
-                p[1] = *high;
-                p[2] = clk(*t_on);
-                p[3] = clk(*t_off);
-                PATH_PULSE
-            }
-            Path::PulseTrain {
-                low,
-                high,
-                start,
-                period,
-                width,
-                count,
-            } => {
-                p[0] = *low;
-                p[1] = *high;
-                p[2] = clk(*start);
-                p[3] = clk(*period);
-                p[4] = clk(*width);
-                p[5] = *count as f64;
-                PATH_PULSE_TRAIN
-            }
-            Path::Ramp {
-                start_value,
-                rate,
-                t0,
-                t1,
-            } => {
-                p[0] = *start_value;
-                p[1] = rate * h;
-                p[2] = clk(*t0);
-                p[3] = clk(*t1);
-                PATH_RAMP
-            }
-            Path::Sine {
-                offset,
-                amplitude,
-                frequency,
-                phase,
-            } => {
-                p[0] = *offset;
-                p[1] = *amplitude;
-                p[2] = 2.0 * std::f64::consts::PI * frequency * h;
-                p[3] = *phase;
-                PATH_SINE
-            }
+        for (k, (_, v, unit)) in self.fields().into_iter().enumerate() {
+            p[k] = match unit {
+                Unit::Value | Unit::Angle => v,
+                Unit::Rate => v * h,
+                Unit::Time => to_clock(v, h),
+                Unit::Frequency => 2.0 * std::f64::consts::PI * v * h,
+            };
+        }
+        match self {
+            Path::PulseTrain { count, .. } => p[5] = *count as f64,
             Path::Table { t, values } => {
-                let xs: Vec<f64> = t.iter().map(|&x| clk(x)).collect();
-                let off = tables.push(&xs, values);
-                p[0] = off as f64;
+                let xs: Vec<f64> = t.iter().map(|&x| to_clock(x, h)).collect();
+                p[0] = tables.push(&xs, values) as f64;
                 p[1] = t.len() as f64;
-                PATH_TABLE
             }
-        };
-        PackedPath { kind, p }
+            _ => {}
+        }
+        PackedPath {
+            kind: self.kind(),
+            p,
+        }
     }
 }
 

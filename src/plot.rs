@@ -3,6 +3,7 @@
 //! system font library.
 
 use crate::error::{Error, Result};
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path as FsPath;
 use std::sync::Once;
@@ -30,6 +31,48 @@ pub fn draw_err<E: std::fmt::Display>(path: &FsPath, e: E) -> Error {
         path: path.display().to_string(),
         source: std::io::Error::other(e.to_string()),
     }
+}
+
+/// Writes a PNG of `size` pixels to `path` atomically: registers the font,
+/// hands a white canvas to `draw`, and moves the file into place once `draw`
+/// and the encoding succeed (a failed figure leaves no partial file).
+pub fn write_png(
+    path: &FsPath,
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
+) -> Result<()> {
+    ensure_font();
+    let af = crate::atomic::AtomicFile::create(path)?;
+    let tmp = af.tmp_path().to_path_buf();
+    let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
+    draw(&root)?;
+    root.present().map_err(|e| draw_err(path, e))?;
+    drop(root);
+    af.commit().map(|_| ())
+}
+
+/// Draws the legend of `chart` at `pos`, framed as in every figure (black
+/// border, white background of opacity `opacity`, 14 px labels).
+pub fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    pos: SeriesLabelPosition,
+    opacity: f64,
+    path: &FsPath,
+) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .position(pos)
+        .background_style(WHITE.mix(opacity))
+        .border_style(BLACK)
+        .label_font((FONT, 14))
+        .draw()
+        .map_err(|e| draw_err(path, e))
+}
+
+/// The legend key of a line: a 20-pixel stroke in `style`.
+pub fn line_key(style: ShapeStyle) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style)
 }
 
 /// One line of a line chart.
@@ -102,56 +145,45 @@ pub fn lines_png_ylim(
     (width, height): (u32, u32),
     ylim: Option<(f64, f64)>,
 ) -> Result<()> {
-    ensure_font();
     let (x0, x1) = padded_range(lines.iter().flat_map(|l| l.x.iter()));
     let (y0, y1) = match ylim {
         Some((lo, hi)) if lo < hi => (lo, hi),
         _ => padded_range(lines.iter().flat_map(|l| l.y.iter())),
     };
-    let af = crate::atomic::AtomicFile::create(path)?;
-    let tmp = af.tmp_path().to_path_buf();
-    let root = BitMapBackend::new(&tmp, (width, height)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FONT, 22))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| draw_err(path, e))?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .label_style((FONT, 14))
-        .draw()
-        .map_err(|e| draw_err(path, e))?;
-    for (k, l) in lines.iter().enumerate() {
-        let c = colour(k);
+    write_png(path, (width, height), |root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, (FONT, 22))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| draw_err(path, e))?;
         chart
-            .draw_series(LineSeries::new(
-                l.x.iter()
-                    .zip(&l.y)
-                    .filter(|(x, y)| x.is_finite() && y.is_finite())
-                    .map(|(x, y)| (*x, *y)),
-                c.stroke_width(2),
-            ))
-            .map_err(|e| draw_err(path, e))?
-            .label(l.label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-    }
-    if lines.len() > 1 || lines.first().is_some_and(|l| !l.label.is_empty()) {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font((FONT, 14))
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .label_style((FONT, 14))
             .draw()
             .map_err(|e| draw_err(path, e))?;
-    }
-    root.present().map_err(|e| draw_err(path, e))?;
-    drop(root);
-    af.commit().map(|_| ())
+        for (k, l) in lines.iter().enumerate() {
+            let c = colour(k);
+            chart
+                .draw_series(LineSeries::new(
+                    l.x.iter()
+                        .zip(&l.y)
+                        .filter(|(x, y)| x.is_finite() && y.is_finite())
+                        .map(|(x, y)| (*x, *y)),
+                    c.stroke_width(2),
+                ))
+                .map_err(|e| draw_err(path, e))?
+                .label(l.label.clone())
+                .legend(line_key(c.stroke_width(2)));
+        }
+        if lines.len() > 1 || lines.first().is_some_and(|l| !l.label.is_empty()) {
+            draw_legend(&mut chart, SeriesLabelPosition::MiddleRight, 0.8, path)?;
+        }
+        Ok(())
+    })
 }
 
 /// A marked point of a log–log chart (a crossover): a dashed vertical line
@@ -199,79 +231,65 @@ pub fn loglog_png(
     markers: &[Marker],
     (width, height): (u32, u32),
 ) -> Result<()> {
-    ensure_font();
     let (x0, x1) = log_range(lines.iter().flat_map(|l| l.x.iter()));
     let (y0, y1) = log_range(lines.iter().flat_map(|l| l.y.iter()));
-    let af = crate::atomic::AtomicFile::create(path)?;
-    let tmp = af.tmp_path().to_path_buf();
-    let root = BitMapBackend::new(&tmp, (width, height)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
-    let area = root
-        .titled(title, (FONT, 22))
-        .map_err(|e| draw_err(path, e))?
-        .titled(subtitle, (FONT, 14))
-        .map_err(|e| draw_err(path, e))?;
-    let mut chart = ChartBuilder::on(&area)
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(80)
-        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-        .map_err(|e| draw_err(path, e))?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .x_label_formatter(&|x| format!("{x:.0e}"))
-        .y_label_formatter(&|y| format!("{y:.0e}"))
-        .label_style((FONT, 14))
-        .draw()
-        .map_err(|e| draw_err(path, e))?;
-    let ok = |x: f64, y: f64| x.is_finite() && y.is_finite() && x > 0.0 && y > 0.0;
-    for (k, l) in lines.iter().enumerate() {
-        let c = colour(k);
-        let pts: Vec<(f64, f64)> =
-            l.x.iter()
-                .zip(&l.y)
-                .filter(|(x, y)| ok(**x, **y))
-                .map(|(x, y)| (*x, *y))
-                .collect();
-        chart
-            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
+    write_png(path, (width, height), |root| {
+        let area = root
+            .titled(title, (FONT, 22))
             .map_err(|e| draw_err(path, e))?
-            .label(l.label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-        chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))
+            .titled(subtitle, (FONT, 14))
             .map_err(|e| draw_err(path, e))?;
-    }
-    for m in markers.iter().filter(|m| ok(m.x, m.y)) {
-        chart
-            .draw_series(DashedLineSeries::new(
-                [(m.x, y0), (m.x, m.y)],
-                6,
-                4,
-                BLACK.mix(0.6).stroke_width(1),
-            ))
+        let mut chart = ChartBuilder::on(&area)
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(80)
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
             .map_err(|e| draw_err(path, e))?;
         chart
-            .draw_series([EmptyElement::at((m.x, m.y))
-                + Circle::new((0, 0), 6, BLACK.stroke_width(2))
-                + Text::new(m.label.clone(), (8, 6), (FONT, 13))])
-            .map_err(|e| draw_err(path, e))?;
-    }
-    if !lines.is_empty() {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font((FONT, 14))
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .x_label_formatter(&|x| format!("{x:.0e}"))
+            .y_label_formatter(&|y| format!("{y:.0e}"))
+            .label_style((FONT, 14))
             .draw()
             .map_err(|e| draw_err(path, e))?;
-    }
-    root.present().map_err(|e| draw_err(path, e))?;
-    drop(chart);
-    drop(area);
-    drop(root);
-    af.commit().map(|_| ())
+        let ok = |x: f64, y: f64| x.is_finite() && y.is_finite() && x > 0.0 && y > 0.0;
+        for (k, l) in lines.iter().enumerate() {
+            let c = colour(k);
+            let pts: Vec<(f64, f64)> =
+                l.x.iter()
+                    .zip(&l.y)
+                    .filter(|(x, y)| ok(**x, **y))
+                    .map(|(x, y)| (*x, *y))
+                    .collect();
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
+                .map_err(|e| draw_err(path, e))?
+                .label(l.label.clone())
+                .legend(line_key(c.stroke_width(2)));
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))
+                .map_err(|e| draw_err(path, e))?;
+        }
+        for m in markers.iter().filter(|m| ok(m.x, m.y)) {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(m.x, y0), (m.x, m.y)],
+                    6,
+                    4,
+                    BLACK.mix(0.6).stroke_width(1),
+                ))
+                .map_err(|e| draw_err(path, e))?;
+            chart
+                .draw_series([EmptyElement::at((m.x, m.y))
+                    + Circle::new((0, 0), 6, BLACK.stroke_width(2))
+                    + Text::new(m.label.clone(), (8, 6), (FONT, 13))])
+                .map_err(|e| draw_err(path, e))?;
+        }
+        if !lines.is_empty() {
+            draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, 0.8, path)?;
+        }
+        Ok(())
+    })
 }

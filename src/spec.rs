@@ -442,25 +442,13 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
         b = b.curve(name, load_curve(&format!("curves.{name}"), v)?);
     }
     let population = match &osim_names {
-        Some(names) => b.build().map_err(|e| match e {
-            Error::InvalidField {
-                muscle,
-                field,
-                reason,
-            } if muscle < names.len() => Error::InvalidField {
-                muscle,
-                field,
-                reason: format!(
-                    "({} muscle `{}`) {reason}",
-                    if raw.mjcf.is_some() {
-                        "MuJoCo"
-                    } else {
-                        "OpenSim"
-                    },
-                    names[muscle]
-                ),
-            },
-            e => e,
+        Some(names) => b.build().map_err(|e| {
+            let label = if raw.mjcf.is_some() {
+                "MuJoCo muscle"
+            } else {
+                "OpenSim muscle"
+            };
+            e.name_muscle(label, names)
         })?,
         None => b.build()?,
     };
@@ -894,68 +882,10 @@ fn relative(pop: &Population, set: &PathSet) -> Result<PathSet> {
     })
 }
 
-/// Multiplies every value-like field of a path (not its times) by `k`.
+/// Multiplies every value-like field of a path (not its times) by `k`
+/// ([`Path::scaled`]).
 pub fn scale_path(p: &Path, k: f64) -> Path {
-    match p.clone() {
-        Path::Constant { value } => Path::Constant { value: value * k },
-        Path::Step { before, after, t0 } => Path::Step {
-            before: before * k,
-            after: after * k,
-            t0,
-        },
-        Path::Pulse {
-            low,
-            high,
-            t_on,
-            t_off,
-        } => Path::Pulse {
-            low: low * k,
-            high: high * k,
-            t_on,
-            t_off,
-        },
-        Path::PulseTrain {
-            low,
-            high,
-            start,
-            period,
-            width,
-            count,
-        } => Path::PulseTrain {
-            low: low * k,
-            high: high * k,
-            start,
-            period,
-            width,
-            count,
-        },
-        Path::Ramp {
-            start_value,
-            rate,
-            t0,
-            t1,
-        } => Path::Ramp {
-            start_value: start_value * k,
-            rate: rate * k,
-            t0,
-            t1,
-        },
-        Path::Sine {
-            offset,
-            amplitude,
-            frequency,
-            phase,
-        } => Path::Sine {
-            offset: offset * k,
-            amplitude: amplitude * k,
-            frequency,
-            phase,
-        },
-        Path::Table { t, values } => Path::Table {
-            t,
-            values: values.into_iter().map(|v| v * k).collect(),
-        },
-    }
+    p.scaled(k)
 }
 
 #[cfg(test)]

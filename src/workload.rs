@@ -7,6 +7,62 @@ use crate::population::Population;
 use crate::protocol::{Integrator, Protocol, Record};
 use rand::{Rng, SeedableRng};
 
+/// The frame every workload shares: `steps` steps of 1 ms, summaries only.
+fn ms_protocol(
+    steps: u32,
+    (substeps, integrator): (Option<u32>, Integrator),
+    length: PathSet,
+    drive: PathSet,
+    load: Option<crate::protocol::LoadSet>,
+) -> Protocol {
+    Protocol {
+        duration: steps as f64 * 1e-3,
+        dt: 1e-3,
+        substeps,
+        integrator,
+        length,
+        drive,
+        record: Record {
+            channels: vec![],
+            every: 1,
+        },
+        load,
+    }
+}
+
+/// A drive of 0, 1 on `[t_on, t_off)` \[s\], then 0 again.
+fn unit_pulse(t_on: f64, t_off: f64) -> PathSet {
+    PathSet::Shared(Path::Pulse {
+        low: 0.0,
+        high: 1.0,
+        t_on,
+        t_off,
+    })
+}
+
+/// A load of `mass` \[kg\] from `x0` \[m\] at rest under `gravity` \[m/s²\],
+/// with a spring of `stiffness` \[N/m\] towards `rest` \[m\] and `damping`
+/// \[N s/m\]; no external force.
+fn load(
+    mass: f64,
+    x0: f64,
+    gravity: f64,
+    (stiffness, rest, damping): (f64, f64, f64),
+) -> crate::protocol::Load {
+    crate::protocol::Load {
+        mass,
+        x0,
+        v0: 0.0,
+        force: 0.0,
+        force_after: None,
+        t_step: 0.0,
+        gravity,
+        stiffness,
+        rest,
+        damping,
+    }
+}
+
 /// W1: `n` muscles of the model's defaults, each parameter uniform within
 /// ±20 % (seeded), isometric at a length uniform in [0.9, 1.1] × the model's
 /// reference length, drive 0 → 1 on [0.1 s, 0.3 s) → 0, `steps` steps of
@@ -20,24 +76,13 @@ pub fn w1(model: ModelId, n: usize, steps: u32, seed: u64) -> Result<(Population
             value: lref[i] * (0.9 + 0.2 * rng.random::<f64>()),
         })
         .collect();
-    let proto = Protocol {
-        duration: steps as f64 * 1e-3,
-        dt: 1e-3,
-        substeps: None,
-        integrator: Integrator::Rk4,
-        length: PathSet::PerMuscle(lengths),
-        drive: PathSet::Shared(Path::Pulse {
-            low: 0.0,
-            high: 1.0,
-            t_on: 0.1,
-            t_off: 0.3,
-        }),
-        record: Record {
-            channels: vec![],
-            every: 1,
-        },
-        load: None,
-    };
+    let proto = ms_protocol(
+        steps,
+        (None, Integrator::Rk4),
+        PathSet::PerMuscle(lengths),
+        unit_pulse(0.1, 0.3),
+        None,
+    );
     Ok((pop, proto))
 }
 
@@ -53,36 +98,18 @@ pub fn w_mujoco(n: usize, steps: u32) -> Result<(Population, Protocol)> {
         .set("lengthrange_lo", 0.25)
         .set("lengthrange_span", 0.1)
         .build()?;
-    let load = crate::protocol::Load {
-        mass: 1.0,
-        x0: 0.3,
-        v0: 0.0,
-        force: 0.0,
-        force_after: None,
-        t_step: 0.0,
-        gravity: 0.0,
-        stiffness: 1.0e4,
-        rest: 0.4,
-        damping: 100.0,
-    };
-    let proto = Protocol {
-        duration: steps as f64 * 1e-3,
-        dt: 1e-3,
-        substeps: Some(1),
-        integrator: Integrator::SemiImplicitEuler,
-        length: PathSet::Shared(Path::Constant { value: 0.3 }),
-        drive: PathSet::Shared(Path::Pulse {
-            low: 0.0,
-            high: 1.0,
-            t_on: 0.1,
-            t_off: 0.6,
-        }),
-        record: Record {
-            channels: vec![],
-            every: 1,
-        },
-        load: Some(crate::protocol::LoadSet::Shared(load)),
-    };
+    let proto = ms_protocol(
+        steps,
+        (Some(1), Integrator::SemiImplicitEuler),
+        PathSet::Shared(Path::Constant { value: 0.3 }),
+        unit_pulse(0.1, 0.6),
+        Some(crate::protocol::LoadSet::Shared(load(
+            1.0,
+            0.3,
+            0.0,
+            (1.0e4, 0.4, 100.0),
+        ))),
+    );
     Ok((pop, proto))
 }
 
@@ -98,18 +125,7 @@ pub fn w_lifemod_pid(n: usize, steps: u32, seed: u64) -> Result<(Population, Pro
         .build()?;
     let lref = pop.reference_lengths();
     let loads = (0..n)
-        .map(|i| crate::protocol::Load {
-            mass: 5.0,
-            x0: lref[i],
-            v0: 0.0,
-            force: 0.0,
-            force_after: None,
-            t_step: 0.0,
-            gravity: 9.81,
-            stiffness: 0.0,
-            rest: 0.0,
-            damping: 0.0,
-        })
+        .map(|i| load(5.0, lref[i], 9.81, (0.0, 0.0, 0.0)))
         .collect();
     let drive = (0..n)
         .map(|i| Path::Step {
@@ -118,19 +134,13 @@ pub fn w_lifemod_pid(n: usize, steps: u32, seed: u64) -> Result<(Population, Pro
             t0: 0.1,
         })
         .collect();
-    let proto = Protocol {
-        duration: steps as f64 * 1e-3,
-        dt: 1e-3,
-        substeps: None,
-        integrator: Integrator::Rk4,
-        length: PathSet::Shared(Path::Constant { value: 0.1 }),
-        drive: PathSet::PerMuscle(drive),
-        record: Record {
-            channels: vec![],
-            every: 1,
-        },
-        load: Some(crate::protocol::LoadSet::PerMuscle(loads)),
-    };
+    let proto = ms_protocol(
+        steps,
+        (None, Integrator::Rk4),
+        PathSet::Shared(Path::Constant { value: 0.1 }),
+        PathSet::PerMuscle(drive),
+        Some(crate::protocol::LoadSet::PerMuscle(loads)),
+    );
     Ok((pop, proto))
 }
 

@@ -229,21 +229,9 @@ pub fn main(a: Args) -> Result<()> {
                 w[k] = w[k].max(c[k].chars().count());
             }
         }
-        outln!(
-            "{:<w0$}  {:<w1$}  {:>w2$}  {:>w3$}  {:>w4$}",
-            head[0],
-            head[1],
-            head[2],
-            head[3],
-            head[4],
-            w0 = w[0],
-            w1 = w[1],
-            w2 = w[2],
-            w3 = w[3],
-            w4 = w[4]
-        );
-        for c in &cells {
-            outln!(
+        // backend and device left-aligned, the numbers right-aligned
+        let line = |c: &[String; 5]| {
+            format!(
                 "{:<w0$}  {:<w1$}  {:>w2$}  {:>w3$}  {:>w4$}",
                 c[0],
                 c[1],
@@ -255,7 +243,11 @@ pub fn main(a: Args) -> Result<()> {
                 w2 = w[2],
                 w3 = w[3],
                 w4 = w[4]
-            );
+            )
+        };
+        outln!("{}", line(&head.map(String::from)));
+        for c in &cells {
+            outln!("{}", line(c));
         }
     }
     Ok(())

@@ -54,12 +54,76 @@ pub fn main(a: Args) -> Result<()> {
     Ok(())
 }
 
-fn muscle_json(m: &ImportedMuscle) -> serde_json::Value {
-    let params: serde_json::Map<String, serde_json::Value> = m
-        .params
+/// Parameters by name as a JSON object.
+fn params_json(params: &[(String, f64)]) -> serde_json::Map<String, serde_json::Value> {
+    params
         .iter()
         .map(|(n, v)| (n.clone(), serde_json::json!(v)))
+        .collect()
+}
+
+/// A parameter value as the tables show it (`-` when absent).
+fn shown(v: Option<f64>) -> String {
+    v.map(|v| format!("{v}")).unwrap_or_else(|| "-".into())
+}
+
+/// `model `NAME`, ` for a named model file, else nothing (the tables' first line).
+fn model_part(name: &str) -> String {
+    if name.is_empty() {
+        String::new()
+    } else {
+        format!("model `{name}`, ")
+    }
+}
+
+/// Notes numbered in order of first use, so that a note shared by several
+/// muscles is printed once below the table.
+#[derive(Default)]
+struct Notes(Vec<String>);
+
+impl Notes {
+    /// The references (`[1][3]`) of a muscle's notes, numbering new ones.
+    fn refs<'a>(&mut self, notes: impl IntoIterator<Item = &'a String>) -> String {
+        let mut refs = String::new();
+        for n in notes {
+            let k = match self.0.iter().position(|x| x == n) {
+                Some(k) => k,
+                None => {
+                    self.0.push(n.clone());
+                    self.0.len() - 1
+                }
+            };
+            refs.push_str(&format!("[{}]", k + 1));
+        }
+        refs
+    }
+    /// The numbered list, or nothing when there is no note.
+    fn render(&self) -> String {
+        if self.0.is_empty() {
+            return String::new();
+        }
+        let mut o = String::from("notes:\n");
+        for (k, n) in self.0.iter().enumerate() {
+            o.push_str(&format!("  [{}] {n}\n", k + 1));
+        }
+        o
+    }
+}
+
+/// The list of what was skipped under `heading`, two columns `name` and `col`.
+fn skipped_table(heading: &str, col: &str, skipped: &[(String, String)]) -> String {
+    if skipped.is_empty() {
+        return String::new();
+    }
+    let rows: Vec<Vec<String>> = skipped
+        .iter()
+        .map(|(n, c)| vec![n.clone(), c.clone()])
         .collect();
+    format!("{heading}\n{}", render(&["name", col], &rows))
+}
+
+fn muscle_json(m: &ImportedMuscle) -> serde_json::Value {
+    let params = params_json(&m.params);
     serde_json::json!({
         "name": m.name,
         "class": m.class,
@@ -72,9 +136,7 @@ fn muscle_json(m: &ImportedMuscle) -> serde_json::Value {
 }
 
 fn num(m: &ImportedMuscle, name: &str) -> String {
-    m.param(name)
-        .map(|v| format!("{v}"))
-        .unwrap_or_else(|| "-".into())
+    shown(m.param(name))
 }
 
 fn render(head: &[&str], rows: &[Vec<String>]) -> String {
@@ -104,32 +166,17 @@ fn render(head: &[&str], rows: &[Vec<String>]) -> String {
 /// The table `hillbatch import` prints, with numbered notes below it.
 fn table(imp: &OsimImport) -> String {
     let mut o = String::new();
-    let model = if imp.model_name.is_empty() {
-        String::new()
-    } else {
-        format!("model `{}`, ", imp.model_name)
-    };
+    let model = model_part(&imp.model_name);
     o.push_str(&format!(
         "{}: {model}{} muscle(s) imported, {} skipped\n",
         imp.source,
         imp.muscles.len(),
         imp.skipped.len()
     ));
-    // notes shared by several muscles are printed once
-    let mut notes: Vec<&str> = Vec::new();
+    let mut notes = Notes::default();
     let mut rows = Vec::new();
     for m in &imp.muscles {
-        let mut refs = Vec::new();
-        for n in &m.notes {
-            let k = match notes.iter().position(|x| *x == n.as_str()) {
-                Some(k) => k,
-                None => {
-                    notes.push(n);
-                    notes.len() - 1
-                }
-            };
-            refs.push(format!("[{}]", k + 1));
-        }
+        let refs = notes.refs(&m.notes);
         rows.push(vec![
             m.name.clone(),
             m.class.clone(),
@@ -140,7 +187,7 @@ fn table(imp: &OsimImport) -> String {
             num(m, "alpha_opt"),
             num(m, "v_max"),
             format!("{}/{}", num(m, "tau_act"), num(m, "tau_deact")),
-            refs.join(""),
+            refs,
         ]);
     }
     if !rows.is_empty() {
@@ -160,21 +207,12 @@ fn table(imp: &OsimImport) -> String {
             &rows,
         ));
     }
-    if !notes.is_empty() {
-        o.push_str("notes:\n");
-        for (k, n) in notes.iter().enumerate() {
-            o.push_str(&format!("  [{}] {n}\n", k + 1));
-        }
-    }
-    if !imp.skipped.is_empty() {
-        o.push_str("skipped (class not imported):\n");
-        let rows: Vec<Vec<String>> = imp
-            .skipped
-            .iter()
-            .map(|(n, c)| vec![n.clone(), c.clone()])
-            .collect();
-        o.push_str(&render(&["name", "class"], &rows));
-    }
+    o.push_str(&notes.render());
+    o.push_str(&skipped_table(
+        "skipped (class not imported):",
+        "class",
+        &imp.skipped,
+    ));
     o.push_str(
         "path geometry (GeometryPath, wrapping) is not imported: give each muscle's \
          musculotendon length as a length path ([protocol.length] in a spec).\n",
@@ -186,18 +224,10 @@ fn mjcf(a: &Args) -> Result<()> {
     use hillbatch::mjcf::MjcfMuscle;
     let imp = hillbatch::mjcf::import_mjcf(&a.file, a.compiled.as_deref())
         .with_context(|| format!("importing {}", a.file.display()))?;
-    let num = |m: &MjcfMuscle, n: &str| {
-        m.param(n)
-            .map(|v| format!("{v}"))
-            .unwrap_or_else(|| "-".into())
-    };
+    let num = |m: &MjcfMuscle, n: &str| shown(m.param(n));
     if a.json {
         for m in &imp.muscles {
-            let params: serde_json::Map<String, serde_json::Value> = m
-                .params
-                .iter()
-                .map(|(n, v)| (n.clone(), serde_json::json!(v)))
-                .collect();
+            let params = params_json(&m.params);
             let o = serde_json::json!({
                 "name": m.name, "form": m.form, "model": "mujoco", "file": m.file, "line": m.line,
                 "params": params, "needs_compiled": m.needs, "notes": m.notes,
@@ -213,11 +243,7 @@ fn mjcf(a: &Args) -> Result<()> {
         return Ok(());
     }
     let mut o = String::new();
-    let model = if imp.model_name.is_empty() {
-        String::new()
-    } else {
-        format!("model `{}`, ", imp.model_name)
-    };
+    let model = model_part(&imp.model_name);
     o.push_str(&format!(
         "{}: {model}{} muscle actuator(s) imported (model mujoco), {} other actuator(s) skipped{}\n",
         imp.source,
@@ -228,20 +254,10 @@ fn mjcf(a: &Args) -> Result<()> {
             .map(|c| format!("; compiled model: {c}"))
             .unwrap_or_default()
     ));
-    let mut notes: Vec<String> = Vec::new();
+    let mut notes = Notes::default();
     let mut rows = Vec::new();
     for m in &imp.muscles {
-        let mut refs = String::new();
-        for n in m.notes.iter().chain(m.needs.iter()) {
-            let k = match notes.iter().position(|x| x == n) {
-                Some(k) => k,
-                None => {
-                    notes.push(n.clone());
-                    notes.len() - 1
-                }
-            };
-            refs.push_str(&format!("[{}]", k + 1));
-        }
+        let refs = notes.refs(m.notes.iter().chain(m.needs.iter()));
         let lr = match (m.param("lengthrange_lo"), m.param("lengthrange_span")) {
             (Some(lo), Some(s)) => format!("{lo}-{}", short(lo + s)),
             _ => "needs compiled".into(),
@@ -292,27 +308,18 @@ fn mjcf(a: &Args) -> Result<()> {
             &rows,
         ));
     }
-    if !notes.is_empty() {
-        o.push_str("notes:\n");
-        for (k, n) in notes.iter().enumerate() {
-            o.push_str(&format!("  [{}] {n}\n", k + 1));
-        }
-    }
+    o.push_str(&notes.render());
     if imp.muscles.iter().any(|m| !m.needs.is_empty()) {
         o.push_str(
             "muscles marked `runnable: no` need MuJoCo's compiled model: write a dump with \
              `python3 tools/mjcf_compiled.py MODEL.xml compiled.json` and pass --compiled compiled.json\n",
         );
     }
-    if !imp.skipped.is_empty() {
-        o.push_str("skipped (not muscle actuators):\n");
-        let rows: Vec<Vec<String>> = imp
-            .skipped
-            .iter()
-            .map(|(n, c)| vec![n.clone(), c.clone()])
-            .collect();
-        o.push_str(&render(&["name", "why"], &rows));
-    }
+    o.push_str(&skipped_table(
+        "skipped (not muscle actuators):",
+        "why",
+        &imp.skipped,
+    ));
     o.push_str(
         "tendon and joint geometry is not imported: give each actuator's length (gear included) \
          as a length path ([protocol.length] in a spec).\n",

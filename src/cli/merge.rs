@@ -1,7 +1,7 @@
 //! `hillbatch merge DIR...`: combine shard results of one study.
 
-use anyhow::{Context, Result};
-use hillbatch::montecarlo::{report, shard};
+use anyhow::Result;
+use hillbatch::montecarlo::shard;
 use std::path::PathBuf;
 
 /// Arguments of `hillbatch merge`.
@@ -29,26 +29,13 @@ pub fn main(a: Args) -> Result<()> {
             "note: the shards cover {done} of {n} muscles (missing shards, or a run stopped early)"
         );
     }
-    let (rep, files) =
-        report::write_all(&a.out, &acc).with_context(|| format!("writing {}", a.out.display()))?;
-    out!("{}", report::summary_table(&acc, &rep));
-    if !rep.params.is_empty() {
-        out!("{}", report::sensitivity_table(&rep));
-    }
-    eprintln!(
-        "merged {} states in {merge_s:.2} s ({:.2} s with the outputs)",
-        a.shards.len(),
-        t0.elapsed().as_secs_f64()
-    );
-    if let Some(kb) = super::montecarlo::peak_rss_kib() {
-        eprintln!(
-            "peak resident memory (VmHWM): {:.1} MiB",
-            kb as f64 / 1024.0
-        );
-    }
-    for f in &files {
-        eprintln!("wrote {}", f.display());
-    }
+    super::montecarlo::write_study(&a.out, &acc, || {
+        format!(
+            "merged {} states in {merge_s:.2} s ({:.2} s with the outputs)",
+            a.shards.len(),
+            t0.elapsed().as_secs_f64()
+        )
+    })?;
     if acc.n_ok == 0 {
         anyhow::bail!(
             "no valid sample in the merged study: of {done} muscles, {} invalid and {} diverged",

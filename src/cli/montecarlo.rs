@@ -133,22 +133,7 @@ pub fn main(a: Args) -> Result<()> {
             out.display()
         );
     }
-    let (rep, files) =
-        report::write_all(&out, &acc).with_context(|| format!("writing {}", out.display()))?;
-    out!("{}", report::summary_table(&acc, &rep));
-    if !rep.params.is_empty() {
-        out!("{}", report::sensitivity_table(&rep));
-    }
-    eprintln!("{done} muscles in {secs:.2} s");
-    if let Some(kb) = peak_rss_kib() {
-        eprintln!(
-            "peak resident memory (VmHWM): {:.1} MiB",
-            kb as f64 / 1024.0
-        );
-    }
-    for f in &files {
-        eprintln!("wrote {}", f.display());
-    }
+    write_study(&out, &acc, || format!("{done} muscles in {secs:.2} s"))?;
     if acc.n_ok == 0 {
         anyhow::bail!(
             "no valid sample: of {done} muscles run, {} were invalid and {} diverged (the files hold no statistics)",
@@ -159,6 +144,33 @@ pub fn main(a: Args) -> Result<()> {
     if stopped {
         eprintln!("interrupted: the study is incomplete");
         std::process::exit(130);
+    }
+    Ok(())
+}
+
+/// Writes a study's files to `out` and prints its tables; on stderr then the
+/// line `timing()` (taken once the files are written), the peak memory and the
+/// files written. Shared by `montecarlo` and `merge`.
+pub fn write_study(
+    out: &std::path::Path,
+    acc: &montecarlo::Accum,
+    timing: impl FnOnce() -> String,
+) -> Result<()> {
+    let (rep, files) =
+        report::write_all(out, acc).with_context(|| format!("writing {}", out.display()))?;
+    out!("{}", report::summary_table(acc, &rep));
+    if !rep.params.is_empty() {
+        out!("{}", report::sensitivity_table(&rep));
+    }
+    eprintln!("{}", timing());
+    if let Some(kb) = peak_rss_kib() {
+        eprintln!(
+            "peak resident memory (VmHWM): {:.1} MiB",
+            kb as f64 / 1024.0
+        );
+    }
+    for f in &files {
+        eprintln!("wrote {}", f.display());
     }
     Ok(())
 }

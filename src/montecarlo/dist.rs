@@ -135,30 +135,47 @@ fn trunc_std_normal(a: f64, b: f64, u: f64) -> f64 {
 }
 
 impl Dist {
+    /// The truncation bounds `[a, b]` of a normal or log-normal in standard
+    /// scores (of ln x for the log-normal; a log-normal's `min` ≤ 0 is no
+    /// bound); ±∞ for the other kinds.
+    fn z_bounds(&self) -> (f64, f64) {
+        let z = |mean: f64, sd: f64, lo: f64, hi: f64| ((lo - mean) / sd, (hi - mean) / sd);
+        match *self {
+            Dist::Normal { mean, sd, min, max } => z(mean, sd, min, max),
+            // a log-normal is a normal in ln x
+            Dist::LogNormal {
+                median,
+                sigma,
+                min,
+                max,
+            } => z(
+                median.ln(),
+                sigma,
+                if min > 0.0 {
+                    min.ln()
+                } else {
+                    f64::NEG_INFINITY
+                },
+                max.ln(),
+            ),
+            _ => (f64::NEG_INFINITY, f64::INFINITY),
+        }
+    }
     /// The value at cumulative probability `u` ∈ (0, 1) (inverse CDF).
     pub fn from_u(&self, u: f64) -> f64 {
+        let (a, b) = self.z_bounds();
         match *self {
             Dist::Fixed { value } => value,
             Dist::Uniform { min, max } => min + (max - min) * u,
             Dist::Normal { mean, sd, min, max } => {
-                let z = trunc_std_normal((min - mean) / sd, (max - mean) / sd, u);
-                (mean + sd * z).clamp(min, max)
+                (mean + sd * trunc_std_normal(a, b, u)).clamp(min, max)
             }
             Dist::LogNormal {
                 median,
                 sigma,
                 min,
                 max,
-            } => {
-                let mu = median.ln();
-                let a = if min > 0.0 {
-                    (min.ln() - mu) / sigma
-                } else {
-                    f64::NEG_INFINITY
-                };
-                let b = (max.ln() - mu) / sigma;
-                libm::exp(mu + sigma * trunc_std_normal(a, b, u)).clamp(min, max)
-            }
+            } => libm::exp(median.ln() + sigma * trunc_std_normal(a, b, u)).clamp(min, max),
         }
     }
     /// The value at a standard-normal score `z` (the Gaussian copula):
@@ -200,8 +217,8 @@ impl Dist {
         match *self {
             Dist::Fixed { value } => (value, 0.0),
             Dist::Uniform { min, max } => (0.5 * (min + max), (max - min).powi(2) / 12.0),
-            Dist::Normal { mean, sd, min, max } => {
-                let (a, b) = ((min - mean) / sd, (max - mean) / sd);
+            Dist::Normal { mean, sd, .. } => {
+                let (a, b) = self.z_bounds();
                 let zz = norm_cdf(b) - norm_cdf(a);
                 let m = (phi(a) - phi(b)) / zz;
                 let v = 1.0 + (zphi(a) - zphi(b)) / zz - m * m;
@@ -221,12 +238,7 @@ impl Dist {
                 } else {
                     // moments of a truncated log-normal: E[x^k] = e^{kμ + k²σ²/2}
                     // [Φ(b − kσ) − Φ(a − kσ)] / [Φ(b) − Φ(a)]
-                    let a = if min > 0.0 {
-                        (min.ln() - mu) / sigma
-                    } else {
-                        f64::NEG_INFINITY
-                    };
-                    let b = (max.ln() - mu) / sigma;
+                    let (a, b) = self.z_bounds();
                     let zz = norm_cdf(b) - norm_cdf(a);
                     let mk = |k: f64| {
                         (k * mu + 0.5 * k * k * s2).exp()

@@ -5,13 +5,12 @@
 use super::report::{Report, Series};
 use super::{Accum, SUMMARIES, SUMMARY_UNITS};
 use crate::error::Result;
-use crate::plot::{colour, draw_err, ensure_font, padded_range, FONT};
+use crate::plot::{colour, draw_err, draw_legend, line_key, padded_range, write_png, FONT};
 use plotters::prelude::*;
 use std::path::Path;
 
 /// Writes the band figure of one channel.
 pub fn band_png(path: &Path, r: &Report, c: &Series, acc: &Accum) -> Result<()> {
-    ensure_font();
     let t = &r.times;
     let nq = r.levels.len();
     let (qlo, qhi) = (&c.quantiles[0], &c.quantiles[nq - 1]);
@@ -27,197 +26,184 @@ pub fn band_png(path: &Path, r: &Report, c: &Series, acc: &Accum) -> Result<()> 
     let unit = crate::results::EngineId::from_id(&acc.model)
         .and_then(|m| m.channel_unit(&c.name))
         .unwrap_or("");
-    let af = crate::atomic::AtomicFile::create(path)?;
-    let tmp = af.tmp_path().to_path_buf();
-    let root = BitMapBackend::new(&tmp, (900, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
-    let title = format!(
-        "{}: {} over {} muscles ({} valid)",
-        acc.model,
-        c.name,
-        acc.n_done(),
-        acc.n_ok
-    );
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FONT, 22))
-        .margin(12)
-        .x_label_area_size(42)
-        .y_label_area_size(80)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| draw_err(path, e))?;
-    chart
-        .configure_mesh()
-        .x_desc("time [s]")
-        .y_desc(format!("{} [{unit}]", c.name))
-        .label_style((FONT, 14))
-        .draw()
-        .map_err(|e| draw_err(path, e))?;
-    let band = |a: &[f64], b: &[f64]| -> Vec<(f64, f64)> {
-        let mut v: Vec<(f64, f64)> = t
-            .iter()
-            .zip(a)
-            .map(|(x, y)| (*x, *y))
-            .filter(|p| p.1.is_finite())
-            .collect();
-        v.extend(
-            t.iter()
-                .zip(b)
-                .rev()
-                .map(|(x, y)| (*x, *y))
-                .filter(|p| p.1.is_finite()),
+    write_png(path, (900, 560), |root| {
+        let title = format!(
+            "{}: {} over {} muscles ({} valid)",
+            acc.model,
+            c.name,
+            acc.n_done(),
+            acc.n_ok
         );
-        v
-    };
-    let qc = colour(0);
-    let sc = colour(1);
-    chart
-        .draw_series(std::iter::once(Polygon::new(
-            band(qlo, qhi),
-            qc.mix(0.25).filled(),
-        )))
-        .map_err(|e| draw_err(path, e))?
-        .label(format!(
-            "{:.0}–{:.0} % quantiles",
-            r.levels[0] * 100.0,
-            r.levels[nq - 1] * 100.0
-        ))
-        .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], qc.mix(0.25).filled()));
-    chart
-        .draw_series(std::iter::once(Polygon::new(
-            band(&lo, &hi),
-            sc.mix(0.35).filled(),
-        )))
-        .map_err(|e| draw_err(path, e))?
-        .label("mean ± sd")
-        .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], sc.mix(0.35).filled()));
-    let line = |v: &[f64]| -> Vec<(f64, f64)> {
-        t.iter()
-            .zip(v)
-            .map(|(x, y)| (*x, *y))
-            .filter(|p| p.1.is_finite())
-            .collect()
-    };
-    chart
-        .draw_series(LineSeries::new(line(&c.mean), sc.stroke_width(2)))
-        .map_err(|e| draw_err(path, e))?
-        .label("mean")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], sc.stroke_width(2)));
-    if let Some(k) = r.levels.iter().position(|&q| (q - 0.5).abs() < 1e-12) {
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, (FONT, 22))
+            .margin(12)
+            .x_label_area_size(42)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| draw_err(path, e))?;
         chart
-            .draw_series(LineSeries::new(
-                line(&c.quantiles[k]),
-                BLACK.stroke_width(1),
-            ))
+            .configure_mesh()
+            .x_desc("time [s]")
+            .y_desc(format!("{} [{unit}]", c.name))
+            .label_style((FONT, 14))
+            .draw()
+            .map_err(|e| draw_err(path, e))?;
+        let band = |a: &[f64], b: &[f64]| -> Vec<(f64, f64)> {
+            let mut v: Vec<(f64, f64)> = t
+                .iter()
+                .zip(a)
+                .map(|(x, y)| (*x, *y))
+                .filter(|p| p.1.is_finite())
+                .collect();
+            v.extend(
+                t.iter()
+                    .zip(b)
+                    .rev()
+                    .map(|(x, y)| (*x, *y))
+                    .filter(|p| p.1.is_finite()),
+            );
+            v
+        };
+        let qc = colour(0);
+        let sc = colour(1);
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                band(qlo, qhi),
+                qc.mix(0.25).filled(),
+            )))
             .map_err(|e| draw_err(path, e))?
-            .label("median")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(1)));
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((FONT, 14))
-        .draw()
-        .map_err(|e| draw_err(path, e))?;
-    root.present().map_err(|e| draw_err(path, e))?;
-    drop(root);
-    af.commit().map(|_| ())
+            .label(format!(
+                "{:.0}–{:.0} % quantiles",
+                r.levels[0] * 100.0,
+                r.levels[nq - 1] * 100.0
+            ))
+            .legend(move |(x, y)| {
+                Rectangle::new([(x, y - 6), (x + 20, y + 6)], qc.mix(0.25).filled())
+            });
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                band(&lo, &hi),
+                sc.mix(0.35).filled(),
+            )))
+            .map_err(|e| draw_err(path, e))?
+            .label("mean ± sd")
+            .legend(move |(x, y)| {
+                Rectangle::new([(x, y - 6), (x + 20, y + 6)], sc.mix(0.35).filled())
+            });
+        let line = |v: &[f64]| -> Vec<(f64, f64)> {
+            t.iter()
+                .zip(v)
+                .map(|(x, y)| (*x, *y))
+                .filter(|p| p.1.is_finite())
+                .collect()
+        };
+        chart
+            .draw_series(LineSeries::new(line(&c.mean), sc.stroke_width(2)))
+            .map_err(|e| draw_err(path, e))?
+            .label("mean")
+            .legend(line_key(sc.stroke_width(2)));
+        if let Some(k) = r.levels.iter().position(|&q| (q - 0.5).abs() < 1e-12) {
+            chart
+                .draw_series(LineSeries::new(
+                    line(&c.quantiles[k]),
+                    BLACK.stroke_width(1),
+                ))
+                .map_err(|e| draw_err(path, e))?
+                .label("median")
+                .legend(line_key(BLACK.stroke_width(1)));
+        }
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 0.85, path)
+    })
 }
 
 /// Writes the tornado chart: one panel per summary, parameters sorted by
 /// |SRC| (largest on top), bars coloured by sign.
 pub fn tornado_png(path: &Path, r: &Report) -> Result<()> {
-    ensure_font();
     let p = r.params.len();
     let h = (140 + 34 * p as u32).max(260);
-    let af = crate::atomic::AtomicFile::create(path)?;
-    let tmp = af.tmp_path().to_path_buf();
-    let root = BitMapBackend::new(&tmp, (1100, 2 * h + 40)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
-    let (top, rest) = root.split_vertically(40);
-    top.draw(&Text::new(
-        "Sensitivity: standardised regression coefficients (bars), Spearman ρ (dots)",
-        (20, 10),
-        (FONT, 20),
-    ))
-    .map_err(|e| draw_err(path, e))?;
-    let panels = rest.split_evenly((2, 2));
-    for (k, area) in panels.iter().enumerate() {
-        let mut order: Vec<usize> = (0..p).collect();
-        order.sort_by(|&a, &b| {
-            r.src[k][a]
-                .abs()
-                .total_cmp(&r.src[k][b].abs())
-                .then(b.cmp(&a))
-        });
-        let lim = r.src[k]
-            .iter()
-            .chain(r.spearman[k].iter())
-            .filter(|v| v.is_finite())
-            .fold(0.1f64, |m, v| m.max(v.abs()))
-            .min(1.0)
-            * 1.1;
-        let names: Vec<String> = order.iter().map(|&j| r.params[j].clone()).collect();
-        let mut chart = ChartBuilder::on(area)
-            .caption(
-                format!("{} [{}]", SUMMARIES[k], SUMMARY_UNITS[k]),
-                (FONT, 18),
-            )
-            .margin(10)
-            .x_label_area_size(30)
-            .y_label_area_size(90)
-            .build_cartesian_2d(-lim..lim, 0.0..p as f64)
-            .map_err(|e| draw_err(path, e))?;
-        chart
-            .configure_mesh()
-            .disable_y_mesh()
-            .disable_y_axis()
-            .label_style((FONT, 13))
-            .draw()
-            .map_err(|e| draw_err(path, e))?;
-        // parameter names left of the plot, centred on their bars
-        for (row, name) in names.iter().enumerate() {
-            let (px, py) = chart.backend_coord(&(-lim, row as f64 + 0.5));
-            let (ax, ay) = (area.get_base_pixel().0, area.get_base_pixel().1);
-            area.draw(&Text::new(
-                name.clone(),
-                (px - ax - 8 - 8 * name.chars().count() as i32, py - ay - 7),
-                (FONT, 14),
-            ))
-            .map_err(|e| draw_err(path, e))?;
-        }
-        for (row, &j) in order.iter().enumerate() {
-            let v = r.src[k][j];
-            if v.is_finite() {
-                let c = if v >= 0.0 { colour(0) } else { colour(3) };
-                let y = row as f64;
-                chart
-                    .draw_series(std::iter::once(Rectangle::new(
-                        [(0.0, y + 0.2), (v, y + 0.8)],
-                        c.filled(),
-                    )))
-                    .map_err(|e| draw_err(path, e))?;
+    write_png(path, (1100, 2 * h + 40), |root| {
+        let (top, rest) = root.split_vertically(40);
+        top.draw(&Text::new(
+            "Sensitivity: standardised regression coefficients (bars), Spearman ρ (dots)",
+            (20, 10),
+            (FONT, 20),
+        ))
+        .map_err(|e| draw_err(path, e))?;
+        let panels = rest.split_evenly((2, 2));
+        for (k, area) in panels.iter().enumerate() {
+            let mut order: Vec<usize> = (0..p).collect();
+            order.sort_by(|&a, &b| {
+                r.src[k][a]
+                    .abs()
+                    .total_cmp(&r.src[k][b].abs())
+                    .then(b.cmp(&a))
+            });
+            let lim = r.src[k]
+                .iter()
+                .chain(r.spearman[k].iter())
+                .filter(|v| v.is_finite())
+                .fold(0.1f64, |m, v| m.max(v.abs()))
+                .min(1.0)
+                * 1.1;
+            let names: Vec<String> = order.iter().map(|&j| r.params[j].clone()).collect();
+            let mut chart = ChartBuilder::on(area)
+                .caption(
+                    format!("{} [{}]", SUMMARIES[k], SUMMARY_UNITS[k]),
+                    (FONT, 18),
+                )
+                .margin(10)
+                .x_label_area_size(30)
+                .y_label_area_size(90)
+                .build_cartesian_2d(-lim..lim, 0.0..p as f64)
+                .map_err(|e| draw_err(path, e))?;
+            chart
+                .configure_mesh()
+                .disable_y_mesh()
+                .disable_y_axis()
+                .label_style((FONT, 13))
+                .draw()
+                .map_err(|e| draw_err(path, e))?;
+            // parameter names left of the plot, centred on their bars
+            for (row, name) in names.iter().enumerate() {
+                let (px, py) = chart.backend_coord(&(-lim, row as f64 + 0.5));
+                let (ax, ay) = (area.get_base_pixel().0, area.get_base_pixel().1);
+                area.draw(&Text::new(
+                    name.clone(),
+                    (px - ax - 8 - 8 * name.chars().count() as i32, py - ay - 7),
+                    (FONT, 14),
+                ))
+                .map_err(|e| draw_err(path, e))?;
             }
-            let s = r.spearman[k][j];
-            if s.is_finite() {
-                chart
-                    .draw_series(std::iter::once(Circle::new(
-                        (s, row as f64 + 0.5),
-                        4,
-                        BLACK.filled(),
-                    )))
-                    .map_err(|e| draw_err(path, e))?;
+            for (row, &j) in order.iter().enumerate() {
+                let v = r.src[k][j];
+                if v.is_finite() {
+                    let c = if v >= 0.0 { colour(0) } else { colour(3) };
+                    let y = row as f64;
+                    chart
+                        .draw_series(std::iter::once(Rectangle::new(
+                            [(0.0, y + 0.2), (v, y + 0.8)],
+                            c.filled(),
+                        )))
+                        .map_err(|e| draw_err(path, e))?;
+                }
+                let s = r.spearman[k][j];
+                if s.is_finite() {
+                    chart
+                        .draw_series(std::iter::once(Circle::new(
+                            (s, row as f64 + 0.5),
+                            4,
+                            BLACK.filled(),
+                        )))
+                        .map_err(|e| draw_err(path, e))?;
+                }
             }
+            chart
+                .draw_series(LineSeries::new(
+                    vec![(0.0, 0.0), (0.0, p as f64)],
+                    BLACK.stroke_width(1),
+                ))
+                .map_err(|e| draw_err(path, e))?;
         }
-        chart
-            .draw_series(LineSeries::new(
-                vec![(0.0, 0.0), (0.0, p as f64)],
-                BLACK.stroke_width(1),
-            ))
-            .map_err(|e| draw_err(path, e))?;
-    }
-    root.present().map_err(|e| draw_err(path, e))?;
-    drop(root);
-    af.commit().map(|_| ())
+        Ok(())
+    })
 }

@@ -417,25 +417,29 @@ pub fn validate(a: &Accum) -> Result<()> {
     if s.quantiles.is_empty() || s.quantiles.iter().any(|q| !(*q > 0.0 && *q < 1.0)) {
         return fail("quantiles", format!("{:?}", s.quantiles));
     }
-    if a.nominal.len() != p || a.param_moments.len() != p {
-        return fail(
+    // per parameter and per channel: as many rows of each kind as names
+    let counts = [
+        (
             "params",
-            format!(
-                "{p} names, {} nominal values, {} moments",
-                a.nominal.len(),
-                a.param_moments.len()
-            ),
-        );
-    }
-    if a.traj.len() != nc || a.traj_hist.len() != nc {
-        return fail(
+            p,
+            [
+                (a.nominal.len(), "nominal values"),
+                (a.param_moments.len(), "moments"),
+            ],
+        ),
+        (
             "channels",
-            format!(
-                "{nc} names, {} moment rows, {} histogram rows",
-                a.traj.len(),
-                a.traj_hist.len()
-            ),
-        );
+            nc,
+            [
+                (a.traj.len(), "moment rows"),
+                (a.traj_hist.len(), "histogram rows"),
+            ],
+        ),
+    ];
+    for (field, names, [(n1, what1), (n2, what2)]) in counts {
+        if n1 != names || n2 != names {
+            return fail(field, format!("{names} names, {n1} {what1}, {n2} {what2}"));
+        }
     }
     if a.traj.iter().any(|c| c.len() != nr) || a.traj_hist.iter().any(|c| c.len() != nr) {
         return fail(
