@@ -194,64 +194,16 @@ impl Path {
     /// The path's real-valued fields (a table's points and a pulse train's
     /// count aside) with their spec names and units, in packing order: field
     /// `k` is word `p[k]` of the packed path.
+    #[rustfmt::skip] // a table: one kind a row
     fn fields_mut(&mut self) -> Vec<(&'static str, &mut f64, Unit)> {
         use Unit::*;
         match self {
             Path::Constant { value } => vec![("value", value, Value)],
-            Path::Step { before, after, t0 } => {
-                vec![
-                    ("before", before, Value),
-                    ("after", after, Value),
-                    ("t0", t0, Time),
-                ]
-            }
-            Path::Pulse {
-                low,
-                high,
-                t_on,
-                t_off,
-            } => vec![
-                ("low", low, Value),
-                ("high", high, Value),
-                ("t_on", t_on, Time),
-                ("t_off", t_off, Time),
-            ],
-            Path::PulseTrain {
-                low,
-                high,
-                start,
-                period,
-                width,
-                count: _,
-            } => vec![
-                ("low", low, Value),
-                ("high", high, Value),
-                ("start", start, Time),
-                ("period", period, Time),
-                ("width", width, Time),
-            ],
-            Path::Ramp {
-                start_value,
-                rate,
-                t0,
-                t1,
-            } => vec![
-                ("start_value", start_value, Value),
-                ("rate", rate, Rate),
-                ("t0", t0, Time),
-                ("t1", t1, Time),
-            ],
-            Path::Sine {
-                offset,
-                amplitude,
-                frequency,
-                phase,
-            } => vec![
-                ("offset", offset, Value),
-                ("amplitude", amplitude, Value),
-                ("frequency", frequency, Frequency),
-                ("phase", phase, Angle),
-            ],
+            Path::Step { before, after, t0 } => vec![("before", before, Value), ("after", after, Value), ("t0", t0, Time)],
+            Path::Pulse { low, high, t_on, t_off } => vec![("low", low, Value), ("high", high, Value), ("t_on", t_on, Time), ("t_off", t_off, Time)],
+            Path::PulseTrain { low, high, start, period, width, count: _ } => vec![("low", low, Value), ("high", high, Value), ("start", start, Time), ("period", period, Time), ("width", width, Time)],
+            Path::Ramp { start_value, rate, t0, t1 } => vec![("start_value", start_value, Value), ("rate", rate, Rate), ("t0", t0, Time), ("t1", t1, Time)],
+            Path::Sine { offset, amplitude, frequency, phase } => vec![("offset", offset, Value), ("amplitude", amplitude, Value), ("frequency", frequency, Frequency), ("phase", phase, Angle)],
             Path::Table { .. } => vec![],
         }
     }
@@ -385,21 +337,18 @@ impl Path {
 
     /// Smallest and largest value the path takes (for range checks).
     pub fn value_range(&self) -> (f64, f64) {
+        let span = |a: f64, b: f64| (a.min(b), a.max(b));
         match self {
             Path::Constant { value } => (*value, *value),
-            Path::Step { before, after, .. } => (before.min(*after), before.max(*after)),
-            Path::Pulse { low, high, .. } | Path::PulseTrain { low, high, .. } => {
-                (low.min(*high), low.max(*high))
-            }
+            Path::Step { before, after, .. } => span(*before, *after),
+            Path::Pulse { low, high, .. } | Path::PulseTrain { low, high, .. } => span(*low, *high),
+            // from the start value to the end value, held after t1
             Path::Ramp {
                 start_value,
                 rate,
                 t0,
                 t1,
-            } => {
-                let end = start_value + rate * (t1 - t0);
-                (start_value.min(end), start_value.max(end))
-            }
+            } => span(*start_value, start_value + rate * (t1 - t0)),
             Path::Sine {
                 offset, amplitude, ..
             } => (offset - amplitude.abs(), offset + amplitude.abs()),

@@ -235,12 +235,63 @@ pub trait RealScalar: Real<Mask = bool, Scalar = Self> + PartialOrd + PartialEq 
     fn f(self) -> f64;
 }
 
+/// Methods of [`Real`] that call the function of the same name on `$via` (a
+/// float or SIMD type, or `num_traits::Float`): those after `unary` take
+/// `self`, those after `binary` `self` and a second value. Used inside the
+/// `impl Real` blocks (here and for the dual numbers).
+macro_rules! forward_real {
+    ($via:ident; unary $($u:ident)*; binary $($b:ident)*) => {
+        $(
+            #[inline(always)]
+            fn $u(self) -> Self {
+                $via::$u(self)
+            }
+        )*
+        $(
+            #[inline(always)]
+            fn $b(self, o: Self) -> Self {
+                $via::$b(self, o)
+            }
+        )*
+    };
+}
+pub(crate) use forward_real;
+
+/// The items of [`Real`] that every one-lane type writes alike: the mask is
+/// a `bool`, the lane type is the type itself, `select` is an `if`.
+macro_rules! single_lane {
+    () => {
+        type Mask = bool;
+        type Scalar = Self;
+        const LANES: usize = 1;
+        #[inline(always)]
+        fn splat(x: Self) -> Self {
+            x
+        }
+        #[inline(always)]
+        fn extract(self, _i: usize) -> Self {
+            self
+        }
+        #[inline(always)]
+        fn from_fn(mut f: impl FnMut(usize) -> Self) -> Self {
+            f(0)
+        }
+        #[inline(always)]
+        fn select(f: Self, t: Self, cond: bool) -> Self {
+            if cond {
+                t
+            } else {
+                f
+            }
+        }
+    };
+}
+pub(crate) use single_lane;
+
 macro_rules! impl_scalar {
     ($t:ident) => {
         impl Real for $t {
-            type Mask = bool;
-            type Scalar = $t;
-            const LANES: usize = 1;
+            single_lane!();
             #[inline(always)]
             fn c(x: f64) -> Self {
                 x as $t
@@ -253,129 +304,10 @@ macro_rules! impl_scalar {
             fn one() -> Self {
                 1.0
             }
-            #[inline(always)]
-            fn splat(x: Self) -> Self {
-                x
-            }
-            #[inline(always)]
-            fn extract(self, _i: usize) -> Self {
-                self
-            }
-            #[inline(always)]
-            fn from_fn(mut f: impl FnMut(usize) -> Self) -> Self {
-                f(0)
-            }
-            #[inline(always)]
-            fn exp(self) -> Self {
-                $t::exp(self)
-            }
-            #[inline(always)]
-            fn ln(self) -> Self {
-                $t::ln(self)
-            }
-            #[inline(always)]
-            fn powf(self, y: Self) -> Self {
-                $t::powf(self, y)
-            }
+            forward_real!($t; unary exp ln sqrt cbrt abs tanh sinh cosh asinh tan atan sin cos asin acos floor ceil round trunc fract exp_m1 ln_1p signum; binary powf max min atan2);
             #[inline(always)]
             fn powi(self, n: i32) -> Self {
                 $t::powi(self, n)
-            }
-            #[inline(always)]
-            fn sqrt(self) -> Self {
-                $t::sqrt(self)
-            }
-            #[inline(always)]
-            fn cbrt(self) -> Self {
-                $t::cbrt(self)
-            }
-            #[inline(always)]
-            fn abs(self) -> Self {
-                $t::abs(self)
-            }
-            #[inline(always)]
-            fn max(self, o: Self) -> Self {
-                $t::max(self, o)
-            }
-            #[inline(always)]
-            fn min(self, o: Self) -> Self {
-                $t::min(self, o)
-            }
-            #[inline(always)]
-            fn tanh(self) -> Self {
-                $t::tanh(self)
-            }
-            #[inline(always)]
-            fn sinh(self) -> Self {
-                $t::sinh(self)
-            }
-            #[inline(always)]
-            fn cosh(self) -> Self {
-                $t::cosh(self)
-            }
-            #[inline(always)]
-            fn asinh(self) -> Self {
-                $t::asinh(self)
-            }
-            #[inline(always)]
-            fn tan(self) -> Self {
-                $t::tan(self)
-            }
-            #[inline(always)]
-            fn atan(self) -> Self {
-                $t::atan(self)
-            }
-            #[inline(always)]
-            fn atan2(self, x: Self) -> Self {
-                $t::atan2(self, x)
-            }
-            #[inline(always)]
-            fn sin(self) -> Self {
-                $t::sin(self)
-            }
-            #[inline(always)]
-            fn cos(self) -> Self {
-                $t::cos(self)
-            }
-            #[inline(always)]
-            fn asin(self) -> Self {
-                $t::asin(self)
-            }
-            #[inline(always)]
-            fn acos(self) -> Self {
-                $t::acos(self)
-            }
-            #[inline(always)]
-            fn floor(self) -> Self {
-                $t::floor(self)
-            }
-            #[inline(always)]
-            fn ceil(self) -> Self {
-                $t::ceil(self)
-            }
-            #[inline(always)]
-            fn round(self) -> Self {
-                $t::round(self)
-            }
-            #[inline(always)]
-            fn trunc(self) -> Self {
-                $t::trunc(self)
-            }
-            #[inline(always)]
-            fn fract(self) -> Self {
-                $t::fract(self)
-            }
-            #[inline(always)]
-            fn exp_m1(self) -> Self {
-                $t::exp_m1(self)
-            }
-            #[inline(always)]
-            fn ln_1p(self) -> Self {
-                $t::ln_1p(self)
-            }
-            #[inline(always)]
-            fn signum(self) -> Self {
-                $t::signum(self)
             }
             #[inline(always)]
             fn recip(self) -> Self {
@@ -416,14 +348,6 @@ macro_rules! impl_scalar {
             #[inline(always)]
             fn is_nan(self) -> bool {
                 $t::is_nan(self)
-            }
-            #[inline(always)]
-            fn select(f: Self, t: Self, cond: bool) -> Self {
-                if cond {
-                    t
-                } else {
-                    f
-                }
             }
         }
         impl RealScalar for $t {
@@ -544,14 +468,7 @@ macro_rules! impl_lanes {
             fn from_fn(f: impl FnMut(usize) -> $t) -> Self {
                 $v::from_array(std::array::from_fn(f))
             }
-            #[inline(always)]
-            fn exp(self) -> Self {
-                $v::exp(self)
-            }
-            #[inline(always)]
-            fn ln(self) -> Self {
-                $v::ln(self)
-            }
+            forward_real!($v; unary exp ln sqrt cbrt abs tanh sinh cosh tan atan sin cos asin acos floor ceil round trunc fract exp_m1 ln_1p signum; binary max min atan2);
             #[inline(always)]
             fn powf(self, y: Self) -> Self {
                 $v::powf_simd(self, y)
@@ -560,102 +477,10 @@ macro_rules! impl_lanes {
             fn powi(self, n: i32) -> Self {
                 powi_lanes(self, n)
             }
-            #[inline(always)]
-            fn sqrt(self) -> Self {
-                $v::sqrt(self)
-            }
-            #[inline(always)]
-            fn cbrt(self) -> Self {
-                $v::cbrt(self)
-            }
-            #[inline(always)]
-            fn abs(self) -> Self {
-                $v::abs(self)
-            }
-            #[inline(always)]
-            fn max(self, o: Self) -> Self {
-                $v::max(self, o)
-            }
-            #[inline(always)]
-            fn min(self, o: Self) -> Self {
-                $v::min(self, o)
-            }
-            #[inline(always)]
-            fn tanh(self) -> Self {
-                $v::tanh(self)
-            }
-            #[inline(always)]
-            fn sinh(self) -> Self {
-                $v::sinh(self)
-            }
-            #[inline(always)]
-            fn cosh(self) -> Self {
-                $v::cosh(self)
-            }
             // rare in the hot loop; std per lane keeps its accuracy near 0
             #[inline(always)]
             fn asinh(self) -> Self {
                 <Self as Real>::from_fn(|i| self.as_array()[i].asinh())
-            }
-            #[inline(always)]
-            fn tan(self) -> Self {
-                $v::tan(self)
-            }
-            #[inline(always)]
-            fn atan(self) -> Self {
-                $v::atan(self)
-            }
-            #[inline(always)]
-            fn atan2(self, x: Self) -> Self {
-                $v::atan2(self, x)
-            }
-            #[inline(always)]
-            fn sin(self) -> Self {
-                $v::sin(self)
-            }
-            #[inline(always)]
-            fn cos(self) -> Self {
-                $v::cos(self)
-            }
-            #[inline(always)]
-            fn asin(self) -> Self {
-                $v::asin(self)
-            }
-            #[inline(always)]
-            fn acos(self) -> Self {
-                $v::acos(self)
-            }
-            #[inline(always)]
-            fn floor(self) -> Self {
-                $v::floor(self)
-            }
-            #[inline(always)]
-            fn ceil(self) -> Self {
-                $v::ceil(self)
-            }
-            #[inline(always)]
-            fn round(self) -> Self {
-                $v::round(self)
-            }
-            #[inline(always)]
-            fn trunc(self) -> Self {
-                $v::trunc(self)
-            }
-            #[inline(always)]
-            fn fract(self) -> Self {
-                $v::fract(self)
-            }
-            #[inline(always)]
-            fn exp_m1(self) -> Self {
-                $v::exp_m1(self)
-            }
-            #[inline(always)]
-            fn ln_1p(self) -> Self {
-                $v::ln_1p(self)
-            }
-            #[inline(always)]
-            fn signum(self) -> Self {
-                $v::signum(self)
             }
             #[inline(always)]
             fn recip(self) -> Self {

@@ -395,24 +395,11 @@ impl<const N: usize> Float for Dual<N> {
 // Comparisons and masks look at the value only (see the module doc); the
 // math delegates to the `Float` implementation above.
 impl<const N: usize> crate::real::Real for Dual<N> {
-    type Mask = bool;
-    type Scalar = Self;
-    const LANES: usize = 1;
+    crate::real::single_lane!();
+    crate::real::forward_real!(Float; unary exp ln sqrt cbrt abs tanh sinh cosh asinh tan atan sin cos asin acos floor ceil round trunc fract exp_m1 ln_1p signum recip; binary powf max min atan2);
     #[inline(always)]
     fn c(x: f64) -> Self {
         Self::cst(x)
-    }
-    #[inline(always)]
-    fn splat(x: Self) -> Self {
-        x
-    }
-    #[inline(always)]
-    fn extract(self, _i: usize) -> Self {
-        self
-    }
-    #[inline(always)]
-    fn from_fn(mut f: impl FnMut(usize) -> Self) -> Self {
-        f(0)
     }
     #[inline(always)]
     fn powi(self, n: i32) -> Self {
@@ -429,126 +416,6 @@ impl<const N: usize> crate::real::Real for Dual<N> {
     #[inline(always)]
     fn is_nan(self) -> bool {
         Float::is_nan(self)
-    }
-    #[inline(always)]
-    fn select(f: Self, t: Self, cond: bool) -> Self {
-        if cond {
-            t
-        } else {
-            f
-        }
-    }
-    #[inline(always)]
-    fn exp(self) -> Self {
-        Float::exp(self)
-    }
-    #[inline(always)]
-    fn ln(self) -> Self {
-        Float::ln(self)
-    }
-    #[inline(always)]
-    fn sqrt(self) -> Self {
-        Float::sqrt(self)
-    }
-    #[inline(always)]
-    fn cbrt(self) -> Self {
-        Float::cbrt(self)
-    }
-    #[inline(always)]
-    fn abs(self) -> Self {
-        Float::abs(self)
-    }
-    #[inline(always)]
-    fn tanh(self) -> Self {
-        Float::tanh(self)
-    }
-    #[inline(always)]
-    fn sinh(self) -> Self {
-        Float::sinh(self)
-    }
-    #[inline(always)]
-    fn cosh(self) -> Self {
-        Float::cosh(self)
-    }
-    #[inline(always)]
-    fn asinh(self) -> Self {
-        Float::asinh(self)
-    }
-    #[inline(always)]
-    fn tan(self) -> Self {
-        Float::tan(self)
-    }
-    #[inline(always)]
-    fn atan(self) -> Self {
-        Float::atan(self)
-    }
-    #[inline(always)]
-    fn sin(self) -> Self {
-        Float::sin(self)
-    }
-    #[inline(always)]
-    fn cos(self) -> Self {
-        Float::cos(self)
-    }
-    #[inline(always)]
-    fn asin(self) -> Self {
-        Float::asin(self)
-    }
-    #[inline(always)]
-    fn acos(self) -> Self {
-        Float::acos(self)
-    }
-    #[inline(always)]
-    fn floor(self) -> Self {
-        Float::floor(self)
-    }
-    #[inline(always)]
-    fn ceil(self) -> Self {
-        Float::ceil(self)
-    }
-    #[inline(always)]
-    fn round(self) -> Self {
-        Float::round(self)
-    }
-    #[inline(always)]
-    fn trunc(self) -> Self {
-        Float::trunc(self)
-    }
-    #[inline(always)]
-    fn fract(self) -> Self {
-        Float::fract(self)
-    }
-    #[inline(always)]
-    fn exp_m1(self) -> Self {
-        Float::exp_m1(self)
-    }
-    #[inline(always)]
-    fn ln_1p(self) -> Self {
-        Float::ln_1p(self)
-    }
-    #[inline(always)]
-    fn signum(self) -> Self {
-        Float::signum(self)
-    }
-    #[inline(always)]
-    fn recip(self) -> Self {
-        Float::recip(self)
-    }
-    #[inline(always)]
-    fn powf(self, o: Self) -> Self {
-        Float::powf(self, o)
-    }
-    #[inline(always)]
-    fn max(self, o: Self) -> Self {
-        Float::max(self, o)
-    }
-    #[inline(always)]
-    fn min(self, o: Self) -> Self {
-        Float::min(self, o)
-    }
-    #[inline(always)]
-    fn atan2(self, o: Self) -> Self {
-        Float::atan2(self, o)
     }
     #[inline(always)]
     fn cmp_lt(self, o: Self) -> bool {
