@@ -83,6 +83,14 @@ pub enum Error {
     },
 }
 
+/// Reads a text file; a failure is an [`Error::Io`] naming the file.
+pub fn read_text(path: &std::path::Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
 /// Shorthand result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 

@@ -177,10 +177,7 @@ pub fn import_mjcf(path: impl AsRef<Path>, compiled: Option<&Path>) -> Result<Mj
 }
 
 fn read(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.display().to_string(),
-        source,
-    })
+    crate::error::read_text(path)
 }
 
 fn parse_el(xml: &str, file: &str, dir: &Path, depth: usize, root_ok: &[&str]) -> Result<El> {

@@ -305,10 +305,7 @@ pub struct OsimImport {
 /// Reads and imports an `.osim` file (see the module docs).
 pub fn import_osim(path: impl AsRef<std::path::Path>) -> Result<OsimImport> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
+    let text = crate::error::read_text(path)?;
     from_str(&text, &path.display().to_string())
 }
 

@@ -413,6 +413,19 @@ fn powi_lanes<T: Real>(x: T, n: i32) -> T {
     }
 }
 
+/// The lane-wise comparisons `cmp_*` of a SIMD type `$v`, each through its
+/// `simd_*` twin.
+macro_rules! lane_cmp {
+    ($v:ident; $($f:ident $g:ident),*) => {
+        $(
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self::Mask {
+                LaneMask($v::$g(self, o))
+            }
+        )*
+    };
+}
+
 macro_rules! impl_lanes {
     ($v:ident, $t:ident, $u:ident, $n:expr) => {
         impl Mask for LaneMask<$v> {
@@ -490,30 +503,8 @@ macro_rules! impl_lanes {
             fn mul_add(self, a: Self, b: Self) -> Self {
                 $v::mul_add(self, a, b)
             }
-            #[inline(always)]
-            fn cmp_lt(self, o: Self) -> Self::Mask {
-                LaneMask($v::simd_lt(self, o))
-            }
-            #[inline(always)]
-            fn cmp_le(self, o: Self) -> Self::Mask {
-                LaneMask($v::simd_le(self, o))
-            }
-            #[inline(always)]
-            fn cmp_gt(self, o: Self) -> Self::Mask {
-                LaneMask($v::simd_gt(self, o))
-            }
-            #[inline(always)]
-            fn cmp_ge(self, o: Self) -> Self::Mask {
-                LaneMask($v::simd_ge(self, o))
-            }
-            #[inline(always)]
-            fn cmp_eq(self, o: Self) -> Self::Mask {
-                LaneMask($v::simd_eq(self, o))
-            }
-            #[inline(always)]
-            fn cmp_ne(self, o: Self) -> Self::Mask {
-                LaneMask($v::simd_ne(self, o))
-            }
+            // each comparison is `wide`'s lane-wise one
+            lane_cmp!($v; cmp_lt simd_lt, cmp_le simd_le, cmp_gt simd_gt, cmp_ge simd_ge, cmp_eq simd_eq, cmp_ne simd_ne);
             #[inline(always)]
             fn is_finite(self) -> Self::Mask {
                 LaneMask($v::is_finite(self))

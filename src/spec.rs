@@ -230,10 +230,7 @@ fn read_with<T>(
     path: &std::path::Path,
     parse: impl FnOnce(&str, &std::path::Path) -> Result<T>,
 ) -> Result<T> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
+    let text = crate::error::read_text(path)?;
     let dir = path.parent().unwrap_or(std::path::Path::new(""));
     parse(&text, dir).map_err(|e| match e {
         Error::Spec(msg) => Error::Spec(format!("{}: {msg}", path.display())),

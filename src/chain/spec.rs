@@ -48,11 +48,7 @@ pub fn is_chain_spec(text: &str) -> bool {
 /// Reads a chain spec from a file.
 pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<ChainSpec> {
     let p = path.as_ref();
-    let text = std::fs::read_to_string(p).map_err(|source| Error::Io {
-        path: p.display().to_string(),
-        source,
-    })?;
-    from_str(&text)
+    from_str(&crate::error::read_text(p)?)
 }
 
 fn num(v: &Value, key: &str) -> Result<f64> {

@@ -104,7 +104,6 @@ fn describe(i: &ModelInfo) -> String {
         i.force_param,
         i.default_substeps
     ));
-    o.push_str("\nparameters ([params] keys, `--set` names):\n");
     let rows: Vec<Vec<String>> = i
         .params
         .iter()
@@ -123,38 +122,49 @@ fn describe(i: &ModelInfo) -> String {
             ]
         })
         .collect();
-    o.push_str(&table(
-        &["name", "unit", "default", "valid range", "meaning"],
-        &rows,
-    ));
-
-    o.push_str("\nstates ([initial_state] keys, final_<state> outputs):\n");
-    if i.states.is_empty() {
-        o.push_str("  none\n");
-    } else {
-        let rows: Vec<Vec<String>> = i
-            .states
-            .iter()
+    let quantities = |q: &[hillbatch::model::NamedQuantity]| -> Vec<Vec<String>> {
+        q.iter()
             .map(|s| vec![s.name.to_string(), s.unit.to_string(), s.doc.to_string()])
-            .collect();
-        o.push_str(&table(&["name", "unit", "meaning"], &rows));
+            .collect()
+    };
+    let sections = [
+        (
+            "parameters ([params] keys, `--set` names)",
+            &["name", "unit", "default", "valid range", "meaning"][..],
+            rows,
+            false,
+        ),
+        (
+            "states ([initial_state] keys, final_<state> outputs)",
+            &["name", "unit", "meaning"],
+            quantities(i.states),
+            true,
+        ),
+        (
+            "output channels ([protocol.record] channels)",
+            &["name", "unit", "meaning"],
+            quantities(i.channels),
+            false,
+        ),
+        (
+            "curves (`hillbatch curves --curve NAME`)",
+            &["name", "x", "y"],
+            i.curves
+                .iter()
+                .map(|c| vec![c.name.to_string(), c.x.to_string(), c.y.to_string()])
+                .collect(),
+            false,
+        ),
+    ];
+    // a section that says `none` when empty, or the header alone
+    for (title, head, rows, none_when_empty) in sections {
+        o.push_str(&format!("\n{title}:\n"));
+        if none_when_empty && rows.is_empty() {
+            o.push_str("  none\n");
+        } else {
+            o.push_str(&table(head, &rows));
+        }
     }
-
-    o.push_str("\noutput channels ([protocol.record] channels):\n");
-    let rows: Vec<Vec<String>> = i
-        .channels
-        .iter()
-        .map(|s| vec![s.name.to_string(), s.unit.to_string(), s.doc.to_string()])
-        .collect();
-    o.push_str(&table(&["name", "unit", "meaning"], &rows));
-
-    o.push_str("\ncurves (`hillbatch curves --curve NAME`):\n");
-    let rows: Vec<Vec<String>> = i
-        .curves
-        .iter()
-        .map(|c| vec![c.name.to_string(), c.x.to_string(), c.y.to_string()])
-        .collect();
-    o.push_str(&table(&["name", "x", "y"], &rows));
 
     o.push_str("\nload-curve slots ([curves] keys):\n");
     if i.curve_slots.is_empty() {

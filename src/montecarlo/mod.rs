@@ -172,10 +172,7 @@ impl Study {
     /// Reads a study file.
     pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Study> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
+        let text = crate::error::read_text(path)?;
         Study::from_toml_str(&text).map_err(|e| match e {
             Error::Spec(m) => Error::Spec(format!("{}: {m}", path.display())),
             e => e,

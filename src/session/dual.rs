@@ -187,30 +187,23 @@ impl<const N: usize> FromPrimitive for Dual<N> {
     }
 }
 
+/// `Float`'s constructors of special values: `fn $f() -> Self` giving the
+/// constant `f64::$c` with a zero tangent.
+macro_rules! float_consts {
+    ($($f:ident $c:ident),*) => {
+        $(
+            fn $f() -> Self {
+                Self::cst(f64::$c)
+            }
+        )*
+    };
+}
+
 impl<const N: usize> Float for Dual<N> {
-    fn nan() -> Self {
-        Self::cst(f64::NAN)
-    }
-    fn infinity() -> Self {
-        Self::cst(f64::INFINITY)
-    }
-    fn neg_infinity() -> Self {
-        Self::cst(f64::NEG_INFINITY)
-    }
+    // the special values, as constants (no tangent)
+    float_consts!(nan NAN, infinity INFINITY, neg_infinity NEG_INFINITY, min_value MIN, min_positive_value MIN_POSITIVE, max_value MAX, epsilon EPSILON);
     fn neg_zero() -> Self {
         Self::cst(-0.0)
-    }
-    fn min_value() -> Self {
-        Self::cst(f64::MIN)
-    }
-    fn min_positive_value() -> Self {
-        Self::cst(f64::MIN_POSITIVE)
-    }
-    fn max_value() -> Self {
-        Self::cst(f64::MAX)
-    }
-    fn epsilon() -> Self {
-        Self::cst(f64::EPSILON)
     }
     fn is_nan(self) -> bool {
         self.re.is_nan() || self.eps.iter().any(|e| e.is_nan())
