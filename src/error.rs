@@ -137,12 +137,24 @@ impl Error {
         known: &[crate::model::ParamSpec],
     ) -> Self {
         let known: Vec<&str> = known.iter().map(|p| p.name).collect();
+        Error::unknown_name(field, model, ("parameter", name), &known)
+    }
+    /// Helper: the setting `field` names a `what` (parameter, load curve…)
+    /// `name` that model `model` does not have; `known`: those it has.
+    pub fn unknown_name(
+        field: impl Into<String>,
+        model: &str,
+        (what, name): (&str, &str),
+        known: &[&str],
+    ) -> Self {
+        let known = if known.is_empty() {
+            "none".to_string()
+        } else {
+            known.join(", ")
+        };
         Error::setting(
             field,
-            format!(
-                "model `{model}` has no parameter `{name}` (it has: {})",
-                known.join(", ")
-            ),
+            format!("model `{model}` has no {what} `{name}` (it has: {known})"),
         )
     }
 }

@@ -111,22 +111,15 @@ impl PopulationBuilder {
         let info = self.model.info();
         match info.curve_slots.iter().position(|s| s.name == name) {
             Some(k) => self.curves[k] = c,
-            None => self.errors.push(Error::setting(
-                format!("curves.{name}"),
-                format!(
-                    "model `{}` has no load curve `{name}` (it has: {})",
+            None => {
+                let known: Vec<&str> = info.curve_slots.iter().map(|s| s.name).collect();
+                self.errors.push(Error::unknown_name(
+                    format!("curves.{name}"),
                     info.id,
-                    if info.curve_slots.is_empty() {
-                        "none".to_string()
-                    } else {
-                        info.curve_slots
-                            .iter()
-                            .map(|s| s.name)
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    }
-                ),
-            )),
+                    ("load curve", name),
+                    &known,
+                ))
+            }
         }
         self
     }

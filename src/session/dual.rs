@@ -115,30 +115,20 @@ impl<const N: usize> Neg for Dual<N> {
     }
 }
 
-impl<const N: usize> std::ops::AddAssign for Dual<N> {
-    #[inline(always)]
-    fn add_assign(&mut self, o: Self) {
-        *self = *self + o;
-    }
+/// `a op= b` as `a = a op b` (the operators above carry the tangents).
+macro_rules! op_assign {
+    ($($tr:ident $f:ident $op:tt),*) => {
+        $(
+            impl<const N: usize> std::ops::$tr for Dual<N> {
+                #[inline(always)]
+                fn $f(&mut self, o: Self) {
+                    *self = *self $op o;
+                }
+            }
+        )*
+    };
 }
-impl<const N: usize> std::ops::SubAssign for Dual<N> {
-    #[inline(always)]
-    fn sub_assign(&mut self, o: Self) {
-        *self = *self - o;
-    }
-}
-impl<const N: usize> std::ops::MulAssign for Dual<N> {
-    #[inline(always)]
-    fn mul_assign(&mut self, o: Self) {
-        *self = *self * o;
-    }
-}
-impl<const N: usize> std::ops::DivAssign for Dual<N> {
-    #[inline(always)]
-    fn div_assign(&mut self, o: Self) {
-        *self = *self / o;
-    }
-}
+op_assign!(AddAssign add_assign +, SubAssign sub_assign -, MulAssign mul_assign *, DivAssign div_assign /);
 
 impl<const N: usize> Zero for Dual<N> {
     fn zero() -> Self {
