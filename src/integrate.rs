@@ -213,28 +213,11 @@ macro_rules! with_scheme {
 }
 
 /// The increment of one explicit Euler, semi-implicit Euler or RK4 substep
-/// of `h` from clock `s` (the new state is `x` plus it). Twin of
-/// `step_increment` in `shaders/integrate.wgsl`. The time loop calls
-/// [`step_increment_in`] with the scheme as constants.
+/// of `h` from clock `s` (the new state is `x` plus it), for the scheme `I`
+/// (a `SCHEME_*` code) with a load (`L`) or without. Twin of
+/// `step_increment` in `shaders/integrate.wgsl`.
 #[inline(always)]
-pub fn step_increment<T: Real, M: Model>(
-    integrator: Integrator,
-    p: &[T],
-    cv: &Curves<T>,
-    c: &Ctx<T>,
-    x: &State<T>,
-    s: T,
-) -> State<T> {
-    with_scheme!(
-        Scheme::new(integrator, c.has_load),
-        step_increment_in::<T, M>(p, cv, c, x, s)
-    )
-}
-
-/// [`step_increment`] for the scheme `I` (a `SCHEME_*` code) with a load
-/// (`L`) or without.
-#[inline(always)]
-pub fn step_increment_in<T: Real, M: Model, const I: u8, const L: bool>(
+pub fn step_increment<T: Real, M: Model, const I: u8, const L: bool>(
     p: &[T],
     cv: &Curves<T>,
     c: &Ctx<T>,
@@ -275,7 +258,8 @@ pub fn step_increment_in<T: Real, M: Model, const I: u8, const L: bool>(
 
 /// One explicit Euler, semi-implicit Euler or RK4 substep of `h` from
 /// clock `s`: `x` plus [`step_increment`], rounded once (the time loop adds
-/// the increment with [`compensated_add`] instead). Twin of
+/// the increment with [`compensated_add`] instead); the integrator is
+/// resolved here, the time loop has it as a constant. Twin of
 /// `integrate_step` in `shaders/integrate.wgsl`.
 #[inline(always)]
 pub fn integrate_step<T: Real, M: Model>(
@@ -286,11 +270,11 @@ pub fn integrate_step<T: Real, M: Model>(
     x: &State<T>,
     s: T,
 ) -> State<T> {
-    axpy(
-        x,
-        T::one(),
-        &step_increment::<T, M>(integrator, p, cv, c, x, s),
-    )
+    let d = with_scheme!(
+        Scheme::new(integrator, c.has_load),
+        step_increment::<T, M>(p, cv, c, x, s)
+    );
+    axpy(x, T::one(), &d)
 }
 
 /// Compensated (Kahan) state update: `x + d` with the rounding error of every
@@ -608,7 +592,7 @@ fn run_lanes<T: Real, M: Model, const I: u8, const L: bool>(
             let mut cn = comp;
             for j in 0..if integrated { sub } else { 0 } {
                 let s = T::c((k * sub + j) as f64);
-                let d = step_increment_in::<T, M, I, L>(p, &cv, &c, &xn, s);
+                let d = step_increment::<T, M, I, L>(p, &cv, &c, &xn, s);
                 (xn, cn) = compensated_add(&xn, &d, &cn);
             }
             let s1 = T::c(((k + 1) * sub) as f64);
