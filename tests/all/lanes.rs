@@ -416,7 +416,12 @@ mod lookup {
         })
     }
 
-    fn check<T: Real>(flat: &[T::Scalar], off: usize, n: usize, q: [T::Scalar; 8]) -> Result<(), TestCaseError>
+    fn check<T: Real>(
+        flat: &[T::Scalar],
+        off: usize,
+        n: usize,
+        q: [T::Scalar; 8],
+    ) -> Result<(), TestCaseError>
     where
         T::Scalar: PartialEq + std::fmt::Debug + Copy,
     {
