@@ -101,6 +101,19 @@ pub(crate) fn f32_lit(v: f64) -> String {
     }
 }
 
+/// `[("NAME", NAME as u32), …]` from a list of Rust constants, each named
+/// once (`NAME = expr` for a value that is not a constant of that name),
+/// for [`u32_consts`].
+#[macro_export]
+#[doc(hidden)]
+macro_rules! wgsl_consts {
+    (@value $name:ident) => { $name as u32 };
+    (@value $name:ident = $e:expr) => { ($e) as u32 };
+    ($($name:ident $(= $e:expr)?),* $(,)?) => {
+        [$( (stringify!($name), $crate::wgsl_consts!(@value $name $(= $e)?)) ),*]
+    };
+}
+
 /// WGSL `const NAME: u32 = v;` lines.
 pub(crate) fn u32_consts(list: &[(&str, u32)]) -> String {
     list.iter()
@@ -125,34 +138,15 @@ pub fn prelude(model: ModelId) -> String {
     let f = |s: &mut String, name: &str, v: f64| {
         s.push_str(&format!("const {name}: f32 = {};\n", f32_lit(v)))
     };
-    s.push_str(&u32_consts(&[
-        ("MAX_STATE", MAX_STATE as u32),
-        ("MAX_CHANNELS", MAX_CHANNELS as u32),
-        ("MAX_PARAMS", MAX_PARAMS as u32),
-        ("MAX_CURVE_SLOTS", MAX_CURVE_SLOTS as u32),
-        ("PATH_PARAMS", PATH_PARAMS as u32),
-        ("PATH_CONSTANT", PATH_CONSTANT),
-        ("PATH_STEP", PATH_STEP),
-        ("PATH_PULSE", PATH_PULSE),
-        ("PATH_PULSE_TRAIN", PATH_PULSE_TRAIN),
-        ("PATH_RAMP", PATH_RAMP),
-        ("PATH_SINE", PATH_SINE),
-        ("PATH_TABLE", PATH_TABLE),
-        ("PATH_ANY", PATH_ANY),
-        ("CURVE_CONSTANT", CURVE_CONSTANT),
-        ("CURVE_TABLE", CURVE_TABLE),
-        ("CURVE_EXPONENTIAL", CURVE_EXPONENTIAL),
-        ("CURVE_ZERO", CURVE_ZERO),
-        ("STATUS_OK", STATUS_OK),
-        ("STATUS_DIVERGED", STATUS_DIVERGED),
-        ("STATUS_INVALID", STATUS_INVALID),
-        ("INTEGRATOR_EULER", crate::Integrator::Euler.code()),
-        ("INTEGRATOR_RK4", crate::Integrator::Rk4.code()),
-        (
-            "INTEGRATOR_SEMI_IMPLICIT_EULER",
-            crate::Integrator::SemiImplicitEuler.code(),
-        ),
-    ]));
+    s.push_str(&u32_consts(&crate::wgsl_consts! {
+        MAX_STATE, MAX_CHANNELS, MAX_PARAMS, MAX_CURVE_SLOTS, PATH_PARAMS,
+        PATH_CONSTANT, PATH_STEP, PATH_PULSE, PATH_PULSE_TRAIN, PATH_RAMP, PATH_SINE, PATH_TABLE,
+        PATH_ANY, CURVE_CONSTANT, CURVE_TABLE, CURVE_EXPONENTIAL, CURVE_ZERO,
+        STATUS_OK, STATUS_DIVERGED, STATUS_INVALID,
+        INTEGRATOR_EULER = crate::Integrator::Euler.code(),
+        INTEGRATOR_RK4 = crate::Integrator::Rk4.code(),
+        INTEGRATOR_SEMI_IMPLICIT_EULER = crate::Integrator::SemiImplicitEuler.code(),
+    }));
     f(&mut s, "DIVERGENCE_FACTOR", DIVERGENCE_FACTOR);
     u(&mut s, "N_STATES", info.states.len() as u32);
     u(&mut s, "N_PARAMS", info.params.len() as u32);

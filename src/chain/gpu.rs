@@ -60,32 +60,11 @@ pub fn prelude() -> String {
     )]));
     s.push_str(&ChainGpuConfig::wgsl());
     s.push_str(&declarations(CHAIN_BINDINGS));
-    let words: Vec<(&str, u32)> = [
-        ("MAX_CE", MAX_CE),
-        ("N_PARAMS", N_PARAMS),
-        ("SUMMARY_WORDS", SUMMARY_WORDS),
-        ("N_BASE_CHANNELS", CHANNELS.len()),
-        ("STATUS_OK", STATUS_OK as usize),
-        ("STATUS_DIVERGED", STATUS_DIVERGED as usize),
-        ("P_M", P_M),
-        ("P_F_MAX", P_F_MAX),
-        ("P_L_M_OPT", P_L_M_OPT),
-        ("P_A_REL", P_A_REL),
-        ("P_B_REL", P_B_REL),
-        ("P_DW_ASC", P_DW_ASC),
-        ("P_NU_ASC", P_NU_ASC),
-        ("P_DW_DES", P_DW_DES),
-        ("P_NU_DES", P_NU_DES),
-        ("P_Q", P_Q),
-        ("P_S_ECC", P_S_ECC),
-        ("P_F_ECC", P_F_ECC),
-        ("P_I_M", P_I_M),
-        ("P_FV_LINEAR", P_FV_LINEAR),
-    ]
-    .iter()
-    .map(|&(n, v)| (n, v as u32))
-    .collect();
-    s.push_str(&u32_consts(&words));
+    s.push_str(&u32_consts(&crate::wgsl_consts! {
+        MAX_CE, N_PARAMS, SUMMARY_WORDS, N_BASE_CHANNELS = CHANNELS.len(), STATUS_OK, STATUS_DIVERGED,
+        P_M, P_F_MAX, P_L_M_OPT, P_A_REL, P_B_REL, P_DW_ASC, P_NU_ASC, P_DW_DES, P_NU_DES, P_Q,
+        P_S_ECC, P_F_ECC, P_I_M, P_FV_LINEAR,
+    }));
     s.push_str(&f32_consts(&[
         ("TINY", TINY),
         ("ROS2_GAMMA", ROS2_GAMMA),
