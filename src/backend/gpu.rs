@@ -194,6 +194,9 @@ pub fn adapter_requests() -> usize {
     ADAPTER_REQUESTS.load(std::sync::atomic::Ordering::SeqCst)
 }
 
+/// A kernel of another engine: its label and override constants (name, f64 bits).
+type NamedKey = (String, Vec<(String, u64)>);
+
 /// Device, queue and kernel cache, built once per process.
 pub struct GpuContext {
     info: wgpu::AdapterInfo,
@@ -201,7 +204,7 @@ pub struct GpuContext {
     queue: wgpu::Queue,
     pipelines: Mutex<HashMap<PipelineKey, Kernel>>,
     /// Kernels of other engines' modules, by label and override constants.
-    named: Mutex<HashMap<(String, Vec<(String, u64)>), Kernel>>,
+    named: Mutex<HashMap<NamedKey, Kernel>>,
     lost: Arc<Mutex<Option<String>>>,
     uncaptured: Arc<Mutex<Option<String>>>,
 }
@@ -410,7 +413,7 @@ impl GpuContext {
     /// binding, buffer and dispatch limits.
     pub fn max_chunk(&self, plan: &Plan) -> Result<usize> {
         let lim = self.device.limits();
-        let binding = (lim.max_storage_buffer_binding_size as u64).min(lim.max_buffer_size);
+        let binding = lim.max_storage_buffer_binding_size.min(lim.max_buffer_size);
         let per_muscle = per_muscle_bytes(plan);
         let largest = per_muscle.iter().copied().max().unwrap_or(4);
         if largest > binding {
@@ -564,8 +567,8 @@ impl GpuBackend {
         if !fits {
             let mut cap = need;
             if let Some(b) = &self.buffers {
-                for k in 0..6 {
-                    cap[k] = cap[k].max(b.cap[k]);
+                for (c, old) in cap.iter_mut().zip(b.cap) {
+                    *c = (*c).max(old);
                 }
             }
             let cap = cap.map(|c| c.max(16).next_multiple_of(16));

@@ -99,7 +99,7 @@ pub fn run_gpu(
     let nch = codes.len();
     let nrec = proto.n_records();
     let lim = dev.limits();
-    let binding = (lim.max_storage_buffer_binding_size as u64).min(lim.max_buffer_size);
+    let binding = lim.max_storage_buffer_binding_size.min(lim.max_buffer_size);
     let per_traj = (nrec * nch * 4) as u64;
     let per = per_traj
         .max((N_PARAMS * 4) as u64)
