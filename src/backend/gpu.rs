@@ -656,7 +656,8 @@ pub fn steps_per_segment(plan: &Plan) -> u32 {
     };
     let lookups = 2 + crate::model::MAX_CURVE_SLOTS as u64;
     // a model's own loops per derivative (Model::GPU_LOOPS_PER_DERIV)
-    let own: u64 = crate::models::with_model!(plan.model, M => <M as crate::model::Model>::GPU_LOOPS_PER_DERIV);
+    use crate::model::Model;
+    let own: u64 = crate::models::with_model!(plan.model, M => M::GPU_LOOPS_PER_DERIV);
     let per_step = 4
         + plan.channels.len() as u64
         + plan.substeps as u64 * (2 + stages * (own + lookups * bisect));
