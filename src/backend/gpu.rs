@@ -194,6 +194,9 @@ pub fn adapter_requests() -> usize {
     ADAPTER_REQUESTS.load(std::sync::atomic::Ordering::SeqCst)
 }
 
+/// A kernel of another engine: its label and override constants (name, f64 bits).
+type NamedKey = (String, Vec<(String, u64)>);
+
 /// Device, queue and kernel cache, built once per process.
 pub struct GpuContext {
     info: wgpu::AdapterInfo,
@@ -201,7 +204,7 @@ pub struct GpuContext {
     queue: wgpu::Queue,
     pipelines: Mutex<HashMap<PipelineKey, Kernel>>,
     /// Kernels of other engines' modules, by label and override constants.
-    named: Mutex<HashMap<(String, Vec<(String, u64)>), Kernel>>,
+    named: Mutex<HashMap<NamedKey, Kernel>>,
     lost: Arc<Mutex<Option<String>>>,
     uncaptured: Arc<Mutex<Option<String>>>,
 }
@@ -410,7 +413,7 @@ impl GpuContext {
     /// binding, buffer and dispatch limits.
     pub fn max_chunk(&self, plan: &Plan) -> Result<usize> {
         let lim = self.device.limits();
-        let binding = (lim.max_storage_buffer_binding_size as u64).min(lim.max_buffer_size);
+        let binding = lim.max_storage_buffer_binding_size.min(lim.max_buffer_size);
         let per_muscle = per_muscle_bytes(plan);
         let largest = per_muscle.iter().copied().max().unwrap_or(4);
         if largest > binding {
@@ -564,8 +567,8 @@ impl GpuBackend {
         if !fits {
             let mut cap = need;
             if let Some(b) = &self.buffers {
-                for k in 0..6 {
-                    cap[k] = cap[k].max(b.cap[k]);
+                for (c, old) in cap.iter_mut().zip(b.cap) {
+                    *c = (*c).max(old);
                 }
             }
             let cap = cap.map(|c| c.max(16).next_multiple_of(16));
@@ -653,7 +656,8 @@ pub fn steps_per_segment(plan: &Plan) -> u32 {
     };
     let lookups = 2 + crate::model::MAX_CURVE_SLOTS as u64;
     // a model's own loops per derivative (Model::GPU_LOOPS_PER_DERIV)
-    let own: u64 = crate::models::with_model!(plan.model, M => <M as crate::model::Model>::GPU_LOOPS_PER_DERIV);
+    use crate::model::Model;
+    let own: u64 = crate::models::with_model!(plan.model, M => M::GPU_LOOPS_PER_DERIV);
     let per_step = 4
         + plan.channels.len() as u64
         + plan.substeps as u64 * (2 + stages * (own + lookups * bisect));
