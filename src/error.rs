@@ -83,6 +83,14 @@ pub enum Error {
     },
 }
 
+/// Reads a text file; a failure is an [`Error::Io`] naming the file.
+pub fn read_text(path: &std::path::Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
 /// Shorthand result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
@@ -101,5 +109,52 @@ impl Error {
             field: field.into(),
             reason: reason.into(),
         }
+    }
+    /// Puts a muscle's name in its source file before the reason of a
+    /// per-muscle error, as `(OpenSim muscle `soleus`) …`: `label` names the
+    /// kind, `names` the muscles in population order; other errors pass as
+    /// they are.
+    pub fn name_muscle<S: AsRef<str>>(self, label: &str, names: &[S]) -> Self {
+        match self {
+            Error::InvalidField {
+                muscle,
+                field,
+                reason,
+            } if muscle < names.len() => Error::InvalidField {
+                muscle,
+                field,
+                reason: format!("({label} `{}`) {reason}", names[muscle].as_ref()),
+            },
+            e => e,
+        }
+    }
+    /// Helper: the setting `field` names a parameter `name` that model `model`
+    /// does not have; the error lists the parameters of `known`.
+    pub fn unknown_param(
+        field: impl Into<String>,
+        model: &str,
+        name: &str,
+        known: &[crate::model::ParamSpec],
+    ) -> Self {
+        let known: Vec<&str> = known.iter().map(|p| p.name).collect();
+        Error::unknown_name(field, model, ("parameter", name), &known)
+    }
+    /// Helper: the setting `field` names a `what` (parameter, load curve…)
+    /// `name` that model `model` does not have; `known`: those it has.
+    pub fn unknown_name(
+        field: impl Into<String>,
+        model: &str,
+        (what, name): (&str, &str),
+        known: &[&str],
+    ) -> Self {
+        let known = if known.is_empty() {
+            "none".to_string()
+        } else {
+            known.join(", ")
+        };
+        Error::setting(
+            field,
+            format!("model `{model}` has no {what} `{name}` (it has: {known})"),
+        )
     }
 }

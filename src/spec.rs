@@ -230,10 +230,7 @@ fn read_with<T>(
     path: &std::path::Path,
     parse: impl FnOnce(&str, &std::path::Path) -> Result<T>,
 ) -> Result<T> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
+    let text = crate::error::read_text(path)?;
     let dir = path.parent().unwrap_or(std::path::Path::new(""));
     parse(&text, dir).map_err(|e| match e {
         Error::Spec(msg) => Error::Spec(format!("{}: {msg}", path.display())),
@@ -429,20 +426,7 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
         b = b.preset(p);
     }
     for (name, v) in &raw.params {
-        if info.param_index(name).is_none() {
-            return Err(Error::setting(
-                format!("params.{name}"),
-                format!(
-                    "model `{}` has no parameter `{name}` (it has: {})",
-                    info.id,
-                    info.params
-                        .iter()
-                        .map(|p| p.name)
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            ));
-        }
+        info.param_index_for(format!("params.{name}"), name)?;
         b = b.values(name, values(&format!("params.{name}"), v, n)?);
     }
     if let Some(sp) = &raw.spread {
@@ -455,25 +439,13 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
         b = b.curve(name, load_curve(&format!("curves.{name}"), v)?);
     }
     let population = match &osim_names {
-        Some(names) => b.build().map_err(|e| match e {
-            Error::InvalidField {
-                muscle,
-                field,
-                reason,
-            } if muscle < names.len() => Error::InvalidField {
-                muscle,
-                field,
-                reason: format!(
-                    "({} muscle `{}`) {reason}",
-                    if raw.mjcf.is_some() {
-                        "MuJoCo"
-                    } else {
-                        "OpenSim"
-                    },
-                    names[muscle]
-                ),
-            },
-            e => e,
+        Some(names) => b.build().map_err(|e| {
+            let label = if raw.mjcf.is_some() {
+                "MuJoCo muscle"
+            } else {
+                "OpenSim muscle"
+            };
+            e.name_muscle(label, names)
         })?,
         None => b.build()?,
     };
@@ -907,68 +879,10 @@ fn relative(pop: &Population, set: &PathSet) -> Result<PathSet> {
     })
 }
 
-/// Multiplies every value-like field of a path (not its times) by `k`.
+/// Multiplies every value-like field of a path (not its times) by `k`
+/// ([`Path::scaled`]).
 pub fn scale_path(p: &Path, k: f64) -> Path {
-    match p.clone() {
-        Path::Constant { value } => Path::Constant { value: value * k },
-        Path::Step { before, after, t0 } => Path::Step {
-            before: before * k,
-            after: after * k,
-            t0,
-        },
-        Path::Pulse {
-            low,
-            high,
-            t_on,
-            t_off,
-        } => Path::Pulse {
-            low: low * k,
-            high: high * k,
-            t_on,
-            t_off,
-        },
-        Path::PulseTrain {
-            low,
-            high,
-            start,
-            period,
-            width,
-            count,
-        } => Path::PulseTrain {
-            low: low * k,
-            high: high * k,
-            start,
-            period,
-            width,
-            count,
-        },
-        Path::Ramp {
-            start_value,
-            rate,
-            t0,
-            t1,
-        } => Path::Ramp {
-            start_value: start_value * k,
-            rate: rate * k,
-            t0,
-            t1,
-        },
-        Path::Sine {
-            offset,
-            amplitude,
-            frequency,
-            phase,
-        } => Path::Sine {
-            offset: offset * k,
-            amplitude: amplitude * k,
-            frequency,
-            phase,
-        },
-        Path::Table { t, values } => Path::Table {
-            t,
-            values: values.into_iter().map(|v| v * k).collect(),
-        },
-    }
+    p.scaled(k)
 }
 
 #[cfg(test)]

@@ -172,10 +172,7 @@ impl Study {
     /// Reads a study file.
     pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Study> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
+        let text = crate::error::read_text(path)?;
         Study::from_toml_str(&text).map_err(|e| match e {
             Error::Spec(m) => Error::Spec(format!("{}: {m}", path.display())),
             e => e,
@@ -322,16 +319,9 @@ impl Study {
         let mut names = Vec::new();
         for (name, v) in &dists {
             let field = format!("distributions.{name}");
-            let k = model.param_index(name).ok_or_else(|| {
-                Error::setting(
-                    &field,
-                    format!(
-                        "model `{}` has no parameter `{name}` (it has: {})",
-                        model.id(),
-                        params.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
-                    ),
-                )
-            })?;
+            let k = model
+                .param_index(name)
+                .ok_or_else(|| Error::unknown_param(&field, model.id(), name, params))?;
             let rd: RawDist = v
                 .clone()
                 .try_into()
