@@ -136,7 +136,7 @@ pub fn load_force<T: Real>(ld: &PackedLoad<T>, s: T, x: T, v: T) -> T {
 /// `dL/dt = v`, `m dv/dt = F_ext − F_muscle` (the model's force alone,
 /// [`Model::force`]).
 #[inline(always)]
-fn stage<T: Real, M: Model, const LOAD: bool>(
+fn stage<T: Real, M: Model>(
     p: &[T],
     cv: &Curves<T>,
     c: &Ctx<T>,
@@ -146,7 +146,7 @@ fn stage<T: Real, M: Model, const LOAD: bool>(
 ) -> State<T> {
     let inp = inputs_at(c, cv.tables, s, s0, x);
     let mut d = M::deriv(p, cv, &inp, x);
-    if LOAD {
+    if c.has_load {
         // the load: position, then velocity from the force balance on the mass
         let f = M::force(p, cv, &inp, x);
         d[c.ns] = x[c.ns + 1];
@@ -164,19 +164,19 @@ fn axpy<T: Real>(x: &State<T>, a: T, k: &State<T>) -> State<T> {
     r
 }
 
-/// The integrator as a constant of the compiled time loop ([`Scheme`]).
+/// Explicit Euler ([`Scheme::integrator`]).
 pub const SCHEME_EULER: u8 = 0;
-/// Classical RK4 ([`Scheme`]).
+/// Classical RK4 ([`Scheme::integrator`]).
 pub const SCHEME_RK4: u8 = 1;
-/// Semi-implicit Euler with a load ([`Scheme`]; without a load it is
-/// explicit Euler).
+/// Semi-implicit Euler with a load ([`Scheme::integrator`]; without a load
+/// it is explicit Euler).
 pub const SCHEME_SEMI_IMPLICIT: u8 = 2;
 
-/// The integrator and the load, resolved once per run: [`run_block`] picks
-/// the time loop compiled for the run's combination (`I` one of the
-/// `SCHEME_*` codes, `L` true when the length is a load's position), so no
-/// stage branches on them, as the WGSL driver is specialised through its
-/// `INTEGRATOR` and `HAS_LOAD` override constants.
+/// The integrator and the load of a run, resolved once before its time loop
+/// (as the WGSL driver has them as its `INTEGRATOR` and `HAS_LOAD` override
+/// constants). The stages branch on this loop-invariant value; compiling a
+/// time loop per combination (const generics) was tried and multiplied the
+/// library's build time, for a branch the CPU predicts perfectly.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Scheme {
     /// `SCHEME_*` code.
@@ -199,25 +199,12 @@ impl Scheme {
     }
 }
 
-/// Calls `$f::<…, I, L>($args)` with the constants of a [`Scheme`].
-macro_rules! with_scheme {
-    ($scheme:expr, $f:ident :: < $($g:ty),* > ( $($a:expr),* $(,)? )) => {
-        match ($scheme.integrator, $scheme.load) {
-            (SCHEME_EULER, false) => $f::<$($g,)* SCHEME_EULER, false>($($a),*),
-            (SCHEME_EULER, true) => $f::<$($g,)* SCHEME_EULER, true>($($a),*),
-            (SCHEME_RK4, false) => $f::<$($g,)* SCHEME_RK4, false>($($a),*),
-            (SCHEME_RK4, true) => $f::<$($g,)* SCHEME_RK4, true>($($a),*),
-            _ => $f::<$($g,)* SCHEME_SEMI_IMPLICIT, true>($($a),*),
-        }
-    };
-}
-
 /// The increment of one explicit Euler, semi-implicit Euler or RK4 substep
-/// of `h` from clock `s` (the new state is `x` plus it), for the scheme `I`
-/// (a `SCHEME_*` code) with a load (`L`) or without. Twin of
-/// `step_increment` in `shaders/integrate.wgsl`.
+/// of `h` from clock `s` (the new state is `x` plus it), for the run's
+/// [`Scheme`]. Twin of `step_increment` in `shaders/integrate.wgsl`.
 #[inline(always)]
-pub fn step_increment<T: Real, M: Model, const I: u8, const L: bool>(
+pub fn step_increment<T: Real, M: Model>(
+    scheme: Scheme,
     p: &[T],
     cv: &Curves<T>,
     c: &Ctx<T>,
@@ -226,29 +213,29 @@ pub fn step_increment<T: Real, M: Model, const I: u8, const L: bool>(
 ) -> State<T> {
     let h = c.h;
     let half = T::c(0.5);
-    let k1 = stage::<T, M, L>(p, cv, c, s, s, x);
+    let k1 = stage::<T, M>(p, cv, c, s, s, x);
     let mut d = [T::zero(); MAX_STATE];
-    if I == SCHEME_EULER {
+    if scheme.integrator == SCHEME_EULER {
         // explicit euler
         for j in 0..MAX_STATE {
             d[j] = h * k1[j];
         }
         return d;
     }
-    if I == SCHEME_SEMI_IMPLICIT {
+    if scheme.integrator == SCHEME_SEMI_IMPLICIT {
         // semi-implicit euler: the load's velocity first, its position with the new velocity
         for j in 0..MAX_STATE {
             d[j] = h * k1[j];
         }
-        if L {
+        if scheme.load {
             d[c.ns] = h * (x[c.ns + 1] + d[c.ns + 1]);
         }
         return d;
     }
     // classical rk4
-    let k2 = stage::<T, M, L>(p, cv, c, s + half, s, &axpy(x, half * h, &k1));
-    let k3 = stage::<T, M, L>(p, cv, c, s + half, s, &axpy(x, half * h, &k2));
-    let k4 = stage::<T, M, L>(p, cv, c, s + T::one(), s, &axpy(x, h, &k3));
+    let k2 = stage::<T, M>(p, cv, c, s + half, s, &axpy(x, half * h, &k1));
+    let k3 = stage::<T, M>(p, cv, c, s + half, s, &axpy(x, half * h, &k2));
+    let k4 = stage::<T, M>(p, cv, c, s + T::one(), s, &axpy(x, h, &k3));
     let sixth = h / T::c(6.0);
     for j in 0..MAX_STATE {
         d[j] = sixth * (k1[j] + T::c(2.0) * (k2[j] + k3[j]) + k4[j]);
@@ -258,8 +245,7 @@ pub fn step_increment<T: Real, M: Model, const I: u8, const L: bool>(
 
 /// One explicit Euler, semi-implicit Euler or RK4 substep of `h` from
 /// clock `s`: `x` plus [`step_increment`], rounded once (the time loop adds
-/// the increment with [`compensated_add`] instead); the integrator is
-/// resolved here, the time loop has it as a constant. Twin of
+/// the increment with [`compensated_add`] instead). Twin of
 /// `integrate_step` in `shaders/integrate.wgsl`.
 #[inline(always)]
 pub fn integrate_step<T: Real, M: Model>(
@@ -270,10 +256,7 @@ pub fn integrate_step<T: Real, M: Model>(
     x: &State<T>,
     s: T,
 ) -> State<T> {
-    let d = with_scheme!(
-        Scheme::new(integrator, c.has_load),
-        step_increment::<T, M>(p, cv, c, x, s)
-    );
+    let d = step_increment::<T, M>(Scheme::new(integrator, c.has_load), p, cv, c, x, s);
     axpy(x, T::one(), &d)
 }
 
@@ -397,11 +380,7 @@ pub fn run_muscle_with<T: RealScalar, M: Model>(
     traj: &mut [T],
 ) -> MuscleSummary<T> {
     let mut out = [MuscleSummary::<T>::zeroed(); 1];
-    let scheme = Scheme::new(plan.integrator, plan.load_of(0).is_some());
-    with_scheme!(
-        scheme,
-        run_lanes::<T, M>(plan, pt, &[i], p, init_hook, traj, &mut out)
-    );
+    run_lanes::<T, M>(plan, pt, &[i], p, init_hook, traj, &mut out);
     out[0]
 }
 
@@ -424,11 +403,7 @@ pub fn run_block<T: Real, M: Model>(
     for (k, col) in pop.params().iter().enumerate() {
         p[k] = T::from_fn(|l| <T::Scalar as Real>::c(col[lanes[l]]));
     }
-    let scheme = Scheme::new(plan.integrator, plan.load_of(0).is_some());
-    with_scheme!(
-        scheme,
-        run_lanes::<T, M>(plan, pt, idx, &p[..np.max(1)], &|_, x| x, traj, out)
-    );
+    run_lanes::<T, M>(plan, pt, idx, &p[..np.max(1)], &|_, x| x, traj, out);
 }
 
 /// The muscle of each lane: `idx`, padded with its last entry.
@@ -455,10 +430,10 @@ impl<T: RealScalar> MuscleSummary<T> {
 }
 
 /// The time loop for the muscles `idx` in the lanes of `T`, with parameters
-/// `p` (lane-packed, storage order), compiled for the scheme `I`, `L`
-/// ([`Scheme`]). See [`run_block`] for the layout of `traj` and `out`.
+/// `p` (lane-packed, storage order), the run's [`Scheme`] resolved once.
+/// See [`run_block`] for the layout of `traj` and `out`.
 #[allow(clippy::too_many_arguments)]
-fn run_lanes<T: Real, M: Model, const I: u8, const L: bool>(
+fn run_lanes<T: Real, M: Model>(
     plan: &Plan,
     pt: &PlanT<T::Scalar>,
     idx: &[usize],
@@ -498,8 +473,8 @@ fn run_lanes<T: Real, M: Model, const I: u8, const L: bool>(
     };
     let h = T::c(plan.h);
     let inv_h = T::one() / h;
-    let has_load = L;
-    debug_assert_eq!(L, plan.load_of(0).is_some());
+    let has_load = plan.load_of(0).is_some();
+    let scheme = Scheme::new(plan.integrator, has_load);
     let field = |f: fn(&PackedLoad<f64>) -> f64, dflt: f64| {
         T::from_fn(|l| <T::Scalar as Real>::c(plan.load_of(lane_of(l)).map_or(dflt, f)))
     };
@@ -584,7 +559,7 @@ fn run_lanes<T: Real, M: Model, const I: u8, const L: bool>(
     // time loop; the state is updated with a compensated sum (a model
     // without states and without a load has nothing to integrate: its
     // substeps would only evaluate the inputs and a zero derivative)
-    let integrated = L || !M::info().states.is_empty();
+    let integrated = has_load || !M::info().states.is_empty();
     let mut comp = [T::zero(); MAX_STATE];
     for k in 0..plan.steps {
         if ok.any() {
@@ -592,7 +567,7 @@ fn run_lanes<T: Real, M: Model, const I: u8, const L: bool>(
             let mut cn = comp;
             for j in 0..if integrated { sub } else { 0 } {
                 let s = T::c((k * sub + j) as f64);
-                let d = step_increment::<T, M, I, L>(p, &cv, &c, &xn, s);
+                let d = step_increment::<T, M>(scheme, p, &cv, &c, &xn, s);
                 (xn, cn) = compensated_add(&xn, &d, &cn);
             }
             let s1 = T::c(((k + 1) * sub) as f64);
