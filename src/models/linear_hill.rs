@@ -234,8 +234,6 @@ impl Model for LinearHill {
             zero,
         ]
     }
-
-    #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> LinearHillEval<T> {
         let At { p, inp, x, .. } = at;
         let p = Params::from_slice(p);

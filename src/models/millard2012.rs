@@ -962,8 +962,6 @@ impl Model for Millard2012 {
         let d = T::select(millard_stretch_of(p, inp.length, l_m), zero, rigid);
         [a, d, zero, zero]
     }
-
-    #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> MillardStage<T> {
         let At { p, inp, x, .. } = at;
         MillardStage {

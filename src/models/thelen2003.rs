@@ -565,8 +565,6 @@ impl Model for Thelen2003 {
         }
         [a, T::c(0.5) * (lo + hi), zero, zero]
     }
-
-    #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> ThelenStage<T> {
         let At { p, inp, x, .. } = at;
         ThelenStage {
