@@ -129,36 +129,28 @@ struct DeGrooteEval {
 
 // one evaluation of the muscle (normalised forces)
 fn degroote_eval(p: Params, len: f32, len_dot: f32, a: f32, ft_state: f32, kin_v: bool) -> DeGrooteEval {
-    let l_opt = p.l_opt;
-    let l_slack = p.l_slack;
-    let alpha_opt = p.alpha_opt;
-    let v_max = p.v_max;
-    let e0_t = p.e0_t;
-    let e0_m = p.e0_m;
-    let width = p.fl_width;
-    let beta = p.fiber_damping;
     let rigid = p.rigid_tendon >= 0.5;
-    let kt = degroote_kt(e0_t);
-    let v_scale = v_max * l_opt;
+    let kt = degroote_kt(p.e0_t);
+    let v_scale = p.v_max * p.l_opt;
     // tendon: slack length if rigid, else from the clamped force state
     let ft_c = clamp(ft_state, DG_FT_MIN, DG_FT_MAX);
     let strain = select(degroote_ft_inverse(ft_c, kt), 0.0, rigid);
     // fiber at constant thickness h, cos(alpha) >= cos_alpha_min
-    let h = l_opt * sin(alpha_opt);
-    let l_m_min = max(DG_L_NORM_MIN * l_opt, h / DG_SIN_ALPHA_MAX);
-    let l_along = max((len - l_slack) - l_slack * strain, 0.0);
+    let h = p.l_opt * sin(p.alpha_opt);
+    let l_m_min = max(DG_L_NORM_MIN * p.l_opt, h / DG_SIN_ALPHA_MAX);
+    let l_along = max((len - p.l_slack) - p.l_slack * strain, 0.0);
     let l_m = max(sqrt(l_along * l_along + h * h), l_m_min);
     let s = h / l_m;
     let cos_a = sqrt(max(1.0 - s * s, 0.0));
     // curves at the clamped normalised length
-    let l_norm = clamp(l_m / l_opt, DG_L_NORM_MIN, DG_L_NORM_MAX);
-    let afl = a * degroote_fl(l_norm, width);
-    let fp = degroote_fpe(l_norm, e0_m);
+    let l_norm = clamp(l_m / p.l_opt, DG_L_NORM_MIN, DG_L_NORM_MAX);
+    let afl = a * degroote_fl(l_norm, p.fl_width);
+    let fp = degroote_fpe(l_norm, p.e0_m);
     // fiber velocity: kinematic (tendon length fixed) or from the force balance
     // (compliant: the damping floored for the relaxation time, f_t' = kt (f_t + c3))
     let kin = kin_v || rigid;
     let ft_slope = kt * (ft_c + DG_C3);
-    let beta_eff = select(degroote_damping(beta, afl, ft_slope, v_scale, l_slack, cos_a), beta, kin);
+    let beta_eff = select(degroote_damping(p.fiber_damping, afl, ft_slope, v_scale, p.l_slack, cos_a), p.fiber_damping, kin);
     let v_kin = cos_a * len_dot / v_scale;
     let y = ft_c / cos_a - fp;
     let v_eq = degroote_fiber_velocity(y, afl, beta_eff);
@@ -171,7 +163,7 @@ fn degroote_eval(p: Params, len: f32, len_dot: f32, a: f32, ft_state: f32, kin_v
     // tendon force rate from the tendon stretch rate
     let v_m = select(v_norm * v_scale, cos_a * len_dot, kin);
     let v_t = len_dot - v_m / cos_a;
-    let f_t_dot = select(ft_slope * v_t / l_slack, 0.0, rigid);
+    let f_t_dot = select(ft_slope * v_t / p.l_slack, 0.0, rigid);
     var ev: DeGrooteEval;
     ev.l_m = l_m;
     ev.cos_a = cos_a;
@@ -186,7 +178,6 @@ fn degroote_eval(p: Params, len: f32, len_dot: f32, a: f32, ft_state: f32, kin_v
 }
 
 fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {
-    let a_min = p.a_min;
     let rigid = p.rigid_tendon >= 0.5;
     if (has_given) {
         // given (a, f_t); the rigid tendon carries no force state
@@ -194,7 +185,7 @@ fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4
         return vec4<f32>(clamp(given.x, 0.0, 1.0), ft, 0.0, 0.0);
     }
     // steady activation for the excitation at t = 0
-    let a = clamp(inp.drive, a_min, 1.0);
+    let a = clamp(inp.drive, p.a_min, 1.0);
     // equilibrium f_t = fiber force along the tendon, tendon rate zero: bisection on [0, 5]
     var lo = DG_FT_MIN;
     var hi = DG_FT_MAX;
@@ -210,30 +201,25 @@ fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4
 }
 
 fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
-    let tau_act = p.tau_act;
-    let tau_deact = p.tau_deact;
-    let b = p.b_act;
-    let a_min = p.a_min;
     let a = x.x;
     // activation dynamics, excitation floored at a_min
-    let u = clamp(inp.drive, a_min, 1.0);
-    let a_dot = degroote_activation_rate(u, a, tau_act, tau_deact, b);
+    let u = clamp(inp.drive, p.a_min, 1.0);
+    let a_dot = degroote_activation_rate(u, a, p.tau_act, p.tau_deact, p.b_act);
     // tendon force rate (zero for the rigid tendon)
     let ev = degroote_eval(p, inp.length, inp.velocity, clamp(a, 0.0, 1.0), x.y, false);
     return vec4<f32>(a_dot, ev.f_t_dot, 0.0, 0.0);
 }
 
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
-    let f_max = p.f_max;
     let a = x.x;
     let rigid = p.rigid_tendon >= 0.5;
     let ev = degroote_eval(p, inp.length, inp.velocity, clamp(a, 0.0, 1.0), x.y, false);
     // forces in newtons
-    let force = f_max * ev.f_t;
+    let force = p.f_max * ev.f_t;
     let ft_pub = select(x.y, ev.f_t, rigid);
     var o: Outputs;
     o.force = force;
-    o.ch = array<f32, MAX_CHANNELS>(force, a, ev.l_m, ev.v_m, f_max * ev.f_act, f_max * ev.f_pas, ev.alpha, ev.f_t);
+    o.ch = array<f32, MAX_CHANNELS>(force, a, ev.l_m, ev.v_m, p.f_max * ev.f_act, p.f_max * ev.f_pas, ev.alpha, ev.f_t);
     o.state = vec4<f32>(a, ft_pub, 0.0, 0.0);
     return o;
 }

@@ -128,79 +128,36 @@ struct HaeufleMech {
 
 // all element forces and the ce velocity
 fn haeufle_mechanics(p: Params, l_ce: f32, gamma: f32, l_mtu: f32, v_m: f32) -> HaeufleMech {
-    let f_max = p.f_max;
-    let l_opt = p.l_opt;
-    let dw_asc = p.dw_asc;
-    let dw_des = p.dw_des;
-    let nu_asc = p.nu_asc;
-    let nu_des = p.nu_des;
-    let a_rel0 = p.a_rel0;
-    let b_rel0 = p.b_rel0;
-    let s_ecc = p.s_ecc;
-    let f_ecc = p.f_ecc;
-    let l_pee0 = p.l_pee0;
-    let nu_pee = p.nu_pee;
-    let f_pee_rel = p.f_pee;
-    let d_se = p.d_se;
-    let r_se = p.r_se;
-    let l_see0 = p.l_see0;
-    let du_nll = p.du_seenll;
-    let du_l = p.du_seel;
-    let df_see0 = p.df_see0;
-    let h_c = p.hatze_c;
-    let h_eta = p.hatze_eta;
-    let h_k = p.hatze_k;
-    let h_q0 = p.hatze_q0;
-    let h_nu = p.hatze_nu;
     // activation and force-length
-    let l_rel = l_ce / l_opt;
-    let q = haeufle_hatze_q(gamma, l_rel, h_c, h_eta, h_k, h_q0, h_nu);
-    let f_isom = haeufle_f_isom(l_rel, dw_asc, dw_des, nu_asc, nu_des);
+    let l_rel = l_ce / p.l_opt;
+    let q = haeufle_hatze_q(gamma, l_rel, p.hatze_c, p.hatze_eta, p.hatze_k, p.hatze_q0, p.hatze_nu);
+    let f_isom = haeufle_f_isom(l_rel, p.dw_asc, p.dw_des, p.nu_asc, p.nu_des);
     let q_fisom = q * f_isom;
     // elastic elements
-    let f_pee = haeufle_f_pee(l_ce, l_opt, f_max, l_pee0, nu_pee, f_pee_rel, dw_des);
-    let f_see = haeufle_f_see(abs(l_mtu - l_ce), l_see0, du_nll, du_l, df_see0);
+    let f_pee = haeufle_f_pee(l_ce, p.l_opt, p.f_max, p.l_pee0, p.nu_pee, p.f_pee, p.dw_des);
+    let f_see = haeufle_f_see(abs(l_mtu - l_ce), p.l_see0, p.du_seenll, p.du_seel, p.df_see0);
     // ce velocity from the force balance
-    let ab = haeufle_arel_brel(l_rel, f_isom, q, a_rel0, b_rel0);
-    let d_semax = haeufle_d_semax(f_max, l_opt, a_rel0, b_rel0, d_se);
-    let vab = haeufle_ce_velocity(f_see, f_pee, q_fisom, ab.x, ab.y, l_opt, f_max, d_semax, r_se, v_m, s_ecc, f_ecc);
+    let ab = haeufle_arel_brel(l_rel, f_isom, q, p.a_rel0, p.b_rel0);
+    let d_semax = haeufle_d_semax(p.f_max, p.l_opt, p.a_rel0, p.b_rel0, p.d_se);
+    let vab = haeufle_ce_velocity(f_see, f_pee, q_fisom, ab.x, ab.y, p.l_opt, p.f_max, d_semax, p.r_se, v_m, p.s_ecc, p.f_ecc);
     let v_ce = vab.x;
     // ce and damper forces
-    let f_ce = haeufle_f_ce(q_fisom, vab.y, vab.z, l_opt, f_max, v_ce);
-    let f_sde = haeufle_f_sde(d_semax, r_se, f_ce, f_pee, f_max, v_m, v_ce);
+    let f_ce = haeufle_f_ce(q_fisom, vab.y, vab.z, p.l_opt, p.f_max, v_ce);
+    let f_sde = haeufle_f_sde(d_semax, p.r_se, f_ce, f_pee, p.f_max, v_m, v_ce);
     return HaeufleMech(q, v_ce, f_ce, f_pee, f_see, f_sde);
 }
 
 // static residual f_see - q f_max f_isom - f_pee
 fn haeufle_static_residual(p: Params, l_ce: f32, gamma: f32, l_mtu: f32) -> f32 {
-    let f_max = p.f_max;
-    let l_opt = p.l_opt;
-    let dw_asc = p.dw_asc;
-    let dw_des = p.dw_des;
-    let nu_asc = p.nu_asc;
-    let nu_des = p.nu_des;
-    let l_pee0 = p.l_pee0;
-    let nu_pee = p.nu_pee;
-    let f_pee_rel = p.f_pee;
-    let l_see0 = p.l_see0;
-    let du_nll = p.du_seenll;
-    let du_l = p.du_seel;
-    let df_see0 = p.df_see0;
-    let h_c = p.hatze_c;
-    let h_eta = p.hatze_eta;
-    let h_k = p.hatze_k;
-    let h_q0 = p.hatze_q0;
-    let h_nu = p.hatze_nu;
-    let l_rel = l_ce / l_opt;
-    let q = haeufle_hatze_q(gamma, l_rel, h_c, h_eta, h_k, h_q0, h_nu);
-    let f_isom = haeufle_f_isom(l_rel, dw_asc, dw_des, nu_asc, nu_des);
-    let f_pee = haeufle_f_pee(l_ce, l_opt, f_max, l_pee0, nu_pee, f_pee_rel, dw_des);
-    let f_see = haeufle_f_see(abs(l_mtu - l_ce), l_see0, du_nll, du_l, df_see0);
-    return f_see - f_max * q * f_isom - f_pee;
+    let l_rel = l_ce / p.l_opt;
+    let q = haeufle_hatze_q(gamma, l_rel, p.hatze_c, p.hatze_eta, p.hatze_k, p.hatze_q0, p.hatze_nu);
+    let f_isom = haeufle_f_isom(l_rel, p.dw_asc, p.dw_des, p.nu_asc, p.nu_des);
+    let f_pee = haeufle_f_pee(l_ce, p.l_opt, p.f_max, p.l_pee0, p.nu_pee, p.f_pee, p.dw_des);
+    let f_see = haeufle_f_see(abs(l_mtu - l_ce), p.l_see0, p.du_seenll, p.du_seel, p.df_see0);
+    return f_see - p.f_max * q * f_isom - f_pee;
 }
 
 fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {
-    let l_see0 = p.l_see0;
     if (has_given) {
         // given (l_ce, gamma): the integrator state itself
         return vec4<f32>(given.x, given.y, 0.0, 0.0);
@@ -209,7 +166,7 @@ fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4
     let gamma = clamp(inp.drive, 0.0, 1.0);
     // static equilibrium by bisection on [0, L - l_see0]
     var lo = 0.0;
-    var hi = max(inp.length - l_see0, 0.0);
+    var hi = max(inp.length - p.l_see0, 0.0);
     for (var it = 0u; it < INIT_ITERS; it++) {
         let mid = 0.5 * (lo + hi);
         let g = haeufle_static_residual(p, mid, gamma, inp.length);
@@ -223,12 +180,11 @@ fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4
 }
 
 fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
-    let h_m = p.hatze_m;
     let l_ce = x.x;
     let gamma = x.y;
     // hatze calcium dynamics
     let u = clamp(inp.drive, 0.0, 1.0);
-    let gamma_dot = haeufle_hatze_rate(u, gamma, h_m);
+    let gamma_dot = haeufle_hatze_rate(u, gamma, p.hatze_m);
     // ce velocity from the force balance
     let m = haeufle_mechanics(p, l_ce, gamma, inp.length, inp.velocity);
     return vec4<f32>(m.v_ce, gamma_dot, 0.0, 0.0);

@@ -75,7 +75,6 @@ fn lifemod_hill_forces(p: Params, l: f32, v: f32, a: f32) -> HillOut {
     let strain = lifemod_strain(l, l_free);
     let pole = lifemod_in_pole(strain, p.asym);
     let f_pe = lifemod_passive_stress(strain, p.k, p.asym) * p.pcsa;
-    let tone = p.tone;
-    let force = select(tone * (f_ce + f_pe), LIFEMOD_POLE_FACTOR * f_max, pole);
-    return HillOut(force, tone * f_ce, tone * f_pe, f_l, f_h, strain, v_r, select(0.0, 1.0, pole));
+    let force = select(p.tone * (f_ce + f_pe), LIFEMOD_POLE_FACTOR * f_max, pole);
+    return HillOut(force, p.tone * f_ce, p.tone * f_pe, f_l, f_h, strain, v_r, select(0.0, 1.0, pole));
 }

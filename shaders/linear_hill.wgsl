@@ -14,41 +14,27 @@ fn linear_force_rate(k_se: f32, k_pe: f32, p: f32, delta_l: f32, l_dot: f32, f: 
 }
 
 fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {
-    let k_se = p.k_se;
-    let k_pe = p.k_pe;
-    let l_rest = p.l_rest;
-    let a_max = p.a_max;
     if (has_given) {
         return vec4<f32>(given.x, 0.0, 0.0, 0.0);
     }
     // steady force for the inputs at t = 0
-    let delta_l = inp.length - l_rest;
-    return vec4<f32>(linear_steady_force(k_se, k_pe, delta_l, a_max * inp.drive), 0.0, 0.0, 0.0);
+    let delta_l = inp.length - p.l_rest;
+    return vec4<f32>(linear_steady_force(p.k_se, p.k_pe, delta_l, p.a_max * inp.drive), 0.0, 0.0, 0.0);
 }
 
 fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
-    let k_se = p.k_se;
-    let k_pe = p.k_pe;
-    let p_damp = p.p;
-    let l_rest = p.l_rest;
-    let a_max = p.a_max;
     // stretch and active force
-    let delta_l = inp.length - l_rest;
-    let a_force = a_max * inp.drive;
+    let delta_l = inp.length - p.l_rest;
+    let a_force = p.a_max * inp.drive;
     // force rate (eq. 3.4)
-    return vec4<f32>(linear_force_rate(k_se, k_pe, p_damp, delta_l, inp.velocity, x.x, a_force), 0.0, 0.0, 0.0);
+    return vec4<f32>(linear_force_rate(p.k_se, p.k_pe, p.p, delta_l, inp.velocity, x.x, a_force), 0.0, 0.0, 0.0);
 }
 
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
-    let k_se = p.k_se;
-    let k_pe = p.k_pe;
-    let p_damp = p.p;
-    let l_rest = p.l_rest;
-    let a_max = p.a_max;
     // stretch and active force
-    let delta_l = inp.length - l_rest;
-    let a_force = a_max * inp.drive;
-    let rate = linear_force_rate(k_se, k_pe, p_damp, delta_l, inp.velocity, x.x, a_force);
+    let delta_l = inp.length - p.l_rest;
+    let a_force = p.a_max * inp.drive;
+    let rate = linear_force_rate(p.k_se, p.k_pe, p.p, delta_l, inp.velocity, x.x, a_force);
     var o: Outputs;
     o.force = x.x;
     o.ch = array<f32, MAX_CHANNELS>(x.x, a_force, delta_l, rate, 0.0, 0.0, 0.0, 0.0);

@@ -33,21 +33,16 @@ fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
 }
 
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
-    let l0 = p.l0;
-    let vmax = p.vmax;
-    let fmax = p.fmax;
-    let lmax = p.lmax;
-    let ksh = p.ksh;
     // prescribed activation
     let a = inp.drive;
     // normalised length (the strain from the exact difference L_M - L0) and velocity
-    let strain = (inp.length - l0) / l0;
+    let strain = (inp.length - p.l0) / p.l0;
     let l = 1.0 + strain;
-    let v_scale = max(vmax * slot_eval(SLOT_SV, a), VSCALE_EPS);
+    let v_scale = max(p.vmax * slot_eval(SLOT_SV, a), VSCALE_EPS);
     let v = inp.velocity / v_scale;
     // contractile and passive forces
-    let f_ce = a * fmax * slot_eval(SLOT_TL, l) * slot_eval(SLOT_TV, v);
-    let f_pe = fmax * lsdyna_fpe(l, strain, lmax, ksh);
+    let f_ce = a * p.fmax * slot_eval(SLOT_TL, l) * slot_eval(SLOT_TV, v);
+    let f_pe = p.fmax * lsdyna_fpe(l, strain, p.lmax, p.ksh);
     let force = f_pe + f_ce;
     var o: Outputs;
     o.force = force;

@@ -51,21 +51,17 @@ fn martins_damper(l_dot: f32, k_d: f32, alpha_d: f32) -> f32 {
 }
 
 fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {
-    let l0 = p.l0;
-    let tau_rise = p.tau_rise;
-    let tau_fall = p.tau_fall;
-    let a_min = p.a_min;
     if (has_given) {
         // given (a, l_ce): convert l_ce to the series stretch
-        return vec4<f32>(given.x, (inp.length - given.y) / l0, 0.0, 0.0);
+        return vec4<f32>(given.x, (inp.length - given.y) / p.l0, 0.0, 0.0);
     }
     // steady activation for the excitation at t = 0
     let u = clamp(inp.drive, 0.0, 1.0);
-    let num = u / tau_rise + a_min * (1.0 - u) / tau_fall;
-    let den = u / tau_rise + (1.0 - u) / tau_fall;
+    let num = u / p.tau_rise + p.a_min * (1.0 - u) / p.tau_fall;
+    let den = u / p.tau_rise + (1.0 - u) / p.tau_fall;
     let a = num / den;
     // isometric equilibrium f_se(e) = a f_l(lam_f - e) by bisection on [0, e_hi]
-    let lam_f = inp.length / l0;
+    let lam_f = inp.length / p.l0;
     var lo = 0.0;
     var hi = log(1.0 + 10.0 * a) / 100.0;
     for (var it = 0u; it < INIT_ITERS; it++) {
@@ -81,18 +77,14 @@ fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4
 }
 
 fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
-    let l0 = p.l0;
-    let tau_rise = p.tau_rise;
-    let tau_fall = p.tau_fall;
-    let a_min = p.a_min;
     let a = x.x;
     let e_se = x.y;
     // activation dynamics
     let u = clamp(inp.drive, 0.0, 1.0);
-    let a_dot = martins_activation_rate(u, a, tau_rise, tau_fall, a_min);
+    let a_dot = martins_activation_rate(u, a, p.tau_rise, p.tau_fall, p.a_min);
     // strains
-    let lam_f = inp.length / l0;
-    let lam_f_dot = inp.velocity / l0;
+    let lam_f = inp.length / p.l0;
+    let lam_f_dot = inp.velocity / p.l0;
     let lam_ce = lam_f - e_se;
     // ce rate from the ce-se force balance
     let f_se = martins_fse(e_se);
@@ -103,32 +95,26 @@ fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
 }
 
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
-    let f0 = p.f0;
-    let l0 = p.l0;
-    let c = p.c;
-    let a_pe = p.a;
-    let k_d = p.k_d;
-    let alpha_d = p.alpha_d;
     let a = x.x;
     let e_se = x.y;
     // strains
-    let lam_f = inp.length / l0;
-    let lam_f_dot = inp.velocity / l0;
+    let lam_f = inp.length / p.l0;
+    let lam_f_dot = inp.velocity / p.l0;
     let lam_ce = lam_f - e_se;
     // element forces
-    let f_pe = f0 * martins_fpe(lam_f, c, a_pe);
+    let f_pe = p.f0 * martins_fpe(lam_f, p.c, p.a);
     let f_se_n = martins_fse(e_se);
-    let f_se = f0 * f_se_n;
+    let f_se = p.f0 * f_se_n;
     let af_l = a * martins_fl(lam_ce);
     let lam_ce_dot = martins_ce_rate(f_se_n, af_l, e_se, lam_f_dot);
-    let f_ce = f0 * af_l * martins_fv(lam_ce_dot);
-    let f_d = martins_damper(inp.velocity, k_d, alpha_d);
+    let f_ce = p.f0 * af_l * martins_fv(lam_ce_dot);
+    let f_d = martins_damper(inp.velocity, p.k_d, p.alpha_d);
     // total force at the ends
     let force = f_pe + f_se + f_d;
-    let l_ce = lam_ce * l0;
+    let l_ce = lam_ce * p.l0;
     var o: Outputs;
     o.force = force;
-    o.ch = array<f32, MAX_CHANNELS>(force, a, l_ce, lam_ce_dot * l0, f_pe, f_se, f_ce, f_d);
+    o.ch = array<f32, MAX_CHANNELS>(force, a, l_ce, lam_ce_dot * p.l0, f_pe, f_se, f_ce, f_d);
     o.state = vec4<f32>(a, l_ce, 0.0, 0.0);
     return o;
 }

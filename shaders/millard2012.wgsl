@@ -225,20 +225,15 @@ fn millard_curves(p: Params) -> MillardCurves {
     let ylow = select(0.0, max(p.afl_min, MIL_AFL_MIN_CLASSIC), classic);
     var cv: MillardCurves;
     cv.afl = millard_afl_curve(p.afl_l_min, p.afl_l_trans, p.afl_l_max, p.afl_slope, ylow);
-    let near_c = p.fv_conc_slope_near;
-    let near_e = p.fv_ecc_slope_near;
-    let at_c = select(0.0, max(p.fv_conc_slope_vmax, 0.5 * near_c), classic);
-    let at_e = select(0.0, max(p.fv_ecc_slope_vmax, 0.5 * near_e), classic);
+    let at_c = select(0.0, max(p.fv_conc_slope_vmax, 0.5 * p.fv_conc_slope_near), classic);
+    let at_e = select(0.0, max(p.fv_ecc_slope_vmax, 0.5 * p.fv_ecc_slope_near), classic);
     let fmax_e = 1.0 + p.fv_ecc_gain;
-    cv.fv = millard_fv_curve(fmax_e, at_c, near_c, p.fv_iso_slope, at_e, near_e, p.fv_conc_curv, p.fv_ecc_curv);
-    cv.fvi = millard_fv_curve(fmax_e, 0.5 * near_c, near_c, p.fv_iso_slope, 0.5 * near_e, near_e, p.fv_conc_curv, p.fv_ecc_curv);
-    let e0 = p.fpe_e_zero;
-    let e1 = p.fpe_e_iso;
-    let fpe_k = select(p.fpe_k_iso, 2.0 / (e1 - e0), p.fpe_k_iso <= 0.0);
-    cv.fpe = millard_fpe_curve(e0, e1, p.fpe_k_low, fpe_k, p.fpe_curv);
-    let et = p.tfl_e_iso;
-    let tfl_k = select(p.tfl_k_iso, 1.375 / et, p.tfl_k_iso <= 0.0);
-    cv.tfl = millard_tfl_curve(et, tfl_k, p.tfl_f_toe, p.tfl_curv);
+    cv.fv = millard_fv_curve(fmax_e, at_c, p.fv_conc_slope_near, p.fv_iso_slope, at_e, p.fv_ecc_slope_near, p.fv_conc_curv, p.fv_ecc_curv);
+    cv.fvi = millard_fv_curve(fmax_e, 0.5 * p.fv_conc_slope_near, p.fv_conc_slope_near, p.fv_iso_slope, 0.5 * p.fv_ecc_slope_near, p.fv_ecc_slope_near, p.fv_conc_curv, p.fv_ecc_curv);
+    let fpe_k = select(p.fpe_k_iso, 2.0 / (p.fpe_e_iso - p.fpe_e_zero), p.fpe_k_iso <= 0.0);
+    cv.fpe = millard_fpe_curve(p.fpe_e_zero, p.fpe_e_iso, p.fpe_k_low, fpe_k, p.fpe_curv);
+    let tfl_k = select(p.tfl_k_iso, 1.375 / p.tfl_e_iso, p.tfl_k_iso <= 0.0);
+    cv.tfl = millard_tfl_curve(p.tfl_e_iso, tfl_k, p.tfl_f_toe, p.tfl_curv);
     return cv;
 }
 
@@ -260,14 +255,13 @@ struct MillardGeometry {
 }
 
 fn millard_geometry(p: Params) -> MillardGeometry {
-    let l_opt = p.l_opt;
     let amax = min(p.alpha_max, MIL_HALF_PI);
     var g: MillardGeometry;
-    g.h = l_opt * sin(p.alpha_opt);
+    g.h = p.l_opt * sin(p.alpha_opt);
     g.sin_max = sin(amax);
     g.cos_max = cos(amax);
-    g.l_pen = select(0.01 * l_opt, g.h / max(g.sin_max, 1.0e-30), amax > MIL_SIGNIFICANT_REAL);
-    g.l_min = max(max(p.afl_l_min * l_opt, g.l_pen), MIL_SIGNIFICANT_REAL);
+    g.l_pen = select(0.01 * p.l_opt, g.h / max(g.sin_max, 1.0e-30), amax > MIL_SIGNIFICANT_REAL);
+    g.l_min = max(max(p.afl_l_min * p.l_opt, g.l_pen), MIL_SIGNIFICANT_REAL);
     return g;
 }
 
@@ -323,9 +317,6 @@ struct MillardEval {
 
 // the muscle at mt length len, rate len_dot, activation state a, stretch state d
 fn millard_eval(p: Params, len: f32, len_dot: f32, a: f32, d: f32) -> MillardEval {
-    let l_opt = p.l_opt;
-    let l_slack = p.l_slack;
-    let v_max = p.v_max;
     let rigid = p.rigid_tendon >= 0.5;
     let damped = p.fiber_damping >= MIL_MIN_DAMPING;
     let beta = select(0.0, p.fiber_damping, damped);
@@ -335,7 +326,7 @@ fn millard_eval(p: Params, len: f32, len_dot: f32, a: f32, d: f32) -> MillardEva
     let h = geo.h;
     // fiber length along the tendon: from the stretch state, or the slack tendon if rigid
     let stretch = select(d, 0.0, rigid);
-    let l_at = len - l_slack - stretch;
+    let l_at = len - p.l_slack - stretch;
     // below the pennation model's along-tendon minimum the fiber takes its minimum (calcfiberlength)
     let short = l_at < geo.l_pen * geo.cos_max;
     let l_raw = select(sqrt(h * h + l_at * l_at), geo.l_pen, short);
@@ -346,12 +337,12 @@ fn millard_eval(p: Params, len: f32, len_dot: f32, a: f32, d: f32) -> MillardEva
     let cos_a = pen.y;
     let alpha = pen.z;
     let cos_d = max(cos_a, MIL_COS_MIN);
-    let strain = select(stretch, len - l_m * cos_a - l_slack, at_min) / l_slack;
-    let l_norm = l_m / l_opt;
+    let strain = select(stretch, len - l_m * cos_a - p.l_slack, at_min) / p.l_slack;
+    let l_norm = l_m / p.l_opt;
     let fal = millard_curve_eval(cv.afl, l_norm, false).x;
     let fpe = millard_curve_eval(cv.fpe, l_norm, false).x;
     let fse = millard_curve_eval(cv.tfl, 1.0 + strain, false).x;
-    let v_scale = v_max * l_opt;
+    let v_scale = p.v_max * p.l_opt;
     // fiber velocity: kinematic (rigid), closed form (undamped) or damped equilibrium
     var v_norm: f32;
     var fv: f32;
@@ -440,14 +431,13 @@ fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
 }
 
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
-    let f_max = p.f_max;
     let ac = clamp(x.x, p.a_min, 1.0);
     let ev = millard_eval(p, inp.length, inp.velocity, x.x, x.y);
     // forces in newtons
-    let force = f_max * ev.f_t;
+    let force = p.f_max * ev.f_t;
     var o: Outputs;
     o.force = force;
-    o.ch = array<f32, MAX_CHANNELS>(force, ac, ev.l_m, ev.v_m, f_max * ev.f_act, f_max * ev.f_pas, ev.alpha, ev.f_t);
+    o.ch = array<f32, MAX_CHANNELS>(force, ac, ev.l_m, ev.v_m, p.f_max * ev.f_act, p.f_max * ev.f_pas, ev.alpha, ev.f_t);
     o.state = vec4<f32>(x.x, ev.l_m, 0.0, 0.0);
     return o;
 }

@@ -119,40 +119,27 @@ fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4
 }
 
 fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
-    let tau_act = p.tau_act;
-    let tau_deact = p.tau_deact;
-    let tausmooth = p.tausmooth;
     // activation dynamics
-    let act_dot = mju_muscle_dynamics(inp.drive, x.x, tau_act, tau_deact, tausmooth);
+    let act_dot = mju_muscle_dynamics(inp.drive, x.x, p.tau_act, p.tau_deact, p.tausmooth);
     return vec4<f32>(act_dot, 0.0, 0.0, 0.0);
 }
 
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
-    let f0 = p.f0;
-    let lr_lo = p.lengthrange_lo;
-    let lr_span = p.lengthrange_span;
-    let range_lo = p.range_lo;
-    let range_span = p.range_span;
-    let lmin = p.lmin;
-    let lmax = p.lmax;
-    let vmax = p.vmax;
-    let fpmax = p.fpmax;
-    let fvmax = p.fvmax;
     let act = x.x;
     // mujoco's ranges
-    let lr_hi = lr_lo + lr_span;
-    let range_hi = range_lo + range_span;
+    let lr_hi = p.lengthrange_lo + p.lengthrange_span;
+    let range_hi = p.range_lo + p.range_span;
     // mujoco's gain and bias (negative)
     let len = inp.length;
     let vel = inp.velocity;
-    let gain = mju_muscle_gain(len, vel, lr_lo, lr_hi, range_lo, range_hi, f0, lmin, lmax, vmax, fvmax);
-    let bias = mju_muscle_bias(len, lr_lo, lr_hi, range_lo, range_hi, f0, lmax, fpmax);
+    let gain = mju_muscle_gain(len, vel, p.lengthrange_lo, lr_hi, p.range_lo, range_hi, p.f0, p.lmin, p.lmax, p.vmax, p.fvmax);
+    let bias = mju_muscle_bias(len, p.lengthrange_lo, lr_hi, p.range_lo, range_hi, p.f0, p.lmax, p.fpmax);
     // normalised length, velocity and curves for the channels
-    let l0 = mju_muscle_optimum_length(lr_lo, lr_hi, range_lo, range_hi);
-    let l = mju_muscle_norm_length(len, lr_lo, range_lo, l0);
-    let v = mju_muscle_norm_velocity(vel, l0, vmax);
-    let fl = mju_muscle_gain_length(l, lmin, lmax);
-    let fv = mju_muscle_gain_velocity(v, fvmax);
+    let l0 = mju_muscle_optimum_length(p.lengthrange_lo, lr_hi, p.range_lo, range_hi);
+    let l = mju_muscle_norm_length(len, p.lengthrange_lo, p.range_lo, l0);
+    let v = mju_muscle_norm_velocity(vel, l0, p.vmax);
+    let fl = mju_muscle_gain_length(l, p.lmin, p.lmax);
+    let fv = mju_muscle_gain_velocity(v, p.fvmax);
     // tension positive
     let force = -(gain * act + bias);
     var o: Outputs;

@@ -117,28 +117,16 @@ struct ThelenEval {
 }
 
 fn eval_thelen(p: Params, inp: Inputs, x: vec4<f32>) -> ThelenEval {
-    let l_opt = p.l_opt;
-    let l_slack = p.l_slack;
-    let alpha_opt = p.alpha_opt;
-    let v_max = p.v_max;
-    let e0_t = p.e0_t;
-    let e0_m = p.e0_m;
-    let k_active = p.k_active;
-    let k_passive = p.k_passive;
-    let a_f = p.a_f;
-    let f_len = p.f_len;
-    let a_min = p.a_min;
-    let fv_linear = p.fv_linear;
     let alpha_max = min(p.alpha_max, ALPHA_MAX_LIMIT);
     let cos_min = cos(alpha_max);
     let sin_max = sin(alpha_max);
     // clamped activation
-    let a = clamp(x.x, a_min, 1.0);
+    let a = clamp(x.x, p.a_min, 1.0);
     // fiber along the tendon from the tendon stretch, clamped to its minimum
-    let h = l_opt * sin(alpha_opt);
-    let l_min = thelen_min_fiber_length(l_opt, h, sin_max);
+    let h = p.l_opt * sin(p.alpha_opt);
+    let l_min = thelen_min_fiber_length(p.l_opt, h, sin_max);
     let at_min = thelen_min_fiber_along(l_min, h);
-    let l_at_raw = (inp.length - l_slack) - x.y;
+    let l_at_raw = (inp.length - p.l_slack) - x.y;
     let at_limit = l_at_raw <= at_min;
     let l_at = max(l_at_raw, at_min);
     // fiber length and pennation at constant thickness
@@ -146,59 +134,51 @@ fn eval_thelen(p: Params, inp: Inputs, x: vec4<f32>) -> ThelenEval {
     let cos_a = max(l_at / l_m, cos_min);
     let sin_a = h / l_m;
     // tendon: the state itself unless the fiber is at its minimum
-    let d = select(x.y, (inp.length - l_slack) - at_min, at_limit);
-    let strain = d / l_slack;
-    let ft = thelen_ft(strain, e0_t);
+    let d = select(x.y, (inp.length - p.l_slack) - at_min, at_limit);
+    let strain = d / p.l_slack;
+    let ft = thelen_ft(strain, p.e0_t);
     // fiber multipliers
-    let l_norm = l_m / l_opt;
-    let fal = thelen_fl(l_norm, k_active);
-    let fpe = thelen_fpe(l_norm, e0_m, k_passive);
+    let l_norm = l_m / p.l_opt;
+    let fal = thelen_fl(l_norm, p.k_active);
+    let fpe = thelen_fpe(l_norm, p.e0_m, p.k_passive);
     // equilibrium fiber force and velocity
     let fm = ft / cos_a - fpe;
-    let v_norm = thelen_fv_inverse(a, a * fal, fm, a_f, f_len, fv_linear);
+    let v_norm = thelen_fv_inverse(a, a * fal, fm, p.a_f, p.f_len, p.fv_linear);
     // fiber at its minimum length and shortening: held there
     let clamped = at_limit && v_norm <= 0.0;
-    let v_m = select(v_norm * v_max * l_opt, 0.0, clamped);
+    let v_m = select(v_norm * p.v_max * p.l_opt, 0.0, clamped);
     // tendon stretch rate: l' minus the fiber's rate along the tendon v_m/cos
     let d_dot = inp.velocity - v_m / cos_a;
     return ThelenEval(a, l_m, v_m, d_dot, fpe, ft, fm, sin_a, strain, clamped);
 }
 
 fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {
-    let l_opt = p.l_opt;
-    let l_slack = p.l_slack;
-    let alpha_opt = p.alpha_opt;
-    let e0_t = p.e0_t;
-    let e0_m = p.e0_m;
-    let k_active = p.k_active;
-    let k_passive = p.k_passive;
-    let a_min = p.a_min;
     let alpha_max = min(p.alpha_max, ALPHA_MAX_LIMIT);
     let cos_min = cos(alpha_max);
     let sin_max = sin(alpha_max);
-    let h = l_opt * sin(alpha_opt);
+    let h = p.l_opt * sin(p.alpha_opt);
     if (has_given) {
         // given (a, l_fiber): activation clamped, fiber length to the tendon stretch
         let cos_a = thelen_cos_pennation(given.y, h, cos_min);
-        let d = thelen_tendon_stretch(inp.length, l_slack, given.y, cos_a);
-        return vec4<f32>(clamp(given.x, a_min, 1.0), d, 0.0, 0.0);
+        let d = thelen_tendon_stretch(inp.length, p.l_slack, given.y, cos_a);
+        return vec4<f32>(clamp(given.x, p.a_min, 1.0), d, 0.0, 0.0);
     }
     // steady activation for the excitation at t = 0
-    let a = clamp(inp.drive, a_min, 1.0);
+    let a = clamp(inp.drive, p.a_min, 1.0);
     // static equilibrium cos(alpha) (a f_l + f_pe) = f_t by bisection on the
     // tendon stretch in [0, d_hi], d_hi where the fiber is at its minimum
-    let l_min = thelen_min_fiber_length(l_opt, h, sin_max);
+    let l_min = thelen_min_fiber_length(p.l_opt, h, sin_max);
     let at_min = thelen_min_fiber_along(l_min, h);
     var lo = 0.0;
-    var hi = max((inp.length - l_slack) - at_min, 0.0);
+    var hi = max((inp.length - p.l_slack) - at_min, 0.0);
     for (var it = 0u; it < INIT_ITERS; it++) {
         let mid = 0.5 * (lo + hi);
-        let l_at = (inp.length - l_slack) - mid;
+        let l_at = (inp.length - p.l_slack) - mid;
         let l_m = max(sqrt(h * h + l_at * l_at), l_min);
         let cos_a = max(l_at / l_m, cos_min);
-        let ft = thelen_ft(mid / l_slack, e0_t);
-        let l_norm = l_m / l_opt;
-        let fm = a * thelen_fl(l_norm, k_active) + thelen_fpe(l_norm, e0_m, k_passive);
+        let ft = thelen_ft(mid / p.l_slack, p.e0_t);
+        let l_norm = l_m / p.l_opt;
+        let fm = a * thelen_fl(l_norm, p.k_active) + thelen_fpe(l_norm, p.e0_m, p.k_passive);
         if (cos_a * fm - ft > 0.0) {
             lo = mid;
         } else {
@@ -209,24 +189,21 @@ fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4
 }
 
 fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
-    let tau_act = p.tau_act;
-    let tau_deact = p.tau_deact;
     // activation dynamics (opensim's): excitation in [0, 1], the rate at
     // the clamped activation e.a, the state itself unclamped
     let u = clamp(inp.drive, 0.0, 1.0);
     let e = eval_thelen(p, inp, x);
-    let a_dot = thelen_activation_rate(u, e.a, tau_act, tau_deact);
+    let a_dot = thelen_activation_rate(u, e.a, p.tau_act, p.tau_deact);
     // tendon stretch rate from the fiber velocity of the equilibrium
     return vec4<f32>(a_dot, e.d_dot, 0.0, 0.0);
 }
 
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
-    let f_max = p.f_max;
     let e = eval_thelen(p, inp, x);
     // forces: the tendon's at the ends, the fiber's zero when clamped
-    let force = f_max * e.ft;
-    let f_active = select(f_max * e.fm, 0.0, e.clamped);
-    let f_passive = select(f_max * e.fpe, 0.0, e.clamped);
+    let force = p.f_max * e.ft;
+    let f_active = select(p.f_max * e.fm, 0.0, e.clamped);
+    let f_passive = select(p.f_max * e.fpe, 0.0, e.clamped);
     let alpha = asin(min(e.sin_a, 1.0));
     var o: Outputs;
     o.force = force;

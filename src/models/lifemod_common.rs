@@ -228,6 +228,33 @@ pub static HILL_CURVES: &[crate::model::CurveInfo] = &[
     },
 ];
 
+/// The `Model` items the Hill and PID muscles share (inside their `impl
+/// Model`): the force scale `F_max = sigma_max pcsa`, the reference length
+/// [`l_ref_of`], the curves [`hill_curve`] and the description `INFO`.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! lifemod_hill_model_items {
+    () => {
+        fn force_scale<T: Real>(p: &[T]) -> T {
+            // F_max
+            let p = Params::from_slice(p);
+            lifemod_f_max(p.sigma_max, p.pcsa)
+        }
+
+        fn reference_length(p: &[f64]) -> f64 {
+            l_ref_of(p)
+        }
+
+        fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
+            hill_curve(name, x, p)
+        }
+
+        fn info() -> &'static ModelInfo {
+            &INFO
+        }
+    };
+}
+
 /// Optimal length `l_ref = l_rest S_ref/S_rest` \[m\] (f64).
 pub fn l_ref_of(p: &[f64]) -> f64 {
     let p = Params::from_slice(p);

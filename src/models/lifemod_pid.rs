@@ -216,21 +216,5 @@ impl Model for LifemodPid {
         }
     }
 
-    fn force_scale<T: Real>(p: &[T]) -> T {
-        // F_max
-        let p = Params::from_slice(p);
-        lifemod_f_max(p.sigma_max, p.pcsa)
-    }
-
-    fn reference_length(p: &[f64]) -> f64 {
-        l_ref_of(p)
-    }
-
-    fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
-        hill_curve(name, x, p)
-    }
-
-    fn info() -> &'static ModelInfo {
-        &INFO
-    }
+    crate::lifemod_hill_model_items!();
 }
