@@ -5,14 +5,14 @@
 // active force-length exp(-(l - 1)^2 / k_active)
 fn thelen_fl(l_norm: f32, k_active: f32) -> f32 {
     let d = l_norm - 1.0;
-    return exp(-(d * d) / k_active);
+    return exp(-(d * d) * (1.0 / k_active));
 }
 
 // passive force-length, expm1 form
 fn thelen_fpe(l_norm: f32, e0_m: f32, k_passive: f32) -> f32 {
     let d = l_norm - 1.0;
     // zero at and below l_opt
-    return select(0.0, expm1(k_passive * d / e0_m) / expm1(k_passive), d > 0.0);
+    return select(0.0, expm1(d * (k_passive / e0_m)) * (1.0 / expm1(k_passive)), d > 0.0);
 }
 
 // tendon force-length of the strain: zero, toe, linear
@@ -20,7 +20,7 @@ fn thelen_ft(strain: f32, e0_t: f32) -> f32 {
     let e_toe = TOE_RATIO * e0_t;
     let k_lin = (1.0 - F_TOE) / (e0_t - e_toe);
     // toe and linear regions
-    let toe = F_TOE / EXPM1_K_TOE * expm1(K_TOE * strain / e_toe);
+    let toe = F_TOE / EXPM1_K_TOE * expm1(strain * (K_TOE / e_toe));
     let lin = k_lin * (strain - e_toe) + F_TOE;
     return select(select(0.0, toe, strain > 0.0), lin, strain > e_toe);
 }
@@ -38,12 +38,12 @@ fn thelen_fv_inverse(a: f32, afl_in: f32, fm: f32, a_f: f32, f_len: f32, fv_line
     let fm_ecc = thelen_fv_threshold(f_len, fv_linear) * afl * f_len;
     // the curve, at fm clamped into its valid range
     let fc = clamp(fm, 0.0, fm_ecc);
-    let b = select(c_ecc * (afl * f_len - fc), afl + fc / a_f, fc <= afl);
+    let b = select(c_ecc * (afl * f_len - fc), afl + fc * (1.0 / a_f), fc <= afl);
     let curve = k * (fc - afl) / b;
     // the tangent at the end of the range that fm lies beyond
     let con = fm <= 0.0;
     let fm0 = select(fm_ecc, 0.0, con);
-    let b0 = select(c_ecc * (afl * f_len - fm0), afl + fm0 / a_f, con);
+    let b0 = select(c_ecc * (afl * f_len - fm0), afl + fm0 * (1.0 / a_f), con);
     let db0 = select(-c_ecc, 1.0 / a_f, con);
     let v0 = k * (fm0 - afl) / b0;
     let slope = k / b0 - k * (fm0 - afl) / (b0 * b0) * db0;
@@ -77,8 +77,9 @@ fn thelen_fv(a: f32, v_norm: f32, a_f: f32, f_len: f32, fv_linear: f32) -> f32 {
 // first-order activation rate (opensim calcderivative), a the clamped activation
 fn thelen_activation_rate(u: f32, a: f32, tau_act: f32, tau_deact: f32) -> f32 {
     let s = 0.5 + 1.5 * a;
-    let tau = select(tau_deact / s, tau_act * s, u > a);
-    return (u - a) / tau;
+    // 1/tau: s/tau_deact or 1/(tau_act s)
+    let inv_tau = select(s * (1.0 / tau_deact), 1.0 / (tau_act * s), u > a);
+    return (u - a) * inv_tau;
 }
 
 // smallest fiber length (sin_max = sin alpha_max)
@@ -131,24 +132,26 @@ fn eval_thelen(p: Params, inp: Inputs, x: vec4<f32>) -> ThelenEval {
     let l_at = max(l_at_raw, at_min);
     // fiber length and pennation at constant thickness
     let l_m = max(sqrt(h * h + l_at * l_at), l_min);
-    let cos_a = max(l_at / l_m, cos_min);
-    let sin_a = h / l_m;
+    let inv_l_m = 1.0 / l_m;
+    let cos_a = max(l_at * inv_l_m, cos_min);
+    let sin_a = h * inv_l_m;
     // tendon: the state itself unless the fiber is at its minimum
     let d = select(x.y, (inp.length - p.l_slack) - at_min, at_limit);
-    let strain = d / p.l_slack;
+    let strain = d * (1.0 / p.l_slack);
     let ft = thelen_ft(strain, p.e0_t);
     // fiber multipliers
-    let l_norm = l_m / p.l_opt;
+    let l_norm = l_m * (1.0 / p.l_opt);
     let fal = thelen_fl(l_norm, p.k_active);
     let fpe = thelen_fpe(l_norm, p.e0_m, p.k_passive);
     // equilibrium fiber force and velocity
-    let fm = ft / cos_a - fpe;
+    let inv_cos_a = 1.0 / cos_a;
+    let fm = ft * inv_cos_a - fpe;
     let v_norm = thelen_fv_inverse(a, a * fal, fm, p.a_f, p.f_len, p.fv_linear);
     // fiber at its minimum length and shortening: held there
     let clamped = at_limit && v_norm <= 0.0;
     let v_m = select(v_norm * p.v_max * p.l_opt, 0.0, clamped);
     // tendon stretch rate: l' minus the fiber's rate along the tendon v_m/cos
-    let d_dot = inp.velocity - v_m / cos_a;
+    let d_dot = inp.velocity - v_m * inv_cos_a;
     return ThelenEval(a, l_m, v_m, d_dot, fpe, ft, fm, sin_a, strain, clamped);
 }
 

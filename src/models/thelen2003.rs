@@ -269,7 +269,7 @@ static INFO: ModelInfo = ModelInfo {
 #[inline(always)]
 pub fn thelen_fl<T: Real>(l_norm: T, k_active: T) -> T {
     let d = l_norm - T::one();
-    (-(d * d) / k_active).exp()
+    (-(d * d) * (T::one() / k_active)).exp()
 }
 
 /// Passive force-length `f_PE(l̃) = (exp(k (l̃ − 1)/e0_M) − 1)/(exp(k) − 1)`
@@ -284,7 +284,7 @@ pub fn thelen_fpe<T: Real>(l_norm: T, e0_m: T, k_passive: T) -> T {
     }
     T::select(
         T::zero(),
-        expm1(k_passive * d / e0_m) / expm1(k_passive),
+        expm1(d * (k_passive / e0_m)) * (T::one() / expm1(k_passive)),
         stretched,
     )
 }
@@ -298,7 +298,7 @@ pub fn thelen_ft<T: Real>(strain: T, e0_t: T) -> T {
     let e_toe = T::c(TOE_RATIO) * e0_t;
     let k_lin = (T::one() - T::c(F_TOE)) / (e0_t - e_toe);
     // toe and linear regions
-    let toe = T::c(F_TOE) / T::c(EXPM1_K_TOE) * expm1(T::c(K_TOE) * strain / e_toe);
+    let toe = T::c(F_TOE) / T::c(EXPM1_K_TOE) * expm1(strain * (T::c(K_TOE) / e_toe));
     let lin = k_lin * (strain - e_toe) + T::c(F_TOE);
     T::select(
         T::select(T::zero(), toe, strain.cmp_gt(T::zero())),
@@ -327,7 +327,7 @@ pub fn thelen_fv_inverse<T: Real>(a: T, afl: T, fm: T, a_f: T, f_len: T, fv_line
     let fm_ecc = thelen_fv_threshold(f_len, fv_linear) * afl * f_len;
     // the curve, at fm clamped into its valid range
     let fc = fm.clampr(T::zero(), fm_ecc);
-    let b = T::select(c_ecc * (afl * f_len - fc), afl + fc / a_f, fc.cmp_le(afl));
+    let b = T::select(c_ecc * (afl * f_len - fc), afl + fc * (T::one() / a_f), fc.cmp_le(afl));
     let curve = k * (fc - afl) / b;
     // the tangent at the end of the range that fm lies beyond (not computed
     // when every lane is inside the range: five divisions a stage)
@@ -337,7 +337,7 @@ pub fn thelen_fv_inverse<T: Real>(a: T, afl: T, fm: T, a_f: T, f_len: T, fv_line
         return curve;
     }
     let fm0 = T::select(fm_ecc, T::zero(), con);
-    let b0 = T::select(c_ecc * (afl * f_len - fm0), afl + fm0 / a_f, con);
+    let b0 = T::select(c_ecc * (afl * f_len - fm0), afl + fm0 * (T::one() / a_f), con);
     let db0 = T::select(-c_ecc, T::one() / a_f, con);
     let v0 = k * (fm0 - afl) / b0;
     let slope = k / b0 - k * (fm0 - afl) / (b0 * b0) * db0;
@@ -380,8 +380,9 @@ pub fn thelen_fv<T: Real>(a: T, v_norm: T, a_f: T, f_len: T, fv_linear: T) -> T 
 #[inline(always)]
 pub fn thelen_activation_rate<T: Real>(u: T, a: T, tau_act: T, tau_deact: T) -> T {
     let s = T::c(0.5) + T::c(1.5) * a;
-    let tau = T::select(tau_deact / s, tau_act * s, u.cmp_gt(a));
-    (u - a) / tau
+    // 1/τ: s/τ_deact or 1/(τ_act s) (the parameter reciprocal hoisted out of the time loop)
+    let inv_tau = T::select(s * (T::one() / tau_deact), T::one() / (tau_act * s), u.cmp_gt(a));
+    (u - a) * inv_tau
 }
 
 /// Smallest fiber length \[m\]: `max(h/sin(α_max), MIN_FIBER_FRAC l_opt)`
@@ -445,24 +446,26 @@ fn eval_thelen<T: Real>(p: &[T], inp: &Inputs<T>, x: &State<T>) -> ThelenEval<T>
     let l_at = l_at_raw.max(at_min);
     // fiber length and pennation at constant thickness
     let l_m = (h * h + l_at * l_at).sqrt().max(l_min);
-    let cos_a = (l_at / l_m).max(cos_min);
-    let sin_a = h / l_m;
+    let inv_l_m = T::one() / l_m;
+    let cos_a = (l_at * inv_l_m).max(cos_min);
+    let sin_a = h * inv_l_m;
     // tendon: the state itself unless the fiber is at its minimum
     let d = T::select(x[1], (inp.length - l_slack) - at_min, at_limit);
-    let strain = d / l_slack;
+    let strain = d * (T::one() / l_slack);
     let ft = thelen_ft(strain, e0_t);
     // fiber multipliers
-    let l_norm = l_m / l_opt;
+    let l_norm = l_m * (T::one() / l_opt);
     let fal = thelen_fl(l_norm, k_active);
     let fpe = thelen_fpe(l_norm, e0_m, k_passive);
     // equilibrium fiber force and velocity
-    let fm = ft / cos_a - fpe;
+    let inv_cos_a = T::one() / cos_a;
+    let fm = ft * inv_cos_a - fpe;
     let v_norm = thelen_fv_inverse(a, a * fal, fm, a_f, f_len, fv_linear);
     // fiber at its minimum length and shortening: held there
     let clamped = at_limit & v_norm.cmp_le(T::zero());
     let v_m = T::select(v_norm * v_max * l_opt, T::zero(), clamped);
     // tendon stretch rate: L' minus the fiber's rate along the tendon v_M/cos α
-    let d_dot = inp.velocity - v_m / cos_a;
+    let d_dot = inp.velocity - v_m * inv_cos_a;
     ThelenEval {
         a,
         l_m,
@@ -565,6 +568,12 @@ impl Model for Thelen2003 {
         }
         [a, T::c(0.5) * (lo + hi), zero, zero]
     }
+    // inlined into the time loop (the only model that is: the library's
+    // build time grows with every inlined model), so that what depends on the
+    // parameters alone (the sines and cosines of the pennation angles,
+    // expm1(k_passive), the reciprocals the curves multiply by) is computed
+    // once per run, not per stage: 1.4x on the lanes (BENCHMARKS.md)
+    #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> ThelenStage<T> {
         let At { p, inp, x, .. } = at;
         ThelenStage {
