@@ -729,6 +729,7 @@ impl Model for DeGroote2016 {
         let ft = T::select(T::c(0.5) * (lo + hi), zero, rigid);
         [a, ft, zero, zero]
     }
+    #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> DeGrooteStage<T> {
         let At { p, inp, x, .. } = at;
         // the fiber solve at the clamped activation and the force state

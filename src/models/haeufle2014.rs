@@ -589,6 +589,7 @@ impl Model for Haeufle2014 {
         }
         [T::c(0.5) * (lo + hi), gamma, zero, zero]
     }
+    #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> HaeufleStage<T> {
         let At { p, inp, x, .. } = at;
         // the force balance (its CE velocity) at the state

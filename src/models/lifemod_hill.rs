@@ -119,6 +119,7 @@ impl<T: Real> Evaluation<T> for LifemodHillEval<T> {
 
 impl Model for LifemodHill {
     type Eval<'a, T: Real> = LifemodHillEval<T>;
+    #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> LifemodHillEval<T> {
         let At { p, inp, .. } = at;
         // prescribed activation, then the hill forces

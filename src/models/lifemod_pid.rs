@@ -201,6 +201,7 @@ impl Model for LifemodPid {
         // the given integral, else zero
         [given.map(|g| g[0]).unwrap_or(zero), zero, zero, zero]
     }
+    #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> LifemodPidEval<'a, T> {
         let At { p, inp, x, .. } = at;
         let q = Params::from_slice(p);

@@ -105,6 +105,7 @@ impl<T: Real> Evaluation<T> for LifemodSimpleEval<T> {
 
 impl Model for LifemodSimple {
     type Eval<'a, T: Real> = LifemodSimpleEval<T>;
+    #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> LifemodSimpleEval<T> {
         let At { p, inp, .. } = at;
         let p = Params::from_slice(p);

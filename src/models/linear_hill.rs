@@ -234,6 +234,7 @@ impl Model for LinearHill {
             zero,
         ]
     }
+    #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> LinearHillEval<T> {
         let At { p, inp, x, .. } = at;
         let p = Params::from_slice(p);

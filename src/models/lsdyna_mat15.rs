@@ -243,6 +243,7 @@ impl<T: Real> Evaluation<T> for LsdynaEval<T> {
 
 impl Model for LsdynaMat15 {
     type Eval<'a, T: Real> = LsdynaEval<T>;
+    #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> LsdynaEval<T> {
         let At { p, cv, inp, .. } = at;
         let p = Params::from_slice(p);

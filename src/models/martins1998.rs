@@ -331,6 +331,7 @@ impl Model for Martins1998 {
         }
         [a, T::c(0.5) * (lo + hi), zero, zero]
     }
+    #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> MartinsEval<T> {
         let At { p, inp, x, .. } = at;
         let p = Params::from_slice(p);

@@ -504,6 +504,7 @@ impl Model for Mujoco {
         // steady activation for the control at t = 0
         [inp.drive.clampr(zero, T::one()), zero, zero, zero]
     }
+    #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> MujocoEval<T> {
         let At { p, inp, x, .. } = at;
         MujocoEval {

@@ -568,11 +568,11 @@ impl Model for Thelen2003 {
         }
         [a, T::c(0.5) * (lo + hi), zero, zero]
     }
-    // inlined into the time loop (the only model that is: the library's
-    // build time grows with every inlined model), so that what depends on the
-    // parameters alone (the sines and cosines of the pennation angles,
-    // expm1(k_passive), the reciprocals the curves multiply by) is computed
-    // once per run, not per stage: 1.4x on the lanes (BENCHMARKS.md)
+    // inlined into the time loop (as every model's but millard2012's, whose
+    // fixed-count solves made the library's build run past 13 minutes), so
+    // that what depends on the parameters alone (the sines and cosines of
+    // the pennation angles, expm1(k_passive), the reciprocals the curves
+    // multiply by) is computed once per run, not per stage (BENCHMARKS.md)
     #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> ThelenStage<T> {
         let At { p, inp, x, .. } = at;
