@@ -568,8 +568,8 @@ impl Model for Thelen2003 {
         }
         [a, T::c(0.5) * (lo + hi), zero, zero]
     }
-    // inlined into the time loop (as every model's but millard2012's, whose
-    // fixed-count solves made the library's build run past 13 minutes), so
+    // inlined into the time loop (as every model's but millard2012's: with
+    // it too the library's build ran past 13 minutes), so
     // that what depends on the parameters alone (the sines and cosines of
     // the pennation angles, expm1(k_passive), the reciprocals the curves
     // multiply by) is computed once per run, not per stage (BENCHMARKS.md)
