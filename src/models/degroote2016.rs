@@ -570,35 +570,33 @@ pub fn degroote_eval<T: Real>(
     kin_v: bool,
 ) -> DeGrooteEval<T> {
     let p = Params::from_slice(p);
-    let (l_opt, l_slack, alpha_opt, v_max) = (p.l_opt, p.l_slack, p.alpha_opt, p.v_max);
-    let (e0_t, e0_m, width, beta) = (p.e0_t, p.e0_m, p.fl_width, p.fiber_damping);
     let zero = T::zero();
     let one = T::one();
     let rigid = p.rigid_tendon.cmp_ge(T::c(0.5));
-    let kt = degroote_kt(e0_t);
-    let v_scale = v_max * l_opt;
+    let kt = degroote_kt(p.e0_t);
+    let v_scale = p.v_max * p.l_opt;
     // tendon: slack length if rigid, else from the clamped force state
     let ft_c = ft_state.clampr(T::c(FT_MIN), T::c(FT_MAX));
     let strain = T::select(degroote_ft_inverse(ft_c, kt), zero, rigid);
     // fiber at constant thickness h, cos(alpha) >= COS_ALPHA_MIN
-    let h = l_opt * alpha_opt.sin();
+    let h = p.l_opt * p.alpha_opt.sin();
     let sin_max = T::c((1.0 - COS_ALPHA_MIN * COS_ALPHA_MIN).sqrt());
-    let l_m_min = (T::c(L_NORM_MIN) * l_opt).max(h / sin_max);
-    let l_along = ((len - l_slack) - l_slack * strain).max(zero);
+    let l_m_min = (T::c(L_NORM_MIN) * p.l_opt).max(h / sin_max);
+    let l_along = ((len - p.l_slack) - p.l_slack * strain).max(zero);
     let l_m = (l_along * l_along + h * h).sqrt().max(l_m_min);
     let s = h / l_m;
     let cos_a = (one - s * s).max(zero).sqrt();
     // curves at the clamped normalised length
-    let l_norm = (l_m / l_opt).clampr(T::c(L_NORM_MIN), T::c(L_NORM_MAX));
-    let afl = a * degroote_fl(l_norm, width);
-    let fp = degroote_fpe(l_norm, e0_m);
+    let l_norm = (l_m / p.l_opt).clampr(T::c(L_NORM_MIN), T::c(L_NORM_MAX));
+    let afl = a * degroote_fl(l_norm, p.fl_width);
+    let fp = degroote_fpe(l_norm, p.e0_m);
     // fiber velocity: kinematic (tendon length fixed) or from the force balance
     // (compliant: the damping floored for the relaxation time, f_t' = kt (f_t + c3))
     let kin = <T::Mask as Mask>::splat(kin_v) | rigid;
     let ft_slope = kt * (ft_c + T::c(C3));
     let beta_eff = T::select(
-        degroote_damping(beta, afl, ft_slope, v_scale, l_slack, cos_a),
-        beta,
+        degroote_damping(p.fiber_damping, afl, ft_slope, v_scale, p.l_slack, cos_a),
+        p.fiber_damping,
         kin,
     );
     let v_kin = cos_a * len_dot / v_scale;
@@ -620,7 +618,7 @@ pub fn degroote_eval<T: Real>(
     // tendon force rate from the tendon stretch rate
     let v_m = T::select(v_norm * v_scale, cos_a * len_dot, kin);
     let v_t = len_dot - v_m / cos_a;
-    let f_t_dot = T::select(ft_slope * v_t / l_slack, zero, rigid);
+    let f_t_dot = T::select(ft_slope * v_t / p.l_slack, zero, rigid);
     DeGrooteEval {
         l_m,
         cos_a,
@@ -669,12 +667,11 @@ impl<T: Real> Evaluation<T> for DeGrooteStage<T> {
     #[inline(always)]
     fn outputs(&self) -> Outputs<T> {
         let (p, ev, x) = (&self.p, &self.ev, &self.x);
-        let f_max = p.f_max;
         let zero = T::zero();
         let a = x[0];
         let rigid = p.rigid_tendon.cmp_ge(T::c(0.5));
         // forces in newtons
-        let force = f_max * ev.f_t;
+        let force = p.f_max * ev.f_t;
         let ft_pub = T::select(x[1], ev.f_t, rigid);
         Outputs {
             force,
@@ -683,8 +680,8 @@ impl<T: Real> Evaluation<T> for DeGrooteStage<T> {
                 a,
                 ev.l_m,
                 ev.v_m,
-                f_max * ev.f_act,
-                f_max * ev.f_pas,
+                p.f_max * ev.f_act,
+                p.f_max * ev.f_pas,
                 ev.alpha,
                 ev.f_t,
             ],

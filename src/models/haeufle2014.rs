@@ -461,19 +461,18 @@ pub struct HaeufleMech<T> {
 #[inline(always)]
 pub fn haeufle_mechanics<T: Real>(p: &[T], l_ce: T, gamma: T, l_mtu: T, v_m: T) -> HaeufleMech<T> {
     let p = Params::from_slice(p);
-    let (f_max, l_opt) = (p.f_max, p.l_opt);
     // activation, force-length and the elastic elements
     let (l_rel, q, f_isom, f_pee, f_see) = static_forces(&p, l_ce, gamma, l_mtu);
     let q_fisom = q * f_isom;
     // ce velocity from the force balance
     let (a_rel, b_rel) = haeufle_arel_brel(l_rel, f_isom, q, p.a_rel0, p.b_rel0);
-    let d_semax = haeufle_d_semax(f_max, l_opt, p.a_rel0, p.b_rel0, p.d_se);
+    let d_semax = haeufle_d_semax(p.f_max, p.l_opt, p.a_rel0, p.b_rel0, p.d_se);
     let (v_ce, a_used, b_used) = haeufle_ce_velocity(
-        f_see, f_pee, q_fisom, a_rel, b_rel, l_opt, f_max, d_semax, p.r_se, v_m, p.s_ecc, p.f_ecc,
+        f_see, f_pee, q_fisom, a_rel, b_rel, p.l_opt, p.f_max, d_semax, p.r_se, v_m, p.s_ecc, p.f_ecc,
     );
     // ce and damper forces
-    let f_ce = haeufle_f_ce(q_fisom, a_used, b_used, l_opt, f_max, v_ce);
-    let f_sde = haeufle_f_sde(d_semax, p.r_se, f_ce, f_pee, f_max, v_m, v_ce);
+    let f_ce = haeufle_f_ce(q_fisom, a_used, b_used, p.l_opt, p.f_max, v_ce);
+    let f_sde = haeufle_f_sde(d_semax, p.r_se, f_ce, f_pee, p.f_max, v_m, v_ce);
     HaeufleMech {
         q,
         v_ce,
@@ -498,8 +497,7 @@ pub fn haeufle_static_residual<T: Real>(p: &[T], l_ce: T, gamma: T, l_mtu: T) ->
 /// of the two computes them inline).
 #[inline(always)]
 fn static_forces<T: Real>(p: &Params<T>, l_ce: T, gamma: T, l_mtu: T) -> (T, T, T, T, T) {
-    let (f_max, l_opt, dw_des) = (p.f_max, p.l_opt, p.dw_des);
-    let l_rel = l_ce / l_opt;
+    let l_rel = l_ce / p.l_opt;
     let q = haeufle_hatze_q(
         gamma,
         l_rel,
@@ -509,8 +507,8 @@ fn static_forces<T: Real>(p: &Params<T>, l_ce: T, gamma: T, l_mtu: T) -> (T, T, 
         p.hatze_q0,
         p.hatze_nu,
     );
-    let f_isom = haeufle_f_isom(l_rel, p.dw_asc, dw_des, p.nu_asc, p.nu_des);
-    let f_pee = haeufle_f_pee(l_ce, l_opt, f_max, p.l_pee0, p.nu_pee, p.f_pee, dw_des);
+    let f_isom = haeufle_f_isom(l_rel, p.dw_asc, p.dw_des, p.nu_asc, p.nu_des);
+    let f_pee = haeufle_f_pee(l_ce, p.l_opt, p.f_max, p.l_pee0, p.nu_pee, p.f_pee, p.dw_des);
     let f_see = haeufle_f_see((l_mtu - l_ce).abs(), p.l_see0, p.du_seenll, p.du_seel, p.df_see0);
     (l_rel, q, f_isom, f_pee, f_see)
 }
@@ -639,19 +637,18 @@ impl Model for Haeufle2014 {
 
     fn curve(name: &str, x: f64, p: &[f64], _cv: &Curves<f64>) -> Option<f64> {
         let p = Params::from_slice(p);
-        let (a0, b0, s_ecc, f_ecc) = (p.a_rel0, p.b_rel0, p.s_ecc, p.f_ecc);
         Some(match name {
             "active-force-length" => haeufle_f_isom(x, p.dw_asc, p.dw_des, p.nu_asc, p.nu_des),
             "force-velocity" => {
                 // q = 1 at l_opt: A_rel = A_rel0, B_rel = B_rel0
                 let (a, b) = if x > 0.0 {
-                    haeufle_ecc_arel_brel(1.0, a0, b0, s_ecc, f_ecc)
+                    haeufle_ecc_arel_brel(1.0, p.a_rel0, p.b_rel0, p.s_ecc, p.f_ecc)
                 } else {
-                    (a0, b0)
+                    (p.a_rel0, p.b_rel0)
                 };
                 haeufle_f_ce(1.0, a, b, 1.0, 1.0, x)
             }
-            "force-velocity-inverse" => fv_inverse(x, a0, b0, s_ecc, f_ecc),
+            "force-velocity-inverse" => fv_inverse(x, p.a_rel0, p.b_rel0, p.s_ecc, p.f_ecc),
             "passive-force-length" => {
                 haeufle_f_pee(x, 1.0, 1.0, p.l_pee0, p.nu_pee, p.f_pee, p.dw_des)
             }

@@ -532,10 +532,8 @@ impl Model for Mujoco {
     /// The musculotendon length at `L = 1`: `lengthrange_lo + (1 − range_lo) L0`.
     fn reference_length(p: &[f64]) -> f64 {
         let p = Params::from_slice(p);
-        let (lr_lo, lr_span, range_lo, range_span) =
-            (p.lengthrange_lo, p.lengthrange_span, p.range_lo, p.range_span);
-        let l0 = mju_muscle_optimum_length(lr_lo, lr_lo + lr_span, range_lo, range_lo + range_span);
-        lr_lo + (1.0 - range_lo) * l0
+        let l0 = mju_muscle_optimum_length(p.lengthrange_lo, p.lengthrange_lo + p.lengthrange_span, p.range_lo, p.range_lo + p.range_span);
+        p.lengthrange_lo + (1.0 - p.range_lo) * l0
     }
 
     fn info() -> &'static ModelInfo {

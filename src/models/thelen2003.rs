@@ -430,18 +430,15 @@ struct ThelenEval<T: Real> {
 #[inline(always)]
 fn eval_thelen<T: Real>(p: &[T], inp: &Inputs<T>, x: &State<T>) -> ThelenEval<T> {
     let p = Params::from_slice(p);
-    let (l_opt, l_slack, alpha_opt, v_max) = (p.l_opt, p.l_slack, p.alpha_opt, p.v_max);
-    let (e0_t, e0_m, k_active, k_passive) = (p.e0_t, p.e0_m, p.k_active, p.k_passive);
-    let (a_f, f_len, a_min, fv_linear) = (p.a_f, p.f_len, p.a_min, p.fv_linear);
     let alpha_max = p.alpha_max.min(T::c(ALPHA_MAX_LIMIT));
     let (cos_min, sin_max) = (alpha_max.cos(), alpha_max.sin());
     // clamped activation
-    let a = x[0].clampr(a_min, T::one());
+    let a = x[0].clampr(p.a_min, T::one());
     // fiber along the tendon from the tendon stretch, clamped to its minimum
-    let h = l_opt * alpha_opt.sin();
-    let l_min = thelen_min_fiber_length(l_opt, h, sin_max);
+    let h = p.l_opt * p.alpha_opt.sin();
+    let l_min = thelen_min_fiber_length(p.l_opt, h, sin_max);
     let at_min = thelen_min_fiber_along(l_min, h);
-    let l_at_raw = (inp.length - l_slack) - x[1];
+    let l_at_raw = (inp.length - p.l_slack) - x[1];
     let at_limit = l_at_raw.cmp_le(at_min);
     let l_at = l_at_raw.max(at_min);
     // fiber length and pennation at constant thickness
@@ -450,20 +447,20 @@ fn eval_thelen<T: Real>(p: &[T], inp: &Inputs<T>, x: &State<T>) -> ThelenEval<T>
     let cos_a = (l_at * inv_l_m).max(cos_min);
     let sin_a = h * inv_l_m;
     // tendon: the state itself unless the fiber is at its minimum
-    let d = T::select(x[1], (inp.length - l_slack) - at_min, at_limit);
-    let strain = d * (T::one() / l_slack);
-    let ft = thelen_ft(strain, e0_t);
+    let d = T::select(x[1], (inp.length - p.l_slack) - at_min, at_limit);
+    let strain = d * (T::one() / p.l_slack);
+    let ft = thelen_ft(strain, p.e0_t);
     // fiber multipliers
-    let l_norm = l_m * (T::one() / l_opt);
-    let fal = thelen_fl(l_norm, k_active);
-    let fpe = thelen_fpe(l_norm, e0_m, k_passive);
+    let l_norm = l_m * (T::one() / p.l_opt);
+    let fal = thelen_fl(l_norm, p.k_active);
+    let fpe = thelen_fpe(l_norm, p.e0_m, p.k_passive);
     // equilibrium fiber force and velocity
     let inv_cos_a = T::one() / cos_a;
     let fm = ft * inv_cos_a - fpe;
-    let v_norm = thelen_fv_inverse(a, a * fal, fm, a_f, f_len, fv_linear);
+    let v_norm = thelen_fv_inverse(a, a * fal, fm, p.a_f, p.f_len, p.fv_linear);
     // fiber at its minimum length and shortening: held there
     let clamped = at_limit & v_norm.cmp_le(T::zero());
-    let v_m = T::select(v_norm * v_max * l_opt, T::zero(), clamped);
+    let v_m = T::select(v_norm * p.v_max * p.l_opt, T::zero(), clamped);
     // tendon stretch rate: L' minus the fiber's rate along the tendon v_M/cos α
     let d_dot = inp.velocity - v_m * inv_cos_a;
     ThelenEval {
@@ -533,35 +530,32 @@ impl Model for Thelen2003 {
     fn init_at<T: Real>(at: At<'_, T>, given: Option<&State<T>>) -> State<T> {
         let At { p, inp, .. } = at;
         let p = Params::from_slice(p);
-        let (l_opt, l_slack, alpha_opt) = (p.l_opt, p.l_slack, p.alpha_opt);
-        let (e0_t, e0_m, k_active, k_passive, a_min) =
-            (p.e0_t, p.e0_m, p.k_active, p.k_passive, p.a_min);
         let zero = T::zero();
         let alpha_max = p.alpha_max.min(T::c(ALPHA_MAX_LIMIT));
         let (cos_min, sin_max) = (alpha_max.cos(), alpha_max.sin());
-        let h = l_opt * alpha_opt.sin();
+        let h = p.l_opt * p.alpha_opt.sin();
         if let Some(g) = given {
             // given (a, l_fiber): activation clamped, fiber length to the tendon stretch
             let cos_a = thelen_cos_pennation(g[1], h, cos_min);
-            let d = thelen_tendon_stretch(inp.length, l_slack, g[1], cos_a);
-            return [g[0].clampr(a_min, T::one()), d, zero, zero];
+            let d = thelen_tendon_stretch(inp.length, p.l_slack, g[1], cos_a);
+            return [g[0].clampr(p.a_min, T::one()), d, zero, zero];
         }
         // steady activation for the excitation at t = 0
-        let a = inp.drive.clampr(a_min, T::one());
+        let a = inp.drive.clampr(p.a_min, T::one());
         // static equilibrium cos α (a f_L + f_PE) = f_T by bisection on the
         // tendon stretch in [0, d_hi], d_hi where the fiber is at its minimum
-        let l_min = thelen_min_fiber_length(l_opt, h, sin_max);
+        let l_min = thelen_min_fiber_length(p.l_opt, h, sin_max);
         let at_min = thelen_min_fiber_along(l_min, h);
         let mut lo = zero;
-        let mut hi = ((inp.length - l_slack) - at_min).max(zero);
+        let mut hi = ((inp.length - p.l_slack) - at_min).max(zero);
         for _ in 0..INIT_ITERS {
             let mid = T::c(0.5) * (lo + hi);
-            let l_at = (inp.length - l_slack) - mid;
+            let l_at = (inp.length - p.l_slack) - mid;
             let l_m = (h * h + l_at * l_at).sqrt().max(l_min);
             let cos_a = (l_at / l_m).max(cos_min);
-            let ft = thelen_ft(mid / l_slack, e0_t);
-            let l_norm = l_m / l_opt;
-            let fm = a * thelen_fl(l_norm, k_active) + thelen_fpe(l_norm, e0_m, k_passive);
+            let ft = thelen_ft(mid / p.l_slack, p.e0_t);
+            let l_norm = l_m / p.l_opt;
+            let fm = a * thelen_fl(l_norm, p.k_active) + thelen_fpe(l_norm, p.e0_m, p.k_passive);
             let below = (cos_a * fm - ft).cmp_gt(zero);
             lo = T::select(lo, mid, below);
             hi = T::select(mid, hi, below);
