@@ -1,5 +1,5 @@
 // integrators, written once over model_deriv: twin of src/integrate.rs
-// (Ctx, inputs_at, load_force, stage, integrate_step).
+// (Ctx, inputs_at, load_force, stage, step_increment, compensated_add).
 
 // the load `Load` (twin of PackedLoad in src/plan.rs) is generated into the prelude
 
@@ -73,11 +73,6 @@ fn step_increment(p: Params, c: Ctx, x: vec4<f32>, s: f32) -> vec4<f32> {
     let k4 = stage(p, c, s + 1.0, s, x + h * k3);
     let sixth = h / 6.0;
     return sixth * (k1 + 2.0 * (k2 + k3) + k4);
-}
-
-// one substep: x plus the increment, rounded once
-fn integrate_step(p: Params, c: Ctx, x: vec4<f32>, s: f32) -> vec4<f32> {
-    return x + step_increment(p, c, x, s);
 }
 
 // a state and the compensation of its sum

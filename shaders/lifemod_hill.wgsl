@@ -2,14 +2,6 @@
 // src/models/lifemod_hill.rs; the curves are in shaders/lifemod_common.wgsl.
 // no states: x = (0, 0, 0, 0) (a load's position and velocity at x.x, x.y).
 
-fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {
-    return vec4<f32>(0.0);
-}
-
-fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
-    return vec4<f32>(0.0);
-}
-
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
     // prescribed activation, then the hill forces
     let a = clamp(inp.drive, 0.0, 1.0);

@@ -7,14 +7,6 @@ fn lifemod_simple_force(a: f32, f_max: f32, tone: f32, preload: f32) -> f32 {
     return a * f_max * tone + preload;
 }
 
-fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {
-    return vec4<f32>(0.0);
-}
-
-fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
-    return vec4<f32>(0.0);
-}
-
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
     // prescribed activation, f_max = sigma_max pcsa and the force
     let a = clamp(inp.drive, 0.0, 1.0);

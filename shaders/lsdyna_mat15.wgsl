@@ -23,15 +23,6 @@ fn lsdyna_fpe(l: f32, strain: f32, lmax: f32, ksh: f32) -> f32 {
     return slot_eval(SLOT_FPE, l);
 }
 
-fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {
-    return vec4<f32>(0.0);
-}
-
-fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
-    // no state: the force is an algebraic function of L, V and a(t)
-    return vec4<f32>(0.0);
-}
-
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
     // prescribed activation
     let a = inp.drive;

@@ -250,23 +250,6 @@ pub fn step_increment<T: Real, M: Model>(
     d
 }
 
-/// One explicit Euler, semi-implicit Euler or RK4 substep of `h` from
-/// clock `s`: `x` plus [`step_increment`], rounded once (the time loop adds
-/// the increment with [`compensated_add`] instead). Twin of
-/// `integrate_step` in `shaders/integrate.wgsl`.
-#[inline(always)]
-pub fn integrate_step<T: Real, M: Model>(
-    integrator: Integrator,
-    p: &[T],
-    cv: &Curves<T>,
-    c: &Ctx<T>,
-    x: &State<T>,
-    s: T,
-) -> State<T> {
-    let d = step_increment::<T, M>(Scheme::new(integrator, c.has_load), p, cv, c, x, s);
-    axpy(x, T::one(), &d)
-}
-
 /// Compensated (Kahan) state update: `x + d` with the rounding error of every
 /// earlier update carried in `comp` and fed back into the next, so that
 /// increments far below the rounding of `x` still add up. Returns the new

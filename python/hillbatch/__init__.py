@@ -223,7 +223,10 @@ class Session:
     Args:
         spec: a spec of ONE muscle (path, TOML text or dict; ``muscles`` may
             be left out): its ``model``, ``preset`` and ``[params]`` give the
-            fixed parameters, its ``[protocol]`` the shared protocol.
+            fixed parameters, its ``[protocol]`` the shared protocol. A
+            ``gunther2012-chain`` spec gives a session of chains: the
+            objective's force is the fixed-end force ``f_fixed`` [N] at every
+            output step ``dt``; no gradients (use a derivative-free method).
         vary: the parameters each candidate gives, in column order (names
             as in :func:`model_info`); gradients are taken w.r.t. them.
         batch: candidates per call, ``B``.

@@ -118,3 +118,28 @@ def test_evaluate_many_pads_and_matches():
         vj, gj = one.evaluate(x[j], gradient=True)
         assert v[j] == vj[0], j
         np.testing.assert_array_equal(g[j], gj[0])
+
+
+CHAIN_SPEC = {
+    "model": "gunther2012-chain",
+    "preset": "small",
+    "params": {"I_M": 4},
+    "protocol": {"duration": 1e-4, "dt": 1e-6},
+}
+
+
+def test_chain_session_peak_force_and_errors():
+    # the chain starts from its isometric equilibrium: the fixed-end force at
+    # t = 0 is q F_max, the peak of the decaying step response (seed fig. 2)
+    s = hb.Session(CHAIN_SPEC, ["F_max"], batch=3, objective="peak_force", backend="cpu-f64")
+    assert s.backend == "cpu-f64" and s.samples == 101 and s.vary == ["F_max"]
+    v = s.evaluate(np.array([[10.0], [30.0], [60.0]]))
+    np.testing.assert_allclose(v, [10.0, 30.0, 60.0], rtol=1e-12)
+    assert not s.has_gradient
+    with pytest.raises(ValueError, match="no gradients"):
+        s.evaluate(np.array([[10.0], [30.0], [60.0]]), gradient=True)
+    with pytest.raises(ValueError) as e:
+        s.evaluate(np.array([[10.0], [-1.0], [60.0]]))
+    assert "muscle 1" in str(e.value) and "F_max" in str(e.value)
+    with pytest.raises(ValueError, match="no parameter `F0`"):
+        hb.Session(CHAIN_SPEC, ["F0"], backend="cpu-f64")

@@ -10,14 +10,11 @@ use crate::error::Result;
 use crate::integrate::{run_block, MuscleSummary, PlanT};
 use crate::model::Model;
 use crate::plan::Plan;
-use crate::population::Population;
-use crate::protocol::Protocol;
 use crate::real::{Real, RealScalar, MAX_LANES};
 use crate::results::{Results, Status, Summary, Trajectories};
 use rayon::prelude::*;
 use std::marker::PhantomData;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::time::Instant;
 
 /// Muscles per rayon task.
 const BLOCK: usize = 256;
@@ -110,22 +107,13 @@ impl<T: CpuFloat> Backend for CpuBackend<T> {
     fn device(&self) -> String {
         cpu_name()
     }
-    fn run_with_progress(
-        &mut self,
-        pop: &Population,
-        proto: &Protocol,
-        progress: Progress,
-    ) -> Result<Results> {
-        let t0 = Instant::now();
-        let plan = Plan::new(pop, proto)?;
+    fn run_plan(&mut self, plan: &Plan, progress: Progress) -> Result<Results> {
         let out = if self.lanes {
-            crate::with_model!(plan.model, M => run_plan::<T::Lanes, M>(&plan, progress))
+            crate::with_model!(plan.model, M => run_plan::<T::Lanes, M>(plan, progress))
         } else {
-            crate::with_model!(plan.model, M => run_plan::<T, M>(&plan, progress))
+            crate::with_model!(plan.model, M => run_plan::<T, M>(plan, progress))
         };
-        let mut r = assemble_blocks(&plan, &out, self.name(), self.device());
-        r.seconds = t0.elapsed().as_secs_f64();
-        Ok(r)
+        Ok(assemble_blocks(plan, &out, self.name(), self.device()))
     }
 }
 

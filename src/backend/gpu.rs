@@ -15,15 +15,14 @@ use crate::integrate::MuscleSummary;
 use crate::model::{ModelId, MAX_STATE};
 use crate::paths::{PackedPath, PATH_WORDS};
 use crate::plan::Plan;
-use crate::population::Population;
-use crate::protocol::{Integrator, Protocol};
+use crate::protocol::Integrator;
 use crate::shader::{
     module_source, summary as sw, DRIVER_BINDINGS, SEGMENT_LOOP_BUDGET, SUMMARY_WORDS,
     WORKGROUP_SIZE,
 };
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 crate::wgsl_struct! {
 /// The uniform block of one dispatch, declared once: the WGSL `struct
@@ -887,23 +886,17 @@ impl Backend for GpuBackend {
     fn device(&self) -> String {
         self.ctx.adapter_summary()
     }
-    fn run_with_progress(
-        &mut self,
-        pop: &Population,
-        proto: &Protocol,
-        progress: Progress,
-    ) -> Result<Results> {
-        let (t0, plan) = (Instant::now(), Plan::new(pop, proto)?);
-        let kernel = self.ctx.pipeline(PipelineKey::of(&plan))?;
-        let chunk = self.ctx.max_chunk(&plan)?.min(self.chunk_limit).max(1);
-        self.prepare(&plan, chunk);
+    fn run_plan(&mut self, plan: &Plan, progress: Progress) -> Result<Results> {
+        let kernel = self.ctx.pipeline(PipelineKey::of(plan))?;
+        let chunk = self.ctx.max_chunk(plan)?.min(self.chunk_limit).max(1);
+        self.prepare(plan, chunk);
         let bind = self.buffers.as_ref().unwrap().bind(&self.ctx, &kernel)?;
         let shape = (plan.n_records as usize, plan.channels.len());
         let mut out: Vec<(MuscleSummary<f32>, Vec<f32>)> = Vec::with_capacity(plan.n);
         for lo in (0..plan.n).step_by(chunk) {
             let hi = (lo + chunk).min(plan.n);
-            let cfg = self.upload_chunk(&plan, lo, hi);
-            let (sum, traj) = self.run_chunk(&plan, &kernel, &bind, cfg)?;
+            let cfg = self.upload_chunk(plan, lo, hi);
+            let (sum, traj) = self.run_chunk(plan, &kernel, &bind, cfg)?;
             check_reached(&sum, hi - lo, lo, plan.steps)?;
             out.extend((0..hi - lo).map(|j| unpack_muscle(&sum, &traj, hi - lo, j, shape)));
             progress(hi, plan.n);
@@ -913,9 +906,7 @@ impl Backend for GpuBackend {
             // trajectories stayed on the device (gpu_reduce)
             p.channels.clear();
         }
-        let mut r = super::cpu::assemble_results(&p, out, "gpu", self.device());
-        r.seconds = t0.elapsed().as_secs_f64();
-        Ok(r)
+        Ok(super::cpu::assemble_results(&p, out, "gpu", self.device()))
     }
 }
 

@@ -7,6 +7,7 @@ pub mod gpu_reduce;
 pub mod kernel;
 
 use crate::error::Result;
+use crate::plan::Plan;
 use crate::population::Population;
 use crate::protocol::Protocol;
 use crate::results::Results;
@@ -25,13 +26,22 @@ pub trait Backend {
     fn run(&mut self, pop: &Population, proto: &Protocol) -> Result<Results> {
         self.run_with_progress(pop, proto, &|_, _| {})
     }
-    /// As [`Backend::run`], reporting progress.
+    /// As [`Backend::run`], reporting progress; `seconds` is timed from the
+    /// packing of the run ([`Plan::new`]) to the assembled results.
     fn run_with_progress(
         &mut self,
         pop: &Population,
         proto: &Protocol,
         progress: Progress,
-    ) -> Result<Results>;
+    ) -> Result<Results> {
+        let t0 = std::time::Instant::now();
+        let plan = Plan::new(pop, proto)?;
+        let mut r = self.run_plan(&plan, progress)?;
+        r.seconds = t0.elapsed().as_secs_f64();
+        Ok(r)
+    }
+    /// Runs a packed, validated run: what each backend implements.
+    fn run_plan(&mut self, plan: &Plan, progress: Progress) -> Result<Results>;
 }
 
 /// Which backend to use.

@@ -83,7 +83,8 @@ static INFO: ModelInfo = ModelInfo {
     presets: PRESETS,
     shader: concat!(
         include_str!("../../shaders/lifemod_common.wgsl"),
-        include_str!("../../shaders/lifemod_hill.wgsl")
+        include_str!("../../shaders/lifemod_hill.wgsl"),
+        include_str!("../../shaders/stateless.wgsl")
     ),
     wgsl_consts: hill_wgsl_consts,
 };

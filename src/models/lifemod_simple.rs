@@ -64,7 +64,10 @@ static INFO: ModelInfo = ModelInfo {
     force_param: "sigma_max",
     default_substeps: 1,
     presets: &[],
-    shader: include_str!("../../shaders/lifemod_simple.wgsl"),
+    shader: concat!(
+        include_str!("../../shaders/lifemod_simple.wgsl"),
+        include_str!("../../shaders/stateless.wgsl")
+    ),
     wgsl_consts,
 };
 

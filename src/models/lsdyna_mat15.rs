@@ -176,7 +176,10 @@ static INFO: ModelInfo = ModelInfo {
     force_param: "FMAX",
     default_substeps: 1,
     presets: &[],
-    shader: include_str!("../../shaders/lsdyna_mat15.wgsl"),
+    shader: concat!(
+        include_str!("../../shaders/lsdyna_mat15.wgsl"),
+        include_str!("../../shaders/stateless.wgsl")
+    ),
     wgsl_consts,
 };
 

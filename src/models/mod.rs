@@ -156,11 +156,6 @@ pub const SHARED_TWINS: &[Twin] = &[
         wgsl_file: "shaders/paths.wgsl",
     },
     Twin {
-        prefix: "integrate_step",
-        rust_file: "src/integrate.rs",
-        wgsl_file: "shaders/integrate.wgsl",
-    },
-    Twin {
         prefix: "step_increment",
         rust_file: "src/integrate.rs",
         wgsl_file: "shaders/integrate.wgsl",

@@ -25,11 +25,16 @@
 //! dual-number twin of `martins1998` (`shaders/grad_martins1998.wgsl`,
 //! up to 4 of F0, L0, c, A, tau_rise, tau_fall, a_min); `cpu-f32` has none.
 //! A diverged candidate's objective is `+inf` (its gradient 0).
+//!
+//! Chains: [`Session::chain_builder`] makes a session of `gunther2012-chain`
+//! candidates on the chain's own engine (objective force: the fixed-end
+//! force `f_fixed`; no gradients).
 
 pub mod dual;
 pub mod identify;
 pub(crate) mod objective;
 
+mod chain;
 mod cpu;
 mod gpu;
 pub use gpu::{grad_source, objective_source};
@@ -39,10 +44,12 @@ pub use objective::{Objective, SummaryKind};
 
 use crate::backend::gpu::GpuContext;
 use crate::backend::BackendKind;
+use crate::chain::{ChainBackend, ChainProtocol};
 use crate::error::{Error, Result};
 use crate::model::ModelId;
 use crate::population::Population;
 use crate::protocol::{Protocol, Record};
+use crate::results::EngineId;
 use objective::Resolved;
 use std::sync::Arc;
 
@@ -55,8 +62,7 @@ pub const GPU_MAX_GRAD: usize = 4;
 /// Builds a [`Session`].
 #[derive(Debug, Clone)]
 pub struct SessionBuilder {
-    model: ModelId,
-    protocol: Protocol,
+    subject: Subject,
     batch: usize,
     vary: Vec<String>,
     fixed: Vec<(String, f64)>,
@@ -101,7 +107,10 @@ impl SessionBuilder {
     }
 
     fn finish(self, want: Want) -> Result<Session> {
-        let info = self.model.info();
+        let engine_id = match &self.subject {
+            Subject::Muscle(m, _) => EngineId::Muscle(*m),
+            Subject::Chain(_) => EngineId::Chain,
+        };
         if self.batch == 0 {
             return Err(Error::setting("session.batch", "must be at least 1"));
         }
@@ -114,7 +123,9 @@ impl SessionBuilder {
         }
         let mut vary = Vec::with_capacity(self.vary.len());
         for name in &self.vary {
-            let k = info.param_index_for("session.vary", name)?;
+            let k = engine_id.param_index(name).ok_or_else(|| {
+                Error::unknown_param("session.vary", engine_id.id(), name, engine_id.params())
+            })?;
             if vary.contains(&k) {
                 return Err(Error::setting(
                     "session.vary",
@@ -123,58 +134,116 @@ impl SessionBuilder {
             }
             vary.push(k);
         }
-        let mut b = Population::builder(self.model, 1);
-        for (n, v) in &self.fixed {
-            b = b.set(n, *v);
-        }
-        let pop = b.build()?;
-        let mut proto = self.protocol.clone();
-        proto.record = Record {
-            channels: vec!["force".into()],
-            every: 1,
-        };
-        for (what, set) in [("length", &proto.length), ("drive", &proto.drive)] {
-            if set.len() != 1 {
-                return Err(Error::setting(
-                    format!("protocol.{what}"),
-                    "a session's candidates share one protocol: give one path, not one per muscle",
-                ));
-            }
-        }
-        if let Some(crate::protocol::LoadSet::PerMuscle(_)) = &proto.load {
-            return Err(Error::setting(
-                "protocol.load",
-                "a session's candidates share one protocol: give one load, not one per muscle",
-            ));
-        }
-        let plan = crate::plan::Plan::new(&pop, &proto)?;
-        let n_samples = plan.n_records as usize;
         let objective = self
             .objective
             .unwrap_or(Objective::Summary(SummaryKind::PeakForce));
-        let resolved = Resolved::new(&objective, n_samples, plan.dt)?;
-        let engine = match want {
-            Want::CpuF64 => Engine::CpuF64,
-            Want::CpuF32 => Engine::CpuF32,
-            Want::Gpu(ctx) => Engine::Gpu(Box::new(gpu::GpuEngine::new(
-                ctx, &plan, self.batch, &resolved,
-            )?)),
+        let (base, engine, n_samples, dt, resolved) = match self.subject {
+            Subject::Muscle(model, protocol) => {
+                let (pop, proto) = muscle_run(model, &self.fixed, protocol)?;
+                let plan = crate::plan::Plan::new(&pop, &proto)?;
+                let n_samples = plan.n_records as usize;
+                let resolved = Resolved::new(&objective, n_samples, plan.dt)?;
+                let on = match want {
+                    Want::CpuF64 => MuscleOn::CpuF64,
+                    Want::CpuF32 => MuscleOn::CpuF32,
+                    Want::Gpu(ctx) => MuscleOn::Gpu(Box::new(gpu::GpuEngine::new(
+                        ctx, &plan, self.batch, &resolved,
+                    )?)),
+                };
+                let base = pop.muscle_params(0);
+                let dt = plan.dt;
+                let engine = Engine::Muscle {
+                    model,
+                    pop,
+                    proto,
+                    on,
+                };
+                (base, engine, n_samples, dt, resolved)
+            }
+            Subject::Chain(protocol) => {
+                let mut base = crate::chain::defaults();
+                for (name, v) in &self.fixed {
+                    let k = crate::chain::param_index(name).ok_or_else(|| {
+                        Error::unknown_param(
+                            "session.set",
+                            crate::chain::CHAIN_ID,
+                            name,
+                            &crate::chain::PARAMS,
+                        )
+                    })?;
+                    crate::chain::check_param(k, *v)
+                        .map_err(|r| Error::field(0, crate::chain::PARAMS[k].name, r))?;
+                    base[k] = *v;
+                }
+                crate::chain::check_row(&base).map_err(|(f, r)| Error::field(0, f, r))?;
+                let (on, ctx) = match want {
+                    Want::CpuF64 => (ChainBackend::CpuF64, None),
+                    Want::CpuF32 => (ChainBackend::CpuF32, None),
+                    Want::Gpu(ctx) => (ChainBackend::Gpu, Some(ctx)),
+                };
+                let eng = chain::ChainEngine::new(on, ctx, &protocol)?;
+                let (n_samples, dt) = (eng.protocol().n_records(), eng.protocol().dt);
+                let resolved = Resolved::new(&objective, n_samples, dt)?;
+                let engine = Engine::Chain(Box::new(eng));
+                (base.to_vec(), engine, n_samples, dt, resolved)
+            }
         };
-        let base = pop.muscle_params(0);
         Ok(Session {
-            model: self.model,
+            engine_id,
             batch: self.batch,
             vary,
             base,
-            pop,
-            proto,
             objective,
             resolved,
             engine,
             params: Vec::new(),
             n_samples,
+            dt,
         })
     }
+}
+
+/// A muscle session's one-muscle population (the fixed parameters set, the
+/// others at their defaults) and its protocol, recording the force at every
+/// step; an error where the protocol gives more than one path or load.
+fn muscle_run(
+    model: ModelId,
+    fixed: &[(String, f64)],
+    protocol: Protocol,
+) -> Result<(Population, Protocol)> {
+    let mut b = Population::builder(model, 1);
+    for (n, v) in fixed {
+        b = b.set(n, *v);
+    }
+    let pop = b.build()?;
+    let mut proto = protocol;
+    proto.record = Record {
+        channels: vec!["force".into()],
+        every: 1,
+    };
+    for (what, set) in [("length", &proto.length), ("drive", &proto.drive)] {
+        if set.len() != 1 {
+            return Err(Error::setting(
+                format!("protocol.{what}"),
+                "a session's candidates share one protocol: give one path, not one per muscle",
+            ));
+        }
+    }
+    if let Some(crate::protocol::LoadSet::PerMuscle(_)) = &proto.load {
+        return Err(Error::setting(
+            "protocol.load",
+            "a session's candidates share one protocol: give one load, not one per muscle",
+        ));
+    }
+    Ok((pop, proto))
+}
+
+/// What a session's candidates are: muscles of a model under one
+/// protocol, or `gunther2012-chain` chains under one chain protocol.
+#[derive(Debug, Clone)]
+enum Subject {
+    Muscle(ModelId, Protocol),
+    Chain(ChainProtocol),
 }
 
 enum Want {
@@ -184,6 +253,18 @@ enum Want {
 }
 
 enum Engine {
+    /// Muscles of a model: its one-muscle population and protocol.
+    Muscle {
+        model: ModelId,
+        pop: Population,
+        proto: Protocol,
+        on: MuscleOn,
+    },
+    /// `gunther2012-chain` chains.
+    Chain(Box<chain::ChainEngine>),
+}
+
+enum MuscleOn {
     CpuF64,
     CpuF32,
     Gpu(Box<gpu::GpuEngine>),
@@ -191,24 +272,24 @@ enum Engine {
 
 /// A persistent evaluation session (see the module docs).
 pub struct Session {
-    model: ModelId,
+    engine_id: EngineId,
     batch: usize,
     vary: Vec<usize>,
     base: Vec<f64>,
-    pop: Population,
-    proto: Protocol,
     objective: Objective,
     resolved: Resolved,
     engine: Engine,
     /// Scratch: full parameter vectors, row-major `batch × n_params`.
     params: Vec<f64>,
     n_samples: usize,
+    /// Output step \[s\] of the force samples.
+    dt: f64,
 }
 
 impl std::fmt::Debug for Session {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Session")
-            .field("model", &self.model)
+            .field("model", &self.engine_id)
             .field("batch", &self.batch)
             .field("backend", &self.backend())
             .finish()
@@ -219,8 +300,21 @@ impl Session {
     /// Starts building a session for `model`, `protocol` and `batch` candidates.
     pub fn builder(model: ModelId, protocol: Protocol, batch: usize) -> SessionBuilder {
         SessionBuilder {
-            model,
-            protocol,
+            subject: Subject::Muscle(model, protocol),
+            batch,
+            vary: Vec::new(),
+            fixed: Vec::new(),
+            objective: None,
+        }
+    }
+    /// Starts building a session of `batch` candidate `gunther2012-chain`
+    /// chains under `protocol` (its records are replaced by the fixed-end
+    /// force `f_fixed` at every output step, the objective's force;
+    /// [`SessionBuilder::set`] and [`SessionBuilder::vary`] take the chain's
+    /// parameter names, `hillbatch models gunther2012-chain`).
+    pub fn chain_builder(protocol: ChainProtocol, batch: usize) -> SessionBuilder {
+        SessionBuilder {
+            subject: Subject::Chain(protocol),
             batch,
             vary: Vec::new(),
             fixed: Vec::new(),
@@ -243,10 +337,17 @@ impl Session {
     }
     /// `cpu-f64`, `cpu-f32` or `gpu`.
     pub fn backend(&self) -> &'static str {
-        match self.engine {
-            Engine::CpuF64 => "cpu-f64",
-            Engine::CpuF32 => "cpu-f32",
-            _ => "gpu",
+        match &self.engine {
+            Engine::Muscle { on, .. } => match on {
+                MuscleOn::CpuF64 => "cpu-f64",
+                MuscleOn::CpuF32 => "cpu-f32",
+                MuscleOn::Gpu(_) => "gpu",
+            },
+            Engine::Chain(c) => match c.on {
+                ChainBackend::CpuF64 => "cpu-f64",
+                ChainBackend::CpuF32 => "cpu-f32",
+                ChainBackend::Gpu => "gpu",
+            },
         }
     }
     /// Candidates per call.
@@ -259,8 +360,8 @@ impl Session {
     }
     /// The varied parameters' names, in candidate-vector order.
     pub fn vary(&self) -> Vec<&'static str> {
-        let info = self.model.info();
-        self.vary.iter().map(|&k| info.params[k].name).collect()
+        let params = self.engine_id.params();
+        self.vary.iter().map(|&k| params[k].name).collect()
     }
     /// The objective.
     pub fn objective(&self) -> &Objective {
@@ -283,8 +384,12 @@ impl Session {
                 ))
             }
         };
-        let r = Resolved::new(&obj, self.n_samples, self.proto.dt)?;
-        if let Engine::Gpu(g) = &mut self.engine {
+        let r = Resolved::new(&obj, self.n_samples, self.dt)?;
+        if let Engine::Muscle {
+            on: MuscleOn::Gpu(g),
+            ..
+        } = &mut self.engine
+        {
             g.set_target(&r);
         }
         self.objective = obj;
@@ -293,12 +398,22 @@ impl Session {
     }
     /// Whether [`Session::evaluate_with_gradient`] works here, and why not.
     pub fn gradient_support(&self) -> std::result::Result<(), String> {
-        match self.engine {
-            Engine::CpuF64 => Ok(()),
-            Engine::CpuF32 => Err(
-                "cpu-f32 has no gradients; use cpu-f64 (dual numbers, every model) or gpu".into(),
-            ),
-            _ => gpu::grad_support(self.model, &self.vary, &self.proto),
+        match &self.engine {
+            Engine::Muscle {
+                model, proto, on, ..
+            } => match on {
+                MuscleOn::CpuF64 => Ok(()),
+                MuscleOn::CpuF32 => Err(
+                    "cpu-f32 has no gradients; use cpu-f64 (dual numbers, every model) or gpu"
+                        .into(),
+                ),
+                MuscleOn::Gpu(_) => gpu::grad_support(*model, &self.vary, proto),
+            },
+            Engine::Chain(_) => Err(format!(
+                "{} sessions have no gradients (the adaptive reference is not differentiated); \
+                 use evaluate with a derivative-free optimiser (e.g. scipy's Nelder-Mead)",
+                crate::chain::CHAIN_ID
+            )),
         }
     }
 
@@ -318,19 +433,20 @@ impl Session {
                 ),
             ));
         }
-        let info = self.model.info();
+        let id = self.engine_id;
+        let params = id.params();
         let np = self.base.len();
         self.params.clear();
         for j in 0..self.batch {
             self.params.extend_from_slice(&self.base);
             for (q, &k) in self.vary.iter().enumerate() {
                 let v = candidates[j * nv + q];
-                info.check_param(k, v)
-                    .map_err(|r| Error::field(j, info.params[k].name, r))?;
+                id.check_param(k, v)
+                    .map_err(|r| Error::field(j, params[k].name, r))?;
                 self.params[j * np + k] = v;
             }
             let row = &self.params[j * np..(j + 1) * np];
-            crate::with_model!(self.model, M => <M as crate::model::Model>::check(row))
+            id.check_params(row)
                 .map_err(|(f, r)| Error::field(j, f, r))?;
         }
         Ok(())
@@ -341,14 +457,14 @@ impl Session {
     /// naming the candidate (as `muscle`) and the parameter.
     pub fn evaluate(&mut self, candidates: &[f64]) -> Result<Vec<f64>> {
         self.fill(candidates)?;
+        let (r, params) = (&self.resolved, &self.params);
         match &mut self.engine {
-            Engine::CpuF64 => {
-                cpu::evaluate::<f64>(&self.pop, &self.proto, &self.resolved, &self.params)
-            }
-            Engine::CpuF32 => {
-                cpu::evaluate::<f32>(&self.pop, &self.proto, &self.resolved, &self.params)
-            }
-            Engine::Gpu(g) => g.evaluate(&self.params, self.base.len()),
+            Engine::Muscle { pop, proto, on, .. } => match on {
+                MuscleOn::CpuF64 => cpu::evaluate::<f64>(pop, proto, r, params),
+                MuscleOn::CpuF32 => cpu::evaluate::<f32>(pop, proto, r, params),
+                MuscleOn::Gpu(g) => g.evaluate(params, self.base.len()),
+            },
+            Engine::Chain(c) => c.evaluate(r, params),
         }
     }
 
@@ -359,15 +475,18 @@ impl Session {
         self.gradient_support()
             .map_err(|r| Error::setting("session.gradient", r))?;
         self.fill(candidates)?;
+        let (r, params) = (&self.resolved, &self.params);
         match &mut self.engine {
-            Engine::CpuF64 => grad::evaluate(
-                &self.pop,
-                &self.proto,
-                &self.resolved,
-                &self.params,
-                &self.vary,
-            ),
-            Engine::Gpu(g) => g.evaluate_grad(&self.params, self.base.len(), &self.vary),
+            Engine::Muscle {
+                pop,
+                proto,
+                on: MuscleOn::CpuF64,
+                ..
+            } => grad::evaluate(pop, proto, r, params, &self.vary),
+            Engine::Muscle {
+                on: MuscleOn::Gpu(g),
+                ..
+            } => g.evaluate_grad(params, self.base.len(), &self.vary),
             _ => unreachable!("checked by gradient_support"),
         }
     }

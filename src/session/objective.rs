@@ -160,6 +160,18 @@ impl Resolved {
 
     /// The objective of one candidate from its force samples and summary.
     pub fn reduce<T: Real>(&self, force: &[T], s: &MuscleSummary<T>) -> T {
+        self.reduce_values(force, s.peak_force, s.impulse, s.final_force)
+    }
+
+    /// The objective from force samples and the three summaries it may be
+    /// (the chain's session hands in its fixed-end force and summaries).
+    pub fn reduce_values<T: Real>(
+        &self,
+        force: &[T],
+        peak_force: T,
+        impulse: T,
+        final_force: T,
+    ) -> T {
         match self.kind {
             0 => {
                 let mut acc = T::zero();
@@ -169,9 +181,9 @@ impl Resolved {
                 }
                 acc
             }
-            1 => s.peak_force,
-            2 => s.impulse,
-            _ => s.final_force,
+            1 => peak_force,
+            2 => impulse,
+            _ => final_force,
         }
     }
 }

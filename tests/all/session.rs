@@ -501,3 +501,142 @@ fn session_shaders_validate() {
     let o = naga_module("objective", &hillbatch::session::objective_source());
     assert_eq!(struct_span(&o, "ObjConfig"), 16);
 }
+
+/// The chain's linearised one-CE case (seed eqs. A.1–A.6, as in
+/// `chain::closed_form_linearised_one_ce`): the fixed-end force is
+/// `F(t) = F0 exp(−γ t)`, `γ = F0 (1 + A_rel) / (m B_rel l_M_opt)`,
+/// `F0 = q F_max`, `m = M/2`, with the force–length relation made flat.
+fn chain_closed_form_force(f_max: f64, a_rel: f64, t: f64) -> f64 {
+    let (big_m, l, b_rel) = (0.0065, 0.015, 1.0);
+    let gamma = f_max * (1.0 + a_rel) / (big_m / 2.0 * b_rel * l);
+    f_max * (-gamma * t).exp()
+}
+
+fn chain_session(name: &str, objective: Objective) -> Session {
+    use hillbatch::chain::ChainProtocol;
+    // τ = 1/γ of F_max = 30 N, A_rel = 0.1; 20 τ in steps of τ/20
+    let tau = 1.0 / (30.0 * 1.1 / (0.0065 / 2.0 * 0.015));
+    let mut proto = ChainProtocol::new(20.0 * tau, tau / 20.0);
+    proto.rtol = 1e-11;
+    proto.atol = 1e-12;
+    let b = Session::chain_builder(proto, 4)
+        .vary(&["F_max", "A_rel"])
+        .set("fv_linear", 1.0)
+        .set("dW_asc", 1000.0)
+        .objective(objective);
+    open(name, b)
+}
+
+/// Sessions of the gunther2012-chain (issue 14): each candidate's objective
+/// against the seed's closed form of the linearised one-CE chain, on
+/// cpu-f64 (adaptive ROS2, rtol 1e-11) and on cpu-f32 and gpu (fixed-step
+/// ROS2 in f32). Objectives: the peak force (= F0 at t = 0), the
+/// trapezoidal impulse of the closed-form samples, and the SSE against the
+/// closed form of candidate 0. Tolerances, relative to the closed form (the
+/// SSE as its root, to F_max √n): cpu-f64 1e-6 (the impulse 2e-5: the
+/// closed-form test's per-sample bound of 1e-6 F0, summed over 20 τ, against
+/// an impulse of about F0 τ); cpu-f32 and gpu 2e-3 (fixed steps of τ/160 in
+/// f32; the chain's parity test measures 5e-3 at steps of τ/25).
+#[test]
+fn chain_session_matches_closed_form() {
+    let cands = [30.0, 0.1, 27.0, 0.1, 30.0, 0.15, 33.0, 0.08];
+    let check = |name: &str| {
+        let (tol, tol_imp) = if name == "cpu-f64" {
+            (1e-6, 2e-5)
+        } else {
+            (2e-3, 2e-3)
+        };
+        let mut peak = chain_session(name, Objective::Summary(SummaryKind::PeakForce));
+        assert_eq!(peak.backend(), name);
+        assert_eq!(peak.vary(), vec!["F_max", "A_rel"]);
+        let n = peak.samples();
+        assert_eq!(n, 401, "20 τ in steps of τ/20, t = 0 included");
+        let tau = 1.0 / (30.0 * 1.1 / (0.0065 / 2.0 * 0.015));
+        let dt = tau / 20.0;
+        let exact = |j: usize| -> Vec<f64> {
+            (0..n)
+                .map(|k| chain_closed_form_force(cands[2 * j], cands[2 * j + 1], k as f64 * dt))
+                .collect()
+        };
+        let v = peak.evaluate(&cands).unwrap();
+        for j in 0..4 {
+            close(
+                &format!("{name} chain peak"),
+                j,
+                v[j],
+                cands[2 * j],
+                tol,
+                0.0,
+            );
+        }
+        let mut imp = chain_session(name, Objective::Summary(SummaryKind::Impulse));
+        let v = imp.evaluate(&cands).unwrap();
+        for j in 0..4 {
+            let f = exact(j);
+            let trap: f64 = f.windows(2).map(|w| 0.5 * (w[0] + w[1]) * dt).sum();
+            close(
+                &format!("{name} chain impulse"),
+                j,
+                v[j],
+                trap,
+                tol_imp,
+                0.0,
+            );
+        }
+        let target = exact(0);
+        let mut sse = chain_session(name, Objective::sse(target.clone()));
+        let v = sse.evaluate(&cands).unwrap();
+        for j in 0..4 {
+            let f = exact(j);
+            let j_exact: f64 = f.iter().zip(&target).map(|(a, b)| (a - b).powi(2)).sum();
+            let scale = 30.0 * (n as f64).sqrt();
+            close(
+                &format!("{name} chain sse root"),
+                j,
+                v[j].sqrt(),
+                j_exact.sqrt(),
+                0.0,
+                tol * scale,
+            );
+        }
+        // a candidate further from the target costs more
+        assert!(
+            v[0] < v[1] && v[0] < v[2] && v[0] < v[3],
+            "{name}: sse {v:?}"
+        );
+        eprintln!(
+            "chain session {name}: peak, impulse and sse match the closed form (tol {tol:e})"
+        );
+    };
+    check("cpu-f64");
+    check("cpu-f32");
+    with_gpu(|_| check("gpu"));
+}
+
+/// A chain session's bad input: an unknown parameter, a candidate out of
+/// range (the error names the candidate and the field), a gradient.
+#[test]
+fn chain_session_bad_input() {
+    use hillbatch::chain::ChainProtocol;
+    let proto = ChainProtocol::new(1e-4, 1e-6);
+    let e = Session::chain_builder(proto.clone(), 1)
+        .vary(&["F0"])
+        .build(BackendKind::CpuF64)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("F0") && e.contains("gunther2012-chain"), "{e}");
+    let mut s = Session::chain_builder(proto, 2)
+        .vary(&["F_max", "I_M"])
+        .build(BackendKind::CpuF64)
+        .unwrap();
+    let e = s.evaluate(&[30.0, 1.0, 30.0, 2.5]).unwrap_err().to_string();
+    assert!(e.contains("muscle 1") && e.contains("I_M"), "{e}");
+    let e = s.evaluate(&[30.0, 1.0, -3.0, 2.0]).unwrap_err().to_string();
+    assert!(e.contains("muscle 1") && e.contains("F_max"), "{e}");
+    let e = s
+        .evaluate_with_gradient(&[30.0, 1.0, 30.0, 2.0])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no gradients"), "{e}");
+    assert!(s.gradient_support().is_err());
+}

@@ -2800,7 +2800,6 @@ fn integrate() -> Unit {
             ("inputs_at", generic),
             ("stage", generic),
             ("step_increment", generic),
-            ("integrate_step", generic),
         ],
     }
 }
