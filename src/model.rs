@@ -583,6 +583,8 @@ macro_rules! params {
         }
         $(
             #[doc = concat!("Parameter index: ", $doc, " (`", $name, "`, unit `", $unit, "`).")]
+            // the docs are the table's plain text: `range[0]` is not a link
+            #[allow(rustdoc::broken_intra_doc_links)]
             pub const $konst: usize = ParamIndex::$konst as usize;
         )*
         /// Number of parameters.
@@ -605,6 +607,7 @@ macro_rules! params {
         /// The parameters of one muscle (or lane group), by name: the
         /// fields of the WGSL `Params` struct.
         #[derive(Debug, Clone, Copy, PartialEq)]
+        #[allow(rustdoc::broken_intra_doc_links)]
         pub struct Params<T> {
             $(
                 #[doc = concat!($doc, " (`", $name, "`, unit `", $unit, "`).")]

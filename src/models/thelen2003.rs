@@ -477,7 +477,7 @@ fn eval_thelen<T: Real>(p: &[T], inp: &Inputs<T>, x: &State<T>) -> ThelenEval<T>
     }
 }
 
-/// Thelen2003 at one instant: the fiber equilibrium ([`eval_thelen`]), which
+/// Thelen2003 at one instant: the fiber equilibrium (`eval_thelen`), which
 /// the derivative, the force and the outputs read.
 pub struct ThelenStage<T: Real> {
     p: Params<T>,
