@@ -21,7 +21,7 @@ use hillbatch::chain;
 use hillbatch::error::Error;
 use hillbatch::montecarlo::{self, report, shard, Accum, Engine, RunOptions, Study};
 use hillbatch::session::{Objective, Session, SummaryKind};
-use hillbatch::spec::Spec;
+use hillbatch::spec::{AnySpec, Spec};
 use hillbatch::{BackendKind, ModelId};
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
@@ -463,30 +463,32 @@ impl PySession {
             })?),
         };
         let vary_ref: Vec<&str> = vary.iter().map(String::as_str).collect();
-        // one loader routes the spec: a muscle model's, or the chain's
-        let is_chain = table.get("model").and_then(|v| v.as_str()) == Some(chain::CHAIN_ID);
-        let (b, dt) = if is_chain {
-            let parsed = chain::spec::from_table(table).map_err(py_err)?;
-            let mut b = Session::chain_builder(parsed.protocol.clone(), batch)
-                .vary(&vary_ref)
-                .objective(obj);
-            // the spec's chain 0 gives the fixed parameters
-            for (p, v) in chain::PARAMS.iter().zip(parsed.population.params(0)) {
-                b = b.set(p.name, *v);
+        // the library's one loader routes the spec: a muscle model's, or the chain's
+        let text = toml::to_string(&table).map_err(|e| py_err(Error::Spec(e.to_string())))?;
+        let spec = hillbatch::spec::load_str(&text, std::path::Path::new("")).map_err(py_err)?;
+        let (b, dt) = match spec {
+            AnySpec::Chain(parsed) => {
+                let mut b = Session::chain_builder(parsed.protocol.clone(), batch)
+                    .vary(&vary_ref)
+                    .objective(obj);
+                // the spec's chain 0 gives the fixed parameters
+                for (p, v) in chain::PARAMS.iter().zip(parsed.population.params(0)) {
+                    b = b.set(p.name, *v);
+                }
+                (b, parsed.protocol.dt)
             }
-            (b, parsed.protocol.dt)
-        } else {
-            let text = toml::to_string(&table).map_err(|e| py_err(Error::Spec(e.to_string())))?;
-            let parsed = Spec::from_toml_str(&text).map_err(py_err)?;
-            let info = parsed.population.model().info();
-            let mut b = Session::builder(parsed.population.model(), parsed.protocol.clone(), batch)
-                .vary(&vary_ref)
-                .objective(obj);
-            // the spec's muscle 0 gives the fixed parameters
-            for (p, col) in info.params.iter().zip(parsed.population.params()) {
-                b = b.set(p.name, col[0]);
+            AnySpec::Muscle(parsed) => {
+                let info = parsed.population.model().info();
+                let mut b =
+                    Session::builder(parsed.population.model(), parsed.protocol.clone(), batch)
+                        .vary(&vary_ref)
+                        .objective(obj);
+                // the spec's muscle 0 gives the fixed parameters
+                for (p, col) in info.params.iter().zip(parsed.population.params()) {
+                    b = b.set(p.name, col[0]);
+                }
+                (b, parsed.protocol.dt)
             }
-            (b, parsed.protocol.dt)
         };
         let s = interruptible(py, None, false, move || b.build(kind))?.map_err(py_err)?;
         Ok(PySession {
