@@ -550,6 +550,18 @@ impl std::fmt::Display for ModelId {
     }
 }
 
+/// Includes the Rust items that `build.rs` generates from the model's card
+/// `src/models/NAME.toml` (its parameters through [`params!`], constants,
+/// `STATES`, `CHANNELS`, `CURVES`, `PRESETS`, `wgsl_consts()` and `INFO`):
+/// `crate::model_card!("martins1998");` in `src/models/martins1998.rs`.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! model_card {
+    ($name:literal) => {
+        include!(concat!(env!("OUT_DIR"), "/cards/", $name, ".rs"));
+    };
+}
+
 /// Declares a model's parameters once, one entry per parameter:
 ///
 /// ```text

@@ -28,34 +28,9 @@ use crate::real::Real;
 /// flagged diverged (the sign of a state outside the law's domain).
 pub const LIFEMOD_POLE_FACTOR: f64 = 4.0 * DIVERGENCE_FACTOR;
 
-/// Declares the Hill parameters (14 entries, [`crate::params!`]) followed by
-/// `$extra` entries, in the calling module.
-#[doc(hidden)]
-#[macro_export]
-macro_rules! lifemod_hill_params {
-    ($($extra:tt)*) => {
-        $crate::params! {
-            PCSA pcsa = ("pCSA", "m^2", 5.0e-4, 1.0e-8, 1.0, true, "physiological cross-sectional area (choice: 5 cm^2)");
-            SIGMA_MAX sigma_max = ("sigma_max", "Pa", 0.5e6, 0.0, 1.0e8, true, "maximum isometric stress; F_max = sigma_max pCSA (choice: 0.5 MPa)");
-            TONE tone = ("tone", "1", 1.0, 0.0, 2.0, false, "output factor multiplying the force, in [0, 2] (seed 004)");
-            L_REST l_rest = ("l_rest", "m", 0.1, 1.0e-6, 10.0, true, "muscle length at its initial position in the body (relative length paths scale by l_ref = l_rest S_ref/S_rest)");
-            S_FREE s_free = ("S_free", "m", 2.4e-6, 1.0e-7, 1.0e-4, true, "mean sarcomere length of the free muscle (choice: 2.4 um); l_free = l_rest S_free/S_rest");
-            S_REST s_rest = ("S_rest", "m", 2.6e-6, 1.0e-7, 1.0e-4, true, "sarcomere length at rest (choice: 2.6 um)");
-            S_REF s_ref = ("S_ref", "m", 2.7e-6, 1.0e-7, 1.0e-4, true, "sarcomere length at optimal length (choice: 2.7 um); l_ref = l_rest S_ref/S_rest");
-            S_K s_k = ("S_k", "1", 0.5, 1.0e-3, 10.0, true, "width of f_L = exp(-((l_r - 1)/S_k)^2) (choice: 0.5)");
-            V_MAX v_max = ("V_max", "m/s", 1.0, 1.0e-6, 1.0e3, true, "maximum shortening velocity; v_r = v/V_max (choice: 1 m/s, ~10 l_ref/s)");
-            CE_SH ce_sh = ("CE_sh", "1", 0.5, 1.0e-3, 100.0, true, "force-velocity shape, shortening (seed fig. 5: 0.5)");
-            CE_SHL ce_shl = ("CE_shl", "1", 0.075, 1.0e-4, 100.0, true, "force-velocity shape, lengthening (seed fig. 5: 0.075)");
-            CE_ML ce_ml = ("CE_ml", "1", 1.5, 1.0, 100.0, true, "maximum lengthening force / F_max (seed fig. 5: 1.5)");
-            K_PASS k = ("k", "Pa", 1.0e5, 0.0, 1.0e9, false, "passive stiffness of sigma = k eps/(1 - eps/asym) (Deng 1987; choice: 0.1 MPa)");
-            ASYM asym = ("asym", "1", 1.5, 1.0e-3, 100.0, true, "strain asymptote (pole) of the passive law (choice: 1.5)");
-            $($extra)*
-        }
-    };
-}
-
-// the Hill parameters, for the functions here
-crate::lifemod_hill_params!();
+// the Hill parameters (the card src/models/lifemod_common.toml), for the
+// functions here
+crate::model_card!("lifemod_common");
 
 /// Number of Hill parameters (the PID muscle appends its gains).
 pub const N_HILL_PARAMS: usize = N_PARAMS;

@@ -16,78 +16,7 @@ use crate::real::Real;
 /// The model.
 pub struct LifemodHill;
 
-crate::lifemod_hill_params!();
-
-static CHANNELS: &[NamedQuantity] = &[
-    NamedQuantity {
-        name: "force",
-        unit: "N",
-        doc: "muscle force tone (F_CE + F_PE)",
-    },
-    NamedQuantity {
-        name: "force_ce",
-        unit: "N",
-        doc: "tone F_CE = tone A F_max f_H f_L",
-    },
-    NamedQuantity {
-        name: "force_pe",
-        unit: "N",
-        doc: "tone F_PE = tone sigma pCSA",
-    },
-    NamedQuantity {
-        name: "activation",
-        unit: "1",
-        doc: "activation A(t), clamped to [0, 1]",
-    },
-    NamedQuantity {
-        name: "f_l",
-        unit: "1",
-        doc: "active force-length factor f_L(l_r)",
-    },
-    NamedQuantity {
-        name: "f_h",
-        unit: "1",
-        doc: "force-velocity factor f_H(v_r)",
-    },
-    NamedQuantity {
-        name: "strain",
-        unit: "1",
-        doc: "passive strain (l - l_free)/l_free",
-    },
-    NamedQuantity {
-        name: "v_r",
-        unit: "1",
-        doc: "relative velocity v/V_max, lengthening > 0",
-    },
-];
-
-static PRESETS: &[Preset] = &[Preset {
-    name: "figure-5",
-    doc: "seed 004 figure 5 force-velocity curve: CE_sh = 0.5, CE_shl = 0.075, CE_ml = 1.5",
-    values: FIGURE_5,
-}];
-
-static INFO: ModelInfo = ModelInfo {
-    id: "lifemod-hill",
-    title: "LifeMOD open-loop Hill muscle",
-    source: "seed 004_cef439df26e1a474.txt, Open Loop Hill Muscle Formula, In-depth Hill-Based Muscle Formulation; docs/models/lifemod.md",
-    params: &PARAMS,
-    states: &[],
-    channels: CHANNELS,
-    curves: HILL_CURVES,
-    curve_slots: &[],
-    drive: DriveKind::Activation,
-    length_param: "l_rest",
-    force_param: "sigma_max",
-    default_substeps: 1,
-    presets: PRESETS,
-    shader: concat!(
-        include_str!("../../shaders/lifemod_common.wgsl"),
-        include_str!("../../shaders/lifemod_hill.wgsl"),
-        include_str!("../../shaders/stateless.wgsl")
-    ),
-    wgsl_consts: hill_wgsl_consts,
-};
+crate::model_card!("lifemod_hill");
 
 /// The open-loop Hill muscle at one instant: no state; the force is the
 /// Hill force at the prescribed activation.

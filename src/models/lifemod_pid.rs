@@ -28,92 +28,10 @@ use super::lifemod_common::*;
 use crate::model::*;
 use crate::real::Real;
 
-
 /// The model.
 pub struct LifemodPid;
 
-crate::lifemod_hill_params! {
-    K_P k_p = ("K_p", "1/m", 100.0, 0.0, 1.0e9, false, "proportional gain: activation per metre of length error");
-    K_I k_i = ("K_i", "1/(m s)", 200.0, 0.0, 1.0e9, false, "integral gain: activation per metre-second of integrated error");
-    K_D k_d = ("K_d", "s/m", 5.0, 0.0, 1.0e9, false, "derivative gain: activation per m/s of lengthening (on the measurement)");
-    WINDUP windup = ("windup", "1", 0.0, 0.0, 1.0, false, "integration kept while saturated: 0 = anti-windup (conditional integration), 1 = none");
-}
-
-static STATES: &[NamedQuantity] = &[NamedQuantity {
-    name: "integral",
-    unit: "m s",
-    doc: "integrated length error, int e dt",
-}];
-
-static CHANNELS: &[NamedQuantity] = &[
-    NamedQuantity {
-        name: "force",
-        unit: "N",
-        doc: "muscle force: the Hill force at the computed activation",
-    },
-    NamedQuantity {
-        name: "activation",
-        unit: "1",
-        doc: "computed activation A = clamp(u, 0, 1)",
-    },
-    NamedQuantity {
-        name: "error",
-        unit: "m",
-        doc: "length error e = l_curr - l_target (too long > 0)",
-    },
-    NamedQuantity {
-        name: "integral",
-        unit: "m s",
-        doc: "integrated error int e dt",
-    },
-    NamedQuantity {
-        name: "command",
-        unit: "1",
-        doc: "unclamped PID output u = K_p e + K_i int e + K_d dL/dt",
-    },
-    NamedQuantity {
-        name: "force_cap",
-        unit: "N",
-        doc: "open-loop Hill force at A = 1 (the force limit)",
-    },
-    NamedQuantity {
-        name: "target",
-        unit: "m",
-        doc: "target length l_target(t) (the drive path)",
-    },
-    NamedQuantity {
-        name: "strain",
-        unit: "1",
-        doc: "passive strain (l - l_free)/l_free",
-    },
-];
-
-static PRESETS: &[Preset] = &[Preset {
-    name: "figure-5",
-    doc: "seed 004 figure 5 force-velocity curve: CE_sh = 0.5, CE_shl = 0.075, CE_ml = 1.5",
-    values: FIGURE_5,
-}];
-
-static INFO: ModelInfo = ModelInfo {
-    id: "lifemod-pid",
-    title: "LifeMOD closed-loop (PID) muscle",
-    source: "seed 004_cef439df26e1a474.txt, Closed Loop Muscle Formulas and the Hill formulation; docs/models/lifemod.md",
-    params: &PARAMS,
-    states: STATES,
-    channels: CHANNELS,
-    curves: HILL_CURVES,
-    curve_slots: &[],
-    drive: DriveKind::TargetLength,
-    length_param: "l_rest",
-    force_param: "sigma_max",
-    default_substeps: 1,
-    presets: PRESETS,
-    shader: concat!(
-        include_str!("../../shaders/lifemod_common.wgsl"),
-        include_str!("../../shaders/lifemod_pid.wgsl")
-    ),
-    wgsl_consts: hill_wgsl_consts,
-};
+crate::model_card!("lifemod_pid");
 
 /// Length error `e = l − l_target` \[m\], positive when too long.
 #[inline(always)]

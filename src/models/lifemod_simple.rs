@@ -10,66 +10,10 @@
 use crate::model::*;
 use crate::real::Real;
 
-
 /// The model.
 pub struct LifemodSimple;
 
-crate::params! {
-    PCSA pcsa = ("pCSA", "m^2", 5.0e-4, 1.0e-8, 1.0, true, "physiological cross-sectional area (choice: 5 cm^2)");
-    SIGMA_MAX sigma_max = ("sigma_max", "Pa", 0.5e6, 0.0, 1.0e8, true, "maximum isometric stress; F_max = sigma_max pCSA (choice: 0.5 MPa)");
-    TONE tone = ("tone", "1", 1.0, 0.0, 2.0, false, "output factor multiplying A F_max, in [0, 2] (seed 004)");
-    PRELOAD preload = ("preload", "N", 0.0, 0.0, 1.0e9, false, "constant force added to A F_max tone (a pretension, >= 0)");
-    L_REST l_rest = ("l_rest", "m", 0.1, 1.0e-6, 10.0, true, "rest length: scales relative length paths (the force ignores length)");
-}
-
-static CHANNELS: &[NamedQuantity] = &[
-    NamedQuantity {
-        name: "force",
-        unit: "N",
-        doc: "muscle force A F_max tone + preload",
-    },
-    NamedQuantity {
-        name: "activation",
-        unit: "1",
-        doc: "activation A(t), clamped to [0, 1]",
-    },
-    NamedQuantity {
-        name: "f_max",
-        unit: "N",
-        doc: "F_max = sigma_max pCSA",
-    },
-];
-
-static CURVES: &[CurveInfo] = &[CurveInfo {
-    name: "force-activation",
-    x: "activation A [1]",
-    y: "F/F_max = A tone + preload/F_max [1]",
-}];
-
-fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
-    vec![]
-}
-
-static INFO: ModelInfo = ModelInfo {
-    id: "lifemod-simple",
-    title: "LifeMOD open-loop simple muscle",
-    source: "seed 004_cef439df26e1a474.txt, Open Loop Simple Muscle Formula; docs/models/lifemod.md",
-    params: &PARAMS,
-    states: &[],
-    channels: CHANNELS,
-    curves: CURVES,
-    curve_slots: &[],
-    drive: DriveKind::Activation,
-    length_param: "l_rest",
-    force_param: "sigma_max",
-    default_substeps: 1,
-    presets: &[],
-    shader: concat!(
-        include_str!("../../shaders/lifemod_simple.wgsl"),
-        include_str!("../../shaders/stateless.wgsl")
-    ),
-    wgsl_consts,
-};
+crate::model_card!("lifemod_simple");
 
 /// The simple muscle's force `A F_max tone + preload` \[N\].
 #[inline(always)]

@@ -19,99 +19,10 @@
 use crate::model::*;
 use crate::real::Real;
 
-
-/// Slot index of SV(a).
-pub const SLOT_SV: usize = 0;
-/// Slot index of TL(L).
-pub const SLOT_TL: usize = 1;
-/// Slot index of TV(V).
-pub const SLOT_TV: usize = 2;
-/// Slot index of FPE(L).
-pub const SLOT_FPE: usize = 3;
-
-/// Smallest velocity scale VMAX·SV [m/s] (guards the division).
-pub const VSCALE_EPS: f64 = 1.0e-9;
+crate::model_card!("lsdyna_mat15");
 
 /// The model.
 pub struct LsdynaMat15;
-
-crate::params! {
-    L0 l0 = ("L0", "m", 0.1, 1.0e-6, 10.0, true, "initial muscle length Lo");
-    VMAX vmax = ("VMAX", "m/s", 1.0, 1.0e-6, 1.0e3, true, "maximum CE shortening velocity");
-    FMAX fmax = ("FMAX", "N", 1000.0, 0.0, 1.0e7, true, "peak isometric force");
-    LMAX lmax = ("LMAX", "1", 0.5, 1.0e-6, 10.0, true, "relative length (strain) at which F_PE reaches FMAX (choice: 0.5)");
-    KSH ksh = ("KSH", "1", 4.0, 1.0e-6, 100.0, true, "shape constant of the exponential F_PE (choice: 4)");
-}
-
-static CHANNELS: &[NamedQuantity] = &[
-    NamedQuantity {
-        name: "force",
-        unit: "N",
-        doc: "muscle force F_M = F_PE + F_CE",
-    },
-    NamedQuantity {
-        name: "activation",
-        unit: "1",
-        doc: "prescribed activation a(t)",
-    },
-    NamedQuantity {
-        name: "force_ce",
-        unit: "N",
-        doc: "contractile force a FMAX f_TL f_TV",
-    },
-    NamedQuantity {
-        name: "force_pe",
-        unit: "N",
-        doc: "parallel elastic force",
-    },
-    NamedQuantity {
-        name: "l_norm",
-        unit: "1",
-        doc: "normalised length L = L_M/L0",
-    },
-    NamedQuantity {
-        name: "v_norm",
-        unit: "1",
-        doc: "normalised velocity V = V_M/(VMAX SV)",
-    },
-];
-
-static CURVES: &[CurveInfo] = &[
-    CurveInfo {
-        name: "active-force-length",
-        x: "L = L_M/L0 [1]",
-        y: "f_TL [1]",
-    },
-    CurveInfo {
-        name: "force-velocity",
-        x: "V = V_M/(VMAX SV) [1], lengthening > 0",
-        y: "f_TV [1]",
-    },
-    CurveInfo {
-        name: "passive-force-length",
-        x: "L = L_M/L0 [1]",
-        y: "f_PE = F_PE/FMAX [1]",
-    },
-    CurveInfo {
-        name: "velocity-scale",
-        x: "activation a [1]",
-        y: "SV [1]",
-    },
-];
-
-/// Default TL table x (choice).
-pub const TL_X: &[f64] = &[0.4, 0.55, 0.7, 0.85, 0.95, 1.05, 1.15, 1.3, 1.5];
-/// Default TL table y (choice).
-pub const TL_Y: &[f64] = &[0.0, 0.25, 0.55, 0.83, 0.96, 1.0, 0.93, 0.6, 0.0];
-/// Default TV table x (choice).
-pub const TV_X: &[f64] = &[
-    -1.0, -0.75, -0.5, -0.3, -0.2, -0.1, -0.05, 0.0, 0.05, 0.1, 0.2, 0.5, 1.0,
-];
-/// Default TV table y: `(1+V)/(1-4V)` for V ≤ 0, `1 + 0.4(1 - exp(-V/0.1))` above (choice).
-pub const TV_Y: &[f64] = &[
-    0.0, 0.0625, 0.166667, 0.318182, 0.444444, 0.642857, 0.791667, 1.0, 1.157388, 1.252848,
-    1.345866, 1.397305, 1.399982,
-];
 
 static SLOTS: &[CurveSlotSpec] = &[
     CurveSlotSpec {
@@ -151,37 +62,6 @@ static SLOTS: &[CurveSlotSpec] = &[
         default_named: Some("exponential"),
     },
 ];
-
-fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
-    vec![
-        ("SLOT_SV", WgslConst::U32(SLOT_SV as u32)),
-        ("SLOT_TL", WgslConst::U32(SLOT_TL as u32)),
-        ("SLOT_TV", WgslConst::U32(SLOT_TV as u32)),
-        ("SLOT_FPE", WgslConst::U32(SLOT_FPE as u32)),
-        ("VSCALE_EPS", WgslConst::F32(VSCALE_EPS)),
-    ]
-}
-
-static INFO: ModelInfo = ModelInfo {
-    id: "lsdyna-mat15",
-    title: "LS-DYNA *MAT_SPRING_MUSCLE (material type 15)",
-    source: "seed 001_e02ff407f7e633f5.txt (LS-DYNA manual 16.9); docs/models/lsdyna_mat15.md",
-    params: &PARAMS,
-    states: &[],
-    channels: CHANNELS,
-    curves: CURVES,
-    curve_slots: SLOTS,
-    drive: DriveKind::Activation,
-    length_param: "L0",
-    force_param: "FMAX",
-    default_substeps: 1,
-    presets: &[],
-    shader: concat!(
-        include_str!("../../shaders/lsdyna_mat15.wgsl"),
-        include_str!("../../shaders/stateless.wgsl")
-    ),
-    wgsl_consts,
-};
 
 /// Exponential passive law `f_PE(L)` (seed 001): 0 for L ≤ 1, else
 /// `(exp(KSH (L − 1)/LMAX) − 1)/(exp(KSH) − 1)`.
