@@ -404,7 +404,13 @@ pub trait Evaluation<T: Real>: Sized {
     }
     /// The force at the muscle's ends \[N\], positive in tension (what a
     /// stage with a load needs): the same value as `outputs().force`.
-    fn force(&self) -> T;
+    /// Default: `outputs().force`, for models whose outputs are already
+    /// computed by [`Model::eval`]; a model with costlier outputs computes
+    /// the force alone.
+    #[inline(always)]
+    fn force(&self) -> T {
+        self.outputs().force
+    }
     /// Force, channels and public state.
     fn outputs(&self) -> Outputs<T>;
     /// True when the model's algebraic solve at this state sits on a bound
@@ -548,6 +554,24 @@ impl std::fmt::Display for ModelId {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.id())
     }
+}
+
+/// The muscle–tendon length at optimal fiber length \[m\] of OpenSim's
+/// muscles, what a relative length path is scaled by: the tendon at slack
+/// and the optimal fiber along it, `l_slack + l_opt cos(alpha_opt)`.
+pub fn opensim_reference_length(l_slack: f64, l_opt: f64, alpha_opt: f64) -> f64 {
+    l_slack + l_opt * alpha_opt.cos()
+}
+
+/// Includes the GPU uniform blocks and binding lists that `build.rs`
+/// generates from section NAME of `src/backend/layouts.toml`:
+/// `crate::gpu_layout!("reduce");` in `src/backend/gpu_reduce.rs`.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! gpu_layout {
+    ($name:literal) => {
+        include!(concat!(env!("OUT_DIR"), "/layouts/", $name, ".rs"));
+    };
 }
 
 /// Includes the Rust items that `build.rs` generates from the model's card

@@ -2,7 +2,7 @@
 //! constants (so each constant has one home), then `shaders/paths.wgsl`,
 //! `shaders/integrate.wgsl`, the model's own file and `shaders/driver.wgsl`.
 
-use crate::backend::kernel::{declarations, override_declarations, Binding};
+use crate::backend::kernel::{declarations, override_declarations};
 use crate::integrate::{STATUS_DIVERGED, STATUS_INVALID, STATUS_OK};
 use crate::model::{
     ModelId, WgslConst, CURVE_CONSTANT, CURVE_EXPONENTIAL, CURVE_TABLE, CURVE_ZERO,
@@ -66,13 +66,7 @@ pub const SEGMENT_LOOP_BUDGET: u64 = 16_384;
 /// 8-wide (AVX2) / 16-wide (AVX-512) lanes split evenly.
 pub const WORKGROUP_SIZE: u32 = 64;
 
-/// The bindings of the driver (`shaders/driver.wgsl`), declared once: the
-/// prelude emits their WGSL declarations, the backend binds by these names.
-pub const DRIVER_BINDINGS: &[Binding] = crate::bindings![
-    uniform cfg: "Config", read params: "array<f32>", read init: "array<f32>",
-    read paths: "array<u32>", read tables: "array<f32>",
-    read_write summary: "array<u32>", read_write traj: "array<f32>",
-];
+crate::gpu_layout!("driver");
 
 /// The layouts every time-loop shader shares, emitted from their Rust
 /// declarations: the uniform block ([`crate::backend::gpu::GpuConfig`]),

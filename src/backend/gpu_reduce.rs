@@ -17,7 +17,7 @@
 //! round-off of a bin edge may land in the neighbouring bin.
 
 use super::gpu::GpuBackend;
-use super::kernel::{buffer, declarations, Binding, Kernel};
+use super::kernel::{buffer, declarations, Kernel};
 use super::Backend;
 use crate::error::{Error, Result};
 use crate::montecarlo::stats::Moments;
@@ -53,25 +53,7 @@ impl std::fmt::Debug for GpuReducer {
     }
 }
 
-crate::wgsl_struct! {
-/// The reduction's uniform block, declared once (`struct ReduceCfg` of
-/// `shaders/reduce.wgsl` is generated from it).
-struct ReduceCfg as "ReduceCfg" {
-    #[doc = "Muscles in the chunk."] pub m: u32,
-    #[doc = "(record, channel) rows."] pub rows: u32,
-    #[doc = "Blocks of `REDUCE_BLOCK` muscles."] pub blocks: u32,
-    #[doc = "Padding."] pub pad: u32,
-}
-}
-
-/// The reduction's bindings: its uniform block, the backend's trajectory
-/// buffer, the valid-muscle mask, the shifts, the histogram edges, the
-/// per-(row, workgroup) partials and the per-row histogram counts.
-pub const REDUCE_BINDINGS: &[Binding] = crate::bindings![
-    uniform rcfg: "ReduceCfg", read traj: "array<f32>", read mask: "array<u32>",
-    read shift: "array<f32>", read edges: "array<vec2<f32>>",
-    read_write partials: "array<f32>", read_write hist: "array<atomic<u32>>",
-];
+crate::gpu_layout!("reduce");
 
 /// WGSL prelude of the reduction: the number of bins, the uniform block and
 /// the bindings.

@@ -8,7 +8,7 @@ use super::{
     P_L_M_OPT, P_M, P_NU_ASC, P_NU_DES, P_Q, P_S_ECC, ROS2_GAMMA, TINY,
 };
 use crate::backend::gpu::GpuContext;
-use crate::backend::kernel::{buffer, declarations, override_declarations, Binding};
+use crate::backend::kernel::{buffer, declarations, override_declarations};
 use crate::error::{Error, Result};
 use crate::integrate::{STATUS_DIVERGED, STATUS_OK};
 use crate::model::DIVERGENCE_FACTOR;
@@ -21,34 +21,7 @@ pub const CHAIN_WGSL: &str = include_str!("../../shaders/gunther2012_chain.wgsl"
 /// Words per chain in the summary buffer: 9 summary words, then the state
 /// (d, w) carried from one dispatch to the next.
 pub const SUMMARY_WORDS: usize = 9 + 2 * MAX_CE;
-crate::wgsl_struct! {
-/// The uniform block, declared once: the chain shader's `struct Config` is
-/// generated from it into the prelude.
-pub struct ChainGpuConfig as "Config" {
-    #[doc = "Chains in this chunk."] pub n: u32,
-    #[doc = "Output steps."] pub steps: u32,
-    #[doc = "ROS2 steps per output step."] pub substeps: u32,
-    #[doc = "Record stride in output steps."] pub every: u32,
-    #[doc = "Records."] pub n_records: u32,
-    #[doc = "Recorded channels."] pub n_channels: u32,
-    #[doc = "First output step of this dispatch."] pub k0: u32,
-    #[doc = "End (exclusive) of this dispatch's output steps."] pub k1: u32,
-    #[doc = "ROS2 step \\[s\\]."] pub h: f32,
-    #[doc = "Output step \\[s\\]."] pub dt: f32,
-    #[doc = "Padding."] pub pad2: f32,
-    #[doc = "Padding."] pub pad3: f32,
-}
-}
-
-/// The chain kernel's bindings, declared once (the prelude emits their
-/// WGSL declarations; the host binds by these names): the uniform block;
-/// the parameters `[chain * N_PARAMS + k]`; the recorded channel codes; the
-/// summaries and the state between dispatches `[chain * SUMMARY_WORDS + k]`;
-/// the trajectories `[(chain * n_records + record) * n_channels + channel]`.
-pub const CHAIN_BINDINGS: &[Binding] = crate::bindings![
-    uniform cfg: "Config", read params: "array<f32>", read chan: "array<u32>",
-    read_write summary: "array<u32>", read_write traj: "array<f32>",
-];
+crate::gpu_layout!("chain");
 
 /// The generated prelude: every constant from its Rust home.
 pub fn prelude() -> String {

@@ -32,6 +32,9 @@ pub const LIFEMOD_POLE_FACTOR: f64 = 4.0 * DIVERGENCE_FACTOR;
 // functions here
 crate::model_card!("lifemod_common");
 
+/// The curves of the Hill and PID muscles (the card's `CURVES`).
+pub use self::CURVES as HILL_CURVES;
+
 /// Number of Hill parameters (the PID muscle appends its gains).
 pub const N_HILL_PARAMS: usize = N_PARAMS;
 
@@ -178,30 +181,6 @@ pub fn hill_curve(name: &str, x: f64, p: &[f64]) -> Option<f64> {
         _ => return None,
     })
 }
-
-/// The curves of the Hill and PID muscles.
-pub static HILL_CURVES: &[crate::model::CurveInfo] = &[
-    crate::model::CurveInfo {
-        name: "active-force-length",
-        x: "l_r = l/l_ref [1]",
-        y: "f_L [1]",
-    },
-    crate::model::CurveInfo {
-        name: "force-velocity",
-        x: "v_r = v/V_max [1], lengthening > 0",
-        y: "f_H [1]",
-    },
-    crate::model::CurveInfo {
-        name: "passive-force-length",
-        x: "l_r = l/l_ref [1]",
-        y: "F_PE/F_max [1] (NaN at and beyond the pole)",
-    },
-    crate::model::CurveInfo {
-        name: "passive-stress-strain",
-        x: "strain eps = (l - l_free)/l_free [1]",
-        y: "sigma [Pa] (NaN at and beyond the pole)",
-    },
-];
 
 /// The `Model` items the Hill and PID muscles share (inside their `impl
 /// Model`): the force scale `F_max = sigma_max pcsa`, the reference length

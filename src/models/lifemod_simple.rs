@@ -35,11 +35,6 @@ pub struct LifemodSimpleEval<T> {
 
 impl<T: Real> Evaluation<T> for LifemodSimpleEval<T> {
     #[inline(always)]
-    fn force(&self) -> T {
-        self.f
-    }
-
-    #[inline(always)]
     fn outputs(&self) -> Outputs<T> {
         let zero = T::zero();
         Outputs {

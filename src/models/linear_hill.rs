@@ -65,11 +65,6 @@ impl<T: Real> Evaluation<T> for LinearHillEval<T> {
     }
 
     #[inline(always)]
-    fn force(&self) -> T {
-        self.f
-    }
-
-    #[inline(always)]
     fn outputs(&self) -> Outputs<T> {
         let zero = T::zero();
         let f = self.f;

@@ -784,8 +784,7 @@ impl Model for Millard2012 {
     }
 
     fn reference_length(p: &[f64]) -> f64 {
-        let p = Params::from_slice(p);
-        p.l_slack + p.l_opt * p.alpha_opt.cos()
+        opensim_reference_length(p[L_SLACK], p[L_OPT], p[ALPHA_OPT])
     }
 
     fn check(p: &[f64]) -> std::result::Result<(), (String, String)> {

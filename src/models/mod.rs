@@ -3,7 +3,9 @@
 //! them.
 //!
 //! Adding a model means: its Rust file `src/models/NAME.rs` (a type that
-//! implements [`crate::model::Model`]), its WGSL file `shaders/NAME.wgsl`
+//! implements [`crate::model::Model`]) with its card `src/models/NAME.toml`
+//! beside it (the model's data, which `build.rs` turns into the items the
+//! file includes with `crate::model_card!("NAME")`), its WGSL file `shaders/NAME.wgsl`
 //! (the same functions, names and guards), and one registry line:
 //!
 //! ```text

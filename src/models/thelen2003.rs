@@ -434,8 +434,7 @@ impl Model for Thelen2003 {
     }
 
     fn reference_length(p: &[f64]) -> f64 {
-        let p = Params::from_slice(p);
-        p.l_slack + p.l_opt * p.alpha_opt.cos()
+        opensim_reference_length(p[L_SLACK], p[L_OPT], p[ALPHA_OPT])
     }
 
     fn info() -> &'static ModelInfo {

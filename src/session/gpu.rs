@@ -8,7 +8,7 @@
 use super::objective::Resolved;
 use super::{GPU_GRAD_PARAMS_MARTINS1998, GPU_MAX_GRAD};
 use crate::backend::gpu::{pack_inputs, Buffers, GpuConfig, GpuContext, PipelineKey};
-use crate::backend::kernel::{buffer, declarations, Binding, Kernel};
+use crate::backend::kernel::{buffer, declarations, Kernel};
 use crate::error::{Error, Result};
 use crate::integrate::STATUS_OK;
 use crate::model::ModelId;
@@ -25,32 +25,7 @@ pub const GRAD_MARTINS1998_WGSL: &str = include_str!("../../shaders/grad_martins
 /// Words per candidate in the output buffer: the objective and 4 tangents.
 const OUT_WORDS: usize = 1 + GPU_MAX_GRAD;
 
-crate::wgsl_struct! {
-/// Uniform of the objective pass, declared once (`struct ObjConfig` of
-/// `shaders/objective.wgsl` is generated from it).
-struct ObjConfig as "ObjConfig" {
-    #[doc = "Candidates."] pub n: u32,
-    #[doc = "Force samples per candidate."] pub n_samples: u32,
-    #[doc = "Padding."] pub pad0: u32,
-    #[doc = "Padding."] pub pad1: u32,
-}
-}
-
-/// The objective pass's bindings: its uniform block, the driver's
-/// trajectories and summaries, the weights and target, the objectives.
-pub const OBJECTIVE_BINDINGS: &[Binding] = crate::bindings![
-    uniform ocfg: "ObjConfig", read traj: "array<f32>", read summary: "array<u32>",
-    read tw: "array<vec2<f32>>", read_write out: "array<f32>",
-];
-
-/// The gradient twin's bindings: the driver's inputs (the first five of
-/// [`crate::shader::DRIVER_BINDINGS`]), the weights and target, the
-/// objectives and their tangents.
-pub const GRAD_BINDINGS: &[Binding] = crate::bindings![
-    uniform cfg: "Config", read params: "array<f32>", read init: "array<f32>",
-    read paths: "array<u32>", read tables: "array<f32>",
-    read tw: "array<vec2<f32>>", read_write out: "array<f32>",
-];
+crate::gpu_layout!("session");
 
 /// Why the GPU cannot give gradients for this model, parameters and protocol.
 pub(super) fn grad_support(
