@@ -3,6 +3,7 @@
 //! system font library.
 
 use crate::error::{Error, Result};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path as FsPath;
@@ -23,6 +24,34 @@ pub fn ensure_font() {
             include_bytes!("../assets/fonts/DejaVuSans.ttf"),
         );
     });
+}
+
+/// The linear axes of the line figures: `title` above, label areas of
+/// `areas = (x, y)` pixels, the ranges `x`, `y`, and the mesh drawn with
+/// the axis descriptions `desc = (x, y)`.
+pub fn linear_axes<'a, 'b>(
+    root: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    path: &FsPath,
+    title: &str,
+    areas: (u32, u32),
+    (x, y): (std::ops::Range<f64>, std::ops::Range<f64>),
+    desc: (&str, &str),
+) -> Result<ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>> {
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, (FONT, 22))
+        .margin(12)
+        .x_label_area_size(areas.0)
+        .y_label_area_size(areas.1)
+        .build_cartesian_2d(x, y)
+        .map_err(|e| draw_err(path, e))?;
+    chart
+        .configure_mesh()
+        .x_desc(desc.0)
+        .y_desc(desc.1)
+        .label_style((FONT, 14))
+        .draw()
+        .map_err(|e| draw_err(path, e))?;
+    Ok(chart)
 }
 
 /// Turns a plotters drawing error into [`Error::Io`]-like text.
@@ -151,20 +180,8 @@ pub fn lines_png_ylim(
         _ => padded_range(lines.iter().flat_map(|l| l.y.iter())),
     };
     write_png(path, (width, height), |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, (FONT, 22))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| draw_err(path, e))?;
-        chart
-            .configure_mesh()
-            .x_desc(x_label)
-            .y_desc(y_label)
-            .label_style((FONT, 14))
-            .draw()
-            .map_err(|e| draw_err(path, e))?;
+        let axes = (x0..x1, y0..y1);
+        let mut chart = linear_axes(root, path, title, (40, 70), axes, (x_label, y_label))?;
         for (k, l) in lines.iter().enumerate() {
             let c = colour(k);
             chart

@@ -29,23 +29,21 @@ pub trait CpuFloat: RealScalar {
     const SCALAR_NAME: &'static str;
 }
 
-impl CpuFloat for f64 {
-    #[cfg(not(target_feature = "avx512f"))]
-    type Lanes = wide::f64x4;
-    #[cfg(target_feature = "avx512f")]
-    type Lanes = wide::f64x8;
-    const NAME: &'static str = "cpu-f64";
-    const SCALAR_NAME: &'static str = "cpu-f64-scalar";
+/// `impl CpuFloat` for a float with its lanes on AVX2 and on AVX-512.
+macro_rules! cpu_float {
+    ($t:ty, $avx2:ty, $avx512:ty, $name:literal) => {
+        impl CpuFloat for $t {
+            #[cfg(not(target_feature = "avx512f"))]
+            type Lanes = $avx2;
+            #[cfg(target_feature = "avx512f")]
+            type Lanes = $avx512;
+            const NAME: &'static str = $name;
+            const SCALAR_NAME: &'static str = concat!($name, "-scalar");
+        }
+    };
 }
-
-impl CpuFloat for f32 {
-    #[cfg(not(target_feature = "avx512f"))]
-    type Lanes = wide::f32x8;
-    #[cfg(target_feature = "avx512f")]
-    type Lanes = wide::f32x16;
-    const NAME: &'static str = "cpu-f32";
-    const SCALAR_NAME: &'static str = "cpu-f32-scalar";
-}
+cpu_float!(f64, wide::f64x4, wide::f64x8, "cpu-f64");
+cpu_float!(f32, wide::f32x8, wide::f32x16, "cpu-f32");
 
 /// CPU backend in precision `T` (`f64` = `cpu-f64`, `f32` = `cpu-f32`).
 #[derive(Debug)]

@@ -5,7 +5,9 @@
 use super::report::{Report, Series};
 use super::{Accum, SUMMARIES, SUMMARY_UNITS};
 use crate::error::Result;
-use crate::plot::{colour, draw_err, draw_legend, line_key, padded_range, write_png, FONT};
+use crate::plot::{
+    colour, draw_err, draw_legend, line_key, linear_axes, padded_range, write_png, FONT,
+};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -34,20 +36,9 @@ pub fn band_png(path: &Path, r: &Report, c: &Series, acc: &Accum) -> Result<()> 
             acc.n_done(),
             acc.n_ok
         );
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, (FONT, 22))
-            .margin(12)
-            .x_label_area_size(42)
-            .y_label_area_size(80)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| draw_err(path, e))?;
-        chart
-            .configure_mesh()
-            .x_desc("time [s]")
-            .y_desc(format!("{} [{unit}]", c.name))
-            .label_style((FONT, 14))
-            .draw()
-            .map_err(|e| draw_err(path, e))?;
+        let y_desc = format!("{} [{unit}]", c.name);
+        let desc = ("time [s]", y_desc.as_str());
+        let mut chart = linear_axes(root, path, &title, (42, 80), (x0..x1, y0..y1), desc)?;
         let band = |a: &[f64], b: &[f64]| -> Vec<(f64, f64)> {
             let mut v: Vec<(f64, f64)> = t
                 .iter()
