@@ -103,6 +103,26 @@ impl Error {
             reason: reason.into(),
         }
     }
+
+    /// Appends the index `k` of `name` to `list` once: a name given twice
+    /// is the error of setting `field`, "{what}`name` is listed twice".
+    pub(crate) fn push_once(
+        list: &mut Vec<usize>,
+        k: usize,
+        field: &str,
+        what: &str,
+        name: &str,
+    ) -> Result<()> {
+        if list.contains(&k) {
+            return Err(Error::setting(
+                field,
+                format!("{what}`{name}` is listed twice"),
+            ));
+        }
+        list.push(k);
+        Ok(())
+    }
+
     /// Helper: an invalid-setting error.
     pub fn setting(field: impl Into<String>, reason: impl Into<String>) -> Self {
         Error::InvalidSetting {

@@ -412,16 +412,16 @@ fn write_npz(path: &Path, r: &Results, extra: &[ParamColumn]) -> Result<()> {
     let n = r.n as u64;
     let s = &r.summary;
 
-    npz_put(&mut npz, "peak_force", &[n], s.peak_force.iter().copied()).map_err(&e)?;
-    npz_put(
-        &mut npz,
-        "time_of_peak",
-        &[n],
-        s.time_of_peak.iter().copied(),
-    )
-    .map_err(&e)?;
-    npz_put(&mut npz, "final_force", &[n], s.final_force.iter().copied()).map_err(&e)?;
-    npz_put(&mut npz, "impulse", &[n], s.impulse.iter().copied()).map_err(&e)?;
+    // the summaries, in SUMMARY_KEYS order: the f64 columns, the status
+    // code (i32), then the i64 columns
+    for (key, col) in [
+        ("peak_force", &s.peak_force),
+        ("time_of_peak", &s.time_of_peak),
+        ("final_force", &s.final_force),
+        ("impulse", &s.impulse),
+    ] {
+        npz_put(&mut npz, key, &[n], col.iter().copied()).map_err(&e)?;
+    }
     npz_put(
         &mut npz,
         "status",
@@ -429,20 +429,16 @@ fn write_npz(path: &Path, r: &Results, extra: &[ParamColumn]) -> Result<()> {
         r.status.iter().map(|st| st.code()),
     )
     .map_err(&e)?;
-    npz_put(
-        &mut npz,
-        "diverged_step",
-        &[n],
-        r.status.iter().map(|st| st.step()),
-    )
-    .map_err(&e)?;
-    npz_put(
-        &mut npz,
-        "clamped_steps",
-        &[n],
-        (0..r.n).map(|i| s.clamped_steps.get(i).copied().unwrap_or(0) as i64),
-    )
-    .map_err(&e)?;
+    let clamped = |i: usize| s.clamped_steps.get(i).copied().unwrap_or(0) as i64;
+    for (key, col) in [
+        (
+            "diverged_step",
+            r.status.iter().map(|st| st.step()).collect::<Vec<i64>>(),
+        ),
+        ("clamped_steps", (0..r.n).map(clamped).collect()),
+    ] {
+        npz_put(&mut npz, key, &[n], col).map_err(&e)?;
+    }
     npz_put_names(&mut npz, r).map_err(&e)?;
     let mut names: Vec<String> = SUMMARY_KEYS.map(String::from).to_vec();
     names.push("names".into());

@@ -349,13 +349,7 @@ impl Study {
                             format!("`{p}` has no entry in [distributions]"),
                         )
                     })?;
-                    if idx.contains(&d) {
-                        return Err(Error::setting(
-                            "montecarlo.correlation.params",
-                            format!("`{p}` is listed twice"),
-                        ));
-                    }
-                    idx.push(d);
+                    Error::push_once(&mut idx, d, "montecarlo.correlation.params", "", p)?;
                 }
                 if c.matrix.len() != idx.len() {
                     return Err(Error::setting(

@@ -126,13 +126,7 @@ impl SessionBuilder {
             let k = engine_id.param_index(name).ok_or_else(|| {
                 Error::unknown_param("session.vary", engine_id.id(), name, engine_id.params())
             })?;
-            if vary.contains(&k) {
-                return Err(Error::setting(
-                    "session.vary",
-                    format!("parameter `{name}` is listed twice"),
-                ));
-            }
-            vary.push(k);
+            Error::push_once(&mut vary, k, "session.vary", "parameter ", name)?;
         }
         let objective = self
             .objective

@@ -522,6 +522,14 @@ fn bad_study_input_is_a_clear_error() {
         "A_max = { dist = \"normal\", rel_sd = 0.1 }\nK_pe = { dist = \"normal\", rel_sd = 0.1 }\np = { dist = \"normal\", rel_sd = 0.1 }",
     );
     assert!(e.contains("not positive definite"), "{e}");
+    let e = err(
+        "correlation = { params = [\"A_max\", \"A_max\"], matrix = [[1.0, 0.5], [0.5, 1.0]] }",
+        "A_max = { dist = \"normal\", rel_sd = 0.1 }",
+    );
+    assert!(
+        e.contains("montecarlo.correlation.params") && e.contains("`A_max` is listed twice"),
+        "{e}"
+    );
     let e = err("", "A_max = { dist = \"gamma\", sd = 0.1 }");
     assert!(e.contains("unknown distribution"), "{e}");
     let e = err("", "A_max = { dist = \"uniform\", sd = 0.1 }");
