@@ -122,8 +122,8 @@ pub struct HillOut<T> {
     pub pole: T,
 }
 
-/// The open-loop Hill muscle (parameters in the [`lifemod_hill_params!`]
-/// order) at length `l` \[m\], velocity `v` [m/s] and activation `a` \[1\].
+/// The open-loop Hill muscle (parameters in the order of the Hill
+/// parameters of the card `src/models/lifemod_common.toml`) at length `l` \[m\], velocity `v` [m/s] and activation `a` \[1\].
 #[inline(always)]
 pub fn lifemod_hill_forces<T: Real>(p: &[T], l: T, v: T, a: T) -> HillOut<T> {
     let p = Params::from_slice(p);
