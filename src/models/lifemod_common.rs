@@ -32,9 +32,6 @@ pub const LIFEMOD_POLE_FACTOR: f64 = 4.0 * DIVERGENCE_FACTOR;
 // functions here
 crate::model_card!("lifemod_common");
 
-/// The curves of the Hill and PID muscles (the card's `CURVES`).
-pub use self::CURVES as HILL_CURVES;
-
 /// Number of Hill parameters (the PID muscle appends its gains).
 pub const N_HILL_PARAMS: usize = N_PARAMS;
 
