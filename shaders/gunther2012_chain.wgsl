@@ -85,31 +85,46 @@ fn chain_f_isom(l_rel: f32, dw_asc: f32, nu_asc: f32, dw_des: f32, nu_des: f32) 
     return vec2<f32>(fi, df);
 }
 
-// ce force of length deviation dd and velocity v: (F, dF/dl, dF/dv)
+// hill constants (a_rel, b_rel) at qf and v: the concentric ones, haeufle's
+// eccentric ones (doi:10.1016/j.jbiomech.2013.12.007) where v > 0
+fn chain_hill_consts(c: ChainConsts, qf: f32, v: f32) -> vec2<f32> {
+    let a_ecc = -c.f_ecc * qf;
+    let b_ecc = min(qf * (1.0 - c.f_ecc) / chain_guard(qf + c.a_rel) * c.b_rel / c.s_ecc, -TINY);
+    let ecc = v > 0.0;
+    return vec2<f32>(select(c.a_rel, a_ecc, ecc), select(c.b_rel, b_ecc, ecc));
+}
+
+// hyperbola f = f_max ((qf + a)/(1 - v/(l_opt b)) - a): (F, dF/dl, dF/dv)
+fn chain_hyperbola(c: ChainConsts, qf: f32, dqf: f32, v: f32) -> vec3<f32> {
+    let ab = chain_hill_consts(c, qf, v);
+    let lb = c.l_opt * ab.y;
+    let u = chain_guard(1.0 - v / lb);
+    let num = qf + ab.x;
+    return vec3<f32>(c.f_max * (num / u - ab.x), c.f_max * dqf / u, c.f_max * num / (u * u * lb));
+}
+
+// linearised at v = 0: f = f_max (qf + (qf + a) v/(l_opt b)): (F, dF/dl, dF/dv)
+fn chain_linearised(c: ChainConsts, qf: f32, dqf: f32, v: f32) -> vec3<f32> {
+    let lb0 = c.l_opt * c.b_rel;
+    let f = c.f_max * (qf + (qf + c.a_rel) * v / lb0);
+    return vec3<f32>(f, c.f_max * dqf * (1.0 + v / lb0), c.f_max * (qf + c.a_rel) / lb0);
+}
+
+// ce force of length deviation dd and velocity v: (F, dF/dl, dF/dv), from
+// the hyperbola or (fv_linear) its linearisation
 fn chain_ce_force(c: ChainConsts, dd: f32, v: f32) -> vec3<f32> {
     let fis = chain_f_isom(1.0 + dd / c.l_opt, c.dw_asc, c.nu_asc, c.dw_des, c.nu_des);
     let qf = c.q * fis.x;
     let dqf = c.q * fis.y / c.l_opt;
-    // eccentric constants (haeufle 2014), concentric ones below v = 0
-    let a_ecc = -c.f_ecc * qf;
-    let b_ecc = min(qf * (1.0 - c.f_ecc) / chain_guard(qf + c.a_rel) * c.b_rel / c.s_ecc, -TINY);
-    let ecc = v > 0.0;
-    let a = select(c.a_rel, a_ecc, ecc);
-    let b = select(c.b_rel, b_ecc, ecc);
-    // hyperbola: F = F_max ((qf + A)/(1 - v/(l_opt B)) - A)
-    let lb = c.l_opt * b;
-    let u = chain_guard(1.0 - v / lb);
-    let num = qf + a;
-    let f_h = c.f_max * (num / u - a);
-    let dl_h = c.f_max * dqf / u;
-    let dv_h = c.f_max * num / (u * u * lb);
-    // linearised at v = 0: F = F0 + (F0 + A) v / B
-    let lb0 = c.l_opt * c.b_rel;
-    let f_l = c.f_max * (qf + (qf + c.a_rel) * v / lb0);
-    let dl_l = c.f_max * dqf * (1.0 + v / lb0);
-    let dv_l = c.f_max * (qf + c.a_rel) / lb0;
-    let lin = c.fv_linear > 0.5;
-    return vec3<f32>(select(f_h, f_l, lin), select(dl_h, dl_l, lin), select(dv_h, dv_l, lin));
+    let hyp = chain_hyperbola(c, qf, dqf, v);
+    let lin = chain_linearised(c, qf, dqf, v);
+    return select(hyp, lin, c.fv_linear > 0.5);
+}
+
+// the step's scales (gamma h, gamma h/m) that the factorisation and the solve share
+fn chain_step_scales(c: ChainConsts, h: f32) -> vec2<f32> {
+    let gh = ROS2_GAMMA * h;
+    return vec2<f32>(gh, gh / chain_guard(c.m));
 }
 
 // evaluates the chain at td, tw: forces into f, kap, del, derivative into rd, rw
@@ -137,14 +152,15 @@ fn chain_eval(c: ChainConsts) {
 // factorises i - gamma h j: the tridiagonal velocity schur complement
 fn chain_factor(c: ChainConsts, h: f32) {
     let n = c.n;
-    let gh = ROS2_GAMMA * h;
-    let sm = gh / chain_guard(c.m);
+    let scales = chain_step_scales(c, h);
     // coefficients of the weighted laplacian
+    let gh = scales.x;
     for (var k = 0u; k < n; k++) {
         sk[k] = kap[k];
         cc[k] = del[k] + gh * kap[k];
     }
     // thomas forward sweep on the matrix
+    let sm = scales.y;
     var cp_prev = 0.0;
     for (var j = 0u; j < n; j++) {
         let c_next = select(0.0, cc[min(j + 1u, MAX_CE - 1u)], j + 1u < n);
@@ -160,8 +176,8 @@ fn chain_factor(c: ChainConsts, h: f32) {
 // solves (i - gamma h j) k = r in place on rd, rw
 fn chain_solve(c: ChainConsts, h: f32) {
     let n = c.n;
-    let gh = ROS2_GAMMA * h;
-    let sm = gh / chain_guard(c.m);
+    let scales = chain_step_scales(c, h);
+    let sm = scales.y;
     // reduced right-hand side: rw - (gamma h/m) d^t (kap rd)
     for (var j = 0u; j < n; j++) {
         let jn = min(j + 1u, MAX_CE - 1u);
@@ -185,6 +201,7 @@ fn chain_solve(c: ChainConsts, h: f32) {
         x_next = x;
     }
     // lengths: kd = rd + gamma h d kw
+    let gh = scales.x;
     var kw_prev = 0.0;
     for (var j = 0u; j < n; j++) {
         rd[j] = rd[j] + gh * (rw[j] - kw_prev);

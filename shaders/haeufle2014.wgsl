@@ -81,14 +81,16 @@ fn haeufle_branch_velocity(f_see: f32, f_pee: f32, q_fisom: f32, a_rel: f32, b_r
 }
 
 // ce velocity and the hill constants it was found with: (v_ce, a_rel, b_rel)
-fn haeufle_ce_velocity(f_see: f32, f_pee: f32, q_fisom: f32, a_rel: f32, b_rel: f32, l_opt: f32, f_max: f32, d_semax: f32, r_se: f32, v_m: f32, s_ecc: f32, f_ecc: f32) -> vec3<f32> {
+// for the hill constants ab of the activation and length
+fn haeufle_ce_velocity(p: Params, f_see: f32, f_pee: f32, q_fisom: f32, ab: vec2<f32>, v_m: f32) -> vec3<f32> {
+    let d_semax = haeufle_d_semax(p.f_max, p.l_opt, p.a_rel0, p.b_rel0, p.d_se);
     // concentric hyperbola, -sqrt root
-    let v_con = haeufle_branch_velocity(f_see, f_pee, q_fisom, a_rel, b_rel, l_opt, f_max, d_semax, r_se, v_m, -1.0);
+    let v_con = haeufle_branch_velocity(f_see, f_pee, q_fisom, ab.x, ab.y, p.l_opt, p.f_max, d_semax, p.r_se, v_m, -1.0);
     // eccentric hyperbola, +sqrt root
-    let ab_ecc = haeufle_ecc_arel_brel(q_fisom, a_rel, b_rel, s_ecc, f_ecc);
-    let v_ecc = haeufle_branch_velocity(f_see, f_pee, q_fisom, ab_ecc.x, ab_ecc.y, l_opt, f_max, d_semax, r_se, v_m, 1.0);
+    let ab_ecc = haeufle_ecc_arel_brel(q_fisom, ab.x, ab.y, p.s_ecc, p.f_ecc);
+    let v_ecc = haeufle_branch_velocity(f_see, f_pee, q_fisom, ab_ecc.x, ab_ecc.y, p.l_opt, p.f_max, d_semax, p.r_se, v_m, 1.0);
     let ecc = v_con > 0.0;
-    return vec3<f32>(select(v_con, v_ecc, ecc), select(a_rel, ab_ecc.x, ecc), select(b_rel, ab_ecc.y, ecc));
+    return vec3<f32>(select(v_con, v_ecc, ecc), select(ab, ab_ecc, ecc));
 }
 
 // ce force from the hyperbola, multiplied out
@@ -138,10 +140,10 @@ fn haeufle_mechanics(p: Params, l_ce: f32, gamma: f32, l_mtu: f32, v_m: f32) -> 
     let f_see = haeufle_f_see(abs(l_mtu - l_ce), p.l_see0, p.du_seenll, p.du_seel, p.df_see0);
     // ce velocity from the force balance
     let ab = haeufle_arel_brel(l_rel, f_isom, q, p.a_rel0, p.b_rel0);
-    let d_semax = haeufle_d_semax(p.f_max, p.l_opt, p.a_rel0, p.b_rel0, p.d_se);
-    let vab = haeufle_ce_velocity(f_see, f_pee, q_fisom, ab.x, ab.y, p.l_opt, p.f_max, d_semax, p.r_se, v_m, p.s_ecc, p.f_ecc);
+    let vab = haeufle_ce_velocity(p, f_see, f_pee, q_fisom, ab, v_m);
     let v_ce = vab.x;
     // ce and damper forces
+    let d_semax = haeufle_d_semax(p.f_max, p.l_opt, p.a_rel0, p.b_rel0, p.d_se);
     let f_ce = haeufle_f_ce(q_fisom, vab.y, vab.z, p.l_opt, p.f_max, v_ce);
     let f_sde = haeufle_f_sde(d_semax, p.r_se, f_ce, f_pee, p.f_max, v_m, v_ce);
     return HaeufleMech(q, v_ce, f_ce, f_pee, f_see, f_sde);

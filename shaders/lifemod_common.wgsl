@@ -59,22 +59,30 @@ struct HillOut {
     pole: f32,
 }
 
-// the open-loop hill muscle at length l, velocity v and activation a
-fn lifemod_hill_forces(p: Params, l: f32, v: f32, a: f32) -> HillOut {
-    // maximum force and the two reference lengths
-    let f_max = lifemod_f_max(p.sigma_max, p.pcsa);
-    let l_free = lifemod_sarcomere_length(p.l_rest, p.s_free, p.s_rest);
+// the contractile element at full tone: (f_ce [N], f_l, f_h, v_r)
+fn lifemod_ce_force(p: Params, f_max: f32, l: f32, v: f32, a: f32) -> vec4<f32> {
     let l_ref = lifemod_sarcomere_length(p.l_rest, p.s_ref, p.s_rest);
-    // contractile element
-    let l_r = l / l_ref;
     let v_r = v / p.v_max;
-    let f_l = lifemod_f_l(l_r, p.s_k);
+    let f_l = lifemod_f_l(l / l_ref, p.s_k);
     let f_h = lifemod_f_h(v_r, p.ce_sh, p.ce_shl, p.ce_ml);
-    let f_ce = a * f_max * f_h * f_l;
-    // passive element, with the pole flagged
+    return vec4<f32>(a * f_max * f_h * f_l, f_l, f_h, v_r);
+}
+
+// the passive element at full tone: (f_pe [N], strain)
+fn lifemod_pe_force(p: Params, l: f32) -> vec2<f32> {
+    let l_free = lifemod_sarcomere_length(p.l_rest, p.s_free, p.s_rest);
     let strain = lifemod_strain(l, l_free);
-    let pole = lifemod_in_pole(strain, p.asym);
-    let f_pe = lifemod_passive_stress(strain, p.k, p.asym) * p.pcsa;
-    let force = select(p.tone * (f_ce + f_pe), LIFEMOD_POLE_FACTOR * f_max, pole);
-    return HillOut(force, p.tone * f_ce, p.tone * f_pe, f_l, f_h, strain, v_r, select(0.0, 1.0, pole));
+    return vec2<f32>(lifemod_passive_stress(strain, p.k, p.asym) * p.pcsa, strain);
+}
+
+// the open-loop hill muscle at length l, velocity v and activation a: the
+// elements scaled by the tone, the force held at the pole
+fn lifemod_hill_forces(p: Params, l: f32, v: f32, a: f32) -> HillOut {
+    let f_max = lifemod_f_max(p.sigma_max, p.pcsa);
+    // contractile and passive elements, with the pole flagged
+    let ce = lifemod_ce_force(p, f_max, l, v, a);
+    let pe = lifemod_pe_force(p, l);
+    let pole = lifemod_in_pole(pe.y, p.asym);
+    let force = select(p.tone * (ce.x + pe.x), LIFEMOD_POLE_FACTOR * f_max, pole);
+    return HillOut(force, p.tone * ce.x, p.tone * pe.x, ce.y, ce.z, pe.y, ce.w, select(0.0, 1.0, pole));
 }

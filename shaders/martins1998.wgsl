@@ -76,42 +76,40 @@ fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4
     return vec4<f32>(a, 0.5 * (lo + hi), 0.0, 0.0);
 }
 
+// the ce-se force balance at length len, velocity vel, activation a and
+// series stretch e_se: (lam_f, lam_ce, f_se(e_se), a f_l(lam_ce), lam_ce_dot)
+fn martins_balance(p: Params, len: f32, vel: f32, a: f32, e_se: f32) -> array<f32, 5> {
+    // strains
+    let lam_f = len / p.l0;
+    let lam_ce = lam_f - e_se;
+    // ce rate from the ce-se force balance
+    let f_se_n = martins_fse(e_se);
+    let af_l = a * martins_fl(lam_ce);
+    return array<f32, 5>(lam_f, lam_ce, f_se_n, af_l, martins_ce_rate(f_se_n, af_l, e_se, vel / p.l0));
+}
+
 fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
     let a = x.x;
-    let e_se = x.y;
     // activation dynamics
     let u = clamp(inp.drive, 0.0, 1.0);
     let a_dot = martins_activation_rate(u, a, p.tau_rise, p.tau_fall, p.a_min);
-    // strains
-    let lam_f = inp.length / p.l0;
-    let lam_f_dot = inp.velocity / p.l0;
-    let lam_ce = lam_f - e_se;
-    // ce rate from the ce-se force balance
-    let f_se = martins_fse(e_se);
-    let af_l = a * martins_fl(lam_ce);
-    let lam_ce_dot = martins_ce_rate(f_se, af_l, e_se, lam_f_dot);
-    // series stretch rate
-    return vec4<f32>(a_dot, lam_f_dot - lam_ce_dot, 0.0, 0.0);
+    // series stretch rate from the balance's ce rate
+    let b = martins_balance(p, inp.length, inp.velocity, a, x.y);
+    return vec4<f32>(a_dot, inp.velocity / p.l0 - b[4], 0.0, 0.0);
 }
 
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
     let a = x.x;
-    let e_se = x.y;
-    // strains
-    let lam_f = inp.length / p.l0;
-    let lam_f_dot = inp.velocity / p.l0;
-    let lam_ce = lam_f - e_se;
+    let b = martins_balance(p, inp.length, inp.velocity, a, x.y);
+    let lam_ce_dot = b[4];
     // element forces
-    let f_pe = p.f0 * martins_fpe(lam_f, p.c, p.a);
-    let f_se_n = martins_fse(e_se);
-    let f_se = p.f0 * f_se_n;
-    let af_l = a * martins_fl(lam_ce);
-    let lam_ce_dot = martins_ce_rate(f_se_n, af_l, e_se, lam_f_dot);
-    let f_ce = p.f0 * af_l * martins_fv(lam_ce_dot);
+    let f_pe = p.f0 * martins_fpe(b[0], p.c, p.a);
+    let f_se = p.f0 * b[2];
+    let f_ce = p.f0 * b[3] * martins_fv(lam_ce_dot);
     let f_d = martins_damper(inp.velocity, p.k_d, p.alpha_d);
     // total force at the ends
     let force = f_pe + f_se + f_d;
-    let l_ce = lam_ce * p.l0;
+    let l_ce = b[1] * p.l0;
     var o: Outputs;
     o.force = force;
     o.ch = array<f32, MAX_CHANNELS>(force, a, l_ce, lam_ce_dot * p.l0, f_pe, f_se, f_ce, f_d);

@@ -63,28 +63,43 @@ fn mju_muscle_norm_velocity(vel: f32, l0: f32, vmax: f32) -> f32 {
     return vel / max(l0 * vmax, MJ_MINVAL);
 }
 
-// mju_muscleGain: -force fl fv [N]
-fn mju_muscle_gain(len: f32, vel: f32, lr_lo: f32, lr_hi: f32, range_lo: f32, range_hi: f32, force: f32, lmin: f32, lmax: f32, vmax: f32, fvmax: f32) -> f32 {
+// mju_muscleGain: -force fl fv [N], gainprm = (range0, range1, force,
+// scale, lmin, lmax, vmax, fpmax, fvmax), force resolved (scale not read)
+fn mju_muscle_gain(len: f32, vel: f32, lengthrange: vec2<f32>, prm: array<f32, 9>) -> f32 {
+    // unpack parameters
+    let range = vec2<f32>(prm[0], prm[1]);
+    let force = prm[2];
     // optimum length
-    let l0 = mju_muscle_optimum_length(lr_lo, lr_hi, range_lo, range_hi);
+    let l0 = mju_muscle_optimum_length(lengthrange.x, lengthrange.y, range.x, range.y);
     // normalized length and velocity
-    let l = mju_muscle_norm_length(len, lr_lo, range_lo, l0);
-    let v = mju_muscle_norm_velocity(vel, l0, vmax);
-    // length and velocity curves
-    let fl = mju_muscle_gain_length(l, lmin, lmax);
-    let fv = mju_muscle_gain_velocity(v, fvmax);
+    let l = mju_muscle_norm_length(len, lengthrange.x, range.x, l0);
+    let v = mju_muscle_norm_velocity(vel, l0, prm[6]);
+    // length and velocity curves (lmin, lmax; fvmax)
+    let fl = mju_muscle_gain_length(l, prm[4], prm[5]);
+    let fv = mju_muscle_gain_velocity(v, prm[8]);
     // compute fvl and scale, make it negative
     return -force * fl * fv;
 }
 
-// mju_muscleBias: -force fp [N]
-fn mju_muscle_bias(len: f32, lr_lo: f32, lr_hi: f32, range_lo: f32, range_hi: f32, force: f32, lmax: f32, fpmax: f32) -> f32 {
+// mju_muscleBias: -force fp [N], biasprm laid out as gainprm
+fn mju_muscle_bias(len: f32, lengthrange: vec2<f32>, prm: array<f32, 9>) -> f32 {
     // optimum length
-    let l0 = mju_muscle_optimum_length(lr_lo, lr_hi, range_lo, range_hi);
+    let l0 = mju_muscle_optimum_length(lengthrange.x, lengthrange.y, prm[0], prm[1]);
     // normalized length
-    let l = mju_muscle_norm_length(len, lr_lo, range_lo, l0);
-    // half-quadratic to (1 + lmax)/2, linear beyond
-    return -force * mju_muscle_bias_length(l, lmax, fpmax);
+    let l = mju_muscle_norm_length(len, lengthrange.x, prm[0], l0);
+    // half-quadratic to (1 + lmax)/2, linear beyond (lmax, fpmax)
+    return -prm[2] * mju_muscle_bias_length(l, prm[5], prm[7]);
+}
+
+// mujoco's lengthrange [m] of the parameters
+fn mju_muscle_lengthrange(p: Params) -> vec2<f32> {
+    return vec2<f32>(p.lengthrange_lo, p.lengthrange_lo + p.lengthrange_span);
+}
+
+// mujoco's gainprm (= biasprm) of the parameters (scale 0: the force f0 is given)
+fn mju_muscle_prm(p: Params) -> array<f32, 9> {
+    let range_hi = p.range_lo + p.range_span;
+    return array<f32, 9>(p.range_lo, range_hi, p.f0, 0.0, p.lmin, p.lmax, p.vmax, p.fpmax, p.fvmax);
 }
 
 // mju_muscleDynamicsTimescale: hard or quintic smooth switch
@@ -126,17 +141,16 @@ fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
 
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
     let act = x.x;
-    // mujoco's ranges
-    let lr_hi = p.lengthrange_lo + p.lengthrange_span;
-    let range_hi = p.range_lo + p.range_span;
-    // mujoco's gain and bias (negative)
+    // mujoco's lengthrange, gainprm = biasprm, gain and bias (negative)
+    let lr = mju_muscle_lengthrange(p);
+    let prm = mju_muscle_prm(p);
     let len = inp.length;
     let vel = inp.velocity;
-    let gain = mju_muscle_gain(len, vel, p.lengthrange_lo, lr_hi, p.range_lo, range_hi, p.f0, p.lmin, p.lmax, p.vmax, p.fvmax);
-    let bias = mju_muscle_bias(len, p.lengthrange_lo, lr_hi, p.range_lo, range_hi, p.f0, p.lmax, p.fpmax);
+    let gain = mju_muscle_gain(len, vel, lr, prm);
+    let bias = mju_muscle_bias(len, lr, prm);
     // normalised length, velocity and curves for the channels
-    let l0 = mju_muscle_optimum_length(p.lengthrange_lo, lr_hi, p.range_lo, range_hi);
-    let l = mju_muscle_norm_length(len, p.lengthrange_lo, p.range_lo, l0);
+    let l0 = mju_muscle_optimum_length(lr.x, lr.y, prm[0], prm[1]);
+    let l = mju_muscle_norm_length(len, lr.x, prm[0], l0);
     let v = mju_muscle_norm_velocity(vel, l0, p.vmax);
     let fl = mju_muscle_gain_length(l, p.lmin, p.lmax);
     let fv = mju_muscle_gain_velocity(v, p.fvmax);

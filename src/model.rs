@@ -556,6 +556,46 @@ impl std::fmt::Display for ModelId {
     }
 }
 
+/// The outputs of an OpenSim-style fiber muscle (DeGroote2016,
+/// Millard2012): the force `F_max f_T` \[N\] and the channels `[force,
+/// activation, l_M, v_M, F_max f_act, F_max f_pas, α, f_T]` of their cards,
+/// from `fiber = [l_M, v_M, f_act, f_pas, α, f_T]` (fiber length \[m\] and
+/// velocity [m/s], normalised active and passive fiber forces, pennation
+/// \[rad\], normalised tendon force).
+#[inline(always)]
+pub fn fiber_outputs<T: Real>(f_max: T, a: T, fiber: [T; 6], state: State<T>) -> Outputs<T> {
+    let [l_m, v_m, f_act, f_pas, alpha, f_t] = fiber;
+    let force = f_max * f_t;
+    Outputs {
+        force,
+        channels: [force, a, l_m, v_m, f_max * f_act, f_max * f_pas, alpha, f_t],
+        state,
+    }
+}
+
+/// A tendon state `x` (DeGroote2016's force, Millard2012's stretch) of a
+/// muscle whose `rigid_tendon` flag is below 0.5, and zero where the flag
+/// is set: the rigid tendon carries no state.
+#[inline(always)]
+pub fn unless_rigid<T: Real>(rigid_tendon: T, x: T) -> T {
+    T::select(x, T::zero(), rigid_tendon.cmp_ge(T::c(0.5)))
+}
+
+/// Bisection of `[lo, hi]` for the initial equilibria: `iters` halvings,
+/// each keeping the lower half where `above(mid)` (the midpoint lies above
+/// the root) and the upper half elsewhere, then the midpoint. Every lane
+/// takes the same number of halvings.
+#[inline(always)]
+pub fn bisect<T: Real>(mut lo: T, mut hi: T, iters: u32, above: impl Fn(T) -> T::Mask) -> T {
+    for _ in 0..iters {
+        let mid = T::c(0.5) * (lo + hi);
+        let up = above(mid);
+        hi = T::select(hi, mid, up);
+        lo = T::select(mid, lo, up);
+    }
+    T::c(0.5) * (lo + hi)
+}
+
 /// The muscle–tendon length at optimal fiber length \[m\] of OpenSim's
 /// muscles, what a relative length path is scaled by: the tendon at slack
 /// and the optimal fiber along it, `l_slack + l_opt cos(alpha_opt)`.

@@ -131,35 +131,39 @@ pub enum Path {
     },
 }
 
-/// One path shared by every muscle, or one path per muscle.
+/// One value shared by every muscle, or one per muscle: a [`PathSet`], a
+/// [`LoadSet`](crate::protocol::LoadSet).
 #[derive(Debug, Clone, PartialEq)]
-pub enum PathSet {
-    /// Every muscle follows the same path.
-    Shared(Path),
-    /// Muscle `i` follows path `i` (the length must equal the population size).
-    PerMuscle(Vec<Path>),
+pub enum Each<T> {
+    /// Every muscle has the same one.
+    Shared(T),
+    /// Muscle `i` has the `i`-th (the length must equal the population size).
+    PerMuscle(Vec<T>),
 }
 
-impl PathSet {
-    /// The path of muscle `i`.
-    pub fn get(&self, i: usize) -> &Path {
+impl<T> Each<T> {
+    /// The value of muscle `i`.
+    pub fn get(&self, i: usize) -> &T {
         match self {
-            PathSet::Shared(p) => p,
-            PathSet::PerMuscle(v) => &v[i],
+            Each::Shared(x) => x,
+            Each::PerMuscle(v) => &v[i],
         }
     }
-    /// Number of distinct paths.
+    /// Number of distinct values.
     pub fn len(&self) -> usize {
         match self {
-            PathSet::Shared(_) => 1,
-            PathSet::PerMuscle(v) => v.len(),
+            Each::Shared(_) => 1,
+            Each::PerMuscle(v) => v.len(),
         }
     }
-    /// True when no path is stored.
+    /// True when no value is stored.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
 }
+
+/// One path shared by every muscle, or one path per muscle.
+pub type PathSet = Each<Path>;
 
 /// What a number of a [`Path`] measures, which decides how [`Path::pack`]
 /// carries it onto the clock and whether [`Path::scaled`] scales it.

@@ -121,23 +121,7 @@ impl Load {
 }
 
 /// One load shared by every muscle, or one per muscle.
-#[derive(Debug, Clone, PartialEq)]
-pub enum LoadSet {
-    /// Every muscle carries the same load.
-    Shared(Load),
-    /// Muscle `i` carries load `i`.
-    PerMuscle(Vec<Load>),
-}
-
-impl LoadSet {
-    /// The load of muscle `i`.
-    pub fn get(&self, i: usize) -> &Load {
-        match self {
-            LoadSet::Shared(l) => l,
-            LoadSet::PerMuscle(v) => &v[i],
-        }
-    }
-}
+pub type LoadSet = crate::paths::Each<Load>;
 
 /// What to record besides the per-muscle summaries.
 #[derive(Debug, Clone, PartialEq, Default)]

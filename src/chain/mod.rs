@@ -638,39 +638,68 @@ pub fn chain_f_isom<T: Real>(l_rel: T, dw_asc: T, nu_asc: T, dw_des: T, nu_des: 
     (f, df)
 }
 
+/// Hill constants `(A_rel, B_rel)` \[1\], [1/s] of the CE at `qf = q F_isom`
+/// and velocity `v` [m/s]: the concentric ones, Haeufle's eccentric ones
+/// (doi:10.1016/j.jbiomech.2013.12.007) where `v > 0`.
+#[inline(always)]
+pub fn chain_hill_consts<T: Real>(c: &ChainConsts<T>, qf: T, v: T) -> (T, T) {
+    let a_ecc = -c.f_ecc * qf;
+    let b_ecc = (qf * (T::one() - c.f_ecc) / chain_guard(qf + c.a_rel) * c.b_rel / c.s_ecc)
+        .min(-T::c(TINY));
+    let ecc = v > T::zero();
+    (
+        T::select(c.a_rel, a_ecc, ecc),
+        T::select(c.b_rel, b_ecc, ecc),
+    )
+}
+
+/// The hyperbola `F = F_max ((qf + A)/(1 − v/(l_opt B)) − A)` \[N\] at
+/// `qf`, its length slope `dqf` [1/m] and velocity `v` [m/s]:
+/// `[F, dF/dl, dF/dv]`.
+#[inline(always)]
+pub fn chain_hyperbola<T: Real>(c: &ChainConsts<T>, qf: T, dqf: T, v: T) -> [T; 3] {
+    let (a, b) = chain_hill_consts(c, qf, v);
+    let lb = c.l_opt * b;
+    let u = chain_guard(T::one() - v / lb);
+    let num = qf + a;
+    [
+        c.f_max * (num / u - a),
+        c.f_max * dqf / u,
+        c.f_max * num / (u * u * lb),
+    ]
+}
+
+/// The force-velocity relation linearised at `v = 0`:
+/// `F = F_max (qf + (qf + A) v/(l_opt B))` \[N\], `[F, dF/dl, dF/dv]`.
+#[inline(always)]
+pub fn chain_linearised<T: Real>(c: &ChainConsts<T>, qf: T, dqf: T, v: T) -> [T; 3] {
+    let lb0 = c.l_opt * c.b_rel;
+    let f = c.f_max * (qf + (qf + c.a_rel) * v / lb0);
+    [
+        f,
+        c.f_max * dqf * (T::one() + v / lb0),
+        c.f_max * (qf + c.a_rel) / lb0,
+    ]
+}
+
 /// CE force \[N\] of length deviation `d` \[m\] and velocity `v` [m/s], with
-/// dF/dl [N/m] and dF/dv [N s/m]: `[F, dF/dl, dF/dv]`.
+/// dF/dl [N/m] and dF/dv [N s/m]: `[F, dF/dl, dF/dv]`, from the hyperbola
+/// or (`fv_linear`) its linearisation.
 #[inline(always)]
 pub fn chain_ce_force<T: Real>(c: &ChainConsts<T>, d: T, v: T) -> [T; 3] {
-    let one = T::one();
-    let (fi, dfi) = chain_f_isom(one + d / c.l_opt, c.dw_asc, c.nu_asc, c.dw_des, c.nu_des);
+    let (fi, dfi) = chain_f_isom(
+        T::one() + d / c.l_opt,
+        c.dw_asc,
+        c.nu_asc,
+        c.dw_des,
+        c.nu_des,
+    );
     let qf = c.q * fi;
     let dqf = c.q * dfi / c.l_opt;
-    // eccentric constants (haeufle 2014), concentric ones below v = 0
-    let a_ecc = -c.f_ecc * qf;
-    let b_ecc =
-        (qf * (one - c.f_ecc) / chain_guard(qf + c.a_rel) * c.b_rel / c.s_ecc).min(-T::c(TINY));
-    let ecc = v > T::zero();
-    let a = T::select(c.a_rel, a_ecc, ecc);
-    let b = T::select(c.b_rel, b_ecc, ecc);
-    // hyperbola: F = F_max ((qf + A)/(1 - v/(l_opt B)) - A)
-    let lb = c.l_opt * b;
-    let u = chain_guard(one - v / lb);
-    let num = qf + a;
-    let f_h = c.f_max * (num / u - a);
-    let dl_h = c.f_max * dqf / u;
-    let dv_h = c.f_max * num / (u * u * lb);
-    // linearised at v = 0: F = F0 + (F0 + A) v / B
-    let lb0 = c.l_opt * c.b_rel;
-    let f_l = c.f_max * (qf + (qf + c.a_rel) * v / lb0);
-    let dl_l = c.f_max * dqf * (one + v / lb0);
-    let dv_l = c.f_max * (qf + c.a_rel) / lb0;
-    let lin = c.fv_linear > T::c(0.5);
-    [
-        T::select(f_h, f_l, lin),
-        T::select(dl_h, dl_l, lin),
-        T::select(dv_h, dv_l, lin),
-    ]
+    let hyp = chain_hyperbola(c, qf, dqf, v);
+    let lin = chain_linearised(c, qf, dqf, v);
+    let linear = c.fv_linear > T::c(0.5);
+    std::array::from_fn(|k| T::select(hyp[k], lin[k], linear))
 }
 
 /// Evaluates the chain at the state in `td`, `tw`: forces and their slopes
@@ -697,13 +726,20 @@ pub fn chain_eval<T: Real>(c: &ChainConsts<T>, s: &mut ChainWork<T>) {
     }
 }
 
+/// The step's scales `(γ h, γ h/m)` that the factorisation and the solve of
+/// `I − γ h J` share.
+#[inline(always)]
+pub fn chain_step_scales<T: Real>(c: &ChainConsts<T>, h: T) -> (T, T) {
+    let gh = T::c(ROS2_GAMMA) * h;
+    (gh, gh / chain_guard(c.m))
+}
+
 /// Factorises `I − γ h J` from the slopes in `kap`, `del`: the velocity
 /// Schur complement `I + (γ h/m) Dᵀ diag(del + γ h kap) D` is tridiagonal.
 #[inline(always)]
 pub fn chain_factor<T: Real>(c: &ChainConsts<T>, s: &mut ChainWork<T>, h: T) {
     let n = c.n;
-    let gh = T::c(ROS2_GAMMA) * h;
-    let sm = gh / chain_guard(c.m);
+    let (gh, sm) = chain_step_scales(c, h);
     // coefficients of the weighted laplacian
     for k in 0..n {
         s.sk[k] = s.kap[k];
@@ -726,8 +762,7 @@ pub fn chain_factor<T: Real>(c: &ChainConsts<T>, s: &mut ChainWork<T>, h: T) {
 #[inline(always)]
 pub fn chain_solve<T: Real>(c: &ChainConsts<T>, s: &mut ChainWork<T>, h: T) {
     let n = c.n;
-    let gh = T::c(ROS2_GAMMA) * h;
-    let sm = gh / chain_guard(c.m);
+    let (gh, sm) = chain_step_scales(c, h);
     // reduced right-hand side: rw - (γh/m) Dᵀ(kap rd)
     for j in 0..n {
         let g_next = if j + 1 < n {

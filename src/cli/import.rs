@@ -76,6 +76,11 @@ fn model_part(name: &str) -> String {
     }
 }
 
+/// The first line of an import's table: `SOURCE: [model `NAME`, ]COUNTS`.
+fn header(source: &str, model_name: &str, counts: String) -> String {
+    format!("{source}: {}{counts}\n", model_part(model_name))
+}
+
 /// Notes numbered in order of first use, so that a note shared by several
 /// muscles is printed once below the table.
 #[derive(Default)]
@@ -165,14 +170,12 @@ fn render(head: &[&str], rows: &[Vec<String>]) -> String {
 
 /// The table `hillbatch import` prints, with numbered notes below it.
 fn table(imp: &OsimImport) -> String {
-    let mut o = String::new();
-    let model = model_part(&imp.model_name);
-    o.push_str(&format!(
-        "{}: {model}{} muscle(s) imported, {} skipped\n",
-        imp.source,
+    let counts = format!(
+        "{} muscle(s) imported, {} skipped",
         imp.muscles.len(),
         imp.skipped.len()
-    ));
+    );
+    let mut o = header(&imp.source, &imp.model_name, counts);
     let mut notes = Notes::default();
     let mut rows = Vec::new();
     for m in &imp.muscles {
@@ -242,18 +245,17 @@ fn mjcf(a: &Args) -> Result<()> {
         }
         return Ok(());
     }
-    let mut o = String::new();
-    let model = model_part(&imp.model_name);
-    o.push_str(&format!(
-        "{}: {model}{} muscle actuator(s) imported (model mujoco), {} other actuator(s) skipped{}\n",
-        imp.source,
+    let compiled = imp
+        .compiled
+        .as_ref()
+        .map(|c| format!("; compiled model: {c}"));
+    let counts = format!(
+        "{} muscle actuator(s) imported (model mujoco), {} other actuator(s) skipped{}",
         imp.muscles.len(),
         imp.skipped.len(),
-        imp.compiled
-            .as_ref()
-            .map(|c| format!("; compiled model: {c}"))
-            .unwrap_or_default()
-    ));
+        compiled.unwrap_or_default()
+    );
+    let mut o = header(&imp.source, &imp.model_name, counts);
     let mut notes = Notes::default();
     let mut rows = Vec::new();
     for m in &imp.muscles {

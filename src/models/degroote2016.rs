@@ -429,36 +429,16 @@ impl<T: Real> Evaluation<T> for DeGrooteStage<T> {
         [a_dot, self.ev.f_t_dot, zero, zero]
     }
 
-    /// The force: the compliant tendon's is its clamped state (the fiber
-    /// solve's `f_t` there), the rigid tendon's the fiber force along it.
-    #[inline(always)]
-    fn force(&self) -> T {
-        self.p.f_max * self.ev.f_t
-    }
-
+    /// The outputs (and so the force): the compliant tendon's force is its
+    /// clamped state (the fiber solve's `f_t` there), the rigid tendon's the
+    /// fiber force along it.
     #[inline(always)]
     fn outputs(&self) -> Outputs<T> {
         let (p, ev, x) = (&self.p, &self.ev, &self.x);
-        let zero = T::zero();
-        let a = x[0];
         let rigid = p.rigid_tendon.cmp_ge(T::c(0.5));
-        // forces in newtons
-        let force = p.f_max * ev.f_t;
         let ft_pub = T::select(x[1], ev.f_t, rigid);
-        Outputs {
-            force,
-            channels: [
-                force,
-                a,
-                ev.l_m,
-                ev.v_m,
-                p.f_max * ev.f_act,
-                p.f_max * ev.f_pas,
-                ev.alpha,
-                ev.f_t,
-            ],
-            state: [a, ft_pub, zero, zero],
-        }
+        let fiber = [ev.l_m, ev.v_m, ev.f_act, ev.f_pas, ev.alpha, ev.f_t];
+        fiber_outputs(p.f_max, x[0], fiber, [x[0], ft_pub, T::zero(), T::zero()])
     }
 
     /// The compliant fiber velocity solve on its ±v_max bound.
@@ -477,10 +457,9 @@ impl Model for DeGroote2016 {
         let q = Params::from_slice(p);
         let zero = T::zero();
         let one = T::one();
-        let rigid = q.rigid_tendon.cmp_ge(T::c(0.5));
         if let Some(g) = given {
             // given (a, f_t); the rigid tendon carries no force state
-            let ft = T::select(g[1].clampr(T::c(FT_MIN), T::c(FT_MAX)), zero, rigid);
+            let ft = unless_rigid(q.rigid_tendon, g[1].clampr(T::c(FT_MIN), T::c(FT_MAX)));
             return [g[0].clampr(zero, one), ft, zero, zero];
         }
         // steady activation for the excitation at t = 0
@@ -495,8 +474,7 @@ impl Model for DeGroote2016 {
             lo = T::select(lo, mid, r.cmp_le(zero));
             hi = T::select(hi, mid, r.cmp_gt(zero));
         }
-        let ft = T::select(T::c(0.5) * (lo + hi), zero, rigid);
-        [a, ft, zero, zero]
+        [a, unless_rigid(q.rigid_tendon, T::c(0.5) * (lo + hi)), zero, zero]
     }
     #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> DeGrooteStage<T> {

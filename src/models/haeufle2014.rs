@@ -217,33 +217,28 @@ pub fn haeufle_branch_velocity<T: Real>(
 }
 
 /// CE velocity `v_CE` [m/s] and the Hill constants `(A_rel, B_rel)` it was
-/// found with: the concentric root, and the eccentric one where that is > 0.
+/// found with: the concentric root, and the eccentric one where that is > 0,
+/// for the Hill constants `ab` of the activation and length.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 pub fn haeufle_ce_velocity<T: Real>(
+    p: &Params<T>,
     f_see: T,
     f_pee: T,
     q_fisom: T,
-    a_rel: T,
-    b_rel: T,
-    l_opt: T,
-    f_max: T,
-    d_semax: T,
-    r_se: T,
+    ab: (T, T),
     v_m: T,
-    s_ecc: T,
-    f_ecc: T,
 ) -> (T, T, T) {
     let one = T::one();
+    let (a_rel, b_rel) = ab;
+    let d_semax = haeufle_d_semax(p.f_max, p.l_opt, p.a_rel0, p.b_rel0, p.d_se);
+    let root = |a: T, b: T, s: T| {
+        haeufle_branch_velocity(f_see, f_pee, q_fisom, a, b, p.l_opt, p.f_max, d_semax, p.r_se, v_m, s)
+    };
     // concentric hyperbola, -sqrt root
-    let v_con = haeufle_branch_velocity(
-        f_see, f_pee, q_fisom, a_rel, b_rel, l_opt, f_max, d_semax, r_se, v_m, -one,
-    );
+    let v_con = root(a_rel, b_rel, -one);
     // eccentric hyperbola, +sqrt root
-    let (a_ecc, b_ecc) = haeufle_ecc_arel_brel(q_fisom, a_rel, b_rel, s_ecc, f_ecc);
-    let v_ecc = haeufle_branch_velocity(
-        f_see, f_pee, q_fisom, a_ecc, b_ecc, l_opt, f_max, d_semax, r_se, v_m, one,
-    );
+    let (a_ecc, b_ecc) = haeufle_ecc_arel_brel(q_fisom, a_rel, b_rel, p.s_ecc, p.f_ecc);
+    let v_ecc = root(a_ecc, b_ecc, one);
     let ecc = v_con.cmp_gt(T::zero());
     (
         T::select(v_con, v_ecc, ecc),
@@ -316,12 +311,10 @@ pub fn haeufle_mechanics<T: Real>(p: &[T], l_ce: T, gamma: T, l_mtu: T, v_m: T) 
     let (l_rel, q, f_isom, f_pee, f_see) = static_forces(&p, l_ce, gamma, l_mtu);
     let q_fisom = q * f_isom;
     // ce velocity from the force balance
-    let (a_rel, b_rel) = haeufle_arel_brel(l_rel, f_isom, q, p.a_rel0, p.b_rel0);
-    let d_semax = haeufle_d_semax(p.f_max, p.l_opt, p.a_rel0, p.b_rel0, p.d_se);
-    let (v_ce, a_used, b_used) = haeufle_ce_velocity(
-        f_see, f_pee, q_fisom, a_rel, b_rel, p.l_opt, p.f_max, d_semax, p.r_se, v_m, p.s_ecc, p.f_ecc,
-    );
+    let ab = haeufle_arel_brel(l_rel, f_isom, q, p.a_rel0, p.b_rel0);
+    let (v_ce, a_used, b_used) = haeufle_ce_velocity(&p, f_see, f_pee, q_fisom, ab, v_m);
     // ce and damper forces
+    let d_semax = haeufle_d_semax(p.f_max, p.l_opt, p.a_rel0, p.b_rel0, p.d_se);
     let f_ce = haeufle_f_ce(q_fisom, a_used, b_used, p.l_opt, p.f_max, v_ce);
     let f_sde = haeufle_f_sde(d_semax, p.r_se, f_ce, f_pee, p.f_max, v_m, v_ce);
     HaeufleMech {
@@ -427,16 +420,11 @@ impl Model for Haeufle2014 {
         // steady hatze state for the excitation at t = 0
         let gamma = inp.drive.clampr(zero, T::one());
         // static equilibrium by bisection on [0, L - l_see0]
-        let mut lo = zero;
-        let mut hi = (inp.length - l_see0).max(zero);
-        for _ in 0..INIT_ITERS {
-            let mid = T::c(0.5) * (lo + hi);
-            let g = haeufle_static_residual(p, mid, gamma, inp.length);
-            let below = g.cmp_gt(zero);
-            lo = T::select(lo, mid, below);
-            hi = T::select(mid, hi, below);
-        }
-        [T::c(0.5) * (lo + hi), gamma, zero, zero]
+        let hi = (inp.length - l_see0).max(zero);
+        let l_ce = bisect(zero, hi, INIT_ITERS, |mid| {
+            !haeufle_static_residual(p, mid, gamma, inp.length).cmp_gt(zero)
+        });
+        [l_ce, gamma, zero, zero]
     }
     #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> HaeufleStage<T> {

@@ -119,25 +119,39 @@ pub struct HillOut<T> {
     pub pole: T,
 }
 
+/// The contractile element at length `l` \[m\], velocity `v` [m/s] and
+/// activation `a` \[1\] of a muscle of maximum force `f_max` \[N\], at full
+/// tone: `(F_CE [N], f_L, f_H, v_r)`.
+#[inline(always)]
+pub fn lifemod_ce_force<T: Real>(p: &Params<T>, f_max: T, l: T, v: T, a: T) -> (T, T, T, T) {
+    let l_ref = lifemod_sarcomere_length(p.l_rest, p.s_ref, p.s_rest);
+    let v_r = v / p.v_max;
+    let f_l = lifemod_f_l(l / l_ref, p.s_k);
+    let f_h = lifemod_f_h(v_r, p.ce_sh, p.ce_shl, p.ce_ml);
+    (a * f_max * f_h * f_l, f_l, f_h, v_r)
+}
+
+/// The passive element at length `l` \[m\], at full tone:
+/// `(F_PE [N], strain ε [1])`.
+#[inline(always)]
+pub fn lifemod_pe_force<T: Real>(p: &Params<T>, l: T) -> (T, T) {
+    let l_free = lifemod_sarcomere_length(p.l_rest, p.s_free, p.s_rest);
+    let strain = lifemod_strain(l, l_free);
+    (lifemod_passive_stress(strain, p.k, p.asym) * p.pcsa, strain)
+}
+
 /// The open-loop Hill muscle (parameters in the order of the Hill
-/// parameters of the card `src/models/lifemod_common.toml`) at length `l` \[m\], velocity `v` [m/s] and activation `a` \[1\].
+/// parameters of the card `src/models/lifemod_common.toml`) at length `l`
+/// \[m\], velocity `v` [m/s] and activation `a` \[1\]: the elements scaled
+/// by the tone, the force held at the pole.
 #[inline(always)]
 pub fn lifemod_hill_forces<T: Real>(p: &[T], l: T, v: T, a: T) -> HillOut<T> {
     let p = Params::from_slice(p);
-    // maximum force and the two reference lengths
     let f_max = lifemod_f_max(p.sigma_max, p.pcsa);
-    let l_free = lifemod_sarcomere_length(p.l_rest, p.s_free, p.s_rest);
-    let l_ref = lifemod_sarcomere_length(p.l_rest, p.s_ref, p.s_rest);
-    // contractile element
-    let l_r = l / l_ref;
-    let v_r = v / p.v_max;
-    let f_l = lifemod_f_l(l_r, p.s_k);
-    let f_h = lifemod_f_h(v_r, p.ce_sh, p.ce_shl, p.ce_ml);
-    let f_ce = a * f_max * f_h * f_l;
-    // passive element, with the pole flagged
-    let strain = lifemod_strain(l, l_free);
+    // contractile and passive elements, with the pole flagged
+    let (f_ce, f_l, f_h, v_r) = lifemod_ce_force(&p, f_max, l, v, a);
+    let (f_pe, strain) = lifemod_pe_force(&p, l);
     let pole = lifemod_in_pole(strain, p.asym);
-    let f_pe = lifemod_passive_stress(strain, p.k, p.asym) * p.pcsa;
     let tone = p.tone;
     let force = T::select(
         tone * (f_ce + f_pe),

@@ -102,6 +102,21 @@ pub fn martins_damper<T: Real>(l_dot: T, k_d: T, alpha_d: T) -> T {
     )
 }
 
+/// The CE–SE force balance at musculotendon length `len` \[m\] and
+/// velocity `vel` [m/s], activation `a` and series stretch `e_se`:
+/// `[λ_f, λ_CE, f_SE(e_SE), a f_L(λ_CE), λ̇_CE]` (what the derivative and
+/// the outputs share).
+#[inline(always)]
+pub fn martins_balance<T: Real>(p: &Params<T>, len: T, vel: T, a: T, e_se: T) -> [T; 5] {
+    // strains
+    let lam_f = len / p.l0;
+    let lam_ce = lam_f - e_se;
+    // CE rate from the CE–SE force balance
+    let f_se_n = martins_fse(e_se);
+    let af_l = a * martins_fl(lam_ce);
+    [lam_f, lam_ce, f_se_n, af_l, martins_ce_rate(f_se_n, af_l, e_se, vel / p.l0)]
+}
+
 /// Martins1998 at one instant: the strains, the series force and the CE
 /// rate its force balance gives (what the derivative and the outputs share).
 #[derive(Debug, Clone, Copy)]
@@ -192,30 +207,19 @@ impl Model for Martins1998 {
         let a = num / den;
         // isometric equilibrium f_SE(e) = a f_L(λ_f − e) by bisection on [0, e_hi]
         let lam_f = inp.length / p.l0;
-        let mut lo = zero;
-        let mut hi = (T::one() + T::c(10.0) * a).ln() / T::c(100.0);
-        for _ in 0..INIT_ITERS {
-            let mid = T::c(0.5) * (lo + hi);
-            let g = martins_fse(mid) - a * martins_fl(lam_f - mid);
-            let above = g.cmp_gt(zero);
-            hi = T::select(hi, mid, above);
-            lo = T::select(mid, lo, above);
-        }
-        [a, T::c(0.5) * (lo + hi), zero, zero]
+        let hi = (T::one() + T::c(10.0) * a).ln() / T::c(100.0);
+        let e_se = bisect(zero, hi, INIT_ITERS, |mid| {
+            (martins_fse(mid) - a * martins_fl(lam_f - mid)).cmp_gt(zero)
+        });
+        [a, e_se, zero, zero]
     }
     #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> MartinsEval<T> {
         let At { p, inp, x, .. } = at;
         let p = Params::from_slice(p);
-        let (a, e_se) = (x[0], x[1]);
-        // strains
-        let lam_f = inp.length / p.l0;
-        let lam_f_dot = inp.velocity / p.l0;
-        let lam_ce = lam_f - e_se;
-        // CE rate from the CE–SE force balance
-        let f_se_n = martins_fse(e_se);
-        let af_l = a * martins_fl(lam_ce);
-        let lam_ce_dot = martins_ce_rate(f_se_n, af_l, e_se, lam_f_dot);
+        let a = x[0];
+        let [lam_f, lam_ce, f_se_n, af_l, lam_ce_dot] =
+            martins_balance(&p, inp.length, inp.velocity, a, x[1]);
         MartinsEval {
             p,
             inp: *inp,

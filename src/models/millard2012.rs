@@ -123,6 +123,22 @@ pub struct MillardCurve<T> {
     pub n: usize,
 }
 
+impl<T: Copy> MillardCurve<T> {
+    /// The curve of the `N` knots `x`, `y`, `d` (2 ≤ N ≤ 6) and the corners'
+    /// curviness `c`, the arrays padded with the last knot.
+    #[inline(always)]
+    pub fn knots<const N: usize>(x: [T; N], y: [T; N], d: [T; N], c: [T; 5]) -> Self {
+        let pad = |v: [T; N]| std::array::from_fn(|k| v[k.min(N - 1)]);
+        MillardCurve {
+            x: pad(x),
+            y: pad(y),
+            d: pad(d),
+            c,
+            n: N,
+        }
+    }
+}
+
 /// The six control points of one quintic Bézier corner, in x and in y.
 #[derive(Debug, Clone, Copy)]
 pub struct MillardCorner<T> {
@@ -283,13 +299,12 @@ pub fn millard_afl_curve<T: Real>(x0: T, x1: T, x3: T, dydx: T, ylow: T) -> Mill
     let x23 = (x2 + x_delta) + half * (x3 - (x2 + x_delta));
     let y23 = y2 + half * (y3 - y2);
     let dydx23 = (y3 - y2) / ((x3 - x_delta) - (x2 + x_delta));
-    MillardCurve {
-        x: [x0, x01, x1s, x2, x23, x3],
-        y: [ylow, y01, y1s, y2, y23, ylow],
-        d: [zero, dydx01, dydx, zero, dydx23, zero],
-        c: [c, c, c, c, c],
-        n: 6,
-    }
+    MillardCurve::knots(
+        [x0, x01, x1s, x2, x23, x3],
+        [ylow, y01, y1s, y2, y23, ylow],
+        [zero, dydx01, dydx, zero, dydx23, zero],
+        [c; 5],
+    )
 }
 
 /// Force-velocity knots (`createFiberForceVelocityCurve`; the same knots
@@ -316,13 +331,12 @@ pub fn millard_fv_curve<T: Real>(
     let x_near_e = T::c(0.9);
     let y_near_e = ye + half * dydx_near_e * (x_near_e - xe) + half * dydx_e * (x_near_e - xe);
     let z = T::zero();
-    MillardCurve {
-        x: [xc, x_near_c, z, x_near_e, xe, xe],
-        y: [yc, y_near_c, T::one(), y_near_e, ye, ye],
-        d: [dydx_c, dydx_near_c, dydx_iso, dydx_near_e, dydx_e, dydx_e],
-        c: [cc, cc, ce, ce, ce],
-        n: 5,
-    }
+    MillardCurve::knots(
+        [xc, x_near_c, z, x_near_e, xe],
+        [yc, y_near_c, T::one(), y_near_e, ye],
+        [dydx_c, dydx_near_c, dydx_iso, dydx_near_e, dydx_e],
+        [cc, cc, ce, ce, ce],
+    )
 }
 
 /// Passive fiber force-length knots (`createFiberForceLengthCurve`).
@@ -342,13 +356,12 @@ pub fn millard_fpe_curve<T: Real>(
     let x_low = x_zero + delta_x;
     let x_foot = x_zero + T::c(0.5) * (x_low - x_zero);
     let y_low = k_low * (x_low - x_foot);
-    MillardCurve {
-        x: [x_zero, x_low, x_iso, x_iso, x_iso, x_iso],
-        y: [T::zero(), y_low, one, one, one, one],
-        d: [T::zero(), k_low, k_iso, k_iso, k_iso, k_iso],
-        c: [c, c, c, c, c],
-        n: 3,
-    }
+    MillardCurve::knots(
+        [x_zero, x_low, x_iso],
+        [T::zero(), y_low, one],
+        [T::zero(), k_low, k_iso],
+        [c; 5],
+    )
 }
 
 /// Tendon force-length knots in `l_T/l_slack` (`createTendonForceLengthCurve`).
@@ -365,13 +378,12 @@ pub fn millard_tfl_curve<T: Real>(e_iso: T, k_iso: T, f_toe: T, curv: T) -> Mill
     let dydx_toe_mid = y_toe_mid / (x_toe_mid - x_foot);
     let x_toe_ctrl = x_foot + T::c(0.5) * (x_toe_mid - x_foot);
     let y_toe_ctrl = dydx_toe_mid * (x_toe_ctrl - x_foot);
-    MillardCurve {
-        x: [one, x_toe_ctrl, x_toe, x_toe, x_toe, x_toe],
-        y: [zero, y_toe_ctrl, f_toe, f_toe, f_toe, f_toe],
-        d: [zero, dydx_toe_mid, k_iso, k_iso, k_iso, k_iso],
-        c: [c, c, c, c, c],
-        n: 3,
-    }
+    MillardCurve::knots(
+        [one, x_toe_ctrl, x_toe],
+        [zero, y_toe_ctrl, f_toe],
+        [zero, dydx_toe_mid, k_iso],
+        [c; 5],
+    )
 }
 
 /// The muscle's curves as its mode makes them.
@@ -698,34 +710,14 @@ impl<T: Real> Evaluation<T> for MillardStage<T> {
         [a_dot, self.ev.d_dot, zero, zero]
     }
 
-    /// The tendon force.
-    #[inline(always)]
-    fn force(&self) -> T {
-        self.p.f_max * self.ev.f_t
-    }
-
+    /// The outputs (and so the force, the tendon's), at the activation
+    /// clamped to `[a_min, 1]`.
     #[inline(always)]
     fn outputs(&self) -> Outputs<T> {
         let (p, x, ev) = (&self.p, &self.x, &self.ev);
-        let f_max = p.f_max;
-        let zero = T::zero();
         let ac = x[0].clampr(p.a_min, T::one());
-        // forces in newtons
-        let force = f_max * ev.f_t;
-        Outputs {
-            force,
-            channels: [
-                force,
-                ac,
-                ev.l_m,
-                ev.v_m,
-                f_max * ev.f_act,
-                f_max * ev.f_pas,
-                ev.alpha,
-                ev.f_t,
-            ],
-            state: [x[0], ev.l_m, zero, zero],
-        }
+        let fiber = [ev.l_m, ev.v_m, ev.f_act, ev.f_pas, ev.alpha, ev.f_t];
+        fiber_outputs(p.f_max, ac, fiber, [x[0], ev.l_m, T::zero(), T::zero()])
     }
 }
 
@@ -738,17 +730,16 @@ impl Model for Millard2012 {
         let q = Params::from_slice(p);
         let zero = T::zero();
         let one = T::one();
-        let rigid = q.rigid_tendon.cmp_ge(T::c(0.5));
         if let Some(g) = given {
             // given (a, l_fiber), both clamped as OpenSim's setters do
             let a = g[0].clampr(q.a_min, one);
-            let d = T::select(millard_stretch_of(p, inp.length, g[1]), zero, rigid);
+            let d = unless_rigid(q.rigid_tendon, millard_stretch_of(p, inp.length, g[1]));
             return [a, d, zero, zero];
         }
         // activation steady for u(0), then the static fiber equilibrium
         let a = inp.drive.clampr(q.a_min, one);
         let l_m = millard_equilibrium(p, inp.length, a);
-        let d = T::select(millard_stretch_of(p, inp.length, l_m), zero, rigid);
+        let d = unless_rigid(q.rigid_tendon, millard_stretch_of(p, inp.length, l_m));
         [a, d, zero, zero]
     }
     fn eval<'a, T: Real>(at: At<'a, T>) -> MillardStage<T> {

@@ -197,26 +197,19 @@ pub fn mju_muscle_norm_velocity<T: Real>(vel: T, l0: T, vmax: T) -> T {
     vel / (l0 * vmax).max(T::c(MJ_MINVAL))
 }
 
-/// `mju_muscleGain`: `−force FL(L) FV(V)` \[N\] (negative: MuJoCo's sign).
-#[allow(clippy::too_many_arguments)]
+/// `mju_muscleGain`: `−force FL(L) FV(V)` \[N\] (negative: MuJoCo's sign)
+/// at length `len` \[m\] and velocity `vel` [m/s], with MuJoCo's
+/// `lengthrange` \[m\] and `gainprm` layout `prm = [range0, range1, force,
+/// scale, lmin, lmax, vmax, fpmax, fvmax]` (`force` resolved here: `scale`
+/// is not read).
 #[inline(always)]
-pub fn mju_muscle_gain<T: Real>(
-    len: T,
-    vel: T,
-    lr_lo: T,
-    lr_hi: T,
-    range_lo: T,
-    range_hi: T,
-    force: T,
-    lmin: T,
-    lmax: T,
-    vmax: T,
-    fvmax: T,
-) -> T {
+pub fn mju_muscle_gain<T: Real>(len: T, vel: T, lengthrange: [T; 2], prm: [T; 9]) -> T {
+    // unpack parameters
+    let (range, force, lmin, lmax, vmax, fvmax) = ([prm[0], prm[1]], prm[2], prm[4], prm[5], prm[6], prm[8]);
     // optimum length
-    let l0 = mju_muscle_optimum_length(lr_lo, lr_hi, range_lo, range_hi);
+    let l0 = mju_muscle_optimum_length(lengthrange[0], lengthrange[1], range[0], range[1]);
     // normalized length and velocity
-    let l = mju_muscle_norm_length(len, lr_lo, range_lo, l0);
+    let l = mju_muscle_norm_length(len, lengthrange[0], range[0], l0);
     let v = mju_muscle_norm_velocity(vel, l0, vmax);
     // length and velocity curves
     let fl = mju_muscle_gain_length(l, lmin, lmax);
@@ -225,25 +218,32 @@ pub fn mju_muscle_gain<T: Real>(
     -force * fl * fv
 }
 
-/// `mju_muscleBias`: `−force FP(L)` \[N\] (negative: MuJoCo's sign).
-#[allow(clippy::too_many_arguments)]
+/// `mju_muscleBias`: `−force FP(L)` \[N\] (negative: MuJoCo's sign), with
+/// `biasprm` in the layout of [`mju_muscle_gain`]'s `prm`.
 #[inline(always)]
-pub fn mju_muscle_bias<T: Real>(
-    len: T,
-    lr_lo: T,
-    lr_hi: T,
-    range_lo: T,
-    range_hi: T,
-    force: T,
-    lmax: T,
-    fpmax: T,
-) -> T {
+pub fn mju_muscle_bias<T: Real>(len: T, lengthrange: [T; 2], prm: [T; 9]) -> T {
+    // unpack parameters
+    let (range, force, lmax, fpmax) = ([prm[0], prm[1]], prm[2], prm[5], prm[7]);
     // optimum length
-    let l0 = mju_muscle_optimum_length(lr_lo, lr_hi, range_lo, range_hi);
+    let l0 = mju_muscle_optimum_length(lengthrange[0], lengthrange[1], range[0], range[1]);
     // normalized length
-    let l = mju_muscle_norm_length(len, lr_lo, range_lo, l0);
+    let l = mju_muscle_norm_length(len, lengthrange[0], range[0], l0);
     // half-quadratic to (1 + lmax)/2, linear beyond
     -force * mju_muscle_bias_length(l, lmax, fpmax)
+}
+
+/// MuJoCo's `lengthrange` \[m\] of the parameters.
+#[inline(always)]
+pub fn mju_muscle_lengthrange<T: Real>(p: &Params<T>) -> [T; 2] {
+    [p.lengthrange_lo, p.lengthrange_lo + p.lengthrange_span]
+}
+
+/// MuJoCo's `gainprm` (= `biasprm`) of the parameters (`scale` 0: the
+/// force `F0` is given).
+#[inline(always)]
+pub fn mju_muscle_prm<T: Real>(p: &Params<T>) -> [T; 9] {
+    let range_hi = p.range_lo + p.range_span;
+    [p.range_lo, range_hi, p.f0, T::zero(), p.lmin, p.lmax, p.vmax, p.fpmax, p.fvmax]
 }
 
 /// `mju_muscleDynamicsTimescale`: `tau_act` if `dctrl > 0` else
@@ -304,34 +304,10 @@ impl<T: Real> MujocoEval<T> {
     /// velocity.
     #[inline(always)]
     fn gain_bias(&self) -> (T, T) {
-        let p = &self.p;
-        // mujoco's ranges
-        let lr_hi = p.lengthrange_lo + p.lengthrange_span;
-        let range_hi = p.range_lo + p.range_span;
+        let (lengthrange, prm) = (mju_muscle_lengthrange(&self.p), mju_muscle_prm(&self.p));
         let (len, vel) = (self.inp.length, self.inp.velocity);
-        let gain = mju_muscle_gain(
-            len,
-            vel,
-            p.lengthrange_lo,
-            lr_hi,
-            p.range_lo,
-            range_hi,
-            p.f0,
-            p.lmin,
-            p.lmax,
-            p.vmax,
-            p.fvmax,
-        );
-        let bias = mju_muscle_bias(
-            len,
-            p.lengthrange_lo,
-            lr_hi,
-            p.range_lo,
-            range_hi,
-            p.f0,
-            p.lmax,
-            p.fpmax,
-        );
+        let gain = mju_muscle_gain(len, vel, lengthrange, prm);
+        let bias = mju_muscle_bias(len, lengthrange, prm);
         (gain, bias)
     }
 }
@@ -362,10 +338,9 @@ impl<T: Real> Evaluation<T> for MujocoEval<T> {
         // mujoco's gain and bias (negative)
         let (gain, bias) = self.gain_bias();
         // normalised length, velocity and curves for the channels
-        let lr_hi = p.lengthrange_lo + p.lengthrange_span;
-        let range_hi = p.range_lo + p.range_span;
-        let l0 = mju_muscle_optimum_length(p.lengthrange_lo, lr_hi, p.range_lo, range_hi);
-        let l = mju_muscle_norm_length(self.inp.length, p.lengthrange_lo, p.range_lo, l0);
+        let (lr, prm) = (mju_muscle_lengthrange(p), mju_muscle_prm(p));
+        let l0 = mju_muscle_optimum_length(lr[0], lr[1], prm[0], prm[1]);
+        let l = mju_muscle_norm_length(self.inp.length, lr[0], prm[0], l0);
         let v = mju_muscle_norm_velocity(self.inp.velocity, l0, p.vmax);
         let fl = mju_muscle_gain_length(l, p.lmin, p.lmax);
         let fv = mju_muscle_gain_velocity(v, p.fvmax);

@@ -383,21 +383,18 @@ impl Model for Thelen2003 {
         // tendon stretch in [0, d_hi], d_hi where the fiber is at its minimum
         let l_min = thelen_min_fiber_length(p.l_opt, h, sin_max);
         let at_min = thelen_min_fiber_along(l_min, h);
-        let mut lo = zero;
-        let mut hi = ((inp.length - p.l_slack) - at_min).max(zero);
-        for _ in 0..INIT_ITERS {
-            let mid = T::c(0.5) * (lo + hi);
+        let hi = ((inp.length - p.l_slack) - at_min).max(zero);
+        let d = bisect(zero, hi, INIT_ITERS, |mid| {
             let l_at = (inp.length - p.l_slack) - mid;
             let l_m = (h * h + l_at * l_at).sqrt().max(l_min);
             let cos_a = (l_at / l_m).max(cos_min);
             let ft = thelen_ft(mid / p.l_slack, p.e0_t);
             let l_norm = l_m / p.l_opt;
             let fm = a * thelen_fl(l_norm, p.k_active) + thelen_fpe(l_norm, p.e0_m, p.k_passive);
-            let below = (cos_a * fm - ft).cmp_gt(zero);
-            lo = T::select(lo, mid, below);
-            hi = T::select(mid, hi, below);
-        }
-        [a, T::c(0.5) * (lo + hi), zero, zero]
+            // the fiber pulls harder than the tendon: the root is further out
+            !(cos_a * fm - ft).cmp_gt(zero)
+        });
+        [a, d, zero, zero]
     }
     // inlined into the time loop (as every model's but millard2012's: with
     // it too the library's build ran past 13 minutes), so

@@ -403,48 +403,31 @@ impl Study {
                 format!("{protocol:?}"),
             ),
         };
-        let text = format!(
-            "{}|{:?}|{:?}|{:?}|{}|{}|{:?}|{}|{}|{}",
-            model,
-            self.sampler.nominal,
-            self.sampler.dims,
-            self.sampler.copula.as_ref().map(|c| (&c.dims, &c.chol)),
-            length_relative,
-            protocol,
-            self.settings.quantiles,
-            self.settings.bins,
-            self.settings.subsample,
-            self.settings.pilot
-        );
-        self.fingerprint = text_hash(&text);
-        let part = |name: &str, text: String| (name.to_string(), text_hash(&text));
-        self.identity = vec![
-            part("model", model),
-            part(
+        // what the run depends on, each part named (for the merge's
+        // message on a mismatch); the fingerprint hashes them all
+        let st = &self.settings;
+        let copula = self.sampler.copula.as_ref().map(|c| (&c.dims, &c.chol));
+        let parts = [
+            ("model", model),
+            (
                 "params (nominal muscle)",
                 format!("{:?}", self.sampler.nominal),
             ),
-            part("distributions", format!("{:?}", self.sampler.dims)),
-            part(
-                "montecarlo.correlation",
-                format!(
-                    "{:?}",
-                    self.sampler.copula.as_ref().map(|c| (&c.dims, &c.chol))
-                ),
-            ),
-            part("protocol.length.relative", format!("{length_relative}")),
-            part("protocol", protocol),
-            part(
-                "montecarlo.quantiles",
-                format!("{:?}", self.settings.quantiles),
-            ),
-            part("montecarlo.bins", format!("{}", self.settings.bins)),
-            part(
-                "montecarlo.subsample",
-                format!("{}", self.settings.subsample),
-            ),
-            part("montecarlo.pilot", format!("{}", self.settings.pilot)),
+            ("distributions", format!("{:?}", self.sampler.dims)),
+            ("montecarlo.correlation", format!("{copula:?}")),
+            ("protocol.length.relative", format!("{length_relative}")),
+            ("protocol", protocol),
+            ("montecarlo.quantiles", format!("{:?}", st.quantiles)),
+            ("montecarlo.bins", format!("{}", st.bins)),
+            ("montecarlo.subsample", format!("{}", st.subsample)),
+            ("montecarlo.pilot", format!("{}", st.pilot)),
         ];
+        let text: Vec<&str> = parts.iter().map(|(_, t)| t.as_str()).collect();
+        self.fingerprint = text_hash(&text.join("|"));
+        self.identity = parts
+            .iter()
+            .map(|(name, t)| (name.to_string(), text_hash(t)))
+            .collect();
     }
 
     /// Sets N (and refreshes).

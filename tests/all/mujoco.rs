@@ -223,10 +223,10 @@ fn mujoco_curves_at_breakpoints() {
 /// 0.25–0.35 m, range 0.75–1.05 → L0 = 1/3 m; vmax 1.5 → V = vel/0.5 m/s).
 #[test]
 fn mujoco_gain_and_bias_normalise_like_mujoco() {
-    let g = |len: f64, vel: f64| {
-        mju_muscle_gain(len, vel, 0.25, 0.35, 0.75, 1.05, 1000.0, 0.5, 1.6, 1.5, 1.2)
-    };
-    let bias = |len: f64| mju_muscle_bias(len, 0.25, 0.35, 0.75, 1.05, 1000.0, 1.6, 1.3);
+    // gainprm = biasprm: range, force, scale (not read), lmin, lmax, vmax, fpmax, fvmax
+    const PRM: [f64; 9] = [0.75, 1.05, 1000.0, 0.0, 0.5, 1.6, 1.5, 1.3, 1.2];
+    let g = |len: f64, vel: f64| mju_muscle_gain(len, vel, [0.25, 0.35], PRM);
+    let bias = |len: f64| mju_muscle_bias(len, [0.25, 0.35], PRM);
     let cases = [
         ("len 0.25 (L = range[0] = 0.75 = a)", g(0.25, 0.0), -500.0),
         ("optimal len 1/3", g(1.0 / 3.0, 0.0), -1000.0),

@@ -228,6 +228,22 @@ fn around(nominal: f32) -> Vec<Vec<f32>> {
     vals(&v)
 }
 
+/// Vector values: every combination of the components' values (each
+/// component's first value its nominal one).
+fn prod(components: &[Vec<f32>]) -> Vec<Vec<f32>> {
+    components.iter().fold(vec![vec![]], |acc, c| {
+        acc.iter()
+            .flat_map(|v| {
+                c.iter().map(move |&x| {
+                    let mut w = v.clone();
+                    w.push(x);
+                    w
+                })
+            })
+            .collect()
+    })
+}
+
 /// A range `lo..=hi` in `n` steps (both ends included).
 fn lin(lo: f32, hi: f32, n: usize) -> Vec<f32> {
     (0..n)
@@ -1143,6 +1159,8 @@ fn one(twins: Vec<Twin>) -> Vec<Batch> {
 
 fn martins1998() -> Unit {
     use hillbatch::models::martins1998::*;
+    let m = ModelId::Martins1998;
+    let np = m.info().params.len();
     Unit {
         name: "martins1998",
         model: ModelId::Martins1998,
@@ -1178,6 +1196,25 @@ fn martins1998() -> Unit {
                     bp(&[0.01, 0.1, -0.01], &[0.0]),
                     vals(&[0.0, 1.0, -1.0, 5.0, -20.0]),
                 ], tol(4, 0.0, "one tan"), ),
+            twin(
+                "martins_balance",
+                rf!(|a| {
+                    let p = Params::from_slice(a.take(np));
+                    martins_balance(&p, a.f(), a.f(), a.f(), a.f()).to_vec()
+                }),
+                vec![
+                    param_sets(m),
+                    vals(&[0.1, 0.08, 0.12, 0.05, 0.2]),
+                    vals(&[0.0, 0.1, -0.1, 1.0, -2.0]),
+                    vals(&[0.5, 0.0, 1.0, 0.01]),
+                    bp(&[0.01, 0.03, -0.01], &[0.0]),
+                ],
+                tol(
+                    128,
+                    0.0,
+                    "chained: λ̇_CE inverts f_V (tan) at f_SE (expm1, up to ~50 ulp on llvmpipe) over a f_L",
+                ),
+            ),
             twin(
                 "martins_activation_rate",
                 rf!(|a| vec![martins_activation_rate(a.f(), a.f(), a.f(), a.f(), a.f())]),
@@ -1605,6 +1642,7 @@ fn thelen2003() -> Unit {
 fn mujoco() -> Unit {
     use hillbatch::models::mujoco::*;
     let m = ModelId::Mujoco;
+    let np = m.info().params.len();
     let f0 = def(m, "F0");
     let lr = def(m, "lengthrange_lo");
     let lrs = def(m, "lengthrange_span");
@@ -1685,56 +1723,55 @@ fn mujoco() -> Unit {
             ),
             twin(
                 "mju_muscle_gain",
-                rf!(|a| vec![mju_muscle_gain(
-                    a.f(),
-                    a.f(),
-                    a.f(),
-                    a.f(),
-                    a.f(),
-                    a.f(),
-                    a.f(),
-                    a.f(),
-                    a.f(),
-                    a.f(),
-                    a.f()
-                )]),
+                rf!(|a| vec![mju_muscle_gain(a.f(), a.f(), a.arr(), a.arr())]),
                 vec![
                     vals(&lin(lr - 0.05, lr + lrs + 0.05, 21)),
                     vals(&[0.0, -0.3, 0.1, -1.0, 1.0]),
-                    vals(&[lr, 0.2]),
-                    vals(&[lr + lrs, 0.4]),
-                    vals(&[rl, 0.5]),
-                    vals(&[rl + rs, 1.2]),
-                    vals(&[f0, 1.0]),
-                    vals(&[0.5, 0.7]),
-                    vals(&[1.6, 1.3]),
-                    vals(&[1.5, 3.0]),
-                    vals(&[1.2, 1.5]),
+                    prod(&[vec![lr, 0.2], vec![lr + lrs, 0.4]]),
+                    prod(&[
+                        vec![rl, 0.5],
+                        vec![rl + rs, 1.2],
+                        vec![f0, 1.0],
+                        vec![0.0],
+                        vec![0.5, 0.7],
+                        vec![1.6, 1.3],
+                        vec![1.5, 3.0],
+                        vec![1.3],
+                        vec![1.2, 1.5],
+                    ]),
                 ],
                 EXACT,
             ),
             twin(
                 "mju_muscle_bias",
-                rf!(|a| vec![mju_muscle_bias(
-                    a.f(),
-                    a.f(),
-                    a.f(),
-                    a.f(),
-                    a.f(),
-                    a.f(),
-                    a.f(),
-                    a.f()
-                )]),
+                rf!(|a| vec![mju_muscle_bias(a.f(), a.arr(), a.arr())]),
                 vec![
                     vals(&lin(lr - 0.05, lr + lrs + 0.1, 31)),
-                    vals(&[lr, 0.2]),
-                    vals(&[lr + lrs, 0.4]),
-                    vals(&[rl, 0.5]),
-                    vals(&[rl + rs, 1.2]),
-                    vals(&[f0, 1.0]),
-                    vals(&[1.6, 1.3]),
-                    vals(&[1.3, 0.5]),
+                    prod(&[vec![lr, 0.2], vec![lr + lrs, 0.4]]),
+                    prod(&[
+                        vec![rl, 0.5],
+                        vec![rl + rs, 1.2],
+                        vec![f0, 1.0],
+                        vec![0.0],
+                        vec![0.5],
+                        vec![1.6, 1.3],
+                        vec![1.5],
+                        vec![1.3, 0.5],
+                        vec![1.2],
+                    ]),
                 ],
+                EXACT,
+            ),
+            twin(
+                "mju_muscle_lengthrange",
+                rf!(|a| mju_muscle_lengthrange(&Params::from_slice(a.take(np))).to_vec()),
+                vec![param_sets(m)],
+                EXACT,
+            ),
+            twin(
+                "mju_muscle_prm",
+                rf!(|a| mju_muscle_prm(&Params::from_slice(a.take(np))).to_vec()),
+                vec![param_sets(m)],
                 EXACT,
             ),
             twin(
@@ -1930,40 +1967,23 @@ fn haeufle2014() -> Unit {
             twin(
                 "haeufle_ce_velocity",
                 rf!(|a| {
-                    let (x, y, z) = haeufle_ce_velocity(
-                        a.f(),
-                        a.f(),
-                        a.f(),
-                        a.f(),
-                        a.f(),
-                        a.f(),
-                        a.f(),
-                        a.f(),
-                        a.f(),
-                        a.f(),
-                        a.f(),
-                        a.f(),
-                    );
+                    let p = Params::from_slice(a.take(np));
+                    let (f_see, f_pee, q_fisom) = (a.f(), a.f(), a.f());
+                    let (x, y, z) = haeufle_ce_velocity(&p, f_see, f_pee, q_fisom, (a.f(), a.f()), a.f());
                     vec![x, y, z]
                 }),
                 vec![
+                    param_sets(m),
                     vals(&[0.5 * fm, 0.0, fm, 1.5 * fm]),
                     vals(&[0.0, 0.1 * fm]),
                     vals(&[0.8, 0.0, 1.0, 0.3]),
-                    vals(&[d[A_REL0], 0.2]),
-                    vals(&[d[B_REL0], 1.0]),
-                    vals(&[lo]),
-                    vals(&[fm]),
-                    vals(&[fm * d[A_REL0] * d[D_SE] / (lo * d[B_REL0]), 0.0]),
-                    vals(&[d[R_SE], 0.0, 1.0]),
+                    prod(&[vec![d[A_REL0], 0.2], vec![d[B_REL0], 1.0]]),
                     vals(&[0.0, -0.5, 0.5]),
-                    vals(&[d[S_ECC]]),
-                    vals(&[d[F_ECC]]),
                 ],
                 tol(
-                    16,
+                    32,
                     0.0,
-                    "two quadratic roots from sums of products (sqrt, divisions)",
+                    "two quadratic roots from sums of products (sqrt, divisions), over the spread parameter sets",
                 ),
             ),
             twin(
@@ -2514,6 +2534,35 @@ fn lifemod_common() -> Unit {
                     bp(&lin(-0.1, 1.2 * d[ASYM], 25), &[0.0, d[ASYM]]),
                     vals(&[d[K_PASS], 1.0]),
                     vals(&[d[ASYM], 0.5]),
+                ],
+                EXACT,
+            ),
+            twin(
+                "lifemod_ce_force",
+                rf!(|a| {
+                    let p = Params::from_slice(a.take(np));
+                    let (f, f_l, f_h, v_r) = lifemod_ce_force(&p, a.f(), a.f(), a.f(), a.f());
+                    vec![f, f_l, f_h, v_r]
+                }),
+                vec![
+                    param_sets(m),
+                    around(lifemod_f_max(d[SIGMA_MAX], d[PCSA])),
+                    vals(&[l_ref, 0.7 * l_ref, 1.3 * l_ref, 0.0, 2.0 * l_ref]),
+                    bp(&[0.0, 0.3 * d[V_MAX], -2.0 * d[V_MAX]], &[-d[V_MAX]]),
+                    vals(&[0.5, 0.0, 1.0]),
+                ],
+                tol(16, 0.0, "one exp, of arguments up to ~10 where the spread parameter sets put l far from their l_ref (llvmpipe's exp loses about |x| ulp)"),
+            ),
+            twin(
+                "lifemod_pe_force",
+                rf!(|a| {
+                    let p = Params::from_slice(a.take(np));
+                    let (f, e) = lifemod_pe_force(&p, a.f());
+                    vec![f, e]
+                }),
+                vec![
+                    param_sets(m),
+                    vals(&[l_free, 0.5 * l_free, 1.2 * l_free, 2.0 * l_free, 0.0]),
                 ],
                 EXACT,
             ),
