@@ -729,15 +729,15 @@ impl Model for Millard2012 {
         let At { p, inp, .. } = at;
         let q = Params::from_slice(p);
         let zero = T::zero();
-        let one = T::one();
+        // activations in [a_min, 1]
+        let clamp_a = |a: T| a.clampr(q.a_min, T::one());
         if let Some(g) = given {
             // given (a, l_fiber), both clamped as OpenSim's setters do
-            let a = g[0].clampr(q.a_min, one);
             let d = unless_rigid(q.rigid_tendon, millard_stretch_of(p, inp.length, g[1]));
-            return [a, d, zero, zero];
+            return [clamp_a(g[0]), d, zero, zero];
         }
         // activation steady for u(0), then the static fiber equilibrium
-        let a = inp.drive.clampr(q.a_min, one);
+        let a = clamp_a(inp.drive);
         let l_m = millard_equilibrium(p, inp.length, a);
         let d = unless_rigid(q.rigid_tendon, millard_stretch_of(p, inp.length, l_m));
         [a, d, zero, zero]
