@@ -130,6 +130,23 @@ impl Error {
             reason: reason.into(),
         }
     }
+    /// Helper: `Ok` where the per-muscle list on `field` has one item per
+    /// muscle (`got == n`), else the error `has GOT NOUN but the population
+    /// has N muscles`.
+    pub fn per_muscle_count(
+        field: impl Into<String>,
+        got: usize,
+        n: usize,
+        noun: &str,
+    ) -> Result<(), Error> {
+        if got == n {
+            return Ok(());
+        }
+        Err(Error::setting(
+            field,
+            format!("has {got} {noun} but the population has {n} muscles"),
+        ))
+    }
     /// Puts a muscle's name in its source file before the reason of a
     /// per-muscle error, as `(OpenSim muscle `soleus`) …`: `label` names the
     /// kind, `names` the muscles in population order; other errors pass as

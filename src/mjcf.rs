@@ -120,20 +120,9 @@ impl MjcfMuscle {
     }
 }
 
-/// The muscle actuators of one MJCF model.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MjcfImport {
-    /// The main file (or the name given to [`from_str`]).
-    pub source: String,
-    /// The `model` attribute of `<mujoco>` (empty if none).
-    pub model_name: String,
-    /// The muscle actuators, in document order.
-    pub muscles: Vec<MjcfMuscle>,
-    /// Other actuators: `(name, why)`.
-    pub skipped: Vec<(String, String)>,
-    /// The compiled-model dump used, if any.
-    pub compiled: Option<String>,
-}
+/// The muscle actuators of one MJCF model (`skipped`: the other actuators,
+/// `(name, why)`).
+pub type MjcfImport = crate::osim::Imported<MjcfMuscle>;
 
 /// An element after `<include>` resolution, with where it came from.
 #[derive(Debug)]
@@ -909,25 +898,14 @@ pub fn apply_compiled(imp: &mut MjcfImport, path: &Path) -> Result<()> {
 impl MjcfImport {
     /// The muscles named in `names` (all for `None`), in that order.
     pub fn select(&self, names: Option<&[&str]>) -> Result<Vec<&MjcfMuscle>> {
-        let Some(names) = names else {
-            if self.muscles.is_empty() {
-                return Err(Error::setting(
-                    self.source.as_str(),
-                    format!(
-                        "no muscle actuator (<muscle>, or <general> with dyntype, gaintype and biastype = muscle){}",
-                        if self.skipped.is_empty() { String::new() } else {
-                            format!("; skipped: {}", self.skipped.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", "))
-                        }
-                    ),
-                ));
-            }
-            return Ok(self.muscles.iter().collect());
-        };
+        let none = "no muscle actuator (<muscle>, or <general> with dyntype, gaintype and biastype = muscle)";
+        let skipped_all: Vec<&str> = self.skipped.iter().map(|(n, _)| n.as_str()).collect();
         crate::osim::select_named(
             &self.muscles,
             |m| m.name.as_str(),
             names,
             ("mjcf.muscles", &self.source, "muscle actuator"),
+            (none.to_string(), skipped_all.join(", ")),
             |n| {
                 let (_, why) = self.skipped.iter().find(|(s, _)| s == n)?;
                 Some(format!("`{n}` is not a muscle: {why}"))

@@ -556,6 +556,14 @@ impl std::fmt::Display for ModelId {
     }
 }
 
+/// A state or channel array from its first values, the rest zero:
+/// `padded([a, l])` is the [`State`] `[a, l, 0, 0]`.
+#[inline(always)]
+pub fn padded<T: Real, const N: usize, const M: usize>(head: [T; N]) -> [T; M] {
+    const { assert!(N <= M, "more values than the array holds") };
+    std::array::from_fn(|k| if k < N { head[k] } else { T::zero() })
+}
+
 /// The outputs of an OpenSim-style fiber muscle (DeGroote2016,
 /// Millard2012): the force `F_max f_T` \[N\] and the channels `[force,
 /// activation, l_M, v_M, F_max f_act, F_max f_pas, α, f_T]` of their cards,

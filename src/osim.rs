@@ -289,18 +289,24 @@ impl ImportedMuscle {
     }
 }
 
-/// The muscles of one `.osim` document.
+/// The muscles of one imported model file (`.osim`: [`OsimImport`]; MJCF:
+/// [`MjcfImport`](crate::mjcf::MjcfImport)).
 #[derive(Debug, Clone, PartialEq)]
-pub struct OsimImport {
-    /// Where the document came from (file path or the name given to [`from_str`]).
+pub struct Imported<M> {
+    /// Where the document came from (file path or the name given to `from_str`).
     pub source: String,
-    /// The `name` attribute of the `<Model>` element (empty if none).
+    /// The model's name (`.osim`: `<Model name>`, MJCF: `<mujoco model>`; empty if none).
     pub model_name: String,
     /// The imported muscles, in document order.
-    pub muscles: Vec<ImportedMuscle>,
-    /// Muscles of classes that are not imported: `(name, class)`.
+    pub muscles: Vec<M>,
+    /// What is not imported: `(name, class)` (`.osim`), `(name, why)` (MJCF).
     pub skipped: Vec<(String, String)>,
+    /// MJCF: the compiled-model dump used, if any (`None` for `.osim`).
+    pub compiled: Option<String>,
 }
+
+/// The muscles of one `.osim` document.
+pub type OsimImport = Imported<ImportedMuscle>;
 
 /// Reads and imports an `.osim` file (see the module docs).
 pub fn import_osim(path: impl AsRef<std::path::Path>) -> Result<OsimImport> {
@@ -391,6 +397,7 @@ pub fn from_str(xml: &str, name: &str) -> Result<OsimImport> {
         model_name,
         muscles,
         skipped,
+        compiled: None,
     })
 }
 
@@ -812,10 +819,22 @@ fn imported_classes() -> String {
 pub(crate) fn select_named<'a, M>(
     all: &'a [M],
     name_of: impl Fn(&M) -> &str,
-    names: &[&str],
+    names: Option<&[&str]>,
     (field, source, what): (&str, &str, &str),
+    (none, skipped_all): (String, String),
     skipped: impl Fn(&str) -> Option<String>,
 ) -> Result<Vec<&'a M>> {
+    let Some(names) = names else {
+        if all.is_empty() {
+            let also = if skipped_all.is_empty() {
+                String::new()
+            } else {
+                format!("; skipped: {skipped_all}")
+            };
+            return Err(Error::setting(source, format!("{none}{also}")));
+        }
+        return Ok(all.iter().collect());
+    };
     if names.is_empty() {
         return Err(Error::setting(
             field,
@@ -848,28 +867,16 @@ impl OsimImport {
     /// The muscles named in `names` (all imported muscles for `None`), in
     /// the order given; a name that is skipped or unknown is an error.
     pub fn select(&self, names: Option<&[&str]>) -> Result<Vec<&ImportedMuscle>> {
-        let Some(names) = names else {
-            if self.muscles.is_empty() {
-                return Err(Error::setting(
-                    self.source.as_str(),
-                    format!(
-                        "no importable muscle (hillbatch imports {}){}",
-                        imported_classes(),
-                        if self.skipped.is_empty() {
-                            String::new()
-                        } else {
-                            format!("; skipped: {}", skipped_list(&self.skipped))
-                        }
-                    ),
-                ));
-            }
-            return Ok(self.muscles.iter().collect());
-        };
+        let none = format!(
+            "no importable muscle (hillbatch imports {})",
+            imported_classes()
+        );
         select_named(
             &self.muscles,
             |m| m.name.as_str(),
             names,
             ("osim.muscles", &self.source, "muscle"),
+            (none, skipped_list(&self.skipped)),
             |n| {
                 let (_, class) = self.skipped.iter().find(|(s, _)| s == n)?;
                 Some(format!(

@@ -245,16 +245,13 @@ fn write_csv(path: &Path, r: &Results, extra: &[ParamColumn]) -> Result<Vec<Path
         let st = r.status[i];
         let _ = write!(
             line,
-            "{i},{},{},{},{},{},{},{}",
+            "{i},{},{},{}",
             csv_name(r, i),
             status_word(st),
-            st.step(),
-            num(s.peak_force[i]),
-            num(s.time_of_peak[i]),
-            num(s.final_force[i]),
-            num(s.impulse[i])
+            st.step()
         );
-        for col in &s.final_state {
+        let cols = [&s.peak_force, &s.time_of_peak, &s.final_force, &s.impulse];
+        for col in cols.into_iter().chain(&s.final_state) {
             let _ = write!(line, ",{}", num(col[i]));
         }
         for (_, _, col) in extra {

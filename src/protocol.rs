@@ -261,15 +261,7 @@ impl Protocol {
             ("protocol.drive", &self.drive),
         ] {
             if let PathSet::PerMuscle(v) = set {
-                if v.len() != n {
-                    return Err(Error::setting(
-                        name,
-                        format!(
-                            "has {} per-muscle paths but the population has {n} muscles",
-                            v.len()
-                        ),
-                    ));
-                }
+                Error::per_muscle_count(name, v.len(), n, "per-muscle paths")?;
             }
             for k in 0..set.len() {
                 let muscle = matches!(set, PathSet::PerMuscle(_)).then_some(k);
@@ -322,15 +314,7 @@ impl Protocol {
             match load {
                 LoadSet::Shared(l) => l.validate(None)?,
                 LoadSet::PerMuscle(v) => {
-                    if v.len() != n {
-                        return Err(Error::setting(
-                            "protocol.load",
-                            format!(
-                                "has {} per-muscle loads but the population has {n} muscles",
-                                v.len()
-                            ),
-                        ));
-                    }
+                    Error::per_muscle_count("protocol.load", v.len(), n, "per-muscle loads")?;
                     for (i, l) in v.iter().enumerate() {
                         l.validate(Some(i))?;
                     }

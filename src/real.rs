@@ -50,18 +50,14 @@ use std::ops::{
 };
 use wide::{f32x16, f32x8, f64x4, f64x8};
 
+/// What every lane type ([`Mask`], [`Real`]) is: plain data that may cross
+/// threads.
+pub trait Plain: Copy + Send + Sync + Debug + 'static {}
+impl<T: Copy + Send + Sync + Debug + 'static> Plain for T {}
+
 /// One truth value per lane: `bool` for the scalar types, a lane bit pattern
 /// for the SIMD types. Combine with `&`, `|`, `!`.
-pub trait Mask:
-    Copy
-    + Send
-    + Sync
-    + Debug
-    + 'static
-    + BitAnd<Output = Self>
-    + BitOr<Output = Self>
-    + Not<Output = Self>
-{
+pub trait Mask: Plain + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self> {
     /// True if any lane is true.
     fn any(self) -> bool;
     /// True if every lane is true.
@@ -74,6 +70,26 @@ pub trait Mask:
     fn from_fn(f: impl FnMut(usize) -> bool) -> Self;
 }
 
+/// The lane methods of a one-lane type (a `bool` mask, a scalar [`Real`]):
+/// the value is its only lane. `$lane` names the accessor (`lane` of
+/// [`Mask`], `extract` of [`Real`]).
+macro_rules! one_lane {
+    ($lane:ident) => {
+        #[inline(always)]
+        fn splat(x: Self) -> Self {
+            x
+        }
+        #[inline(always)]
+        fn $lane(self, _i: usize) -> Self {
+            self
+        }
+        #[inline(always)]
+        fn from_fn(mut f: impl FnMut(usize) -> Self) -> Self {
+            f(0)
+        }
+    };
+}
+
 impl Mask for bool {
     #[inline(always)]
     fn any(self) -> bool {
@@ -83,28 +99,13 @@ impl Mask for bool {
     fn all(self) -> bool {
         self
     }
-    #[inline(always)]
-    fn splat(b: bool) -> Self {
-        b
-    }
-    #[inline(always)]
-    fn lane(self, _i: usize) -> bool {
-        self
-    }
-    #[inline(always)]
-    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
-        f(0)
-    }
+    one_lane!(lane);
 }
 
 /// A number type the model code runs in: one value per lane (see the module
 /// documentation for masks, branches, loops and per-lane lookups).
 pub trait Real:
-    Copy
-    + Send
-    + Sync
-    + Debug
-    + 'static
+    Plain
     + Add<Output = Self>
     + Sub<Output = Self>
     + Mul<Output = Self>
@@ -264,18 +265,7 @@ macro_rules! single_lane {
         type Mask = bool;
         type Scalar = Self;
         const LANES: usize = 1;
-        #[inline(always)]
-        fn splat(x: Self) -> Self {
-            x
-        }
-        #[inline(always)]
-        fn extract(self, _i: usize) -> Self {
-            self
-        }
-        #[inline(always)]
-        fn from_fn(mut f: impl FnMut(usize) -> Self) -> Self {
-            f(0)
-        }
+        $crate::real::one_lane!(extract);
         #[inline(always)]
         fn select(f: Self, t: Self, cond: bool) -> Self {
             if cond {
@@ -286,6 +276,7 @@ macro_rules! single_lane {
         }
     };
 }
+pub(crate) use one_lane;
 pub(crate) use single_lane;
 
 macro_rules! impl_scalar {

@@ -830,15 +830,7 @@ fn path_set(field: &str, t: &toml::Table, n: usize, pop: Option<&Population>) ->
                     "`{field}`: `{k}` next to `per_muscle`: put every field inside the per-muscle entries"
                 )));
             }
-            if items.len() != n {
-                return Err(Error::setting(
-                    format!("{field}.per_muscle"),
-                    format!(
-                        "has {} paths but the population has {n} muscles",
-                        items.len()
-                    ),
-                ));
-            }
+            Error::per_muscle_count(format!("{field}.per_muscle"), items.len(), n, "paths")?;
             let paths = items
                 .iter()
                 .enumerate()

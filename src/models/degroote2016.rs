@@ -420,13 +420,12 @@ impl<T: Real> Evaluation<T> for DeGrooteStage<T> {
     #[inline(always)]
     fn deriv(&self) -> State<T> {
         let p = &self.p;
-        let zero = T::zero();
         let a = self.x[0];
         // activation dynamics, excitation floored at a_min
         let u = self.inp.drive.clampr(p.a_min, T::one());
         let a_dot = degroote_activation_rate(u, a, p.tau_act, p.tau_deact, p.b_act);
         // tendon force rate (zero for the rigid tendon)
-        [a_dot, self.ev.f_t_dot, zero, zero]
+        padded([a_dot, self.ev.f_t_dot])
     }
 
     /// The outputs (and so the force): the compliant tendon's force is its
@@ -460,7 +459,7 @@ impl Model for DeGroote2016 {
         if let Some(g) = given {
             // given (a, f_t); the rigid tendon carries no force state
             let ft = unless_rigid(q.rigid_tendon, g[1].clampr(T::c(FT_MIN), T::c(FT_MAX)));
-            return [g[0].clampr(zero, one), ft, zero, zero];
+            return padded([g[0].clampr(zero, one), ft]);
         }
         // steady activation for the excitation at t = 0
         let a = inp.drive.clampr(q.a_min, one);
@@ -474,7 +473,7 @@ impl Model for DeGroote2016 {
             lo = T::select(lo, mid, r.cmp_le(zero));
             hi = T::select(hi, mid, r.cmp_gt(zero));
         }
-        [a, unless_rigid(q.rigid_tendon, T::c(0.5) * (lo + hi)), zero, zero]
+        padded([a, unless_rigid(q.rigid_tendon, T::c(0.5) * (lo + hi))])
     }
     #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> DeGrooteStage<T> {

@@ -382,7 +382,7 @@ impl<T: Real> Evaluation<T> for HaeufleStage<T> {
         let u = self.drive.clampr(zero, T::one());
         let gamma_dot = haeufle_hatze_rate(u, self.gamma, self.hatze_m);
         // ce velocity from the force balance
-        [self.m.v_ce, gamma_dot, zero, zero]
+        padded([self.m.v_ce, gamma_dot])
     }
 
     /// Force at the ends: tendon and its damper.
@@ -394,13 +394,12 @@ impl<T: Real> Evaluation<T> for HaeufleStage<T> {
     #[inline(always)]
     fn outputs(&self) -> Outputs<T> {
         let (m, l_ce) = (&self.m, self.l_ce);
-        let zero = T::zero();
         // force at the ends: tendon and its damper
         let force = m.f_see + m.f_sde;
         Outputs {
             force,
             channels: [force, m.q, l_ce, m.v_ce, m.f_ce, m.f_pee, m.f_see, m.f_sde],
-            state: [l_ce, self.gamma, zero, zero],
+            state: padded([l_ce, self.gamma]),
         }
     }
 }
@@ -415,7 +414,7 @@ impl Model for Haeufle2014 {
         let zero = T::zero();
         if let Some(g) = given {
             // given (l_ce, gamma): the integrator state itself
-            return [g[0], g[1], zero, zero];
+            return padded([g[0], g[1]]);
         }
         // steady hatze state for the excitation at t = 0
         let gamma = inp.drive.clampr(zero, T::one());
@@ -424,7 +423,7 @@ impl Model for Haeufle2014 {
         let l_ce = bisect(zero, hi, INIT_ITERS, |mid| {
             !haeufle_static_residual(p, mid, gamma, inp.length).cmp_gt(zero)
         });
-        [l_ce, gamma, zero, zero]
+        padded([l_ce, gamma])
     }
     #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> HaeufleStage<T> {

@@ -86,9 +86,8 @@ impl<T: Real> LifemodPidEval<'_, T> {
 impl<T: Real> Evaluation<T> for LifemodPidEval<'_, T> {
     #[inline(always)]
     fn deriv(&self) -> State<T> {
-        let zero = T::zero();
         let windup = Params::from_slice(self.p).windup;
-        [lifemod_pid_integral_rate(self.e, self.u, windup), zero, zero, zero]
+        padded([lifemod_pid_integral_rate(self.e, self.u, windup)])
     }
 
     #[inline(always)]
@@ -99,14 +98,13 @@ impl<T: Real> Evaluation<T> for LifemodPidEval<'_, T> {
 
     #[inline(always)]
     fn outputs(&self) -> Outputs<T> {
-        let zero = T::zero();
         let (a, h, cap) = self.hill();
         let f = h.force.min(cap);
         let (e, u, i) = (self.e, self.u, self.integral);
         Outputs {
             force: f,
             channels: [f, a, e, i, u, cap, self.inp.drive, h.strain],
-            state: [i, zero, zero, zero],
+            state: padded([i]),
         }
     }
 }
@@ -117,7 +115,7 @@ impl Model for LifemodPid {
     fn init_at<T: Real>(_at: At<'_, T>, given: Option<&State<T>>) -> State<T> {
         let zero = T::zero();
         // the given integral, else zero
-        [given.map(|g| g[0]).unwrap_or(zero), zero, zero, zero]
+        padded([given.map(|g| g[0]).unwrap_or(zero)])
     }
     #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> LifemodPidEval<'a, T> {

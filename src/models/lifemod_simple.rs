@@ -39,7 +39,7 @@ impl<T: Real> Evaluation<T> for LifemodSimpleEval<T> {
         let zero = T::zero();
         Outputs {
             force: self.f,
-            channels: [self.f, self.a, self.f_max, zero, zero, zero, zero, zero],
+            channels: padded([self.f, self.a, self.f_max]),
             state: [zero; MAX_STATE],
         }
     }

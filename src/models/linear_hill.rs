@@ -60,18 +60,16 @@ pub struct LinearHillEval<T> {
 impl<T: Real> Evaluation<T> for LinearHillEval<T> {
     #[inline(always)]
     fn deriv(&self) -> State<T> {
-        let zero = T::zero();
-        [self.rate, zero, zero, zero]
+        padded([self.rate])
     }
 
     #[inline(always)]
     fn outputs(&self) -> Outputs<T> {
-        let zero = T::zero();
         let f = self.f;
         Outputs {
             force: f,
-            channels: [f, self.a_force, self.delta_l, self.rate, zero, zero, zero, zero],
-            state: [f, zero, zero, zero],
+            channels: padded([f, self.a_force, self.delta_l, self.rate]),
+            state: padded([f]),
         }
     }
 }
@@ -84,7 +82,7 @@ impl Model for LinearHill {
         let p = Params::from_slice(p);
         let zero = T::zero();
         if let Some(g) = given {
-            return [g[0], zero, zero, zero];
+            return padded([g[0]]);
         }
         // steady force for the inputs at t = 0
         let delta_l = inp.length - p.l_rest;

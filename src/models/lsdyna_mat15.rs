@@ -118,7 +118,7 @@ impl<T: Real> Evaluation<T> for LsdynaEval<T> {
         let force = self.f_pe + self.f_ce;
         Outputs {
             force,
-            channels: [force, self.a, self.f_ce, self.f_pe, self.l, self.v, zero, zero],
+            channels: padded([force, self.a, self.f_ce, self.f_pe, self.l, self.v]),
             state: [zero; MAX_STATE],
         }
     }

@@ -158,7 +158,7 @@ impl<T: Real> Evaluation<T> for MartinsEval<T> {
         let a_dot = martins_activation_rate(u, self.a, p.tau_rise, p.tau_fall, p.a_min);
         // series stretch rate
         let lam_f_dot = self.inp.velocity / p.l0;
-        [a_dot, lam_f_dot - self.lam_ce_dot, zero, zero]
+        padded([a_dot, lam_f_dot - self.lam_ce_dot])
     }
 
     /// The force alone: `f_PE + f_SE + f_D` (the CE's own force, which
@@ -172,7 +172,6 @@ impl<T: Real> Evaluation<T> for MartinsEval<T> {
     #[inline(always)]
     fn outputs(&self) -> Outputs<T> {
         let p = &self.p;
-        let zero = T::zero();
         let a = self.a;
         // element forces
         let (f_pe, f_d) = self.pe_damper();
@@ -184,7 +183,7 @@ impl<T: Real> Evaluation<T> for MartinsEval<T> {
         Outputs {
             force,
             channels: [force, a, l_ce, self.lam_ce_dot * p.l0, f_pe, f_se, f_ce, f_d],
-            state: [a, l_ce, zero, zero],
+            state: padded([a, l_ce]),
         }
     }
 }
@@ -198,7 +197,7 @@ impl Model for Martins1998 {
         let zero = T::zero();
         if let Some(g) = given {
             // given (a, l_CE): convert l_CE to the series stretch
-            return [g[0], (inp.length - g[1]) / p.l0, zero, zero];
+            return padded([g[0], (inp.length - g[1]) / p.l0]);
         }
         // steady activation for the excitation at t = 0
         let u = inp.drive.clampr(zero, T::one());
@@ -211,7 +210,7 @@ impl Model for Martins1998 {
         let e_se = bisect(zero, hi, INIT_ITERS, |mid| {
             (martins_fse(mid) - a * martins_fl(lam_f - mid)).cmp_gt(zero)
         });
-        [a, e_se, zero, zero]
+        padded([a, e_se])
     }
     #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> MartinsEval<T> {

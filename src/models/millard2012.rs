@@ -707,7 +707,7 @@ impl<T: Real> Evaluation<T> for MillardStage<T> {
         let zero = T::zero();
         let u = self.drive.clampr(zero, T::one());
         let a_dot = millard_activation_rate(u, x[0], p.a_min, p.tau_act, p.tau_deact);
-        [a_dot, self.ev.d_dot, zero, zero]
+        padded([a_dot, self.ev.d_dot])
     }
 
     /// The outputs (and so the force, the tendon's), at the activation
@@ -728,19 +728,18 @@ impl Model for Millard2012 {
     fn init_at<T: Real>(at: At<'_, T>, given: Option<&State<T>>) -> State<T> {
         let At { p, inp, .. } = at;
         let q = Params::from_slice(p);
-        let zero = T::zero();
         // activations in [a_min, 1]
         let clamp_a = |a: T| a.clampr(q.a_min, T::one());
         if let Some(g) = given {
             // given (a, l_fiber), both clamped as OpenSim's setters do
             let d = unless_rigid(q.rigid_tendon, millard_stretch_of(p, inp.length, g[1]));
-            return [clamp_a(g[0]), d, zero, zero];
+            return padded([clamp_a(g[0]), d]);
         }
         // activation steady for u(0), then the static fiber equilibrium
         let a = clamp_a(inp.drive);
         let l_m = millard_equilibrium(p, inp.length, a);
         let d = unless_rigid(q.rigid_tendon, millard_stretch_of(p, inp.length, l_m));
-        [a, d, zero, zero]
+        padded([a, d])
     }
     fn eval<'a, T: Real>(at: At<'a, T>) -> MillardStage<T> {
         let At { p, inp, x, .. } = at;

@@ -316,11 +316,10 @@ impl<T: Real> Evaluation<T> for MujocoEval<T> {
     #[inline(always)]
     fn deriv(&self) -> State<T> {
         let p = &self.p;
-        let zero = T::zero();
         // activation dynamics
         let act_dot =
             mju_muscle_dynamics(self.inp.drive, self.act, p.tau_act, p.tau_deact, p.tausmooth);
-        [act_dot, zero, zero, zero]
+        padded([act_dot])
     }
 
     /// The force alone, `−(gain act + bias)` (without the channels' curves).
@@ -333,7 +332,6 @@ impl<T: Real> Evaluation<T> for MujocoEval<T> {
     #[inline(always)]
     fn outputs(&self) -> Outputs<T> {
         let p = &self.p;
-        let zero = T::zero();
         let act = self.act;
         // mujoco's gain and bias (negative)
         let (gain, bias) = self.gain_bias();
@@ -349,7 +347,7 @@ impl<T: Real> Evaluation<T> for MujocoEval<T> {
         Outputs {
             force,
             channels: [force, act, l, v, -gain, -bias, fl, fv],
-            state: [act, zero, zero, zero],
+            state: padded([act]),
         }
     }
 }
@@ -362,10 +360,10 @@ impl Model for Mujoco {
         let zero = T::zero();
         if let Some(g) = given {
             // given act, as is
-            return [g[0], zero, zero, zero];
+            return padded([g[0]]);
         }
         // steady activation for the control at t = 0
-        [inp.drive.clampr(zero, T::one()), zero, zero, zero]
+        padded([inp.drive.clampr(zero, T::one())])
     }
     #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> MujocoEval<T> {

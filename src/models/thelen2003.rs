@@ -327,13 +327,12 @@ impl<T: Real> Evaluation<T> for ThelenStage<T> {
     #[inline(always)]
     fn deriv(&self) -> State<T> {
         let (p, e) = (&self.p, &self.e);
-        let zero = T::zero();
         // activation dynamics (OpenSim's): excitation in [0, 1], the rate at
         // the clamped activation e.a, the state itself unclamped
         let u = self.drive.clampr(T::zero(), T::one());
         let a_dot = thelen_activation_rate(u, e.a, p.tau_act, p.tau_deact);
         // tendon stretch rate from the fiber velocity of the equilibrium
-        [a_dot, e.d_dot, zero, zero]
+        padded([a_dot, e.d_dot])
     }
 
     /// The tendon force.
@@ -356,7 +355,7 @@ impl<T: Real> Evaluation<T> for ThelenStage<T> {
             channels: [
                 force, e.a, e.l_m, e.v_m, f_active, f_passive, alpha, e.strain,
             ],
-            state: [e.a, e.l_m, zero, zero],
+            state: padded([e.a, e.l_m]),
         }
     }
 }
@@ -375,7 +374,7 @@ impl Model for Thelen2003 {
             // given (a, l_fiber): activation clamped, fiber length to the tendon stretch
             let cos_a = thelen_cos_pennation(g[1], h, cos_min);
             let d = thelen_tendon_stretch(inp.length, p.l_slack, g[1], cos_a);
-            return [g[0].clampr(p.a_min, T::one()), d, zero, zero];
+            return padded([g[0].clampr(p.a_min, T::one()), d]);
         }
         // steady activation for the excitation at t = 0
         let a = inp.drive.clampr(p.a_min, T::one());
@@ -394,7 +393,7 @@ impl Model for Thelen2003 {
             // the fiber pulls harder than the tendon: the root is further out
             !(cos_a * fm - ft).cmp_gt(zero)
         });
-        [a, d, zero, zero]
+        padded([a, d])
     }
     // inlined into the time loop (as every model's but millard2012's: with
     // it too the library's build ran past 13 minutes), so

@@ -329,19 +329,16 @@ pub fn write_stats_csv(path: &Path, r: &Report) -> Result<()> {
     }
     s.push_str(",bin_width\n");
     let row = |s: &mut String, name: &str, t: String, se: &Series, k: usize| {
-        let _ = write!(
-            s,
-            "{name},{t},{},{},{},{},{}",
-            se.count[k],
-            csv_num(se.mean[k]),
-            csv_num(se.sd[k]),
-            csv_num(se.min[k]),
-            csv_num(se.max[k])
-        );
-        for q in &se.quantiles {
-            let _ = write!(s, ",{}", csv_num(q[k]));
+        let _ = write!(s, "{name},{t},{}", se.count[k]);
+        let stats = [&se.mean, &se.sd, &se.min, &se.max];
+        for col in stats
+            .into_iter()
+            .chain(&se.quantiles)
+            .chain([&se.bin_width])
+        {
+            let _ = write!(s, ",{}", csv_num(col[k]));
         }
-        let _ = writeln!(s, ",{}", csv_num(se.bin_width[k]));
+        s.push('\n');
     };
     for se in &r.summaries {
         row(&mut s, &se.name, String::new(), se, 0);
