@@ -80,18 +80,12 @@ impl Model for LinearHill {
     fn init_at<T: Real>(at: At<'_, T>, given: Option<&State<T>>) -> State<T> {
         let At { p, inp, .. } = at;
         let p = Params::from_slice(p);
-        let zero = T::zero();
         if let Some(g) = given {
             return padded([g[0]]);
         }
         // steady force for the inputs at t = 0
         let delta_l = inp.length - p.l_rest;
-        [
-            linear_steady_force(p.k_se, p.k_pe, delta_l, p.a_max * inp.drive),
-            zero,
-            zero,
-            zero,
-        ]
+        padded([linear_steady_force(p.k_se, p.k_pe, delta_l, p.a_max * inp.drive)])
     }
     #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> LinearHillEval<T> {
