@@ -1,6 +1,8 @@
 //! Twins checked function by function (issue 14, item 3).
 //!
-//! Every function that a model's Rust file and its WGSL file share by name is
+//! Every function that a model's Rust file and its WGSL file share by name
+//! (and those of the gunther2012-chain engine, `src/chain/mod.rs` and
+//! `shaders/gunther2012_chain.wgsl`, run in the chain's own module) is
 //! listed here once, with the Rust `f32` function as a closure over flat
 //! argument words and a grid for each argument (breakpoints of the piecewise
 //! curves and ±1 ulp around them, clamp edges, extremes, values from the
@@ -535,21 +537,33 @@ fn rust_fn_names(src: &str) -> BTreeSet<String> {
 /// The module source of a unit with the driver's entry point renamed, so
 /// the generated kernel can be `main`, and the byte range of the unit's file.
 fn unit_module(u: &Unit) -> (String, std::ops::Range<usize>) {
-    let src = module_source(u.model);
+    let src = if u.name == CHAIN_UNIT {
+        hillbatch::chain::gpu::module_source()
+    } else {
+        module_source(u.model)
+    };
     assert_eq!(
         src.matches("fn main(").count(),
         1,
         "{}: one `fn main(` in the module",
         u.name
     );
-    let src = src.replacen("fn main(", "fn driver_main(", 1);
     let at = src.find(u.wgsl).unwrap_or_else(|| {
         panic!(
             "{}: its WGSL file is not in the module of {}",
             u.name, u.model
         )
     });
-    (src, at..at + u.wgsl.len())
+    // the entry point may be in the unit's own file (the chain's): the
+    // range grows by the renaming
+    let main_at = src.find("fn main(").expect("fn main(");
+    let grown = if (at..at + u.wgsl.len()).contains(&main_at) {
+        "driver_".len()
+    } else {
+        0
+    };
+    let src = src.replacen("fn main(", "fn driver_main(", 1);
+    (src, at..at + u.wgsl.len() + grown)
 }
 
 /// WGSL functions defined inside `range` of the module source (naga spans).
@@ -588,12 +602,14 @@ fn dispatch(
     input: &[f32],
     n_out: usize,
     n_inv: u32,
+    chain: bool,
 ) -> Vec<f32> {
     use wgpu::util::DeviceExt;
     let ctx = shared_gpu_context();
     let dev = ctx.device();
     let module = parse(module_src, label);
     // the uniform block's size and the offset of its `slots` from naga
+    // (the chain's uniform block has no slots)
     let (cfg_size, slots_off) = module
         .types
         .iter()
@@ -603,14 +619,15 @@ fn dispatch(
                 members
                     .iter()
                     .find(|mb| mb.name.as_deref() == Some("slots"))
-                    .expect("Config.slots")
-                    .offset as usize,
+                    .map(|mb| mb.offset as usize),
             )),
             _ => None,
         })
         .expect("struct Config");
     let mut cfg = vec![0u8; cfg_size];
-    cfg[slots_off..slots_off + 64].copy_from_slice(bytemuck::cast_slice(&setup.slots));
+    if let Some(off) = slots_off {
+        cfg[off..off + 64].copy_from_slice(bytemuck::cast_slice(&setup.slots));
+    }
     let storage = |what: &str, data: &[u8], rw: bool| {
         let mut d = data.to_vec();
         d.resize(d.len().max(16), 0);
@@ -647,30 +664,36 @@ fn dispatch(
         mapped_at_creation: false,
     });
     // the driver's kernel runner: its declared bindings, bound by name
+    let bindings = if chain {
+        hillbatch::chain::gpu::CHAIN_BINDINGS
+    } else {
+        DRIVER_BINDINGS
+    };
     let kernel = Kernel::compile(
         &ctx,
         label,
-        DRIVER_BINDINGS,
+        bindings,
         module_src,
         "main",
         &setup.constants,
         64,
     )
     .unwrap_or_else(|e| panic!("{label}: pipeline error: {e}"));
-    let bg = kernel
-        .bind(
-            &ctx,
-            &[
-                ("cfg", &ubuf),
-                ("params", &inb),
-                ("init", &dummy),
-                ("paths", &dummy),
-                ("tables", &tables),
-                ("summary", &dummy_rw),
-                ("traj", &outb),
-            ],
-        )
-        .expect("twins bind group");
+    let all: [(&str, &wgpu::Buffer); 8] = [
+        ("cfg", &ubuf),
+        ("params", &inb),
+        ("init", &dummy),
+        ("paths", &dummy),
+        ("tables", &tables),
+        ("chan", &dummy),
+        ("summary", &dummy_rw),
+        ("traj", &outb),
+    ];
+    let bound: Vec<(&str, &wgpu::Buffer)> = all
+        .into_iter()
+        .filter(|(n, _)| bindings.iter().any(|b| b.name == *n))
+        .collect();
+    let bg = kernel.bind(&ctx, &bound).expect("twins bind group");
     Kernel::run_passes(&ctx, &[(&kernel, &bg, [n_inv.div_ceil(64), 1, 1])], |enc| {
         enc.copy_buffer_to_buffer(&outb, 0, &readb, 0, out_bytes)
     })
@@ -869,7 +892,8 @@ fn run_unit(u: &Unit) -> Vec<Found> {
         let full = format!("{src}{kernel}");
         let label = format!("twins {} {}", u.name, batch.setup.label);
         let t0 = std::time::Instant::now();
-        let gpu = dispatch(&full, &label, &batch.setup, &input, n_out, inv);
+        let chain = u.name == CHAIN_UNIT;
+        let gpu = dispatch(&full, &label, &batch.setup, &input, n_out, inv, chain);
         eprintln!(
             "twins: {} batch {bi} ({}): {} functions, {inv} invocations, {:.2} s",
             u.name,
@@ -1144,6 +1168,7 @@ fn units() -> Vec<Unit> {
         lifemod_pid(),
         paths(),
         integrate(),
+        gunther2012_chain(),
     ]
 }
 
@@ -2766,6 +2791,166 @@ fn paths() -> Unit {
             ],
         }],
         parity_only: vec![],
+    }
+}
+
+/// The unit of the gunther2012-chain engine (not a `ModelId`: its module
+/// is `hillbatch::chain::gpu::module_source`, its bindings `CHAIN_BINDINGS`).
+const CHAIN_UNIT: &str = "gunther2012_chain";
+
+/// A chain's constants in the WGSL struct's order (`n` as a u32 word).
+fn chain_consts_words(c: &hillbatch::chain::ChainConsts<f32>) -> Vec<f32> {
+    vec![
+        c.n as f32,
+        c.m,
+        c.f_max,
+        c.l_opt,
+        c.a_rel,
+        c.b_rel,
+        c.dw_asc,
+        c.nu_asc,
+        c.dw_des,
+        c.nu_des,
+        c.q,
+        c.s_ecc,
+        c.f_ecc,
+        c.fv_linear,
+    ]
+}
+
+fn chain_consts_read(a: &mut A) -> hillbatch::chain::ChainConsts<f32> {
+    hillbatch::chain::ChainConsts {
+        n: a.u() as usize,
+        m: a.f(),
+        f_max: a.f(),
+        l_opt: a.f(),
+        a_rel: a.f(),
+        b_rel: a.f(),
+        dw_asc: a.f(),
+        nu_asc: a.f(),
+        dw_des: a.f(),
+        nu_des: a.f(),
+        q: a.f(),
+        s_ecc: a.f(),
+        f_ecc: a.f(),
+        fv_linear: a.f(),
+    }
+}
+
+fn gunther2012_chain() -> Unit {
+    use hillbatch::chain::*;
+    // the defaults (preset `small`) and one parameter changed at a time
+    let d: [f64; N_PARAMS] = std::array::from_fn(|k| PARAMS[k].default);
+    let mut rows = vec![d];
+    for (k, v) in [
+        (P_FV_LINEAR, 1.0),
+        (P_I_M, 4.0),
+        (P_F_ECC, 1.8),
+        (P_S_ECC, 1.0),
+        (P_Q, 0.3),
+        (P_A_REL, 0.25),
+        (P_B_REL, 3.0),
+    ] {
+        let mut r = d;
+        r[k] = v;
+        rows.push(r);
+    }
+    let consts: Vec<Vec<f32>> = rows
+        .iter()
+        .map(|r| chain_consts_words(&ChainConsts::<f32>::from_row(r)))
+        .collect();
+    let fm = d[P_F_MAX] as f32;
+    let lo = d[P_L_M_OPT] as f32;
+    let tiny = TINY as f32;
+    let v = || bp(&[0.0, 0.05, -0.05, 0.2, -0.2, 1.0], &[0.0]);
+    let qf = || vals(&[1.0, 0.5, 0.0, 0.9, 1e-6]);
+    let dqf = || vals(&[0.0, 10.0 / lo, -10.0 / lo]);
+    let three = |r: [f32; 3]| r.to_vec();
+    let two = |r: (f32, f32)| vec![r.0, r.1];
+    let on_arrays = "reads and writes the module's per-chain work arrays (ChainWork in Rust, private arrays in WGSL); covered by the chain's whole-run parity (tests/all/chain.rs)";
+    Unit {
+        name: CHAIN_UNIT,
+        model: ModelId::Martins1998,
+        rust: &[include_str!("../../src/chain/mod.rs")],
+        wgsl: hillbatch::chain::gpu::CHAIN_WGSL,
+        batches: one(vec![
+            twin(
+                "chain_guard",
+                rf!(|a| vec![chain_guard(a.f())]),
+                vec![bp(&[1.0, -1.0, 0.0, -0.0, 1e6, -1e-6], &[tiny, -tiny])],
+                EXACT,
+            ),
+            twin(
+                "chain_f_isom",
+                rf!(|a| two(chain_f_isom(a.f(), a.f(), a.f(), a.f(), a.f()))),
+                vec![
+                    bp(&lin(0.3, 1.8, 31), &[1.0]),
+                    vals(&[d[P_DW_ASC] as f32, 0.45]),
+                    vals(&[d[P_NU_ASC] as f32, 1.5]),
+                    vals(&[d[P_DW_DES] as f32, 0.45]),
+                    vals(&[d[P_NU_DES] as f32, 2.0]),
+                ],
+                tol(8, 1.0, "exp(-pow(z, nu)) and its slope (normalised: tiny values count against 1)"),
+            ),
+            twin(
+                "chain_hill_consts",
+                rf!(|a| {
+                    let c = chain_consts_read(a);
+                    two(chain_hill_consts(&c, a.f(), a.f()))
+                }),
+                vec![consts.clone(), qf(), v()],
+                EXACT,
+            ),
+            twin(
+                "chain_hyperbola",
+                rf!(|a| {
+                    let c = chain_consts_read(a);
+                    three(chain_hyperbola(&c, a.f(), a.f(), a.f()))
+                }),
+                vec![consts.clone(), qf(), dqf(), v()],
+                EXACT,
+            ),
+            twin(
+                "chain_linearised",
+                rf!(|a| {
+                    let c = chain_consts_read(a);
+                    three(chain_linearised(&c, a.f(), a.f(), a.f()))
+                }),
+                vec![consts.clone(), qf(), dqf(), v()],
+                EXACT,
+            ),
+            twin(
+                "chain_ce_force",
+                rf!(|a| {
+                    let c = chain_consts_read(a);
+                    three(chain_ce_force(&c, a.f(), a.f()))
+                }),
+                vec![
+                    consts.clone(),
+                    bp(&[0.0, 0.2 * lo, -0.2 * lo, 0.5 * lo, -0.5 * lo], &[0.0]),
+                    v(),
+                ],
+                tol(16, fm, "f_isom (exp of pow) through the hyperbola (forces: tiny values count against F_max)"),
+            ),
+            twin(
+                "chain_step_scales",
+                rf!(|a| {
+                    let c = chain_consts_read(a);
+                    two(chain_step_scales(&c, a.f()))
+                }),
+                vec![consts.clone(), vals(&[1e-4, 1e-3, 1e-5, 0.0])],
+                EXACT,
+            ),
+        ]),
+        parity_only: vec![
+            ("chain_eval", on_arrays),
+            ("chain_factor", on_arrays),
+            ("chain_solve", on_arrays),
+            ("chain_ros2_step", on_arrays),
+            ("chain_state_ok", on_arrays),
+            ("chain_outputs", on_arrays),
+            ("chain_channel", on_arrays),
+        ],
     }
 }
 
