@@ -69,26 +69,35 @@ fn mju_muscle_gain(len: f32, vel: f32, lengthrange: vec2<f32>, prm: array<f32, 9
     // unpack parameters
     let range = vec2<f32>(prm[0], prm[1]);
     let force = prm[2];
+    let lmin = prm[4];
+    let lmax = prm[5];
+    let vmax = prm[6];
+    let fvmax = prm[8];
     // optimum length
     let l0 = mju_muscle_optimum_length(lengthrange.x, lengthrange.y, range.x, range.y);
     // normalized length and velocity
     let l = mju_muscle_norm_length(len, lengthrange.x, range.x, l0);
-    let v = mju_muscle_norm_velocity(vel, l0, prm[6]);
-    // length and velocity curves (lmin, lmax; fvmax)
-    let fl = mju_muscle_gain_length(l, prm[4], prm[5]);
-    let fv = mju_muscle_gain_velocity(v, prm[8]);
+    let v = mju_muscle_norm_velocity(vel, l0, vmax);
+    // length and velocity curves
+    let fl = mju_muscle_gain_length(l, lmin, lmax);
+    let fv = mju_muscle_gain_velocity(v, fvmax);
     // compute fvl and scale, make it negative
     return -force * fl * fv;
 }
 
 // mju_muscleBias: -force fp [N], biasprm laid out as gainprm
 fn mju_muscle_bias(len: f32, lengthrange: vec2<f32>, prm: array<f32, 9>) -> f32 {
+    // unpack parameters
+    let range = vec2<f32>(prm[0], prm[1]);
+    let force = prm[2];
+    let lmax = prm[5];
+    let fpmax = prm[7];
     // optimum length
-    let l0 = mju_muscle_optimum_length(lengthrange.x, lengthrange.y, prm[0], prm[1]);
+    let l0 = mju_muscle_optimum_length(lengthrange.x, lengthrange.y, range.x, range.y);
     // normalized length
-    let l = mju_muscle_norm_length(len, lengthrange.x, prm[0], l0);
-    // half-quadratic to (1 + lmax)/2, linear beyond (lmax, fpmax)
-    return -prm[2] * mju_muscle_bias_length(l, prm[5], prm[7]);
+    let l = mju_muscle_norm_length(len, lengthrange.x, range.x, l0);
+    // half-quadratic to (1 + lmax)/2, linear beyond
+    return -force * mju_muscle_bias_length(l, lmax, fpmax);
 }
 
 // mujoco's lengthrange [m] of the parameters

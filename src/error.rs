@@ -133,7 +133,7 @@ impl Error {
     /// Helper: `Ok` where the per-muscle list on `field` has one item per
     /// muscle (`got == n`), else the error `has GOT NOUN but the population
     /// has N muscles`.
-    pub fn per_muscle_count(
+    pub(crate) fn per_muscle_count(
         field: impl Into<String>,
         got: usize,
         n: usize,

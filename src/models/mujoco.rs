@@ -205,7 +205,12 @@ pub fn mju_muscle_norm_velocity<T: Real>(vel: T, l0: T, vmax: T) -> T {
 #[inline(always)]
 pub fn mju_muscle_gain<T: Real>(len: T, vel: T, lengthrange: [T; 2], prm: [T; 9]) -> T {
     // unpack parameters
-    let (range, force, lmin, lmax, vmax, fvmax) = ([prm[0], prm[1]], prm[2], prm[4], prm[5], prm[6], prm[8]);
+    let range = [prm[0], prm[1]];
+    let force = prm[2];
+    let lmin = prm[4];
+    let lmax = prm[5];
+    let vmax = prm[6];
+    let fvmax = prm[8];
     // optimum length
     let l0 = mju_muscle_optimum_length(lengthrange[0], lengthrange[1], range[0], range[1]);
     // normalized length and velocity
@@ -223,7 +228,10 @@ pub fn mju_muscle_gain<T: Real>(len: T, vel: T, lengthrange: [T; 2], prm: [T; 9]
 #[inline(always)]
 pub fn mju_muscle_bias<T: Real>(len: T, lengthrange: [T; 2], prm: [T; 9]) -> T {
     // unpack parameters
-    let (range, force, lmax, fpmax) = ([prm[0], prm[1]], prm[2], prm[5], prm[7]);
+    let range = [prm[0], prm[1]];
+    let force = prm[2];
+    let lmax = prm[5];
+    let fpmax = prm[7];
     // optimum length
     let l0 = mju_muscle_optimum_length(lengthrange[0], lengthrange[1], range[0], range[1]);
     // normalized length

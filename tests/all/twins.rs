@@ -116,13 +116,48 @@ struct Batch {
 /// A WGSL file and its Rust twin(s).
 struct Unit {
     name: &'static str,
-    /// The model whose assembled module holds the WGSL file.
-    model: ModelId,
+    /// The assembled module that holds the WGSL file.
+    module: Engine,
     rust: &'static [&'static str],
     wgsl: &'static str,
     batches: Vec<Batch>,
     /// Shared functions not called one by one here, with the reason.
     parity_only: Vec<(&'static str, &'static str)>,
+}
+
+/// Whose module a unit's WGSL file is assembled into, and bound as.
+#[derive(Clone, Copy, Debug)]
+enum Engine {
+    /// A model's module (`hillbatch::shader::module_source`, the driver's
+    /// bindings).
+    Model(ModelId),
+    /// The gunther2012-chain engine's own module and bindings (not a
+    /// `ModelId`).
+    Chain,
+}
+
+impl Engine {
+    fn source(self) -> String {
+        match self {
+            Engine::Model(m) => module_source(m),
+            Engine::Chain => hillbatch::chain::gpu::module_source(),
+        }
+    }
+    fn bindings(self) -> &'static [hillbatch::backend::kernel::Binding] {
+        match self {
+            Engine::Model(_) => DRIVER_BINDINGS,
+            Engine::Chain => hillbatch::chain::gpu::CHAIN_BINDINGS,
+        }
+    }
+}
+
+impl std::fmt::Display for Engine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Engine::Model(m) => write!(f, "{m}"),
+            Engine::Chain => f.write_str("gunther2012-chain"),
+        }
+    }
 }
 
 /// A cursor over a point's flat argument words.
@@ -537,11 +572,7 @@ fn rust_fn_names(src: &str) -> BTreeSet<String> {
 /// The module source of a unit with the driver's entry point renamed, so
 /// the generated kernel can be `main`, and the byte range of the unit's file.
 fn unit_module(u: &Unit) -> (String, std::ops::Range<usize>) {
-    let src = if u.name == CHAIN_UNIT {
-        hillbatch::chain::gpu::module_source()
-    } else {
-        module_source(u.model)
-    };
+    let src = u.module.source();
     assert_eq!(
         src.matches("fn main(").count(),
         1,
@@ -551,7 +582,7 @@ fn unit_module(u: &Unit) -> (String, std::ops::Range<usize>) {
     let at = src.find(u.wgsl).unwrap_or_else(|| {
         panic!(
             "{}: its WGSL file is not in the module of {}",
-            u.name, u.model
+            u.name, u.module
         )
     });
     // the entry point may be in the unit's own file (the chain's): the
@@ -602,7 +633,7 @@ fn dispatch(
     input: &[f32],
     n_out: usize,
     n_inv: u32,
-    chain: bool,
+    bindings: &[hillbatch::backend::kernel::Binding],
 ) -> Vec<f32> {
     use wgpu::util::DeviceExt;
     let ctx = shared_gpu_context();
@@ -664,11 +695,6 @@ fn dispatch(
         mapped_at_creation: false,
     });
     // the driver's kernel runner: its declared bindings, bound by name
-    let bindings = if chain {
-        hillbatch::chain::gpu::CHAIN_BINDINGS
-    } else {
-        DRIVER_BINDINGS
-    };
     let kernel = Kernel::compile(
         &ctx,
         label,
@@ -892,8 +918,8 @@ fn run_unit(u: &Unit) -> Vec<Found> {
         let full = format!("{src}{kernel}");
         let label = format!("twins {} {}", u.name, batch.setup.label);
         let t0 = std::time::Instant::now();
-        let chain = u.name == CHAIN_UNIT;
-        let gpu = dispatch(&full, &label, &batch.setup, &input, n_out, inv, chain);
+        let bindings = u.module.bindings();
+        let gpu = dispatch(&full, &label, &batch.setup, &input, n_out, inv, bindings);
         eprintln!(
             "twins: {} batch {bi} ({}): {} functions, {inv} invocations, {:.2} s",
             u.name,
@@ -1188,7 +1214,7 @@ fn martins1998() -> Unit {
     let np = m.info().params.len();
     Unit {
         name: "martins1998",
-        model: ModelId::Martins1998,
+        module: Engine::Model(ModelId::Martins1998),
         rust: &[include_str!("../../src/models/martins1998.rs")],
         wgsl: include_str!("../../shaders/martins1998.wgsl"),
         batches: one(vec![
@@ -1348,7 +1374,7 @@ fn lsdyna_mat15() -> Unit {
     }
     Unit {
         name: "lsdyna_mat15",
-        model: ModelId::LsdynaMat15,
+        module: Engine::Model(ModelId::LsdynaMat15),
         rust: &[include_str!("../../src/models/lsdyna_mat15.rs")],
         wgsl: include_str!("../../shaders/lsdyna_mat15.wgsl"),
         batches,
@@ -1362,7 +1388,7 @@ fn linear_hill() -> Unit {
     let (kse, kpe, pd, amax) = (def(m, "K_se"), def(m, "K_pe"), def(m, "p"), def(m, "A_max"));
     Unit {
         name: "linear_hill",
-        model: m,
+        module: Engine::Model(m),
         rust: &[include_str!("../../src/models/linear_hill.rs")],
         wgsl: include_str!("../../shaders/linear_hill.wgsl"),
         batches: one(vec![
@@ -1427,7 +1453,7 @@ fn degroote2016() -> Unit {
     let (lopt, lslack) = (def(m, "l_opt"), def(m, "l_slack"));
     Unit {
         name: "degroote2016",
-        model: m,
+        module: Engine::Model(m),
         rust: &[include_str!("../../src/models/degroote2016.rs")],
         wgsl: include_str!("../../shaders/degroote2016.wgsl"),
         batches: one(vec![
@@ -1545,7 +1571,7 @@ fn thelen2003() -> Unit {
     let m = ModelId::Thelen2003;
     Unit {
         name: "thelen2003",
-        model: m,
+        module: Engine::Model(m),
         rust: &[include_str!("../../src/models/thelen2003.rs")],
         wgsl: include_str!("../../shaders/thelen2003.wgsl"),
         batches: one(vec![
@@ -1675,7 +1701,7 @@ fn mujoco() -> Unit {
     let rs = def(m, "range_span");
     Unit {
         name: "mujoco",
-        model: m,
+        module: Engine::Model(m),
         rust: &[include_str!("../../src/models/mujoco.rs")],
         wgsl: include_str!("../../shaders/mujoco.wgsl"),
         batches: one(vec![
@@ -1839,7 +1865,7 @@ fn haeufle2014() -> Unit {
     let lmtu = d[L_SEE0] + lo;
     Unit {
         name: "haeufle2014",
-        model: m,
+        module: Engine::Model(m),
         rust: &[include_str!("../../src/models/haeufle2014.rs")],
         wgsl: include_str!("../../shaders/haeufle2014.wgsl"),
         batches: one(vec![
@@ -2224,7 +2250,7 @@ fn millard2012() -> Unit {
     };
     Unit {
         name: "millard2012",
-        model: m,
+        module: Engine::Model(m),
         rust: &[include_str!("../../src/models/millard2012.rs")],
         wgsl: include_str!("../../shaders/millard2012.wgsl"),
         batches: one(vec![
@@ -2500,7 +2526,7 @@ fn lifemod_common() -> Unit {
     };
     Unit {
         name: "lifemod_common",
-        model: m,
+        module: Engine::Model(m),
         rust: &[include_str!("../../src/models/lifemod_common.rs")],
         wgsl: include_str!("../../shaders/lifemod_common.wgsl"),
         batches: one(vec![
@@ -2614,7 +2640,7 @@ fn lifemod_simple() -> Unit {
     use hillbatch::models::lifemod_simple::*;
     Unit {
         name: "lifemod_simple",
-        model: ModelId::LifemodSimple,
+        module: Engine::Model(ModelId::LifemodSimple),
         rust: &[include_str!("../../src/models/lifemod_simple.rs")],
         wgsl: include_str!("../../shaders/lifemod_simple.wgsl"),
         batches: one(vec![twin(
@@ -2636,7 +2662,7 @@ fn lifemod_hill() -> Unit {
     // the open-loop Hill muscle is all lifemod_common's: no function of its own
     Unit {
         name: "lifemod_hill",
-        model: ModelId::LifemodHill,
+        module: Engine::Model(ModelId::LifemodHill),
         rust: &[include_str!("../../src/models/lifemod_hill.rs")],
         wgsl: include_str!("../../shaders/lifemod_hill.wgsl"),
         batches: vec![],
@@ -2648,7 +2674,7 @@ fn lifemod_pid() -> Unit {
     use hillbatch::models::lifemod_pid::*;
     Unit {
         name: "lifemod_pid",
-        model: ModelId::LifemodPid,
+        module: Engine::Model(ModelId::LifemodPid),
         rust: &[include_str!("../../src/models/lifemod_pid.rs")],
         wgsl: include_str!("../../shaders/lifemod_pid.wgsl"),
         batches: one(vec![
@@ -2731,7 +2757,7 @@ fn paths() -> Unit {
     };
     Unit {
         name: "paths",
-        model: ModelId::LinearHill,
+        module: Engine::Model(ModelId::LinearHill),
         rust: &[
             include_str!("../../src/curves.rs"),
             include_str!("../../src/paths.rs"),
@@ -2793,10 +2819,6 @@ fn paths() -> Unit {
         parity_only: vec![],
     }
 }
-
-/// The unit of the gunther2012-chain engine (not a `ModelId`: its module
-/// is `hillbatch::chain::gpu::module_source`, its bindings `CHAIN_BINDINGS`).
-const CHAIN_UNIT: &str = "gunther2012_chain";
 
 /// A chain's constants in the WGSL struct's order (`n` as a u32 word).
 fn chain_consts_words(c: &hillbatch::chain::ChainConsts<f32>) -> Vec<f32> {
@@ -2869,8 +2891,8 @@ fn gunther2012_chain() -> Unit {
     let two = |r: (f32, f32)| vec![r.0, r.1];
     let on_arrays = "reads and writes the module's per-chain work arrays (ChainWork in Rust, private arrays in WGSL); covered by the chain's whole-run parity (tests/all/chain.rs)";
     Unit {
-        name: CHAIN_UNIT,
-        model: ModelId::Martins1998,
+        name: "gunther2012_chain",
+        module: Engine::Chain,
         rust: &[include_str!("../../src/chain/mod.rs")],
         wgsl: hillbatch::chain::gpu::CHAIN_WGSL,
         batches: one(vec![
@@ -2961,7 +2983,7 @@ fn integrate() -> Unit {
     let generic = "generic over the model (Rust `M: Model`, WGSL the module's model_* functions) and fed by the run's Ctx; covered by the whole-run parity of every model (tests/all/parity.rs)";
     Unit {
         name: "integrate",
-        model: ModelId::Martins1998,
+        module: Engine::Model(ModelId::Martins1998),
         rust: &[include_str!("../../src/integrate.rs")],
         wgsl: hillbatch::shader::INTEGRATE_WGSL,
         batches: one(vec![
