@@ -25,6 +25,7 @@ pub mod backend;
 pub mod chain;
 pub mod curves;
 pub mod error;
+mod fields;
 pub mod hill;
 pub mod integrate;
 pub mod limits;

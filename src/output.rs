@@ -165,7 +165,7 @@ pub fn final_state_keys(r: &Results) -> Vec<String> {
         .iter()
         .map(|name| {
             let key = format!("final_{name}");
-            if SUMMARY_KEYS.contains(&key.as_str()) {
+            if summary_keys().any(|k| k == key) {
                 format!("final_state_{name}")
             } else {
                 key
@@ -175,17 +175,15 @@ pub fn final_state_keys(r: &Results) -> Vec<String> {
 }
 
 /// Names of the per-muscle summary arrays of an `.npz` file (besides the
-/// final states), plus `time`.
-const SUMMARY_KEYS: [&str; 8] = [
-    "peak_force",
-    "time_of_peak",
-    "final_force",
-    "impulse",
-    "status",
-    "diverged_step",
-    "clamped_steps",
-    "time",
-];
+/// final states), plus `time`, in the order they are written.
+fn summary_keys() -> impl Iterator<Item = &'static str> {
+    crate::results::Summary::SCALARS.into_iter().chain([
+        "status",
+        "diverged_step",
+        "clamped_steps",
+        "time",
+    ])
+}
 
 /// Text of an f64 that reads back exactly, with an exponent when very large
 /// or very small (`1e87`, not 88 digits).
@@ -250,7 +248,7 @@ fn write_csv(path: &Path, r: &Results, extra: &[ParamColumn]) -> Result<Vec<Path
             status_word(st),
             st.step()
         );
-        let cols = [&s.peak_force, &s.time_of_peak, &s.final_force, &s.impulse];
+        let cols = s.scalars().map(|(_, col)| col);
         for col in cols.into_iter().chain(&s.final_state) {
             let _ = write!(line, ",{}", num(col[i]));
         }
@@ -352,17 +350,10 @@ fn summary_rows(r: &Results) -> impl Iterator<Item = f64> + '_ {
     let s = &r.summary;
     (0..r.n).flat_map(move |i| {
         let st = r.status[i];
-        [
-            i as f64,
-            st.code() as f64,
-            st.step() as f64,
-            s.peak_force[i],
-            s.time_of_peak[i],
-            s.final_force[i],
-            s.impulse[i],
-        ]
-        .into_iter()
-        .chain(s.final_state.iter().map(move |c| c[i]))
+        [i as f64, st.code() as f64, st.step() as f64]
+            .into_iter()
+            .chain(s.scalars().map(|(_, c)| c[i]))
+            .chain(s.final_state.iter().map(move |c| c[i]))
     })
 }
 
@@ -409,14 +400,9 @@ fn write_npz(path: &Path, r: &Results, extra: &[ParamColumn]) -> Result<()> {
     let n = r.n as u64;
     let s = &r.summary;
 
-    // the summaries, in SUMMARY_KEYS order: the f64 columns, the status
+    // the summaries, in summary_keys() order: the f64 columns, the status
     // code (i32), then the i64 columns
-    for (key, col) in [
-        ("peak_force", &s.peak_force),
-        ("time_of_peak", &s.time_of_peak),
-        ("final_force", &s.final_force),
-        ("impulse", &s.impulse),
-    ] {
+    for (key, col) in s.scalars() {
         npz_put(&mut npz, key, &[n], col.iter().copied()).map_err(&e)?;
     }
     npz_put(
@@ -437,7 +423,7 @@ fn write_npz(path: &Path, r: &Results, extra: &[ParamColumn]) -> Result<()> {
         npz_put(&mut npz, key, &[n], col).map_err(&e)?;
     }
     npz_put_names(&mut npz, r).map_err(&e)?;
-    let mut names: Vec<String> = SUMMARY_KEYS.map(String::from).to_vec();
+    let mut names: Vec<String> = summary_keys().map(String::from).collect();
     names.push("names".into());
     for (key, col) in final_state_keys(r).into_iter().zip(&s.final_state) {
         npz_put(&mut npz, &key, &[n], col.iter().copied()).map_err(&e)?;

@@ -149,27 +149,45 @@ impl Status {
     }
 }
 
-/// Per-muscle summaries, structure of arrays (index = muscle).
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Summary {
-    /// Largest force over the run \[N\].
-    pub peak_force: Vec<f64>,
-    /// Time of the (first) largest force \[s\].
-    pub time_of_peak: Vec<f64>,
-    /// Force at the end of the run \[N\].
-    pub final_force: Vec<f64>,
-    /// Impulse ∫F dt over the run, trapezoidal at the step [N·s].
-    pub impulse: Vec<f64>,
-    /// Final public state, `[state][muscle]` (units: see `hillbatch models`).
-    pub final_state: Vec<Vec<f64>>,
-    /// Steps at which the model's algebraic solve sat on a bound instead of
-    /// a root (degroote2016: the compliant fiber velocity at ±v_max); 0 for
-    /// models without such a solve. Nonzero means the trajectory there is
-    /// not the model's equilibrium: refine the step.
-    pub clamped_steps: Vec<u32>,
+crate::fields::named_fields! {
+    /// Per-muscle summaries, structure of arrays (index = muscle).
+    #[derive(Debug, Clone, Default, PartialEq)]
+    pub struct Summary {
+        /// Final public state, `[state][muscle]` (units: see `hillbatch models`).
+        pub final_state: Vec<Vec<f64>>,
+        /// Steps at which the model's algebraic solve sat on a bound instead of
+        /// a root (degroote2016: the compliant fiber velocity at ±v_max); 0 for
+        /// models without such a solve. Nonzero means the trajectory there is
+        /// not the model's equilibrium: refine the step.
+        pub clamped_steps: Vec<u32>,
+    }
+    /// The per-muscle summary numbers by name, in this order (the order of
+    /// the summary table's columns after `diverged_step`).
+    scalars, scalars_mut, SCALARS: Vec<f64> {
+        /// Largest force over the run \[N\].
+        peak_force,
+        /// Time of the (first) largest force \[s\].
+        time_of_peak,
+        /// Force at the end of the run \[N\].
+        final_force,
+        /// Impulse ∫F dt over the run, trapezoidal at the step [N·s].
+        impulse,
+    }
 }
 
 impl Summary {
+    /// `n` muscles of zeros, with `n_states` final states.
+    pub fn zeros(n: usize, n_states: usize) -> Summary {
+        let mut s = Summary {
+            final_state: vec![vec![0.0; n]; n_states],
+            clamped_steps: vec![0; n],
+            ..Summary::default()
+        };
+        for (_, col) in s.scalars_mut() {
+            *col = vec![0.0; n];
+        }
+        s
+    }
     /// Number of muscles with at least one clamped step.
     pub fn clamped_muscles(&self) -> usize {
         self.clamped_steps.iter().filter(|&&c| c > 0).count()

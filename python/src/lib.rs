@@ -210,11 +210,10 @@ fn run<'py>(
     // summaries, keyed as in the CLI's .npz
     let keys = hillbatch::output::final_state_keys(&res);
     let summ = PyDict::new(py);
-    let s = res.summary;
-    summ.set_item("peak_force", arr(py, s.peak_force))?;
-    summ.set_item("time_of_peak", arr(py, s.time_of_peak))?;
-    summ.set_item("final_force", arr(py, s.final_force))?;
-    summ.set_item("impulse", arr(py, s.impulse))?;
+    let mut s = res.summary;
+    for (k, col) in s.scalars_mut() {
+        summ.set_item(k, arr(py, std::mem::take(col)))?;
+    }
     for (k, col) in keys.into_iter().zip(s.final_state) {
         summ.set_item(k, arr(py, col))?;
     }
@@ -715,14 +714,13 @@ fn merge_states<'py>(py: Python<'py>, states: Vec<Vec<u8>>) -> PyResult<Bound<'p
     Ok(PyBytes::new(py, &bytes))
 }
 
-fn series<'py>(py: Python<'py>, s: report::Series) -> PyResult<Bound<'py, PyDict>> {
+fn series<'py>(py: Python<'py>, mut s: report::Series) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let npts = s.mean.len();
-    d.set_item("count", s.count.into_pyarray(py))?;
-    d.set_item("mean", arr(py, s.mean))?;
-    d.set_item("sd", arr(py, s.sd))?;
-    d.set_item("min", arr(py, s.min))?;
-    d.set_item("max", arr(py, s.max))?;
+    d.set_item("count", std::mem::take(&mut s.count).into_pyarray(py))?;
+    for (k, col) in s.moments_mut() {
+        d.set_item(k, arr(py, std::mem::take(col)))?;
+    }
     let nq = s.quantiles.len();
     let q: Vec<f64> = s.quantiles.into_iter().flatten().collect();
     d.set_item("quantiles", arr(py, q).reshape([nq, npts])?)?;

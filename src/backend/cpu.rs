@@ -182,28 +182,21 @@ fn assemble_iter<'a, T: RealScalar>(
     let n = plan.n;
     let info = plan.model.info();
     let ns = info.states.len();
-    let mut summary = Summary {
-        peak_force: Vec::with_capacity(n),
-        time_of_peak: Vec::with_capacity(n),
-        final_force: Vec::with_capacity(n),
-        impulse: Vec::with_capacity(n),
-        final_state: vec![Vec::with_capacity(n); ns],
-        clamped_steps: Vec::with_capacity(n),
-    };
+    let mut summary = Summary::zeros(n, ns);
     let mut status = Vec::with_capacity(n);
     let nch = plan.channels.len();
     let nrec = plan.n_records as usize;
     let mut data = vec![vec![0.0f64; nrec * n]; nch];
     for (i, (s, traj)) in out.enumerate() {
-        summary.peak_force.push(s.peak_force.f());
-        summary.time_of_peak.push(s.time_of_peak.f());
-        summary.final_force.push(s.final_force.f());
-        summary.impulse.push(s.impulse.f());
+        summary.peak_force[i] = s.peak_force.f();
+        summary.time_of_peak[i] = s.time_of_peak.f();
+        summary.final_force[i] = s.final_force.f();
+        summary.impulse[i] = s.impulse.f();
         for (q, col) in summary.final_state.iter_mut().enumerate() {
-            col.push(s.final_state[q].f());
+            col[i] = s.final_state[q].f();
         }
         status.push(Status::from_code(s.status, s.step));
-        summary.clamped_steps.push(s.clamped_steps);
+        summary.clamped_steps[i] = s.clamped_steps;
         for r in 0..nrec {
             for c in 0..nch {
                 data[c][r * n + i] = traj[r * nch + c].f();
@@ -214,10 +207,9 @@ fn assemble_iter<'a, T: RealScalar>(
     for (i, _) in plan.pop.invalid() {
         let i = *i;
         status[i] = Status::InvalidInput;
-        summary.peak_force[i] = 0.0;
-        summary.time_of_peak[i] = 0.0;
-        summary.final_force[i] = 0.0;
-        summary.impulse[i] = 0.0;
+        for (_, col) in summary.scalars_mut() {
+            col[i] = 0.0;
+        }
         summary.clamped_steps[i] = 0;
         for col in summary.final_state.iter_mut() {
             col[i] = 0.0;

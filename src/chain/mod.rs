@@ -1054,20 +1054,16 @@ pub fn assemble(
     let n = runs.len();
     let n_rec = proto.n_records();
     let nc = names.len();
-    let mut summary = Summary {
-        final_state: vec![vec![0.0; n]; 2],
-        // no algebraic solve
-        clamped_steps: vec![0; n],
-        ..Default::default()
-    };
+    // no algebraic solve: clamped_steps stay 0
+    let mut summary = Summary::zeros(n, 2);
     let mut status = vec![];
     let mut data = vec![vec![0.0; n_rec * n]; nc];
     let mut isteps = vec![];
     for (i, r) in runs.into_iter().enumerate() {
-        summary.peak_force.push(r.summary[0]);
-        summary.time_of_peak.push(r.summary[1]);
-        summary.final_force.push(r.summary[2]);
-        summary.impulse.push(r.summary[3]);
+        // r.summary starts with the scalars in Summary::SCALARS order
+        for (q, (_, col)) in summary.scalars_mut().into_iter().enumerate() {
+            col[i] = r.summary[q];
+        }
         summary.final_state[0][i] = r.summary[4];
         summary.final_state[1][i] = r.summary[5];
         status.push(r.status);

@@ -194,12 +194,12 @@ impl Model for Martins1998 {
     fn init_at<T: Real>(at: At<'_, T>, given: Option<&State<T>>) -> State<T> {
         let At { p, inp, .. } = at;
         let p = Params::from_slice(p);
-        let zero = T::zero();
         if let Some(g) = given {
             // given (a, l_CE): convert l_CE to the series stretch
             return padded([g[0], (inp.length - g[1]) / p.l0]);
         }
         // steady activation for the excitation at t = 0
+        let zero = T::zero();
         let u = inp.drive.clampr(zero, T::one());
         let num = u / p.tau_rise + p.a_min * (T::one() - u) / p.tau_fall;
         let den = u / p.tau_rise + (T::one() - u) / p.tau_fall;

@@ -321,30 +321,35 @@ impl Dist {
     }
 }
 
-/// A distribution as written in a spec's `[distributions]` table.
-#[derive(Debug, Clone, Default, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawDist {
-    /// `fixed`, `uniform`, `normal`, `lognormal` or `truncnormal`.
-    pub dist: String,
-    /// Fixed value (default: the nominal).
-    pub value: Option<f64>,
-    /// Mean (normal; default: the nominal).
-    pub mean: Option<f64>,
-    /// Standard deviation.
-    pub sd: Option<f64>,
-    /// Standard deviation as a fraction of |mean| (0.05 = 5 %).
-    pub rel_sd: Option<f64>,
-    /// Lower bound (uniform; truncation bound of normal kinds).
-    pub min: Option<f64>,
-    /// Upper bound.
-    pub max: Option<f64>,
-    /// Uniform on nominal × (1 ± rel) (0.1 = ±10 %).
-    pub rel: Option<f64>,
-    /// Log-normal median (default: the nominal).
-    pub median: Option<f64>,
-    /// Log-normal sd of ln x.
-    pub sigma: Option<f64>,
+crate::fields::named_fields! {
+    /// A distribution as written in a spec's `[distributions]` table.
+    #[derive(Debug, Clone, Default, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct RawDist {
+        /// `fixed`, `uniform`, `normal`, `lognormal` or `truncnormal`.
+        pub dist: String,
+    }
+    /// The numbers of the table by key, in this order.
+    numbers, numbers_mut, NUMBERS: Option<f64> {
+        /// Fixed value (default: the nominal).
+        value,
+        /// Mean (normal; default: the nominal).
+        mean,
+        /// Standard deviation.
+        sd,
+        /// Standard deviation as a fraction of |mean| (0.05 = 5 %).
+        rel_sd,
+        /// Lower bound (uniform; truncation bound of normal kinds).
+        min,
+        /// Upper bound.
+        max,
+        /// Uniform on nominal × (1 ± rel) (0.1 = ±10 %).
+        rel,
+        /// Log-normal median (default: the nominal).
+        median,
+        /// Log-normal sd of ln x.
+        sigma,
+    }
 }
 
 impl RawDist {
@@ -363,19 +368,8 @@ impl RawDist {
                 )))
             }
         };
-        let given = [
-            ("value", self.value.is_some()),
-            ("mean", self.mean.is_some()),
-            ("sd", self.sd.is_some()),
-            ("rel_sd", self.rel_sd.is_some()),
-            ("min", self.min.is_some()),
-            ("max", self.max.is_some()),
-            ("rel", self.rel.is_some()),
-            ("median", self.median.is_some()),
-            ("sigma", self.sigma.is_some()),
-        ];
-        for (k, g) in given {
-            if g && !allowed.contains(&k) {
+        for (k, v) in self.numbers() {
+            if v.is_some() && !allowed.contains(&k) {
                 return Err(bad(format!(
                     "`{k}` does not apply to a {} distribution (it takes: {})",
                     self.dist,
@@ -383,16 +377,12 @@ impl RawDist {
                 )));
             }
         }
-        for (k, v) in [
-            ("value", self.value),
-            ("mean", self.mean),
-            ("sd", self.sd),
-            ("rel_sd", self.rel_sd),
-            ("rel", self.rel),
-            ("median", self.median),
-            ("sigma", self.sigma),
-        ] {
-            if let Some(v) = v {
+        // the bounds may be infinite (checked for NaN below)
+        for (k, v) in self.numbers() {
+            if k == "min" || k == "max" {
+                continue;
+            }
+            if let Some(v) = *v {
                 if !v.is_finite() {
                     return Err(bad(format!("`{k}` must be finite, got {v}")));
                 }

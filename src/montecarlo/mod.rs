@@ -67,6 +67,18 @@ pub const SUMMARIES: [&str; 4] = ["peak_force", "time_of_peak", "impulse", "fina
 /// Units of [`SUMMARIES`].
 pub const SUMMARY_UNITS: [&str; 4] = ["N", "s", "N s", "N"];
 
+/// A run's per-muscle summary columns in [`SUMMARIES`] order.
+fn summary_columns(sm: &crate::results::Summary) -> [&[f64]; 4] {
+    let all = sm.scalars();
+    SUMMARIES.map(|name| {
+        let (_, col) = all
+            .iter()
+            .find(|(k, _)| *k == name)
+            .expect("every SUMMARIES name is a Summary scalar");
+        col.as_slice()
+    })
+}
+
 /// The `[montecarlo]` table.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -736,12 +748,7 @@ impl Accum {
         self.redraws += redraws;
         self.checksum = self.checksum.wrapping_add(sample::checksum(lo, cols));
         self.push_range(lo, lo + m as u64);
-        let sums: [&[f64]; 4] = [
-            &sm.peak_force,
-            &sm.time_of_peak,
-            &sm.impulse,
-            &sm.final_force,
-        ];
+        let sums = summary_columns(sm);
         for (s, v) in sums.iter().enumerate() {
             let it = v.iter().zip(&ok).filter(|(_, &k)| k).map(|(x, _)| *x);
             self.summary[s].merge(&Moments::of(it.clone()));
@@ -1062,14 +1069,7 @@ fn run_chain_block(
     let times: Vec<f64> = (0..proto.n_records())
         .map(|r| (r as u64 * proto.every as u64) as f64 * proto.dt)
         .collect();
-    let mut summary = crate::results::Summary {
-        peak_force: vec![0.0; m],
-        time_of_peak: vec![0.0; m],
-        final_force: vec![0.0; m],
-        impulse: vec![0.0; m],
-        final_state: vec![vec![0.0; m]; 2],
-        clamped_steps: vec![0; m],
-    };
+    let mut summary = crate::results::Summary::zeros(m, 2);
     let mut status = vec![Status::InvalidInput; m];
     let mut data = vec![vec![0.0; times.len() * m]; names.len()];
     if !pop.is_empty() {
@@ -1099,10 +1099,9 @@ fn run_chain_block(
         for (j, a) in at.iter().enumerate() {
             let Some(i) = *a else { continue };
             status[j] = r.status[i];
-            summary.peak_force[j] = r.summary.peak_force[i];
-            summary.time_of_peak[j] = r.summary.time_of_peak[i];
-            summary.final_force[j] = r.summary.final_force[i];
-            summary.impulse[j] = r.summary.impulse[i];
+            for ((_, to), (_, from)) in summary.scalars_mut().into_iter().zip(r.summary.scalars()) {
+                to[j] = from[i];
+            }
             for q in 0..2 {
                 summary.final_state[q][j] = r.summary.final_state[q][i];
             }
@@ -1246,15 +1245,8 @@ fn run_from(
         None => (vec![], vec![], vec![], vec![]),
     };
     let sm = &pres.summary;
-    let summary_edges: Vec<(f64, f64)> = [
-        &sm.peak_force,
-        &sm.time_of_peak,
-        &sm.impulse,
-        &sm.final_force,
-    ]
-    .iter()
-    .map(|v| range_of(v).1)
-    .collect();
+    let summary_edges: Vec<(f64, f64)> =
+        summary_columns(sm).iter().map(|v| range_of(v).1).collect();
     let mut acc = Accum::new(
         study,
         engine.name(),
@@ -1356,4 +1348,25 @@ fn run_from(
         }
     }
     Ok(acc)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn summary_columns_take_each_summary_by_its_name() {
+        let mut s = crate::results::Summary::zeros(1, 0);
+        s.peak_force[0] = 1.0;
+        s.time_of_peak[0] = 2.0;
+        s.final_force[0] = 3.0;
+        s.impulse[0] = 4.0;
+        let got: Vec<f64> = summary_columns(&s).iter().map(|c| c[0]).collect();
+        // SUMMARIES: peak_force, time_of_peak, impulse, final_force
+        assert_eq!(
+            SUMMARIES,
+            ["peak_force", "time_of_peak", "impulse", "final_force"]
+        );
+        assert_eq!(got, [1.0, 2.0, 4.0, 3.0]);
+    }
 }

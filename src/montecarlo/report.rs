@@ -24,25 +24,31 @@ use crate::error::{Error, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Statistics of one quantity over time (or a single value for summaries).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Series {
-    /// Name.
-    pub name: String,
-    /// Valid values per point.
-    pub count: Vec<u64>,
-    /// Mean per point.
-    pub mean: Vec<f64>,
-    /// Sample standard deviation per point.
-    pub sd: Vec<f64>,
-    /// Minimum.
-    pub min: Vec<f64>,
-    /// Maximum.
-    pub max: Vec<f64>,
-    /// `quantiles[q][point]`.
-    pub quantiles: Vec<Vec<f64>>,
-    /// Histogram bin width per point (the quantile error bound).
-    pub bin_width: Vec<f64>,
+crate::fields::named_fields! {
+    /// Statistics of one quantity over time (or a single value for summaries).
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct Series {
+        /// Name.
+        pub name: String,
+        /// Valid values per point.
+        pub count: Vec<u64>,
+        /// `quantiles[q][point]`.
+        pub quantiles: Vec<Vec<f64>>,
+        /// Histogram bin width per point (the quantile error bound).
+        pub bin_width: Vec<f64>,
+    }
+    /// The moments per point by name, in this order (the order of the
+    /// `montecarlo.npz` arrays and the `stats.csv` columns).
+    moments, moments_mut, MOMENTS: Vec<f64> {
+        /// Mean per point.
+        mean,
+        /// Sample standard deviation per point.
+        sd,
+        /// Minimum.
+        min,
+        /// Maximum.
+        max,
+    }
 }
 
 /// Finished statistics.
@@ -226,14 +232,10 @@ pub fn write_npz(path: &Path, acc: &Accum, r: &Report) -> Result<()> {
     crate::output::npz_put(&mut z, "time", &[nr], r.times.iter().copied()).map_err(&e)?;
     for c in &r.channels {
         let n = &c.name;
-        crate::output::npz_put(&mut z, &format!("{n}_mean"), &[nr], c.mean.iter().copied())
-            .map_err(&e)?;
-        crate::output::npz_put(&mut z, &format!("{n}_sd"), &[nr], c.sd.iter().copied())
-            .map_err(&e)?;
-        crate::output::npz_put(&mut z, &format!("{n}_min"), &[nr], c.min.iter().copied())
-            .map_err(&e)?;
-        crate::output::npz_put(&mut z, &format!("{n}_max"), &[nr], c.max.iter().copied())
-            .map_err(&e)?;
+        for (k, col) in c.moments() {
+            crate::output::npz_put(&mut z, &format!("{n}_{k}"), &[nr], col.iter().copied())
+                .map_err(&e)?;
+        }
         crate::output::npz_put(
             &mut z,
             &format!("{n}_quantiles"),
@@ -249,12 +251,10 @@ pub fn write_npz(path: &Path, acc: &Accum, r: &Report) -> Result<()> {
         )
         .map_err(&e)?;
     }
-    let sv =
-        |f: &dyn Fn(&super::report::Series) -> f64| r.summaries.iter().map(f).collect::<Vec<f64>>();
-    crate::output::npz_put(&mut z, "summary_mean", &[ns], sv(&|s| s.mean[0])).map_err(&e)?;
-    crate::output::npz_put(&mut z, "summary_sd", &[ns], sv(&|s| s.sd[0])).map_err(&e)?;
-    crate::output::npz_put(&mut z, "summary_min", &[ns], sv(&|s| s.min[0])).map_err(&e)?;
-    crate::output::npz_put(&mut z, "summary_max", &[ns], sv(&|s| s.max[0])).map_err(&e)?;
+    for (m, k) in Series::MOMENTS.iter().enumerate() {
+        let col = r.summaries.iter().map(|s| s.moments()[m].1[0]);
+        crate::output::npz_put(&mut z, &format!("summary_{k}"), &[ns], col).map_err(&e)?;
+    }
     crate::output::npz_put(
         &mut z,
         "summary_quantiles",
@@ -323,15 +323,19 @@ fn csv_num(x: f64) -> String {
 /// Writes `stats.csv`: `quantity,time_s,count,mean,sd,min,max,q<level>...,bin_width`
 /// (summaries have an empty `time_s`).
 pub fn write_stats_csv(path: &Path, r: &Report) -> Result<()> {
-    let mut s = String::from("quantity,time_s,count,mean,sd,min,max");
+    let mut s = String::from("quantity,time_s,count");
+    for k in Series::MOMENTS {
+        let _ = write!(s, ",{k}");
+    }
     for q in &r.levels {
         let _ = write!(s, ",q{}", q * 100.0);
     }
     s.push_str(",bin_width\n");
     let row = |s: &mut String, name: &str, t: String, se: &Series, k: usize| {
         let _ = write!(s, "{name},{t},{}", se.count[k]);
-        let stats = [&se.mean, &se.sd, &se.min, &se.max];
-        for col in stats
+        for col in se
+            .moments()
+            .map(|(_, col)| col)
             .into_iter()
             .chain(&se.quantiles)
             .chain([&se.bin_width])
