@@ -155,6 +155,11 @@ pub struct GpuContext {
     named: Mutex<HashMap<NamedKey, Kernel>>,
     lost: Arc<Mutex<Option<String>>>,
     uncaptured: Arc<Mutex<Option<String>>>,
+    /// Buffer sets other engines keep between their runs, by label
+    /// ([`GpuContext::scratch`]).
+    scratch: Mutex<HashMap<&'static str, Box<dyn std::any::Any + Send>>>,
+    /// Buffer sets made by [`GpuContext::scratch`] on this context.
+    scratch_made: std::sync::atomic::AtomicUsize,
 }
 
 impl std::fmt::Debug for GpuContext {
@@ -225,7 +230,42 @@ impl GpuContext {
             named: Mutex::new(HashMap::new()),
             lost,
             uncaptured,
+            scratch: Mutex::new(HashMap::new()),
+            scratch_made: std::sync::atomic::AtomicUsize::new(0),
         })
+    }
+
+    /// The buffer set that an engine kept on this context under `label`
+    /// if `fits` accepts it, else a new one from `make`: taken out for one
+    /// run (a run beside it on another thread makes its own) and given back
+    /// by [`GpuContext::keep_scratch`], so that repeated runs of the same
+    /// size (a session's evaluations, a study's chunks) allocate nothing.
+    pub fn scratch<S: std::any::Any + Send>(
+        &self,
+        label: &'static str,
+        fits: impl FnOnce(&S) -> bool,
+        make: impl FnOnce() -> Result<S>,
+    ) -> Result<S> {
+        let kept = self.scratch.lock().unwrap().remove(label);
+        match kept.and_then(|b| b.downcast::<S>().ok()) {
+            Some(s) if fits(&s) => Ok(*s),
+            _ => {
+                self.scratch_made
+                    .fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                make()
+            }
+        }
+    }
+
+    /// Gives a buffer set back to the context for the next run under `label`.
+    pub fn keep_scratch<S: std::any::Any + Send>(&self, label: &'static str, s: S) {
+        self.scratch.lock().unwrap().insert(label, Box::new(s));
+    }
+
+    /// Buffer sets [`GpuContext::scratch`] has made on this context (a new
+    /// one only when the kept one is too small or of another shape).
+    pub fn scratch_made(&self) -> usize {
+        self.scratch_made.load(std::sync::atomic::Ordering::SeqCst)
     }
 
     /// The device.

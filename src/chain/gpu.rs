@@ -51,6 +51,78 @@ pub fn module_source() -> String {
     format!("{}\n{}", prelude(), CHAIN_WGSL)
 }
 
+/// The buffers of a chain run and their bind group, kept on the context
+/// between runs ([`GpuContext::scratch`]), with their capacities in bytes
+/// (params, channel codes, summary, trajectories): the kernel reads and
+/// writes only the first `cfg.n` chains' words, so a larger set serves.
+struct ChainBuffers {
+    cap: [u64; 4],
+    cfg: wgpu::Buffer,
+    prm: wgpu::Buffer,
+    chan: wgpu::Buffer,
+    sum: wgpu::Buffer,
+    traj: wgpu::Buffer,
+    sum_stage: wgpu::Buffer,
+    traj_stage: wgpu::Buffer,
+    bind: wgpu::BindGroup,
+}
+
+impl ChainBuffers {
+    /// Capacities for `chunk` chains of `nch` channels and `per_traj`
+    /// trajectory bytes each.
+    fn need(chunk: usize, nch: usize, per_traj: u64) -> [u64; 4] {
+        [
+            (chunk * N_PARAMS * 4) as u64,
+            (nch.max(1) * 4) as u64,
+            (chunk * SUMMARY_WORDS * 4) as u64,
+            chunk as u64 * per_traj,
+        ]
+    }
+
+    fn new(
+        ctx: &GpuContext,
+        kernel: &crate::backend::kernel::Kernel,
+        cap: [u64; 4],
+    ) -> Result<Self> {
+        let [prm_bytes, chan_bytes, sum_bytes, traj_bytes] = cap;
+        use wgpu::BufferUsages as U;
+        let (s_in, s_out) = (U::STORAGE | U::COPY_DST, U::STORAGE | U::COPY_SRC);
+        let cfg_bytes = std::mem::size_of::<ChainGpuConfig>() as u64;
+        let rd = U::MAP_READ | U::COPY_DST;
+        let cfg = buffer(ctx, "chain config", cfg_bytes, U::UNIFORM | U::COPY_DST);
+        let prm = buffer(ctx, "chain params", prm_bytes, s_in);
+        let chan = buffer(ctx, "chain channels", chan_bytes, s_in);
+        let sum = buffer(ctx, "chain summary", sum_bytes, s_out);
+        let traj = buffer(ctx, "chain traj", traj_bytes, s_out);
+        let bind = kernel.bind(
+            ctx,
+            &[
+                ("cfg", &cfg),
+                ("params", &prm),
+                ("chan", &chan),
+                ("summary", &sum),
+                ("traj", &traj),
+            ],
+        )?;
+        Ok(ChainBuffers {
+            cap,
+            cfg,
+            prm,
+            chan,
+            sum,
+            traj,
+            sum_stage: buffer(ctx, "chain summary readback", sum_bytes, rd),
+            traj_stage: buffer(ctx, "chain traj readback", traj_bytes, rd),
+            bind,
+        })
+    }
+
+    /// Room for a run that needs `need` bytes of each.
+    fn fits(&self, need: &[u64; 4]) -> bool {
+        self.cap.iter().zip(need).all(|(c, n)| c >= n)
+    }
+}
+
 /// Runs every chain on the GPU of `ctx` (f32, fixed-step ROS2 with the
 /// protocol's `substeps`); chunks to the device's binding and dispatch limits.
 pub fn run_gpu(
@@ -85,32 +157,25 @@ pub fn run_gpu(
     }
     let by_dispatch = lim.max_compute_workgroups_per_dimension as usize * WORKGROUP_SIZE as usize;
     let chunk = ((binding / per) as usize).min(by_dispatch).min(n).max(1);
-    use wgpu::BufferUsages as U;
-    let (s_in, s_out) = (U::STORAGE | U::COPY_DST, U::STORAGE | U::COPY_SRC);
-    let cfg_bytes = std::mem::size_of::<ChainGpuConfig>() as u64;
-    let cfg_buf = buffer(ctx, "chain config", cfg_bytes, U::UNIFORM | U::COPY_DST);
-    let prm_buf = buffer(ctx, "chain params", (chunk * N_PARAMS * 4) as u64, s_in);
-    let chan_buf = buffer(ctx, "chain channels", (nch.max(1) * 4) as u64, s_in);
-    let sum_bytes_max = (chunk * SUMMARY_WORDS * 4) as u64;
-    let traj_bytes_max = chunk as u64 * per_traj;
-    let sum_buf = buffer(ctx, "chain summary", sum_bytes_max, s_out);
-    let traj_buf = buffer(ctx, "chain traj", traj_bytes_max, s_out);
-    let rd = U::MAP_READ | U::COPY_DST;
-    let sum_stage = buffer(ctx, "chain summary readback", sum_bytes_max, rd);
-    let traj_stage = buffer(ctx, "chain traj readback", traj_bytes_max, rd);
-    if nch > 0 {
-        q.write_buffer(&chan_buf, 0, bytemuck::cast_slice(&codes));
-    }
-    let bind = kernel.bind(
-        ctx,
-        &[
-            ("cfg", &cfg_buf),
-            ("params", &prm_buf),
-            ("chan", &chan_buf),
-            ("summary", &sum_buf),
-            ("traj", &traj_buf),
-        ],
+    // the buffers of the last run on this context when they fit (a
+    // session's evaluations, a study's chunks), else new ones
+    let need = ChainBuffers::need(chunk, nch, per_traj);
+    let bufs = ctx.scratch(
+        super::CHAIN_ID,
+        |b: &ChainBuffers| b.fits(&need),
+        || ChainBuffers::new(ctx, &kernel, need),
     )?;
+    let ChainBuffers {
+        cfg: cfg_buf,
+        sum_stage,
+        traj_stage,
+        bind,
+        ..
+    } = &bufs;
+    if nch > 0 {
+        q.write_buffer(&bufs.chan, 0, bytemuck::cast_slice(&codes));
+    }
+    let (prm_buf, sum_buf, traj_buf) = (&bufs.prm, &bufs.sum, &bufs.traj);
     let mut runs = Vec::with_capacity(n);
     let mut lo = 0;
     while lo < n {
@@ -119,7 +184,7 @@ pub fn run_gpu(
         let prm: Vec<f32> = (lo..hi)
             .flat_map(|i| pop.params(i).iter().map(|&v| v as f32))
             .collect();
-        q.write_buffer(&prm_buf, 0, bytemuck::cast_slice(&prm));
+        q.write_buffer(prm_buf, 0, bytemuck::cast_slice(&prm));
         // output steps per dispatch within the loop budget of one invocation
         let n_ce = (lo..hi).map(|i| pop.n_ce(i)).max().unwrap_or(1) as u64;
         let per_step = proto.substeps as u64 * (20 * n_ce + 1) + 4 * n_ce + nch as u64 + 1;
@@ -139,7 +204,7 @@ pub fn run_gpu(
         let tb = m as u64 * per_traj;
         kernel.run_segments(
             ctx,
-            &bind,
+            bind,
             m,
             (steps, k_per),
             |k0, k1| {
@@ -157,18 +222,18 @@ pub fn run_gpu(
                     pad2: 0.0,
                     pad3: 0.0,
                 };
-                q.write_buffer(&cfg_buf, 0, bytemuck::bytes_of(&cfg));
+                q.write_buffer(cfg_buf, 0, bytemuck::bytes_of(&cfg));
             },
             |enc| {
-                enc.copy_buffer_to_buffer(&sum_buf, 0, &sum_stage, 0, sb);
+                enc.copy_buffer_to_buffer(sum_buf, 0, sum_stage, 0, sb);
                 if tb > 0 {
-                    enc.copy_buffer_to_buffer(&traj_buf, 0, &traj_stage, 0, tb);
+                    enc.copy_buffer_to_buffer(traj_buf, 0, traj_stage, 0, tb);
                 }
             },
         )?;
-        let sum = ctx.read_buffer(&sum_stage, sb)?;
+        let sum = ctx.read_buffer(sum_stage, sb)?;
         let traj = if tb > 0 {
-            ctx.read_buffer(&traj_stage, tb)?
+            ctx.read_buffer(traj_stage, tb)?
         } else {
             vec![]
         };
@@ -200,6 +265,7 @@ pub fn run_gpu(
         }
         lo = hi;
     }
+    ctx.keep_scratch(super::CHAIN_ID, bufs);
     Ok(assemble(
         runs,
         pop,

@@ -320,6 +320,86 @@ fn parity_cpu_f64_f32_gpu() {
     }
 }
 
+/// Repeated GPU runs on one context reuse the buffers it keeps (a session's
+/// evaluations, a study's chunks): a new set only when the kept one is too
+/// small. A run on reused buffers gives bit for bit what
+/// a fresh context gives, after a run whose chains were all fine as after
+/// one with a diverged chain (whose later records were never written).
+#[test]
+fn gpu_runs_reuse_the_context_buffers() {
+    use hillbatch::backend::gpu::GpuContext;
+    with_gpu(|_| {
+        // the second chain of `div` diverges (as in divergence_is_flagged_per_muscle)
+        let mut div = population("small", &[1.0, 1.0]);
+        div.set_muscle(1, "fv_linear", 1.0).unwrap();
+        div.set_muscle(1, "dW_asc", 1000.0).unwrap();
+        div.set_muscle(1, "B_rel", 1000.0).unwrap();
+        let ok = population("small", &[1.0, 2.0]);
+        let mut proto = ChainProtocol::new(2.0, 1e-3).record(&["v_free", "f_fixed"], 1);
+        proto.substeps = 1;
+        let bits = |r: &ChainResults| {
+            let t = r.trajectories.as_ref().unwrap();
+            let words = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+            let s = &r.summary;
+            (
+                r.status.clone(),
+                s.scalars().map(|(_, c)| words(c)),
+                s.final_state.iter().map(|c| words(c)).collect::<Vec<_>>(),
+                t.data.iter().map(|c| words(c)).collect::<Vec<_>>(),
+            )
+        };
+        let fresh = |pop: &ChainPopulation, proto: &ChainProtocol| {
+            bits(&chain::gpu::run_gpu(&GpuContext::new().unwrap(), pop, proto).unwrap())
+        };
+        let ctx = GpuContext::new().unwrap();
+        let run = |pop: &ChainPopulation, proto: &ChainProtocol| {
+            chain::gpu::run_gpu(&ctx, pop, proto).unwrap()
+        };
+        let a = run(&div, &proto);
+        assert_eq!(ctx.scratch_made(), 1);
+        eprintln!("gpu status of the diverging pair: {:?}", a.status);
+        assert!(
+            matches!(a.status[1], hillbatch::Status::Diverged { .. }),
+            "the coarse linearised chain diverges on the gpu too: {:?}",
+            a.status
+        );
+        let b = run(&ok, &proto);
+        assert_eq!(ctx.scratch_made(), 1, "same shape: the kept buffers");
+        assert_eq!(
+            bits(&b),
+            fresh(&ok, &proto),
+            "after a run with a diverged chain"
+        );
+        let c = run(&div, &proto);
+        assert_eq!(ctx.scratch_made(), 1);
+        assert_eq!(bits(&c), bits(&a), "the same run again");
+        assert_eq!(
+            bits(&c),
+            fresh(&div, &proto),
+            "after a run of chains all fine"
+        );
+        // more chains than the kept set holds: a new, larger set, kept for
+        // the smaller runs after it
+        let four = population("small", &[1.0, 2.0, 4.0, 8.0]);
+        run(&four, &proto);
+        assert_eq!(ctx.scratch_made(), 2, "four chains need a larger set");
+        let d = run(&ok, &proto);
+        assert_eq!(ctx.scratch_made(), 2, "two chains fit in the set of four");
+        assert_eq!(bits(&d), bits(&b));
+        // fewer channels fit; more need a larger set
+        let one = run(&ok, &proto.clone().record(&["v_free"], 1));
+        assert_eq!(ctx.scratch_made(), 2, "one channel instead of two");
+        let three = proto.clone().record(&["v_free", "f_fixed", "l_m"], 1);
+        let e = run(&ok, &three);
+        assert_eq!(ctx.scratch_made(), 3, "three channels instead of two");
+        assert_eq!(bits(&e), fresh(&ok, &three));
+        assert_eq!(
+            bits(&one),
+            fresh(&ok, &proto.clone().record(&["v_free"], 1))
+        );
+    });
+}
+
 /// Per-CE channels expand to one column per CE; muscles with fewer CEs get NaN.
 #[test]
 fn per_ce_channels() {

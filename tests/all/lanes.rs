@@ -429,6 +429,8 @@ mod lookup {
         let (y, s) = lookup_lanes::<T>(flat, off, n, x);
         for l in 0..T::LANES {
             let (yw, sw) = curve_lookup(flat, off, n, q[l]);
+            // `a != a`: NaN, for a scalar type without is_nan
+            #[allow(clippy::eq_op)]
             let same = |a: T::Scalar, b: T::Scalar| a == b || (a != a && b != b);
             prop_assert!(
                 same(y.extract(l), yw) && same(s.extract(l), sw),
