@@ -12,7 +12,7 @@
 /// - `fn list(&self) -> [(&str, &T); N]` and
 ///   `fn list_mut(&mut self) -> [(&str, &mut T); N]`, the fields in that order.
 ///
-/// ```ignore
+/// ```text
 /// named_fields! {
 ///     /// Doc of the struct.
 ///     #[derive(Debug)]

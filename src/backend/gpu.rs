@@ -263,7 +263,7 @@ impl GpuContext {
     }
 
     /// Buffer sets [`GpuContext::scratch`] has made on this context (a new
-    /// one only when the kept one is too small or of another shape).
+    /// one only where none was kept or `fits` refused the kept one).
     pub fn scratch_made(&self) -> usize {
         self.scratch_made.load(std::sync::atomic::Ordering::SeqCst)
     }

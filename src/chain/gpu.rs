@@ -167,15 +167,18 @@ pub fn run_gpu(
     )?;
     let ChainBuffers {
         cfg: cfg_buf,
+        prm: prm_buf,
+        chan: chan_buf,
+        sum: sum_buf,
+        traj: traj_buf,
         sum_stage,
         traj_stage,
         bind,
         ..
     } = &bufs;
     if nch > 0 {
-        q.write_buffer(&bufs.chan, 0, bytemuck::cast_slice(&codes));
+        q.write_buffer(chan_buf, 0, bytemuck::cast_slice(&codes));
     }
-    let (prm_buf, sum_buf, traj_buf) = (&bufs.prm, &bufs.sum, &bufs.traj);
     let mut runs = Vec::with_capacity(n);
     let mut lo = 0;
     while lo < n {
