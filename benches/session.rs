@@ -3,6 +3,11 @@
 //! protocol (isometric at L0 = 0.1 m, excitation pulse on [0.1 s, 0.3 s)),
 //! objective = SSE against a fixed target trace; session creation excluded.
 //!
+//! W-session-chain: the same call for B = 1, 64, 1024 gunther2012-chain
+//! candidates (the defaults, F_max and A_rel within ±20 %) × 20 output steps
+//! of 1 ms (8 fixed ROS2 substeps each on cpu-f32 and the GPU), objective
+//! the peak of the fixed-end force.
+//!
 //! `cargo bench --bench session` (`HILLBATCH_BENCH_MAX_B` caps B).
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -77,5 +82,45 @@ fn w_session(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, w_session);
+fn w_session_chain(c: &mut Criterion) {
+    use hillbatch::chain::ChainProtocol;
+    use hillbatch::session::SummaryKind;
+    let max_b: usize = std::env::var("HILLBATCH_BENCH_MAX_B")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1024);
+    let proto = ChainProtocol::new(0.02, 1e-3);
+    let ctx = GpuContext::new().ok().map(Arc::new);
+    let mut g = c.benchmark_group("W-session-chain");
+    g.sample_size(10);
+    for b in [1usize, 64, 1024] {
+        if b > max_b {
+            continue;
+        }
+        let cands: Vec<f64> = (0..b)
+            .flat_map(|j| {
+                let s = 0.8 + 0.4 * (j as f64 + 0.5) / b as f64;
+                [30.0 * s, 0.1 * (2.0 - s)]
+            })
+            .collect();
+        let mk = || {
+            Session::chain_builder(proto.clone(), b)
+                .vary(&["F_max", "A_rel"])
+                .objective(Objective::Summary(SummaryKind::PeakForce))
+        };
+        let mut sessions = vec![("cpu-f32", mk().build(BackendKind::CpuF32).unwrap())];
+        if let Some(ctx) = &ctx {
+            sessions.push(("gpu", mk().build_gpu(ctx.clone()).unwrap()));
+        }
+        for (name, s) in sessions.iter_mut() {
+            s.evaluate(&cands).unwrap(); // warm up outside the timing
+            g.bench_function(format!("B={b}/{name}"), |bch| {
+                bch.iter(|| s.evaluate(&cands).unwrap())
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, w_session, w_session_chain);
 criterion_main!(benches);
