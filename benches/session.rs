@@ -16,11 +16,40 @@ use hillbatch::session::{Objective, Session};
 use hillbatch::{BackendKind, ModelId, Path, Protocol};
 use std::sync::Arc;
 
-fn w_session(c: &mut Criterion) {
+/// The batch sizes of `all` up to `HILLBATCH_BENCH_MAX_B` (default: all).
+fn sizes(all: &[usize]) -> Vec<usize> {
     let max_b: usize = std::env::var("HILLBATCH_BENCH_MAX_B")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(16384);
+        .unwrap_or(usize::MAX);
+    all.iter().copied().filter(|&b| b <= max_b).collect()
+}
+
+/// `b` candidates, row-major: `row(s)` for `s` spread evenly over [0.8, 1.2]
+/// (the varied parameters within ±20 % of their defaults).
+fn spread<const K: usize>(b: usize, row: impl Fn(f64) -> [f64; K]) -> Vec<f64> {
+    (0..b)
+        .flat_map(|j| row(0.8 + 0.4 * (j as f64 + 0.5) / b as f64))
+        .collect()
+}
+
+/// Times one `evaluate` of each named session, each warmed up by one call
+/// outside the timing.
+fn time_evaluate(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    b: usize,
+    sessions: &mut [(&str, Session)],
+    cands: &[f64],
+) {
+    for (name, s) in sessions.iter_mut() {
+        s.evaluate(cands).unwrap();
+        g.bench_function(format!("B={b}/{name}"), |bch| {
+            bch.iter(|| s.evaluate(cands).unwrap())
+        });
+    }
+}
+
+fn w_session(c: &mut Criterion) {
     let proto = Protocol::new(
         0.2,
         1e-3,
@@ -36,17 +65,9 @@ fn w_session(c: &mut Criterion) {
     let ctx = GpuContext::new().ok().map(Arc::new);
     let mut g = c.benchmark_group("W-session");
     g.sample_size(10);
-    for b in [1usize, 64, 1024, 16384] {
-        if b > max_b {
-            continue;
-        }
-        // candidates: F0, L0, tau_rise, tau_fall within ±20 % of the defaults
-        let cands: Vec<f64> = (0..b)
-            .flat_map(|j| {
-                let s = 0.8 + 0.4 * (j as f64 + 0.5) / b as f64;
-                [1000.0 * s, 0.1 * (2.0 - s), 0.01 * s, 0.04 / s]
-            })
-            .collect();
+    for b in sizes(&[1, 64, 1024, 16384]) {
+        // candidates: F0, L0, tau_rise, tau_fall
+        let cands = spread(b, |s| [1000.0 * s, 0.1 * (2.0 - s), 0.01 * s, 0.04 / s]);
         let mk = || {
             Session::builder(ModelId::Martins1998, proto.clone(), b)
                 .vary(&["F0", "L0", "tau_rise", "tau_fall"])
@@ -59,12 +80,7 @@ fn w_session(c: &mut Criterion) {
         if let Some(ctx) = &ctx {
             sessions.push(("gpu", mk().build_gpu(ctx.clone()).unwrap()));
         }
-        for (name, s) in sessions.iter_mut() {
-            s.evaluate(&cands).unwrap(); // warm up outside the timing
-            g.bench_function(format!("B={b}/{name}"), |bch| {
-                bch.iter(|| s.evaluate(&cands).unwrap())
-            });
-        }
+        time_evaluate(&mut g, b, &mut sessions, &cands);
         if b <= 1024 {
             let mut s = mk().build(BackendKind::CpuF64).unwrap();
             g.bench_function(format!("B={b}/cpu-f64 gradient"), |bch| {
@@ -85,24 +101,13 @@ fn w_session(c: &mut Criterion) {
 fn w_session_chain(c: &mut Criterion) {
     use hillbatch::chain::ChainProtocol;
     use hillbatch::session::SummaryKind;
-    let max_b: usize = std::env::var("HILLBATCH_BENCH_MAX_B")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1024);
     let proto = ChainProtocol::new(0.02, 1e-3);
     let ctx = GpuContext::new().ok().map(Arc::new);
     let mut g = c.benchmark_group("W-session-chain");
     g.sample_size(10);
-    for b in [1usize, 64, 1024] {
-        if b > max_b {
-            continue;
-        }
-        let cands: Vec<f64> = (0..b)
-            .flat_map(|j| {
-                let s = 0.8 + 0.4 * (j as f64 + 0.5) / b as f64;
-                [30.0 * s, 0.1 * (2.0 - s)]
-            })
-            .collect();
+    for b in sizes(&[1, 64, 1024]) {
+        // candidates: F_max, A_rel
+        let cands = spread(b, |s| [30.0 * s, 0.1 * (2.0 - s)]);
         let mk = || {
             Session::chain_builder(proto.clone(), b)
                 .vary(&["F_max", "A_rel"])
@@ -112,12 +117,7 @@ fn w_session_chain(c: &mut Criterion) {
         if let Some(ctx) = &ctx {
             sessions.push(("gpu", mk().build_gpu(ctx.clone()).unwrap()));
         }
-        for (name, s) in sessions.iter_mut() {
-            s.evaluate(&cands).unwrap(); // warm up outside the timing
-            g.bench_function(format!("B={b}/{name}"), |bch| {
-                bch.iter(|| s.evaluate(&cands).unwrap())
-            });
-        }
+        time_evaluate(&mut g, b, &mut sessions, &cands);
     }
     g.finish();
 }

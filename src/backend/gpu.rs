@@ -236,23 +236,24 @@ impl GpuContext {
     }
 
     /// The buffer set that an engine kept on this context under `label`
-    /// if `fits` accepts it, else a new one from `make`: taken out for one
-    /// run (a run beside it on another thread makes its own) and given back
-    /// by [`GpuContext::keep_scratch`], so that repeated runs of the same
-    /// size (a session's evaluations, a study's chunks) allocate nothing.
+    /// if `fits` accepts it, else a new one from `make` (given the kept set
+    /// it replaces, if any, to size the new one by): taken out for one run
+    /// (a run beside it on another thread makes its own) and given back by
+    /// [`GpuContext::keep_scratch`], so that repeated runs of the same size
+    /// (a session's evaluations, a study's chunks) allocate nothing.
     pub fn scratch<S: std::any::Any + Send>(
         &self,
         label: &'static str,
         fits: impl FnOnce(&S) -> bool,
-        make: impl FnOnce() -> Result<S>,
+        make: impl FnOnce(Option<&S>) -> Result<S>,
     ) -> Result<S> {
         let kept = self.scratch.lock().unwrap().remove(label);
         match kept.and_then(|b| b.downcast::<S>().ok()) {
             Some(s) if fits(&s) => Ok(*s),
-            _ => {
+            old => {
                 self.scratch_made
                     .fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                make()
+                make(old.as_deref())
             }
         }
     }
@@ -548,18 +549,9 @@ impl GpuBackend {
     }
 
     fn ensure_buffers(&mut self, need: [u64; 6]) -> &Buffers {
-        let fits = self
-            .buffers
-            .as_ref()
-            .is_some_and(|b| b.cap.iter().zip(&need).all(|(c, n)| c >= n));
-        if !fits {
-            let mut cap = need;
-            if let Some(b) = &self.buffers {
-                for (c, old) in cap.iter_mut().zip(b.cap) {
-                    *c = (*c).max(old);
-                }
-            }
-            let cap = cap.map(|c| c.max(16).next_multiple_of(16));
+        let old = self.buffers.as_ref().map(|b| &b.cap);
+        if !old.is_some_and(|cap| super::kernel::fits(cap, &need)) {
+            let cap = super::kernel::grown(old, need).map(|c| c.max(16).next_multiple_of(16));
             self.buffers = Some(Buffers::new(&self.ctx, cap, true));
         }
         self.buffers.as_ref().unwrap()

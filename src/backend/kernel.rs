@@ -457,6 +457,22 @@ impl Kernel {
     }
 }
 
+/// Whether a kept set of buffers of capacities `cap` (bytes, one per
+/// buffer) serves a run that needs `need`: no buffer too small.
+pub(crate) fn fits<const K: usize>(cap: &[u64; K], need: &[u64; K]) -> bool {
+    cap.iter().zip(need).all(|(c, n)| c >= n)
+}
+
+/// The capacities of the set that replaces `old` (if any) for a run that
+/// needs `need`: each the larger of the two, so that runs of alternating
+/// shapes settle on one set instead of replacing it in turn.
+pub(crate) fn grown<const K: usize>(old: Option<&[u64; K]>, need: [u64; K]) -> [u64; K] {
+    match old {
+        Some(old) => std::array::from_fn(|k| need[k].max(old[k])),
+        None => need,
+    }
+}
+
 /// A buffer of `size` bytes (at least 16, a multiple of 16) with `usage`.
 pub fn buffer(ctx: &GpuContext, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
     ctx.device().create_buffer(&wgpu::BufferDescriptor {

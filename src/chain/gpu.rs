@@ -116,11 +116,6 @@ impl ChainBuffers {
             bind,
         })
     }
-
-    /// Room for a run that needs `need` bytes of each.
-    fn fits(&self, need: &[u64; 4]) -> bool {
-        self.cap.iter().zip(need).all(|(c, n)| c >= n)
-    }
 }
 
 /// Runs every chain on the GPU of `ctx` (f32, fixed-step ROS2 with the
@@ -158,12 +153,14 @@ pub fn run_gpu(
     let by_dispatch = lim.max_compute_workgroups_per_dimension as usize * WORKGROUP_SIZE as usize;
     let chunk = ((binding / per) as usize).min(by_dispatch).min(n).max(1);
     // the buffers of the last run on this context when they fit (a
-    // session's evaluations, a study's chunks), else new ones
+    // session's evaluations, a study's chunks), else new ones with room
+    // for both (the driver backend's rule)
+    use crate::backend::kernel::{fits, grown};
     let need = ChainBuffers::need(chunk, nch, per_traj);
     let bufs = ctx.scratch(
         super::CHAIN_ID,
-        |b: &ChainBuffers| b.fits(&need),
-        || ChainBuffers::new(ctx, &kernel, need),
+        |b: &ChainBuffers| fits(&b.cap, &need),
+        |old| ChainBuffers::new(ctx, &kernel, grown(old.map(|b| &b.cap), need)),
     )?;
     let ChainBuffers {
         cfg: cfg_buf,
