@@ -18,11 +18,14 @@ use crate::error::{Error, Result};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 
 /// Temporary files of this process not yet renamed or removed.
 static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+/// Set (under `LIVE`'s lock) by [`remove_partial_files`]: the process is
+/// exiting and makes no new temporary file.
+static CLOSING: AtomicBool = AtomicBool::new(false);
 static COUNTER: AtomicU64 = AtomicU64::new(0);
 
 fn io_err(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
@@ -53,11 +56,14 @@ fn unregister(p: &Path) {
 }
 
 /// Removes every temporary file this process has open (for a Ctrl-C
-/// handler that then exits); returns how many were removed.
+/// handler that then exits); returns how many were removed. From then on
+/// [`AtomicFile::create`] fails, so that no writer on another thread leaves
+/// a temporary file made after this call.
 pub fn remove_partial_files() -> usize {
-    let v = match LIVE.lock() {
-        Ok(mut v) => std::mem::take(&mut *v),
-        Err(_) => return 0,
+    let v = {
+        let mut live = LIVE.lock().unwrap_or_else(|e| e.into_inner());
+        CLOSING.store(true, Ordering::SeqCst);
+        std::mem::take(&mut *live)
     };
     v.iter().filter(|p| std::fs::remove_file(p).is_ok()).count()
 }
@@ -83,10 +89,20 @@ impl AtomicFile {
             ));
         }
         let tmp = temp_name(&dest);
-        let file = File::create(&tmp).map_err(io_err(&dest))?;
-        if let Ok(mut v) = LIVE.lock() {
-            v.push(tmp.clone());
-        }
+        // made and registered under the lock: remove_partial_files sees
+        // every temporary file there is, and none is made after it
+        let file = {
+            let mut live = LIVE.lock().unwrap_or_else(|e| e.into_inner());
+            if CLOSING.load(Ordering::SeqCst) {
+                return Err(io_err(&dest)(std::io::Error::new(
+                    std::io::ErrorKind::Interrupted,
+                    "interrupted: no new output files",
+                )));
+            }
+            let file = File::create(&tmp).map_err(io_err(&dest))?;
+            live.push(tmp.clone());
+            file
+        };
         Ok(AtomicFile {
             dest,
             tmp,
