@@ -226,8 +226,8 @@ fn held_kind(kind: u32) -> bool {
 
 // inputs at clock s of the substep starting at s0 (prescribed length)
 fn inputs_at(lp: PackedPath, dp: PackedPath, s: f32, s0: f32) -> Inputs {
-    let lv = eval_path(lp, select(s, s0, held_kind(lp.kind)), cfg.inv_h, LEN_KIND);
-    let dv = eval_path(dp, select(s, s0, held_kind(dp.kind)), cfg.inv_h, DRV_KIND);
+    let lv = eval_path(lp, select(s, s0, held_kind(lp.kind)), s0 + 0.5, cfg.inv_h, LEN_KIND);
+    let dv = eval_path(dp, select(s, s0, held_kind(dp.kind)), s0 + 0.5, cfg.inv_h, DRV_KIND);
     return Inputs(s * cfg.h, lv.x, lv.y, dv.x);
 }
 

@@ -23,8 +23,8 @@ fn held_kind(kind: u32) -> bool {
 // inputs at clock s of the substep starting at s0, in state x: the length
 // from the path, or from the load
 fn inputs_at(c: Ctx, s: f32, s0: f32, x: vec4<f32>) -> Inputs {
-    let lv = eval_path(c.lp, select(s, s0, held_kind(c.lp.kind)), c.inv_h, LEN_KIND);
-    let dv = eval_path(c.dp, select(s, s0, held_kind(c.dp.kind)), c.inv_h, DRV_KIND);
+    let lv = eval_path(c.lp, select(s, s0, held_kind(c.lp.kind)), s0 + 0.5, c.inv_h, LEN_KIND);
+    let dv = eval_path(c.dp, select(s, s0, held_kind(c.dp.kind)), s0 + 0.5, c.inv_h, DRV_KIND);
     let has_load = HAS_LOAD != 0u;
     let length = select(lv.x, x[NS], has_load);
     let velocity = select(lv.y, x[NS + 1u], has_load);

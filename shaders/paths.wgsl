@@ -1,6 +1,7 @@
 // sampled tables, load-curve slots and input paths.
 // twin of src/curves.rs (curve_lookup), src/model.rs (Curves::eval) and
-// src/paths.rs (eval_path); same names, same order, same guards.
+// src/paths.rs (table_segment, eval_path_table, eval_path); same names, same
+// order, same guards.
 
 // the seven numbers live in two vectors, not an array: llvmpipe keeps
 // vectors in registers but may spill a by-value array to memory
@@ -86,11 +87,87 @@ fn load_path(base: u32, stride: u32, idx: u32) -> PackedPath {
     return pp;
 }
 
-// value and time derivative [unit/s] of a packed path at clock s.
+// the segment of the table path at offset off with len points holding x:
+// 0 before the first point, len at or after the last, else j with
+// xs[j - 1] <= x < xs[j]
+fn table_segment(off: u32, len: u32, x: f32) -> u32 {
+    if (len == 1u || x < tables[off]) {
+        return 0u;
+    }
+    if (x >= tables[off + len - 1u]) {
+        return len;
+    }
+    var lo = 0u;
+    var hi = len - 1u;
+    loop {
+        if (hi - lo <= 1u) {
+            break;
+        }
+        let m = (lo + hi) / 2u;
+        if (tables[off + m] <= x) {
+            lo = m;
+        } else {
+            hi = m;
+        }
+    }
+    return hi;
+}
+
+// value and slope dy/dx of a table path at x, in the segment holding mid
+// when x lies in it (ends included), else in the segment of x; linear, or
+// cubic hermite with the slopes stored after the values
+fn eval_path_table(off: u32, len: u32, hermite: bool, x: f32, mid: f32) -> vec2<f32> {
+    // empty tables are rejected before a run; be safe anyway
+    if (len == 0u) {
+        return vec2<f32>(0.0, 0.0);
+    }
+    // the midpoint's segment when x lies in it, else x's own
+    let jm = table_segment(off, len, mid);
+    var inside = false;
+    if (jm == 0u) {
+        inside = x <= tables[off];
+    } else if (jm == len) {
+        inside = x >= tables[off + len - 1u];
+    } else {
+        inside = tables[off + jm - 1u] <= x && x <= tables[off + jm];
+    }
+    var j = jm;
+    if (!inside) {
+        j = table_segment(off, len, x);
+    }
+    // held beyond the ends
+    if (j == 0u) {
+        return vec2<f32>(tables[off + len], 0.0);
+    }
+    if (j == len) {
+        return vec2<f32>(tables[off + 2u * len - 1u], 0.0);
+    }
+    let x0 = tables[off + j - 1u];
+    let y0 = tables[off + len + j - 1u];
+    let y1 = tables[off + len + j];
+    // the segment width is > 0 by validation
+    let dx = tables[off + j] - x0;
+    let del = (y1 - y0) / dx;
+    let u = x - x0;
+    if (!hermite) {
+        // linear
+        return vec2<f32>(y0 + del * u, del);
+    }
+    // cubic hermite with the stored slopes
+    let m0 = tables[off + 2u * len + j - 1u];
+    let m1 = tables[off + 2u * len + j];
+    let t = u / dx;
+    let c2 = 3.0 * del - 2.0 * m0 - m1;
+    let c3 = m0 + m1 - 2.0 * del;
+    return vec2<f32>(y0 + u * (m0 + t * (c2 + t * c3)), m0 + t * (2.0 * c2 + 3.0 * c3 * t));
+}
+
+// value and time derivative [unit/s] of a packed path at clock s; a table
+// is read in the piece of the substep's midpoint mid (see eval_path_table).
 // kind_hint is the pipeline's LEN_KIND/DRV_KIND override: when every muscle's
 // path has the same kind it names it, and the compiler drops the other
 // branches (a software rasteriser would otherwise run them all, masked).
-fn eval_path(pp: PackedPath, s: f32, inv_h: f32, kind_hint: u32) -> vec2<f32> {
+fn eval_path(pp: PackedPath, s: f32, mid: f32, inv_h: f32, kind_hint: u32) -> vec2<f32> {
     let p0 = pp.a.x;
     let p1 = pp.a.y;
     let p2 = pp.a.z;
@@ -133,8 +210,8 @@ fn eval_path(pp: PackedPath, s: f32, inv_h: f32, kind_hint: u32) -> vec2<f32> {
         let arg = p2 * s + p3;
         r = vec2<f32>(p0 + p1 * sin(arg), p1 * p2 * inv_h * cos(arg));
     } else if (kind == PATH_TABLE) {
-        // sampled table at offset p0, length p1 (x in substeps)
-        let t = curve_lookup(u32(p0), u32(p1), s);
+        // sampled table at offset p0, length p1, hermite if p2 (x in substeps)
+        let t = eval_path_table(u32(p0), u32(p1), p2 > 0.5, s, mid);
         r = vec2<f32>(t.x, t.y * inv_h);
     }
     return r;

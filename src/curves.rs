@@ -165,3 +165,279 @@ pub fn lookup_lanes<T: Real>(tables: &[T::Scalar], off: usize, len: usize, x: T)
     );
     (y, T::select(slope, zero, below | above))
 }
+
+/// How a sampled table path is interpolated between its points
+/// (`interpolation = "linear" | "cubic" | "pchip"` on a table path).
+///
+/// - `linear`: straight segments; the rate is piecewise constant (it jumps
+///   at each sample). The default for inline tables, excitation and
+///   activation: bounded inputs that may step.
+/// - `cubic`: the not-a-knot cubic spline through the points (C², exact for
+///   cubic polynomials; SciPy's `CubicSpline` default). The rate is the
+///   spline's derivative, continuous. The default for `.sto`/`.mot` length
+///   columns (sampled kinematics), as OpenSim turns storage data into splines.
+/// - `pchip`: the monotone piecewise-cubic Hermite interpolant of Fritsch and
+///   Carlson (1980, doi:10.1137/0717021; SciPy's `PchipInterpolator`): C¹,
+///   never overshoots, keeps a monotone EMG envelope monotone.
+///
+/// Both cubic kinds are stored as Hermite segments: the values and one slope
+/// per point ([`Tables::push_hermite`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Interpolation {
+    /// Linear segments.
+    #[default]
+    Linear,
+    /// Not-a-knot cubic spline.
+    Cubic,
+    /// Monotone piecewise-cubic Hermite (Fritsch–Carlson).
+    Pchip,
+}
+
+impl Interpolation {
+    /// Its spec name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Interpolation::Linear => "linear",
+            Interpolation::Cubic => "cubic",
+            Interpolation::Pchip => "pchip",
+        }
+    }
+    /// True when the table is stored with slopes (Hermite segments).
+    pub fn is_hermite(self) -> bool {
+        self != Interpolation::Linear
+    }
+    /// The slope dy/dx at each point of `(x, y)` for the Hermite kinds
+    /// (empty for `linear`). `x` strictly increasing, as validated.
+    pub fn slopes(self, x: &[f64], y: &[f64]) -> Vec<f64> {
+        match self {
+            Interpolation::Linear => vec![],
+            Interpolation::Cubic => not_a_knot_slopes(x, y),
+            Interpolation::Pchip => pchip_slopes(x, y),
+        }
+    }
+}
+
+/// Slopes of the not-a-knot cubic spline through `(x, y)` (SciPy's
+/// `CubicSpline(bc_type="not-a-knot")`): the tridiagonal system of C²
+/// continuity at the interior points, with the third derivative continuous
+/// across the second and the second-last point. Two points give the line,
+/// three the parabola through them.
+pub fn not_a_knot_slopes(x: &[f64], y: &[f64]) -> Vec<f64> {
+    let n = x.len();
+    if n < 2 {
+        return vec![0.0; n];
+    }
+    let dx: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
+    let del: Vec<f64> = (0..n - 1).map(|i| (y[i + 1] - y[i]) / dx[i]).collect();
+    if n == 2 {
+        return vec![del[0]; 2];
+    }
+    if n == 3 {
+        // the parabola through the three points
+        let c = (del[1] - del[0]) / (dx[0] + dx[1]);
+        return vec![
+            del[0] - c * dx[0],
+            del[0] + c * dx[0],
+            del[1] + c * dx[1],
+        ];
+    }
+    // rows: sub a[i] s[i-1] + diag b[i] s[i] + sup c[i] s[i+1] = r[i]
+    let (mut a, mut b, mut c, mut r) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    // not-a-knot at the start
+    let d0 = dx[0] + dx[1];
+    b[0] = dx[1];
+    c[0] = d0;
+    r[0] = ((dx[0] + 2.0 * d0) * dx[1] * del[0] + dx[0] * dx[0] * del[1]) / d0;
+    // C² at the interior points
+    for i in 1..n - 1 {
+        a[i] = dx[i];
+        b[i] = 2.0 * (dx[i - 1] + dx[i]);
+        c[i] = dx[i - 1];
+        r[i] = 3.0 * (dx[i] * del[i - 1] + dx[i - 1] * del[i]);
+    }
+    // not-a-knot at the end
+    let d1 = dx[n - 2] + dx[n - 3];
+    a[n - 1] = d1;
+    b[n - 1] = dx[n - 3];
+    r[n - 1] =
+        (dx[n - 2] * dx[n - 2] * del[n - 3] + (2.0 * d1 + dx[n - 2]) * dx[n - 3] * del[n - 2]) / d1;
+    // thomas algorithm (the eliminated diagonal stays positive for
+    // increasing x: the first and last rows reduce to d0 and d1)
+    for i in 1..n {
+        let w = a[i] / b[i - 1];
+        b[i] -= w * c[i - 1];
+        r[i] -= w * r[i - 1];
+    }
+    let mut s = vec![0.0; n];
+    s[n - 1] = r[n - 1] / b[n - 1];
+    for i in (0..n - 1).rev() {
+        s[i] = (r[i] - c[i] * s[i + 1]) / b[i];
+    }
+    s
+}
+
+/// Slopes of the monotone piecewise-cubic Hermite interpolant (Fritsch and
+/// Carlson 1980, doi:10.1137/0717021, with SciPy's `PchipInterpolator`
+/// weights and end conditions): zero at a local extremum of the data, else
+/// the weighted harmonic mean of the neighbouring secants.
+pub fn pchip_slopes(x: &[f64], y: &[f64]) -> Vec<f64> {
+    let n = x.len();
+    if n < 2 {
+        return vec![0.0; n];
+    }
+    let h: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
+    let del: Vec<f64> = (0..n - 1).map(|i| (y[i + 1] - y[i]) / h[i]).collect();
+    if n == 2 {
+        return vec![del[0]; 2];
+    }
+    let mut m = vec![0.0; n];
+    for k in 1..n - 1 {
+        let (d0, d1) = (del[k - 1], del[k]);
+        if d0 * d1 > 0.0 {
+            let w1 = 2.0 * h[k] + h[k - 1];
+            let w2 = h[k] + 2.0 * h[k - 1];
+            m[k] = (w1 + w2) / (w1 / d0 + w2 / d1);
+        }
+    }
+    // the three-point end slope, kept shape-preserving
+    let sign = |v: f64| (v > 0.0) as i8 - (v < 0.0) as i8;
+    let edge = |h0: f64, h1: f64, d0: f64, d1: f64| {
+        let d = ((2.0 * h0 + h1) * d0 - h0 * d1) / (h0 + h1);
+        if sign(d) != sign(d0) {
+            0.0
+        } else if sign(d0) != sign(d1) && d.abs() > 3.0 * d0.abs() {
+            3.0 * d0
+        } else {
+            d
+        }
+    };
+    m[0] = edge(h[0], h[1], del[0], del[1]);
+    m[n - 1] = edge(h[n - 2], h[n - 3], del[n - 2], del[n - 3]);
+    m
+}
+
+impl Tables {
+    /// Appends a Hermite table (x, then y, then the slope dy/dx at each
+    /// point) and returns its offset.
+    pub fn push_hermite(&mut self, x: &[f64], y: &[f64], m: &[f64]) -> usize {
+        let off = self.push(x, y);
+        self.data.extend_from_slice(m);
+        off
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::paths::eval_path_table;
+
+    /// A cubic polynomial and its derivative.
+    fn cubic(x: f64) -> (f64, f64) {
+        (
+            0.3 - 1.2 * x + 0.7 * x * x - 0.05 * x * x * x,
+            -1.2 + 1.4 * x - 0.15 * x * x,
+        )
+    }
+
+    // irregular, strictly increasing points
+    const XS: [f64; 9] = [-1.0, -0.4, 0.3, 0.5, 1.7, 2.0, 3.1, 3.3, 5.0];
+
+    #[test]
+    fn not_a_knot_spline_reproduces_a_cubic() {
+        // the not-a-knot spline of a cubic is the cubic itself (its third
+        // derivative is continuous everywhere), so slopes and every value in
+        // between are exact up to rounding
+        let ys: Vec<f64> = XS.iter().map(|&x| cubic(x).0).collect();
+        let m = not_a_knot_slopes(&XS, &ys);
+        for (k, &x) in XS.iter().enumerate() {
+            assert!((m[k] - cubic(x).1).abs() < 1e-12, "slope at {x}: {} vs {}", m[k], cubic(x).1);
+        }
+        let mut tb = Tables::default();
+        let off = tb.push_hermite(&XS, &ys, &m);
+        for k in 0..=600 {
+            let x = -1.0 + 6.0 * k as f64 / 600.0;
+            // the last point read from the last piece (from itself it is held)
+            let (y, dy) = eval_path_table(&tb.data, off, XS.len(), true, x, x.min(4.9));
+            let (y_ref, dy_ref) = cubic(x);
+            assert!((y - y_ref).abs() < 1e-12 && (dy - dy_ref).abs() < 1e-11, "x = {x}: ({y}, {dy}) vs ({y_ref}, {dy_ref})");
+        }
+    }
+
+    #[test]
+    fn short_tables_give_the_line_and_the_parabola() {
+        let m = not_a_knot_slopes(&[0.0, 2.0], &[1.0, 5.0]);
+        assert_eq!(m, vec![2.0, 2.0]);
+        // y = x² through 0, 1, 3: slopes 2x
+        let m = not_a_knot_slopes(&[0.0, 1.0, 3.0], &[0.0, 1.0, 9.0]);
+        for (got, want) in m.iter().zip([0.0, 2.0, 6.0]) {
+            assert!((got - want).abs() < 1e-14, "{m:?}");
+        }
+        // four points: the cubic through them (not-a-knot is exact)
+        let xs = [0.0, 1.0, 1.5, 4.0];
+        let ys: Vec<f64> = xs.iter().map(|&x| cubic(x).0).collect();
+        let m = not_a_knot_slopes(&xs, &ys);
+        for (k, &x) in xs.iter().enumerate() {
+            assert!((m[k] - cubic(x).1).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn pchip_keeps_monotone_data_monotone_and_flat_at_extrema() {
+        // a monotone envelope with a plateau and a steep rise
+        let xs = [0.0, 0.1, 0.2, 0.25, 0.4, 0.5, 0.9];
+        let ys = [0.0, 0.0, 0.05, 0.9, 1.0, 1.0, 1.0];
+        let m = pchip_slopes(&xs, &ys);
+        assert!(m.iter().all(|&s| s >= 0.0), "{m:?}");
+        // zero slope where a neighbouring secant is flat
+        assert_eq!(m[1], 0.0);
+        assert_eq!(m[5], 0.0);
+        let mut tb = Tables::default();
+        let off = tb.push_hermite(&xs, &ys, &m);
+        let mut prev = f64::NEG_INFINITY;
+        for k in 0..=900 {
+            let x = k as f64 * 1e-3;
+            let (y, dy) = eval_path_table(&tb.data, off, xs.len(), true, x, x);
+            assert!(y >= prev - 1e-15 && dy >= -1e-12, "not monotone at {x}: {y} after {prev}");
+            assert!((-1e-15..=1.0 + 1e-15).contains(&y), "overshoot at {x}: {y}");
+            prev = y;
+        }
+        // a local maximum of the data gets a zero slope
+        let m = pchip_slopes(&[0.0, 1.0, 2.0, 3.0], &[0.0, 2.0, 1.0, 3.0]);
+        assert_eq!(m[1], 0.0);
+        assert_eq!(m[2], 0.0);
+        // interpolation at the points, both kinds
+        for interp in [Interpolation::Cubic, Interpolation::Pchip] {
+            let m = interp.slopes(&XS, &XS.map(|x| (x * 1.3).sin()));
+            let mut tb = Tables::default();
+            let ys = XS.map(|x| (x * 1.3).sin());
+            let off = tb.push_hermite(&XS, &ys, &m);
+            for (k, &x) in XS.iter().enumerate() {
+                assert_eq!(eval_path_table(&tb.data, off, XS.len(), true, x, x).0, ys[k]);
+            }
+        }
+    }
+
+    #[test]
+    fn a_knot_belongs_to_the_piece_of_the_midpoint() {
+        // linear table with a kink at x = 1: slope 2 before, -1 after
+        let mut tb = Tables::default();
+        let off = tb.push(&[0.0, 1.0, 3.0], &[0.0, 2.0, 0.0]);
+        // a substep [0, 1] (mid 0.5) reads the left piece at its end ...
+        assert_eq!(eval_path_table(&tb.data, off, 3, false, 1.0, 0.5), (2.0, 2.0));
+        // ... and the substep [1, 2] (mid 1.5) the right piece at its start
+        assert_eq!(eval_path_table(&tb.data, off, 3, false, 1.0, 1.5), (2.0, -1.0));
+        // a point outside the midpoint's piece reads its own
+        assert_eq!(eval_path_table(&tb.data, off, 3, false, 2.0, 0.5), (1.0, -1.0));
+        // held beyond the ends, slope zero; the first point starts the first piece
+        assert_eq!(eval_path_table(&tb.data, off, 3, false, -1.0, -0.5), (0.0, 0.0));
+        assert_eq!(eval_path_table(&tb.data, off, 3, false, 0.0, 0.5), (0.0, 2.0));
+        assert_eq!(eval_path_table(&tb.data, off, 3, false, 0.0, -0.5), (0.0, 0.0));
+        assert_eq!(eval_path_table(&tb.data, off, 3, false, 3.0, 2.5), (0.0, -1.0));
+        assert_eq!(eval_path_table(&tb.data, off, 3, false, 3.0, 3.5), (0.0, 0.0));
+        assert_eq!(eval_path_table(&tb.data, off, 3, false, 4.0, 3.5), (0.0, 0.0));
+        // one point: held
+        let off1 = tb.push(&[0.5], &[7.0]);
+        assert_eq!(eval_path_table(&tb.data, off1, 1, false, 2.0, 2.0), (7.0, 0.0));
+    }
+}

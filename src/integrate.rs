@@ -109,8 +109,10 @@ pub fn held_kind(kind: u32) -> bool {
 /// from the load's position and velocity in the state.
 #[inline(always)]
 fn inputs_at<T: Real>(c: &Ctx<T>, tables: &[T::Scalar], s: T, s0: T, x: &State<T>) -> Inputs<T> {
-    let (lv, ldot) = path_lanes_eval(&c.lp, tables, T::select(s, s0, c.lp.held), c.inv_h);
-    let (drive, _) = path_lanes_eval(&c.dp, tables, T::select(s, s0, c.dp.held), c.inv_h);
+    // a table reads the piece of the substep's midpoint (paths::eval_path_table)
+    let mid = s0 + T::c(0.5);
+    let (lv, ldot) = path_lanes_eval(&c.lp, tables, T::select(s, s0, c.lp.held), mid, c.inv_h);
+    let (drive, _) = path_lanes_eval(&c.dp, tables, T::select(s, s0, c.dp.held), mid, c.inv_h);
     let (length, velocity) = if c.has_load {
         (x[c.ns], x[c.ns + 1])
     } else {

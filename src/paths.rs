@@ -11,7 +11,7 @@
 //! The packed form ([`PackedPath`]) is what [`eval_path`] and its WGSL twin
 //! `eval_path` in `shaders/paths.wgsl` read.
 
-use crate::curves::{curve_lookup, Tables};
+use crate::curves::{Interpolation, Tables};
 use crate::error::{Error, Result};
 use crate::real::{Mask, Real, RealScalar, MAX_LANES};
 
@@ -121,14 +121,23 @@ pub enum Path {
         #[serde(default)]
         phase: f64,
     },
-    /// Linear interpolation in sampled `(t, value)` points, held beyond the
-    /// ends. `t` must be strictly increasing.
+    /// Interpolation in sampled `(t, value)` points, held beyond the ends
+    /// (value held, rate zero). `t` must be strictly increasing. Linear by
+    /// default; `interpolation = "cubic"` (not-a-knot spline) or `"pchip"`
+    /// (monotone Hermite) make the rate continuous ([`Interpolation`]).
     Table {
         /// Sample times \[s\], strictly increasing.
         t: Vec<f64>,
         /// Sample values.
         values: Vec<f64>,
+        /// How the samples are joined (default `linear`).
+        #[serde(default, skip_serializing_if = "is_linear")]
+        interpolation: Interpolation,
     },
+}
+
+fn is_linear(i: &Interpolation) -> bool {
+    *i == Interpolation::Linear
 }
 
 /// One value shared by every muscle, or one per muscle: a [`PathSet`], a
@@ -261,7 +270,7 @@ impl Path {
                 Err(err("width", "must lie in [0, period]"))
             }
             Path::Ramp { t0, t1, .. } if t1 < t0 => Err(err("t1", "must not be before t0")),
-            Path::Table { t, values } => {
+            Path::Table { t, values, .. } => {
                 crate::curves::validate_points(&format!("{name} (table)"), t, values).map_err(|e| {
                     match (muscle, e) {
                         (Some(m), Error::InvalidCurve { reason, .. }) => {
@@ -332,9 +341,14 @@ impl Path {
                     amplitude * w * (w * t + phase).cos(),
                 )
             }
-            Path::Table { t: ts, values } => {
-                let r = crate::curves::lookup_slice(ts, values, t);
-                (r.0, r.1)
+            Path::Table {
+                t: ts,
+                values,
+                interpolation,
+            } => {
+                let mut tb = Tables::default();
+                let off = push_table(&mut tb, ts, values, *interpolation);
+                eval_path_table(&tb.data, off, ts.len(), interpolation.is_hermite(), t, t)
             }
         }
     }
@@ -378,10 +392,15 @@ impl Path {
         }
         match self {
             Path::PulseTrain { count, .. } => p[5] = *count as f64,
-            Path::Table { t, values } => {
+            Path::Table {
+                t,
+                values,
+                interpolation,
+            } => {
                 let xs: Vec<f64> = t.iter().map(|&x| to_clock(x, h)).collect();
-                p[0] = tables.push(&xs, values) as f64;
+                p[0] = push_table(tables, &xs, values, *interpolation) as f64;
                 p[1] = t.len() as f64;
+                p[2] = interpolation.is_hermite() as u8 as f64;
             }
             _ => {}
         }
@@ -389,6 +408,16 @@ impl Path {
             kind: self.kind(),
             p,
         }
+    }
+}
+
+/// Appends a table path's points to `tables` (with the slopes of a Hermite
+/// interpolation, computed in the units of `x`) and returns its offset.
+fn push_table(tables: &mut Tables, x: &[f64], y: &[f64], interpolation: Interpolation) -> usize {
+    if interpolation.is_hermite() {
+        tables.push_hermite(x, y, &interpolation.slopes(x, y))
+    } else {
+        tables.push(x, y)
     }
 }
 
@@ -425,11 +454,22 @@ impl PackedPath<f64> {
 }
 
 /// Value and time derivative [unit/s] of a packed path at clock `s`
-/// (substeps since t = 0); `inv_h` = 1/h [1/s]. The numbers may be lanes of
-/// muscles that share the kind; a table's offset and length are read lane
-/// by lane. Twin of `eval_path` in `shaders/paths.wgsl`.
+/// (substeps since t = 0); `inv_h` = 1/h [1/s]. A table is read in the
+/// segment that holds `mid` (the midpoint of the substep whose stage this
+/// is) when `s` lies in it, ends included, so that a sample on a substep
+/// boundary belongs to the substep after it and every stage of a substep
+/// reads one smooth piece ([`eval_path_table`]); `mid = s` reads the
+/// segment of `s` itself. The numbers may be lanes of muscles that share
+/// the kind; a table's offset, length and interpolation are read lane by
+/// lane. Twin of `eval_path` in `shaders/paths.wgsl`.
 #[inline(always)]
-pub fn eval_path<T: Real>(pp: &PackedPath<T>, tables: &[T::Scalar], s: T, inv_h: T) -> (T, T) {
+pub fn eval_path<T: Real>(
+    pp: &PackedPath<T>,
+    tables: &[T::Scalar],
+    s: T,
+    mid: T,
+    inv_h: T,
+) -> (T, T) {
     let p = &pp.p;
     let zero = T::zero();
     match pp.kind {
@@ -472,19 +512,112 @@ pub fn eval_path<T: Real>(pp: &PackedPath<T>, tables: &[T::Scalar], s: T, inv_h:
             let arg = p[2] * s + p[3];
             (p[0] + p[1] * arg.sin(), p[1] * p[2] * inv_h * arg.cos())
         }
-        // sampled table at offset p0, length p1 (x in substeps)
+        // sampled table at offset p0, length p1, hermite if p2 (x in substeps)
         _ => {
             let mut slope = [<T::Scalar as Real>::zero(); MAX_LANES];
             let y = T::from_fn(|i| {
                 let off = table_index(p[0].extract(i));
                 let len = table_index(p[1].extract(i));
-                let (y, dy) = curve_lookup(tables, off, len, s.extract(i));
+                let hermite = p[2].extract(i) > <T::Scalar as Real>::c(0.5);
+                let (y, dy) =
+                    eval_path_table(tables, off, len, hermite, s.extract(i), mid.extract(i));
                 slope[i] = dy;
                 y
             });
             (y, T::from_fn(|i| slope[i]) * inv_h)
         }
     }
+}
+
+/// The segment of a table path that holds `x`: 0 before the first point
+/// (held), `len` at or after the last (held), else `j` in `1..len` for
+/// `xs[j − 1] <= x < xs[j]` (by bisection).
+#[inline(always)]
+pub fn table_segment<S: RealScalar>(xs: &[S], x: S) -> usize {
+    let len = xs.len();
+    if len == 1 || x < xs[0] {
+        return 0;
+    }
+    if x >= xs[len - 1] {
+        return len;
+    }
+    let mut lo = 0usize;
+    let mut hi = len - 1;
+    while hi - lo > 1 {
+        let m = (lo + hi) / 2;
+        if xs[m] <= x {
+            lo = m;
+        } else {
+            hi = m;
+        }
+    }
+    hi
+}
+
+/// Value and slope dy/dx at `x` of the table path at offset `off` with `len`
+/// points (x, then y, then for a Hermite table the slope at each point).
+///
+/// The piece is the segment that holds `mid`, if `x` lies in it (its ends
+/// included), else the segment of `x`. The integrator passes the midpoint of
+/// the current substep as `mid`: a substep that starts or ends on a sample
+/// then reads one polynomial piece at all its stages, and RK4 keeps its
+/// order on linear tables (a stage at the end of a substep would otherwise
+/// read the slope of the next segment). Held beyond the ends. A Hermite
+/// segment is `y0 + (x − x0)(m0 + t(c2 + t c3))`, `t = (x − x0)/dx`, with
+/// `c2 = 3δ − 2m0 − m1`, `c3 = m0 + m1 − 2δ` and `δ` the secant slope.
+/// Twin of `eval_path_table` in `shaders/paths.wgsl`.
+#[inline(always)]
+pub fn eval_path_table<S: RealScalar>(
+    tables: &[S],
+    off: usize,
+    len: usize,
+    hermite: bool,
+    x: S,
+    mid: S,
+) -> (S, S) {
+    let zero = S::zero();
+    // empty tables are rejected before a run; be safe anyway
+    if len == 0 {
+        return (zero, zero);
+    }
+    let xs = &tables[off..off + len];
+    let ys = &tables[off + len..off + 2 * len];
+    // the midpoint's segment when x lies in it, else x's own
+    let jm = table_segment(xs, mid);
+    let inside = if jm == 0 {
+        x <= xs[0]
+    } else if jm == len {
+        x >= xs[len - 1]
+    } else {
+        xs[jm - 1] <= x && x <= xs[jm]
+    };
+    let j = if inside { jm } else { table_segment(xs, x) };
+    // held beyond the ends
+    if j == 0 {
+        return (ys[0], zero);
+    }
+    if j == len {
+        return (ys[len - 1], zero);
+    }
+    let (x0, y0, y1) = (xs[j - 1], ys[j - 1], ys[j]);
+    // the segment width is > 0 by validation
+    let dx = xs[j] - x0;
+    let del = (y1 - y0) / dx;
+    let u = x - x0;
+    if !hermite {
+        // linear
+        return (y0 + del * u, del);
+    }
+    // cubic hermite with the stored slopes
+    let ms = &tables[off + 2 * len..off + 3 * len];
+    let (m0, m1) = (ms[j - 1], ms[j]);
+    let t = u / dx;
+    let c2 = S::c(3.0) * del - S::c(2.0) * m0 - m1;
+    let c3 = m0 + m1 - S::c(2.0) * del;
+    (
+        y0 + u * (m0 + t * (c2 + t * c3)),
+        m0 + t * (S::c(2.0) * c2 + S::c(3.0) * c3 * t),
+    )
 }
 
 /// A table offset or length carried as a number (exact below 2^24 in
@@ -543,9 +676,15 @@ fn common_kind_of(paths: &[&PackedPath<f64>]) -> u32 {
 /// the kind, else lane by lane (a block where muscles of different path
 /// kinds meet).
 #[inline(always)]
-pub fn path_lanes_eval<T: Real>(lp: &PathLanes<T>, tables: &[T::Scalar], s: T, inv_h: T) -> (T, T) {
+pub fn path_lanes_eval<T: Real>(
+    lp: &PathLanes<T>,
+    tables: &[T::Scalar],
+    s: T,
+    mid: T,
+    inv_h: T,
+) -> (T, T) {
     if lp.pp.kind != PATH_ANY {
-        return eval_path(&lp.pp, tables, s, inv_h);
+        return eval_path(&lp.pp, tables, s, mid, inv_h);
     }
     let mut rate = [<T::Scalar as Real>::zero(); MAX_LANES];
     let v = T::from_fn(|i| {
@@ -553,7 +692,7 @@ pub fn path_lanes_eval<T: Real>(lp: &PathLanes<T>, tables: &[T::Scalar], s: T, i
             kind: lp.kinds[i],
             p: lp.pp.p.map(|x| x.extract(i)),
         };
-        let (v, r) = eval_path(&pp, tables, s.extract(i), inv_h.extract(i));
+        let (v, r) = eval_path(&pp, tables, s.extract(i), mid.extract(i), inv_h.extract(i));
         rate[i] = r;
         v
     });

@@ -59,7 +59,7 @@
 //! | `pulse-train` | `low` (0), `high`, `start`, `period`, `width`, `count` (0 = endless) |
 //! | `ramp`        | `start_value`, `rate` (unit/s), `t0`, `t1`              |
 //! | `sine`        | `offset`, `amplitude`, `frequency` (Hz), `phase` (rad, 0) |
-//! | `table`       | `t = [...]`, `values = [...]`                           |
+//! | `table`       | `t = [...]`, `values = [...]`, `interpolation` (`"linear"`, `"cubic"`, `"pchip"`) |
 //!
 //! Instead of one path for all muscles, a path table may hold
 //! `per_muscle = [ { kind = "constant", value = 0.1 }, ... ]`, one entry per
@@ -611,12 +611,16 @@ fn sto_path_set(
     dir: &std::path::Path,
     duration: f64,
 ) -> Result<PathSet> {
-    if let Some(k) = t.keys().find(|k| *k != "sto") {
+    if let Some(k) = t.keys().find(|k| *k != "sto" && *k != "interpolation") {
         return Err(Error::setting(
             format!("{field}.{k}"),
-            "not allowed next to `sto` (the storage file gives every muscle's path; its columns are in SI units)",
+            "not allowed next to `sto` (the storage file gives every muscle's path; its columns are in SI units; `interpolation` may be given)",
         ));
     }
+    let interpolation = match t.get("interpolation") {
+        None => q.default_interpolation(),
+        Some(v) => interpolation(&format!("{field}.interpolation"), v)?,
+    };
     let file = match t.get("sto") {
         Some(toml::Value::String(f)) => f,
         Some(other) => {
@@ -643,9 +647,23 @@ fn sto_path_set(
     st.check_covers(duration)?;
     let paths = names
         .iter()
-        .map(|m| st.path_for(m, q))
+        .map(|m| st.path_with(m, q, interpolation))
         .collect::<Result<Vec<_>>>()?;
     Ok(PathSet::PerMuscle(paths))
+}
+
+/// A table path's `interpolation` ("linear", "cubic" or "pchip").
+fn interpolation(field: &str, v: &toml::Value) -> Result<crate::curves::Interpolation> {
+    use crate::curves::Interpolation::*;
+    match v.as_str() {
+        Some("linear") => Ok(Linear),
+        Some("cubic") => Ok(Cubic),
+        Some("pchip") => Ok(Pchip),
+        _ => Err(Error::setting(
+            field,
+            format!("expected \"linear\", \"cubic\" or \"pchip\", got {v}"),
+        )),
+    }
 }
 
 /// A TOML value as an `f64`, with an error naming `field`.
@@ -767,6 +785,9 @@ fn path(field: &str, t: &toml::Table) -> Result<Path> {
     for (k, v) in t {
         match (k.as_str(), v) {
             ("kind", toml::Value::String(_)) => {}
+            ("interpolation", v) => {
+                interpolation(&format!("{field}.interpolation"), v)?;
+            }
             ("kind", other) => {
                 return Err(Error::Spec(format!(
                     "`{field}.kind`: expected a string, got a {}",

@@ -14,10 +14,14 @@
 //! flag is read ([`Storage::in_degrees`]) and does not change those columns.
 //!
 //! [`Storage::muscle_column`] finds a muscle's column by name (see there);
-//! [`Storage::path_for`] turns it into a [`Path::Table`], which the protocol
-//! resamples onto its step by linear interpolation like every table path.
+//! [`Storage::path_with`] turns it into a [`Path::Table`]: a length column
+//! with the not-a-knot cubic spline (`interpolation = "cubic"`, so the rate
+//! of the length is continuous, as OpenSim splines storage data before it
+//! uses it), an excitation or activation column linearly (bounded inputs
+//! that may step). `interpolation = "..."` beside `sto` overrides it.
 
 use crate::error::{Error, Result};
+use crate::curves::Interpolation;
 use crate::paths::Path;
 
 /// What a column is looked up for: it decides which label suffixes match.
@@ -32,6 +36,16 @@ pub enum Quantity {
 }
 
 impl Quantity {
+    /// How a column of this quantity is interpolated unless the spec says
+    /// otherwise: lengths (sampled kinematics) by the cubic spline,
+    /// excitations and activations linearly.
+    pub fn default_interpolation(self) -> Interpolation {
+        match self {
+            Quantity::Length => Interpolation::Cubic,
+            Quantity::Excitation | Quantity::Activation => Interpolation::Linear,
+        }
+    }
+
     /// The label suffixes that name this quantity of a muscle (besides the bare name).
     fn suffixes(self) -> &'static [&'static str] {
         match self {
@@ -275,12 +289,20 @@ impl Storage {
         Ok(())
     }
 
-    /// `muscle`'s column as a table path (see [`Storage::muscle_column`]).
-    pub fn path_for(&self, muscle: &str, quantity: Quantity) -> Result<Path> {
+    /// `muscle`'s column as a table path (see [`Storage::muscle_column`])
+    /// with the given interpolation (the spec's, else
+    /// [`Quantity::default_interpolation`]).
+    pub fn path_with(
+        &self,
+        muscle: &str,
+        quantity: Quantity,
+        interpolation: Interpolation,
+    ) -> Result<Path> {
         let c = self.muscle_column(muscle, quantity)?;
         Ok(Path::Table {
             t: self.time.clone(),
             values: self.columns[c].clone(),
+            interpolation,
         })
     }
 }

@@ -488,6 +488,7 @@ fn drive_outside_unit_interval() {
             Path::Table {
                 t: vec![0.0, 0.01],
                 values: vec![0.5, 1.2],
+                interpolation: Default::default(),
             },
         ] {
             let mut p = lh_proto();
@@ -583,6 +584,7 @@ fn bad_sampled_tables() {
             Path::Table {
                 t: vec![],
                 values: vec![],
+                interpolation: Default::default(),
             },
             "empty",
         ),
@@ -590,6 +592,7 @@ fn bad_sampled_tables() {
             Path::Table {
                 t: vec![0.0, 0.005, 0.005],
                 values: vec![0.012, 0.013, 0.014],
+                interpolation: Default::default(),
             },
             "increasing",
         ),
@@ -597,6 +600,7 @@ fn bad_sampled_tables() {
             Path::Table {
                 t: vec![0.0, 0.005, 0.002],
                 values: vec![0.012, 0.013, 0.014],
+                interpolation: Default::default(),
             },
             "increasing",
         ),
@@ -604,6 +608,7 @@ fn bad_sampled_tables() {
             Path::Table {
                 t: vec![0.0, 0.005],
                 values: vec![0.012],
+                interpolation: Default::default(),
             },
             "2 x values but 1 y values",
         ),
@@ -611,6 +616,7 @@ fn bad_sampled_tables() {
             Path::Table {
                 t: vec![0.0, f64::NAN],
                 values: vec![0.012, 0.013],
+                interpolation: Default::default(),
             },
             "not finite",
         ),
@@ -627,9 +633,10 @@ fn bad_sampled_tables() {
         // the same table as one muscle's drive
         let mut drives = vec![Path::Constant { value: 0.5 }; N];
         drives[BAD] = match path {
-            Path::Table { t, values } => Path::Table {
+            Path::Table { t, values, .. } => Path::Table {
                 t: t.clone(),
                 values: values.iter().map(|_| 0.5).collect(),
+                interpolation: Default::default(),
             },
             _ => unreachable!(),
         };

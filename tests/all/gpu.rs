@@ -189,7 +189,11 @@ fn long_runs_are_split_into_time_segments() {
             t0: 0.0,
             t1: 4.0,
         }),
-        drive: PathSet::Shared(Path::Table { t, values }),
+        drive: PathSet::Shared(Path::Table {
+            t,
+            values,
+            interpolation: Default::default(),
+        }),
         record: Record {
             channels: vec!["force".into()],
             every: 1000,

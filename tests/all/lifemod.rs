@@ -296,6 +296,7 @@ fn simple_force_matches_the_equation_on_every_backend() {
     let drive = Path::Table {
         t: vec![0.0, 0.02, 0.04],
         values: vec![0.0, 1.0, 0.25],
+        interpolation: Default::default(),
     };
     let mut proto = Protocol::new(0.04, 1e-3, Path::Constant { value: 0.1 }, drive.clone());
     proto.record = record(&["force", "activation"], 1);

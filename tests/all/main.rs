@@ -27,6 +27,7 @@ mod properties;
 mod robust;
 mod session;
 mod shaders;
+mod table_drive;
 mod thelen2003;
 mod twins;
 mod w_mujoco;

@@ -46,8 +46,17 @@ fn spec() -> hillbatch::spec::Spec {
 }
 
 /// Forces within TOL_F · F_max of OpenSim's at every millisecond, activations
-/// within TOL_A, on every backend. Tolerances: measured (see BENCHMARKS.md,
-/// "OpenSim trial"), about twice the largest difference seen.
+/// within TOL_A, on every backend, and the forces within TOL_QUIET · F_max
+/// away from BRA's wrap-contact event. Tolerances: measured (see
+/// BENCHMARKS.md, "Table drives" and "OpenSim trial"), at most three times
+/// the largest difference seen.
+///
+/// The largest difference is at BRA, t = 0.133 s: its path starts (or
+/// stops) wrapping the TRI cylinder between the samples at 0.132 and 0.133 s,
+/// so its length's rate jumps inside one sample interval, which no
+/// interpolation of the 1 ms samples can follow; OpenSim integrates through
+/// it. Away from that event (BRA on [0.130, 0.160] s left out) the cubic
+/// replay agrees with OpenSim to 1.0e-5 F_max.
 #[test]
 fn arm26_trial_forces_match_opensim() {
     let s = spec();
@@ -65,6 +74,7 @@ fn arm26_trial_forces_match_opensim() {
         let (cf, ca) = (ch("force"), ch("activation"));
         assert_eq!(tr.times.len(), t.len());
         let mut worst = (0.0f64, 0.0f64);
+        let mut quiet = 0.0f64;
         for (i, (n, f_ref, a_ref)) in want.iter().enumerate() {
             assert_eq!(&names[i], n);
             for k in 0..t.len() {
@@ -74,6 +84,15 @@ fn arm26_trial_forces_match_opensim() {
                 let df = (f - f_ref[k]).abs() / fmax[i];
                 let da = (a - a_ref[k]).abs();
                 worst = (worst.0.max(df), worst.1.max(da));
+                if !(n == "BRA" && (0.130..=0.160).contains(&t[k])) {
+                    quiet = quiet.max(df);
+                    assert!(
+                        df <= TOL_QUIET,
+                        "{be}: muscle {i} ({n}) at t = {} s, away from BRA's wrap event: force {f} N vs OpenSim {} N \
+                         (|diff|/F_max = {df:.2e} > {TOL_QUIET:.0e})",
+                        t[k], f_ref[k]
+                    );
+                }
                 assert!(
                     df <= tol_f && da <= tol_a,
                     "{be}: muscle {i} ({n}) at t = {} s: force {f} N vs OpenSim {} N \
@@ -82,15 +101,21 @@ fn arm26_trial_forces_match_opensim() {
                 );
             }
         }
-        eprintln!(
-            "{be}: largest |F - F_opensim|/F_max = {:.3e}, |a - a_opensim| = {:.3e}",
+        println!(
+            "{be}: largest |F - F_opensim|/F_max = {:.3e} ({quiet:.3e} away from BRA's wrap event), |a - a_opensim| = {:.3e}",
             worst.0, worst.1
         );
     });
 }
 
-const TOL_F64: (f64, f64) = (2.5e-3, 3e-5);
-const TOL_F32: (f64, f64) = (2.5e-3, 3e-5);
+// measured on AMD EPYC (dev VM, 2 cores), cpu-f64 and cpu-f32/gpu alike: force
+// 1.46e-4 F_max (at BRA's wrap event), activation 1.23e-5
+const TOL_F64: (f64, f64) = (2e-4, 3e-5);
+const TOL_F32: (f64, f64) = (2e-4, 3e-5);
+// measured 1.0e-5 F_max away from BRA's wrap event on cpu-f64, 1.47e-5 on
+// cpu-f32 and gpu (cubic lengths, linear excitations; with linear lengths
+// 3.8e-4 overall and 1.1e-4 away from it)
+const TOL_QUIET: f64 = 3e-5;
 
 /// Every output carries the muscles' names: the CSV summary's and the
 /// trajectory CSV's `name` column and the .npz `names` array (from the

@@ -243,7 +243,11 @@ fn path() -> impl Strategy<Value = Path> {
                         ts.push(acc);
                         acc += d;
                     }
-                    Path::Table { t: ts, values }
+                    Path::Table {
+                        t: ts,
+                        values,
+                        interpolation: Default::default(),
+                    }
                 })
         }),
     ]
@@ -287,14 +291,14 @@ proptest! {
         let mut tables = Tables::default();
         let packed = p.pack(h, &mut tables);
         let (v_ref, d_ref) = p.value_at(t);
-        let (v, d) = eval_path(&packed, &tables.data, t / h, 1.0 / h);
+        let (v, d) = eval_path(&packed, &tables.data, t / h, t / h, 1.0 / h);
         // how far snapping onto half-substeps moved the ramp ends or table knots [s]
         let shift = edge_times.iter().map(|&e| (to_clock(e, h) * h - e).abs()).fold(0.0, f64::max);
         prop_assert!(shift <= 0.25 * h + 1e-15, "{p:?}: an edge moved by {shift} s with h = {h}");
         // slope bound of the value, and the smallest table segment
         let (slope, min_seg) = match &p {
             Path::Ramp { rate, .. } => (rate.abs(), f64::INFINITY),
-            Path::Table { t: ts, values } => {
+            Path::Table { t: ts, values, .. } => {
                 let mut sl = 0.0f64;
                 let mut seg = f64::INFINITY;
                 for k in 1..ts.len() {

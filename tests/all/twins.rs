@@ -2719,6 +2719,15 @@ fn lifemod_pid() -> Unit {
     }
 }
 
+/// A cubic Hermite segment on the twin tables' arbitrary words: slopes of
+/// ~10 against secants of ~1 make its value and rate cancel terms up to
+/// ~64, and llvmpipe may contract the mul-add chain into fma.
+const HERMITE: Tol = Tol {
+    ulp: 4,
+    scale: 64.0,
+    why: "cubic hermite: terms up to ~64 cancel on these arbitrary words; llvmpipe may fuse its mul-adds",
+};
+
 fn paths() -> Unit {
     use hillbatch::curves::curve_lookup;
     use hillbatch::paths::*;
@@ -2728,6 +2737,9 @@ fn paths() -> Unit {
         .collect();
     let t1 = tables.clone();
     let t2 = tables.clone();
+    let t3 = tables.clone();
+    let t4 = tables.clone();
+    let t5 = tables.clone();
     let mut xs = lin(-1.0, 20.0, 43);
     xs.extend(tables.iter().take(20));
     let pk = |kind: u32, p: &[f32]| {
@@ -2749,7 +2761,14 @@ fn paths() -> Unit {
         pk(PATH_TABLE, &[3.0, 1.0]),
         pk(PATH_TABLE, &[2.0, 5.0]),
     ];
+    // hermite tables (slopes read from the words after the values)
+    let hermite_vals = vec![
+        pk(PATH_TABLE, &[0.0, 8.0, 1.0]),
+        pk(PATH_TABLE, &[2.0, 5.0, 1.0]),
+        pk(PATH_TABLE, &[10.0, 3.0, 1.0]),
+    ];
     let svals = bp(&lin(-2.0, 30.0, 65), &[0.0, 2.0, 5.0, 7.0, 12.0, 1.0, 4.0]);
+    let svals2 = svals.clone();
     let setup = Setup {
         label: "tables",
         tables,
@@ -2795,24 +2814,80 @@ fn paths() -> Unit {
                     EXACT,
                 ),
                 twin(
+                    "table_segment",
+                    rf!(|a| {
+                        let (off, len, x) = (a.u() as usize, a.u() as usize, a.f());
+                        let j = table_segment(&t3[off..off + len], x);
+                        vec![j as f32]
+                    }),
+                    vec![
+                        vals(&[0.0, 3.0, 10.0]),
+                        vals(&[1.0, 2.0, 9.0]),
+                        bp(&xs, &[]),
+                    ],
+                    EXACT,
+                ),
+                twin(
+                    "eval_path_table",
+                    rf!(|a| {
+                        let (off, len) = (a.u() as usize, a.u() as usize);
+                        let hermite = a.b();
+                        let (x, mid) = (a.f(), a.f());
+                        let (y, dy) = eval_path_table(&t4, off, len, hermite, x, mid);
+                        vec![y, dy]
+                    }),
+                    vec![
+                        vals(&[0.0, 3.0, 10.0]),
+                        vals(&[1.0, 2.0, 7.0]),
+                        vals(&[0.0, 1.0]),
+                        bp(&xs, &[]),
+                        vals(&[-1.0, 0.5, 2.6, 4.0, 9.3]),
+                    ],
+                    HERMITE,
+                ),
+                twin(
                     "eval_path",
                     rf!(|a| {
                         let kind = a.u();
                         let p: [f32; 7] = a.arr();
                         let _ = a.f();
                         let pp = PackedPath { kind, p };
-                        let (s, inv_h) = (a.f(), a.f());
+                        let (s, mid, inv_h) = (a.f(), a.f(), a.f());
                         let _hint = a.u();
-                        let (v, dv) = eval_path(&pp, &t2, s, inv_h);
+                        let (v, dv) = eval_path(&pp, &t2, s, mid, inv_h);
                         vec![v, dv]
                     }),
                     vec![
                         path_vals,
                         svals,
+                        vals(&[-0.5, 2.5, 5.5, 7.0]),
                         vals(&[1000.0, 1.0, 4000.0]),
                         vals(&[PATH_ANY as f32]),
                     ],
                     tol(4, 0.0, "sin and cos"),
+                ),
+                // the hermite branch at inv_h = 1 (the rate's one product
+                // with inv_h is an IEEE op, covered above)
+                twin(
+                    "eval_path",
+                    rf!(|a| {
+                        let kind = a.u();
+                        let p: [f32; 7] = a.arr();
+                        let _ = a.f();
+                        let pp = PackedPath { kind, p };
+                        let (s, mid, inv_h) = (a.f(), a.f(), a.f());
+                        let _hint = a.u();
+                        let (v, dv) = eval_path(&pp, &t5, s, mid, inv_h);
+                        vec![v, dv]
+                    }),
+                    vec![
+                        hermite_vals,
+                        svals2,
+                        vals(&[-0.5, 2.5, 5.5, 7.0]),
+                        vals(&[1.0]),
+                        vals(&[PATH_ANY as f32]),
+                    ],
+                    HERMITE,
                 ),
             ],
         }],
