@@ -257,12 +257,12 @@ fn quantities(
     out.push_str("];\n");
 }
 
-/// `include_str!` of a file of `shaders/`, by absolute path (the generated
-/// file lives in OUT_DIR).
+/// `include_str!` of a file of `shaders/`, by a path resolved when the crate
+/// compiles (the generated file lives in OUT_DIR; a path baked in here would
+/// name whichever checkout last ran this script, and two checkouts sharing a
+/// target directory share OUT_DIR).
 fn include(file: &str) -> String {
-    let root = std::env::var("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR");
-    let path = Path::new(&root).join("shaders").join(file);
-    format!("include_str!({:?})", path.display().to_string())
+    format!("include_str!(concat!(env!(\"CARGO_MANIFEST_DIR\"), \"/shaders/{file}\"))")
 }
 
 fn curves(out: &mut String, name: &str, card: &toml::Table, what: &str) {

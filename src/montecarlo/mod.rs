@@ -21,7 +21,7 @@
 //! [montecarlo]
 //! samples = 10000         # N (--samples overrides)
 //! seed = 1                # --seed overrides
-//! sampling = "random"     # or "latin-hypercube"
+//! sampling = "random"     # or "latin-hypercube", "sobol"
 //! invalid = "flag"        # or "truncate", "resample"
 //! quantiles = [0.05, 0.5, 0.95]
 //! bins = 1024             # histogram bins per quantity (quantile error <= bin width)
@@ -44,6 +44,7 @@ pub mod report;
 pub mod sample;
 pub mod sensitivity;
 pub mod shard;
+pub mod sobol;
 pub mod state;
 pub mod stats;
 
@@ -276,10 +277,11 @@ impl Study {
         let design = match raw.sampling.as_deref() {
             None | Some("random") => Design::Random,
             Some("latin-hypercube") | Some("lhs") => Design::LatinHypercube,
+            Some("sobol") => Design::Sobol,
             Some(o) => {
                 return Err(Error::setting(
                     "montecarlo.sampling",
-                    format!("unknown design `{o}` (use \"random\" or \"latin-hypercube\")"),
+                    format!("unknown design `{o}` (use \"random\", \"latin-hypercube\" or \"sobol\")"),
                 ))
             }
         };
@@ -373,6 +375,17 @@ impl Study {
                 Some(Copula { dims: idx, chol })
             }
         };
+        if design == Design::Sobol && dims.len() > sobol::MAX_DIMS {
+            return Err(Error::setting(
+                "montecarlo.sampling",
+                format!(
+                    "\"sobol\" has direction numbers for {} parameters, but [distributions] has {}: \
+                     use \"latin-hypercube\", or fix some parameters",
+                    sobol::MAX_DIMS,
+                    dims.len()
+                ),
+            ));
+        }
         let sampler = Sampler {
             model,
             nominal: nominal_params,

@@ -14,6 +14,10 @@
 //!   Feistel network on the next even power of two, cycle-walked into
 //!   `0..N`, keyed by `(seed, d)`). Each of the N strata of every dimension
 //!   holds exactly one muscle of the full population (a shard holds a subset).
+//! - **Sobol'** (`sampling = "sobol"`): dimension `d` of muscle `i` is the
+//!   scrambled Sobol' point `i`'s coordinate `d` ([`super::sobol`]; Owen-type
+//!   scrambling keyed by the seed), a pure function of `(seed, i)`. Best with
+//!   N a power of two (see there).
 //! - **Correlation**: a Gaussian copula: the scores `z = Φ⁻¹(u)` of the
 //!   correlated parameters are multiplied by the Cholesky factor `L` of the
 //!   correlation matrix and mapped through each marginal's inverse CDF.
@@ -59,6 +63,9 @@ pub enum Design {
     Random,
     /// Latin hypercube over the N muscles of the whole population.
     LatinHypercube,
+    /// Scrambled Sobol' points ([`super::sobol`]): muscle `i` is point `i`,
+    /// parameter `d` its dimension `d` (at most [`super::sobol::MAX_DIMS`]).
+    Sobol,
 }
 
 /// SplitMix64 step (the seed expander and the Feistel round function).
@@ -213,6 +220,7 @@ impl Sampler {
                         let key = splitmix64(self.seed ^ splitmix64(d as u64 + 1));
                         (permute(i, self.n_total, key) as f64 + v) / self.n_total as f64
                     }
+                    Design::Sobol => super::sobol::uniform(self.seed, i, d),
                 }
             })
             .collect();

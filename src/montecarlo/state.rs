@@ -209,6 +209,7 @@ fn encode_payload(a: &Accum) -> Vec<u8> {
     w.var(match s.design {
         Design::Random => 0,
         Design::LatinHypercube => 1,
+        Design::Sobol => 2,
     });
     w.var(match s.policy {
         Policy::Flag => 0,
@@ -289,6 +290,7 @@ fn decode_payload(b: &[u8]) -> Result<Accum> {
     let design = match r.var()? {
         0 => Design::Random,
         1 => Design::LatinHypercube,
+        2 => Design::Sobol,
         d => return Err(bad(format!("unknown design code {d}"))),
     };
     let policy = match r.var()? {

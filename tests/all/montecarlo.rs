@@ -69,7 +69,7 @@ p = { dist = "lognormal", median = 40.0, sigma = 0.3 }
 L_rest = { dist = "truncnormal", mean = 0.01, sd = 0.002, min = 0.009, max = 0.016 }
 A_max = { dist = "lognormal", median = 2.0, sigma = 0.5, min = 1.0, max = 4.0 }
 "#;
-    for design in ["random", "latin-hypercube"] {
+    for design in ["random", "latin-hypercube", "sobol"] {
         let s = Study::from_toml_str(&lh_study(
             n,
             &format!("sampling = \"{design}\""),
@@ -126,6 +126,47 @@ fn latin_hypercube_fills_every_stratum_once() {
             seen[k] = true;
         }
     }
+}
+
+/// Scrambled Sobol' points: with N = 2^12 every dimension holds one muscle
+/// in each of the N strata (the (0, m, 1)-net property, kept by Owen
+/// scrambling), the draws are a pure function of (seed, i) (blocks joined at
+/// any cut equal the whole), and another seed gives other points.
+#[test]
+fn sobol_points_fill_every_stratum_once_and_split_anywhere() {
+    let n = 4096u64;
+    let spec = |seed: u64| {
+        lh_study(
+            n,
+            "sampling = \"sobol\"",
+            "A_max = { dist = \"uniform\", min = 0.0, max = 1.0 }\nK_pe = { dist = \"uniform\", min = 0.0, max = 1.0 }\nK_se = { dist = \"uniform\", min = 0.0, max = 1.0 }",
+            0.1,
+            0.01,
+        )
+        .replace("seed = 7", &format!("seed = {seed}"))
+    };
+    let s = Study::from_toml_str(&spec(7)).unwrap();
+    let (cols, _) = s.sampler.block(0, n);
+    for (d, col) in cols.iter().enumerate() {
+        let mut seen = vec![false; n as usize];
+        for &u in col {
+            let k = (u * n as f64).floor() as usize;
+            assert!(!seen[k], "dimension {d}: stratum {k} twice");
+            seen[k] = true;
+        }
+    }
+    for cut in [1u64, 1000, 4095] {
+        let (a, _) = s.sampler.block(0, cut);
+        let (b, _) = s.sampler.block(cut, n);
+        for d in 0..cols.len() {
+            let joined: Vec<u64> = a[d].iter().chain(&b[d]).map(|x| x.to_bits()).collect();
+            let whole: Vec<u64> = cols[d].iter().map(|x| x.to_bits()).collect();
+            assert_eq!(joined, whole, "dimension {d}, cut at {cut}");
+        }
+    }
+    let other = Study::from_toml_str(&spec(8)).unwrap();
+    let (cols8, _) = other.sampler.block(0, 16);
+    assert_ne!(cols8[0][..16], cols[0][..16]);
 }
 
 #[test]
