@@ -246,11 +246,36 @@ fn quantities(
     )
     .unwrap();
     for row in rows(card, name, key) {
-        let r = strs(row, 3, name, key);
+        // a state row may end with its valid range: [name, unit, doc, min, max]
+        let a = row.as_array();
+        let ranged = key == "states" && a.is_some_and(|a| a.len() == 5);
+        let (r, min, max) = if ranged {
+            let a = a.unwrap();
+            let head = Value::Array(a[..3].to_vec());
+            let r: Vec<String> = strs(&head, 3, name, key).iter().map(|s| s.to_string()).collect();
+            let num = |v: &Value| match v {
+                Value::Float(x) => *x,
+                Value::Integer(i) => *i as f64,
+                other => panic!("src/models/{name}.toml: `{key}` row {row}: the range ends are numbers, got {other}"),
+            };
+            (r, num(&a[3]), num(&a[4]))
+        } else {
+            let r = strs(row, 3, name, key).iter().map(|s| s.to_string()).collect();
+            (r, f64::NEG_INFINITY, f64::INFINITY)
+        };
+        let lit = |x: f64| {
+            if x == f64::INFINITY {
+                "f64::INFINITY".to_string()
+            } else if x == f64::NEG_INFINITY {
+                "f64::NEG_INFINITY".to_string()
+            } else {
+                format!("{x:?}")
+            }
+        };
         writeln!(
             out,
-            "    crate::model::NamedQuantity {{ name: {:?}, unit: {:?}, doc: {:?} }},",
-            r[0], r[1], r[2]
+            "    crate::model::NamedQuantity {{ name: {:?}, unit: {:?}, doc: {:?}, min: {}, max: {} }},",
+            r[0], r[1], r[2], lit(min), lit(max)
         )
         .unwrap();
     }

@@ -83,12 +83,81 @@ pub enum Error {
     },
 }
 
-/// Reads a text file; a failure is an [`Error::Io`] naming the file.
+/// Largest text file hillbatch reads (a spec, an `.osim`/MJCF model or one
+/// of its includes, a `.sto`/`.mot` storage file): 256 MiB.
+pub const MAX_TEXT_BYTES: u64 = 256 << 20;
+
+/// Largest binary file hillbatch reads (a Monte Carlo state): 4 GiB.
+pub const MAX_STATE_BYTES: u64 = 4 << 30;
+
+/// Reads a text file of at most [`MAX_TEXT_BYTES`]; a failure is an
+/// [`Error::Io`] naming the file ([`read_bounded`]).
 pub fn read_text(path: &std::path::Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|source| Error::Io {
+    let b = read_bounded(path, MAX_TEXT_BYTES)?;
+    String::from_utf8(b).map_err(|_| Error::Io {
         path: path.display().to_string(),
-        source,
+        source: std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "not UTF-8 text (give a text file)",
+        ),
     })
+}
+
+/// Reads a file of at most `limit` bytes. A path that is not a regular file
+/// (a directory, a FIFO, a device, a socket) is refused before it is
+/// opened, so that reading `/dev/zero` cannot fill the memory and a FIFO
+/// cannot block; a file over the limit (or one that grows past it while it
+/// is read, or a `/proc` file that reports no size) is refused naming the
+/// limit, without reading more than `limit + 1` bytes.
+pub fn read_bounded(path: &std::path::Path, limit: u64) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let name = || path.display().to_string();
+    let io = |source: std::io::Error| Error::Io {
+        path: name(),
+        source,
+    };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() {
+        let ft = meta.file_type();
+        #[cfg(unix)]
+        let kind = {
+            use std::os::unix::fs::FileTypeExt;
+            if ft.is_dir() {
+                "a directory"
+            } else if ft.is_fifo() {
+                "a FIFO"
+            } else if ft.is_char_device() || ft.is_block_device() {
+                "a device"
+            } else if ft.is_socket() {
+                "a socket"
+            } else {
+                "not a regular file"
+            }
+        };
+        #[cfg(not(unix))]
+        let kind = if ft.is_dir() { "a directory" } else { "not a regular file" };
+        return Err(io(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("is {kind}: give a regular file"),
+        )));
+    }
+    let too_large = |size: String| {
+        Error::TooLarge(format!(
+            "{} is {size}, more than the {} MiB hillbatch reads from one such file",
+            name(),
+            limit >> 20
+        ))
+    };
+    if meta.len() > limit {
+        return Err(too_large(format!("{} MiB", meta.len() >> 20)));
+    }
+    let f = std::fs::File::open(path).map_err(io)?;
+    let mut b = Vec::with_capacity(meta.len() as usize);
+    f.take(limit + 1).read_to_end(&mut b).map_err(io)?;
+    if b.len() as u64 > limit {
+        return Err(too_large("larger than its size said".into()));
+    }
+    Ok(b)
 }
 
 /// Shorthand result type.

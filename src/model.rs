@@ -25,11 +25,15 @@ pub const ENGINE_CHANNELS: &[NamedQuantity] = &[
         name: "length",
         unit: "m",
         doc: "muscle (musculotendon) length L",
+        min: f64::NEG_INFINITY,
+        max: f64::INFINITY,
     },
     NamedQuantity {
         name: "velocity",
         unit: "m/s",
         doc: "length rate dL/dt, lengthening > 0",
+        min: f64::NEG_INFINITY,
+        max: f64::INFINITY,
     },
 ];
 
@@ -121,6 +125,11 @@ pub struct NamedQuantity {
     pub unit: &'static str,
     /// One-line meaning.
     pub doc: &'static str,
+    /// Smallest valid value of a state (an `initial_state` below it is an
+    /// error naming the muscle and the state); −∞ for channels.
+    pub min: f64,
+    /// Largest valid value of a state; +∞ for channels.
+    pub max: f64,
 }
 
 /// A normalised curve of a model that `hillbatch curves` can print.

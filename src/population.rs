@@ -369,6 +369,16 @@ impl Population {
                         format!("must be finite, got {}", c[i]),
                     ));
                 }
+                if c[i] < q.min || c[i] > q.max {
+                    return Err(Error::field(
+                        i,
+                        format!("initial_state.{}", q.name),
+                        format!(
+                            "must lie in [{}, {}] {}, got {}",
+                            q.min, q.max, q.unit, c[i]
+                        ),
+                    ));
+                }
             }
         }
         Ok(())

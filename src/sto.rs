@@ -80,10 +80,7 @@ fn err(source: &str, line: usize, msg: String) -> Error {
 /// Reads a `.sto`/`.mot` file.
 pub fn read_storage(path: impl AsRef<std::path::Path>) -> Result<Storage> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
+    let text = crate::error::read_text(path)?;
     parse_storage(&text, &path.display().to_string())
 }
 

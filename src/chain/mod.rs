@@ -103,11 +103,15 @@ pub static STATES: [ChannelSpec; 2] = [
         name: "v_free",
         unit: "m/s",
         doc: "velocity of the free end (negative when the muscle shortens)",
+        min: f64::NEG_INFINITY,
+        max: f64::INFINITY,
     },
     ChannelSpec {
         name: "l_m",
         unit: "m",
         doc: "muscle length (position of the free end)",
+        min: f64::NEG_INFINITY,
+        max: f64::INFINITY,
     },
 ];
 
@@ -117,26 +121,36 @@ pub static CHANNELS: [ChannelSpec; 5] = [
         name: "v_free",
         unit: "m/s",
         doc: "velocity of the free end (negative when the muscle shortens)",
+        min: f64::NEG_INFINITY,
+        max: f64::INFINITY,
     },
     ChannelSpec {
         name: "f_fixed",
         unit: "N",
         doc: "force at the fixed end, F(x = 0) = F of CE 1",
+        min: f64::NEG_INFINITY,
+        max: f64::INFINITY,
     },
     ChannelSpec {
         name: "mu_eff",
         unit: "kg",
         doc: "effective mass F(x=0)/|acceleration of the free end| (seed eq. 5), sign of the ratio kept",
+        min: f64::NEG_INFINITY,
+        max: f64::INFINITY,
     },
     ChannelSpec {
         name: "a_free",
         unit: "m/s^2",
         doc: "acceleration of the free end",
+        min: f64::NEG_INFINITY,
+        max: f64::INFINITY,
     },
     ChannelSpec {
         name: "l_m",
         unit: "m",
         doc: "muscle length (position of the free end)",
+        min: f64::NEG_INFINITY,
+        max: f64::INFINITY,
     },
 ];
 
@@ -147,16 +161,22 @@ pub static CE_CHANNELS: [ChannelSpec; 3] = [
         name: "l_ce",
         unit: "m",
         doc: "length of each CE (l_ce_1 at the fixed end)",
+        min: f64::NEG_INFINITY,
+        max: f64::INFINITY,
     },
     ChannelSpec {
         name: "f_ce",
         unit: "N",
         doc: "force of each CE",
+        min: f64::NEG_INFINITY,
+        max: f64::INFINITY,
     },
     ChannelSpec {
         name: "v_ce",
         unit: "m/s",
         doc: "velocity of each CE, lengthening > 0",
+        min: f64::NEG_INFINITY,
+        max: f64::INFINITY,
     },
 ];
 

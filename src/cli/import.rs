@@ -22,8 +22,7 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn main(a: Args) -> Result<()> {
-    let text = std::fs::read_to_string(&a.file)
-        .with_context(|| format!("reading {}", a.file.display()))?;
+    let text = hillbatch::error::read_text(&a.file)?;
     if hillbatch::mjcf::is_mjcf(&text) {
         return mjcf(&a);
     }

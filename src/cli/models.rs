@@ -136,8 +136,18 @@ fn describe(i: &ModelInfo) -> String {
         ),
         (
             "states ([initial_state] keys, final_<state> outputs)",
-            &["name", "unit", "meaning"],
-            quantities(i.states),
+            &["name", "unit", "valid range", "meaning"],
+            i.states
+                .iter()
+                .map(|s| {
+                    vec![
+                        s.name.to_string(),
+                        s.unit.to_string(),
+                        format!("[{}, {}]", fmt_num(s.min), fmt_num(s.max)),
+                        s.doc.to_string(),
+                    ]
+                })
+                .collect(),
             true,
         ),
         (

@@ -316,6 +316,18 @@ impl Study {
         if raw.chunk == Some(0) {
             return Err(Error::setting("montecarlo.chunk", "must be >= 1"));
         }
+        if let Some(k) = raw.subsample.filter(|&k| k < 3) {
+            return Err(Error::setting(
+                "montecarlo.subsample",
+                format!("must be >= 3 (the muscles kept for the Spearman ranks), got {k}"),
+            ));
+        }
+        if raw.pilot == Some(0) {
+            return Err(Error::setting(
+                "montecarlo.pilot",
+                "must be >= 1 (the muscles that set the histogram ranges)",
+            ));
+        }
         let settings = Settings {
             samples: raw.samples.unwrap_or(0),
             seed: raw.seed,

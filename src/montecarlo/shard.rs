@@ -53,10 +53,7 @@ pub fn load_state(path: &Path) -> Result<Accum> {
     } else {
         path.to_path_buf()
     };
-    let b = std::fs::read(&p).map_err(|source| Error::Io {
-        path: p.display().to_string(),
-        source,
-    })?;
+    let b = crate::error::read_bounded(&p, crate::error::MAX_STATE_BYTES)?;
     let mut a = super::state::decode(&b).map_err(|e| match e {
         Error::Spec(m) => Error::Spec(format!("{}: {m}", p.display())),
         e => e,

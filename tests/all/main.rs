@@ -9,6 +9,7 @@ mod common;
 mod degroote2016;
 mod fuzz;
 mod gpu;
+mod hostile;
 mod haeufle2014;
 mod import_bad;
 mod lanes;
