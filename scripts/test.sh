@@ -23,12 +23,27 @@ if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 \
     mesa-vulkan-drivers libvulkan1 >/dev/null
 fi
 
+# the GPU legs' tally (tests/all/common.rs record_gpu_leg): emptied here,
+# counted after cargo test; in CI (CI=true) a skipped leg fails the run
+TALLY="${CARGO_TARGET_DIR:-target}/tmp/gpu_legs.txt"
+mkdir -p "$(dirname "$TALLY")" && : > "$TALLY"
+
 echo "== cargo test"
 cargo test
+
+RUN=$(grep -c '^run ' "$TALLY" || true)
+SKIPPED=$(grep -c '^skipped ' "$TALLY" || true)
+echo "== GPU legs: $RUN run, $SKIPPED skipped (tally: $TALLY)"
+if [ "$SKIPPED" != 0 ]; then
+  grep '^skipped ' "$TALLY" | sed 's/^/   /'
+  case "${CI:-}" in
+    1|true|yes) echo "== CI: a GPU leg skipped; failing"; exit 1 ;;
+  esac
+fi
 
 echo "== Python package"
 ./scripts/setup-python.sh
 # shellcheck disable=SC1091
 source "${HILLBATCH_VENV:-.venv}/bin/activate"
-echo "== pytest"
+echo "== pytest (in CI, CI=true: a skipped test fails the run; the count is printed at the end)"
 HILLBATCH_CLI="$PWD/target/debug/hillbatch" python -m pytest python/tests -q "$@"

@@ -128,6 +128,7 @@ impl AtomicFile {
     }
     /// Flushes the data to disk and renames the file onto its destination.
     pub fn commit(mut self) -> Result<PathBuf> {
+        test_hold_before_commit(&self.tmp);
         let e = io_err(&self.dest);
         // re-open: an encoder may have replaced the file at tmp_path
         drop(self.file.take());
@@ -266,5 +267,24 @@ mod tests {
         assert!(e.contains("is a directory"), "{e}");
         check_writable_file("--out", &d.path().join("new/sub/x.csv")).unwrap();
         assert!(d.path().join("new/sub").is_dir());
+    }
+}
+
+/// Test hook (tests/all/robust.rs): with `HILLBATCH_TEST_HOLD_COMMIT=1` in
+/// the environment, a commit first says so on stderr
+/// (`hillbatch test hook: holding before commit of <temporary>`) and then
+/// waits, without end, for the signal the test sends: the test interrupts
+/// or kills the process at a known point, while a temporary file exists,
+/// with no timing involved. Not for use outside tests.
+fn test_hold_before_commit(tmp: &Path) {
+    if std::env::var("HILLBATCH_TEST_HOLD_COMMIT").as_deref() != Ok("1") {
+        return;
+    }
+    eprintln!(
+        "hillbatch test hook: holding before commit of {}",
+        tmp.display()
+    );
+    loop {
+        std::thread::park_timeout(std::time::Duration::from_millis(50));
     }
 }

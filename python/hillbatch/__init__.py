@@ -175,6 +175,9 @@ def run(spec: SpecLike, backend: Backend = "auto") -> RunResult:
         backend: ``"auto"`` (a hardware GPU, else the software adapter, else
             cpu-f32), ``"cpu-f64"`` (the reference), ``"cpu-f32"`` or
             ``"gpu"``.
+
+    A ``gunther2012-chain`` spec is not run here: it raises ``ValueError``
+    naming what does run it (``hb.Session``, or the CLI's ``hillbatch run``).
     """
     src, is_path = spec_source(spec)
     d = _hb.run(src, is_path, backend)

@@ -133,7 +133,7 @@ fn parse_spec(spec: &str, is_path: bool) -> PyResult<Spec> {
     match any {
         hillbatch::spec::AnySpec::Muscle(s) => Ok(s),
         hillbatch::spec::AnySpec::Chain(_) => Err(PyValueError::new_err(format!(
-            "`model`: the {} engine is not available from Python yet; run it with `hillbatch run`",
+            "`model`: a {} spec does not run through `hb.run`; evaluate it with `hb.Session(spec, vary, ...)` (chains are supported there) or run it with the CLI, `hillbatch run`",
             hillbatch::chain::CHAIN_ID
         ))),
     }

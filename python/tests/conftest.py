@@ -41,3 +41,28 @@ def cli() -> Path:
 @pytest.fixture(scope="session")
 def root() -> Path:
     return ROOT
+
+
+# In CI (CI=true, as .ci/run's test.sh runs under CI) a skipped test is a
+# failure: a missing dependency (jax, distributed) must not turn into a
+# quiet skip. The count of skipped tests is printed at the end either way.
+def _in_ci() -> bool:
+    return os.environ.get("CI", "").lower() in ("1", "true", "yes")
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    skipped = terminalreporter.stats.get("skipped", [])
+    passed = terminalreporter.stats.get("passed", [])
+    terminalreporter.write_line(
+        f"hillbatch: {len(passed)} Python tests passed, {len(skipped)} skipped"
+        + (" (CI: skips are failures)" if _in_ci() else "")
+    )
+    for r in skipped:
+        terminalreporter.write_line(f"  skipped: {r.nodeid}: {r.longrepr}")
+
+
+def pytest_sessionfinish(session, exitstatus):
+    tr = session.config.pluginmanager.get_plugin("terminalreporter")
+    skipped = tr.stats.get("skipped", []) if tr is not None else []
+    if _in_ci() and skipped and session.exitstatus == 0:
+        session.exitstatus = 1

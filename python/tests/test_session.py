@@ -77,8 +77,11 @@ def test_gradient_matches_central_differences(backend):
         xp[:, q] += h
         xm[:, q] -= h
         fd[:, q] = (ref.evaluate(xp) - ref.evaluate(xm)) / (2 * h)
-    # tolerance: f64 differences ~1e-6 relative; the GPU's f32 dual numbers ~1e-3
-    rtol = 1e-5 if backend == "cpu-f64" else 2e-2
+    # tolerance: about 3x the figure measured (max |g - fd| / column max) on
+    # commit 8669ae1 + issue31, AMD EPYC, gpu = Mesa llvmpipe: cpu-f64 3.7e-9
+    # (the central differences' own error), gpu 1.5e-6 (f32 tangents);
+    # docs/accuracy.md
+    rtol = 1e-8 if backend == "cpu-f64" else 4e-6
     scale = np.abs(fd).max(axis=0)
     err = np.abs(g - fd) / scale
     j, q = np.unravel_index(np.argmax(err), err.shape)
@@ -143,3 +146,11 @@ def test_chain_session_peak_force_and_errors():
     assert "muscle 1" in str(e.value) and "F_max" in str(e.value)
     with pytest.raises(ValueError, match="no parameter `F0`"):
         hb.Session(CHAIN_SPEC, ["F0"], backend="cpu-f64")
+
+
+def test_run_on_a_chain_spec_names_what_runs_it():
+    # hb.run has no chain path: its error names hb.Session and the CLI
+    with pytest.raises(ValueError) as e:
+        hb.run(CHAIN_SPEC, backend="cpu-f64")
+    msg = str(e.value)
+    assert "gunther2012-chain" in msg and "hb.Session" in msg and "hillbatch run" in msg, msg

@@ -109,7 +109,25 @@ pub fn main(a: Args) -> Result<()> {
     ) {
         bar.set_style(style);
     }
-    let cb = |done: u64, _total: u64| bar.set_position(done);
+    // test hook (tests/all/robust.rs): HILLBATCH_TEST_HOLD_AT=N holds the
+    // study at the first chunk boundary with at least N muscles done (and
+    // some left), says so on stderr and waits for Ctrl-C: the interrupt
+    // lands at a known point, with no timing involved. Not for use outside tests.
+    let hold_at: Option<u64> = std::env::var("HILLBATCH_TEST_HOLD_AT")
+        .ok()
+        .and_then(|v| v.parse().ok());
+    let held = AtomicBool::new(false);
+    let cb = |done: u64, total: u64| {
+        bar.set_position(done);
+        if let Some(n) = hold_at {
+            if done >= n && done < total && !held.swap(true, Ordering::SeqCst) {
+                eprintln!("hillbatch test hook: holding at {done} of {total} muscles");
+                while !stop.load(Ordering::SeqCst) {
+                    std::thread::park_timeout(std::time::Duration::from_millis(20));
+                }
+            }
+        }
+    };
     let t0 = std::time::Instant::now();
     let opts = RunOptions {
         range,

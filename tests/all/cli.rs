@@ -5,10 +5,6 @@ use std::process::{Command, Output};
 
 const SKIP_GPU: &str = "HILLBATCH_SKIP_GPU";
 
-fn skip_gpu() -> bool {
-    std::env::var(SKIP_GPU).as_deref() == Ok("1")
-}
-
 fn xdg_dir() -> PathBuf {
     let d = std::env::temp_dir().join(format!(
         "hillbatch-cli-test-xdg-{}",
@@ -276,14 +272,14 @@ fn run_on_gpu_matches_cpu_f64() {
     ]);
     if !o.status.success() {
         let err = text(&o.stderr);
-        if skip_gpu() {
-            eprintln!(
-                "\n!!!!! SKIPPED `run --backend gpu`: no GPU adapter ({SKIP_GPU}=1): {err} !!!!!\n"
-            );
+        // only a missing adapter may be skipped; any other failure fails
+        if crate::common::may_skip_gpu(&err) {
+            crate::common::record_gpu_leg(false, " (run --backend gpu)");
             return;
         }
-        panic!("run --backend gpu failed (set {SKIP_GPU}=1 to skip without an adapter):\n{err}");
+        panic!("run --backend gpu failed (only a missing adapter is skipped, with {SKIP_GPU}=1):\n{err}");
     }
+    crate::common::record_gpu_leg(true, " (run --backend gpu)");
     assert!(text(&o.stderr).contains("backend: gpu"));
     let c = dir.path().join("cpu.npz");
     ok(&[
@@ -461,10 +457,10 @@ fn bench_json_lines() {
     ]);
     if !o.status.success() {
         let err = text(&o.stderr);
-        if !skip_gpu() {
-            panic!("bench failed (set {SKIP_GPU}=1 to skip the gpu backend without an adapter):\n{err}");
+        if !crate::common::may_skip_gpu(&err) {
+            panic!("bench failed (only a missing adapter is skipped, with {SKIP_GPU}=1):\n{err}");
         }
-        eprintln!("\n!!!!! SKIPPED the gpu backend of `bench`: no GPU adapter ({SKIP_GPU}=1): {err} !!!!!\n");
+        crate::common::record_gpu_leg(false, " (bench --backends ...,gpu)");
         backends = "cpu-f64,cpu-f32";
         o = hillbatch(&[
             "bench",
@@ -477,6 +473,8 @@ fn bench_json_lines() {
             backends,
         ]);
         assert!(o.status.success(), "{}", text(&o.stderr));
+    } else {
+        crate::common::record_gpu_leg(true, " (bench --backends ...,gpu)");
     }
     let out = text(&o.stdout);
     let names: Vec<&str> = backends.split(',').collect();

@@ -714,7 +714,7 @@ fn parity_v_fiber() {
         channels: vec!["v_fiber".into()],
         every: 5,
     };
-    let reference = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
+    let reference = crate::common::parity_reference().run(&pop, &proto).unwrap();
     let vscale: Vec<f64> = (0..pop.len())
         .map(|i| pop.param("v_max").unwrap()[i] * pop.param("l_opt").unwrap()[i])
         .collect();
@@ -757,7 +757,7 @@ fn parity_degroote2016_rigid_tendon() {
         channels: ALL_CHANNELS.iter().map(|s| s.to_string()).collect(),
         every: 10,
     };
-    let reference = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
+    let reference = crate::common::parity_reference().run(&pop, &proto).unwrap();
     each_backend(|name, b| {
         let r = b.run(&pop, &proto).unwrap();
         let t = r.trajectories.as_ref().unwrap();

@@ -643,7 +643,7 @@ fn parity_v_ce() {
         channels: vec!["v_ce".into()],
         every: 5,
     };
-    let reference = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
+    let reference = crate::common::parity_reference().run(&pop, &proto).unwrap();
     let t64 = reference.trajectories.as_ref().unwrap();
     let (l_opt, b_rel0) = (pop.param("l_opt").unwrap(), pop.param("B_rel0").unwrap());
     crate::common::each_backend(|name, b| {

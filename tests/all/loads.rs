@@ -252,7 +252,7 @@ fn loaded_muscles_agree_across_backends() {
             },
             load: Some(LoadSet::PerMuscle(loads)),
         };
-        let reference = CpuBackend::<f64>::new().run(&pop, &p).unwrap();
+        let reference = crate::common::parity_reference().run(&pop, &p).unwrap();
         each_backend(|name, b| {
             let r = b.run(&pop, &p).unwrap();
             let (t, t64) = (

@@ -3,6 +3,7 @@ mod activation_f32;
 mod bad_input;
 mod bench;
 mod chain;
+mod claims;
 mod cli;
 mod closed_form;
 mod common;

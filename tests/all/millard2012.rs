@@ -8,6 +8,7 @@
 //! the shared W1 body and the nine muscles of `squatToStand_3dof9musc.osim`.
 
 use crate::common::*;
+use crate::opensim_reference::{backend_index, measured, Measured, FACTOR};
 use hillbatch::backend::{cpu::CpuBackend, Backend};
 use hillbatch::model::{CurveSlot, Curves, MAX_CURVE_SLOTS};
 use hillbatch::{workload, Integrator, ModelId, Path, PathSet, Population, Protocol, Record};
@@ -206,20 +207,71 @@ fn millard_cases() -> Vec<Case> {
     out
 }
 
+/// Measured on commit 8669ae1, AMD EPYC, gpu = Mesa llvmpipe: the largest
+/// differences from OpenSim 4.6 over each Millard case's rows (force /
+/// F_max and activation, per backend as in
+/// `opensim_reference::BACKENDS`). Tolerance: `opensim_reference::FACTOR`
+/// (2.5) times each figure. README quotes the worst of them: force 5.8e-5
+/// F_max (undamped sine), activation 4.3e-5.
+pub const MILLARD_MEASURED: &[Measured] = &[
+    Measured {
+        case: "millard2012_damped_iso",
+        force: [1.89e-5, 1.97e-5, 1.86e-5],
+        activation: [4.22e-5, 4.22e-5, 4.22e-5],
+    },
+    Measured {
+        case: "millard2012_damped_sine",
+        force: [3.89e-5, 3.85e-5, 3.85e-5],
+        activation: [4.22e-5, 4.22e-5, 4.22e-5],
+    },
+    Measured {
+        case: "millard2012_undamped_iso",
+        force: [2.96e-5, 3.08e-5, 2.96e-5],
+        activation: [4.22e-5, 4.22e-5, 4.22e-5],
+    },
+    Measured {
+        case: "millard2012_undamped_sine",
+        force: [5.76e-5, 5.75e-5, 5.75e-5],
+        activation: [4.22e-5, 4.22e-5, 4.22e-5],
+    },
+    Measured {
+        case: "millard2012_rigid_iso",
+        force: [4.22e-5, 4.22e-5, 4.22e-5],
+        activation: [4.22e-5, 4.22e-5, 4.22e-5],
+    },
+    Measured {
+        case: "millard2012_rigid_sine",
+        force: [4.25e-5, 4.24e-5, 4.24e-5],
+        activation: [4.22e-5, 4.22e-5, 4.22e-5],
+    },
+    Measured {
+        case: "millard2012_damped_pennated_iso",
+        force: [1.91e-5, 1.82e-5, 1.84e-5],
+        activation: [4.22e-5, 4.22e-5, 4.22e-5],
+    },
+    Measured {
+        case: "millard2012_damped_pennated_sine",
+        force: [3.82e-5, 3.84e-5, 3.84e-5],
+        activation: [4.22e-5, 4.22e-5, 4.22e-5],
+    },
+];
+
 /// Whole trajectories against OpenSim 4.6, every Millard case, at the
-/// model's defaults: force within 1e-3 F_max on cpu-f64 and 2e-3 F_max on
-/// cpu-f32 and the GPU, activation within 1e-3.
+/// model's defaults: force and activation each within `FACTOR` (2.5) times
+/// the figure measured on that backend ([`MILLARD_MEASURED`]).
 #[test]
 fn trajectories_match_opensim() {
     let cases = millard_cases();
-    assert!(cases.len() >= 8, "only {} Millard cases", cases.len());
+    assert_eq!(cases.len(), MILLARD_MEASURED.len(), "Millard cases");
     for c in &cases {
         let f_max = c.pop.param("F_max").unwrap()[0];
+        let m = measured(MILLARD_MEASURED, &c.name);
         each_backend(|name, b| {
             let r = b.run(&c.pop, &c.proto).unwrap();
             let t = r.trajectories.as_ref().unwrap();
             assert_eq!(t.times.len(), c.rows.len(), "{}: record count", c.name);
-            let tol_f = if name == "cpu-f64" { 1e-3 } else { 2e-3 };
+            let kb = backend_index(name);
+            let (tol_f, tol_a) = (FACTOR * m.force[kb], FACTOR * m.activation[kb]);
             let (mut wf, mut wa, mut wl) = (0.0f64, 0.0f64, 0.0f64);
             let mut at = 0.0;
             for (k, row) in c.rows.iter().enumerate() {
@@ -234,21 +286,22 @@ fn trajectories_match_opensim() {
                 wl = wl.max((l - row[5]).abs());
                 assert!(
                     ef <= tol_f,
-                    "{} on {name}: force at t = {}: hillbatch {f}, OpenSim {}, |diff| {:e} F_max > {tol_f:e}",
+                    "{} on {name}: force at t = {}: hillbatch {f}, OpenSim {}, |diff| {:e} F_max > {tol_f:e} ({FACTOR} x measured)",
                     c.name,
                     row[0],
                     row[8],
                     ef
                 );
                 assert!(
-                    (a - row[4]).abs() <= 1e-3,
-                    "{} on {name}: activation at t = {}: hillbatch {a}, OpenSim {}",
+                    (a - row[4]).abs() <= tol_a,
+                    "{} on {name}: activation at t = {}: hillbatch {a}, OpenSim {}, |diff| {:e} > {tol_a:e} ({FACTOR} x measured)",
                     c.name,
                     row[0],
-                    row[4]
+                    row[4],
+                    (a - row[4]).abs()
                 );
             }
-            eprintln!(
+            println!(
                 "{} on {name}: max |dF| {wf:.2e} F_max (t = {at:.3} s), max |da| {wa:.2e}, max |dl_fiber| {wl:.2e} m",
                 c.name
             );
@@ -270,7 +323,7 @@ fn parity_millard2012() {
         channels: vec!["force".into(), "activation".into()],
         every: 5,
     };
-    let reference = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
+    let reference = crate::common::parity_reference().run(&pop, &proto).unwrap();
     let fmax = pop.param("F_max").unwrap().to_vec();
     each_backend(|name, b| {
         let r = b.run(&pop, &proto).unwrap();
@@ -338,7 +391,7 @@ fn parity_millard2012_modes() {
         }
         // the undamped model needs a_min >= 0.01 (W1 spreads it below)
         let pop = b.set(flag, v).set("a_min", 0.01).build().unwrap();
-        let reference = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
+        let reference = crate::common::parity_reference().run(&pop, &proto).unwrap();
         each_backend(|name, b| {
             let r = b.run(&pop, &proto).unwrap();
             let (t, t64) = (
@@ -414,7 +467,7 @@ fn squat_to_stand_agrees_on_three_backends() {
         },
         load: None,
     };
-    let reference = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
+    let reference = crate::common::parity_reference().run(&pop, &proto).unwrap();
     let fmax = pop.param("F_max").unwrap().to_vec();
     each_backend(|name, b| {
         let r = b.run(&pop, &proto).unwrap();

@@ -874,7 +874,7 @@ fn mujoco_smooth_switch_parity() {
         channels: vec!["force".into(), "activation".into()],
         every: 5,
     };
-    let reference = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
+    let reference = crate::common::parity_reference().run(&pop, &proto).unwrap();
     let f0 = pop.param("F0").unwrap().to_vec();
     let t64 = reference.trajectories.as_ref().unwrap();
     // the switch is really smooth here: some records sit inside its width

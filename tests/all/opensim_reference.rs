@@ -238,21 +238,119 @@ pub fn compare_case(
     c
 }
 
-/// Compares `case_name` on every backend: force within `f_cpu` F_max on
-/// cpu-f64, `f_f32` on cpu-f32 and gpu; activation within `act`. `init`
-/// makes the initial public state from the case (`None`: the model's own
-/// initial equilibrium). Prints the figures of every backend; a failure
-/// names the row, time and both values.
+/// What one case measured against OpenSim, per backend: max |dF| / F_max
+/// and max |da| (the figures `assert_case` prints).
+#[derive(Debug, Clone, Copy)]
+pub struct Measured {
+    /// Case name.
+    pub case: &'static str,
+    /// Force on cpu-f64, cpu-f32, gpu [F_max].
+    pub force: [f64; 3],
+    /// Activation on cpu-f64, cpu-f32, gpu.
+    pub activation: [f64; 3],
+}
+
+/// The tolerance of every reference figure: this factor times the figure
+/// measured (issue 31: a 10x loss of accuracy must fail a test, and f32
+/// figures may move a little between machines).
+pub const FACTOR: f64 = 2.5;
+
+/// The backends in the order of [`Measured`]'s arrays.
+pub const BACKENDS: [&str; 3] = ["cpu-f64", "cpu-f32", "gpu"];
+
+/// Measured on commit 8669ae1 (branch issue31's base), AMD EPYC (lscpu
+/// "AMD EPYC"), gpu = Mesa llvmpipe (Vulkan): the largest differences from
+/// OpenSim 4.6 over each case's rows. The tolerance of each figure is
+/// [`FACTOR`] times it; README's table quotes these figures (two digits),
+/// and `claims::readme_opensim_table_matches_the_measured_figures` keeps the
+/// two in step.
+pub const OPENSIM_MEASURED: &[Measured] = &[
+    Measured {
+        case: "thelen2003_iso",
+        force: [7.623e-7, 7.622e-7, 7.650e-7],
+        activation: [2.927e-6, 2.937e-6, 2.937e-6],
+    },
+    Measured {
+        case: "thelen2003_sine",
+        force: [3.712e-5, 3.709e-5, 3.711e-5],
+        activation: [2.927e-6, 2.936e-6, 2.936e-6],
+    },
+    Measured {
+        case: "thelen2003_pennated_iso",
+        force: [7.818e-7, 7.775e-7, 7.756e-7],
+        activation: [2.927e-6, 2.937e-6, 2.937e-6],
+    },
+    Measured {
+        case: "thelen2003_pennated_sine",
+        force: [3.832e-5, 3.830e-5, 3.829e-5],
+        activation: [2.927e-6, 2.936e-6, 2.936e-6],
+    },
+    Measured {
+        case: "degroote2016_iso",
+        force: [4.720e-6, 4.717e-6, 4.705e-6],
+        activation: [9.865e-9, 6.517e-8, 6.517e-8],
+    },
+    Measured {
+        case: "degroote2016_sine",
+        force: [1.320e-5, 1.319e-5, 1.318e-5],
+        activation: [9.865e-9, 6.517e-8, 6.517e-8],
+    },
+    Measured {
+        case: "degroote2016_rigid_iso",
+        force: [9.885e-9, 1.122e-7, 1.122e-7],
+        activation: [9.865e-9, 6.517e-8, 6.517e-8],
+    },
+    Measured {
+        case: "degroote2016_rigid_sine",
+        force: [9.198e-9, 7.083e-7, 7.368e-7],
+        activation: [9.865e-9, 6.517e-8, 6.517e-8],
+    },
+    Measured {
+        case: "degroote2016_pennated_iso",
+        force: [4.333e-6, 4.324e-6, 4.316e-6],
+        activation: [9.865e-9, 6.517e-8, 6.517e-8],
+    },
+    Measured {
+        case: "degroote2016_pennated_sine",
+        force: [1.129e-5, 1.128e-5, 1.127e-5],
+        activation: [9.865e-9, 6.517e-8, 6.517e-8],
+    },
+    Measured {
+        case: "degroote2016_zero_rest_iso",
+        force: [1.719e-4, 1.719e-4, 1.719e-4],
+        activation: [1.236e-8, 6.270e-8, 5.897e-8],
+    },
+];
+
+/// The measured figures of `case` (panics if it has none).
+pub fn measured(table: &[Measured], case: &str) -> Measured {
+    *table
+        .iter()
+        .find(|m| m.case == case)
+        .unwrap_or_else(|| panic!("no measured figures for case {case}"))
+}
+
+/// Index of backend `name` in [`BACKENDS`].
+pub fn backend_index(name: &str) -> usize {
+    BACKENDS
+        .iter()
+        .position(|b| *b == name)
+        .unwrap_or_else(|| panic!("unknown backend {name}"))
+}
+
+/// Compares `case_name` on every backend against OpenSim: force and
+/// activation each within [`FACTOR`] times the figure measured on that
+/// backend ([`OPENSIM_MEASURED`]). `init` makes the initial public state
+/// from the case (`None`: the model's own initial equilibrium). Prints the
+/// figures of every backend; a failure names the row, time and both values.
 pub fn assert_case(
     case_name: &str,
     model: Option<ModelId>,
     set: &[(&str, f64)],
     init: Option<fn(&OsimCase) -> Vec<f64>>,
-    f_cpu: f64,
-    f_f32: f64,
-    act: f64,
 ) {
     let case = OsimCase::load(case_name);
+    let m = measured(OPENSIM_MEASURED, case_name);
     let x0 = init.map(|f| f(&case));
     each_backend(|name, b| {
         let c = compare_case(&case, model, set, x0.as_deref(), b);
@@ -262,25 +360,20 @@ pub fn assert_case(
             c.force, case.rows[fr][0], c.force_values.0, c.force_values.1,
             c.activation, case.rows[ar][0],
         );
-        let ftol = if name == "cpu-f64" { f_cpu } else { f_f32 };
+        let k = backend_index(name);
+        let (ftol, act) = (FACTOR * m.force[k], FACTOR * m.activation[k]);
         assert!(
             c.force <= ftol,
-            "{case_name} {name}: force at row {fr} (t = {} s): hillbatch {} N, OpenSim {} N: |dF| = {:.3e} F_max > {ftol:e}",
-            case.rows[fr][0], c.force_values.0, c.force_values.1, c.force
+            "{case_name} {name}: force at row {fr} (t = {} s): hillbatch {} N, OpenSim {} N: |dF| = {:.3e} F_max > {ftol:.3e} ({FACTOR} x measured {:.3e})",
+            case.rows[fr][0], c.force_values.0, c.force_values.1, c.force, m.force[k]
         );
         assert!(
             c.activation <= act,
-            "{case_name} {name}: activation at row {ar} (t = {} s): hillbatch {}, OpenSim {}: |da| = {:.3e} > {act:e}",
-            case.rows[ar][0], c.activation_values.0, c.activation_values.1, c.activation
+            "{case_name} {name}: activation at row {ar} (t = {} s): hillbatch {}, OpenSim {}: |da| = {:.3e} > {act:.3e} ({FACTOR} x measured {:.3e})",
+            case.rows[ar][0], c.activation_values.0, c.activation_values.1, c.activation, m.activation[k]
         );
     });
 }
-
-/// The tolerances of issue 10: force 1e-3 F_max on cpu-f64, 2e-3 on f32
-/// (cpu-f32 and gpu); activation 1e-3.
-const F_CPU: f64 = 1e-3;
-const F_F32: f64 = 2e-3;
-const ACT: f64 = 1e-3;
 
 /// OpenSim's initial state `(a, l_fiber)` of a Thelen case. For a moving
 /// musculotendon OpenSim's `Thelen2003Muscle::initMuscleState` starts from a
@@ -295,100 +388,52 @@ fn thelen_start(c: &OsimCase) -> Vec<f64> {
 
 #[test]
 fn thelen2003_iso_matches_opensim() {
-    assert_case("thelen2003_iso", None, &[], None, F_CPU, F_F32, ACT);
+    assert_case("thelen2003_iso", None, &[], None);
 }
 
 #[test]
 fn thelen2003_sine_matches_opensim() {
-    assert_case(
-        "thelen2003_sine",
-        None,
-        &[],
-        Some(thelen_start),
-        F_CPU,
-        F_F32,
-        ACT,
-    );
+    assert_case("thelen2003_sine", None, &[], Some(thelen_start));
 }
 
 #[test]
 fn thelen2003_pennated_iso_matches_opensim() {
-    assert_case(
-        "thelen2003_pennated_iso",
-        None,
-        &[],
-        None,
-        F_CPU,
-        F_F32,
-        ACT,
-    );
+    assert_case("thelen2003_pennated_iso", None, &[], None);
 }
 
 #[test]
 fn thelen2003_pennated_sine_matches_opensim() {
-    assert_case(
-        "thelen2003_pennated_sine",
-        None,
-        &[],
-        Some(thelen_start),
-        F_CPU,
-        F_F32,
-        ACT,
-    );
+    assert_case("thelen2003_pennated_sine", None, &[], Some(thelen_start));
 }
 
 #[test]
 fn degroote2016_iso_matches_opensim() {
-    assert_case("degroote2016_iso", None, &[], None, F_CPU, F_F32, ACT);
+    assert_case("degroote2016_iso", None, &[], None);
 }
 
 #[test]
 fn degroote2016_sine_matches_opensim() {
-    assert_case("degroote2016_sine", None, &[], None, F_CPU, F_F32, ACT);
+    assert_case("degroote2016_sine", None, &[], None);
 }
 
 #[test]
 fn degroote2016_rigid_iso_matches_opensim() {
-    assert_case("degroote2016_rigid_iso", None, &[], None, F_CPU, F_F32, ACT);
+    assert_case("degroote2016_rigid_iso", None, &[], None);
 }
 
 #[test]
 fn degroote2016_rigid_sine_matches_opensim() {
-    assert_case(
-        "degroote2016_rigid_sine",
-        None,
-        &[],
-        None,
-        F_CPU,
-        F_F32,
-        ACT,
-    );
+    assert_case("degroote2016_rigid_sine", None, &[], None);
 }
 
 #[test]
 fn degroote2016_pennated_iso_matches_opensim() {
-    assert_case(
-        "degroote2016_pennated_iso",
-        None,
-        &[],
-        None,
-        F_CPU,
-        F_F32,
-        ACT,
-    );
+    assert_case("degroote2016_pennated_iso", None, &[], None);
 }
 
 #[test]
 fn degroote2016_pennated_sine_matches_opensim() {
-    assert_case(
-        "degroote2016_pennated_sine",
-        None,
-        &[],
-        None,
-        F_CPU,
-        F_F32,
-        ACT,
-    );
+    assert_case("degroote2016_pennated_sine", None, &[], None);
 }
 
 /// OpenSim's initial state `(a, f_T/F_max)` of a DeGroote case.
@@ -407,7 +452,7 @@ fn degroote_start(c: &OsimCase) -> Vec<f64> {
 /// faster than an explicit substep can follow (the velocity used to flip
 /// between ±v_max, 4.9e-3 F_max at t = 0.063 s); the velocity solve's
 /// damping floor (`degroote_damping`, relaxation time ≥ 0.25 ms) keeps it
-/// within the tolerances at the default 4 substeps.
+/// within 1.7e-4 F_max (README) at the default 4 substeps.
 #[test]
 fn degroote2016_zero_rest_matches_opensim_with_a_min_0() {
     assert_case(
@@ -415,18 +460,22 @@ fn degroote2016_zero_rest_matches_opensim_with_a_min_0() {
         None,
         &[("a_min", 0.0)],
         Some(degroote_start),
-        F_CPU,
-        F_F32,
-        ACT,
     );
 }
 
 /// Compares model `model` (parameters `p`, storage order) with OpenSim's own
 /// curve samples in `curves_<class>.csv`, rows whose `params` column is
-/// `params`: every curve hillbatch has under the same name, value within
-/// `tol` (absolute, normalised units). Returns the largest difference per
-/// curve. The x of every curve is OpenSim's (l_T/l_slack for the tendon).
-pub fn assert_curves(class: &str, params: &str, model: ModelId, p: &[f64], tol: f64) {
+/// `params`: every curve of those rows (each must be a curve of `model`
+/// under the same name; `expect` lists them all), value within `tol`
+/// (absolute, normalised units). Prints the largest difference per curve. The x of every curve is OpenSim's (l_T/l_slack for the tendon).
+pub fn assert_curves(
+    class: &str,
+    params: &str,
+    model: ModelId,
+    p: &[f64],
+    tol: f64,
+    expect: &[&str],
+) {
     let text = std::fs::read_to_string(format!("{DATA}/curves_{class}.csv")).expect("curves file");
     let cv = hillbatch::model::Curves {
         slots: [hillbatch::model::CurveSlot {
@@ -445,9 +494,14 @@ pub fn assert_curves(class: &str, params: &str, model: ModelId, p: &[f64], tol: 
         }
         let (name, x, want): (&str, f64, f64) =
             (f[0], f[1].parse().unwrap(), f[2].parse().unwrap());
-        let Ok(got) = model.curve(name, x, p, &cv) else {
-            continue;
-        };
+        // every curve OpenSim sampled must be one hillbatch has: none is
+        // skipped silently
+        let got = model.curve(name, x, p, &cv).unwrap_or_else(|e| {
+            panic!(
+                "{class}: OpenSim's curve {name} is not a curve of {}: {e}",
+                model.id()
+            )
+        });
         let d = (got - want).abs();
         assert!(
             d <= tol,
@@ -457,9 +511,13 @@ pub fn assert_curves(class: &str, params: &str, model: ModelId, p: &[f64], tol: 
         let w = worst.entry(name.to_string()).or_insert(0.0);
         *w = w.max(d);
     }
-    assert!(
-        !worst.is_empty(),
-        "{class}: no curve of {} compared",
+    let compared: Vec<&str> = worst.keys().map(|k| k.as_str()).collect();
+    let mut want: Vec<&str> = expect.to_vec();
+    want.sort();
+    assert_eq!(
+        compared,
+        want,
+        "{class}: curves compared with {} (params {params})",
         model.id()
     );
     println!("{class} vs {}: largest |d| per curve {worst:?}", model.id());
@@ -473,7 +531,20 @@ fn thelen2003_curves_match_opensim() {
     let case = OsimCase::load("thelen2003_iso");
     let pop = case.population(None, &[], None);
     let p: Vec<f64> = pop.params().iter().map(|c| c[0]).collect();
-    assert_curves("Thelen2003Muscle", "default", ModelId::Thelen2003, &p, 1e-9);
+    // 1e-9: OpenSim's samples carry about ten digits (measured 5.0e-10 on
+    // 8669ae1; a tolerance of 2x the file's resolution)
+    assert_curves(
+        "Thelen2003Muscle",
+        "default",
+        ModelId::Thelen2003,
+        &p,
+        1e-9,
+        &[
+            "active-force-length",
+            "passive-force-length",
+            "tendon-force-length",
+        ],
+    );
 }
 
 /// degroote2016's curves against DeGrooteFregly2016Muscle's own functions.
@@ -487,6 +558,13 @@ fn degroote2016_curves_match_opensim() {
         "default",
         ModelId::DeGroote2016,
         &p,
-        1e-9,
+        1e-9, // measured 5.0e-10 on 8669ae1: the samples' resolution, see above
+        &[
+            "active-force-length",
+            "force-velocity",
+            "force-velocity-inverse",
+            "passive-force-length",
+            "tendon-force-length",
+        ],
     );
 }

@@ -1,45 +1,186 @@
-//! Parity: one test body per model, run on cpu-f64 (the reference), cpu-f32
-//! and the GPU over a seeded random population, comparing summaries and
+//! Parity: one test body per model, run on cpu-f64 (lanes), cpu-f32
+//! and the GPU over a seeded random population against the scalar cpu-f64
+//! path (`common::parity_reference`), comparing summaries and
 //! trajectories with stated tolerances.
 
 use crate::common::*;
-use hillbatch::backend::{cpu::CpuBackend, gpu::GpuBackend, Backend};
+use hillbatch::backend::{gpu::GpuBackend, Backend};
 use hillbatch::{workload, ModelId, PathSet, Population, Protocol, Record, Results, Status};
 
-/// Tolerances on one comparison: |x − x64| <= atol + rtol·|x64|.
-#[derive(Clone, Copy)]
-struct Tol {
-    rtol: f64,
-    /// Absolute part, as a fraction of the muscle's force scale.
-    atol_frac: f64,
+/// The largest differences of one run from the reference, each over its
+/// scale: summaries (peak and final force over the muscle's force scale,
+/// impulse over force scale x duration) and trajectory samples (over the
+/// channel's largest |value| for that muscle, at least the force scale for
+/// channels in newtons: a 1 mN passive force of a 1 kN muscle is compared
+/// to the kN, not to itself).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Worst {
+    /// Summaries.
+    pub summary: f64,
+    /// Trajectory samples, every recorded channel.
+    pub traj: f64,
 }
 
-/// Summaries (peak, impulse, final force): f32 paths agree to 1e-4 relative.
-const SUMMARY: Tol = Tol {
-    rtol: 1e-4,
-    atol_frac: 1e-6,
-};
-/// Trajectory samples of every recorded channel.
-const TRAJ: Tol = Tol {
-    rtol: 1e-3,
-    atol_frac: 1e-5,
-};
+/// One parity body's measured figures on one backend.
+pub(crate) struct ParityMeasured {
+    /// `model` or `model (moving)`.
+    pub body: &'static str,
+    /// `cpu-f64` (lanes against the scalar path), `cpu-f32` or `gpu`.
+    pub backend: &'static str,
+    /// What it measured (see [`Worst`]).
+    pub worst: Worst,
+}
 
-fn check(label: &str, what: &str, i: usize, got: f64, want: f64, scale: f64, tol: Tol) {
-    let err = (got - want).abs();
-    let bound = tol.atol_frac * scale + tol.rtol * want.abs();
+/// The tolerance of each parity figure: this factor times the figure
+/// measured, at least [`F64_FLOOR`].
+pub(crate) const PARITY_FACTOR: f64 = 3.0;
+
+const fn pm(body: &'static str, backend: &'static str, summary: f64, traj: f64) -> ParityMeasured {
+    ParityMeasured {
+        body,
+        backend,
+        worst: Worst { summary, traj },
+    }
+}
+
+/// Measured on commit 8669ae1 + this file's scalar reference (branch
+/// issue31), AMD EPYC (lscpu "AMD EPYC"), gpu = Mesa llvmpipe: the figures
+/// [`Worst`] of each parity body against the scalar cpu-f64 path. A body or
+/// backend missing here fails, printing the line to add.
+pub(crate) const PARITY_MEASURED: &[ParityMeasured] = &[
+    pm("degroote2016 (moving)", "cpu-f32", 3.41e-7, 7.87e-7),
+    pm("degroote2016 (moving)", "cpu-f64", 1.02e-16, 2.22e-16),
+    pm("degroote2016 (moving)", "gpu", 5.53e-7, 7.34e-7),
+    pm("degroote2016", "cpu-f32", 1.69e-6, 1.89e-6),
+    pm("degroote2016", "cpu-f64", 2.05e-16, 5.13e-16),
+    pm("degroote2016", "gpu", 1.66e-6, 2.55e-6),
+    pm("haeufle2014 (moving)", "cpu-f32", 1.80e-6, 3.67e-6),
+    pm("haeufle2014 (moving)", "cpu-f64", 1.36e-15, 7.18e-15),
+    pm("haeufle2014 (moving)", "gpu", 1.83e-6, 3.67e-6),
+    pm("haeufle2014", "cpu-f32", 2.20e-6, 3.25e-6),
+    pm("haeufle2014", "cpu-f64", 4.00e-15, 6.90e-15),
+    pm("haeufle2014", "gpu", 2.20e-6, 3.60e-6),
+    pm("lifemod-hill (moving)", "cpu-f32", 2.57e-10, 1.83e-9),
+    pm("lifemod-hill (moving)", "cpu-f64", 2.32e-19, 2.96e-19),
+    pm("lifemod-hill (moving)", "gpu", 2.94e-10, 1.83e-9),
+    pm("lifemod-hill", "cpu-f32", 4.22e-9, 3.09e-5),
+    pm("lifemod-hill", "cpu-f64", 1.14e-19, 1.14e-16),
+    pm("lifemod-hill", "gpu", 4.22e-9, 3.09e-5),
+    pm("lifemod-simple (moving)", "cpu-f32", 3.80e-10, 7.83e-11),
+    pm("lifemod-simple (moving)", "cpu-f64", 0.00e0, 0.00e0),
+    pm("lifemod-simple (moving)", "gpu", 3.80e-10, 7.83e-11),
+    pm("lifemod-simple", "cpu-f32", 6.28e-10, 1.10e-10),
+    pm("lifemod-simple", "cpu-f64", 0.00e0, 0.00e0),
+    pm("lifemod-simple", "gpu", 6.28e-10, 1.10e-10),
+    pm("linear-hill (moving)", "cpu-f32", 1.15e-7, 7.16e-8),
+    pm("linear-hill (moving)", "cpu-f64", 3.36e-17, 4.84e-17),
+    pm("linear-hill (moving)", "gpu", 1.15e-7, 6.91e-8),
+    pm("linear-hill", "cpu-f32", 1.92e-7, 1.81e-7),
+    pm("linear-hill", "cpu-f64", 0.00e0, 0.00e0),
+    pm("linear-hill", "gpu", 1.92e-7, 1.81e-7),
+    pm("lsdyna-mat15 (moving)", "cpu-f32", 3.25e-7, 1.80e-6),
+    pm("lsdyna-mat15 (moving)", "cpu-f64", 2.73e-16, 1.93e-16),
+    pm("lsdyna-mat15 (moving)", "gpu", 3.25e-7, 1.80e-6),
+    pm("lsdyna-mat15", "cpu-f32", 4.46e-6, 2.01e-7),
+    pm("lsdyna-mat15", "cpu-f64", 1.96e-16, 1.96e-16),
+    pm("lsdyna-mat15", "gpu", 4.46e-6, 2.01e-7),
+    pm("martins1998 (moving)", "cpu-f32", 2.13e-6, 1.87e-6),
+    pm("martins1998 (moving)", "cpu-f64", 2.20e-15, 8.47e-16),
+    pm("martins1998 (moving)", "gpu", 1.63e-6, 1.57e-6),
+    pm("martins1998", "cpu-f32", 1.02e-6, 3.68e-7),
+    pm("martins1998", "cpu-f64", 6.78e-16, 6.64e-16),
+    pm("martins1998", "gpu", 9.71e-7, 4.29e-7),
+    pm("mujoco (moving)", "cpu-f32", 2.98e-7, 4.38e-6),
+    pm("mujoco (moving)", "cpu-f64", 1.91e-16, 8.52e-16),
+    pm("mujoco (moving)", "gpu", 2.98e-7, 4.44e-6),
+    pm("mujoco", "cpu-f32", 1.21e-6, 9.49e-7),
+    pm("mujoco", "cpu-f64", 0.00e0, 0.00e0),
+    pm("mujoco", "gpu", 1.21e-6, 9.49e-7),
+    pm("thelen2003 (moving)", "cpu-f32", 1.27e-6, 1.51e-6),
+    pm("thelen2003 (moving)", "cpu-f64", 5.36e-16, 4.80e-16),
+    pm("thelen2003 (moving)", "gpu", 1.17e-6, 1.51e-6),
+    pm("thelen2003", "cpu-f32", 4.36e-7, 4.22e-6),
+    pm("thelen2003", "cpu-f64", 2.05e-16, 4.38e-15),
+    pm("thelen2003", "gpu", 4.61e-7, 3.24e-6),
+];
+
+/// The smallest limit: a few f64 round-offs of the scale. The lanes path
+/// and the scalar path measured 0 (equal bit for bit) for some models on
+/// this machine; another CPU's lanes (AVX-512 vs AVX2) may round an
+/// intrinsic differently, so a measured 0 or 1e-19 gets this floor, not 0.
+/// It is far below any f32 figure, so it loosens no cpu-f32 or gpu limit.
+pub(crate) const F64_FLOOR: f64 = 1e-15;
+
+fn limit(body: &str, backend: &str) -> Option<Worst> {
+    PARITY_MEASURED
+        .iter()
+        .find(|m| m.body == body && m.backend == backend)
+        .map(|m| Worst {
+            summary: (PARITY_FACTOR * m.worst.summary).max(F64_FLOOR),
+            traj: (PARITY_FACTOR * m.worst.traj).max(F64_FLOOR),
+        })
+}
+
+fn check(
+    label: &str,
+    what: &str,
+    i: usize,
+    got: f64,
+    want: f64,
+    scale: f64,
+    lim: f64,
+    worst: &mut f64,
+) {
+    let err = (got - want).abs() / scale;
+    if err > *worst || err.is_nan() {
+        *worst = err;
+    }
     assert!(
-        err <= bound && got.is_finite(),
-        "{label}: {what} of muscle {i}: got {got}, reference (cpu-f64) {want}, |diff| {err:e} > {bound:e} (rtol {}, atol {} x scale {scale})",
-        tol.rtol,
-        tol.atol_frac
+        err <= lim && got.is_finite(),
+        "{label}: {what} of muscle {i}: got {got}, reference (cpu-f64 scalar) {want}, |diff| / scale {err:e} > {lim:e} ({PARITY_FACTOR} x measured; scale {scale})",
     );
 }
 
-/// Compares `r` with the f64 reference.
-fn compare(label: &str, pop: &Population, r: &Results, reference: &Results) {
+/// Compares `r` with the reference (the scalar cpu-f64 path) within the
+/// limits measured for `body` on `backend`; returns the figures.
+pub(crate) fn compare_measured(
+    body: &str,
+    backend: &str,
+    pop: &Population,
+    r: &Results,
+    reference: &Results,
+) -> Worst {
+    let label = format!("{body} on {backend}");
+    // HILLBATCH_PARITY_MEASURE=1: measure without limits, print the table line
+    let measuring = std::env::var("HILLBATCH_PARITY_MEASURE").as_deref() == Ok("1");
+    let lim = match (limit(body, backend), measuring) {
+        (_, true) => Worst {
+            summary: f64::INFINITY,
+            traj: f64::INFINITY,
+        },
+        (Some(l), false) => l,
+        (None, false) => Worst {
+            summary: f64::INFINITY,
+            traj: f64::INFINITY,
+        },
+    };
+    let w = compare(&label, pop, r, reference, lim);
+    println!(
+        "    pm({body:?}, {backend:?}, {:.2e}, {:.2e}),",
+        w.summary, w.traj
+    );
+    assert!(
+        measuring || limit(body, backend).is_some(),
+        "{label}: no measured figures in PARITY_MEASURED; add the line printed above"
+    );
+    w
+}
+
+/// Compares `r` with the reference, within `lim`.
+fn compare(label: &str, pop: &Population, r: &Results, reference: &Results, lim: Worst) -> Worst {
     let info = pop.model().info();
     let scale = pop.param(info.force_param).unwrap();
+    let mut w = Worst::default();
     assert_eq!(r.n, reference.n);
     for i in 0..r.n {
         assert_eq!(
@@ -47,6 +188,8 @@ fn compare(label: &str, pop: &Population, r: &Results, reference: &Results) {
             "{label}: status of muscle {i}"
         );
         let s = scale[i].abs();
+        let ls = lim.summary;
+        let ws = &mut w.summary;
         check(
             label,
             "peak_force",
@@ -54,7 +197,8 @@ fn compare(label: &str, pop: &Population, r: &Results, reference: &Results) {
             r.summary.peak_force[i],
             reference.summary.peak_force[i],
             s,
-            SUMMARY,
+            ls,
+            ws,
         );
         check(
             label,
@@ -63,7 +207,8 @@ fn compare(label: &str, pop: &Population, r: &Results, reference: &Results) {
             r.summary.impulse[i],
             reference.summary.impulse[i],
             s * r.steps as f64 * r.dt,
-            SUMMARY,
+            ls,
+            ws,
         );
         check(
             label,
@@ -72,7 +217,8 @@ fn compare(label: &str, pop: &Population, r: &Results, reference: &Results) {
             r.summary.final_force[i],
             reference.summary.final_force[i],
             s,
-            SUMMARY,
+            ls,
+            ws,
         );
     }
     let (t, t64) = (
@@ -81,9 +227,6 @@ fn compare(label: &str, pop: &Population, r: &Results, reference: &Results) {
     );
     assert_eq!(t.times, t64.times);
     for (c, name) in t.channels.iter().enumerate() {
-        // absolute tolerance scale: the channel's largest |value| for that muscle, and at
-        // least the muscle's force scale for channels in newtons (a 1 mN passive force of a
-        // 1 kN muscle is compared to 1e-5 kN, not to itself)
         let is_force = info
             .channels
             .iter()
@@ -106,36 +249,110 @@ fn compare(label: &str, pop: &Population, r: &Results, reference: &Results) {
                     t.get(c, k, i),
                     t64.get(c, k, i),
                     ch_scale,
-                    TRAJ,
+                    lim.traj,
+                    &mut w.traj,
                 );
             }
         }
     }
+    w
 }
 
-/// Internal consistency that must hold on every backend: the force channel is
-/// the sum of its parts.
-fn invariants(label: &str, model: ModelId, r: &Results) {
+/// The parts the force channel is the sum of, per model, as
+/// `(channel, factor channel)` terms: force = Σ channel (· cos(factor) when
+/// a factor is named). `None`: the model's force has no recorded parts
+/// (linear-hill: the force is its own state, `active_force` is the drive
+/// term of its ODE, not a part; lifemod-simple: `A F_max tone + preload`,
+/// parameters, not channels; lifemod-pid: the Hill force at the computed
+/// activation, `force_cap` is a limit, not a part; millard2012: its own
+/// parity body checks force against `norm_tendon_force`).
+pub(crate) fn parts(model: ModelId) -> Option<&'static [(&'static str, Option<&'static str>)]> {
+    Some(match model {
+        ModelId::Martins1998 => &[
+            ("force_pe", None),
+            ("force_se", None),
+            ("force_damper", None),
+        ],
+        ModelId::LsdynaMat15 => &[("force_ce", None), ("force_pe", None)],
+        ModelId::Haeufle2014 => &[("force_see", None), ("force_sde", None)],
+        ModelId::LifemodHill => &[("force_ce", None), ("force_pe", None)],
+        // tendon force = fiber force along the tendon (the equilibrium)
+        ModelId::Thelen2003 | ModelId::DeGroote2016 => &[
+            ("force_active", Some("pennation")),
+            ("force_passive", Some("pennation")),
+        ],
+        // tension = gain act + bias: a "part" weighted by a channel
+        ModelId::Mujoco => &[("gain", Some("*activation")), ("bias", None)],
+        _ => return None,
+    })
+}
+
+/// Measured on 8669ae1 + issue31, AMD EPYC, llvmpipe: the largest
+/// |force − Σ parts| / force scale per model on cpu-f64 (both paths),
+/// cpu-f32 and gpu. Limit: [`PARITY_FACTOR`] times it, at least
+/// [`F64_FLOOR`] (round-off of a sum).
+pub(crate) const PARTS_MEASURED: &[(ModelId, [f64; 3])] = &[
+    (ModelId::DeGroote2016, [4.73e-16, 1.91e-07, 2.03e-07]),
+    (ModelId::Haeufle2014, [0.00e+00, 8.28e-08, 8.28e-08]),
+    (ModelId::LifemodHill, [1.26e-19, 7.66e-11, 7.66e-11]),
+    (ModelId::Mujoco, [0.00e+00, 1.09e-07, 1.09e-07]),
+    (ModelId::LsdynaMat15, [0.00e+00, 5.82e-08, 5.87e-08]),
+    (ModelId::Martins1998, [0.00e+00, 5.78e-08, 1.68e-07]),
+    (ModelId::Thelen2003, [5.85e-16, 2.39e-07, 2.38e-07]),
+];
+
+/// Internal consistency that must hold on every backend: the force channel
+/// is the sum of its parts ([`parts`]), for every model that has parts.
+fn invariants(label: &str, model: ModelId, pop: &Population, r: &Results) {
+    let Some(terms) = parts(model) else { return };
     let t = r.trajectories.as_ref().unwrap();
-    let ch = |name: &str| t.channels.iter().position(|c| c == name).unwrap();
+    let ch = |name: &str| {
+        t.channels
+            .iter()
+            .position(|c| c == name)
+            .unwrap_or_else(|| panic!("{label}: sum of parts needs channel {name} recorded"))
+    };
+    let scale = pop.param(model.info().force_param).unwrap();
+    let k = match label.rsplit(" on ").next() {
+        Some("cpu-f32") => 1,
+        Some("gpu") => 2,
+        _ => 0,
+    };
+    let measured = PARTS_MEASURED
+        .iter()
+        .find(|(m, _)| *m == model)
+        .map(|(_, v)| v[k]);
+    let measuring = std::env::var("HILLBATCH_PARITY_MEASURE").as_deref() == Ok("1");
+    let lim = match (measured, measuring) {
+        (Some(v), false) => (PARITY_FACTOR * v).max(F64_FLOOR),
+        _ => f64::INFINITY,
+    };
+    let mut worst: f64 = 0.0;
     for i in 0..r.n {
         for k in 0..t.times.len() {
             let f = t.get(ch("force"), k, i);
-            let parts = match model {
-                ModelId::Martins1998 => {
-                    t.get(ch("force_pe"), k, i)
-                        + t.get(ch("force_se"), k, i)
-                        + t.get(ch("force_damper"), k, i)
-                }
-                ModelId::LsdynaMat15 => t.get(ch("force_ce"), k, i) + t.get(ch("force_pe"), k, i),
-                _ => f,
-            };
+            let mut sum = 0.0;
+            for (part, factor) in terms {
+                let v = t.get(ch(part), k, i);
+                sum += match factor {
+                    None => v,
+                    Some(w) if w.starts_with('*') => v * t.get(ch(&w[1..]), k, i),
+                    Some(angle) => v * t.get(ch(angle), k, i).cos(),
+                };
+            }
+            let e = (f - sum).abs() / scale[i].abs();
+            worst = worst.max(e);
             assert!(
-                (f - parts).abs() <= 1e-5 * f.abs().max(1.0),
-                "{label}: muscle {i} record {k}: force {f} != sum of parts {parts}"
+                e <= lim,
+                "{label}: muscle {i} record {k}: force {f} != sum of parts {sum}: |diff| / scale {e:e} > {lim:e}"
             );
         }
     }
+    println!("    ({model:?} parts on {label}: {worst:.2e}),");
+    assert!(
+        measuring || measured.is_some(),
+        "{label}: no PARTS_MEASURED entry for {model:?}"
+    );
 }
 
 /// The parity body every model runs: W1 (300 muscles, 600 steps, seeded)
@@ -146,14 +363,20 @@ pub(crate) fn parity_body(model: ModelId, channels: &[&str]) {
         channels: channels.iter().map(|s| s.to_string()).collect(),
         every: 5,
     };
-    let reference = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
+    let reference = crate::common::parity_reference().run(&pop, &proto).unwrap();
     assert!(reference.status.iter().all(|s| *s == Status::Ok));
+    invariants(
+        &format!("{model} on cpu-f64-scalar"),
+        model,
+        &pop,
+        &reference,
+    );
+    let body = model.id();
     each_backend(|name, b| {
         let r = b.run(&pop, &proto).unwrap();
         assert_eq!(r.backend, name);
-        let label = format!("{model} on {name}");
-        invariants(&label, model, &r);
-        compare(&label, &pop, &r, &reference);
+        invariants(&format!("{model} on {name}"), model, &pop, &r);
+        compare_measured(body, name, &pop, &r, &reference);
     });
 }
 
@@ -241,10 +464,11 @@ fn parity_moving_inputs() {
             },
             load: None,
         };
-        let reference = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
+        let reference = crate::common::parity_reference().run(&pop, &proto).unwrap();
+        let body = format!("{} (moving)", model.id());
         each_backend(|name, b| {
             let r = b.run(&pop, &proto).unwrap();
-            compare(&format!("{model} (moving) on {name}"), &pop, &r, &reference);
+            compare_measured(&body, name, &pop, &r, &reference);
         });
     }
 }

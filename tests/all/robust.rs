@@ -121,8 +121,30 @@ fn assert_same_study_to(resumed: &Accum, full: &Accum, tol_mean: f64, tol_m2: f6
     }
 }
 
-/// Ctrl-C 3 s into the README's study at default settings, then --resume,
-/// against one uninterrupted run on the same backend.
+/// Reads `child`'s stderr up to the test hook's line (`hillbatch test
+/// hook: ...`), returning what it read; panics if the process ends first.
+fn read_to_hook(child: &mut Child) -> (std::io::BufReader<std::process::ChildStderr>, String) {
+    use std::io::BufRead;
+    let mut r = std::io::BufReader::new(child.stderr.take().expect("stderr piped"));
+    let mut seen = String::new();
+    loop {
+        let mut line = String::new();
+        let n = r.read_line(&mut line).unwrap();
+        assert!(
+            n > 0,
+            "the process ended before its test hook held it; stderr:\n{seen}"
+        );
+        seen.push_str(&line);
+        if line.starts_with("hillbatch test hook:") {
+            return (r, seen);
+        }
+    }
+}
+
+/// Ctrl-C while the README's study (default settings) is held at a chunk
+/// boundary by the test hook (`HILLBATCH_TEST_HOLD_AT`: after the first
+/// chunk, with muscles left), then --resume, against one uninterrupted run
+/// on the same backend. No timing: the interrupt lands at a known point.
 fn interrupt_then_resume(backend: &str, samples: &str) {
     let dir = tempfile::tempdir().unwrap();
     let spec = example("gastrocnemius_mc.toml");
@@ -137,20 +159,16 @@ fn interrupt_then_resume(backend: &str, samples: &str) {
         backend,
     ];
     let mut child = cmd(&[&base[..], &["--out", &part]].concat())
+        .env("HILLBATCH_TEST_HOLD_AT", "1")
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_secs(3));
-    assert!(
-        child.try_wait().unwrap().is_none(),
-        "{backend}: the study ended before the interrupt; use more samples"
-    );
+    let (mut rest, mut err) = read_to_hook(&mut child);
     signal(&child, "-INT");
-    let (status, latency) = wait_for(&mut child, Duration::from_secs(30));
-    let mut err = String::new();
-    std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut err).unwrap();
-    eprintln!("{backend}: stopped {latency:.2?} after Ctrl-C (exit {status})");
+    let (status, latency) = wait_for(&mut child, Duration::from_secs(300));
+    std::io::Read::read_to_string(&mut rest, &mut err).unwrap();
+    println!("{backend}: stopped {latency:.2?} after Ctrl-C (exit {status})");
     assert_eq!(status.code(), Some(130), "{backend}: {err}");
     assert!(
         err.contains("stopped early") && err.contains("--resume"),
@@ -180,8 +198,7 @@ fn interrupt_then_resume(backend: &str, samples: &str) {
 
 #[test]
 fn ctrl_c_stops_the_readme_study_and_resume_completes_it_cpu_f64() {
-    // 400 000 samples: the lane backends finish 40 000 in about 2 s here,
-    // inside the 3 s before the interrupt
+    // held after its first chunk: at most one chunk of the 400 000 is done
     interrupt_then_resume("cpu-f64", "400000");
 }
 
@@ -294,30 +311,25 @@ fn kill_while_writing(sig: &str) {
     // an old result must survive an interrupted overwrite
     std::fs::write(outdir.join("r.csv"), "old\n").unwrap();
     let target = outdir.join("r.csv").display().to_string();
+    // the test hook holds the run before its first output file is renamed
+    // into place (HILLBATCH_TEST_HOLD_COMMIT): a temporary file exists then,
+    // and the signal lands there, with no polling or timing
     let mut child = cmd(&["run", &spec, "--backend", "cpu-f32", "--out", &target])
+        .env("HILLBATCH_TEST_HOLD_COMMIT", "1")
         .stdout(Stdio::null())
-        .stderr(Stdio::null())
+        .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // wait for the writer's temporary file, then interrupt
-    let t0 = Instant::now();
-    loop {
-        // the writers' temporaries (not the --out probe made before the run)
-        if names_in(&outdir)
+    let (_rest, seen) = read_to_hook(&mut child);
+    assert!(
+        names_in(&outdir)
             .iter()
-            .any(|n| n.starts_with(".r.part-") || n.starts_with(".r_traj.part-"))
-        {
-            break;
-        }
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the run ended before it was seen writing"
-        );
-        assert!(t0.elapsed() < Duration::from_secs(120), "no output started");
-        std::thread::sleep(Duration::from_millis(2));
-    }
+            .any(|n| n.starts_with(".r.part-") || n.starts_with(".r_traj.part-")),
+        "held before a commit, yet no temporary file: {:?}\n{seen}",
+        names_in(&outdir)
+    );
     signal(&child, sig);
-    let (status, _) = wait_for(&mut child, Duration::from_secs(30));
+    let (status, _) = wait_for(&mut child, Duration::from_secs(300));
     assert!(!status.success(), "{sig}: {status}");
     let names = names_in(&outdir);
     assert_eq!(

@@ -270,9 +270,38 @@ fn central(s: &mut Session, x: &[f64], rel: f64) -> Vec<f64> {
     g
 }
 
+/// Measured on 8669ae1 + issue31, AMD EPYC: max |g − g_fd| / max |g_fd|
+/// of the cpu-f64 dual-number gradients against central differences, per
+/// model, for the SSE and the impulse. Limit: `crate::parity::PARITY_FACTOR`
+/// (3) times each, at least 1e-12 (the central differences' own resolution
+/// at a relative step of 1e-6). HILLBATCH_PARITY_MEASURE=1 prints the lines.
+const CPU_GRAD_MEASURED: &[(&str, [f64; 2])] = &[
+    ("martins1998", [1.28e-10, 1.52e-10]),
+    ("lsdyna-mat15", [3.13e-11, 5.52e-11]),
+    ("linear-hill", [3.68e-13, 6.92e-12]),
+    ("degroote2016", [2.36e-11, 4.72e-10]),
+    ("thelen2003", [7.40e-12, 1.07e-10]),
+    ("mujoco", [2.87e-11, 1.49e-10]),
+    ("haeufle2014", [5.75e-11, 7.29e-11]),
+    ("millard2012", [1.06e-10, 2.63e-10]),
+    ("lifemod-simple", [8.78e-11, 8.06e-10]),
+    ("lifemod-hill", [2.36e-12, 1.88e-10]),
+    ("lifemod-pid", [1.32e-7, 3.84e-9]),
+];
+
+/// Measured on 8669ae1 + issue31, AMD EPYC, gpu = Mesa llvmpipe: max |g −
+/// g_fd| / max |g_fd| of the GPU's martins1998 gradients (f32 tangents)
+/// against central differences of the cpu-f64 objective, per objective
+/// (sse, peak_force, impulse, final_force). Limit: 3 times each.
+const GPU_GRAD_MEASURED: &[f64] = &[3.22e-6, 6.92e-7, 4.66e-7, 7.56e-7];
+
+fn measuring() -> bool {
+    std::env::var("HILLBATCH_PARITY_MEASURE").as_deref() == Ok("1")
+}
+
 /// cpu-f64 dual-number gradients of the SSE and the impulse match central
-/// differences (relative step 1e-6) for every model: |g − g_fd| ≤ 1e-5 |g_fd|
-/// + 1e-7 · max |g_fd|.
+/// differences (relative step 1e-6) for every model: max |g − g_fd| /
+/// max |g_fd| within 3x the figure measured ([`CPU_GRAD_MEASURED`]).
 #[test]
 fn cpu_f64_gradients_match_central_differences_every_model() {
     for model in ModelId::ALL {
@@ -306,6 +335,7 @@ fn cpu_f64_gradients_match_central_differences_every_model() {
             .map(|v| 0.8 * v)
             .collect();
         assert_eq!(y.len(), n);
+        let mut worst = [0.0f64; 2];
         for obj in [Objective::sse(y), Objective::Summary(SummaryKind::Impulse)] {
             let mut s = Session::builder(model, pr.clone(), 1)
                 .vary(&names)
@@ -316,35 +346,66 @@ fn cpu_f64_gradients_match_central_differences_every_model() {
             assert!(v[0].is_finite());
             let fd = central(&mut s, &x, 1e-6);
             let scale = fd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let ko = if matches!(obj, Objective::Summary(_)) {
+                1
+            } else {
+                0
+            };
+            let lim = match CPU_GRAD_MEASURED.iter().find(|(m, _)| *m == model.id()) {
+                Some((_, v)) if !measuring() => (3.0 * v[ko]).max(1e-12),
+                _ => f64::INFINITY,
+            };
             for q in 0..names.len() {
+                let e = (g[q] - fd[q]).abs() / scale;
+                worst[ko] = worst[ko].max(e);
                 assert!(
-                    (g[q] - fd[q]).abs() <= 1e-5 * fd[q].abs() + 1e-7 * scale,
-                    "{model} {obj:?}: d/d{}: dual {} vs central {}",
+                    e <= lim,
+                    "{model} {obj:?}: d/d{}: dual {} vs central {}: |diff| / max |g_fd| {e:e} > {lim:e} (3 x measured)",
                     names[q],
                     g[q],
                     fd[q]
                 );
             }
         }
+        println!(
+            "    ({:?}, [{:.2e}, {:.2e}]),",
+            model.id(),
+            worst[0],
+            worst[1]
+        );
+        assert!(
+            measuring() || CPU_GRAD_MEASURED.iter().any(|(m, _)| *m == model.id()),
+            "{model}: no CPU_GRAD_MEASURED entry (add the line printed above)"
+        );
     }
 }
 
 /// The GPU's dual twin of martins1998 matches central differences of the
 /// cpu-f64 objective (relative step 1e-6) for F0, L0, tau_rise, tau_fall
-/// and each objective kind, for several candidates in one batch:
-/// |g − g_fd| ≤ 2e-3 |g_fd| + 1e-4 · max |g_fd| (f32 tangents over 60 steps).
+/// and each objective kind, for several candidates in one batch: max
+/// |g − g_fd| / max |g_fd| within 3x the figure measured per objective
+/// ([`GPU_GRAD_MEASURED`]; f32 tangents over 60 steps).
 #[test]
 fn gpu_gradients_match_central_differences_martins1998() {
     let pr = proto(ModelId::Martins1998);
     let y = target(&pr);
     let c = candidates(3);
     with_gpu(|_| {
-        for obj in [
+        for (ko, obj) in [
             Objective::sse(y.clone()),
             Objective::Summary(SummaryKind::PeakForce),
             Objective::Summary(SummaryKind::Impulse),
             Objective::Summary(SummaryKind::FinalForce),
-        ] {
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let lim = if measuring() || GPU_GRAD_MEASURED.len() != 4 {
+                f64::INFINITY
+            } else {
+                3.0 * GPU_GRAD_MEASURED[ko]
+            };
+            let mut worst: f64 = 0.0;
             let mut g = Session::builder(ModelId::Martins1998, pr.clone(), 3)
                 .vary(&VARY)
                 .objective(obj.clone())
@@ -363,16 +424,24 @@ fn gpu_gradients_match_central_differences_martins1998() {
                 let fd = central(&mut cpu, x, 1e-6);
                 let scale = fd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                 for q in 0..4 {
+                    let e = (gg[4 * j + q] - fd[q]).abs() / scale;
+                    worst = worst.max(e);
                     assert!(
-                        (gg[4 * j + q] - fd[q]).abs() <= 2e-3 * fd[q].abs() + 1e-4 * scale,
-                        "gpu {obj:?}: candidate {j} d/d{}: dual {} vs central {}",
+                        e <= lim,
+                        "gpu objective {ko}: candidate {j} d/d{}: dual {} vs central {}: |diff| / max |g_fd| {e:e} > {lim:e} (3 x measured)",
                         VARY[q],
                         gg[4 * j + q],
                         fd[q]
                     );
                 }
             }
+            let kinds = ["sse", "peak_force", "impulse", "final_force"];
+            println!("gpu gradient {}: measured {worst:.2e}", kinds[ko]);
         }
+        assert!(
+            measuring() || GPU_GRAD_MEASURED.len() == 4,
+            "GPU_GRAD_MEASURED: add the four figures printed above"
+        );
     });
 }
 
