@@ -326,6 +326,17 @@ fn parity_millard2012() {
     let reference = crate::common::parity_reference().run(&pop, &proto).unwrap();
     let fmax = pop.param("F_max").unwrap().to_vec();
     each_backend(|name, b| {
+        // force [F_max] and activation limits: cpu-f64 (lanes against the
+        // scalar path) measured 0 in force on 8669ae1 (AMD EPYC): the f64
+        // floor 1e-15 of parity.rs; cpu-f32 and gpu (llvmpipe) measured
+        // 8.2e-6 / 8.4e-6 F_max: 1e-5 is 1.2x (f32 resolves 1e-7 of the
+        // tendon's 1 % toe force, see above). Activation: 1e-6 on f32 (the
+        // stall check of issue 10; not a 3x figure), 1e-15 on cpu-f64.
+        let (tol_f, tol_a) = if name == "cpu-f64" {
+            (crate::parity::F64_FLOOR, crate::parity::F64_FLOOR)
+        } else {
+            (1e-5, 1e-6)
+        };
         let r = b.run(&pop, &proto).unwrap();
         let (t, t64) = (
             r.trajectories.as_ref().unwrap(),
@@ -350,31 +361,43 @@ fn parity_millard2012() {
                 ),
             ] {
                 assert!(
-                    (got - want).abs() <= 1e-5 * fmax[i],
-                    "{name}: {what} of muscle {i}: {got} vs cpu-f64 {want}"
+                    (got - want).abs() <= tol_f * fmax[i],
+                    "{name}: {what} of muscle {i}: {got} vs cpu-f64 scalar {want}"
                 );
             }
             for k in 0..t.times.len() {
                 let (got, want) = (t.get(0, k, i), t64.get(0, k, i));
                 worst = worst.max((got - want).abs() / fmax[i]);
                 assert!(
-                    (got - want).abs() <= 1e-5 * fmax[i],
-                    "{name}: muscle {i} force at t = {}: {got} vs cpu-f64 {want}",
+                    (got - want).abs() <= tol_f * fmax[i],
+                    "{name}: muscle {i} force at t = {}: {got} vs cpu-f64 scalar {want}",
                     t.times[k]
                 );
                 let (got, want) = (t.get(1, k, i), t64.get(1, k, i));
                 // no f32 stall near a = 1 (compensated state update,
                 // issue 10 item 3): 1e-6 as in tests/all/activation_f32.rs
                 assert!(
-                    (got - want).abs() <= 1e-6,
-                    "{name}: muscle {i} activation at t = {}: {got} vs cpu-f64 {want}",
+                    (got - want).abs() <= tol_a,
+                    "{name}: muscle {i} activation at t = {}: {got} vs cpu-f64 scalar {want}",
                     t.times[k]
                 );
             }
         }
-        eprintln!("millard2012 W1 on {name}: worst |dF| {worst:e} F_max");
+        println!("millard2012 W1 on {name}: worst |dF| {worst:e} F_max");
     });
 }
+
+/// Measured on 8669ae1 + issue31 (AMD EPYC, gpu = llvmpipe): the largest
+/// |F − F_scalar| / F_max of each mode on each backend against the scalar
+/// cpu-f64 path. Limit: 3x each, at least 1e-15.
+const MODES_MEASURED: &[(&str, &str, f64)] = &[
+    ("fiber_damping", "cpu-f64", 0.00e0),
+    ("fiber_damping", "cpu-f32", 6.97e-6),
+    ("fiber_damping", "gpu", 7.79e-6),
+    ("rigid_tendon", "cpu-f64", 0.00e0),
+    ("rigid_tendon", "cpu-f32", 8.97e-7),
+    ("rigid_tendon", "gpu", 8.97e-7),
+];
 
 /// The undamped ("classic") and rigid-tendon modes on W1, three backends.
 #[test]
@@ -398,17 +421,30 @@ fn parity_millard2012_modes() {
                 r.trajectories.as_ref().unwrap(),
                 reference.trajectories.as_ref().unwrap(),
             );
+            let lim = MODES_MEASURED
+                .iter()
+                .find(|(f, be, _)| *f == flag && *be == name)
+                .map_or(f64::INFINITY, |(_, _, m)| {
+                    (crate::parity::PARITY_FACTOR * m).max(crate::parity::F64_FLOOR)
+                });
+            let mut worst: f64 = 0.0;
             for i in 0..pop.len() {
                 let fmax = pop.param("F_max").unwrap()[i];
                 for k in 0..t.times.len() {
                     let (got, want) = (t.get(0, k, i), t64.get(0, k, i));
+                    worst = worst.max((got - want).abs() / fmax);
                     assert!(
-                        (got - want).abs() <= 1e-4 * fmax,
+                        (got - want).abs() <= lim * fmax,
                         "{flag} = {v} on {name}: muscle {i} force at t = {}: {got} vs cpu-f64 {want}",
                         t.times[k]
                     );
                 }
             }
+            println!("    ({flag:?}, {name:?}, {worst:.2e}),");
+            assert!(
+                lim.is_finite() || std::env::var("HILLBATCH_PARITY_MEASURE").as_deref() == Ok("1"),
+                "{flag} on {name}: no MODES_MEASURED row (add the line printed above)"
+            );
         });
     }
 }
@@ -481,7 +517,9 @@ fn squat_to_stand_agrees_on_three_backends() {
                 let (got, want) = (t.get(0, k, i), t64.get(0, k, i));
                 let e = (got - want).abs() / fmax[i];
                 worst = worst.max(e);
-                let tol = 1e-5;
+                // measured on 8669ae1 (AMD EPYC, llvmpipe): cpu-f64 (lanes
+                // vs scalar) 1.1e-14, cpu-f32 6.8e-6, gpu 7.0e-6 F_max
+                let tol = if name == "cpu-f64" { 3e-14 } else { 1e-5 };
                 assert!(
                     e <= tol,
                     "squatToStand on {name}: muscle {i} force at t = {}: {got} vs cpu-f64 {want} (|diff| {e:e} F_max)",
@@ -489,7 +527,7 @@ fn squat_to_stand_agrees_on_three_backends() {
                 );
             }
         }
-        eprintln!("squatToStand millard2012 on {name}: worst |dF| {worst:e} F_max");
+        println!("squatToStand millard2012 on {name}: worst |dF| {worst:e} F_max");
     });
 }
 
