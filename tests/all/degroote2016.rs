@@ -720,6 +720,10 @@ fn parity_v_fiber() {
         .collect();
     each_backend(|name, b| {
         let r = b.run(&pop, &proto).unwrap();
+        // held at 3x the figures measured per backend against the scalar
+        // cpu-f64 path (parity::PARITY_MEASURED; the cpu-f64 leg checks the
+        // lanes path); the checks below keep this body's own bounds
+        crate::parity::compare_measured("degroote2016 v_fiber", name, &pop, &r, &reference);
         let (t, t64) = (
             r.trajectories.as_ref().unwrap(),
             reference.trajectories.as_ref().unwrap(),
@@ -760,6 +764,10 @@ fn parity_degroote2016_rigid_tendon() {
     let reference = crate::common::parity_reference().run(&pop, &proto).unwrap();
     each_backend(|name, b| {
         let r = b.run(&pop, &proto).unwrap();
+        // held at 3x the figures measured per backend against the scalar
+        // cpu-f64 path (parity::PARITY_MEASURED; the cpu-f64 leg checks the
+        // lanes path); the checks below keep this body's own bounds
+        crate::parity::compare_measured("degroote2016 rigid", name, &pop, &r, &reference);
         let t = r.trajectories.as_ref().unwrap();
         let t64 = reference.trajectories.as_ref().unwrap();
         for i in 0..pop.len() {

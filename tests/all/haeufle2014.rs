@@ -648,6 +648,10 @@ fn parity_v_ce() {
     let (l_opt, b_rel0) = (pop.param("l_opt").unwrap(), pop.param("B_rel0").unwrap());
     crate::common::each_backend(|name, b| {
         let r = b.run(&pop, &proto).unwrap();
+        // held at 3x the figures measured per backend against the scalar
+        // cpu-f64 path (parity::PARITY_MEASURED; the cpu-f64 leg checks the
+        // lanes path); the checks below keep this body's own bounds
+        crate::parity::compare_measured("haeufle2014 v_ce", name, &pop, &r, &reference);
         let t = r.trajectories.as_ref().unwrap();
         let mut worst = 0.0f64;
         for i in 0..pop.len() {

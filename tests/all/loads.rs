@@ -255,6 +255,16 @@ fn loaded_muscles_agree_across_backends() {
         let reference = crate::common::parity_reference().run(&pop, &p).unwrap();
         each_backend(|name, b| {
             let r = b.run(&pop, &p).unwrap();
+            // held at 3x the figures measured per backend against the scalar
+            // cpu-f64 path (parity::PARITY_MEASURED; the cpu-f64 leg checks the
+            // lanes path); the checks below keep this body's own bounds
+            crate::parity::compare_measured(
+                &format!("{} (loaded)", model.id()),
+                name,
+                &pop,
+                &r,
+                &reference,
+            );
             let (t, t64) = (
                 r.trajectories.as_ref().unwrap(),
                 reference.trajectories.as_ref().unwrap(),

@@ -880,6 +880,10 @@ fn mujoco_smooth_switch_parity() {
     // the switch is really smooth here: some records sit inside its width
     each_backend(|be, b| {
         let r = b.run(&pop, &proto).unwrap();
+        // held at 3x the figures measured per backend against the scalar
+        // cpu-f64 path (parity::PARITY_MEASURED; the cpu-f64 leg checks the
+        // lanes path); the checks below keep this body's own bounds
+        crate::parity::compare_measured("mujoco smooth switch", be, &pop, &r, &reference);
         let t = r.trajectories.as_ref().unwrap();
         let mut worst = [0.0f64; 2];
         for i in 0..n {
