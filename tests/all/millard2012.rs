@@ -320,7 +320,15 @@ fn trajectories_match_opensim() {
 fn parity_millard2012() {
     let (pop, mut proto) = workload::w1(M, 300, 600, 11).unwrap();
     proto.record = Record {
-        channels: vec!["force".into(), "activation".into()],
+        // force and activation compared; the fiber forces and pennation for
+        // the sum of parts (parity::invariants)
+        channels: vec![
+            "force".into(),
+            "activation".into(),
+            "force_active".into(),
+            "force_passive".into(),
+            "pennation".into(),
+        ],
         every: 5,
     };
     let reference = crate::common::parity_reference().run(&pop, &proto).unwrap();
@@ -338,6 +346,7 @@ fn parity_millard2012() {
             (1e-5, 1e-6)
         };
         let r = b.run(&pop, &proto).unwrap();
+        crate::parity::invariants(&format!("millard2012 on {name}"), M, &pop, &r);
         let (t, t64) = (
             r.trajectories.as_ref().unwrap(),
             reference.trajectories.as_ref().unwrap(),

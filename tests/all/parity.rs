@@ -287,8 +287,8 @@ fn compare(label: &str, pop: &Population, r: &Results, reference: &Results, lim:
 /// (linear-hill: the force is its own state, `active_force` is the drive
 /// term of its ODE, not a part; lifemod-simple: `A F_max tone + preload`,
 /// parameters, not channels; lifemod-pid: the Hill force at the computed
-/// activation, `force_cap` is a limit, not a part; millard2012: its own
-/// parity body checks force against `norm_tendon_force`).
+/// activation, `force_cap` is a limit, not a part). millard2012 runs its
+/// own parity body (tests/all/millard2012.rs), which calls [`invariants`].
 pub(crate) fn parts(model: ModelId) -> Option<&'static [(&'static str, Option<&'static str>)]> {
     Some(match model {
         ModelId::Martins1998 => &[
@@ -300,7 +300,7 @@ pub(crate) fn parts(model: ModelId) -> Option<&'static [(&'static str, Option<&'
         ModelId::Haeufle2014 => &[("force_see", None), ("force_sde", None)],
         ModelId::LifemodHill => &[("force_ce", None), ("force_pe", None)],
         // tendon force = fiber force along the tendon (the equilibrium)
-        ModelId::Thelen2003 | ModelId::DeGroote2016 => &[
+        ModelId::Thelen2003 | ModelId::DeGroote2016 | ModelId::Millard2012 => &[
             ("force_active", Some("pennation")),
             ("force_passive", Some("pennation")),
         ],
@@ -322,11 +322,12 @@ pub(crate) const PARTS_MEASURED: &[(ModelId, [f64; 3])] = &[
     (ModelId::LsdynaMat15, [0.00e+00, 5.82e-08, 5.87e-08]),
     (ModelId::Martins1998, [0.00e+00, 5.78e-08, 1.68e-07]),
     (ModelId::Thelen2003, [5.85e-16, 2.39e-07, 2.38e-07]),
+    (ModelId::Millard2012, [7.92e-16, 4.95e-7, 2.77e-7]),
 ];
 
 /// Internal consistency that must hold on every backend: the force channel
 /// is the sum of its parts ([`parts`]), for every model that has parts.
-fn invariants(label: &str, model: ModelId, pop: &Population, r: &Results) {
+pub(crate) fn invariants(label: &str, model: ModelId, pop: &Population, r: &Results) {
     let Some(terms) = parts(model) else { return };
     let t = r.trajectories.as_ref().unwrap();
     let ch = |name: &str| {
