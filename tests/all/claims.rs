@@ -71,6 +71,46 @@ const OTHERS: &[Other] = &[
         held: "PID parity keeps its own tolerance (lifemod.rs); simple and Hill run parity_body: 3x the measured (parity.rs PARITY_MEASURED)",
     },
     Other {
+        readme: "(to 1e-14, slopes to 1e-5)",
+        test: "tests/all/lifemod.rs::force_length_breakpoints",
+        held: "values worked out from the equations; tolerances in the test (also force_velocity_breakpoints_figure_5, passive_law_breakpoints)",
+    },
+    Other {
+        readme: "the seed's equations (1e-12 relative on f64, 2e-5 on f32)",
+        test: "tests/all/lifemod.rs::hill_force_matches_the_equations_on_every_backend",
+        held: "a hand-written copy of the equations; tolerances in the test",
+    },
+    Other {
+        readme: "muscle matches `A F_max tone + preload` on a table activation (1e-5)",
+        test: "tests/all/lifemod.rs::simple_force_matches_the_equation_on_every_backend",
+        held: "the closed form; tolerance in the test",
+    },
+    Other {
+        readme: "and the final force is m·g to 1e-3",
+        test: "tests/all/lifemod.rs::pid_tracks_a_step_in_target_length",
+        held: "the static balance; tolerance in the test",
+    },
+    Other {
+        readme: "agree between gpu and cpu-f64 to 5e-6",
+        test: "(none: no test runs these examples on two backends)",
+        held: "NOT held by a test: lifemod.rs pid_tracking_example_tracks_its_target and emg_example_follows_its_activation_table run the examples on one backend (final force m g to 1e-2)",
+    },
+    Other {
+        readme: "| `appendix_a_time_constants` | τ(v=0) = 3.0e-6 s, τ(−v_max) = 3.6e-4 s |",
+        test: "tests/all/chain.rs::appendix_a_time_constants",
+        held: "the seed's eqs. A.11, A.12; tolerance in the test",
+    },
+    Other {
+        readme: "| μ_eff for I_M = 1 | exactly M/2 | M/2 to 1e-9 |",
+        test: "tests/all/chain.rs::small_muscle_figure_2",
+        held: "tolerance in the test; the chain table's other rows state their tolerances (small_muscle_figure_2, big_muscle_figure_3)",
+    },
+    Other {
+        readme: "| fixed-step ROS2 f64 vs adaptive reference (discretisation) | 2.5e-3 | 4.6e-3 | 5.3e-7 | 5e-3 |",
+        test: "tests/all/chain.rs::fixed_step_error_vs_reference",
+        held: "the table's last column is the tolerance (README states it; not 3x)",
+    },
+    Other {
         readme: "| martins1998 | 2.62e6 | 2.88e6 | 1.16e7 | 1.7e-5 |",
         test: "(none: a benchmark figure)",
         held: "`hillbatch bench` output, BENCHMARKS.md; the parity tests hold GPU vs cpu-f64 (parity.rs)",
