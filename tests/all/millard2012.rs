@@ -8,6 +8,7 @@
 //! the shared W1 body and the nine muscles of `squatToStand_3dof9musc.osim`.
 
 use crate::common::*;
+use crate::opensim_reference::{backend_index, measured, Measured, FACTOR};
 use hillbatch::backend::{cpu::CpuBackend, Backend};
 use hillbatch::model::{CurveSlot, Curves, MAX_CURVE_SLOTS};
 use hillbatch::{workload, Integrator, ModelId, Path, PathSet, Population, Protocol, Record};
@@ -206,20 +207,71 @@ fn millard_cases() -> Vec<Case> {
     out
 }
 
+/// Measured on commit 8669ae1, AMD EPYC, gpu = Mesa llvmpipe: the largest
+/// differences from OpenSim 4.6 over each Millard case's rows (force /
+/// F_max and activation, per backend as in
+/// `opensim_reference::BACKENDS`). Tolerance: `opensim_reference::FACTOR`
+/// (2.5) times each figure. README quotes the worst of them: force 5.8e-5
+/// F_max (undamped sine), activation 4.3e-5.
+pub const MILLARD_MEASURED: &[Measured] = &[
+    Measured {
+        case: "millard2012_damped_iso",
+        force: [1.89e-5, 1.97e-5, 1.86e-5],
+        activation: [4.22e-5, 4.22e-5, 4.22e-5],
+    },
+    Measured {
+        case: "millard2012_damped_sine",
+        force: [3.89e-5, 3.85e-5, 3.85e-5],
+        activation: [4.22e-5, 4.22e-5, 4.22e-5],
+    },
+    Measured {
+        case: "millard2012_undamped_iso",
+        force: [2.96e-5, 3.08e-5, 2.96e-5],
+        activation: [4.22e-5, 4.22e-5, 4.22e-5],
+    },
+    Measured {
+        case: "millard2012_undamped_sine",
+        force: [5.76e-5, 5.75e-5, 5.75e-5],
+        activation: [4.22e-5, 4.22e-5, 4.22e-5],
+    },
+    Measured {
+        case: "millard2012_rigid_iso",
+        force: [4.22e-5, 4.22e-5, 4.22e-5],
+        activation: [4.22e-5, 4.22e-5, 4.22e-5],
+    },
+    Measured {
+        case: "millard2012_rigid_sine",
+        force: [4.25e-5, 4.24e-5, 4.24e-5],
+        activation: [4.22e-5, 4.22e-5, 4.22e-5],
+    },
+    Measured {
+        case: "millard2012_damped_pennated_iso",
+        force: [1.91e-5, 1.82e-5, 1.84e-5],
+        activation: [4.22e-5, 4.22e-5, 4.22e-5],
+    },
+    Measured {
+        case: "millard2012_damped_pennated_sine",
+        force: [3.82e-5, 3.84e-5, 3.84e-5],
+        activation: [4.22e-5, 4.22e-5, 4.22e-5],
+    },
+];
+
 /// Whole trajectories against OpenSim 4.6, every Millard case, at the
-/// model's defaults: force within 1e-3 F_max on cpu-f64 and 2e-3 F_max on
-/// cpu-f32 and the GPU, activation within 1e-3.
+/// model's defaults: force and activation each within `FACTOR` (2.5) times
+/// the figure measured on that backend ([`MILLARD_MEASURED`]).
 #[test]
 fn trajectories_match_opensim() {
     let cases = millard_cases();
-    assert!(cases.len() >= 8, "only {} Millard cases", cases.len());
+    assert_eq!(cases.len(), MILLARD_MEASURED.len(), "Millard cases");
     for c in &cases {
         let f_max = c.pop.param("F_max").unwrap()[0];
+        let m = measured(MILLARD_MEASURED, &c.name);
         each_backend(|name, b| {
             let r = b.run(&c.pop, &c.proto).unwrap();
             let t = r.trajectories.as_ref().unwrap();
             assert_eq!(t.times.len(), c.rows.len(), "{}: record count", c.name);
-            let tol_f = if name == "cpu-f64" { 1e-3 } else { 2e-3 };
+            let kb = backend_index(name);
+            let (tol_f, tol_a) = (FACTOR * m.force[kb], FACTOR * m.activation[kb]);
             let (mut wf, mut wa, mut wl) = (0.0f64, 0.0f64, 0.0f64);
             let mut at = 0.0;
             for (k, row) in c.rows.iter().enumerate() {
@@ -234,21 +286,22 @@ fn trajectories_match_opensim() {
                 wl = wl.max((l - row[5]).abs());
                 assert!(
                     ef <= tol_f,
-                    "{} on {name}: force at t = {}: hillbatch {f}, OpenSim {}, |diff| {:e} F_max > {tol_f:e}",
+                    "{} on {name}: force at t = {}: hillbatch {f}, OpenSim {}, |diff| {:e} F_max > {tol_f:e} ({FACTOR} x measured)",
                     c.name,
                     row[0],
                     row[8],
                     ef
                 );
                 assert!(
-                    (a - row[4]).abs() <= 1e-3,
-                    "{} on {name}: activation at t = {}: hillbatch {a}, OpenSim {}",
+                    (a - row[4]).abs() <= tol_a,
+                    "{} on {name}: activation at t = {}: hillbatch {a}, OpenSim {}, |diff| {:e} > {tol_a:e} ({FACTOR} x measured)",
                     c.name,
                     row[0],
-                    row[4]
+                    row[4],
+                    (a - row[4]).abs()
                 );
             }
-            eprintln!(
+            println!(
                 "{} on {name}: max |dF| {wf:.2e} F_max (t = {at:.3} s), max |da| {wa:.2e}, max |dl_fiber| {wl:.2e} m",
                 c.name
             );
@@ -267,13 +320,33 @@ fn trajectories_match_opensim() {
 fn parity_millard2012() {
     let (pop, mut proto) = workload::w1(M, 300, 600, 11).unwrap();
     proto.record = Record {
-        channels: vec!["force".into(), "activation".into()],
+        // force and activation compared; the fiber forces and pennation for
+        // the sum of parts (parity::invariants)
+        channels: vec![
+            "force".into(),
+            "activation".into(),
+            "force_active".into(),
+            "force_passive".into(),
+            "pennation".into(),
+        ],
         every: 5,
     };
-    let reference = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
+    let reference = crate::common::parity_reference().run(&pop, &proto).unwrap();
     let fmax = pop.param("F_max").unwrap().to_vec();
     each_backend(|name, b| {
+        // force [F_max] and activation limits: cpu-f64 (lanes against the
+        // scalar path) measured 0 in force on 8669ae1 (AMD EPYC): the f64
+        // floor 1e-15 of parity.rs; cpu-f32 and gpu (llvmpipe) measured
+        // 8.2e-6 / 8.4e-6 F_max: 1e-5 is 1.2x (f32 resolves 1e-7 of the
+        // tendon's 1 % toe force, see above). Activation: 1e-6 on f32 (the
+        // stall check of issue 10; not a 3x figure), 1e-15 on cpu-f64.
+        let (tol_f, tol_a) = if name == "cpu-f64" {
+            (crate::parity::F64_FLOOR, crate::parity::F64_FLOOR)
+        } else {
+            (1e-5, 1e-6)
+        };
         let r = b.run(&pop, &proto).unwrap();
+        crate::parity::invariants(&format!("millard2012 on {name}"), M, &pop, &r);
         let (t, t64) = (
             r.trajectories.as_ref().unwrap(),
             reference.trajectories.as_ref().unwrap(),
@@ -297,31 +370,43 @@ fn parity_millard2012() {
                 ),
             ] {
                 assert!(
-                    (got - want).abs() <= 1e-5 * fmax[i],
-                    "{name}: {what} of muscle {i}: {got} vs cpu-f64 {want}"
+                    (got - want).abs() <= tol_f * fmax[i],
+                    "{name}: {what} of muscle {i}: {got} vs cpu-f64 scalar {want}"
                 );
             }
             for k in 0..t.times.len() {
                 let (got, want) = (t.get(0, k, i), t64.get(0, k, i));
                 worst = worst.max((got - want).abs() / fmax[i]);
                 assert!(
-                    (got - want).abs() <= 1e-5 * fmax[i],
-                    "{name}: muscle {i} force at t = {}: {got} vs cpu-f64 {want}",
+                    (got - want).abs() <= tol_f * fmax[i],
+                    "{name}: muscle {i} force at t = {}: {got} vs cpu-f64 scalar {want}",
                     t.times[k]
                 );
                 let (got, want) = (t.get(1, k, i), t64.get(1, k, i));
                 // no f32 stall near a = 1 (compensated state update,
                 // issue 10 item 3): 1e-6 as in tests/all/activation_f32.rs
                 assert!(
-                    (got - want).abs() <= 1e-6,
-                    "{name}: muscle {i} activation at t = {}: {got} vs cpu-f64 {want}",
+                    (got - want).abs() <= tol_a,
+                    "{name}: muscle {i} activation at t = {}: {got} vs cpu-f64 scalar {want}",
                     t.times[k]
                 );
             }
         }
-        eprintln!("millard2012 W1 on {name}: worst |dF| {worst:e} F_max");
+        println!("millard2012 W1 on {name}: worst |dF| {worst:e} F_max");
     });
 }
+
+/// Measured on 8669ae1 + issue31 (AMD EPYC, gpu = llvmpipe): the largest
+/// |F − F_scalar| / F_max of each mode on each backend against the scalar
+/// cpu-f64 path. Limit: 3x each, at least 1e-15.
+const MODES_MEASURED: &[(&str, &str, f64)] = &[
+    ("fiber_damping", "cpu-f64", 0.00e0),
+    ("fiber_damping", "cpu-f32", 6.97e-6),
+    ("fiber_damping", "gpu", 7.79e-6),
+    ("rigid_tendon", "cpu-f64", 0.00e0),
+    ("rigid_tendon", "cpu-f32", 8.97e-7),
+    ("rigid_tendon", "gpu", 8.97e-7),
+];
 
 /// The undamped ("classic") and rigid-tendon modes on W1, three backends.
 #[test]
@@ -338,24 +423,37 @@ fn parity_millard2012_modes() {
         }
         // the undamped model needs a_min >= 0.01 (W1 spreads it below)
         let pop = b.set(flag, v).set("a_min", 0.01).build().unwrap();
-        let reference = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
+        let reference = crate::common::parity_reference().run(&pop, &proto).unwrap();
         each_backend(|name, b| {
             let r = b.run(&pop, &proto).unwrap();
             let (t, t64) = (
                 r.trajectories.as_ref().unwrap(),
                 reference.trajectories.as_ref().unwrap(),
             );
+            let lim = MODES_MEASURED
+                .iter()
+                .find(|(f, be, _)| *f == flag && *be == name)
+                .map_or(f64::INFINITY, |(_, _, m)| {
+                    (crate::parity::PARITY_FACTOR * m).max(crate::parity::F64_FLOOR)
+                });
+            let mut worst: f64 = 0.0;
             for i in 0..pop.len() {
                 let fmax = pop.param("F_max").unwrap()[i];
                 for k in 0..t.times.len() {
                     let (got, want) = (t.get(0, k, i), t64.get(0, k, i));
+                    worst = worst.max((got - want).abs() / fmax);
                     assert!(
-                        (got - want).abs() <= 1e-4 * fmax,
+                        (got - want).abs() <= lim * fmax,
                         "{flag} = {v} on {name}: muscle {i} force at t = {}: {got} vs cpu-f64 {want}",
                         t.times[k]
                     );
                 }
             }
+            println!("    ({flag:?}, {name:?}, {worst:.2e}),");
+            assert!(
+                lim.is_finite() || std::env::var("HILLBATCH_PARITY_MEASURE").as_deref() == Ok("1"),
+                "{flag} on {name}: no MODES_MEASURED row (add the line printed above)"
+            );
         });
     }
 }
@@ -414,7 +512,7 @@ fn squat_to_stand_agrees_on_three_backends() {
         },
         load: None,
     };
-    let reference = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
+    let reference = crate::common::parity_reference().run(&pop, &proto).unwrap();
     let fmax = pop.param("F_max").unwrap().to_vec();
     each_backend(|name, b| {
         let r = b.run(&pop, &proto).unwrap();
@@ -428,7 +526,9 @@ fn squat_to_stand_agrees_on_three_backends() {
                 let (got, want) = (t.get(0, k, i), t64.get(0, k, i));
                 let e = (got - want).abs() / fmax[i];
                 worst = worst.max(e);
-                let tol = 1e-5;
+                // measured on 8669ae1 (AMD EPYC, llvmpipe): cpu-f64 (lanes
+                // vs scalar) 1.1e-14, cpu-f32 6.8e-6, gpu 7.0e-6 F_max
+                let tol = if name == "cpu-f64" { 3e-14 } else { 1e-5 };
                 assert!(
                     e <= tol,
                     "squatToStand on {name}: muscle {i} force at t = {}: {got} vs cpu-f64 {want} (|diff| {e:e} F_max)",
@@ -436,7 +536,7 @@ fn squat_to_stand_agrees_on_three_backends() {
                 );
             }
         }
-        eprintln!("squatToStand millard2012 on {name}: worst |dF| {worst:e} F_max");
+        println!("squatToStand millard2012 on {name}: worst |dF| {worst:e} F_max");
     });
 }
 
