@@ -36,9 +36,19 @@ const OTHERS: &[Other] = &[
         held: "MyoSuite myoarm forces against MuJoCo's at 1512 states; tolerance in the test",
     },
     Other {
-        readme: "millisecond (tolerances and measured differences: BENCHMARKS.md, \"OpenSim\ntrial\")",
+        readme: "millisecond: within 1.46e-4 F_max at the defaults (asserted 2e-4)",
         test: "tests/all/osim_trial.rs::arm26_trial_forces_match_opensim",
-        held: "TOL_F64 / TOL_F32 there: about 2x the measured (BENCHMARKS.md, OpenSim trial)",
+        held: "TOL_F64 / TOL_F32 there: 2e-4 F_max over 1.46e-4 measured (1.4x), activation 3e-5 over 1.23e-5 (2.4x)",
+    },
+    Other {
+        readme: "table drives keep the integrator's order",
+        test: "tests/all/table_drive.rs::table_drives_converge_like_the_analytic_path",
+        held: "the error vs 512 substeps falls 2 -> 8 substeps by at least half the analytic path's factor, and is <= 1e-6 F_max at the default substeps (measured <= 5.0e-8; BENCHMARKS.md, Table drives); a cubic table of a sine within 1e-6 F_max of the sine (measured 3.8e-10): cubic_table_of_a_sine_replays_the_sine",
+    },
+    Other {
+        readme: "and within 1.0e-5\nF_max away from it (asserted 3e-5",
+        test: "tests/all/osim_trial.rs::arm26_trial_forces_match_opensim",
+        held: "TOL_QUIET there: 3e-5 F_max over 1.0e-5 measured on cpu-f64 and 1.47e-5 on cpu-f32/gpu (BRA on [0.130, 0.160] s left out)",
     },
     Other {
         readme: "it follows MuJoCo 4.0.1's own trajectory to round-off",
