@@ -74,6 +74,34 @@ fn max_diff(a: &[f64], b: &[f64], fmax: f64) -> (f64, usize) {
 
 const MODELS: [ModelId; 3] = [ModelId::Thelen2003, ModelId::DeGroote2016, ModelId::Millard2012];
 
+/// Measured on `506e39c`, AMD EPYC (dev VM), 0.4 s protocol: per model, the
+/// error of the linear and the cubic table at the default substeps against
+/// their own 512-substep run, cpu-f64 [F_max]. The test allows 3× these, and
+/// at most the issue's 1e-6.
+const CONVERGED_MEASURED: [(ModelId, f64, f64); 3] = [
+    (ModelId::Thelen2003, 5.0e-8, 4.2e-8),
+    (ModelId::DeGroote2016, 1.6e-10, 1.7e-10),
+    (ModelId::Millard2012, 2.0e-8, 2.0e-8),
+];
+
+/// Measured on `506e39c`, AMD EPYC, at the default substeps: the cubic table
+/// of the sine against the analytic sine on cpu-f64, and the largest of
+/// cpu-f32 and gpu (llvmpipe) against the cpu-f64 sine at 512 substeps for
+/// the sine, the cubic and the linear table [F_max]. The test allows 3×
+/// these (the f32 figures are f32 rounding, which another CPU's lanes may
+/// round differently within that margin; the linear one is the linear
+/// interpolation's own error).
+const REPLAY_MEASURED: [(ModelId, f64, [f64; 3]); 3] = [
+    (ModelId::Thelen2003, 8.2e-11, [2.35e-7, 4.45e-6, 3.07e-5]),
+    (ModelId::DeGroote2016, 3.8e-10, [1.62e-7, 3.39e-6, 3.00e-5]),
+    (ModelId::Millard2012, 5.1e-11, [7.23e-6, 7.23e-6, 2.32e-5]),
+];
+
+fn measured<T: Copy>(table: &[(ModelId, T, T)], model: ModelId) -> (T, T) {
+    let r = table.iter().find(|r| r.0 == model).unwrap();
+    (r.1, r.2)
+}
+
 /// Self-convergence: the error against 512 substeps falls per 4× substeps
 /// (2 → 8) by at least half the factor of the analytic `sine` path, for
 /// linear and cubic tables, on thelen2003, degroote2016 and millard2012. At
@@ -93,7 +121,8 @@ fn table_drives_converge_like_the_analytic_path() {
         };
         let e_sine = errors(sine(), &mut cpu);
         let f_sine = e_sine[0] / e_sine[1];
-        for interp in [Interpolation::Linear, Interpolation::Cubic] {
+        let (m_lin, m_cub) = measured(&CONVERGED_MEASURED, model);
+        for (interp, m) in [(Interpolation::Linear, m_lin), (Interpolation::Cubic, m_cub)] {
             let e = errors(sampled(length, interp), &mut cpu);
             let f = e[0] / e[1];
             println!(
@@ -106,9 +135,10 @@ fn table_drives_converge_like_the_analytic_path() {
                  less than half the analytic path's {f_sine:.2}x",
                 interp.name(), e[0], e[1]
             );
+            let tol = (3.0 * m).min(1e-6);
             assert!(
-                e[2] <= 1e-6,
-                "{model:?}, {} table at the default {def} substeps: {:.2e} F_max from the 512-substep run (> 1e-6)",
+                e[2] <= tol,
+                "{model:?}, {} table at the default {def} substeps: {:.2e} F_max from the 512-substep run (> {tol:.1e}: 3 x measured {m:.1e})",
                 interp.name(),
                 e[2]
             );
@@ -118,10 +148,10 @@ fn table_drives_converge_like_the_analytic_path() {
 
 /// A sine sampled every 1 ms and replayed with `interpolation = "cubic"`
 /// agrees with the analytic `sine` path within 1e-6 F_max on cpu-f64 at the
-/// default substeps; on cpu-f32 and the GPU both runs are within the f32
-/// trajectory parity tolerance (1e-5 F_max + 1e-3 relative, as
-/// tests/all/parity.rs) of the cpu-f64 sine run at 512 substeps, and so is
-/// a linear table.
+/// default substeps (and within 3x the measured figure); on cpu-f32 and the
+/// GPU the sine, the cubic and the linear table are within 3x their measured
+/// difference from the cpu-f64 sine run at 512 substeps, and within the f32
+/// trajectory parity bound (1e-5 F_max + 1e-3 relative).
 #[test]
 fn cubic_table_of_a_sine_replays_the_sine() {
     for model in MODELS {
@@ -132,10 +162,15 @@ fn cubic_table_of_a_sine_replays_the_sine() {
         let want = forces(&mut cpu, &pop, &protocol(sine(), def));
         let got = forces(&mut cpu, &pop, &protocol(sampled(length, Interpolation::Cubic), def));
         let (e, k) = max_diff(&got, &want, fmax);
+        let (m64, m32) = {
+            let r = REPLAY_MEASURED.iter().find(|r| r.0 == model).unwrap();
+            (r.1, r.2)
+        };
         println!("{model:?}: cubic 1 ms table vs sine, cpu-f64, {def} substeps: {e:.2e} F_max");
+        let tol = (3.0 * m64).min(1e-6);
         assert!(
-            e <= 1e-6,
-            "{model:?}: cubic table vs sine at record {k}: {} vs {} N ({e:.2e} F_max > 1e-6)",
+            e <= tol,
+            "{model:?}: cubic table vs sine at record {k}: {} vs {} N ({e:.2e} F_max > {tol:.1e}: 3 x measured)",
             got[k],
             want[k]
         );
@@ -144,20 +179,26 @@ fn cubic_table_of_a_sine_replays_the_sine() {
             if be == "cpu-f64" {
                 return;
             }
-            for (name, path) in [
+            for (j, (name, path)) in [
                 ("sine", sine()),
                 ("cubic table", sampled(length, Interpolation::Cubic)),
                 ("linear table", sampled(length, Interpolation::Linear)),
-            ] {
+            ]
+            .into_iter()
+            .enumerate()
+            {
                 let got = forces(b, &pop, &protocol(path, def));
+                // 3x measured, within the f32 trajectory parity bound
+                let tol = 3.0 * m32[j];
                 let mut worst = 0.0f64;
                 for (k, (g, w)) in got.iter().zip(&reference).enumerate() {
-                    let bound = 1e-5 * fmax + 1e-3 * w.abs();
+                    let bound = (tol * fmax).min(1e-5 * fmax + 1e-3 * w.abs());
                     worst = worst.max((g - w).abs() / fmax);
                     assert!(
                         (g - w).abs() <= bound,
-                        "{be}, {model:?}, {name}: record {k}: {g} vs cpu-f64 (sine, 512 substeps) {w} N, |diff| {:e} > {bound:e}",
-                        (g - w).abs()
+                        "{be}, {model:?}, {name}: record {k}: {g} vs cpu-f64 (sine, 512 substeps) {w} N, |diff| {:e} > {bound:e} (3 x measured {:.2e} F_max)",
+                        (g - w).abs(),
+                        m32[j]
                     );
                 }
                 println!("{be}, {model:?}, {name} at {def} substeps: {worst:.2e} F_max from cpu-f64 sine at 512");
