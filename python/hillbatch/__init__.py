@@ -28,6 +28,8 @@ a GPU failure ``RuntimeError``.
 from __future__ import annotations
 
 import json
+import math
+import re
 import os
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
@@ -56,29 +58,69 @@ __all__ = [
 ]
 
 
-def _json_default(o: Any) -> Any:
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, tuple):
-        return list(o)
-    raise TypeError(f"spec value of type {type(o).__name__} is not a number, string, bool, list or dict")
+_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+
+
+def _toml_key(k: Any, where: str) -> str:
+    if not isinstance(k, str):
+        raise ValueError(f"spec error: `{where}`: keys must be strings, got {k!r}")
+    return k if _BARE_KEY.match(k) else json.dumps(k)
+
+
+def _toml_value(v: Any, where: str) -> str:
+    """One value as TOML text. NaN and ±inf are written as TOML's ``nan``
+    and ``inf``, so that they reach the library's validator and get its
+    message naming the muscle and the field (a JSON step would refuse them
+    without naming anything); ``None`` has no TOML form and is refused
+    naming the key."""
+    if isinstance(v, np.ndarray):
+        v = v.tolist()
+    elif isinstance(v, np.generic):
+        v = v.item()
+    if v is None:
+        raise ValueError(f"spec error: `{where}`: None is not a value (give a number, string, list or table, or leave the key out)")
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, Mapping):
+        items = ", ".join(
+            f"{_toml_key(k, where)} = {_toml_value(x, f'{where}.{k}')}" for k, x in v.items()
+        )
+        return "{ " + items + " }" if items else "{}"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x, f"{where}[{i}]") for i, x in enumerate(v)) + "]"
+    raise ValueError(
+        f"spec error: `{where}`: a value of type {type(v).__name__} is not a number, string, bool, list or dict"
+    )
+
+
+def _dict_to_toml(spec: Mapping) -> str:
+    """A spec dict as TOML text with the same keys: each top-level key one
+    line, nested tables inline."""
+    return "".join(f"{_toml_key(k, k)} = {_toml_value(v, k)}\n" for k, v in spec.items())
 
 
 def spec_source(spec: SpecLike) -> Tuple[str, bool]:
-    """Where a spec comes from: ``(path, True)`` for a file, ``(toml_text,
-    False)`` for TOML text or a dict (converted to TOML with the same keys,
-    so it meets the same parser and the same error messages as a file)."""
+    """Where a spec comes from: ``(path, True)`` for a file (a path, or a
+    string naming an existing file), ``(toml_text, False)`` for TOML text or
+    a dict (written as TOML with the same keys, so it meets the same parser
+    and the same error messages as a file; NaN and inf reach the validator)."""
     if isinstance(spec, Mapping):
-        try:
-            text = json.dumps(spec, default=_json_default, allow_nan=False)
-        except (TypeError, ValueError) as e:
-            raise ValueError(f"spec error: {e}") from None
-        return _hb.json_to_toml(text), False
+        return _dict_to_toml(spec), False
     if isinstance(spec, os.PathLike):
         return os.fspath(spec), True
     if isinstance(spec, str):
+        if "\n" not in spec and os.path.isfile(spec):
+            return spec, True
         if "\n" in spec or "=" in spec:
             return spec, False
         return spec, True
@@ -505,6 +547,11 @@ def merge(
     moments merge pairwise (equal to one run's up to round-off). States of
     different studies raise ``ValueError`` naming the field that differs; a
     state whose checksum fails raises ``ValueError``."""
+    if isinstance(states, (str, bytes, bytearray, memoryview, os.PathLike, MonteCarloResult)):
+        raise TypeError(
+            "merge takes a list of states (results, state bytes or state.bin paths), "
+            f"got one {type(states).__name__}: write merge([x])"
+        )
     blobs: List[bytes] = []
     for s in states:
         if isinstance(s, MonteCarloResult):
