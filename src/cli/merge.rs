@@ -17,6 +17,7 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn main(a: Args) -> Result<()> {
+    super::interrupt_removes_partial_files();
     hillbatch::atomic::check_writable_dir("--out", &a.out)?;
     // one state at a time: memory stays at two states whatever the count
     let t0 = std::time::Instant::now();

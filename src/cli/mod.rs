@@ -166,17 +166,60 @@ pub fn quiet_vulkan_runtime_dir() {
     std::env::set_var("XDG_RUNTIME_DIR", &dir);
 }
 
-/// Installs a Ctrl-C handler that removes the partial output files of this
-/// process (see `hillbatch::atomic`) and exits with status 130 at once.
+/// The last of SIGINT, SIGTERM and SIGHUP this process received (SIGINT
+/// until one arrives).
+static LAST_SIGNAL: std::sync::atomic::AtomicI32 = std::sync::atomic::AtomicI32::new(2);
+
+#[cfg(unix)]
+extern "C" fn forward_to_sigint(sig: libc::c_int) {
+    // async-signal-safe: an atomic store and raise()
+    LAST_SIGNAL.store(sig, std::sync::atomic::Ordering::SeqCst);
+    unsafe {
+        libc::raise(libc::SIGINT);
+    }
+}
+
+/// Installs `handler` for Ctrl-C (SIGINT), and makes SIGTERM and SIGHUP (what
+/// Slurm sends at wall-time and on preemption, and a closed terminal) act as
+/// Ctrl-C: each is recorded ([`interrupt_status`]) and forwarded as SIGINT.
+pub fn on_interrupt(handler: impl FnMut() + Send + 'static) {
+    let _ = ctrlc::set_handler(handler);
+    #[cfg(unix)]
+    unsafe {
+        let f = forward_to_sigint as extern "C" fn(libc::c_int) as libc::sighandler_t;
+        libc::signal(libc::SIGTERM, f);
+        libc::signal(libc::SIGHUP, f);
+    }
+}
+
+/// The exit status of a process ended by the last interrupting signal:
+/// 128 + its number (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP).
+pub fn interrupt_status() -> i32 {
+    128 + LAST_SIGNAL.load(std::sync::atomic::Ordering::SeqCst)
+}
+
+/// The name of the last interrupting signal, for messages.
+pub fn interrupt_name() -> &'static str {
+    match LAST_SIGNAL.load(std::sync::atomic::Ordering::SeqCst) {
+        15 => "SIGTERM",
+        1 => "SIGHUP",
+        _ => "Ctrl-C",
+    }
+}
+
+/// Installs an interrupt handler ([`on_interrupt`]: Ctrl-C, SIGTERM, SIGHUP)
+/// that removes the partial output files of this process (see
+/// `hillbatch::atomic`) and exits at once with 128 + the signal's number.
 pub fn interrupt_removes_partial_files() {
-    let _ = ctrlc::set_handler(|| {
+    on_interrupt(|| {
         let k = hillbatch::atomic::remove_partial_files();
+        let sig = interrupt_name();
         if k > 0 {
-            eprintln!("\ninterrupted: removed {k} partial output file(s); nothing was written");
+            eprintln!("\ninterrupted ({sig}): removed {k} partial output file(s); nothing was written");
         } else {
-            eprintln!("\ninterrupted");
+            eprintln!("\ninterrupted ({sig})");
         }
-        std::process::exit(130);
+        std::process::exit(interrupt_status());
     });
 }
 

@@ -94,13 +94,14 @@ pub fn main(a: Args) -> Result<()> {
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
-        let _ = ctrlc::set_handler(move || {
+        super::on_interrupt(move || {
+            let sig = super::interrupt_name();
             if stop.swap(true, Ordering::SeqCst) {
                 hillbatch::atomic::remove_partial_files();
-                eprintln!("\nsecond Ctrl-C: exiting without writing");
-                std::process::exit(130);
+                eprintln!("\nsecond {sig}: exiting without writing");
+                std::process::exit(super::interrupt_status());
             }
-            eprintln!("\nCtrl-C: stopping after the current chunk and writing what finished (Ctrl-C again to abort)");
+            eprintln!("\n{sig}: stopping after the current chunk and writing what finished (Ctrl-C again to abort)");
         });
     }
     let bar = ProgressBar::new(hi - lo);
@@ -160,8 +161,8 @@ pub fn main(a: Args) -> Result<()> {
         );
     }
     if stopped {
-        eprintln!("interrupted: the study is incomplete");
-        std::process::exit(130);
+        eprintln!("interrupted ({}): the study is incomplete", super::interrupt_name());
+        std::process::exit(super::interrupt_status());
     }
     Ok(())
 }

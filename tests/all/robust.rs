@@ -341,9 +341,15 @@ fn kill_while_writing(sig: &str) {
         !outdir.join("r_traj.csv").exists(),
         "{sig}: a partial trajectory file is left: {names:?}"
     );
-    if sig == "-INT" {
-        // the handler removes its temporaries
+    if sig == "-INT" || sig == "-TERM" || sig == "-HUP" {
+        // the handler removes its temporaries, and exits 128 + the signal
         assert_eq!(names, vec!["r.csv".to_string()], "{sig}");
+        let want = match sig {
+            "-INT" => 130,
+            "-TERM" => 143,
+            _ => 129,
+        };
+        assert_eq!(status.code(), Some(want), "{sig}: {status}");
     }
     eprintln!("{sig}: left {names:?}");
 }
@@ -773,4 +779,53 @@ fn merge_of_1000_shard_states_of_a_1e9_study() {
     {
         println!("merge bench: {l}");
     }
+}
+
+/// SIGTERM (what Slurm sends at wall-time and on preemption) during a study
+/// held at a chunk boundary acts as Ctrl-C: the study stops after the chunk,
+/// writes its state, exits 143 (128 + 15), and --resume gives the
+/// uninterrupted run's counts, quantiles and histograms exactly.
+#[test]
+fn sigterm_stops_a_study_resumably_like_ctrl_c() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = example("gastrocnemius_mc.toml");
+    let part = dir.path().join("part").display().to_string();
+    let full = dir.path().join("full").display().to_string();
+    let base = ["montecarlo", &spec, "--samples", "3000", "--backend", "cpu-f64", "--chunk", "1000"];
+    for sig in ["-TERM", "-HUP"] {
+        let _ = std::fs::remove_dir_all(&part);
+        let mut child = cmd(&[&base[..], &["--out", &part]].concat())
+            .env("HILLBATCH_TEST_HOLD_AT", "1")
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let (mut rest, mut err) = read_to_hook(&mut child);
+        signal(&child, sig);
+        let (status, _) = wait_for(&mut child, Duration::from_secs(300));
+        std::io::Read::read_to_string(&mut rest, &mut err).unwrap();
+        let want = if sig == "-TERM" { 143 } else { 129 };
+        assert_eq!(status.code(), Some(want), "{sig}: {err}");
+        assert!(err.contains("--resume"), "{sig}: {err}");
+        let stopped = shard::load_state(Path::new(&part)).unwrap();
+        assert!(stopped.n_done() > 0 && stopped.n_done() < 3000, "{sig}: {} done", stopped.n_done());
+        let o = out(&[&base[..], &["--resume", &part]].concat());
+        assert!(o.status.success(), "{sig} resume: {}", text(&o.stderr));
+        if !Path::new(&full).exists() {
+            let o = out(&[&base[..], &["--out", &full]].concat());
+            assert!(o.status.success(), "full: {}", text(&o.stderr));
+        }
+        let resumed = shard::load_state(Path::new(&part)).unwrap();
+        let whole = shard::load_state(Path::new(&full)).unwrap();
+        assert_eq!(resumed.n_done(), 3000);
+        assert_same_study(&resumed, &whole);
+    }
+}
+
+/// SIGTERM and SIGHUP while a run's output is being written remove the
+/// temporaries, keep the old result, and exit 128 + the signal number.
+#[test]
+fn sigterm_and_sighup_during_a_write_leave_no_partial_output() {
+    kill_while_writing("-TERM");
+    kill_while_writing("-HUP");
 }
