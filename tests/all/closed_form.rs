@@ -18,12 +18,17 @@ const GF_PER_CM: f64 = 9.80665e-3 / 1.0e-2;
 /// One gram-force in N.
 const GF: f64 = 9.80665e-3;
 
-/// (relative, absolute-in-units-of-scale) tolerance of a backend.
+/// (relative, absolute-in-units-of-scale) tolerance of a backend (the
+/// linear-Hill relaxation against its exponential). Measured on AMD EPYC
+/// at 907e87c, as the worst sample's share of the former bounds (1e-6,
+/// 1e-9) and (1e-4, 2e-5): cpu-f64 7.2e-5 (1.4e-12 of the force), cpu-f32
+/// and gpu 3.0e-3 (1.1e-7). cpu-f64 is held at 3x that, the f32 paths at
+/// 5x (another CPU's lanes or GPU may round differently).
 fn tol(backend: &str) -> (f64, f64) {
     if backend == "cpu-f64" {
-        (1e-6, 1e-9)
+        (2.2e-10, 2.2e-13)
     } else {
-        (1e-4, 2e-5)
+        (1.5e-6, 3e-7)
     }
 }
 
@@ -428,10 +433,16 @@ fn martins_isometric_tetanus_reaches_the_force_balance() {
     );
     each_backend(|bname, b| {
         let res = b.run(&pop, &proto).unwrap();
+        // measured on AMD EPYC at 907e87c (worst share of the former bounds
+        // (1e-6, 1e-6) / (1e-4, 1e-4)): the balance cpu-f64 2.2e-8 (2.2e-14),
+        // f32 paths 1.5e-2 (1.5e-6); a, l_CE and the force (its bound 10x)
+        // cpu-f64 2.7e-8 (2.7e-14), f32 paths 3.0e-4 (3.0e-8). The f32 paths are held at 5x (another CPU's
+        // lanes or GPU may round differently); cpu-f64 at 1e-13 (3x would
+        // be a few ulps, where another libm or compiler could decide)
         let (tol_bal, tol_rel) = if bname == "cpu-f64" {
-            (1e-6, 1e-6)
+            (1e-13, 1e-13)
         } else {
-            (1e-4, 1e-4)
+            (7.4e-6, 1.5e-7)
         };
         for (i, &(lam_f, u)) in cases.iter().enumerate() {
             assert_eq!(res.status[i], Status::Ok, "{bname} muscle {i}");
@@ -545,7 +556,11 @@ fn lsdyna_passive_run_at_one_plus_lmax_gives_fmax() {
     };
     each_backend(|bname, b| {
         let res = b.run(&pop, &proto).unwrap();
-        let rtol = if bname == "cpu-f64" { 1e-10 } else { 1e-5 };
+        // measured on AMD EPYC at 907e87c (worst share of the former 1e-10 /
+        // 1e-5): cpu-f64 3.6e-5 (9.1e-13 N of 1000 N), cpu-f32 4.9e-2
+        // (4.9e-4 N). cpu-f64 at 3x; the f32 paths at 5x (another CPU's
+        // lanes or GPU may round differently)
+        let rtol = if bname == "cpu-f64" { 1.1e-14 } else { 2.5e-6 };
         for i in 0..n {
             assert_eq!(res.status[i], Status::Ok);
             for r in 0..record_times(&res).len() {
@@ -593,7 +608,11 @@ fn lsdyna_full_activation_at_the_tl_peak() {
     );
     each_backend(|bname, b| {
         let res = b.run(&pop, &proto).unwrap();
-        let rtol = if bname == "cpu-f64" { 1e-10 } else { 1e-5 };
+        // measured on AMD EPYC at 907e87c (worst share of the former 1e-10 /
+        // 1e-5): cpu-f64 1.1e-6 (4.6e-13 N), the f32 paths 3.4e-3 (1.1e-4 N).
+        // The f32 paths at 5x (another CPU's lanes or GPU may round
+        // differently); cpu-f64 at 1e-14 (3x would be 3e-16, under an ulp)
+        let rtol = if bname == "cpu-f64" { 1e-14 } else { 1.7e-7 };
         for i in 0..n {
             // F = FMAX·1·TL(1.05)·TV(0) + FMAX (exp(KSH·0.05/LMAX) − 1)/(exp(KSH) − 1)
             let passive = ((ksh[i] * 0.05 / lmax[i]).exp() - 1.0) / (ksh[i].exp() - 1.0);

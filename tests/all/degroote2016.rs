@@ -107,12 +107,18 @@ fn traj(res: &Results, name: &str, r: usize, i: usize) -> f64 {
     t.get(c, r, i)
 }
 
-/// (relative, absolute) tolerance of a backend's run against a hand value.
+/// (relative, absolute) tolerance of a backend's run against a hand value
+/// (the isometric, compliant and ramp checks below scale it). Measured on
+/// AMD EPYC at 907e87c, as the worst check's share of the former bounds
+/// (1e-6, 1e-9) and (2e-4, 1e-5): cpu-f64 1.6e-5 (the isometric final
+/// force, 1.7e-8 N of 1000 N), cpu-f32 and gpu 2.6e-3 (the ramp's force,
+/// 2.1e-4 N). cpu-f64 is held at 3x that, the f32 paths at 5x (another
+/// CPU's lanes or GPU may round differently).
 fn tol(backend: &str) -> (f64, f64) {
     if backend == "cpu-f64" {
-        (1e-6, 1e-9)
+        (5e-11, 5e-14)
     } else {
-        (2e-4, 1e-5)
+        (2.6e-6, 1.3e-7)
     }
 }
 

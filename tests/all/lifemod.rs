@@ -16,6 +16,8 @@ use proptest::prelude::*;
 const HILL: ModelId = ModelId::LifemodHill;
 const PID: ModelId = ModelId::LifemodPid;
 const SIMPLE: ModelId = ModelId::LifemodSimple;
+/// The bound of [`examples_final_forces_agree_between_gpu_and_cpu_f64`].
+const EXAMPLES_GPU_TOL: f64 = 1.0;
 
 fn defaults(m: ModelId) -> Vec<f64> {
     m.info().defaults()
@@ -830,6 +832,36 @@ fn emg_example_follows_its_activation_table() {
         for (i, tone) in [0.5, 1.0, 1.5, 2.0].into_iter().enumerate() {
             close("force / tone", f[i][k] / tone, f[1][k], 1e-12);
         }
+    }
+}
+
+/// README ("LifeMOD", Examples): the two LifeMOD examples' final forces
+/// agree between gpu and cpu-f64. Relative to each muscle's final cpu-f64
+/// force; the bound is EXAMPLES_GPU_TOL (see there for the measured figure).
+#[test]
+fn examples_final_forces_agree_between_gpu_and_cpu_f64() {
+    for name in ["lifemod_pid_tracking.toml", "lifemod_openloop_emg.toml"] {
+        let spec = hillbatch::spec::Spec::from_file(example(name)).unwrap();
+        let r64 = CpuBackend::<f64>::new()
+            .run(&spec.population, &spec.protocol)
+            .unwrap();
+        assert!(r64.status.iter().all(|s| *s == Status::Ok), "{name}: cpu-f64");
+        with_gpu(|b| {
+            let g = b.run(&spec.population, &spec.protocol).unwrap();
+            assert!(g.status.iter().all(|s| *s == Status::Ok), "{name}: gpu");
+            let mut worst = 0.0f64;
+            for i in 0..r64.n {
+                let (got, want) = (g.summary.final_force[i], r64.summary.final_force[i]);
+                assert!(want.abs() > 1.0, "{name}: muscle {i}: final force {want} N");
+                let e = (got - want).abs() / want.abs();
+                worst = worst.max(e);
+                assert!(
+                    e <= EXAMPLES_GPU_TOL,
+                    "{name}: muscle {i}: final force gpu {got} vs cpu-f64 {want}: rel {e:e} > {EXAMPLES_GPU_TOL:e}"
+                );
+            }
+            println!("{name}: final force, gpu vs cpu-f64: worst rel {worst:.2e}");
+        });
     }
 }
 

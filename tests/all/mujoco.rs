@@ -25,12 +25,19 @@ fn check(what: &str, got: f64, want: f64, max_relative: f64, epsilon: f64) {
     );
 }
 
-/// (relative, absolute) tolerance of a backend for run checks.
+/// (relative, absolute) tolerance of a backend for run checks (the
+/// isometric and ramp checks below scale it). Measured on AMD EPYC at
+/// 907e87c, as the worst check's share of the former bounds (1e-6, 1e-9)
+/// and (1e-4, 1e-5): cpu-f64 1.7e-9 (2.3e-12 N of the force, a few ulps),
+/// cpu-f32 and gpu 8.3e-3 (gpu f_L, 4.2e-7). The f32 paths are held at 5x
+/// (another CPU's lanes or GPU may round differently); cpu-f64 not at 3x
+/// (5e-15, a few ulps, where another libm or compiler could decide) but at
+/// 1e-13 relative, 1e-16 absolute.
 fn tol(backend: &str) -> (f64, f64) {
     if backend == "cpu-f64" {
-        (1e-6, 1e-9)
+        (1e-13, 1e-16)
     } else {
-        (1e-4, 1e-5)
+        (4.2e-6, 4.2e-7)
     }
 }
 
@@ -477,7 +484,9 @@ fn mujoco_isometric_activation_and_tetanus() {
                         a,
                         want,
                         0.0,
-                        1e-5 + atol,
+                        // measured 6.5e-7 (AMD EPYC, 907e87c; the RK4 error
+                        // at the first record, alike on every backend): 3x
+                        2e-6 + atol,
                     );
                     let f = traj(&r, "force", k, i);
                     check(
@@ -516,8 +525,10 @@ fn mujoco_isometric_activation_and_tetanus() {
                         &format!("{be} muscle {i} tetanic force"),
                         traj(&r, "force", end, i),
                         f0 * (fl[i] + fp[i]),
-                        1e-4,
-                        1e-4 * f0,
+                        // measured 5.0e-3 of the former (1e-4, 1e-4 F0)
+                        // (gpu, 9.8e-4 N; cpu 1.4e-3; AMD EPYC, 907e87c): 3x
+                        1.5e-6,
+                        1.5e-6 * f0,
                     );
                 }
             }

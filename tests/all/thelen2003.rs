@@ -400,12 +400,23 @@ fn isometric_tetanus_balances_fmax_cos_alpha() {
         .initial_state(vec![Values::Scalar(0.01), Values::Scalar(0.9 * p[L_OPT])])
         .build()
         .unwrap();
-    each_backend(|name, b| {
-        let (rel, abs) = if name == "cpu-f64" {
-            (1e-7, 1e-9)
+    // Tolerances measured on AMD EPYC at 907e87c (worst share of the former
+    // bounds: (1e-7, 1e-9) / (2e-4, 1e-4) from l_opt, (1e-4, 1e-3) and
+    // (1e-4, 1e-7) from 0.9 l_opt, (1e-4, 1e-4) for a). cpu-f32 and gpu:
+    // 6.9e-4 from l_opt (1.4e-4 N), 1.4e-3 from 0.9 l_opt; held at 5x
+    // (another CPU's lanes or GPU may round differently). cpu-f64: 0 from
+    // l_opt (the equilibrium is exact), 7e-11 (6.9e-12 N) and 2.8e-12 from
+    // 0.9 l_opt, a 1 - 1.6e-15: 3x of that is a few ulps or nothing, so
+    // cpu-f64 has a floor of 1e-13 (another libm or compiler could decide).
+    let f64_tol = |name: &str, f32_tol: (f64, f64)| {
+        if name == "cpu-f64" {
+            (1e-13, 1e-13 * f32_tol.1 / f32_tol.0)
         } else {
-            (2e-4, 1e-4)
-        };
+            f32_tol
+        }
+    };
+    each_backend(|name, b| {
+        let (rel, abs) = f64_tol(name, (6.9e-7, 3.4e-7));
         let r = run_one(b, &pop, len, 1.0, 0.2, &["force", "l_fiber"]);
         assert_eq!(r.status[0], Status::Ok);
         check(
@@ -428,24 +439,21 @@ fn isometric_tetanus_balances_fmax_cos_alpha() {
             &format!("{name} force (from 0.9 l_opt)"),
             r.summary.final_force[0],
             want,
-            1e-4,
-            1e-3,
+            f64_tol(name, (6.9e-7, 6.9e-6)).0,
+            f64_tol(name, (6.9e-7, 6.9e-6)).1,
         );
+        let (rel, abs) = f64_tol(name, (6.7e-7, 6.7e-10));
         check(
             &format!("{name} l_fiber (from 0.9 l_opt)"),
             r.summary.final_state[1][0],
             p[L_OPT],
-            1e-4,
-            1e-7,
+            rel,
+            abs,
         );
-        // f32 stalls where h (1 - a)/tau drops below half an ulp of 1
-        check(
-            &format!("{name} a"),
-            r.summary.final_state[0][0],
-            1.0,
-            1e-4,
-            1e-4,
-        );
+        // f32 stalls where h (1 - a)/tau drops below half an ulp of 1: the
+        // f32 paths reach 1 exactly (measured); two f32 ulps below 1 allowed
+        let (rel, abs) = f64_tol(name, (1.2e-7, 1.2e-7));
+        check(&format!("{name} a"), r.summary.final_state[0][0], 1.0, rel, abs);
     });
 }
 
