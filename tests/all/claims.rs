@@ -76,9 +76,9 @@ const OTHERS: &[Other] = &[
         held: "the table's last column is the tolerance (README states it; not 3x)",
     },
     Other {
-        readme: "PID's tolerances: rtol 1e-4 on summaries",
+        readme: "PID's tolerances on cpu-f32 and the GPU: rtol 4.2e-5 +",
         test: "tests/all/lifemod.rs::parity_lifemod_pid",
-        held: "PID parity keeps its own tolerance (lifemod.rs); simple and Hill run parity_body: 3x the measured (parity.rs PARITY_MEASURED)",
+        held: "PID parity: lifemod.rs pid_tol, 5x the measured on the f32 paths, cpu-f64 (lanes vs scalar) floor 1e-13; simple and Hill run parity_body: 3x the measured (parity.rs PARITY_MEASURED)",
     },
     Other {
         readme: "(to 1e-14, slopes to 1e-5)",
@@ -101,9 +101,9 @@ const OTHERS: &[Other] = &[
         held: "the static balance; tolerance in the test",
     },
     Other {
-        readme: "agree between gpu and cpu-f64 to 5e-6",
-        test: "(none: no test runs these examples on two backends)",
-        held: "NOT held by a test: lifemod.rs pid_tracking_example_tracks_its_target and emg_example_follows_its_activation_table run the examples on one backend (final force m g to 1e-2)",
+        readme: "agree between gpu and cpu-f64 to 4.9e-6 relative",
+        test: "tests/all/lifemod.rs::examples_final_forces_agree_between_gpu_and_cpu_f64",
+        held: "both examples on cpu-f64 and gpu, every muscle's final force relative to cpu-f64's: EXAMPLES_GPU_TOL 1.5e-5, 3x the measured 4.9e-6",
     },
     Other {
         readme: "| `appendix_a_time_constants` | τ(v=0) = 3.0e-6 s, τ(−v_max) = 3.6e-4 s |",

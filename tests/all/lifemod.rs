@@ -17,7 +17,9 @@ const HILL: ModelId = ModelId::LifemodHill;
 const PID: ModelId = ModelId::LifemodPid;
 const SIMPLE: ModelId = ModelId::LifemodSimple;
 /// The bound of [`examples_final_forces_agree_between_gpu_and_cpu_f64`].
-const EXAMPLES_GPU_TOL: f64 = 1.0;
+/// Measured on AMD EPYC at 907e87c: 4.9e-6 (the PID example; the EMG one
+/// 3.9e-7), held at 3x.
+const EXAMPLES_GPU_TOL: f64 = 1.5e-5;
 
 fn defaults(m: ModelId) -> Vec<f64> {
     m.info().defaults()
@@ -588,6 +590,22 @@ fn parity_lifemod_hill() {
     );
 }
 
+/// Tolerances of [`parity_lifemod_pid`]: ((rel, share of F_max) of the
+/// summaries, (rel, share of scale) of the trajectories) per backend.
+/// Measured on AMD EPYC at 907e87c as the worst share of the former bounds
+/// (1e-4, 1e-6) and (1e-3, 1e-5): 8.3e-2 and 1.3e-1 (the activation,
+/// 3.2e-5) on the f32 paths, held at 5x (another CPU's lanes or GPU may
+/// round differently); the cpu-f64 lanes path against the scalar one 0 and
+/// 6.7e-13 (about 7e-16 relative), where 3x is no bound: cpu-f64 has a
+/// floor of 1e-13 (another libm or compiler could decide).
+fn pid_tol(backend: &str) -> ((f64, f64), (f64, f64)) {
+    if backend == "cpu-f64" {
+        ((1e-13, 1e-15), (1e-13, 1e-15))
+    } else {
+        ((4.2e-5, 4.2e-7), (6.4e-4, 6.4e-6))
+    }
+}
+
 #[test]
 fn parity_lifemod_pid() {
     // 48 muscles on different masses and steps, spread parameters; rtol 1e-3,
@@ -634,9 +652,14 @@ fn parity_lifemod_pid() {
         record: record(&["force", "activation", "error", "integral", "length"], 10),
         load: Some(LoadSet::PerMuscle(loads)),
     };
-    let reference = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
+    // the scalar cpu-f64 path, so the cpu-f64 leg (lanes) compares two paths
+    let reference = parity_reference().run(&pop, &proto).unwrap();
     assert!(reference.status.iter().all(|s| *s == Status::Ok));
+    // (rel, share of F_max) of the summaries, (rel, share of scale) of the
+    // trajectories: see PID_TOL
     each_backend(|name, b| {
+        let ((s_rel, s_abs), (t_rel, t_abs)) = pid_tol(name);
+        let mut worst = [0.0f64; 2];
         let r = run(b, &pop, &proto);
         let (t, t64) = (
             r.trajectories.as_ref().unwrap(),
@@ -656,7 +679,8 @@ fn parity_lifemod_pid() {
                     reference.summary.final_force[i],
                 ),
             ] {
-                let bound = 1e-4 * want.abs() + 1e-6 * f_max[i];
+                let bound = s_rel * want.abs() + s_abs * f_max[i];
+                worst[0] = worst[0].max((got - want).abs() / bound);
                 assert!(
                     (got - want).abs() <= bound,
                     "{name}: {what} of muscle {i}: got {got}, cpu-f64 {want}"
@@ -677,8 +701,10 @@ fn parity_lifemod_pid() {
                 };
                 for k in 0..t.times.len() {
                     let (got, want) = (t.get(c, k, i), t64.get(c, k, i));
+                    let bound = t_rel * want.abs() + t_abs * scale;
+                    worst[1] = worst[1].max((got - want).abs() / bound);
                     assert!(
-                        (got - want).abs() <= 1e-3 * want.abs() + 1e-5 * scale,
+                        (got - want).abs() <= bound,
                         "{name}: {}[t={}] of muscle {i}: got {got}, cpu-f64 {want}",
                         t.channels[c],
                         t.times[k]
@@ -686,6 +712,7 @@ fn parity_lifemod_pid() {
                 }
             }
         }
+        println!("parity_lifemod_pid {name}: worst share of the bound: summaries {:.2e}, trajectories {:.2e}", worst[0], worst[1]);
     });
 }
 
