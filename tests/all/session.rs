@@ -136,8 +136,13 @@ fn close(what: &str, i: usize, a: f64, b: f64, rtol: f64, atol: f64) {
 }
 
 /// Session objectives equal the objective recomputed from one-shot `run`
-/// trajectories of the same candidates on the same backend. Tolerances:
-/// cpu-f64 rtol 1e-12; cpu-f32 rtol 1e-5; gpu rtol 1e-4 (f32 sum on the device).
+/// trajectories of the same candidates on the same backend. Tolerances
+/// (rtol, atol), measured on AMD EPYC at 907e87c as the worst share of the
+/// former bounds (rtol 1e-12 / 1e-5 / 1e-4, atol 1e-9 each): cpu-f64
+/// 1.1e-3 (the windowed SSE), cpu-f32 3.7e-2, gpu 1.7e-3. The f32 paths are
+/// held at 5x (another CPU's lanes or GPU may round differently); cpu-f64
+/// at 1e-13 relative (3x would be 3e-15, a few ulps of a sum, where another
+/// libm or compiler could decide).
 #[test]
 fn session_matches_one_shot_run() {
     let pr = proto(ModelId::Martins1998);
@@ -147,10 +152,10 @@ fn session_matches_one_shot_run() {
     let (t0, t1) = (0.01, 0.05);
     let c = candidates(6);
     each(|name, backend| {
-        let rtol = match name {
-            "cpu-f64" => 1e-12,
-            "cpu-f32" => 1e-5,
-            _ => 1e-4,
+        let (rtol, atol) = match name {
+            "cpu-f64" => (1e-13, 1e-10),
+            "cpu-f32" => (1.8e-6, 1.8e-10),
+            _ => (8.5e-7, 8.5e-12),
         };
         let forces = run_forces(backend, &c, &pr);
         let objectives = [
@@ -183,7 +188,7 @@ fn session_matches_one_shot_run() {
                     3 => (1..n).map(|k| 0.5e-3 * (f[k] + f[k - 1])).sum::<f64>(),
                     _ => f[n - 1],
                 };
-                close(&format!("{name} objective {o}"), j, v[j], want, rtol, 1e-9);
+                close(&format!("{name} objective {o}"), j, v[j], want, rtol, atol);
             }
         }
     });
@@ -420,7 +425,9 @@ fn gpu_gradients_match_central_differences_martins1998() {
             for j in 0..3 {
                 let x = &c[4 * j..4 * j + 4];
                 let v = cpu.evaluate(x).unwrap()[0];
-                close(&format!("gpu {obj:?} value"), j, vg[j], v, 1e-4, 1e-6);
+                // measured (AMD EPYC, 907e87c) 4.2e-2 of the former (1e-4,
+                // 1e-6) (the SSE); held at 5x (f32 on the device)
+                close(&format!("gpu {obj:?} value"), j, vg[j], v, 2.1e-5, 2.1e-7);
                 let fd = central(&mut cpu, x, 1e-6);
                 let scale = fd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                 for q in 0..4 {
@@ -601,19 +608,20 @@ fn chain_session(name: &str, objective: Objective) -> Session {
 /// cpu-f64 (adaptive ROS2, rtol 1e-11) and on cpu-f32 and gpu (fixed-step
 /// ROS2 in f32). Objectives: the peak force (= F0 at t = 0), the
 /// trapezoidal impulse of the closed-form samples, and the SSE against the
-/// closed form of candidate 0. Tolerances, relative to the closed form (the
-/// SSE as its root, to F_max √n): cpu-f64 1e-6 (the impulse 2e-5: the
-/// closed-form test's per-sample bound of 1e-6 F0, summed over 20 τ, against
-/// an impulse of about F0 τ); cpu-f32 and gpu 2e-3 (fixed steps of τ/160 in
-/// f32; the chain's parity test measures 5e-3 at steps of τ/25).
+/// closed form of candidate 0. Tolerances (peak, impulse, SSE), relative to
+/// the closed form (the SSE as its root, to F_max √n), measured on AMD EPYC
+/// at 907e87c: the peak 0 on every backend (it is the initial force), held
+/// at 1e-13; cpu-f64 impulse 5.6e-10, SSE 2.5e-11, held at 3x; cpu-f32 and
+/// gpu (fixed steps of τ/160 in f32) impulse 1.0e-4, SSE 6.6e-6, held at 5x
+/// (another CPU's lanes or GPU may round differently).
 #[test]
 fn chain_session_matches_closed_form() {
     let cands = [30.0, 0.1, 27.0, 0.1, 30.0, 0.15, 33.0, 0.08];
     let check = |name: &str| {
-        let (tol, tol_imp) = if name == "cpu-f64" {
-            (1e-6, 2e-5)
+        let (tol, tol_imp, tol_sse) = if name == "cpu-f64" {
+            (1e-13, 1.7e-9, 7.4e-11)
         } else {
-            (2e-3, 2e-3)
+            (1e-13, 5.2e-4, 3.3e-5)
         };
         let mut peak = chain_session(name, Objective::Summary(SummaryKind::PeakForce));
         assert_eq!(peak.backend(), name);
@@ -665,7 +673,7 @@ fn chain_session_matches_closed_form() {
                 v[j].sqrt(),
                 j_exact.sqrt(),
                 0.0,
-                tol * scale,
+                tol_sse * scale,
             );
         }
         // a candidate further from the target costs more
@@ -674,7 +682,7 @@ fn chain_session_matches_closed_form() {
             "{name}: sse {v:?}"
         );
         eprintln!(
-            "chain session {name}: peak, impulse and sse match the closed form (tol {tol:e})"
+            "chain session {name}: peak, impulse and sse match the closed form (tol {tol:e}, {tol_imp:e}, {tol_sse:e})"
         );
     };
     check("cpu-f64");
