@@ -55,6 +55,8 @@ fn closed_form_linearised_one_ce() {
         let exact = f0 / (m * gamma) * ((-gamma * t).exp() - 1.0);
         let e = (v[k] - exact).abs() / v_end.abs();
         worst = worst.max(e);
+        // 1e-6 is the README's stated bound for this closed form, not 3x the
+        // measured 2.7e-11 (AMD EPYC, 907e87c; adaptive ROS2 at rtol 1e-11)
         assert!(
             e <= 1e-6,
             "record {k}, t = {t:e}: v = {:e}, closed form {exact:e}, rel err {e:e}",
@@ -65,6 +67,7 @@ fn closed_form_linearised_one_ce() {
     let f = ch(&r, "f_fixed", 0);
     for (k, t) in r.times().iter().enumerate() {
         let exact = f0 * (-gamma * t).exp();
+        // as v: the stated 1e-6, measured 2.7e-11 F0
         assert!(
             (f[k] - exact).abs() <= 1e-6 * f0,
             "record {k}: F = {}, closed form {exact}",
@@ -252,22 +255,30 @@ fn fixed_step_error_vs_reference() {
     let rf = chain::run_reference(&pop, &proto).unwrap();
     let fx = chain::run_fixed::<f64>(&pop, &proto).unwrap();
     let f32r = chain::run_fixed::<f32>(&pop, &proto).unwrap();
+    // measured on AMD EPYC at 907e87c (README's table): discretisation
+    // v_free 2.5e-3, f_fixed 4.6e-3 (5e-3 holds both, at most 2x); f32
+    // round-off 1.6e-5 and 1.9e-6, held at 8e-5 (5x the larger: another
+    // CPU's f32 lanes may round differently)
     for (name, scale, tol) in [("v_free", 0.15, 5e-3), ("f_fixed", 30.0, 5e-3)] {
         let (e, at) = max_dev(&fx, &rf, name, scale, 0.0);
         eprintln!("fixed f64 vs reference, {name}: {e:e} of scale ({at})");
         assert!(e <= tol, "{name}: fixed-step error {e:e} > {tol:e}: {at}");
         let (e, at) = max_dev(&f32r, &fx, name, scale, 0.0);
         eprintln!("cpu-f32 vs fixed f64, {name}: {e:e} of scale ({at})");
-        assert!(e <= 1e-4, "{name}: f32 round-off {e:e}: {at}");
+        assert!(e <= 8e-5, "{name}: f32 round-off {e:e}: {at}");
     }
 }
 
 /// (3) Parity: one body (small muscle, six chains, 1 ms; big muscle,
 /// I_M = 1 and 8, 60 ms) on cpu-f64 (adaptive reference), cpu-f32 and gpu
-/// (fixed-step ROS2, 8 steps per output step). Stated tolerances:
-/// cpu-f32 vs gpu within 2e-4 of scale (v_M_max, F_max; same scheme, f32
-/// transcendental functions differ), each vs cpu-f64 within 5e-3 of scale
-/// (the measured discretisation error of [`fixed_step_error_vs_reference`]).
+/// (fixed-step ROS2, 8 steps per output step). Stated tolerances (README's
+/// table), measured on AMD EPYC at 907e87c: gpu vs cpu-f32 within 2e-6 of
+/// scale (v_M_max, F_max, l_M_opt; measured 4.0e-7, held at 5x: same
+/// scheme, f32 transcendental functions differ between devices), each vs
+/// cpu-f64 within 5e-3 of scale for v_free and f_fixed (the discretisation
+/// error of [`fixed_step_error_vs_reference`], measured 4.6e-3) and 7.5e-5
+/// for l_m (measured 1.5e-5, 5x); the gpu's impulses within 2e-3 of
+/// cpu-f64's (measured 1.2e-3).
 #[test]
 fn parity_cpu_f64_f32_gpu() {
     let cases = [
@@ -290,21 +301,21 @@ fn parity_cpu_f64_f32_gpu() {
         let r32 = chain::run_fixed::<f32>(&pop, &proto).unwrap();
         let gpu = with_gpu(|_| chain::gpu::run_gpu(&shared_gpu_context(), &pop, &proto).unwrap());
         let lm = pop.params(0)[chain::P_L_M_OPT];
-        for (name, scale) in [("v_free", vs), ("f_fixed", fs), ("l_m", lm)] {
+        for (name, scale, tol) in [("v_free", vs, 5e-3), ("f_fixed", fs, 5e-3), ("l_m", lm, 7.5e-5)] {
             let (e, at) = max_dev(&r32, &r64, name, scale, 0.0);
             eprintln!("cpu-f32 vs cpu-f64 {name}: {e:e} ({at})");
             assert!(
-                e <= 5e-3,
-                "cpu-f32 vs cpu-f64, {name}: {e:e} > 5e-3 at {at}"
+                e <= tol,
+                "cpu-f32 vs cpu-f64, {name}: {e:e} > {tol:e} at {at}"
             );
             if let Some(g) = &gpu {
                 assert!(g.status.iter().all(|s| *s == hillbatch::Status::Ok));
                 let (e, at) = max_dev(g, &r32, name, scale, 0.0);
                 eprintln!("gpu vs cpu-f32 {name}: {e:e} ({at})");
-                assert!(e <= 2e-4, "gpu vs cpu-f32, {name}: {e:e} > 2e-4 at {at}");
+                assert!(e <= 2e-6, "gpu vs cpu-f32, {name}: {e:e} > 2e-6 at {at}");
                 let (e, at) = max_dev(g, &r64, name, scale, 0.0);
                 eprintln!("gpu vs cpu-f64 {name}: {e:e} ({at})");
-                assert!(e <= 5e-3, "gpu vs cpu-f64, {name}: {e:e} > 5e-3 at {at}");
+                assert!(e <= tol, "gpu vs cpu-f64, {name}: {e:e} > {tol:e} at {at}");
             }
         }
         // summaries agree too

@@ -71,9 +71,9 @@ const OTHERS: &[Other] = &[
         held: "tolerance 1e-6 (a closed form; not 3x: the README states the tolerance)",
     },
     Other {
-        readme: "| gpu vs cpu-f32 (llvmpipe) | 4.0e-7 | 1.3e-7 | 2.0e-7 | 2e-4 |",
+        readme: "| gpu vs cpu-f32 (llvmpipe) | 4.0e-7 | 1.3e-7 | 2.0e-7 | 2e-6 |",
         test: "tests/all/chain.rs::parity_cpu_f64_f32_gpu",
-        held: "the table's last column is the tolerance (README states it; not 3x)",
+        held: "the table's last column is the tolerance: 5x the measured 4.0e-7 (f32 functions differ between devices)",
     },
     Other {
         readme: "PID's tolerances on cpu-f32 and the GPU: rtol 4.2e-5 +",
@@ -118,7 +118,7 @@ const OTHERS: &[Other] = &[
     Other {
         readme: "| fixed-step ROS2 f64 vs adaptive reference (discretisation) | 2.5e-3 | 4.6e-3 | 5.3e-7 | 5e-3 |",
         test: "tests/all/chain.rs::fixed_step_error_vs_reference",
-        held: "the table's last column is the tolerance (README states it; not 3x)",
+        held: "the table's last column is the tolerance (5e-3: within 2x of the measured 4.6e-3 / 2.5e-3; round-off 8e-5, 5x the measured 1.6e-5; gpu vs cpu-f64's l_m 7.5e-5, 5x the measured 1.5e-5)",
     },
     Other {
         readme: "| martins1998 | 2.62e6 | 2.88e6 | 1.16e7 | 1.7e-5 |",
