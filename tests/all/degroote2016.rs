@@ -442,12 +442,15 @@ fn isometric_tetanus_at_optimal_length() {
                     rel,
                     eps * 0.1,
                 );
+                // measured on AMD EPYC at 907e87c: 2.5e-12 (cpu-f64), 4.4e-8
+                // (f32 paths); 3x and 5x (another CPU's lanes may round
+                // differently)
                 check(
                     &what("v_fiber"),
                     traj(&r, "v_fiber", last, i),
                     0.0,
-                    rel,
-                    1e-5,
+                    0.0,
+                    if name == "cpu-f64" { 7.5e-12 } else { 2.2e-7 },
                 );
                 check(
                     &what("pennation"),
@@ -525,7 +528,12 @@ fn compliant_tendon_keeps_the_force_balance() {
     each_backend(|name, b| {
         let r = b.run(&pop, &proto).unwrap();
         let times = r.trajectories.as_ref().unwrap().times.len();
-        let (rel, _) = tol(name);
+        // absolute, in N (F_max = 1000 N): measured on AMD EPYC at 907e87c
+        // 4.6e-13 N on cpu-f64 (a few ulps of the force; held at 1e-11 N,
+        // 1e-14 F_max, as 3x would be a dozen ulps, where another libm or
+        // compiler could decide), 2.6e-4 N on the f32 paths (held at 5x:
+        // another CPU's lanes or GPU may round differently)
+        let eps = if name == "cpu-f64" { 1e-11 } else { 1.3e-3 };
         let mut checked = 0;
         for i in 0..n {
             assert_eq!(r.status[i], Status::Ok, "{name} muscle {i}");
@@ -541,8 +549,8 @@ fn compliant_tendon_keeps_the_force_balance() {
                     &format!("{name} muscle {i} record {k}: force vs fiber force"),
                     f,
                     parts,
-                    rel.max(1e-9) * 10.0,
-                    1e-3,
+                    0.0,
+                    eps,
                 );
                 checked += 1;
             }
@@ -614,18 +622,22 @@ fn given_initial_state_round_trips() {
             channels: vec!["activation".into(), "norm_tendon_force".into()],
             every: 1,
         };
+        // one f32 rounding of the given value (2^-24 relative, 6e-8): a
+        // statement, not 3x the measured (AMD EPYC, 907e87c: 0 on cpu-f64;
+        // 1.5e-8 and 1.7e-8 relative on the f32 paths, which round to nearest)
+        let one_rounding = 6e-8;
         each_backend(|name, b| {
             let r = b.run(&pop, &proto).unwrap();
             check(
                 &format!("{name} rigid {rigid}: a(0)"),
                 traj(&r, "activation", 0, 0),
                 0.4,
-                1e-6,
-                1e-7,
+                one_rounding,
+                0.0,
             );
             let ft0 = traj(&r, "norm_tendon_force", 0, 0);
             if rigid < 0.5 {
-                check(&format!("{name}: f_T(0)"), ft0, 0.7, 1e-6, 1e-7);
+                check(&format!("{name}: f_T(0)"), ft0, 0.7, one_rounding, 0.0);
             } else {
                 assert!(
                     (ft0 - 0.7).abs() > 0.05,
@@ -685,8 +697,10 @@ fn rigid_concentric_ramp_follows_the_curves() {
                 &format!("{name} t {t}: v_fiber"),
                 traj(&r, "v_fiber", k, 0),
                 rate,
-                rel,
-                1e-6,
+                0.0,
+                // measured on AMD EPYC at 907e87c: 0 (cpu-f64; held at
+                // 1e-13, 3x of 0 being no bound), 1.8e-8 (f32 paths, 5x)
+                if name == "cpu-f64" { 1e-13 } else { 9e-8 },
             );
         }
     });
@@ -730,6 +744,9 @@ fn parity_v_fiber() {
         // cpu-f64 path (parity::PARITY_MEASURED; the cpu-f64 leg checks the
         // lanes path); the checks below keep this body's own bounds
         crate::parity::compare_measured("degroote2016 v_fiber", name, &pop, &r, &reference);
+        // not 3x: a backstop with a physical scale (see above) behind the 3x
+        // bound of compare_measured; measured on AMD EPYC at 907e87c at 0.11
+        // of it on the f32 paths (1.1e-5 v_max l_opt), 2.3e-10 on cpu-f64
         let (t, t64) = (
             r.trajectories.as_ref().unwrap(),
             reference.trajectories.as_ref().unwrap(),
@@ -774,6 +791,9 @@ fn parity_degroote2016_rigid_tendon() {
         // cpu-f64 path (parity::PARITY_MEASURED; the cpu-f64 leg checks the
         // lanes path); the checks below keep this body's own bounds
         crate::parity::compare_measured("degroote2016 rigid", name, &pop, &r, &reference);
+        // not 3x: backstops behind the 3x bound of compare_measured; measured
+        // on AMD EPYC at 907e87c: peak force at 2.1e-2 of its bound (f32
+        // paths; cpu-f64 4e-12), trajectories at 2.3e-3 (cpu-f64 5e-13)
         let t = r.trajectories.as_ref().unwrap();
         let t64 = reference.trajectories.as_ref().unwrap();
         for i in 0..pop.len() {
