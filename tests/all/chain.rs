@@ -301,7 +301,11 @@ fn parity_cpu_f64_f32_gpu() {
         let r32 = chain::run_fixed::<f32>(&pop, &proto).unwrap();
         let gpu = with_gpu(|_| chain::gpu::run_gpu(&shared_gpu_context(), &pop, &proto).unwrap());
         let lm = pop.params(0)[chain::P_L_M_OPT];
-        for (name, scale, tol) in [("v_free", vs, 5e-3), ("f_fixed", fs, 5e-3), ("l_m", lm, 7.5e-5)] {
+        for (name, scale, tol) in [
+            ("v_free", vs, 5e-3),
+            ("f_fixed", fs, 5e-3),
+            ("l_m", lm, 7.5e-5),
+        ] {
             let (e, at) = max_dev(&r32, &r64, name, scale, 0.0);
             eprintln!("cpu-f32 vs cpu-f64 {name}: {e:e} ({at})");
             assert!(

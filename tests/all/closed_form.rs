@@ -267,6 +267,16 @@ fn euler_is_first_order_on_linear_hill_with_sine_length() {
 }
 
 // ------------------------------------------------------------ Hill hyperbola
+// Tolerances of the curve checks here and in the martins1998 and lsdyna-
+// mat15 curve tests below are deliberate statements, not 3x a measurement:
+// each compares the model's f64 function with its closed form or break
+// points; measured on AMD EPYC at 907e87c they agree to a few ulps (at most
+// 2.5e-2 of the bound; beside a break point (1e-10 at 1e-12 from it) 0.11).
+// 1e-12 to 1e-15 relative says "the same formula to f64 round-off", with
+// room for another libm's exp/pow (an ulp or more a call); the record-time
+// check (1e-12) and the presets' table values (1e-12; tau vs the thesis's
+// 0.237 s to 2e-4, its last digit) are statements too (measured 1e-4 and 0.7
+// of them).
 
 #[test]
 fn hill_hyperbola_end_points_and_invariant() {

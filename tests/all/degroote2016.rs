@@ -134,6 +134,15 @@ const ALL_CHANNELS: [&str; 8] = [
 ];
 
 // --------------------------------------------------------------------- curves
+// Tolerances of the curve checks below are deliberate statements, not 3x a
+// measurement: each compares the model's f64 function with OpenSim's key
+// values or the independent formulas above; measured on AMD EPYC at 907e87c
+// they agree to a few ulps (at most 1.1e-2 of the bound, 1.8e-14 absolute).
+// 1e-12 to 1e-15 relative says "the same formula to f64 round-off", with
+// room for another libm's exp/pow (an ulp or more a call); published figures
+// given to a few digits (f_V(1) = 1.794 to 5e-4, kT = 36.56652 to 1e-6) are
+// held to their last digit, finite differences and round trips (1e-9, 1e-6)
+// to their own resolution.
 
 #[test]
 fn curves_match_opensim_key_points_and_formulas() {

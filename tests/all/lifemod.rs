@@ -872,7 +872,10 @@ fn examples_final_forces_agree_between_gpu_and_cpu_f64() {
         let r64 = CpuBackend::<f64>::new()
             .run(&spec.population, &spec.protocol)
             .unwrap();
-        assert!(r64.status.iter().all(|s| *s == Status::Ok), "{name}: cpu-f64");
+        assert!(
+            r64.status.iter().all(|s| *s == Status::Ok),
+            "{name}: cpu-f64"
+        );
         with_gpu(|b| {
             let g = b.run(&spec.population, &spec.protocol).unwrap();
             assert!(g.status.iter().all(|s| *s == Status::Ok), "{name}: gpu");

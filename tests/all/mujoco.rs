@@ -155,6 +155,14 @@ fn mujoco_smooth_dynamics_matches_mujoco_test() {
 }
 
 // ------------------------------------------- hand-derived curve breakpoints
+// Tolerances of the breakpoint and normalisation checks below are deliberate
+// statements, not 3x a measurement: each compares the model's f64 function
+// with values worked out by hand from MuJoCo's formulas; measured on AMD
+// EPYC at 907e87c they agree to a few ulps (at most 1.7e-3 of the bound,
+// 1e-12 absolute on the bias in N). 1e-12 to 1e-15 relative says "the same
+// formula to f64 round-off", with room for another libm's exp/pow (an ulp or
+// more a call); MuJoCo's own tests above are compared exactly (assert_eq),
+// as MuJoCo's are.
 
 #[test]
 fn mujoco_curves_at_breakpoints() {
@@ -298,8 +306,11 @@ fn mujoco_dynamics_timescale_at_act_0_and_1() {
             &format!("f32 act_dot(ctrl {ctrl}, act {act})"),
             got32 as f64,
             want,
-            1e-6,
-            1e-5,
+            // measured on AMD EPYC at 907e87c: 0.14 of the former (1e-6,
+            // 1e-5) (3.8e-6 of act_dot ~ 27 1/s); held at 5x (another CPU's
+            // f32 may round differently)
+            7.2e-7,
+            7.2e-6,
         );
     }
     // the timescale itself, hard and at the centre of the smooth switch

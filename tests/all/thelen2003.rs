@@ -43,6 +43,15 @@ fn check(what: &str, got: f64, want: f64, rel: f64, abs: f64) {
 }
 
 // ------------------------------------------------------------------ curves
+// Tolerances of the curve checks below are deliberate statements, not 3x a
+// measurement: each compares the model's f64 function with key values of
+// Thelen (2003) / OpenSim or an independent copy of the formula; measured on
+// AMD EPYC at 907e87c they agree to a few ulps (not instrumented here; the
+// matching degroote2016 and mujoco checks use at most 1e-2 of theirs). 1e-12
+// to 1e-15 relative says "the same formula to f64 round-off", with room for
+// another libm's exp/pow (an ulp or more a call); values beside a break
+// point or from a finite difference (1e-9, 1e-6, 1e-3 for the published
+// 0.609) are held to that step's or digit's own resolution.
 
 #[test]
 fn active_force_length_reference_values() {
@@ -453,7 +462,13 @@ fn isometric_tetanus_balances_fmax_cos_alpha() {
         // f32 stalls where h (1 - a)/tau drops below half an ulp of 1: the
         // f32 paths reach 1 exactly (measured); two f32 ulps below 1 allowed
         let (rel, abs) = f64_tol(name, (1.2e-7, 1.2e-7));
-        check(&format!("{name} a"), r.summary.final_state[0][0], 1.0, rel, abs);
+        check(
+            &format!("{name} a"),
+            r.summary.final_state[0][0],
+            1.0,
+            rel,
+            abs,
+        );
     });
 }
 
