@@ -388,7 +388,9 @@ fn static_equilibrium_init_at_optimal_length() {
     let d = thelen_tendon_stretch(len, p[L_SLACK], l_m, c);
     let ft = thelen_ft(d / p[L_SLACK], p[E0_T]);
     let fm = p[A_MIN] * thelen_fl(ln, p[K_ACTIVE]) + thelen_fpe(ln, p[E0_M], p[K_PASSIVE]);
-    check("passive balance", c * fm, ft, 1e-9, 1e-12);
+    // measured 1.7e-15 (AMD EPYC, 907e87c); 1e-12 relative, 1e-15: a few
+    // ulps being all there is, not 3x (another libm's exp could decide)
+    check("passive balance", c * fm, ft, 1e-12, 1e-15);
     // a given state round-trips through the public state
     let g = [0.3, 0.095, 0.0, 0.0];
     let xg = Thelen2003::init(&p, &cv, &inp, Some(&g));
@@ -493,6 +495,11 @@ fn channels_are_consistent() {
     };
     let r = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
     let t = r.trajectories.as_ref().unwrap();
+    // identities between f64 channels: measured on AMD EPYC at 907e87c to
+    // 2.8e-17 (sin), 5.7e-14 N (f_T) and 4.6e-13 N (the balance), a few ulps;
+    // held at 1e-12 relative (abs 1e-15, 1e-12, 1e-9 N), not 3x: another
+    // libm's exp or pow may move them by as much
+    let rel = 1e-12;
     for i in 0..r.n {
         let p = pop.muscle_params(i);
         let h = p[L_OPT] * p[ALPHA_OPT].sin();
@@ -504,22 +511,22 @@ fn channels_are_consistent() {
                 &format!("muscle {i} sin(alpha)"),
                 alpha.sin(),
                 h / lm,
-                1e-9,
-                1e-12,
+                rel,
+                1e-15,
             );
             check(
                 &format!("muscle {i} f_T(eps)"),
                 f,
                 p[F_MAX] * thelen_ft(eps, p[E0_T]),
-                1e-9,
-                1e-9,
+                rel,
+                1e-12,
             );
             check(
                 &format!("muscle {i} record {k} balance"),
                 f,
                 alpha.cos() * (fa + fp),
+                rel,
                 1e-9,
-                1e-6,
             );
         }
     }
