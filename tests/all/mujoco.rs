@@ -25,12 +25,19 @@ fn check(what: &str, got: f64, want: f64, max_relative: f64, epsilon: f64) {
     );
 }
 
-/// (relative, absolute) tolerance of a backend for run checks.
+/// (relative, absolute) tolerance of a backend for run checks (the
+/// isometric and ramp checks below scale it). Measured on AMD EPYC at
+/// 907e87c, as the worst check's share of the former bounds (1e-6, 1e-9)
+/// and (1e-4, 1e-5): cpu-f64 1.7e-9 (2.3e-12 N of the force, a few ulps),
+/// cpu-f32 and gpu 8.3e-3 (gpu f_L, 4.2e-7). The f32 paths are held at 5x
+/// (another CPU's lanes or GPU may round differently); cpu-f64 not at 3x
+/// (5e-15, a few ulps, where another libm or compiler could decide) but at
+/// 1e-13 relative, 1e-16 absolute.
 fn tol(backend: &str) -> (f64, f64) {
     if backend == "cpu-f64" {
-        (1e-6, 1e-9)
+        (1e-13, 1e-16)
     } else {
-        (1e-4, 1e-5)
+        (4.2e-6, 4.2e-7)
     }
 }
 
@@ -148,6 +155,14 @@ fn mujoco_smooth_dynamics_matches_mujoco_test() {
 }
 
 // ------------------------------------------- hand-derived curve breakpoints
+// Tolerances of the breakpoint and normalisation checks below are deliberate
+// statements, not 3x a measurement: each compares the model's f64 function
+// with values worked out by hand from MuJoCo's formulas; measured on AMD
+// EPYC at 907e87c they agree to a few ulps (at most 1.7e-3 of the bound,
+// 1e-12 absolute on the bias in N). 1e-12 to 1e-15 relative says "the same
+// formula to f64 round-off", with room for another libm's exp/pow (an ulp or
+// more a call); MuJoCo's own tests above are compared exactly (assert_eq),
+// as MuJoCo's are.
 
 #[test]
 fn mujoco_curves_at_breakpoints() {
@@ -291,8 +306,11 @@ fn mujoco_dynamics_timescale_at_act_0_and_1() {
             &format!("f32 act_dot(ctrl {ctrl}, act {act})"),
             got32 as f64,
             want,
-            1e-6,
-            1e-5,
+            // measured on AMD EPYC at 907e87c: 0.14 of the former (1e-6,
+            // 1e-5) (3.8e-6 of act_dot ~ 27 1/s); held at 5x (another CPU's
+            // f32 may round differently)
+            7.2e-7,
+            7.2e-6,
         );
     }
     // the timescale itself, hard and at the centre of the smooth switch
@@ -477,7 +495,9 @@ fn mujoco_isometric_activation_and_tetanus() {
                         a,
                         want,
                         0.0,
-                        1e-5 + atol,
+                        // measured 6.5e-7 (AMD EPYC, 907e87c; the RK4 error
+                        // at the first record, alike on every backend): 3x
+                        2e-6 + atol,
                     );
                     let f = traj(&r, "force", k, i);
                     check(
@@ -516,8 +536,10 @@ fn mujoco_isometric_activation_and_tetanus() {
                         &format!("{be} muscle {i} tetanic force"),
                         traj(&r, "force", end, i),
                         f0 * (fl[i] + fp[i]),
-                        1e-4,
-                        1e-4 * f0,
+                        // measured 5.0e-3 of the former (1e-4, 1e-4 F0)
+                        // (gpu, 9.8e-4 N; cpu 1.4e-3; AMD EPYC, 907e87c): 3x
+                        1.5e-6,
+                        1.5e-6 * f0,
                     );
                 }
             }

@@ -43,6 +43,15 @@ fn check(what: &str, got: f64, want: f64, rel: f64, abs: f64) {
 }
 
 // ------------------------------------------------------------------ curves
+// Tolerances of the curve checks below are deliberate statements, not 3x a
+// measurement: each compares the model's f64 function with key values of
+// Thelen (2003) / OpenSim or an independent copy of the formula; measured on
+// AMD EPYC at 907e87c they agree to a few ulps (not instrumented here; the
+// matching degroote2016 and mujoco checks use at most 1e-2 of theirs). 1e-12
+// to 1e-15 relative says "the same formula to f64 round-off", with room for
+// another libm's exp/pow (an ulp or more a call); values beside a break
+// point or from a finite difference (1e-9, 1e-6, 1e-3 for the published
+// 0.609) are held to that step's or digit's own resolution.
 
 #[test]
 fn active_force_length_reference_values() {
@@ -379,7 +388,9 @@ fn static_equilibrium_init_at_optimal_length() {
     let d = thelen_tendon_stretch(len, p[L_SLACK], l_m, c);
     let ft = thelen_ft(d / p[L_SLACK], p[E0_T]);
     let fm = p[A_MIN] * thelen_fl(ln, p[K_ACTIVE]) + thelen_fpe(ln, p[E0_M], p[K_PASSIVE]);
-    check("passive balance", c * fm, ft, 1e-9, 1e-12);
+    // measured 1.7e-15 (AMD EPYC, 907e87c); 1e-12 relative, 1e-15: a few
+    // ulps being all there is, not 3x (another libm's exp could decide)
+    check("passive balance", c * fm, ft, 1e-12, 1e-15);
     // a given state round-trips through the public state
     let g = [0.3, 0.095, 0.0, 0.0];
     let xg = Thelen2003::init(&p, &cv, &inp, Some(&g));
@@ -400,12 +411,23 @@ fn isometric_tetanus_balances_fmax_cos_alpha() {
         .initial_state(vec![Values::Scalar(0.01), Values::Scalar(0.9 * p[L_OPT])])
         .build()
         .unwrap();
-    each_backend(|name, b| {
-        let (rel, abs) = if name == "cpu-f64" {
-            (1e-7, 1e-9)
+    // Tolerances measured on AMD EPYC at 907e87c (worst share of the former
+    // bounds: (1e-7, 1e-9) / (2e-4, 1e-4) from l_opt, (1e-4, 1e-3) and
+    // (1e-4, 1e-7) from 0.9 l_opt, (1e-4, 1e-4) for a). cpu-f32 and gpu:
+    // 6.9e-4 from l_opt (1.4e-4 N), 1.4e-3 from 0.9 l_opt; held at 5x
+    // (another CPU's lanes or GPU may round differently). cpu-f64: 0 from
+    // l_opt (the equilibrium is exact), 7e-11 (6.9e-12 N) and 2.8e-12 from
+    // 0.9 l_opt, a 1 - 1.6e-15: 3x of that is a few ulps or nothing, so
+    // cpu-f64 has a floor of 1e-13 (another libm or compiler could decide).
+    let f64_tol = |name: &str, f32_tol: (f64, f64)| {
+        if name == "cpu-f64" {
+            (1e-13, 1e-13 * f32_tol.1 / f32_tol.0)
         } else {
-            (2e-4, 1e-4)
-        };
+            f32_tol
+        }
+    };
+    each_backend(|name, b| {
+        let (rel, abs) = f64_tol(name, (6.9e-7, 3.4e-7));
         let r = run_one(b, &pop, len, 1.0, 0.2, &["force", "l_fiber"]);
         assert_eq!(r.status[0], Status::Ok);
         check(
@@ -428,23 +450,26 @@ fn isometric_tetanus_balances_fmax_cos_alpha() {
             &format!("{name} force (from 0.9 l_opt)"),
             r.summary.final_force[0],
             want,
-            1e-4,
-            1e-3,
+            f64_tol(name, (6.9e-7, 6.9e-6)).0,
+            f64_tol(name, (6.9e-7, 6.9e-6)).1,
         );
+        let (rel, abs) = f64_tol(name, (6.7e-7, 6.7e-10));
         check(
             &format!("{name} l_fiber (from 0.9 l_opt)"),
             r.summary.final_state[1][0],
             p[L_OPT],
-            1e-4,
-            1e-7,
+            rel,
+            abs,
         );
-        // f32 stalls where h (1 - a)/tau drops below half an ulp of 1
+        // f32 stalls where h (1 - a)/tau drops below half an ulp of 1: the
+        // f32 paths reach 1 exactly (measured); two f32 ulps below 1 allowed
+        let (rel, abs) = f64_tol(name, (1.2e-7, 1.2e-7));
         check(
             &format!("{name} a"),
             r.summary.final_state[0][0],
             1.0,
-            1e-4,
-            1e-4,
+            rel,
+            abs,
         );
     });
 }
@@ -470,6 +495,11 @@ fn channels_are_consistent() {
     };
     let r = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
     let t = r.trajectories.as_ref().unwrap();
+    // identities between f64 channels: measured on AMD EPYC at 907e87c to
+    // 2.8e-17 (sin), 5.7e-14 N (f_T) and 4.6e-13 N (the balance), a few ulps;
+    // held at 1e-12 relative (abs 1e-15, 1e-12, 1e-9 N), not 3x: another
+    // libm's exp or pow may move them by as much
+    let rel = 1e-12;
     for i in 0..r.n {
         let p = pop.muscle_params(i);
         let h = p[L_OPT] * p[ALPHA_OPT].sin();
@@ -481,22 +511,22 @@ fn channels_are_consistent() {
                 &format!("muscle {i} sin(alpha)"),
                 alpha.sin(),
                 h / lm,
-                1e-9,
-                1e-12,
+                rel,
+                1e-15,
             );
             check(
                 &format!("muscle {i} f_T(eps)"),
                 f,
                 p[F_MAX] * thelen_ft(eps, p[E0_T]),
-                1e-9,
-                1e-9,
+                rel,
+                1e-12,
             );
             check(
                 &format!("muscle {i} record {k} balance"),
                 f,
                 alpha.cos() * (fa + fp),
+                rel,
                 1e-9,
-                1e-6,
             );
         }
     }
