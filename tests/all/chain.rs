@@ -82,6 +82,10 @@ fn closed_form_linearised_one_ce() {
 
 /// The seed's appendix A time constants from the parameters:
 /// τ(v=0) = 3.0e-6 s and τ(v=−v_max) = 3.6e-4 s for the small muscle (2 %).
+/// Why not 3x measured: the seed paper prints these to two digits, so 2 % is
+/// the precision of the published value; the seed figures' checks below
+/// (small_muscle_figure_2, big_muscle_figure_3) likewise read their bounds
+/// off the paper's figures, and "exactly" (1e-9) is an algebraic identity.
 #[test]
 fn appendix_a_time_constants() {
     let p = population("small", &[1.0]);

@@ -655,6 +655,10 @@ fn mujoco_force_is_gain_times_act_plus_bias() {
                 let f = traj(&r, "force", k, i);
                 let parts =
                     traj(&r, "gain", k, i) * traj(&r, "activation", k, i) + traj(&r, "bias", k, i);
+                // why not 3x measured: an identity of recorded channels, whose
+                // f32 channels are each rounded once (1e-5 covers three f32
+                // roundings of terms up to ~F0 with margin on any CPU); the
+                // sum of parts is held at 3x measured in parity::parts
                 assert!(
                     (f - parts).abs() <= 1e-5 * f.abs().max(1.0),
                     "{be}: muscle {i} record {k}: force {f} != gain act + bias {parts}"
@@ -717,6 +721,8 @@ fn mujoco_default_substeps_are_accurate() {
     eprintln!(
         "mujoco W1 substeps 1 vs 4: max |dF|/F0 {tr:e} (4 vs 16: {tr4:e}), peak {peak:e} F0, impulse {imp:e}"
     );
+// why not 3x measured: these four bounds are the design targets issue 10
+// set for mujoco's default substeps (work-precision), not measured errors
     assert!(peak < 5e-6, "W1 peak force, substeps 1 vs 4: {peak:e} F0");
     assert!(imp < 5e-4, "W1 impulse, substeps 1 vs 4: {imp:e} relative");
     assert!(tr < 5e-2, "W1 force, substeps 1 vs 4: {tr:e} F0");
