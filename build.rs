@@ -252,15 +252,23 @@ fn quantities(
         let (r, min, max) = if ranged {
             let a = a.unwrap();
             let head = Value::Array(a[..3].to_vec());
-            let r: Vec<String> = strs(&head, 3, name, key).iter().map(|s| s.to_string()).collect();
-            let num = |v: &Value| match v {
+            let r: Vec<String> = strs(&head, 3, name, key)
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
+            let num = |v: &Value| {
+                match v {
                 Value::Float(x) => *x,
                 Value::Integer(i) => *i as f64,
                 other => panic!("src/models/{name}.toml: `{key}` row {row}: the range ends are numbers, got {other}"),
+            }
             };
             (r, num(&a[3]), num(&a[4]))
         } else {
-            let r = strs(row, 3, name, key).iter().map(|s| s.to_string()).collect();
+            let r = strs(row, 3, name, key)
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
             (r, f64::NEG_INFINITY, f64::INFINITY)
         };
         let lit = |x: f64| {

@@ -66,7 +66,10 @@ fn max_diff(a: &[f64], b: &[f64], scale: f64) -> f64 {
     a.iter()
         .zip(b)
         .map(|(x, y)| (x - y).abs() / scale)
-        .fold(0.0, |m, d| if d.is_nan() { f64::INFINITY } else { m.max(d) })
+        .fold(
+            0.0,
+            |m, d| if d.is_nan() { f64::INFINITY } else { m.max(d) },
+        )
 }
 
 fn convergence(model: ModelId) -> Result<()> {
@@ -83,10 +86,16 @@ fn convergence(model: ModelId) -> Result<()> {
     };
     let cases = [
         ("length as `sine`", sine),
-        ("length as `table`, linear", table(len, Interpolation::Linear)),
+        (
+            "length as `table`, linear",
+            table(len, Interpolation::Linear),
+        ),
         ("length as `table`, cubic", table(len, Interpolation::Cubic)),
     ];
-    println!("\n{}: max |F - F(512 substeps)| / F_max, cpu-f64", model.info().id);
+    println!(
+        "\n{}: max |F - F(512 substeps)| / F_max, cpu-f64",
+        model.info().id
+    );
     println!(
         "| length | {} | cubic vs sine at 512 |",
         SUBSTEPS.map(|s| format!("{s}")).join(" | ")
@@ -117,9 +126,15 @@ fn convergence(model: ModelId) -> Result<()> {
 /// OpenSim's tendon forces of arm26, one vector per muscle (columns in the
 /// file's order), with the muscles' names.
 fn opensim_forces() -> Result<(Vec<String>, Vec<Vec<f64>>)> {
-    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/arm26_trial_forces.sto");
+    let p = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/arm26_trial_forces.sto"
+    );
     let text = std::fs::read_to_string(p)?;
-    let mut lines = text.lines().skip_while(|l| !l.starts_with("endheader")).skip(1);
+    let mut lines = text
+        .lines()
+        .skip_while(|l| !l.starts_with("endheader"))
+        .skip(1);
     let labels: Vec<&str> = lines.next().context("labels")?.split('\t').collect();
     let cols: Vec<(usize, String)> = labels
         .iter()
@@ -162,7 +177,8 @@ fn arm26() -> Result<()> {
                 }
             }
         }
-        if let (Some(d), hillbatch::paths::PathSet::PerMuscle(ps)) = (drive, &mut s.protocol.drive) {
+        if let (Some(d), hillbatch::paths::PathSet::PerMuscle(ps)) = (drive, &mut s.protocol.drive)
+        {
             for p in ps.iter_mut() {
                 if let Path::Table { interpolation, .. } = p {
                     *interpolation = d;
@@ -181,7 +197,10 @@ fn arm26() -> Result<()> {
             let (mut e_os, mut e_ref) = (0.0f64, 0.0f64);
             let mut at = (0usize, 0usize);
             for i in 0..n {
-                let j = names.iter().position(|m| *m == pnames[i]).context("muscle")?;
+                let j = names
+                    .iter()
+                    .position(|m| *m == pnames[i])
+                    .context("muscle")?;
                 let fi = &f[i * n_rec..(i + 1) * n_rec];
                 let ri = &r[i * n_rec..(i + 1) * n_rec];
                 for k in 0..n_rec {
@@ -197,7 +216,10 @@ fn arm26() -> Result<()> {
             // jumps inside the sample interval [0.132, 0.133] s)
             let mut e_quiet = 0.0f64;
             for i in 0..n {
-                let j = names.iter().position(|m| *m == pnames[i]).context("muscle")?;
+                let j = names
+                    .iter()
+                    .position(|m| *m == pnames[i])
+                    .context("muscle")?;
                 for k in 0..n_rec {
                     let t = k as f64 * 1e-3;
                     if pnames[i] == "BRA" && (0.130..=0.160).contains(&t) {
@@ -207,7 +229,11 @@ fn arm26() -> Result<()> {
                 }
             }
             if sub == 8 {
-                println!("(largest difference from OpenSim: {} at t = {} s)", pnames[at.0], at.1 as f64 * 1e-3);
+                println!(
+                    "(largest difference from OpenSim: {} at t = {} s)",
+                    pnames[at.0],
+                    at.1 as f64 * 1e-3
+                );
             }
             let label = match drive {
                 None => interp.name().to_string(),
@@ -222,7 +248,11 @@ fn arm26() -> Result<()> {
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let models: Vec<String> = if args.is_empty() {
-        vec!["thelen2003".into(), "degroote2016".into(), "millard2012".into()]
+        vec![
+            "thelen2003".into(),
+            "degroote2016".into(),
+            "millard2012".into(),
+        ]
     } else {
         args
     };

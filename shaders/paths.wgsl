@@ -17,20 +17,9 @@ struct PackedPath {
     b: vec4<f32>,
 }
 
-// value and slope dy/dx of the table at offset off with len points
-fn curve_lookup(off: u32, len: u32, x: f32) -> vec2<f32> {
-    // empty tables are rejected before a run; be safe anyway
-    if (len == 0u) {
-        return vec2<f32>(0.0, 0.0);
-    }
-    // held beyond the ends
-    if (len == 1u || x <= tables[off]) {
-        return vec2<f32>(tables[off + len], 0.0);
-    }
-    if (x >= tables[off + len - 1u]) {
-        return vec2<f32>(tables[off + 2u * len - 1u], 0.0);
-    }
-    // bisection: xs[lo] <= x < xs[hi]
+// the segment of x in the table at offset off with len >= 2 points,
+// xs[0] <= x < xs[len - 1], by bisection: hi with xs[hi - 1] <= x < xs[hi]
+fn curve_lookup_bisect(off: u32, len: u32, x: f32) -> u32 {
     var lo = 0u;
     var hi = len - 1u;
     loop {
@@ -44,6 +33,24 @@ fn curve_lookup(off: u32, len: u32, x: f32) -> vec2<f32> {
             hi = mid;
         }
     }
+    return hi;
+}
+
+// value and slope dy/dx of the table at offset off with len points
+fn curve_lookup(off: u32, len: u32, x: f32) -> vec2<f32> {
+    // empty tables are rejected before a run; be safe anyway
+    if (len == 0u) {
+        return vec2<f32>(0.0, 0.0);
+    }
+    // held beyond the ends
+    if (len == 1u || x <= tables[off]) {
+        return vec2<f32>(tables[off + len], 0.0);
+    }
+    if (x >= tables[off + len - 1u]) {
+        return vec2<f32>(tables[off + 2u * len - 1u], 0.0);
+    }
+    let hi = curve_lookup_bisect(off, len, x);
+    let lo = hi - 1u;
     // linear interpolation, the segment width is > 0 by validation
     let dx = tables[off + hi] - tables[off + lo];
     let slope = (tables[off + len + hi] - tables[off + len + lo]) / dx;
@@ -97,20 +104,7 @@ fn table_segment(off: u32, len: u32, x: f32) -> u32 {
     if (x >= tables[off + len - 1u]) {
         return len;
     }
-    var lo = 0u;
-    var hi = len - 1u;
-    loop {
-        if (hi - lo <= 1u) {
-            break;
-        }
-        let m = (lo + hi) / 2u;
-        if (tables[off + m] <= x) {
-            lo = m;
-        } else {
-            hi = m;
-        }
-    }
-    return hi;
+    return curve_lookup_bisect(off, len, x);
 }
 
 // value and slope dy/dx of a table path at x, in the segment holding mid

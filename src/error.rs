@@ -135,7 +135,11 @@ pub fn read_bounded(path: &std::path::Path, limit: u64) -> Result<Vec<u8>> {
             }
         };
         #[cfg(not(unix))]
-        let kind = if ft.is_dir() { "a directory" } else { "not a regular file" };
+        let kind = if ft.is_dir() {
+            "a directory"
+        } else {
+            "not a regular file"
+        };
         return Err(io(std::io::Error::new(
             std::io::ErrorKind::InvalidInput,
             format!("is {kind}: give a regular file"),

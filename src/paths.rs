@@ -541,17 +541,7 @@ pub fn table_segment<S: RealScalar>(xs: &[S], x: S) -> usize {
     if x >= xs[len - 1] {
         return len;
     }
-    let mut lo = 0usize;
-    let mut hi = len - 1;
-    while hi - lo > 1 {
-        let m = (lo + hi) / 2;
-        if xs[m] <= x {
-            lo = m;
-        } else {
-            hi = m;
-        }
-    }
-    hi
+    crate::curves::curve_lookup_bisect(xs, x)
 }
 
 /// Value and slope dy/dx at `x` of the table path at offset `off` with `len`
@@ -697,4 +687,163 @@ pub fn path_lanes_eval<T: Real>(
         v
     });
     (v, T::from_fn(|i| rate[i]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::curves::{not_a_knot_slopes, pchip_slopes};
+
+    /// A cubic polynomial and its derivative.
+    fn cubic(x: f64) -> (f64, f64) {
+        (
+            0.3 - 1.2 * x + 0.7 * x * x - 0.05 * x * x * x,
+            -1.2 + 1.4 * x - 0.15 * x * x,
+        )
+    }
+
+    // irregular, strictly increasing points
+    const XS: [f64; 9] = [-1.0, -0.4, 0.3, 0.5, 1.7, 2.0, 3.1, 3.3, 5.0];
+
+    #[test]
+    fn not_a_knot_spline_reproduces_a_cubic() {
+        // the not-a-knot spline of a cubic is the cubic itself (its third
+        // derivative is continuous everywhere), so slopes and every value in
+        // between are exact up to rounding
+        let ys: Vec<f64> = XS.iter().map(|&x| cubic(x).0).collect();
+        let m = not_a_knot_slopes(&XS, &ys);
+        for (k, &x) in XS.iter().enumerate() {
+            assert!(
+                (m[k] - cubic(x).1).abs() < 1e-12,
+                "slope at {x}: {} vs {}",
+                m[k],
+                cubic(x).1
+            );
+        }
+        let mut tb = Tables::default();
+        let off = tb.push_hermite(&XS, &ys, &m);
+        for k in 0..=600 {
+            let x = -1.0 + 6.0 * k as f64 / 600.0;
+            // the last point read from the last piece (from itself it is held)
+            let (y, dy) = eval_path_table(&tb.data, off, XS.len(), true, x, x.min(4.9));
+            let (y_ref, dy_ref) = cubic(x);
+            assert!(
+                (y - y_ref).abs() < 1e-12 && (dy - dy_ref).abs() < 1e-11,
+                "x = {x}: ({y}, {dy}) vs ({y_ref}, {dy_ref})"
+            );
+        }
+    }
+
+    #[test]
+    fn short_tables_give_the_line_and_the_parabola() {
+        let m = not_a_knot_slopes(&[0.0, 2.0], &[1.0, 5.0]);
+        assert_eq!(m, vec![2.0, 2.0]);
+        // y = x² through 0, 1, 3: slopes 2x
+        let m = not_a_knot_slopes(&[0.0, 1.0, 3.0], &[0.0, 1.0, 9.0]);
+        for (got, want) in m.iter().zip([0.0, 2.0, 6.0]) {
+            assert!((got - want).abs() < 1e-14, "{m:?}");
+        }
+        // four points: the cubic through them (not-a-knot is exact)
+        let xs = [0.0, 1.0, 1.5, 4.0];
+        let ys: Vec<f64> = xs.iter().map(|&x| cubic(x).0).collect();
+        let m = not_a_knot_slopes(&xs, &ys);
+        for (k, &x) in xs.iter().enumerate() {
+            assert!((m[k] - cubic(x).1).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn pchip_keeps_monotone_data_monotone_and_flat_at_extrema() {
+        // a monotone envelope with a plateau and a steep rise
+        let xs = [0.0, 0.1, 0.2, 0.25, 0.4, 0.5, 0.9];
+        let ys = [0.0, 0.0, 0.05, 0.9, 1.0, 1.0, 1.0];
+        let m = pchip_slopes(&xs, &ys);
+        assert!(m.iter().all(|&s| s >= 0.0), "{m:?}");
+        // zero slope where a neighbouring secant is flat
+        assert_eq!(m[1], 0.0);
+        assert_eq!(m[5], 0.0);
+        let mut tb = Tables::default();
+        let off = tb.push_hermite(&xs, &ys, &m);
+        let mut prev = f64::NEG_INFINITY;
+        for k in 0..=900 {
+            let x = k as f64 * 1e-3;
+            let (y, dy) = eval_path_table(&tb.data, off, xs.len(), true, x, x);
+            assert!(
+                y >= prev - 1e-15 && dy >= -1e-12,
+                "not monotone at {x}: {y} after {prev}"
+            );
+            assert!((-1e-15..=1.0 + 1e-15).contains(&y), "overshoot at {x}: {y}");
+            prev = y;
+        }
+        // a local maximum of the data gets a zero slope
+        let m = pchip_slopes(&[0.0, 1.0, 2.0, 3.0], &[0.0, 2.0, 1.0, 3.0]);
+        assert_eq!(m[1], 0.0);
+        assert_eq!(m[2], 0.0);
+        // interpolation at the points, both kinds
+        for interp in [Interpolation::Cubic, Interpolation::Pchip] {
+            let m = interp.slopes(&XS, &XS.map(|x| (x * 1.3).sin()));
+            let mut tb = Tables::default();
+            let ys = XS.map(|x| (x * 1.3).sin());
+            let off = tb.push_hermite(&XS, &ys, &m);
+            for (k, &x) in XS.iter().enumerate() {
+                assert_eq!(
+                    eval_path_table(&tb.data, off, XS.len(), true, x, x).0,
+                    ys[k]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_knot_belongs_to_the_piece_of_the_midpoint() {
+        // linear table with a kink at x = 1: slope 2 before, -1 after
+        let mut tb = Tables::default();
+        let off = tb.push(&[0.0, 1.0, 3.0], &[0.0, 2.0, 0.0]);
+        // a substep [0, 1] (mid 0.5) reads the left piece at its end ...
+        assert_eq!(
+            eval_path_table(&tb.data, off, 3, false, 1.0, 0.5),
+            (2.0, 2.0)
+        );
+        // ... and the substep [1, 2] (mid 1.5) the right piece at its start
+        assert_eq!(
+            eval_path_table(&tb.data, off, 3, false, 1.0, 1.5),
+            (2.0, -1.0)
+        );
+        // a point outside the midpoint's piece reads its own
+        assert_eq!(
+            eval_path_table(&tb.data, off, 3, false, 2.0, 0.5),
+            (1.0, -1.0)
+        );
+        // held beyond the ends, slope zero; the first point starts the first piece
+        assert_eq!(
+            eval_path_table(&tb.data, off, 3, false, -1.0, -0.5),
+            (0.0, 0.0)
+        );
+        assert_eq!(
+            eval_path_table(&tb.data, off, 3, false, 0.0, 0.5),
+            (0.0, 2.0)
+        );
+        assert_eq!(
+            eval_path_table(&tb.data, off, 3, false, 0.0, -0.5),
+            (0.0, 0.0)
+        );
+        assert_eq!(
+            eval_path_table(&tb.data, off, 3, false, 3.0, 2.5),
+            (0.0, -1.0)
+        );
+        assert_eq!(
+            eval_path_table(&tb.data, off, 3, false, 3.0, 3.5),
+            (0.0, 0.0)
+        );
+        assert_eq!(
+            eval_path_table(&tb.data, off, 3, false, 4.0, 3.5),
+            (0.0, 0.0)
+        );
+        // one point: held
+        let off1 = tb.push(&[0.5], &[7.0]);
+        assert_eq!(
+            eval_path_table(&tb.data, off1, 1, false, 2.0, 2.0),
+            (7.0, 0.0)
+        );
+    }
 }

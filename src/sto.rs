@@ -20,8 +20,8 @@
 //! uses it), an excitation or activation column linearly (bounded inputs
 //! that may step). `interpolation = "..."` beside `sto` overrides it.
 
-use crate::error::{Error, Result};
 use crate::curves::Interpolation;
+use crate::error::{Error, Result};
 use crate::paths::Path;
 
 /// What a column is looked up for: it decides which label suffixes match.

@@ -215,7 +215,9 @@ pub fn interrupt_removes_partial_files() {
         let k = hillbatch::atomic::remove_partial_files();
         let sig = interrupt_name();
         if k > 0 {
-            eprintln!("\ninterrupted ({sig}): removed {k} partial output file(s); nothing was written");
+            eprintln!(
+                "\ninterrupted ({sig}): removed {k} partial output file(s); nothing was written"
+            );
         } else {
             eprintln!("\ninterrupted ({sig})");
         }

@@ -161,7 +161,10 @@ pub fn main(a: Args) -> Result<()> {
         );
     }
     if stopped {
-        eprintln!("interrupted ({}): the study is incomplete", super::interrupt_name());
+        eprintln!(
+            "interrupted ({}): the study is incomplete",
+            super::interrupt_name()
+        );
         std::process::exit(super::interrupt_status());
     }
     Ok(())

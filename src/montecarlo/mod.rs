@@ -281,7 +281,9 @@ impl Study {
             Some(o) => {
                 return Err(Error::setting(
                     "montecarlo.sampling",
-                    format!("unknown design `{o}` (use \"random\", \"latin-hypercube\" or \"sobol\")"),
+                    format!(
+                        "unknown design `{o}` (use \"random\", \"latin-hypercube\" or \"sobol\")"
+                    ),
                 ))
             }
         };

@@ -220,7 +220,10 @@ impl Sampler {
                         let key = splitmix64(self.seed ^ splitmix64(d as u64 + 1));
                         (permute(i, self.n_total, key) as f64 + v) / self.n_total as f64
                     }
-                    Design::Sobol => super::sobol::uniform(self.seed, i, d),
+                    Design::Sobol => {
+                        let h = splitmix64(self.seed ^ splitmix64(0x50b0_1000 + d as u64));
+                        super::sobol::uniform((h >> 32) as u32, i, d)
+                    }
                 }
             })
             .collect();

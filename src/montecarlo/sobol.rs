@@ -126,16 +126,11 @@ fn owen_scramble(x: u32, seed: u32) -> u32 {
     v.reverse_bits()
 }
 
-/// The scrambling key of dimension `d` under `seed`.
-fn key(seed: u64, d: usize) -> u32 {
-    let h = super::sample::splitmix64(seed ^ super::sample::splitmix64(0x50b0_1000 + d as u64));
-    (h >> 32) as u32
-}
-
-/// The uniform of point `i`, dimension `d`, scrambled under `seed`, in the
+/// The uniform of point `i`, dimension `d`, Owen-scrambled with the 32-bit
+/// `key` of that dimension (the sampler derives it from the seed), in the
 /// open interval (0, 1): the middle of its 2⁻³² cell.
-pub fn uniform(seed: u64, i: u64, d: usize) -> f64 {
-    let x = owen_scramble(point_bits(i, d), key(seed, d));
+pub fn uniform(key: u32, i: u64, d: usize) -> f64 {
+    let x = owen_scramble(point_bits(i, d), key);
     (x as f64 + 0.5) / 4294967296.0
 }
 
@@ -183,9 +178,16 @@ mod tests {
                 for scrambled in [false, true] {
                     let mut seen = vec![false; n as usize];
                     for i in 0..n {
-                        let x = if scrambled { owen_scramble(point_bits(i, d), key(7, d)) } else { point_bits(i, d) };
+                        let x = if scrambled {
+                            owen_scramble(point_bits(i, d), 0x9e37_79b9 ^ d as u32)
+                        } else {
+                            point_bits(i, d)
+                        };
                         let cell = (x >> (32 - k)) as usize;
-                        assert!(!seen[cell], "dimension {d}, 2^{k} points, scrambled {scrambled}: cell {cell} twice");
+                        assert!(
+                            !seen[cell],
+                            "dimension {d}, 2^{k} points, scrambled {scrambled}: cell {cell} twice"
+                        );
                         seen[cell] = true;
                     }
                 }
@@ -207,15 +209,15 @@ mod tests {
     }
 
     #[test]
-    fn scrambled_uniforms_depend_on_the_seed_and_stay_inside() {
+    fn scrambled_uniforms_depend_on_the_key_and_stay_inside() {
         let a: Vec<f64> = (0..64).map(|i| uniform(1, i, 3)).collect();
-        let b: Vec<f64> = (0..64).map(|i| uniform(2, i, 3)).collect();
+        let b: Vec<f64> = (0..64).map(|i| uniform(0x8000_0002, i, 3)).collect();
         assert_ne!(a, b);
         assert!(a.iter().all(|&u| u > 0.0 && u < 1.0));
         // a pure function of (seed, i, d)
         assert_eq!(uniform(1, 40, 3), a[40]);
         // mean of 2^12 points is 1/2 to within the cell structure
-        let m: f64 = (0..4096).map(|i| uniform(9, i, 5)).sum::<f64>() / 4096.0;
+        let m: f64 = (0..4096).map(|i| uniform(0x1234_5678, i, 5)).sum::<f64>() / 4096.0;
         assert!((m - 0.5).abs() < 1e-3, "{m}");
     }
 }

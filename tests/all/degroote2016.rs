@@ -592,8 +592,8 @@ fn initial_state_is_a_static_equilibrium() {
             check(&format!("muscle {i} case {k}: a"), x[0], a_want, 1e-12, 0.0);
             let d = DeGroote2016::deriv(&p, &cv, &inp, &x);
             assert!(
-// why not 3x measured: the init's equilibrium solve stops at its own
-// tolerance; 1e-6 /s and the 1e-8 below are that solve's stated tolerance
+                // why not 3x measured: the init's equilibrium solve stops at its own
+                // tolerance; 1e-6 /s and the 1e-8 below are that solve's stated tolerance
                 d[1].abs() < 1e-6,
                 "muscle {i} case {k}: df_T/dt = {} at the initial state {x:?}",
                 d[1]
@@ -864,8 +864,8 @@ fn substeps_are_converged() {
             let e = (a - b).abs() / fmax;
             worst = worst.max(e);
             assert!(
-// why not 3x measured: the default-substeps design rule (issue 10), not
-// a measured figure
+                // why not 3x measured: the default-substeps design rule (issue 10), not
+                // a measured figure
                 e < 1e-5,
                 "muscle {i} {what}: {a} at {d} substeps vs {b} at {}",
                 4 * d

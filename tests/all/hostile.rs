@@ -22,7 +22,11 @@ fn cli(args: &[&str]) -> (Option<i32>, String) {
 fn non_regular_files_are_refused_by_name() {
     let dir = tempfile::tempdir().unwrap();
     let fifo = dir.path().join("spec.fifo");
-    let made = Command::new("mkfifo").arg(&fifo).status().map(|s| s.success()).unwrap_or(false);
+    let made = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .map(|s| s.success())
+        .unwrap_or(false);
     let mut cases = vec![
         ("/dev/zero".to_string(), "is a device"),
         (dir.path().display().to_string(), "is a directory"),
@@ -33,15 +37,26 @@ fn non_regular_files_are_refused_by_name() {
         println!("mkfifo not available: the FIFO case is not run");
     }
     for (path, what) in &cases {
-        let e = hillbatch::spec::load(path).err().map(|e| e.to_string()).unwrap_or_default();
-        assert!(e.contains(path.as_str()) && e.contains(what), "spec::load({path}): {e}");
+        let e = hillbatch::spec::load(path)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(
+            e.contains(path.as_str()) && e.contains(what),
+            "spec::load({path}): {e}"
+        );
         let e = hillbatch::montecarlo::shard::load_state(std::path::Path::new(path))
             .err()
             .map(|e| e.to_string())
             .unwrap_or_default();
         // a directory is read as the directory's state.bin
         assert!(e.contains(path.as_str()), "load_state({path}): {e}");
-        let (code, out) = cli(&["run", path, "--out", dir.path().join("o.csv").to_str().unwrap()]);
+        let (code, out) = cli(&[
+            "run",
+            path,
+            "--out",
+            dir.path().join("o.csv").to_str().unwrap(),
+        ]);
         assert_eq!(code, Some(1), "hillbatch run {path}: {out}");
         assert!(out.contains(what), "hillbatch run {path}: {out}");
     }
@@ -61,7 +76,9 @@ fn oversized_files_are_refused_naming_the_limit() {
     std::fs::write(&p, "x = 1\n").unwrap();
     assert_eq!(hillbatch::error::read_text(&p).unwrap(), "x = 1\n");
     // and a state file over its own limit
-    let e = hillbatch::error::read_bounded(&p, 3).unwrap_err().to_string();
+    let e = hillbatch::error::read_bounded(&p, 3)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("huge.toml") && e.contains("too large"), "{e}");
 }
 
@@ -79,15 +96,69 @@ fn spec(model: &str, init: &str) -> String {
 #[test]
 fn initial_states_outside_their_range_are_errors() {
     let cases = [
-        ("thelen2003", "a = 1.5\nl_fiber = 0.1", "muscle 0", "initial_state.a", "[0, 1]"),
-        ("thelen2003", "a = -0.5\nl_fiber = 0.1", "muscle 0", "initial_state.a", "[0, 1]"),
-        ("thelen2003", "a = [0.5, 1.5]\nl_fiber = 0.1", "muscle 1", "initial_state.a", "1.5"),
-        ("thelen2003", "a = 0.5\nl_fiber = -0.1", "muscle 0", "initial_state.l_fiber", "[0, inf]"),
-        ("martins1998", "a = 2.0\nl_ce = 0.1", "muscle 0", "initial_state.a", "[0, 1]"),
-        ("millard2012", "a = 1.01\nl_fiber = 0.1", "muscle 0", "initial_state.a", "[0, 1]"),
-        ("haeufle2014", "l_ce = 0.1\ngamma = 1.2", "muscle 0", "initial_state.gamma", "[0, 1]"),
-        ("mujoco", "act = -0.01", "muscle 0", "initial_state.act", "[0, 1]"),
-        ("degroote2016", "a = 1.5\nnorm_tendon_force = 0.2", "muscle 0", "initial_state.a", "[0, 1]"),
+        (
+            "thelen2003",
+            "a = 1.5\nl_fiber = 0.1",
+            "muscle 0",
+            "initial_state.a",
+            "[0, 1]",
+        ),
+        (
+            "thelen2003",
+            "a = -0.5\nl_fiber = 0.1",
+            "muscle 0",
+            "initial_state.a",
+            "[0, 1]",
+        ),
+        (
+            "thelen2003",
+            "a = [0.5, 1.5]\nl_fiber = 0.1",
+            "muscle 1",
+            "initial_state.a",
+            "1.5",
+        ),
+        (
+            "thelen2003",
+            "a = 0.5\nl_fiber = -0.1",
+            "muscle 0",
+            "initial_state.l_fiber",
+            "[0, inf]",
+        ),
+        (
+            "martins1998",
+            "a = 2.0\nl_ce = 0.1",
+            "muscle 0",
+            "initial_state.a",
+            "[0, 1]",
+        ),
+        (
+            "millard2012",
+            "a = 1.01\nl_fiber = 0.1",
+            "muscle 0",
+            "initial_state.a",
+            "[0, 1]",
+        ),
+        (
+            "haeufle2014",
+            "l_ce = 0.1\ngamma = 1.2",
+            "muscle 0",
+            "initial_state.gamma",
+            "[0, 1]",
+        ),
+        (
+            "mujoco",
+            "act = -0.01",
+            "muscle 0",
+            "initial_state.act",
+            "[0, 1]",
+        ),
+        (
+            "degroote2016",
+            "a = 1.5\nnorm_tendon_force = 0.2",
+            "muscle 0",
+            "initial_state.a",
+            "[0, 1]",
+        ),
     ];
     for (model, init, muscle, field, fragment) in cases {
         let e = hillbatch::spec::from_toml_str(&spec(model, init))
@@ -99,7 +170,10 @@ fn initial_states_outside_their_range_are_errors() {
         );
     }
     // the ends of the range are valid
-    for (model, init) in [("thelen2003", "a = 1.0\nl_fiber = 0.1"), ("mujoco", "act = 0.0")] {
+    for (model, init) in [
+        ("thelen2003", "a = 1.0\nl_fiber = 0.1"),
+        ("mujoco", "act = 0.0"),
+    ] {
         hillbatch::spec::from_toml_str(&spec(model, init))
             .unwrap_or_else(|e| panic!("{model} with {init:?}: {e}"));
     }
@@ -129,5 +203,8 @@ fn montecarlo_settings_out_of_range_name_the_key() {
             .unwrap_or_else(|e| e.to_string());
         assert!(e.contains(key) && e.contains(fragment), "{extra}: {e}");
     }
-    hillbatch::montecarlo::Study::from_toml_str(&study("subsample = 3\npilot = 1\nsampling = \"sobol\"")).unwrap();
+    hillbatch::montecarlo::Study::from_toml_str(&study(
+        "subsample = 3\npilot = 1\nsampling = \"sobol\"",
+    ))
+    .unwrap();
 }

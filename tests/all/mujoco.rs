@@ -721,8 +721,8 @@ fn mujoco_default_substeps_are_accurate() {
     eprintln!(
         "mujoco W1 substeps 1 vs 4: max |dF|/F0 {tr:e} (4 vs 16: {tr4:e}), peak {peak:e} F0, impulse {imp:e}"
     );
-// why not 3x measured: these four bounds are the design targets issue 10
-// set for mujoco's default substeps (work-precision), not measured errors
+    // why not 3x measured: these four bounds are the design targets issue 10
+    // set for mujoco's default substeps (work-precision), not measured errors
     assert!(peak < 5e-6, "W1 peak force, substeps 1 vs 4: {peak:e} F0");
     assert!(imp < 5e-4, "W1 impulse, substeps 1 vs 4: {imp:e} relative");
     assert!(tr < 5e-2, "W1 force, substeps 1 vs 4: {tr:e} F0");

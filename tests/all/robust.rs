@@ -146,18 +146,28 @@ fn read_to_hook(child: &mut Child) -> (std::io::BufReader<std::process::ChildStd
 /// chunk, with muscles left), then --resume, against one uninterrupted run
 /// on the same backend. No timing: the interrupt lands at a known point.
 fn interrupt_then_resume(backend: &str, samples: &str) {
+    interrupt_then_resume_by(backend, samples, &[], "-INT", 130);
+}
+
+/// [`interrupt_then_resume`] with `extra` arguments and signal `sig`, which
+/// must end the process with status `code`.
+fn interrupt_then_resume_by(backend: &str, samples: &str, extra: &[&str], sig: &str, code: i32) {
     let dir = tempfile::tempdir().unwrap();
     let spec = example("gastrocnemius_mc.toml");
     let part = dir.path().join("part").display().to_string();
     let full = dir.path().join("full").display().to_string();
     let base = [
-        "montecarlo",
-        &spec,
-        "--samples",
-        samples,
-        "--backend",
-        backend,
-    ];
+        &[
+            "montecarlo",
+            spec.as_str(),
+            "--samples",
+            samples,
+            "--backend",
+            backend,
+        ][..],
+        extra,
+    ]
+    .concat();
     let mut child = cmd(&[&base[..], &["--out", &part]].concat())
         .env("HILLBATCH_TEST_HOLD_AT", "1")
         .stdout(Stdio::null())
@@ -165,11 +175,11 @@ fn interrupt_then_resume(backend: &str, samples: &str) {
         .spawn()
         .unwrap();
     let (mut rest, mut err) = read_to_hook(&mut child);
-    signal(&child, "-INT");
+    signal(&child, sig);
     let (status, latency) = wait_for(&mut child, Duration::from_secs(300));
     std::io::Read::read_to_string(&mut rest, &mut err).unwrap();
-    println!("{backend}: stopped {latency:.2?} after Ctrl-C (exit {status})");
-    assert_eq!(status.code(), Some(130), "{backend}: {err}");
+    println!("{backend}: stopped {latency:.2?} after {sig} (exit {status})");
+    assert_eq!(status.code(), Some(code), "{backend} {sig}: {err}");
     assert!(
         err.contains("stopped early") && err.contains("--resume"),
         "{err}"
@@ -781,45 +791,16 @@ fn merge_of_1000_shard_states_of_a_1e9_study() {
     }
 }
 
-/// SIGTERM (what Slurm sends at wall-time and on preemption) during a study
-/// held at a chunk boundary acts as Ctrl-C: the study stops after the chunk,
-/// writes its state, exits 143 (128 + 15), and --resume gives the
-/// uninterrupted run's counts, quantiles and histograms exactly.
+/// SIGTERM (what Slurm sends at wall-time and on preemption) and SIGHUP
+/// during a study held at a chunk boundary act as Ctrl-C: the study stops
+/// after the chunk, writes its state, exits 128 + the signal (143, 129), and
+/// --resume gives the uninterrupted run's counts, quantiles and histograms
+/// exactly.
 #[test]
 fn sigterm_stops_a_study_resumably_like_ctrl_c() {
-    let dir = tempfile::tempdir().unwrap();
-    let spec = example("gastrocnemius_mc.toml");
-    let part = dir.path().join("part").display().to_string();
-    let full = dir.path().join("full").display().to_string();
-    let base = ["montecarlo", &spec, "--samples", "3000", "--backend", "cpu-f64", "--chunk", "1000"];
-    for sig in ["-TERM", "-HUP"] {
-        let _ = std::fs::remove_dir_all(&part);
-        let mut child = cmd(&[&base[..], &["--out", &part]].concat())
-            .env("HILLBATCH_TEST_HOLD_AT", "1")
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        let (mut rest, mut err) = read_to_hook(&mut child);
-        signal(&child, sig);
-        let (status, _) = wait_for(&mut child, Duration::from_secs(300));
-        std::io::Read::read_to_string(&mut rest, &mut err).unwrap();
-        let want = if sig == "-TERM" { 143 } else { 129 };
-        assert_eq!(status.code(), Some(want), "{sig}: {err}");
-        assert!(err.contains("--resume"), "{sig}: {err}");
-        let stopped = shard::load_state(Path::new(&part)).unwrap();
-        assert!(stopped.n_done() > 0 && stopped.n_done() < 3000, "{sig}: {} done", stopped.n_done());
-        let o = out(&[&base[..], &["--resume", &part]].concat());
-        assert!(o.status.success(), "{sig} resume: {}", text(&o.stderr));
-        if !Path::new(&full).exists() {
-            let o = out(&[&base[..], &["--out", &full]].concat());
-            assert!(o.status.success(), "full: {}", text(&o.stderr));
-        }
-        let resumed = shard::load_state(Path::new(&part)).unwrap();
-        let whole = shard::load_state(Path::new(&full)).unwrap();
-        assert_eq!(resumed.n_done(), 3000);
-        assert_same_study(&resumed, &whole);
-    }
+    let chunk = ["--chunk", "1000"];
+    interrupt_then_resume_by("cpu-f64", "3000", &chunk, "-TERM", 143);
+    interrupt_then_resume_by("cpu-f64", "3000", &chunk, "-HUP", 129);
 }
 
 /// SIGTERM and SIGHUP while a run's output is being written remove the

@@ -69,10 +69,17 @@ fn max_diff(a: &[f64], b: &[f64], fmax: f64) -> (f64, usize) {
         .zip(b)
         .enumerate()
         .map(|(k, (x, y))| ((x - y).abs() / fmax, k))
-        .fold((0.0, 0), |m, d| if d.0 > m.0 || d.0.is_nan() { d } else { m })
+        .fold(
+            (0.0, 0),
+            |m, d| if d.0 > m.0 || d.0.is_nan() { d } else { m },
+        )
 }
 
-const MODELS: [ModelId; 3] = [ModelId::Thelen2003, ModelId::DeGroote2016, ModelId::Millard2012];
+const MODELS: [ModelId; 3] = [
+    ModelId::Thelen2003,
+    ModelId::DeGroote2016,
+    ModelId::Millard2012,
+];
 
 /// Measured on `506e39c`, AMD EPYC (dev VM), 0.4 s protocol: per model, the
 /// error of the linear and the cubic table at the default substeps against
@@ -117,12 +124,16 @@ fn table_drives_converge_like_the_analytic_path() {
         let def = model.info().default_substeps;
         let errors = |path: Path, cpu: &mut CpuBackend<f64>| {
             let r = forces(cpu, &pop, &protocol(path.clone(), REF_SUBSTEPS));
-            [2, 8, def].map(|s| max_diff(&forces(cpu, &pop, &protocol(path.clone(), s)), &r, fmax).0)
+            [2, 8, def]
+                .map(|s| max_diff(&forces(cpu, &pop, &protocol(path.clone(), s)), &r, fmax).0)
         };
         let e_sine = errors(sine(), &mut cpu);
         let f_sine = e_sine[0] / e_sine[1];
         let (m_lin, m_cub) = measured(&CONVERGED_MEASURED, model);
-        for (interp, m) in [(Interpolation::Linear, m_lin), (Interpolation::Cubic, m_cub)] {
+        for (interp, m) in [
+            (Interpolation::Linear, m_lin),
+            (Interpolation::Cubic, m_cub),
+        ] {
             let e = errors(sampled(length, interp), &mut cpu);
             let f = e[0] / e[1];
             println!(
@@ -160,7 +171,11 @@ fn cubic_table_of_a_sine_replays_the_sine() {
         let def = model.info().default_substeps;
         let mut cpu = CpuBackend::<f64>::new();
         let want = forces(&mut cpu, &pop, &protocol(sine(), def));
-        let got = forces(&mut cpu, &pop, &protocol(sampled(length, Interpolation::Cubic), def));
+        let got = forces(
+            &mut cpu,
+            &pop,
+            &protocol(sampled(length, Interpolation::Cubic), def),
+        );
         let (e, k) = max_diff(&got, &want, fmax);
         let (m64, m32) = {
             let r = REPLAY_MEASURED.iter().find(|r| r.0 == model).unwrap();
@@ -232,7 +247,10 @@ fn interpolation_is_read_from_the_spec() {
     let e = hillbatch::spec::from_toml_str(&spec("interpolation = \"spline\""))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("protocol.length.interpolation") && e.contains("\"cubic\""), "{e}");
+    assert!(
+        e.contains("protocol.length.interpolation") && e.contains("\"cubic\""),
+        "{e}"
+    );
 
     // the arm26 trial: lengths cubic, excitations linear, unless overridden
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
@@ -253,5 +271,8 @@ fn interpolation_is_read_from_the_spec() {
         "sto = \"arm26_trial_Length.sto\"",
         "sto = \"arm26_trial_Length.sto\"\ninterpolation = \"linear\"",
     );
-    assert_eq!(kinds(&linear), (Interpolation::Linear, Interpolation::Linear));
+    assert_eq!(
+        kinds(&linear),
+        (Interpolation::Linear, Interpolation::Linear)
+    );
 }

@@ -371,9 +371,9 @@ fn static_equilibrium_init_at_optimal_length() {
     let x = Thelen2003::init(&p, &cv, &inp, None);
     let o = Thelen2003::outputs(&p, &cv, &inp, &x);
     assert_relative_eq!(o.state[0], 1.0, max_relative = 1e-15);
-// why not 3x measured: 1e-9 is the stated tolerance of the static
-// equilibrium's solve (the init's root finder), not a measured error; the
-// residual of the solve is what this checks
+    // why not 3x measured: 1e-9 is the stated tolerance of the static
+    // equilibrium's solve (the init's root finder), not a measured error; the
+    // residual of the solve is what this checks
     assert_relative_eq!(o.state[1], p[L_OPT], max_relative = 1e-9);
     assert_relative_eq!(o.force, p[F_MAX] * p[ALPHA_OPT].cos(), max_relative = 1e-9);
     // in equilibrium the fiber does not move
@@ -554,8 +554,8 @@ fn minimum_fiber_length_guard() {
         thelen_min_fiber_length(p[L_OPT], p[L_OPT] * p[ALPHA_OPT].sin(), p[ALPHA_MAX].sin());
     let last = r.trajectories.as_ref().unwrap().times.len() - 1;
     let t = r.trajectories.as_ref().unwrap();
-// why not 3x measured: the guard clamps to l_min, so the value is exact up
-// to the rounding of l_min's own formula; 1e-12 relative is that rounding
+    // why not 3x measured: the guard clamps to l_min, so the value is exact up
+    // to the rounding of l_min's own formula; 1e-12 relative is that rounding
     check("l_fiber", t.get(0, last, 0), l_min, 1e-12, 1e-15);
     assert_eq!(t.get(1, last, 0), 0.0);
     assert_eq!(t.get(2, last, 0), 0.0);
@@ -584,8 +584,8 @@ fn substeps_converge_on_w1() {
             let e = (x - y).abs() / fmax[i];
             worst = worst.max(e);
             assert!(
-// why not 3x measured: 1e-4 F_max is the rule default_substeps is chosen
-// by (issue 10, BENCHMARKS.md work-precision tables), a design bound
+                // why not 3x measured: 1e-4 F_max is the rule default_substeps is chosen
+                // by (issue 10, BENCHMARKS.md work-precision tables), a design bound
                 e < 1e-4,
                 "muscle {i} {what}: {x} vs {y} (substeps {sub} vs {})",
                 4 * sub

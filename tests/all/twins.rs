@@ -2729,7 +2729,7 @@ const HERMITE: Tol = Tol {
 };
 
 fn paths() -> Unit {
-    use hillbatch::curves::curve_lookup;
+    use hillbatch::curves::{curve_lookup, curve_lookup_bisect};
     use hillbatch::paths::*;
     // strictly increasing words: any (offset, length) reads a valid table
     let tables: Vec<f32> = (0..40)
@@ -2740,6 +2740,7 @@ fn paths() -> Unit {
     let t3 = tables.clone();
     let t4 = tables.clone();
     let t5 = tables.clone();
+    let t6 = tables.clone();
     let mut xs = lin(-1.0, 20.0, 43);
     xs.extend(tables.iter().take(20));
     let pk = |kind: u32, p: &[f32]| {
@@ -2809,6 +2810,20 @@ fn paths() -> Unit {
                     vec![
                         vals(&[0.0, 3.0, 10.0]),
                         vals(&[4.0, 0.0, 1.0, 2.0, 9.0]),
+                        bp(&xs, &[]),
+                    ],
+                    EXACT,
+                ),
+                twin(
+                    "curve_lookup_bisect",
+                    rf!(|a| {
+                        let (off, len, x) = (a.u() as usize, a.u() as usize, a.f());
+                        // outside the table it gives the end segments (its callers hold the ends)
+                        vec![curve_lookup_bisect(&t6[off..off + len], x) as f32]
+                    }),
+                    vec![
+                        vals(&[0.0, 3.0, 10.0]),
+                        vals(&[2.0, 5.0, 9.0]),
                         bp(&xs, &[]),
                     ],
                     EXACT,
