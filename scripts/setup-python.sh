@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Sets up the Python side: a virtual environment .venv at the repository
 # root (gitignored), the Python dependencies (numpy, scipy, pandas, pytest,
-# jax, dask[distributed], matplotlib, maturin), and the hillbatch package
+# jax, dask[distributed], matplotlib, SALib (the Sobol' reference), maturin), and the hillbatch package
 # built from python/ into it (maturin develop).
 #
 #   ./scripts/setup-python.sh            # then: source .venv/bin/activate
@@ -26,7 +26,7 @@ fi
 source "$VENV/bin/activate"
 python -m pip install --quiet --disable-pip-version-check --upgrade pip
 python -m pip install --quiet --disable-pip-version-check \
-  "maturin>=1.14,<2" numpy scipy pandas pytest jax "dask[distributed]" matplotlib
+  "maturin>=1.14,<2" numpy scipy pandas pytest jax "dask[distributed]" matplotlib "SALib==1.6.*"
 echo "setup-python: building python/ (profile $PROFILE) into $VENV"
 (cd python && maturin develop --profile "$PROFILE")
 python -c "import hillbatch as hb; print('setup-python: hillbatch', hb.__version__, 'from', hb.__file__)"

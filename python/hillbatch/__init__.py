@@ -54,6 +54,7 @@ __all__ = [
     "montecarlo",
     "merge",
     "MonteCarloResult",
+    "SobolIndices",
     "spec_source",
 ]
 
@@ -413,6 +414,79 @@ class Session:
         return repr(self._s)
 
 
+class SobolIndices:
+    """Sobol' sensitivity indices of a ``[montecarlo.sobol]`` study
+    (Saltelli's design; first order by Saltelli 2010, total by Jansen 1999,
+    the estimators of ``SALib.analyze.sobol``).
+
+    Attributes:
+        params: the uncertain parameters; ``summaries``: the summary names.
+        S1, S1_conf, ST, ST_conf: ``(4, P)`` indices of each summary and the
+            half-widths of their ``confidence`` intervals (keyed bootstrap,
+            ``bootstrap`` resamples). NaN where the output does not vary.
+        S2, S2_conf: ``(4, P, P)`` second-order indices (``[s, i, j]`` for
+            ``i < j``, NaN elsewhere), or ``None`` without ``second_order``.
+        channels: per recorded channel a dict of ``S1``, ``S1_conf``, ``ST``,
+            ``ST_conf`` ``(R, P)``: the indices at every record time.
+        time: ``(R,)`` record times [s].
+        base: base samples N; ``groups_used``: those whose whole group of
+            ``N (d + 2)`` muscles ran (a flagged or diverged muscle leaves its
+            base sample out of every index).
+    """
+
+    def __init__(self, d: Dict[str, Any], params: List[str], summaries: List[str], time: np.ndarray) -> None:
+        self.params = list(params)
+        self.summaries = list(summaries)
+        self.time = time
+        self.base: int = d["base"]
+        self.groups: int = d["groups"]
+        self.groups_used: int = d["groups_used"]
+        self.second_order: bool = d["second_order"]
+        self.bootstrap: int = d["bootstrap"]
+        self.confidence: float = d["confidence"]
+        self.S1: np.ndarray = d["S1"]
+        self.S1_conf: np.ndarray = d["S1_conf"]
+        self.ST: np.ndarray = d["ST"]
+        self.ST_conf: np.ndarray = d["ST_conf"]
+        self.S2: Optional[np.ndarray] = d.get("S2")
+        self.S2_conf: Optional[np.ndarray] = d.get("S2_conf")
+        self.channels: Dict[str, Dict[str, np.ndarray]] = d["channels"]
+
+    def to_pandas(self) -> Any:
+        """One row per (summary, parameter): columns ``S1, S1_conf, ST,
+        ST_conf`` (the layout of ``sobol.csv``)."""
+        import pandas as pd
+
+        rows = []
+        for s, name in enumerate(self.summaries):
+            for j, p in enumerate(self.params):
+                rows.append(
+                    {
+                        "summary": name,
+                        "parameter": p,
+                        "S1": self.S1[s, j],
+                        "S1_conf": self.S1_conf[s, j],
+                        "ST": self.ST[s, j],
+                        "ST_conf": self.ST_conf[s, j],
+                    }
+                )
+        return pd.DataFrame(rows).set_index(["summary", "parameter"])
+
+    def channel_to_pandas(self, channel: str) -> Any:
+        """A channel's indices over time: index ``time`` [s], columns
+        ``(index, parameter)`` with index one of ``S1, S1_conf, ST, ST_conf``."""
+        import pandas as pd
+
+        c = self.channels[channel]
+        cols = {(k, p): c[k][:, j] for k in ("S1", "S1_conf", "ST", "ST_conf") for j, p in enumerate(self.params)}
+        df = pd.DataFrame(cols, index=pd.Index(self.time, name="time"))
+        df.columns = pd.MultiIndex.from_tuples(df.columns, names=["index", "parameter"])
+        return df
+
+    def __repr__(self) -> str:
+        return f"SobolIndices(params={self.params}, base={self.base}, groups_used={self.groups_used})"
+
+
 class MonteCarloResult:
     """Statistics of a Monte Carlo study (or of one shard), and its
     mergeable state.
@@ -437,6 +511,13 @@ class MonteCarloResult:
             arrays of length 1 (``quantiles`` ``(Q, 1)``).
         src, spearman: ``(4, len(params))`` standardised regression and
             Spearman rank coefficients of each summary on each parameter.
+        subsample_index, subsample: the muscles kept for the Spearman ranks
+            (every muscle when ``[montecarlo] subsample`` >= N): ``(K,)``
+            indices and ``(K, P + 4)`` values, the sampled parameters then
+            the summaries.
+        sobol: :class:`SobolIndices` of a ``[montecarlo.sobol]`` study, else
+            ``None``. In a Sobol' study ``samples`` counts muscles, ``N (d +
+            2)`` of the N base samples.
     """
 
     def __init__(self, state: bytes) -> None:
@@ -460,6 +541,11 @@ class MonteCarloResult:
         self.summary_units: Dict[str, str] = dict(zip(d["summary_names"], d["summary_units"]))
         self.src: np.ndarray = d["src"]
         self.spearman: np.ndarray = d["spearman"]
+        self.subsample_index: np.ndarray = d["subsample_index"]
+        self.subsample: np.ndarray = d["subsample"]
+        self.sobol: Optional[SobolIndices] = (
+            SobolIndices(d["sobol"], self.params, list(d["summary_names"]), self.time) if "sobol" in d else None
+        )
 
     def __reduce__(self) -> Any:
         return (MonteCarloResult, (self.state,))

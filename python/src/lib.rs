@@ -671,7 +671,7 @@ fn montecarlo_state<'py>(
                     "`shard`: expected (k, n) with 0 <= k < n, got ({k}, {n})"
                 )));
             }
-            Some(shard::shard_range(k, n, st.settings.samples))
+            Some(st.shard_range(k, n))
         }
         None => None,
     };
@@ -767,6 +767,64 @@ fn montecarlo_report<'py>(py: Python<'py>, state: &[u8]) -> PyResult<Bound<'py, 
     let sp: Vec<f64> = r.spearman.into_iter().flatten().collect();
     d.set_item("src", arr(py, src).reshape([ns, p])?)?;
     d.set_item("spearman", arr(py, sp).reshape([ns, p])?)?;
+    let k = acc.sub.len();
+    let idx: Vec<i64> = acc.sub.iter().map(|(i, _)| *i as i64).collect();
+    let vals: Vec<f64> = acc
+        .sub
+        .iter()
+        .flat_map(|(_, v)| v.iter().copied())
+        .collect();
+    d.set_item("subsample_index", idx.into_pyarray(py))?;
+    d.set_item("subsample", arr(py, vals).reshape([k, p + ns])?)?;
+    if let Some(so) = r.sobol {
+        let sd = PyDict::new(py);
+        sd.set_item("base", so.base)?;
+        sd.set_item("groups", so.groups)?;
+        sd.set_item("groups_used", so.groups_used)?;
+        sd.set_item("second_order", so.second_order)?;
+        sd.set_item("bootstrap", so.bootstrap)?;
+        sd.set_item("confidence", so.confidence)?;
+        type Pick = fn(&montecarlo::saltelli::Indices) -> &Vec<f64>;
+        let picks: [(&str, Pick); 4] = [
+            ("S1", |x| &x.s1),
+            ("S1_conf", |x| &x.s1_conf),
+            ("ST", |x| &x.st),
+            ("ST_conf", |x| &x.st_conf),
+        ];
+        for (name, pick) in picks {
+            let v: Vec<f64> = so.summaries.iter().flat_map(|x| pick(x).clone()).collect();
+            sd.set_item(name, arr(py, v).reshape([ns, p])?)?;
+        }
+        if so.second_order {
+            for (name, conf) in [("S2", false), ("S2_conf", true)] {
+                let mut v = vec![f64::NAN; ns * p * p];
+                for (s, x) in so.summaries.iter().enumerate() {
+                    for i in 0..p {
+                        for j in i + 1..p {
+                            let q = montecarlo::saltelli::pair_index(i, j, p);
+                            v[(s * p + i) * p + j] = if conf { x.s2_conf[q] } else { x.s2[q] };
+                        }
+                    }
+                }
+                sd.set_item(name, arr(py, v).reshape([ns, p, p])?)?;
+            }
+        }
+        let chd = PyDict::new(py);
+        for (c, name) in acc.channels.iter().enumerate() {
+            let cd = PyDict::new(py);
+            let nr = so.channels[c].len();
+            for (key, pick) in picks {
+                let v: Vec<f64> = so.channels[c]
+                    .iter()
+                    .flat_map(|x| pick(x).clone())
+                    .collect();
+                cd.set_item(key, arr(py, v).reshape([nr, p])?)?;
+            }
+            chd.set_item(name, cd)?;
+        }
+        sd.set_item("channels", chd)?;
+        d.set_item("sobol", sd)?;
+    }
     Ok(d)
 }
 

@@ -66,7 +66,7 @@ pub fn main(a: Args) -> Result<()> {
     let range = match &a.shard {
         Some(s) => {
             let (k, m) = shard::parse_shard(s)?;
-            Some(shard::shard_range(k, m, n))
+            Some(study.shard_range(k, m))
         }
         None => None,
     };
@@ -77,8 +77,16 @@ pub fn main(a: Args) -> Result<()> {
         None => range.unwrap_or((0, n)),
     };
     eprintln!(
-        "study: {} muscles of {} ({} uncertain parameters), seed {}; running [{lo}, {hi}){}",
+        "study: {} muscles{} of {} ({} uncertain parameters), seed {}; running [{lo}, {hi}){}",
         n,
+        match &study.settings.sobol {
+            Some(so) => format!(
+                " (Sobol' indices: {} base samples x {} muscles per Saltelli group)",
+                so.base,
+                study.group()
+            ),
+            None => String::new(),
+        },
         study.model(),
         study.param_names.len(),
         study.settings.seed,
@@ -183,6 +191,9 @@ pub fn write_study(
     out!("{}", report::summary_table(acc, &rep));
     if !rep.params.is_empty() {
         out!("{}", report::sensitivity_table(&rep));
+    }
+    if let Some(t) = report::sobol_table(&rep) {
+        out!("{t}");
     }
     eprintln!("{}", timing());
     if let Some(kb) = peak_rss_kib() {

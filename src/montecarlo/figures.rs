@@ -198,3 +198,240 @@ pub fn tornado_png(path: &Path, r: &Report) -> Result<()> {
         Ok(())
     })
 }
+
+/// Writes the Sobol' bar chart: one panel per summary, per parameter the
+/// first-order (left, filled) and total (right, hatched lighter) index with
+/// its interval.
+pub fn sobol_png(path: &Path, r: &Report) -> Result<()> {
+    let Some(so) = &r.sobol else {
+        return Ok(());
+    };
+    let p = r.params.len();
+    write_png(path, (1100, 760), |root| {
+        let (top, rest) = root.split_vertically(40);
+        top.draw(&Text::new(
+            format!(
+                "Sobol' indices: first order S1 (dark) and total ST (light), {:.0} % intervals; {} base samples",
+                so.confidence * 100.0,
+                so.groups_used
+            ),
+            (20, 10),
+            (FONT, 20),
+        ))
+        .map_err(|e| draw_err(path, e))?;
+        let panels = rest.split_evenly((2, 2));
+        for (k, area) in panels.iter().enumerate() {
+            let ix = &so.summaries[k];
+            let hi = ix
+                .st
+                .iter()
+                .zip(&ix.st_conf)
+                .chain(ix.s1.iter().zip(&ix.s1_conf))
+                .map(|(v, c)| v + if c.is_finite() { *c } else { 0.0 })
+                .filter(|v| v.is_finite())
+                .fold(1.0f64, f64::max)
+                * 1.05;
+            let lo = ix
+                .s1
+                .iter()
+                .zip(&ix.s1_conf)
+                .map(|(v, c)| v - if c.is_finite() { *c } else { 0.0 })
+                .filter(|v| v.is_finite())
+                .fold(0.0f64, f64::min)
+                * 1.05;
+            let mut chart = ChartBuilder::on(area)
+                .caption(
+                    format!("{} [{}]", SUMMARIES[k], SUMMARY_UNITS[k]),
+                    (FONT, 18),
+                )
+                .margin(10)
+                .x_label_area_size(40)
+                .y_label_area_size(50)
+                .build_cartesian_2d(0.0..p as f64, lo..hi)
+                .map_err(|e| draw_err(path, e))?;
+            let names = r.params.clone();
+            chart
+                .configure_mesh()
+                .disable_x_mesh()
+                .x_labels(p.max(1))
+                .x_label_formatter(&|x: &f64| {
+                    let j = x.floor() as usize;
+                    if (x - j as f64 - 0.5).abs() < 0.26 && j < names.len() {
+                        names[j].clone()
+                    } else {
+                        String::new()
+                    }
+                })
+                .label_style((FONT, 13))
+                .draw()
+                .map_err(|e| draw_err(path, e))?;
+            for j in 0..p {
+                let x = j as f64;
+                let c = colour(j);
+                for (v, e, x0, style) in [
+                    (ix.s1[j], ix.s1_conf[j], x + 0.12, c.filled()),
+                    (ix.st[j], ix.st_conf[j], x + 0.52, c.mix(0.4).filled()),
+                ] {
+                    if !v.is_finite() {
+                        continue;
+                    }
+                    chart
+                        .draw_series(std::iter::once(Rectangle::new(
+                            [(x0, 0.0), (x0 + 0.36, v)],
+                            style,
+                        )))
+                        .map_err(|e| draw_err(path, e))?;
+                    if e.is_finite() {
+                        let xm = x0 + 0.18;
+                        chart
+                            .draw_series(std::iter::once(PathElement::new(
+                                vec![(xm, v - e), (xm, v + e)],
+                                BLACK.stroke_width(2),
+                            )))
+                            .map_err(|e| draw_err(path, e))?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    })
+}
+
+/// Writes the time-resolved Sobol' figure of one channel: its band (mean ±
+/// sd and the outer quantiles) above, and below the first-order indices
+/// stacked as bands (their sum is the additive share of the variance) with
+/// each total index as a line.
+pub fn sobol_time_png(path: &Path, r: &Report, c: &Series, acc: &Accum) -> Result<()> {
+    let Some(so) = &r.sobol else {
+        return Ok(());
+    };
+    let Some(ci) = r.channels.iter().position(|s| s.name == c.name) else {
+        return Ok(());
+    };
+    let ix = &so.channels[ci];
+    let t = &r.times;
+    let p = r.params.len();
+    let nq = r.levels.len();
+    let unit = crate::results::EngineId::from_id(&acc.model)
+        .and_then(|m| m.channel_unit(&c.name))
+        .unwrap_or("");
+    let (x0, x1) = padded_range(t.iter());
+    write_png(path, (1000, 900), |root| {
+        let (upper, lower) = root.split_vertically(400);
+        let (qlo, qhi) = (&c.quantiles[0], &c.quantiles[nq - 1]);
+        let (y0, y1) = padded_range(qlo.iter().chain(qhi.iter()));
+        let title = format!(
+            "{}: {} over {} muscles ({} base samples)",
+            acc.model,
+            c.name,
+            acc.n_done(),
+            so.groups_used
+        );
+        let y_desc = format!("{} [{unit}]", c.name);
+        let mut chart = ChartBuilder::on(&upper)
+            .caption(title, (FONT, 20))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| draw_err(path, e))?;
+        chart
+            .configure_mesh()
+            .x_desc("time [s]")
+            .y_desc(y_desc)
+            .label_style((FONT, 14))
+            .draw()
+            .map_err(|e| draw_err(path, e))?;
+        let band = |a: &[f64], b: &[f64]| -> Vec<(f64, f64)> {
+            let fwd = t.iter().zip(a).map(|(x, y)| (*x, *y));
+            let back = t.iter().zip(b).rev().map(|(x, y)| (*x, *y));
+            fwd.chain(back).filter(|p| p.1.is_finite()).collect()
+        };
+        let lo: Vec<f64> = c.mean.iter().zip(&c.sd).map(|(m, s)| m - s).collect();
+        let hi: Vec<f64> = c.mean.iter().zip(&c.sd).map(|(m, s)| m + s).collect();
+        let (qc, sc) = (colour(0), colour(1));
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                band(qlo, qhi),
+                qc.mix(0.25).filled(),
+            )))
+            .map_err(|e| draw_err(path, e))?
+            .label(format!(
+                "{:.0}–{:.0} % quantiles",
+                r.levels[0] * 100.0,
+                r.levels[nq - 1] * 100.0
+            ))
+            .legend(move |(x, y)| {
+                Rectangle::new([(x, y - 6), (x + 20, y + 6)], qc.mix(0.25).filled())
+            });
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                band(&lo, &hi),
+                sc.mix(0.35).filled(),
+            )))
+            .map_err(|e| draw_err(path, e))?
+            .label("mean ± sd")
+            .legend(move |(x, y)| {
+                Rectangle::new([(x, y - 6), (x + 20, y + 6)], sc.mix(0.35).filled())
+            });
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 0.85, path)?;
+
+        let mut chart = ChartBuilder::on(&lower)
+            .caption(
+                "Sobol' indices over time: S1 stacked (bands), ST (lines)",
+                (FONT, 18),
+            )
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x0..x1, 0.0..1.05)
+            .map_err(|e| draw_err(path, e))?;
+        chart
+            .configure_mesh()
+            .x_desc("time [s]")
+            .y_desc("share of the variance [1]")
+            .label_style((FONT, 14))
+            .draw()
+            .map_err(|e| draw_err(path, e))?;
+        // stacked first-order bands: negative estimates count as 0, a time
+        // whose output does not vary (NaN) as 0
+        let mut base = vec![0.0f64; t.len()];
+        for j in 0..p {
+            let top: Vec<f64> = base
+                .iter()
+                .zip(ix)
+                .map(|(b, x)| {
+                    let v = x.s1[j];
+                    b + if v.is_finite() { v.max(0.0) } else { 0.0 }
+                })
+                .collect();
+            let col = colour(j);
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    band(&base, &top),
+                    col.mix(0.45).filled(),
+                )))
+                .map_err(|e| draw_err(path, e))?
+                .label(format!("S1 {}", r.params[j]))
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 6), (x + 20, y + 6)], col.mix(0.45).filled())
+                });
+            base = top;
+        }
+        for j in 0..p {
+            let col = colour(j);
+            let pts: Vec<(f64, f64)> = t
+                .iter()
+                .zip(ix)
+                .map(|(x, s)| (*x, s.st[j]))
+                .filter(|p| p.1.is_finite())
+                .collect();
+            chart
+                .draw_series(LineSeries::new(pts, col.stroke_width(2)))
+                .map_err(|e| draw_err(path, e))?
+                .label(format!("ST {}", r.params[j]))
+                .legend(line_key(col.stroke_width(2)));
+        }
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 0.85, path)
+    })
+}

@@ -41,6 +41,7 @@
 pub mod dist;
 pub(crate) mod figures;
 pub mod report;
+pub mod saltelli;
 pub mod sample;
 pub mod sensitivity;
 pub mod shard;
@@ -97,6 +98,16 @@ struct RawMc {
     subsample: Option<usize>,
     pilot: Option<usize>,
     correlation: Option<RawCorr>,
+    sobol: Option<RawSobol>,
+}
+
+/// The `[montecarlo.sobol]` table.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSobol {
+    second_order: Option<bool>,
+    bootstrap: Option<usize>,
+    confidence: Option<f64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -127,6 +138,10 @@ pub struct Settings {
     pub subsample: usize,
     /// Pilot size (histogram ranges).
     pub pilot: usize,
+    /// Sobol' indices (`[montecarlo.sobol]`): `samples` is then the number
+    /// of muscles, `N·(d + 2)` (or `N·(2d + 2)`), of the `base` samples N.
+    #[serde(default)]
+    pub sobol: Option<saltelli::SobolSettings>,
 }
 
 /// The nominal muscle of a study and its protocol, for either engine.
@@ -275,6 +290,7 @@ impl Study {
 
         // settings
         let design = match raw.sampling.as_deref() {
+            None if raw.sobol.is_some() => Design::Sobol,
             None | Some("random") => Design::Random,
             Some("latin-hypercube") | Some("lhs") => Design::LatinHypercube,
             Some("sobol") => Design::Sobol,
@@ -340,6 +356,7 @@ impl Study {
             chunk: raw.chunk,
             subsample: raw.subsample.unwrap_or(100_000),
             pilot: raw.pilot.unwrap_or(1000).max(1),
+            sobol: None,
         };
 
         // distributions
@@ -389,7 +406,61 @@ impl Study {
                 Some(Copula { dims: idx, chol })
             }
         };
-        if design == Design::Sobol && dims.len() > sobol::MAX_DIMS {
+        let mut settings = settings;
+        let mut saltelli = None;
+        if let Some(rs) = &raw.sobol {
+            let d = dims.len();
+            let why = if d == 0 {
+                Some("needs at least one uncertain parameter in [distributions]".to_string())
+            } else if policy == Policy::Resample {
+                Some("cannot use `invalid = \"resample\"`: a redrawn muscle would leave its Saltelli group (use \"truncate\", or \"flag\", which leaves the whole group out)".to_string())
+            } else if copula.is_some() {
+                Some("needs independent parameters: Sobol' indices of correlated inputs are not defined by this design (remove montecarlo.correlation)".to_string())
+            } else if design == Design::Sobol && 2 * d > sobol::MAX_DIMS {
+                Some(format!(
+                    "Saltelli's design takes 2 x {d} = {} Sobol' dimensions, more than the {} there are direction numbers for: use sampling = \"latin-hypercube\", or fix some parameters",
+                    2 * d,
+                    sobol::MAX_DIMS
+                ))
+            } else {
+                None
+            };
+            if let Some(why) = why {
+                return Err(Error::setting("montecarlo.sobol", why));
+            }
+            let confidence = rs.confidence.unwrap_or(0.95);
+            if !(confidence > 0.0 && confidence < 1.0) {
+                return Err(Error::setting(
+                    "montecarlo.sobol.confidence",
+                    format!("give a level strictly between 0 and 1, got {confidence}"),
+                ));
+            }
+            let bootstrap = rs.bootstrap.unwrap_or(200);
+            if bootstrap == 1 || bootstrap > 100_000 {
+                return Err(Error::setting(
+                    "montecarlo.sobol.bootstrap",
+                    format!("give 0 (no intervals) or 2 ..= 100000 resamples, got {bootstrap}"),
+                ));
+            }
+            let second_order = rs.second_order.unwrap_or(false);
+            let sl = sample::Saltelli {
+                d,
+                second_order,
+                base: settings.samples,
+            };
+            settings.sobol = Some(saltelli::SobolSettings {
+                base: settings.samples,
+                second_order,
+                bootstrap,
+                confidence,
+            });
+            settings.samples = settings
+                .samples
+                .checked_mul(sl.group() as u64)
+                .unwrap_or(u64::MAX);
+            saltelli = Some(sl);
+        }
+        if design == Design::Sobol && raw.sobol.is_none() && dims.len() > sobol::MAX_DIMS {
             return Err(Error::setting(
                 "montecarlo.sampling",
                 format!(
@@ -409,6 +480,7 @@ impl Study {
             n_total: settings.samples.max(1),
             design,
             policy,
+            saltelli,
         };
         let mut s = Study {
             nominal,
@@ -426,6 +498,9 @@ impl Study {
     pub fn refresh(&mut self) {
         self.sampler.seed = self.settings.seed;
         self.sampler.n_total = self.settings.samples.max(1);
+        if let (Some(sl), Some(so)) = (&mut self.sampler.saltelli, &self.settings.sobol) {
+            sl.base = so.base.max(1);
+        }
         let (model, length_relative, protocol) = match &self.nominal {
             Nominal::Muscle {
                 base,
@@ -460,6 +535,7 @@ impl Study {
             ("montecarlo.bins", format!("{}", st.bins)),
             ("montecarlo.subsample", format!("{}", st.subsample)),
             ("montecarlo.pilot", format!("{}", st.pilot)),
+            ("montecarlo.sobol", format!("{:?}", st.sobol)),
         ];
         let text: Vec<&str> = parts.iter().map(|(_, t)| t.as_str()).collect();
         self.fingerprint = text_hash(&text.join("|"));
@@ -469,9 +545,14 @@ impl Study {
             .collect();
     }
 
-    /// Sets N (and refreshes).
+    /// Sets N (and refreshes): in a Sobol' study the base samples, so the
+    /// study runs `N·(d + 2)` (or `N·(2d + 2)`) muscles.
     pub fn with_samples(mut self, n: u64) -> Self {
         self.settings.samples = n;
+        if let (Some(so), Some(sl)) = (&mut self.settings.sobol, &self.sampler.saltelli) {
+            so.base = n;
+            self.settings.samples = n.checked_mul(sl.group() as u64).unwrap_or(u64::MAX);
+        }
         self.refresh();
         self
     }
@@ -485,6 +566,20 @@ impl Study {
     /// The model (a muscle model or the chain).
     pub fn model(&self) -> EngineId {
         self.nominal.model()
+    }
+
+    /// Muscles per base sample: the Saltelli group size in a Sobol' study,
+    /// else 1. Shards and chunks split the muscles at its multiples.
+    pub fn group(&self) -> u64 {
+        self.sampler.saltelli.map_or(1, |s| s.group() as u64)
+    }
+
+    /// Index range of shard `k` of `n`: [`shard::shard_range`] over the
+    /// base samples, in muscles.
+    pub fn shard_range(&self, k: u64, n: u64) -> (u64, u64) {
+        let g = self.group();
+        let (lo, hi) = shard::shard_range(k, n, self.settings.samples / g);
+        (lo * g, hi * g)
     }
 
     /// Checks the settings that the file may leave to the command line.
@@ -670,6 +765,8 @@ pub struct Accum {
     pub redraws: u64,
     /// Order-independent checksum of every sample drawn ([`sample::checksum`]).
     pub checksum: u64,
+    /// The Sobol' sums of a `[montecarlo.sobol]` study.
+    pub sobol: Option<saltelli::Sums>,
 }
 
 impl Accum {
@@ -720,6 +817,7 @@ impl Accum {
             n_diverged: 0,
             redraws: 0,
             checksum: 0,
+            sobol: None,
         }
     }
 
@@ -800,6 +898,18 @@ impl Accum {
         if last.is_some_and(|l| l > lo) {
             // a resumed gap before indices already kept: keep the order
             self.sub.sort_by_key(|(i, _)| *i);
+        }
+        if let Some(so) = &mut self.sobol {
+            let nrec = self.times.len();
+            let traj = trajectories.map(|t| &t.data);
+            so.add(lo, &ok, &|q, k| {
+                if q < sums.len() {
+                    sums[q][k]
+                } else {
+                    let (c, r) = ((q - sums.len()) / nrec, (q - sums.len()) % nrec);
+                    traj.map_or(f64::NAN, |d| d[c][r * m + k])
+                }
+            });
         }
         if let Some(t) = trajectories {
             let nrec = t.times.len();
@@ -883,6 +993,13 @@ impl Accum {
                 format!("{:?}", b.design),
             );
         }
+        if a.sobol != b.sobol {
+            return pair(
+                "montecarlo.sobol",
+                format!("{:?}", a.sobol),
+                format!("{:?}", b.sobol),
+            );
+        }
         if a.policy != b.policy {
             return pair(
                 "montecarlo.invalid",
@@ -951,6 +1068,16 @@ impl Accum {
         }
         for d in 0..self.param_moments.len() {
             self.param_moments[d].merge(&o.param_moments[d]);
+        }
+        match (&mut self.sobol, &o.sobol) {
+            (Some(a), Some(b)) => a.merge(b)?,
+            (None, None) => {}
+            _ => {
+                return Err(Error::setting(
+                    "merge",
+                    "one state has Sobol' sums and the other not (another study)",
+                ))
+            }
         }
         self.co.merge(&o.co);
         // both are sorted by index: a linear merge
@@ -1236,6 +1363,18 @@ fn run_from(
             format!("index range [{lo}, {hi}) is not inside [0, {n})"),
         ));
     }
+    let group = study.group();
+    if lo % group != 0 || hi % group != 0 {
+        return Err(Error::setting(
+            "shard",
+            format!(
+                "index range [{lo}, {hi}) splits a Saltelli group of {group} muscles: \
+                 a Sobol' study's ranges start and end at multiples of {group} (Study::shard_range)"
+            ),
+        ));
+    }
+    // a Sobol' study needs every muscle's trajectories on the host
+    let sobol = study.settings.sobol.is_some();
     // pilot: histogram edges and shifts
     let np = (study.settings.pilot as u64).min(n) as usize;
     let (pcols, _) = study.sampler.block(0, np as u64);
@@ -1290,6 +1429,33 @@ fn run_from(
             [a as f32, (bins as f64 / (b - a)) as f32]
         })
         .collect();
+    if let Some(so) = &study.settings.sobol {
+        let mut shift: Vec<f64> = summary_columns(sm)
+            .iter()
+            .map(|v| {
+                let m = range_of(v).0;
+                if m.n > 0 {
+                    m.mean
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        if let Some(t) = &pres.trajectories {
+            for c in 0..t.channels.len() {
+                for r in 0..t.times.len() {
+                    let m = range_of(&t.data[c][r * np..(r + 1) * np]).0;
+                    shift.push(if m.n > 0 { m.mean } else { 0.0 });
+                }
+            }
+        }
+        acc.sobol = Some(saltelli::Sums::new(
+            study.param_names.len(),
+            so.second_order,
+            study.settings.seed,
+            shift,
+        ));
+    }
     acc.span = (lo, hi);
     let todo = match prev {
         Some(p) => {
@@ -1334,7 +1500,10 @@ fn run_from(
     let fixed = match (&*engine, &study.nominal, study.settings.chunk) {
         (Engine::Gpu(g), Nominal::Muscle { .. }, c) => {
             let (ppop, pproto) = study.chunk(&pcols, np)?;
-            let cap = g.max_chunk(&ppop, &pproto)?;
+            let mut cap = g.max_chunk(&ppop, &pproto)?;
+            if sobol {
+                cap = cap.min(host_chunk(times.len() * nch));
+            }
             c.map(|c| c.min(cap)).ok_or(cap)
         }
         (_, _, Some(c)) => Ok(c),
@@ -1350,11 +1519,13 @@ fn run_from(
             if opts.stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
                 break 'ranges;
             }
-            let end = (at + chunk as u64).min(rhi);
+            let step = (chunk as u64 / group).max(1) * group;
+            let end = (at + step).min(rhi);
             let m = (end - at) as usize;
             let t0 = std::time::Instant::now();
             let (cols, redraws) = study.sampler.block(at, end);
-            let b = run_block(study, engine, &cols, m, Some((&shifts, &gpu_edges, bins)))?;
+            let device = (!sobol).then_some((&shifts[..], &gpu_edges[..], bins));
+            let b = run_block(study, engine, &cols, m, device)?;
             acc.add_block(
                 at,
                 &cols,

@@ -17,6 +17,19 @@
 //! | `param_nominal`, `param_mean`, `param_sd` | `(P,)` | sampled parameters (order of `sensitivity.csv`) |
 //! | `src`, `spearman` | `(S, P)` | sensitivities |
 //! | `counts` | `(5,)` int64 | N done, ok, invalid, diverged, redraws |
+//! | `subsample_index` | `(K,)` int64 | the muscles kept for the Spearman ranks (all of them when `subsample` ≥ N) |
+//! | `subsample` | `(K, P + S)` | their sampled parameters, then their summaries |
+//!
+//! A Sobol' study (`[montecarlo.sobol]`, see [`super::saltelli`]) adds, with
+//! `X` each of `S1`, `S1_conf`, `ST`, `ST_conf` (the `_conf` arrays are the
+//! half-widths of the intervals; NaN where an output does not vary):
+//!
+//! | array | shape | meaning |
+//! |---|---|---|
+//! | `sobol_X` | `(S, P)` | indices of each summary |
+//! | `<channel>_sobol_X` | `(R, P)` | time-resolved indices of each recorded channel |
+//! | `sobol_S2`, `sobol_S2_conf` | `(S, P, P)` | second-order indices (option; `[s, i, j]` for `i < j`, NaN elsewhere) |
+//! | `sobol_groups` | `(3,)` int64 | base samples N, run, and used (whole valid groups) |
 
 use super::sensitivity;
 use super::{Accum, SUMMARIES, SUMMARY_UNITS};
@@ -68,6 +81,8 @@ pub struct Report {
     pub src: Vec<Vec<f64>>,
     /// `spearman[s][p]`.
     pub spearman: Vec<Vec<f64>>,
+    /// Sobol' indices (a `[montecarlo.sobol]` study).
+    pub sobol: Option<super::saltelli::SobolReport>,
 }
 
 fn series(
@@ -139,7 +154,100 @@ pub fn report(acc: &Accum) -> Report {
         params: acc.params.clone(),
         src,
         spearman,
+        sobol: match (&acc.sobol, &acc.settings.sobol) {
+            (Some(sums), Some(so)) => Some(sums.report(so, acc.channels.len(), acc.times.len())),
+            _ => None,
+        },
     }
+}
+
+/// The Sobol' ranking: per summary, parameters by decreasing total index.
+pub fn sobol_table(r: &Report) -> Option<String> {
+    let so = r.sobol.as_ref()?;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Sobol' indices ({} base samples, {} in the estimators; {:.0} % intervals from {} bootstrap resamples):",
+        so.base,
+        so.groups_used,
+        so.confidence * 100.0,
+        so.bootstrap
+    );
+    for (k, name) in SUMMARIES.iter().enumerate() {
+        let ix = &so.summaries[k];
+        let _ = writeln!(
+            s,
+            "  {name:<13} {:<14} {:>18} {:>18}",
+            "parameter", "S1", "ST"
+        );
+        for &j in &sobol_order(ix) {
+            let _ = writeln!(
+                s,
+                "  {:<13} {:<14} {:>8.4} ± {:<7.4} {:>8.4} ± {:<7.4}",
+                "", r.params[j], ix.s1[j], ix.s1_conf[j], ix.st[j], ix.st_conf[j]
+            );
+        }
+    }
+    Some(s)
+}
+
+/// Parameters by decreasing total index (NaN last), ties by order.
+fn sobol_order(ix: &super::saltelli::Indices) -> Vec<usize> {
+    let key = |v: f64| if v.is_nan() { f64::NEG_INFINITY } else { v };
+    let mut order: Vec<usize> = (0..ix.st.len()).collect();
+    order.sort_by(|&a, &b| key(ix.st[b]).total_cmp(&key(ix.st[a])).then(a.cmp(&b)));
+    order
+}
+
+/// Writes `sobol.csv`: `summary,parameter,S1,S1_conf,ST,ST_conf,rank_ST`
+/// (and `sobol_s2.csv`: `summary,parameter_i,parameter_j,S2,S2_conf` with
+/// second-order indices). The `_conf` columns are half-widths.
+pub fn write_sobol_csv(dir: &Path, r: &Report) -> Result<Vec<PathBuf>> {
+    let Some(so) = &r.sobol else {
+        return Ok(vec![]);
+    };
+    let mut s = String::from("summary,parameter,S1,S1_conf,ST,ST_conf,rank_ST\n");
+    let mut s2 = String::from("summary,parameter_i,parameter_j,S2,S2_conf\n");
+    let p = r.params.len();
+    for (k, name) in SUMMARIES.iter().enumerate() {
+        let ix = &so.summaries[k];
+        let order = sobol_order(ix);
+        for (j, pn) in r.params.iter().enumerate() {
+            let rank = order.iter().position(|&o| o == j).unwrap_or(0) + 1;
+            let _ = writeln!(
+                s,
+                "{name},{pn},{},{},{},{},{rank}",
+                csv_num(ix.s1[j]),
+                csv_num(ix.s1_conf[j]),
+                csv_num(ix.st[j]),
+                csv_num(ix.st_conf[j])
+            );
+        }
+        for i in 0..p {
+            for j in i + 1..p {
+                if let Some(v) = ix.s2.get(super::saltelli::pair_index(i, j, p)) {
+                    let c = ix.s2_conf[super::saltelli::pair_index(i, j, p)];
+                    let _ = writeln!(
+                        s2,
+                        "{name},{},{},{},{}",
+                        r.params[i],
+                        r.params[j],
+                        csv_num(*v),
+                        csv_num(c)
+                    );
+                }
+            }
+        }
+    }
+    let f = dir.join("sobol.csv");
+    crate::atomic::write_bytes(&f, s.as_bytes())?;
+    let mut files = vec![f];
+    if so.second_order {
+        let f = dir.join("sobol_s2.csv");
+        crate::atomic::write_bytes(&f, s2.as_bytes())?;
+        files.push(f);
+    }
+    Ok(files)
 }
 
 /// The sensitivity table: per summary, parameters by decreasing |SRC|.
@@ -303,6 +411,71 @@ pub fn write_npz(path: &Path, acc: &Accum, r: &Report) -> Result<()> {
         .map(|v| v as i64),
     )
     .map_err(&e)?;
+    let width = np as usize + SUMMARIES.len();
+    crate::output::npz_put(
+        &mut z,
+        "subsample_index",
+        &[acc.sub.len() as u64],
+        acc.sub.iter().map(|(i, _)| *i as i64),
+    )
+    .map_err(&e)?;
+    crate::output::npz_put(
+        &mut z,
+        "subsample",
+        &[acc.sub.len() as u64, width as u64],
+        acc.sub.iter().flat_map(|(_, v)| v.iter().copied()),
+    )
+    .map_err(&e)?;
+    if let Some(so) = &r.sobol {
+        type Pick = fn(&super::saltelli::Indices) -> &Vec<f64>;
+        let picks: [(&str, Pick); 4] = [
+            ("S1", |x| &x.s1),
+            ("S1_conf", |x| &x.s1_conf),
+            ("ST", |x| &x.st),
+            ("ST_conf", |x| &x.st_conf),
+        ];
+        for (k, pick) in picks {
+            crate::output::npz_put(
+                &mut z,
+                &format!("sobol_{k}"),
+                &[ns, np],
+                so.summaries.iter().flat_map(|x| pick(x).iter().copied()),
+            )
+            .map_err(&e)?;
+            for (c, ch) in r.channels.iter().enumerate() {
+                crate::output::npz_put(
+                    &mut z,
+                    &format!("{}_sobol_{k}", ch.name),
+                    &[nr, np],
+                    so.channels[c].iter().flat_map(|x| pick(x).iter().copied()),
+                )
+                .map_err(&e)?;
+            }
+        }
+        if so.second_order {
+            let p = np as usize;
+            for (k, conf) in [("S2", false), ("S2_conf", true)] {
+                let mut v = vec![f64::NAN; SUMMARIES.len() * p * p];
+                for (s, x) in so.summaries.iter().enumerate() {
+                    for i in 0..p {
+                        for j in i + 1..p {
+                            let q = super::saltelli::pair_index(i, j, p);
+                            v[(s * p + i) * p + j] = if conf { x.s2_conf[q] } else { x.s2[q] };
+                        }
+                    }
+                }
+                crate::output::npz_put(&mut z, &format!("sobol_{k}"), &[ns, np, np], v)
+                    .map_err(&e)?;
+            }
+        }
+        crate::output::npz_put(
+            &mut z,
+            "sobol_groups",
+            &[3],
+            [so.base, so.groups, so.groups_used].map(|v| v as i64),
+        )
+        .map_err(&e)?;
+    }
     let mut w = z.zip_writer().finish().map_err(|x| Error::Io {
         path: path.display().to_string(),
         source: x.into(),
@@ -395,6 +568,7 @@ pub fn write_all(dir: &Path, acc: &Accum) -> Result<(Report, Vec<PathBuf>)> {
     let f = dir.join("sensitivity.csv");
     write_sensitivity_csv(&f, &r)?;
     files.push(f);
+    files.extend(write_sobol_csv(dir, &r)?);
     let f = dir.join(super::shard::STATE_FILE);
     super::shard::save_state(&f, acc)?;
     files.push(f);
@@ -407,6 +581,16 @@ pub fn write_all(dir: &Path, acc: &Accum) -> Result<(Report, Vec<PathBuf>)> {
         let f = dir.join("tornado.png");
         super::figures::tornado_png(&f, &r)?;
         files.push(f);
+    }
+    if r.sobol.is_some() {
+        let f = dir.join("sobol.png");
+        super::figures::sobol_png(&f, &r)?;
+        files.push(f);
+        for c in &r.channels {
+            let f = dir.join(format!("sobol_{}.png", c.name));
+            super::figures::sobol_time_png(&f, &r, c, acc)?;
+            files.push(f);
+        }
     }
     Ok((r, files))
 }

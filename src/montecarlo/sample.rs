@@ -196,6 +196,72 @@ pub struct Sampler {
     pub design: Design,
     /// Invalid-draw policy.
     pub policy: Policy,
+    /// Saltelli's layout (a `[montecarlo.sobol]` study), else `None`.
+    pub saltelli: Option<Saltelli>,
+}
+
+/// Saltelli's design for `d` uncertain parameters: base sample `j` (of
+/// `base`) is a pair of points `A_j`, `B_j` (the first and the last `d`
+/// coordinates of a `2d`-dimensional draw under the study's design), and it
+/// is run as one *group* of consecutive muscles `j·g … j·g + g − 1`, in
+/// SALib's order: `A_j`, `A_B^(1)_j … A_B^(d)_j` (`A_j` with coordinate `i`
+/// taken from `B_j`), with second-order indices `B_A^(1)_j … B_A^(d)_j`
+/// (`B_j` with coordinate `i` taken from `A_j`), then `B_j`. So
+/// `g = d + 2`, or `2d + 2` with second-order indices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Saltelli {
+    /// Uncertain parameters.
+    pub d: usize,
+    /// Whether the groups carry `B_A^(i)` (second-order indices).
+    pub second_order: bool,
+    /// Base samples N.
+    pub base: u64,
+}
+
+/// Which matrix a muscle of a Saltelli group comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// `A`.
+    A,
+    /// `A_B^(i)`: `A` with coordinate `i` from `B`.
+    AB(usize),
+    /// `B_A^(i)`: `B` with coordinate `i` from `A`.
+    BA(usize),
+    /// `B`.
+    B,
+}
+
+impl Saltelli {
+    /// Muscles per base sample.
+    pub fn group(&self) -> usize {
+        if self.second_order {
+            2 * self.d + 2
+        } else {
+            self.d + 2
+        }
+    }
+    /// The role of position `k` (< [`Saltelli::group`]) in a group.
+    pub fn role(&self, k: usize) -> Role {
+        let d = self.d;
+        match k {
+            0 => Role::A,
+            k if k <= d => Role::AB(k - 1),
+            k if self.second_order && k <= 2 * d => Role::BA(k - d - 1),
+            _ => Role::B,
+        }
+    }
+    /// A group member's coordinates from the base draw `u` (`A = u[..d]`,
+    /// `B = u[d..]`).
+    pub fn compose(&self, u: &[f64], role: Role) -> Vec<f64> {
+        let d = self.d;
+        let (a, b) = (&u[..d], &u[d..2 * d]);
+        match role {
+            Role::A => a.to_vec(),
+            Role::B => b.to_vec(),
+            Role::AB(i) => (0..d).map(|k| if k == i { b[k] } else { a[k] }).collect(),
+            Role::BA(i) => (0..d).map(|k| if k == i { a[k] } else { b[k] }).collect(),
+        }
+    }
 }
 
 /// One muscle's draw.
@@ -208,23 +274,43 @@ pub struct Draw {
 }
 
 impl Sampler {
-    /// Uniforms of muscle `i`'s first draw (Latin hypercube or random), and its stream.
+    /// Coordinate `dim` of point `idx` of `n` under the design, from the
+    /// point's own uniform `v`.
+    fn design_u(&self, dim: usize, idx: u64, n: u64, v: f64) -> f64 {
+        match self.design {
+            Design::Random => v,
+            Design::LatinHypercube => {
+                let key = splitmix64(self.seed ^ splitmix64(dim as u64 + 1));
+                (permute(idx, n, key) as f64 + v) / n as f64
+            }
+            Design::Sobol => {
+                let h = splitmix64(self.seed ^ splitmix64(0x50b0_1000 + dim as u64));
+                super::sobol::uniform((h >> 32) as u32, idx, dim)
+            }
+        }
+    }
+    /// Uniforms of muscle `i`'s first draw, and its stream. In a Saltelli
+    /// study, muscle `i` is a member of base sample `i / g`'s group: the
+    /// base draw has `2d` coordinates (stream `i / g`, point `i / g` of the
+    /// `base` points), composed by the member's [`Role`].
     fn first_uniforms(&self, i: u64) -> (Vec<f64>, ChaCha8Rng) {
+        if let Some(sl) = &self.saltelli {
+            let g = sl.group() as u64;
+            let (j, k) = (i / g, (i % g) as usize);
+            let mut r = muscle_rng(self.seed, j);
+            let u: Vec<f64> = (0..2 * sl.d)
+                .map(|dim| {
+                    let v = uniform(&mut r);
+                    self.design_u(dim, j, sl.base, v)
+                })
+                .collect();
+            return (sl.compose(&u, sl.role(k)), r);
+        }
         let mut r = muscle_rng(self.seed, i);
         let us = (0..self.dims.len())
             .map(|d| {
                 let v = uniform(&mut r);
-                match self.design {
-                    Design::Random => v,
-                    Design::LatinHypercube => {
-                        let key = splitmix64(self.seed ^ splitmix64(d as u64 + 1));
-                        (permute(i, self.n_total, key) as f64 + v) / self.n_total as f64
-                    }
-                    Design::Sobol => {
-                        let h = splitmix64(self.seed ^ splitmix64(0x50b0_1000 + d as u64));
-                        super::sobol::uniform((h >> 32) as u32, i, d)
-                    }
-                }
+                self.design_u(d, i, self.n_total, v)
             })
             .collect();
         (us, r)

@@ -26,8 +26,9 @@ use crate::error::{Error, Result};
 
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"HILLMCST";
-/// Format version written (and the only one read).
-pub const VERSION: u32 = 1;
+/// Format version written. Version 2 added the Sobol' settings and sums
+/// at the end of the payload; version 1 states (no Sobol' part) still read.
+pub const VERSION: u32 = 2;
 
 /// FNV-1a 64-bit hash of `bytes`.
 pub fn fnv1a(bytes: &[u8]) -> u64 {
@@ -279,10 +280,26 @@ fn encode_payload(a: &Accum) -> Vec<u8> {
     w.var(a.n_diverged);
     w.var(a.redraws);
     w.u(a.checksum);
+    // version 2: the Sobol' part
+    match (&s.sobol, &a.sobol) {
+        (Some(so), Some(sums)) => {
+            w.var(1);
+            w.var(so.base);
+            w.var(so.second_order as u64);
+            w.var(so.bootstrap as u64);
+            w.f(so.confidence);
+            w.var(sums.d as u64);
+            w.u(sums.seed);
+            w.fs(&sums.shift);
+            w.var(sums.groups);
+            w.fs(&sums.sums);
+        }
+        _ => w.var(0),
+    }
     w.0
 }
 
-fn decode_payload(b: &[u8]) -> Result<Accum> {
+fn decode_payload(b: &[u8], version: u32) -> Result<Accum> {
     let mut r = R { b, at: 0 };
     let fingerprint = r.u()?;
     let samples = r.var()?;
@@ -355,7 +372,7 @@ fn decode_payload(b: &[u8]) -> Result<Accum> {
         ranges.push((lo, r.var()?));
     }
     let span = (r.var()?, r.var()?);
-    let a = Accum {
+    let mut a = Accum {
         fingerprint,
         identity,
         settings: Settings {
@@ -368,6 +385,7 @@ fn decode_payload(b: &[u8]) -> Result<Accum> {
             chunk,
             subsample,
             pilot,
+            sobol: None,
         },
         model,
         backend,
@@ -389,7 +407,45 @@ fn decode_payload(b: &[u8]) -> Result<Accum> {
         n_diverged: r.var()?,
         redraws: r.var()?,
         checksum: r.u()?,
+        sobol: None,
     };
+    if version >= 2 && r.var()? == 1 {
+        let base = r.var()?;
+        let second_order = r.var()? == 1;
+        let bootstrap = r.var()? as usize;
+        let confidence = r.f()?;
+        let d = r.var()? as usize;
+        let seed = r.u()?;
+        let shift = r.fs()?;
+        let groups = r.var()?;
+        let sums = r.fs()?;
+        let width = super::saltelli::width(d.min(1 << 16), second_order);
+        if d != a.params.len()
+            || sums.len() != shift.len() * super::saltelli::BATCHES * width
+            || shift.len() != SUMMARIES.len() + a.channels.len() * a.times.len()
+        {
+            return Err(bad(format!(
+                "field `sobol`: {} sums of {} quantities for {d} parameters",
+                sums.len(),
+                shift.len()
+            )));
+        }
+        a.settings.sobol = Some(super::saltelli::SobolSettings {
+            base,
+            second_order,
+            bootstrap,
+            confidence,
+        });
+        a.sobol = Some(super::saltelli::Sums {
+            d,
+            second_order,
+            width,
+            seed,
+            shift,
+            sums,
+            groups,
+        });
+    }
     if r.at != b.len() {
         return Err(bad(format!("{} bytes after the end", b.len() - r.at)));
     }
@@ -557,7 +613,7 @@ pub fn decode(b: &[u8]) -> Result<Accum> {
         ));
     }
     let version = u32::from_le_bytes([b[8], b[9], b[10], b[11]]);
-    if version != VERSION {
+    if version != VERSION && version != 1 {
         return Err(bad(format!(
             "format version {version}; this hillbatch reads version {VERSION}"
         )));
@@ -581,5 +637,5 @@ pub fn decode(b: &[u8]) -> Result<Accum> {
             "checksum mismatch (stored {want:016x}, content {got:016x}): the file was changed or damaged after it was written"
         )));
     }
-    decode_payload(&b[20..end])
+    decode_payload(&b[20..end], version)
 }

@@ -29,6 +29,7 @@ mod properties;
 mod robust;
 mod session;
 mod shaders;
+mod sobol_indices;
 mod table_drive;
 mod thelen2003;
 mod twins;
