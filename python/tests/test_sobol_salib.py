@@ -78,8 +78,13 @@ def test_indices_equal_salibs_on_the_same_outputs(second_order: bool) -> None:
             assert err <= 1e-10, f"{name} S2: hillbatch {got}, SALib {si['S2'][iu]}"
         # SALib's intervals resample base samples, ours batches of them:
         # the same order of magnitude, not the same numbers
-        ratio = r.sobol.ST_conf[s] / si["ST_conf"]
+        # (a parameter without effect, e.g. L0 on an isometric muscle held
+        # at its own L0, has ST = 0 and intervals of 0 in both)
+        ours, theirs = r.sobol.ST_conf[s], np.asarray(si["ST_conf"])
+        live = theirs > 1e-12
+        ratio = ours[live] / theirs[live]
         assert np.all((ratio > 0.2) & (ratio < 5.0)), f"{name} ST_conf ratio {ratio}"
+        assert np.all(ours[~live] <= 1e-12), f"{name} ST_conf {ours} where SALib's is {theirs}"
     print(f"largest |hillbatch - SALib| over S1, ST{', S2' if second_order else ''}: {worst:.2e}")
 
 
