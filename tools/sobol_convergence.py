@@ -35,7 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def study(design: str, duration: float) -> str:
     text = (ROOT / "examples" / "sobol_w1.toml").read_text()
     # drop [montecarlo.sobol] and its keys: a plain study of the design
-    text = re.sub(r"\[montecarlo\.sobol\][^\[]*", "", text)
+    text = re.sub(r"(?ms)^\[montecarlo\.sobol\]$.*?(?=^\[)", "", text)
     text = text.replace('sampling = "sobol"', f'sampling = "{design}"')
     text = text.replace("duration = 1.0", f"duration = {duration}")
     # no trajectories needed: the peak force is a summary

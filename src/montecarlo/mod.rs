@@ -1430,22 +1430,35 @@ fn run_from(
         })
         .collect();
     if let Some(so) = &study.settings.sobol {
-        let mut shift: Vec<f64> = summary_columns(sm)
-            .iter()
-            .map(|v| {
-                let m = range_of(v).0;
-                if m.n > 0 {
-                    m.mean
-                } else {
-                    0.0
-                }
-            })
-            .collect();
+        // per quantity: the pilot's mean (the shift) and its largest
+        // deviation from it (the grid's scale; a channel's records are
+        // floored at 2^-20 of the channel's largest, the summaries at 2^-40
+        // of their mean, so a record where the pilot barely varies keeps
+        // headroom)
+        let pm = |v: &[f64]| {
+            let m = range_of(v).0;
+            if m.n > 0 {
+                (m.mean, (m.max - m.mean).max(m.mean - m.min))
+            } else {
+                (0.0, 0.0)
+            }
+        };
+        let mut shift = Vec::new();
+        let mut exps = Vec::new();
+        for v in summary_columns(sm) {
+            let (mean, dev) = pm(v);
+            shift.push(mean);
+            exps.push(saltelli::scale_exp(dev, mean.abs() * 2f64.powi(-40)));
+        }
         if let Some(t) = &pres.trajectories {
             for c in 0..t.channels.len() {
-                for r in 0..t.times.len() {
-                    let m = range_of(&t.data[c][r * np..(r + 1) * np]).0;
-                    shift.push(if m.n > 0 { m.mean } else { 0.0 });
+                let rows: Vec<(f64, f64)> = (0..t.times.len())
+                    .map(|r| pm(&t.data[c][r * np..(r + 1) * np]))
+                    .collect();
+                let top = rows.iter().fold(0.0f64, |a, r| a.max(r.1));
+                for (mean, dev) in rows {
+                    shift.push(mean);
+                    exps.push(saltelli::scale_exp(dev, top * 2f64.powi(-20)));
                 }
             }
         }
@@ -1454,6 +1467,7 @@ fn run_from(
             so.second_order,
             study.settings.seed,
             shift,
+            exps,
         ));
     }
     acc.span = (lo, hi);

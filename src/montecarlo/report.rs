@@ -173,6 +173,25 @@ pub fn sobol_table(r: &Report) -> Option<String> {
         so.confidence * 100.0,
         so.bootstrap
     );
+    if !so.overflow.is_empty() {
+        let nrec = r.times.len().max(1);
+        let names: Vec<String> = so
+            .overflow
+            .iter()
+            .take(5)
+            .map(|&q| match q.checked_sub(SUMMARIES.len()) {
+                None => SUMMARIES[q].to_string(),
+                Some(k) => format!("{} at {} s", r.channels[k / nrec].name, r.times[k % nrec]),
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "warning: {} quantities ({}{}) had outputs beyond 32 x the pilot's spread; their Sobol' indices are NaN: raise [montecarlo] pilot",
+            so.overflow.len(),
+            names.join(", "),
+            if so.overflow.len() > 5 { ", ..." } else { "" }
+        );
+    }
     for (k, name) in SUMMARIES.iter().enumerate() {
         let ix = &so.summaries[k];
         let _ = writeln!(

@@ -28,8 +28,17 @@
 //! **Sums.** Each quantity keeps its sums in [`BATCHES`] batches (a base
 //! sample's batch is a keyed hash of its index), from outputs shifted by
 //! the pilot's mean of that quantity (the pilot is the same muscles in every
-//! shard, so shards of one backend share the shifts). Sums add, so shards
-//! merge to one run's indices up to round-off.
+//! shard, so shards of one backend share the shifts). The sums are exact:
+//! each term (an output, or a product of two) is rounded to a fixed-point
+//! grid and added as an `i128`. The grid step is 2^-[`FRAC`] of the
+//! quantity's scale `2^e`, or of `2^(2e)` for products, and `2^e` is at
+//! least 4 × the pilot's largest deviation from its mean. That rounding is
+//! far below the f64 round-off of the terms themselves. Integer sums do
+//! not depend on the order of addition, so chunks, shards and merges give
+//! bit-identical sums, and so bit-identical indices. The headroom is
+//! [`HEADROOM`] bits per term: an output more than 32 × the grid's scale
+//! from the shift does not fit. It is counted in [`Sums::overflow`] and
+//! makes that quantity's indices NaN, and the report names it.
 //!
 //! **Confidence intervals.** A keyed bootstrap over the batches: `R`
 //! resamples of the batches with replacement, the indices of each; the
@@ -50,6 +59,14 @@ use serde::{Deserialize, Serialize};
 
 /// Batches per quantity (the bootstrap's resampling units).
 pub const BATCHES: usize = 64;
+
+/// Fraction bits of the fixed-point terms (relative to the quantity's scale).
+pub const FRAC: i32 = 72;
+
+/// Largest term, in grid steps: 2^HEADROOM. Products of deviations up to 32
+/// × the scale fit, 2^(2·5 + 2 + 72) = 2^84. A sum of up to 2^40 groups of
+/// such terms stays below 2^127.
+pub const HEADROOM: i32 = 86;
 
 /// `[montecarlo.sobol]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -105,25 +122,77 @@ pub struct Sums {
     /// Shift of each quantity (the pilot's mean): the summaries, then
     /// channel `c` record `r` at `4 + c·R + r`.
     pub shift: Vec<f64>,
-    /// `sums[(q·BATCHES + b)·width + slot]`.
-    pub sums: Vec<f64>,
+    /// Scale exponent `e` of each quantity: deviations from the shift are
+    /// kept on a grid of `2^(e − FRAC)`, products on `2^(2e − FRAC)`.
+    pub exps: Vec<i32>,
+    /// `sums[(q·BATCHES + b)·width + slot]`, in grid steps of the slot.
+    pub sums: Vec<i128>,
+    /// Terms of each quantity that did not fit the grid's headroom.
+    pub overflow: Vec<u64>,
     /// Base samples seen (whole groups, valid or not).
     pub groups: u64,
 }
 
+/// The power of the scale a slot's terms carry: 0 for the count, 1 for
+/// sums of outputs, 2 for sums of products.
+fn slot_power(slot: usize, d: usize) -> i32 {
+    match slot {
+        N => 0,
+        SA | SB | SALL => 1,
+        SAA | SBB => 2,
+        k if k < PER_PARAM + 3 * d => match (k - PER_PARAM) % 3 {
+            1 => 1,
+            _ => 2,
+        },
+        k if k == PER_PARAM + 3 * d => 2,
+        k if k <= PER_PARAM + 4 * d => 1,
+        _ => 2,
+    }
+}
+
+/// The scale exponent for a quantity whose pilot deviates from its mean by
+/// at most `dev` (`floor`: the smallest scale to use when the pilot barely
+/// varies): `2^e ≥ 4 · max(dev, floor)`, clamped to ±400.
+pub fn scale_exp(dev: f64, floor: f64) -> i32 {
+    let x = 4.0 * dev.abs().max(floor.abs());
+    if !(x > 0.0) || !x.is_finite() {
+        return 0;
+    }
+    (x.log2().ceil() as i32).clamp(-400, 400)
+}
+
 impl Sums {
-    /// Empty sums for the quantities whose shifts are given.
-    pub fn new(d: usize, second_order: bool, seed: u64, shift: Vec<f64>) -> Sums {
+    /// Empty sums for the quantities whose shifts and scale exponents
+    /// ([`scale_exp`]) are given.
+    pub fn new(d: usize, second_order: bool, seed: u64, shift: Vec<f64>, exps: Vec<i32>) -> Sums {
         let width = width(d, second_order);
+        assert_eq!(shift.len(), exps.len());
         Sums {
             d,
             second_order,
             width,
             seed,
-            sums: vec![0.0; shift.len() * BATCHES * width],
+            sums: vec![0; shift.len() * BATCHES * width],
+            overflow: vec![0; shift.len()],
             shift,
+            exps,
             groups: 0,
         }
+    }
+
+    /// The factor that turns slot `slot`'s f64 terms of quantity `q` into grid steps.
+    fn factors(&self, q: usize) -> Vec<f64> {
+        let e = self.exps[q];
+        (0..self.width)
+            .map(|k| {
+                let p = slot_power(k, self.d);
+                if p == 0 {
+                    1.0
+                } else {
+                    2f64.powi(FRAC - p * e)
+                }
+            })
+            .collect()
     }
 
     /// Quantities.
@@ -150,8 +219,11 @@ impl Sums {
         if self.shift.is_empty() {
             return 0;
         }
+        let q = (0..self.n_quantities())
+            .min_by_key(|&q| self.overflow[q])
+            .unwrap_or(0);
         (0..BATCHES)
-            .map(|b| self.sums[b * self.width + N] as u64)
+            .map(|b| self.sums[(q * BATCHES + b) * self.width + N] as u64)
             .sum()
     }
 
@@ -171,20 +243,49 @@ impl Sums {
             .collect();
         self.groups += groups as u64;
         let (d, second, w) = (self.d, self.second_order, self.width);
+        let factors: Vec<Vec<f64>> = (0..self.n_quantities()).map(|q| self.factors(q)).collect();
         let shift = &self.shift;
+        let lim = 2f64.powi(HEADROOM);
         self.sums
             .par_chunks_mut(BATCHES * w)
+            .zip(self.overflow.par_iter_mut())
             .enumerate()
-            .for_each(|(q, qs)| {
+            .for_each(|(q, (qs, over))| {
                 let c = shift[q];
+                let f = &factors[q];
                 let mut y = vec![0.0; g];
+                let mut t = vec![0.0; w];
                 for &(gi, b) in &valid {
                     for (k, yk) in y.iter_mut().enumerate() {
                         *yk = value(q, gi * g + k) - c;
                     }
-                    add_group(&mut qs[b * w..(b + 1) * w], &y, d, second);
+                    group_terms(&mut t, &y, d, second);
+                    let fits = t.iter().zip(f).all(|(x, k)| (x * k).abs() < lim);
+                    if !fits {
+                        *over += 1;
+                        continue;
+                    }
+                    for ((s, x), k) in qs[b * w..(b + 1) * w].iter_mut().zip(&t).zip(f) {
+                        *s = s.wrapping_add((x * k).round() as i128);
+                    }
                 }
             });
+    }
+
+    /// Quantity `q`'s sums in batches `picks` (with repetition), as f64.
+    fn total(&self, q: usize, picks: impl Iterator<Item = usize>) -> Vec<f64> {
+        let w = self.width;
+        let qs = &self.sums[q * BATCHES * w..(q + 1) * BATCHES * w];
+        let mut tot = vec![0i128; w];
+        for b in picks {
+            for (t, x) in tot.iter_mut().zip(&qs[b * w..(b + 1) * w]) {
+                *t = t.wrapping_add(*x);
+            }
+        }
+        tot.iter()
+            .zip(self.factors(q))
+            .map(|(t, k)| *t as f64 / k)
+            .collect()
     }
 
     /// Adds another run's sums (a disjoint set of base samples).
@@ -203,6 +304,7 @@ impl Sums {
             .iter()
             .zip(&o.shift)
             .any(|(a, b)| a.to_bits() != b.to_bits())
+            || self.exps != o.exps
         {
             return Err(Error::setting(
                 "merge",
@@ -210,6 +312,9 @@ impl Sums {
             ));
         }
         for (a, b) in self.sums.iter_mut().zip(&o.sums) {
+            *a = a.wrapping_add(*b);
+        }
+        for (a, b) in self.overflow.iter_mut().zip(&o.overflow) {
             *a += b;
         }
         self.groups += o.groups;
@@ -219,29 +324,20 @@ impl Sums {
     /// The sums of quantity `q` over all batches, and over the batches
     /// of each bootstrap resample, and the indices of both.
     pub fn indices(&self, q: usize, bootstrap: usize, confidence: f64) -> Indices {
-        let w = self.width;
-        let qs = &self.sums[q * BATCHES * w..(q + 1) * BATCHES * w];
-        let mut tot = vec![0.0; w];
-        for b in 0..BATCHES {
-            for (t, x) in tot.iter_mut().zip(&qs[b * w..(b + 1) * w]) {
-                *t += x;
-            }
+        let tot = self.total(q, 0..BATCHES);
+        let mut est = estimate(&tot, self.d, self.second_order, self.shift[q]);
+        if self.overflow[q] > 0 {
+            est.iter_mut().for_each(|x| *x = f64::NAN);
         }
-        let est = estimate(&tot, self.d, self.second_order, self.shift[q]);
         let z = norm_quantile(0.5 + confidence / 2.0);
         // Welford over the resamples, per index
         let k = est.len();
         let (mut mean, mut m2, mut cnt) = (vec![0.0; k], vec![0.0; k], vec![0u64; k]);
-        let mut s = vec![0.0; w];
         for r in 0..bootstrap as u64 {
-            s.iter_mut().for_each(|x| *x = 0.0);
             let key = splitmix64(self.seed ^ splitmix64(r ^ 0xB007_5700_0000_0000));
-            for pick in 0..BATCHES as u64 {
-                let b = (splitmix64(key ^ pick) % BATCHES as u64) as usize;
-                for (t, x) in s.iter_mut().zip(&qs[b * w..(b + 1) * w]) {
-                    *t += x;
-                }
-            }
+            let picks =
+                (0..BATCHES as u64).map(|pick| (splitmix64(key ^ pick) % BATCHES as u64) as usize);
+            let s = self.total(q, picks);
             for (i, v) in estimate(&s, self.d, self.second_order, self.shift[q])
                 .into_iter()
                 .enumerate()
@@ -300,6 +396,9 @@ pub struct SobolReport {
     pub summaries: Vec<Indices>,
     /// `channels[c][r]`: channel `c` at record `r`.
     pub channels: Vec<Vec<Indices>>,
+    /// Quantities (summary index, else `4 + c·R + r`) with outputs beyond
+    /// the grid's headroom, whose indices are NaN.
+    pub overflow: Vec<usize>,
 }
 
 impl Sums {
@@ -323,6 +422,9 @@ impl Sums {
             confidence: so.confidence,
             summaries,
             channels,
+            overflow: (0..self.n_quantities())
+                .filter(|&q| self.overflow[q] > 0)
+                .collect(),
         }
     }
 }
@@ -346,32 +448,32 @@ pub struct Indices {
     pub n: u64,
 }
 
-/// Adds one group's shifted outputs `y` (SALib's order) to a batch's sums.
-fn add_group(s: &mut [f64], y: &[f64], d: usize, second: bool) {
+/// One group's terms from its shifted outputs `y` (SALib's order), a slot each.
+fn group_terms(s: &mut [f64], y: &[f64], d: usize, second: bool) {
     let (a, b) = (y[0], y[y.len() - 1]);
-    s[N] += 1.0;
-    s[SA] += a;
-    s[SB] += b;
-    s[SAA] += a * a;
-    s[SBB] += b * b;
-    s[SALL] += y.iter().sum::<f64>();
+    s[N] = 1.0;
+    s[SA] = a;
+    s[SB] = b;
+    s[SAA] = a * a;
+    s[SBB] = b * b;
+    s[SALL] = y.iter().sum::<f64>();
     for i in 0..d {
         let ab = y[1 + i];
         let diff = ab - a;
         let at = PER_PARAM + 3 * i;
-        s[at] += b * diff;
-        s[at + 1] += diff;
-        s[at + 2] += diff * diff;
+        s[at] = b * diff;
+        s[at + 1] = diff;
+        s[at + 2] = diff * diff;
     }
     if second {
         let at = PER_PARAM + 3 * d;
-        s[at] += a * b;
+        s[at] = a * b;
         for i in 0..d {
-            s[at + 1 + i] += y[1 + d + i];
+            s[at + 1 + i] = y[1 + d + i];
         }
         for i in 0..d {
             for j in i + 1..d {
-                s[at + 1 + d + pair_index(i, j, d)] += y[1 + d + i] * y[1 + j];
+                s[at + 1 + d + pair_index(i, j, d)] = y[1 + d + i] * y[1 + j];
             }
         }
     }
@@ -430,7 +532,7 @@ mod tests {
     #[test]
     fn sums_give_the_direct_estimators() {
         let d = 3;
-        let mut s = Sums::new(d, true, 7, vec![0.0]);
+        let mut s = Sums::new(d, true, 7, vec![0.0], vec![scale_exp(6.0, 0.0)]);
         let g = s.group();
         // outputs of 5 groups, from a fixed non-additive function of the index
         let ys: Vec<f64> = (0..5 * g)
@@ -487,6 +589,50 @@ mod tests {
     }
 
     #[test]
+    fn slots_carry_the_powers_of_their_terms() {
+        // count; Σa, Σb, Σa², Σb², Σall; per parameter Σb·Δ, ΣΔ, ΣΔ²;
+        // Σab; per parameter Σ ba_i; per pair Σ ba_i ab_j
+        let d = 3;
+        let want = [
+            0, 1, 1, 2, 2, 1, 2, 1, 2, 2, 1, 2, 2, 1, 2, 2, 1, 1, 1, 2, 2, 2,
+        ];
+        assert_eq!(want.len(), width(d, true));
+        for (k, &p) in want.iter().enumerate() {
+            assert_eq!(slot_power(k, d), p, "slot {k}");
+        }
+    }
+
+    #[test]
+    fn sums_do_not_depend_on_the_order_of_addition() {
+        // the same 40 groups added whole, in two halves, and in reverse
+        // halves merged the other way round: bit-identical sums
+        let d = 2;
+        let g = d + 2;
+        let ys: Vec<f64> = (0..40 * g)
+            .map(|k| (k as f64 * 1.3).cos() * 1e3 + 7.0)
+            .collect();
+        let ok = vec![true; ys.len()];
+        let mk = || Sums::new(d, false, 3, vec![7.0], vec![scale_exp(1e3, 0.0)]);
+        let mut whole = mk();
+        whole.add(0, &ok, &|_, k| ys[k]);
+        let (mut a, mut b) = (mk(), mk());
+        a.add(0, &ok[..20 * g], &|_, k| ys[k]);
+        b.add(20 * g as u64, &ok[20 * g..], &|_, k| ys[20 * g + k]);
+        b.merge(&a).unwrap();
+        assert_eq!(whole.sums, b.sums);
+        assert_eq!(whole.indices(0, 50, 0.9), b.indices(0, 50, 0.9));
+    }
+
+    #[test]
+    fn an_output_beyond_the_headroom_is_counted_and_gives_no_index() {
+        let mut s = Sums::new(1, false, 1, vec![0.0], vec![scale_exp(1.0, 0.0)]);
+        let ok = [true; 6];
+        s.add(0, &ok, &|_, k| if k == 4 { 1e6 } else { k as f64 });
+        assert_eq!(s.overflow[0], 1);
+        assert!(s.indices(0, 0, 0.95).s1[0].is_nan());
+    }
+
+    #[test]
     fn pairs_are_numbered_in_order() {
         let d = 5;
         let mut k = 0;
@@ -500,7 +646,7 @@ mod tests {
 
     #[test]
     fn a_flagged_member_drops_its_group_and_a_constant_output_has_no_index() {
-        let mut s = Sums::new(1, false, 1, vec![0.0, 5.0]);
+        let mut s = Sums::new(1, false, 1, vec![0.0, 5.0], vec![scale_exp(25.0, 0.0), 0]);
         let ok = [true, true, true, true, false, true];
         s.add(0, &ok, &|q, k| {
             if q == 0 {

@@ -291,8 +291,18 @@ fn encode_payload(a: &Accum) -> Vec<u8> {
             w.var(sums.d as u64);
             w.u(sums.seed);
             w.fs(&sums.shift);
+            for &e in &sums.exps {
+                w.u(e as i64 as u64);
+            }
+            for &o in &sums.overflow {
+                w.var(o);
+            }
             w.var(sums.groups);
-            w.fs(&sums.sums);
+            w.var(sums.sums.len() as u64);
+            for &x in &sums.sums {
+                w.u(x as u64);
+                w.u((x >> 64) as u64);
+            }
         }
         _ => w.var(0),
     }
@@ -417,8 +427,17 @@ fn decode_payload(b: &[u8], version: u32) -> Result<Accum> {
         let d = r.var()? as usize;
         let seed = r.u()?;
         let shift = r.fs()?;
+        let exps = (0..shift.len())
+            .map(|_| r.u().map(|e| e as i64 as i32))
+            .collect::<Result<Vec<i32>>>()?;
+        let overflow = (0..shift.len())
+            .map(|_| r.var())
+            .collect::<Result<Vec<u64>>>()?;
         let groups = r.var()?;
-        let sums = r.fs()?;
+        let n = r.len(16)?;
+        let sums = (0..n)
+            .map(|_| Ok(r.u()? as i128 | ((r.u()? as i128) << 64)))
+            .collect::<Result<Vec<i128>>>()?;
         let width = super::saltelli::width(d.min(1 << 16), second_order);
         if d != a.params.len()
             || sums.len() != shift.len() * super::saltelli::BATCHES * width
@@ -442,7 +461,9 @@ fn decode_payload(b: &[u8], version: u32) -> Result<Accum> {
             width,
             seed,
             shift,
+            exps,
             sums,
+            overflow,
             groups,
         });
     }

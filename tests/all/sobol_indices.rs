@@ -253,8 +253,8 @@ fn shards_chunks_and_the_state_give_one_runs_indices() {
     assert_eq!(s.group(), 10);
     let whole = run(&s, &mut cpu64(), None);
     // two shards split the base samples, never a group; merged, then
-    // through the state file: the same sums up to round-off. Measured
-    // 4.4e-16 (0 for other chunks); tolerance 1.5e-15
+    // through the state file: the same integer sums, so the same indices
+    // and intervals to the bit (tolerance 0)
     let (lo0, hi0) = s.shard_range(0, 2);
     let (lo1, hi1) = s.shard_range(1, 2);
     assert_eq!((lo0, hi1, hi0 % 10), (0, 2560, 0));
@@ -263,17 +263,16 @@ fn shards_chunks_and_the_state_give_one_runs_indices() {
     a.merge(&b).unwrap();
     let back = state::decode(&state::encode(&a)).unwrap();
     assert_eq!(back, a, "the state reads back exactly");
-    assert_same_indices(&whole, &back, 1.5e-15, "two merged shards vs one run", &[]);
+    assert_eq!(
+        back.sobol.as_ref().unwrap().sums,
+        whole.sobol.as_ref().unwrap().sums,
+        "merged sums equal one run's"
+    );
+    assert_same_indices(&whole, &back, 0.0, "two merged shards vs one run", &[]);
     // a chunk that is not a multiple of the group is rounded down to one
     let c = martins_study(256, true, "chunk = 37");
     let chunked = run(&c, &mut cpu64(), None);
-    assert_same_indices(
-        &whole,
-        &chunked,
-        1.5e-15,
-        "chunks of 30 vs the default",
-        &[],
-    );
+    assert_same_indices(&whole, &chunked, 0.0, "chunks of 30 vs the default", &[]);
     // a range that splits a group is refused, naming the group
     let e = montecarlo::run(
         &s,
