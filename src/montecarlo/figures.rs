@@ -249,22 +249,24 @@ pub fn sobol_png(path: &Path, r: &Report) -> Result<()> {
                 .y_label_area_size(50)
                 .build_cartesian_2d(0.0..p as f64, lo..hi)
                 .map_err(|e| draw_err(path, e))?;
-            let names = r.params.clone();
             chart
                 .configure_mesh()
                 .disable_x_mesh()
-                .x_labels(p.max(1))
-                .x_label_formatter(&|x: &f64| {
-                    let j = x.floor() as usize;
-                    if (x - j as f64 - 0.5).abs() < 0.26 && j < names.len() {
-                        names[j].clone()
-                    } else {
-                        String::new()
-                    }
-                })
+                .x_labels(0)
                 .label_style((FONT, 13))
                 .draw()
                 .map_err(|e| draw_err(path, e))?;
+            // parameter names below their pair of bars
+            for (j, name) in r.params.iter().enumerate() {
+                let (px, py) = chart.backend_coord(&(j as f64 + 0.5, lo));
+                let (ax, ay) = area.get_base_pixel();
+                area.draw(&Text::new(
+                    name.clone(),
+                    (px - ax - 4 * name.chars().count() as i32, py - ay + 8),
+                    (FONT, 14),
+                ))
+                .map_err(|e| draw_err(path, e))?;
+            }
             for j in 0..p {
                 let x = j as f64;
                 let c = colour(j);

@@ -199,6 +199,14 @@ pub fn sobol_table(r: &Report) -> Option<String> {
             "  {name:<13} {:<14} {:>18} {:>18}",
             "parameter", "S1", "ST"
         );
+        if ix.s1.iter().chain(&ix.st).all(|v| v.is_nan()) {
+            let _ = writeln!(
+                s,
+                "  {:<13} (no index: the output does not vary, or no valid group)",
+                ""
+            );
+            continue;
+        }
         for &j in &sobol_order(ix) {
             let _ = writeln!(
                 s,
