@@ -345,3 +345,39 @@ fn bad_sobol_studies_are_clear_errors() {
         assert!(e.contains(want), "want `{want}` in: {e}");
     }
 }
+
+#[test]
+fn the_chain_runs_a_sobol_study_and_its_shards_merge_exactly() {
+    // gunther2012-chain (examples/gunther_mc.toml, shortened): the design
+    // and the sums are the engine's outputs like any model's
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/gunther_mc.toml"
+    ))
+    .unwrap()
+    .replace("samples = 2000", "samples = 8")
+    .replace("sampling = \"latin-hypercube\"", "")
+    .replace("duration = 2e-4", "duration = 4e-5")
+    .replace(
+        "pilot = 200",
+        "pilot = 12\n[montecarlo.sobol]\nbootstrap = 20",
+    );
+    let s = Study::from_toml_str(&text).unwrap();
+    let d = s.param_names.len();
+    assert_eq!(s.settings.samples, 8 * (d as u64 + 2));
+    let whole = run(&s, &mut cpu64(), None);
+    let so = report::report(&whole).sobol.unwrap();
+    assert_eq!(so.groups_used, 8);
+    // f_fixed varies at every record after the first: finite indices there
+    let last = &so.channels[1][so.channels[1].len() - 1];
+    assert!(
+        last.st.iter().all(|v| v.is_finite() && *v >= 0.0),
+        "{last:?}"
+    );
+    let mut a = run(&s, &mut cpu64(), Some(s.shard_range(0, 3)));
+    for k in 1..3 {
+        a.merge(&run(&s, &mut cpu64(), Some(s.shard_range(k, 3))))
+            .unwrap();
+    }
+    assert_eq!(a.sobol.unwrap().sums, whole.sobol.unwrap().sums);
+}
