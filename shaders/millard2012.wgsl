@@ -77,8 +77,23 @@ fn millard_bezier_u(x: f32, px: array<f32, 6>) -> f32 {
     return u;
 }
 
-// value and slope of a curve at x (inverse: x and y exchanged), linear outside the end knots
-fn millard_curve_eval(k: MillardCurve, x: f32, inverse: bool) -> vec2<f32> {
+// a curve's segment held between evaluations (issue 26): the corner's control points in
+// (abscissa, ordinate) order (exchanged for the inverse curve) and the last u there
+struct MillardWarm {
+    px: array<f32, 6>,
+    py: array<f32, 6>,
+    u: f32,
+}
+
+// what millard_warm_eval and millard_warm_damped return: the segment for the next evaluation, and values
+struct MillardWarmOut {
+    w: MillardWarm,
+    val: vec2<f32>,
+}
+
+// the segment of a curve holding x and its bezier parameter (the slow path); outside the end knots
+// the end segment (u clamped)
+fn millard_locate(k: MillardCurve, x: f32, inverse: bool) -> MillardWarm {
     let n = k.n;
     var kxs = k.x;
     var kys = k.y;
@@ -93,16 +108,26 @@ fn millard_curve_eval(k: MillardCurve, x: f32, inverse: bool) -> vec2<f32> {
         }
     }
     let cn = millard_corner(kxs[i], kys[i], kds[i], kxs[i + 1u], kys[i + 1u], kds[i + 1u], kcs[i]);
-    var px = cn.px;
-    var py = cn.py;
+    var w: MillardWarm;
+    w.px = cn.px;
+    w.py = cn.py;
     if (inverse) {
-        px = cn.py;
-        py = cn.px;
+        w.px = cn.py;
+        w.py = cn.px;
     }
-    let u = millard_bezier_u(x, px);
-    let y_in = millard_bezier(u, py);
-    let dxdu = millard_bezier_du(u, px);
-    let dy_in = millard_bezier_du(u, py) / select(dxdu, 1.0, dxdu == 0.0);
+    w.u = millard_bezier_u(x, w.px);
+    return w;
+}
+
+// value and slope at x of the curve whose segment holding x is w, linear outside the end knots
+fn millard_segment_eval(k: MillardCurve, w: MillardWarm, x: f32, inverse: bool) -> vec2<f32> {
+    let n = k.n;
+    var kxs = k.x;
+    var kys = k.y;
+    var kds = k.d;
+    let y_in = millard_bezier(w.u, w.py);
+    let dxdu = millard_bezier_du(w.u, w.px);
+    let dy_in = millard_bezier_du(w.u, w.py) / select(dxdu, 1.0, dxdu == 0.0);
     // linear continuation outside the end knots
     let x_first = select(kxs[0], kys[0], inverse);
     let y_first = select(kys[0], kxs[0], inverse);
@@ -117,6 +142,49 @@ fn millard_curve_eval(k: MillardCurve, x: f32, inverse: bool) -> vec2<f32> {
     let y = select(select(y_in, y_hi, above), y_lo, below);
     let dy = select(select(dy_in, d_last, above), d_first, below);
     return vec2<f32>(y, dy);
+}
+
+// value and slope of a curve at x (inverse: x and y exchanged), linear outside the end knots
+fn millard_curve_eval(k: MillardCurve, x: f32, inverse: bool) -> vec2<f32> {
+    let w = millard_locate(k, x, inverse);
+    return millard_segment_eval(k, w, x, inverse);
+}
+
+// one newton step of x(u) = x from u: (u' clamped to [0, 1], |step| unclamped)
+fn millard_polish(x: f32, u: f32, px: array<f32, 6>) -> vec2<f32> {
+    let f = millard_bezier(u, px) - x;
+    let df = millard_bezier_du(u, px);
+    let step = f / select(df, 1.0, df <= 0.0);
+    return vec2<f32>(clamp(u - step, 0.0, 1.0), abs(step));
+}
+
+// millard_curve_eval from the segment w of an earlier evaluation: newton from w.u while x is in
+// w's span (mil_warm_min steps, then until converged, at most mil_warm_iters), else or if not
+// converged located anew (the slow path); outside the end knots and with skip nothing to converge
+fn millard_warm_eval(k: MillardCurve, w: MillardWarm, x: f32, inverse: bool, skip: bool) -> MillardWarmOut {
+    let n = k.n;
+    let x_first = select(k.x[0], k.y[0], inverse);
+    let x_last = select(k.x[n - 1u], k.y[n - 1u], inverse);
+    let free = skip || x < x_first || x > x_last;
+    var ok = free || (x >= w.px[0] && x <= w.px[5]);
+    var v = w;
+    if (ok) {
+        for (var it = 0u; it < MIL_WARM_ITERS; it++) {
+            let s = millard_polish(x, v.u, v.px);
+            v.u = s.x;
+            ok = s.y <= MIL_WARM_TOL || free;
+            if (it + 1u >= MIL_WARM_MIN && ok) {
+                break;
+            }
+        }
+    }
+    if (!ok) {
+        v = millard_locate(k, x, inverse);
+    }
+    var o: MillardWarmOut;
+    o.w = v;
+    o.val = millard_segment_eval(k, v, x, inverse);
+    return o;
 }
 
 // active force-length knots (createfiberactiveforcelengthcurve, x2 = 1, curviness 1)
@@ -279,7 +347,8 @@ fn millard_pennation(p: Params, l_m: f32, h: f32, sin_max: f32, l_pen: f32) -> v
     return vec3<f32>(sin_a, cos_a, alpha);
 }
 
-// the damped fiber velocity (v, f_v(v)): (a f_l f_v(v) + f_pe + beta v) cos = f_t (calcdampednormfibervelocity)
+// the damped fiber velocity (v, f_v(v)): (a f_l f_v(v) + f_pe + beta v) cos = f_t (calcdampednormfibervelocity):
+// newton on v from the inverse-curve guess (the slow path of millard_warm_damped)
 fn millard_damped_velocity(a: f32, fal: f32, fpe: f32, fse: f32, beta: f32, cos_a: f32, cv: MillardCurves) -> vec2<f32> {
     let g = MIL_GUESS_FLOOR;
     // guess: the undamped solution with floored a, f_l, cos(alpha), clamped to [-1, 1]
@@ -303,6 +372,86 @@ fn millard_damped_velocity(a: f32, fal: f32, fpe: f32, fse: f32, beta: f32, cos_
     return vec2<f32>(v, millard_curve_eval(cv.fv, v, false).x);
 }
 
+// millard_damped_velocity from the force-velocity segment w of an earlier evaluation: newton in the
+// segment's u on r(u) = (a f_l y(u) + f_pe + beta x(u)) cos - f_t (no inversion in the loop); a lane
+// whose root left the segment or that did not converge takes the slow path and locates its segment
+fn millard_warm_damped(a: f32, fal: f32, fpe: f32, fse: f32, beta: f32, cos_a: f32, cv: MillardCurves, w: MillardWarm, skip: bool) -> MillardWarmOut {
+    let c = max(cos_a, MIL_COS_MIN);
+    let af = a * fal;
+    var v = w;
+    var ok = skip;
+    for (var it = 0u; it < MIL_WARM_ITERS; it++) {
+        let xu = millard_bezier(v.u, v.px);
+        let yu = millard_bezier(v.u, v.py);
+        let dxu = millard_bezier_du(v.u, v.px);
+        let dyu = millard_bezier_du(v.u, v.py);
+        let r = (af * yu + fpe + beta * xu) * c - fse;
+        let dr = (af * dyu + beta * dxu) * c;
+        let step = r / select(dr, 1.0, dr <= 0.0);
+        v.u = clamp(v.u - step, 0.0, 1.0);
+        ok = abs(step) <= MIL_WARM_TOL || skip;
+        if (it + 1u >= MIL_WARM_MIN && ok) {
+            break;
+        }
+    }
+    var o: MillardWarmOut;
+    if (ok) {
+        o.w = v;
+        o.val = vec2<f32>(millard_bezier(v.u, v.px), millard_bezier(v.u, v.py));
+    } else {
+        o.val = millard_damped_velocity(a, fal, fpe, fse, beta, cos_a, cv);
+        o.w = millard_locate(cv.fv, o.val.x, false);
+    }
+    return o;
+}
+
+// the warm segments of a muscle before its first evaluation: afl, fpe, tfl at 1, fv (damped, rigid)
+// at 0, fvi at 1
+fn millard_warm_start(cv: MillardCurves) -> array<MillardWarm, 6> {
+    return array<MillardWarm, 6>(
+        millard_locate(cv.afl, 1.0, false),
+        millard_locate(cv.fpe, 1.0, false),
+        millard_locate(cv.tfl, 1.0, false),
+        millard_locate(cv.fv, 0.0, false),
+        millard_locate(cv.fv, 0.0, false),
+        millard_locate(cv.fvi, 1.0, true),
+    );
+}
+
+// what model_deriv and model_outputs build once per invocation (issue 26): the parameters they
+// were built from, the curves, the geometry and the warm segments the evaluations hand on
+var<private> mil_built: bool = false;
+var<private> mil_key: Params;
+var<private> mil_cv: MillardCurves;
+var<private> mil_geo: MillardGeometry;
+var<private> mil_warm: array<MillardWarm, 6>;
+
+// every parameter equal (the driver's invocation keeps its muscle; other callers may not)
+fn mil_same_params(a: Params, b: Params) -> bool {
+    return a.f_max == b.f_max && a.l_opt == b.l_opt && a.l_slack == b.l_slack && a.alpha_opt == b.alpha_opt
+        && a.v_max == b.v_max && a.tau_act == b.tau_act && a.tau_deact == b.tau_deact && a.a_min == b.a_min
+        && a.fiber_damping == b.fiber_damping && a.rigid_tendon == b.rigid_tendon && a.alpha_max == b.alpha_max
+        && a.afl_l_min == b.afl_l_min && a.afl_l_trans == b.afl_l_trans && a.afl_l_max == b.afl_l_max
+        && a.afl_slope == b.afl_slope && a.afl_min == b.afl_min && a.fv_conc_slope_vmax == b.fv_conc_slope_vmax
+        && a.fv_conc_slope_near == b.fv_conc_slope_near && a.fv_iso_slope == b.fv_iso_slope
+        && a.fv_ecc_slope_vmax == b.fv_ecc_slope_vmax && a.fv_ecc_slope_near == b.fv_ecc_slope_near
+        && a.fv_ecc_gain == b.fv_ecc_gain && a.fv_conc_curv == b.fv_conc_curv && a.fv_ecc_curv == b.fv_ecc_curv
+        && a.fpe_e_zero == b.fpe_e_zero && a.fpe_e_iso == b.fpe_e_iso && a.fpe_k_low == b.fpe_k_low
+        && a.fpe_k_iso == b.fpe_k_iso && a.fpe_curv == b.fpe_curv && a.tfl_e_iso == b.tfl_e_iso
+        && a.tfl_k_iso == b.tfl_k_iso && a.tfl_f_toe == b.tfl_f_toe && a.tfl_curv == b.tfl_curv;
+}
+
+// builds the curves, geometry and warm segments of p unless held
+fn mil_build(p: Params) {
+    if (!mil_built || !mil_same_params(p, mil_key)) {
+        mil_key = p;
+        mil_cv = millard_curves(p);
+        mil_geo = millard_geometry(p);
+        mil_warm = millard_warm_start(mil_cv);
+        mil_built = true;
+    }
+}
+
 // everything one evaluation of the muscle produces (normalised forces)
 struct MillardEval {
     l_m: f32,
@@ -315,14 +464,20 @@ struct MillardEval {
     d_dot: f32,
 }
 
-// the muscle at mt length len, rate len_dot, activation state a, stretch state d
+// the muscle at mt length len, rate len_dot, activation state a, stretch state d, its curves, geometry
+// and warm segments those built for p (held while p is)
 fn millard_eval(p: Params, len: f32, len_dot: f32, a: f32, d: f32) -> MillardEval {
+    mil_build(p);
+    return millard_eval_warm(p, len, len_dot, a, d);
+}
+
+// millard_eval with the held curves mil_cv, geometry mil_geo and warm segments mil_warm (updated)
+fn millard_eval_warm(p: Params, len: f32, len_dot: f32, a: f32, d: f32) -> MillardEval {
     let rigid = p.rigid_tendon >= 0.5;
     let damped = p.fiber_damping >= MIL_MIN_DAMPING;
     let beta = select(0.0, p.fiber_damping, damped);
-    let cv = millard_curves(p);
     let ac = clamp(a, p.a_min, 1.0);
-    let geo = millard_geometry(p);
+    let geo = mil_geo;
     let h = geo.h;
     // fiber length along the tendon: from the stretch state, or the slack tendon if rigid
     let stretch = select(d, 0.0, rigid);
@@ -339,23 +494,34 @@ fn millard_eval(p: Params, len: f32, len_dot: f32, a: f32, d: f32) -> MillardEva
     let cos_d = max(cos_a, MIL_COS_MIN);
     let strain = select(stretch, len - l_m * cos_a - p.l_slack, at_min) / p.l_slack;
     let l_norm = l_m / p.l_opt;
-    let fal = millard_curve_eval(cv.afl, l_norm, false).x;
-    let fpe = millard_curve_eval(cv.fpe, l_norm, false).x;
-    let fse = millard_curve_eval(cv.tfl, 1.0 + strain, false).x;
+    let wa = millard_warm_eval(mil_cv.afl, mil_warm[0], l_norm, false, false);
+    mil_warm[0] = wa.w;
+    let wp = millard_warm_eval(mil_cv.fpe, mil_warm[1], l_norm, false, false);
+    mil_warm[1] = wp.w;
+    let wt = millard_warm_eval(mil_cv.tfl, mil_warm[2], 1.0 + strain, false, false);
+    mil_warm[2] = wt.w;
+    let fal = wa.val.x;
+    let fpe = wp.val.x;
+    let fse = wt.val.x;
     let v_scale = p.v_max * p.l_opt;
     // fiber velocity: kinematic (rigid), closed form (undamped) or damped equilibrium
     var v_norm: f32;
     var fv: f32;
     if (rigid) {
         v_norm = select(cos_a * len_dot / v_scale, 0.0, at_min);
-        fv = select(millard_curve_eval(cv.fv, v_norm, false).x, 1.0, at_min);
+        let wr = millard_warm_eval(mil_cv.fv, mil_warm[4], v_norm, false, at_min);
+        mil_warm[4] = wr.w;
+        fv = select(wr.val.x, 1.0, at_min);
     } else if (damped) {
-        let dv = millard_damped_velocity(ac, fal, fpe, fse, beta, cos_a, cv);
-        v_norm = dv.x;
-        fv = dv.y;
+        let wd = millard_warm_damped(ac, fal, fpe, fse, beta, cos_a, mil_cv, mil_warm[3], false);
+        mil_warm[3] = wd.w;
+        v_norm = wd.val.x;
+        fv = wd.val.y;
     } else {
         fv = (fse / cos_d - fpe) / max(ac * fal, 1.0e-30);
-        v_norm = millard_curve_eval(cv.fvi, fv, true).x;
+        let wi = millard_warm_eval(mil_cv.fvi, mil_warm[5], fv, true, false);
+        mil_warm[5] = wi.w;
+        v_norm = wi.val.x;
     }
     // fiber on its lower bound and shortening: clamped (isfiberstateclamped)
     let clamped = (l_m <= geo.l_min && v_norm <= 0.0) || l_m < geo.l_min;

@@ -228,19 +228,30 @@ pub fn millard_bezier_u<T: Real>(x: T, px: &[T; 6]) -> T {
     u
 }
 
-/// Value and slope `[y, dy/dx]` of a curve at `x`; with `inverse` the curve
-/// with x and y exchanged (the knots' y increasing), as
-/// `SmoothSegmentedFunction::calcValue`/`calcDerivative`: linear outside
-/// the end knots, else the corner of the segment holding `x`. Lanes: the
-/// segment's knots are picked per lane by `select` (the last segment whose
-/// first knot is at or left of `x`, as WGSL's index loop); `k.n` and
-/// `inverse` are the same in every lane.
-#[inline(always)]
-pub fn millard_curve_eval<T: Real>(k: &MillardCurve<T>, x: T, inverse: bool) -> [T; 2] {
+/// A curve's segment held between evaluations (issue 26): the corner's
+/// control points in (abscissa, ordinate) order (x and y exchanged for the
+/// inverse curve) and the Bézier parameter `u` of the last abscissa there.
+/// Lanes: each lane holds its own segment.
+#[derive(Debug, Clone, Copy)]
+pub struct MillardWarm<T> {
+    /// Abscissa control points.
+    pub px: [T; 6],
+    /// Ordinate control points.
+    pub py: [T; 6],
+    /// Bézier parameter of the last abscissa.
+    pub u: T,
+}
+
+/// The segment of `k` holding `x` and its Bézier parameter (the slow path:
+/// the segment's corner built from the knots, `u` by [`millard_bezier_u`]);
+/// with `inverse` the curve with x and y exchanged. Outside the end knots
+/// the end segment (its `u` clamped). Lanes: the segment's knots are picked
+/// per lane by `select` (the last segment whose first knot is at or left of
+/// `x`, as WGSL's index loop); `k.n` and `inverse` are the same in every lane.
+#[inline(never)]
+pub fn millard_locate<T: Real>(k: &MillardCurve<T>, x: T, inverse: bool) -> MillardWarm<T> {
     let n = k.n;
     let kx = |j: usize| if inverse { k.y[j] } else { k.x[j] };
-    let ky = |j: usize| if inverse { k.x[j] } else { k.y[j] };
-    let kd = |j: usize| if inverse { T::one() / k.d[j] } else { k.d[j] };
     // segment: the number of interior knots at or left of x (its knots
     // selected per lane)
     let (mut x0, mut y0, mut d0) = (k.x[0], k.y[0], k.d[0]);
@@ -262,10 +273,31 @@ pub fn millard_curve_eval<T: Real>(k: &MillardCurve<T>, x: T, inverse: bool) -> 
     } else {
         (cn.px, cn.py)
     };
-    let u = millard_bezier_u(x, &px);
-    let y_in = millard_bezier(u, &py);
-    let dxdu = millard_bezier_du(u, &px);
-    let dy_in = millard_bezier_du(u, &py) / T::select(dxdu, T::one(), dxdu.cmp_eq(T::zero()));
+    MillardWarm {
+        px,
+        py,
+        u: millard_bezier_u(x, &px),
+    }
+}
+
+/// Value and slope `[y, dy/dx]` at `x` of the curve `k` whose segment
+/// holding `x` is `w` (`w.u` its Bézier parameter), linear outside the end
+/// knots (`SmoothSegmentedFunction::calcValue`/`calcDerivative`).
+#[inline(always)]
+pub fn millard_segment_eval<T: Real>(
+    k: &MillardCurve<T>,
+    w: &MillardWarm<T>,
+    x: T,
+    inverse: bool,
+) -> [T; 2] {
+    let n = k.n;
+    let kx = |j: usize| if inverse { k.y[j] } else { k.x[j] };
+    let ky = |j: usize| if inverse { k.x[j] } else { k.y[j] };
+    let kd = |j: usize| if inverse { T::one() / k.d[j] } else { k.d[j] };
+    let u = w.u;
+    let y_in = millard_bezier(u, &w.py);
+    let dxdu = millard_bezier_du(u, &w.px);
+    let dy_in = millard_bezier_du(u, &w.py) / T::select(dxdu, T::one(), dxdu.cmp_eq(T::zero()));
     // linear continuation outside the end knots
     let below = x.cmp_lt(kx(0));
     let above = x.cmp_gt(kx(n - 1));
@@ -274,6 +306,79 @@ pub fn millard_curve_eval<T: Real>(k: &MillardCurve<T>, x: T, inverse: bool) -> 
     let y = T::select(T::select(y_in, y_hi, above), y_lo, below);
     let dy = T::select(T::select(dy_in, kd(n - 1), above), kd(0), below);
     [y, dy]
+}
+
+/// Value and slope `[y, dy/dx]` of a curve at `x`; with `inverse` the curve
+/// with x and y exchanged (the knots' y increasing), as
+/// `SmoothSegmentedFunction::calcValue`/`calcDerivative`: linear outside
+/// the end knots, else the corner of the segment holding `x`
+/// ([`millard_locate`], then [`millard_segment_eval`]).
+#[inline(always)]
+pub fn millard_curve_eval<T: Real>(k: &MillardCurve<T>, x: T, inverse: bool) -> [T; 2] {
+    let w = millard_locate(k, x, inverse);
+    millard_segment_eval(k, &w, x, inverse)
+}
+
+/// The convergence test of the warm solves: a Newton step of at most this
+/// in `u` (f64: [`WARM_TOL_F64`], the next error below 1e-16 even at the
+/// sharpest corner; f32: [`WARM_TOL_F32`], above f32's rounding of the
+/// step).
+#[inline(always)]
+fn warm_tol<T: Real>() -> T {
+    if std::mem::size_of::<T::Scalar>() >= 8 {
+        T::c(WARM_TOL_F64)
+    } else {
+        T::c(WARM_TOL_F32)
+    }
+}
+
+/// One Newton step of `x(u) = x` from `u` on the control points `px`:
+/// `[u', |step|]`, `u'` clamped to [0, 1] (the step unclamped).
+#[inline(always)]
+pub fn millard_polish<T: Real>(x: T, u: T, px: &[T; 6]) -> [T; 2] {
+    let f = millard_bezier(u, px) - x;
+    let df = millard_bezier_du(u, px);
+    let step = f / T::select(df, T::one(), df.cmp_le(T::zero()));
+    [(u - step).clampr(T::zero(), T::one()), step.abs()]
+}
+
+/// [`millard_curve_eval`] from the segment `w` of an earlier evaluation
+/// (issue 26): while `x` lies in `w`'s span, Newton steps from `w.u`
+/// ([`WARM_MIN`] of them, then until every lane's step is at most the
+/// tolerance, at most [`WARM_ITERS`]); if a lane's `x` left the span, or a
+/// lane did not converge, the segment is located anew ([`millard_locate`],
+/// the slow path, for the whole vector). Lanes outside the end knots (the
+/// linear continuation) and those in `skip` do not count. Returns the
+/// segment for the next evaluation and `[y, dy/dx]`.
+#[inline(always)]
+pub fn millard_warm_eval<T: Real>(
+    k: &MillardCurve<T>,
+    w: &MillardWarm<T>,
+    x: T,
+    inverse: bool,
+    skip: T::Mask,
+) -> (MillardWarm<T>, [T; 2]) {
+    let n = k.n;
+    let kx = |j: usize| if inverse { k.y[j] } else { k.x[j] };
+    let free = skip | x.cmp_lt(kx(0)) | x.cmp_gt(kx(n - 1));
+    let in_seg = x.cmp_ge(w.px[0]) & x.cmp_le(w.px[5]);
+    let mut ok = in_seg | free;
+    let mut v = *w;
+    if ok.all() {
+        let tol = warm_tol::<T>();
+        for i in 0..WARM_ITERS {
+            let s = millard_polish(x, v.u, &v.px);
+            v.u = s[0];
+            ok = s[1].cmp_le(tol) | free;
+            if i + 1 >= WARM_MIN && ok.all() {
+                break;
+            }
+        }
+    }
+    if !ok.all() {
+        v = millard_locate(k, x, inverse);
+    }
+    (v, millard_segment_eval(k, &v, x, inverse))
 }
 
 /// Active force-length knots (`createFiberActiveForceLengthCurve` with
@@ -513,8 +618,10 @@ pub fn millard_pennation<T: Real>(p: &[T], l_m: T, h: T, sin_max: T, l_pen: T) -
 }
 
 /// The damped fiber velocity: `[ṽ, f_V(ṽ)]` solving
-/// `(a f_L f_V(ṽ) + f_PE + β ṽ) cos α = f_T` (`calcDampedNormFiberVelocity`).
-#[inline(always)]
+/// `(a f_L f_V(ṽ) + f_PE + β ṽ) cos α = f_T` (`calcDampedNormFiberVelocity`):
+/// Newton on ṽ from the inverse-curve guess, each step inverting the
+/// force-velocity curve. The slow path of [`millard_warm_damped`].
+#[inline(never)]
 #[allow(clippy::too_many_arguments)]
 pub fn millard_damped_velocity<T: Real>(
     a: T,
@@ -553,6 +660,80 @@ pub fn millard_damped_velocity<T: Real>(
     [v, millard_curve_eval(&cv.fv, v, false)[0]]
 }
 
+/// [`millard_damped_velocity`] from the force-velocity segment `w` of an
+/// earlier evaluation (issue 26): Newton in the segment's Bézier parameter
+/// `u` on `r(u) = (a f_L y(u) + f_PE + β x(u)) cos α − f_T`, no curve
+/// inversion in the loop (`x(u)`, `y(u)` the segment's velocity and force;
+/// `r` rises in `u`, at least at `β cos α x'(u)`). [`WARM_MIN`] steps, then
+/// until every lane's step is at most the tolerance (at most
+/// [`WARM_ITERS`]). A lane whose root left the segment (its `u` held at 0
+/// or 1, the step not shrinking) or that did not converge sends the vector
+/// to [`millard_damped_velocity`] and locates its segment anew. Lanes in
+/// `skip` do not count. Returns the segment and `[ṽ, f_V(ṽ)]`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn millard_warm_damped<T: Real>(
+    a: T,
+    fal: T,
+    fpe: T,
+    fse: T,
+    beta: T,
+    cos_a: T,
+    cv: &MillardCurves<T>,
+    w: &MillardWarm<T>,
+    skip: T::Mask,
+) -> (MillardWarm<T>, [T; 2]) {
+    let (zero, one) = (T::zero(), T::one());
+    let c = cos_a.max(T::c(COS_MIN));
+    let af = a * fal;
+    let tol = warm_tol::<T>();
+    let mut v = *w;
+    let mut ok = skip;
+    for i in 0..WARM_ITERS {
+        let (xu, yu) = (millard_bezier(v.u, &v.px), millard_bezier(v.u, &v.py));
+        let dxu = millard_bezier_du(v.u, &v.px);
+        let dyu = millard_bezier_du(v.u, &v.py);
+        let r = (af * yu + fpe + beta * xu) * c - fse;
+        let dr = (af * dyu + beta * dxu) * c;
+        let step = r / T::select(dr, one, dr.cmp_le(zero));
+        v.u = (v.u - step).clampr(zero, one);
+        ok = step.abs().cmp_le(tol) | skip;
+        if i + 1 >= WARM_MIN && ok.all() {
+            break;
+        }
+    }
+    if ok.all() {
+        let f = [millard_bezier(v.u, &v.px), millard_bezier(v.u, &v.py)];
+        (v, f)
+    } else {
+        let dv = millard_damped_velocity(a, fal, fpe, fse, beta, cos_a, cv);
+        (millard_locate(&cv.fv, dv[0], false), dv)
+    }
+}
+
+/// The segments an evaluation leaves for the next one: active
+/// force-length, passive force-length, tendon force-length, force-velocity
+/// (damped solve), force-velocity (rigid tendon), inverse force-velocity
+/// (undamped).
+pub const MILLARD_WARM_SLOTS: usize = 6;
+
+/// The warm segments of a muscle before its first evaluation: each curve's
+/// segment at a typical abscissa (`l_M/l_opt` = 1, `l_T/l_slack` = 1, ṽ = 0,
+/// f_V = 1); any other start gives the same values (the warm solves
+/// relocate what does not fit).
+#[inline(never)]
+pub fn millard_warm_start<T: Real>(cv: &MillardCurves<T>) -> [MillardWarm<T>; MILLARD_WARM_SLOTS] {
+    let (zero, one) = (T::zero(), T::one());
+    [
+        millard_locate(&cv.afl, one, false),
+        millard_locate(&cv.fpe, one, false),
+        millard_locate(&cv.tfl, one, false),
+        millard_locate(&cv.fv, zero, false),
+        millard_locate(&cv.fv, zero, false),
+        millard_locate(&cv.fvi, one, true),
+    ]
+}
+
 /// Everything one evaluation of the muscle produces (normalised forces).
 #[derive(Debug, Clone, Copy)]
 pub struct MillardEval<T> {
@@ -576,19 +757,42 @@ pub struct MillardEval<T> {
 
 /// Evaluates the muscle at MT length `len`, rate `len_dot`, activation
 /// state `a` and tendon stretch state `d` (`calcMuscleLengthInfo`,
-/// `calcFiberVelocityInfo`, `calcMuscleDynamicsInfo`).
+/// `calcFiberVelocityInfo`, `calcMuscleDynamicsInfo`), its curves and
+/// geometry built here and its solves started cold ([`millard_eval_warm`]
+/// from [`millard_warm_start`]).
 #[inline(always)]
 pub fn millard_eval<T: Real>(p: &[T], len: T, len_dot: T, a: T, d: T) -> MillardEval<T> {
+    let cv = millard_curves(p);
+    let geo = millard_geometry(p);
+    let mut warm = millard_warm_start(&cv);
+    millard_eval_warm(p, &cv, &geo, &mut warm, len, len_dot, a, d)
+}
+
+/// [`millard_eval`] with the muscle's curves `cv` and geometry `geo` built
+/// beforehand and its curve inversions and damped solve started from the
+/// segments `warm` of its previous evaluation, which it updates (issue 26:
+/// the same values, converged from a nearer start).
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+pub fn millard_eval_warm<T: Real>(
+    p: &[T],
+    cv: &MillardCurves<T>,
+    geo: &[T; 5],
+    warm: &mut [MillardWarm<T>; MILLARD_WARM_SLOTS],
+    len: T,
+    len_dot: T,
+    a: T,
+    d: T,
+) -> MillardEval<T> {
     let q = Params::from_slice(p);
     let (l_opt, l_slack, v_max) = (q.l_opt, q.l_slack, q.v_max);
     let zero = T::zero();
     let one = T::one();
+    let none = T::Mask::splat(false);
     let rigid = q.rigid_tendon.cmp_ge(T::c(0.5));
     let damped = q.fiber_damping.cmp_ge(T::c(MIN_DAMPING));
     let beta = T::select(zero, q.fiber_damping, damped);
-    let cv = millard_curves(p);
     let ac = a.clampr(q.a_min, one);
-    let geo = millard_geometry(p);
     let (h, sin_max, cos_max, l_min, l_pen) = (geo[0], geo[1], geo[2], geo[3], geo[4]);
     // fiber length along the tendon: from the stretch state, or the slack tendon if rigid
     let stretch = T::select(d, zero, rigid);
@@ -604,9 +808,13 @@ pub fn millard_eval<T: Real>(p: &[T], len: T, len_dot: T, a: T, d: T) -> Millard
     let cos_d = cos_a.max(T::c(COS_MIN));
     let strain = T::select(stretch, len - l_m * cos_a - l_slack, at_min) / l_slack;
     let l_norm = l_m / l_opt;
-    let fal = millard_curve_eval(&cv.afl, l_norm, false)[0];
-    let fpe = millard_curve_eval(&cv.fpe, l_norm, false)[0];
-    let fse = millard_curve_eval(&cv.tfl, one + strain, false)[0];
+    let (w, fal) = millard_warm_eval(&cv.afl, &warm[0], l_norm, false, none);
+    warm[0] = w;
+    let (w, fpe) = millard_warm_eval(&cv.fpe, &warm[1], l_norm, false, none);
+    warm[1] = w;
+    let (w, fse) = millard_warm_eval(&cv.tfl, &warm[2], one + strain, false, none);
+    warm[2] = w;
+    let (fal, fpe, fse) = (fal[0], fpe[0], fse[0]);
     let v_scale = v_max * l_opt;
     // fiber velocity: kinematic (rigid), closed form (undamped) or damped equilibrium
     // (lanes: each branch runs if any lane takes it and is selected in those)
@@ -614,21 +822,26 @@ pub fn millard_eval<T: Real>(p: &[T], len: T, len_dot: T, a: T, d: T) -> Millard
     let mut fv = one;
     if rigid.any() {
         let vr = T::select(cos_a * len_dot / v_scale, zero, at_min);
-        let fvr = T::select(millard_curve_eval(&cv.fv, vr, false)[0], one, at_min);
+        let (w, f) = millard_warm_eval(&cv.fv, &warm[4], vr, false, !rigid | at_min);
+        warm[4] = w;
+        let fvr = T::select(f[0], one, at_min);
         v_norm = T::select(v_norm, vr, rigid);
         fv = T::select(fv, fvr, rigid);
     }
     let elastic_damped = !rigid & damped;
     if elastic_damped.any() {
-        let dv = millard_damped_velocity(ac, fal, fpe, fse, beta, cos_a, &cv);
+        let (w, dv) =
+            millard_warm_damped(ac, fal, fpe, fse, beta, cos_a, cv, &warm[3], !elastic_damped);
+        warm[3] = w;
         v_norm = T::select(v_norm, dv[0], elastic_damped);
         fv = T::select(fv, dv[1], elastic_damped);
     }
     let undamped = !rigid & !damped;
     if undamped.any() {
         let fvu = (fse / cos_d - fpe) / (ac * fal).max(T::c(1.0e-30));
-        let vu = millard_curve_eval(&cv.fvi, fvu, true)[0];
-        v_norm = T::select(v_norm, vu, undamped);
+        let (w, f) = millard_warm_eval(&cv.fvi, &warm[5], fvu, true, !undamped);
+        warm[5] = w;
+        v_norm = T::select(v_norm, f[0], undamped);
         fv = T::select(fv, fvu, undamped);
     }
     // fiber on its lower bound and shortening: clamped (isFiberStateClamped)
@@ -690,6 +903,63 @@ pub fn millard_equilibrium<T: Real>(p: &[T], len: T, ac: T) -> T {
     T::c(0.5) * (lo + hi)
 }
 
+/// What [`Model::eval`] builds once per muscle (issue 26, lever 1): the
+/// curves and geometry of the parameter row `key`, and the warm segments
+/// its evaluations hand on.
+struct Built<T: Real> {
+    key: Vec<T>,
+    cv: MillardCurves<T>,
+    geo: [T; 5],
+    warm: [MillardWarm<T>; MILLARD_WARM_SLOTS],
+}
+
+thread_local! {
+    /// This thread's [`Built`], one per lane type (the CPU backends run a
+    /// block of muscles, one lane vector at a time, through all its steps on
+    /// one thread, so a row is built once before its time loop; a row that
+    /// differs from the held one is built anew).
+    static BUILT: std::cell::RefCell<Vec<Box<dyn std::any::Any>>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Calls `f` with the [`Built`] of the parameter row `p`: the held one if
+/// its row equals `p` in every lane, else built now.
+#[inline(always)]
+fn with_built<T: Real, R>(p: &[T], f: impl FnOnce(&mut Built<T>) -> R) -> R {
+    BUILT.with(|cell| {
+        let mut held = cell.borrow_mut();
+        let pos = held.iter().position(|b| b.is::<Built<T>>());
+        let slot = match pos {
+            Some(k) => k,
+            None => {
+                held.push(Box::new(build::<T>(p)));
+                held.len() - 1
+            }
+        };
+        let b = held[slot]
+            .downcast_mut::<Built<T>>()
+            .expect("slot of this type");
+        let same = b.key.len() == p.len()
+            && b.key.iter().zip(p).all(|(k, v)| k.cmp_eq(*v).all());
+        if !same {
+            *b = build(p);
+        }
+        f(b)
+    })
+}
+
+/// The [`Built`] of the parameter row `p`.
+#[inline(never)]
+fn build<T: Real>(p: &[T]) -> Built<T> {
+    let cv = millard_curves(p);
+    Built {
+        key: p.to_vec(),
+        cv,
+        geo: millard_geometry(p),
+        warm: millard_warm_start(&cv),
+    }
+}
+
 /// Millard2012 at one instant: the fiber equilibrium ([`millard_eval`]),
 /// which the derivative, the force and the outputs read.
 pub struct MillardStage<T: Real> {
@@ -743,11 +1013,23 @@ impl Model for Millard2012 {
     }
     fn eval<'a, T: Real>(at: At<'a, T>) -> MillardStage<T> {
         let At { p, inp, x, .. } = at;
+        let ev = with_built(p, |b| {
+            millard_eval_warm(
+                p,
+                &b.cv,
+                &b.geo,
+                &mut b.warm,
+                inp.length,
+                inp.velocity,
+                x[0],
+                x[1],
+            )
+        });
         MillardStage {
             p: Params::from_slice(p),
             drive: inp.drive,
             x: *x,
-            ev: millard_eval(p, inp.length, inp.velocity, x[0], x[1]),
+            ev,
         }
     }
 

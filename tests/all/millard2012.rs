@@ -621,3 +621,76 @@ fn bad_curve_parameters_name_the_field() {
         .to_string();
     assert!(e.contains("a_min"), "{e}");
 }
+
+/// Issue 26: a population whose 1000 muscles each have their own fitted
+/// curves (W1's ±20 % spread of every parameter, then each curviness and
+/// the passive and tendon strains drawn at random within their valid
+/// ranges) gives on cpu-f64 the trajectories of each muscle run alone, to
+/// 1e-12 F_max: each muscle's curves are built from its own row, and the
+/// warm solves converge to the same values whatever start a neighbour lane
+/// leaves (measured: 0, the lanes and the single runs share their code).
+#[test]
+fn distinct_curves_population_equals_one_at_a_time() {
+    use rand::{Rng, SeedableRng};
+    let n = 1000;
+    let (w1, mut proto) = workload::w1(M, n, 300, 26).unwrap();
+    proto.record = Record {
+        channels: vec!["force".into(), "l_fiber".into()],
+        every: 1,
+    };
+    let info = M.info();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(26);
+    let mut cols: Vec<Vec<f64>> = w1.params().to_vec();
+    // [name, low, high]: within the factory functions' valid ranges (the
+    // strains keep fpe_k_low below 1/(e_iso - e_zero), the curvinesses in [0, 1])
+    let draws: [(&str, f64, f64); 7] = [
+        ("fv_conc_curv", 0.0, 1.0),
+        ("fv_ecc_curv", 0.0, 1.0),
+        ("fpe_curv", 0.0, 1.0),
+        ("tfl_curv", 0.0, 1.0),
+        ("fpe_e_zero", 0.0, 0.2),
+        ("fpe_e_iso", 0.5, 0.9),
+        ("tfl_e_iso", 0.03, 0.07),
+    ];
+    for (name, lo, hi) in draws {
+        let k = info.param_index(name).unwrap();
+        for v in cols[k].iter_mut() {
+            *v = lo + (hi - lo) * rng.random::<f64>();
+        }
+    }
+    let mut b = Population::builder(M, n);
+    for (k, p) in info.params.iter().enumerate() {
+        b = b.set_each(p.name, cols[k].clone());
+    }
+    let pop = b.build().unwrap();
+    let lengths = match &proto.length {
+        PathSet::PerMuscle(v) => v.clone(),
+        _ => panic!("W1 has a length per muscle"),
+    };
+    let all = CpuBackend::<f64>::new().run(&pop, &proto).unwrap();
+    let ta = all.trajectories.as_ref().unwrap();
+    let mut worst: f64 = 0.0;
+    let mut worst_l: f64 = 0.0;
+    for i in 0..n {
+        let mut b = Population::builder(M, 1);
+        for (k, p) in info.params.iter().enumerate() {
+            b = b.set(p.name, cols[k][i]);
+        }
+        let one = b.build().unwrap();
+        let mut pr = proto.clone();
+        pr.length = PathSet::PerMuscle(vec![lengths[i].clone()]);
+        let r = CpuBackend::<f64>::new().run(&one, &pr).unwrap();
+        let t = r.trajectories.as_ref().unwrap();
+        for k in 0..t.times.len() {
+            worst = worst.max((ta.get(0, k, i) - t.get(0, k, 0)).abs() / cols[0][i]);
+            worst_l = worst_l.max((ta.get(1, k, i) - t.get(1, k, 0)).abs() / cols[1][i]);
+        }
+    }
+    println!(
+        "distinct curves: worst |F - F(alone)| {worst:e} F_max, |l - l(alone)| {worst_l:e} l_opt"
+    );
+    assert!(
+        worst <= 1e-12 && worst_l <= 1e-12,
+        "population against one at a time: force {worst:e} F_max, fiber length {worst_l:e} l_opt (limit 1e-12)"
+    );
+}

@@ -2171,6 +2171,30 @@ fn mil_curves_words(cv: &hillbatch::models::millard2012::MillardCurves<f32>) -> 
         .collect()
 }
 
+/// A warm segment's words in the WGSL struct's order (px, py, u).
+fn mil_warm_words(w: &hillbatch::models::millard2012::MillardWarm<f32>) -> Vec<f32> {
+    let mut v = w.px.to_vec();
+    v.extend_from_slice(&w.py);
+    v.push(w.u);
+    v
+}
+
+fn mil_warm_read(a: &mut A) -> hillbatch::models::millard2012::MillardWarm<f32> {
+    hillbatch::models::millard2012::MillardWarm {
+        px: a.arr(),
+        py: a.arr(),
+        u: a.f(),
+    }
+}
+
+/// What `millard_warm_eval` and `millard_warm_damped` return, as words
+/// (the WGSL `MillardWarmOut`: the segment, then the two values).
+fn mil_warm_out(o: (hillbatch::models::millard2012::MillardWarm<f32>, [f32; 2])) -> Vec<f32> {
+    let mut v = mil_warm_words(&o.0);
+    v.extend_from_slice(&o.1);
+    v
+}
+
 fn millard2012() -> Unit {
     use hillbatch::models::millard2012::*;
     let m = ModelId::Millard2012;
@@ -2240,6 +2264,29 @@ fn millard2012() -> Unit {
         bx.extend([p[0], 0.5 * (p[0] + p[5]), p[5]]);
     }
     let cv_words: Vec<Vec<f32>> = all_curves.iter().map(mil_curves_words).collect();
+    // warm segments: each curve's segments located at its knots' midpoints
+    // (a warm segment is only a start: any pairing with a curve is valid)
+    let mut warms = vec![];
+    for k in curves.iter().take(10) {
+        for i in 0..k.n - 1 {
+            for inv in [false, true] {
+                let (a, b) = if inv {
+                    (k.y[i], k.y[i + 1])
+                } else {
+                    (k.x[i], k.x[i + 1])
+                };
+                warms.push(mil_warm_words(&millard_locate(k, 0.5 * (a + b), inv)));
+            }
+        }
+    }
+    let fv_warms: Vec<Vec<f32>> = all_curves
+        .iter()
+        .take(2)
+        .flat_map(|cv| {
+            [-0.95f32, -0.5, 0.0, 0.5, 0.95]
+                .map(|v| mil_warm_words(&millard_locate(&cv.fv, v, false)))
+        })
+        .collect();
     let lo = d[L_OPT];
     let ls = d[L_SLACK];
     let len = ls + lo * d[ALPHA_OPT].cos();
@@ -2325,6 +2372,70 @@ fn millard2012() -> Unit {
                     48,
                     1.0,
                     "8 bracketed Newton steps on a quintic, then its value and slope",
+                ),
+            ),
+            twin(
+                "millard_locate",
+                rf!(|a| {
+                    let k = mil_curve_read(a);
+                    let (x, inv) = (a.f(), a.b());
+                    mil_warm_words(&millard_locate(&k, x, inv))
+                }),
+                vec![
+                    curves.iter().map(|k| mil_curve_words(k)).collect(),
+                    bp(&xg, &knots),
+                    vals(&[0.0, 1.0]),
+                ],
+                tol(
+                    48,
+                    1.0,
+                    "a corner's control points, then 8 bracketed Newton steps on a quintic",
+                ),
+            ),
+            twin(
+                "millard_segment_eval",
+                rf!(|a| {
+                    let k = mil_curve_read(a);
+                    let w = mil_warm_read(a);
+                    let (x, inv) = (a.f(), a.b());
+                    millard_segment_eval(&k, &w, x, inv).to_vec()
+                }),
+                vec![
+                    curves.iter().map(|k| mil_curve_words(k)).collect(),
+                    warms.clone(),
+                    bp(&xg, &knots),
+                    vals(&[0.0, 1.0]),
+                ],
+                tol(8, 1.0, "two quintics and a quotient of slopes"),
+            ),
+            twin(
+                "millard_polish",
+                rf!(|a| {
+                    let (x, u) = (a.f(), a.f());
+                    millard_polish(x, u, &a.arr()).to_vec()
+                }),
+                vec![vals(&bx), vals(&lin(0.0, 1.0, 11)), ctrl_x.clone()],
+                tol(4, 1.0, "a quintic, its slope and their quotient"),
+            ),
+            twin(
+                "millard_warm_eval",
+                rf!(|a| {
+                    let k = mil_curve_read(a);
+                    let w = mil_warm_read(a);
+                    let (x, inv, skip) = (a.f(), a.b(), a.b());
+                    mil_warm_out(millard_warm_eval(&k, &w, x, inv, skip))
+                }),
+                vec![
+                    curves.iter().map(|k| mil_curve_words(k)).collect(),
+                    warms.clone(),
+                    bp(&xg, &knots),
+                    vals(&[0.0, 1.0]),
+                    vals(&[0.0, 1.0]),
+                ],
+                tol(
+                    48,
+                    1.0,
+                    "Newton steps on a quintic to a tolerance (or the slow path), then its value and slope",
                 ),
             ),
             twin(
@@ -2465,6 +2576,63 @@ fn millard2012() -> Unit {
                 tol(16, 1.0, "a Newton on f_v with curve inversions"),
             ),
             twin(
+                "millard_warm_damped",
+                rf!(|a| {
+                    let (ac, fal, fpe, fse, beta, cos_a) =
+                        (a.f(), a.f(), a.f(), a.f(), a.f(), a.f());
+                    let cv = MillardCurves {
+                        afl: mil_curve_read(a),
+                        fv: mil_curve_read(a),
+                        fvi: mil_curve_read(a),
+                        fpe: mil_curve_read(a),
+                        tfl: mil_curve_read(a),
+                    };
+                    let w = mil_warm_read(a);
+                    let skip = a.b();
+                    mil_warm_out(millard_warm_damped(
+                        ac, fal, fpe, fse, beta, cos_a, &cv, &w, skip,
+                    ))
+                }),
+                vec![
+                    vals(&[0.5, 0.01, 1.0]),
+                    vals(&[1.0, 0.5, 0.0]),
+                    vals(&[0.0, 0.2]),
+                    vals(&[0.5, 0.0, 1.2]),
+                    vals(&[0.1, 0.01, 1.0]),
+                    vals(&[0.995, 0.7]),
+                    cv_words.iter().take(2).cloned().collect(),
+                    fv_warms.clone(),
+                    vals(&[0.0, 1.0]),
+                ],
+                tol(
+                    16,
+                    1.0,
+                    "Newton in a segment's u to a tolerance, or the slow path's Newton on f_v",
+                ),
+            ),
+            twin(
+                "millard_warm_start",
+                rf!(|a| {
+                    let cv = MillardCurves {
+                        afl: mil_curve_read(a),
+                        fv: mil_curve_read(a),
+                        fvi: mil_curve_read(a),
+                        fpe: mil_curve_read(a),
+                        tfl: mil_curve_read(a),
+                    };
+                    millard_warm_start(&cv)
+                        .iter()
+                        .flat_map(mil_warm_words)
+                        .collect()
+                }),
+                vec![cv_words.clone()],
+                tol(
+                    48,
+                    1.0,
+                    "six segments located (control points, 8 bracketed Newton steps)",
+                ),
+            ),
+            twin(
                 "millard_eval",
                 rf!(|a| {
                     let p = a.take(np).to_vec();
@@ -2508,7 +2676,10 @@ fn millard2012() -> Unit {
                 tol(16, 0.0, "a bisection on the curves"),
             ),
         ]),
-        parity_only: vec![],
+        parity_only: vec![(
+            "millard_eval_warm",
+            "WGSL reads and updates the invocation's built state (mil_cv, mil_geo, mil_warm) that the Rust twin takes as arguments; millard_eval, which builds that state and calls it, is compared here",
+        )],
     }
 }
 
