@@ -163,8 +163,10 @@ fn millard_polish(x: f32, u: f32, px: array<f32, 6>) -> vec2<f32> {
 // converged located anew (the slow path); outside the end knots and with skip nothing to converge
 fn millard_warm_eval(k: MillardCurve, w: MillardWarm, x: f32, inverse: bool, skip: bool) -> MillardWarmOut {
     let n = k.n;
-    let x_first = select(k.x[0], k.y[0], inverse);
-    let x_last = select(k.x[n - 1u], k.y[n - 1u], inverse);
+    var kxs = k.x;
+    var kys = k.y;
+    let x_first = select(kxs[0], kys[0], inverse);
+    let x_last = select(kxs[n - 1u], kys[n - 1u], inverse);
     let free = skip || x < x_first || x > x_last;
     var ok = free || (x >= w.px[0] && x <= w.px[5]);
     var v = w;
@@ -343,7 +345,11 @@ fn millard_pennation(p: Params, l_m: f32, h: f32, sin_max: f32, l_pen: f32) -> v
     // transcendental in the force path, llvmpipe's f32 ones are coarse)
     let sin_a = select(0.0, select(min(s, 1.0), sin_max, capped), penn);
     let cos_a = sqrt(max(1.0 - sin_a * sin_a, 0.0));
-    let alpha = select(0.0, select(asin(min(s, 1.0)), amax, capped), penn);
+    // (the angle only for the outputs: its asin skipped when not pennated)
+    var alpha = 0.0;
+    if (penn) {
+        alpha = select(asin(min(s, 1.0)), amax, capped);
+    }
     return vec3<f32>(sin_a, cos_a, alpha);
 }
 
@@ -388,7 +394,8 @@ fn millard_warm_damped(a: f32, fal: f32, fpe: f32, fse: f32, beta: f32, cos_a: f
         let r = (af * yu + fpe + beta * xu) * c - fse;
         let dr = (af * dyu + beta * dxu) * c;
         let step = r / select(dr, 1.0, dr <= 0.0);
-        v.u = clamp(v.u - step, 0.0, 1.0);
+        // held within the tolerance of the segment (a root that close past the end knot converges here)
+        v.u = clamp(v.u - step, -MIL_WARM_TOL, 1.0 + MIL_WARM_TOL);
         ok = abs(step) <= MIL_WARM_TOL || skip;
         if (it + 1u >= MIL_WARM_MIN && ok) {
             break;

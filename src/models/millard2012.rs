@@ -29,6 +29,30 @@
 //! values on all four default curves). The inverse force-velocity curve is
 //! the same corners with x and y exchanged (`createFiberForceVelocityInverseCurve`).
 //!
+//! **Built once, started warm** (issue 26). That slow path
+//! ([`millard_curve_eval`], [`millard_damped_velocity`]) serves the curves
+//! `hillbatch curves` prints, the initial equilibrium and every fallback;
+//! the time loop's evaluations ([`Model::eval`]) run [`millard_eval_warm`]:
+//! - the curves' knots and the pennation geometry are built once per
+//!   parameter row (a thread-local cache on the CPU, held while the row
+//!   is the same: the CPU backends take one lane vector of muscles through
+//!   all its steps; on the GPU private variables of the invocation), so a
+//!   population whose muscles all have different curves is as fast as one
+//!   that shares them;
+//! - each curve keeps the segment (its corner's control points) and the
+//!   Bézier parameter `u` of its last evaluation ([`MillardWarm`]): a new
+//!   abscissa in the same segment takes Newton steps from that `u`
+//!   ([`millard_warm_eval`]: [`WARM_MIN`], then until every lane's step is
+//!   within the tolerance, [`WARM_ITERS`] at most);
+//! - the damped fiber velocity is solved by Newton in the force-velocity
+//!   segment's own parameter `u` ([`millard_warm_damped`]): `x(u)` is the
+//!   velocity and `y(u)` the force, so no step inverts the curve;
+//! - a lane whose abscissa left its segment, whose root lies in another
+//!   segment, or that did not converge takes the slow path (its vector on the
+//!   CPU, its invocation on the GPU), which locates the segment anew. The
+//!   values are the slow path's to its convergence (both solve the same
+//!   equations; the warm ones to a step of [`WARM_TOL_F64`] in f64).
+//!
 //! Mode-dependent curve changes, as `extendFinalizeFromProperties` makes them:
 //! - elastic tendon without damping (the "classic" model, `fiber_damping` <
 //!   0.001): the active force-length minimum is raised to 0.1 and the
@@ -609,11 +633,16 @@ pub fn millard_pennation<T: Real>(p: &[T], l_m: T, h: T, sin_max: T, l_pen: T) -
     // transcendental in the force path, llvmpipe's f32 ones are coarse)
     let sin_a = T::select(T::zero(), T::select(s.min(T::one()), sin_max, capped), penn);
     let cos_a = (T::one() - sin_a * sin_a).max(T::zero()).sqrt();
-    let alpha = T::select(
-        T::zero(),
-        T::select(s.min(T::one()).asin(), amax, capped),
-        penn,
-    );
+    // (the angle only for the outputs: its asin skipped when no lane is pennated)
+    let alpha = if penn.any() {
+        T::select(
+            T::zero(),
+            T::select(s.min(T::one()).asin(), amax, capped),
+            penn,
+        )
+    } else {
+        T::zero()
+    };
     [sin_a, cos_a, alpha]
 }
 
@@ -696,7 +725,11 @@ pub fn millard_warm_damped<T: Real>(
         let r = (af * yu + fpe + beta * xu) * c - fse;
         let dr = (af * dyu + beta * dxu) * c;
         let step = r / T::select(dr, one, dr.cmp_le(zero));
-        v.u = (v.u - step).clampr(zero, one);
+        // held within the tolerance of the segment: a root that close past
+        // the end knot converges here (the quintic continued by at most the
+        // tolerance in u, off the neighbour corner by its square), one
+        // further past does not and takes the slow path
+        v.u = (v.u - step).clampr(-tol, one + tol);
         ok = step.abs().cmp_le(tol) | skip;
         if i + 1 >= WARM_MIN && ok.all() {
             break;
@@ -963,7 +996,10 @@ fn build<T: Real>(p: &[T]) -> Built<T> {
 /// Millard2012 at one instant: the fiber equilibrium ([`millard_eval`]),
 /// which the derivative, the force and the outputs read.
 pub struct MillardStage<T: Real> {
-    p: Params<T>,
+    /// `[F_max, a_min, tau_act, tau_deact]` (what the derivative and the
+    /// outputs read of the parameters; not the whole row, which the
+    /// out-of-line evaluation would copy into every stage).
+    p: [T; 4],
     /// Excitation u \[1\].
     drive: T,
     x: State<T>,
@@ -973,10 +1009,10 @@ pub struct MillardStage<T: Real> {
 impl<T: Real> Evaluation<T> for MillardStage<T> {
     #[inline(always)]
     fn deriv(&self) -> State<T> {
-        let (p, x) = (&self.p, &self.x);
+        let ([_, a_min, tau_act, tau_deact], x) = (self.p, &self.x);
         let zero = T::zero();
         let u = self.drive.clampr(zero, T::one());
-        let a_dot = millard_activation_rate(u, x[0], p.a_min, p.tau_act, p.tau_deact);
+        let a_dot = millard_activation_rate(u, x[0], a_min, tau_act, tau_deact);
         padded([a_dot, self.ev.d_dot])
     }
 
@@ -984,10 +1020,10 @@ impl<T: Real> Evaluation<T> for MillardStage<T> {
     /// clamped to `[a_min, 1]`.
     #[inline(always)]
     fn outputs(&self) -> Outputs<T> {
-        let (p, x, ev) = (&self.p, &self.x, &self.ev);
-        let ac = x[0].clampr(p.a_min, T::one());
+        let ([f_max, a_min, ..], x, ev) = (self.p, &self.x, &self.ev);
+        let ac = x[0].clampr(a_min, T::one());
         let fiber = [ev.l_m, ev.v_m, ev.f_act, ev.f_pas, ev.alpha, ev.f_t];
-        fiber_outputs(p.f_max, ac, fiber, [x[0], ev.l_m, T::zero(), T::zero()])
+        fiber_outputs(f_max, ac, fiber, [x[0], ev.l_m, T::zero(), T::zero()])
     }
 }
 
@@ -1025,8 +1061,9 @@ impl Model for Millard2012 {
                 x[1],
             )
         });
+        let q = Params::from_slice(p);
         MillardStage {
-            p: Params::from_slice(p),
+            p: [q.f_max, q.a_min, q.tau_act, q.tau_deact],
             drive: inp.drive,
             x: *x,
             ev,

@@ -2571,7 +2571,7 @@ fn millard2012() -> Unit {
                     vals(&[0.5, 0.0, 1.2]),
                     vals(&[0.1, 0.01, 1.0]),
                     vals(&[0.995, 0.7]),
-                    cv_words,
+                    cv_words.clone(),
                 ],
                 tol(16, 1.0, "a Newton on f_v with curve inversions"),
             ),
