@@ -77,6 +77,25 @@ fn millard_bezier_u(x: f32, px: array<f32, 6>) -> f32 {
     return u;
 }
 
+// the bernstein basis of a corner (control points p0, p1, p1, p3, p3, p5) at u: values, then slopes d/du
+fn millard_corner_basis(u: f32) -> array<vec4<f32>, 2> {
+    let v = 1.0 - u;
+    let u2 = u * u;
+    let v2 = v * v;
+    let u4 = u2 * u2;
+    let v4 = v2 * v2;
+    let uv = 30.0 * u2 * v2;
+    return array<vec4<f32>, 2>(
+        vec4<f32>(v4 * v, 5.0 * u * v2 * v * (v + 2.0 * u), 5.0 * u2 * u * v * (2.0 * v + u), u4 * u),
+        vec4<f32>(-5.0 * v4, 5.0 * v4 - uv, uv - 5.0 * u4, 5.0 * u4),
+    );
+}
+
+// sum of a basis row and the corner's control points p[0], p[1], p[3], p[5]
+fn millard_corner_dot(b: vec4<f32>, p: array<f32, 6>) -> f32 {
+    return b.x * p[0] + b.y * p[1] + b.z * p[3] + b.w * p[5];
+}
+
 // a curve's segment held between evaluations (issue 26): the corner's control points in
 // (abscissa, ordinate) order (exchanged for the inverse curve) and the last u there
 struct MillardWarm {
@@ -100,10 +119,11 @@ fn millard_locate(k: MillardCurve, x: f32, inverse: bool) -> MillardWarm {
     var kds = k.d;
     var kcs = k.c;
     // segment: the number of interior knots at or left of x
+    // (a constant trip count, the knots past n - 1 not taken)
     var i = 0u;
-    for (var j = 1u; j < n - 1u; j++) {
+    for (var j = 1u; j < 5u; j++) {
         let xj = select(kxs[j], kys[j], inverse);
-        if (x >= xj) {
+        if (x >= xj && j < n - 1u) {
             i = j;
         }
     }
@@ -121,20 +141,18 @@ fn millard_locate(k: MillardCurve, x: f32, inverse: bool) -> MillardWarm {
 
 // value and slope at x of the curve whose segment holding x is w, linear outside the end knots
 fn millard_segment_eval(k: MillardCurve, w: MillardWarm, x: f32, inverse: bool) -> vec2<f32> {
-    let n = k.n;
-    var kxs = k.x;
-    var kys = k.y;
-    var kds = k.d;
-    let y_in = millard_bezier(w.u, w.py);
-    let dxdu = millard_bezier_du(w.u, w.px);
-    let dy_in = millard_bezier_du(w.u, w.py) / select(dxdu, 1.0, dxdu == 0.0);
+    // the last knot at index 5 (the knots are padded with it): constant indices
+    let b = millard_corner_basis(w.u);
+    let y_in = millard_corner_dot(b[0], w.py);
+    let dxdu = millard_corner_dot(b[1], w.px);
+    let dy_in = millard_corner_dot(b[1], w.py) / select(dxdu, 1.0, dxdu == 0.0);
     // linear continuation outside the end knots
-    let x_first = select(kxs[0], kys[0], inverse);
-    let y_first = select(kys[0], kxs[0], inverse);
-    let d_first = select(kds[0], 1.0 / kds[0], inverse);
-    let x_last = select(kxs[n - 1u], kys[n - 1u], inverse);
-    let y_last = select(kys[n - 1u], kxs[n - 1u], inverse);
-    let d_last = select(kds[n - 1u], 1.0 / kds[n - 1u], inverse);
+    let x_first = select(k.x[0], k.y[0], inverse);
+    let y_first = select(k.y[0], k.x[0], inverse);
+    let d_first = select(k.d[0], 1.0 / k.d[0], inverse);
+    let x_last = select(k.x[5], k.y[5], inverse);
+    let y_last = select(k.y[5], k.x[5], inverse);
+    let d_last = select(k.d[5], 1.0 / k.d[5], inverse);
     let below = x < x_first;
     let above = x > x_last;
     let y_lo = y_first + d_first * (x - x_first);
@@ -152,8 +170,9 @@ fn millard_curve_eval(k: MillardCurve, x: f32, inverse: bool) -> vec2<f32> {
 
 // one newton step of x(u) = x from u: (u' clamped to [0, 1], |step| unclamped)
 fn millard_polish(x: f32, u: f32, px: array<f32, 6>) -> vec2<f32> {
-    let f = millard_bezier(u, px) - x;
-    let df = millard_bezier_du(u, px);
+    let b = millard_corner_basis(u);
+    let f = millard_corner_dot(b[0], px) - x;
+    let df = millard_corner_dot(b[1], px);
     let step = f / select(df, 1.0, df <= 0.0);
     return vec2<f32>(clamp(u - step, 0.0, 1.0), abs(step));
 }
@@ -162,11 +181,9 @@ fn millard_polish(x: f32, u: f32, px: array<f32, 6>) -> vec2<f32> {
 // w's span (mil_warm_min steps, then until converged, at most mil_warm_iters), else or if not
 // converged located anew (the slow path); outside the end knots and with skip nothing to converge
 fn millard_warm_eval(k: MillardCurve, w: MillardWarm, x: f32, inverse: bool, skip: bool) -> MillardWarmOut {
-    let n = k.n;
-    var kxs = k.x;
-    var kys = k.y;
-    let x_first = select(kxs[0], kys[0], inverse);
-    let x_last = select(kxs[n - 1u], kys[n - 1u], inverse);
+    // the last knot at index 5 (the knots are padded with it): constant indices
+    let x_first = select(k.x[0], k.y[0], inverse);
+    let x_last = select(k.x[5], k.y[5], inverse);
     let free = skip || x < x_first || x > x_last;
     var ok = free || (x >= w.px[0] && x <= w.px[5]);
     var v = w;
@@ -387,10 +404,11 @@ fn millard_warm_damped(a: f32, fal: f32, fpe: f32, fse: f32, beta: f32, cos_a: f
     var v = w;
     var ok = skip;
     for (var it = 0u; it < MIL_WARM_ITERS; it++) {
-        let xu = millard_bezier(v.u, v.px);
-        let yu = millard_bezier(v.u, v.py);
-        let dxu = millard_bezier_du(v.u, v.px);
-        let dyu = millard_bezier_du(v.u, v.py);
+        let b = millard_corner_basis(v.u);
+        let xu = millard_corner_dot(b[0], v.px);
+        let yu = millard_corner_dot(b[0], v.py);
+        let dxu = millard_corner_dot(b[1], v.px);
+        let dyu = millard_corner_dot(b[1], v.py);
         let r = (af * yu + fpe + beta * xu) * c - fse;
         let dr = (af * dyu + beta * dxu) * c;
         let step = r / select(dr, 1.0, dr <= 0.0);
@@ -404,7 +422,8 @@ fn millard_warm_damped(a: f32, fal: f32, fpe: f32, fse: f32, beta: f32, cos_a: f
     var o: MillardWarmOut;
     if (ok) {
         o.w = v;
-        o.val = vec2<f32>(millard_bezier(v.u, v.px), millard_bezier(v.u, v.py));
+        let b = millard_corner_basis(v.u);
+        o.val = vec2<f32>(millard_corner_dot(b[0], v.px), millard_corner_dot(b[0], v.py));
     } else {
         o.val = millard_damped_velocity(a, fal, fpe, fse, beta, cos_a, cv);
         o.w = millard_locate(cv.fv, o.val.x, false);

@@ -252,6 +252,38 @@ pub fn millard_bezier_u<T: Real>(x: T, px: &[T; 6]) -> T {
     u
 }
 
+/// The Bernstein basis of a corner at `u`, whose control points repeat
+/// (`p0, p1, p1, p3, p3, p5`): `[[b0, b1, b2, b3], [d0, d1, d2, d3]]` with
+/// the value `Σ b_k q_k` and the slope d/du `Σ d_k q_k`, `q = (p0, p1, p3, p5)`
+/// ([`millard_corner_dot`]). The same polynomials as [`millard_bezier`] and
+/// [`millard_bezier_du`] on such points, in half their products, and one
+/// basis serves the x and the y control points.
+#[inline(always)]
+pub fn millard_corner_basis<T: Real>(u: T) -> [[T; 4]; 2] {
+    let v = T::one() - u;
+    let (u2, v2) = (u * u, v * v);
+    let (u4, v4) = (u2 * u2, v2 * v2);
+    let five = T::c(5.0);
+    let two = T::c(2.0);
+    let uv = T::c(30.0) * u2 * v2;
+    [
+        [
+            v4 * v,
+            five * u * v2 * v * (v + two * u),
+            five * u2 * u * v * (two * v + u),
+            u4 * u,
+        ],
+        [-five * v4, five * v4 - uv, uv - five * u4, five * u4],
+    ]
+}
+
+/// `Σ b_k q_k` of a basis row of [`millard_corner_basis`] and a corner's
+/// control points `p` (`q = (p[0], p[1], p[3], p[5])`).
+#[inline(always)]
+pub fn millard_corner_dot<T: Real>(b: &[T; 4], p: &[T; 6]) -> T {
+    b[0] * p[0] + b[1] * p[1] + b[2] * p[3] + b[3] * p[5]
+}
+
 /// A curve's segment held between evaluations (issue 26): the corner's
 /// control points in (abscissa, ordinate) order (x and y exchanged for the
 /// inverse curve) and the Bézier parameter `u` of the last abscissa there.
@@ -318,10 +350,10 @@ pub fn millard_segment_eval<T: Real>(
     let kx = |j: usize| if inverse { k.y[j] } else { k.x[j] };
     let ky = |j: usize| if inverse { k.x[j] } else { k.y[j] };
     let kd = |j: usize| if inverse { T::one() / k.d[j] } else { k.d[j] };
-    let u = w.u;
-    let y_in = millard_bezier(u, &w.py);
-    let dxdu = millard_bezier_du(u, &w.px);
-    let dy_in = millard_bezier_du(u, &w.py) / T::select(dxdu, T::one(), dxdu.cmp_eq(T::zero()));
+    let b = millard_corner_basis(w.u);
+    let y_in = millard_corner_dot(&b[0], &w.py);
+    let dxdu = millard_corner_dot(&b[1], &w.px);
+    let dy_in = millard_corner_dot(&b[1], &w.py) / T::select(dxdu, T::one(), dxdu.cmp_eq(T::zero()));
     // linear continuation outside the end knots
     let below = x.cmp_lt(kx(0));
     let above = x.cmp_gt(kx(n - 1));
@@ -360,8 +392,9 @@ fn warm_tol<T: Real>() -> T {
 /// `[u', |step|]`, `u'` clamped to [0, 1] (the step unclamped).
 #[inline(always)]
 pub fn millard_polish<T: Real>(x: T, u: T, px: &[T; 6]) -> [T; 2] {
-    let f = millard_bezier(u, px) - x;
-    let df = millard_bezier_du(u, px);
+    let b = millard_corner_basis(u);
+    let f = millard_corner_dot(&b[0], px) - x;
+    let df = millard_corner_dot(&b[1], px);
     let step = f / T::select(df, T::one(), df.cmp_le(T::zero()));
     [(u - step).clampr(T::zero(), T::one()), step.abs()]
 }
@@ -719,9 +752,10 @@ pub fn millard_warm_damped<T: Real>(
     let mut v = *w;
     let mut ok = skip;
     for i in 0..WARM_ITERS {
-        let (xu, yu) = (millard_bezier(v.u, &v.px), millard_bezier(v.u, &v.py));
-        let dxu = millard_bezier_du(v.u, &v.px);
-        let dyu = millard_bezier_du(v.u, &v.py);
+        let b = millard_corner_basis(v.u);
+        let (xu, yu) = (millard_corner_dot(&b[0], &v.px), millard_corner_dot(&b[0], &v.py));
+        let dxu = millard_corner_dot(&b[1], &v.px);
+        let dyu = millard_corner_dot(&b[1], &v.py);
         let r = (af * yu + fpe + beta * xu) * c - fse;
         let dr = (af * dyu + beta * dxu) * c;
         let step = r / T::select(dr, one, dr.cmp_le(zero));
@@ -736,7 +770,8 @@ pub fn millard_warm_damped<T: Real>(
         }
     }
     if ok.all() {
-        let f = [millard_bezier(v.u, &v.px), millard_bezier(v.u, &v.py)];
+        let b = millard_corner_basis(v.u);
+        let f = [millard_corner_dot(&b[0], &v.px), millard_corner_dot(&b[0], &v.py)];
         (v, f)
     } else {
         let dv = millard_damped_velocity(a, fal, fpe, fse, beta, cos_a, cv);

@@ -2375,6 +2375,28 @@ fn millard2012() -> Unit {
                 ),
             ),
             twin(
+                "millard_corner_basis",
+                rf!(|a| millard_corner_basis(a.f()).concat()),
+                vec![bp(&lin(-0.01, 1.01, 23), &[0.0, 1.0])],
+                tol(2, 1.0, "products of u and 1 - u"),
+            ),
+            twin(
+                "millard_corner_dot",
+                rf!(|a| {
+                    let b: [f32; 4] = a.arr();
+                    vec![millard_corner_dot(&b, &a.arr())]
+                }),
+                vec![
+                    lin(0.0, 1.0, 6)
+                        .into_iter()
+                        .map(|u| millard_corner_basis(u)[0].to_vec())
+                        .chain([vec![-5.0, 5.0, -1.0, 1.0]])
+                        .collect(),
+                    ctrl.clone(),
+                ],
+                tol(2, 1.0, "four products summed"),
+            ),
+            twin(
                 "millard_locate",
                 rf!(|a| {
                     let k = mil_curve_read(a);
