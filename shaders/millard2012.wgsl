@@ -444,39 +444,13 @@ fn millard_warm_start(cv: MillardCurves) -> array<MillardWarm, 6> {
     );
 }
 
-// what model_deriv and model_outputs build once per invocation (issue 26): the parameters they
-// were built from, the curves, the geometry and the warm segments the evaluations hand on
+// the warm segments the evaluations of this invocation hand on (issue 26), set at its first
+// evaluation. only starting points (any start gives the same values), so a caller that changes
+// the parameters within an invocation needs no reset. the curves and the geometry are rebuilt
+// at each evaluation here (cheap next to the solves, and llvmpipe keeps them in registers,
+// where held copies across the time loop would spill)
 var<private> mil_built: bool = false;
-var<private> mil_key: Params;
-var<private> mil_cv: MillardCurves;
-var<private> mil_geo: MillardGeometry;
 var<private> mil_warm: array<MillardWarm, 6>;
-
-// every parameter equal (the driver's invocation keeps its muscle; other callers may not)
-fn mil_same_params(a: Params, b: Params) -> bool {
-    return a.f_max == b.f_max && a.l_opt == b.l_opt && a.l_slack == b.l_slack && a.alpha_opt == b.alpha_opt
-        && a.v_max == b.v_max && a.tau_act == b.tau_act && a.tau_deact == b.tau_deact && a.a_min == b.a_min
-        && a.fiber_damping == b.fiber_damping && a.rigid_tendon == b.rigid_tendon && a.alpha_max == b.alpha_max
-        && a.afl_l_min == b.afl_l_min && a.afl_l_trans == b.afl_l_trans && a.afl_l_max == b.afl_l_max
-        && a.afl_slope == b.afl_slope && a.afl_min == b.afl_min && a.fv_conc_slope_vmax == b.fv_conc_slope_vmax
-        && a.fv_conc_slope_near == b.fv_conc_slope_near && a.fv_iso_slope == b.fv_iso_slope
-        && a.fv_ecc_slope_vmax == b.fv_ecc_slope_vmax && a.fv_ecc_slope_near == b.fv_ecc_slope_near
-        && a.fv_ecc_gain == b.fv_ecc_gain && a.fv_conc_curv == b.fv_conc_curv && a.fv_ecc_curv == b.fv_ecc_curv
-        && a.fpe_e_zero == b.fpe_e_zero && a.fpe_e_iso == b.fpe_e_iso && a.fpe_k_low == b.fpe_k_low
-        && a.fpe_k_iso == b.fpe_k_iso && a.fpe_curv == b.fpe_curv && a.tfl_e_iso == b.tfl_e_iso
-        && a.tfl_k_iso == b.tfl_k_iso && a.tfl_f_toe == b.tfl_f_toe && a.tfl_curv == b.tfl_curv;
-}
-
-// builds the curves, geometry and warm segments of p unless held
-fn mil_build(p: Params) {
-    if (!mil_built || !mil_same_params(p, mil_key)) {
-        mil_key = p;
-        mil_cv = millard_curves(p);
-        mil_geo = millard_geometry(p);
-        mil_warm = millard_warm_start(mil_cv);
-        mil_built = true;
-    }
-}
 
 // everything one evaluation of the muscle produces (normalised forces)
 struct MillardEval {
@@ -493,17 +467,21 @@ struct MillardEval {
 // the muscle at mt length len, rate len_dot, activation state a, stretch state d, its curves, geometry
 // and warm segments those built for p (held while p is)
 fn millard_eval(p: Params, len: f32, len_dot: f32, a: f32, d: f32) -> MillardEval {
-    mil_build(p);
-    return millard_eval_warm(p, len, len_dot, a, d);
+    let cv = millard_curves(p);
+    let geo = millard_geometry(p);
+    if (!mil_built) {
+        mil_warm = millard_warm_start(cv);
+        mil_built = true;
+    }
+    return millard_eval_warm(p, cv, geo, len, len_dot, a, d);
 }
 
-// millard_eval with the held curves mil_cv, geometry mil_geo and warm segments mil_warm (updated)
-fn millard_eval_warm(p: Params, len: f32, len_dot: f32, a: f32, d: f32) -> MillardEval {
+// millard_eval with the curves cv and geometry geo built, from the warm segments mil_warm (updated)
+fn millard_eval_warm(p: Params, cv: MillardCurves, geo: MillardGeometry, len: f32, len_dot: f32, a: f32, d: f32) -> MillardEval {
     let rigid = p.rigid_tendon >= 0.5;
     let damped = p.fiber_damping >= MIL_MIN_DAMPING;
     let beta = select(0.0, p.fiber_damping, damped);
     let ac = clamp(a, p.a_min, 1.0);
-    let geo = mil_geo;
     let h = geo.h;
     // fiber length along the tendon: from the stretch state, or the slack tendon if rigid
     let stretch = select(d, 0.0, rigid);
@@ -520,11 +498,11 @@ fn millard_eval_warm(p: Params, len: f32, len_dot: f32, a: f32, d: f32) -> Milla
     let cos_d = max(cos_a, MIL_COS_MIN);
     let strain = select(stretch, len - l_m * cos_a - p.l_slack, at_min) / p.l_slack;
     let l_norm = l_m / p.l_opt;
-    let wa = millard_warm_eval(mil_cv.afl, mil_warm[0], l_norm, false, false);
+    let wa = millard_warm_eval(cv.afl, mil_warm[0], l_norm, false, false);
     mil_warm[0] = wa.w;
-    let wp = millard_warm_eval(mil_cv.fpe, mil_warm[1], l_norm, false, false);
+    let wp = millard_warm_eval(cv.fpe, mil_warm[1], l_norm, false, false);
     mil_warm[1] = wp.w;
-    let wt = millard_warm_eval(mil_cv.tfl, mil_warm[2], 1.0 + strain, false, false);
+    let wt = millard_warm_eval(cv.tfl, mil_warm[2], 1.0 + strain, false, false);
     mil_warm[2] = wt.w;
     let fal = wa.val.x;
     let fpe = wp.val.x;
@@ -535,17 +513,17 @@ fn millard_eval_warm(p: Params, len: f32, len_dot: f32, a: f32, d: f32) -> Milla
     var fv: f32;
     if (rigid) {
         v_norm = select(cos_a * len_dot / v_scale, 0.0, at_min);
-        let wr = millard_warm_eval(mil_cv.fv, mil_warm[4], v_norm, false, at_min);
+        let wr = millard_warm_eval(cv.fv, mil_warm[4], v_norm, false, at_min);
         mil_warm[4] = wr.w;
         fv = select(wr.val.x, 1.0, at_min);
     } else if (damped) {
-        let wd = millard_warm_damped(ac, fal, fpe, fse, beta, cos_a, mil_cv, mil_warm[3], false);
+        let wd = millard_warm_damped(ac, fal, fpe, fse, beta, cos_a, cv, mil_warm[3], false);
         mil_warm[3] = wd.w;
         v_norm = wd.val.x;
         fv = wd.val.y;
     } else {
         fv = (fse / cos_d - fpe) / max(ac * fal, 1.0e-30);
-        let wi = millard_warm_eval(mil_cv.fvi, mil_warm[5], fv, true, false);
+        let wi = millard_warm_eval(cv.fvi, mil_warm[5], fv, true, false);
         mil_warm[5] = wi.w;
         v_norm = wi.val.x;
     }

@@ -36,9 +36,11 @@
 //! - the curves' knots and the pennation geometry are built once per
 //!   parameter row (a thread-local cache on the CPU, held while the row
 //!   is the same: the CPU backends take one lane vector of muscles through
-//!   all its steps; on the GPU private variables of the invocation), so a
-//!   population whose muscles all have different curves is as fast as one
-//!   that shares them;
+//!   all its steps), so a population whose muscles all have different
+//!   curves is as fast as one that shares them; the GPU rebuilds them at
+//!   each evaluation (llvmpipe keeps them in registers, held copies across
+//!   the time loop spill) and holds only the warm segments, as private
+//!   variables of the invocation;
 //! - each curve keeps the segment (its corner's control points) and the
 //!   Bézier parameter `u` of its last evaluation ([`MillardWarm`]): a new
 //!   abscissa in the same segment takes Newton steps from that `u`

@@ -2700,7 +2700,7 @@ fn millard2012() -> Unit {
         ]),
         parity_only: vec![(
             "millard_eval_warm",
-            "WGSL reads and updates the invocation's built state (mil_cv, mil_geo, mil_warm) that the Rust twin takes as arguments; millard_eval, which builds that state and calls it, is compared here",
+            "WGSL reads and updates the invocation's warm segments (the private mil_warm) that the Rust twin takes as an argument; millard_eval, which sets them and calls it, is compared here",
         )],
     }
 }
