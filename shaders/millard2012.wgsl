@@ -413,8 +413,10 @@ fn millard_warm_damped(a: f32, fal: f32, fpe: f32, fse: f32, beta: f32, cos_a: f
         let dr = (af * dyu + beta * dxu) * c;
         let step = r / select(dr, 1.0, dr <= 0.0);
         // held within the tolerance of the segment (a root that close past the end knot converges here)
-        v.u = clamp(v.u - step, -MIL_WARM_TOL, 1.0 + MIL_WARM_TOL);
-        ok = abs(step) <= MIL_WARM_TOL || skip;
+        let un = v.u - step;
+        v.u = clamp(un, -MIL_WARM_TOL, 1.0 + MIL_WARM_TOL);
+        // converged: a small step that the hold did not cut
+        ok = (abs(step) <= MIL_WARM_TOL && un == v.u) || skip;
         if (it + 1u >= MIL_WARM_MIN && ok) {
             break;
         }

@@ -765,8 +765,10 @@ pub fn millard_warm_damped<T: Real>(
         // the end knot converges here (the quintic continued by at most the
         // tolerance in u, off the neighbour corner by its square), one
         // further past does not and takes the slow path
-        v.u = (v.u - step).clampr(-tol, one + tol);
-        ok = step.abs().cmp_le(tol) | skip;
+        let un = v.u - step;
+        v.u = un.clampr(-tol, one + tol);
+        // converged: a small step that the hold did not cut
+        ok = (step.abs().cmp_le(tol) & un.cmp_eq(v.u)) | skip;
         if i + 1 >= WARM_MIN && ok.all() {
             break;
         }
