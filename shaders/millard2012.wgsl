@@ -77,7 +77,8 @@ fn millard_bezier_u(x: f32, px: array<f32, 6>) -> f32 {
     return u;
 }
 
-// the bernstein basis of a corner (control points p0, p1, p1, p3, p3, p5) at u: values, then slopes d/du
+// the bernstein basis of a corner (control points p0, p1, p1, p3, p3, p5) at u: values, then the
+// slopes' weights of the differences p1 - p0, p3 - p1, p5 - p3
 fn millard_corner_basis(u: f32) -> array<vec4<f32>, 2> {
     let v = 1.0 - u;
     let u2 = u * u;
@@ -87,13 +88,18 @@ fn millard_corner_basis(u: f32) -> array<vec4<f32>, 2> {
     let uv = 30.0 * u2 * v2;
     return array<vec4<f32>, 2>(
         vec4<f32>(v4 * v, 5.0 * u * v2 * v * (v + 2.0 * u), 5.0 * u2 * u * v * (2.0 * v + u), u4 * u),
-        vec4<f32>(-5.0 * v4, 5.0 * v4 - uv, uv - 5.0 * u4, 5.0 * u4),
+        vec4<f32>(5.0 * v4, uv, 5.0 * u4, 0.0),
     );
 }
 
-// sum of a basis row and the corner's control points p[0], p[1], p[3], p[5]
+// sum of the value row and the corner's control points p[0], p[1], p[3], p[5]
 fn millard_corner_dot(b: vec4<f32>, p: array<f32, 6>) -> f32 {
     return b.x * p[0] + b.y * p[1] + b.z * p[3] + b.w * p[5];
+}
+
+// slope d/du of a corner from the slope row: e0 (p1 - p0) + e1 (p3 - p1) + e2 (p5 - p3)
+fn millard_corner_slope(e: vec4<f32>, p: array<f32, 6>) -> f32 {
+    return e.x * (p[1] - p[0]) + e.y * (p[3] - p[1]) + e.z * (p[5] - p[3]);
 }
 
 // a curve's segment held between evaluations (issue 26): the corner's control points in
@@ -144,8 +150,8 @@ fn millard_segment_eval(k: MillardCurve, w: MillardWarm, x: f32, inverse: bool) 
     // the last knot at index 5 (the knots are padded with it): constant indices
     let b = millard_corner_basis(w.u);
     let y_in = millard_corner_dot(b[0], w.py);
-    let dxdu = millard_corner_dot(b[1], w.px);
-    let dy_in = millard_corner_dot(b[1], w.py) / select(dxdu, 1.0, dxdu == 0.0);
+    let dxdu = millard_corner_slope(b[1], w.px);
+    let dy_in = millard_corner_slope(b[1], w.py) / select(dxdu, 1.0, dxdu == 0.0);
     // linear continuation outside the end knots
     let x_first = select(k.x[0], k.y[0], inverse);
     let y_first = select(k.y[0], k.x[0], inverse);
@@ -172,7 +178,7 @@ fn millard_curve_eval(k: MillardCurve, x: f32, inverse: bool) -> vec2<f32> {
 fn millard_polish(x: f32, u: f32, px: array<f32, 6>) -> vec2<f32> {
     let b = millard_corner_basis(u);
     let f = millard_corner_dot(b[0], px) - x;
-    let df = millard_corner_dot(b[1], px);
+    let df = millard_corner_slope(b[1], px);
     let step = f / select(df, 1.0, df <= 0.0);
     return vec2<f32>(clamp(u - step, 0.0, 1.0), abs(step));
 }
@@ -407,8 +413,8 @@ fn millard_warm_damped(a: f32, fal: f32, fpe: f32, fse: f32, beta: f32, cos_a: f
         let b = millard_corner_basis(v.u);
         let xu = millard_corner_dot(b[0], v.px);
         let yu = millard_corner_dot(b[0], v.py);
-        let dxu = millard_corner_dot(b[1], v.px);
-        let dyu = millard_corner_dot(b[1], v.py);
+        let dxu = millard_corner_slope(b[1], v.px);
+        let dyu = millard_corner_slope(b[1], v.py);
         let r = (af * yu + fpe + beta * xu) * c - fse;
         let dr = (af * dyu + beta * dxu) * c;
         let step = r / select(dr, 1.0, dr <= 0.0);

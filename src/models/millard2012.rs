@@ -255,11 +255,13 @@ pub fn millard_bezier_u<T: Real>(x: T, px: &[T; 6]) -> T {
 }
 
 /// The Bernstein basis of a corner at `u`, whose control points repeat
-/// (`p0, p1, p1, p3, p3, p5`): `[[b0, b1, b2, b3], [d0, d1, d2, d3]]` with
-/// the value `Σ b_k q_k` and the slope d/du `Σ d_k q_k`, `q = (p0, p1, p3, p5)`
-/// ([`millard_corner_dot`]). The same polynomials as [`millard_bezier`] and
-/// [`millard_bezier_du`] on such points, in half their products, and one
-/// basis serves the x and the y control points.
+/// (`p0, p1, p1, p3, p3, p5`): `[[b0, b1, b2, b3], [e0, e1, e2, 0]]` with
+/// the value `Σ b_k q_k`, `q = (p0, p1, p3, p5)` ([`millard_corner_dot`]),
+/// and the slope d/du `e0 (p1 − p0) + e1 (p3 − p1) + e2 (p5 − p3)`
+/// ([`millard_corner_slope`], the differences first as in
+/// [`millard_bezier_du`]: no cancellation). The same polynomials as
+/// [`millard_bezier`] and [`millard_bezier_du`] on such points, in half
+/// their products, and one basis serves the x and the y control points.
 #[inline(always)]
 pub fn millard_corner_basis<T: Real>(u: T) -> [[T; 4]; 2] {
     let v = T::one() - u;
@@ -275,15 +277,22 @@ pub fn millard_corner_basis<T: Real>(u: T) -> [[T; 4]; 2] {
             five * u2 * u * v * (two * v + u),
             u4 * u,
         ],
-        [-five * v4, five * v4 - uv, uv - five * u4, five * u4],
+        [five * v4, uv, five * u4, T::zero()],
     ]
 }
 
-/// `Σ b_k q_k` of a basis row of [`millard_corner_basis`] and a corner's
+/// `Σ b_k q_k` of the value row of [`millard_corner_basis`] and a corner's
 /// control points `p` (`q = (p[0], p[1], p[3], p[5])`).
 #[inline(always)]
 pub fn millard_corner_dot<T: Real>(b: &[T; 4], p: &[T; 6]) -> T {
     b[0] * p[0] + b[1] * p[1] + b[2] * p[3] + b[3] * p[5]
+}
+
+/// The slope d/du of a corner from the slope row `e` of
+/// [`millard_corner_basis`]: `e0 (p1 − p0) + e1 (p3 − p1) + e2 (p5 − p3)`.
+#[inline(always)]
+pub fn millard_corner_slope<T: Real>(e: &[T; 4], p: &[T; 6]) -> T {
+    e[0] * (p[1] - p[0]) + e[1] * (p[3] - p[1]) + e[2] * (p[5] - p[3])
 }
 
 /// A curve's segment held between evaluations (issue 26): the corner's
@@ -354,8 +363,8 @@ pub fn millard_segment_eval<T: Real>(
     let kd = |j: usize| if inverse { T::one() / k.d[j] } else { k.d[j] };
     let b = millard_corner_basis(w.u);
     let y_in = millard_corner_dot(&b[0], &w.py);
-    let dxdu = millard_corner_dot(&b[1], &w.px);
-    let dy_in = millard_corner_dot(&b[1], &w.py) / T::select(dxdu, T::one(), dxdu.cmp_eq(T::zero()));
+    let dxdu = millard_corner_slope(&b[1], &w.px);
+    let dy_in = millard_corner_slope(&b[1], &w.py) / T::select(dxdu, T::one(), dxdu.cmp_eq(T::zero()));
     // linear continuation outside the end knots
     let below = x.cmp_lt(kx(0));
     let above = x.cmp_gt(kx(n - 1));
@@ -396,7 +405,7 @@ fn warm_tol<T: Real>() -> T {
 pub fn millard_polish<T: Real>(x: T, u: T, px: &[T; 6]) -> [T; 2] {
     let b = millard_corner_basis(u);
     let f = millard_corner_dot(&b[0], px) - x;
-    let df = millard_corner_dot(&b[1], px);
+    let df = millard_corner_slope(&b[1], px);
     let step = f / T::select(df, T::one(), df.cmp_le(T::zero()));
     [(u - step).clampr(T::zero(), T::one()), step.abs()]
 }
@@ -756,8 +765,8 @@ pub fn millard_warm_damped<T: Real>(
     for i in 0..WARM_ITERS {
         let b = millard_corner_basis(v.u);
         let (xu, yu) = (millard_corner_dot(&b[0], &v.px), millard_corner_dot(&b[0], &v.py));
-        let dxu = millard_corner_dot(&b[1], &v.px);
-        let dyu = millard_corner_dot(&b[1], &v.py);
+        let dxu = millard_corner_slope(&b[1], &v.px);
+        let dyu = millard_corner_slope(&b[1], &v.py);
         let r = (af * yu + fpe + beta * xu) * c - fse;
         let dr = (af * dyu + beta * dxu) * c;
         let step = r / T::select(dr, one, dr.cmp_le(zero));

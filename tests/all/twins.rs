@@ -2397,6 +2397,21 @@ fn millard2012() -> Unit {
                 tol(2, 1.0, "four products summed"),
             ),
             twin(
+                "millard_corner_slope",
+                rf!(|a| {
+                    let e: [f32; 4] = a.arr();
+                    vec![millard_corner_slope(&e, &a.arr())]
+                }),
+                vec![
+                    lin(0.0, 1.0, 6)
+                        .into_iter()
+                        .map(|u| millard_corner_basis(u)[1].to_vec())
+                        .collect(),
+                    ctrl.clone(),
+                ],
+                tol(2, 1.0, "three products of differences summed"),
+            ),
+            twin(
                 "millard_locate",
                 rf!(|a| {
                     let k = mil_curve_read(a);
