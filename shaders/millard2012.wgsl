@@ -174,13 +174,13 @@ fn millard_curve_eval(k: MillardCurve, x: f32, inverse: bool) -> vec2<f32> {
     return millard_segment_eval(k, w, x, inverse);
 }
 
-// one newton step of x(u) = x from u: (u' clamped to [0, 1], |step| unclamped)
-fn millard_polish(x: f32, u: f32, px: array<f32, 6>) -> vec2<f32> {
+// one newton step of x(u) = x from u: (u' clamped to [0, 1], |step| unclamped, |x(u) - x|)
+fn millard_polish(x: f32, u: f32, px: array<f32, 6>) -> vec3<f32> {
     let b = millard_corner_basis(u);
     let f = millard_corner_dot(b[0], px) - x;
     let df = millard_corner_slope(b[1], px);
     let step = f / select(df, 1.0, df <= 0.0);
-    return vec2<f32>(clamp(u - step, 0.0, 1.0), abs(step));
+    return vec3<f32>(clamp(u - step, 0.0, 1.0), abs(step), abs(f));
 }
 
 // millard_curve_eval from the segment w of an earlier evaluation: newton from w.u while x is in
@@ -194,10 +194,12 @@ fn millard_warm_eval(k: MillardCurve, w: MillardWarm, x: f32, inverse: bool, ski
     var ok = free || (x >= w.px[0] && x <= w.px[5]);
     var v = w;
     if (ok) {
+        // x(u) at rounding: |x(u) - x| within the residual test of |x| (or 1)
+        let at_rounding = MIL_WARM_RES * max(abs(x), 1.0);
         for (var it = 0u; it < MIL_WARM_ITERS; it++) {
             let s = millard_polish(x, v.u, v.px);
             v.u = s.x;
-            ok = s.y <= MIL_WARM_TOL || free;
+            ok = s.y <= MIL_WARM_TOL || s.z <= at_rounding || free;
             if (it + 1u >= MIL_WARM_MIN && ok) {
                 break;
             }
@@ -420,9 +422,12 @@ fn millard_warm_damped(a: f32, fal: f32, fpe: f32, fse: f32, beta: f32, cos_a: f
         let step = r / select(dr, 1.0, dr <= 0.0);
         // held within the tolerance of the segment (a root that close past the end knot converges here)
         let un = v.u - step;
-        v.u = clamp(un, -MIL_WARM_TOL, 1.0 + MIL_WARM_TOL);
-        // converged: a small step that the hold did not cut
-        ok = (abs(step) <= MIL_WARM_TOL && un == v.u) || skip;
+        // converged: a residual at rounding (the step from it also kept), or a small step that the
+        // hold did not cut
+        let terms = abs(af * yu) + abs(fpe) + abs(beta * xu) + abs(fse);
+        let flat = abs(r) <= MIL_WARM_RES * terms;
+        v.u = select(clamp(un, -MIL_WARM_TOL, 1.0 + MIL_WARM_TOL), v.u, flat);
+        ok = flat || (abs(step) <= MIL_WARM_TOL && un == v.u) || skip;
         if (it + 1u >= MIL_WARM_MIN && ok) {
             break;
         }

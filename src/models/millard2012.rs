@@ -399,15 +399,26 @@ fn warm_tol<T: Real>() -> T {
     }
 }
 
-/// One Newton step of `x(u) = x` from `u` on the control points `px`:
-/// `[u', |step|]`, `u'` clamped to [0, 1] (the step unclamped).
+/// The residual at rounding, relative to its terms ([`WARM_RES_F64`],
+/// [`WARM_RES_F32`]): a warm solve stops there too.
 #[inline(always)]
-pub fn millard_polish<T: Real>(x: T, u: T, px: &[T; 6]) -> [T; 2] {
+fn warm_res<T: Real>() -> T {
+    if std::mem::size_of::<T::Scalar>() >= 8 {
+        T::c(WARM_RES_F64)
+    } else {
+        T::c(WARM_RES_F32)
+    }
+}
+
+/// One Newton step of `x(u) = x` from `u` on the control points `px`:
+/// `[u', |step|, |x(u) − x|]`, `u'` clamped to [0, 1] (the step unclamped).
+#[inline(always)]
+pub fn millard_polish<T: Real>(x: T, u: T, px: &[T; 6]) -> [T; 3] {
     let b = millard_corner_basis(u);
     let f = millard_corner_dot(&b[0], px) - x;
     let df = millard_corner_slope(&b[1], px);
     let step = f / T::select(df, T::one(), df.cmp_le(T::zero()));
-    [(u - step).clampr(T::zero(), T::one()), step.abs()]
+    [(u - step).clampr(T::zero(), T::one()), step.abs(), f.abs()]
 }
 
 /// [`millard_curve_eval`] from the segment `w` of an earlier evaluation
@@ -434,10 +445,12 @@ pub fn millard_warm_eval<T: Real>(
     let mut v = *w;
     if ok.all() {
         let tol = warm_tol::<T>();
+        // x(u) at rounding: |x(u) - x| within the residual test of |x| (or 1)
+        let at_rounding = warm_res::<T>() * x.abs().max(T::one());
         for i in 0..WARM_ITERS {
             let s = millard_polish(x, v.u, &v.px);
             v.u = s[0];
-            ok = s[1].cmp_le(tol) | free;
+            ok = s[1].cmp_le(tol) | s[2].cmp_le(at_rounding) | free;
             if i + 1 >= WARM_MIN && ok.all() {
                 break;
             }
@@ -760,6 +773,7 @@ pub fn millard_warm_damped<T: Real>(
     let c = cos_a.max(T::c(COS_MIN));
     let af = a * fal;
     let tol = warm_tol::<T>();
+    let res = warm_res::<T>();
     let mut v = *w;
     let mut ok = skip;
     for i in 0..WARM_ITERS {
@@ -775,9 +789,12 @@ pub fn millard_warm_damped<T: Real>(
         // tolerance in u, off the neighbour corner by its square), one
         // further past does not and takes the slow path
         let un = v.u - step;
-        v.u = un.clampr(-tol, one + tol);
-        // converged: a small step that the hold did not cut
-        ok = (step.abs().cmp_le(tol) & un.cmp_eq(v.u)) | skip;
+        // converged: a residual at rounding (the step from it also kept), or
+        // a small step that the hold did not cut
+        let terms = (af * yu).abs() + fpe.abs() + (beta * xu).abs() + fse.abs();
+        let flat = r.abs().cmp_le(res * terms);
+        v.u = T::select(un.clampr(-tol, one + tol), v.u, flat);
+        ok = flat | (step.abs().cmp_le(tol) & un.cmp_eq(v.u)) | skip;
         if i + 1 >= WARM_MIN && ok.all() {
             break;
         }
