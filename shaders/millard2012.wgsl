@@ -426,7 +426,7 @@ fn millard_warm_damped(a: f32, fal: f32, fpe: f32, fse: f32, beta: f32, cos_a: f
         // hold did not cut
         let terms = abs(af * yu) + abs(fpe) + abs(beta * xu) + abs(fse);
         let flat = abs(r) <= MIL_WARM_RES * terms;
-        v.u = select(clamp(un, -MIL_WARM_TOL, 1.0 + MIL_WARM_TOL), v.u, flat);
+        v.u = select(clamp(un, -MIL_WARM_HOLD, 1.0 + MIL_WARM_HOLD), v.u, flat);
         ok = flat || (abs(step) <= MIL_WARM_TOL && un == v.u) || skip;
         if (it + 1u >= MIL_WARM_MIN && ok) {
             break;

@@ -774,6 +774,11 @@ pub fn millard_warm_damped<T: Real>(
     let af = a * fal;
     let tol = warm_tol::<T>();
     let res = warm_res::<T>();
+    let hold = if std::mem::size_of::<T::Scalar>() >= 8 {
+        tol
+    } else {
+        T::c(WARM_HOLD_F32)
+    };
     let mut v = *w;
     let mut ok = skip;
     for i in 0..WARM_ITERS {
@@ -793,7 +798,7 @@ pub fn millard_warm_damped<T: Real>(
         // a small step that the hold did not cut
         let terms = (af * yu).abs() + fpe.abs() + (beta * xu).abs() + fse.abs();
         let flat = r.abs().cmp_le(res * terms);
-        v.u = T::select(un.clampr(-tol, one + tol), v.u, flat);
+        v.u = T::select(un.clampr(-hold, one + hold), v.u, flat);
         ok = flat | (step.abs().cmp_le(tol) & un.cmp_eq(v.u)) | skip;
         if i + 1 >= WARM_MIN && ok.all() {
             break;
