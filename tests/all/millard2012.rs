@@ -335,8 +335,8 @@ fn parity_millard2012() {
     let fmax = pop.param("F_max").unwrap().to_vec();
     each_backend(|name, b| {
         // force [F_max] and activation limits: cpu-f64 (lanes against the
-        // scalar path) measured 0 in force on 8669ae1 (AMD EPYC): the f64
-        // floor 1e-15 of parity.rs; cpu-f32 and gpu (llvmpipe) measured
+        // scalar path) measured 0 in force on 8669ae1 (AMD EPYC), 2.4e-14
+        // after issue 26's warm solves: WARM_LANES_F64; cpu-f32 and gpu (llvmpipe) measured
         // 8.2e-6 / 8.4e-6 F_max: 1e-5 is 1.2x (f32 resolves 1e-7 of the
         // tendon's 1 % toe force, see above). Activation: 1e-6 on f32 (the
         // stall check of issue 10; not a 3x figure), 1e-15 on cpu-f64.
@@ -396,17 +396,22 @@ fn parity_millard2012() {
     });
 }
 
-/// cpu-f64 lanes against the scalar path in force [F_max] (W1, damped).
-const WARM_LANES_F64: f64 = 1e-12;
+/// cpu-f64 lanes against the scalar path in force [F_max] (W1, damped):
+/// measured 2.4e-14 after issue 26 (the warm solves converge to rounding
+/// from starts that differ between a lane vector and a lone muscle, so the
+/// lanes agree to rounding, no longer bit for bit: 0 before), 3x.
+const WARM_LANES_F64: f64 = 7.2e-14;
 
 /// Measured on 8669ae1 + issue31 (AMD EPYC, gpu = llvmpipe): the largest
 /// |F − F_scalar| / F_max of each mode on each backend against the scalar
-/// cpu-f64 path. Limit: 3x each, at least 1e-15.
+/// cpu-f64 path. Limit: 3x each, at least 1e-15. The cpu-f64 rows re-measured
+/// after issue 26 (the warm solves: lanes agree with the scalar path to
+/// rounding, 0 before).
 const MODES_MEASURED: &[(&str, &str, f64)] = &[
-    ("fiber_damping", "cpu-f64", 3.33e-13),
+    ("fiber_damping", "cpu-f64", 2.62e-14),
     ("fiber_damping", "cpu-f32", 6.97e-6),
     ("fiber_damping", "gpu", 7.79e-6),
-    ("rigid_tendon", "cpu-f64", 3.33e-13),
+    ("rigid_tendon", "cpu-f64", 7.18e-16),
     ("rigid_tendon", "cpu-f32", 8.97e-7),
     ("rigid_tendon", "gpu", 8.97e-7),
 ];
