@@ -77,39 +77,88 @@ fn millard_bezier_u(x: f32, px: array<f32, 6>) -> f32 {
     return u;
 }
 
-// value and slope of a curve at x (inverse: x and y exchanged), linear outside the end knots
-fn millard_curve_eval(k: MillardCurve, x: f32, inverse: bool) -> vec2<f32> {
+// the bernstein basis of a corner (control points p0, p1, p1, p3, p3, p5) at u: values, then the
+// slopes' weights of the differences p1 - p0, p3 - p1, p5 - p3
+fn millard_corner_basis(u: f32) -> array<vec4<f32>, 2> {
+    let v = 1.0 - u;
+    let u2 = u * u;
+    let v2 = v * v;
+    let u4 = u2 * u2;
+    let v4 = v2 * v2;
+    let uv = 30.0 * u2 * v2;
+    return array<vec4<f32>, 2>(
+        vec4<f32>(v4 * v, 5.0 * u * v2 * v * (v + 2.0 * u), 5.0 * u2 * u * v * (2.0 * v + u), u4 * u),
+        vec4<f32>(5.0 * v4, uv, 5.0 * u4, 0.0),
+    );
+}
+
+// sum of the value row and the corner's control points p[0], p[1], p[3], p[5]
+fn millard_corner_dot(b: vec4<f32>, p: array<f32, 6>) -> f32 {
+    return b.x * p[0] + b.y * p[1] + b.z * p[3] + b.w * p[5];
+}
+
+// slope d/du of a corner from the slope row: e0 (p1 - p0) + e1 (p3 - p1) + e2 (p5 - p3)
+fn millard_corner_slope(e: vec4<f32>, p: array<f32, 6>) -> f32 {
+    return e.x * (p[1] - p[0]) + e.y * (p[3] - p[1]) + e.z * (p[5] - p[3]);
+}
+
+// a curve's segment held between evaluations (issue 26): the corner's control points in
+// (abscissa, ordinate) order (exchanged for the inverse curve) and the last u there
+struct MillardWarm {
+    px: array<f32, 6>,
+    py: array<f32, 6>,
+    u: f32,
+}
+
+// what millard_warm_eval and millard_warm_damped return: the segment for the next evaluation, and values
+struct MillardWarmOut {
+    w: MillardWarm,
+    val: vec2<f32>,
+}
+
+// the segment of a curve holding x and its bezier parameter (the slow path); outside the end knots
+// the end segment (u clamped)
+fn millard_locate(k: MillardCurve, x: f32, inverse: bool) -> MillardWarm {
     let n = k.n;
     var kxs = k.x;
     var kys = k.y;
     var kds = k.d;
     var kcs = k.c;
     // segment: the number of interior knots at or left of x
+    // (a constant trip count, the knots past n - 1 not taken)
     var i = 0u;
-    for (var j = 1u; j < n - 1u; j++) {
+    for (var j = 1u; j < 5u; j++) {
         let xj = select(kxs[j], kys[j], inverse);
-        if (x >= xj) {
+        if (x >= xj && j < n - 1u) {
             i = j;
         }
     }
     let cn = millard_corner(kxs[i], kys[i], kds[i], kxs[i + 1u], kys[i + 1u], kds[i + 1u], kcs[i]);
-    var px = cn.px;
-    var py = cn.py;
+    var w: MillardWarm;
+    w.px = cn.px;
+    w.py = cn.py;
     if (inverse) {
-        px = cn.py;
-        py = cn.px;
+        w.px = cn.py;
+        w.py = cn.px;
     }
-    let u = millard_bezier_u(x, px);
-    let y_in = millard_bezier(u, py);
-    let dxdu = millard_bezier_du(u, px);
-    let dy_in = millard_bezier_du(u, py) / select(dxdu, 1.0, dxdu == 0.0);
+    w.u = millard_bezier_u(x, w.px);
+    return w;
+}
+
+// value and slope at x of the curve whose segment holding x is w, linear outside the end knots
+fn millard_segment_eval(k: MillardCurve, w: MillardWarm, x: f32, inverse: bool) -> vec2<f32> {
+    // the last knot at index 5 (the knots are padded with it): constant indices
+    let b = millard_corner_basis(w.u);
+    let y_in = millard_corner_dot(b[0], w.py);
+    let dxdu = millard_corner_slope(b[1], w.px);
+    let dy_in = millard_corner_slope(b[1], w.py) / select(dxdu, 1.0, dxdu == 0.0);
     // linear continuation outside the end knots
-    let x_first = select(kxs[0], kys[0], inverse);
-    let y_first = select(kys[0], kxs[0], inverse);
-    let d_first = select(kds[0], 1.0 / kds[0], inverse);
-    let x_last = select(kxs[n - 1u], kys[n - 1u], inverse);
-    let y_last = select(kys[n - 1u], kxs[n - 1u], inverse);
-    let d_last = select(kds[n - 1u], 1.0 / kds[n - 1u], inverse);
+    let x_first = select(k.x[0], k.y[0], inverse);
+    let y_first = select(k.y[0], k.x[0], inverse);
+    let d_first = select(k.d[0], 1.0 / k.d[0], inverse);
+    let x_last = select(k.x[5], k.y[5], inverse);
+    let y_last = select(k.y[5], k.x[5], inverse);
+    let d_last = select(k.d[5], 1.0 / k.d[5], inverse);
     let below = x < x_first;
     let above = x > x_last;
     let y_lo = y_first + d_first * (x - x_first);
@@ -117,6 +166,52 @@ fn millard_curve_eval(k: MillardCurve, x: f32, inverse: bool) -> vec2<f32> {
     let y = select(select(y_in, y_hi, above), y_lo, below);
     let dy = select(select(dy_in, d_last, above), d_first, below);
     return vec2<f32>(y, dy);
+}
+
+// value and slope of a curve at x (inverse: x and y exchanged), linear outside the end knots
+fn millard_curve_eval(k: MillardCurve, x: f32, inverse: bool) -> vec2<f32> {
+    let w = millard_locate(k, x, inverse);
+    return millard_segment_eval(k, w, x, inverse);
+}
+
+// one newton step of x(u) = x from u: (u' clamped to [0, 1], |step| unclamped, |x(u) - x|)
+fn millard_polish(x: f32, u: f32, px: array<f32, 6>) -> vec3<f32> {
+    let b = millard_corner_basis(u);
+    let f = millard_corner_dot(b[0], px) - x;
+    let df = millard_corner_slope(b[1], px);
+    let step = f / select(df, 1.0, df <= 0.0);
+    return vec3<f32>(clamp(u - step, 0.0, 1.0), abs(step), abs(f));
+}
+
+// millard_curve_eval from the segment w of an earlier evaluation: newton from w.u while x is in
+// w's span (mil_warm_min steps, then until converged, at most mil_warm_iters), else or if not
+// converged located anew (the slow path); outside the end knots and with skip nothing to converge
+fn millard_warm_eval(k: MillardCurve, w: MillardWarm, x: f32, inverse: bool, skip: bool) -> MillardWarmOut {
+    // the last knot at index 5 (the knots are padded with it): constant indices
+    let x_first = select(k.x[0], k.y[0], inverse);
+    let x_last = select(k.x[5], k.y[5], inverse);
+    let free = skip || x < x_first || x > x_last;
+    var ok = free || (x >= w.px[0] && x <= w.px[5]);
+    var v = w;
+    if (ok) {
+        // x(u) at rounding: |x(u) - x| within the residual test of |x| (or 1)
+        let at_rounding = MIL_WARM_RES * max(abs(x), 1.0);
+        for (var it = 0u; it < MIL_WARM_ITERS; it++) {
+            let s = millard_polish(x, v.u, v.px);
+            v.u = s.x;
+            ok = s.y <= MIL_WARM_TOL || s.z <= at_rounding || free;
+            if (it + 1u >= MIL_WARM_MIN && ok) {
+                break;
+            }
+        }
+    }
+    if (!ok) {
+        v = millard_locate(k, x, inverse);
+    }
+    var o: MillardWarmOut;
+    o.w = v;
+    o.val = millard_segment_eval(k, v, x, inverse);
+    return o;
 }
 
 // active force-length knots (createfiberactiveforcelengthcurve, x2 = 1, curviness 1)
@@ -275,11 +370,16 @@ fn millard_pennation(p: Params, l_m: f32, h: f32, sin_max: f32, l_pen: f32) -> v
     // transcendental in the force path, llvmpipe's f32 ones are coarse)
     let sin_a = select(0.0, select(min(s, 1.0), sin_max, capped), penn);
     let cos_a = sqrt(max(1.0 - sin_a * sin_a, 0.0));
-    let alpha = select(0.0, select(asin(min(s, 1.0)), amax, capped), penn);
+    // (the angle only for the outputs: its asin skipped when not pennated)
+    var alpha = 0.0;
+    if (penn) {
+        alpha = select(asin(min(s, 1.0)), amax, capped);
+    }
     return vec3<f32>(sin_a, cos_a, alpha);
 }
 
-// the damped fiber velocity (v, f_v(v)): (a f_l f_v(v) + f_pe + beta v) cos = f_t (calcdampednormfibervelocity)
+// the damped fiber velocity (v, f_v(v)): (a f_l f_v(v) + f_pe + beta v) cos = f_t (calcdampednormfibervelocity):
+// newton on v from the inverse-curve guess (the slow path of millard_warm_damped)
 fn millard_damped_velocity(a: f32, fal: f32, fpe: f32, fse: f32, beta: f32, cos_a: f32, cv: MillardCurves) -> vec2<f32> {
     let g = MIL_GUESS_FLOOR;
     // guess: the undamped solution with floored a, f_l, cos(alpha), clamped to [-1, 1]
@@ -303,6 +403,68 @@ fn millard_damped_velocity(a: f32, fal: f32, fpe: f32, fse: f32, beta: f32, cos_
     return vec2<f32>(v, millard_curve_eval(cv.fv, v, false).x);
 }
 
+// millard_damped_velocity from the force-velocity segment w of an earlier evaluation: newton in the
+// segment's u on r(u) = (a f_l y(u) + f_pe + beta x(u)) cos - f_t (no inversion in the loop); a lane
+// whose root left the segment or that did not converge takes the slow path and locates its segment
+fn millard_warm_damped(a: f32, fal: f32, fpe: f32, fse: f32, beta: f32, cos_a: f32, cv: MillardCurves, w: MillardWarm, skip: bool) -> MillardWarmOut {
+    let c = max(cos_a, MIL_COS_MIN);
+    let af = a * fal;
+    var v = w;
+    var ok = skip;
+    for (var it = 0u; it < MIL_WARM_ITERS; it++) {
+        let b = millard_corner_basis(v.u);
+        let xu = millard_corner_dot(b[0], v.px);
+        let yu = millard_corner_dot(b[0], v.py);
+        let dxu = millard_corner_slope(b[1], v.px);
+        let dyu = millard_corner_slope(b[1], v.py);
+        let r = (af * yu + fpe + beta * xu) * c - fse;
+        let dr = (af * dyu + beta * dxu) * c;
+        let step = r / select(dr, 1.0, dr <= 0.0);
+        // held within the tolerance of the segment (a root that close past the end knot converges here)
+        let un = v.u - step;
+        // converged: a residual at rounding (the step from it also kept), or a small step that the
+        // hold did not cut
+        let terms = abs(af * yu) + abs(fpe) + abs(beta * xu) + abs(fse);
+        let flat = abs(r) <= MIL_WARM_RES * terms;
+        v.u = select(clamp(un, -MIL_WARM_HOLD, 1.0 + MIL_WARM_HOLD), v.u, flat);
+        ok = flat || (abs(step) <= MIL_WARM_TOL && un == v.u) || skip;
+        if (it + 1u >= MIL_WARM_MIN && ok) {
+            break;
+        }
+    }
+    var o: MillardWarmOut;
+    if (ok) {
+        o.w = v;
+        let b = millard_corner_basis(v.u);
+        o.val = vec2<f32>(millard_corner_dot(b[0], v.px), millard_corner_dot(b[0], v.py));
+    } else {
+        o.val = millard_damped_velocity(a, fal, fpe, fse, beta, cos_a, cv);
+        o.w = millard_locate(cv.fv, o.val.x, false);
+    }
+    return o;
+}
+
+// the warm segments of a muscle before its first evaluation: afl, fpe, tfl at 1, fv (damped, rigid)
+// at 0, fvi at 1
+fn millard_warm_start(cv: MillardCurves) -> array<MillardWarm, 6> {
+    return array<MillardWarm, 6>(
+        millard_locate(cv.afl, 1.0, false),
+        millard_locate(cv.fpe, 1.0, false),
+        millard_locate(cv.tfl, 1.0, false),
+        millard_locate(cv.fv, 0.0, false),
+        millard_locate(cv.fv, 0.0, false),
+        millard_locate(cv.fvi, 1.0, true),
+    );
+}
+
+// the warm segments the evaluations of this invocation hand on (issue 26), set at its first
+// evaluation. only starting points (any start gives the same values), so a caller that changes
+// the parameters within an invocation needs no reset. the curves and the geometry are rebuilt
+// at each evaluation here (cheap next to the solves, and llvmpipe keeps them in registers,
+// where held copies across the time loop would spill)
+var<private> mil_built: bool = false;
+var<private> mil_warm: array<MillardWarm, 6>;
+
 // everything one evaluation of the muscle produces (normalised forces)
 struct MillardEval {
     l_m: f32,
@@ -315,14 +477,24 @@ struct MillardEval {
     d_dot: f32,
 }
 
-// the muscle at mt length len, rate len_dot, activation state a, stretch state d
+// the muscle at mt length len, rate len_dot, activation state a, stretch state d, its curves, geometry
+// and warm segments those built for p (held while p is)
 fn millard_eval(p: Params, len: f32, len_dot: f32, a: f32, d: f32) -> MillardEval {
+    let cv = millard_curves(p);
+    let geo = millard_geometry(p);
+    if (!mil_built) {
+        mil_warm = millard_warm_start(cv);
+        mil_built = true;
+    }
+    return millard_eval_warm(p, cv, geo, len, len_dot, a, d);
+}
+
+// millard_eval with the curves cv and geometry geo built, from the warm segments mil_warm (updated)
+fn millard_eval_warm(p: Params, cv: MillardCurves, geo: MillardGeometry, len: f32, len_dot: f32, a: f32, d: f32) -> MillardEval {
     let rigid = p.rigid_tendon >= 0.5;
     let damped = p.fiber_damping >= MIL_MIN_DAMPING;
     let beta = select(0.0, p.fiber_damping, damped);
-    let cv = millard_curves(p);
     let ac = clamp(a, p.a_min, 1.0);
-    let geo = millard_geometry(p);
     let h = geo.h;
     // fiber length along the tendon: from the stretch state, or the slack tendon if rigid
     let stretch = select(d, 0.0, rigid);
@@ -339,23 +511,34 @@ fn millard_eval(p: Params, len: f32, len_dot: f32, a: f32, d: f32) -> MillardEva
     let cos_d = max(cos_a, MIL_COS_MIN);
     let strain = select(stretch, len - l_m * cos_a - p.l_slack, at_min) / p.l_slack;
     let l_norm = l_m / p.l_opt;
-    let fal = millard_curve_eval(cv.afl, l_norm, false).x;
-    let fpe = millard_curve_eval(cv.fpe, l_norm, false).x;
-    let fse = millard_curve_eval(cv.tfl, 1.0 + strain, false).x;
+    let wa = millard_warm_eval(cv.afl, mil_warm[0], l_norm, false, false);
+    mil_warm[0] = wa.w;
+    let wp = millard_warm_eval(cv.fpe, mil_warm[1], l_norm, false, false);
+    mil_warm[1] = wp.w;
+    let wt = millard_warm_eval(cv.tfl, mil_warm[2], 1.0 + strain, false, false);
+    mil_warm[2] = wt.w;
+    let fal = wa.val.x;
+    let fpe = wp.val.x;
+    let fse = wt.val.x;
     let v_scale = p.v_max * p.l_opt;
     // fiber velocity: kinematic (rigid), closed form (undamped) or damped equilibrium
     var v_norm: f32;
     var fv: f32;
     if (rigid) {
         v_norm = select(cos_a * len_dot / v_scale, 0.0, at_min);
-        fv = select(millard_curve_eval(cv.fv, v_norm, false).x, 1.0, at_min);
+        let wr = millard_warm_eval(cv.fv, mil_warm[4], v_norm, false, at_min);
+        mil_warm[4] = wr.w;
+        fv = select(wr.val.x, 1.0, at_min);
     } else if (damped) {
-        let dv = millard_damped_velocity(ac, fal, fpe, fse, beta, cos_a, cv);
-        v_norm = dv.x;
-        fv = dv.y;
+        let wd = millard_warm_damped(ac, fal, fpe, fse, beta, cos_a, cv, mil_warm[3], false);
+        mil_warm[3] = wd.w;
+        v_norm = wd.val.x;
+        fv = wd.val.y;
     } else {
         fv = (fse / cos_d - fpe) / max(ac * fal, 1.0e-30);
-        v_norm = millard_curve_eval(cv.fvi, fv, true).x;
+        let wi = millard_warm_eval(cv.fvi, mil_warm[5], fv, true, false);
+        mil_warm[5] = wi.w;
+        v_norm = wi.val.x;
     }
     // fiber on its lower bound and shortening: clamped (isfiberstateclamped)
     let clamped = (l_m <= geo.l_min && v_norm <= 0.0) || l_m < geo.l_min;

@@ -29,6 +29,32 @@
 //! values on all four default curves). The inverse force-velocity curve is
 //! the same corners with x and y exchanged (`createFiberForceVelocityInverseCurve`).
 //!
+//! **Built once, started warm** (issue 26). That slow path
+//! ([`millard_curve_eval`], [`millard_damped_velocity`]) serves the curves
+//! `hillbatch curves` prints, the initial equilibrium and every fallback;
+//! the time loop's evaluations ([`Model::eval`]) run [`millard_eval_warm`]:
+//! - the curves' knots and the pennation geometry are built once per
+//!   parameter row (a thread-local cache on the CPU, held while the row
+//!   is the same: the CPU backends take one lane vector of muscles through
+//!   all its steps), so a population whose muscles all have different
+//!   curves is as fast as one that shares them; the GPU rebuilds them at
+//!   each evaluation (llvmpipe keeps them in registers, held copies across
+//!   the time loop spill) and holds only the warm segments, as private
+//!   variables of the invocation;
+//! - each curve keeps the segment (its corner's control points) and the
+//!   Bézier parameter `u` of its last evaluation ([`MillardWarm`]): a new
+//!   abscissa in the same segment takes Newton steps from that `u`
+//!   ([`millard_warm_eval`]: [`WARM_MIN`], then until every lane's step is
+//!   within the tolerance, [`WARM_ITERS`] at most);
+//! - the damped fiber velocity is solved by Newton in the force-velocity
+//!   segment's own parameter `u` ([`millard_warm_damped`]): `x(u)` is the
+//!   velocity and `y(u)` the force, so no step inverts the curve;
+//! - a lane whose abscissa left its segment, whose root lies in another
+//!   segment, or that did not converge takes the slow path (its vector on the
+//!   CPU, its invocation on the GPU), which locates the segment anew. The
+//!   values are the slow path's to its convergence (both solve the same
+//!   equations; the warm ones to a step of [`WARM_TOL_F64`] in f64).
+//!
 //! Mode-dependent curve changes, as `extendFinalizeFromProperties` makes them:
 //! - elastic tendon without damping (the "classic" model, `fiber_damping` <
 //!   0.001): the active force-length minimum is raised to 0.1 and the
@@ -228,19 +254,71 @@ pub fn millard_bezier_u<T: Real>(x: T, px: &[T; 6]) -> T {
     u
 }
 
-/// Value and slope `[y, dy/dx]` of a curve at `x`; with `inverse` the curve
-/// with x and y exchanged (the knots' y increasing), as
-/// `SmoothSegmentedFunction::calcValue`/`calcDerivative`: linear outside
-/// the end knots, else the corner of the segment holding `x`. Lanes: the
-/// segment's knots are picked per lane by `select` (the last segment whose
-/// first knot is at or left of `x`, as WGSL's index loop); `k.n` and
-/// `inverse` are the same in every lane.
+/// The Bernstein basis of a corner at `u`, whose control points repeat
+/// (`p0, p1, p1, p3, p3, p5`): `[[b0, b1, b2, b3], [e0, e1, e2, 0]]` with
+/// the value `Σ b_k q_k`, `q = (p0, p1, p3, p5)` ([`millard_corner_dot`]),
+/// and the slope d/du `e0 (p1 − p0) + e1 (p3 − p1) + e2 (p5 − p3)`
+/// ([`millard_corner_slope`], the differences first as in
+/// [`millard_bezier_du`]: no cancellation). The same polynomials as
+/// [`millard_bezier`] and [`millard_bezier_du`] on such points, in half
+/// their products, and one basis serves the x and the y control points.
 #[inline(always)]
-pub fn millard_curve_eval<T: Real>(k: &MillardCurve<T>, x: T, inverse: bool) -> [T; 2] {
+pub fn millard_corner_basis<T: Real>(u: T) -> [[T; 4]; 2] {
+    let v = T::one() - u;
+    let (u2, v2) = (u * u, v * v);
+    let (u4, v4) = (u2 * u2, v2 * v2);
+    let five = T::c(5.0);
+    let two = T::c(2.0);
+    let uv = T::c(30.0) * u2 * v2;
+    [
+        [
+            v4 * v,
+            five * u * v2 * v * (v + two * u),
+            five * u2 * u * v * (two * v + u),
+            u4 * u,
+        ],
+        [five * v4, uv, five * u4, T::zero()],
+    ]
+}
+
+/// `Σ b_k q_k` of the value row of [`millard_corner_basis`] and a corner's
+/// control points `p` (`q = (p[0], p[1], p[3], p[5])`).
+#[inline(always)]
+pub fn millard_corner_dot<T: Real>(b: &[T; 4], p: &[T; 6]) -> T {
+    b[0] * p[0] + b[1] * p[1] + b[2] * p[3] + b[3] * p[5]
+}
+
+/// The slope d/du of a corner from the slope row `e` of
+/// [`millard_corner_basis`]: `e0 (p1 − p0) + e1 (p3 − p1) + e2 (p5 − p3)`.
+#[inline(always)]
+pub fn millard_corner_slope<T: Real>(e: &[T; 4], p: &[T; 6]) -> T {
+    e[0] * (p[1] - p[0]) + e[1] * (p[3] - p[1]) + e[2] * (p[5] - p[3])
+}
+
+/// A curve's segment held between evaluations (issue 26): the corner's
+/// control points in (abscissa, ordinate) order (x and y exchanged for the
+/// inverse curve) and the Bézier parameter `u` of the last abscissa there.
+/// Lanes: each lane holds its own segment.
+#[derive(Debug, Clone, Copy)]
+pub struct MillardWarm<T> {
+    /// Abscissa control points.
+    pub px: [T; 6],
+    /// Ordinate control points.
+    pub py: [T; 6],
+    /// Bézier parameter of the last abscissa.
+    pub u: T,
+}
+
+/// The segment of `k` holding `x` and its Bézier parameter (the slow path:
+/// the segment's corner built from the knots, `u` by [`millard_bezier_u`]);
+/// with `inverse` the curve with x and y exchanged. Outside the end knots
+/// the end segment (its `u` clamped). Lanes: the segment's knots are picked
+/// per lane by `select` (the last segment whose first knot is at or left of
+/// `x`, as WGSL's index loop); `k.n` and `inverse` are the same in every lane.
+#[inline(never)]
+pub fn millard_locate<T: Real>(k: &MillardCurve<T>, x: T, inverse: bool) -> MillardWarm<T> {
     let n = k.n;
     let kx = |j: usize| if inverse { k.y[j] } else { k.x[j] };
-    let ky = |j: usize| if inverse { k.x[j] } else { k.y[j] };
-    let kd = |j: usize| if inverse { T::one() / k.d[j] } else { k.d[j] };
     // segment: the number of interior knots at or left of x (its knots
     // selected per lane)
     let (mut x0, mut y0, mut d0) = (k.x[0], k.y[0], k.d[0]);
@@ -262,10 +340,31 @@ pub fn millard_curve_eval<T: Real>(k: &MillardCurve<T>, x: T, inverse: bool) -> 
     } else {
         (cn.px, cn.py)
     };
-    let u = millard_bezier_u(x, &px);
-    let y_in = millard_bezier(u, &py);
-    let dxdu = millard_bezier_du(u, &px);
-    let dy_in = millard_bezier_du(u, &py) / T::select(dxdu, T::one(), dxdu.cmp_eq(T::zero()));
+    MillardWarm {
+        px,
+        py,
+        u: millard_bezier_u(x, &px),
+    }
+}
+
+/// Value and slope `[y, dy/dx]` at `x` of the curve `k` whose segment
+/// holding `x` is `w` (`w.u` its Bézier parameter), linear outside the end
+/// knots (`SmoothSegmentedFunction::calcValue`/`calcDerivative`).
+#[inline(always)]
+pub fn millard_segment_eval<T: Real>(
+    k: &MillardCurve<T>,
+    w: &MillardWarm<T>,
+    x: T,
+    inverse: bool,
+) -> [T; 2] {
+    let n = k.n;
+    let kx = |j: usize| if inverse { k.y[j] } else { k.x[j] };
+    let ky = |j: usize| if inverse { k.x[j] } else { k.y[j] };
+    let kd = |j: usize| if inverse { T::one() / k.d[j] } else { k.d[j] };
+    let b = millard_corner_basis(w.u);
+    let y_in = millard_corner_dot(&b[0], &w.py);
+    let dxdu = millard_corner_slope(&b[1], &w.px);
+    let dy_in = millard_corner_slope(&b[1], &w.py) / T::select(dxdu, T::one(), dxdu.cmp_eq(T::zero()));
     // linear continuation outside the end knots
     let below = x.cmp_lt(kx(0));
     let above = x.cmp_gt(kx(n - 1));
@@ -274,6 +373,93 @@ pub fn millard_curve_eval<T: Real>(k: &MillardCurve<T>, x: T, inverse: bool) -> 
     let y = T::select(T::select(y_in, y_hi, above), y_lo, below);
     let dy = T::select(T::select(dy_in, kd(n - 1), above), kd(0), below);
     [y, dy]
+}
+
+/// Value and slope `[y, dy/dx]` of a curve at `x`; with `inverse` the curve
+/// with x and y exchanged (the knots' y increasing), as
+/// `SmoothSegmentedFunction::calcValue`/`calcDerivative`: linear outside
+/// the end knots, else the corner of the segment holding `x`
+/// ([`millard_locate`], then [`millard_segment_eval`]).
+#[inline(always)]
+pub fn millard_curve_eval<T: Real>(k: &MillardCurve<T>, x: T, inverse: bool) -> [T; 2] {
+    let w = millard_locate(k, x, inverse);
+    millard_segment_eval(k, &w, x, inverse)
+}
+
+/// The convergence test of the warm solves: a Newton step of at most this
+/// in `u` (f64: [`WARM_TOL_F64`], the next error below 1e-16 even at the
+/// sharpest corner; f32: [`WARM_TOL_F32`], above f32's rounding of the
+/// step).
+#[inline(always)]
+fn warm_tol<T: Real>() -> T {
+    if std::mem::size_of::<T::Scalar>() >= 8 {
+        T::c(WARM_TOL_F64)
+    } else {
+        T::c(WARM_TOL_F32)
+    }
+}
+
+/// The residual at rounding, relative to its terms ([`WARM_RES_F64`],
+/// [`WARM_RES_F32`]): a warm solve stops there too.
+#[inline(always)]
+fn warm_res<T: Real>() -> T {
+    if std::mem::size_of::<T::Scalar>() >= 8 {
+        T::c(WARM_RES_F64)
+    } else {
+        T::c(WARM_RES_F32)
+    }
+}
+
+/// One Newton step of `x(u) = x` from `u` on the control points `px`:
+/// `[u', |step|, |x(u) − x|]`, `u'` clamped to [0, 1] (the step unclamped).
+#[inline(always)]
+pub fn millard_polish<T: Real>(x: T, u: T, px: &[T; 6]) -> [T; 3] {
+    let b = millard_corner_basis(u);
+    let f = millard_corner_dot(&b[0], px) - x;
+    let df = millard_corner_slope(&b[1], px);
+    let step = f / T::select(df, T::one(), df.cmp_le(T::zero()));
+    [(u - step).clampr(T::zero(), T::one()), step.abs(), f.abs()]
+}
+
+/// [`millard_curve_eval`] from the segment `w` of an earlier evaluation
+/// (issue 26): while `x` lies in `w`'s span, Newton steps from `w.u`
+/// ([`WARM_MIN`] of them, then until every lane's step is at most the
+/// tolerance, at most [`WARM_ITERS`]); if a lane's `x` left the span, or a
+/// lane did not converge, the segment is located anew ([`millard_locate`],
+/// the slow path, for the whole vector). Lanes outside the end knots (the
+/// linear continuation) and those in `skip` do not count. Returns the
+/// segment for the next evaluation and `[y, dy/dx]`.
+#[inline(always)]
+pub fn millard_warm_eval<T: Real>(
+    k: &MillardCurve<T>,
+    w: &MillardWarm<T>,
+    x: T,
+    inverse: bool,
+    skip: T::Mask,
+) -> (MillardWarm<T>, [T; 2]) {
+    let n = k.n;
+    let kx = |j: usize| if inverse { k.y[j] } else { k.x[j] };
+    let free = skip | x.cmp_lt(kx(0)) | x.cmp_gt(kx(n - 1));
+    let in_seg = x.cmp_ge(w.px[0]) & x.cmp_le(w.px[5]);
+    let mut ok = in_seg | free;
+    let mut v = *w;
+    if ok.all() {
+        let tol = warm_tol::<T>();
+        // x(u) at rounding: |x(u) - x| within the residual test of |x| (or 1)
+        let at_rounding = warm_res::<T>() * x.abs().max(T::one());
+        for i in 0..WARM_ITERS {
+            let s = millard_polish(x, v.u, &v.px);
+            v.u = s[0];
+            ok = s[1].cmp_le(tol) | s[2].cmp_le(at_rounding) | free;
+            if i + 1 >= WARM_MIN && ok.all() {
+                break;
+            }
+        }
+    }
+    if !ok.all() {
+        v = millard_locate(k, x, inverse);
+    }
+    (v, millard_segment_eval(k, &v, x, inverse))
 }
 
 /// Active force-length knots (`createFiberActiveForceLengthCurve` with
@@ -504,17 +690,24 @@ pub fn millard_pennation<T: Real>(p: &[T], l_m: T, h: T, sin_max: T, l_pen: T) -
     // transcendental in the force path, llvmpipe's f32 ones are coarse)
     let sin_a = T::select(T::zero(), T::select(s.min(T::one()), sin_max, capped), penn);
     let cos_a = (T::one() - sin_a * sin_a).max(T::zero()).sqrt();
-    let alpha = T::select(
-        T::zero(),
-        T::select(s.min(T::one()).asin(), amax, capped),
-        penn,
-    );
+    // (the angle only for the outputs: its asin skipped when no lane is pennated)
+    let alpha = if penn.any() {
+        T::select(
+            T::zero(),
+            T::select(s.min(T::one()).asin(), amax, capped),
+            penn,
+        )
+    } else {
+        T::zero()
+    };
     [sin_a, cos_a, alpha]
 }
 
 /// The damped fiber velocity: `[ṽ, f_V(ṽ)]` solving
-/// `(a f_L f_V(ṽ) + f_PE + β ṽ) cos α = f_T` (`calcDampedNormFiberVelocity`).
-#[inline(always)]
+/// `(a f_L f_V(ṽ) + f_PE + β ṽ) cos α = f_T` (`calcDampedNormFiberVelocity`):
+/// Newton on ṽ from the inverse-curve guess, each step inverting the
+/// force-velocity curve. The slow path of [`millard_warm_damped`].
+#[inline(never)]
 #[allow(clippy::too_many_arguments)]
 pub fn millard_damped_velocity<T: Real>(
     a: T,
@@ -553,6 +746,97 @@ pub fn millard_damped_velocity<T: Real>(
     [v, millard_curve_eval(&cv.fv, v, false)[0]]
 }
 
+/// [`millard_damped_velocity`] from the force-velocity segment `w` of an
+/// earlier evaluation (issue 26): Newton in the segment's Bézier parameter
+/// `u` on `r(u) = (a f_L y(u) + f_PE + β x(u)) cos α − f_T`, no curve
+/// inversion in the loop (`x(u)`, `y(u)` the segment's velocity and force;
+/// `r` rises in `u`, at least at `β cos α x'(u)`). [`WARM_MIN`] steps, then
+/// until every lane's step is at most the tolerance (at most
+/// [`WARM_ITERS`]). A lane whose root left the segment (its `u` held at 0
+/// or 1, the step not shrinking) or that did not converge sends the vector
+/// to [`millard_damped_velocity`] and locates its segment anew. Lanes in
+/// `skip` do not count. Returns the segment and `[ṽ, f_V(ṽ)]`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn millard_warm_damped<T: Real>(
+    a: T,
+    fal: T,
+    fpe: T,
+    fse: T,
+    beta: T,
+    cos_a: T,
+    cv: &MillardCurves<T>,
+    w: &MillardWarm<T>,
+    skip: T::Mask,
+) -> (MillardWarm<T>, [T; 2]) {
+    let (zero, one) = (T::zero(), T::one());
+    let c = cos_a.max(T::c(COS_MIN));
+    let af = a * fal;
+    let tol = warm_tol::<T>();
+    let res = warm_res::<T>();
+    let hold = if std::mem::size_of::<T::Scalar>() >= 8 {
+        tol
+    } else {
+        T::c(WARM_HOLD_F32)
+    };
+    let mut v = *w;
+    let mut ok = skip;
+    for i in 0..WARM_ITERS {
+        let b = millard_corner_basis(v.u);
+        let (xu, yu) = (millard_corner_dot(&b[0], &v.px), millard_corner_dot(&b[0], &v.py));
+        let dxu = millard_corner_slope(&b[1], &v.px);
+        let dyu = millard_corner_slope(&b[1], &v.py);
+        let r = (af * yu + fpe + beta * xu) * c - fse;
+        let dr = (af * dyu + beta * dxu) * c;
+        let step = r / T::select(dr, one, dr.cmp_le(zero));
+        // held within the tolerance of the segment: a root that close past
+        // the end knot converges here (the quintic continued by at most the
+        // tolerance in u, off the neighbour corner by its square), one
+        // further past does not and takes the slow path
+        let un = v.u - step;
+        // converged: a residual at rounding (the step from it also kept), or
+        // a small step that the hold did not cut
+        let terms = (af * yu).abs() + fpe.abs() + (beta * xu).abs() + fse.abs();
+        let flat = r.abs().cmp_le(res * terms);
+        v.u = T::select(un.clampr(-hold, one + hold), v.u, flat);
+        ok = flat | (step.abs().cmp_le(tol) & un.cmp_eq(v.u)) | skip;
+        if i + 1 >= WARM_MIN && ok.all() {
+            break;
+        }
+    }
+    if ok.all() {
+        let b = millard_corner_basis(v.u);
+        let f = [millard_corner_dot(&b[0], &v.px), millard_corner_dot(&b[0], &v.py)];
+        (v, f)
+    } else {
+        let dv = millard_damped_velocity(a, fal, fpe, fse, beta, cos_a, cv);
+        (millard_locate(&cv.fv, dv[0], false), dv)
+    }
+}
+
+/// The segments an evaluation leaves for the next one: active
+/// force-length, passive force-length, tendon force-length, force-velocity
+/// (damped solve), force-velocity (rigid tendon), inverse force-velocity
+/// (undamped).
+pub const MILLARD_WARM_SLOTS: usize = 6;
+
+/// The warm segments of a muscle before its first evaluation: each curve's
+/// segment at a typical abscissa (`l_M/l_opt` = 1, `l_T/l_slack` = 1, ṽ = 0,
+/// f_V = 1); any other start gives the same values (the warm solves
+/// relocate what does not fit).
+#[inline(never)]
+pub fn millard_warm_start<T: Real>(cv: &MillardCurves<T>) -> [MillardWarm<T>; MILLARD_WARM_SLOTS] {
+    let (zero, one) = (T::zero(), T::one());
+    [
+        millard_locate(&cv.afl, one, false),
+        millard_locate(&cv.fpe, one, false),
+        millard_locate(&cv.tfl, one, false),
+        millard_locate(&cv.fv, zero, false),
+        millard_locate(&cv.fv, zero, false),
+        millard_locate(&cv.fvi, one, true),
+    ]
+}
+
 /// Everything one evaluation of the muscle produces (normalised forces).
 #[derive(Debug, Clone, Copy)]
 pub struct MillardEval<T> {
@@ -576,19 +860,42 @@ pub struct MillardEval<T> {
 
 /// Evaluates the muscle at MT length `len`, rate `len_dot`, activation
 /// state `a` and tendon stretch state `d` (`calcMuscleLengthInfo`,
-/// `calcFiberVelocityInfo`, `calcMuscleDynamicsInfo`).
+/// `calcFiberVelocityInfo`, `calcMuscleDynamicsInfo`), its curves and
+/// geometry built here and its solves started cold ([`millard_eval_warm`]
+/// from [`millard_warm_start`]).
 #[inline(always)]
 pub fn millard_eval<T: Real>(p: &[T], len: T, len_dot: T, a: T, d: T) -> MillardEval<T> {
+    let cv = millard_curves(p);
+    let geo = millard_geometry(p);
+    let mut warm = millard_warm_start(&cv);
+    millard_eval_warm(p, &cv, &geo, &mut warm, len, len_dot, a, d)
+}
+
+/// [`millard_eval`] with the muscle's curves `cv` and geometry `geo` built
+/// beforehand and its curve inversions and damped solve started from the
+/// segments `warm` of its previous evaluation, which it updates (issue 26:
+/// the same values, converged from a nearer start).
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+pub fn millard_eval_warm<T: Real>(
+    p: &[T],
+    cv: &MillardCurves<T>,
+    geo: &[T; 5],
+    warm: &mut [MillardWarm<T>; MILLARD_WARM_SLOTS],
+    len: T,
+    len_dot: T,
+    a: T,
+    d: T,
+) -> MillardEval<T> {
     let q = Params::from_slice(p);
     let (l_opt, l_slack, v_max) = (q.l_opt, q.l_slack, q.v_max);
     let zero = T::zero();
     let one = T::one();
+    let none = T::Mask::splat(false);
     let rigid = q.rigid_tendon.cmp_ge(T::c(0.5));
     let damped = q.fiber_damping.cmp_ge(T::c(MIN_DAMPING));
     let beta = T::select(zero, q.fiber_damping, damped);
-    let cv = millard_curves(p);
     let ac = a.clampr(q.a_min, one);
-    let geo = millard_geometry(p);
     let (h, sin_max, cos_max, l_min, l_pen) = (geo[0], geo[1], geo[2], geo[3], geo[4]);
     // fiber length along the tendon: from the stretch state, or the slack tendon if rigid
     let stretch = T::select(d, zero, rigid);
@@ -604,9 +911,13 @@ pub fn millard_eval<T: Real>(p: &[T], len: T, len_dot: T, a: T, d: T) -> Millard
     let cos_d = cos_a.max(T::c(COS_MIN));
     let strain = T::select(stretch, len - l_m * cos_a - l_slack, at_min) / l_slack;
     let l_norm = l_m / l_opt;
-    let fal = millard_curve_eval(&cv.afl, l_norm, false)[0];
-    let fpe = millard_curve_eval(&cv.fpe, l_norm, false)[0];
-    let fse = millard_curve_eval(&cv.tfl, one + strain, false)[0];
+    let (w, fal) = millard_warm_eval(&cv.afl, &warm[0], l_norm, false, none);
+    warm[0] = w;
+    let (w, fpe) = millard_warm_eval(&cv.fpe, &warm[1], l_norm, false, none);
+    warm[1] = w;
+    let (w, fse) = millard_warm_eval(&cv.tfl, &warm[2], one + strain, false, none);
+    warm[2] = w;
+    let (fal, fpe, fse) = (fal[0], fpe[0], fse[0]);
     let v_scale = v_max * l_opt;
     // fiber velocity: kinematic (rigid), closed form (undamped) or damped equilibrium
     // (lanes: each branch runs if any lane takes it and is selected in those)
@@ -614,21 +925,26 @@ pub fn millard_eval<T: Real>(p: &[T], len: T, len_dot: T, a: T, d: T) -> Millard
     let mut fv = one;
     if rigid.any() {
         let vr = T::select(cos_a * len_dot / v_scale, zero, at_min);
-        let fvr = T::select(millard_curve_eval(&cv.fv, vr, false)[0], one, at_min);
+        let (w, f) = millard_warm_eval(&cv.fv, &warm[4], vr, false, !rigid | at_min);
+        warm[4] = w;
+        let fvr = T::select(f[0], one, at_min);
         v_norm = T::select(v_norm, vr, rigid);
         fv = T::select(fv, fvr, rigid);
     }
     let elastic_damped = !rigid & damped;
     if elastic_damped.any() {
-        let dv = millard_damped_velocity(ac, fal, fpe, fse, beta, cos_a, &cv);
+        let (w, dv) =
+            millard_warm_damped(ac, fal, fpe, fse, beta, cos_a, cv, &warm[3], !elastic_damped);
+        warm[3] = w;
         v_norm = T::select(v_norm, dv[0], elastic_damped);
         fv = T::select(fv, dv[1], elastic_damped);
     }
     let undamped = !rigid & !damped;
     if undamped.any() {
         let fvu = (fse / cos_d - fpe) / (ac * fal).max(T::c(1.0e-30));
-        let vu = millard_curve_eval(&cv.fvi, fvu, true)[0];
-        v_norm = T::select(v_norm, vu, undamped);
+        let (w, f) = millard_warm_eval(&cv.fvi, &warm[5], fvu, true, !undamped);
+        warm[5] = w;
+        v_norm = T::select(v_norm, f[0], undamped);
         fv = T::select(fv, fvu, undamped);
     }
     // fiber on its lower bound and shortening: clamped (isFiberStateClamped)
@@ -690,10 +1006,70 @@ pub fn millard_equilibrium<T: Real>(p: &[T], len: T, ac: T) -> T {
     T::c(0.5) * (lo + hi)
 }
 
+/// What [`Model::eval`] builds once per muscle (issue 26, lever 1): the
+/// curves and geometry of the parameter row `key`, and the warm segments
+/// its evaluations hand on.
+struct Built<T: Real> {
+    key: Vec<T>,
+    cv: MillardCurves<T>,
+    geo: [T; 5],
+    warm: [MillardWarm<T>; MILLARD_WARM_SLOTS],
+}
+
+thread_local! {
+    /// This thread's [`Built`], one per lane type (the CPU backends run a
+    /// block of muscles, one lane vector at a time, through all its steps on
+    /// one thread, so a row is built once before its time loop; a row that
+    /// differs from the held one is built anew).
+    static BUILT: std::cell::RefCell<Vec<Box<dyn std::any::Any>>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Calls `f` with the [`Built`] of the parameter row `p`: the held one if
+/// its row equals `p` in every lane, else built now.
+#[inline(always)]
+fn with_built<T: Real, R>(p: &[T], f: impl FnOnce(&mut Built<T>) -> R) -> R {
+    BUILT.with(|cell| {
+        let mut held = cell.borrow_mut();
+        let pos = held.iter().position(|b| b.is::<Built<T>>());
+        let slot = match pos {
+            Some(k) => k,
+            None => {
+                held.push(Box::new(build::<T>(p)));
+                held.len() - 1
+            }
+        };
+        let b = held[slot]
+            .downcast_mut::<Built<T>>()
+            .expect("slot of this type");
+        let same = b.key.len() == p.len()
+            && b.key.iter().zip(p).all(|(k, v)| k.cmp_eq(*v).all());
+        if !same {
+            *b = build(p);
+        }
+        f(b)
+    })
+}
+
+/// The [`Built`] of the parameter row `p`.
+#[inline(never)]
+fn build<T: Real>(p: &[T]) -> Built<T> {
+    let cv = millard_curves(p);
+    Built {
+        key: p.to_vec(),
+        cv,
+        geo: millard_geometry(p),
+        warm: millard_warm_start(&cv),
+    }
+}
+
 /// Millard2012 at one instant: the fiber equilibrium ([`millard_eval`]),
 /// which the derivative, the force and the outputs read.
 pub struct MillardStage<T: Real> {
-    p: Params<T>,
+    /// `[F_max, a_min, tau_act, tau_deact]` (what the derivative and the
+    /// outputs read of the parameters; not the whole row, which the
+    /// out-of-line evaluation would copy into every stage).
+    p: [T; 4],
     /// Excitation u \[1\].
     drive: T,
     x: State<T>,
@@ -703,10 +1079,10 @@ pub struct MillardStage<T: Real> {
 impl<T: Real> Evaluation<T> for MillardStage<T> {
     #[inline(always)]
     fn deriv(&self) -> State<T> {
-        let (p, x) = (&self.p, &self.x);
+        let ([_, a_min, tau_act, tau_deact], x) = (self.p, &self.x);
         let zero = T::zero();
         let u = self.drive.clampr(zero, T::one());
-        let a_dot = millard_activation_rate(u, x[0], p.a_min, p.tau_act, p.tau_deact);
+        let a_dot = millard_activation_rate(u, x[0], a_min, tau_act, tau_deact);
         padded([a_dot, self.ev.d_dot])
     }
 
@@ -714,10 +1090,10 @@ impl<T: Real> Evaluation<T> for MillardStage<T> {
     /// clamped to `[a_min, 1]`.
     #[inline(always)]
     fn outputs(&self) -> Outputs<T> {
-        let (p, x, ev) = (&self.p, &self.x, &self.ev);
-        let ac = x[0].clampr(p.a_min, T::one());
+        let ([f_max, a_min, ..], x, ev) = (self.p, &self.x, &self.ev);
+        let ac = x[0].clampr(a_min, T::one());
         let fiber = [ev.l_m, ev.v_m, ev.f_act, ev.f_pas, ev.alpha, ev.f_t];
-        fiber_outputs(p.f_max, ac, fiber, [x[0], ev.l_m, T::zero(), T::zero()])
+        fiber_outputs(f_max, ac, fiber, [x[0], ev.l_m, T::zero(), T::zero()])
     }
 }
 
@@ -743,11 +1119,24 @@ impl Model for Millard2012 {
     }
     fn eval<'a, T: Real>(at: At<'a, T>) -> MillardStage<T> {
         let At { p, inp, x, .. } = at;
+        let ev = with_built(p, |b| {
+            millard_eval_warm(
+                p,
+                &b.cv,
+                &b.geo,
+                &mut b.warm,
+                inp.length,
+                inp.velocity,
+                x[0],
+                x[1],
+            )
+        });
+        let q = Params::from_slice(p);
         MillardStage {
-            p: Params::from_slice(p),
+            p: [q.f_max, q.a_min, q.tau_act, q.tau_deact],
             drive: inp.drive,
             x: *x,
-            ev: millard_eval(p, inp.length, inp.velocity, x[0], x[1]),
+            ev,
         }
     }
 
