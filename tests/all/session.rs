@@ -288,7 +288,10 @@ const CPU_GRAD_MEASURED: &[(&str, [f64; 2])] = &[
     ("thelen2003", [7.40e-12, 1.07e-10]),
     ("mujoco", [2.87e-11, 1.49e-10]),
     ("haeufle2014", [5.75e-11, 7.29e-11]),
-    ("millard2012", [1.06e-10, 2.63e-10]),
+    // millard2012: 1.06e-10, 2.63e-10 before issue 26; the warm Newton
+    // solves (curve inversions, damped velocity) stop at a tolerance, and
+    // the dual numbers follow those iterates, so the derivatives moved
+    ("millard2012", [3.61e-10, 1.03e-9]),
     ("lifemod-simple", [8.78e-11, 8.06e-10]),
     ("lifemod-hill", [2.36e-12, 1.88e-10]),
     ("lifemod-pid", [1.32e-7, 3.84e-9]),
