@@ -784,41 +784,30 @@ fn montecarlo_report<'py>(py: Python<'py>, state: &[u8]) -> PyResult<Bound<'py, 
         sd.set_item("second_order", so.second_order)?;
         sd.set_item("bootstrap", so.bootstrap)?;
         sd.set_item("confidence", so.confidence)?;
-        type Pick = fn(&montecarlo::saltelli::Indices) -> &Vec<f64>;
-        let picks: [(&str, Pick); 4] = [
-            ("S1", |x| &x.s1),
-            ("S1_conf", |x| &x.s1_conf),
-            ("ST", |x| &x.st),
-            ("ST_conf", |x| &x.st_conf),
-        ];
-        for (name, pick) in picks {
-            let v: Vec<f64> = so.summaries.iter().flat_map(|x| pick(x).clone()).collect();
-            sd.set_item(name, arr(py, v).reshape([ns, p])?)?;
+        let names = montecarlo::saltelli::NAMES;
+        for (k, name) in names.iter().enumerate() {
+            let v: Vec<f64> = so
+                .summaries
+                .iter()
+                .flat_map(|x| x.named()[k].1.to_vec())
+                .collect();
+            sd.set_item(*name, arr(py, v).reshape([ns, p])?)?;
         }
         if so.second_order {
             for (name, conf) in [("S2", false), ("S2_conf", true)] {
-                let mut v = vec![f64::NAN; ns * p * p];
-                for (s, x) in so.summaries.iter().enumerate() {
-                    for i in 0..p {
-                        for j in i + 1..p {
-                            let q = montecarlo::saltelli::pair_index(i, j, p);
-                            v[(s * p + i) * p + j] = if conf { x.s2_conf[q] } else { x.s2[q] };
-                        }
-                    }
-                }
-                sd.set_item(name, arr(py, v).reshape([ns, p, p])?)?;
+                sd.set_item(name, arr(py, so.s2_dense(p, conf)).reshape([ns, p, p])?)?;
             }
         }
         let chd = PyDict::new(py);
         for (c, name) in acc.channels.iter().enumerate() {
             let cd = PyDict::new(py);
             let nr = so.channels[c].len();
-            for (key, pick) in picks {
+            for (k, key) in names.iter().enumerate() {
                 let v: Vec<f64> = so.channels[c]
                     .iter()
-                    .flat_map(|x| pick(x).clone())
+                    .flat_map(|x| x.named()[k].1.to_vec())
                     .collect();
-                cd.set_item(key, arr(py, v).reshape([nr, p])?)?;
+                cd.set_item(*key, arr(py, v).reshape([nr, p])?)?;
             }
             chd.set_item(name, cd)?;
         }

@@ -8,8 +8,54 @@ use crate::error::Result;
 use crate::plot::{
     colour, draw_err, draw_legend, line_key, linear_axes, padded_range, write_png, FONT,
 };
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
+
+/// The polygon between the curves `a` (forward in time) and `b` (back),
+/// leaving out non-finite points.
+fn band_polygon(t: &[f64], a: &[f64], b: &[f64]) -> Vec<(f64, f64)> {
+    let fwd = t.iter().zip(a).map(|(x, y)| (*x, *y));
+    let back = t.iter().zip(b).rev().map(|(x, y)| (*x, *y));
+    fwd.chain(back).filter(|p| p.1.is_finite()).collect()
+}
+
+/// Draws a channel's spread on `chart`: the outer quantile band and mean ±
+/// sd, with their legend entries (the band figure and the Sobol' figure).
+fn draw_spread(
+    chart: &mut ChartContext<'_, BitMapBackend<'_>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    path: &Path,
+    r: &Report,
+    c: &Series,
+) -> Result<()> {
+    let t = &r.times;
+    let nq = r.levels.len();
+    let (qlo, qhi) = (&c.quantiles[0], &c.quantiles[nq - 1]);
+    let lo: Vec<f64> = c.mean.iter().zip(&c.sd).map(|(m, s)| m - s).collect();
+    let hi: Vec<f64> = c.mean.iter().zip(&c.sd).map(|(m, s)| m + s).collect();
+    let (qc, sc) = (colour(0), colour(1));
+    chart
+        .draw_series(std::iter::once(Polygon::new(
+            band_polygon(t, qlo, qhi),
+            qc.mix(0.25).filled(),
+        )))
+        .map_err(|e| draw_err(path, e))?
+        .label(format!(
+            "{:.0}–{:.0} % quantiles",
+            r.levels[0] * 100.0,
+            r.levels[nq - 1] * 100.0
+        ))
+        .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], qc.mix(0.25).filled()));
+    chart
+        .draw_series(std::iter::once(Polygon::new(
+            band_polygon(t, &lo, &hi),
+            sc.mix(0.35).filled(),
+        )))
+        .map_err(|e| draw_err(path, e))?
+        .label("mean ± sd")
+        .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], sc.mix(0.35).filled()));
+    Ok(())
+}
 
 /// Writes the band figure of one channel.
 pub fn band_png(path: &Path, r: &Report, c: &Series, acc: &Accum) -> Result<()> {
@@ -39,48 +85,8 @@ pub fn band_png(path: &Path, r: &Report, c: &Series, acc: &Accum) -> Result<()> 
         let y_desc = format!("{} [{unit}]", c.name);
         let desc = ("time [s]", y_desc.as_str());
         let mut chart = linear_axes(root, path, &title, (42, 80), (x0..x1, y0..y1), desc)?;
-        let band = |a: &[f64], b: &[f64]| -> Vec<(f64, f64)> {
-            let mut v: Vec<(f64, f64)> = t
-                .iter()
-                .zip(a)
-                .map(|(x, y)| (*x, *y))
-                .filter(|p| p.1.is_finite())
-                .collect();
-            v.extend(
-                t.iter()
-                    .zip(b)
-                    .rev()
-                    .map(|(x, y)| (*x, *y))
-                    .filter(|p| p.1.is_finite()),
-            );
-            v
-        };
-        let qc = colour(0);
         let sc = colour(1);
-        chart
-            .draw_series(std::iter::once(Polygon::new(
-                band(qlo, qhi),
-                qc.mix(0.25).filled(),
-            )))
-            .map_err(|e| draw_err(path, e))?
-            .label(format!(
-                "{:.0}–{:.0} % quantiles",
-                r.levels[0] * 100.0,
-                r.levels[nq - 1] * 100.0
-            ))
-            .legend(move |(x, y)| {
-                Rectangle::new([(x, y - 6), (x + 20, y + 6)], qc.mix(0.25).filled())
-            });
-        chart
-            .draw_series(std::iter::once(Polygon::new(
-                band(&lo, &hi),
-                sc.mix(0.35).filled(),
-            )))
-            .map_err(|e| draw_err(path, e))?
-            .label("mean ± sd")
-            .legend(move |(x, y)| {
-                Rectangle::new([(x, y - 6), (x + 20, y + 6)], sc.mix(0.35).filled())
-            });
+        draw_spread(&mut chart, path, r, c)?;
         let line = |v: &[f64]| -> Vec<(f64, f64)> {
             t.iter()
                 .zip(v)
@@ -344,38 +350,7 @@ pub fn sobol_time_png(path: &Path, r: &Report, c: &Series, acc: &Accum) -> Resul
             .label_style((FONT, 14))
             .draw()
             .map_err(|e| draw_err(path, e))?;
-        let band = |a: &[f64], b: &[f64]| -> Vec<(f64, f64)> {
-            let fwd = t.iter().zip(a).map(|(x, y)| (*x, *y));
-            let back = t.iter().zip(b).rev().map(|(x, y)| (*x, *y));
-            fwd.chain(back).filter(|p| p.1.is_finite()).collect()
-        };
-        let lo: Vec<f64> = c.mean.iter().zip(&c.sd).map(|(m, s)| m - s).collect();
-        let hi: Vec<f64> = c.mean.iter().zip(&c.sd).map(|(m, s)| m + s).collect();
-        let (qc, sc) = (colour(0), colour(1));
-        chart
-            .draw_series(std::iter::once(Polygon::new(
-                band(qlo, qhi),
-                qc.mix(0.25).filled(),
-            )))
-            .map_err(|e| draw_err(path, e))?
-            .label(format!(
-                "{:.0}–{:.0} % quantiles",
-                r.levels[0] * 100.0,
-                r.levels[nq - 1] * 100.0
-            ))
-            .legend(move |(x, y)| {
-                Rectangle::new([(x, y - 6), (x + 20, y + 6)], qc.mix(0.25).filled())
-            });
-        chart
-            .draw_series(std::iter::once(Polygon::new(
-                band(&lo, &hi),
-                sc.mix(0.35).filled(),
-            )))
-            .map_err(|e| draw_err(path, e))?
-            .label("mean ± sd")
-            .legend(move |(x, y)| {
-                Rectangle::new([(x, y - 6), (x + 20, y + 6)], sc.mix(0.35).filled())
-            });
+        draw_spread(&mut chart, path, r, c)?;
         draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 0.85, path)?;
 
         let mut chart = ChartBuilder::on(&lower)
@@ -395,6 +370,7 @@ pub fn sobol_time_png(path: &Path, r: &Report, c: &Series, acc: &Accum) -> Resul
             .label_style((FONT, 14))
             .draw()
             .map_err(|e| draw_err(path, e))?;
+        let band = |a: &[f64], b: &[f64]| band_polygon(t, a, b);
         // stacked first-order bands: negative estimates count as 0, a time
         // whose output does not vary (NaN) as 0
         let mut base = vec![0.0f64; t.len()];

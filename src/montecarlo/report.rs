@@ -454,44 +454,32 @@ pub fn write_npz(path: &Path, acc: &Accum, r: &Report) -> Result<()> {
     )
     .map_err(&e)?;
     if let Some(so) = &r.sobol {
-        type Pick = fn(&super::saltelli::Indices) -> &Vec<f64>;
-        let picks: [(&str, Pick); 4] = [
-            ("S1", |x| &x.s1),
-            ("S1_conf", |x| &x.s1_conf),
-            ("ST", |x| &x.st),
-            ("ST_conf", |x| &x.st_conf),
-        ];
-        for (k, pick) in picks {
+        for (k, name) in super::saltelli::NAMES.iter().enumerate() {
             crate::output::npz_put(
                 &mut z,
-                &format!("sobol_{k}"),
+                &format!("sobol_{name}"),
                 &[ns, np],
-                so.summaries.iter().flat_map(|x| pick(x).iter().copied()),
+                so.summaries
+                    .iter()
+                    .flat_map(|x| x.named()[k].1.iter().copied()),
             )
             .map_err(&e)?;
             for (c, ch) in r.channels.iter().enumerate() {
                 crate::output::npz_put(
                     &mut z,
-                    &format!("{}_sobol_{k}", ch.name),
+                    &format!("{}_sobol_{name}", ch.name),
                     &[nr, np],
-                    so.channels[c].iter().flat_map(|x| pick(x).iter().copied()),
+                    so.channels[c]
+                        .iter()
+                        .flat_map(|x| x.named()[k].1.iter().copied()),
                 )
                 .map_err(&e)?;
             }
         }
         if so.second_order {
-            let p = np as usize;
-            for (k, conf) in [("S2", false), ("S2_conf", true)] {
-                let mut v = vec![f64::NAN; SUMMARIES.len() * p * p];
-                for (s, x) in so.summaries.iter().enumerate() {
-                    for i in 0..p {
-                        for j in i + 1..p {
-                            let q = super::saltelli::pair_index(i, j, p);
-                            v[(s * p + i) * p + j] = if conf { x.s2_conf[q] } else { x.s2[q] };
-                        }
-                    }
-                }
-                crate::output::npz_put(&mut z, &format!("sobol_{k}"), &[ns, np, np], v)
+            for (name, conf) in [("S2", false), ("S2_conf", true)] {
+                let v = so.s2_dense(np as usize, conf);
+                crate::output::npz_put(&mut z, &format!("sobol_{name}"), &[ns, np, np], v)
                     .map_err(&e)?;
             }
         }

@@ -429,6 +429,30 @@ impl Sums {
     }
 }
 
+impl SobolReport {
+    /// The second-order indices of the summaries (`conf`: their half-widths)
+    /// as a dense `(S, P, P)` array, row-major: `[s, i, j]` for `i < j`, NaN
+    /// elsewhere (the layout of `sobol_S2` in `montecarlo.npz` and Python).
+    pub fn s2_dense(&self, p: usize, conf: bool) -> Vec<f64> {
+        let mut v = vec![f64::NAN; self.summaries.len() * p * p];
+        for (s, x) in self.summaries.iter().enumerate() {
+            let from = if conf { &x.s2_conf } else { &x.s2 };
+            for i in 0..p {
+                for j in i + 1..p {
+                    if let Some(y) = from.get(pair_index(i, j, p)) {
+                        v[(s * p + i) * p + j] = *y;
+                    }
+                }
+            }
+        }
+        v
+    }
+}
+
+/// The names of the per-parameter index arrays, in the order of
+/// [`Indices::named`] (and of `sobol.csv`'s columns).
+pub const NAMES: [&str; 4] = ["S1", "S1_conf", "ST", "ST_conf"];
+
 /// The indices of one quantity.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Indices {
@@ -446,6 +470,18 @@ pub struct Indices {
     pub s2_conf: Vec<f64>,
     /// Base samples used.
     pub n: u64,
+}
+
+impl Indices {
+    /// The per-parameter arrays by name ([`NAMES`]).
+    pub fn named(&self) -> [(&'static str, &[f64]); 4] {
+        [
+            (NAMES[0], &self.s1),
+            (NAMES[1], &self.s1_conf),
+            (NAMES[2], &self.st),
+            (NAMES[3], &self.st_conf),
+        ]
+    }
 }
 
 /// One group's terms from its shifted outputs `y` (SALib's order), a slot each.

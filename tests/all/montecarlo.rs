@@ -40,11 +40,11 @@ seed = 7
     )
 }
 
-fn cpu64() -> Engine {
+pub(crate) fn cpu64() -> Engine {
     Engine::Host(Box::new(CpuBackend::<f64>::new()))
 }
 
-fn run_range(study: &Study, e: &mut Engine, range: Option<(u64, u64)>) -> Accum {
+pub(crate) fn run_range(study: &Study, e: &mut Engine, range: Option<(u64, u64)>) -> Accum {
     montecarlo::run(
         study,
         e,

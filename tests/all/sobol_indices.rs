@@ -4,26 +4,11 @@
 //! the same outputs is `python/tests/test_sobol_salib.py`.
 
 use crate::common::shared_gpu_context;
+use crate::montecarlo::{cpu64, run_range as run};
 use hillbatch::backend::cpu::CpuBackend;
 use hillbatch::backend::gpu::GpuBackend;
 use hillbatch::backend::gpu_reduce::GpuReducer;
 use hillbatch::montecarlo::{self, report, saltelli, state, Accum, Engine, RunOptions, Study};
-
-fn cpu64() -> Engine {
-    Engine::Host(Box::new(CpuBackend::<f64>::new()))
-}
-
-fn run(study: &Study, e: &mut Engine, range: Option<(u64, u64)>) -> Accum {
-    montecarlo::run(
-        study,
-        e,
-        &RunOptions {
-            range,
-            ..Default::default()
-        },
-    )
-    .unwrap()
-}
 
 /// lifemod-simple, activation held at 1: every output is
 /// `F = sigma_max pCSA tone + preload`.
