@@ -232,6 +232,109 @@ pub fn check_writable_file(field: &str, path: &Path) -> Result<()> {
     check_writable_dir(field, dir)
 }
 
+/// Name of the lock file [`lock_dir`] keeps in an output directory.
+pub const LOCK_FILE: &str = ".hillbatch.lock";
+
+/// An exclusive lock on an output directory, held until dropped (and
+/// released by the kernel if the process dies): two studies writing one
+/// `--out` at once cannot mix their files. The lock file stays (removing it
+/// would let a third process lock a new file while a second holds the old).
+#[derive(Debug)]
+pub struct DirLock {
+    _file: File,
+    /// The lock file.
+    pub path: PathBuf,
+}
+
+/// Locks `dir` (created if missing) for this process, or fails at once,
+/// naming `field`, the lock file and the process that holds it.
+pub fn lock_dir(field: &str, dir: &Path) -> Result<DirLock> {
+    check_writable_dir(field, dir)?;
+    let path = dir.join(LOCK_FILE);
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&path)
+        .map_err(|e| {
+            Error::setting(
+                field,
+                format!("cannot open the lock file `{}`: {e}", path.display()),
+            )
+        })?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let holder = std::fs::read_to_string(&path).unwrap_or_default();
+            let holder = holder.trim();
+            return Err(Error::setting(
+                field,
+                format!(
+                    "`{}` is in use by another study (its lock `{}` is held{}): wait for it to finish, or give another --out",
+                    dir.display(),
+                    path.display(),
+                    if holder.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" by {holder}")
+                    }
+                ),
+            ));
+        }
+        Err(std::fs::TryLockError::Error(e)) => {
+            return Err(Error::setting(
+                field,
+                format!("cannot lock `{}`: {e}", path.display()),
+            ))
+        }
+    }
+    // who holds it, for the other's message
+    let _ = file.set_len(0);
+    let _ = (&file).write_all(format!("process {}\n", std::process::id()).as_bytes());
+    Ok(DirLock { _file: file, path })
+}
+
+/// Whether `a` and `b` name the same file (either may not exist yet: then
+/// its directory is resolved and its name compared).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    fn resolve(p: &Path) -> Option<PathBuf> {
+        if let Ok(c) = p.canonicalize() {
+            return Some(c);
+        }
+        let name = p.file_name()?;
+        let dir = match p.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        Some(dir.canonicalize().ok()?.join(name))
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+            return x.dev() == y.dev() && x.ino() == y.ino();
+        }
+    }
+    matches!((resolve(a), resolve(b)), (Some(x), Some(y)) if x == y)
+}
+
+/// Refuses an output `out` (named by `field`) that is one of `inputs`, so
+/// that results never overwrite what they were computed from.
+pub fn refuse_input(field: &str, out: &Path, inputs: &[&Path]) -> Result<()> {
+    if let Some(i) = inputs.iter().find(|i| same_file(out, i)) {
+        return Err(Error::setting(
+            field,
+            format!(
+                "`{}` is an input of this command (`{}`): writing the results there would overwrite it; give another output",
+                out.display(),
+                i.display()
+            ),
+        ));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

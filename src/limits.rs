@@ -50,3 +50,37 @@ pub fn check_population(field: &str, n: u64, per: u64) -> Result<()> {
     }
     Ok(())
 }
+
+/// Checks the recorded values of `n` muscles against the available memory
+/// before [`check_population`], so that a tiny `dt` (or `record.every = 1`
+/// over a long run) is an error naming `protocol.dt` and the step and record
+/// counts, not `muscles`: `base` is one muscle's bytes without recordings,
+/// `steps` the run's steps, `records` the records per channel, `channels`
+/// the recorded channels.
+pub fn check_recording(
+    n: u64,
+    base: u64,
+    steps: f64,
+    every: u64,
+    records: u64,
+    channels: usize,
+) -> Result<()> {
+    let avail = available_bytes() as u128;
+    let values = records.saturating_mul(channels as u64);
+    let rec = 16u128 * values as u128;
+    let fits_bare = (n as u128) * (base.max(1) as u128) <= avail;
+    if fits_bare && (n as u128) * (base as u128 + rec) > avail {
+        return Err(Error::setting(
+            "protocol.dt",
+            format!(
+                "{steps:.3e} steps, recording {channels} channel(s) every {every} step(s), keep {records:.3e} records \
+                 ({values:.3e} values, {:.3e} bytes) per muscle: {n} muscles need about {:.3e} bytes but {:.3e} are available \
+                 (raise protocol.dt or protocol.record.every, or record fewer channels)",
+                rec as f64,
+                (n as u128 * (base as u128 + rec)) as f64,
+                avail as f64
+            ),
+        ));
+    }
+    Ok(())
+}

@@ -209,8 +209,17 @@ impl Protocol {
                 ),
             ));
         }
-        if r > u32::MAX as f64 / 8.0 {
-            return Err(Error::TooLarge(format!("{r} steps")));
+        let max = u32::MAX / 8;
+        if r > max as f64 {
+            // a tiny dt: name it and the step count (not the memory)
+            return Err(Error::setting(
+                "protocol.dt",
+                format!(
+                    "{} s in steps of {} s is {r:.3e} steps; a run takes at most {max} steps \
+                     (raise dt or shorten the duration)",
+                    self.duration, self.dt
+                ),
+            ));
         }
         Ok(r as u32)
     }
@@ -234,9 +243,25 @@ impl Protocol {
             ));
         }
         if (steps as u64) * (sub as u64) >= (1u64 << 24) {
-            return Err(Error::TooLarge(format!(
-                "{steps} steps x {sub} substeps: the integrator clock must stay below 2^24 substeps (f32-exact)"
-            )));
+            // the step count is what is too large: name dt (or the substeps, if given)
+            let (field, fix) = match self.substeps {
+                Some(_) => (
+                    "protocol.substeps",
+                    "lower protocol.substeps, raise protocol.dt or shorten the duration",
+                ),
+                None => ("protocol.dt", "raise protocol.dt or shorten the duration"),
+            };
+            return Err(Error::setting(
+                field,
+                format!(
+                    "{} s in steps of {} s is {steps} steps x {sub} substeps{} = {} integrator substeps; \
+                     a run takes fewer than 2^24 = 16777216 (its f32 clock is exact below that): {fix}",
+                    self.duration,
+                    self.dt,
+                    if self.substeps.is_none() { " (the model's default)" } else { "" },
+                    steps as u64 * sub as u64
+                ),
+            ));
         }
         if self.record.every == 0 {
             return Err(Error::setting("protocol.record.every", "must be >= 1"));

@@ -409,6 +409,19 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
             }
             let info = model.info();
             let rp = &raw.protocol;
+            if let Some(r) = rp.record.as_ref().filter(|r| r.every > 0) {
+                let steps = rp.duration / rp.dt;
+                if steps.is_finite() && steps >= 0.0 {
+                    crate::limits::check_recording(
+                        n as u64,
+                        crate::limits::bytes_per_muscle(info.params.len(), info.states.len(), 0),
+                        steps,
+                        r.every as u64,
+                        (steps / r.every as f64).min(1e15) as u64 + 1,
+                        r.channels.len(),
+                    )?;
+                }
+            }
             let per = crate::limits::bytes_per_muscle(
                 info.params.len(),
                 info.states.len(),
@@ -564,18 +577,25 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
     };
     // name the table the drive was given in ([protocol.excitation], ...)
     protocol.validate(&population).map_err(|e| {
-        let own = format!("protocol.{key}");
-        match e {
-            Error::InvalidSetting { field, reason } if field == "protocol.drive" => {
-                Error::InvalidSetting { field: own, reason }
+        // `protocol.drive` and its sub-fields (`protocol.drive.value`, ...)
+        let own = |field: &str| match field.strip_prefix("protocol.drive") {
+            Some(rest) if rest.is_empty() || rest.starts_with('.') => {
+                Some(format!("protocol.{key}{rest}"))
             }
+            _ => None,
+        };
+        match e {
+            Error::InvalidSetting { field, reason } => Error::InvalidSetting {
+                field: own(&field).unwrap_or(field),
+                reason,
+            },
             Error::InvalidField {
                 muscle,
                 field,
                 reason,
-            } if field == "protocol.drive" => Error::InvalidField {
+            } => Error::InvalidField {
                 muscle,
-                field: own,
+                field: own(&field).unwrap_or(field),
                 reason,
             },
             e => e,

@@ -308,6 +308,53 @@ impl Storage {
 mod tests {
     use super::*;
 
+    /// Bounded fuzzing of the reader (issue 28): random bytes and byte-level
+    /// mutations of a storage file give an error or a table, never a panic;
+    /// the count of cases is printed.
+    #[test]
+    fn fuzz_parse_storage_never_panics() {
+        use proptest::prelude::*;
+        use proptest::test_runner::{Config, TestRunner};
+        let mut runner = TestRunner::new(Config {
+            cases: 400,
+            failure_persistence: None,
+            ..Config::default()
+        });
+        let strat = (
+            proptest::collection::vec(any::<u8>(), 0..300),
+            proptest::collection::vec((any::<usize>(), any::<u8>(), 0u8..3), 0..8),
+            any::<bool>(),
+        );
+        let n = std::cell::Cell::new(0u32);
+        runner
+            .run(&strat, |(noise, edits, from_sto)| {
+                n.set(n.get() + 1);
+                let mut b: Vec<u8> = if from_sto {
+                    STO.as_bytes().to_vec()
+                } else {
+                    noise.clone()
+                };
+                for (at, byte, op) in edits {
+                    if b.is_empty() {
+                        b.push(byte);
+                        continue;
+                    }
+                    let k = at % b.len();
+                    match op {
+                        0 => b[k] = byte,
+                        1 => b.insert(k, byte),
+                        _ => b.truncate(k),
+                    }
+                }
+                let text = String::from_utf8_lossy(&b);
+                let r = std::panic::catch_unwind(|| parse_storage(&text, "fuzz.sto").is_ok());
+                prop_assert!(r.is_ok(), "parse_storage panicked on {:?}", text);
+                Ok(())
+            })
+            .unwrap();
+        eprintln!("fuzz sto: {} cases, 0 panics", n.get());
+    }
+
     const STO: &str = "Length\nversion=1\nnRows=3\nnColumns=4\ninDegrees=yes\nendheader\n\
 time\t/forceset/BIClong\tBICshort\t/forceset/TRIlong/activation\n\
 0\t0.3\t0.2\t0.1\n0.5\t0.31\t0.21\t0.2\n1\t0.32\t0.22\t0.3\n";

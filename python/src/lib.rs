@@ -439,6 +439,13 @@ impl PySession {
             ));
         }
         table.entry("muscles").or_insert(toml::Value::Integer(1));
+        // one muscle, not silently the first of several
+        if let Some(v) = table.get("muscles").filter(|v| v.as_integer() != Some(1)) {
+            return Err(PyValueError::new_err(format!(
+                "`muscles`: a session describes one muscle (its candidates are the `batch` rows of `x`), got {v}: \
+                 give muscles = 1 or leave it out, and one value per parameter"
+            )));
+        }
         let obj = match (objective, target) {
             ("sse", Some(t)) => {
                 let mut o = Objective::sse(t);

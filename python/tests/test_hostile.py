@@ -78,3 +78,16 @@ def test_a_string_naming_an_existing_file_is_a_path(tmp_path):
     assert "=" in str(f)
     r = hb.run(str(f), backend="cpu-f64")
     assert r.n == 1
+
+
+def test_a_session_refuses_several_muscles():
+    # a three-muscle spec silently used muscle 0 before (issue 28)
+    s = spec(F0=1000.0)
+    s["muscles"] = 3
+    with pytest.raises(ValueError) as e:
+        hb.Session(s, ["F0"], objective="peak_force", backend="cpu-f64")
+    msg = str(e.value)
+    assert "`muscles`" in msg and "one muscle" in msg and "3" in msg, msg
+    # one muscle (or `muscles` left out) is a session
+    s["muscles"] = 1
+    hb.Session(s, ["F0"], objective="peak_force", backend="cpu-f64")

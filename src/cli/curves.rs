@@ -6,6 +6,9 @@ use hillbatch::model::Curves;
 use hillbatch::plan::Plan;
 use hillbatch::{ModelId, Path, Population, Protocol};
 
+/// Most points `--points` may ask for (about 0.4 GB of CSV).
+pub const MAX_POINTS: usize = 10_000_000;
+
 /// Arguments of `hillbatch curves`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -22,7 +25,7 @@ pub struct Args {
     #[arg(long, allow_negative_numbers = true)]
     to: f64,
     /// Number of points, evenly spaced from --from to --to.
-    #[arg(long, default_value_t = 101)]
+    #[arg(long, default_value_t = 101, allow_negative_numbers = true)]
     points: usize,
     /// Set a model parameter, e.g. `--set F0=1500` (SI units; repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -32,8 +35,12 @@ pub struct Args {
 /// Runs the subcommand.
 pub fn main(a: Args) -> Result<()> {
     let model: ModelId = a.model.parse()?;
-    if a.points == 0 {
-        bail!("--points must be at least 1");
+    if a.points == 0 || a.points > MAX_POINTS {
+        bail!(
+            "--points must be between 1 and {MAX_POINTS} (a curve sampled finer than 1e-8 of its range \
+             shows nothing new; the output is written as it is computed), got {}",
+            a.points
+        );
     }
     if !a.from.is_finite() || !a.to.is_finite() {
         bail!("--from and --to must be finite numbers");
@@ -65,37 +72,41 @@ pub fn main(a: Args) -> Result<()> {
         tables: &pt.tables,
     };
     let p = pop.muscle_params(0);
-    let xs: Vec<f64> = (0..a.points)
-        .map(|k| {
-            if a.points == 1 {
-                a.from
-            } else {
-                a.from + (a.to - a.from) * k as f64 / (a.points - 1) as f64
-            }
-        })
-        .collect();
-    // evaluate everything first so that an unknown curve prints nothing
-    let ys = xs
-        .iter()
-        .map(|&x| model.curve(&a.curve, x, &p, &cv))
-        .collect::<Result<Vec<_>, _>>()?;
-    let mut out = String::with_capacity(32 * xs.len());
+    let x_at = |k: usize| {
+        if a.points == 1 {
+            a.from
+        } else {
+            a.from + (a.to - a.from) * k as f64 / (a.points - 1) as f64
+        }
+    };
+    // an unknown curve prints nothing: the first point is tried first
+    model.curve(&a.curve, x_at(0), &p, &cv)?;
+    // streamed in blocks: memory stays at one block whatever --points
+    const BLOCK: usize = 1 << 16;
+    let mut undefined = 0usize;
+    let mut out = String::with_capacity(32 * BLOCK.min(a.points) + 8);
     out.push_str("x,y\n");
-    for (x, y) in xs.iter().zip(&ys) {
-        out.push_str(&format!(
-            "{},{}\n",
-            hillbatch::output::fmt_f64(*x),
-            hillbatch::output::fmt_f64(*y)
-        ));
+    let mut k = 0;
+    while k < a.points {
+        let end = (k + BLOCK).min(a.points);
+        for j in k..end {
+            let x = x_at(j);
+            let y = model.curve(&a.curve, x, &p, &cv)?;
+            undefined += usize::from(!y.is_finite());
+            out.push_str(&hillbatch::output::fmt_f64(x));
+            out.push(',');
+            out.push_str(&hillbatch::output::fmt_f64(y));
+            out.push('\n');
+        }
+        out!("{out}");
+        out.clear();
+        k = end;
     }
-    out!("{out}");
     // say so when part of the range lies outside the curve's domain
-    let undefined = ys.iter().filter(|y| !y.is_finite()).count();
     if undefined > 0 {
         eprintln!(
             "note: {undefined} of {} points lie outside the domain of `{}` and are written as NaN",
-            ys.len(),
-            a.curve
+            a.points, a.curve
         );
     }
     Ok(())

@@ -18,7 +18,22 @@ pub struct Args {
 /// Runs the subcommand.
 pub fn main(a: Args) -> Result<()> {
     super::interrupt_removes_partial_files();
-    hillbatch::atomic::check_writable_dir("--out", &a.out)?;
+    // results never overwrite an input state: `--out` is not one of the shards
+    let states: Vec<PathBuf> = a
+        .shards
+        .iter()
+        .map(|p| {
+            if p.is_dir() {
+                p.join(shard::STATE_FILE)
+            } else {
+                p.clone()
+            }
+        })
+        .collect();
+    let inputs: Vec<&std::path::Path> = states.iter().map(|p| p.as_path()).collect();
+    hillbatch::atomic::refuse_input("--out", &a.out.join(shard::STATE_FILE), &inputs)?;
+    // one writer per output directory, for the whole merge
+    let _lock = hillbatch::atomic::lock_dir("--out", &a.out)?;
     // one state at a time: memory stays at two states whatever the count
     let t0 = std::time::Instant::now();
     let acc = shard::merge_files(&a.shards)?;

@@ -14,10 +14,10 @@ pub struct Args {
     /// The study file (a spec with [montecarlo] and [distributions]; see examples/gastrocnemius_mc.toml).
     spec: PathBuf,
     /// Population size N (overrides [montecarlo] samples).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     samples: Option<u64>,
     /// Seed (overrides [montecarlo] seed).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     seed: Option<u64>,
     /// Backend to run on.
     #[arg(long, value_enum, default_value = "auto")]
@@ -32,7 +32,7 @@ pub struct Args {
     #[arg(long, value_name = "K/N")]
     shard: Option<String>,
     /// Muscles per chunk (overrides [montecarlo] chunk; default: about a second of work per chunk).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     chunk: Option<usize>,
 }
 
@@ -56,10 +56,20 @@ pub fn main(a: Args) -> Result<()> {
         .clone()
         .or_else(|| a.resume.clone())
         .unwrap_or_else(|| PathBuf::from("montecarlo_out"));
-    // a bad --out fails now, not after the run
-    hillbatch::atomic::check_writable_dir("--out", &out)?;
+    // results never overwrite the study file
+    hillbatch::atomic::refuse_input("--out", &out, &[&a.spec])?;
+    // one study per output directory: locked for the whole run (a bad
+    // --out fails now, not after the run)
+    let _lock = hillbatch::atomic::lock_dir("--out", &out)?;
+    // a state to resume is checked against the study before any work
     let prev = match &a.resume {
-        Some(d) => Some(shard::load_state(d).with_context(|| format!("--resume {}", d.display()))?),
+        Some(d) => {
+            let p = shard::load_state(d).with_context(|| format!("--resume {}", d.display()))?;
+            study
+                .check_resume(&p, None)
+                .with_context(|| format!("--resume {}", d.display()))?;
+            Some(p)
+        }
         None => None,
     };
     let n = study.settings.samples;
@@ -72,6 +82,11 @@ pub fn main(a: Args) -> Result<()> {
     };
     let (mut engine, why) = Engine::open(a.backend.into())?;
     eprintln!("backend: {} ({why})", engine.name());
+    if let (Some(p), Some(d)) = (&prev, &a.resume) {
+        study
+            .check_resume(p, Some(engine.name()))
+            .with_context(|| format!("--resume {}", d.display()))?;
+    }
     let (lo, hi) = match &prev {
         Some(p) => p.span,
         None => range.unwrap_or((0, n)),

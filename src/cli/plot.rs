@@ -51,6 +51,7 @@ pub fn main(a: Args) -> Result<()> {
         bail!("--out {}: the file name must end in .png", a.out.display());
     }
     // a missing directory is made, an unwritable one fails before the run
+    hillbatch::atomic::refuse_input("--out", &a.out, &[&a.spec])?;
     hillbatch::atomic::check_writable_file("--out", &a.out)?;
     super::interrupt_removes_partial_files();
     if a.ylim

@@ -28,6 +28,8 @@ pub fn main(a: Args) -> Result<()> {
     if let Some(out) = &a.out {
         // fail on a bad extension before the run, not after it
         check_ext(out)?;
+        // never over the spec it runs
+        hillbatch::atomic::refuse_input("--out", out, &[&a.spec])?;
         // a missing directory is made, an unwritable one fails now, not after the run
         hillbatch::atomic::check_writable_file("--out", out)?;
     }

@@ -117,6 +117,11 @@ struct RawCorr {
     matrix: Vec<Vec<f64>>,
 }
 
+/// Largest `[montecarlo] subsample` (the Spearman subsample is held in memory).
+pub const MAX_SUBSAMPLE: usize = 10_000_000;
+/// Largest `[montecarlo] pilot` (the pilot runs as one block).
+pub const MAX_PILOT: usize = 100_000;
+
 /// Study settings (from `[montecarlo]`, command-line overrides applied).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Settings {
@@ -214,6 +219,27 @@ impl Study {
         let mc = t.remove("montecarlo").ok_or_else(|| {
             Error::setting("montecarlo", "missing: a study needs a [montecarlo] table")
         })?;
+        // whole numbers are named when they are negative or not whole (serde
+        // would say only "expected u64", naming no key)
+        if let toml::Value::Table(m) = &mc {
+            for key in ["samples", "seed", "bins", "chunk", "subsample", "pilot"] {
+                match m.get(key) {
+                    Some(toml::Value::Integer(i)) if *i < 0 => {
+                        return Err(Error::setting(
+                            format!("montecarlo.{key}"),
+                            format!("must be a whole number >= 0, got {i}"),
+                        ))
+                    }
+                    Some(v) if !v.is_integer() => {
+                        return Err(Error::setting(
+                            format!("montecarlo.{key}"),
+                            format!("must be a whole number, got {v}"),
+                        ))
+                    }
+                    _ => {}
+                }
+            }
+        }
         let raw: RawMc = mc
             .try_into()
             .map_err(|e: toml::de::Error| Error::Spec(format!("[montecarlo]: {}", e.message())))?;
@@ -334,16 +360,20 @@ impl Study {
         if raw.chunk == Some(0) {
             return Err(Error::setting("montecarlo.chunk", "must be >= 1"));
         }
-        if let Some(k) = raw.subsample.filter(|&k| k < 3) {
+        if let Some(k) = raw.subsample.filter(|&k| !(3..=MAX_SUBSAMPLE).contains(&k)) {
             return Err(Error::setting(
                 "montecarlo.subsample",
-                format!("must be >= 3 (the muscles kept for the Spearman ranks), got {k}"),
+                format!(
+                    "must be >= 3 and <= {MAX_SUBSAMPLE} (the muscles kept in memory for the Spearman ranks), got {k}"
+                ),
             ));
         }
-        if raw.pilot == Some(0) {
+        if let Some(k) = raw.pilot.filter(|&k| !(1..=MAX_PILOT).contains(&k)) {
             return Err(Error::setting(
                 "montecarlo.pilot",
-                "must be >= 1 (the muscles that set the histogram ranges)",
+                format!(
+                    "must be >= 1 and <= {MAX_PILOT} (the muscles, run in one block, that set the histogram ranges), got {k}"
+                ),
             ));
         }
         let settings = Settings {
@@ -543,6 +573,96 @@ impl Study {
             .iter()
             .map(|(name, t)| (name.to_string(), text_hash(t)))
             .collect();
+    }
+
+    /// Checks, before any work, that the state `prev` is of this study and
+    /// may be resumed on `backend` (`None`: not known yet): the spec (each
+    /// part of [`Study::identity`]), the seed, N, the sampling, the backend
+    /// and the state's index range, in that order; the error names the first
+    /// that differs, with the state's value and this run's.
+    pub fn check_resume(&self, prev: &Accum, backend: Option<&str>) -> Result<()> {
+        let differs = |field: &str, was: String, now: String| {
+            Err(Error::setting(
+                "--resume",
+                format!(
+                    "the state is of another study: `{field}` differs (the state's {was}, this run's {now}); \
+                     resume with the spec, seed, samples and backend that wrote it"
+                ),
+            ))
+        };
+        let st = &self.settings;
+        let ps = &prev.settings;
+        let model = self.model().id().to_string();
+        if prev.model != model {
+            return differs("model", prev.model.clone(), model);
+        }
+        for ((k, h), (k2, h2)) in self.identity.iter().zip(&prev.identity) {
+            if k != k2 || h != h2 {
+                return differs(k, "spec".into(), "spec".into());
+            }
+        }
+        if self.identity.len() != prev.identity.len() || self.fingerprint != prev.fingerprint {
+            return differs(
+                "spec",
+                "study identity".into(),
+                "study identity (another spec or hillbatch version)".into(),
+            );
+        }
+        if self.param_names != prev.params {
+            return differs(
+                "distributions",
+                prev.params.join(","),
+                self.param_names.join(","),
+            );
+        }
+        if st.seed != ps.seed {
+            return differs("montecarlo.seed", ps.seed.to_string(), st.seed.to_string());
+        }
+        if st.samples != ps.samples {
+            return differs(
+                "montecarlo.samples",
+                ps.samples.to_string(),
+                st.samples.to_string(),
+            );
+        }
+        if st.design != ps.design {
+            return differs(
+                "montecarlo.sampling",
+                format!("{:?}", ps.design),
+                format!("{:?}", st.design),
+            );
+        }
+        if st.policy != ps.policy {
+            return differs(
+                "montecarlo.invalid",
+                format!("{:?}", ps.policy),
+                format!("{:?}", st.policy),
+            );
+        }
+        if let Some(b) = backend {
+            if prev.backend != b {
+                return Err(Error::setting(
+                    "--resume",
+                    format!(
+                        "the state was written on backend `{}` and this run is on `{b}`: a study's muscles all run on one backend \
+                         (resume with --backend {})",
+                        prev.backend,
+                        prev.backend.split('+').next().unwrap_or("")
+                    ),
+                ));
+            }
+        }
+        let (lo, hi) = prev.span;
+        let n = st.samples;
+        let g = self.group();
+        if lo > hi || hi > n || lo % g != 0 || hi % g != 0 {
+            return differs(
+                "shard",
+                format!("index range [{lo}, {hi})"),
+                format!("study of {n} muscles in groups of {g}"),
+            );
+        }
+        Ok(())
     }
 
     /// Sets N (and refreshes): in a Sobol' study the base samples, so the
@@ -1352,6 +1472,9 @@ fn run_from(
     prev: Option<Accum>,
 ) -> Result<Accum> {
     study.validate()?;
+    if let Some(p) = &prev {
+        study.check_resume(p, Some(engine.name()))?;
+    }
     let n = study.settings.samples;
     let (lo, hi) = match &prev {
         Some(p) => p.span,

@@ -1,6 +1,6 @@
 //! Fuzzing on stable Rust: random bytes and structured mutations of the
-//! examples fed to every parser (spec, study, chain spec, .osim, binary
-//! state). Each input must give an error or a valid result, never a panic
+//! examples fed to every parser (spec, study, chain spec, .osim, MJCF,
+//! binary state; the `.sto` reader is fuzzed in `src/sto.rs`). Each input must give an error or a valid result, never a panic
 //! (caught and counted) or an abort; the number of cases run is printed.
 //! `tests/data/bad_inputs/` is the regression corpus: every bad input of
 //! issue 12 with the words its error must contain.
@@ -45,6 +45,11 @@ fn parse_all(bytes: &[u8]) -> usize {
     guard("state", &|| {
         let _ = state::decode(bytes);
     });
+    guard("mjcf", &|| {
+        // includes resolve under a directory that has none
+        let _ = hillbatch::mjcf::from_str(&text, "fuzz.xml", Path::new("/nonexistent-fuzz-dir"));
+    });
+
     panics
 }
 
@@ -172,10 +177,20 @@ fn examples() -> Vec<Vec<u8>> {
         "examples/lsdyna.toml",
         "examples/arm26.toml",
         "examples/arm26.osim",
+        "tests/data/myoarm/myoarm.xml",
     ]
     .iter()
     .map(|p| read(p).into_bytes())
     .collect();
+    // the head of an OpenSim storage file (its header and 40 rows)
+    let sto = read("examples/arm26_trial_Length.sto");
+    v.push(
+        sto.lines()
+            .take(60)
+            .collect::<Vec<_>>()
+            .join("\n")
+            .into_bytes(),
+    );
     v.push(state_bytes());
     v
 }
@@ -234,7 +249,7 @@ fn run_fuzz<S: Strategy>(name: &str, strat: S, f: impl Fn(S::Value) -> usize) {
 #[test]
 fn fuzz_random_bytes() {
     run_fuzz(
-        "random bytes x 5 parsers",
+        "random bytes x 6 parsers",
         proptest::collection::vec(any::<u8>(), 0..600),
         |b| parse_all(&b),
     );
@@ -245,7 +260,7 @@ fn fuzz_mutated_examples() {
     let ex = examples();
     let n = ex.len();
     run_fuzz(
-        "mutated examples x 5 parsers",
+        "mutated examples x 6 parsers",
         (0..n, proptest::collection::vec(mutation(), 1..6)),
         move |(k, muts)| {
             let b = apply(&ex[k], &muts);

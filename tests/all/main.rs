@@ -12,6 +12,7 @@ mod fuzz;
 mod gpu;
 mod haeufle2014;
 mod hostile;
+mod hostile_suite;
 mod import_bad;
 mod lanes;
 mod lifemod;
