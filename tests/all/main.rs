@@ -8,6 +8,7 @@ mod cli;
 mod closed_form;
 mod common;
 mod degroote2016;
+mod doc_commands;
 mod fuzz;
 mod gpu;
 mod haeufle2014;
