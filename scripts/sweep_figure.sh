@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates the README's benchmark figure docs/sweep_mujoco.png (and the
+# Regenerates the benchmark figure of docs/cli.md, docs/sweep_mujoco.png (and the
 # table docs/sweep_mujoco.txt): a release build, then
 #   hillbatch bench --sweep --model mujoco --out docs/sweep_mujoco.png
 # over SIZES (default 100,1000,10000,100000,1000000) on cpu-f64, cpu-f32

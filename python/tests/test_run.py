@@ -168,7 +168,7 @@ def test_models_info_curve(root):
     assert f0["unit"] == "N" and f0["default"] == 1000.0
     with pytest.raises(ValueError, match="unknown model"):
         hb.model_info("nope")
-    # martins1998 f_L = 1 - 4 (lambda - 1)^2 (README), zero outside its support
+    # martins1998 f_L = 1 - 4 (lambda - 1)^2 (docs/models.md), zero outside its support
     name = "active-force-length"
     assert name in [c["name"] for c in info["curves"]]
     x = np.linspace(0.6, 1.4, 9)

@@ -4,7 +4,7 @@
 //! A study is a spec file ([`crate::spec`]) whose parameters give the
 //! *nominal* muscle, plus a `[montecarlo]` table (size, seed, design,
 //! statistics) and a `[distributions]` table (one entry per uncertain
-//! parameter). See the README's Monte Carlo section for the syntax.
+//! parameter). See docs/montecarlo.md for the syntax.
 //!
 //! ```toml
 //! model = "linear-hill"

@@ -23,7 +23,7 @@ const MODELS: [ModelId; 6] = [
     ModelId::Millard2012,
 ];
 const SUBSTEPS: [u32; 5] = [1, 4, 16, 64, 256];
-/// The README's bound (issue 10). Measured on AMD EPYC at 907e87c: worst
+/// The bound docs/architecture.md states (issue 10). Measured on AMD EPYC at 907e87c: worst
 /// 3.9e-7 (haeufle2014, cpu-f32, 1 substep; the others 6e-8 to 8e-8), so
 /// 1e-6 is 2.6x it.
 const TOL: f64 = 1e-6;

@@ -55,7 +55,7 @@ fn closed_form_linearised_one_ce() {
         let exact = f0 / (m * gamma) * ((-gamma * t).exp() - 1.0);
         let e = (v[k] - exact).abs() / v_end.abs();
         worst = worst.max(e);
-        // 1e-6 is the README's stated bound for this closed form, not 3x the
+        // 1e-6 is docs/validation.md's stated bound for this closed form, not 3x the
         // measured 2.7e-11 (AMD EPYC, 907e87c; adaptive ROS2 at rtol 1e-11)
         assert!(
             e <= 1e-6,
@@ -259,7 +259,7 @@ fn fixed_step_error_vs_reference() {
     let rf = chain::run_reference(&pop, &proto).unwrap();
     let fx = chain::run_fixed::<f64>(&pop, &proto).unwrap();
     let f32r = chain::run_fixed::<f32>(&pop, &proto).unwrap();
-    // measured on AMD EPYC at 907e87c (README's table): discretisation
+    // measured on AMD EPYC at 907e87c (docs/validation.md's table): discretisation
     // v_free 2.5e-3, f_fixed 4.6e-3 (5e-3 holds both, at most 2x); f32
     // round-off 1.6e-5 and 1.9e-6, held at 8e-5 (5x the larger: another
     // CPU's f32 lanes may round differently)
@@ -275,7 +275,7 @@ fn fixed_step_error_vs_reference() {
 
 /// (3) Parity: one body (small muscle, six chains, 1 ms; big muscle,
 /// I_M = 1 and 8, 60 ms) on cpu-f64 (adaptive reference), cpu-f32 and gpu
-/// (fixed-step ROS2, 8 steps per output step). Stated tolerances (README's
+/// (fixed-step ROS2, 8 steps per output step). Stated tolerances (docs/validation.md's
 /// table), measured on AMD EPYC at 907e87c: gpu vs cpu-f32 within 2e-6 of
 /// scale (v_M_max, F_max, l_M_opt; measured 4.0e-7, held at 5x: same
 /// scheme, f32 transcendental functions differ between devices), each vs

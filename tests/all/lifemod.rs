@@ -862,7 +862,7 @@ fn emg_example_follows_its_activation_table() {
     }
 }
 
-/// README ("LifeMOD", Examples): the two LifeMOD examples' final forces
+/// docs/validation.md ("LifeMOD muscles", Examples): the two LifeMOD examples' final forces
 /// agree between gpu and cpu-f64. Relative to each muscle's final cpu-f64
 /// force; the bound is EXAMPLES_GPU_TOL (see there for the measured figure).
 #[test]

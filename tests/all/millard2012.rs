@@ -211,7 +211,7 @@ fn millard_cases() -> Vec<Case> {
 /// differences from OpenSim 4.6 over each Millard case's rows (force /
 /// F_max and activation, per backend as in
 /// `opensim_reference::BACKENDS`). Tolerance: `opensim_reference::FACTOR`
-/// (2.5) times each figure. README quotes the worst of them: force 5.8e-5
+/// (2.5) times each figure. docs/import.md and the model tables quote the worst of them: force 5.8e-5
 /// F_max (undamped sine), activation 4.3e-5.
 pub const MILLARD_MEASURED: &[Measured] = &[
     Measured {

@@ -261,8 +261,8 @@ pub const BACKENDS: [&str; 3] = ["cpu-f64", "cpu-f32", "gpu"];
 /// Measured on commit 8669ae1 (branch issue31's base), AMD EPYC (lscpu
 /// "AMD EPYC"), gpu = Mesa llvmpipe (Vulkan): the largest differences from
 /// OpenSim 4.6 over each case's rows. The tolerance of each figure is
-/// [`FACTOR`] times it; README's table quotes these figures (two digits),
-/// and `claims::readme_opensim_table_matches_the_measured_figures` keeps the
+/// [`FACTOR`] times it; docs/validation.md's table quotes these figures (two digits),
+/// and `claims::opensim_table_matches_the_measured_figures` keeps the
 /// two in step.
 pub const OPENSIM_MEASURED: &[Measured] = &[
     Measured {
@@ -452,7 +452,7 @@ fn degroote_start(c: &OsimCase) -> Vec<f64> {
 /// faster than an explicit substep can follow (the velocity used to flip
 /// between ±v_max, 4.9e-3 F_max at t = 0.063 s); the velocity solve's
 /// damping floor (`degroote_damping`, relaxation time ≥ 0.25 ms) keeps it
-/// within 1.7e-4 F_max (README) at the default 4 substeps.
+/// within 1.7e-4 F_max (docs/validation.md) at the default 4 substeps.
 #[test]
 fn degroote2016_zero_rest_matches_opensim_with_a_min_0() {
     assert_case(

@@ -52,7 +52,7 @@ const MEASURED: &[(&str, [f64; 7])] = &[
 ];
 
 /// Compared over the whole trajectory in activation; in length, velocity
-/// and force over t ≤ 0.15 s and t ≥ 0.75 s, the window the README states:
+/// and force over t ≤ 0.15 s and t ≥ 0.75 s, the window docs/models.md states:
 /// between 0.2 and 0.3 s the mass chatters against the contracted muscle,
 /// at the edge of the explicit step's stability, and round-off grows
 /// 10^14-fold in MuJoCo and hillbatch alike, so no comparison is made there.
