@@ -353,7 +353,10 @@ fn opensim_table_matches_the_measured_figures() {
         ("force within 5.8e-5 F_max", 5.8e-5, wf),
         ("activation within 4.3e-5", 4.3e-5, wa),
     ] {
-        assert!(doc.contains(text), "{MILLARD_DOC} no longer says \"{text}\"");
+        assert!(
+            doc.contains(text),
+            "{MILLARD_DOC} no longer says \"{text}\""
+        );
         assert_figure(&format!("millard2012 {text}"), value, measured);
     }
 }

@@ -38,10 +38,14 @@ fn blocks_of(file: &str, text: &str) -> Vec<Block> {
     for (i, raw) in text.lines().enumerate() {
         let line_no = i + 1;
         let t = raw.trim_start();
-        let fence = t.chars().next().filter(|c| *c == '`' || *c == '~').map(|c| {
-            let n = t.chars().take_while(|x| *x == c).count();
-            (c, n)
-        });
+        let fence = t
+            .chars()
+            .next()
+            .filter(|c| *c == '`' || *c == '~')
+            .map(|c| {
+                let n = t.chars().take_while(|x| *x == c).count();
+                (c, n)
+            });
         match &mut open {
             None => {
                 if let Some((c, n)) = fence.filter(|(_, n)| *n >= 3) {
@@ -55,9 +59,8 @@ fn blocks_of(file: &str, text: &str) -> Vec<Block> {
                 }
             }
             Some((c, n, block)) => {
-                let closes = fence.is_some_and(|(fc, fnn)| {
-                    fc == *c && fnn >= *n && t[fnn..].trim().is_empty()
-                });
+                let closes = fence
+                    .is_some_and(|(fc, fnn)| fc == *c && fnn >= *n && t[fnn..].trim().is_empty());
                 if closes {
                     if let Some(b) = block.take() {
                         assert!(
@@ -172,7 +175,8 @@ fn runnable_doc_commands_exit_zero() {
         .map(|d| listing(&Path::new(ROOT).join(d)))
         .collect();
     // outside the repository (target/ included), removed when all passed
-    let scratch = std::env::temp_dir().join(format!("hillbatch_doc_commands_{}", std::process::id()));
+    let scratch =
+        std::env::temp_dir().join(format!("hillbatch_doc_commands_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&scratch);
     let mut failures = Vec::new();
     let t0 = std::time::Instant::now();
@@ -218,17 +222,18 @@ fn runnable_doc_commands_exit_zero() {
         .collect();
     for (d, (a, b)) in LINKED.iter().zip(before.iter().zip(&after)) {
         let new: Vec<_> = b.iter().filter(|p| !a.contains(p)).collect();
-        assert!(
-            new.is_empty(),
-            "runnable commands wrote into the repository's {d}/: {new:?}"
-        );
+        if !new.is_empty() {
+            failures.push(format!(
+                "runnable commands wrote into the repository's {d}/: {new:?}"
+            ));
+        }
     }
     if failures.is_empty() {
         let _ = std::fs::remove_dir_all(&scratch);
     }
     assert!(
         failures.is_empty(),
-        "{} of {n_cmds} runnable commands failed:\n\n{}",
+        "{} failures ({n_cmds} runnable commands run):\n\n{}",
         failures.len(),
         failures.join("\n\n")
     );
