@@ -200,13 +200,24 @@ fn runnable_doc_commands_exit_zero() {
                 b.file,
                 t.elapsed().as_secs_f64()
             );
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            let gpu = cmd.contains("--backend gpu");
+            if !out.status.success() && crate::common::may_skip_gpu(&stderr) {
+                // HILLBATCH_SKIP_GPU=1 and no adapter: skipped loudly, as
+                // every GPU test does
+                crate::common::record_gpu_leg(false, &format!(" ({}:{line})", b.file));
+                continue;
+            }
+            if gpu && out.status.success() {
+                crate::common::record_gpu_leg(true, &format!(" ({}:{line})", b.file));
+            }
             if !out.status.success() {
                 failures.push(format!(
                     "{}:{line}: `{cmd}` exited {}\n--- stdout\n{}\n--- stderr\n{}",
                     b.file,
                     out.status,
                     String::from_utf8_lossy(&out.stdout),
-                    String::from_utf8_lossy(&out.stderr)
+                    stderr
                 ));
             }
         }
