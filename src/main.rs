@@ -16,6 +16,7 @@ fn main() -> ExitCode {
             hillbatch::backend::gpu::adapter_requests()
         );
     }
+    cli::report_peak_if_asked();
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -107,10 +107,43 @@ pub fn parse() -> Cli {
             ))
         })
         .mut_subcommand("bench", |c| c.after_help(format!("Models: {ids}")));
-    let matches = cmd.get_matches();
+    let matches = match cmd.try_get_matches() {
+        Ok(m) => m,
+        Err(e) => {
+            report_peak_if_asked();
+            e.exit()
+        }
+    };
     match Cli::from_arg_matches(&matches) {
         Ok(c) => c,
-        Err(e) => e.exit(),
+        Err(e) => {
+            report_peak_if_asked();
+            e.exit()
+        }
+    }
+}
+
+/// Test hook (tests/all/hostile_suite.rs): with `HILLBATCH_REPORT_PEAK=1`,
+/// prints this process's peak resident memory (`VmHWM` of
+/// /proc/self/status, which counts this program only, not the image of the
+/// process that started it) as `hillbatch peak resident: N KiB` on stderr.
+pub fn report_peak_if_asked() {
+    if std::env::var("HILLBATCH_REPORT_PEAK").as_deref() != Ok("1") {
+        return;
+    }
+    let kib = std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))?
+                .split_whitespace()
+                .nth(1)?
+                .parse::<u64>()
+                .ok()
+        });
+    match kib {
+        Some(k) => eprintln!("hillbatch peak resident: {k} KiB"),
+        None => eprintln!("hillbatch peak resident: unknown"),
     }
 }
 

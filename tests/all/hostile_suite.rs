@@ -3,8 +3,9 @@
 //! states the exit status it must end with and the fragments its message
 //! must (and must not) hold. Every case runs twice through the CLI binary:
 //! under an address-space limit of 4 000 000 KiB (`ulimit -v 4000000`) and
-//! without one; the peak resident memory of each process is read from
-//! `wait4`. A case passes when it ends with its status and message, within
+//! without one; the peak resident memory of each process is the `VmHWM` it
+//! reports at exit (`HILLBATCH_REPORT_PEAK=1`: `wait4`'s `ru_maxrss` would
+//! also count the test process' image the child is forked from). A case passes when it ends with its status and message, within
 //! 1 GiB, without a panic, an abort (a signal) or an exit 0. The count of
 //! cases per verdict is printed for both runs.
 //!
@@ -76,13 +77,16 @@ enum Verdict {
     Panic,
     Signal,
     OverMemory,
+    /// The process did not report its peak memory.
+    Unmeasured,
     Hung,
 }
 
 struct Outcome {
     code: Option<i32>,
     signal: Option<i32>,
-    max_rss_kib: i64,
+    /// The peak the CLI reported (`None`: it did not say).
+    max_rss_kib: Option<i64>,
     text: String,
     hung: bool,
 }
@@ -102,6 +106,10 @@ fn run_cli(dir: &Path, args: &[String], limit: bool) -> Outcome {
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .env("XDG_RUNTIME_DIR", dir.join("xdg"))
+        // the CLI reports its own peak (VmHWM) at exit: wait4's ru_maxrss
+        // would count the test process' image, which the child is forked
+        // from, as well
+        .env("HILLBATCH_REPORT_PEAK", "1")
         .env_remove("RUST_BACKTRACE");
     if limit {
         // SAFETY: setrlimit is async-signal-safe; nothing else runs here
@@ -175,11 +183,17 @@ fn run_cli(dir: &Path, args: &[String], limit: bool) -> Outcome {
     } else {
         (None, None)
     };
+    let text = String::from_utf8_lossy(&err).into_owned() + &String::from_utf8_lossy(&out);
+    let max_rss_kib = text
+        .lines()
+        .find_map(|l| l.strip_prefix("hillbatch peak resident: "))
+        .and_then(|v| v.strip_suffix(" KiB"))
+        .and_then(|v| v.parse().ok());
     Outcome {
         code,
         signal,
-        max_rss_kib: ru.ru_maxrss,
-        text: String::from_utf8_lossy(&err).into_owned() + &String::from_utf8_lossy(&out),
+        max_rss_kib,
+        text,
         hung: hung.load(Ordering::SeqCst),
     }
 }
@@ -189,7 +203,9 @@ fn verdict(c: &Case, o: &Outcome) -> Verdict {
         Verdict::Hung
     } else if o.signal.is_some() {
         Verdict::Signal
-    } else if o.max_rss_kib > RSS_LIMIT_KIB {
+    } else if o.max_rss_kib.is_none() {
+        Verdict::Unmeasured
+    } else if o.max_rss_kib > Some(RSS_LIMIT_KIB) {
         Verdict::OverMemory
     } else if o.code == Some(101) || o.text.contains("panicked at") {
         Verdict::Panic
@@ -1115,7 +1131,7 @@ fn cases(f: &Fixtures) -> Vec<Case> {
             text = text.replace("seed = 7", "seed = -1");
         }
         let file = spec(&format!("mc_{}", v.len()), text);
-        let mut c = case(
+        let c = case(
             "montecarlo",
             name,
             &[
@@ -1129,9 +1145,6 @@ fn cases(f: &Fixtures) -> Vec<Case> {
             1,
             &[want],
         );
-        if name == "subsample = 2" {
-            c = c.issue("subsample = 0 gave NaN Spearman values");
-        }
         v.push(c);
     }
     v.push(case(
@@ -1141,18 +1154,21 @@ fn cases(f: &Fixtures) -> Vec<Case> {
         1,
         &["montecarlo"],
     ));
-    v.push(case(
-        "montecarlo",
-        "subsample = 0",
-        &[
+    v.push(
+        case(
             "montecarlo",
-            &spec("mc_sub0", study_with("subsample = 0", "")),
-            "--out",
-            "mc_bad",
-        ],
-        1,
-        &["montecarlo.subsample", ">= 3"],
-    ));
+            "subsample = 0",
+            &[
+                "montecarlo",
+                &spec("mc_sub0", study_with("subsample = 0", "")),
+                "--out",
+                "mc_bad",
+            ],
+            1,
+            &["montecarlo.subsample", ">= 3"],
+        )
+        .issue("subsample = 0 gave NaN Spearman values"),
+    );
     for (name, extra, status, want) in [
         ("--samples 0", &["--samples", "0"][..], 1, "samples"),
         ("--chunk 0", &["--chunk", "0"][..], 1, "--chunk"),
@@ -1195,7 +1211,7 @@ fn cases(f: &Fixtures) -> Vec<Case> {
             1,
             &["--out", "is an input"],
         )
-        .issue("--out could name the spec itself"),
+        .issue("--out could name the spec itself, overwritten with results"),
     );
 
     // --- resume: the state is checked before anything, naming the field
@@ -1629,17 +1645,15 @@ fn cases(f: &Fixtures) -> Vec<Case> {
 
 /// The failures the issue describes that a CLI case holds (the others are
 /// held by robust.rs, the lock test below and python/tests/test_hostile.py).
-const ISSUE_FAILURES: [&str; 10] = [
+const ISSUE_FAILURES: [&str; 8] = [
     "a device file read as a spec grew to 23 GB",
     "curves with a huge --points aborted in the allocator",
     "an activation outside [0, 1] ran with exit 0",
     "--resume on another backend exited 0 with other quantiles",
     "a resume with another N blamed `shard` after printing \"resuming\"",
     "--out could name the spec itself, overwritten with results",
-    "--out could name the spec itself",
     "subsample = 0 gave NaN Spearman values",
     "a tiny dt blamed `muscles` for the memory",
-    "a device file read as a spec grew to 23 GB",
 ];
 
 /// Every case of the table, with and without `ulimit -v 4000000`.
@@ -1658,17 +1672,17 @@ fn hostile_inputs_end_as_stated_within_memory() {
             let v = verdict(c, &o);
             *counts.entry(v).or_default() += 1;
             *per_class.entry(c.class).or_default() += 1;
-            peak = peak.max(o.max_rss_kib);
+            peak = peak.max(o.max_rss_kib.unwrap_or(0));
             if v != Verdict::AsStated {
                 failures.push(format!(
-                    "[{}] {} (`hillbatch {}`), {}: {v:?}: exit {:?}, signal {:?}, {} MiB; want status {} with {:?}, without {:?}; got:\n{}",
+                    "[{}] {} (`hillbatch {}`), {}: {v:?}: exit {:?}, signal {:?}, {:?} MiB; want status {} with {:?}, without {:?}; got:\n{}",
                     c.class,
                     c.name,
                     c.args.join(" "),
                     if limit { "under ulimit -v 4000000" } else { "no limit" },
                     o.code,
                     o.signal,
-                    o.max_rss_kib / 1024,
+                    o.max_rss_kib.map(|k| k / 1024),
                     c.status,
                     c.want,
                     c.refuse,
