@@ -1640,6 +1640,35 @@ fn cases(f: &Fixtures) -> Vec<Case> {
         2,
         &["frobnicate"],
     ));
+    // controls: good input runs, and reports its peak like every case
+    v.push(case(
+        "control",
+        "a good run",
+        &[
+            "run",
+            "good.toml",
+            "--backend",
+            "cpu-f64",
+            "--out",
+            "good_out.csv",
+        ],
+        0,
+        &["2 muscles of martins1998", "wrote good_out.csv"],
+    ));
+    v.push(case(
+        "control",
+        "a good study",
+        &[
+            "montecarlo",
+            "study.toml",
+            "--backend",
+            "cpu-f64",
+            "--out",
+            "good_mc",
+        ],
+        0,
+        &["wrote good_mc/state.bin"],
+    ));
     v
 }
 
