@@ -32,8 +32,14 @@ pub enum Error {
         reason: String,
     },
     /// A model id that hillbatch does not know.
-    #[error("unknown model `{0}` (known: {known}, and {chain} with its own engine)", known = crate::model::MODEL_IDS.join(", "), chain = crate::chain::CHAIN_ID)]
-    UnknownModel(String),
+    #[error("unknown model `{id}` (known: {known})")]
+    UnknownModel {
+        /// The id given.
+        id: String,
+        /// The ids hillbatch knows, as the message lists them (given by
+        /// the registry: [`crate::model::ModelId`]'s `from_str`).
+        known: String,
+    },
     /// A curve name that the model does not have.
     #[error("model `{model}` has no curve `{curve}` (it has: {known})")]
     UnknownCurve {
@@ -237,17 +243,6 @@ impl Error {
             },
             e => e,
         }
-    }
-    /// Helper: the setting `field` names a parameter `name` that model `model`
-    /// does not have; the error lists the parameters of `known`.
-    pub fn unknown_param(
-        field: impl Into<String>,
-        model: &str,
-        name: &str,
-        known: &[crate::model::ParamSpec],
-    ) -> Self {
-        let known: Vec<&str> = known.iter().map(|p| p.name).collect();
-        Error::unknown_name(field, model, ("parameter", name), &known)
     }
     /// Helper: the setting `field` names a `what` (parameter, load curve…)
     /// `name` that model `model` does not have; `known`: those it has.

@@ -452,8 +452,8 @@ fn run_lanes<T: Real, M: Model>(
     });
     let lps: [&PackedPath<f64>; MAX_LANES] = std::array::from_fn(|l| plan.length_of(lane_of(l)));
     let dps: [&PackedPath<f64>; MAX_LANES] = std::array::from_fn(|l| plan.drive_of(lane_of(l)));
-    let lp = PathLanes::<T>::pack(&lps[..T::LANES]);
-    let dp = PathLanes::<T>::pack(&dps[..T::LANES]);
+    let lp = PathLanes::<T>::pack(&lps[..T::LANES], held_kind);
+    let dp = PathLanes::<T>::pack(&dps[..T::LANES], held_kind);
     let cv = Curves {
         slots: pt.slots.map(|s| CurveSlot {
             mode: s.mode,

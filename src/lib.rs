@@ -46,6 +46,7 @@ pub mod session;
 pub mod shader;
 pub mod spec;
 pub(crate) mod sto;
+pub mod wgsl;
 pub mod workload;
 
 pub use backend::{Backend, BackendKind};

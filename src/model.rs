@@ -116,6 +116,21 @@ impl ParamSpec {
     }
 }
 
+// here, beside the table it reads, so that `error.rs` stays below `model.rs`
+impl Error {
+    /// Helper: the setting `field` names a parameter `name` that model `model`
+    /// does not have; the error lists the parameters of `known`.
+    pub fn unknown_param(
+        field: impl Into<String>,
+        model: &str,
+        name: &str,
+        known: &[ParamSpec],
+    ) -> Self {
+        let known: Vec<&str> = known.iter().map(|p| p.name).collect();
+        Error::unknown_name(field, model, ("parameter", name), &known)
+    }
+}
+
 /// A named state or output channel.
 #[derive(Debug, Clone, Copy)]
 pub struct NamedQuantity {
@@ -555,7 +570,14 @@ impl std::str::FromStr for ModelId {
         ModelId::ALL
             .into_iter()
             .find(|m| m.id() == s)
-            .ok_or_else(|| Error::UnknownModel(s.to_string()))
+            .ok_or_else(|| Error::UnknownModel {
+                id: s.to_string(),
+                known: format!(
+                    "{}, and {} with its own engine",
+                    MODEL_IDS.join(", "),
+                    crate::models::CHAIN_ID
+                ),
+            })
     }
 }
 
@@ -660,7 +682,7 @@ macro_rules! model_card {
 /// named as the WGSL `Params` struct of [`crate::shader::prelude`] names it
 /// (`p.f0` in Rust as in WGSL), read from a parameter row by
 /// `Params::from_slice`. A unit test checks the field names against
-/// [`crate::shader::param_field_name`].
+/// [`crate::wgsl::param_field_name`].
 #[macro_export]
 macro_rules! params {
     ($(
@@ -725,7 +747,7 @@ macro_rules! params {
             for (k, spec) in PARAMS.iter().enumerate() {
                 assert_eq!(
                     PARAM_FIELDS[k],
-                    $crate::shader::param_field_name(spec.name),
+                    $crate::wgsl::param_field_name(spec.name),
                     "parameter {k} `{}`",
                     spec.name
                 );

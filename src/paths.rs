@@ -638,8 +638,9 @@ pub struct PathLanes<T: Real> {
 
 impl<T: Real> PathLanes<T> {
     /// Packs the paths of the lanes (`paths.len() == T::LANES`), narrowing
-    /// each number to `T`'s precision.
-    pub fn pack(paths: &[&PackedPath<f64>]) -> Self {
+    /// each number to `T`'s precision; `held` says which kinds are held over
+    /// a substep (the integrator's rule, `crate::integrate::held_kind`).
+    pub fn pack(paths: &[&PackedPath<f64>], held: fn(u32) -> bool) -> Self {
         debug_assert_eq!(paths.len(), T::LANES);
         let mut kinds = [PATH_CONSTANT; MAX_LANES];
         for (k, pp) in kinds.iter_mut().zip(paths) {
@@ -650,7 +651,7 @@ impl<T: Real> PathLanes<T> {
         PathLanes {
             pp: PackedPath { kind, p },
             kinds,
-            held: <T::Mask as Mask>::from_fn(|i| crate::integrate::held_kind(kinds[i])),
+            held: <T::Mask as Mask>::from_fn(|i| held(kinds[i])),
         }
     }
 }

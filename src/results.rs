@@ -19,19 +19,19 @@ impl EngineId {
     pub fn id(self) -> &'static str {
         match self {
             EngineId::Muscle(m) => m.id(),
-            EngineId::Chain => crate::chain::CHAIN_ID,
+            EngineId::Chain => crate::chain::card::CHAIN_ID,
         }
     }
     /// The engine's name: `muscle` or `gunther2012-chain`.
     pub fn engine(self) -> &'static str {
         match self {
             EngineId::Muscle(_) => "muscle",
-            EngineId::Chain => crate::chain::CHAIN_ID,
+            EngineId::Chain => crate::chain::card::CHAIN_ID,
         }
     }
     /// From a model id (either engine's).
     pub fn from_id(id: &str) -> Option<EngineId> {
-        if id == crate::chain::CHAIN_ID {
+        if id == crate::chain::card::CHAIN_ID {
             return Some(EngineId::Chain);
         }
         id.parse::<ModelId>().ok().map(EngineId::Muscle)
@@ -40,35 +40,35 @@ impl EngineId {
     pub fn params(self) -> &'static [crate::model::ParamSpec] {
         match self {
             EngineId::Muscle(m) => m.info().params,
-            EngineId::Chain => &crate::chain::PARAMS,
+            EngineId::Chain => &crate::chain::card::PARAMS,
         }
     }
     /// Index of a parameter by name (exact, then case-insensitive).
     pub fn param_index(self, name: &str) -> Option<usize> {
         match self {
             EngineId::Muscle(m) => m.info().param_index(name),
-            EngineId::Chain => crate::chain::param_index(name),
+            EngineId::Chain => crate::chain::card::param_index(name),
         }
     }
     /// Checks one value of parameter `k` against its table entry.
     pub fn check_param(self, k: usize, v: f64) -> std::result::Result<(), String> {
         match self {
             EngineId::Muscle(m) => m.info().check_param(k, v),
-            EngineId::Chain => crate::chain::check_param(k, v),
+            EngineId::Chain => crate::chain::card::check_param(k, v),
         }
     }
     /// Checks a full parameter vector: `(field, reason)` of the first bad field.
     pub fn check_params(self, p: &[f64]) -> std::result::Result<(), (String, String)> {
         match self {
             EngineId::Muscle(m) => crate::with_model!(m, M => <M as crate::model::Model>::check(p)),
-            EngineId::Chain => match <&[f64; crate::chain::N_PARAMS]>::try_from(p) {
-                Ok(row) => crate::chain::check_row(row),
+            EngineId::Chain => match <&[f64; crate::chain::card::N_PARAMS]>::try_from(p) {
+                Ok(row) => crate::chain::card::check_row(row),
                 Err(_) => Err((
                     "params".into(),
                     format!(
                         "{} values for {} parameters",
                         p.len(),
-                        crate::chain::N_PARAMS
+                        crate::chain::card::N_PARAMS
                     ),
                 )),
             },
@@ -78,7 +78,7 @@ impl EngineId {
     pub fn states(self) -> &'static [crate::model::NamedQuantity] {
         match self {
             EngineId::Muscle(m) => m.info().states,
-            EngineId::Chain => &crate::chain::STATES,
+            EngineId::Chain => &crate::chain::card::STATES,
         }
     }
     /// The SI unit of a channel (`None` for an unknown name).
@@ -88,7 +88,7 @@ impl EngineId {
                 let info = m.info();
                 info.channel_index(name).ok().map(|k| info.channel(k).unit)
             }
-            EngineId::Chain => crate::chain::channel_unit(name),
+            EngineId::Chain => crate::chain::card::channel_unit(name),
         }
     }
 }

@@ -1,6 +1,10 @@
 //! Assembles the WGSL module of a model: a prelude generated from the Rust
 //! constants (so each constant has one home), then `shaders/paths.wgsl`,
-//! `shaders/integrate.wgsl`, the model's own file and `shaders/driver.wgsl`.
+//! `shaders/integrate.wgsl`, the model's own file and `shaders/driver.wgsl`;
+//! and the driver's interface that the prelude emits: its bindings, its
+//! uniform block ([`GpuConfig`]), its summary words and the override
+//! constants of a pipeline ([`PipelineKey`]). Above the kernel runner
+//! ([`crate::backend::kernel`]), below the driver ([`crate::backend::gpu`]).
 
 use crate::backend::kernel::{declarations, override_declarations};
 use crate::integrate::{STATUS_DIVERGED, STATUS_INVALID, STATUS_OK};
@@ -9,6 +13,11 @@ use crate::model::{
     DIVERGENCE_FACTOR, MAX_CHANNELS, MAX_CURVE_SLOTS, MAX_PARAMS, MAX_STATE,
 };
 use crate::paths::*;
+use crate::plan::Plan;
+use crate::protocol::Integrator;
+// the text helpers live in the bottom layer (`crate::wgsl`)
+pub use crate::wgsl::param_field_name;
+use crate::wgsl::{f32_lit, u32_consts};
 
 /// Shared WGSL: sampled tables, load-curve slots, input paths.
 pub const PATHS_WGSL: &str = include_str!("../shaders/paths.wgsl");
@@ -67,59 +76,75 @@ pub const SEGMENT_LOOP_BUDGET: u64 = 16_384;
 pub const WORKGROUP_SIZE: u32 = 64;
 
 crate::gpu_layout!("driver");
+// the uniform block `GpuConfig` (its `for_plan` is the driver's, `backend::gpu`)
+crate::gpu_layout!("gpu");
 
-/// The layouts every time-loop shader shares, emitted from their Rust
-/// declarations: the uniform block ([`crate::backend::gpu::GpuConfig`]),
-/// the summary words ([`summary`], as `SUM_*`) and the load
-/// ([`crate::plan::PackedLoad`], as `struct Load` and its loader `load_load`).
-pub fn layouts() -> String {
-    let mut s = crate::backend::gpu::GpuConfig::wgsl();
-    s.push_str(&summary::wgsl("SUM_"));
-    s.push_str(&crate::plan::load_wgsl());
-    s
+/// What a pipeline is specialised on: model, integrator, and the path kinds
+/// of the length and drive inputs (`PATH_ANY` when they differ by muscle).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct PipelineKey {
+    /// The model.
+    pub model: ModelId,
+    /// Integrator code.
+    pub integrator: u32,
+    /// Length path kind hint.
+    pub len_kind: u32,
+    /// Drive path kind hint.
+    pub drv_kind: u32,
+    /// Mode of each load-curve slot (`CURVE_*`).
+    pub slot_modes: [u32; crate::model::MAX_CURVE_SLOTS],
+    /// 1 when the muscles carry a mechanical load.
+    pub has_load: u32,
 }
 
-/// WGSL field name of a parameter in the generated `Params` struct: the
-/// lower-case name (`K_se` → `k_se`).
-pub fn param_field_name(name: &str) -> String {
-    name.to_ascii_lowercase()
-}
-
-/// A WGSL f32 literal of `v`.
-pub(crate) fn f32_lit(v: f64) -> String {
-    let s = format!("{:?}", v as f32);
-    if s.contains('.') || s.contains('e') {
-        s
-    } else {
-        format!("{s}.0")
+impl PipelineKey {
+    /// The key for a model and integrator with unspecialised paths.
+    pub fn generic(model: ModelId, integrator: Integrator) -> Self {
+        PipelineKey {
+            model,
+            integrator: integrator.code(),
+            len_kind: crate::paths::PATH_ANY,
+            drv_kind: crate::paths::PATH_ANY,
+            slot_modes: [crate::model::CURVE_ZERO; crate::model::MAX_CURVE_SLOTS],
+            has_load: 0,
+        }
+    }
+    /// The key of a plan.
+    pub fn of(plan: &Plan) -> Self {
+        PipelineKey {
+            model: plan.model,
+            integrator: plan.integrator.code(),
+            len_kind: crate::paths::common_kind(&plan.length),
+            drv_kind: crate::paths::common_kind(&plan.drive),
+            slot_modes: plan.slots.map(|s| s.mode),
+            has_load: (!plan.loads.is_empty()) as u32,
+        }
+    }
+    /// Values of the shader's override constants.
+    pub fn constants(&self) -> [(&'static str, f64); 9] {
+        [
+            ("WG_SIZE", WORKGROUP_SIZE as f64),
+            ("INTEGRATOR", self.integrator as f64),
+            ("LEN_KIND", self.len_kind as f64),
+            ("DRV_KIND", self.drv_kind as f64),
+            ("SLOT_MODE_0", self.slot_modes[0] as f64),
+            ("SLOT_MODE_1", self.slot_modes[1] as f64),
+            ("SLOT_MODE_2", self.slot_modes[2] as f64),
+            ("SLOT_MODE_3", self.slot_modes[3] as f64),
+            ("HAS_LOAD", self.has_load as f64),
+        ]
     }
 }
 
-/// `[("NAME", NAME as u32), …]` from a list of Rust constants, each named
-/// once (`NAME = expr` for a value that is not a constant of that name),
-/// for [`u32_consts`].
-#[macro_export]
-#[doc(hidden)]
-macro_rules! wgsl_consts {
-    (@value $name:ident) => { $name as u32 };
-    (@value $name:ident = $e:expr) => { ($e) as u32 };
-    ($($name:ident $(= $e:expr)?),* $(,)?) => {
-        [$( (stringify!($name), $crate::wgsl_consts!(@value $name $(= $e)?)) ),*]
-    };
-}
-
-/// WGSL `const NAME: u32 = v;` lines.
-pub(crate) fn u32_consts(list: &[(&str, u32)]) -> String {
-    list.iter()
-        .map(|(n, v)| format!("const {n}: u32 = {v}u;\n"))
-        .collect()
-}
-
-/// WGSL `const NAME: f32 = v;` lines.
-pub(crate) fn f32_consts(list: &[(&str, f64)]) -> String {
-    list.iter()
-        .map(|(n, v)| format!("const {n}: f32 = {};\n", f32_lit(*v)))
-        .collect()
+/// The layouts every time-loop shader shares, emitted from their Rust
+/// declarations: the uniform block ([`GpuConfig`]),
+/// the summary words ([`summary`], as `SUM_*`) and the load
+/// ([`crate::plan::PackedLoad`], as `struct Load` and its loader `load_load`).
+pub fn layouts() -> String {
+    let mut s = GpuConfig::wgsl();
+    s.push_str(&summary::wgsl("SUM_"));
+    s.push_str(&crate::plan::load_wgsl());
+    s
 }
 
 /// The generated prelude for `model`.
@@ -176,7 +201,7 @@ pub fn prelude(model: ModelId) -> String {
     }
     s.push_str("    return x;\n}\n");
     s.push_str(&layouts());
-    let key = crate::backend::gpu::PipelineKey::generic(model, crate::Integrator::Rk4);
+    let key = PipelineKey::generic(model, Integrator::Rk4);
     s.push_str(&override_declarations(&key.constants()));
     s
 }

@@ -12,7 +12,7 @@ use super::kernel::{Binding, Kernel};
 use super::{Backend, Progress};
 use crate::error::{Error, Result};
 use crate::integrate::MuscleSummary;
-use crate::model::{ModelId, MAX_STATE};
+use crate::model::MAX_STATE;
 use crate::paths::{PackedPath, PATH_WORDS};
 use crate::plan::Plan;
 use crate::protocol::Integrator;
@@ -21,325 +21,28 @@ use crate::shader::{
     WORKGROUP_SIZE,
 };
 use std::collections::HashMap;
-use std::sync::{Arc, Mutex};
-use std::time::Duration;
-
-crate::gpu_layout!("gpu");
+use std::sync::Arc;
 
 /// Number of bindings of the driver ([`DRIVER_BINDINGS`]).
 pub const N_BINDINGS: u32 = DRIVER_BINDINGS.len() as u32;
 
-/// Describes one wgpu adapter.
-#[derive(Debug, Clone)]
-pub struct AdapterSummary {
-    /// Adapter name.
-    pub name: String,
-    /// Graphics API backend (Vulkan, Metal, …).
-    pub backend: String,
-    /// Device type (DiscreteGpu, IntegratedGpu, Cpu, …).
-    pub device_type: String,
-    /// Driver name and version.
-    pub driver: String,
-}
-
-impl From<&wgpu::AdapterInfo> for AdapterSummary {
-    fn from(i: &wgpu::AdapterInfo) -> Self {
-        AdapterSummary {
-            name: i.name.clone(),
-            backend: format!("{:?}", i.backend),
-            device_type: format!("{:?}", i.device_type),
-            driver: format!("{} {}", i.driver, i.driver_info).trim().to_string(),
-        }
-    }
-}
-
-/// Lists the adapters wgpu can see.
-pub fn list_adapters() -> Vec<AdapterSummary> {
-    let instance =
-        wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-    let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
-    adapters
-        .iter()
-        .map(|a| AdapterSummary::from(&a.get_info()))
-        .collect()
-}
-
-fn rank(t: wgpu::DeviceType) -> u32 {
-    match t {
-        wgpu::DeviceType::DiscreteGpu => 0,
-        wgpu::DeviceType::IntegratedGpu => 1,
-        wgpu::DeviceType::VirtualGpu => 2,
-        wgpu::DeviceType::Other => 3,
-        wgpu::DeviceType::Cpu => 4,
-    }
-}
-
-/// What a pipeline is specialised on: model, integrator, and the path kinds
-/// of the length and drive inputs (`PATH_ANY` when they differ by muscle).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct PipelineKey {
-    /// The model.
-    pub model: ModelId,
-    /// Integrator code.
-    pub integrator: u32,
-    /// Length path kind hint.
-    pub len_kind: u32,
-    /// Drive path kind hint.
-    pub drv_kind: u32,
-    /// Mode of each load-curve slot (`CURVE_*`).
-    pub slot_modes: [u32; crate::model::MAX_CURVE_SLOTS],
-    /// 1 when the muscles carry a mechanical load.
-    pub has_load: u32,
-}
-
-impl PipelineKey {
-    /// The key for a model and integrator with unspecialised paths.
-    pub fn generic(model: ModelId, integrator: Integrator) -> Self {
-        PipelineKey {
-            model,
-            integrator: integrator.code(),
-            len_kind: crate::paths::PATH_ANY,
-            drv_kind: crate::paths::PATH_ANY,
-            slot_modes: [crate::model::CURVE_ZERO; crate::model::MAX_CURVE_SLOTS],
-            has_load: 0,
-        }
-    }
-    /// The key of a plan.
-    pub fn of(plan: &Plan) -> Self {
-        PipelineKey {
-            model: plan.model,
-            integrator: plan.integrator.code(),
-            len_kind: crate::paths::common_kind(&plan.length),
-            drv_kind: crate::paths::common_kind(&plan.drive),
-            slot_modes: plan.slots.map(|s| s.mode),
-            has_load: (!plan.loads.is_empty()) as u32,
-        }
-    }
-    /// Values of the shader's override constants.
-    pub fn constants(&self) -> [(&'static str, f64); 9] {
-        [
-            ("WG_SIZE", WORKGROUP_SIZE as f64),
-            ("INTEGRATOR", self.integrator as f64),
-            ("LEN_KIND", self.len_kind as f64),
-            ("DRV_KIND", self.drv_kind as f64),
-            ("SLOT_MODE_0", self.slot_modes[0] as f64),
-            ("SLOT_MODE_1", self.slot_modes[1] as f64),
-            ("SLOT_MODE_2", self.slot_modes[2] as f64),
-            ("SLOT_MODE_3", self.slot_modes[3] as f64),
-            ("HAS_LOAD", self.has_load as f64),
-        ]
-    }
-}
-
-/// Adapter requests of this process ([`GpuContext::new`] calls).
-static ADAPTER_REQUESTS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-
-/// How many times this process has asked wgpu for an adapter
-/// ([`GpuContext::new`]); a command should do it at most once
-/// (`HILLBATCH_ADAPTER_REQUESTS=1 hillbatch …` prints it on exit).
-#[doc(hidden)]
-pub fn adapter_requests() -> usize {
-    ADAPTER_REQUESTS.load(std::sync::atomic::Ordering::SeqCst)
-}
+pub use super::context::{adapter_requests, list_adapters, AdapterSummary, GpuContext};
+pub use crate::shader::{GpuConfig, PipelineKey};
 
 /// A kernel of another engine: its label and override constants (name, f64 bits).
 type NamedKey = (String, Vec<(String, u64)>);
 
-/// Device, queue and kernel cache, built once per process.
-pub struct GpuContext {
-    info: wgpu::AdapterInfo,
-    device: wgpu::Device,
-    queue: wgpu::Queue,
-    pipelines: Mutex<HashMap<PipelineKey, Kernel>>,
-    /// Kernels of other engines' modules, by label and override constants.
-    named: Mutex<HashMap<NamedKey, Kernel>>,
-    lost: Arc<Mutex<Option<String>>>,
-    uncaptured: Arc<Mutex<Option<String>>>,
-    /// Buffer sets other engines keep between their runs, by label
-    /// ([`GpuContext::scratch`]).
-    scratch: Mutex<HashMap<&'static str, Box<dyn std::any::Any + Send>>>,
-    /// Buffer sets made by [`GpuContext::scratch`] on this context.
-    scratch_made: std::sync::atomic::AtomicUsize,
-}
-
-impl std::fmt::Debug for GpuContext {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("GpuContext")
-            .field("adapter", &self.info.name)
-            .finish()
-    }
-}
-
+// the driver's part of the context (its kernels, its chunk size)
 impl GpuContext {
-    /// Opens the best adapter: a hardware GPU if any, else a software one
-    /// (llvmpipe, WARP), with the adapter's own limits.
-    pub fn new() -> Result<Self> {
-        ADAPTER_REQUESTS.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
-        adapters.retain(|a| {
-            a.get_downlevel_capabilities()
-                .flags
-                .contains(wgpu::DownlevelFlags::COMPUTE_SHADERS)
-        });
-        adapters.sort_by_key(|a| rank(a.get_info().device_type));
-        let adapter = adapters.into_iter().next().ok_or_else(|| {
-            Error::NoAdapter(
-                "wgpu found no adapter with compute shaders; install a GPU driver, or Mesa's software \
-                 Vulkan driver (`apt-get install mesa-vulkan-drivers libvulkan1`), or use --backend cpu-f32"
-                    .into(),
-            )
-        })?;
-        let limits = adapter.limits();
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("hillbatch"),
-            required_features: wgpu::Features::empty(),
-            required_limits: limits,
-            ..Default::default()
-        }))
-        .map_err(|e| Error::Device(format!("request_device failed: {e}")))?;
-        Self::from_device(adapter.get_info(), device, queue)
-    }
-
-    /// Builds a context from a caller's own device and queue.
-    pub fn from_device(
-        info: wgpu::AdapterInfo,
-        device: wgpu::Device,
-        queue: wgpu::Queue,
-    ) -> Result<Self> {
-        let lost = Arc::new(Mutex::new(None));
-        let lost2 = lost.clone();
-        device.set_device_lost_callback(move |reason, msg| {
-            *lost2.lock().unwrap() = Some(format!("{reason:?}: {msg}"));
-        });
-        // errors outside an error scope become a returned error, not a panic
-        let uncaptured = Arc::new(Mutex::new(None));
-        let unc2 = uncaptured.clone();
-        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
-            let mut g = unc2.lock().unwrap();
-            if g.is_none() {
-                *g = Some(e.to_string());
-            }
-        }));
-        Ok(GpuContext {
-            info,
-            device,
-            queue,
-            pipelines: Mutex::new(HashMap::new()),
-            named: Mutex::new(HashMap::new()),
-            lost,
-            uncaptured,
-            scratch: Mutex::new(HashMap::new()),
-            scratch_made: std::sync::atomic::AtomicUsize::new(0),
-        })
-    }
-
-    /// The buffer set that an engine kept on this context under `label`
-    /// if `fits` accepts it, else a new one from `make` (given the kept set
-    /// it replaces, if any, to size the new one by): taken out for one run
-    /// (a run beside it on another thread makes its own) and given back by
-    /// [`GpuContext::keep_scratch`], so that repeated runs of the same size
-    /// (a session's evaluations, a study's chunks) allocate nothing.
-    pub fn scratch<S: std::any::Any + Send>(
-        &self,
-        label: &'static str,
-        fits: impl FnOnce(&S) -> bool,
-        make: impl FnOnce(Option<&S>) -> Result<S>,
-    ) -> Result<S> {
-        let kept = self.scratch.lock().unwrap().remove(label);
-        match kept.and_then(|b| b.downcast::<S>().ok()) {
-            Some(s) if fits(&s) => Ok(*s),
-            old => {
-                self.scratch_made
-                    .fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                make(old.as_deref())
-            }
-        }
-    }
-
-    /// Gives a buffer set back to the context for the next run under `label`.
-    pub fn keep_scratch<S: std::any::Any + Send>(&self, label: &'static str, s: S) {
-        self.scratch.lock().unwrap().insert(label, Box::new(s));
-    }
-
-    /// Buffer sets [`GpuContext::scratch`] has made on this context (a new
-    /// one only where none was kept or `fits` refused the kept one).
-    pub fn scratch_made(&self) -> usize {
-        self.scratch_made.load(std::sync::atomic::Ordering::SeqCst)
-    }
-
-    /// The device.
-    pub fn device(&self) -> &wgpu::Device {
-        &self.device
-    }
-    /// The queue.
-    pub fn queue(&self) -> &wgpu::Queue {
-        &self.queue
-    }
-    /// The adapter's description.
-    pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
-        &self.info
-    }
-    /// True for a software adapter (llvmpipe, WARP, SwiftShader).
-    pub fn is_software(&self) -> bool {
-        self.info.device_type == wgpu::DeviceType::Cpu
-    }
-    /// "name (backend, device type)".
-    pub fn adapter_summary(&self) -> String {
-        format!(
-            "{} ({:?}, {:?})",
-            self.info.name, self.info.backend, self.info.device_type
-        )
-    }
-
-    /// Maps the first `bytes` of a MAP_READ buffer after the queue's work
-    /// and returns them as words (waits for the device; errors if it is lost).
-    pub(crate) fn read_buffer(&self, buf: &wgpu::Buffer, bytes: u64) -> Result<Vec<u32>> {
-        let slice = buf.slice(..bytes);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        self.device
-            .poll(wgpu::PollType::Wait {
-                submission_index: None,
-                timeout: Some(Duration::from_secs(3600)),
-            })
-            .map_err(|e| Error::Device(format!("waiting for the GPU failed: {e}")))?;
-        self.check_lost()?;
-        match rx.recv_timeout(Duration::from_secs(60)) {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(Error::Device(format!("readback failed: {e}"))),
-            Err(_) => return Err(Error::Device("readback never completed".into())),
-        }
-        let view = slice
-            .get_mapped_range()
-            .map_err(|e| Error::Device(format!("readback mapping failed: {e:?}")))?;
-        let v = bytemuck::cast_slice::<u8, u32>(&view).to_vec();
-        drop(view);
-        buf.unmap();
-        Ok(v)
-    }
-
-    pub(crate) fn check_lost(&self) -> Result<()> {
-        if let Some(m) = self.lost.lock().unwrap().as_ref() {
-            return Err(Error::Device(format!("device lost: {m}")));
-        }
-        if let Some(m) = self.uncaptured.lock().unwrap().take() {
-            return Err(Error::GpuValidation(m));
-        }
-        Ok(())
-    }
-
     /// The driver kernel for a key (compiled once, then cached).
     pub fn pipeline(&self, key: PipelineKey) -> Result<Kernel> {
-        if let Some(p) = self.pipelines.lock().unwrap().get(&key) {
-            return Ok(p.clone());
+        type Pipelines = HashMap<PipelineKey, Kernel>;
+        if let Some(p) = self.with_cache(|c: &mut Pipelines| c.get(&key).cloned()) {
+            return Ok(p);
         }
         let kernel =
             self.compile_wgsl(key.model.id(), &module_source(key.model), &key.constants())?;
-        self.pipelines.lock().unwrap().insert(key, kernel.clone());
+        self.with_cache(|c: &mut Pipelines| c.insert(key, kernel.clone()));
         Ok(kernel)
     }
 
@@ -361,8 +64,9 @@ impl GpuContext {
                 .map(|(k, v)| (k.to_string(), v.to_bits()))
                 .collect::<Vec<_>>(),
         );
-        if let Some(p) = self.named.lock().unwrap().get(&key) {
-            return Ok(p.clone());
+        type Named = HashMap<NamedKey, Kernel>;
+        if let Some(p) = self.with_cache(|c: &mut Named| c.get(&key).cloned()) {
+            return Ok(p);
         }
         let kernel = Kernel::compile(
             self,
@@ -373,7 +77,7 @@ impl GpuContext {
             constants,
             WORKGROUP_SIZE,
         )?;
-        self.named.lock().unwrap().insert(key, kernel.clone());
+        self.with_cache(|c: &mut Named| c.insert(key, kernel.clone()));
         Ok(kernel)
     }
 
@@ -401,7 +105,7 @@ impl GpuContext {
     /// Largest chunk (muscles per dispatch) for a plan, from the device's
     /// binding, buffer and dispatch limits.
     pub fn max_chunk(&self, plan: &Plan) -> Result<usize> {
-        let lim = self.device.limits();
+        let lim = self.device().limits();
         let binding = lim.max_storage_buffer_binding_size.min(lim.max_buffer_size);
         let per_muscle = per_muscle_bytes(plan);
         let largest = per_muscle.iter().copied().max().unwrap_or(4);
@@ -771,7 +475,7 @@ impl GpuBackend {
             m0 * per[4],
         ]);
         if !tables.is_empty() {
-            ctx.queue
+            ctx.queue()
                 .write_buffer(&b.tables, 0, bytemuck::cast_slice(&tables));
         }
     }
@@ -779,7 +483,7 @@ impl GpuBackend {
     /// Uploads the parameters, initial states, paths and loads of muscles
     /// `lo..hi` and returns their uniform block.
     fn upload_chunk(&self, plan: &Plan, lo: usize, hi: usize) -> GpuConfig {
-        let (b, q, pop) = (self.buffers.as_ref().unwrap(), &self.ctx.queue, plan.pop);
+        let (b, q, pop) = (self.buffers.as_ref().unwrap(), self.ctx.queue(), plan.pop);
         let prm = columns_f32(pop.params(), lo, hi);
         q.write_buffer(&b.params, 0, bytemuck::cast_slice(&prm));
         if let Some(cols) = pop.initial_state() {
@@ -824,7 +528,7 @@ impl GpuBackend {
                 let mut c = cfg;
                 (c.k_begin, c.k_end) = (k_begin, k_end);
                 self.ctx
-                    .queue
+                    .queue()
                     .write_buffer(&b.cfg, 0, bytemuck::bytes_of(&c));
             },
             |enc| {

@@ -16,7 +16,7 @@
 //! emits both the Rust `#[repr(C)]` struct and its WGSL twin; the
 //! [`WgslType`] of each field gives its WGSL spelling.
 
-use super::gpu::GpuContext;
+use super::context::GpuContext;
 use crate::error::{Error, Result};
 
 /// How a shader accesses a binding.

@@ -1,6 +1,7 @@
 //! Backends: `cpu-f64` (reference), `cpu-f32` (rayon), `gpu` (wgpu), behind
 //! one trait with the same inputs and the same results type.
 
+pub mod context;
 pub mod cpu;
 pub mod gpu;
 pub mod gpu_reduce;

@@ -13,7 +13,8 @@ use crate::error::{Error, Result};
 use crate::integrate::{STATUS_DIVERGED, STATUS_OK};
 use crate::model::DIVERGENCE_FACTOR;
 use crate::results::Status;
-use crate::shader::{f32_consts, u32_consts, SEGMENT_LOOP_BUDGET as LOOP_BUDGET, WORKGROUP_SIZE};
+use crate::shader::{SEGMENT_LOOP_BUDGET as LOOP_BUDGET, WORKGROUP_SIZE};
+use crate::wgsl::{f32_consts, u32_consts};
 use std::time::Instant;
 
 /// The chain's WGSL file.

@@ -127,6 +127,12 @@ registry! {
 // the parts the LifeMOD muscles share (not a model of its own)
 pub mod lifemod_common;
 
+/// The model id of the Günther et al. 2012 CE chain ([`crate::chain`], its
+/// own engine, not a [`ModelId`]): declared here, beside [`MODEL_IDS`], so
+/// that every id has one home below the layers that name them (the chain
+/// re-exports it as `chain::CHAIN_ID`).
+pub const CHAIN_ID: &str = "gunther2012-chain";
+
 /// A set of twin functions: every function named `prefix*` in the Rust
 /// file has a WGSL function of the same name in the WGSL file, and back.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

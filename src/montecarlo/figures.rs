@@ -2,7 +2,7 @@
 //! and the outer quantile band, with the median) and a tornado chart of the
 //! standardised regression coefficients of each summary.
 
-use super::report::{Report, Series};
+use super::finished::{Report, Series};
 use super::{Accum, SUMMARIES, SUMMARY_UNITS};
 use crate::error::Result;
 use crate::plot::{

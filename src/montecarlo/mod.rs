@@ -40,6 +40,7 @@
 
 pub mod dist;
 pub(crate) mod figures;
+mod finished;
 pub mod report;
 pub mod saltelli;
 pub mod sample;
