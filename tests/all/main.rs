@@ -18,6 +18,7 @@ mod lifemod;
 mod loads;
 mod millard2012;
 mod mjcf;
+mod modules;
 mod montecarlo;
 mod mujoco;
 mod one_context;
