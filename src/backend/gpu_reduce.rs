@@ -11,7 +11,7 @@
 //! the 256 thread sums are then added in a tree (error growth log₂ 256).
 //! The host turns each (row, workgroup) partial into exact-in-f64 moments
 //! (`mean = s + S₁/n`, `M₂ = S₂ − S₁²/n`) and merges them pairwise in f64
-//! ([`crate::montecarlo::stats::Moments::merge`]), so the f32 error is that
+//! ([`crate::stats::Moments::merge`]), so the f32 error is that
 //! of a 4096-term shifted sum, about 1e-6 of the spread, not of N terms.
 //! Histogram slots are found in f32 on the device; a value within f32
 //! round-off of a bin edge may land in the neighbouring bin.
@@ -20,11 +20,11 @@ use super::gpu::GpuBackend;
 use super::kernel::{buffer, declarations, Kernel};
 use super::Backend;
 use crate::error::{Error, Result};
-use crate::montecarlo::stats::Moments;
 use crate::plan::Plan;
 use crate::population::Population;
 use crate::protocol::Protocol;
 use crate::results::{Results, Status};
+use crate::stats::Moments;
 
 /// Muscles per workgroup of the reduction (256 threads × 16).
 pub const REDUCE_BLOCK: usize = 256 * 16;

@@ -48,7 +48,8 @@ pub mod sensitivity;
 pub mod shard;
 pub mod sobol;
 pub mod state;
-pub mod stats;
+// the statistics live in the bottom layer (`crate::stats`), under their old path
+pub use crate::stats;
 
 use crate::backend::gpu_reduce::GpuReducer;
 use crate::backend::Backend;

@@ -42,11 +42,11 @@ pub use super::finished::{Report, Series};
 
 fn series(
     name: &str,
-    ms: &[super::stats::Moments],
-    hs: &[super::stats::Hist],
+    ms: &[crate::stats::Moments],
+    hs: &[crate::stats::Hist],
     levels: &[f64],
 ) -> Series {
-    let nanify = |m: &super::stats::Moments, v: f64| if m.n == 0 { f64::NAN } else { v };
+    let nanify = |m: &crate::stats::Moments, v: f64| if m.n == 0 { f64::NAN } else { v };
     Series {
         name: name.to_string(),
         count: ms.iter().map(|m| m.n).collect(),

@@ -3,7 +3,7 @@
 //! - **Standardised regression coefficients** (SRC): the least-squares
 //!   coefficients `β` of the summary on all sampled parameters, from the
 //!   exact co-moment matrix of every valid muscle (streamed and merged, see
-//!   [`super::stats::CoMoments`]), scaled by `sd(x_j)/sd(y)`. For a model
+//!   [`crate::stats::CoMoments`]), scaled by `sd(x_j)/sd(y)`. For a model
 //!   linear in independent inputs `SRC_j² ` is input `j`'s share of the
 //!   output variance, and Σ SRC² = R² of the linear fit.
 //! - **Spearman rank correlations** between each parameter and the summary,
@@ -12,7 +12,7 @@
 //!   (seed, i), so shards keep exactly the subsample of one run); ties get
 //!   average ranks.
 
-use super::stats::CoMoments;
+use crate::stats::CoMoments;
 
 /// Solves `a x = b` (`a` row-major `d × d`) by Gaussian elimination with
 /// partial pivoting; `None` if `a` is singular.

@@ -20,9 +20,9 @@
 //! every shape and count is checked against the others ([`validate`]).
 
 use super::sample::{Design, Policy};
-use super::stats::{CoMoments, Hist, Moments};
 use super::{Accum, Settings, SUMMARIES};
 use crate::error::{Error, Result};
+use crate::stats::{CoMoments, Hist, Moments};
 
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"HILLMCST";

@@ -122,7 +122,7 @@ impl MjcfMuscle {
 
 /// The muscle actuators of one MJCF model (`skipped`: the other actuators,
 /// `(name, why)`).
-pub type MjcfImport = crate::osim::Imported<MjcfMuscle>;
+pub type MjcfImport = super::Imported<MjcfMuscle>;
 
 /// An element after `<include>` resolution, with where it came from.
 #[derive(Debug)]
@@ -900,7 +900,7 @@ impl MjcfImport {
     pub fn select(&self, names: Option<&[&str]>) -> Result<Vec<&MjcfMuscle>> {
         let none = "no muscle actuator (<muscle>, or <general> with dyntype, gaintype and biastype = muscle)";
         let skipped_all: Vec<&str> = self.skipped.iter().map(|(n, _)| n.as_str()).collect();
-        crate::osim::select_named(
+        super::select_named(
             &self.muscles,
             |m| m.name.as_str(),
             names,

@@ -2,6 +2,10 @@
 //! update, f64), fixed-bin histograms for quantiles, co-moment matrices for
 //! regression, and a keyed subsample for rank correlations.
 //!
+//! Monte Carlo's statistics (`montecarlo::stats`, re-exported there), kept
+//! in the bottom layer (it needs only [`crate::error`]) so that the GPU
+//! reduction ([`crate::backend::gpu_reduce`]) merges into them from below.
+//!
 //! **Quantiles** come from a histogram of `bins` equal bins on `[lo, hi)`
 //! plus an underflow and an overflow bin, one histogram per quantity and
 //! record time. The edges are set from a pilot run (muscles `0..pilot` of
