@@ -2,7 +2,7 @@
 //! docs/design.md ("Module layers") hold only while no file reaches, through
 //! the files it names, back to itself.
 //!
-//! The graph is the one `tools/modcycles.py`-style scan builds, file level:
+//! The graph is the one `../shared/tools/modcycles.py` builds, file level:
 //! an edge from a file to the module file of every `crate::a::b…` and
 //! `super::…` path in its code (comments stripped; a `::{…}` group adds one
 //! path per item), resolved to the longest prefix that is a module file;
