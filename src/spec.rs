@@ -72,7 +72,7 @@
 //! ## Muscles from an OpenSim model
 //!
 //! Instead of `model`, `muscles` and `preset`, a spec may take its muscles
-//! from an OpenSim model file ([`crate::osim`]): one muscle per imported
+//! from an OpenSim model file ([`crate::import::osim`]): one muscle per imported
 //! muscle, of the model they map to (`Thelen2003Muscle` → `thelen2003`,
 //! `DeGrooteFregly2016Muscle` and `Millard2012EquilibriumMuscle` →
 //! `degroote2016`), with the file's parameters.
@@ -265,7 +265,7 @@ pub fn from_toml_str(s: &str) -> Result<Spec> {
 fn osim_builder(raw: &RawSpec, o: &RawOsim, dir: &std::path::Path) -> Result<Imported> {
     not_with_import(raw, "[osim]")?;
     let path = dir.join(&o.file);
-    let imp = crate::osim::import_osim(&path).map_err(|e| match e {
+    let imp = crate::import::osim::import_osim(&path).map_err(|e| match e {
         Error::Io { path, source } => {
             Error::setting("osim.file", format!("cannot read {path}: {source}"))
         }
@@ -285,7 +285,7 @@ fn osim_builder(raw: &RawSpec, o: &RawOsim, dir: &std::path::Path) -> Result<Imp
         .flat_map(|m| {
             m.notes
                 .iter()
-                .filter(|t| t.starts_with(crate::osim::DEFAULTS_NOTE))
+                .filter(|t| t.starts_with(crate::import::osim::DEFAULTS_NOTE))
                 .map(|t| format!("{} line {}: muscle `{}`: {t}", imp.source, m.line, m.name))
         })
         .collect();
@@ -306,7 +306,7 @@ fn mjcf_builder(raw: &RawSpec, o: &RawMjcf, dir: &std::path::Path) -> Result<Imp
     not_with_import(raw, "[mjcf]")?;
     let path = dir.join(&o.file);
     let compiled = o.compiled.as_ref().map(|c| dir.join(c));
-    let imp = crate::mjcf::import_mjcf(&path, compiled.as_deref()).map_err(|e| match e {
+    let imp = crate::import::mjcf::import_mjcf(&path, compiled.as_deref()).map_err(|e| match e {
         Error::Io { path, source } => {
             Error::setting("mjcf.file", format!("cannot read {path}: {source}"))
         }
@@ -465,12 +465,12 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
 
     // protocol
     let rp = &raw.protocol;
-    let sto = |field: &str, t: &toml::Table, q: crate::sto::Quantity| {
+    let sto = |field: &str, t: &toml::Table, q: crate::import::sto::Quantity| {
         sto_path_set(field, t, osim_names.as_deref(), q, dir, rp.duration)
     };
     let length = match &rp.length {
         Some(t) if t.contains_key("sto") => {
-            sto("protocol.length", t, crate::sto::Quantity::Length)?
+            sto("protocol.length", t, crate::import::sto::Quantity::Length)?
         }
         Some(t) => path_set("protocol.length", t, n, Some(&population))?,
         None => relative(&population, &PathSet::Shared(Path::Constant { value: 1.0 }))?,
@@ -535,10 +535,10 @@ fn parse(s: &str, dir: &std::path::Path) -> Result<Spec> {
     let drive = if table.contains_key("sto") {
         let q = match (key, info.drive) {
             ("activation", _) | ("drive", DriveKind::Activation) => {
-                crate::sto::Quantity::Activation
+                crate::import::sto::Quantity::Activation
             }
             ("excitation", _) | ("drive", DriveKind::Excitation) => {
-                crate::sto::Quantity::Excitation
+                crate::import::sto::Quantity::Excitation
             }
             _ => {
                 return Err(Error::setting(
@@ -621,13 +621,13 @@ fn recorded_values(rp: &RawProtocol) -> u64 {
 }
 
 /// A path table `{ sto = "file.sto" }`: one table path per muscle, from the
-/// storage file's column for that muscle's name ([`crate::sto`]). Needs the
+/// storage file's column for that muscle's name ([`crate::import::sto`]). Needs the
 /// names of an imported model; the file must cover `[0, duration]`.
 fn sto_path_set(
     field: &str,
     t: &toml::Table,
     names: Option<&[String]>,
-    q: crate::sto::Quantity,
+    q: crate::import::sto::Quantity,
     dir: &std::path::Path,
     duration: f64,
 ) -> Result<PathSet> {
@@ -657,7 +657,7 @@ fn sto_path_set(
             "columns are matched to muscles by name: take the muscles from a model file ([osim] or [mjcf])",
         ));
     };
-    let st = crate::sto::read_storage(dir.join(file)).map_err(|e| match e {
+    let st = crate::import::sto::read_storage(dir.join(file)).map_err(|e| match e {
         Error::Io { path, source } => Error::setting(
             format!("{field}.sto"),
             format!("cannot read {path}: {source}"),

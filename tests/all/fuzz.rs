@@ -1,6 +1,6 @@
 //! Fuzzing on stable Rust: random bytes and structured mutations of the
 //! examples fed to every parser (spec, study, chain spec, .osim, MJCF,
-//! binary state; the `.sto` reader is fuzzed in `src/sto.rs`). Each input must give an error or a valid result, never a panic
+//! binary state; the `.sto` reader is fuzzed in `src/import/sto.rs`). Each input must give an error or a valid result, never a panic
 //! (caught and counted) or an abort; the number of cases run is printed.
 //! `tests/data/bad_inputs/` is the regression corpus: every bad input of
 //! issue 12 with the words its error must contain.
