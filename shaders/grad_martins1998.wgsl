@@ -3,6 +3,10 @@
 // (value + vec4 of tangents, one per varied parameter), with the objective
 // and its gradient accumulated in the loop. twin of src/session/grad.rs
 // running src/models/martins1998.rs on Dual<4>. prescribed length only.
+// a dispatch runs time steps k_begin..k_end, as driver.wgsl does: the dual
+// state, the last force, the accumulators, the status and the step reached
+// are written to gstate at the end and read back by the next segment
+// (GS_* words, session::gpu::gstate), so long protocols fit the loop limit.
 
 // Config, Inputs and Outputs: shaders/types.wgsl (shared with driver.wgsl)
 
@@ -15,8 +19,9 @@ override GRAD_1: u32 = 255u;
 override GRAD_2: u32 = 255u;
 override GRAD_3: u32 = 255u;
 
-// the bindings (cfg, params, init, paths, tables, tw, out) are generated
-// from session::gpu::GRAD_BINDINGS
+// the bindings (cfg, params, init, paths, tables, tw, out, gstate) are
+// generated from session::gpu::GRAD_BINDINGS, the GS_* words from
+// session::gpu::gstate
 
 // a dual number: value and tangents
 struct D {
@@ -260,6 +265,27 @@ fn finite(v: f32) -> bool {
     return (v - v) == 0.0;
 }
 
+// dual number w..w+4 of candidate i of n in gstate (word w at w * n + i)
+fn gs_get(w: u32, n: u32, i: u32) -> D {
+    return D(
+        bitcast<f32>(gstate[w * n + i]),
+        bitcast<vec4<f32>>(vec4<u32>(
+            gstate[(w + 1u) * n + i],
+            gstate[(w + 2u) * n + i],
+            gstate[(w + 3u) * n + i],
+            gstate[(w + 4u) * n + i],
+        )),
+    );
+}
+fn gs_put(w: u32, n: u32, i: u32, v: D) {
+    let b = bitcast<vec4<u32>>(v.d);
+    gstate[w * n + i] = bitcast<u32>(v.v);
+    gstate[(w + 1u) * n + i] = b.x;
+    gstate[(w + 2u) * n + i] = b.y;
+    gstate[(w + 3u) * n + i] = b.z;
+    gstate[(w + 4u) * n + i] = b.w;
+}
+
 @compute @workgroup_size(WG_SIZE)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let n = cfg.n;
@@ -274,17 +300,39 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let dt = cfg.dt;
     let sub = cfg.substeps;
     let limit = DIVERGENCE_FACTOR * abs(p.f0.v);
-    // initial state and force at t = 0
-    let in0 = inputs_at(lp, dp, 0.0, 0.0);
-    var x = model_init_d(p, in0);
-    var f = model_force_d(p, in0, x);
-    var ok = finite(x.a.v) && finite(x.e.v) && finite(f.v) && abs(f.v) <= limit;
-    var acc = sse_term(dc(0.0), f, 0u);
-    var peak = f;
-    var impulse = dc(0.0);
-    var prev = f;
+    var x: DState;
+    var f: D;
+    var ok: bool;
+    var acc: D;
+    var peak: D;
+    var impulse: D;
+    var prev: D;
+    if (cfg.k_begin == 0u) {
+        // initial state and force at t = 0
+        let in0 = inputs_at(lp, dp, 0.0, 0.0);
+        x = model_init_d(p, in0);
+        f = model_force_d(p, in0, x);
+        ok = finite(x.a.v) && finite(x.e.v) && finite(f.v) && abs(f.v) <= limit;
+        acc = sse_term(dc(0.0), f, 0u);
+        peak = f;
+        impulse = dc(0.0);
+        prev = f;
+    } else {
+        // resume from the previous segment's dual state and accumulators
+        if (gstate[GS_REACHED * n + i] != cfg.k_begin) {
+            // the previous segment stopped early: the host sees the shortfall
+            return;
+        }
+        x = DState(gs_get(GS_A, n, i), gs_get(GS_E, n, i));
+        prev = gs_get(GS_PREV, n, i);
+        acc = gs_get(GS_ACC, n, i);
+        peak = gs_get(GS_PEAK, n, i);
+        impulse = gs_get(GS_IMPULSE, n, i);
+        ok = gstate[GS_OK * n + i] != 0u;
+    }
     // time loop
-    for (var k = 0u; k < cfg.steps; k++) {
+    var reached = cfg.k_begin;
+    for (var k = cfg.k_begin; k < cfg.k_end; k++) {
         if (ok) {
             for (var j = 0u; j < sub; j++) {
                 x = integrate_step_d(p, lp, dp, x, f32(k * sub + j));
@@ -298,7 +346,18 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             peak = dselect(peak, f, f.v > peak.v);
             prev = f;
         }
+        reached = k + 1u;
     }
+    // what the next segment resumes from
+    gs_put(GS_A, n, i, x.a);
+    gs_put(GS_E, n, i, x.e);
+    gs_put(GS_PREV, n, i, prev);
+    gs_put(GS_ACC, n, i, acc);
+    gs_put(GS_PEAK, n, i, peak);
+    gs_put(GS_IMPULSE, n, i, impulse);
+    gstate[GS_OK * n + i] = select(0u, 1u, ok);
+    gstate[GS_REACHED * n + i] = reached;
+    // the objective so far (the last segment's is the answer)
     var o = acc;
     if (OBJ_KIND == 1u) {
         o = peak;

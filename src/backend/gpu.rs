@@ -513,6 +513,9 @@ pub struct GpuBackend {
     buffers: Option<Buffers>,
     /// Upper bound on muscles per dispatch (smaller chunks give finer progress).
     pub chunk_limit: usize,
+    /// Upper bound on time steps per dispatch, below [`steps_per_segment`]
+    /// (default `u32::MAX`: that alone; see [`segment_steps`]).
+    pub segment_limit: u32,
     /// Hook for `gpu_reduce`: leave the last chunk's trajectories in the
     /// device buffer (no copy, no readback; results carry no trajectories).
     pub(crate) keep_traj_on_device: bool,
@@ -540,6 +543,7 @@ impl GpuBackend {
             ctx,
             buffers: None,
             chunk_limit: DEFAULT_CHUNK_LIMIT,
+            segment_limit: u32::MAX,
             keep_traj_on_device: false,
         }
     }
@@ -642,6 +646,17 @@ pub fn steps_per_segment(plan: &Plan) -> u32 {
         + plan.channels.len() as u64
         + plan.substeps as u64 * (2 + stages * (own + lookups * bisect));
     (SEGMENT_LOOP_BUDGET / per_step.max(1)).clamp(1, plan.steps.max(1) as u64) as u32
+}
+
+/// Time steps per dispatch of every engine that runs a plan's time loop
+/// (a run's chunks, a session's driver and gradient twin): those of
+/// [`steps_per_segment`], at most `limit` (a knob: `u32::MAX` leaves the
+/// loop budget alone; a small one forces segment boundaries, as tests do).
+/// State, clock and accumulators carry from one segment to the next, so the
+/// split changes no result (bit for bit, but for millard2012, whose warm
+/// Newton starts restart each dispatch: the same to its solve tolerance).
+pub fn segment_steps(plan: &Plan, limit: u32) -> u32 {
+    steps_per_segment(plan).min(limit.max(1))
 }
 
 /// Appends rows of `W` words to `out` for muscles `lo..hi`: one row when
@@ -819,7 +834,7 @@ impl GpuBackend {
             &self.ctx,
             bind,
             m,
-            (plan.steps, steps_per_segment(plan)),
+            (plan.steps, segment_steps(plan, self.segment_limit)),
             |k_begin, k_end| {
                 let mut c = cfg;
                 (c.k_begin, c.k_end) = (k_begin, k_end);
@@ -845,17 +860,17 @@ impl GpuBackend {
 }
 
 /// Every muscle of a chunk starting at `lo` must have reached the last
-/// step: an adapter that cut the time loop short (a loop limit) must not
-/// pass for a result.
-fn check_reached(sum: &[u32], m: usize, lo: usize, steps: u32) -> Result<()> {
-    let reached = |j: usize| sum[sw::REACHED * m + j];
-    match (0..m).find(|&j| reached(j) != steps) {
+/// step (`reached`: the summary's word `REACHED` of each, or what another
+/// engine carries between segments): an adapter that cut the time loop
+/// short (a loop limit) must not pass for a result.
+pub(crate) fn check_reached(reached: &[u32], lo: usize, steps: u32) -> Result<()> {
+    match (0..reached.len()).find(|&j| reached[j] != steps) {
         None => Ok(()),
         Some(j) => Err(Error::Device(format!(
             "muscle {}: the GPU stopped the time loop at step {} of {steps} \
              (the adapter's loop limit?); run on a CPU backend or report this",
             lo + j,
-            reached(j),
+            reached[j],
         ))),
     }
 }
@@ -878,7 +893,8 @@ impl Backend for GpuBackend {
             let hi = (lo + chunk).min(plan.n);
             let cfg = self.upload_chunk(plan, lo, hi);
             let (sum, traj) = self.run_chunk(plan, &kernel, &bind, cfg)?;
-            check_reached(&sum, hi - lo, lo, plan.steps)?;
+            let m = hi - lo;
+            check_reached(&sum[sw::REACHED * m..(sw::REACHED + 1) * m], lo, plan.steps)?;
             out.extend((0..hi - lo).map(|j| unpack_muscle(&sum, &traj, hi - lo, j, shape)));
             progress(hi, plan.n);
         }

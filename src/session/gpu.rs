@@ -2,12 +2,17 @@
 //! context's cache), the objective pass (`shaders/objective.wgsl`), every
 //! buffer and both bind groups; the gradient pipeline
 //! (`shaders/grad_martins1998.wgsl`) on the first gradient call. Each call
-//! writes the candidates' parameters, dispatches, and reads back `batch`
-//! numbers (`5 × batch` with gradients).
+//! writes the candidates' parameters, runs the time loop in segments as a
+//! run does ([`Kernel::run_segments`], [`segment_steps`]: the driver carries
+//! its state and summary from one to the next, the gradient twin its dual
+//! state and accumulators, [`gstate`]), and reads back `batch` numbers
+//! (`5 × batch` with gradients) and the step each candidate reached.
 
 use super::objective::Resolved;
 use super::{GPU_GRAD_PARAMS_MARTINS1998, GPU_MAX_GRAD};
-use crate::backend::gpu::{pack_inputs, Buffers, GpuConfig, GpuContext, PipelineKey};
+use crate::backend::gpu::{
+    check_reached, pack_inputs, segment_steps, Buffers, GpuConfig, GpuContext, PipelineKey,
+};
 use crate::backend::kernel::{buffer, declarations, Kernel};
 use crate::error::{Error, Result};
 use crate::integrate::STATUS_OK;
@@ -26,6 +31,31 @@ pub const GRAD_MARTINS1998_WGSL: &str = include_str!("../../shaders/grad_martins
 const OUT_WORDS: usize = 1 + GPU_MAX_GRAD;
 
 crate::gpu_layout!("session");
+
+crate::word_layout! {
+    /// The words the gradient twin carries from one time segment to the
+    /// next, per candidate (word `w` of candidate `i` of `n` at `w * n + i`),
+    /// as the driver carries its summary: each dual number as its value and
+    /// 4 tangents (f32 bits), the WGSL constants `GS_*` in its prelude.
+    pub mod gstate {
+        /// Activation `a` of the state.
+        A: 5,
+        /// Series stretch `e` of the state.
+        E: 5,
+        /// Force at the last step.
+        PREV: 5,
+        /// Weighted SSE so far.
+        ACC: 5,
+        /// Peak force so far.
+        PEAK: 5,
+        /// Impulse so far.
+        IMPULSE: 5,
+        /// 1 while finite and within the divergence limit.
+        OK: 1,
+        /// The step reached.
+        REACHED: 1,
+    }
+}
 
 /// Why the GPU cannot give gradients for this model, parameters and protocol.
 pub(super) fn grad_support(
@@ -67,10 +97,18 @@ pub(super) struct GpuEngine {
     n_samples: usize,
     kind: u32,
     key: PipelineKey,
+    /// Time steps, and steps per dispatch ([`segment_steps`]).
+    steps: u32,
+    per: u32,
+    /// The uniform block over the whole protocol (each segment sets its range).
+    cfg: GpuConfig,
     driver: Kernel,
     objective: Kernel,
     /// The gradient kernel and its bind group, for the varied parameters.
     grad: Option<(Vec<usize>, Kernel, wgpu::BindGroup)>,
+    /// What the gradient twin carries between segments ([`gstate`]), made
+    /// with its kernel.
+    gstate: Option<wgpu::Buffer>,
     driver_bind: wgpu::BindGroup,
     objective_bind: wgpu::BindGroup,
     /// The driver's buffers (its bind groups and the gradient's read them).
@@ -109,6 +147,7 @@ pub fn grad_source() -> String {
     [
         crate::shader::prelude(ModelId::Martins1998).as_str(),
         declarations(GRAD_BINDINGS).as_str(),
+        gstate::wgsl("GS_").as_str(),
         crate::shader::TYPES_WGSL,
         crate::shader::PATHS_WGSL,
         ModelId::Martins1998.info().shader,
@@ -118,11 +157,14 @@ pub fn grad_source() -> String {
 }
 
 impl GpuEngine {
+    /// The engine for `batch` candidates of `plan`, at most `segment_limit`
+    /// time steps per dispatch (see [`segment_steps`]).
     pub(super) fn new(
         ctx: Arc<GpuContext>,
         plan: &Plan,
         batch: usize,
         r: &Resolved,
+        segment_limit: u32,
     ) -> Result<Self> {
         let d = ctx.device();
         let lim = d.limits();
@@ -132,16 +174,8 @@ impl GpuEngine {
                 "a GPU session of {batch} candidates needs more than {max_wg} workgroups of {WORKGROUP_SIZE}"
             )));
         }
-        // a session runs its protocol in one dispatch: it must fit the loop
-        // budget that long runs are otherwise split by
-        let seg = crate::backend::gpu::steps_per_segment(plan);
-        if seg < plan.steps {
-            return Err(Error::TooLarge(format!(
-                "a GPU session runs its {} steps in one dispatch, but this protocol allows {seg} \
-                 per dispatch (the loop limit of software adapters): use fewer steps or cpu-f64",
-                plan.steps
-            )));
-        }
+        // the time loop in segments within the loop budget, as a run's
+        let per = segment_steps(plan, segment_limit);
         let nrec = plan.n_records as usize;
         let binding = lim.max_storage_buffer_binding_size.min(lim.max_buffer_size);
         let traj_bytes = (nrec * batch * 4) as u64;
@@ -185,10 +219,11 @@ impl GpuEngine {
         q.write_buffer(&tw, 0, bytemuck::cast_slice(&tw_data));
         let out_bytes = (OUT_WORDS * batch * 4) as u64;
         let out = storage("session out", out_bytes, U::COPY_SRC);
+        // the step each candidate reached, then its objective (and tangents)
         let staging = buffer(
             &ctx,
             "session readback",
-            out_bytes,
+            (batch * 4) as u64 + out_bytes,
             U::MAP_READ | U::COPY_DST,
         );
         let ocfg = ObjConfig {
@@ -235,9 +270,13 @@ impl GpuEngine {
             n_samples: nrec,
             kind,
             key,
+            steps: plan.steps,
+            per,
+            cfg,
             driver,
             objective,
             grad: None,
+            gstate: None,
             driver_bind,
             objective_bind,
             bufs,
@@ -271,27 +310,58 @@ impl GpuEngine {
             .write_buffer(&self.bufs.params, 0, bytemuck::cast_slice(&self.upload));
     }
 
-    /// Runs the passes and reads back `words` f32 per candidate.
-    fn submit(&self, passes: &[(&Kernel, &wgpu::BindGroup)], words: usize) -> Result<Vec<f32>> {
-        let bytes = (words * self.batch * 4) as u64;
-        let mut runs = Vec::with_capacity(passes.len());
-        for (k, bind) in passes {
-            runs.push((*k, *bind, [k.groups(&self.ctx, self.batch)?, 1, 1]));
-        }
-        Kernel::run_passes(&self.ctx, &runs, |enc| {
-            enc.copy_buffer_to_buffer(&self.out, 0, &self.staging, 0, bytes)
-        })?;
-        let v = self.ctx.read_buffer(&self.staging, bytes)?;
-        Ok(v.into_iter().map(f32::from_bits).collect())
+    /// Runs `kernel` over the protocol's time segments (each writes its step
+    /// range into the uniform block), then `then` (the objective pass) after
+    /// the last, and reads back `words` f32 per candidate from `out`; an
+    /// error if a candidate did not reach the last step (`reached`: the
+    /// buffer and byte offset of each candidate's step reached, a row of
+    /// `batch` words).
+    fn run(
+        &self,
+        (kernel, bind): (&Kernel, &wgpu::BindGroup),
+        then: Option<(&Kernel, &wgpu::BindGroup)>,
+        reached: (&wgpu::Buffer, u64),
+        words: usize,
+    ) -> Result<Vec<f32>> {
+        let b = self.batch;
+        let row = (b * 4) as u64;
+        let bytes = (words * b * 4) as u64;
+        let then = match then {
+            Some((k, bind)) => Some((k, bind, k.groups(&self.ctx, b)?)),
+            None => None,
+        };
+        kernel.run_segments(
+            &self.ctx,
+            bind,
+            b,
+            (self.steps, self.per),
+            |k_begin, k_end| {
+                let mut c = self.cfg;
+                (c.k_begin, c.k_end) = (k_begin, k_end);
+                self.ctx
+                    .queue()
+                    .write_buffer(&self.bufs.cfg, 0, bytemuck::bytes_of(&c));
+            },
+            |enc| {
+                if let Some((k, bind, groups)) = then {
+                    k.dispatch(enc, bind, [groups, 1, 1]);
+                }
+                enc.copy_buffer_to_buffer(reached.0, reached.1, &self.staging, 0, row);
+                enc.copy_buffer_to_buffer(&self.out, 0, &self.staging, row, bytes);
+            },
+        )?;
+        let v = self.ctx.read_buffer(&self.staging, row + bytes)?;
+        check_reached(&v[..b], 0, self.steps)?;
+        Ok(v[b..].iter().map(|&w| f32::from_bits(w)).collect())
     }
 
     pub(super) fn evaluate(&mut self, params: &[f64], np: usize) -> Result<Vec<f64>> {
         self.upload(params, np);
-        let v = self.submit(
-            &[
-                (&self.driver, &self.driver_bind),
-                (&self.objective, &self.objective_bind),
-            ],
+        let reached = (summary::REACHED * self.batch * 4) as u64;
+        let v = self.run(
+            (&self.driver, &self.driver_bind),
+            Some((&self.objective, &self.objective_bind)),
+            (&self.bufs.summary, reached),
             1,
         )?;
         Ok(v.into_iter().map(|x| x as f64).collect())
@@ -319,14 +389,22 @@ impl GpuEngine {
                 &consts,
                 WORKGROUP_SIZE,
             )?;
+            if self.gstate.is_none() {
+                let bytes = (gstate::COUNT * self.batch * 4) as u64;
+                let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
+                self.gstate = Some(buffer(&self.ctx, "session gradient state", bytes, usage));
+            }
+            let gs = self.gstate.as_ref().unwrap();
             let mut all = self.bufs.inputs().to_vec();
-            all.extend([("tw", &self.tw), ("out", &self.out)]);
+            all.extend([("tw", &self.tw), ("out", &self.out), ("gstate", gs)]);
             let bind = k.bind(&self.ctx, &all)?;
             self.grad = Some((vary.to_vec(), k, bind));
         }
         self.upload(params, np);
         let (_, g, bind) = self.grad.as_ref().unwrap();
-        let v = self.submit(&[(g, bind)], OUT_WORDS)?;
+        let gs = self.gstate.as_ref().unwrap();
+        let reached = (gstate::REACHED * self.batch * 4) as u64;
+        let v = self.run((g, bind), None, (gs, reached), OUT_WORDS)?;
         let nv = vary.len();
         let mut values = Vec::with_capacity(self.batch);
         let mut grads = Vec::with_capacity(self.batch * nv);

@@ -67,6 +67,7 @@ pub struct SessionBuilder {
     vary: Vec<String>,
     fixed: Vec<(String, f64)>,
     objective: Option<Objective>,
+    segment_limit: u32,
 }
 
 impl SessionBuilder {
@@ -84,6 +85,17 @@ impl SessionBuilder {
     /// The objective (default: peak force).
     pub fn objective(mut self, o: Objective) -> Self {
         self.objective = Some(o);
+        self
+    }
+    /// At most `steps` time steps per GPU dispatch (default: as many as the
+    /// loop budget allows, [`crate::backend::gpu::steps_per_segment`]). A
+    /// GPU session runs its protocol in time segments as a run does,
+    /// carrying the state, the clock and the objective's accumulators (with
+    /// gradients, the tangents) from one to the next, so a small value
+    /// changes no result; tests use it to cross segment boundaries. No
+    /// effect on the CPU or on a chain.
+    pub fn gpu_segment_steps(mut self, steps: u32) -> Self {
+        self.segment_limit = steps.max(1);
         self
     }
     /// Opens the session on a backend (`Auto`: GPU if an adapter opens, else `cpu-f64`).
@@ -141,7 +153,11 @@ impl SessionBuilder {
                     Want::CpuF64 => MuscleOn::CpuF64,
                     Want::CpuF32 => MuscleOn::CpuF32,
                     Want::Gpu(ctx) => MuscleOn::Gpu(Box::new(gpu::GpuEngine::new(
-                        ctx, &plan, self.batch, &resolved,
+                        ctx,
+                        &plan,
+                        self.batch,
+                        &resolved,
+                        self.segment_limit,
                     )?)),
                 };
                 let base = pop.muscle_params(0);
@@ -299,6 +315,7 @@ impl Session {
             vary: Vec::new(),
             fixed: Vec::new(),
             objective: None,
+            segment_limit: u32::MAX,
         }
     }
     /// Starts building a session of `batch` candidate `gunther2012-chain`
@@ -313,6 +330,7 @@ impl Session {
             vary: Vec::new(),
             fixed: Vec::new(),
             objective: None,
+            segment_limit: u32::MAX,
         }
     }
     /// Shorthand: a session varying `vary`, other parameters at their defaults.

@@ -30,6 +30,7 @@ mod parity;
 mod properties;
 mod robust;
 mod session;
+mod session_segments;
 mod shaders;
 mod sobol_indices;
 mod table_drive;

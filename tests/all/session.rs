@@ -9,7 +9,7 @@ use hillbatch::session::{Objective, Session, SummaryKind};
 use hillbatch::{BackendKind, Error, ModelId, Path, Population, Protocol, Record};
 
 /// A 60 ms protocol: a slow stretch of the rest length under a 30 ms pulse.
-fn proto(model: ModelId) -> Protocol {
+pub(crate) fn proto(model: ModelId) -> Protocol {
     let info = model.info();
     let lref = model.reference_length(&info.defaults());
     let mut p = Protocol::new(
@@ -62,10 +62,10 @@ fn proto(model: ModelId) -> Protocol {
     p
 }
 
-const VARY: [&str; 4] = ["F0", "L0", "tau_rise", "tau_fall"];
+pub(crate) const VARY: [&str; 4] = ["F0", "L0", "tau_rise", "tau_fall"];
 
 /// Candidates around the defaults: F0, L0, tau_rise, tau_fall scaled per candidate.
-fn candidates(b: usize) -> Vec<f64> {
+pub(crate) fn candidates(b: usize) -> Vec<f64> {
     let mut c = Vec::new();
     for j in 0..b {
         let s = 1.0 + 0.05 * j as f64;
@@ -102,7 +102,7 @@ fn run_forces(backend: &mut dyn Backend, cands: &[f64], proto: &Protocol) -> Vec
 }
 
 /// A target: the default muscle's force, plus a ramp so no candidate fits exactly.
-fn target(proto: &Protocol) -> Vec<f64> {
+pub(crate) fn target(proto: &Protocol) -> Vec<f64> {
     let f = run_forces(&mut CpuBackend::<f64>::new(), &candidates(1), proto);
     f[0].iter()
         .enumerate()
@@ -303,7 +303,7 @@ const CPU_GRAD_MEASURED: &[(&str, [f64; 2])] = &[
 /// (sse, peak_force, impulse, final_force). Limit: 3 times each.
 const GPU_GRAD_MEASURED: &[f64] = &[3.22e-6, 6.92e-7, 4.66e-7, 7.56e-7];
 
-fn measuring() -> bool {
+pub(crate) fn measuring() -> bool {
     std::env::var("HILLBATCH_PARITY_MEASURE").as_deref() == Ok("1")
 }
 
