@@ -154,3 +154,40 @@ def test_run_on_a_chain_spec_names_what_runs_it():
         hb.run(CHAIN_SPEC, backend="cpu-f64")
     msg = str(e.value)
     assert "gunther2012-chain" in msg and "hb.Session" in msg and "hillbatch run" in msg, msg
+
+
+# millard2012 (OpenSim's default muscle) over 200 steps: its loop budget
+# gives one step per GPU dispatch, so the session runs in 200 time segments
+MILLARD_SPEC = {
+    "model": "millard2012",
+    "protocol": {
+        "duration": 0.2,
+        "dt": 1e-3,
+        "length": {"kind": "constant", "value": 1.0, "relative": True},
+        "excitation": {"kind": "pulse", "low": 0.0, "high": 1.0, "t_on": 0.02, "t_off": 0.12},
+    },
+}
+
+
+@pytest.mark.parametrize("objective", ["peak_force", "sse"])
+def test_gpu_session_millard2012_200_steps(objective):
+    names = ["F_max", "l_opt"]
+    info = hb.model_info("millard2012")
+    d = {p["name"]: p["default"] for p in info["params"]}
+    x = np.array([[d["F_max"] * (1 + 0.05 * j), d["l_opt"] * (1 + 0.01 * j)] for j in range(3)])
+    y = hb.run({**MILLARD_SPEC, "muscles": 1,
+                "protocol": {**MILLARD_SPEC["protocol"], "record": {"channels": ["force"], "every": 1}}},
+               backend="cpu-f64").trajectories["force"][:, 0]
+    target = 0.8 * y if objective == "sse" else None
+    g = hb.Session(MILLARD_SPEC, names, batch=3, objective=objective, target=target, backend="gpu")
+    c = hb.Session(MILLARD_SPEC, names, batch=3, objective=objective, target=target, backend="cpu-f64")
+    assert g.backend == "gpu" and g.samples == 201
+    vg, vc = g.evaluate(x), c.evaluate(x)
+    # tolerance: 3x the figure measured (max |gpu - cpu-f64| / |cpu-f64|) on
+    # issue25-segments over 659f589, AMD EPYC, gpu = Mesa llvmpipe (f32):
+    # peak_force 1.72e-6, sse 4.01e-6
+    rtol = {"peak_force": 5.2e-6, "sse": 1.2e-5}[objective]
+    err = np.abs(vg - vc) / np.abs(vc)
+    j = int(np.argmax(err))
+    print(f"millard2012 {objective}: measured {err.max():.2e}")
+    assert err.max() <= rtol, f"candidate {j}: gpu {vg[j]!r} cpu-f64 {vc[j]!r}"
