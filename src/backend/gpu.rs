@@ -652,9 +652,10 @@ pub fn steps_per_segment(plan: &Plan) -> u32 {
 /// (a run's chunks, a session's driver and gradient twin): those of
 /// [`steps_per_segment`], at most `limit` (a knob: `u32::MAX` leaves the
 /// loop budget alone; a small one forces segment boundaries, as tests do).
-/// State, clock and accumulators carry from one segment to the next, so the
-/// split changes no result (bit for bit, but for millard2012, whose warm
-/// Newton starts restart each dispatch: the same to its solve tolerance).
+/// State, compensation and accumulators carry from one segment to the next
+/// as f32 bits, so a smaller limit changes no result, bit for bit
+/// (millard2012's warm Newton starts restart with each dispatch, but its
+/// budget already gives it one step per dispatch).
 pub fn segment_steps(plan: &Plan, limit: u32) -> u32 {
     steps_per_segment(plan).min(limit.max(1))
 }
