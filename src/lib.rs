@@ -45,6 +45,7 @@ pub mod results;
 pub mod session;
 pub mod shader;
 pub mod spec;
+pub mod trace;
 pub(crate) mod sto;
 pub mod workload;
 

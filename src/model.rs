@@ -603,13 +603,13 @@ pub fn unless_rigid<T: Real>(rigid_tendon: T, x: T) -> T {
 /// the root) and the upper half elsewhere, then the midpoint. Every lane
 /// takes the same number of halvings.
 #[inline(always)]
-pub fn bisect<T: Real>(mut lo: T, mut hi: T, iters: u32, above: impl Fn(T) -> T::Mask) -> T {
-    for _ in 0..iters {
+pub fn bisect<T: Real>(lo: T, hi: T, iters: u32, above: impl Fn(T) -> T::Mask) -> T {
+    // one loop of `iters` halvings (a WGSL `for` on a trace)
+    let [lo, hi] = T::repeat(iters, [lo, hi], |[lo, hi]| {
         let mid = T::c(0.5) * (lo + hi);
         let up = above(mid);
-        hi = T::select(hi, mid, up);
-        lo = T::select(mid, lo, up);
-    }
+        [T::select(mid, lo, up), T::select(hi, mid, up)]
+    });
     T::c(0.5) * (lo + hi)
 }
 

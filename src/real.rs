@@ -227,6 +227,23 @@ pub trait Real:
     fn clampr(self, lo: Self, hi: Self) -> Self {
         self.max(lo).min(hi)
     }
+    /// A loop of a fixed count: `body` applied `n` times to the carried
+    /// values, starting from `init` (`while mask.any()` loops are this with
+    /// a maximum count and the finished lanes frozen by `select`). On
+    /// numbers it is that loop; a tracing type ([`crate::trace::Sym`])
+    /// records `body` once and emits a WGSL `for` with loop-carried `var`s.
+    #[inline(always)]
+    fn repeat<const K: usize>(
+        n: u32,
+        init: [Self; K],
+        mut body: impl FnMut([Self; K]) -> [Self; K],
+    ) -> [Self; K] {
+        let mut s = init;
+        for _ in 0..n {
+            s = body(s);
+        }
+        s
+    }
 }
 
 /// A [`Real`] with one lane: `f64`, `f32`, dual numbers. Ordered by value,
@@ -383,7 +400,7 @@ impl<V: Not<Output = V>> Not for LaneMask<V> {
 /// `std`'s `powi` algorithm (compiler-rt `__powidf2`: square and multiply
 /// from the low bit, a reciprocal at the end for negative `n`), lane-wise.
 #[inline(always)]
-fn powi_lanes<T: Real>(x: T, n: i32) -> T {
+pub(crate) fn powi_lanes<T: Real>(x: T, n: i32) -> T {
     let mut a = x;
     let mut b = n.unsigned_abs();
     let mut r = T::one();

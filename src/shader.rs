@@ -181,11 +181,24 @@ pub fn prelude(model: ModelId) -> String {
     s
 }
 
-/// The complete WGSL module of `model`.
+/// The complete WGSL module of `model` (what the GPU backend compiles):
+/// its hand-written files, or, under `HILLBATCH_WGSL=generated`
+/// ([`crate::trace::WGSL_ENV`]), the WGSL [`crate::trace`] generates for
+/// a model it generates.
 pub fn module_source(model: ModelId) -> String {
-    let info = model.info();
+    if crate::trace::generated_selected() {
+        if let Some(src) = crate::trace::module_source(model) {
+            return src;
+        }
+    }
+    module_source_with(model, model.info().shader)
+}
+
+/// The WGSL module of `model` with `model_wgsl` as the model's own part
+/// (its hand-written files, or the ones [`crate::trace`] generates).
+pub fn module_source_with(model: ModelId, model_wgsl: &str) -> String {
     // a model without a clamped solve: never on a bound (Model::clamped's default)
-    let clamped_default = if info.shader.contains("fn model_clamped(") {
+    let clamped_default = if model_wgsl.contains("fn model_clamped(") {
         ""
     } else {
         "fn model_clamped(p: Params, inp: Inputs, x: vec4<f32>) -> bool {\n    return false;\n}\n"
@@ -196,7 +209,7 @@ pub fn module_source(model: ModelId) -> String {
         TYPES_WGSL,
         PATHS_WGSL,
         INTEGRATE_WGSL,
-        info.shader,
+        model_wgsl,
         clamped_default,
         DRIVER_WGSL,
     ]

@@ -23,6 +23,7 @@ mod models;
 mod montecarlo;
 mod plot;
 mod run;
+mod shader;
 
 use anyhow::Result;
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
@@ -87,6 +88,8 @@ enum Command {
     Montecarlo(montecarlo::Args),
     /// Merge the shard (or merged) results (state.bin) of one Monte Carlo study.
     Merge(merge::Args),
+    /// Print a model's WGSL generated from its Rust (the tracer; issue 25).
+    Shader(shader::Args),
 }
 
 /// Parses the command line; `run --help` lists the model ids.
@@ -141,6 +144,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Plot(a) => plot::main(a),
         Command::Montecarlo(a) => montecarlo::main(a),
         Command::Merge(a) => merge::main(a),
+        Command::Shader(a) => shader::main(a),
     }
 }
 

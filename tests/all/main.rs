@@ -34,5 +34,6 @@ mod shaders;
 mod sobol_indices;
 mod table_drive;
 mod thelen2003;
+mod traced;
 mod twins;
 mod w_mujoco;

@@ -100,7 +100,7 @@ impl Twin {
 /// constants (e.g. `SLOT_MODE_k`), the uniform block's load-curve slots and
 /// the sampled tables.
 #[derive(Default, Clone)]
-struct Setup {
+pub(crate) struct Setup {
     label: &'static str,
     constants: Vec<(&'static str, f64)>,
     slots: [[u32; 4]; 4],
@@ -224,13 +224,13 @@ fn b2f(b: bool) -> f32 {
 // grids
 
 /// Scalar values, as given.
-fn vals(xs: &[f32]) -> Vec<Vec<f32>> {
+pub(crate) fn vals(xs: &[f32]) -> Vec<Vec<f32>> {
     xs.iter().map(|&x| vec![x]).collect()
 }
 
 /// `first` as given (its first value is the nominal one), then each
 /// breakpoint with its neighbours one ulp below and above.
-fn bp(first: &[f32], breaks: &[f32]) -> Vec<Vec<f32>> {
+pub(crate) fn bp(first: &[f32], breaks: &[f32]) -> Vec<Vec<f32>> {
     let mut v: Vec<f32> = first.to_vec();
     // llvmpipe flushes subnormals (WGSL allows it): the neighbours of 0
     // are the smallest normal numbers
@@ -267,7 +267,7 @@ fn around(nominal: f32) -> Vec<Vec<f32>> {
 
 /// Vector values: every combination of the components' values (each
 /// component's first value its nominal one).
-fn prod(components: &[Vec<f32>]) -> Vec<Vec<f32>> {
+pub(crate) fn prod(components: &[Vec<f32>]) -> Vec<Vec<f32>> {
     components.iter().fold(vec![vec![]], |acc, c| {
         acc.iter()
             .flat_map(|v| {
@@ -282,7 +282,7 @@ fn prod(components: &[Vec<f32>]) -> Vec<Vec<f32>> {
 }
 
 /// A range `lo..=hi` in `n` steps (both ends included).
-fn lin(lo: f32, hi: f32, n: usize) -> Vec<f32> {
+pub(crate) fn lin(lo: f32, hi: f32, n: usize) -> Vec<f32> {
     (0..n)
         .map(|k| lo + (hi - lo) * k as f32 / (n - 1) as f32)
         .collect()
@@ -290,7 +290,7 @@ fn lin(lo: f32, hi: f32, n: usize) -> Vec<f32> {
 
 /// Parameter vectors of `m`: the defaults, each preset, and a spread
 /// population (valid by the model's checks).
-fn param_sets(m: ModelId) -> Vec<Vec<f32>> {
+pub(crate) fn param_sets(m: ModelId) -> Vec<Vec<f32>> {
     let info = m.info();
     let mut sets = vec![info.params.iter().map(|p| p.default as f32).collect()];
     let mut pops = vec![];
@@ -328,7 +328,7 @@ fn def(m: ModelId, name: &str) -> f32 {
 /// The points of a function's grid: the whole product when it is small,
 /// else every argument swept with the others at their nominal (first) value
 /// plus a deterministic sample of the product.
-fn points(args: &[Vec<Vec<f32>>]) -> Vec<Vec<f32>> {
+pub(crate) fn points(args: &[Vec<Vec<f32>>]) -> Vec<Vec<f32>> {
     const MAX: usize = 4096;
     let flat = |idx: &[usize]| -> Vec<f32> {
         idx.iter()
@@ -387,7 +387,7 @@ fn points(args: &[Vec<Vec<f32>>]) -> Vec<Vec<f32>> {
 // naga: signatures, flattening, the generated kernel
 
 #[derive(Clone, Copy, PartialEq, Debug)]
-enum Word {
+pub(crate) enum Word {
     F32,
     U32,
     Bool,
@@ -447,7 +447,7 @@ fn scalar_word(s: &Scalar) -> Word {
 
 /// A WGSL expression of type `h` built from consecutive input words
 /// `params[b + k]` (`k` advancing).
-fn build_arg(m: &Module, h: Handle<Type>, k: &mut usize) -> String {
+pub(crate) fn build_arg(m: &Module, h: Handle<Type>, k: &mut usize) -> String {
     let mut word = |s: &Scalar| {
         let e = format!("params[b + {}u]", *k);
         *k += 1;
@@ -478,7 +478,7 @@ fn build_arg(m: &Module, h: Handle<Type>, k: &mut usize) -> String {
 }
 
 /// The words of a value `e` of type `h`: (f32 expression, label, kind).
-fn flatten(
+pub(crate) fn flatten(
     m: &Module,
     h: Handle<Type>,
     e: &str,
@@ -528,7 +528,7 @@ fn flatten(
     }
 }
 
-fn width(m: &Module, h: Handle<Type>) -> usize {
+pub(crate) fn width(m: &Module, h: Handle<Type>) -> usize {
     match &m.types[h].inner {
         TypeInner::Scalar(_) => 1,
         TypeInner::Vector { size, .. } => vec_len(*size),
@@ -538,7 +538,7 @@ fn width(m: &Module, h: Handle<Type>) -> usize {
     }
 }
 
-fn parse(src: &str, what: &str) -> Module {
+pub(crate) fn parse(src: &str, what: &str) -> Module {
     let module = naga::front::wgsl::parse_str(src)
         .unwrap_or_else(|e| panic!("{what}: WGSL parse error:\n{}", e.emit_to_string(src)));
     naga::valid::Validator::new(
@@ -613,7 +613,7 @@ fn wgsl_fn_names(m: &Module, range: &std::ops::Range<usize>) -> BTreeSet<String>
         .collect()
 }
 
-fn find_fn<'m>(m: &'m Module, name: &str) -> &'m naga::Function {
+pub(crate) fn find_fn<'m>(m: &'m Module, name: &str) -> &'m naga::Function {
     m.functions
         .iter()
         .find(|(_, f)| f.name.as_deref() == Some(name))
@@ -626,7 +626,7 @@ fn find_fn<'m>(m: &'m Module, name: &str) -> &'m naga::Function {
 
 /// One dispatch: `input` in binding 1 (`params`), results from binding 6
 /// (`traj`); the uniform block holds the setup's slots, binding 4 its tables.
-fn dispatch(
+pub(crate) fn dispatch(
     module_src: &str,
     label: &str,
     setup: &Setup,
@@ -748,7 +748,7 @@ fn dispatch(
 /// both NaN, or both subnormal-or-zero of the same sign class: llvmpipe
 /// flushes subnormals); `u32::MAX` where one is NaN or infinite and the other
 /// is not the same.
-fn ulps(a: f32, b: f32) -> u32 {
+pub(crate) fn ulps(a: f32, b: f32) -> u32 {
     if a == b || (a.is_nan() && b.is_nan()) {
         return 0;
     }

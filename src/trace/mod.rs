@@ -1,0 +1,216 @@
+//! A model's WGSL generated from its Rust (issue 25, item 1): the model
+//! code runs once on [`Sym`], a [`Real`] that records each operation into
+//! an expression graph ([`graph`]) instead of computing it, and the graph
+//! is printed as the model's WGSL entry points ([`emit`]): `model_init`,
+//! `model_deriv`, `model_outputs`, `model_force_scale` and
+//! `model_clamped`, with the hand-written files' signatures, so the
+//! generated text replaces the model's own part of the module that
+//! [`crate::shader::module_source`] assembles (the prelude, `paths.wgsl`,
+//! `integrate.wgsl` and `driver.wgsl` stay hand-written).
+//!
+//! Generated so far: [`GENERATED`]. The hand-written shaders are kept;
+//! `tests/all/traced.rs` checks that both agree function by function on
+//! llvmpipe, and `hillbatch shader MODEL` prints the generated text. The
+//! design and what remains are in `docs/design.md` ("Generated WGSL: the
+//! tracer").
+
+pub mod emit;
+pub mod graph;
+
+pub use emit::{block, f32_literal, Ret};
+pub use graph::{trace, Graph, Input, Sym, SymMask};
+
+use crate::model::{
+    At, CurveSlot, Curves, Inputs, Model, ModelId, MAX_CHANNELS, MAX_CURVE_SLOTS, MAX_STATE,
+};
+use crate::real::Real;
+use std::fmt::Write as _;
+
+/// The models whose WGSL the tracer generates: those written without
+/// lane-by-lane lookups or load curves (see the module docs).
+pub const GENERATED: [ModelId; 5] = [
+    ModelId::Martins1998,
+    ModelId::LinearHill,
+    ModelId::Mujoco,
+    ModelId::LifemodSimple,
+    ModelId::LifemodHill,
+];
+
+/// The traced arguments of a model function: parameter slots, inputs and
+/// state, each an [`Input`] node of the running trace.
+struct Args {
+    p: Vec<Sym>,
+    inp: Inputs<Sym>,
+    x: [Sym; MAX_STATE],
+}
+
+fn args(n_params: usize) -> Args {
+    Args {
+        p: (0..n_params)
+            .map(|k| Sym::input(Input::Param(k as u16)))
+            .collect(),
+        inp: Inputs {
+            t: Sym::input(Input::T),
+            length: Sym::input(Input::Length),
+            velocity: Sym::input(Input::Velocity),
+            drive: Sym::input(Input::Drive),
+        },
+        x: std::array::from_fn(|k| Sym::input(Input::State(k as u8))),
+    }
+}
+
+/// The curves a traced model reads: none (a model with load-curve slots is
+/// not generated yet).
+fn no_curves() -> Curves<'static, Sym> {
+    Curves {
+        slots: [CurveSlot {
+            mode: crate::model::CURVE_ZERO,
+            off: 0,
+            len: 0,
+            value: Sym::zero(),
+        }; MAX_CURVE_SLOTS],
+        tables: &[],
+    }
+}
+
+fn outputs_ret(o: crate::model::Outputs<Sym>) -> Ret {
+    Ret::Outputs {
+        force: o.force.0,
+        ch: o.channels.iter().map(|s| s.0).collect(),
+        state: o.state.map(|s| s.0),
+    }
+}
+
+/// The generated WGSL of model `M`: its five entry points.
+pub fn model_wgsl<M: Model>() -> String {
+    let info = M::info();
+    assert!(
+        info.curve_slots.is_empty(),
+        "{}: a model with load curves is not generated yet",
+        info.id
+    );
+    let np = info.params.len();
+    let names: Vec<String> = info
+        .params
+        .iter()
+        .map(|p| crate::shader::param_field_name(p.name))
+        .collect();
+    let mut s = format!(
+        "// model {id}: generated from src/models/{file}.rs by src/trace (`hillbatch shader {id}`): \
+         do not edit\n",
+        id = info.id,
+        file = info.id.replace('-', "_"),
+    );
+    let sig = "p: Params, inp: Inputs, x: vec4<f32>";
+
+    // model_init: the given state's block, then the model's own
+    let (g_given, r_given) = trace(|| {
+        let a = args(np);
+        let given: [Sym; MAX_STATE] = std::array::from_fn(|k| Sym::input(Input::Given(k as u8)));
+        let cv = no_curves();
+        M::init_at(
+            At {
+                p: &a.p,
+                cv: &cv,
+                inp: &a.inp,
+                x: &a.x,
+            },
+            Some(&given),
+        )
+        .map(|v| v.0)
+    });
+    let (g_init, r_init) = trace(|| {
+        let a = args(np);
+        let cv = no_curves();
+        M::init_at(
+            At {
+                p: &a.p,
+                cv: &cv,
+                inp: &a.inp,
+                x: &a.x,
+            },
+            None,
+        )
+        .map(|v| v.0)
+    });
+    let _ = writeln!(
+        s,
+        "\nfn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {{\n    \
+         if (has_given) {{\n{}    }}\n{}}}",
+        block(&g_given, &names, &Ret::Vec4(r_given), "g", 8),
+        block(&g_init, &names, &Ret::Vec4(r_init), "", 4),
+    );
+
+    // model_deriv, model_outputs, model_clamped: one evaluation each
+    let (g, r) = trace(|| {
+        let a = args(np);
+        M::deriv(&a.p, &no_curves(), &a.inp, &a.x).map(|v| v.0)
+    });
+    let _ = writeln!(
+        s,
+        "\nfn model_deriv({sig}) -> vec4<f32> {{\n{}}}",
+        block(&g, &names, &Ret::Vec4(r), "", 4)
+    );
+    let (g, r) = trace(|| {
+        let a = args(np);
+        outputs_ret(M::outputs(&a.p, &no_curves(), &a.inp, &a.x))
+    });
+    debug_assert!(matches!(&r, Ret::Outputs { ch, .. } if ch.len() == MAX_CHANNELS));
+    let _ = writeln!(
+        s,
+        "\nfn model_outputs({sig}) -> Outputs {{\n{}}}",
+        block(&g, &names, &r, "", 4)
+    );
+    let (g, r) = trace(|| {
+        let a = args(np);
+        M::clamped(&a.p, &no_curves(), &a.inp, &a.x).0
+    });
+    let _ = writeln!(
+        s,
+        "\nfn model_clamped({sig}) -> bool {{\n{}}}",
+        block(&g, &names, &Ret::Bool(r), "", 4)
+    );
+
+    // model_force_scale
+    let (g, r) = trace(|| M::force_scale(&args(np).p).0);
+    let _ = writeln!(
+        s,
+        "\nfn model_force_scale(p: Params) -> f32 {{\n{}}}",
+        block(&g, &names, &Ret::F32(r), "", 4)
+    );
+    s
+}
+
+/// The generated WGSL of `model`'s own part, or `None` for a model not in
+/// [`GENERATED`].
+pub fn generated_wgsl(model: ModelId) -> Option<String> {
+    use crate::models::*;
+    Some(match model {
+        ModelId::Martins1998 => model_wgsl::<martins1998::Martins1998>(),
+        ModelId::LinearHill => model_wgsl::<linear_hill::LinearHill>(),
+        ModelId::Mujoco => model_wgsl::<mujoco::Mujoco>(),
+        ModelId::LifemodSimple => model_wgsl::<lifemod_simple::LifemodSimple>(),
+        ModelId::LifemodHill => model_wgsl::<lifemod_hill::LifemodHill>(),
+        _ => return None,
+    })
+}
+
+/// The environment variable that selects the WGSL the GPU backend
+/// compiles: `generated` for the tracer's (models in [`GENERATED`]; the
+/// others keep their hand-written files), anything else or unset for the
+/// hand-written files. Read once per process (the pipeline cache holds
+/// what was compiled).
+pub const WGSL_ENV: &str = "HILLBATCH_WGSL";
+
+/// True when [`WGSL_ENV`] is `generated` (read on the first call).
+pub fn generated_selected() -> bool {
+    static SELECTED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *SELECTED.get_or_init(|| std::env::var(WGSL_ENV).as_deref() == Ok("generated"))
+}
+
+/// The complete WGSL module of `model` with its generated part in place of
+/// the hand-written one ([`crate::shader::module_source_with`]), or `None`
+/// for a model not in [`GENERATED`].
+pub fn module_source(model: ModelId) -> Option<String> {
+    generated_wgsl(model).map(|w| crate::shader::module_source_with(model, &w))
+}
