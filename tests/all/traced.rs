@@ -535,10 +535,12 @@ fn a_changed_generated_constant_is_caught() {
 // ---------------------------------------------------------------------------
 // whole runs: the GPU backend on the generated modules
 
-/// The arrays of an `.npz`, each as the bits of its values.
+/// The numeric arrays of an `.npz`, each as the bits of its values.
 fn npz_bits(path: &std::path::Path) -> Vec<(String, Vec<u64>)> {
     let mut z = npyz::npz::NpzArchive::open(path).unwrap();
-    let names: Vec<String> = z.array_names().map(str::to_string).collect();
+    // by name: the archive's order varies from run to run
+    let mut names: Vec<String> = z.array_names().map(str::to_string).collect();
+    names.sort();
     let mut out = vec![];
     for n in names {
         macro_rules! a {
@@ -561,11 +563,8 @@ fn npz_bits(path: &std::path::Path) -> Vec<(String, Vec<u64>)> {
         } else if let Ok(v) = a!().into_vec::<u8>() {
             v.iter().map(|&v| u64::from(v)).collect()
         } else {
-            panic!(
-                "{}: array {n}: dtype {:?} not read",
-                path.display(),
-                a!().dtype()
-            )
+            // a text array (the channel names): not a result
+            continue;
         };
         out.push((n, bits));
     }
