@@ -27,13 +27,17 @@ use crate::real::Real;
 use std::fmt::Write as _;
 
 /// The models whose WGSL the tracer generates: those written without
-/// lane-by-lane lookups or load curves (see the module docs).
-pub const GENERATED: [ModelId; 5] = [
+/// lane-by-lane lookups, load curves or raw Rust loops (see
+/// `docs/design.md`, "Generated WGSL: the tracer").
+pub const GENERATED: [ModelId; 8] = [
     ModelId::Martins1998,
     ModelId::LinearHill,
     ModelId::Mujoco,
     ModelId::LifemodSimple,
     ModelId::LifemodHill,
+    ModelId::Thelen2003,
+    ModelId::Haeufle2014,
+    ModelId::LifemodPid,
 ];
 
 /// The traced arguments of a model function: parameter slots, inputs and
@@ -191,6 +195,9 @@ pub fn generated_wgsl(model: ModelId) -> Option<String> {
         ModelId::Mujoco => model_wgsl::<mujoco::Mujoco>(),
         ModelId::LifemodSimple => model_wgsl::<lifemod_simple::LifemodSimple>(),
         ModelId::LifemodHill => model_wgsl::<lifemod_hill::LifemodHill>(),
+        ModelId::Thelen2003 => model_wgsl::<thelen2003::Thelen2003>(),
+        ModelId::Haeufle2014 => model_wgsl::<haeufle2014::Haeufle2014>(),
+        ModelId::LifemodPid => model_wgsl::<lifemod_pid::LifemodPid>(),
         _ => return None,
     })
 }

@@ -256,7 +256,15 @@ fn grids(m: ModelId) -> (Vec<Vec<f32>>, Vec<Vec<f32>>, Vec<Vec<f32>>) {
         .iter()
         .map(|k| k * lr)
         .collect();
-    let drive = vec![0.5, 0.0, 1.0, 0.01, -0.5, 1.5, 0.3];
+    let drive = if m.info().drive == hillbatch::model::DriveKind::TargetLength {
+        // a target length near the length, so the command is not saturated
+        [1.0, 0.99, 1.01, 0.995, 1.005, 0.9, 1.1]
+            .iter()
+            .map(|k| k * lr)
+            .collect()
+    } else {
+        vec![0.5, 0.0, 1.0, 0.01, -0.5, 1.5, 0.3]
+    };
     let inputs = prod(&[t, len, vel, drive]);
     let z = vec![0.0];
     let states = match m {
@@ -278,11 +286,59 @@ fn grids(m: ModelId) -> (Vec<Vec<f32>>, Vec<Vec<f32>>, Vec<Vec<f32>>) {
             z.clone(),
             z.clone(),
         ]),
-        // stateless; a load's position and velocity may sit in x.x, x.y
-        _ => prod(&[vec![0.0, 0.1], vec![0.0, -1.0], z.clone(), z.clone()]),
+        ModelId::LifemodSimple | ModelId::LifemodHill => {
+            // stateless; a load's position and velocity may sit in x.x, x.y
+            prod(&[vec![0.0, 0.1], vec![0.0, -1.0], z.clone(), z.clone()])
+        }
+        // around the model's own initial state at the defaults
+        _ => {
+            let x0 = init_f64(m, &defaults, lr as f64);
+            let n = m.info().states.len();
+            let comps: Vec<Vec<f32>> = (0..4)
+                .map(|k| {
+                    if k < n {
+                        [1.0, 0.9, 1.1, 0.5, 0.0, 1.5]
+                            .iter()
+                            .map(|f| f * x0[k] as f32)
+                            .collect()
+                    } else {
+                        z.clone()
+                    }
+                })
+                .collect();
+            prod(&comps)
+        }
     };
     let given = prod(&[vec![0.3, 1.0, 0.0], vec![0.5 * lr, 0.05, 0.0], z.clone(), z]);
     (inputs, states, given)
+}
+
+/// The f64 initial state of `m` at parameters `p`, length `len`, drive 0.5.
+fn init_f64(m: ModelId, p: &[f64], len: f64) -> [f64; 4] {
+    use hillbatch::model::{CurveSlot, Curves, Inputs, Model, CURVE_ZERO};
+    use hillbatch::models::*;
+    let cv = Curves::<f64> {
+        slots: [CurveSlot {
+            mode: CURVE_ZERO,
+            off: 0,
+            len: 0,
+            value: 0.0,
+        }; 4],
+        tables: &[],
+    };
+    let inp = Inputs {
+        t: 0.0,
+        length: len,
+        velocity: 0.0,
+        drive: if m == ModelId::LifemodPid { len } else { 0.5 },
+    };
+    match m {
+        ModelId::Thelen2003 => thelen2003::Thelen2003::init(p, &cv, &inp, None),
+        ModelId::Haeufle2014 => haeufle2014::Haeufle2014::init(p, &cv, &inp, None),
+        // the integral starts at 0: a spread around a small one
+        ModelId::LifemodPid => [1e-3, 0.0, 0.0, 0.0],
+        other => panic!("{other}: no initial state here"),
+    }
 }
 
 /// Budget of one model's comparison, in ulp of the hand-written value.
@@ -593,6 +649,10 @@ fn gpu_runs_on_the_generated_modules_match_the_hand_written_bit_for_bit() {
     };
     for m in GENERATED {
         let info = m.info();
+        if info.drive == hillbatch::model::DriveKind::TargetLength {
+            // lifemod-pid needs a load: its entry points are compared above
+            continue;
+        }
         // the switch reaches the module the GPU backend compiles
         let active = |generated| {
             String::from_utf8(hb(&["shader", m.id(), "--active"], generated).stdout).unwrap()
