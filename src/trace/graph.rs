@@ -566,9 +566,11 @@ impl Real for Sym {
         crate::real::powi_lanes(self, n)
     }
     fn cbrt(self) -> Sym {
-        // WGSL has no cbrt: sign(x) |x|^(1/3)
+        // WGSL has no cbrt: sign(x) |x|^(1/3); ±0, ±inf and NaN as they are
+        // (llvmpipe's pow(NaN, 1/3) is 0)
         let r = self.abs().powf(Sym::c(1.0 / 3.0));
-        Sym::select(r, -r, self.cmp_lt(Sym::zero()))
+        let r = Sym::select(r, -r, self.cmp_lt(Sym::zero()));
+        Sym::select(r, self, self.cmp_eq(Sym::zero()) | !self.is_finite())
     }
     fn max(self, o: Sym) -> Sym {
         self.bin(Bin::Max, o)
@@ -594,9 +596,17 @@ impl Real for Sym {
         crate::real::expm1(self)
     }
     fn ln_1p(self) -> Sym {
-        // WGSL has none: log(u) x/(u − 1), u = 1 + x (exact where u = 1)
-        let u = Sym::one() + self;
-        Sym::select(u.ln() * self / (u - Sym::one()), self, u.cmp_eq(Sym::one()))
+        // WGSL has none: a seven-term series for |x| < 0.1 (relative error
+        // < 2e-8), else log(1 + x) (the classic log(u) x/(u − 1) needs an
+        // accurate log near 1, which llvmpipe's is not)
+        let x = self;
+        let c = Sym::c;
+        let series = x
+            * (Sym::one()
+                + x * (c(-0.5)
+                    + x * (c(1.0 / 3.0)
+                        + x * (c(-0.25) + x * (c(0.2) + x * (c(-1.0 / 6.0) + x * c(1.0 / 7.0)))))));
+        Sym::select((Sym::one() + x).ln(), series, x.abs().cmp_lt(c(0.1)))
     }
     fn recip(self) -> Sym {
         Sym::one() / self

@@ -730,3 +730,153 @@ fn gpu_runs_on_the_generated_modules_match_the_hand_written_bit_for_bit() {
         );
     }
 }
+
+// ---------------------------------------------------------------------------
+// the compositions for what WGSL lacks, on the GPU against Rust's f32
+
+/// The `Real` methods the tracer writes as compositions or by the bits
+/// (no generated model uses them yet), each traced on `x.x`, run on
+/// llvmpipe and compared with Rust's `f32` method: exact ones bit for bit,
+/// the approximations within their stated budget.
+#[test]
+fn composed_methods_match_rust_f32_on_the_gpu() {
+    type Op = (
+        &'static str,
+        fn(Sym) -> Sym,
+        fn(f32) -> f32,
+        u32,
+        &'static str,
+    );
+    let ops: Vec<Op> = vec![
+        ("round", |x| x.round(), f32::round, 0, "exact"),
+        ("fract", |x| x.fract(), f32::fract, 0, "exact"),
+        ("signum", |x| x.signum(), f32::signum, 0, "exact (by the sign bit)"),
+        ("trunc", |x| x.trunc(), f32::trunc, 0, "exact"),
+        ("recip", |x| x.recip(), |x| 1.0 / x, 0, "one division"),
+        (
+            "is_nan",
+            |x| Sym::select(Sym::zero(), Sym::one(), x.is_nan()),
+            |x| if x.is_nan() { 1.0 } else { 0.0 },
+            0,
+            "exact (by the bits)",
+        ),
+        (
+            "is_finite",
+            |x| Sym::select(Sym::zero(), Sym::one(), x.is_finite()),
+            |x| if x.is_finite() { 1.0 } else { 0.0 },
+            0,
+            "exact (by the bits)",
+        ),
+        ("powi3", |x| x.powi(3), |x| x.powi(3), 1, "std's square-and-multiply"),
+        ("powi-2", |x| x.powi(-2), |x| x.powi(-2), 2, "std's square-and-multiply, then 1/r"),
+        (
+            "exp_m1",
+            |x| x.exp_m1(),
+            f32::exp_m1,
+            64,
+            "the crate's expm1 (series below 0.1, exp − 1 above: ~3 bits cancel at 0.1), llvmpipe's exp",
+        ),
+        ("ln_1p", |x| x.ln_1p(), f32::ln_1p, 64, "a series below 0.1, llvmpipe's log above"),
+        ("cbrt", |x| x.cbrt(), f32::cbrt, 64, "sign(x) |x|^(1/3) with llvmpipe's pow; ±0, ±inf, NaN as they are"),
+    ];
+    let xs: Vec<f32> = vec![
+        0.0,
+        -0.0,
+        0.5,
+        -0.5,
+        1.5,
+        -1.5,
+        2.5,
+        -2.5,
+        0.499_999_97,
+        -0.499_999_97,
+        1e-7,
+        -1e-7,
+        1e-3,
+        -1e-3,
+        0.09,
+        0.099_999_99,
+        0.1,
+        0.100_000_01,
+        -0.1,
+        0.11,
+        3.7,
+        -3.7,
+        8_388_609.0,
+        -8_388_609.0,
+        1e6,
+        1e30,
+        -1e30,
+        1e-30,
+        2.0,
+        27.0,
+        -8.0,
+        -0.9,
+        10.0,
+        0.3,
+        7.5,
+        -7.5,
+        f32::NAN,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+    ];
+    let mut fns = String::new();
+    for (k, (_, f, ..)) in ops.iter().enumerate() {
+        let (g, r) = trace(|| f(Sym::input(Input::State(0))).0);
+        let _ = writeln!(
+            fns,
+            "fn traced_op{k}(x: vec4<f32>) -> f32 {{\n{}}}",
+            hillbatch::trace::block(&g, &[], &hillbatch::trace::Ret::F32(r), "", 4)
+        );
+    }
+    let mut kernel = format!(
+        "\n@compute @workgroup_size(64)\nfn main(@builtin(global_invocation_id) gid: vec3<u32>) {{\n    \
+         let i = gid.x;\n    if (i >= {n}u) {{ return; }}\n    let x = vec4<f32>(params[i], 0.0, 0.0, 0.0);\n",
+        n = xs.len()
+    );
+    for k in 0..ops.len() {
+        let _ = writeln!(
+            kernel,
+            "    traj[i * {}u + {k}u] = traced_op{k}(x);",
+            ops.len()
+        );
+    }
+    kernel.push_str("}\n");
+    let hand = module_source(ModelId::Martins1998).replacen("fn main(", "fn driver_main(", 1);
+    let src = format!("{hand}\n{fns}{kernel}");
+    parse(&src, "composed methods");
+    with_gpu(|_| {
+        let gpu = dispatch(
+            &src,
+            "traced composed methods",
+            &Setup::default(),
+            &xs,
+            xs.len() * ops.len(),
+            xs.len() as u32,
+            DRIVER_BINDINGS,
+        );
+        let mut rep = String::from("traced: composed methods vs Rust f32 on llvmpipe\n");
+        let mut fails = vec![];
+        for (k, (name, _, rust, allowed, why)) in ops.iter().enumerate() {
+            let mut worst = 0u32;
+            for (i, &x) in xs.iter().enumerate() {
+                let (r, g) = (rust(x), gpu[i * ops.len() + k]);
+                let d = ulps(r, g);
+                worst = worst.max(d);
+                if d > *allowed {
+                    fails.push(format!(
+                        "{name}({x:e}): rust {r:e} ({:#010x}) vs wgsl {g:e} ({:#010x}), {d} ulp (allowed {allowed})",
+                        r.to_bits(),
+                        g.to_bits()
+                    ));
+                }
+            }
+            let _ = writeln!(
+                rep,
+                "  {name:<10} worst {worst:>4} ulp  allowed {allowed:>3} ({why})"
+            );
+        }
+        eprintln!("{rep}");
+        assert!(fails.is_empty(), "{rep}\n{}", fails.join("\n"));
+    });
+}
