@@ -45,6 +45,7 @@ pub mod session;
 pub mod shader;
 pub mod spec;
 pub mod stats;
+pub mod trace;
 pub mod wgsl;
 pub mod workload;
 

@@ -51,6 +51,15 @@ pub fn main(a: Args) -> Result<()> {
         study.settings.chunk = Some(c);
     }
     study.validate()?;
+    // every argument is checked before the file system is touched
+    let n = study.settings.samples;
+    let range = match &a.shard {
+        Some(s) => {
+            let (k, m) = shard::parse_shard(s)?;
+            Some(study.shard_range(k, m))
+        }
+        None => None,
+    };
     let out = a
         .out
         .clone()
@@ -69,14 +78,6 @@ pub fn main(a: Args) -> Result<()> {
                 .check_resume(&p, None)
                 .with_context(|| format!("--resume {}", d.display()))?;
             Some(p)
-        }
-        None => None,
-    };
-    let n = study.settings.samples;
-    let range = match &a.shard {
-        Some(s) => {
-            let (k, m) = shard::parse_shard(s)?;
-            Some(study.shard_range(k, m))
         }
         None => None,
     };
