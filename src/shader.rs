@@ -212,11 +212,18 @@ pub fn prelude(model: ModelId) -> String {
 /// a model it generates.
 pub fn module_source(model: ModelId) -> String {
     if crate::trace::generated_selected() {
-        if let Some(src) = crate::trace::module_source(model) {
+        if let Some(src) = generated_module_source(model) {
             return src;
         }
     }
     module_source_with(model, model.info().shader)
+}
+
+/// The complete WGSL module of `model` with the part [`crate::trace`]
+/// generates in place of the hand-written one, or `None` for a model the
+/// tracer does not generate ([`crate::trace::GENERATED`]).
+pub fn generated_module_source(model: ModelId) -> Option<String> {
+    crate::trace::generated_wgsl(model).map(|w| module_source_with(model, &w))
 }
 
 /// The WGSL module of `model` with `model_wgsl` as the model's own part

@@ -306,12 +306,13 @@ fn mjcf_builder(raw: &RawSpec, o: &RawMjcf, dir: &std::path::Path) -> Result<Imp
     not_with_import(raw, "[mjcf]")?;
     let path = dir.join(&o.file);
     let compiled = o.compiled.as_ref().map(|c| dir.join(c));
-    let imp = crate::import::mjcf::import_mjcf(&path, compiled.as_deref()).map_err(|e| match e {
-        Error::Io { path, source } => {
-            Error::setting("mjcf.file", format!("cannot read {path}: {source}"))
-        }
-        e => e,
-    })?;
+    let imp =
+        crate::import::mjcf::import_mjcf(&path, compiled.as_deref()).map_err(|e| match e {
+            Error::Io { path, source } => {
+                Error::setting("mjcf.file", format!("cannot read {path}: {source}"))
+            }
+            e => e,
+        })?;
     let names: Option<Vec<&str>> = o
         .muscles
         .as_ref()

@@ -26,7 +26,7 @@ pub fn main(a: Args) -> Result<()> {
         return Ok(());
     }
     let text = if a.module {
-        hillbatch::trace::module_source(m)
+        hillbatch::shader::generated_module_source(m)
     } else {
         hillbatch::trace::generated_wgsl(m)
     };

@@ -97,7 +97,7 @@ pub fn model_wgsl<M: Model>() -> String {
     let names: Vec<String> = info
         .params
         .iter()
-        .map(|p| crate::shader::param_field_name(p.name))
+        .map(|p| crate::wgsl::param_field_name(p.name))
         .collect();
     let mut s = format!(
         "// model {id}: generated from src/models/{file}.rs by src/trace (`hillbatch shader {id}`): \
@@ -213,11 +213,4 @@ pub const WGSL_ENV: &str = "HILLBATCH_WGSL";
 pub fn generated_selected() -> bool {
     static SELECTED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *SELECTED.get_or_init(|| std::env::var(WGSL_ENV).as_deref() == Ok("generated"))
-}
-
-/// The complete WGSL module of `model` with its generated part in place of
-/// the hand-written one ([`crate::shader::module_source_with`]), or `None`
-/// for a model not in [`GENERATED`].
-pub fn module_source(model: ModelId) -> Option<String> {
-    generated_wgsl(model).map(|w| crate::shader::module_source_with(model, &w))
 }

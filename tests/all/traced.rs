@@ -175,7 +175,7 @@ fn f32_literals_read_back_as_the_same_bits() {
 #[test]
 fn every_generated_module_validates() {
     for m in GENERATED {
-        let src = hillbatch::trace::module_source(m).expect("generated");
+        let src = hillbatch::shader::generated_module_source(m).expect("generated");
         let module = parse(&src, &format!("{m} (generated)"));
         assert_eq!(module.entry_points.len(), 1, "{m}: one entry point");
         let text = hillbatch::trace::generated_wgsl(m).unwrap();
@@ -659,7 +659,10 @@ fn gpu_runs_on_the_generated_modules_match_the_hand_written_bit_for_bit() {
         };
         assert!(active(true).contains("generated from src/models/"), "{m}");
         assert!(!active(false).contains("generated from src/models/"), "{m}");
-        assert_eq!(active(true), hillbatch::trace::module_source(m).unwrap());
+        assert_eq!(
+            active(true),
+            hillbatch::shader::generated_module_source(m).unwrap()
+        );
         let drive = match info.drive {
             hillbatch::model::DriveKind::Activation => "activation",
             _ => "excitation",
