@@ -49,6 +49,40 @@ fn temp_name(dest: &Path) -> PathBuf {
     dest.with_file_name(name)
 }
 
+/// Removes the temporaries of `dest` that a process no longer alive left
+/// (a SIGKILL, a power cut: no handler ran): `.<stem>.part-<pid>-<k>[.ext]`
+/// beside `dest` whose `<pid>` has no `/proc/<pid>` (Linux; elsewhere
+/// nothing is removed). A live process's temporaries are never touched.
+fn sweep_stale(dest: &Path) {
+    if !cfg!(target_os = "linux") {
+        return;
+    }
+    let Some(stem) = dest.file_stem().and_then(|s| s.to_str()) else {
+        return;
+    };
+    let dir = match dest.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let prefix = format!(".{stem}.part-");
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let me = std::process::id();
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(rest) = name.to_str().and_then(|n| n.strip_prefix(&prefix)) else {
+            continue;
+        };
+        let Some(pid) = rest.split('-').next().and_then(|p| p.parse::<u32>().ok()) else {
+            continue;
+        };
+        if pid != me && !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
 fn unregister(p: &Path) {
     if let Ok(mut v) = LIVE.lock() {
         v.retain(|x| x != p);
@@ -88,6 +122,7 @@ impl AtomicFile {
                 format!("`{}` is a directory, not a file name", dest.display()),
             ));
         }
+        sweep_stale(&dest);
         let tmp = temp_name(&dest);
         // made and registered under the lock: remove_partial_files sees
         // every temporary file there is, and none is made after it

@@ -1967,3 +1967,80 @@ fn signals_during_a_merge_leave_no_partial_output() {
         );
     }
 }
+
+/// A SIGKILL while a run writes leaves its hidden temporaries (no handler
+/// runs); the next write to the same output removes those of processes no
+/// longer alive, so nothing is left for good.
+#[test]
+fn temporaries_of_a_killed_writer_are_removed_by_the_next_write() {
+    use std::io::BufRead;
+    let f = fixtures();
+    let d = f.path();
+    let out = d.join("killed");
+    std::fs::create_dir_all(&out).unwrap();
+    let target = out.join("r.csv");
+    let temporaries = || -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.contains(".part-"))
+            .collect();
+        v.sort();
+        v
+    };
+    let mut child = Command::new(bin())
+        .args([
+            "run",
+            "good.toml",
+            "--backend",
+            "cpu-f64",
+            "--out",
+            target.to_str().unwrap(),
+        ])
+        .current_dir(d)
+        .env("XDG_RUNTIME_DIR", d.join("xdg"))
+        .env("HILLBATCH_TEST_HOLD_COMMIT", "1")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut r = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut seen = String::new();
+    loop {
+        let mut line = String::new();
+        assert!(
+            r.read_line(&mut line).unwrap() > 0,
+            "run ended before its hook:\n{seen}"
+        );
+        seen.push_str(&line);
+        if line.starts_with("hillbatch test hook:") {
+            break;
+        }
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let left = temporaries();
+    assert!(
+        !left.is_empty(),
+        "SIGKILL before the commit left no temporary"
+    );
+    f.cli_ok(&[
+        "run",
+        "good.toml",
+        "--backend",
+        "cpu-f64",
+        "--out",
+        target.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        temporaries(),
+        Vec::<String>::new(),
+        "left after the next write (was {left:?})"
+    );
+    assert!(
+        std::fs::read_to_string(&target)
+            .unwrap()
+            .starts_with("muscle"),
+        "r.csv is not the run's"
+    );
+}
