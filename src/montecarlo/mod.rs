@@ -124,6 +124,23 @@ pub const MAX_SUBSAMPLE: usize = 10_000_000;
 /// Largest `[montecarlo] pilot` (the pilot runs as one block).
 pub const MAX_PILOT: usize = 100_000;
 
+/// The first part of two studies' identities (`(parts, fingerprint)`, see
+/// [`Study::identity`]) that differs: `Some(Some(part))`, or `Some(None)`
+/// when only the part count or the fingerprint does; `None` if they agree.
+fn identity_difference<'a>(
+    a: (&'a [(String, u64)], u64),
+    b: (&[(String, u64)], u64),
+) -> Option<Option<&'a str>> {
+    if let Some(((k, _), _)) =
+        a.0.iter()
+            .zip(b.0)
+            .find(|((k, h), (k2, h2))| k != k2 || h != h2)
+    {
+        return Some(Some(k.as_str()));
+    }
+    (a.0.len() != b.0.len() || a.1 != b.1).then_some(None)
+}
+
 /// Study settings (from `[montecarlo]`, command-line overrides applied).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Settings {
@@ -149,6 +166,38 @@ pub struct Settings {
     /// of muscles, `N·(d + 2)` (or `N·(2d + 2)`), of the `base` samples N.
     #[serde(default)]
     pub sobol: Option<saltelli::SobolSettings>,
+}
+
+impl Settings {
+    /// The first of N, seed, sampling, Sobol' settings and invalid policy
+    /// that differs from `o`'s: `(field, self's value, o's value)`. Merge and
+    /// resume name it.
+    pub fn first_difference(&self, o: &Settings) -> Option<(&'static str, String, String)> {
+        let (a, b) = (self, o);
+        if a.samples != b.samples {
+            return Some((
+                "montecarlo.samples",
+                a.samples.to_string(),
+                b.samples.to_string(),
+            ));
+        }
+        if a.seed != b.seed {
+            return Some(("montecarlo.seed", a.seed.to_string(), b.seed.to_string()));
+        }
+        if a.design != b.design {
+            let f = |d: &Design| format!("{d:?}");
+            return Some(("montecarlo.sampling", f(&a.design), f(&b.design)));
+        }
+        if a.sobol != b.sobol {
+            let f = |x: &Option<saltelli::SobolSettings>| format!("{x:?}");
+            return Some(("montecarlo.sobol", f(&a.sobol), f(&b.sobol)));
+        }
+        if a.policy != b.policy {
+            let f = |p: &Policy| format!("{p:?}");
+            return Some(("montecarlo.invalid", f(&a.policy), f(&b.policy)));
+        }
+        None
+    }
 }
 
 /// The nominal muscle of a study and its protocol, for either engine.
@@ -579,8 +628,9 @@ impl Study {
 
     /// Checks, before any work, that the state `prev` is of this study and
     /// may be resumed on `backend` (`None`: not known yet): the spec (each
-    /// part of [`Study::identity`]), the seed, N, the sampling, the backend
-    /// and the state's index range, in that order; the error names the first
+    /// part of [`Study::identity`]), then N, the seed, the sampling
+    /// ([`Settings::first_difference`]), the backend and the state's index
+    /// range, in that order; the error names the first
     /// that differs, with the state's value and this run's.
     pub fn check_resume(&self, prev: &Accum, backend: Option<&str>) -> Result<()> {
         let differs = |field: &str, was: String, now: String| {
@@ -592,23 +642,23 @@ impl Study {
                 ),
             ))
         };
-        let st = &self.settings;
-        let ps = &prev.settings;
         let model = self.model().id().to_string();
         if prev.model != model {
             return differs("model", prev.model.clone(), model);
         }
-        for ((k, h), (k2, h2)) in self.identity.iter().zip(&prev.identity) {
-            if k != k2 || h != h2 {
-                return differs(k, "spec".into(), "spec".into());
+        match identity_difference(
+            (&prev.identity, prev.fingerprint),
+            (&self.identity, self.fingerprint),
+        ) {
+            Some(Some(k)) => return differs(k, "spec".into(), "spec".into()),
+            Some(None) => {
+                return differs(
+                    "spec",
+                    "study identity".into(),
+                    "study identity (another spec or hillbatch version)".into(),
+                )
             }
-        }
-        if self.identity.len() != prev.identity.len() || self.fingerprint != prev.fingerprint {
-            return differs(
-                "spec",
-                "study identity".into(),
-                "study identity (another spec or hillbatch version)".into(),
-            );
+            None => {}
         }
         if self.param_names != prev.params {
             return differs(
@@ -617,29 +667,9 @@ impl Study {
                 self.param_names.join(","),
             );
         }
-        if st.seed != ps.seed {
-            return differs("montecarlo.seed", ps.seed.to_string(), st.seed.to_string());
-        }
-        if st.samples != ps.samples {
-            return differs(
-                "montecarlo.samples",
-                ps.samples.to_string(),
-                st.samples.to_string(),
-            );
-        }
-        if st.design != ps.design {
-            return differs(
-                "montecarlo.sampling",
-                format!("{:?}", ps.design),
-                format!("{:?}", st.design),
-            );
-        }
-        if st.policy != ps.policy {
-            return differs(
-                "montecarlo.invalid",
-                format!("{:?}", ps.policy),
-                format!("{:?}", st.policy),
-            );
+        // seed, N, sampling, Sobol' settings, invalid policy
+        if let Some((f, was, now)) = prev.settings.first_difference(&self.settings) {
+            return differs(f, was, now);
         }
         if let Some(b) = backend {
             if prev.backend != b {
@@ -655,7 +685,7 @@ impl Study {
             }
         }
         let (lo, hi) = prev.span;
-        let n = st.samples;
+        let n = self.settings.samples;
         let g = self.group();
         if lo > hi || hi > n || lo % g != 0 || hi % g != 0 {
             return differs(
@@ -1096,38 +1126,9 @@ impl Accum {
     /// Why `o` is not a part of the same study as `self` (`None` if it is):
     /// names the first field that differs, with both values where short.
     pub fn differs(&self, o: &Accum) -> Option<String> {
-        let (a, b) = (&self.settings, &o.settings);
         let pair = |f: &str, x: String, y: String| Some(format!("`{f}` differs ({x} vs {y})"));
-        if a.samples != b.samples {
-            return pair(
-                "montecarlo.samples",
-                a.samples.to_string(),
-                b.samples.to_string(),
-            );
-        }
-        if a.seed != b.seed {
-            return pair("montecarlo.seed", a.seed.to_string(), b.seed.to_string());
-        }
-        if a.design != b.design {
-            return pair(
-                "montecarlo.sampling",
-                format!("{:?}", a.design),
-                format!("{:?}", b.design),
-            );
-        }
-        if a.sobol != b.sobol {
-            return pair(
-                "montecarlo.sobol",
-                format!("{:?}", a.sobol),
-                format!("{:?}", b.sobol),
-            );
-        }
-        if a.policy != b.policy {
-            return pair(
-                "montecarlo.invalid",
-                format!("{:?}", a.policy),
-                format!("{:?}", b.policy),
-            );
+        if let Some((f, x, y)) = self.settings.first_difference(&o.settings) {
+            return pair(f, x, y);
         }
         if self.model != o.model {
             return pair("model", self.model.clone(), o.model.clone());
@@ -1142,13 +1143,17 @@ impl Accum {
                 o.channels.join(","),
             );
         }
-        for ((k, h), (k2, h2)) in self.identity.iter().zip(&o.identity) {
-            if k != k2 || h != h2 {
-                return Some(format!("`{k}` differs (another spec)"));
+        match identity_difference(
+            (&self.identity, self.fingerprint),
+            (&o.identity, o.fingerprint),
+        ) {
+            Some(Some(k)) => return Some(format!("`{k}` differs (another spec)")),
+            Some(None) => {
+                return Some(
+                    "the study's identity differs (another spec or hillbatch version)".into(),
+                )
             }
-        }
-        if self.identity.len() != o.identity.len() || self.fingerprint != o.fingerprint {
-            return Some("the study's identity differs (another spec or hillbatch version)".into());
+            None => {}
         }
         if self.times != o.times {
             return Some("`protocol.record` times differ".into());

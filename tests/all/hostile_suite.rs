@@ -1774,7 +1774,6 @@ fn tagged_failures() {
 /// ones that state gives.
 #[test]
 fn two_studies_on_one_out_do_not_mix() {
-    use std::io::BufRead;
     let f = fixtures();
     let d = f.path();
     let mut first = Command::new(bin())
@@ -1797,19 +1796,7 @@ fn two_studies_on_one_out_do_not_mix() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let mut r = std::io::BufReader::new(first.stderr.take().unwrap());
-    let mut seen = String::new();
-    loop {
-        let mut line = String::new();
-        assert!(
-            r.read_line(&mut line).unwrap() > 0,
-            "the first study ended early:\n{seen}"
-        );
-        seen.push_str(&line);
-        if line.starts_with("hillbatch test hook:") {
-            break;
-        }
-    }
+    let (mut r, mut seen) = crate::robust::read_to_hook(&mut first);
     // the first holds --out: the second (another seed) refuses at once
     let second = Command::new(bin())
         .args([
@@ -1906,7 +1893,6 @@ fn two_studies_on_one_out_do_not_mix() {
 /// and the exit status is 128 + the signal number.
 #[test]
 fn signals_during_a_merge_leave_no_partial_output() {
-    use std::io::BufRead;
     let f = fixtures();
     let d = f.path();
     for (sig, code) in [("-INT", 130), ("-TERM", 143), ("-HUP", 129)] {
@@ -1922,19 +1908,7 @@ fn signals_during_a_merge_leave_no_partial_output() {
             .stderr(Stdio::piped())
             .spawn()
             .unwrap();
-        let mut r = std::io::BufReader::new(child.stderr.take().unwrap());
-        let mut seen = String::new();
-        loop {
-            let mut line = String::new();
-            assert!(
-                r.read_line(&mut line).unwrap() > 0,
-                "merge ended before its hook:\n{seen}"
-            );
-            seen.push_str(&line);
-            if line.starts_with("hillbatch test hook:") {
-                break;
-            }
-        }
+        let (mut r, mut seen) = crate::robust::read_to_hook(&mut child);
         let names = || {
             let mut v: Vec<String> = std::fs::read_dir(&out)
                 .unwrap()
@@ -1973,7 +1947,6 @@ fn signals_during_a_merge_leave_no_partial_output() {
 /// longer alive, so nothing is left for good.
 #[test]
 fn temporaries_of_a_killed_writer_are_removed_by_the_next_write() {
-    use std::io::BufRead;
     let f = fixtures();
     let d = f.path();
     let out = d.join("killed");
@@ -2004,19 +1977,7 @@ fn temporaries_of_a_killed_writer_are_removed_by_the_next_write() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let mut r = std::io::BufReader::new(child.stderr.take().unwrap());
-    let mut seen = String::new();
-    loop {
-        let mut line = String::new();
-        assert!(
-            r.read_line(&mut line).unwrap() > 0,
-            "run ended before its hook:\n{seen}"
-        );
-        seen.push_str(&line);
-        if line.starts_with("hillbatch test hook:") {
-            break;
-        }
-    }
+    let _ = crate::robust::read_to_hook(&mut child);
     child.kill().unwrap();
     child.wait().unwrap();
     let left = temporaries();

@@ -123,7 +123,9 @@ fn assert_same_study_to(resumed: &Accum, full: &Accum, tol_mean: f64, tol_m2: f6
 
 /// Reads `child`'s stderr up to the test hook's line (`hillbatch test
 /// hook: ...`), returning what it read; panics if the process ends first.
-fn read_to_hook(child: &mut Child) -> (std::io::BufReader<std::process::ChildStderr>, String) {
+pub(crate) fn read_to_hook(
+    child: &mut Child,
+) -> (std::io::BufReader<std::process::ChildStderr>, String) {
     use std::io::BufRead;
     let mut r = std::io::BufReader::new(child.stderr.take().expect("stderr piped"));
     let mut seen = String::new();
