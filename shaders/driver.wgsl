@@ -119,6 +119,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             x[NS] = c.ld.x0;
             x[NS + 1u] = c.ld.v0;
         }
+        model_reset(p);
         out = model_outputs(p, in0, x);
         inp_out = in0;
         if (diverged(x, out, limit)) {
@@ -158,6 +159,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         let sl = f32(k_last * sub);
         inp_out = inputs_at(c, sl, sl, x);
+        model_reset(p);
         out = model_outputs(p, inp_out, x);
         if (status != STATUS_OK && div_step == 0u) {
             out.force = 0.0;
@@ -179,6 +181,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
             let s1 = f32((k + 1u) * sub);
             let in1 = inputs_at(c, s1, s1, xn);
+            // the model's held scratch (millard2012's warm starts) set anew before every step's
+            // outputs: the step after them starts from what they leave, so the values of a run
+            // are the same however its time segments fall (a resumed segment sets it here too)
+            model_reset(p);
             let on = model_outputs(p, in1, xn);
             if (diverged(xn, on, limit)) {
                 // freeze at the last good step

@@ -59,7 +59,7 @@ fn millard_bezier_du(u: f32, p: array<f32, 6>) -> f32 {
         + 4.0 * (p[4] - p[3]) * u2 * u * v + (p[5] - p[4]) * u2 * u2);
 }
 
-// the bezier parameter u with x(u) = x: bracketed newton, fixed count (opensim calcu)
+// the bezier parameter u with x(u) = x: bracketed newton, at most mil_bezier_iters steps (opensim calcu)
 fn millard_bezier_u(x: f32, px: array<f32, 6>) -> f32 {
     let span = max(px[5] - px[0], 1.0e-30);
     var u = clamp((x - px[0]) / span, 0.0, 1.0);
@@ -72,7 +72,14 @@ fn millard_bezier_u(x: f32, px: array<f32, 6>) -> f32 {
         let df = millard_bezier_du(u, px);
         let step = u - f / select(df, 1.0, df <= 0.0);
         let ok = df > 0.0 && step >= lo && step <= hi;
-        u = select(0.5 * (lo + hi), step, ok);
+        let un = select(0.5 * (lo + hi), step, ok);
+        // a fixed point: the iterations left would keep u (on llvmpipe the
+        // loop ends once every lane is at one, and a lane that did not enter
+        // it leaves at once)
+        if (un == u) {
+            break;
+        }
+        u = un;
     }
     return u;
 }
@@ -116,6 +123,16 @@ struct MillardWarmOut {
     val: vec2<f32>,
 }
 
+// a[i] of a knot array by selects (no per-lane memory on llvmpipe)
+fn mil_pick(a: array<f32, 6>, i: u32) -> f32 {
+    return select(select(select(select(select(a[0], a[1], i == 1u), a[2], i == 2u), a[3], i == 3u), a[4], i == 4u), a[5], i == 5u);
+}
+
+// a[i] of a curviness array by selects
+fn mil_pick5(a: array<f32, 5>, i: u32) -> f32 {
+    return select(select(select(select(a[0], a[1], i == 1u), a[2], i == 2u), a[3], i == 3u), a[4], i == 4u);
+}
+
 // the segment of a curve holding x and its bezier parameter (the slow path); outside the end knots
 // the end segment (u clamped)
 fn millard_locate(k: MillardCurve, x: f32, inverse: bool) -> MillardWarm {
@@ -124,16 +141,15 @@ fn millard_locate(k: MillardCurve, x: f32, inverse: bool) -> MillardWarm {
     var kys = k.y;
     var kds = k.d;
     var kcs = k.c;
-    // segment: the number of interior knots at or left of x
-    // (a constant trip count, the knots past n - 1 not taken)
+    // segment: the number of interior knots at or left of x (the knots past
+    // n - 1 not taken); constant indices and selects only (an array indexed
+    // by a lane's value is per-lane memory on llvmpipe)
     var i = 0u;
-    for (var j = 1u; j < 5u; j++) {
-        let xj = select(kxs[j], kys[j], inverse);
-        if (x >= xj && j < n - 1u) {
-            i = j;
-        }
-    }
-    let cn = millard_corner(kxs[i], kys[i], kds[i], kxs[i + 1u], kys[i + 1u], kds[i + 1u], kcs[i]);
+    i = select(i, 1u, x >= select(k.x[1], k.y[1], inverse) && 1u < n - 1u);
+    i = select(i, 2u, x >= select(k.x[2], k.y[2], inverse) && 2u < n - 1u);
+    i = select(i, 3u, x >= select(k.x[3], k.y[3], inverse) && 3u < n - 1u);
+    i = select(i, 4u, x >= select(k.x[4], k.y[4], inverse) && 4u < n - 1u);
+    let cn = millard_corner(mil_pick(k.x, i), mil_pick(k.y, i), mil_pick(k.d, i), mil_pick(k.x, i + 1u), mil_pick(k.y, i + 1u), mil_pick(k.d, i + 1u), mil_pick5(k.c, i));
     var w: MillardWarm;
     w.px = cn.px;
     w.py = cn.py;
@@ -381,26 +397,52 @@ fn millard_pennation(p: Params, l_m: f32, h: f32, sin_max: f32, l_pen: f32) -> v
 // the damped fiber velocity (v, f_v(v)): (a f_l f_v(v) + f_pe + beta v) cos = f_t (calcdampednormfibervelocity):
 // newton on v from the inverse-curve guess (the slow path of millard_warm_damped)
 fn millard_damped_velocity(a: f32, fal: f32, fpe: f32, fse: f32, beta: f32, cos_a: f32, cv: MillardCurves) -> vec2<f32> {
+    return mil_damped_solve(a, fal, fpe, fse, beta, cos_a, cv).val;
+}
+
+// millard_damped_velocity with the force-velocity segment of its root: the rust twin's arithmetic,
+// the curve located and evaluated once per iterate at the loop's top (the bracket from the first),
+// the loop left at a fixed point, where the iterations left would keep v, lo and hi (on llvmpipe a
+// loop's body runs once on lanes that need none of it: one location there, not three)
+fn mil_damped_solve(a: f32, fal: f32, fpe: f32, fse: f32, beta: f32, cos_a: f32, cv: MillardCurves) -> MillardWarmOut {
     let g = MIL_GUESS_FLOOR;
     // guess: the undamped solution with floored a, f_l, cos(alpha), clamped to [-1, 1]
     let fv_guess = (fse / max(cos_a, g) - fpe) / (max(a, g) * max(fal, g));
     var v = clamp(millard_curve_eval(cv.fvi, fv_guess, true).x, -1.0, 1.0);
-    // the residual rises at least at beta cos(alpha): bracket from the guess
     let c = max(cos_a, MIL_COS_MIN);
-    let r0 = (a * fal * millard_curve_eval(cv.fv, v, false).x + fpe + beta * v) * c - fse;
-    let w = r0 / (beta * c);
-    var lo = select(v, v - w, r0 > 0.0);
-    var hi = select(v - w, v, r0 > 0.0);
-    for (var it = 0u; it < MIL_DAMPED_ITERS; it++) {
-        let fv = millard_curve_eval(cv.fv, v, false);
+    var lo = v;
+    var hi = v;
+    var wl: MillardWarm;
+    var fv = vec2<f32>(0.0);
+    for (var it = 0u; it <= MIL_DAMPED_ITERS; it++) {
+        // the force-velocity curve at v, and the segment holding v
+        wl = millard_locate(cv.fv, v, false);
+        fv = millard_segment_eval(cv.fv, wl, v, false);
         let r = (a * fal * fv.x + fpe + beta * v) * c - fse;
+        if (it == 0u) {
+            // the residual rises at least at beta cos(alpha): bracket from the guess
+            let w = r / (beta * c);
+            lo = select(v, v - w, r > 0.0);
+            hi = select(v - w, v, r > 0.0);
+        }
+        if (it == MIL_DAMPED_ITERS) {
+            break;
+        }
         let dr = (a * fal * fv.y + beta) * c;
         lo = select(lo, v, r < 0.0);
         hi = select(hi, v, r >= 0.0);
         let step = v - r / dr;
-        v = select(0.5 * (lo + hi), step, step >= lo && step <= hi);
+        let vn = select(0.5 * (lo + hi), step, step >= lo && step <= hi);
+        // a fixed point (see millard_bezier_u): f_v is already at v
+        if (vn == v) {
+            break;
+        }
+        v = vn;
     }
-    return vec2<f32>(v, millard_curve_eval(cv.fv, v, false).x);
+    var o: MillardWarmOut;
+    o.w = wl;
+    o.val = vec2<f32>(v, fv.x);
+    return o;
 }
 
 // millard_damped_velocity from the force-velocity segment w of an earlier evaluation: newton in the
@@ -438,10 +480,29 @@ fn millard_warm_damped(a: f32, fal: f32, fpe: f32, fse: f32, beta: f32, cos_a: f
         let b = millard_corner_basis(v.u);
         o.val = vec2<f32>(millard_corner_dot(b[0], v.px), millard_corner_dot(b[0], v.py));
     } else {
-        o.val = millard_damped_velocity(a, fal, fpe, fse, beta, cos_a, cv);
-        o.w = millard_locate(cv.fv, o.val.x, false);
+        o = mil_damped_solve(a, fal, fpe, fse, beta, cos_a, cv);
     }
     return o;
+}
+
+// a curve picked field by field: b where c, else a (wgsl selects no structs)
+fn mil_select_curve(a: MillardCurve, b: MillardCurve, c: bool) -> MillardCurve {
+    var k: MillardCurve;
+    k.x = array<f32, 6>(select(a.x[0], b.x[0], c), select(a.x[1], b.x[1], c), select(a.x[2], b.x[2], c), select(a.x[3], b.x[3], c), select(a.x[4], b.x[4], c), select(a.x[5], b.x[5], c));
+    k.y = array<f32, 6>(select(a.y[0], b.y[0], c), select(a.y[1], b.y[1], c), select(a.y[2], b.y[2], c), select(a.y[3], b.y[3], c), select(a.y[4], b.y[4], c), select(a.y[5], b.y[5], c));
+    k.d = array<f32, 6>(select(a.d[0], b.d[0], c), select(a.d[1], b.d[1], c), select(a.d[2], b.d[2], c), select(a.d[3], b.d[3], c), select(a.d[4], b.d[4], c), select(a.d[5], b.d[5], c));
+    k.c = array<f32, 5>(select(a.c[0], b.c[0], c), select(a.c[1], b.c[1], c), select(a.c[2], b.c[2], c), select(a.c[3], b.c[3], c), select(a.c[4], b.c[4], c));
+    k.n = select(a.n, b.n, c);
+    return k;
+}
+
+// a warm segment picked field by field: b where c, else a
+fn mil_select_warm(a: MillardWarm, b: MillardWarm, c: bool) -> MillardWarm {
+    var w: MillardWarm;
+    w.px = array<f32, 6>(select(a.px[0], b.px[0], c), select(a.px[1], b.px[1], c), select(a.px[2], b.px[2], c), select(a.px[3], b.px[3], c), select(a.px[4], b.px[4], c), select(a.px[5], b.px[5], c));
+    w.py = array<f32, 6>(select(a.py[0], b.py[0], c), select(a.py[1], b.py[1], c), select(a.py[2], b.py[2], c), select(a.py[3], b.py[3], c), select(a.py[4], b.py[4], c), select(a.py[5], b.py[5], c));
+    w.u = select(a.u, b.u, c);
+    return w;
 }
 
 // the warm segments of a muscle before its first evaluation: afl, fpe, tfl at 1, fv (damped, rigid)
@@ -457,12 +518,12 @@ fn millard_warm_start(cv: MillardCurves) -> array<MillardWarm, 6> {
     );
 }
 
-// the warm segments the evaluations of this invocation hand on (issue 26), set at its first
-// evaluation. only starting points (any start gives the same values), so a caller that changes
-// the parameters within an invocation needs no reset. the curves and the geometry are rebuilt
-// at each evaluation here (cheap next to the solves, and llvmpipe keeps them in registers,
-// where held copies across the time loop would spill)
-var<private> mil_built: bool = false;
+// the warm segments the evaluations of this invocation hand on (issue 26), set by model_reset
+// before each step's outputs (a first-evaluation test inside the evaluation would run its six locations
+// at every evaluation on llvmpipe, which runs an untaken branch masked). only starting points (any
+// start gives the same values), so a caller that changes the parameters within an invocation
+// needs no reset. the curves and the geometry are rebuilt at each evaluation (loop-invariant, the
+// compiler hoists them; held copies across the time loop measured slower)
 var<private> mil_warm: array<MillardWarm, 6>;
 
 // everything one evaluation of the muscle produces (normalised forces)
@@ -477,16 +538,18 @@ struct MillardEval {
     d_dot: f32,
 }
 
-// the muscle at mt length len, rate len_dot, activation state a, stretch state d, its curves, geometry
-// and warm segments those built for p (held while p is)
+// the muscle at mt length len, rate len_dot, activation state a, stretch state d: its curves,
+// geometry and warm segments built for p, then millard_eval_warm
 fn millard_eval(p: Params, len: f32, len_dot: f32, a: f32, d: f32) -> MillardEval {
     let cv = millard_curves(p);
     let geo = millard_geometry(p);
-    if (!mil_built) {
-        mil_warm = millard_warm_start(cv);
-        mil_built = true;
-    }
+    mil_warm = millard_warm_start(cv);
     return millard_eval_warm(p, cv, geo, len, len_dot, a, d);
+}
+
+// millard_eval from the warm segments the invocation holds (model_reset, then each evaluation)
+fn mil_eval_held(p: Params, len: f32, len_dot: f32, a: f32, d: f32) -> MillardEval {
+    return millard_eval_warm(p, millard_curves(p), millard_geometry(p), len, len_dot, a, d);
 }
 
 // millard_eval with the curves cv and geometry geo built, from the warm segments mil_warm (updated)
@@ -521,24 +584,26 @@ fn millard_eval_warm(p: Params, cv: MillardCurves, geo: MillardGeometry, len: f3
     let fpe = wp.val.x;
     let fse = wt.val.x;
     let v_scale = p.v_max * p.l_opt;
-    // fiber velocity: kinematic (rigid), closed form (undamped) or damped equilibrium
+    // fiber velocity: kinematic (rigid), closed form (undamped) or damped equilibrium. the rigid and
+    // the undamped lanes share one curve evaluation (f_v at the kinematic velocity, or the inverse
+    // curve at the force balance's f_v): on llvmpipe every branch runs, masked, on every lane
     var v_norm: f32;
     var fv: f32;
-    if (rigid) {
-        v_norm = select(cos_a * len_dot / v_scale, 0.0, at_min);
-        let wr = millard_warm_eval(cv.fv, mil_warm[4], v_norm, false, at_min);
-        mil_warm[4] = wr.w;
-        fv = select(wr.val.x, 1.0, at_min);
-    } else if (damped) {
+    if (damped && !rigid) {
         let wd = millard_warm_damped(ac, fal, fpe, fse, beta, cos_a, cv, mil_warm[3], false);
         mil_warm[3] = wd.w;
         v_norm = wd.val.x;
         fv = wd.val.y;
     } else {
-        fv = (fse / cos_d - fpe) / max(ac * fal, 1.0e-30);
-        let wi = millard_warm_eval(cv.fvi, mil_warm[5], fv, true, false);
-        mil_warm[5] = wi.w;
-        v_norm = wi.val.x;
+        let v_rigid = select(cos_a * len_dot / v_scale, 0.0, at_min);
+        let fv_classic = (fse / cos_d - fpe) / max(ac * fal, 1.0e-30);
+        let k = mil_select_curve(cv.fvi, cv.fv, rigid);
+        let ws = mil_select_warm(mil_warm[5], mil_warm[4], rigid);
+        let wr = millard_warm_eval(k, ws, select(fv_classic, v_rigid, rigid), !rigid, rigid && at_min);
+        mil_warm[4] = mil_select_warm(mil_warm[4], wr.w, rigid);
+        mil_warm[5] = mil_select_warm(mil_warm[5], wr.w, !rigid);
+        v_norm = select(wr.val.x, v_rigid, rigid);
+        fv = select(fv_classic, select(wr.val.x, 1.0, at_min), rigid);
     }
     // fiber on its lower bound and shortening: clamped (isfiberstateclamped)
     let clamped = (l_m <= geo.l_min && v_norm <= 0.0) || l_m < geo.l_min;
@@ -591,6 +656,13 @@ fn millard_equilibrium(p: Params, len: f32, ac: f32) -> f32 {
     return 0.5 * (lo + hi);
 }
 
+// the warm segments of p's curves, set anew by the driver before every step's outputs (so that a
+// run's values do not depend on where its time segments, the dispatches, begin: each step's warm
+// starts come from its own outputs' evaluation)
+fn model_reset(p: Params) {
+    mil_warm = millard_warm_start(millard_curves(p));
+}
+
 fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {
     let rigid = p.rigid_tendon >= 0.5;
     if (has_given) {
@@ -609,13 +681,13 @@ fn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4
 fn model_deriv(p: Params, inp: Inputs, x: vec4<f32>) -> vec4<f32> {
     let u = clamp(inp.drive, 0.0, 1.0);
     let a_dot = millard_activation_rate(u, x.x, p.a_min, p.tau_act, p.tau_deact);
-    let ev = millard_eval(p, inp.length, inp.velocity, x.x, x.y);
+    let ev = mil_eval_held(p, inp.length, inp.velocity, x.x, x.y);
     return vec4<f32>(a_dot, ev.d_dot, 0.0, 0.0);
 }
 
 fn model_outputs(p: Params, inp: Inputs, x: vec4<f32>) -> Outputs {
     let ac = clamp(x.x, p.a_min, 1.0);
-    let ev = millard_eval(p, inp.length, inp.velocity, x.x, x.y);
+    let ev = mil_eval_held(p, inp.length, inp.velocity, x.x, x.y);
     // forces in newtons
     let force = p.f_max * ev.f_t;
     var o: Outputs;

@@ -216,7 +216,32 @@ pub fn module_source(model: ModelId) -> String {
             return src;
         }
     }
+    // a developer's hook: the model's part read from a file (shader work
+    // without a rebuild; `docs/architecture.md`)
+    if let Ok(path) = std::env::var(WGSL_OVERRIDE_ENV) {
+        if let Ok(text) = std::fs::read_to_string(&path) {
+            return module_source_with(model, &text);
+        }
+    }
     module_source_with(model, model.info().shader)
+}
+
+/// `HILLBATCH_WGSL_MODEL_FILE=path`: the model's hand-written part of the
+/// module read from `path` at run time (for work on a shader without a
+/// rebuild; every model a run compiles takes it, so run one model).
+pub const WGSL_OVERRIDE_ENV: &str = "HILLBATCH_WGSL_MODEL_FILE";
+
+/// `HILLBATCH_WGSL_DIR=dir`: the shared parts `integrate.wgsl` and
+/// `driver.wgsl` read from `dir` where it holds them (a developer's hook,
+/// as [`WGSL_OVERRIDE_ENV`]).
+pub const WGSL_DIR_ENV: &str = "HILLBATCH_WGSL_DIR";
+
+// a shared part of the module: compiled in, or read from `HILLBATCH_WGSL_DIR`
+fn shared_part(file: &str, built_in: &str) -> String {
+    std::env::var(WGSL_DIR_ENV)
+        .ok()
+        .and_then(|dir| std::fs::read_to_string(std::path::Path::new(&dir).join(file)).ok())
+        .unwrap_or_else(|| built_in.to_string())
 }
 
 /// The complete WGSL module of `model` with the part [`crate::trace`]
@@ -235,15 +260,26 @@ pub fn module_source_with(model: ModelId, model_wgsl: &str) -> String {
     } else {
         "fn model_clamped(p: Params, inp: Inputs, x: vec4<f32>) -> bool {\n    return false;\n}\n"
     };
+    // a model that holds no scratch across its evaluations (millard2012
+    // holds its warm segments; the driver resets them before every step's
+    // outputs)
+    let reset_default = if model_wgsl.contains("fn model_reset(") {
+        ""
+    } else {
+        "fn model_reset(p: Params) {\n}\n"
+    };
+    let integrate = shared_part("integrate.wgsl", INTEGRATE_WGSL);
+    let driver = shared_part("driver.wgsl", DRIVER_WGSL);
     [
         prelude(model).as_str(),
         declarations(DRIVER_BINDINGS).as_str(),
         TYPES_WGSL,
         PATHS_WGSL,
-        INTEGRATE_WGSL,
+        integrate.as_str(),
         model_wgsl,
         clamped_default,
-        DRIVER_WGSL,
+        reset_default,
+        driver.as_str(),
     ]
     .join("\n")
 }

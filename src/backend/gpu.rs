@@ -358,8 +358,9 @@ pub fn steps_per_segment(plan: &Plan) -> u32 {
 /// loop budget alone; a small one forces segment boundaries, as tests do).
 /// State, compensation and accumulators carry from one segment to the next
 /// as f32 bits, so a smaller limit changes no result, bit for bit
-/// (millard2012's warm Newton starts restart with each dispatch, but its
-/// budget already gives it one step per dispatch).
+/// (millard2012's warm Newton starts, which no segment carries, are set
+/// anew before every step's outputs, `model_reset`, so they do not depend
+/// on where a segment begins either).
 pub fn segment_steps(plan: &Plan, limit: u32) -> u32 {
     steps_per_segment(plan).min(limit.max(1))
 }

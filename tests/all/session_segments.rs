@@ -209,9 +209,10 @@ fn gpu_sessions_of_2000_steps_every_model() {
 /// bits of everything the time loop reads (state, compensation,
 /// accumulators, status; the clock is the step index), and each step runs
 /// the same code of the same pipeline on the same words. millard2012's
-/// loop budget already gives it one step per dispatch (its warm Newton
-/// starts, `mil_warm`, restart with each), so its forced segments are its
-/// default ones.
+/// loop budget gives it 2 steps per dispatch, so its segments of 1 differ
+/// from its default ones: its warm Newton starts (`mil_warm`), which no
+/// segment carries, are set anew before every step's outputs
+/// (`model_reset`), so they do not depend on where a segment begins.
 #[test]
 fn gpu_forced_tiny_segments_change_nothing() {
     with_gpu(|_| {
@@ -222,7 +223,7 @@ fn gpu_forced_tiny_segments_change_nothing() {
             let c = fl_candidates(model, b);
             let y = fl_target(model, &pr);
             if model == ModelId::Millard2012 {
-                assert_eq!(per, 1, "{model}: steps per dispatch");
+                assert_eq!(per, 2, "{model}: steps per dispatch");
             } else {
                 assert_eq!(per, steps, "{model}: the 60 steps fit one dispatch");
             }

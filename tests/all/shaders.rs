@@ -140,7 +140,8 @@ fn wgsl_twins_mirror_rust_functions() {
     }
     // every model file provides the four entry points the driver calls, and
     // optionally `model_clamped` (Model::clamped; module_source adds a
-    // `false` one where it is absent); degroote2016 has one
+    // `false` one where it is absent); degroote2016 has one. Likewise
+    // `model_reset`
     for m in ModelId::ALL {
         let mut w = fn_names(m.info().shader, "model_");
         let clamped = w.remove("model_clamped");
@@ -148,6 +149,15 @@ fn wgsl_twins_mirror_rust_functions() {
             clamped,
             m == ModelId::DeGroote2016,
             "{m}: model_clamped present: {clamped}"
+        );
+        // optionally `model_reset` (the scratch a model holds across its
+        // evaluations, set anew before every step's outputs; module_source
+        // adds an empty one where it is absent); millard2012 has one
+        let reset = w.remove("model_reset");
+        assert_eq!(
+            reset,
+            m == ModelId::Millard2012,
+            "{m}: model_reset present: {reset}"
         );
         let want: BTreeSet<String> = [
             "model_init",
