@@ -38,9 +38,11 @@
 //!   is the same: the CPU backends take one lane vector of muscles through
 //!   all its steps), so a population whose muscles all have different
 //!   curves is as fast as one that shares them; the GPU rebuilds them at
-//!   each evaluation (llvmpipe keeps them in registers, held copies across
-//!   the time loop spill) and holds only the warm segments, as private
-//!   variables of the invocation;
+//!   each evaluation (the compiler hoists them out of the time loop; held
+//!   copies measured slower) and holds only the warm segments, as private
+//!   variables of the invocation that the driver sets anew before every
+//!   step's outputs (`model_reset`: the values do not depend on where the
+//!   GPU's time segments begin);
 //! - each curve keeps the segment (its corner's control points) and the
 //!   Bézier parameter `u` of its last evaluation ([`MillardWarm`]): a new
 //!   abscissa in the same segment takes Newton steps from that `u`
@@ -54,6 +56,10 @@
 //!   CPU, its invocation on the GPU), which locates the segment anew. The
 //!   values are the slow path's to its convergence (both solve the same
 //!   equations; the warm ones to a step of [`WARM_TOL_F64`] in f64).
+//!   llvmpipe runs an untaken branch masked on every lane and leaves a loop
+//!   once all its lanes have, so the WGSL twin's slow paths leave their
+//!   loops at a fixed point (the values of this file's fixed counts) and
+//!   locate a segment by selects (docs/models/millard2012.md).
 //!
 //! Mode-dependent curve changes, as `extendFinalizeFromProperties` makes them:
 //! - elastic tendon without damping (the "classic" model, `fiber_damping` <
