@@ -32,7 +32,8 @@ fn degroote_fv(v_norm: f32) -> f32 {
 // slope of the force-velocity curve (positive)
 fn degroote_fv_slope(v_norm: f32) -> f32 {
     let t = DG_D2 * v_norm + DG_D3;
-    return (DG_D1 * DG_D2) / sqrt(t * t + 1.0);
+    // d1 d2 as the rust twin rounds it (the f64 product, once)
+    return DG_D1D2 / sqrt(t * t + 1.0);
 }
 
 // inverse force-velocity

@@ -218,8 +218,14 @@ pub fn module_source(model: ModelId) -> String {
     }
     // a developer's hook: the model's part read from a file (shader work
     // without a rebuild; `docs/architecture.md`)
-    if let Ok(path) = std::env::var(WGSL_OVERRIDE_ENV) {
-        if let Ok(text) = std::fs::read_to_string(&path) {
+    if let Ok(v) = std::env::var(WGSL_OVERRIDE_ENV) {
+        // `model=path` for one model, a bare path for every model
+        let path = match v.split_once('=') {
+            Some((id, path)) if id == model.id() => Some(path),
+            Some(_) => None,
+            None => Some(v.as_str()),
+        };
+        if let Some(text) = path.and_then(|p| std::fs::read_to_string(p).ok()) {
             return module_source_with(model, &text);
         }
     }
@@ -228,7 +234,8 @@ pub fn module_source(model: ModelId) -> String {
 
 /// `HILLBATCH_WGSL_MODEL_FILE=path`: the model's hand-written part of the
 /// module read from `path` at run time (for work on a shader without a
-/// rebuild; every model a run compiles takes it, so run one model).
+/// rebuild): `MODEL=path` (`degroote2016=/tmp/d.wgsl`) for that model
+/// only, a bare path for every model a process compiles.
 pub const WGSL_OVERRIDE_ENV: &str = "HILLBATCH_WGSL_MODEL_FILE";
 
 /// `HILLBATCH_WGSL_DIR=dir`: the shared parts `integrate.wgsl` and

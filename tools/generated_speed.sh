@@ -4,12 +4,12 @@
 # mujoco, W-lifemod-pid for lifemod-pid), N = 1e5, on the gpu backend,
 # the two shader sources alternated REPS times. Prints one line per run and
 # the median muscle-steps/s of each.
-#   tools/generated_speed.sh [path/to/hillbatch] [steps] [reps]
+#   [MODELS="m1 m2"] tools/generated_speed.sh [path/to/hillbatch] [steps] [reps]
 set -euo pipefail
 B=${1:-target/release/hillbatch}
 STEPS=${2:-1000}
 REPS=${3:-3}
-MODELS="martins1998 linear-hill mujoco lifemod-simple lifemod-hill thelen2003 haeufle2014 lifemod-pid"
+MODELS=${MODELS:-"martins1998 degroote2016 linear-hill mujoco lifemod-simple lifemod-hill thelen2003 haeufle2014 lifemod-pid"}
 printf '%-16s %-12s %s\n' model shader "muscle-steps/s (runs) -> median"
 for m in $MODELS; do
   hw=(); gen=()

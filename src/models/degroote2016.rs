@@ -239,21 +239,20 @@ pub fn degroote_fiber_velocity<T: Real>(y: T, afl: T, beta: T) -> T {
     let damped = beta.cmp_gt(T::zero());
     if damped.any() {
         // damped: bracketed newton on g(v) = a f_l f_v(v) + beta v - y
-        let mut w = v;
-        let mut lo = -vm;
-        let mut hi = vm;
-        for _ in 0..NEWTON_ITERS {
+        // (a loop of NEWTON_ITERS steps, one WGSL loop when traced)
+        let [mut w, _, _] = T::repeat(NEWTON_ITERS, [v, -vm, vm], |[w, lo, hi]| {
             let g = afl * degroote_fv(w) + beta * w - y;
             let dg = afl * degroote_fv_slope(w) + beta;
-            lo = T::select(lo, w, g.cmp_lt(T::zero()));
-            hi = T::select(hi, w, g.cmp_gt(T::zero()));
+            let lo = T::select(lo, w, g.cmp_lt(T::zero()));
+            let hi = T::select(hi, w, g.cmp_gt(T::zero()));
             let step = w - g / dg.max(T::c(ACTIVE_EPS));
-            w = T::select(
+            let w = T::select(
                 T::c(0.5) * (lo + hi),
                 step,
                 step.cmp_ge(lo) & step.cmp_le(hi),
             );
-        }
+            [w, lo, hi]
+        });
         // root outside [-1, 1]: the bound
         let g_lo = afl * fv_lo - beta * vm - y;
         let g_hi = afl * fv_hi + beta * vm - y;
@@ -464,15 +463,15 @@ impl Model for DeGroote2016 {
         // steady activation for the excitation at t = 0
         let a = inp.drive.clampr(q.a_min, one);
         // equilibrium f_t = fiber force along the tendon, tendon rate zero: bisection on [0, 5]
-        let mut lo = T::c(FT_MIN);
-        let mut hi = T::c(FT_MAX);
-        for _ in 0..INIT_ITERS {
+        let [lo, hi] = T::repeat(INIT_ITERS, [T::c(FT_MIN), T::c(FT_MAX)], |[lo, hi]| {
             let mid = T::c(0.5) * (lo + hi);
             let ev = degroote_eval(p, inp.length, inp.velocity, a, mid, true);
             let r = mid - (ev.f_act + ev.f_pas) * ev.cos_a;
-            lo = T::select(lo, mid, r.cmp_le(zero));
-            hi = T::select(hi, mid, r.cmp_gt(zero));
-        }
+            [
+                T::select(lo, mid, r.cmp_le(zero)),
+                T::select(hi, mid, r.cmp_gt(zero)),
+            ]
+        });
         padded([a, unless_rigid(q.rigid_tendon, T::c(0.5) * (lo + hi))])
     }
     #[inline(always)]

@@ -29,8 +29,9 @@ use std::fmt::Write as _;
 /// The models whose WGSL the tracer generates: those written without
 /// lane-by-lane lookups, load curves or raw Rust loops (see
 /// `docs/design.md`, "Generated WGSL: the tracer").
-pub const GENERATED: [ModelId; 8] = [
+pub const GENERATED: [ModelId; 9] = [
     ModelId::Martins1998,
+    ModelId::DeGroote2016,
     ModelId::LinearHill,
     ModelId::Mujoco,
     ModelId::LifemodSimple,
@@ -192,6 +193,7 @@ pub fn generated_wgsl(model: ModelId) -> Option<String> {
     Some(match model {
         ModelId::Martins1998 => model_wgsl::<martins1998::Martins1998>(),
         ModelId::LinearHill => model_wgsl::<linear_hill::LinearHill>(),
+        ModelId::DeGroote2016 => model_wgsl::<degroote2016::DeGroote2016>(),
         ModelId::Mujoco => model_wgsl::<mujoco::Mujoco>(),
         ModelId::LifemodSimple => model_wgsl::<lifemod_simple::LifemodSimple>(),
         ModelId::LifemodHill => model_wgsl::<lifemod_hill::LifemodHill>(),

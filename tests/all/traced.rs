@@ -334,6 +334,7 @@ fn init_f64(m: ModelId, p: &[f64], len: f64) -> [f64; 4] {
     };
     match m {
         ModelId::Thelen2003 => thelen2003::Thelen2003::init(p, &cv, &inp, None),
+        ModelId::DeGroote2016 => degroote2016::DeGroote2016::init(p, &cv, &inp, None),
         ModelId::Haeufle2014 => haeufle2014::Haeufle2014::init(p, &cv, &inp, None),
         // the integral starts at 0: a spread around a small one
         ModelId::LifemodPid => [1e-3, 0.0, 0.0, 0.0],
