@@ -1005,50 +1005,32 @@ pub fn run_fixed<T: Real>(pop: &ChainPopulation, proto: &ChainProtocol) -> Resul
     )
 }
 
-/// Which backend a chain runs on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ChainBackend {
-    /// Adaptive f64 reference.
-    CpuF64,
-    /// Fixed-step f32 on the CPU.
-    CpuF32,
-    /// Fixed-step f32 on the GPU.
-    Gpu,
-}
-
-impl ChainBackend {
-    /// The chain backend of a resolved [`crate::BackendKind`] (`Auto` counts as `Gpu`).
-    pub fn of(kind: crate::BackendKind) -> Self {
-        match kind {
-            crate::BackendKind::CpuF64 => ChainBackend::CpuF64,
-            crate::BackendKind::CpuF32 => ChainBackend::CpuF32,
-            crate::BackendKind::Gpu | crate::BackendKind::Auto => ChainBackend::Gpu,
-        }
-    }
-    /// Name of the path (`cpu-f64`, `cpu-f32`, `gpu`) and its integrator.
-    pub fn describe(self) -> &'static str {
-        match self {
-            ChainBackend::CpuF64 => "cpu-f64 (adaptive ROS2 reference)",
-            ChainBackend::CpuF32 => "cpu-f32 (fixed-step ROS2)",
-            ChainBackend::Gpu => "gpu (fixed-step ROS2)",
-        }
+/// The chain's path on a backend (a chain runs on the muscles' one backend
+/// choice, [`crate::BackendKind`]; `Auto`, which [`crate::backend::open`]
+/// resolves before a run, takes the GPU path): its name and integrator.
+pub fn describe(b: crate::BackendKind) -> &'static str {
+    match b {
+        crate::BackendKind::CpuF64 => "cpu-f64 (adaptive ROS2 reference)",
+        crate::BackendKind::CpuF32 => "cpu-f32 (fixed-step ROS2)",
+        crate::BackendKind::Gpu | crate::BackendKind::Auto => "gpu (fixed-step ROS2)",
     }
 }
 
 /// Runs on a backend with an open GPU context (`gpu`, needed for
-/// [`ChainBackend::Gpu`]): the command's one context, from
-/// [`crate::backend::open`].
+/// [`crate::BackendKind::Gpu`], which `Auto` means here): the command's one
+/// context, from [`crate::backend::open`].
 pub fn run_on(
     pop: &ChainPopulation,
     proto: &ChainProtocol,
-    b: ChainBackend,
+    b: crate::BackendKind,
     gpu: Option<&crate::backend::gpu::GpuContext>,
 ) -> Result<ChainResults> {
+    use crate::BackendKind::*;
     match (b, gpu) {
-        (ChainBackend::CpuF64, _) => run_reference(pop, proto),
-        (ChainBackend::CpuF32, _) => run_fixed::<f32>(pop, proto),
-        (ChainBackend::Gpu, Some(ctx)) => gpu::run_gpu(ctx, pop, proto),
-        (ChainBackend::Gpu, None) => Err(Error::NoAdapter(
+        (CpuF64, _) => run_reference(pop, proto),
+        (CpuF32, _) => run_fixed::<f32>(pop, proto),
+        (Gpu | Auto, Some(ctx)) => gpu::run_gpu(ctx, pop, proto),
+        (Gpu | Auto, None) => Err(Error::NoAdapter(
             "the chain's gpu path needs an open GPU context".into(),
         )),
     }
@@ -1060,15 +1042,21 @@ pub fn run_opened(
     proto: &ChainProtocol,
     o: &crate::backend::Opened,
 ) -> Result<ChainResults> {
-    run_on(pop, proto, ChainBackend::of(o.kind), o.gpu.as_deref())
+    run_on(pop, proto, o.kind, o.gpu.as_deref())
 }
 
-/// Runs on a backend (`Gpu` opens its own context; [`run_on`] shares one).
-pub fn run(pop: &ChainPopulation, proto: &ChainProtocol, b: ChainBackend) -> Result<ChainResults> {
+/// Runs on a backend (`Gpu` and `Auto` open their own context; [`run_on`]
+/// shares one).
+pub fn run(
+    pop: &ChainPopulation,
+    proto: &ChainProtocol,
+    b: crate::BackendKind,
+) -> Result<ChainResults> {
+    use crate::BackendKind::*;
     match b {
-        ChainBackend::CpuF64 => run_reference(pop, proto),
-        ChainBackend::CpuF32 => run_fixed::<f32>(pop, proto),
-        ChainBackend::Gpu => {
+        CpuF64 => run_reference(pop, proto),
+        CpuF32 => run_fixed::<f32>(pop, proto),
+        Gpu | Auto => {
             let ctx = crate::backend::gpu::GpuContext::new()?;
             gpu::run_gpu(&ctx, pop, proto)
         }

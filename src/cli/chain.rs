@@ -4,15 +4,16 @@
 use super::BackendArg;
 use anyhow::{Context, Result};
 use hillbatch::backend::Opened;
-use hillbatch::chain::{self, spec::ChainSpec, ChainBackend, ChainResults};
+use hillbatch::chain::{self, spec::ChainSpec, ChainResults};
+use hillbatch::BackendKind;
 use std::path::Path;
 
 /// Opens the command's backend for a chain run (one GPU context at most):
 /// the chain path, what was opened, and why (for the terminal).
-pub fn open(b: BackendArg) -> Result<(ChainBackend, Opened, String)> {
+pub fn open(b: BackendArg) -> Result<(BackendKind, Opened, String)> {
     let o = hillbatch::backend::open(b.into())?;
-    let cb = ChainBackend::of(o.kind);
-    let why = format!("{} ({})", cb.describe(), o.why);
+    let cb = o.kind;
+    let why = format!("{} ({})", chain::describe(cb), o.why);
     Ok((cb, o, why))
 }
 

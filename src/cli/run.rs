@@ -36,8 +36,12 @@ pub fn main(a: Args) -> Result<()> {
     let opened = hillbatch::backend::open(a.backend.into())?;
     let res = match &spec {
         AnySpec::Chain(s) => {
-            let cb = hillbatch::chain::ChainBackend::of(opened.kind);
-            eprintln!("backend: {} ({})", cb.describe(), opened.why);
+            let cb = opened.kind;
+            eprintln!(
+                "backend: {} ({})",
+                hillbatch::chain::describe(cb),
+                opened.why
+            );
             hillbatch::chain::run_opened(&s.population, &s.protocol, &opened)
                 .with_context(|| format!("running {}", a.spec.display()))?
         }

@@ -1343,7 +1343,7 @@ fn run_chain_block(
     cols: &[Vec<f64>],
     m: usize,
 ) -> Result<Block> {
-    use crate::chain::ChainBackend;
+    use crate::BackendKind;
     let (pop, at) = study.chain_chunk(cols, m)?;
     // families were expanded when the study was read
     let names = proto.channels.clone();
@@ -1357,8 +1357,8 @@ fn run_chain_block(
         let r = match engine {
             Engine::Host(b) => {
                 let cb = match b.name() {
-                    "cpu-f64" => ChainBackend::CpuF64,
-                    "cpu-f32" => ChainBackend::CpuF32,
+                    "cpu-f64" => BackendKind::CpuF64,
+                    "cpu-f32" => BackendKind::CpuF32,
                     other => {
                         return Err(Error::setting(
                             "backend",
@@ -1373,7 +1373,7 @@ fn run_chain_block(
             }
             Engine::Gpu(g) => {
                 let ctx = g.backend_mut().context().clone();
-                crate::chain::run_on(&pop, proto, ChainBackend::Gpu, Some(&ctx))?
+                crate::chain::run_on(&pop, proto, BackendKind::Gpu, Some(&ctx))?
             }
         };
         let n = r.n;

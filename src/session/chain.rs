@@ -11,9 +11,10 @@
 
 use super::objective::Resolved;
 use crate::backend::gpu::GpuContext;
-use crate::chain::{self, ChainBackend, ChainPopulation, ChainProtocol, N_PARAMS};
+use crate::chain::{self, ChainPopulation, ChainProtocol, N_PARAMS};
 use crate::error::{Error, Result};
 use crate::results::Status;
+use crate::BackendKind;
 use std::sync::Arc;
 
 /// The recorded channel the objective reads.
@@ -21,20 +22,20 @@ pub(super) const FORCE_CHANNEL: &str = "f_fixed";
 
 /// A chain session's engine: where it runs and the protocol it records.
 pub(super) struct ChainEngine {
-    pub(super) on: ChainBackend,
+    pub(super) on: BackendKind,
     gpu: Option<Arc<GpuContext>>,
     proto: ChainProtocol,
 }
 
 impl ChainEngine {
-    /// The engine on `on` (`gpu` needed for [`ChainBackend::Gpu`]); the
+    /// The engine on `on` (`gpu` needed for [`BackendKind::Gpu`]); the
     /// protocol's records are replaced by `f_fixed` at every output step.
     pub(super) fn new(
-        on: ChainBackend,
+        on: BackendKind,
         gpu: Option<Arc<GpuContext>>,
         proto: &ChainProtocol,
     ) -> Result<Self> {
-        if on == ChainBackend::Gpu && gpu.is_none() {
+        if matches!(on, BackendKind::Gpu | BackendKind::Auto) && gpu.is_none() {
             return Err(Error::NoAdapter(
                 "the chain session's gpu engine needs an open GPU context".into(),
             ));

@@ -44,7 +44,7 @@ pub use objective::{Objective, SummaryKind};
 
 use crate::backend::gpu::GpuContext;
 use crate::backend::BackendKind;
-use crate::chain::{ChainBackend, ChainProtocol};
+use crate::chain::ChainProtocol;
 use crate::error::{Error, Result};
 use crate::model::ModelId;
 use crate::population::Population;
@@ -187,9 +187,9 @@ impl SessionBuilder {
                 }
                 crate::chain::check_row(&base).map_err(|(f, r)| Error::field(0, f, r))?;
                 let (on, ctx) = match want {
-                    Want::CpuF64 => (ChainBackend::CpuF64, None),
-                    Want::CpuF32 => (ChainBackend::CpuF32, None),
-                    Want::Gpu(ctx) => (ChainBackend::Gpu, Some(ctx)),
+                    Want::CpuF64 => (BackendKind::CpuF64, None),
+                    Want::CpuF32 => (BackendKind::CpuF32, None),
+                    Want::Gpu(ctx) => (BackendKind::Gpu, Some(ctx)),
                 };
                 let eng = chain::ChainEngine::new(on, ctx, &protocol)?;
                 let (n_samples, dt) = (eng.protocol().n_records(), eng.protocol().dt);
@@ -356,9 +356,9 @@ impl Session {
                 MuscleOn::Gpu(_) => "gpu",
             },
             Engine::Chain(c) => match c.on {
-                ChainBackend::CpuF64 => "cpu-f64",
-                ChainBackend::CpuF32 => "cpu-f32",
-                ChainBackend::Gpu => "gpu",
+                BackendKind::CpuF64 => "cpu-f64",
+                BackendKind::CpuF32 => "cpu-f32",
+                BackendKind::Gpu | BackendKind::Auto => "gpu",
             },
         }
     }

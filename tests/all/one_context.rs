@@ -3,7 +3,7 @@
 //! chain through the shared frame (Monte Carlo, plot, the single loader).
 
 use hillbatch::backend::cpu::CpuBackend;
-use hillbatch::chain::{self, ChainBackend};
+use hillbatch::chain;
 use hillbatch::montecarlo::{self, Engine, Nominal, RunOptions, Study};
 use hillbatch::Status;
 use std::path::PathBuf;
@@ -176,7 +176,7 @@ fn chain_study_matches_direct_runs() {
     );
     assert_eq!(acc.n_invalid, invalid as u64);
     let pop = chain::ChainPopulation::from_rows(ok_rows);
-    let r = chain::run_on(&pop, protocol, ChainBackend::CpuF64, None).unwrap();
+    let r = chain::run_on(&pop, protocol, hillbatch::BackendKind::CpuF64, None).unwrap();
     assert!(r.status.iter().all(|s| *s == Status::Ok));
     assert_eq!(acc.n_ok, r.n as u64);
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
