@@ -160,7 +160,7 @@ pub fn degroote_fv<T: Real>(v_norm: T) -> T {
 #[inline(always)]
 pub fn degroote_fv_slope<T: Real>(v_norm: T) -> T {
     let t = T::c(D2) * v_norm + T::c(D3);
-    T::c(D1 * D2) / (t * t + T::one()).sqrt()
+    T::c(D1D2) / (t * t + T::one()).sqrt()
 }
 
 /// Inverse force-velocity `ṽ = (sinh((f_V − d4)/d1) − d3)/d2`
@@ -299,6 +299,8 @@ pub fn degroote_damping<T: Real>(
     cos_a: T,
 ) -> T {
     let d_min = ft_slope * v_scale * T::c(TAU_RELAX_MIN) / (l_slack * cos_a * cos_a);
+    // (the WGSL reads this as DG_FV_SLOPE0, the same f64 expression: not a
+    // Rust const, f64::sqrt is not const)
     let slope0 = T::c(D1 * D2 / (1.0 + D3 * D3).sqrt());
     beta.max(d_min - afl * slope0)
 }
