@@ -227,6 +227,19 @@ pub trait Real:
     fn clampr(self, lo: Self, hi: Self) -> Self {
         self.max(lo).min(hi)
     }
+    /// The root `x` of the residual `g` that iterations on the values found
+    /// (an initial equilibrium's bisection), with the derivative of the
+    /// implicit function theorem: `dx = −(∂g/∂p)/(∂g/∂x)` at `x`, so the
+    /// root's tangents do not follow the iterations' comparisons. On numbers
+    /// (f64, f32, the lanes) it is `x` and `g` is not called; the dual
+    /// numbers ([`crate::session::dual::Dual`]) and the tracer's forward
+    /// mode ([`crate::trace::forward`]) compute the tangents. Where
+    /// `∂g/∂x` is 0 or not finite the tangents are 0.
+    #[inline(always)]
+    fn implicit(x: Self, g: impl Fn(Self) -> Self) -> Self {
+        let _ = g;
+        x
+    }
     /// A loop of a fixed count: `body` applied `n` times to the carried
     /// values, starting from `init` (`while mask.any()` loops are this with
     /// a maximum count and the finished lanes frozen by `select`). On

@@ -16,6 +16,15 @@ pub struct Args {
     /// hand-written one, or the generated one under HILLBATCH_WGSL=generated.
     #[arg(long, conflicts_with = "module")]
     active: bool,
+    /// Print the session's gradient functions (forward-mode tangents of the
+    /// same traces), for the parameters `--vary` names (with `--module`: the
+    /// whole gradient module the GPU session compiles).
+    #[arg(long, conflicts_with = "active")]
+    gradient: bool,
+    /// The varied parameters of `--gradient`, comma-separated (default: the
+    /// model's force and length parameters).
+    #[arg(long, requires = "gradient", value_delimiter = ',')]
+    vary: Vec<String>,
 }
 
 /// Runs the subcommand.
@@ -23,6 +32,47 @@ pub fn main(a: Args) -> Result<()> {
     let m: ModelId = a.model.parse()?;
     if a.active {
         out!("{}", hillbatch::shader::module_source(m));
+        return Ok(());
+    }
+    if a.gradient {
+        let info = m.info();
+        let names: Vec<String> = if a.vary.is_empty() {
+            vec![info.force_param.to_string(), info.length_param.to_string()]
+        } else {
+            a.vary.clone()
+        };
+        let mut vary = vec![];
+        for n in &names {
+            let Some(k) = info.param_index(n) else {
+                let all: Vec<&str> = info.params.iter().map(|p| p.name).collect();
+                bail!(
+                    "--vary: `{m}` has no parameter `{n}` (it has: {})",
+                    all.join(", ")
+                );
+            };
+            vary.push(k);
+        }
+        if vary.len() > hillbatch::session::GPU_MAX_GRAD {
+            bail!(
+                "--vary: {} parameters; the GPU carries at most {}",
+                vary.len(),
+                hillbatch::session::GPU_MAX_GRAD
+            );
+        }
+        let text = if a.module {
+            hillbatch::session::grad_source(m, &vary)
+        } else {
+            hillbatch::trace::gradient::gradient_wgsl(m, &vary)
+        };
+        let Some(text) = text else {
+            let ids: Vec<&str> = hillbatch::trace::GENERATED.iter().map(|g| g.id()).collect();
+            bail!(
+                "model `{m}` is not generated from its Rust yet, so it has no GPU gradient \
+                 (cpu-f64 sessions have gradients for every model); generated: {}",
+                ids.join(", ")
+            );
+        };
+        out!("{text}");
         return Ok(());
     }
     let text = if a.module {

@@ -465,16 +465,21 @@ impl Model for DeGroote2016 {
         // steady activation for the excitation at t = 0
         let a = inp.drive.clampr(q.a_min, one);
         // equilibrium f_t = fiber force along the tendon, tendon rate zero: bisection on [0, 5]
+        let residual = |ft: T| {
+            let ev = degroote_eval(p, inp.length, inp.velocity, a, ft, true);
+            ft - (ev.f_act + ev.f_pas) * ev.cos_a
+        };
         let [lo, hi] = T::repeat(INIT_ITERS, [T::c(FT_MIN), T::c(FT_MAX)], |[lo, hi]| {
             let mid = T::c(0.5) * (lo + hi);
-            let ev = degroote_eval(p, inp.length, inp.velocity, a, mid, true);
-            let r = mid - (ev.f_act + ev.f_pas) * ev.cos_a;
+            let r = residual(mid);
             [
                 T::select(lo, mid, r.cmp_le(zero)),
                 T::select(hi, mid, r.cmp_gt(zero)),
             ]
         });
-        padded([a, unless_rigid(q.rigid_tendon, T::c(0.5) * (lo + hi))])
+        // its tangents by the implicit function theorem on the residual
+        let ft = T::implicit(T::c(0.5) * (lo + hi), residual);
+        padded([a, unless_rigid(q.rigid_tendon, ft)])
     }
     #[inline(always)]
     fn eval<'a, T: Real>(at: At<'a, T>) -> DeGrooteStage<T> {

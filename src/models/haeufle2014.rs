@@ -420,9 +420,10 @@ impl Model for Haeufle2014 {
         let gamma = inp.drive.clampr(zero, T::one());
         // static equilibrium by bisection on [0, L - l_see0]
         let hi = (inp.length - l_see0).max(zero);
-        let l_ce = bisect(zero, hi, INIT_ITERS, |mid| {
-            !haeufle_static_residual(p, mid, gamma, inp.length).cmp_gt(zero)
-        });
+        let residual = |l: T| haeufle_static_residual(p, l, gamma, inp.length);
+        let l_ce = bisect(zero, hi, INIT_ITERS, |mid| !residual(mid).cmp_gt(zero));
+        // its tangents by the implicit function theorem on the residual
+        let l_ce = T::implicit(l_ce, residual);
         padded([l_ce, gamma])
     }
     #[inline(always)]

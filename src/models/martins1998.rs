@@ -207,9 +207,10 @@ impl Model for Martins1998 {
         // isometric equilibrium f_SE(e) = a f_L(λ_f − e) by bisection on [0, e_hi]
         let lam_f = inp.length / p.l0;
         let hi = (T::one() + T::c(10.0) * a).ln() / T::c(100.0);
-        let e_se = bisect(zero, hi, INIT_ITERS, |mid| {
-            (martins_fse(mid) - a * martins_fl(lam_f - mid)).cmp_gt(zero)
-        });
+        let residual = |e: T| martins_fse(e) - a * martins_fl(lam_f - e);
+        let e_se = bisect(zero, hi, INIT_ITERS, |mid| residual(mid).cmp_gt(zero));
+        // its tangents by the implicit function theorem on the residual
+        let e_se = T::implicit(e_se, residual);
         padded([a, e_se])
     }
     #[inline(always)]

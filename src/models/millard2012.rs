@@ -995,21 +995,25 @@ pub fn millard_equilibrium<T: Real>(p: &[T], len: T, ac: T) -> T {
     let geo = millard_geometry(p);
     let (h, sin_max, l_min, l_pen) = (geo[0], geo[1], geo[3], geo[4]);
     let l_at = (len - q.l_slack).max(T::zero());
+    let residual = |l_m: T| {
+        let pen = millard_pennation(p, l_m, h, sin_max, l_pen);
+        let l_norm = l_m / q.l_opt;
+        let fal = millard_curve_eval(&cv.afl, l_norm, false)[0];
+        let fpe = millard_curve_eval(&cv.fpe, l_norm, false)[0];
+        let lt_norm = (len - l_m * pen[1]) / q.l_slack;
+        let fse = millard_curve_eval(&cv.tfl, lt_norm, false)[0];
+        (ac * fal + fpe) * pen[1] - fse
+    };
     let mut lo = l_min;
     let mut hi = (h * h + l_at * l_at).sqrt().max(l_min);
     for _ in 0..INIT_ITERS {
         let mid = T::c(0.5) * (lo + hi);
-        let pen = millard_pennation(p, mid, h, sin_max, l_pen);
-        let l_norm = mid / q.l_opt;
-        let fal = millard_curve_eval(&cv.afl, l_norm, false)[0];
-        let fpe = millard_curve_eval(&cv.fpe, l_norm, false)[0];
-        let lt_norm = (len - mid * pen[1]) / q.l_slack;
-        let fse = millard_curve_eval(&cv.tfl, lt_norm, false)[0];
-        let r = (ac * fal + fpe) * pen[1] - fse;
+        let r = residual(mid);
         lo = T::select(lo, mid, r.cmp_lt(T::zero()));
         hi = T::select(hi, mid, r.cmp_ge(T::zero()));
     }
-    T::c(0.5) * (lo + hi)
+    // its tangents by the implicit function theorem on the residual
+    T::implicit(T::c(0.5) * (lo + hi), residual)
 }
 
 /// What [`Model::eval`] builds once per muscle (issue 26, lever 1): the

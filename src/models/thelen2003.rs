@@ -383,16 +383,19 @@ impl Model for Thelen2003 {
         let l_min = thelen_min_fiber_length(p.l_opt, h, sin_max);
         let at_min = thelen_min_fiber_along(l_min, h);
         let hi = ((inp.length - p.l_slack) - at_min).max(zero);
-        let d = bisect(zero, hi, INIT_ITERS, |mid| {
+        let residual = |mid: T| {
             let l_at = (inp.length - p.l_slack) - mid;
             let l_m = (h * h + l_at * l_at).sqrt().max(l_min);
             let cos_a = (l_at / l_m).max(cos_min);
             let ft = thelen_ft(mid / p.l_slack, p.e0_t);
             let l_norm = l_m / p.l_opt;
             let fm = a * thelen_fl(l_norm, p.k_active) + thelen_fpe(l_norm, p.e0_m, p.k_passive);
-            // the fiber pulls harder than the tendon: the root is further out
-            !(cos_a * fm - ft).cmp_gt(zero)
-        });
+            cos_a * fm - ft
+        };
+        // the fiber pulls harder than the tendon: the root is further out
+        let d = bisect(zero, hi, INIT_ITERS, |mid| !residual(mid).cmp_gt(zero));
+        // its tangents by the implicit function theorem on the residual
+        let d = T::implicit(d, residual);
         padded([a, d])
     }
     // inlined into the time loop (as every model's but millard2012's: with

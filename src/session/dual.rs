@@ -384,6 +384,33 @@ impl<const N: usize> crate::real::Real for Dual<N> {
     fn c(x: f64) -> Self {
         Self::cst(x)
     }
+    /// The implicit function theorem at the root `x` of `g`: `g` at `x`
+    /// with no tangent on `x` gives `∂g/∂p` (the captured parameters carry
+    /// theirs); `g` with every direction seeded on `x` as well gives
+    /// `∂g/∂p + ∂g/∂x` per direction, and the direction with the smallest
+    /// `|∂g/∂p|` (an unused one: exactly 0) gives `∂g/∂x` with the least
+    /// cancellation. The value is `x`'s.
+    fn implicit(x: Self, g: impl Fn(Self) -> Self) -> Self {
+        if N == 0 {
+            return Self::cst(x.re);
+        }
+        let gp = g(Self::cst(x.re));
+        let gs = g(Dual {
+            re: x.re,
+            eps: [1.0; N],
+        });
+        let q = (0..N)
+            .min_by(|&a, &b| gp.eps[a].abs().total_cmp(&gp.eps[b].abs()))
+            .unwrap_or(0);
+        let gx = gs.eps[q] - gp.eps[q];
+        let mut r = Self::cst(x.re);
+        if gx != 0.0 && gx.is_finite() {
+            for (e, d) in r.eps.iter_mut().zip(&gp.eps) {
+                *e = -d / gx;
+            }
+        }
+        r
+    }
     #[inline(always)]
     fn powi(self, n: i32) -> Self {
         Float::powi(self, n)

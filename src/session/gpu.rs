@@ -1,15 +1,18 @@
 //! The GPU engine of a session. Built once: the driver pipeline (from the
 //! context's cache), the objective pass (`shaders/objective.wgsl`), every
-//! buffer and both bind groups; the gradient pipeline
-//! (`shaders/grad_martins1998.wgsl`) on the first gradient call. Each call
+//! buffer and both bind groups; the gradient pipeline (the model's tangents
+//! generated from its Rust, [`crate::trace::gradient`], under
+//! `shaders/grad_driver.wgsl`) on the first gradient call with a set of
+//! varied parameters. Each call
 //! writes the candidates' parameters, runs the time loop in segments as a
 //! run does ([`Kernel::run_segments`], [`segment_steps`]: the driver carries
-//! its state and summary from one to the next, the gradient twin its dual
-//! state and accumulators, [`gstate`]), and reads back `batch` numbers
-//! (`5 × batch` with gradients) and the step each candidate reached.
+//! its state and summary from one to the next, the gradient driver its
+//! state, tangents and accumulators, [`GradWords`]), and reads back `batch`
+//! numbers (`(1 + vary) × batch` with gradients) and the step each
+//! candidate reached.
 
 use super::objective::Resolved;
-use super::{GPU_GRAD_PARAMS_MARTINS1998, GPU_MAX_GRAD};
+use super::GPU_MAX_GRAD;
 use crate::backend::gpu::{
     check_reached, pack_inputs, segment_steps, Buffers, GpuConfig, GpuContext, PipelineKey,
 };
@@ -20,42 +23,19 @@ use crate::model::ModelId;
 use crate::plan::Plan;
 use crate::protocol::Protocol;
 use crate::shader::{summary, SUMMARY_WORDS, WORKGROUP_SIZE};
+use crate::trace::gradient::GradWords;
 use std::sync::Arc;
 
 /// WGSL of the objective pass.
 pub const OBJECTIVE_WGSL: &str = include_str!("../../shaders/objective.wgsl");
-/// WGSL of martins1998's dual-number twin (time loop, objective, gradient).
-pub const GRAD_MARTINS1998_WGSL: &str = include_str!("../../shaders/grad_martins1998.wgsl");
+/// WGSL of the gradient driver (the time loop on the generated tangents).
+pub const GRAD_DRIVER_WGSL: &str = include_str!("../../shaders/grad_driver.wgsl");
 
-/// Words per candidate in the output buffer: the objective and 4 tangents.
+/// Words per candidate in the output buffer: the objective and up to
+/// [`GPU_MAX_GRAD`] tangents.
 const OUT_WORDS: usize = 1 + GPU_MAX_GRAD;
 
 crate::gpu_layout!("session");
-
-crate::word_layout! {
-    /// The words the gradient twin carries from one time segment to the
-    /// next, per candidate (word `w` of candidate `i` of `n` at `w * n + i`),
-    /// as the driver carries its summary: each dual number as its value and
-    /// 4 tangents (f32 bits), the WGSL constants `GS_*` in its prelude.
-    pub mod gstate {
-        /// Activation `a` of the state.
-        A: 5,
-        /// Series stretch `e` of the state.
-        E: 5,
-        /// Force at the last step.
-        PREV: 5,
-        /// Weighted SSE so far.
-        ACC: 5,
-        /// Peak force so far.
-        PEAK: 5,
-        /// Impulse so far.
-        IMPULSE: 5,
-        /// 1 while finite and within the divergence limit.
-        OK: 1,
-        /// The step reached.
-        REACHED: 1,
-    }
-}
 
 /// Why the GPU cannot give gradients for this model, parameters and protocol.
 pub(super) fn grad_support(
@@ -63,29 +43,22 @@ pub(super) fn grad_support(
     vary: &[usize],
     proto: &Protocol,
 ) -> std::result::Result<(), String> {
-    if model != ModelId::Martins1998 {
+    if !crate::trace::GENERATED.contains(&model) {
+        let have: Vec<&str> = crate::trace::GENERATED.iter().map(|m| m.id()).collect();
         return Err(format!(
-            "the GPU has gradients for martins1998 only, not `{model}`; use cpu-f64 (every model)"
+            "the GPU's gradients are generated from the traced models ({}); `{model}` is not traced yet: \
+             use cpu-f64 (every model)",
+            have.join(", ")
         ));
     }
-    let info = model.info();
     if vary.len() > GPU_MAX_GRAD {
         return Err(format!(
             "the GPU carries at most {GPU_MAX_GRAD} tangents, {} parameters are varied; use cpu-f64",
             vary.len()
         ));
     }
-    for &k in vary {
-        let name = info.params[k].name;
-        if !GPU_GRAD_PARAMS_MARTINS1998.contains(&name) {
-            return Err(format!(
-                "the GPU twin does not differentiate `{name}` (it does: {}); use cpu-f64",
-                GPU_GRAD_PARAMS_MARTINS1998.join(", ")
-            ));
-        }
-    }
     if proto.load.is_some() {
-        return Err("the GPU gradient twin has no mechanical load; use cpu-f64".into());
+        return Err("the GPU gradient driver has no mechanical load; use cpu-f64".into());
     }
     Ok(())
 }
@@ -104,6 +77,8 @@ pub(super) struct GpuEngine {
     cfg: GpuConfig,
     driver: Kernel,
     objective: Kernel,
+    /// The model.
+    model: ModelId,
     /// The gradient kernel and its bind group, for the varied parameters.
     grad: Option<(Vec<usize>, Kernel, wgpu::BindGroup)>,
     /// What the gradient twin carries between segments ([`gstate`]), made
@@ -142,18 +117,27 @@ pub fn objective_source() -> String {
     .join("")
 }
 
-/// The WGSL module of martins1998's gradient twin.
-pub fn grad_source() -> String {
-    [
-        crate::shader::prelude(ModelId::Martins1998).as_str(),
-        declarations(GRAD_BINDINGS).as_str(),
-        gstate::wgsl("GS_").as_str(),
-        crate::shader::TYPES_WGSL,
-        crate::shader::PATHS_WGSL,
-        ModelId::Martins1998.info().shader,
-        GRAD_MARTINS1998_WGSL,
-    ]
-    .join("\n")
+/// The WGSL module of the session's gradient for `model` with the varied
+/// parameter slots `vary` (1 to [`GPU_MAX_GRAD`]): the prelude, the
+/// bindings, the tangent-sized helpers, the shared types and paths, the
+/// model's generated values and tangents, and `shaders/grad_driver.wgsl`.
+/// `None` for a model the tracer does not generate.
+pub fn grad_source(model: ModelId, vary: &[usize]) -> Option<String> {
+    let values = crate::trace::generated_wgsl(model)?;
+    let tangents = crate::trace::gradient::gradient_wgsl(model, vary)?;
+    Some(
+        [
+            crate::shader::prelude(model).as_str(),
+            declarations(GRAD_BINDINGS).as_str(),
+            crate::trace::gradient::helpers(vary.len()).as_str(),
+            crate::shader::TYPES_WGSL,
+            crate::shader::PATHS_WGSL,
+            values.as_str(),
+            tangents.as_str(),
+            GRAD_DRIVER_WGSL,
+        ]
+        .join("\n"),
+    )
 }
 
 impl GpuEngine {
@@ -270,6 +254,7 @@ impl GpuEngine {
             n_samples: nrec,
             kind,
             key,
+            model: plan.model,
             steps: plan.steps,
             per,
             cfg,
@@ -373,45 +358,48 @@ impl GpuEngine {
         np: usize,
         vary: &[usize],
     ) -> Result<(Vec<f64>, Vec<f64>)> {
+        let nv = vary.len();
+        let words = GradWords { nt: nv };
         if self.grad.as_ref().map(|g| g.0.as_slice()) != Some(vary) {
-            // specialised on the varied parameters and the objective; built once
+            // specialised on the model, the varied parameters and the objective; built once
             let mut consts: Vec<(&str, f64)> = self.key.constants().to_vec();
             consts.push(("OBJ_KIND", self.kind as f64));
-            for (q, name) in ["GRAD_0", "GRAD_1", "GRAD_2", "GRAD_3"].iter().enumerate() {
-                consts.push((name, vary.get(q).map_or(255.0, |&k| k as f64)));
-            }
+            let src = grad_source(self.model, vary).ok_or_else(|| {
+                Error::setting(
+                    "session.gradient",
+                    format!("no generated gradient for `{}`", self.model),
+                )
+            })?;
             let k = Kernel::compile(
                 &self.ctx,
-                "session gradient martins1998",
+                &format!("session gradient {}", self.model),
                 GRAD_BINDINGS,
-                &grad_source(),
+                &src,
                 "main",
                 &consts,
                 WORKGROUP_SIZE,
             )?;
-            if self.gstate.is_none() {
-                let bytes = (gstate::COUNT * self.batch * 4) as u64;
-                let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
-                self.gstate = Some(buffer(&self.ctx, "session gradient state", bytes, usage));
-            }
-            let gs = self.gstate.as_ref().unwrap();
+            let bytes = (words.count() * self.batch * 4) as u64;
+            let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
+            let gs = buffer(&self.ctx, "session gradient state", bytes, usage);
             let mut all = self.bufs.inputs().to_vec();
-            all.extend([("tw", &self.tw), ("out", &self.out), ("gstate", gs)]);
+            all.extend([("tw", &self.tw), ("out", &self.out), ("gstate", &gs)]);
             let bind = k.bind(&self.ctx, &all)?;
+            self.gstate = Some(gs);
             self.grad = Some((vary.to_vec(), k, bind));
         }
         self.upload(params, np);
         let (_, g, bind) = self.grad.as_ref().unwrap();
         let gs = self.gstate.as_ref().unwrap();
-        let reached = (gstate::REACHED * self.batch * 4) as u64;
-        let v = self.run((g, bind), None, (gs, reached), OUT_WORDS)?;
-        let nv = vary.len();
+        let reached = (words.reached() * self.batch * 4) as u64;
+        let stride = 1 + nv;
+        let v = self.run((g, bind), None, (gs, reached), stride)?;
         let mut values = Vec::with_capacity(self.batch);
         let mut grads = Vec::with_capacity(self.batch * nv);
         for j in 0..self.batch {
-            values.push(v[j * OUT_WORDS] as f64);
+            values.push(v[j * stride] as f64);
             for q in 0..nv {
-                grads.push(v[j * OUT_WORDS + 1 + q] as f64);
+                grads.push(v[j * stride + 1 + q] as f64);
             }
         }
         Ok((values, grads))

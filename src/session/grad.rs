@@ -1,17 +1,18 @@
 //! Forward-mode gradients on `cpu-f64`: every model's generic code run on
 //! [`Dual<4>`](super::dual::Dual), four varied parameters per pass.
 //!
-//! Iterative initial solves (e.g. Martins' bisection for the isometric
-//! equilibrium) do not carry the implicit derivative through their
-//! comparisons, so the initial state's tangents are replaced by central
-//! differences of the model's `init` in f64 (relative step 1e-6); the time
-//! loop's tangents are exact dual arithmetic.
+//! Iterative initial solves (the bisections of the initial equilibria) do
+//! not carry the derivative through their comparisons: each model hands
+//! its root to [`Real::implicit`](crate::real::Real::implicit) with its
+//! residual, and the dual numbers give the root the tangents of the
+//! implicit function theorem, as the GPU's forward mode does
+//! ([`crate::trace::forward`]); the rest is exact dual arithmetic.
 
 use super::dual::Dual;
 use super::objective::Resolved;
 use crate::error::Result;
 use crate::integrate::{run_muscle_with, PlanT, STATUS_OK};
-use crate::model::{Curves, Inputs, Model, State, MAX_PARAMS};
+use crate::model::{Model, MAX_PARAMS};
 use crate::plan::Plan;
 use crate::population::Population;
 use crate::protocol::Protocol;
@@ -41,12 +42,10 @@ fn run<M: Model>(
     vary: &[usize],
 ) -> (Vec<f64>, Vec<f64>) {
     let pt = PlanT::<D>::new(plan);
-    let pt64 = PlanT::<f64>::new(plan);
     let np = plan.pop.params().len().max(1);
     let nv = vary.len();
     let nrec = plan.n_records as usize;
     let b = params.len() / np;
-    let given = plan.pop.muscle_init(0);
     let rows: Vec<(f64, Vec<f64>)> = (0..b)
         .into_par_iter()
         .map_init(
@@ -69,34 +68,7 @@ fn run<M: Model>(
                     for (q, &k) in group.iter().enumerate() {
                         p[k] = D::var(row[k], q);
                     }
-                    // initial-state tangents by central differences of init in f64
-                    let hook = |inp: &Inputs<D>, x: State<D>| -> State<D> {
-                        let cv = Curves {
-                            slots: pt64.slots,
-                            tables: &pt64.tables,
-                        };
-                        let i64 = Inputs {
-                            t: inp.t.re,
-                            length: inp.length.re,
-                            velocity: inp.velocity.re,
-                            drive: inp.drive.re,
-                        };
-                        let mut x = x;
-                        for (q, &k) in group.iter().enumerate() {
-                            let step = 1e-6 * row[k].abs().max(1e-6);
-                            let mut pp = [0.0; MAX_PARAMS];
-                            pp[..np].copy_from_slice(row);
-                            pp[k] = row[k] + step;
-                            let xp = M::init(&pp[..np], &cv, &i64, given.as_ref());
-                            pp[k] = row[k] - step;
-                            let xm = M::init(&pp[..np], &cv, &i64, given.as_ref());
-                            for s in 0..x.len() {
-                                x[s].eps[q] = (xp[s] - xm[s]) / (2.0 * step);
-                            }
-                        }
-                        x
-                    };
-                    let s = run_muscle_with::<D, M>(plan, &pt, 0, &p[..np], &hook, traj);
+                    let s = run_muscle_with::<D, M>(plan, &pt, 0, &p[..np], &|_, x| x, traj);
                     if s.status != STATUS_OK {
                         return (f64::INFINITY, vec![0.0; nv]);
                     }

@@ -21,9 +21,12 @@
 //! ```
 //!
 //! Gradients: forward mode. `cpu-f64` runs every model's generic code on the
-//! dual number [`dual::Dual`] (every model, every parameter); the GPU has a
-//! dual-number twin of `martins1998` (`shaders/grad_martins1998.wgsl`,
-//! up to 4 of F0, L0, c, A, tau_rise, tau_fall, a_min); `cpu-f32` has none.
+//! dual number [`dual::Dual`] (every model, every parameter); the GPU runs
+//! each traced model's tangents, generated from the same Rust
+//! ([`crate::trace::gradient`]: every model of [`crate::trace::GENERATED`],
+//! up to [`GPU_MAX_GRAD`] parameters, any of them); `cpu-f32` has none. The
+//! initial equilibrium's tangents come from the implicit function theorem
+//! on both ([`crate::real::Real::implicit`]).
 //! A diverged candidate's objective is `+inf` (its gradient 0).
 //!
 //! Chains: [`Session::chain_builder`] makes a session of `gunther2012-chain`
@@ -53,11 +56,8 @@ use crate::results::EngineId;
 use objective::Resolved;
 use std::sync::Arc;
 
-/// Parameters of `martins1998` the GPU gradient twin differentiates.
-pub const GPU_GRAD_PARAMS_MARTINS1998: &[&str] =
-    &["F0", "L0", "c", "A", "tau_rise", "tau_fall", "a_min"];
-/// Most parameters the GPU gradient carries (tangents as a `vec4<f32>`).
-pub const GPU_MAX_GRAD: usize = 4;
+/// Most parameters the GPU gradient carries (one tangent each).
+pub const GPU_MAX_GRAD: usize = 16;
 
 /// Builds a [`Session`].
 #[derive(Debug, Clone)]

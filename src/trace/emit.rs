@@ -46,6 +46,21 @@ pub enum Ret {
         /// `o.state`.
         state: [Id; 4],
     },
+    /// The gradient functions' `DState`: the state and its tangent per
+    /// direction (`NT` of them).
+    DState {
+        /// The value.
+        v: [Id; 4],
+        /// The tangents.
+        t: Vec<[Id; 4]>,
+    },
+    /// The gradient functions' `DF`: a value and its `NT` tangents.
+    DF {
+        /// The value.
+        v: Id,
+        /// The tangents.
+        t: Vec<Id>,
+    },
 }
 
 impl Ret {
@@ -59,6 +74,8 @@ impl Ret {
                 r.extend(state);
                 r
             }
+            Ret::DState { v, t } => v.iter().chain(t.iter().flatten()).copied().collect(),
+            Ret::DF { v, t } => std::iter::once(*v).chain(t.iter().copied()).collect(),
         }
     }
 }
@@ -110,6 +127,8 @@ impl Emitter<'_> {
                 Input::Length => "inp.length".into(),
                 Input::Velocity => "inp.velocity".into(),
                 Input::Drive => "inp.drive".into(),
+                Input::StateT(k, q) => format!("xt[{q}].{}", ["x", "y", "z", "w"][k as usize]),
+                Input::Probe(k) => unreachable!("probe {k} outside the forward mode"),
             },
             Op::LoopVar(l, k) | Op::LoopOut(l, k) => format!("{pre}s{l}_{k}"),
             _ => format!("{pre}v{id}"),
@@ -276,6 +295,24 @@ pub fn block(g: &Graph, params: &[String], ret: &Ret, pre: &str, indent: usize) 
             "",
             list(state),
             ""
+        ),
+        Ret::DState { v, t } => {
+            let ts: Vec<String> = t
+                .iter()
+                .map(|t| format!("vec4<f32>({})", list(t)))
+                .collect();
+            format!(
+                "{:indent$}return DState(vec4<f32>({}), array<vec4<f32>, NT>({}));\n",
+                "",
+                list(v),
+                ts.join(", ")
+            )
+        }
+        Ret::DF { v, t } => format!(
+            "{:indent$}return DF({}, array<f32, NT>({}));\n",
+            "",
+            n(v),
+            list(t)
         ),
     };
     let mut out = e.out;

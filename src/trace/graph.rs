@@ -46,6 +46,12 @@ pub enum Input {
     Velocity,
     /// Drive `inp.drive`.
     Drive,
+    /// The root `k` of [`Real::implicit`] as its residual reads it: the
+    /// root's value with no tangent (only the forward mode reads it).
+    Probe(u8),
+    /// The tangent of integrator state `k` in direction `q` (`xt[q].x` …,
+    /// the gradient functions' argument).
+    StateT(u8, u8),
 }
 
 /// One-argument operations (each the [`Real`] method of its name, or the
@@ -186,6 +192,10 @@ pub struct Graph {
     index: HashMap<Op, Id>,
     /// Loops whose bodies are being recorded, innermost last.
     open: Vec<u32>,
+    /// The roots [`Real::implicit`] recorded: (root, its probe, the
+    /// residual at the probe). The values never read the residual; the
+    /// forward mode ([`super::forward`]) gives the root its tangents from it.
+    pub implicits: Vec<(Id, Id, Id)>,
     /// `Mask::any`/`all` calls so far (a `while mask.any()` loop on a trace
     /// would never end).
     reductions: u32,
@@ -403,6 +413,44 @@ pub fn trace<R>(f: impl FnOnce() -> R) -> (Graph, R) {
         .expect("the trace's graph");
     drop(reset);
     (g, r)
+}
+
+/// The node of `op` in the running trace's graph (for the forward mode,
+/// which replays a graph into a new trace).
+pub(crate) fn push(op: Op) -> Id {
+    node(op)
+}
+
+/// [`Real::repeat`] with a run-time number of carried values, on node ids.
+pub(crate) fn repeat_ids(n: u32, init: Vec<Id>, body: impl FnOnce(Vec<Id>) -> Vec<Id>) -> Vec<Id> {
+    let k_n = init.len();
+    assert!(n >= 2, "a recorded loop runs at least twice");
+    let l = with(|g| {
+        let l = g.loops.len() as u32;
+        g.loops.push(Loop {
+            n,
+            init: init.clone(),
+            vars: vec![],
+            next: vec![],
+            outs: vec![],
+            parent: g.open.last().copied(),
+        });
+        g.open.push(l);
+        assert!(k_n <= 255, "at most 255 carried values in one loop");
+        let vars: Vec<Id> = (0..k_n).map(|k| g.node(Op::LoopVar(l, k as u8))).collect();
+        g.loops[l as usize].vars = vars.clone();
+        l
+    });
+    let vars = with(|g| g.loops[l as usize].vars.clone());
+    let next = body(vars);
+    assert_eq!(next.len(), k_n);
+    with(|g| {
+        assert_eq!(g.open.pop(), Some(l), "loops close in order");
+        g.loops[l as usize].next = next;
+        let outs: Vec<Id> = (0..k_n).map(|k| g.node(Op::LoopOut(l, k as u8))).collect();
+        g.loops[l as usize].outs = outs.clone();
+        outs
+    })
 }
 
 /// A traced number: a node of the running trace's graph.
@@ -659,30 +707,21 @@ impl Real for Sym {
             _ => {}
         }
         // open the loop, record the body once on its carried values
-        let l = with(|g| {
-            let l = g.loops.len() as u32;
-            g.loops.push(Loop {
-                n,
-                init: init.iter().map(|s| s.0).collect(),
-                vars: vec![],
-                next: vec![],
-                outs: vec![],
-                parent: g.open.last().copied(),
-            });
-            g.open.push(l);
-            let vars: Vec<Id> = (0..K).map(|k| g.node(Op::LoopVar(l, k as u8))).collect();
-            g.loops[l as usize].vars = vars;
-            l
-        });
-        let vars: [Sym; K] = std::array::from_fn(|k| Sym(with(|g| g.loops[l as usize].vars[k])));
-        let next = body(vars);
-        let outs = with(|g| {
-            assert_eq!(g.open.pop(), Some(l), "loops close in order");
-            g.loops[l as usize].next = next.iter().map(|s| s.0).collect();
-            let outs: Vec<Id> = (0..K).map(|k| g.node(Op::LoopOut(l, k as u8))).collect();
-            g.loops[l as usize].outs = outs.clone();
-            outs
+        let outs = repeat_ids(n, init.iter().map(|s| s.0).collect(), |vars| {
+            let next = body(std::array::from_fn(|k| Sym(vars[k])));
+            next.iter().map(|s| s.0).collect()
         });
         std::array::from_fn(|k| Sym(outs[k]))
+    }
+
+    fn implicit(x: Sym, g: impl Fn(Sym) -> Sym) -> Sym {
+        // the residual at a probe that stands for the root (a value without
+        // tangent), kept beside the graph for the forward mode
+        let k = with(|g| g.implicits.len());
+        assert!(k < 256, "at most 256 implicit roots in one trace");
+        let probe = Sym::input(Input::Probe(k as u8));
+        let r = g(probe);
+        with(|g| g.implicits.push((x.0, probe.0, r.0)));
+        x
     }
 }

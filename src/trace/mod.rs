@@ -15,6 +15,8 @@
 //! tracer").
 
 pub mod emit;
+pub mod forward;
+pub mod gradient;
 pub mod graph;
 
 pub use emit::{block, f32_literal, Ret};
@@ -86,6 +88,42 @@ fn outputs_ret(o: crate::model::Outputs<Sym>) -> Ret {
     }
 }
 
+/// The trace of `M::init_at`: with a given state (`Input::Given`) or the
+/// model's own initialisation; the four state entries.
+pub(crate) fn traced_init<M: Model>(with_given: bool) -> (Graph, [graph::Id; 4]) {
+    let np = M::info().params.len();
+    trace(|| {
+        let a = args(np);
+        let given: [Sym; MAX_STATE] = std::array::from_fn(|k| Sym::input(Input::Given(k as u8)));
+        let cv = no_curves();
+        let at = At {
+            p: &a.p,
+            cv: &cv,
+            inp: &a.inp,
+            x: &a.x,
+        };
+        M::init_at(at, with_given.then_some(&given)).map(|v| v.0)
+    })
+}
+
+/// The trace of `M::deriv`: the four state rates.
+pub(crate) fn traced_deriv<M: Model>() -> (Graph, [graph::Id; 4]) {
+    let np = M::info().params.len();
+    trace(|| {
+        let a = args(np);
+        M::deriv(&a.p, &no_curves(), &a.inp, &a.x).map(|v| v.0)
+    })
+}
+
+/// The trace of the force `M::outputs` reports.
+pub(crate) fn traced_force<M: Model>() -> (Graph, graph::Id) {
+    let np = M::info().params.len();
+    trace(|| {
+        let a = args(np);
+        M::outputs(&a.p, &no_curves(), &a.inp, &a.x).force.0
+    })
+}
+
 /// The generated WGSL of model `M`: its five entry points.
 pub fn model_wgsl<M: Model>() -> String {
     let info = M::info();
@@ -109,35 +147,8 @@ pub fn model_wgsl<M: Model>() -> String {
     let sig = "p: Params, inp: Inputs, x: vec4<f32>";
 
     // model_init: the given state's block, then the model's own
-    let (g_given, r_given) = trace(|| {
-        let a = args(np);
-        let given: [Sym; MAX_STATE] = std::array::from_fn(|k| Sym::input(Input::Given(k as u8)));
-        let cv = no_curves();
-        M::init_at(
-            At {
-                p: &a.p,
-                cv: &cv,
-                inp: &a.inp,
-                x: &a.x,
-            },
-            Some(&given),
-        )
-        .map(|v| v.0)
-    });
-    let (g_init, r_init) = trace(|| {
-        let a = args(np);
-        let cv = no_curves();
-        M::init_at(
-            At {
-                p: &a.p,
-                cv: &cv,
-                inp: &a.inp,
-                x: &a.x,
-            },
-            None,
-        )
-        .map(|v| v.0)
-    });
+    let (g_given, r_given) = traced_init::<M>(true);
+    let (g_init, r_init) = traced_init::<M>(false);
     let _ = writeln!(
         s,
         "\nfn model_init(p: Params, inp: Inputs, given: vec4<f32>, has_given: bool) -> vec4<f32> {{\n    \
@@ -147,10 +158,7 @@ pub fn model_wgsl<M: Model>() -> String {
     );
 
     // model_deriv, model_outputs, model_clamped: one evaluation each
-    let (g, r) = trace(|| {
-        let a = args(np);
-        M::deriv(&a.p, &no_curves(), &a.inp, &a.x).map(|v| v.0)
-    });
+    let (g, r) = traced_deriv::<M>();
     let _ = writeln!(
         s,
         "\nfn model_deriv({sig}) -> vec4<f32> {{\n{}}}",

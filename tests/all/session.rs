@@ -283,11 +283,17 @@ fn central(s: &mut Session, x: &[f64], rel: f64) -> Vec<f64> {
 const CPU_GRAD_MEASURED: &[(&str, [f64; 2])] = &[
     ("martins1998", [1.28e-10, 1.52e-10]),
     ("lsdyna-mat15", [3.13e-11, 5.52e-11]),
-    ("linear-hill", [3.68e-13, 6.92e-12]),
-    ("degroote2016", [2.36e-11, 4.72e-10]),
+    // issue 25: the initial state's tangents are no longer central
+    // differences of `init` (which agreed with the central differences of
+    // the objective in their own noise) but the dual numbers' own: exact
+    // arithmetic for linear-hill's closed form, the implicit function
+    // theorem for the bisected equilibria, whose roots the central
+    // differences see only to the bisection's resolution; measured again
+    ("linear-hill", [4.43e-11, 3.93e-11]),
+    ("degroote2016", [2.77e-10, 5.63e-9]),
     ("thelen2003", [7.40e-12, 1.07e-10]),
     ("mujoco", [2.87e-11, 1.49e-10]),
-    ("haeufle2014", [5.75e-11, 7.29e-11]),
+    ("haeufle2014", [5.79e-11, 7.17e-11]),
     // millard2012: 1.06e-10, 2.63e-10 before issue 26; the warm Newton
     // solves (curve inversions, damped velocity) stop at a tolerance, and
     // the dual numbers follow those iterates, so the derivatives moved
@@ -455,6 +461,142 @@ fn gpu_gradients_match_central_differences_martins1998() {
     });
 }
 
+/// Measured on the change that generated them (issue 25; AMD EPYC, gpu = Mesa llvmpipe): max |g_gpu −
+/// g_cpu| / max |g_cpu| of each traced model's generated GPU gradient
+/// (f32 tangents) against the cpu-f64 dual-number gradient, per objective
+/// (the SSE against a target, the impulse), 3 candidates of the 60 ms
+/// protocol. Limit: 3 times each, at least 1e-6.
+const GPU_GRAD_VS_DUAL_MEASURED: &[(&str, [f64; 2])] = &[
+    ("martins1998", [3.11e-7, 5.39e-7]),
+    ("degroote2016", [1.19e-6, 1.21e-6]),
+    ("linear-hill", [7.43e-7, 1.59e-6]),
+    ("mujoco", [2.72e-7, 3.74e-7]),
+    ("lifemod-simple", [1.80e-6, 1.47e-7]),
+    ("lifemod-hill", [9.99e-6, 9.30e-6]),
+    ("thelen2003", [1.01e-6, 6.61e-7]),
+    ("haeufle2014", [9.49e-6, 2.76e-6]),
+];
+
+/// Every traced model's generated GPU gradient (forward mode on its trace,
+/// [`hillbatch::trace::gradient`]) matches the cpu-f64 dual numbers for its
+/// force and length parameters and an activation time constant, for the
+/// SSE and the impulse, 3 candidates in one batch.
+#[test]
+fn gpu_generated_gradients_match_cpu_dual_every_traced_model() {
+    with_gpu(|_| {
+        for model in hillbatch::trace::GENERATED {
+            let info = model.info();
+            let pr = proto(model);
+            if pr.load.is_some() {
+                // lifemod-pid tracks its target through a hanging mass; the
+                // gradient driver has no load yet, and says so
+                let mut g = Session::builder(model, pr.clone(), 1)
+                    .vary(&grad_params(model))
+                    .build_gpu(shared_gpu_context())
+                    .unwrap();
+                let e = g.gradient_support().unwrap_err();
+                assert!(e.contains("no mechanical load"), "{e}");
+                continue;
+            }
+            let names = grad_params(model);
+            let nv = names.len();
+            let mut c = vec![];
+            for j in 0..3 {
+                for n in &names {
+                    c.push(
+                        info.params[info.param_index(n).unwrap()].default
+                            * (0.97 + 0.03 * j as f64),
+                    );
+                }
+            }
+            let y: Vec<f64> = {
+                let mut t = Session::builder(model, pr.clone(), 1)
+                    .objective(Objective::Summary(SummaryKind::PeakForce))
+                    .build(BackendKind::CpuF64)
+                    .unwrap();
+                let _ = t.evaluate(&[]).unwrap();
+                let pop = Population::builder(model, 1).build().unwrap();
+                let mut p2 = pr.clone();
+                p2.record = Record {
+                    channels: vec!["force".into()],
+                    every: 1,
+                };
+                CpuBackend::<f64>::new()
+                    .run(&pop, &p2)
+                    .unwrap()
+                    .trajectories
+                    .unwrap()
+                    .data[0]
+                    .iter()
+                    .map(|v| 0.8 * v)
+                    .collect()
+            };
+            let mut worst = [0.0f64; 2];
+            for (ko, obj) in [Objective::sse(y), Objective::Summary(SummaryKind::Impulse)]
+                .into_iter()
+                .enumerate()
+            {
+                let mut g = Session::builder(model, pr.clone(), 3)
+                    .vary(&names)
+                    .objective(obj.clone())
+                    .build_gpu(shared_gpu_context())
+                    .unwrap();
+                let (vg, gg) = g.evaluate_with_gradient(&c).unwrap();
+                let mut cpu = Session::builder(model, pr.clone(), 3)
+                    .vary(&names)
+                    .objective(obj.clone())
+                    .build(BackendKind::CpuF64)
+                    .unwrap();
+                let (vc, gc) = cpu.evaluate_with_gradient(&c).unwrap();
+                let lim = match GPU_GRAD_VS_DUAL_MEASURED
+                    .iter()
+                    .find(|(m, _)| *m == model.id())
+                {
+                    Some((_, v)) if !measuring() => (3.0 * v[ko]).max(1e-6),
+                    _ => f64::INFINITY,
+                };
+                for j in 0..3 {
+                    close(
+                        &format!("{model} gpu {obj:?} value"),
+                        j,
+                        vg[j],
+                        vc[j],
+                        1e-3,
+                        1e-9,
+                    );
+                    let row = &gc[j * nv..(j + 1) * nv];
+                    let scale = row.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    for q in 0..nv {
+                        let e = (gg[j * nv + q] - row[q]).abs() / scale;
+                        worst[ko] = worst[ko].max(e);
+                        assert!(
+                            e <= lim,
+                            "{model} objective {ko}: candidate {j} d/d{}: gpu {} vs cpu-f64 dual {}: \
+                             |diff| / max |g| {e:e} > {lim:e} (3 x measured)",
+                            names[q],
+                            gg[j * nv + q],
+                            row[q]
+                        );
+                    }
+                }
+            }
+            println!(
+                "    ({:?}, [{:.2e}, {:.2e}]),",
+                model.id(),
+                worst[0],
+                worst[1]
+            );
+            assert!(
+                measuring()
+                    || GPU_GRAD_VS_DUAL_MEASURED
+                        .iter()
+                        .any(|(m, _)| *m == model.id()),
+                "{model}: no GPU_GRAD_VS_DUAL_MEASURED entry (add the line printed above)"
+            );
+        }
+    });
+}
+
 /// L-BFGS restarts in one batch recover F0, L0, tau_rise and tau_fall of a
 /// noisy (1 % of peak, seed 7) martins1998 trace within 3 % (cpu-f64).
 #[test]
@@ -531,16 +673,20 @@ fn session_bad_input_errors() {
         .to_string();
     assert!(e.contains("cpu-f32"), "{e}");
     with_gpu(|_| {
+        // a model the tracer does not generate has no GPU gradient, and says so
+        let mp = proto(ModelId::Millard2012);
+        let mut m = Session::builder(ModelId::Millard2012, mp, 1)
+            .vary(&["F_max"])
+            .objective(peak.clone())
+            .build_gpu(shared_gpu_context())
+            .unwrap();
+        let e = m.evaluate_with_gradient(&[1000.0]).unwrap_err().to_string();
+        assert!(e.contains("millard2012") && e.contains("cpu-f64"), "{e}");
         let mut g = Session::builder(ModelId::Martins1998, pr.clone(), 2)
             .vary(&["F0", "k_D"])
             .objective(peak.clone())
             .build_gpu(shared_gpu_context())
             .unwrap();
-        let e = g
-            .evaluate_with_gradient(&[1000.0, 0.0, 1000.0, 0.0])
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("k_D"), "{e}");
         let e = g.evaluate(&[1000.0, 0.0, f64::INFINITY, 0.0]).unwrap_err();
         assert!(matches!(e, Error::InvalidField { muscle: 1, .. }), "{e}");
     });
@@ -568,15 +714,30 @@ fn struct_span(m: &naga::Module, name: &str) -> usize {
         .unwrap_or_else(|| panic!("struct {name}"))
 }
 
-/// The session's shaders parse and validate with naga; the gradient twin's
-/// `Config` has `GpuConfig`'s size, the objective pass's `ObjConfig` 16 bytes.
+/// The session's shaders parse and validate with naga: the gradient module
+/// of every traced model, for its first parameter, for its force and length
+/// parameters and for 16 (or all) of its parameters; its `Config` has
+/// `GpuConfig`'s size; the objective pass's `ObjConfig` 16 bytes.
 #[test]
 fn session_shaders_validate() {
-    let g = naga_module("grad_martins1998", &hillbatch::session::grad_source());
-    assert_eq!(
-        struct_span(&g, "Config"),
-        std::mem::size_of::<hillbatch::backend::gpu::GpuConfig>()
-    );
+    for model in hillbatch::trace::GENERATED {
+        let info = model.info();
+        let np = info.params.len();
+        let fl = vec![
+            info.param_index(info.force_param).unwrap(),
+            info.param_index(info.length_param).unwrap(),
+        ];
+        let many: Vec<usize> = (0..np.min(16)).collect();
+        for vary in [vec![0], fl, many] {
+            let src = hillbatch::session::grad_source(model, &vary).unwrap();
+            let g = naga_module(&format!("gradient {model} {vary:?}"), &src);
+            assert_eq!(
+                struct_span(&g, "Config"),
+                std::mem::size_of::<hillbatch::backend::gpu::GpuConfig>()
+            );
+        }
+    }
+    assert!(hillbatch::session::grad_source(ModelId::Millard2012, &[0]).is_none());
     let o = naga_module("objective", &hillbatch::session::objective_source());
     assert_eq!(struct_span(&o, "ObjConfig"), 16);
 }

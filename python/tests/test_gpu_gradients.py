@@ -1,0 +1,115 @@
+"""GPU session gradients of every traced model (forward mode generated from
+the model's Rust, issue 25) against the cpu-f64 dual numbers on a
+1000-step protocol, at B = 1 and at B = 1024; and a scipy identification
+on the GPU."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import hillbatch as hb
+
+# the models the tracer generates (hillbatch::trace::GENERATED) whose
+# protocols need no mechanical load (the gradient driver has none, so
+# lifemod-pid, which tracks a target length through a hanging mass, has no
+# GPU gradient yet); millard2012 and lsdyna-mat15 are not traced yet
+TRACED = ["martins1998", "degroote2016", "linear-hill", "mujoco", "lifemod-simple",
+          "lifemod-hill", "thelen2003", "haeufle2014"]
+
+
+def spec(model: str) -> dict:
+    info = hb.model_info(model)
+    act = info["drive"] == "activation"
+    return {
+        "model": model,
+        "protocol": {
+            # 1000 steps of 1 ms
+            "duration": 1.0,
+            "dt": 1e-3,
+            "length": {"kind": "sine", "offset": 1.0, "amplitude": 0.03, "frequency": 2.0,
+                       "relative": True},
+            "drive": {"kind": "pulse", "low": 0.05 if act else 0.0, "high": 0.9 if act else 1.0,
+                      "t_on": 0.1, "t_off": 0.6},
+        },
+    }
+
+
+def names(model: str) -> list:
+    info = hb.model_info(model)
+    return [info["force_param"], info["length_param"]]
+
+
+def defaults(model: str) -> np.ndarray:
+    info = hb.model_info(model)
+    d = {p["name"]: p["default"] for p in info["params"]}
+    return np.array([d[n] for n in names(model)])
+
+
+def target(model: str) -> np.ndarray:
+    s = spec(model)
+    s["protocol"]["record"] = {"channels": ["force"], "every": 1}
+    f = hb.run({**s, "muscles": 1}, backend="cpu-f64").trajectories["force"][:, 0]
+    return 0.8 * f + 0.01 * np.abs(f).max()
+
+
+def check(model: str, g: np.ndarray, ref: np.ndarray, j: int) -> None:
+    # within 1e-3 of the largest component (issue 25's bound; measured
+    # below 1e-5 on the 60 ms protocols of tests/all/session.rs)
+    scale = np.abs(ref).max()
+    err = np.abs(g - ref) / scale
+    q = int(np.argmax(err))
+    assert err.max() <= 1e-3, (
+        f"{model} candidate {j} d/d{names(model)[q]}: gpu {g[q]!r} vs cpu-f64 dual {ref[q]!r} "
+        f"(|diff| / max |g| = {err.max():.2e})"
+    )
+
+
+@pytest.mark.parametrize("model", TRACED)
+def test_gpu_gradient_matches_cpu_dual_b1(model):
+    y = target(model)
+    x = defaults(model)[None, :] * 1.05
+    gpu = hb.Session(spec(model), names(model), target=y, backend="gpu")
+    assert gpu.backend == "gpu" and gpu.has_gradient
+    cpu = hb.Session(spec(model), names(model), target=y, backend="cpu-f64")
+    v, g = gpu.evaluate(x, gradient=True)
+    vr, gr = cpu.evaluate(x, gradient=True)
+    np.testing.assert_allclose(v, vr, rtol=1e-3)
+    check(model, g[0], gr[0], 0)
+
+
+@pytest.mark.parametrize("model", TRACED)
+def test_gpu_gradient_matches_cpu_dual_b1024(model):
+    y = target(model)
+    rng = np.random.default_rng(3)
+    x = defaults(model)[None, :] * rng.uniform(0.92, 1.08, size=(1024, 2))
+    gpu = hb.Session(spec(model), names(model), batch=1024, target=y, backend="gpu")
+    v, g = gpu.evaluate(x, gradient=True)
+    assert v.shape == (1024,) and g.shape == (1024, 2)
+    cpu = hb.Session(spec(model), names(model), target=y, backend="cpu-f64")
+    # eight candidates across the batch, each against its own cpu-f64 run
+    for j in np.linspace(0, 1023, 8).astype(int):
+        vr, gr = cpu.evaluate(x[j:j + 1], gradient=True)
+        np.testing.assert_allclose(v[j], vr[0], rtol=1e-3, err_msg=f"{model} candidate {j}")
+        check(model, g[j], gr[0], int(j))
+
+
+def test_scipy_recovers_degroote2016_on_the_gpu():
+    # OpenSim's DeGroote-Fregly muscle: F_max and l_opt from a synthetic
+    # force trace (truth 1.1 x and 0.95 x the defaults), L-BFGS-B with the
+    # GPU's gradient, within 1 %
+    from scipy.optimize import minimize
+
+    model = "degroote2016"
+    d = defaults(model)
+    truth = d * np.array([1.1, 0.95])
+    s = spec(model)
+    s["protocol"]["record"] = {"channels": ["force"], "every": 1}
+    y = hb.run({**s, "muscles": 1, "params": dict(zip(names(model), truth))},
+               backend="cpu-f64").trajectories["force"][:, 0]
+    sess = hb.Session(spec(model), names(model), target=y, backend="gpu")
+    # scaled to 1 at the defaults so L-BFGS-B sees a round problem
+    r = minimize(lambda z: (lambda v, g: (v, g * d))(*sess(z * d)), np.ones(2), jac=True,
+                 method="L-BFGS-B", bounds=[(0.7, 1.3), (0.8, 1.2)])
+    rel = r.x * d / truth - 1.0
+    assert np.all(np.abs(rel) < 0.01), (r, rel)
