@@ -104,10 +104,16 @@ def test_scipy_recovers_degroote2016_on_the_gpu():
     d = defaults(model)
     truth = d * np.array([1.1, 0.95])
     s = spec(model)
+    # the length in metres (a relative path would move with l_opt): 3 % about
+    # the defaults' l_slack + l_opt cos(alpha_opt)
+    lref = 0.2 + 0.1 * np.cos(0.1)
+    s["protocol"]["length"] = {"kind": "sine", "offset": lref, "amplitude": 0.03 * lref,
+                               "frequency": 2.0}
     s["protocol"]["record"] = {"channels": ["force"], "every": 1}
     y = hb.run({**s, "muscles": 1, "params": dict(zip(names(model), truth))},
                backend="cpu-f64").trajectories["force"][:, 0]
-    sess = hb.Session(spec(model), names(model), target=y, backend="gpu")
+    proto = {k: v for k, v in s["protocol"].items() if k != "record"}
+    sess = hb.Session({"model": model, "protocol": proto}, names(model), target=y, backend="gpu")
     # scaled to 1 at the defaults so L-BFGS-B sees a round problem
     r = minimize(lambda z: (lambda v, g: (v, g * d))(*sess(z * d)), np.ones(2), jac=True,
                  method="L-BFGS-B", bounds=[(0.7, 1.3), (0.8, 1.2)])

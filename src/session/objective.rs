@@ -1,7 +1,7 @@
 //! Objectives of a session: a weighted sum of squared force errors against
 //! a target trajectory, or a scalar summary of the force. Reduced where the
 //! trajectory is (CPU: per candidate, in the worker thread; GPU: on the
-//! device, see `shaders/objective.wgsl` and `shaders/grad_martins1998.wgsl`).
+//! device, see `shaders/objective.wgsl` and `shaders/grad_driver.wgsl`).
 
 use crate::error::{Error, Result};
 use crate::integrate::MuscleSummary;
