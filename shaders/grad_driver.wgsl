@@ -2,8 +2,8 @@
 // generated tangent functions of the model (model_init_t, model_deriv_t,
 // model_force_t: src/trace/gradient.rs, one tangent per varied parameter),
 // with the objective and its tangents accumulated in the loop. twin of
-// src/session/grad.rs running the model on Dual numbers. prescribed length
-// only (no load). a dispatch runs time steps k_begin..k_end, as driver.wgsl
+// src/session/grad.rs running the model on Dual numbers. under a load the
+// length and velocity are the load's state, with its tangents. a dispatch runs time steps k_begin..k_end, as driver.wgsl
 // does: the state and its tangents, the last force, the accumulators, the
 // status and the step reached are written to gstate at the end and read
 // back by the next segment (the GS_* words, trace::gradient::GradWords), so
@@ -16,32 +16,38 @@
 // 0: weighted sse, 1: peak force, 2: impulse, 3: final force
 override OBJ_KIND: u32 = 0u;
 
-// step, pulse and pulse train are held at the start of each substep
-fn held_kind(kind: u32) -> bool {
-    return kind == PATH_STEP || kind == PATH_PULSE || kind == PATH_PULSE_TRAIN;
+// Ctx, inputs_at (the length from the path or the load), NS and load_force:
+// shaders/integrate.wgsl
+
+// the force and its tangents at clock s in state x
+fn force_t(p: Params, c: Ctx, s: f32, s0: f32, x: DState) -> DF {
+    return model_force_t(p, inputs_at(c, s, s0, x.v), x.v, x.t, ds_lt(x));
 }
 
-// inputs at clock s of the substep starting at s0 (prescribed length)
-fn inputs_at(lp: PackedPath, dp: PackedPath, s: f32, s0: f32) -> Inputs {
-    let lv = eval_path(lp, select(s, s0, held_kind(lp.kind)), s0 + 0.5, cfg.inv_h, LEN_KIND);
-    let dv = eval_path(dp, select(s, s0, held_kind(dp.kind)), s0 + 0.5, cfg.inv_h, DRV_KIND);
-    return Inputs(s * cfg.h, lv.x, lv.y, dv.x);
+// derivative of the whole state and its tangents: the model's, and the load's
+fn stage_t(p: Params, c: Ctx, s: f32, s0: f32, x: DState) -> DState {
+    let inp = inputs_at(c, s, s0, x.v);
+    let lt = ds_lt(x);
+    let d = model_deriv_t(p, inp, x.v, x.t, lt);
+    if (HAS_LOAD == 0u) {
+        return d;
+    }
+    return ds_load(d, x, model_force_t(p, inp, x.v, x.t, lt), c.ld, s);
 }
 
-// one explicit euler or rk4 substep of h from clock s (semi-implicit euler
-// is explicit euler without a load)
-fn integrate_step_t(p: Params, lp: PackedPath, dp: PackedPath, x: DState, s: f32) -> DState {
-    let h = cfg.h;
-    let k1 = model_deriv_t(p, inputs_at(lp, dp, s, s), x.v, x.t);
-    if (INTEGRATOR != INTEGRATOR_RK4) {
+// one explicit euler, semi-implicit euler or rk4 substep of h from clock s
+fn integrate_step_t(p: Params, c: Ctx, x: DState, s: f32) -> DState {
+    let h = c.h;
+    let k1 = stage_t(p, c, s, s, x);
+    if (INTEGRATOR == INTEGRATOR_EULER) {
         return ds_axpy(x, h, k1);
     }
-    let x2 = ds_axpy(x, 0.5 * h, k1);
-    let k2 = model_deriv_t(p, inputs_at(lp, dp, s + 0.5, s), x2.v, x2.t);
-    let x3 = ds_axpy(x, 0.5 * h, k2);
-    let k3 = model_deriv_t(p, inputs_at(lp, dp, s + 0.5, s), x3.v, x3.t);
-    let x4 = ds_axpy(x, h, k3);
-    let k4 = model_deriv_t(p, inputs_at(lp, dp, s + 1.0, s), x4.v, x4.t);
+    if (INTEGRATOR == INTEGRATOR_SEMI_IMPLICIT_EULER) {
+        return ds_semi(x, h, k1);
+    }
+    let k2 = stage_t(p, c, s + 0.5, s, ds_axpy(x, 0.5 * h, k1));
+    let k3 = stage_t(p, c, s + 0.5, s, ds_axpy(x, 0.5 * h, k2));
+    let k4 = stage_t(p, c, s + 1.0, s, ds_axpy(x, h, k3));
     return ds_rk4(x, k1, k2, k3, k4, h / 6.0);
 }
 
@@ -70,6 +76,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let p = load_params(i, n);
     let lp = load_path(cfg.len_base, cfg.len_stride, 0u);
     let dp = load_path(cfg.drv_base, cfg.drv_stride, 0u);
+    var ld: Load;
+    ld.mass = 1.0;
+    if (HAS_LOAD != 0u) {
+        ld = load_load(cfg.load_base, cfg.load_stride, 0u);
+    }
+    let c = Ctx(lp, dp, ld, cfg.h, cfg.inv_h);
     let dt = cfg.dt;
     let sub = cfg.substeps;
     let limit = DIVERGENCE_FACTOR * abs(model_force_scale(p));
@@ -81,14 +93,22 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var impulse: DF;
     var prev: DF;
     if (cfg.k_begin == 0u) {
-        // initial state and force at t = 0 (a given state is the same for all)
-        let in0 = inputs_at(lp, dp, 0.0, 0.0);
+        // initial state and force at t = 0 (a load starts at x0, v0, with
+        // no tangent)
+        var x0 = vec4<f32>(0.0);
+        x0[NS] = ld.x0;
+        x0[NS + 1u] = ld.v0;
+        let in0 = inputs_at(c, 0.0, 0.0, x0);
         var given = vec4<f32>(0.0);
         if (cfg.has_init != 0u) {
             given = load_init(i, n);
         }
         x = model_init_t(p, in0, given, cfg.has_init != 0u);
-        f = model_force_t(p, in0, x.v, x.t);
+        if (HAS_LOAD != 0u) {
+            x.v[NS] = ld.x0;
+            x.v[NS + 1u] = ld.v0;
+        }
+        f = force_t(p, c, 0.0, 0.0, x);
         ok = finite4(x.v) && finite(f.v) && abs(f.v) <= limit;
         var zero: DF;
         acc = sse_term(zero, f, 0u);
@@ -113,10 +133,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var k = cfg.k_begin; k < cfg.k_end; k++) {
         if (ok) {
             for (var j = 0u; j < sub; j++) {
-                x = integrate_step_t(p, lp, dp, x, f32(k * sub + j));
+                x = integrate_step_t(p, c, x, f32(k * sub + j));
             }
             let s1 = f32((k + 1u) * sub);
-            f = model_force_t(p, inputs_at(lp, dp, s1, s1), x.v, x.t);
+            f = force_t(p, c, s1, s1, x);
             ok = finite4(x.v) && finite(f.v) && abs(f.v) <= limit;
             // objective terms
             acc = sse_term(acc, f, k + 1u);

@@ -10,16 +10,27 @@ import pytest
 
 import hillbatch as hb
 
-# the models the tracer generates (hillbatch::trace::GENERATED) whose
-# protocols need no mechanical load (the gradient driver has none, so
-# lifemod-pid, which tracks a target length through a hanging mass, has no
-# GPU gradient yet); millard2012 and lsdyna-mat15 are not traced yet
+# the models the tracer generates (hillbatch::trace::GENERATED);
+# millard2012 and lsdyna-mat15 are not traced yet
 TRACED = ["martins1998", "degroote2016", "linear-hill", "mujoco", "lifemod-simple",
-          "lifemod-hill", "thelen2003", "haeufle2014"]
+          "lifemod-hill", "thelen2003", "haeufle2014", "lifemod-pid"]
 
 
 def spec(model: str) -> dict:
     info = hb.model_info(model)
+    if model == "lifemod-pid":
+        # it tracks a target length (the drive, m) through a 5 kg hanging mass
+        l_rest = {p["name"]: p["default"] for p in info["params"]}["l_rest"]
+        return {
+            "model": model,
+            "protocol": {
+                "duration": 1.0,
+                "dt": 1e-3,
+                "integrator": "rk4",
+                "load": {"mass": 5.0, "x0": l_rest, "gravity": 9.81},
+                "drive": {"kind": "step", "before": l_rest, "after": 0.97 * l_rest, "t0": 0.1},
+            },
+        }
     act = info["drive"] == "activation"
     return {
         "model": model,

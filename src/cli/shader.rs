@@ -25,6 +25,10 @@ pub struct Args {
     /// model's force and length parameters).
     #[arg(long, requires = "gradient", value_delimiter = ',')]
     vary: Vec<String>,
+    /// With `--gradient`: the module for a protocol with a mechanical load
+    /// (the length and velocity inputs carry tangents).
+    #[arg(long, requires = "gradient")]
+    load: bool,
 }
 
 /// Runs the subcommand.
@@ -60,9 +64,9 @@ pub fn main(a: Args) -> Result<()> {
             );
         }
         let text = if a.module {
-            hillbatch::session::grad_source(m, &vary)
+            hillbatch::session::grad_source(m, &vary, a.load)
         } else {
-            hillbatch::trace::gradient::gradient_wgsl(m, &vary)
+            hillbatch::trace::gradient::gradient_wgsl(m, &vary, a.load)
         };
         let Some(text) = text else {
             let ids: Vec<&str> = hillbatch::trace::GENERATED.iter().map(|g| g.id()).collect();

@@ -57,9 +57,7 @@ pub(super) fn grad_support(
             vary.len()
         ));
     }
-    if proto.load.is_some() {
-        return Err("the GPU gradient driver has no mechanical load; use cpu-f64".into());
-    }
+    let _ = proto;
     Ok(())
 }
 
@@ -77,8 +75,9 @@ pub(super) struct GpuEngine {
     cfg: GpuConfig,
     driver: Kernel,
     objective: Kernel,
-    /// The model.
+    /// The model, and whether the protocol has a load.
     model: ModelId,
+    load: bool,
     /// The gradient kernel and its bind group, for the varied parameters.
     grad: Option<(Vec<usize>, Kernel, wgpu::BindGroup)>,
     /// What the gradient twin carries between segments ([`gstate`]), made
@@ -118,13 +117,15 @@ pub fn objective_source() -> String {
 }
 
 /// The WGSL module of the session's gradient for `model` with the varied
-/// parameter slots `vary` (1 to [`GPU_MAX_GRAD`]): the prelude, the
-/// bindings, the tangent-sized helpers, the shared types and paths, the
+/// parameter slots `vary` (1 to [`GPU_MAX_GRAD`]), `load` when the
+/// protocol has a mechanical load: the prelude, the
+/// bindings, the tangent-sized helpers, the shared types, paths and
+/// integrators (`Ctx`, `inputs_at`, `load_force`), the
 /// model's generated values and tangents, and `shaders/grad_driver.wgsl`.
 /// `None` for a model the tracer does not generate.
-pub fn grad_source(model: ModelId, vary: &[usize]) -> Option<String> {
+pub fn grad_source(model: ModelId, vary: &[usize], load: bool) -> Option<String> {
     let values = crate::trace::generated_wgsl(model)?;
-    let tangents = crate::trace::gradient::gradient_wgsl(model, vary)?;
+    let tangents = crate::trace::gradient::gradient_wgsl(model, vary, load)?;
     Some(
         [
             crate::shader::prelude(model).as_str(),
@@ -132,6 +133,7 @@ pub fn grad_source(model: ModelId, vary: &[usize]) -> Option<String> {
             crate::trace::gradient::helpers(vary.len()).as_str(),
             crate::shader::TYPES_WGSL,
             crate::shader::PATHS_WGSL,
+            crate::shader::INTEGRATE_WGSL,
             values.as_str(),
             tangents.as_str(),
             GRAD_DRIVER_WGSL,
@@ -255,6 +257,7 @@ impl GpuEngine {
             kind,
             key,
             model: plan.model,
+            load: !plan.loads.is_empty(),
             steps: plan.steps,
             per,
             cfg,
@@ -364,7 +367,7 @@ impl GpuEngine {
             // specialised on the model, the varied parameters and the objective; built once
             let mut consts: Vec<(&str, f64)> = self.key.constants().to_vec();
             consts.push(("OBJ_KIND", self.kind as f64));
-            let src = grad_source(self.model, vary).ok_or_else(|| {
+            let src = grad_source(self.model, vary, self.load).ok_or_else(|| {
                 Error::setting(
                     "session.gradient",
                     format!("no generated gradient for `{}`", self.model),

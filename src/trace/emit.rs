@@ -128,6 +128,7 @@ impl Emitter<'_> {
                 Input::Velocity => "inp.velocity".into(),
                 Input::Drive => "inp.drive".into(),
                 Input::StateT(k, q) => format!("xt[{q}].{}", ["x", "y", "z", "w"][k as usize]),
+                Input::InputT(k, q) => format!("lt[{q}].{}", ["x", "y"][k as usize]),
                 Input::Probe(k) => unreachable!("probe {k} outside the forward mode"),
             },
             Op::LoopVar(l, k) | Op::LoopOut(l, k) => format!("{pre}s{l}_{k}"),

@@ -20,8 +20,9 @@ use std::fmt::Write as _;
 
 /// The seeds of the varied parameters (direction `q` is parameter
 /// `vary[q]`, tangent 1) and, with `state`, of the state (its tangent
-/// arguments `xt[q]`).
-fn seeds(vary: &[usize], np: usize, state: bool) -> HashMap<Input, Vec<Option<Id>>> {
+/// arguments `xt[q]`), and with `load` of the length and velocity inputs
+/// (`lt[q]`: under a load they are the load's state).
+fn seeds(vary: &[usize], np: usize, state: bool, load: bool) -> HashMap<Input, Vec<Option<Id>>> {
     let nt = vary.len();
     let one = push(Op::Const(1.0f32.to_bits()));
     let mut s = HashMap::new();
@@ -37,6 +38,14 @@ fn seeds(vary: &[usize], np: usize, state: bool) -> HashMap<Input, Vec<Option<Id
                 .map(|q| Some(push(Op::Input(Input::StateT(k as u8, q as u8)))))
                 .collect();
             s.insert(Input::State(k as u8), t);
+        }
+    }
+    if load {
+        for (k, i) in [Input::Length, Input::Velocity].into_iter().enumerate() {
+            let t = (0..nt)
+                .map(|q| Some(push(Op::Input(Input::InputT(k as u8, q as u8)))))
+                .collect();
+            s.insert(i, t);
         }
     }
     s
@@ -56,9 +65,10 @@ fn replay(
     vary: &[usize],
     np: usize,
     state: bool,
+    load: bool,
 ) -> (Graph, Vec<(Id, Vec<Id>)>) {
     trace(|| {
-        let s = seeds(vary, np, state);
+        let s = seeds(vary, np, state, load);
         forward(g, roots, vary.len(), s)
             .iter()
             .map(|t| (t.v, dense(t)))
@@ -76,8 +86,9 @@ fn dstate(r: &[(Id, Vec<Id>)], nt: usize) -> Ret {
 }
 
 /// The gradient functions of model `M` for the varied parameter slots
-/// `vary` (1 to 64 of them).
-pub fn model_gradient_wgsl<M: Model>(vary: &[usize]) -> String {
+/// `vary` (1 to 64 of them); with `load`, the length and velocity inputs
+/// carry tangents (`lt`, the load's state).
+pub fn model_gradient_wgsl<M: Model>(vary: &[usize], load: bool) -> String {
     let info = M::info();
     let np = info.params.len();
     let nt = vary.len();
@@ -95,13 +106,14 @@ pub fn model_gradient_wgsl<M: Model>(vary: &[usize]) -> String {
         file = info.id.replace('-', "_"),
         v = varied.join(","),
     );
-    let sig = "p: Params, inp: Inputs, x: vec4<f32>, xt: array<vec4<f32>, NT>";
+    let sig =
+        "p: Params, inp: Inputs, x: vec4<f32>, xt: array<vec4<f32>, NT>, lt: array<vec2<f32>, NT>";
 
     // model_init_t: the given state's block, then the model's own
     let mut init = vec![];
     for given in [true, false] {
         let (g, r) = traced_init::<M>(given);
-        let (g1, t) = replay(&g, &r, vary, np, false);
+        let (g1, t) = replay(&g, &r, vary, np, false, false);
         init.push((g1, dstate(&t, nt)));
     }
     let _ = writeln!(
@@ -113,14 +125,14 @@ pub fn model_gradient_wgsl<M: Model>(vary: &[usize]) -> String {
     );
     // model_deriv_t and model_force_t: on the state and its tangents
     let (g, r) = traced_deriv::<M>();
-    let (g1, t) = replay(&g, &r, vary, np, true);
+    let (g1, t) = replay(&g, &r, vary, np, true, load);
     let _ = writeln!(
         s,
         "\nfn model_deriv_t({sig}) -> DState {{\n{}}}",
         block(&g1, &names, &dstate(&t, nt), "", 4)
     );
     let (g, r) = traced_force::<M>();
-    let (g1, t) = replay(&g, &[r], vary, np, true);
+    let (g1, t) = replay(&g, &[r], vary, np, true, load);
     let ret = Ret::DF {
         v: t[0].0,
         t: t[0].1.clone(),
@@ -135,21 +147,21 @@ pub fn model_gradient_wgsl<M: Model>(vary: &[usize]) -> String {
 
 /// The gradient functions of `model`, or `None` for a model the tracer
 /// does not generate ([`super::GENERATED`]).
-pub fn gradient_wgsl(model: ModelId, vary: &[usize]) -> Option<String> {
+pub fn gradient_wgsl(model: ModelId, vary: &[usize], load: bool) -> Option<String> {
     use crate::models::*;
     if !super::GENERATED.contains(&model) {
         return None;
     }
     Some(match model {
-        ModelId::Martins1998 => model_gradient_wgsl::<martins1998::Martins1998>(vary),
-        ModelId::LinearHill => model_gradient_wgsl::<linear_hill::LinearHill>(vary),
-        ModelId::DeGroote2016 => model_gradient_wgsl::<degroote2016::DeGroote2016>(vary),
-        ModelId::Mujoco => model_gradient_wgsl::<mujoco::Mujoco>(vary),
-        ModelId::LifemodSimple => model_gradient_wgsl::<lifemod_simple::LifemodSimple>(vary),
-        ModelId::LifemodHill => model_gradient_wgsl::<lifemod_hill::LifemodHill>(vary),
-        ModelId::Thelen2003 => model_gradient_wgsl::<thelen2003::Thelen2003>(vary),
-        ModelId::Haeufle2014 => model_gradient_wgsl::<haeufle2014::Haeufle2014>(vary),
-        ModelId::LifemodPid => model_gradient_wgsl::<lifemod_pid::LifemodPid>(vary),
+        ModelId::Martins1998 => model_gradient_wgsl::<martins1998::Martins1998>(vary, load),
+        ModelId::LinearHill => model_gradient_wgsl::<linear_hill::LinearHill>(vary, load),
+        ModelId::DeGroote2016 => model_gradient_wgsl::<degroote2016::DeGroote2016>(vary, load),
+        ModelId::Mujoco => model_gradient_wgsl::<mujoco::Mujoco>(vary, load),
+        ModelId::LifemodSimple => model_gradient_wgsl::<lifemod_simple::LifemodSimple>(vary, load),
+        ModelId::LifemodHill => model_gradient_wgsl::<lifemod_hill::LifemodHill>(vary, load),
+        ModelId::Thelen2003 => model_gradient_wgsl::<thelen2003::Thelen2003>(vary, load),
+        ModelId::Haeufle2014 => model_gradient_wgsl::<haeufle2014::Haeufle2014>(vary, load),
+        ModelId::LifemodPid => model_gradient_wgsl::<lifemod_pid::LifemodPid>(vary, load),
         _ => return None,
     })
 }
@@ -241,6 +253,36 @@ pub fn helpers(nt: usize) -> String {
          return DState(x.v + sixth * ((k1.v + 2.0 * (k2.v + k3.v)) + k4.v), array<vec4<f32>, NT>({}));\n}}\n",
         each(&|q| format!(
             "x.t[{q}] + sixth * ((k1.t[{q}] + 2.0 * (k2.t[{q}] + k3.t[{q}])) + k4.t[{q}])"
+        ))
+    );
+    let _ = writeln!(
+        s,
+        "// the tangents of the inputs length and velocity: the load's state (zero without one)\n\
+         fn ds_lt(x: DState) -> array<vec2<f32>, NT> {{\n    \
+         if (HAS_LOAD == 0u) {{\n        return array<vec2<f32>, NT>();\n    }}\n    \
+         return array<vec2<f32>, NT>({});\n}}\n",
+        each(&|q| format!("vec2<f32>(x.t[{q}][NS], x.t[{q}][NS + 1u])"))
+    );
+    let _ = writeln!(
+        s,
+        "// the load's rows of the derivative d at x: position rate = velocity, velocity rate =\n\
+         // (external force - muscle force f) / mass\n\
+         fn ds_load(d: DState, x: DState, f: DF, ld: Load, s: f32) -> DState {{\n    \
+         var r = d;\n    r.v[NS] = x.v[NS + 1u];\n    \
+         r.v[NS + 1u] = (load_force(ld, s, x.v[NS], x.v[NS + 1u]) - f.v) / ld.mass;\n{}\n    return r;\n}}\n",
+        lines(&|q| format!(
+            "    r.t[{q}][NS] = x.t[{q}][NS + 1u];\n    \
+             r.t[{q}][NS + 1u] = (-ld.stiffness * x.t[{q}][NS] - ld.damping * x.t[{q}][NS + 1u] - f.t[{q}]) / ld.mass;"
+        ))
+    );
+    let _ = writeln!(
+        s,
+        "// semi-implicit euler: x + h k, the load's position with its new velocity\n\
+         fn ds_semi(x: DState, h: f32, k: DState) -> DState {{\n    var r = ds_axpy(x, h, k);\n    \
+         if (HAS_LOAD == 0u) {{\n        return r;\n    }}\n    \
+         r.v[NS] = x.v[NS] + h * (x.v[NS + 1u] + h * k.v[NS + 1u]);\n{}\n    return r;\n}}\n",
+        lines(&|q| format!(
+            "    r.t[{q}][NS] = x.t[{q}][NS] + h * (x.t[{q}][NS + 1u] + h * k.t[{q}][NS + 1u]);"
         ))
     );
     let _ = writeln!(

@@ -52,6 +52,10 @@ pub enum Input {
     /// The tangent of integrator state `k` in direction `q` (`xt[q].x` …,
     /// the gradient functions' argument).
     StateT(u8, u8),
+    /// The tangent of input `k` (0: length, 1: velocity) in direction `q`
+    /// (`lt[q].x`, `lt[q].y`: the gradient functions' argument, nonzero
+    /// under a load, whose state the length is).
+    InputT(u8, u8),
 }
 
 /// One-argument operations (each the [`Real`] method of its name, or the

@@ -475,6 +475,7 @@ const GPU_GRAD_VS_DUAL_MEASURED: &[(&str, [f64; 2])] = &[
     ("lifemod-hill", [9.99e-6, 9.30e-6]),
     ("thelen2003", [1.01e-6, 6.61e-7]),
     ("haeufle2014", [9.49e-6, 2.76e-6]),
+    ("lifemod-pid", [3.32e-4, 3.35e-6]),
 ];
 
 /// Every traced model's generated GPU gradient (forward mode on its trace,
@@ -486,18 +487,9 @@ fn gpu_generated_gradients_match_cpu_dual_every_traced_model() {
     with_gpu(|_| {
         for model in hillbatch::trace::GENERATED {
             let info = model.info();
+            // lifemod-pid's protocol has a load (a hanging mass): its
+            // length and velocity are state, with tangents
             let pr = proto(model);
-            if pr.load.is_some() {
-                // lifemod-pid tracks its target through a hanging mass; the
-                // gradient driver has no load yet, and says so
-                let mut g = Session::builder(model, pr.clone(), 1)
-                    .vary(&grad_params(model))
-                    .build_gpu(shared_gpu_context())
-                    .unwrap();
-                let e = g.gradient_support().unwrap_err();
-                assert!(e.contains("no mechanical load"), "{e}");
-                continue;
-            }
             let names = grad_params(model);
             let nv = names.len();
             let mut c = vec![];
@@ -728,16 +720,21 @@ fn session_shaders_validate() {
             info.param_index(info.length_param).unwrap(),
         ];
         let many: Vec<usize> = (0..np.min(16)).collect();
-        for vary in [vec![0], fl, many] {
-            let src = hillbatch::session::grad_source(model, &vary).unwrap();
-            let g = naga_module(&format!("gradient {model} {vary:?}"), &src);
+        for (vary, load) in [
+            (vec![0], false),
+            (fl.clone(), false),
+            (fl, true),
+            (many, true),
+        ] {
+            let src = hillbatch::session::grad_source(model, &vary, load).unwrap();
+            let g = naga_module(&format!("gradient {model} {vary:?} load {load}"), &src);
             assert_eq!(
                 struct_span(&g, "Config"),
                 std::mem::size_of::<hillbatch::backend::gpu::GpuConfig>()
             );
         }
     }
-    assert!(hillbatch::session::grad_source(ModelId::Millard2012, &[0]).is_none());
+    assert!(hillbatch::session::grad_source(ModelId::Millard2012, &[0], false).is_none());
     let o = naga_module("objective", &hillbatch::session::objective_source());
     assert_eq!(struct_span(&o, "ObjConfig"), 16);
 }
