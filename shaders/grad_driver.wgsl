@@ -19,6 +19,17 @@ override OBJ_KIND: u32 = 0u;
 // Ctx, inputs_at (the length from the path or the load), NS and load_force:
 // shaders/integrate.wgsl
 
+// the slope of load-curve slot k at x: a table's segment slope, zero for
+// the other modes (constant, exponential, zero); the forward mode's tangent
+// of slot_eval (paths.wgsl)
+fn slot_slope(k: u32, x: f32) -> f32 {
+    let s = cfg.slots[k];
+    if (slot_mode(k) == CURVE_TABLE) {
+        return curve_lookup(s.y, s.z, x).y;
+    }
+    return 0.0;
+}
+
 // the force and its tangents at clock s in state x
 fn force_t(p: Params, c: Ctx, s: f32, s0: f32, x: DState) -> DF {
     return model_force_t(p, inputs_at(c, s, s0, x.v), x.v, x.t, ds_lt(x));

@@ -183,6 +183,10 @@ pub const CURVE_TABLE: u32 = 1;
 pub const CURVE_EXPONENTIAL: u32 = 2;
 /// Packed slot mode: identically zero.
 pub const CURVE_ZERO: u32 = 3;
+/// Slot mode of a trace (never packed): the slot is read through
+/// [`Real::traced_slot`], and its mode through [`Real::traced_slot_is`], so
+/// the generated WGSL reads the run's slots (`slot_eval`, `slot_mode`).
+pub const CURVE_TRACED: u32 = 255;
 
 /// A load-curve slot of a model (LS-DYNA's SV, A, TL, TV, FPE).
 #[derive(Debug, Clone)]
@@ -382,7 +386,19 @@ impl<T: Real> Curves<'_, T> {
         match s.mode {
             CURVE_CONSTANT => s.value,
             CURVE_TABLE => crate::curves::lookup_lanes(self.tables, s.off, s.len, x).0,
+            CURVE_TRACED => T::traced_slot(k, x),
             _ => T::zero(),
+        }
+    }
+    /// Whether slot `k` has mode `mode` (`CURVE_*`), as a mask: the run's
+    /// mode on numbers, the pipeline's `slot_mode(k)` on a trace.
+    #[inline(always)]
+    pub fn mode_is(&self, k: usize, mode: u32) -> T::Mask {
+        let s = &self.slots[k];
+        if s.mode == CURVE_TRACED {
+            T::traced_slot_is(k, mode)
+        } else {
+            <T::Mask as crate::real::Mask>::splat(s.mode == mode)
         }
     }
 }

@@ -227,6 +227,18 @@ pub trait Real:
     fn clampr(self, lo: Self, hi: Self) -> Self {
         self.max(lo).min(hi)
     }
+    /// The value of load-curve slot `k` at `x` on a trace (the generated
+    /// WGSL's `slot_eval`; [`crate::model::CURVE_TRACED`]). Numbers never
+    /// read a traced slot.
+    fn traced_slot(k: usize, x: Self) -> Self {
+        let _ = x;
+        unreachable!("slot {k}: a traced load-curve slot read on numbers")
+    }
+    /// Whether slot `k` has mode `mode` on a trace (the generated WGSL's
+    /// `slot_mode(k) == mode`).
+    fn traced_slot_is(k: usize, mode: u32) -> Self::Mask {
+        unreachable!("slot {k}, mode {mode}: a traced load-curve slot read on numbers")
+    }
     /// The root `x` of the residual `g` that iterations on the values found
     /// (an initial equilibrium's bisection), with the derivative of the
     /// implicit function theorem: `dx = −(∂g/∂p)/(∂g/∂x)` at `x`, so the

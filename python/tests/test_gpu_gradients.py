@@ -11,9 +11,9 @@ import pytest
 import hillbatch as hb
 
 # the models the tracer generates (hillbatch::trace::GENERATED);
-# millard2012 and lsdyna-mat15 are not traced yet
+# millard2012 is not traced yet
 TRACED = ["martins1998", "degroote2016", "linear-hill", "mujoco", "lifemod-simple",
-          "lifemod-hill", "thelen2003", "haeufle2014", "lifemod-pid"]
+          "lifemod-hill", "thelen2003", "haeufle2014", "lifemod-pid", "lsdyna-mat15"]
 
 
 def spec(model: str) -> dict:

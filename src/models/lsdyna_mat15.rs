@@ -17,7 +17,7 @@
 //! WGSL twin: `shaders/lsdyna_mat15.wgsl`.
 
 use crate::model::*;
-use crate::real::Real;
+use crate::real::{Mask, Real};
 
 crate::model_card!("lsdyna_mat15");
 
@@ -83,11 +83,15 @@ pub fn lsdyna_fpe_strain<T: Real>(strain: T, lmax: T, ksh: T) -> T {
 /// `strain = l − 1`: exponential form, zero, constant or table.
 #[inline(always)]
 pub fn lsdyna_fpe<T: Real>(cv: &Curves<T>, l: T, strain: T, lmax: T, ksh: T) -> T {
-    let mode = cv.slots[SLOT_FPE].mode;
-    if mode == CURVE_EXPONENTIAL {
+    // the run's mode (a select of both forms on a trace: the pipeline's mode)
+    let exponential = cv.mode_is(SLOT_FPE, CURVE_EXPONENTIAL);
+    if exponential.all() {
         return lsdyna_fpe_strain(strain, lmax, ksh);
     }
-    cv.eval(SLOT_FPE, l)
+    if !exponential.any() {
+        return cv.eval(SLOT_FPE, l);
+    }
+    T::select(cv.eval(SLOT_FPE, l), lsdyna_fpe_strain(strain, lmax, ksh), exponential)
 }
 
 /// LS-DYNA material 15 at one instant: no state; the force is an

@@ -200,6 +200,9 @@ impl Emitter<'_> {
             Op::Select(f, t, m) => format!("select({}, {}, {})", n(f), n(t), n(m)),
             Op::Clamp(x, lo, hi) => format!("clamp({}, {}, {})", n(x), n(lo), n(hi)),
             Op::Fma(a, b, c) => format!("fma({}, {}, {})", n(a), n(b), n(c)),
+            Op::Slot(k, x) => format!("slot_eval({k}u, {})", n(x)),
+            Op::SlotSlope(k, x) => format!("slot_slope({k}u, {})", n(x)),
+            Op::SlotIs(k, m) => format!("slot_mode({k}u) == {m}u"),
             other => unreachable!("{other:?} has no let"),
         }
     }

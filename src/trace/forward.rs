@@ -36,7 +36,7 @@ pub struct Tan {
 /// (rounding steps, sign, masks).
 fn flat(op: &Op) -> bool {
     match op {
-        Op::Const(_) | Op::Bool(_) => true,
+        Op::Const(_) | Op::Bool(_) | Op::SlotIs(..) | Op::SlotSlope(..) => true,
         Op::Un(u, _) => matches!(
             u,
             Un::Floor | Un::Ceil | Un::Trunc | Un::Signum | Un::IsNan | Un::IsFinite | Un::Not
@@ -181,6 +181,8 @@ fn rule(op: &Op, v: Id, av: &[Id], at: &[Option<Id>]) -> Option<Id> {
             sel(tm, at[2], bin(Bin::Lt, hi, m))
         }
         Op::Fma(..) => add(add(scale(at[0], av[1]), scale(at[1], av[0])), at[2]),
+        // a load curve: its slope (piecewise linear tables)
+        Op::Slot(k, _) => scale(at[0], push(Op::SlotSlope(k, av[0]))),
         _ => None,
     }
 }
@@ -354,7 +356,7 @@ impl Forward<'_> {
         let nt = self.nt;
         let want = self.wanted(id);
         let tan = match op {
-            Op::Const(_) | Op::Bool(_) => Tan {
+            Op::Const(_) | Op::Bool(_) | Op::SlotIs(..) => Tan {
                 v: push(op),
                 t: vec![None; nt],
             },
@@ -541,6 +543,8 @@ impl Forward<'_> {
 fn remap(op: Op, av: &[Id]) -> Op {
     match op {
         Op::Un(u, _) => Op::Un(u, av[0]),
+        Op::Slot(k, _) => Op::Slot(k, av[0]),
+        Op::SlotSlope(k, _) => Op::SlotSlope(k, av[0]),
         Op::Bin(b, ..) => Op::Bin(b, av[0], av[1]),
         Op::Select(..) => Op::Select(av[0], av[1], av[2]),
         Op::Clamp(..) => Op::Clamp(av[0], av[1], av[2]),

@@ -135,6 +135,13 @@ pub enum Op {
     Clamp(Id, Id, Id),
     /// WGSL `fma(a, b, c)`.
     Fma(Id, Id, Id),
+    /// Load-curve slot `k` at `x` (WGSL `slot_eval(k, x)`).
+    Slot(u8, Id),
+    /// The slope of slot `k` at `x` (WGSL `slot_slope(k, x)`: a table's
+    /// segment slope, 0 otherwise), the forward mode's tangent of [`Op::Slot`].
+    SlotSlope(u8, Id),
+    /// Mask: slot `k` has mode `m` (WGSL `slot_mode(k) == m`).
+    SlotIs(u8, u8),
     /// Carried value `k` of loop `l` inside its body.
     LoopVar(u32, u8),
     /// Carried value `k` of loop `l` after it.
@@ -145,7 +152,7 @@ impl Op {
     /// True for the nodes of mask type (WGSL `bool`).
     pub fn is_mask(&self) -> bool {
         match self {
-            Op::Bool(_) | Op::Input(Input::HasGiven) => true,
+            Op::Bool(_) | Op::Input(Input::HasGiven) | Op::SlotIs(..) => true,
             Op::Un(u, _) => matches!(u, Un::IsNan | Un::IsFinite | Un::Not),
             Op::Bin(b, ..) => matches!(
                 b,
@@ -157,7 +164,7 @@ impl Op {
     /// The node's arguments.
     pub fn args(&self) -> Vec<Id> {
         match *self {
-            Op::Un(_, a) => vec![a],
+            Op::Un(_, a) | Op::Slot(_, a) | Op::SlotSlope(_, a) => vec![a],
             Op::Bin(_, a, b) => vec![a, b],
             Op::Select(a, b, c) | Op::Clamp(a, b, c) | Op::Fma(a, b, c) => vec![a, b, c],
             _ => vec![],
@@ -716,6 +723,13 @@ impl Real for Sym {
             next.iter().map(|s| s.0).collect()
         });
         std::array::from_fn(|k| Sym(outs[k]))
+    }
+
+    fn traced_slot(k: usize, x: Sym) -> Sym {
+        Sym(node(Op::Slot(k as u8, x.0)))
+    }
+    fn traced_slot_is(k: usize, mode: u32) -> SymMask {
+        SymMask(node(Op::SlotIs(k as u8, mode as u8)))
     }
 
     fn implicit(x: Sym, g: impl Fn(Sym) -> Sym) -> Sym {

@@ -28,10 +28,10 @@ use crate::model::{
 use crate::real::Real;
 use std::fmt::Write as _;
 
-/// The models whose WGSL the tracer generates: those written without
-/// lane-by-lane lookups, load curves or raw Rust loops (see
-/// `docs/design.md`, "Generated WGSL: the tracer").
-pub const GENERATED: [ModelId; 9] = [
+/// The models whose WGSL the tracer generates: every model but
+/// millard2012, whose lane-by-lane curve evaluation and warm segments have
+/// no traced form yet (see `docs/design.md`, "Generated WGSL: the tracer").
+pub const GENERATED: [ModelId; 10] = [
     ModelId::Martins1998,
     ModelId::DeGroote2016,
     ModelId::LinearHill,
@@ -41,6 +41,7 @@ pub const GENERATED: [ModelId; 9] = [
     ModelId::Thelen2003,
     ModelId::Haeufle2014,
     ModelId::LifemodPid,
+    ModelId::LsdynaMat15,
 ];
 
 /// The traced arguments of a model function: parameter slots, inputs and
@@ -66,12 +67,12 @@ fn args(n_params: usize) -> Args {
     }
 }
 
-/// The curves a traced model reads: none (a model with load-curve slots is
-/// not generated yet).
-fn no_curves() -> Curves<'static, Sym> {
+/// The curves a traced model reads: every slot traced (the generated WGSL
+/// reads the run's slots through `slot_eval` and `slot_mode`).
+fn traced_curves() -> Curves<'static, Sym> {
     Curves {
         slots: [CurveSlot {
-            mode: crate::model::CURVE_ZERO,
+            mode: crate::model::CURVE_TRACED,
             off: 0,
             len: 0,
             value: Sym::zero(),
@@ -95,7 +96,7 @@ pub(crate) fn traced_init<M: Model>(with_given: bool) -> (Graph, [graph::Id; 4])
     trace(|| {
         let a = args(np);
         let given: [Sym; MAX_STATE] = std::array::from_fn(|k| Sym::input(Input::Given(k as u8)));
-        let cv = no_curves();
+        let cv = traced_curves();
         let at = At {
             p: &a.p,
             cv: &cv,
@@ -111,7 +112,7 @@ pub(crate) fn traced_deriv<M: Model>() -> (Graph, [graph::Id; 4]) {
     let np = M::info().params.len();
     trace(|| {
         let a = args(np);
-        M::deriv(&a.p, &no_curves(), &a.inp, &a.x).map(|v| v.0)
+        M::deriv(&a.p, &traced_curves(), &a.inp, &a.x).map(|v| v.0)
     })
 }
 
@@ -120,18 +121,13 @@ pub(crate) fn traced_force<M: Model>() -> (Graph, graph::Id) {
     let np = M::info().params.len();
     trace(|| {
         let a = args(np);
-        M::outputs(&a.p, &no_curves(), &a.inp, &a.x).force.0
+        M::outputs(&a.p, &traced_curves(), &a.inp, &a.x).force.0
     })
 }
 
 /// The generated WGSL of model `M`: its five entry points.
 pub fn model_wgsl<M: Model>() -> String {
     let info = M::info();
-    assert!(
-        info.curve_slots.is_empty(),
-        "{}: a model with load curves is not generated yet",
-        info.id
-    );
     let np = info.params.len();
     let names: Vec<String> = info
         .params
@@ -166,7 +162,7 @@ pub fn model_wgsl<M: Model>() -> String {
     );
     let (g, r) = trace(|| {
         let a = args(np);
-        outputs_ret(M::outputs(&a.p, &no_curves(), &a.inp, &a.x))
+        outputs_ret(M::outputs(&a.p, &traced_curves(), &a.inp, &a.x))
     });
     debug_assert!(matches!(&r, Ret::Outputs { ch, .. } if ch.len() == MAX_CHANNELS));
     let _ = writeln!(
@@ -176,7 +172,7 @@ pub fn model_wgsl<M: Model>() -> String {
     );
     let (g, r) = trace(|| {
         let a = args(np);
-        M::clamped(&a.p, &no_curves(), &a.inp, &a.x).0
+        M::clamped(&a.p, &traced_curves(), &a.inp, &a.x).0
     });
     let _ = writeln!(
         s,
@@ -208,6 +204,7 @@ pub fn generated_wgsl(model: ModelId) -> Option<String> {
         ModelId::Thelen2003 => model_wgsl::<thelen2003::Thelen2003>(),
         ModelId::Haeufle2014 => model_wgsl::<haeufle2014::Haeufle2014>(),
         ModelId::LifemodPid => model_wgsl::<lifemod_pid::LifemodPid>(),
+        ModelId::LsdynaMat15 => model_wgsl::<lsdyna_mat15::LsdynaMat15>(),
         _ => return None,
     })
 }

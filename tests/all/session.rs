@@ -476,6 +476,7 @@ const GPU_GRAD_VS_DUAL_MEASURED: &[(&str, [f64; 2])] = &[
     ("thelen2003", [1.01e-6, 6.61e-7]),
     ("haeufle2014", [9.49e-6, 2.76e-6]),
     ("lifemod-pid", [3.32e-4, 3.35e-6]),
+    ("lsdyna-mat15", [1.84e-6, 9.47e-6]),
 ];
 
 /// Every traced model's generated GPU gradient (forward mode on its trace,

@@ -338,6 +338,8 @@ fn init_f64(m: ModelId, p: &[f64], len: f64) -> [f64; 4] {
         ModelId::Haeufle2014 => haeufle2014::Haeufle2014::init(p, &cv, &inp, None),
         // the integral starts at 0: a spread around a small one
         ModelId::LifemodPid => [1e-3, 0.0, 0.0, 0.0],
+        // no state
+        ModelId::LsdynaMat15 => [0.0; 4],
         other => panic!("{other}: no initial state here"),
     }
 }
