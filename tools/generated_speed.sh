@@ -9,7 +9,7 @@ set -euo pipefail
 B=${1:-target/release/hillbatch}
 STEPS=${2:-1000}
 REPS=${3:-3}
-MODELS=${MODELS:-"martins1998 degroote2016 linear-hill mujoco lifemod-simple lifemod-hill thelen2003 haeufle2014 lifemod-pid"}
+MODELS=${MODELS:-"martins1998 degroote2016 linear-hill mujoco lifemod-simple lifemod-hill thelen2003 haeufle2014 lifemod-pid lsdyna-mat15"}
 printf '%-16s %-12s %s\n' model shader "muscle-steps/s (runs) -> median"
 for m in $MODELS; do
   hw=(); gen=()
