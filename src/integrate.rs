@@ -353,26 +353,20 @@ pub fn run_muscle<T: RealScalar, M: Model>(
     for (k, col) in pop.params().iter().enumerate() {
         p[k] = T::c(col[i]);
     }
-    run_muscle_with::<T, M>(plan, pt, i, &p[..np.max(1)], &|_, x| x, traj)
+    run_muscle_with::<T, M>(plan, pt, i, &p[..np.max(1)], traj)
 }
 
-/// Hook applied to the initial state `M::init` returned, given the inputs
-/// at t = 0 (the session's dual-number path fixes the tangents of iterative
-/// initial solves with it).
-pub type InitHook<'a, T> = &'a dyn Fn(&Inputs<T>, State<T>) -> State<T>;
-
 /// As [`run_muscle`], with the parameters `p` given (in storage order)
-/// instead of read from the plan's population, and a hook on the initial state.
+/// instead of read from the plan's population.
 pub fn run_muscle_with<T: RealScalar, M: Model>(
     plan: &Plan,
     pt: &PlanT<T>,
     i: usize,
     p: &[T],
-    init_hook: InitHook<T>,
     traj: &mut [T],
 ) -> MuscleSummary<T> {
     let mut out = [MuscleSummary::<T>::zeroed(); 1];
-    run_lanes::<T, M>(plan, pt, &[i], p, init_hook, traj, &mut out);
+    run_lanes::<T, M>(plan, pt, &[i], p, traj, &mut out);
     out[0]
 }
 
@@ -395,7 +389,7 @@ pub fn run_block<T: Real, M: Model>(
     for (k, col) in pop.params().iter().enumerate() {
         p[k] = T::from_fn(|l| <T::Scalar as Real>::c(col[lanes[l]]));
     }
-    run_lanes::<T, M>(plan, pt, idx, &p[..np.max(1)], &|_, x| x, traj, out);
+    run_lanes::<T, M>(plan, pt, idx, &p[..np.max(1)], traj, out);
 }
 
 /// The muscle of each lane: `idx`, padded with its last entry.
@@ -430,7 +424,6 @@ fn run_lanes<T: Real, M: Model>(
     pt: &PlanT<T::Scalar>,
     idx: &[usize],
     p: &[T],
-    init_hook: InitHook<T>,
     traj: &mut [T::Scalar],
     out_sum: &mut [MuscleSummary<T::Scalar>],
 ) {
@@ -503,7 +496,7 @@ fn run_lanes<T: Real, M: Model>(
     x0[ns] = c.ld.x0;
     x0[ns + 1] = c.ld.v0;
     let in0 = inputs_at(&c, cv.tables, T::zero(), T::zero(), &x0);
-    let mut x = init_hook(&in0, M::init(p, &cv, &in0, given.as_ref()));
+    let mut x = M::init(p, &cv, &in0, given.as_ref());
     if c.has_load {
         x[ns] = c.ld.x0;
         x[ns + 1] = c.ld.v0;

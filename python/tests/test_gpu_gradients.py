@@ -66,7 +66,8 @@ def target(model: str) -> np.ndarray:
 
 def check(model: str, g: np.ndarray, ref: np.ndarray, j: int) -> None:
     # within 1e-3 of the largest component (issue 25's bound; measured
-    # below 1e-5 on the 60 ms protocols of tests/all/session.rs)
+    # 1.5e-7 to 1e-5, lifemod-pid's SSE 3.3e-4, on the 60 ms protocols of
+    # tests/all/session.rs)
     scale = np.abs(ref).max()
     err = np.abs(g - ref) / scale
     q = int(np.argmax(err))

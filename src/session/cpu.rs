@@ -40,7 +40,7 @@ fn run<T: RealScalar, M: Model>(plan: &Plan, r: &Resolved, params: &[f64]) -> Ve
                 for k in 0..np {
                     p[k] = T::c(params[j * np + k]);
                 }
-                let s = run_muscle_with::<T, M>(plan, &pt, 0, &p[..np], &|_, x| x, traj);
+                let s = run_muscle_with::<T, M>(plan, &pt, 0, &p[..np], traj);
                 if s.status != STATUS_OK {
                     f64::INFINITY
                 } else {

@@ -21,7 +21,6 @@ use crate::error::{Error, Result};
 use crate::integrate::STATUS_OK;
 use crate::model::ModelId;
 use crate::plan::Plan;
-use crate::protocol::Protocol;
 use crate::shader::{summary, SUMMARY_WORDS, WORKGROUP_SIZE};
 use crate::trace::gradient::GradWords;
 use std::sync::Arc;
@@ -37,12 +36,8 @@ const OUT_WORDS: usize = 1 + GPU_MAX_GRAD;
 
 crate::gpu_layout!("session");
 
-/// Why the GPU cannot give gradients for this model, parameters and protocol.
-pub(super) fn grad_support(
-    model: ModelId,
-    vary: &[usize],
-    proto: &Protocol,
-) -> std::result::Result<(), String> {
+/// Why the GPU cannot give gradients for this model and these parameters.
+pub(super) fn grad_support(model: ModelId, vary: &[usize]) -> std::result::Result<(), String> {
     if !crate::trace::GENERATED.contains(&model) {
         let have: Vec<&str> = crate::trace::GENERATED.iter().map(|m| m.id()).collect();
         return Err(format!(
@@ -57,7 +52,6 @@ pub(super) fn grad_support(
             vary.len()
         ));
     }
-    let _ = proto;
     Ok(())
 }
 

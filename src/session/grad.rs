@@ -68,7 +68,7 @@ fn run<M: Model>(
                     for (q, &k) in group.iter().enumerate() {
                         p[k] = D::var(row[k], q);
                     }
-                    let s = run_muscle_with::<D, M>(plan, &pt, 0, &p[..np], &|_, x| x, traj);
+                    let s = run_muscle_with::<D, M>(plan, &pt, 0, &p[..np], traj);
                     if s.status != STATUS_OK {
                         return (f64::INFINITY, vec![0.0; nv]);
                     }

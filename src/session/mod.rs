@@ -411,15 +411,13 @@ impl Session {
     /// Whether [`Session::evaluate_with_gradient`] works here, and why not.
     pub fn gradient_support(&self) -> std::result::Result<(), String> {
         match &self.engine {
-            Engine::Muscle {
-                model, proto, on, ..
-            } => match on {
+            Engine::Muscle { model, on, .. } => match on {
                 MuscleOn::CpuF64 => Ok(()),
                 MuscleOn::CpuF32 => Err(
                     "cpu-f32 has no gradients; use cpu-f64 (dual numbers, every model) or gpu"
                         .into(),
                 ),
-                MuscleOn::Gpu(_) => gpu::grad_support(*model, &self.vary, proto),
+                MuscleOn::Gpu(_) => gpu::grad_support(*model, &self.vary),
             },
             Engine::Chain(_) => Err(format!(
                 "{} sessions have no gradients (the adaptive reference is not differentiated); \

@@ -510,15 +510,19 @@ impl Forward<'_> {
             init.push(self.get(lp.init[kk]).t[q].unwrap_or_else(|| k(0.0)));
         }
         let kn = lp.vars.len();
+        // carried value kk of `ids` (values, then the layout's tangents)
+        let unpack = |ids: &[Id], kk: usize| {
+            let mut t = vec![None; nt];
+            for (j, &(kj, q)) in layout.iter().enumerate() {
+                if kj == kk {
+                    t[q] = Some(ids[kn + j]);
+                }
+            }
+            Tan { v: ids[kk], t }
+        };
         let outs = repeat_ids(lp.n, init, |vars| {
             for (kk, &var) in lp.vars.iter().enumerate() {
-                let mut t = vec![None; nt];
-                for (j, &(kj, q)) in layout.iter().enumerate() {
-                    if kj == kk {
-                        t[q] = Some(vars[kn + j]);
-                    }
-                }
-                self.memo[var as usize] = Some(Tan { v: vars[kk], t });
+                self.memo[var as usize] = Some(unpack(&vars, kk));
             }
             self.scope(Some(l));
             let mut next: Vec<Id> = lp.next.iter().map(|&a| self.get(a).v).collect();
@@ -528,13 +532,7 @@ impl Forward<'_> {
             next
         });
         for (kk, &out) in lp.outs.iter().enumerate() {
-            let mut t = vec![None; nt];
-            for (j, &(kj, q)) in layout.iter().enumerate() {
-                if kj == kk {
-                    t[q] = Some(outs[kn + j]);
-                }
-            }
-            self.memo[out as usize] = Some(Tan { v: outs[kk], t });
+            self.memo[out as usize] = Some(unpack(&outs, kk));
         }
     }
 }

@@ -502,28 +502,7 @@ fn gpu_generated_gradients_match_cpu_dual_every_traced_model() {
                     );
                 }
             }
-            let y: Vec<f64> = {
-                let mut t = Session::builder(model, pr.clone(), 1)
-                    .objective(Objective::Summary(SummaryKind::PeakForce))
-                    .build(BackendKind::CpuF64)
-                    .unwrap();
-                let _ = t.evaluate(&[]).unwrap();
-                let pop = Population::builder(model, 1).build().unwrap();
-                let mut p2 = pr.clone();
-                p2.record = Record {
-                    channels: vec!["force".into()],
-                    every: 1,
-                };
-                CpuBackend::<f64>::new()
-                    .run(&pop, &p2)
-                    .unwrap()
-                    .trajectories
-                    .unwrap()
-                    .data[0]
-                    .iter()
-                    .map(|v| 0.8 * v)
-                    .collect()
-            };
+            let y = crate::session_segments::fl_target(model, &pr);
             let mut worst = [0.0f64; 2];
             for (ko, obj) in [Objective::sse(y), Objective::Summary(SummaryKind::Impulse)]
                 .into_iter()

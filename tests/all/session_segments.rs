@@ -52,7 +52,7 @@ fn fl_candidates(model: ModelId, b: usize) -> Vec<f64> {
 
 /// 0.8 x the default muscle's cpu-f64 force at every step (an SSE target
 /// no candidate meets).
-fn fl_target(model: ModelId, pr: &Protocol) -> Vec<f64> {
+pub(crate) fn fl_target(model: ModelId, pr: &Protocol) -> Vec<f64> {
     let pop = Population::builder(model, 1).build().unwrap();
     let mut p = pr.clone();
     p.record = Record {
