@@ -518,6 +518,16 @@ pub trait Model: Send + Sync + 'static {
     }
     /// Force scale of one muscle \[N\] (its F_max or equivalent).
     fn force_scale<T: Real>(p: &[T]) -> T;
+    /// What the model keeps between its evaluations on the GPU, as they
+    /// start (the generated WGSL's `model_held`, which `model_reset` sets
+    /// from this before every step's outputs; [`Real::held`]): nothing for
+    /// a model that keeps nothing. Only starting points (any start gives the
+    /// same values), so a trace that holds nothing starts each evaluation
+    /// from these.
+    fn held_reset<T: Real>(p: &[T]) -> Vec<T> {
+        let _ = p;
+        Vec::new()
+    }
     /// A named normalised curve at `x`, from the f64 code (for `hillbatch curves`).
     fn curve(name: &str, x: f64, p: &[f64], cv: &Curves<f64>) -> Option<f64>;
     /// Reference length \[m\] of one muscle: what a "relative" length path and

@@ -252,6 +252,78 @@ pub trait Real:
         let _ = g;
         x
     }
+    /// True for the tracing type ([`crate::trace::Sym`]), whose values are
+    /// nodes of a graph: code that keeps numbers between calls (a cache)
+    /// takes [`Real::held`] instead.
+    const TRACED: bool = false;
+    /// The `n` values a model keeps between its evaluations on a trace
+    /// that holds them (the generated WGSL's `model_held`, set by
+    /// `model_reset` from [`crate::model::Model::held_reset`]); `None`
+    /// where nothing is held (numbers, and traces of the gradient, which
+    /// start every evaluation from `held_reset`).
+    #[inline(always)]
+    fn held(n: usize) -> Option<Vec<Self>> {
+        let _ = n;
+        None
+    }
+    /// Stores the values the next evaluation starts from (see
+    /// [`Real::held`]; nothing on numbers).
+    #[inline(always)]
+    fn held_store(v: &[Self]) {
+        let _ = v;
+    }
+    /// `then()` where every lane of `cond` holds, else `other` (a vector of
+    /// lanes takes one side whole; a GPU invocation, one lane, takes its
+    /// own). A tracing type records `if (cond) { … }`, so the branch costs
+    /// nothing where it is not taken.
+    #[inline(always)]
+    fn when_all<const K: usize>(
+        cond: Self::Mask,
+        then: impl FnOnce() -> [Self; K],
+        other: [Self; K],
+    ) -> [Self; K] {
+        if cond.all() {
+            then()
+        } else {
+            other
+        }
+    }
+    /// `then()` where any lane of `cond` holds (for every lane of the
+    /// vector), else `other`; a tracing type records `if (cond) { … }`.
+    #[inline(always)]
+    fn when_any<const K: usize>(
+        cond: Self::Mask,
+        then: impl FnOnce() -> [Self; K],
+        other: [Self; K],
+    ) -> [Self; K] {
+        if cond.any() {
+            then()
+        } else {
+            other
+        }
+    }
+    /// [`Real::repeat`] that stops once every lane is done: `body` returns
+    /// the next carried values and a mask of the lanes that are done, and
+    /// the loop ends after iteration `i` when `i + 1 >= min` and every lane
+    /// is done (at most `n` iterations). A tracing type records a `for`
+    /// with that `break` (a GPU invocation leaves when its own lane is).
+    #[inline(always)]
+    fn repeat_until<const K: usize>(
+        n: u32,
+        min: u32,
+        init: [Self; K],
+        mut body: impl FnMut([Self; K]) -> ([Self; K], Self::Mask),
+    ) -> [Self; K] {
+        let mut s = init;
+        for i in 0..n {
+            let (next, done) = body(s);
+            s = next;
+            if i + 1 >= min && done.all() {
+                break;
+            }
+        }
+        s
+    }
     /// A loop of a fixed count: `body` applied `n` times to the carried
     /// values, starting from `init` (`while mask.any()` loops are this with
     /// a maximum count and the finished lanes frozen by `select`). On

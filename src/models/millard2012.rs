@@ -245,19 +245,21 @@ pub fn millard_bezier_u<T: Real>(x: T, px: &[T; 6]) -> T {
     let zero = T::zero();
     let one = T::one();
     let span = (px[5] - px[0]).max(T::c(1.0e-30));
-    let mut u = ((x - px[0]) / span).clampr(zero, one);
-    let mut lo = zero;
-    let mut hi = one;
-    for _ in 0..BEZIER_ITERS {
+    let u0 = ((x - px[0]) / span).clampr(zero, one);
+    // a fixed point ends it: the iterations left would keep u, lo and hi
+    let [u, _, _] = T::repeat_until(BEZIER_ITERS, 0, [u0, zero, one], |[u, lo, hi]| {
         let f = millard_bezier(u, px) - x;
-        lo = T::select(lo, u, f.cmp_lt(zero));
-        hi = T::select(hi, u, f.cmp_ge(zero));
+        let lo = T::select(lo, u, f.cmp_lt(zero));
+        let hi = T::select(hi, u, f.cmp_ge(zero));
         let df = millard_bezier_du(u, px);
         let step = u - f / T::select(df, one, df.cmp_le(zero));
         let ok = df.cmp_gt(zero) & step.cmp_ge(lo) & step.cmp_le(hi);
-        u = T::select(T::c(0.5) * (lo + hi), step, ok);
-    }
-    u
+        let un = T::select(T::c(0.5) * (lo + hi), step, ok);
+        ([un, lo, hi], un.cmp_eq(u))
+    });
+    // its tangents by the implicit function theorem on x(u) = x (not
+    // through the iterations' comparisons)
+    T::implicit(u, |u| millard_bezier(u, px) - x)
 }
 
 /// The Bernstein basis of a corner at `u`, whose control points repeat
@@ -315,16 +317,64 @@ pub struct MillardWarm<T> {
     pub u: T,
 }
 
+/// Numbers of one [`MillardWarm`] as words: `px`, `py`, `u`.
+pub const WARM_WORDS: usize = 13;
+
+impl<T: Real> MillardWarm<T> {
+    /// The segment as words (`px`, `py`, `u`: what a branch carries and the
+    /// GPU holds).
+    #[inline(always)]
+    pub fn words(&self) -> [T; WARM_WORDS] {
+        std::array::from_fn(|i| match i {
+            0..=5 => self.px[i],
+            6..=11 => self.py[i - 6],
+            _ => self.u,
+        })
+    }
+    /// The segment of [`MillardWarm::words`].
+    #[inline(always)]
+    pub fn from_words(w: &[T]) -> Self {
+        MillardWarm {
+            px: std::array::from_fn(|i| w[i]),
+            py: std::array::from_fn(|i| w[6 + i]),
+            u: w[12],
+        }
+    }
+    /// `b` in the lanes of `c`, else `self`, field by field.
+    #[inline(always)]
+    pub fn select(&self, b: &Self, c: T::Mask) -> Self {
+        MillardWarm {
+            px: std::array::from_fn(|i| T::select(self.px[i], b.px[i], c)),
+            py: std::array::from_fn(|i| T::select(self.py[i], b.py[i], c)),
+            u: T::select(self.u, b.u, c),
+        }
+    }
+}
+
+/// The curve `b` in the lanes of `c`, else `a`, knot by knot (both of the
+/// same number of knots).
+#[inline(always)]
+pub fn millard_select_curve<T: Real>(a: &MillardCurve<T>, b: &MillardCurve<T>, c: T::Mask) -> MillardCurve<T> {
+    assert_eq!(a.n, b.n, "curves of one knot count");
+    MillardCurve {
+        x: std::array::from_fn(|i| T::select(a.x[i], b.x[i], c)),
+        y: std::array::from_fn(|i| T::select(a.y[i], b.y[i], c)),
+        d: std::array::from_fn(|i| T::select(a.d[i], b.d[i], c)),
+        c: std::array::from_fn(|i| T::select(a.c[i], b.c[i], c)),
+        n: a.n,
+    }
+}
+
 /// The segment of `k` holding `x` and its Bézier parameter (the slow path:
 /// the segment's corner built from the knots, `u` by [`millard_bezier_u`]);
 /// with `inverse` the curve with x and y exchanged. Outside the end knots
 /// the end segment (its `u` clamped). Lanes: the segment's knots are picked
 /// per lane by `select` (the last segment whose first knot is at or left of
-/// `x`, as WGSL's index loop); `k.n` and `inverse` are the same in every lane.
+/// `x`); `k.n` is the same in every lane, `inverse` per lane.
 #[inline(never)]
-pub fn millard_locate<T: Real>(k: &MillardCurve<T>, x: T, inverse: bool) -> MillardWarm<T> {
+pub fn millard_locate<T: Real>(k: &MillardCurve<T>, x: T, inverse: T::Mask) -> MillardWarm<T> {
     let n = k.n;
-    let kx = |j: usize| if inverse { k.y[j] } else { k.x[j] };
+    let kx = |j: usize| T::select(k.x[j], k.y[j], inverse);
     // segment: the number of interior knots at or left of x (its knots
     // selected per lane)
     let (mut x0, mut y0, mut d0) = (k.x[0], k.y[0], k.d[0]);
@@ -341,11 +391,8 @@ pub fn millard_locate<T: Real>(k: &MillardCurve<T>, x: T, inverse: bool) -> Mill
         ci = T::select(ci, k.c[j], right);
     }
     let cn = millard_corner(x0, y0, d0, x1, y1, d1, ci);
-    let (px, py) = if inverse {
-        (cn.py, cn.px)
-    } else {
-        (cn.px, cn.py)
-    };
+    let px = std::array::from_fn(|i| T::select(cn.px[i], cn.py[i], inverse));
+    let py = std::array::from_fn(|i| T::select(cn.py[i], cn.px[i], inverse));
     MillardWarm {
         px,
         py,
@@ -361,12 +408,12 @@ pub fn millard_segment_eval<T: Real>(
     k: &MillardCurve<T>,
     w: &MillardWarm<T>,
     x: T,
-    inverse: bool,
+    inverse: T::Mask,
 ) -> [T; 2] {
     let n = k.n;
-    let kx = |j: usize| if inverse { k.y[j] } else { k.x[j] };
-    let ky = |j: usize| if inverse { k.x[j] } else { k.y[j] };
-    let kd = |j: usize| if inverse { T::one() / k.d[j] } else { k.d[j] };
+    let kx = |j: usize| T::select(k.x[j], k.y[j], inverse);
+    let ky = |j: usize| T::select(k.y[j], k.x[j], inverse);
+    let kd = |j: usize| T::select(k.d[j], T::one() / k.d[j], inverse);
     let b = millard_corner_basis(w.u);
     let y_in = millard_corner_dot(&b[0], &w.py);
     let dxdu = millard_corner_slope(&b[1], &w.px);
@@ -387,7 +434,7 @@ pub fn millard_segment_eval<T: Real>(
 /// the end knots, else the corner of the segment holding `x`
 /// ([`millard_locate`], then [`millard_segment_eval`]).
 #[inline(always)]
-pub fn millard_curve_eval<T: Real>(k: &MillardCurve<T>, x: T, inverse: bool) -> [T; 2] {
+pub fn millard_curve_eval<T: Real>(k: &MillardCurve<T>, x: T, inverse: T::Mask) -> [T; 2] {
     let w = millard_locate(k, x, inverse);
     millard_segment_eval(k, &w, x, inverse)
 }
@@ -440,31 +487,36 @@ pub fn millard_warm_eval<T: Real>(
     k: &MillardCurve<T>,
     w: &MillardWarm<T>,
     x: T,
-    inverse: bool,
+    inverse: T::Mask,
     skip: T::Mask,
 ) -> (MillardWarm<T>, [T; 2]) {
     let n = k.n;
-    let kx = |j: usize| if inverse { k.y[j] } else { k.x[j] };
+    let (zero, one) = (T::zero(), T::one());
+    let kx = |j: usize| T::select(k.x[j], k.y[j], inverse);
     let free = skip | x.cmp_lt(kx(0)) | x.cmp_gt(kx(n - 1));
     let in_seg = x.cmp_ge(w.px[0]) & x.cmp_le(w.px[5]);
-    let mut ok = in_seg | free;
-    let mut v = *w;
-    if ok.all() {
-        let tol = warm_tol::<T>();
-        // x(u) at rounding: |x(u) - x| within the residual test of |x| (or 1)
-        let at_rounding = warm_res::<T>() * x.abs().max(T::one());
-        for i in 0..WARM_ITERS {
-            let s = millard_polish(x, v.u, &v.px);
-            v.u = s[0];
-            ok = s[1].cmp_le(tol) | s[2].cmp_le(at_rounding) | free;
-            if i + 1 >= WARM_MIN && ok.all() {
-                break;
-            }
-        }
-    }
-    if !ok.all() {
-        v = millard_locate(k, x, inverse);
-    }
+    // newton from w.u where every lane is in its segment (converged: 1)
+    let [u, done] = T::when_all(
+        in_seg | free,
+        || {
+            let tol = warm_tol::<T>();
+            // x(u) at rounding: |x(u) - x| within the residual test of |x| (or 1)
+            let at_rounding = warm_res::<T>() * x.abs().max(one);
+            T::repeat_until(WARM_ITERS, WARM_MIN, [w.u, zero], |[u, _]| {
+                let s = millard_polish(x, u, &w.px);
+                let ok = s[1].cmp_le(tol) | s[2].cmp_le(at_rounding) | free;
+                ([s[0], T::select(zero, one, ok)], ok)
+            })
+        },
+        [w.u, zero],
+    );
+    // a lane out of its segment, or not converged: located anew
+    let v = MillardWarm { u, ..*w };
+    let v = MillardWarm::from_words(&T::when_any(
+        !done.cmp_gt(zero),
+        || millard_locate(k, x, inverse).words(),
+        v.words(),
+    ));
     (v, millard_segment_eval(k, &v, x, inverse))
 }
 
@@ -713,7 +765,7 @@ pub fn millard_pennation<T: Real>(p: &[T], l_m: T, h: T, sin_max: T, l_pen: T) -
 /// `(a f_L f_V(ṽ) + f_PE + β ṽ) cos α = f_T` (`calcDampedNormFiberVelocity`):
 /// Newton on ṽ from the inverse-curve guess, each step inverting the
 /// force-velocity curve. The slow path of [`millard_warm_damped`].
-#[inline(never)]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn millard_damped_velocity<T: Real>(
     a: T,
@@ -724,32 +776,64 @@ pub fn millard_damped_velocity<T: Real>(
     cos_a: T,
     cv: &MillardCurves<T>,
 ) -> [T; 2] {
+    millard_damped_solve(a, fal, fpe, fse, beta, cos_a, cv).1
+}
+
+/// [`millard_damped_velocity`] with the force-velocity segment of its root:
+/// each iterate's curve located and evaluated once (the bracket from the
+/// guess's), a fixed point ending the iterations (those left would keep
+/// `ṽ`, the bracket and the curve's value).
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+pub fn millard_damped_solve<T: Real>(
+    a: T,
+    fal: T,
+    fpe: T,
+    fse: T,
+    beta: T,
+    cos_a: T,
+    cv: &MillardCurves<T>,
+) -> (MillardWarm<T>, [T; 2]) {
     let g = T::c(GUESS_FLOOR);
     let one = T::one();
     let zero = T::zero();
+    let (fwd, inv) = (T::Mask::splat(false), T::Mask::splat(true));
     // guess: the undamped solution with floored a, f_L, cos(alpha), clamped to [-1, 1]
     let fv_guess = (fse / cos_a.max(g) - fpe) / (a.max(g) * fal.max(g));
-    let mut v = millard_curve_eval(&cv.fvi, fv_guess, true)[0].clampr(-one, one);
-    // the residual rises at least at beta cos(alpha): bracket from the guess
+    let v0 = millard_curve_eval(&cv.fvi, fv_guess, inv)[0].clampr(-one, one);
+    // the force-velocity curve at v0, its segment, and the bracket: the
+    // residual rises at least at beta cos(alpha)
     let c = cos_a.max(T::c(COS_MIN));
-    let r0 = (a * fal * millard_curve_eval(&cv.fv, v, false)[0] + fpe + beta * v) * c - fse;
+    let w0 = millard_locate(&cv.fv, v0, fwd);
+    let f0 = millard_segment_eval(&cv.fv, &w0, v0, fwd);
+    let r0 = (a * fal * f0[0] + fpe + beta * v0) * c - fse;
     let w = r0 / (beta * c);
-    let mut lo = T::select(v, v - w, r0.cmp_gt(zero));
-    let mut hi = T::select(v - w, v, r0.cmp_gt(zero));
-    for _ in 0..DAMPED_ITERS {
-        let fv = millard_curve_eval(&cv.fv, v, false);
-        let r = (a * fal * fv[0] + fpe + beta * v) * c - fse;
-        let dr = (a * fal * fv[1] + beta) * c;
-        lo = T::select(lo, v, r.cmp_lt(zero));
-        hi = T::select(hi, v, r.cmp_ge(zero));
+    let lo0 = T::select(v0, v0 - w, r0.cmp_gt(zero));
+    let hi0 = T::select(v0 - w, v0, r0.cmp_gt(zero));
+    // carried: v, lo, hi, f_V(v) and its slope, v's segment
+    let mut init = [zero; 5 + WARM_WORDS];
+    init[..5].copy_from_slice(&[v0, lo0, hi0, f0[0], f0[1]]);
+    init[5..].copy_from_slice(&w0.words());
+    let out = T::repeat_until(DAMPED_ITERS, 0, init, |s| {
+        let (v, lo, hi, fv, dfv) = (s[0], s[1], s[2], s[3], s[4]);
+        let r = (a * fal * fv + fpe + beta * v) * c - fse;
+        let dr = (a * fal * dfv + beta) * c;
+        let lo = T::select(lo, v, r.cmp_lt(zero));
+        let hi = T::select(hi, v, r.cmp_ge(zero));
         let step = v - r / dr;
-        v = T::select(
+        let vn = T::select(
             T::c(0.5) * (lo + hi),
             step,
             step.cmp_ge(lo) & step.cmp_le(hi),
         );
-    }
-    [v, millard_curve_eval(&cv.fv, v, false)[0]]
+        let wn = millard_locate(&cv.fv, vn, fwd);
+        let fvn = millard_segment_eval(&cv.fv, &wn, vn, fwd);
+        let mut next = [zero; 5 + WARM_WORDS];
+        next[..5].copy_from_slice(&[vn, lo, hi, fvn[0], fvn[1]]);
+        next[5..].copy_from_slice(&wn.words());
+        (next, vn.cmp_eq(v))
+    });
+    (MillardWarm::from_words(&out[5..]), [out[0], out[3]])
 }
 
 /// [`millard_damped_velocity`] from the force-velocity segment `w` of an
@@ -785,13 +869,11 @@ pub fn millard_warm_damped<T: Real>(
     } else {
         T::c(WARM_HOLD_F32)
     };
-    let mut v = *w;
-    let mut ok = skip;
-    for i in 0..WARM_ITERS {
-        let b = millard_corner_basis(v.u);
-        let (xu, yu) = (millard_corner_dot(&b[0], &v.px), millard_corner_dot(&b[0], &v.py));
-        let dxu = millard_corner_slope(&b[1], &v.px);
-        let dyu = millard_corner_slope(&b[1], &v.py);
+    let [u, done] = T::repeat_until(WARM_ITERS, WARM_MIN, [w.u, zero], |[u, _]| {
+        let b = millard_corner_basis(u);
+        let (xu, yu) = (millard_corner_dot(&b[0], &w.px), millard_corner_dot(&b[0], &w.py));
+        let dxu = millard_corner_slope(&b[1], &w.px);
+        let dyu = millard_corner_slope(&b[1], &w.py);
         let r = (af * yu + fpe + beta * xu) * c - fse;
         let dr = (af * dyu + beta * dxu) * c;
         let step = r / T::select(dr, one, dr.cmp_le(zero));
@@ -799,25 +881,37 @@ pub fn millard_warm_damped<T: Real>(
         // the end knot converges here (the quintic continued by at most the
         // tolerance in u, off the neighbour corner by its square), one
         // further past does not and takes the slow path
-        let un = v.u - step;
+        let un = u - step;
         // converged: a residual at rounding (the step from it also kept), or
         // a small step that the hold did not cut
         let terms = (af * yu).abs() + fpe.abs() + (beta * xu).abs() + fse.abs();
         let flat = r.abs().cmp_le(res * terms);
-        v.u = T::select(un.clampr(-hold, one + hold), v.u, flat);
-        ok = flat | (step.abs().cmp_le(tol) & un.cmp_eq(v.u)) | skip;
-        if i + 1 >= WARM_MIN && ok.all() {
-            break;
-        }
-    }
-    if ok.all() {
-        let b = millard_corner_basis(v.u);
-        let f = [millard_corner_dot(&b[0], &v.px), millard_corner_dot(&b[0], &v.py)];
-        (v, f)
-    } else {
-        let dv = millard_damped_velocity(a, fal, fpe, fse, beta, cos_a, cv);
-        (millard_locate(&cv.fv, dv[0], false), dv)
-    }
+        let u2 = T::select(un.clampr(-hold, one + hold), u, flat);
+        let ok = flat | (step.abs().cmp_le(tol) & un.cmp_eq(u2)) | skip;
+        ([u2, T::select(zero, one, ok)], ok)
+    });
+    // converged: the segment's velocity and force at u; else the slow path
+    let v = MillardWarm { u, ..*w };
+    let b = millard_corner_basis(u);
+    let mut warm = [zero; WARM_WORDS + 2];
+    warm[..WARM_WORDS].copy_from_slice(&v.words());
+    warm[WARM_WORDS] = millard_corner_dot(&b[0], &v.px);
+    warm[WARM_WORDS + 1] = millard_corner_dot(&b[0], &v.py);
+    let out = T::when_any(
+        !done.cmp_gt(zero),
+        || {
+            let (w, dv) = millard_damped_solve(a, fal, fpe, fse, beta, cos_a, cv);
+            let mut o = [zero; WARM_WORDS + 2];
+            o[..WARM_WORDS].copy_from_slice(&w.words());
+            o[WARM_WORDS..].copy_from_slice(&dv);
+            o
+        },
+        warm,
+    );
+    (
+        MillardWarm::from_words(&out[..WARM_WORDS]),
+        [out[WARM_WORDS], out[WARM_WORDS + 1]],
+    )
 }
 
 /// The segments an evaluation leaves for the next one: active
@@ -833,13 +927,14 @@ pub const MILLARD_WARM_SLOTS: usize = 6;
 #[inline(never)]
 pub fn millard_warm_start<T: Real>(cv: &MillardCurves<T>) -> [MillardWarm<T>; MILLARD_WARM_SLOTS] {
     let (zero, one) = (T::zero(), T::one());
+    let (fwd, inv) = (T::Mask::splat(false), T::Mask::splat(true));
     [
-        millard_locate(&cv.afl, one, false),
-        millard_locate(&cv.fpe, one, false),
-        millard_locate(&cv.tfl, one, false),
-        millard_locate(&cv.fv, zero, false),
-        millard_locate(&cv.fv, zero, false),
-        millard_locate(&cv.fvi, one, true),
+        millard_locate(&cv.afl, one, fwd),
+        millard_locate(&cv.fpe, one, fwd),
+        millard_locate(&cv.tfl, one, fwd),
+        millard_locate(&cv.fv, zero, fwd),
+        millard_locate(&cv.fv, zero, fwd),
+        millard_locate(&cv.fvi, one, inv),
     ]
 }
 
@@ -917,42 +1012,66 @@ pub fn millard_eval_warm<T: Real>(
     let cos_d = cos_a.max(T::c(COS_MIN));
     let strain = T::select(stretch, len - l_m * cos_a - l_slack, at_min) / l_slack;
     let l_norm = l_m / l_opt;
-    let (w, fal) = millard_warm_eval(&cv.afl, &warm[0], l_norm, false, none);
+    let (w, fal) = millard_warm_eval(&cv.afl, &warm[0], l_norm, none, none);
     warm[0] = w;
-    let (w, fpe) = millard_warm_eval(&cv.fpe, &warm[1], l_norm, false, none);
+    let (w, fpe) = millard_warm_eval(&cv.fpe, &warm[1], l_norm, none, none);
     warm[1] = w;
-    let (w, fse) = millard_warm_eval(&cv.tfl, &warm[2], one + strain, false, none);
+    let (w, fse) = millard_warm_eval(&cv.tfl, &warm[2], one + strain, none, none);
     warm[2] = w;
     let (fal, fpe, fse) = (fal[0], fpe[0], fse[0]);
     let v_scale = v_max * l_opt;
-    // fiber velocity: kinematic (rigid), closed form (undamped) or damped equilibrium
-    // (lanes: each branch runs if any lane takes it and is selected in those)
-    let mut v_norm = zero;
-    let mut fv = one;
-    if rigid.any() {
-        let vr = T::select(cos_a * len_dot / v_scale, zero, at_min);
-        let (w, f) = millard_warm_eval(&cv.fv, &warm[4], vr, false, !rigid | at_min);
-        warm[4] = w;
-        let fvr = T::select(f[0], one, at_min);
-        v_norm = T::select(v_norm, vr, rigid);
-        fv = T::select(fv, fvr, rigid);
-    }
+    // fiber velocity: damped equilibrium, or one curve evaluation for the
+    // kinematic (rigid: f_V at the kinematic velocity) and the closed form
+    // (undamped: the inverse curve at the force balance's f_V). Each branch
+    // runs where a lane takes it (on the GPU only the invocation's own)
     let elastic_damped = !rigid & damped;
-    if elastic_damped.any() {
-        let (w, dv) =
-            millard_warm_damped(ac, fal, fpe, fse, beta, cos_a, cv, &warm[3], !elastic_damped);
-        warm[3] = w;
-        v_norm = T::select(v_norm, dv[0], elastic_damped);
-        fv = T::select(fv, dv[1], elastic_damped);
-    }
-    let undamped = !rigid & !damped;
-    if undamped.any() {
-        let fvu = (fse / cos_d - fpe) / (ac * fal).max(T::c(1.0e-30));
-        let (w, f) = millard_warm_eval(&cv.fvi, &warm[5], fvu, true, !undamped);
-        warm[5] = w;
-        v_norm = T::select(v_norm, f[0], undamped);
-        fv = T::select(fv, fvu, undamped);
-    }
+    let mut d_init = [zero; 2 + WARM_WORDS];
+    d_init[0] = one;
+    d_init[2..].copy_from_slice(&warm[3].words());
+    let d_out = T::when_any(
+        elastic_damped,
+        || {
+            let (w, dv) =
+                millard_warm_damped(ac, fal, fpe, fse, beta, cos_a, cv, &warm[3], !elastic_damped);
+            let mut o = [zero; 2 + WARM_WORDS];
+            o[..2].copy_from_slice(&dv);
+            o[2..].copy_from_slice(&w.words());
+            o
+        },
+        d_init,
+    );
+    warm[3] = MillardWarm::from_words(&d_out[2..]);
+    let mut s_init = [zero; 2 + 2 * WARM_WORDS];
+    s_init[0] = one;
+    s_init[2..2 + WARM_WORDS].copy_from_slice(&warm[4].words());
+    s_init[2 + WARM_WORDS..].copy_from_slice(&warm[5].words());
+    let s_out = T::when_any(
+        !elastic_damped,
+        || {
+            let v_rigid = T::select(cos_a * len_dot / v_scale, zero, at_min);
+            let fv_classic = (fse / cos_d - fpe) / (ac * fal).max(T::c(1.0e-30));
+            let k = millard_select_curve(&cv.fvi, &cv.fv, rigid);
+            let ws = warm[5].select(&warm[4], rigid);
+            let (w, f) = millard_warm_eval(
+                &k,
+                &ws,
+                T::select(fv_classic, v_rigid, rigid),
+                !rigid,
+                (rigid & at_min) | elastic_damped,
+            );
+            let mut o = [zero; 2 + 2 * WARM_WORDS];
+            o[0] = T::select(f[0], v_rigid, rigid);
+            o[1] = T::select(fv_classic, T::select(f[0], one, at_min), rigid);
+            o[2..2 + WARM_WORDS].copy_from_slice(&warm[4].select(&w, rigid).words());
+            o[2 + WARM_WORDS..].copy_from_slice(&warm[5].select(&w, !rigid).words());
+            o
+        },
+        s_init,
+    );
+    warm[4] = MillardWarm::from_words(&s_out[2..2 + WARM_WORDS]);
+    warm[5] = MillardWarm::from_words(&s_out[2 + WARM_WORDS..]);
+    let mut v_norm = T::select(s_out[0], d_out[0], elastic_damped);
+    let mut fv = T::select(s_out[1], d_out[1], elastic_damped);
     // fiber on its lower bound and shortening: clamped (isFiberStateClamped)
     let clamped = (l_m.cmp_le(l_min) & v_norm.cmp_le(zero)) | l_m.cmp_lt(l_min);
     v_norm = T::select(v_norm, zero, clamped);
@@ -998,20 +1117,23 @@ pub fn millard_equilibrium<T: Real>(p: &[T], len: T, ac: T) -> T {
     let residual = |l_m: T| {
         let pen = millard_pennation(p, l_m, h, sin_max, l_pen);
         let l_norm = l_m / q.l_opt;
-        let fal = millard_curve_eval(&cv.afl, l_norm, false)[0];
-        let fpe = millard_curve_eval(&cv.fpe, l_norm, false)[0];
+        let fwd = T::Mask::splat(false);
+        let fal = millard_curve_eval(&cv.afl, l_norm, fwd)[0];
+        let fpe = millard_curve_eval(&cv.fpe, l_norm, fwd)[0];
         let lt_norm = (len - l_m * pen[1]) / q.l_slack;
-        let fse = millard_curve_eval(&cv.tfl, lt_norm, false)[0];
+        let fse = millard_curve_eval(&cv.tfl, lt_norm, fwd)[0];
         (ac * fal + fpe) * pen[1] - fse
     };
-    let mut lo = l_min;
-    let mut hi = (h * h + l_at * l_at).sqrt().max(l_min);
-    for _ in 0..INIT_ITERS {
+    let lo = l_min;
+    let hi = (h * h + l_at * l_at).sqrt().max(l_min);
+    let [lo, hi] = T::repeat(INIT_ITERS, [lo, hi], |[lo, hi]| {
         let mid = T::c(0.5) * (lo + hi);
         let r = residual(mid);
-        lo = T::select(lo, mid, r.cmp_lt(T::zero()));
-        hi = T::select(hi, mid, r.cmp_ge(T::zero()));
-    }
+        [
+            T::select(lo, mid, r.cmp_lt(T::zero())),
+            T::select(hi, mid, r.cmp_ge(T::zero())),
+        ]
+    });
     // its tangents by the implicit function theorem on the residual
     T::implicit(T::c(0.5) * (lo + hi), residual)
 }
@@ -1039,6 +1161,27 @@ thread_local! {
 /// its row equals `p` in every lane, else built now.
 #[inline(always)]
 fn with_built<T: Real, R>(p: &[T], f: impl FnOnce(&mut Built<T>) -> R) -> R {
+    if T::TRACED {
+        // on a trace: the curves and geometry built here (the GPU's compiler
+        // hoists them out of the time loop), the segments held by the
+        // invocation (`model_held`, from `held_reset`) where the trace holds
+        // any, else started as the first evaluation starts
+        let cv = millard_curves(p);
+        let warm = match T::held(MILLARD_WARM_SLOTS * WARM_WORDS) {
+            Some(h) => std::array::from_fn(|j| MillardWarm::from_words(&h[j * WARM_WORDS..])),
+            None => millard_warm_start(&cv),
+        };
+        let mut b = Built {
+            key: Vec::new(),
+            cv,
+            geo: millard_geometry(p),
+            warm,
+        };
+        let r = f(&mut b);
+        let words: Vec<T> = b.warm.iter().flat_map(|w| w.words()).collect();
+        T::held_store(&words);
+        return r;
+    }
     BUILT.with(|cell| {
         let mut held = cell.borrow_mut();
         let pos = held.iter().position(|b| b.is::<Built<T>>());
@@ -1148,6 +1291,11 @@ impl Model for Millard2012 {
             x: *x,
             ev,
         }
+    }
+
+    fn held_reset<T: Real>(p: &[T]) -> Vec<T> {
+        let cv = millard_curves(p);
+        millard_warm_start(&cv).iter().flat_map(|w| w.words()).collect()
     }
 
     fn force_scale<T: Real>(p: &[T]) -> T {

@@ -31,6 +31,8 @@ pub fn f32_literal(v: f32) -> String {
 /// What a generated function returns.
 #[derive(Debug, Clone)]
 pub enum Ret {
+    /// Nothing (a function whose work is its stores to `model_held`).
+    Unit,
     /// One `f32`.
     F32(Id),
     /// One `bool`.
@@ -66,6 +68,7 @@ pub enum Ret {
 impl Ret {
     fn roots(&self) -> Vec<Id> {
         match self {
+            Ret::Unit => vec![],
             Ret::F32(a) | Ret::Bool(a) => vec![*a],
             Ret::Vec4(v) => v.to_vec(),
             Ret::Outputs { force, ch, state } => {
@@ -106,6 +109,8 @@ impl Emitter<'_> {
                 stack.extend(&lp.init);
                 stack.extend(&lp.next);
                 stack.extend(&lp.vars);
+                stack.extend(lp.exit.map(|e| e.0));
+                stack.extend(lp.guard);
             }
             stack.extend(op.args());
         }
@@ -129,6 +134,7 @@ impl Emitter<'_> {
                 Input::Drive => "inp.drive".into(),
                 Input::StateT(k, q) => format!("xt[{q}].{}", ["x", "y", "z", "w"][k as usize]),
                 Input::InputT(k, q) => format!("lt[{q}].{}", ["x", "y"][k as usize]),
+                Input::Held(k) => format!("model_held[{k}]"),
                 Input::Probe(k) => unreachable!("probe {k} outside the forward mode"),
             },
             Op::LoopVar(l, k) | Op::LoopOut(l, k) => format!("{pre}s{l}_{k}"),
@@ -241,11 +247,18 @@ impl Emitter<'_> {
                 self.name(i)
             );
         }
-        let _ = writeln!(
-            self.out,
-            "{:indent$}for (var {pre}i{l} = 0u; {pre}i{l} < {}u; {pre}i{l}++) {{",
-            "", lp.n
-        );
+        match lp.guard {
+            Some(m) => {
+                let _ = writeln!(self.out, "{:indent$}if ({}) {{", "", self.name(m));
+            }
+            None => {
+                let _ = writeln!(
+                    self.out,
+                    "{:indent$}for (var {pre}i{l} = 0u; {pre}i{l} < {}u; {pre}i{l}++) {{",
+                    "", lp.n
+                );
+            }
+        }
         self.scope(Some(l), indent + 4);
         // the next values, read before any carried value is assigned
         let inner = indent + 4;
@@ -259,10 +272,22 @@ impl Emitter<'_> {
                 next.push(e);
             }
         }
+        // the exit, read before the carried values are assigned
+        let exit = lp.exit.map(|(e, min)| {
+            let m = self.name(e);
+            if min <= 1 {
+                m
+            } else {
+                format!("{pre}i{l} + 1u >= {min}u && {m}")
+            }
+        });
         for (k, e) in next.iter().enumerate() {
             if *e != format!("{pre}s{l}_{k}") {
                 let _ = writeln!(self.out, "{:inner$}{pre}s{l}_{k} = {e};", "");
             }
+        }
+        if let Some(m) = exit {
+            let _ = writeln!(self.out, "{:inner$}if ({m}) {{\n{:inner$}    break;\n{:inner$}}}", "", "", "");
         }
         let _ = writeln!(self.out, "{:indent$}}}", "");
     }
@@ -280,11 +305,18 @@ pub fn block(g: &Graph, params: &[String], ret: &Ret, pre: &str, indent: usize) 
         loop_done: vec![false; g.loops.len()],
         out: String::new(),
     };
-    e.mark(&ret.roots());
+    let mut roots = ret.roots();
+    roots.extend(&g.held_out);
+    e.mark(&roots);
     e.scope(None, indent);
+    // the values the next evaluation starts from
+    for (k, &v) in g.held_out.iter().enumerate() {
+        let _ = writeln!(e.out, "{:indent$}model_held[{k}] = {};", "", e.name(v));
+    }
     let n = |a: &Id| e.name(*a);
     let list = |v: &[Id]| v.iter().map(n).collect::<Vec<_>>().join(", ");
     let tail = match ret {
+        Ret::Unit => String::new(),
         Ret::F32(a) | Ret::Bool(a) => format!("{:indent$}return {};\n", "", n(a)),
         Ret::Vec4(v) => format!("{:indent$}return vec4<f32>({});\n", "", list(v)),
         Ret::Outputs { force, ch, state } => format!(

@@ -19,7 +19,7 @@
 //!   and its derivative along the probe alone gives `∂g/∂x`. The
 //!   iterations that found the root carry no tangents.
 
-use super::graph::{push, repeat_ids, Bin, Graph, Id, Input, Op, Un};
+use super::graph::{push, region_of, Bin, Graph, Id, Input, Op, Region, Un};
 use std::collections::HashMap;
 
 /// A replayed node: its value in the running trace, and its tangent per
@@ -290,11 +290,14 @@ impl Forward<'_> {
                                 .chain(&lp.init)
                                 .chain(&lp.next)
                                 .chain(&lp.vars)
+                                .chain(lp.exit.as_ref().map(|e| &e.0))
+                                .chain(lp.guard.as_ref())
                             {
                                 set(&mut self.vlive, a);
                             }
                         }
-                        if t {
+                        // (an implicit root's tangent is not the loop's)
+                        if t && !self.roots.contains_key(&(id as Id)) {
                             set(&mut self.tlive, lp.vars[kk as usize]);
                             set(&mut self.tlive, lp.next[kk as usize]);
                         }
@@ -459,6 +462,21 @@ impl Forward<'_> {
             return d;
         }
         let op = self.g.nodes[id as usize];
+        // a root inside the residual (a curve's parameter solved by Newton):
+        // its own implicit function, −(∂g/∂probe)/(∂g/∂root)
+        if let Some(&(p_i, r_i)) = self.roots.get(&id) {
+            let num = self.along(r_i, probe, memo);
+            let d = num.and_then(|num| {
+                let den = self.along(r_i, p_i, &mut HashMap::new())?;
+                let zero = bin(Bin::Eq, den, k(0.0));
+                let bad = bin(Bin::Or, zero, un(Un::Not, un(Un::IsFinite, den)));
+                let safe = push(Op::Select(den, k(1.0), bad));
+                let d = un(Un::Neg, bin(Bin::Div, num, safe));
+                Some(push(Op::Select(d, k(0.0), bad)))
+            });
+            memo.insert(id, d);
+            return d;
+        }
         let d = match op {
             Op::LoopVar(..) | Op::LoopOut(..) => panic!(
                 "an implicit root's residual runs a loop on its root: write the residual without one"
@@ -520,7 +538,13 @@ impl Forward<'_> {
             }
             Tan { v: ids[kk], t }
         };
-        let outs = repeat_ids(lp.n, init, |vars| {
+        let kind = match (lp.guard, lp.exit) {
+            (Some(m), _) => Region::Branch(self.get(m).v),
+            (None, e) => Region::Loop {
+                min: e.map_or(0, |e| e.1),
+            },
+        };
+        let outs = region_of(kind, lp.n, init, |vars| {
             for (kk, &var) in lp.vars.iter().enumerate() {
                 self.memo[var as usize] = Some(unpack(&vars, kk));
             }
@@ -529,7 +553,7 @@ impl Forward<'_> {
             for &(kk, q) in &layout {
                 next.push(self.get(lp.next[kk]).t[q].unwrap_or_else(|| k(0.0)));
             }
-            next
+            (next, lp.exit.map(|e| self.get(e.0).v))
         });
         for (kk, &out) in lp.outs.iter().enumerate() {
             self.memo[out as usize] = Some(unpack(&outs, kk));

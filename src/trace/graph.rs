@@ -56,6 +56,9 @@ pub enum Input {
     /// (`lt[q].x`, `lt[q].y`: the gradient functions' argument, nonzero
     /// under a load, whose state the length is).
     InputT(u8, u8),
+    /// Held value `k` (`model_held[k]`: what a model keeps between its
+    /// evaluations, [`Real::held`]).
+    Held(u16),
 }
 
 /// One-argument operations (each the [`Real`] method of its name, or the
@@ -172,11 +175,22 @@ impl Op {
     }
 }
 
-/// A loop recorded by [`Real::repeat`].
+/// A loop recorded by [`Real::repeat`] or [`Real::repeat_until`], or a
+/// branch recorded by [`Real::when_all`]/[`Real::when_any`] (a region run
+/// once where its guard holds).
 #[derive(Debug, Clone)]
 pub struct Loop {
-    /// Iterations.
+    /// Iterations (1 for a branch).
     pub n: u32,
+    /// The mask that ends the loop (`repeat_until`, a node of its body or
+    /// before it) and the iterations before it may: `break` after
+    /// iteration `i` where `i + 1 >= min` and the mask holds.
+    pub exit: Option<(Id, u32)>,
+    /// A branch's guard (a node before it): the region runs where it
+    /// holds, else the carried values keep their start. The nodes made
+    /// while a branch is open stay in it (never hoisted out: that would
+    /// run them where the branch is not taken).
+    pub guard: Option<Id>,
     /// Carried values before the first iteration.
     pub init: Vec<Id>,
     /// The carried values inside the body ([`Op::LoopVar`] nodes).
@@ -200,13 +214,18 @@ pub struct Graph {
     pub scope: Vec<Option<u32>>,
     /// The loops.
     pub loops: Vec<Loop>,
-    index: HashMap<Op, Id>,
+    index: HashMap<(Op, Option<u32>), Id>,
     /// Loops whose bodies are being recorded, innermost last.
     open: Vec<u32>,
     /// The roots [`Real::implicit`] recorded: (root, its probe, the
     /// residual at the probe). The values never read the residual; the
     /// forward mode ([`super::forward`]) gives the root its tangents from it.
     pub implicits: Vec<(Id, Id, Id)>,
+    /// Whether [`Real::held`] reads `model_held` (traces of the values;
+    /// the gradient's start every evaluation from `held_reset`).
+    pub held_on: bool,
+    /// The values [`Real::held_store`] stored, by index of `model_held`.
+    pub held_out: Vec<Id>,
     /// `Mask::any`/`all` calls so far (a `while mask.any()` loop on a trace
     /// would never end).
     reductions: u32,
@@ -363,8 +382,20 @@ impl Graph {
             Some(Ok(op)) => op,
             None => op,
         };
-        if let Some(&id) = self.index.get(&op) {
-            return id;
+        // constants and arguments belong to no region; any other node made
+        // in an open branch stays in it (`floor`), and is shared only with
+        // equal nodes of the branches it is in (or of none)
+        let leaf = matches!(op, Op::Const(_) | Op::Bool(_) | Op::Input(_));
+        let floor = if leaf { None } else { self.floor() };
+        let mut f = floor;
+        loop {
+            if let Some(&id) = self.index.get(&(op, f)) {
+                return id;
+            }
+            match f {
+                Some(b) => f = self.enclosing_branch(self.loops[b as usize].parent),
+                None => break,
+            }
         }
         let scope = match op {
             Op::LoopVar(l, _) => Some(l),
@@ -373,14 +404,32 @@ impl Graph {
                 .args()
                 .into_iter()
                 .map(|a| self.scope[a as usize])
+                .chain(std::iter::once(floor))
                 .max_by_key(|s| self.depth(*s))
                 .flatten(),
         };
         let id = self.nodes.len() as Id;
         self.nodes.push(op);
         self.scope.push(scope);
-        self.index.insert(op, id);
+        self.index.insert((op, floor), id);
         id
+    }
+
+    /// The innermost branch among the open regions (`None`: none open).
+    fn floor(&self) -> Option<u32> {
+        self.enclosing_branch(self.open.last().copied())
+    }
+
+    /// The innermost branch at or around region `s`.
+    fn enclosing_branch(&self, s: Option<u32>) -> Option<u32> {
+        let mut s = s;
+        while let Some(l) = s {
+            if self.loops[l as usize].guard.is_some() {
+                return Some(l);
+            }
+            s = self.loops[l as usize].parent;
+        }
+        None
     }
 }
 
@@ -434,12 +483,53 @@ pub(crate) fn push(op: Op) -> Id {
 
 /// [`Real::repeat`] with a run-time number of carried values, on node ids.
 pub(crate) fn repeat_ids(n: u32, init: Vec<Id>, body: impl FnOnce(Vec<Id>) -> Vec<Id>) -> Vec<Id> {
-    let k_n = init.len();
     assert!(n >= 2, "a recorded loop runs at least twice");
+    region_ids(n, None, init, |v| (body(v), None))
+}
+
+/// What a region is: a loop of `n` (with an exit of `min`), or a branch.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Region {
+    /// A loop of at most `n` iterations, leaving after `min` where its body's
+    /// exit mask holds.
+    Loop { min: u32 },
+    /// A branch taken where the mask holds.
+    Branch(Id),
+}
+
+/// A region on node ids: `body` gets the carried values and returns the
+/// next ones (and a loop's exit mask, `None` for none).
+pub(crate) fn region_ids(
+    n: u32,
+    guard: Option<Id>,
+    init: Vec<Id>,
+    body: impl FnOnce(Vec<Id>) -> (Vec<Id>, Option<Id>),
+) -> Vec<Id> {
+    let (kind, n) = match guard {
+        Some(m) => (Region::Branch(m), 1),
+        None => (Region::Loop { min: 0 }, n),
+    };
+    region_of(kind, n, init, body)
+}
+
+/// [`region_ids`] with the loop's minimum count.
+pub(crate) fn region_of(
+    kind: Region,
+    n: u32,
+    init: Vec<Id>,
+    body: impl FnOnce(Vec<Id>) -> (Vec<Id>, Option<Id>),
+) -> Vec<Id> {
+    let k_n = init.len();
+    let (guard, min) = match kind {
+        Region::Branch(m) => (Some(m), 0),
+        Region::Loop { min, .. } => (None, min),
+    };
     let l = with(|g| {
         let l = g.loops.len() as u32;
         g.loops.push(Loop {
             n,
+            exit: None,
+            guard,
             init: init.clone(),
             vars: vec![],
             next: vec![],
@@ -453,14 +543,45 @@ pub(crate) fn repeat_ids(n: u32, init: Vec<Id>, body: impl FnOnce(Vec<Id>) -> Ve
         l
     });
     let vars = with(|g| g.loops[l as usize].vars.clone());
-    let next = body(vars);
+    let (next, exit) = body(vars);
     assert_eq!(next.len(), k_n);
     with(|g| {
         assert_eq!(g.open.pop(), Some(l), "loops close in order");
         g.loops[l as usize].next = next;
+        // an exit that is constant false is none; constant true, one pass
+        g.loops[l as usize].exit = match exit.map(|e| (e, g.boolean(e))) {
+            None | Some((_, Some(false))) => None,
+            Some((e, _)) => Some((e, min)),
+        };
         let outs: Vec<Id> = (0..k_n).map(|k| g.node(Op::LoopOut(l, k as u8))).collect();
         g.loops[l as usize].outs = outs.clone();
         outs
+    })
+}
+
+/// A branch on a trace: constant guards take their side; otherwise a
+/// region whose carried values start at `other`.
+fn branch<const K: usize>(
+    cond: SymMask,
+    then: impl FnOnce() -> [Sym; K],
+    other: [Sym; K],
+) -> [Sym; K] {
+    match with(|g| g.boolean(cond.0)) {
+        Some(true) => return then(),
+        Some(false) => return other,
+        None => {}
+    }
+    let outs = region_ids(1, Some(cond.0), other.iter().map(|s| s.0).collect(), |_vars| {
+        (then().iter().map(|s| s.0).collect(), None)
+    });
+    std::array::from_fn(|k| Sym(outs[k]))
+}
+
+/// Runs `f` with a fresh graph whose [`Real::held`] reads `model_held`.
+pub fn trace_held<R>(f: impl FnOnce() -> R) -> (Graph, R) {
+    trace(|| {
+        with(|g| g.held_on = true);
+        f()
     })
 }
 
@@ -722,6 +843,58 @@ impl Real for Sym {
             let next = body(std::array::from_fn(|k| Sym(vars[k])));
             next.iter().map(|s| s.0).collect()
         });
+        std::array::from_fn(|k| Sym(outs[k]))
+    }
+
+    const TRACED: bool = true;
+
+    fn held(n: usize) -> Option<Vec<Sym>> {
+        if !with(|g| g.held_on) {
+            return None;
+        }
+        Some((0..n).map(|k| Sym::input(Input::Held(k as u16))).collect())
+    }
+    fn held_store(v: &[Sym]) {
+        with(|g| {
+            if g.held_on {
+                g.held_out = v.iter().map(|s| s.0).collect();
+            }
+        })
+    }
+
+    fn when_all<const K: usize>(
+        cond: SymMask,
+        then: impl FnOnce() -> [Sym; K],
+        other: [Sym; K],
+    ) -> [Sym; K] {
+        branch(cond, then, other)
+    }
+    fn when_any<const K: usize>(
+        cond: SymMask,
+        then: impl FnOnce() -> [Sym; K],
+        other: [Sym; K],
+    ) -> [Sym; K] {
+        branch(cond, then, other)
+    }
+
+    fn repeat_until<const K: usize>(
+        n: u32,
+        min: u32,
+        init: [Sym; K],
+        mut body: impl FnMut([Sym; K]) -> ([Sym; K], SymMask),
+    ) -> [Sym; K] {
+        if n == 0 {
+            return init;
+        }
+        let outs = region_of(
+            Region::Loop { min },
+            n,
+            init.iter().map(|s| s.0).collect(),
+            |vars| {
+                let (next, done) = body(std::array::from_fn(|k| Sym(vars[k])));
+                (next.iter().map(|s| s.0).collect(), Some(done.0))
+            },
+        );
         std::array::from_fn(|k| Sym(outs[k]))
     }
 

@@ -20,7 +20,7 @@ pub mod gradient;
 pub mod graph;
 
 pub use emit::{block, f32_literal, Ret};
-pub use graph::{trace, Graph, Input, Sym, SymMask};
+pub use graph::{trace, trace_held, Graph, Input, Sym, SymMask};
 
 use crate::model::{
     At, CurveSlot, Curves, Inputs, Model, ModelId, MAX_CHANNELS, MAX_CURVE_SLOTS, MAX_STATE,
@@ -28,10 +28,8 @@ use crate::model::{
 use crate::real::Real;
 use std::fmt::Write as _;
 
-/// The models whose WGSL the tracer generates: every model but
-/// millard2012, whose lane-by-lane curve evaluation and warm segments have
-/// no traced form yet (see `docs/design.md`, "Generated WGSL: the tracer").
-pub const GENERATED: [ModelId; 10] = [
+/// The models whose WGSL the tracer generates: every model.
+pub const GENERATED: [ModelId; 11] = [
     ModelId::Martins1998,
     ModelId::DeGroote2016,
     ModelId::LinearHill,
@@ -42,6 +40,7 @@ pub const GENERATED: [ModelId; 10] = [
     ModelId::Haeufle2014,
     ModelId::LifemodPid,
     ModelId::LsdynaMat15,
+    ModelId::Millard2012,
 ];
 
 /// The traced arguments of a model function: parameter slots, inputs and
@@ -153,14 +152,33 @@ pub fn model_wgsl<M: Model>() -> String {
         block(&g_init, &names, &Ret::Vec4(r_init), "", 4),
     );
 
+    // what the model keeps between evaluations: model_held, set by model_reset
+    let (g, n_held) = trace_held(|| {
+        let w = M::held_reset(&args(np).p);
+        Sym::held_store(&w);
+        w.len()
+    });
+    if n_held > 0 {
+        let _ = writeln!(
+            s,
+            "\n// what the evaluations of this invocation hand on (Model::held_reset), set by \
+             model_reset before every step's outputs\nvar<private> model_held: array<f32, {n_held}>;\n\
+             \nfn model_reset(p: Params) {{\n{}}}",
+            block(&g, &names, &Ret::Unit, "", 4)
+        );
+    }
+
     // model_deriv, model_outputs, model_clamped: one evaluation each
-    let (g, r) = traced_deriv::<M>();
+    let (g, r) = trace_held(|| {
+        let a = args(np);
+        M::deriv(&a.p, &traced_curves(), &a.inp, &a.x).map(|v| v.0)
+    });
     let _ = writeln!(
         s,
         "\nfn model_deriv({sig}) -> vec4<f32> {{\n{}}}",
         block(&g, &names, &Ret::Vec4(r), "", 4)
     );
-    let (g, r) = trace(|| {
+    let (g, r) = trace_held(|| {
         let a = args(np);
         outputs_ret(M::outputs(&a.p, &traced_curves(), &a.inp, &a.x))
     });
@@ -170,6 +188,7 @@ pub fn model_wgsl<M: Model>() -> String {
         "\nfn model_outputs({sig}) -> Outputs {{\n{}}}",
         block(&g, &names, &r, "", 4)
     );
+    // (held values are starting points: the clamped test keeps none)
     let (g, r) = trace(|| {
         let a = args(np);
         M::clamped(&a.p, &traced_curves(), &a.inp, &a.x).0
@@ -205,7 +224,7 @@ pub fn generated_wgsl(model: ModelId) -> Option<String> {
         ModelId::Haeufle2014 => model_wgsl::<haeufle2014::Haeufle2014>(),
         ModelId::LifemodPid => model_wgsl::<lifemod_pid::LifemodPid>(),
         ModelId::LsdynaMat15 => model_wgsl::<lsdyna_mat15::LsdynaMat15>(),
-        _ => return None,
+        ModelId::Millard2012 => model_wgsl::<millard2012::Millard2012>(),
     })
 }
 

@@ -199,7 +199,6 @@ fn every_generated_module_validates() {
     let text = hillbatch::trace::generated_wgsl(ModelId::Martins1998).unwrap();
     assert_eq!(text.matches("for (").count(), 1, "{text}");
     assert!(text.contains("< 48u"), "{text}");
-    assert!(hillbatch::trace::generated_wgsl(ModelId::Millard2012).is_none());
 }
 
 #[test]
@@ -336,6 +335,7 @@ fn init_f64(m: ModelId, p: &[f64], len: f64) -> [f64; 4] {
         ModelId::Thelen2003 => thelen2003::Thelen2003::init(p, &cv, &inp, None),
         ModelId::DeGroote2016 => degroote2016::DeGroote2016::init(p, &cv, &inp, None),
         ModelId::Haeufle2014 => haeufle2014::Haeufle2014::init(p, &cv, &inp, None),
+        ModelId::Millard2012 => millard2012::Millard2012::init(p, &cv, &inp, None),
         // the integral starts at 0: a spread around a small one
         ModelId::LifemodPid => [1e-3, 0.0, 0.0, 0.0],
         // no state
