@@ -544,6 +544,10 @@ pub trait Model: Send + Sync + 'static {
     /// bisection solve), which the GPU's time segments budget for
     /// ([`crate::backend::gpu::steps_per_segment`]). Default: none.
     const GPU_LOOPS_PER_DERIV: u64 = 0;
+    /// Loop iterations an evaluation adds on the GPU when it starts from
+    /// [`Model::held_reset`] rather than from held values (the gradient
+    /// driver's evaluations): 0 for a model that holds nothing.
+    const GPU_LOOPS_COLD: u64 = 0;
     /// Cross-field checks beyond the per-parameter ranges: `(field, reason)`.
     fn check(_p: &[f64]) -> std::result::Result<(), (String, String)> {
         Ok(())

@@ -10,10 +10,10 @@ import pytest
 
 import hillbatch as hb
 
-# the models the tracer generates (hillbatch::trace::GENERATED);
-# millard2012 is not traced yet
+# the models the tracer generates (hillbatch::trace::GENERATED): all eleven
 TRACED = ["martins1998", "degroote2016", "linear-hill", "mujoco", "lifemod-simple",
-          "lifemod-hill", "thelen2003", "haeufle2014", "lifemod-pid", "lsdyna-mat15"]
+          "lifemod-hill", "thelen2003", "haeufle2014", "lifemod-pid", "lsdyna-mat15",
+          "millard2012"]
 
 
 def spec(model: str) -> dict:
@@ -106,20 +106,18 @@ def test_gpu_gradient_matches_cpu_dual_b1024(model):
         check(model, g[j], gr[0], int(j))
 
 
-def test_scipy_recovers_degroote2016_on_the_gpu():
-    # OpenSim's DeGroote-Fregly muscle: F_max and l_opt from a synthetic
-    # force trace (truth 1.1 x and 0.95 x the defaults), L-BFGS-B with the
-    # GPU's gradient, within 1 %
+def recover_on_the_gpu(model: str, l_ref: float) -> None:
+    # F_max and l_opt from a synthetic force trace (truth 1.1 x and 0.95 x the
+    # defaults, the trace from cpu-f64), L-BFGS-B with the GPU's gradient,
+    # within 1 %
     from scipy.optimize import minimize
 
-    model = "degroote2016"
     d = defaults(model)
     truth = d * np.array([1.1, 0.95])
     s = spec(model)
     # the length in metres (a relative path would move with l_opt): 3 % about
-    # the defaults' l_slack + l_opt cos(alpha_opt)
-    lref = 0.2 + 0.1 * np.cos(0.1)
-    s["protocol"]["length"] = {"kind": "sine", "offset": lref, "amplitude": 0.03 * lref,
+    # l_ref, the defaults' l_slack + l_opt cos(alpha_opt)
+    s["protocol"]["length"] = {"kind": "sine", "offset": l_ref, "amplitude": 0.03 * l_ref,
                                "frequency": 2.0}
     s["protocol"]["record"] = {"channels": ["force"], "every": 1}
     y = hb.run({**s, "muscles": 1, "params": dict(zip(names(model), truth))},
@@ -131,3 +129,19 @@ def test_scipy_recovers_degroote2016_on_the_gpu():
                  method="L-BFGS-B", bounds=[(0.7, 1.3), (0.8, 1.2)])
     rel = r.x * d / truth - 1.0
     assert np.all(np.abs(rel) < 0.01), (r, rel)
+
+
+def l_ref(model: str) -> float:
+    info = hb.model_info(model)
+    p = {q["name"]: q["default"] for q in info["params"]}
+    return p["l_slack"] + p["l_opt"] * np.cos(p["alpha_opt"])
+
+
+def test_scipy_recovers_degroote2016_on_the_gpu():
+    # OpenSim's DeGroote-Fregly muscle
+    recover_on_the_gpu("degroote2016", l_ref("degroote2016"))
+
+
+def test_scipy_recovers_millard2012_on_the_gpu():
+    # OpenSim's default muscle (Millard2012EquilibriumMuscle), 1000 steps
+    recover_on_the_gpu("millard2012", l_ref("millard2012"))

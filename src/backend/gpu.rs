@@ -331,6 +331,13 @@ impl GpuConfig {
 /// loop iterations (time steps, substeps, RK4 stages, table bisections and
 /// the models' own iterations) stay within [`SEGMENT_LOOP_BUDGET`].
 pub fn steps_per_segment(plan: &Plan) -> u32 {
+    steps_per_segment_of(plan, false)
+}
+
+/// [`steps_per_segment`]; with `cold`, for evaluations that start from
+/// [`crate::model::Model::held_reset`] every time (the gradient driver),
+/// each derivative's loops counted with [`crate::model::Model::GPU_LOOPS_COLD`].
+pub fn steps_per_segment_of(plan: &Plan, cold: bool) -> u32 {
     let stages: u64 = match plan.integrator {
         Integrator::Rk4 => 4,
         _ => 1,
@@ -346,6 +353,11 @@ pub fn steps_per_segment(plan: &Plan) -> u32 {
     // a model's own loops per derivative (Model::GPU_LOOPS_PER_DERIV)
     use crate::model::Model;
     let own: u64 = crate::models::with_model!(plan.model, M => M::GPU_LOOPS_PER_DERIV);
+    let own = own + if cold {
+        crate::models::with_model!(plan.model, M => M::GPU_LOOPS_COLD)
+    } else {
+        0
+    };
     let per_step = 4
         + plan.channels.len() as u64
         + plan.substeps as u64 * (2 + stages * (own + lookups * bisect));
@@ -363,6 +375,12 @@ pub fn steps_per_segment(plan: &Plan) -> u32 {
 /// on where a segment begins either).
 pub fn segment_steps(plan: &Plan, limit: u32) -> u32 {
     steps_per_segment(plan).min(limit.max(1))
+}
+
+/// [`segment_steps`] for an engine that also runs the gradient driver,
+/// whose evaluations start cold ([`steps_per_segment_of`]).
+pub fn segment_steps_cold(plan: &Plan, limit: u32) -> u32 {
+    steps_per_segment_of(plan, true).min(limit.max(1))
 }
 
 /// Appends rows of `W` words to `out` for muscles `lo..hi`: one row when

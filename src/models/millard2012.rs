@@ -1253,6 +1253,8 @@ impl<T: Real> Evaluation<T> for MillardStage<T> {
 impl Model for Millard2012 {
     type Eval<'a, T: Real> = MillardStage<T>;
     const GPU_LOOPS_PER_DERIV: u64 = LOOPS_PER_DERIV;
+    // the six locations of millard_warm_start
+    const GPU_LOOPS_COLD: u64 = MILLARD_WARM_SLOTS as u64 * LOOPS_PER_CURVE;
 
     fn init_at<T: Real>(at: At<'_, T>, given: Option<&State<T>>) -> State<T> {
         let At { p, inp, .. } = at;

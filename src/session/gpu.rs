@@ -14,7 +14,7 @@
 use super::objective::Resolved;
 use super::GPU_MAX_GRAD;
 use crate::backend::gpu::{
-    check_reached, pack_inputs, segment_steps, Buffers, GpuConfig, GpuContext, PipelineKey,
+    check_reached, pack_inputs, segment_steps_cold, Buffers, GpuConfig, GpuContext, PipelineKey,
 };
 use crate::backend::kernel::{buffer, declarations, Kernel};
 use crate::error::{Error, Result};
@@ -154,8 +154,9 @@ impl GpuEngine {
                 "a GPU session of {batch} candidates needs more than {max_wg} workgroups of {WORKGROUP_SIZE}"
             )));
         }
-        // the time loop in segments within the loop budget, as a run's
-        let per = segment_steps(plan, segment_limit);
+        // the time loop in segments within the loop budget, as a run's (the
+        // gradient driver's evaluations start cold: their loops counted)
+        let per = segment_steps_cold(plan, segment_limit);
         let nrec = plan.n_records as usize;
         let binding = lim.max_storage_buffer_binding_size.min(lim.max_buffer_size);
         let traj_bytes = (nrec * batch * 4) as u64;

@@ -321,6 +321,12 @@ impl Forward<'_> {
                     for a in op.args() {
                         set(&mut self.vlive, a);
                     }
+                    // a root in another root's residual: the derivative along
+                    // that residual's probe reads this one's residual too
+                    if let Some(&(probe, r)) = self.roots.get(&(id as Id)) {
+                        set(&mut self.vlive, r);
+                        set(&mut self.vlive, probe);
+                    }
                 }
             }
             if !changed {

@@ -163,7 +163,7 @@ pub fn gradient_wgsl(model: ModelId, vary: &[usize], load: bool) -> Option<Strin
         ModelId::Haeufle2014 => model_gradient_wgsl::<haeufle2014::Haeufle2014>(vary, load),
         ModelId::LifemodPid => model_gradient_wgsl::<lifemod_pid::LifemodPid>(vary, load),
         ModelId::LsdynaMat15 => model_gradient_wgsl::<lsdyna_mat15::LsdynaMat15>(vary, load),
-        _ => return None,
+        ModelId::Millard2012 => model_gradient_wgsl::<millard2012::Millard2012>(vary, load),
     })
 }
 

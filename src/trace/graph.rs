@@ -398,6 +398,8 @@ impl Graph {
             }
         }
         let scope = match op {
+            // a probe stands for its root: replayed where the root is visible
+            Op::Input(Input::Probe(_)) => self.open.last().copied(),
             Op::LoopVar(l, _) => Some(l),
             Op::LoopOut(l, _) => self.loops[l as usize].parent,
             _ => op
@@ -908,11 +910,15 @@ impl Real for Sym {
     fn implicit(x: Sym, g: impl Fn(Sym) -> Sym) -> Sym {
         // the residual at a probe that stands for the root (a value without
         // tangent), kept beside the graph for the forward mode
-        let k = with(|g| g.implicits.len());
+        // (the slot taken first: a residual may hold roots of its own)
+        let k = with(|g| {
+            g.implicits.push((x.0, Id::MAX, Id::MAX));
+            g.implicits.len() - 1
+        });
         assert!(k < 256, "at most 256 implicit roots in one trace");
         let probe = Sym::input(Input::Probe(k as u8));
         let r = g(probe);
-        with(|g| g.implicits.push((x.0, probe.0, r.0)));
+        with(|g| g.implicits[k] = (x.0, probe.0, r.0));
         x
     }
 }

@@ -477,6 +477,7 @@ const GPU_GRAD_VS_DUAL_MEASURED: &[(&str, [f64; 2])] = &[
     ("haeufle2014", [9.49e-6, 2.76e-6]),
     ("lifemod-pid", [3.32e-4, 3.35e-6]),
     ("lsdyna-mat15", [1.84e-6, 9.47e-6]),
+    ("millard2012", [5.54e-6, 4.77e-6]),
 ];
 
 /// Every traced model's generated GPU gradient (forward mode on its trace,
@@ -645,15 +646,6 @@ fn session_bad_input_errors() {
         .to_string();
     assert!(e.contains("cpu-f32"), "{e}");
     with_gpu(|_| {
-        // a model the tracer does not generate has no GPU gradient, and says so
-        let mp = proto(ModelId::Millard2012);
-        let mut m = Session::builder(ModelId::Millard2012, mp, 1)
-            .vary(&["F_max"])
-            .objective(peak.clone())
-            .build_gpu(shared_gpu_context())
-            .unwrap();
-        let e = m.evaluate_with_gradient(&[1000.0]).unwrap_err().to_string();
-        assert!(e.contains("millard2012") && e.contains("cpu-f64"), "{e}");
         let mut g = Session::builder(ModelId::Martins1998, pr.clone(), 2)
             .vary(&["F0", "k_D"])
             .objective(peak.clone())
