@@ -12,8 +12,6 @@
 //! curves; an unknown key is a build error):
 //! - `id`, `title`, `source`, `drive` (a `DriveKind` variant),
 //!   `length_param`, `force_param`, `default_substeps`: the description;
-//! - `shader`: the WGSL files of the module, in order (default
-//!   `["NAME.wgsl"]`);
 //! - `params_from`: a card whose parameters come first (the LifeMOD muscles
 //!   share the Hill parameters);
 //! - `params`: `[konst, field, name, unit, default, min, max, nonzero, doc]`
@@ -290,13 +288,6 @@ fn quantities(
     out.push_str("];\n");
 }
 
-/// `include_str!` of a file of `shaders/`, by a path resolved when the crate
-/// compiles (the generated file lives in OUT_DIR; a path baked in here would
-/// name whichever checkout last ran this script, and two checkouts sharing a
-/// target directory share OUT_DIR).
-fn include(file: &str) -> String {
-    format!("include_str!(concat!(env!(\"CARGO_MANIFEST_DIR\"), \"/shaders/{file}\"))")
-}
 
 fn curves(out: &mut String, name: &str, card: &toml::Table, what: &str) {
     writeln!(out, "/// The model's {what} (from its card).").unwrap();
@@ -323,7 +314,6 @@ const CARD_KEYS: &[&str] = &[
     "length_param",
     "force_param",
     "default_substeps",
-    "shader",
     "curves_expr",
     "curve_slots",
     "wgsl_consts_fn",
@@ -459,18 +449,6 @@ fn generate(dir: &Path, name: &str, card: &toml::Table) -> String {
         .unwrap();
     }
     out.push_str("];\n");
-    let shader = match card.get("shader") {
-        None => include(&format!("{name}.wgsl")),
-        Some(v) => {
-            let files: Vec<String> = v
-                .as_array()
-                .expect("`shader` is an array of WGSL files")
-                .iter()
-                .map(|f| include(f.as_str().expect("a WGSL file name")))
-                .collect();
-            format!("concat!({})", files.join(", "))
-        }
-    };
     let field =
         |k: &str| s(card, name, k).unwrap_or_else(|| panic!("src/models/{name}.toml: no `{k}`"));
     let substeps = card
@@ -483,7 +461,7 @@ fn generate(dir: &Path, name: &str, card: &toml::Table) -> String {
          id: {id:?},\n    title: {:?},\n    source: {:?},\n    params: &PARAMS,\n    \
          states: STATES,\n    channels: CHANNELS,\n    curves: {},\n    curve_slots: {},\n    \
          drive: crate::model::DriveKind::{},\n    length_param: {:?},\n    force_param: {:?},\n    \
-         default_substeps: {substeps},\n    presets: PRESETS,\n    shader: {shader},\n    \
+         default_substeps: {substeps},\n    presets: PRESETS,\n    \
          wgsl_consts: {},\n}};",
         field("title"),
         field("source"),

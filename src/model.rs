@@ -263,8 +263,6 @@ pub struct ModelInfo {
     pub default_substeps: u32,
     /// Named parameter presets.
     pub presets: &'static [Preset],
-    /// WGSL source of the model's twin.
-    pub shader: &'static str,
     /// The model's named constants, as they reach its WGSL twin (one home: Rust).
     pub wgsl_consts: fn() -> Vec<(&'static str, WgslConst)>,
 }

@@ -206,16 +206,11 @@ pub fn prelude(model: ModelId) -> String {
     s
 }
 
-/// The complete WGSL module of `model` (what the GPU backend compiles):
-/// its hand-written files, or, under `HILLBATCH_WGSL=generated`
-/// ([`crate::trace::WGSL_ENV`]), the WGSL [`crate::trace`] generates for
-/// a model it generates.
+/// The complete WGSL module of `model` (what the GPU backend compiles): the
+/// prelude, the shared hand-written parts (`shaders/`: types, paths,
+/// integrators, the driver) and the model's own part, generated from its
+/// Rust ([`crate::trace::generated_wgsl`]).
 pub fn module_source(model: ModelId) -> String {
-    if crate::trace::generated_selected() {
-        if let Some(src) = generated_module_source(model) {
-            return src;
-        }
-    }
     // a developer's hook: the model's part read from a file (shader work
     // without a rebuild; `docs/architecture.md`)
     if let Ok(v) = std::env::var(WGSL_OVERRIDE_ENV) {
@@ -229,12 +224,12 @@ pub fn module_source(model: ModelId) -> String {
             return module_source_with(model, &text);
         }
     }
-    module_source_with(model, model.info().shader)
+    module_source_with(model, &crate::trace::generated_wgsl(model))
 }
 
-/// `HILLBATCH_WGSL_MODEL_FILE=path`: the model's hand-written part of the
-/// module read from `path` at run time (for work on a shader without a
-/// rebuild): `MODEL=path` (`degroote2016=/tmp/d.wgsl`) for that model
+/// `HILLBATCH_WGSL_MODEL_FILE=path`: the model's part of the module read
+/// from `path` at run time instead of generated (to try an edit of the
+/// generated text, `hillbatch shader MODEL`, without a rebuild): `MODEL=path` (`degroote2016=/tmp/d.wgsl`) for that model
 /// only, a bare path for every model a process compiles.
 pub const WGSL_OVERRIDE_ENV: &str = "HILLBATCH_WGSL_MODEL_FILE";
 
@@ -251,15 +246,8 @@ fn shared_part(file: &str, built_in: &str) -> String {
         .unwrap_or_else(|| built_in.to_string())
 }
 
-/// The complete WGSL module of `model` with the part [`crate::trace`]
-/// generates in place of the hand-written one, or `None` for a model the
-/// tracer does not generate ([`crate::trace::GENERATED`]).
-pub fn generated_module_source(model: ModelId) -> Option<String> {
-    crate::trace::generated_wgsl(model).map(|w| module_source_with(model, &w))
-}
-
 /// The WGSL module of `model` with `model_wgsl` as the model's own part
-/// (its hand-written files, or the ones [`crate::trace`] generates).
+/// (the generated one, or a file of [`WGSL_OVERRIDE_ENV`]).
 pub fn module_source_with(model: ModelId, model_wgsl: &str) -> String {
     // a model without a clamped solve: never on a bound (Model::clamped's default)
     let clamped_default = if model_wgsl.contains("fn model_clamped(") {
@@ -267,9 +255,9 @@ pub fn module_source_with(model: ModelId, model_wgsl: &str) -> String {
     } else {
         "fn model_clamped(p: Params, inp: Inputs, x: vec4<f32>) -> bool {\n    return false;\n}\n"
     };
-    // a model that holds no scratch across its evaluations (millard2012
-    // holds its warm segments; the driver resets them before every step's
-    // outputs)
+    // a model that holds nothing across its evaluations (millard2012 holds
+    // its warm segments, Model::held_reset; the driver resets them before
+    // every step's outputs)
     let reset_default = if model_wgsl.contains("fn model_reset(") {
         ""
     } else {

@@ -10,7 +10,7 @@ import pytest
 
 import hillbatch as hb
 
-# the models the tracer generates (hillbatch::trace::GENERATED): all eleven
+# every model (each generated from its Rust, hillbatch::trace)
 TRACED = ["martins1998", "degroote2016", "linear-hill", "mujoco", "lifemod-simple",
           "lifemod-hill", "thelen2003", "haeufle2014", "lifemod-pid", "lsdyna-mat15",
           "millard2012"]

@@ -9,17 +9,14 @@ use hillbatch::model::ModelId;
 pub struct Args {
     /// A model id (see `hillbatch models`).
     model: String,
-    /// Print the whole module (prelude, paths, integrators, driver) around it.
+    /// Print the whole module the GPU backend compiles (prelude, paths,
+    /// integrators, driver) around it.
     #[arg(long)]
     module: bool,
-    /// Print the module the GPU backend compiles for the model here: the
-    /// hand-written one, or the generated one under HILLBATCH_WGSL=generated.
-    #[arg(long, conflicts_with = "module")]
-    active: bool,
     /// Print the session's gradient functions (forward-mode tangents of the
     /// same traces), for the parameters `--vary` names (with `--module`: the
     /// whole gradient module the GPU session compiles).
-    #[arg(long, conflicts_with = "active")]
+    #[arg(long)]
     gradient: bool,
     /// The varied parameters of `--gradient`, comma-separated (default: the
     /// model's force and length parameters).
@@ -34,10 +31,6 @@ pub struct Args {
 /// Runs the subcommand.
 pub fn main(a: Args) -> Result<()> {
     let m: ModelId = a.model.parse()?;
-    if a.active {
-        out!("{}", hillbatch::shader::module_source(m));
-        return Ok(());
-    }
     if a.gradient {
         let info = m.info();
         let names: Vec<String> = if a.vary.is_empty() {
@@ -68,30 +61,14 @@ pub fn main(a: Args) -> Result<()> {
         } else {
             hillbatch::trace::gradient::gradient_wgsl(m, &vary, a.load)
         };
-        let Some(text) = text else {
-            let ids: Vec<&str> = hillbatch::trace::GENERATED.iter().map(|g| g.id()).collect();
-            bail!(
-                "model `{m}` is not generated from its Rust yet, so it has no GPU gradient \
-                 (cpu-f64 sessions have gradients for every model); generated: {}",
-                ids.join(", ")
-            );
-        };
         out!("{text}");
         return Ok(());
     }
+    // the module the GPU backend compiles, or the model's own part of it
     let text = if a.module {
-        hillbatch::shader::generated_module_source(m)
+        hillbatch::shader::module_source(m)
     } else {
         hillbatch::trace::generated_wgsl(m)
-    };
-    let Some(text) = text else {
-        let ids: Vec<&str> = hillbatch::trace::GENERATED.iter().map(|g| g.id()).collect();
-        bail!(
-            "model `{m}` is not generated from its Rust yet (its WGSL is hand-written, {}); \
-             generated: {}",
-            m.shader_file(),
-            ids.join(", ")
-        );
     };
     out!("{text}");
     Ok(())

@@ -1,33 +1,31 @@
-//! The model zoo. Each model is a Rust module here and a WGSL twin in
-//! `shaders/`; the `registry!` invocation in this file is the one list of
-//! them.
+//! The model zoo. Each model is a Rust module here, its one source: its
+//! WGSL and its gradient WGSL are generated from it ([`crate::trace`]). The
+//! `registry!` invocation in this file is the one list of them.
 //!
 //! Adding a model means: its Rust file `src/models/NAME.rs` (a type that
 //! implements [`crate::model::Model`]) with its card `src/models/NAME.toml`
 //! beside it (the model's data, which `build.rs` turns into the items the
-//! file includes with `crate::model_card!("NAME")`), its WGSL file `shaders/NAME.wgsl`
-//! (the same functions, names and guards), and one registry line:
+//! file includes with `crate::model_card!("NAME")`), and one registry line:
 //!
 //! ```text
 //! /// S1: three-element Hill model (Martins et al. 1998; seed 000).
-//! Martins1998 => "martins1998", martins1998::Martins1998, twin "martins_";
+//! Martins1998 => "martins1998", martins1998::Martins1998;
 //! ```
 //!
-//! (doc comment, `ModelId` variant, stable id, module and type, and the
-//! prefix of the functions the Rust and WGSL files share, or `twin none`).
-//! The equations of each model are in `docs/models/`.
+//! (doc comment, `ModelId` variant, stable id, module and type). The
+//! equations of each model are in `docs/models/`.
 
 /// Generates, from one line per model: the `pub mod` declarations, `enum
 /// ModelId` (with the lines' docs), [`MODEL_IDS`], [`ModelId::ALL`], the
-/// file and twin table ([`ModelId::rust_file`], [`ModelId::shader_file`],
-/// [`ModelId::twin`]) and the crate's `with_model!` dispatch macro.
+/// file table ([`ModelId::rust_file`]) and the crate's `with_model!`
+/// dispatch macro.
 macro_rules! registry {
     // the `$` token, passed in so that the generated `with_model!` can have
     // metavariables of its own
     (@with_dollar ($d:tt)
         $(
             $(#[doc = $doc:literal])*
-            $variant:ident => $id:literal, $module:ident :: $ty:ident, twin $twin:tt;
+            $variant:ident => $id:literal, $module:ident :: $ty:ident;
         )*
     ) => {
         $( pub mod $module; )*
@@ -52,24 +50,6 @@ macro_rules! registry {
                     $( ModelId::$variant => concat!("src/models/", stringify!($module), ".rs"), )*
                 }
             }
-
-            /// The model's WGSL file, relative to the crate root (its own
-            /// part of the module that [`crate::shader::module_source`]
-            /// assembles).
-            pub const fn shader_file(self) -> &'static str {
-                match self {
-                    $( ModelId::$variant => concat!("shaders/", stringify!($module), ".wgsl"), )*
-                }
-            }
-
-            /// The functions the model's Rust and WGSL files share (the
-            /// twins `tests/all/shaders.rs` compares), or `None` when the
-            /// model has only the `model_*` entry points.
-            pub const fn twin(self) -> Option<Twin> {
-                match self {
-                    $( ModelId::$variant => registry!(@twin $twin, $module), )*
-                }
-            }
         }
 
         /// Calls `$body` with `$M` bound to the model type of `$id` (a
@@ -88,40 +68,32 @@ macro_rules! registry {
         }
         pub(crate) use with_model;
     };
-    (@twin none, $module:ident) => { None };
-    (@twin $prefix:literal, $module:ident) => {
-        Some(Twin {
-            prefix: $prefix,
-            rust_file: concat!("src/models/", stringify!($module), ".rs"),
-            wgsl_file: concat!("shaders/", stringify!($module), ".wgsl"),
-        })
-    };
     ($($line:tt)*) => { registry! { @with_dollar ($) $($line)* } };
 }
 
 registry! {
     /// S1: three-element Hill model (Martins et al. 1998; seed 000).
-    Martins1998 => "martins1998", martins1998::Martins1998, twin "martins_";
+    Martins1998 => "martins1998", martins1998::Martins1998;
     /// S2: LS-DYNA *MAT_SPRING_MUSCLE, material type 15 (seed 001).
-    LsdynaMat15 => "lsdyna-mat15", lsdyna_mat15::LsdynaMat15, twin "lsdyna_";
+    LsdynaMat15 => "lsdyna-mat15", lsdyna_mat15::LsdynaMat15;
     /// S4: linear Hill model, COMSOL gastrocnemius (seed 002).
-    LinearHill => "linear-hill", linear_hill::LinearHill, twin "linear_";
+    LinearHill => "linear-hill", linear_hill::LinearHill;
     /// A1: DeGroote–Fregly 2016 (OpenSim `DeGrooteFregly2016Muscle`).
-    DeGroote2016 => "degroote2016", degroote2016::DeGroote2016, twin "degroote_";
+    DeGroote2016 => "degroote2016", degroote2016::DeGroote2016;
     /// A2: Thelen 2003 (OpenSim `Thelen2003Muscle`).
-    Thelen2003 => "thelen2003", thelen2003::Thelen2003, twin "thelen_";
+    Thelen2003 => "thelen2003", thelen2003::Thelen2003;
     /// A3: MuJoCo's muscle (`mju_muscleGain`, `mju_muscleBias`, `mju_muscleDynamics`).
-    Mujoco => "mujoco", mujoco::Mujoco, twin "mju_";
+    Mujoco => "mujoco", mujoco::Mujoco;
     /// A4: Haeufle et al. 2014 (Günther group), with Hatze activation.
-    Haeufle2014 => "haeufle2014", haeufle2014::Haeufle2014, twin "haeufle_";
+    Haeufle2014 => "haeufle2014", haeufle2014::Haeufle2014;
     /// A5: Millard 2012 (OpenSim `Millard2012EquilibriumMuscle`).
-    Millard2012 => "millard2012", millard2012::Millard2012, twin "millard_";
+    Millard2012 => "millard2012", millard2012::Millard2012;
     /// S3: LifeMOD simple muscle (seed 004).
-    LifemodSimple => "lifemod-simple", lifemod_simple::LifemodSimple, twin "lifemod_simple_";
+    LifemodSimple => "lifemod-simple", lifemod_simple::LifemodSimple;
     /// S3: LifeMOD open-loop Hill muscle (seed 004).
-    LifemodHill => "lifemod-hill", lifemod_hill::LifemodHill, twin none;
+    LifemodHill => "lifemod-hill", lifemod_hill::LifemodHill;
     /// S3: LifeMOD closed-loop (PID) muscle (seed 004).
-    LifemodPid => "lifemod-pid", lifemod_pid::LifemodPid, twin "lifemod_pid_";
+    LifemodPid => "lifemod-pid", lifemod_pid::LifemodPid;
 }
 
 // the parts the LifeMOD muscles share (not a model of its own)
@@ -133,8 +105,9 @@ pub mod lifemod_common;
 /// re-exports it as `chain::CHAIN_ID`).
 pub const CHAIN_ID: &str = "gunther2012-chain";
 
-/// A set of twin functions: every function named `prefix*` in the Rust
-/// file has a WGSL function of the same name in the WGSL file, and back.
+/// A set of twin functions of the engine (not of a model: those are
+/// generated): every function named `prefix*` in the Rust file has a WGSL
+/// function of the same name in the hand-written WGSL file, and back.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Twin {
     /// Prefix of the function names.
@@ -145,14 +118,8 @@ pub struct Twin {
     pub wgsl_file: &'static str,
 }
 
-/// Twins outside the models' own files: the shared LifeMOD parts and the
-/// engine's functions (curves, paths, integrators).
+/// The engine's twins (curves, paths, integrators).
 pub const SHARED_TWINS: &[Twin] = &[
-    Twin {
-        prefix: "lifemod_",
-        rust_file: "src/models/lifemod_common.rs",
-        wgsl_file: "shaders/lifemod_common.wgsl",
-    },
     Twin {
         prefix: "curve_lookup",
         rust_file: "src/curves.rs",
@@ -185,13 +152,9 @@ pub const SHARED_TWINS: &[Twin] = &[
     },
 ];
 
-/// Every twin set: each model's own ([`ModelId::twin`]), then
-/// [`SHARED_TWINS`].
+/// Every twin set ([`SHARED_TWINS`]).
 pub fn twins() -> impl Iterator<Item = Twin> {
-    ModelId::ALL
-        .into_iter()
-        .filter_map(ModelId::twin)
-        .chain(SHARED_TWINS.iter().copied())
+    SHARED_TWINS.iter().copied()
 }
 
 #[cfg(test)]
@@ -204,13 +167,6 @@ mod tests {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
         for (k, m) in ModelId::ALL.into_iter().enumerate() {
             assert_eq!(m.info().id, MODEL_IDS[k], "{m:?}: id");
-            let wgsl = std::fs::read_to_string(root.join(m.shader_file()))
-                .unwrap_or_else(|e| panic!("{m}: {}: {e}", m.shader_file()));
-            assert!(
-                m.info().shader.contains(wgsl.as_str()),
-                "{m}: ModelInfo::shader lacks {}",
-                m.shader_file()
-            );
             assert!(root.join(m.rust_file()).is_file(), "{m}: {}", m.rust_file());
         }
         for t in twins() {

@@ -38,14 +38,7 @@ crate::gpu_layout!("session");
 
 /// Why the GPU cannot give gradients for this model and these parameters.
 pub(super) fn grad_support(model: ModelId, vary: &[usize]) -> std::result::Result<(), String> {
-    if !crate::trace::GENERATED.contains(&model) {
-        let have: Vec<&str> = crate::trace::GENERATED.iter().map(|m| m.id()).collect();
-        return Err(format!(
-            "the GPU's gradients are generated from the traced models ({}); `{model}` is not traced yet: \
-             use cpu-f64 (every model)",
-            have.join(", ")
-        ));
-    }
+    let _ = model;
     if vary.len() > GPU_MAX_GRAD {
         return Err(format!(
             "the GPU carries at most {GPU_MAX_GRAD} tangents, {} parameters are varied; use cpu-f64",
@@ -116,11 +109,10 @@ pub fn objective_source() -> String {
 /// bindings, the tangent-sized helpers, the shared types, paths and
 /// integrators (`Ctx`, `inputs_at`, `load_force`), the
 /// model's generated values and tangents, and `shaders/grad_driver.wgsl`.
-/// `None` for a model the tracer does not generate.
-pub fn grad_source(model: ModelId, vary: &[usize], load: bool) -> Option<String> {
-    let values = crate::trace::generated_wgsl(model)?;
-    let tangents = crate::trace::gradient::gradient_wgsl(model, vary, load)?;
-    Some(
+pub fn grad_source(model: ModelId, vary: &[usize], load: bool) -> String {
+    let values = crate::trace::generated_wgsl(model);
+    let tangents = crate::trace::gradient::gradient_wgsl(model, vary, load);
+    {
         [
             crate::shader::prelude(model).as_str(),
             declarations(GRAD_BINDINGS).as_str(),
@@ -132,8 +124,8 @@ pub fn grad_source(model: ModelId, vary: &[usize], load: bool) -> Option<String>
             tangents.as_str(),
             GRAD_DRIVER_WGSL,
         ]
-        .join("\n"),
-    )
+        .join("\n")
+    }
 }
 
 impl GpuEngine {
@@ -362,12 +354,7 @@ impl GpuEngine {
             // specialised on the model, the varied parameters and the objective; built once
             let mut consts: Vec<(&str, f64)> = self.key.constants().to_vec();
             consts.push(("OBJ_KIND", self.kind as f64));
-            let src = grad_source(self.model, vary, self.load).ok_or_else(|| {
-                Error::setting(
-                    "session.gradient",
-                    format!("no generated gradient for `{}`", self.model),
-                )
-            })?;
+            let src = grad_source(self.model, vary, self.load);
             let k = Kernel::compile(
                 &self.ctx,
                 &format!("session gradient {}", self.model),

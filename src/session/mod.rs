@@ -22,9 +22,9 @@
 //!
 //! Gradients: forward mode. `cpu-f64` runs every model's generic code on the
 //! dual number [`dual::Dual`] (every model, every parameter); the GPU runs
-//! each traced model's tangents, generated from the same Rust
-//! ([`crate::trace::gradient`]: every model of [`crate::trace::GENERATED`],
-//! up to [`GPU_MAX_GRAD`] parameters, any of them); `cpu-f32` has none. The
+//! each model's tangents, generated from the same Rust
+//! ([`crate::trace::gradient`]: every model, up to [`GPU_MAX_GRAD`]
+//! parameters, any of them); `cpu-f32` has none. The
 //! initial equilibrium's tangents come from the implicit function theorem
 //! on both ([`crate::real::Real::implicit`]).
 //! A diverged candidate's objective is `+inf` (its gradient 0).

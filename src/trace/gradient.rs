@@ -145,14 +145,11 @@ pub fn model_gradient_wgsl<M: Model>(vary: &[usize], load: bool) -> String {
     s
 }
 
-/// The gradient functions of `model`, or `None` for a model the tracer
-/// does not generate ([`super::GENERATED`]).
-pub fn gradient_wgsl(model: ModelId, vary: &[usize], load: bool) -> Option<String> {
+/// The gradient functions of `model` for the varied parameter slots
+/// `vary`, with `load` when the protocol has a mechanical load.
+pub fn gradient_wgsl(model: ModelId, vary: &[usize], load: bool) -> String {
     use crate::models::*;
-    if !super::GENERATED.contains(&model) {
-        return None;
-    }
-    Some(match model {
+    match model {
         ModelId::Martins1998 => model_gradient_wgsl::<martins1998::Martins1998>(vary, load),
         ModelId::LinearHill => model_gradient_wgsl::<linear_hill::LinearHill>(vary, load),
         ModelId::DeGroote2016 => model_gradient_wgsl::<degroote2016::DeGroote2016>(vary, load),
@@ -164,7 +161,7 @@ pub fn gradient_wgsl(model: ModelId, vary: &[usize], load: bool) -> Option<Strin
         ModelId::LifemodPid => model_gradient_wgsl::<lifemod_pid::LifemodPid>(vary, load),
         ModelId::LsdynaMat15 => model_gradient_wgsl::<lsdyna_mat15::LsdynaMat15>(vary, load),
         ModelId::Millard2012 => model_gradient_wgsl::<millard2012::Millard2012>(vary, load),
-    })
+    }
 }
 
 /// The words the session's gradient driver carries from one time segment

@@ -8,11 +8,11 @@
 //! [`crate::shader::module_source`] assembles (the prelude, `paths.wgsl`,
 //! `integrate.wgsl` and `driver.wgsl` stay hand-written).
 //!
-//! Generated so far: [`GENERATED`]. The hand-written shaders are kept;
-//! `tests/all/traced.rs` checks that both agree function by function on
-//! llvmpipe, and `hillbatch shader MODEL` prints the generated text. The
-//! design and what remains are in `docs/design.md` ("Generated WGSL: the
-//! tracer").
+//! Every model is generated: there is no hand-written model WGSL.
+//! `tests/all/traced.rs` checks the generated functions against the Rust
+//! at `f32` point by point on llvmpipe, and `hillbatch shader MODEL` prints
+//! the generated text. The design is in `docs/design.md` ("Generated WGSL:
+//! the tracer").
 
 pub mod emit;
 pub mod forward;
@@ -27,21 +27,6 @@ use crate::model::{
 };
 use crate::real::Real;
 use std::fmt::Write as _;
-
-/// The models whose WGSL the tracer generates: every model.
-pub const GENERATED: [ModelId; 11] = [
-    ModelId::Martins1998,
-    ModelId::DeGroote2016,
-    ModelId::LinearHill,
-    ModelId::Mujoco,
-    ModelId::LifemodSimple,
-    ModelId::LifemodHill,
-    ModelId::Thelen2003,
-    ModelId::Haeufle2014,
-    ModelId::LifemodPid,
-    ModelId::LsdynaMat15,
-    ModelId::Millard2012,
-];
 
 /// The traced arguments of a model function: parameter slots, inputs and
 /// state, each an [`Input`] node of the running trace.
@@ -209,11 +194,11 @@ pub fn model_wgsl<M: Model>() -> String {
     s
 }
 
-/// The generated WGSL of `model`'s own part, or `None` for a model not in
-/// [`GENERATED`].
-pub fn generated_wgsl(model: ModelId) -> Option<String> {
+/// The generated WGSL of `model`'s own part (what
+/// [`crate::shader::module_source`] assembles the module around).
+pub fn generated_wgsl(model: ModelId) -> String {
     use crate::models::*;
-    Some(match model {
+    match model {
         ModelId::Martins1998 => model_wgsl::<martins1998::Martins1998>(),
         ModelId::LinearHill => model_wgsl::<linear_hill::LinearHill>(),
         ModelId::DeGroote2016 => model_wgsl::<degroote2016::DeGroote2016>(),
@@ -225,18 +210,5 @@ pub fn generated_wgsl(model: ModelId) -> Option<String> {
         ModelId::LifemodPid => model_wgsl::<lifemod_pid::LifemodPid>(),
         ModelId::LsdynaMat15 => model_wgsl::<lsdyna_mat15::LsdynaMat15>(),
         ModelId::Millard2012 => model_wgsl::<millard2012::Millard2012>(),
-    })
-}
-
-/// The environment variable that selects the WGSL the GPU backend
-/// compiles: `generated` for the tracer's (models in [`GENERATED`]; the
-/// others keep their hand-written files), anything else or unset for the
-/// hand-written files. Read once per process (the pipeline cache holds
-/// what was compiled).
-pub const WGSL_ENV: &str = "HILLBATCH_WGSL";
-
-/// True when [`WGSL_ENV`] is `generated` (read on the first call).
-pub fn generated_selected() -> bool {
-    static SELECTED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *SELECTED.get_or_init(|| std::env::var(WGSL_ENV).as_deref() == Ok("generated"))
+    }
 }

@@ -487,7 +487,7 @@ const GPU_GRAD_VS_DUAL_MEASURED: &[(&str, [f64; 2])] = &[
 #[test]
 fn gpu_generated_gradients_match_cpu_dual_every_traced_model() {
     with_gpu(|_| {
-        for model in hillbatch::trace::GENERATED {
+        for model in ModelId::ALL {
             let info = model.info();
             // lifemod-pid's protocol has a load (a hanging mass): its
             // length and velocity are state, with tangents
@@ -684,7 +684,7 @@ fn struct_span(m: &naga::Module, name: &str) -> usize {
 /// `GpuConfig`'s size; the objective pass's `ObjConfig` 16 bytes.
 #[test]
 fn session_shaders_validate() {
-    for model in hillbatch::trace::GENERATED {
+    for model in ModelId::ALL {
         let info = model.info();
         let np = info.params.len();
         let fl = vec![
@@ -698,7 +698,7 @@ fn session_shaders_validate() {
             (fl, true),
             (many, true),
         ] {
-            let src = hillbatch::session::grad_source(model, &vary, load).unwrap();
+            let src = hillbatch::session::grad_source(model, &vary, load);
             let g = naga_module(&format!("gradient {model} {vary:?} load {load}"), &src);
             assert_eq!(
                 struct_span(&g, "Config"),
@@ -706,7 +706,6 @@ fn session_shaders_validate() {
             );
         }
     }
-    assert!(hillbatch::session::grad_source(ModelId::Millard2012, &[0], false).is_none());
     let o = naga_module("objective", &hillbatch::session::objective_source());
     assert_eq!(struct_span(&o, "ObjConfig"), 16);
 }

@@ -1,7 +1,9 @@
 //! Shader checks that need no GPU: every model's assembled WGSL module parses
 //! and validates with naga, the uniform block's layout matches the Rust
-//! struct, the workgroup size and integrator reach WGSL as overrides, and
-//! each WGSL model file mirrors its Rust twin function for function.
+//! struct, the workgroup size and integrator reach WGSL as overrides, the
+//! engine's hand-written WGSL mirrors its Rust twins function for function,
+//! and no hand-written shader holds a model's function (each model's WGSL
+//! is generated from its Rust).
 
 use hillbatch::backend::gpu::{GpuConfig, N_BINDINGS};
 use hillbatch::shader::module_source;
@@ -120,11 +122,12 @@ fn fn_names(src: &str, prefix: &str) -> BTreeSet<String> {
         .collect()
 }
 
-/// Each model's curve functions exist under the same names in Rust and WGSL.
+/// The engine's functions exist under the same names in Rust and its
+/// hand-written WGSL, and each model's generated part has the driver's
+/// entry points.
 #[test]
 fn wgsl_twins_mirror_rust_functions() {
-    // the twin table of the model registry (src/models/mod.rs): each
-    // model's own twins, then the shared ones
+    // the engine's twin table (src/models/mod.rs)
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let read =
         |f: &str| std::fs::read_to_string(root.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
@@ -138,21 +141,12 @@ fn wgsl_twins_mirror_rust_functions() {
         assert!(!r.is_empty(), "no `{prefix}*` functions found in Rust");
         assert_eq!(r, w, "`{prefix}*` functions differ between Rust and WGSL");
     }
-    // every model file provides the four entry points the driver calls, and
-    // optionally `model_clamped` (Model::clamped; module_source adds a
-    // `false` one where it is absent); degroote2016 has one. Likewise
-    // `model_reset`
+    // every generated part provides the five entry points the driver calls,
+    // and `model_reset` where the model holds values across its
+    // evaluations (Model::held_reset; module_source adds an empty one where
+    // it is absent): millard2012
     for m in ModelId::ALL {
-        let mut w = fn_names(m.info().shader, "model_");
-        let clamped = w.remove("model_clamped");
-        assert_eq!(
-            clamped,
-            m == ModelId::DeGroote2016,
-            "{m}: model_clamped present: {clamped}"
-        );
-        // optionally `model_reset` (the scratch a model holds across its
-        // evaluations, set anew before every step's outputs; module_source
-        // adds an empty one where it is absent); millard2012 has one
+        let mut w = fn_names(&hillbatch::trace::generated_wgsl(m), "model_");
         let reset = w.remove("model_reset");
         assert_eq!(
             reset,
@@ -163,6 +157,7 @@ fn wgsl_twins_mirror_rust_functions() {
             "model_init",
             "model_deriv",
             "model_outputs",
+            "model_clamped",
             "model_force_scale",
         ]
         .iter()
@@ -187,28 +182,36 @@ fn prelude_loads_every_parameter_in_order() {
                 "{m}: prelude lacks `{field}` or `{load}`"
             );
         }
-        // and the model's WGSL reads no parameter the table does not have
+        // and the model's generated WGSL reads no parameter the table does
+        // not have
         let fields: Vec<String> = m
             .info()
             .params
             .iter()
             .map(|p| hillbatch::shader::param_field_name(p.name))
             .collect();
-        for (ln, line) in m.info().shader.lines().enumerate() {
-            for part in line.split("p.").skip(1) {
-                let name: String = part
+        let text = hillbatch::trace::generated_wgsl(m);
+        let mut reads = 0;
+        for (ln, line) in text.lines().enumerate() {
+            // `p.NAME` where `p` is an identifier of its own (not `inp.`)
+            for (i, _) in line.match_indices("p.") {
+                let before = line[..i].chars().next_back();
+                if before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == '.') {
+                    continue;
+                }
+                let name: String = line[i + 2..]
                     .chars()
                     .take_while(|c| c.is_alphanumeric() || *c == '_')
                     .collect();
-                if line.contains(&format!(" p.{name}")) || line.contains(&format!("(p.{name}")) {
-                    assert!(
-                        fields.contains(&name),
-                        "{m}: WGSL line {} reads unknown parameter `p.{name}`",
-                        ln + 1
-                    );
-                }
+                reads += 1;
+                assert!(
+                    fields.contains(&name),
+                    "{m}: WGSL line {} reads unknown parameter `p.{name}`",
+                    ln + 1
+                );
             }
         }
+        assert!(reads > 0, "{m}: the generated WGSL reads no parameter");
     }
 }
 
@@ -365,4 +368,57 @@ fn gpu_layouts_are_declared_once() {
             );
         }
     }
+}
+
+/// One source per model: no hand-written shader (`shaders/`) defines or
+/// calls a function of a model's Rust file (each model's WGSL is generated
+/// from it, `hillbatch::trace`), and `shaders/` holds no file named after
+/// a model.
+#[test]
+fn no_hand_written_shader_holds_a_model_function() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let shaders: Vec<(String, String)> = std::fs::read_dir(root.join("shaders"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "wgsl"))
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read_to_string(&p).unwrap(),
+            )
+        })
+        .collect();
+    assert!(shaders.len() >= 5, "shaders/: {shaders:?}");
+    let mut rust_files: Vec<String> = ModelId::ALL
+        .iter()
+        .map(|m| m.rust_file().to_string())
+        .collect();
+    rust_files.push("src/models/lifemod_common.rs".into());
+    let mut checked = 0;
+    for f in &rust_files {
+        let stem = std::path::Path::new(f).file_stem().unwrap().to_string_lossy().into_owned();
+        assert!(
+            !shaders.iter().any(|(n, _)| n == &format!("{stem}.wgsl")),
+            "shaders/{stem}.wgsl: a hand-written model file"
+        );
+        let rust = std::fs::read_to_string(root.join(f)).unwrap();
+        for name in fn_names(&rust, "") {
+            // the Model trait's methods are every model's (and the driver's
+            // entry points have their own `model_` names)
+            if name.len() < 6 || !name.contains('_') {
+                continue;
+            }
+            checked += 1;
+            for (file, text) in &shaders {
+                let hit = text.match_indices(name.as_str()).any(|(i, _)| {
+                    let before = text[..i].chars().next_back();
+                    let after = text[i + name.len()..].chars().next();
+                    let ident = |c: Option<char>| c.is_some_and(|c| c.is_alphanumeric() || c == '_');
+                    !ident(before) && !ident(after)
+                });
+                assert!(!hit, "shaders/{file} names `{name}` of {f}");
+            }
+        }
+    }
+    assert!(checked > 100, "only {checked} model functions found");
 }

@@ -2,9 +2,18 @@
 //! on `Sym` and prints its WGSL entry points. Checked here: the graph
 //! (hash-consing, folding, the loop combinator), f32 literals read back by
 //! naga bit for bit, every generated module validates, and the generated
-//! functions agree with the hand-written ones on llvmpipe point by point
-//! (both run in one kernel over each model's grid; the per-word budgets
-//! and what they measured are in the report the test prints).
+//! entry points (`model_init`, `model_deriv`, `model_outputs`,
+//! `model_clamped`, `model_force_scale`) of every model in
+//! [`ModelId::ALL`] agree point by point with the Rust they were traced from,
+//! run at `T = f32` on the CPU: the GPU (llvmpipe here) runs the generated
+//! module alone (`shader::module_source`, no hand-written model
+//! file) over each model's grid of parameters, inputs and states, and each
+//! result word is held within 3 times the distance measured on this commit
+//! (ulp of the Rust value, or of the word's scale for a result near zero;
+//! bools equal); the table, what it measured and why, is in the report the
+//! test prints (`HILLBATCH_PARITY_MEASURE=1` prints the figures without
+//! failing, `TRACED_WORST=1` the worst point of each result word). A
+//! constant of the generated martins1998 changed by 1e-4 fails it.
 
 use crate::common::with_gpu;
 use crate::twins::{
@@ -14,7 +23,7 @@ use crate::twins::{
 use hillbatch::real::Real;
 use hillbatch::shader::{module_source, DRIVER_BINDINGS};
 use hillbatch::trace::graph::{Input, Op};
-use hillbatch::trace::{f32_literal, trace, Sym, GENERATED};
+use hillbatch::trace::{f32_literal, trace, Sym};
 use hillbatch::ModelId;
 use std::fmt::Write as _;
 
@@ -174,11 +183,11 @@ fn f32_literals_read_back_as_the_same_bits() {
 
 #[test]
 fn every_generated_module_validates() {
-    for m in GENERATED {
-        let src = hillbatch::shader::generated_module_source(m).expect("generated");
+    for m in ModelId::ALL {
+        let src = module_source(m);
         let module = parse(&src, &format!("{m} (generated)"));
         assert_eq!(module.entry_points.len(), 1, "{m}: one entry point");
-        let text = hillbatch::trace::generated_wgsl(m).unwrap();
+        let text = hillbatch::trace::generated_wgsl(m);
         for f in [
             "model_init",
             "model_deriv",
@@ -196,7 +205,7 @@ fn every_generated_module_validates() {
         );
     }
     // martins1998's initial bisection is one loop, not 48 unrolled halvings
-    let text = hillbatch::trace::generated_wgsl(ModelId::Martins1998).unwrap();
+    let text = hillbatch::trace::generated_wgsl(ModelId::Martins1998);
     assert_eq!(text.matches("for (").count(), 1, "{text}");
     assert!(text.contains("< 48u"), "{text}");
 }
@@ -215,22 +224,22 @@ fn shader_subcommand_prints_the_generated_wgsl() {
     let text = String::from_utf8(out.stdout).unwrap();
     assert_eq!(
         text,
-        hillbatch::trace::generated_wgsl(ModelId::Martins1998).unwrap()
+        hillbatch::trace::generated_wgsl(ModelId::Martins1998)
     );
+    // every model's generated part, and the whole module the GPU compiles
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_hillbatch"))
-        .args(["shader", "millard2012"])
+        .args(["shader", "millard2012", "--module"])
         .output()
         .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("not generated") && err.contains("martins1998"),
-        "{err}"
+    assert!(out.status.success());
+    assert_eq!(
+        String::from_utf8(out.stdout).unwrap(),
+        module_source(ModelId::Millard2012)
     );
 }
 
 // ---------------------------------------------------------------------------
-// generated vs hand-written, on the GPU
+// generated WGSL vs the model's Rust at f32, on the GPU
 
 /// The entry points compared, and the argument grids of each.
 const FNS: [&str; 5] = [
@@ -344,43 +353,215 @@ fn init_f64(m: ModelId, p: &[f64], len: f64) -> [f64; 4] {
     }
 }
 
-/// Budget of one model's comparison, in ulp of the hand-written value.
-fn budget(_m: ModelId, _f: &str) -> (u32, &'static str) {
-    (
-        0,
-        "the same operations in the same order on the same device: bit-exact",
-    )
+/// The load curves both sides read: every slot `CURVE_ZERO` (value 0), as
+/// [`init_f64`]'s. The GPU's are the same: `Setup::default()` binds zero
+/// slot words, and the generic pipeline's `SLOT_MODE_k` overrides
+/// (`shader::prelude`) are `CURVE_ZERO`, so the generated `slot_eval` is 0
+/// and `slot_mode(k) == mode` holds for `CURVE_ZERO` only.
+fn zero_curves() -> hillbatch::model::Curves<'static, f32> {
+    use hillbatch::model::{CurveSlot, Curves, CURVE_ZERO};
+    Curves {
+        slots: [CurveSlot {
+            mode: CURVE_ZERO,
+            off: 0,
+            len: 0,
+            value: 0.0,
+        }; 4],
+        tables: &[],
+    }
 }
 
+/// The Rust twin of the generated entry point `name` of model `M` at
+/// `T = f32`, on the flat argument words `w` of one point (in the order
+/// naga flattens the WGSL signature: the parameters, `Inputs` as `t, L,
+/// L̇, drive`, then the state or the given state and `has_given`); the
+/// result words in the order `flatten` lists the WGSL result's.
+fn rust_f32<M: hillbatch::model::Model>(name: &str, w: &[f32]) -> Vec<f32> {
+    use hillbatch::model::{At, Inputs, State};
+    let np = M::info().params.len();
+    let (p, rest) = w.split_at(np);
+    if name == "model_force_scale" {
+        assert!(rest.is_empty());
+        return vec![M::force_scale(p)];
+    }
+    let cv = zero_curves();
+    let inp = Inputs {
+        t: rest[0],
+        length: rest[1],
+        velocity: rest[2],
+        drive: rest[3],
+    };
+    let x: State<f32> = [rest[4], rest[5], rest[6], rest[7]];
+    let b2f = |b: bool| if b { 1.0 } else { 0.0 };
+    match name {
+        "model_init" => {
+            assert_eq!(rest.len(), 9);
+            let zero: State<f32> = [0.0; 4];
+            let at = At {
+                p,
+                cv: &cv,
+                inp: &inp,
+                x: &zero,
+            };
+            M::init_at(at, (rest[8] != 0.0).then_some(&x)).to_vec()
+        }
+        "model_deriv" => M::deriv(p, &cv, &inp, &x).to_vec(),
+        "model_outputs" => {
+            let o = M::outputs(p, &cv, &inp, &x);
+            std::iter::once(o.force)
+                .chain(o.channels)
+                .chain(o.state)
+                .collect()
+        }
+        "model_clamped" => vec![b2f(M::clamped(p, &cv, &inp, &x))],
+        other => panic!("no Rust twin for {other}"),
+    }
+}
+
+/// [`rust_f32`], each evaluation from a cold start: a model that holds
+/// values between its evaluations (millard2012's warm segments, in a
+/// thread-local cache on the CPU while the parameter row is the same) is
+/// evaluated in a thread of its own, as the GPU kernel calls `model_reset`
+/// (`Model::held_reset`) before every call.
+fn rust_cold<M: hillbatch::model::Model>(name: &str, w: &[f32]) -> Vec<f32> {
+    let np = M::info().params.len();
+    if name != "model_force_scale" && !M::held_reset(&w[..np]).is_empty() {
+        std::thread::scope(|s| s.spawn(|| rust_f32::<M>(name, w)).join().unwrap())
+    } else {
+        rust_f32::<M>(name, w)
+    }
+}
+
+/// The Rust twins of model `m`'s generated entry points.
+fn rust_of(m: ModelId) -> fn(&str, &[f32]) -> Vec<f32> {
+    use hillbatch::models::*;
+    match m {
+        ModelId::Martins1998 => rust_cold::<martins1998::Martins1998>,
+        ModelId::LinearHill => rust_cold::<linear_hill::LinearHill>,
+        ModelId::DeGroote2016 => rust_cold::<degroote2016::DeGroote2016>,
+        ModelId::Mujoco => rust_cold::<mujoco::Mujoco>,
+        ModelId::LifemodSimple => rust_cold::<lifemod_simple::LifemodSimple>,
+        ModelId::LifemodHill => rust_cold::<lifemod_hill::LifemodHill>,
+        ModelId::Thelen2003 => rust_cold::<thelen2003::Thelen2003>,
+        ModelId::Haeufle2014 => rust_cold::<haeufle2014::Haeufle2014>,
+        ModelId::LifemodPid => rust_cold::<lifemod_pid::LifemodPid>,
+        ModelId::LsdynaMat15 => rust_cold::<lsdyna_mat15::LsdynaMat15>,
+        ModelId::Millard2012 => rust_cold::<millard2012::Millard2012>,
+    }
+}
+
+/// The flat words of one point, by argument: `p=[..] inp=[..] x=[..]`.
+fn show_args(m: ModelId, name: &str, w: &[f32]) -> String {
+    let np = m.info().params.len();
+    let (p, rest) = w.split_at(np);
+    match name {
+        "model_force_scale" => format!("p={p:?}"),
+        "model_init" => format!(
+            "p={p:?} inp(t,L,Ldot,drive)={:?} given={:?} has_given={}",
+            &rest[..4],
+            &rest[4..8],
+            rest[8] != 0.0
+        ),
+        _ => format!(
+            "p={p:?} inp(t,L,Ldot,drive)={:?} x={:?}",
+            &rest[..4],
+            &rest[4..8]
+        ),
+    }
+}
+
+/// The scale of result word `label` of `name` (see [`distance`]): the
+/// row's force scale (`Model::force_scale`, its F_max) for a word in
+/// newtons (or N/s: the unit of its state, channel or derivative in the
+/// model's card), else 1 (activations, normalised quantities, lengths and
+/// velocities of muscles of about 0.1 m).
+fn word_scale(m: ModelId, name: &str, label: &str, f_max: f32) -> f32 {
+    let info = m.info();
+    let comp = |c: &str| ["x", "y", "z", "w"].iter().position(|k| *k == c);
+    let state_unit = |c: &str| comp(c).and_then(|k| info.states.get(k)).map(|s| s.unit);
+    let unit = match name {
+        "model_force_scale" => Some("N"),
+        "model_init" | "model_deriv" => state_unit(label.trim_start_matches('.')),
+        "model_outputs" => {
+            if label == ".force" {
+                Some("N")
+            } else if let Some(c) = label.strip_prefix(".state.") {
+                state_unit(c)
+            } else {
+                label
+                    .strip_prefix(".ch[")
+                    .and_then(|k| k.trim_end_matches(']').parse::<usize>().ok())
+                    .and_then(|k| info.channels.get(k))
+                    .map(|c| c.unit)
+            }
+        }
+        _ => None,
+    };
+    if unit.is_some_and(|u| u.starts_with('N')) {
+        f_max
+    } else {
+        1.0
+    }
+}
+
+/// The distance of the GPU's `g` from Rust's `r`: units in the last place
+/// of `r`, or of `scale` where that is fewer (a result near zero that
+/// cancelled terms of the word's scale, e.g. a fiber velocity at an
+/// equilibrium, a force that passes through zero: `|r − g| / (ε scale)`).
+fn distance(r: f32, g: f32, scale: f32) -> u32 {
+    let d = ulps(r, g);
+    if scale > 0.0 && d > 0 && (r - g).is_finite() {
+        let s = (f64::from((r - g).abs()) / (f64::from(f32::EPSILON) * f64::from(scale))).ceil();
+        d.min(s.min(f64::from(u32::MAX - 1)) as u32)
+    } else {
+        d
+    }
+}
+
+/// What one function's comparison found.
 struct Cmp {
     model: ModelId,
     name: &'static str,
     points: usize,
-    worst_ulp: u32,
-    worst_rel: f64,
+    /// Worst distance of an f32 word ([`distance`]), and where.
+    worst: u32,
     worst_at: String,
+    /// Worst relative error `|r − g| / |r|` of a word at least its scale.
+    worst_rel: f64,
+    /// Per result word (by label): worst distance and where (diagnostics).
+    per_word: Vec<(String, u32, String)>,
+    /// Points where a bool differs, or an f32 word is finite on one side
+    /// only.
+    mismatched: usize,
     /// Result words that are neither 0 nor false (the grid is not trivial).
     nonzero: usize,
     words: usize,
+    /// The measured figure held ([`MEASURED`]), `None` where there is none.
+    measured: Option<u32>,
     allowed: u32,
     why: &'static str,
     failures: Vec<String>,
 }
 
-/// Runs the hand-written and the generated entry points of `m` (the
-/// generated text passed through `edit`) over its grids in one dispatch.
+/// Runs the generated entry points of `m` (the generated text passed
+/// through `edit`) over its grids in one dispatch, and compares every
+/// result word with the model's Rust at f32 ([`rust_f32`]).
 fn compare_model(m: ModelId, edit: &dyn Fn(String) -> String) -> Vec<Cmp> {
-    let hand = module_source(m);
-    assert_eq!(hand.matches("fn main(").count(), 1);
-    let hand = hand.replacen("fn main(", "fn driver_main(", 1);
-    let gen =
-        edit(hillbatch::trace::generated_wgsl(m).unwrap()).replace("fn model_", "fn gen_model_");
-    let src = format!("{hand}\n{gen}");
-    let module = parse(&src, &format!("{m}: hand-written + generated"));
+    // the module the GPU backend compiles for `m` (no hand-written model
+    // file), its entry point renamed so the test's kernel can be `main`
+    let gen = hillbatch::trace::generated_wgsl(m);
+    let whole = module_source(m);
+    assert_eq!(whole.matches(gen.as_str()).count(), 1, "{m}");
+    let src = whole.replacen(gen.as_str(), &edit(gen.clone()), 1);
+    assert_eq!(src.matches("fn main(").count(), 1);
+    let src = src.replacen("fn main(", "fn driver_main(", 1);
+    let module = parse(&src, &format!("{m}: generated"));
+    let rust = rust_of(m);
+    let np = m.info().params.len();
     let (inputs, states, given) = grids(m);
     let params = param_sets(m);
     let mut kernel = String::from(
-        "\n// generated by tests/all/traced.rs: hand-written vs generated, one call each\n\
+        "\n// generated by tests/all/traced.rs: one generated entry point per invocation\n\
          @compute @workgroup_size(64)\n\
          fn main(@builtin(global_invocation_id) gid: vec3<u32>) {\n    let i = gid.x;\n",
     );
@@ -407,11 +588,14 @@ fn compare_model(m: ModelId, edit: &dyn Fn(String) -> String) -> Vec<Cmp> {
                 "{m}::{name}: argument width"
             );
         }
+        assert_eq!(
+            module.types[f.arguments[0].ty].name.as_deref(),
+            Some("Params"),
+            "{m}::{name}: the parameters first"
+        );
         let ret = f.result.as_ref().unwrap().ty;
         let mut words = vec![];
         flatten(&module, ret, "r", "", &mut words);
-        let mut words_g = vec![];
-        flatten(&module, ret, "q", "", &mut words_g);
         let pts = points(&args);
         let n_in: usize = f.arguments.iter().map(|a| width(&module, a.ty)).sum();
         let n_pts = pts.len();
@@ -420,24 +604,28 @@ fn compare_model(m: ModelId, edit: &dyn Fn(String) -> String) -> Vec<Cmp> {
         for p in 0..padded {
             input.extend_from_slice(&pts[p.min(n_pts - 1)]);
         }
-        let per = 2 * words.len();
+        let per = words.len();
         n_out += padded * per;
         inv += padded as u32;
         let mut k = 0usize;
-        let call: Vec<String> = f
+        let lets: String = f
             .arguments
             .iter()
-            .map(|a| build_arg(&module, a.ty, &mut k))
+            .enumerate()
+            .map(|(j, a)| format!("        let a{j} = {};\n", build_arg(&module, a.ty, &mut k)))
             .collect();
-        let call = call.join(", ");
+        let call: Vec<String> = (0..f.arguments.len()).map(|j| format!("a{j}")).collect();
+        // what the model holds between evaluations (millard2012's warm
+        // segments) starts as the driver starts it, from Model::held_reset
         let _ = writeln!(
             kernel,
-            "    {}if (i < {inv}u) {{\n        let b = (i - {inv0}u) * {n_in}u + {in0}u;\n        \
-             let r = {name}({call});\n        let q = gen_{name}({call});\n        \
+            "    {}if (i < {inv}u) {{\n        let b = (i - {inv0}u) * {n_in}u + {in0}u;\n{lets}        \
+             model_reset(a0);\n        let r = {name}({});\n        \
              let o = (i - {inv0}u) * {per}u + {out0}u;",
             if fi == 0 { "" } else { "else " },
+            call.join(", "),
         );
-        for (j, (e, _, _)) in words.iter().chain(&words_g).enumerate() {
+        for (j, (e, _, _)) in words.iter().enumerate() {
             let _ = writeln!(kernel, "        traj[o + {j}u] = {e};");
         }
         kernel.push_str("    }\n");
@@ -455,286 +643,309 @@ fn compare_model(m: ModelId, edit: &dyn Fn(String) -> String) -> Vec<Cmp> {
         inv,
         DRIVER_BINDINGS,
     );
-    eprintln!(
-        "traced: {m}: {inv} invocations, {:.2} s",
-        t0.elapsed().as_secs_f64()
-    );
+    let t_gpu = t0.elapsed().as_secs_f64();
+    let t0 = std::time::Instant::now();
     let mut found = vec![];
     for (name, pts, words, out0) in plan {
-        let (allowed, why) = budget(m, name);
+        let (measured, why) = match MEASURED.iter().find(|e| e.0 == m && e.1 == name) {
+            Some(e) => (Some(e.2), e.3),
+            None => (None, "(not measured)"),
+        };
+        let allowed = measured.map_or(0, |v| v.saturating_mul(3));
         let mut c = Cmp {
             model: m,
             name,
             points: pts.len(),
-            worst_ulp: 0,
-            worst_rel: 0.0,
+            worst: 0,
             worst_at: String::new(),
+            worst_rel: 0.0,
+            per_word: words
+                .iter()
+                .map(|(_, l, _)| (l.clone(), 0, String::new()))
+                .collect(),
+            mismatched: 0,
             nonzero: 0,
             words: 0,
+            measured,
             allowed,
             why,
             failures: vec![],
         };
         let nw = words.len();
         for (p, x) in pts.iter().enumerate() {
+            let r = rust(name, x);
+            assert_eq!(r.len(), nw, "{m}::{name}: result words");
+            let f_max = rust("model_force_scale", &x[..np])[0];
+            let mut mismatch = false;
             for (j, (_, label, kind)) in words.iter().enumerate() {
-                let h = gpu[out0 + p * 2 * nw + j];
-                let g = gpu[out0 + p * 2 * nw + nw + j];
+                let (rv, g) = (r[j], gpu[out0 + p * nw + j]);
                 c.words += 1;
-                c.nonzero += usize::from(h != 0.0);
-                let d = match kind {
-                    Word::F32 => ulps(h, g),
-                    _ => u32::from(h != g) * u32::MAX,
+                c.nonzero += usize::from(g != 0.0);
+                let line = |what: &str| {
+                    format!(
+                        "{m}::{name}{label} at point {p} ({}): rust f32 {rv:e} ({:#010x}) vs \
+                         wgsl {g:e} ({:#010x}), {what}",
+                        show_args(m, name, x),
+                        rv.to_bits(),
+                        g.to_bits()
+                    )
                 };
-                let rel = if h == g || (h.is_nan() && g.is_nan()) {
-                    0.0
-                } else {
-                    f64::from((h - g).abs()) / f64::from(h.abs().max(f32::MIN_POSITIVE))
-                };
-                let line = format!(
-                    "{m}::{name}{label} at point {p} args {x:?}: hand-written {h:e} ({:#010x}) vs \
-                     generated {g:e} ({:#010x}), {d} ulp, relative {rel:.3e} (allowed {allowed} ulp)",
-                    h.to_bits(),
-                    g.to_bits()
-                );
-                if d > c.worst_ulp || c.worst_at.is_empty() {
-                    c.worst_ulp = c.worst_ulp.max(d);
-                    c.worst_at = line.clone();
+                let one_sided = *kind == Word::F32 && rv.is_finite() != g.is_finite();
+                if (*kind != Word::F32 && rv != g) || (one_sided && ulps(rv, g) > 0) {
+                    mismatch = true;
+                    if c.failures.len() < 8 {
+                        c.failures.push(line("mismatch (must be equal)"));
+                    }
+                    continue;
                 }
-                if rel.is_finite() {
-                    c.worst_rel = c.worst_rel.max(rel);
-                } else {
-                    c.worst_rel = f64::INFINITY;
+                if *kind != Word::F32 {
+                    continue;
+                }
+                let scale = word_scale(m, name, label, f_max);
+                let d = distance(rv, g, scale);
+                if d > 0 && rv.abs() >= scale && (rv - g).is_finite() {
+                    c.worst_rel = c
+                        .worst_rel
+                        .max(f64::from((rv - g).abs()) / f64::from(rv.abs()));
+                }
+                let what = |allowed: Option<u32>| {
+                    format!(
+                        "{d} ulp (of {}{}){}",
+                        if d < ulps(rv, g) {
+                            "scale "
+                        } else {
+                            "the value"
+                        },
+                        if d < ulps(rv, g) {
+                            format!("{scale:e}")
+                        } else {
+                            String::new()
+                        },
+                        allowed.map_or(String::new(), |a| format!(", allowed {a}"))
+                    )
+                };
+                let pw = &mut c.per_word[j];
+                if d > pw.1 {
+                    *pw = (pw.0.clone(), d, line(&what(None)));
+                }
+                if d > c.worst || c.worst_at.is_empty() {
+                    c.worst = c.worst.max(d);
+                    c.worst_at = line(&what(None));
                 }
                 if d > allowed && c.failures.len() < 8 {
-                    c.failures.push(line);
+                    c.failures.push(line(&what(Some(allowed))));
                 }
             }
+            c.mismatched += usize::from(mismatch);
         }
         found.push(c);
     }
+    eprintln!(
+        "traced: {m}: {inv} invocations, GPU {t_gpu:.2} s, Rust f32 {:.2} s",
+        t0.elapsed().as_secs_f64()
+    );
     found
 }
 
-#[test]
-fn generated_wgsl_matches_the_hand_written_functions() {
-    with_gpu(|_| {
-        let mut found = vec![];
-        for m in GENERATED {
-            found.extend(compare_model(m, &|s| s));
-        }
-        let mut rep = String::from(
-            "traced: model, function, points, worst ulp and relative error (generated vs hand-written), allowed\n",
+/// The worst distance ([`distance`]) of each generated function's result
+/// words from the model's Rust at f32 over its grid, measured on this
+/// commit (AMD EPYC, llvmpipe) with `HILLBATCH_PARITY_MEASURE=1`, and why;
+/// the test allows 3 times each (0 stays bit-exact). Bools (`model_clamped`)
+/// and which words are finite must agree at every point: no point of the
+/// grids sits on a branch edge where they did not.
+const MEASURED: &[(ModelId, &str, u32, &str)] = &[
+    (ModelId::Martins1998, "model_init", 1, "a 48-step bisection of the isometric equilibrium (exp, ln): the same bracket, 1 ulp"),
+    (ModelId::Martins1998, "model_deriv", 12, "f_V inverted as 2 tan(atan5 (y - 1)), f_SE's exp: llvmpipe's tan, exp"),
+    (ModelId::Martins1998, "model_outputs", 21, "as model_deriv, and force_ce's f_V = 1 + atan(v/2)/atan5"),
+    (ModelId::Martins1998, "model_clamped", 0, "the same comparisons on the same values: equal at every point"),
+    (ModelId::Martins1998, "model_force_scale", 0, "the force scale from the parameters (IEEE ops): bit-exact"),
+    (ModelId::DeGroote2016, "model_init", 24, "bisection of the equilibrium f_T on [FT_MIN, FT_MAX]: its residual (exp, ln curves) is flat, the root moves by ulps"),
+    (ModelId::DeGroote2016, "model_deriv", 949, "the tendon-force rate k_T (f_T + c3)(L' - v_M/cos a)/l_slack cancels terms of some 10/s; v_M from the inverse f_V's sinh (llvmpipe: of exp), f_V's asinh as ln"),
+    (ModelId::DeGroote2016, "model_outputs", 1815, "the pennation angle asin(h/l_M): Mesa's asin is a polynomial approximation (2e-4 rad off at L = 0); the other words <= 61"),
+    (ModelId::DeGroote2016, "model_clamped", 0, "the same comparisons on the same values: equal at every point"),
+    (ModelId::DeGroote2016, "model_force_scale", 0, "the force scale from the parameters (IEEE ops): bit-exact"),
+    (ModelId::LinearHill, "model_init", 0, "IEEE ops only (+ - * / sqrt min max select): bit-exact"),
+    (ModelId::LinearHill, "model_deriv", 0, "IEEE ops only (+ - * / sqrt min max select): bit-exact"),
+    (ModelId::LinearHill, "model_outputs", 0, "IEEE ops only (+ - * / sqrt min max select): bit-exact"),
+    (ModelId::LinearHill, "model_clamped", 0, "the same comparisons on the same values: equal at every point"),
+    (ModelId::LinearHill, "model_force_scale", 0, "the force scale from the parameters (IEEE ops): bit-exact"),
+    (ModelId::Mujoco, "model_init", 0, "IEEE ops only (+ - * / sqrt min max select): bit-exact"),
+    (ModelId::Mujoco, "model_deriv", 0, "IEEE ops only (+ - * / sqrt min max select): bit-exact"),
+    (ModelId::Mujoco, "model_outputs", 8, "IEEE ops only, yet not bit-exact in gain and bias: llvmpipe likely contracts mul-adds (fma) once the curves are inlined"),
+    (ModelId::Mujoco, "model_clamped", 0, "the same comparisons on the same values: equal at every point"),
+    (ModelId::Mujoco, "model_force_scale", 0, "the force scale from the parameters (IEEE ops): bit-exact"),
+    (ModelId::LifemodSimple, "model_init", 0, "stateless: zero"),
+    (ModelId::LifemodSimple, "model_deriv", 0, "stateless: zero"),
+    (ModelId::LifemodSimple, "model_outputs", 0, "IEEE ops only (+ - * / sqrt min max select): bit-exact"),
+    (ModelId::LifemodSimple, "model_clamped", 0, "the same comparisons on the same values: equal at every point"),
+    (ModelId::LifemodSimple, "model_force_scale", 0, "the force scale from the parameters (IEEE ops): bit-exact"),
+    (ModelId::LifemodHill, "model_init", 0, "stateless: zero"),
+    (ModelId::LifemodHill, "model_deriv", 0, "stateless: zero"),
+    (ModelId::LifemodHill, "model_outputs", 3, "the Gaussian f_L = exp(-d^2): llvmpipe's exp"),
+    (ModelId::LifemodHill, "model_clamped", 0, "the same comparisons on the same values: equal at every point"),
+    (ModelId::LifemodHill, "model_force_scale", 0, "the force scale from the parameters (IEEE ops): bit-exact"),
+    (ModelId::Thelen2003, "model_init", 1, "bisection of the static equilibrium on the exp curves: 1 ulp (of 1) of the tendon stretch"),
+    (ModelId::Thelen2003, "model_deriv", 115, "the inverse f_V at |L'| = 5 l_ref/s amplifies the exp curves' (f_L, f_PE, f_T) ulps"),
+    (ModelId::Thelen2003, "model_outputs", 3252, "the pennation angle asin(sin a): Mesa's asin is a polynomial approximation (3.9e-4 rad off at 1.19 rad); the other words <= 112"),
+    (ModelId::Thelen2003, "model_clamped", 0, "the same comparisons on the same values: equal at every point"),
+    (ModelId::Thelen2003, "model_force_scale", 0, "the force scale from the parameters (IEEE ops): bit-exact"),
+    (ModelId::Haeufle2014, "model_init", 1, "bisection of the static equilibrium on powf (llvmpipe: exp2(y log2 x)): 1 ulp (of 1)"),
+    (ModelId::Haeufle2014, "model_deriv", 11, "l_CE' as a root of the CE/SDE balance's quadratic, on powf and exp"),
+    (ModelId::Haeufle2014, "model_outputs", 133, "the force f_SEE + f_SDE cancels a damper force of ~3 F_max (L' = 0.1 l_ref/s, full drive) on powf"),
+    (ModelId::Haeufle2014, "model_clamped", 0, "the same comparisons on the same values: equal at every point"),
+    (ModelId::Haeufle2014, "model_force_scale", 0, "the force scale from the parameters (IEEE ops): bit-exact"),
+    (ModelId::LifemodPid, "model_init", 0, "IEEE ops only (+ - * / sqrt min max select): bit-exact"),
+    (ModelId::LifemodPid, "model_deriv", 0, "IEEE ops only (+ - * / sqrt min max select): bit-exact"),
+    (ModelId::LifemodPid, "model_outputs", 3, "the Gaussian f_L = exp(-d^2): llvmpipe's exp"),
+    (ModelId::LifemodPid, "model_clamped", 0, "the same comparisons on the same values: equal at every point"),
+    (ModelId::LifemodPid, "model_force_scale", 0, "the force scale from the parameters (IEEE ops): bit-exact"),
+    (ModelId::LsdynaMat15, "model_init", 0, "stateless: zero"),
+    (ModelId::LsdynaMat15, "model_deriv", 0, "stateless: zero"),
+    (ModelId::LsdynaMat15, "model_outputs", 0, "IEEE ops only (its curve slots zero here, the exponential passive curve off): bit-exact"),
+    (ModelId::LsdynaMat15, "model_clamped", 0, "the same comparisons on the same values: equal at every point"),
+    (ModelId::LsdynaMat15, "model_force_scale", 0, "the force scale from the parameters (IEEE ops): bit-exact"),
+    (ModelId::Millard2012, "model_init", 1, "the static equilibrium's bisection on the Bezier curves: 1 ulp (of 1)"),
+    (ModelId::Millard2012, "model_deriv", 365, "Newton on the Bezier curves' parameter stops at a step of 1e-5 in u (MIL_WARM_TOL): the two sides' rounding decides the last step (v_fiber 3e-5 relative)"),
+    (ModelId::Millard2012, "model_outputs", 365, "as model_deriv (v_fiber)"),
+    (ModelId::Millard2012, "model_clamped", 0, "the same comparisons on the same values: equal at every point"),
+    (ModelId::Millard2012, "model_force_scale", 0, "the force scale from the parameters (IEEE ops): bit-exact"),
+];
+
+/// The report of [`compare_model`]'s findings, and their failures.
+fn report(found: &[Cmp]) -> (String, Vec<String>) {
+    let mut rep = String::from(
+        "traced: generated WGSL (llvmpipe) vs the model's Rust at f32, per model and function: \
+         points, % of result words nonzero, worst distance (ulp of the Rust value, or of the \
+         word's scale (F_max for forces, else 1) where fewer), worst relative error of a word at \
+         least its scale, points with a bool or finiteness mismatch, measured, allowed (3x), why\n",
+    );
+    let _ = writeln!(
+        rep,
+        "  {:<15} {:<18} {:>6} {:>5} {:>8} {:>9} {:>5} {:>8} {:>8}  why",
+        "model", "function", "points", "nz%", "worst", "rel", "mism", "measured", "allowed"
+    );
+    let mut fails = vec![];
+    for c in found {
+        let _ = writeln!(
+            rep,
+            "  {:<15} {:<18} {:>6} {:>4.0}% {:>8} {:>9.2e} {:>5} {:>8} {:>8}  {}{}",
+            c.model.id(),
+            c.name,
+            c.points,
+            100.0 * c.nonzero as f64 / c.words.max(1) as f64,
+            c.worst,
+            c.worst_rel,
+            c.mismatched,
+            c.measured.map_or("-".to_string(), |v| v.to_string()),
+            c.allowed,
+            c.why,
+            if c.failures.is_empty() {
+                ""
+            } else {
+                "  FAILED"
+            }
         );
-        for c in &found {
-            let _ =
-                writeln!(
-                rep,
-                "  {:<15} {:<18} {:>5} pts ({:>3.0}% of words nonzero)  worst {:>4} ulp  rel {:.2e}  allowed {:>3} ulp ({}){}",
-                c.model.id(),
-                c.name,
-                c.points,
-                100.0 * c.nonzero as f64 / c.words.max(1) as f64,
-                if c.worst_ulp == u32::MAX {
-                    "inf".to_string()
-                } else {
-                    c.worst_ulp.to_string()
-                },
-                c.worst_rel,
-                c.allowed,
-                c.why,
-                if c.failures.is_empty() { "" } else { "  FAILED" }
-            );
-            if c.worst_ulp > 0 && std::env::var("TRACED_WORST").is_ok() {
-                let _ = writeln!(rep, "      worst: {}", c.worst_at);
+        if crate::session::measuring() && c.worst > 0 {
+            let _ = writeln!(rep, "      worst: {}", c.worst_at);
+        }
+        if std::env::var("TRACED_WORST").is_ok() {
+            for (l, d, at) in &c.per_word {
+                if *d > 0 {
+                    let _ = writeln!(rep, "      {l}: {d}: {at}");
+                }
             }
         }
+        if c.measured.is_none() {
+            fails.push(format!(
+                "{}::{}: no measured figure in MEASURED (run with HILLBATCH_PARITY_MEASURE=1)",
+                c.model, c.name
+            ));
+        }
+        fails.extend(c.failures.iter().cloned());
+    }
+    (rep, fails)
+}
+
+/// Every generated entry point of every model against its Rust at f32,
+/// word by word over the model's grid, within 3 times [`MEASURED`]; the
+/// report names each function's worst distance, and a failure the model,
+/// the function and word, the point (its index and arguments) and both
+/// values.
+#[test]
+fn generated_wgsl_matches_the_rust_f32_functions() {
+    with_gpu(|_| {
+        let mut found = vec![];
+        for m in ModelId::ALL {
+            found.extend(compare_model(m, &|s| s));
+        }
+        let (rep, fails) = report(&found);
         eprintln!("{rep}");
-        let fails: Vec<&String> = found.iter().flat_map(|c| &c.failures).collect();
+        // the grids are not trivial: most functions return nonzero words
+        for c in &found {
+            let stateless = c.model.info().states.is_empty();
+            let may_be_zero = c.name == "model_clamped"
+                || (stateless && matches!(c.name, "model_init" | "model_deriv"));
+            assert!(
+                may_be_zero || c.nonzero > 0,
+                "{}::{}: every result word is 0 over the grid",
+                c.model,
+                c.name
+            );
+        }
+        let nonzero: usize = found.iter().map(|c| c.nonzero).sum();
+        let words: usize = found.iter().map(|c| c.words).sum();
         assert!(
-            fails.is_empty(),
-            "{rep}\nmismatches:\n{}",
-            fails
-                .iter()
-                .map(|s| s.as_str())
-                .collect::<Vec<_>>()
-                .join("\n")
+            nonzero * 4 > words,
+            "{nonzero} of {words} result words nonzero"
         );
+        // a clamp flag is raised somewhere (degroote2016's velocity clamp)
+        assert!(found
+            .iter()
+            .any(|c| c.name == "model_clamped" && c.nonzero > 0));
+        if crate::session::measuring() {
+            eprintln!(
+                "traced: HILLBATCH_PARITY_MEASURE=1: figures printed, not checked ({} over)",
+                fails.len()
+            );
+            return;
+        }
+        assert!(fails.is_empty(), "{rep}\nmismatches:\n{}", fails.join("\n"));
     });
 }
 
 /// The comparison is sharp: a generated martins1998 with one constant
-/// changed by 1e-4 (`1 - 4.0004 d^2` in f_L) fails, naming the function,
-/// the point and both values.
+/// changed by 1e-4 (`1 - 4.0004 d^2` in f_L) fails against its Rust,
+/// naming the function, the point and both values.
 #[test]
 fn a_changed_generated_constant_is_caught() {
     with_gpu(|_| {
-        let found = compare_model(ModelId::Martins1998, &|s| s.replace("4.0f *", "4.0004f *"));
+        let found = compare_model(ModelId::Martins1998, &|s| {
+            assert!(s.contains("4.0f *"), "{s}");
+            s.replace("4.0f *", "4.0004f *")
+        });
         let f = found.iter().find(|c| c.name == "model_deriv").unwrap();
         assert!(
             !f.failures.is_empty(),
-            "the changed constant went unnoticed"
+            "the changed constant went unnoticed: worst {} (allowed {})",
+            f.worst,
+            f.allowed
         );
+        let first = &f.failures[0];
+        eprintln!("traced: the changed constant: {first}");
         assert!(
-            f.failures[0].contains("martins1998::model_deriv")
-                && f.failures[0].contains("hand-written")
-                && f.failures[0].contains("generated"),
-            "{}",
-            f.failures[0]
+            first.contains("martins1998::model_deriv")
+                && first.contains(" at point ")
+                && first.contains("rust f32 ")
+                && first.contains(" vs wgsl "),
+            "{first}"
         );
-        // force_scale reads no f_L: unchanged, still bit-exact
+        // force_scale reads no f_L: within its budget
         let fs = found
             .iter()
             .find(|c| c.name == "model_force_scale")
             .unwrap();
-        assert!(fs.failures.is_empty());
+        assert!(fs.failures.is_empty(), "{:?}", fs.failures);
     });
-}
-
-// ---------------------------------------------------------------------------
-// whole runs: the GPU backend on the generated modules
-
-/// The numeric arrays of an `.npz`, each as the bits of its values.
-fn npz_bits(path: &std::path::Path) -> Vec<(String, Vec<u64>)> {
-    let mut z = npyz::npz::NpzArchive::open(path).unwrap();
-    // by name: the archive's order varies from run to run
-    let mut names: Vec<String> = z.array_names().map(str::to_string).collect();
-    names.sort();
-    let mut out = vec![];
-    for n in names {
-        macro_rules! a {
-            () => {
-                z.by_name(&n).unwrap().unwrap()
-            };
-        }
-        let bits: Vec<u64> = if let Ok(v) = a!().into_vec::<f64>() {
-            v.iter().map(|v| v.to_bits()).collect()
-        } else if let Ok(v) = a!().into_vec::<f32>() {
-            v.iter().map(|v| u64::from(v.to_bits())).collect()
-        } else if let Ok(v) = a!().into_vec::<u32>() {
-            v.iter().map(|&v| u64::from(v)).collect()
-        } else if let Ok(v) = a!().into_vec::<u64>() {
-            v
-        } else if let Ok(v) = a!().into_vec::<i64>() {
-            v.iter().map(|&v| v as u64).collect()
-        } else if let Ok(v) = a!().into_vec::<i32>() {
-            v.iter().map(|&v| v as u64).collect()
-        } else if let Ok(v) = a!().into_vec::<u8>() {
-            v.iter().map(|&v| u64::from(v)).collect()
-        } else {
-            // a text array (the channel names): not a result
-            continue;
-        };
-        out.push((n, bits));
-    }
-    out
-}
-
-#[test]
-fn gpu_runs_on_the_generated_modules_match_the_hand_written_bit_for_bit() {
-    let dir = tempfile::tempdir().unwrap();
-    let xdg = dir.path().join("xdg");
-    std::fs::create_dir_all(&xdg).unwrap();
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(&xdg, std::fs::Permissions::from_mode(0o700)).unwrap();
-    }
-    let hb = |args: &[&str], generated: bool| {
-        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_hillbatch"));
-        c.args(args).env("XDG_RUNTIME_DIR", &xdg);
-        if generated {
-            c.env(hillbatch::trace::WGSL_ENV, "generated");
-        } else {
-            c.env_remove(hillbatch::trace::WGSL_ENV);
-        }
-        c.output().unwrap()
-    };
-    for m in GENERATED {
-        let info = m.info();
-        if info.drive == hillbatch::model::DriveKind::TargetLength {
-            // lifemod-pid needs a load: its entry points are compared above
-            continue;
-        }
-        // the switch reaches the module the GPU backend compiles
-        let active = |generated| {
-            String::from_utf8(hb(&["shader", m.id(), "--active"], generated).stdout).unwrap()
-        };
-        assert!(active(true).contains("generated from src/models/"), "{m}");
-        assert!(!active(false).contains("generated from src/models/"), "{m}");
-        assert_eq!(
-            active(true),
-            hillbatch::shader::generated_module_source(m).unwrap()
-        );
-        let drive = match info.drive {
-            hillbatch::model::DriveKind::Activation => "activation",
-            _ => "excitation",
-        };
-        let channels: Vec<String> = info
-            .channels
-            .iter()
-            .map(|c| format!("{:?}", c.name))
-            .collect();
-        let spec = format!(
-            "model = {id:?}\nmuscles = 2000\nseed = 11\n\n[spread]\nfraction = 0.2\n\n\
-             [protocol]\nduration = 0.3\ndt = 0.001\nintegrator = \"rk4\"\n\n\
-             [protocol.length]\nkind = \"sine\"\noffset = 1.0\namplitude = 0.05\nfrequency = 5.0\nrelative = true\n\n\
-             [protocol.{drive}]\nkind = \"pulse\"\nlow = 0.0\nhigh = 1.0\nt_on = 0.05\nt_off = 0.15\n\n\
-             [protocol.record]\nchannels = [{ch}]\nevery = 5\n",
-            id = m.id(),
-            ch = channels.join(", ")
-        );
-        let spec_path = dir.path().join(format!("{}.toml", m.id()));
-        std::fs::write(&spec_path, &spec).unwrap();
-        let mut results = vec![];
-        for generated in [false, true] {
-            let out = dir.path().join(format!("{}-{generated}.npz", m.id()));
-            let o = hb(
-                &[
-                    "run",
-                    spec_path.to_str().unwrap(),
-                    "--backend",
-                    "gpu",
-                    "--out",
-                    out.to_str().unwrap(),
-                ],
-                generated,
-            );
-            let err = String::from_utf8_lossy(&o.stderr).into_owned();
-            if !o.status.success() {
-                if crate::common::may_skip_gpu(&err) {
-                    crate::common::record_gpu_leg(false, " (traced whole runs)");
-                    return;
-                }
-                panic!(
-                    "{m}: run --backend gpu (generated: {generated}) failed:\n{err}\nspec:\n{spec}"
-                );
-            }
-            results.push(npz_bits(&out));
-        }
-        crate::common::record_gpu_leg(true, " (traced whole runs)");
-        let (hand, gen) = (&results[0], &results[1]);
-        assert_eq!(
-            hand.iter().map(|a| &a.0).collect::<Vec<_>>(),
-            gen.iter().map(|a| &a.0).collect::<Vec<_>>(),
-            "{m}: arrays"
-        );
-        let mut words = 0;
-        for ((name, h), (_, g)) in hand.iter().zip(gen) {
-            assert_eq!(h.len(), g.len(), "{m}: {name} length");
-            if let Some(k) = (0..h.len()).find(|&k| h[k] != g[k]) {
-                panic!(
-                    "{m}: {name}[{k}]: hand-written {:#x} vs generated {:#x} (bits)",
-                    h[k], g[k]
-                );
-            }
-            words += h.len();
-        }
-        eprintln!(
-            "traced: {m}: whole GPU run, {} arrays, {words} values, bit-identical",
-            hand.len()
-        );
-    }
 }
 
 // ---------------------------------------------------------------------------
