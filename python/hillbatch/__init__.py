@@ -272,7 +272,8 @@ class Session:
             fixed parameters, its ``[protocol]`` the shared protocol. A
             ``gunther2012-chain`` spec gives a session of chains: the
             objective's force is the fixed-end force ``f_fixed`` [N] at every
-            output step ``dt``; no gradients (use a derivative-free method).
+            output step ``dt``; gradients on ``"cpu-f64"`` (forward mode
+            on the CPU through its adaptive ROS2).
         vary: the parameters each candidate gives, in column order (names
             as in :func:`model_info`); gradients are taken w.r.t. them.
         batch: candidates per call, ``B``.
@@ -287,7 +288,7 @@ class Session:
         backend: ``"auto"`` (GPU if an adapter opens, else cpu-f64),
             ``"cpu-f64"`` (gradients for every model, dual numbers),
             ``"cpu-f32"`` (no gradients) or ``"gpu"`` (gradients for
-            martins1998).
+            every model, generated from its Rust, up to 16 parameters).
 
     A session with ``batch=1`` is a scipy objective: ``minimize(session,
     x0, jac=True)`` (``session(x)`` returns the value and the gradient).

@@ -138,9 +138,16 @@ def test_chain_session_peak_force_and_errors():
     assert s.backend == "cpu-f64" and s.samples == 101 and s.vary == ["F_max"]
     v = s.evaluate(np.array([[10.0], [30.0], [60.0]]))
     np.testing.assert_allclose(v, [10.0, 30.0, 60.0], rtol=1e-12)
-    assert not s.has_gradient
-    with pytest.raises(ValueError, match="no gradients"):
-        s.evaluate(np.array([[10.0], [30.0], [60.0]]), gradient=True)
+    # gradients on cpu-f64 (forward mode on the CPU): d peak / d F_max = q = 1
+    # at the preset (the peak is the initial force q F_max)
+    assert s.has_gradient
+    v2, g = s.evaluate(np.array([[10.0], [30.0], [60.0]]), gradient=True)
+    np.testing.assert_allclose(v2, v, rtol=1e-12)
+    np.testing.assert_allclose(g[:, 0], v / np.array([10.0, 30.0, 60.0]), rtol=1e-9)
+    f32 = hb.Session(CHAIN_SPEC, ["F_max"], objective="peak_force", backend="cpu-f32")
+    assert not f32.has_gradient
+    with pytest.raises(ValueError, match="cpu-f64"):
+        f32.evaluate(np.array([[10.0]]), gradient=True)
     with pytest.raises(ValueError) as e:
         s.evaluate(np.array([[10.0], [-1.0], [60.0]]))
     assert "muscle 1" in str(e.value) and "F_max" in str(e.value)

@@ -357,6 +357,31 @@ pub struct ChainConsts<T> {
 }
 
 impl<T: Real> ChainConsts<T> {
+    /// From a validated parameter row whose entries are `T` (the chain
+    /// session's gradient: dual numbers, each varied parameter seeded), the
+    /// derived constants computed in `T` so that they carry its tangents;
+    /// the CE count from the value of `i_m`.
+    pub fn from_row_t(r: &[T; N_PARAMS]) -> Self {
+        let r = Params::from_slice(r);
+        let n = r.i_m.f() as usize;
+        ChainConsts {
+            n,
+            m: r.m / T::c(n as f64 + 1.0),
+            f_max: r.f_max,
+            l_opt: r.l_m_opt / T::c(n as f64),
+            a_rel: r.a_rel,
+            b_rel: r.b_rel,
+            dw_asc: r.dw_asc,
+            nu_asc: r.nu_asc,
+            dw_des: r.dw_des,
+            nu_des: r.nu_des,
+            q: r.q,
+            s_ecc: r.s_ecc,
+            f_ecc: r.f_ecc,
+            fv_linear: r.fv_linear,
+        }
+    }
+
     /// From a validated parameter row.
     pub fn from_row(r: &[f64; N_PARAMS]) -> Self {
         let r = Params::from_slice(r);
@@ -757,6 +782,23 @@ pub struct MuscleRun {
     pub steps: u64,
 }
 
+/// The fixed-end force of a run in `T` besides its `f64` figures (the
+/// chain session's gradient runs on dual numbers): at every output step
+/// (t = 0 included), and its peak, impulse and final value, each with the
+/// tangents of `T` (the adaptive steps' sizes, chosen on the values, are
+/// constants).
+#[derive(Debug, Clone)]
+pub struct ForceTrace<T> {
+    /// `f_fixed` \[N\] at every output step.
+    pub force: Vec<T>,
+    /// The peak (the sample the `f64` peak is).
+    pub peak: T,
+    /// The impulse \[N s\] (trapezoids, as the `f64` one).
+    pub impulse: T,
+    /// The last force.
+    pub final_force: T,
+}
+
 /// Runs one chain on the float type `T`.
 pub fn run_muscle<T: Real>(
     row: &[f64; N_PARAMS],
@@ -764,7 +806,20 @@ pub fn run_muscle<T: Real>(
     codes: &[u32],
     stepping: Stepping,
 ) -> MuscleRun {
-    let c = ChainConsts::<T>::from_row(row);
+    run_muscle_from(&ChainConsts::<T>::from_row(row), row, proto, codes, stepping, None)
+}
+
+/// [`run_muscle`] from the chain's constants `c` (of the validated row
+/// `row`), filling `trace` with the fixed-end force in `T` where given.
+pub fn run_muscle_from<T: Real>(
+    c: &ChainConsts<T>,
+    row: &[f64; N_PARAMS],
+    proto: &ChainProtocol,
+    codes: &[u32],
+    stepping: Stepping,
+    mut trace: Option<&mut ForceTrace<T>>,
+) -> MuscleRun {
+    let c = *c;
     let mut s = ChainWork::<T>::new();
     let steps = proto.steps();
     let dt = proto.dt;
@@ -786,6 +841,13 @@ pub fn run_muscle<T: Real>(
     let mut t_peak = 0.0;
     let mut f_prev = peak;
     let mut impulse = 0.0;
+    let mut f_prev_t = out[1];
+    if let Some(t) = trace.as_deref_mut() {
+        t.force.clear();
+        t.force.push(out[1]);
+        t.peak = out[1];
+        t.impulse = T::zero();
+    }
     let mut status = Status::Ok;
     let mut n_steps = 0u64;
     let mut h_ad = dt * 1e-6;
@@ -858,17 +920,32 @@ pub fn run_muscle<T: Real>(
         }
         impulse += 0.5 * (f_prev + f_now) * dt;
         f_prev = f_now;
-        if f_now > peak {
+        let at_peak = f_now > peak;
+        if at_peak {
             peak = f_now;
             t_peak = (k + 1) as f64 * dt;
         }
-        if n_rec > 0 && (k + 1) % proto.every == 0 {
+        let record = n_rec > 0 && (k + 1) % proto.every == 0;
+        if record {
             write(&mut records, ((k + 1) / proto.every) as usize, &s, &out);
+        }
+        if let Some(t) = trace.as_deref_mut() {
+            t.impulse = t.impulse + T::c(0.5) * (f_prev_t + out[1]) * T::c(dt);
+            f_prev_t = out[1];
+            if at_peak {
+                t.peak = out[1];
+            }
+            if record {
+                t.force.push(out[1]);
+            }
         }
     }
     if status != Status::Ok {
         // frozen at the last good output step
         out = chain_outputs(&c, &mut s);
+    }
+    if let Some(t) = trace {
+        t.final_force = out[1];
     }
     MuscleRun {
         summary: [peak, t_peak, out[1].f(), impulse, out[0].f(), out[4].f()],

@@ -7,7 +7,12 @@
 //!
 //! The objective's "force" is the chain's `f_fixed` (its summaries
 //! `peak_force`, `impulse`, `final_force` are taken of it, as in a chain
-//! run). No gradients: the adaptive reference is not differentiated.
+//! run). Gradients on `cpu-f64`: forward mode on the CPU (issue 25, item
+//! 5), each candidate's chain run on the dual numbers
+//! ([`super::dual::Dual`], four varied parameters per pass) through the same
+//! adaptive ROS2, the step sizes (chosen on the values) held as constants.
+//! The chain's GPU engine is its own hand-written shader, not a traced
+//! model, so its sessions take their gradients from the CPU.
 
 use super::objective::Resolved;
 use crate::backend::gpu::GpuContext;
@@ -97,5 +102,86 @@ impl ChainEngine {
             out.push(r.reduce_values(&force, s.peak_force[i], s.impulse[i], s.final_force[i]));
         }
         Ok(out)
+    }
+
+    /// Objective values and gradients (row-major `batch × vary`) of the
+    /// candidate chains whose full rows are `params`, by forward mode on
+    /// the CPU (module docs); `+inf` and a zero gradient where a chain
+    /// diverged.
+    pub(super) fn evaluate_with_gradient(
+        &self,
+        r: &Resolved,
+        params: &[f64],
+        vary: &[usize],
+    ) -> Result<(Vec<f64>, Vec<f64>)> {
+        use super::dual::Dual;
+        use rayon::prelude::*;
+        const NT: usize = 4;
+        type D = Dual<NT>;
+        let rows: Vec<[f64; N_PARAMS]> = params
+            .chunks_exact(N_PARAMS)
+            .map(|c| {
+                let mut row = [0.0; N_PARAMS];
+                row.copy_from_slice(c);
+                row
+            })
+            .collect();
+        ChainPopulation::from_rows(rows.clone()).validate()?;
+        let (_, codes) = chain::prepare(&ChainPopulation::from_rows(vec![rows[0]]), &self.proto)?;
+        let stepping = chain::Stepping::Adaptive {
+            rtol: self.proto.rtol,
+            atol: self.proto.atol,
+        };
+        let nv = vary.len();
+        let out: Vec<(f64, Vec<f64>)> = rows
+            .par_iter()
+            .map(|row| {
+                let mut value = 0.0;
+                let mut g = vec![0.0; nv];
+                let groups: Vec<&[usize]> = if nv == 0 {
+                    vec![&[]]
+                } else {
+                    vary.chunks(NT).collect()
+                };
+                let mut trace = chain::ForceTrace {
+                    force: vec![],
+                    peak: D::cst(0.0),
+                    impulse: D::cst(0.0),
+                    final_force: D::cst(0.0),
+                };
+                for (c, group) in groups.into_iter().enumerate() {
+                    let mut rd = row.map(D::cst);
+                    for (q, &k) in group.iter().enumerate() {
+                        rd[k] = D::var(row[k], q);
+                    }
+                    let consts = chain::ChainConsts::<D>::from_row_t(&rd);
+                    let run = chain::run_muscle_from(
+                        &consts,
+                        row,
+                        &self.proto,
+                        &codes,
+                        stepping,
+                        Some(&mut trace),
+                    );
+                    if run.status != Status::Ok {
+                        return (f64::INFINITY, vec![0.0; nv]);
+                    }
+                    let o =
+                        r.reduce_values(&trace.force, trace.peak, trace.impulse, trace.final_force);
+                    value = o.re;
+                    for q in 0..group.len() {
+                        g[c * NT + q] = o.eps[q];
+                    }
+                }
+                (value, g)
+            })
+            .collect();
+        let mut values = Vec::with_capacity(out.len());
+        let mut grads = Vec::with_capacity(out.len() * nv);
+        for (v, g) in out {
+            values.push(v);
+            grads.extend(g);
+        }
+        Ok((values, grads))
     }
 }

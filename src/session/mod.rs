@@ -31,7 +31,7 @@
 //!
 //! Chains: [`Session::chain_builder`] makes a session of `gunther2012-chain`
 //! candidates on the chain's own engine (objective force: the fixed-end
-//! force `f_fixed`; no gradients).
+//! force `f_fixed`; gradients on cpu-f64, by forward mode on the CPU).
 
 pub mod dual;
 pub mod identify;
@@ -419,11 +419,15 @@ impl Session {
                 ),
                 MuscleOn::Gpu(_) => gpu::grad_support(*model, &self.vary),
             },
-            Engine::Chain(_) => Err(format!(
-                "{} sessions have no gradients (the adaptive reference is not differentiated); \
-                 use evaluate with a derivative-free optimiser (e.g. scipy's Nelder-Mead)",
-                crate::chain::CHAIN_ID
-            )),
+            Engine::Chain(c) => match c.on {
+                BackendKind::CpuF64 => Ok(()),
+                other => Err(format!(
+                    "{} sessions have gradients on cpu-f64 (forward mode on the CPU), not on {}; \
+                     build the session on cpu-f64",
+                    crate::chain::CHAIN_ID,
+                    crate::chain::describe(other)
+                )),
+            },
         }
     }
 
@@ -497,6 +501,7 @@ impl Session {
                 on: MuscleOn::Gpu(g),
                 ..
             } => g.evaluate_grad(params, self.base.len(), &self.vary),
+            Engine::Chain(c) => c.evaluate_with_gradient(r, params, &self.vary),
             _ => unreachable!("checked by gradient_support"),
         }
     }

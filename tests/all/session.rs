@@ -842,10 +842,103 @@ fn chain_session_bad_input() {
     assert!(e.contains("muscle 1") && e.contains("I_M"), "{e}");
     let e = s.evaluate(&[30.0, 1.0, -3.0, 2.0]).unwrap_err().to_string();
     assert!(e.contains("muscle 1") && e.contains("F_max"), "{e}");
-    let e = s
-        .evaluate_with_gradient(&[30.0, 1.0, 30.0, 2.0])
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("no gradients"), "{e}");
-    assert!(s.gradient_support().is_err());
+    // gradients on cpu-f64 (the CE count's is 0: it is a count), not on cpu-f32
+    let (_, g) = s.evaluate_with_gradient(&[30.0, 1.0, 30.0, 2.0]).unwrap();
+    assert_eq!((g.len(), g[1], g[3]), (4, 0.0, 0.0), "{g:?}");
+    assert!(s.gradient_support().is_ok());
+    let mut f32s = Session::chain_builder(ChainProtocol::new(1e-4, 1e-6), 1)
+        .vary(&["F_max"])
+        .build(BackendKind::CpuF32)
+        .unwrap();
+    let e = f32s.evaluate_with_gradient(&[30.0]).unwrap_err().to_string();
+    assert!(e.contains("cpu-f64") && e.contains("gunther2012-chain"), "{e}");
+}
+
+/// Measured at the change that gave chain sessions their gradients (issue
+/// 25, item 5; AMD EPYC): max over candidates and parameters of |g − g_exact|
+/// / max |g_exact| per objective (peak, impulse, SSE; the max over the
+/// candidates), g_exact the derivative of the closed form's samples. Held at 3x (at least 1e-12).
+const CHAIN_GRAD_MEASURED: [f64; 3] = [0.0, 4.28e-9, 2.09e-9];
+
+/// Chain sessions' gradients on cpu-f64 (forward mode on the CPU through
+/// the adaptive ROS2) against the derivatives of the seed's closed form of
+/// the linearised one-CE chain (`F = F_max exp(−γ t)`, `γ = F_max (1 +
+/// A_rel) / (m B_rel l)`: `∂F/∂F_max = exp(−γt)(1 − γt)`, `∂F/∂A_rel =
+/// −F_max t γ exp(−γt) / (1 + A_rel)`), for the peak, the trapezoidal
+/// impulse and the SSE against candidate 0's closed form.
+#[test]
+fn chain_session_gradient_matches_the_closed_form() {
+    let cands = [30.0, 0.1, 27.0, 0.1, 30.0, 0.15, 33.0, 0.08];
+    let tau = 1.0 / (30.0 * 1.1 / (0.0065 / 2.0 * 0.015));
+    let dt = tau / 20.0;
+    let n = 401;
+    let (big_m, l, b_rel) = (0.0065, 0.015, 1.0);
+    // samples and their derivatives (F_max, A_rel) of candidate j
+    let exact = |j: usize| -> Vec<(f64, f64, f64)> {
+        let (fm, ar) = (cands[2 * j], cands[2 * j + 1]);
+        let gamma = fm * (1.0 + ar) / (big_m / 2.0 * b_rel * l);
+        (0..n)
+            .map(|k| {
+                let t = k as f64 * dt;
+                let e = (-gamma * t).exp();
+                (fm * e, e * (1.0 - gamma * t), -fm * t * gamma * e / (1.0 + ar))
+            })
+            .collect()
+    };
+    let target: Vec<f64> = exact(0).iter().map(|s| s.0).collect();
+    let objectives = [
+        Objective::Summary(SummaryKind::PeakForce),
+        Objective::Summary(SummaryKind::Impulse),
+        Objective::sse(target.clone()),
+    ];
+    let mut worst = [0.0f64; 3];
+    for (ko, obj) in objectives.into_iter().enumerate() {
+        let mut s = chain_session("cpu-f64", obj);
+        let (v, g) = s.evaluate_with_gradient(&cands).unwrap();
+        let v0 = s.evaluate(&cands).unwrap();
+        // the objective's derivative from the samples' (peak: t = 0)
+        let d: Vec<[f64; 2]> = (0..4)
+            .map(|j| {
+                let f = exact(j);
+                let c = |s: &(f64, f64, f64), q: usize| if q == 0 { s.1 } else { s.2 };
+                std::array::from_fn(|q| match ko {
+                    0 => c(&f[0], q),
+                    1 => f.windows(2).map(|w| 0.5 * (c(&w[0], q) + c(&w[1], q)) * dt).sum(),
+                    _ => f
+                        .iter()
+                        .zip(&target)
+                        .map(|(s, y)| 2.0 * (s.0 - y) * c(s, q))
+                        .sum(),
+                })
+            })
+            .collect();
+        // relative to the objective's largest component over the candidates
+        // (candidate 0 sits at the SSE's minimum, where both are 0)
+        let scale = d.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+        for j in 0..4 {
+            // the value is evaluate's
+            close("chain gradient value", j, v[j], v0[j], 1e-12, 1e-300);
+            for q in 0..2 {
+                let e = (g[2 * j + q] - d[j][q]).abs() / scale;
+                worst[ko] = worst[ko].max(e);
+                let lim = if measuring() {
+                    f64::INFINITY
+                } else {
+                    (3.0 * CHAIN_GRAD_MEASURED[ko]).max(1e-12)
+                };
+                assert!(
+                    e <= lim,
+                    "objective {ko}, candidate {j}, d/d{}: session {} vs closed form {}: \
+                     |diff| / max |g| {e:e} > {lim:e}",
+                    ["F_max", "A_rel"][q],
+                    g[2 * j + q],
+                    d[j][q]
+                );
+            }
+        }
+    }
+    println!(
+        "chain gradient vs closed form (peak, impulse, sse): [{:.2e}, {:.2e}, {:.2e}]",
+        worst[0], worst[1], worst[2]
+    );
 }
