@@ -288,7 +288,6 @@ fn quantities(
     out.push_str("];\n");
 }
 
-
 fn curves(out: &mut String, name: &str, card: &toml::Table, what: &str) {
     writeln!(out, "/// The model's {what} (from its card).").unwrap();
     out.push_str("pub static CURVES: &[crate::model::CurveInfo] = &[\n");

@@ -353,11 +353,12 @@ pub fn steps_per_segment_of(plan: &Plan, cold: bool) -> u32 {
     // a model's own loops per derivative (Model::GPU_LOOPS_PER_DERIV)
     use crate::model::Model;
     let own: u64 = crate::models::with_model!(plan.model, M => M::GPU_LOOPS_PER_DERIV);
-    let own = own + if cold {
-        crate::models::with_model!(plan.model, M => M::GPU_LOOPS_COLD)
-    } else {
-        0
-    };
+    let own = own
+        + if cold {
+            crate::models::with_model!(plan.model, M => M::GPU_LOOPS_COLD)
+        } else {
+            0
+        };
     let per_step = 4
         + plan.channels.len() as u64
         + plan.substeps as u64 * (2 + stages * (own + lookups * bisect));

@@ -806,7 +806,14 @@ pub fn run_muscle<T: Real>(
     codes: &[u32],
     stepping: Stepping,
 ) -> MuscleRun {
-    run_muscle_from(&ChainConsts::<T>::from_row(row), row, proto, codes, stepping, None)
+    run_muscle_from(
+        &ChainConsts::<T>::from_row(row),
+        row,
+        proto,
+        codes,
+        stepping,
+        None,
+    )
 }
 
 /// [`run_muscle`] from the chain's constants `c` (of the validated row

@@ -287,7 +287,11 @@ impl Emitter<'_> {
             }
         }
         if let Some(m) = exit {
-            let _ = writeln!(self.out, "{:inner$}if ({m}) {{\n{:inner$}    break;\n{:inner$}}}", "", "", "");
+            let _ = writeln!(
+                self.out,
+                "{:inner$}if ({m}) {{\n{:inner$}    break;\n{:inner$}}}",
+                "", "", ""
+            );
         }
         let _ = writeln!(self.out, "{:indent$}}}", "");
     }

@@ -573,9 +573,12 @@ fn branch<const K: usize>(
         Some(false) => return other,
         None => {}
     }
-    let outs = region_ids(1, Some(cond.0), other.iter().map(|s| s.0).collect(), |_vars| {
-        (then().iter().map(|s| s.0).collect(), None)
-    });
+    let outs = region_ids(
+        1,
+        Some(cond.0),
+        other.iter().map(|s| s.0).collect(),
+        |_vars| (then().iter().map(|s| s.0).collect(), None),
+    );
     std::array::from_fn(|k| Sym(outs[k]))
 }
 

@@ -850,8 +850,14 @@ fn chain_session_bad_input() {
         .vary(&["F_max"])
         .build(BackendKind::CpuF32)
         .unwrap();
-    let e = f32s.evaluate_with_gradient(&[30.0]).unwrap_err().to_string();
-    assert!(e.contains("cpu-f64") && e.contains("gunther2012-chain"), "{e}");
+    let e = f32s
+        .evaluate_with_gradient(&[30.0])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("cpu-f64") && e.contains("gunther2012-chain"),
+        "{e}"
+    );
 }
 
 /// Measured at the change that gave chain sessions their gradients (issue
@@ -881,7 +887,11 @@ fn chain_session_gradient_matches_the_closed_form() {
             .map(|k| {
                 let t = k as f64 * dt;
                 let e = (-gamma * t).exp();
-                (fm * e, e * (1.0 - gamma * t), -fm * t * gamma * e / (1.0 + ar))
+                (
+                    fm * e,
+                    e * (1.0 - gamma * t),
+                    -fm * t * gamma * e / (1.0 + ar),
+                )
             })
             .collect()
     };
@@ -903,7 +913,10 @@ fn chain_session_gradient_matches_the_closed_form() {
                 let c = |s: &(f64, f64, f64), q: usize| if q == 0 { s.1 } else { s.2 };
                 std::array::from_fn(|q| match ko {
                     0 => c(&f[0], q),
-                    1 => f.windows(2).map(|w| 0.5 * (c(&w[0], q) + c(&w[1], q)) * dt).sum(),
+                    1 => f
+                        .windows(2)
+                        .map(|w| 0.5 * (c(&w[0], q) + c(&w[1], q)) * dt)
+                        .sum(),
                     _ => f
                         .iter()
                         .zip(&target)

@@ -396,7 +396,11 @@ fn no_hand_written_shader_holds_a_model_function() {
     rust_files.push("src/models/lifemod_common.rs".into());
     let mut checked = 0;
     for f in &rust_files {
-        let stem = std::path::Path::new(f).file_stem().unwrap().to_string_lossy().into_owned();
+        let stem = std::path::Path::new(f)
+            .file_stem()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
         assert!(
             !shaders.iter().any(|(n, _)| n == &format!("{stem}.wgsl")),
             "shaders/{stem}.wgsl: a hand-written model file"
@@ -413,7 +417,8 @@ fn no_hand_written_shader_holds_a_model_function() {
                 let hit = text.match_indices(name.as_str()).any(|(i, _)| {
                     let before = text[..i].chars().next_back();
                     let after = text[i + name.len()..].chars().next();
-                    let ident = |c: Option<char>| c.is_some_and(|c| c.is_alphanumeric() || c == '_');
+                    let ident =
+                        |c: Option<char>| c.is_some_and(|c| c.is_alphanumeric() || c == '_');
                     !ident(before) && !ident(after)
                 });
                 assert!(!hit, "shaders/{file} names `{name}` of {f}");

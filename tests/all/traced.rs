@@ -222,10 +222,7 @@ fn shader_subcommand_prints_the_generated_wgsl() {
         String::from_utf8_lossy(&out.stderr)
     );
     let text = String::from_utf8(out.stdout).unwrap();
-    assert_eq!(
-        text,
-        hillbatch::trace::generated_wgsl(ModelId::Martins1998)
-    );
+    assert_eq!(text, hillbatch::trace::generated_wgsl(ModelId::Martins1998));
     // every model's generated part, and the whole module the GPU compiles
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_hillbatch"))
         .args(["shader", "millard2012", "--module"])

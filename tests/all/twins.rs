@@ -1131,11 +1131,7 @@ const fn tol(ulp: u32, scale: f32, why: &'static str) -> Tol {
 }
 
 fn units() -> Vec<Unit> {
-    vec![
-        paths(),
-        integrate(),
-        gunther2012_chain(),
-    ]
+    vec![paths(), integrate(), gunther2012_chain()]
 }
 
 fn one(twins: Vec<Twin>) -> Vec<Batch> {
