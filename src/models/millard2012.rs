@@ -30,7 +30,7 @@
 //! the same corners with x and y exchanged (`createFiberForceVelocityInverseCurve`).
 //!
 //! **Built once, started warm** (issue 26). That slow path
-//! ([`millard_curve_eval`], [`millard_damped_velocity`]) serves the curves
+//! ([`millard_curve_eval`], [`millard_damped_solve`]) serves the curves
 //! `hillbatch curves` prints, the initial equilibrium and every fallback;
 //! the time loop's evaluations ([`Model::eval`]) run [`millard_eval_warm`]:
 //! - the curves' knots and the pennation geometry are built once per
@@ -761,28 +761,13 @@ pub fn millard_pennation<T: Real>(p: &[T], l_m: T, h: T, sin_max: T, l_pen: T) -
     [sin_a, cos_a, alpha]
 }
 
-/// The damped fiber velocity: `[ṽ, f_V(ṽ)]` solving
-/// `(a f_L f_V(ṽ) + f_PE + β ṽ) cos α = f_T` (`calcDampedNormFiberVelocity`):
-/// Newton on ṽ from the inverse-curve guess, each step inverting the
-/// force-velocity curve. The slow path of [`millard_warm_damped`].
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub fn millard_damped_velocity<T: Real>(
-    a: T,
-    fal: T,
-    fpe: T,
-    fse: T,
-    beta: T,
-    cos_a: T,
-    cv: &MillardCurves<T>,
-) -> [T; 2] {
-    millard_damped_solve(a, fal, fpe, fse, beta, cos_a, cv).1
-}
-
-/// [`millard_damped_velocity`] with the force-velocity segment of its root:
-/// each iterate's curve located and evaluated once (the bracket from the
-/// guess's), a fixed point ending the iterations (those left would keep
-/// `ṽ`, the bracket and the curve's value).
+/// The damped fiber velocity `[ṽ, f_V(ṽ)]` solving
+/// `(a f_L f_V(ṽ) + f_PE + β ṽ) cos α = f_T` (`calcDampedNormFiberVelocity`),
+/// and the force-velocity segment of its root: Newton on ṽ from the
+/// inverse-curve guess, each iterate's curve located and evaluated once
+/// (the bracket from the guess's), a fixed point ending the iterations
+/// (those left would keep `ṽ`, the bracket and the curve's value). The slow
+/// path of [`millard_warm_damped`].
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
 pub fn millard_damped_solve<T: Real>(
@@ -811,9 +796,13 @@ pub fn millard_damped_solve<T: Real>(
     let lo0 = T::select(v0, v0 - w, r0.cmp_gt(zero));
     let hi0 = T::select(v0 - w, v0, r0.cmp_gt(zero));
     // carried: v, lo, hi, f_V(v) and its slope, v's segment
-    let mut init = [zero; 5 + WARM_WORDS];
-    init[..5].copy_from_slice(&[v0, lo0, hi0, f0[0], f0[1]]);
-    init[5..].copy_from_slice(&w0.words());
+    let carried = |head: [T; 5], w: &MillardWarm<T>| {
+        let mut c = [zero; 5 + WARM_WORDS];
+        c[..5].copy_from_slice(&head);
+        c[5..].copy_from_slice(&w.words());
+        c
+    };
+    let init = carried([v0, lo0, hi0, f0[0], f0[1]], &w0);
     let out = T::repeat_until(DAMPED_ITERS, 0, init, |s| {
         let (v, lo, hi, fv, dfv) = (s[0], s[1], s[2], s[3], s[4]);
         let r = (a * fal * fv + fpe + beta * v) * c - fse;
@@ -828,15 +817,12 @@ pub fn millard_damped_solve<T: Real>(
         );
         let wn = millard_locate(&cv.fv, vn, fwd);
         let fvn = millard_segment_eval(&cv.fv, &wn, vn, fwd);
-        let mut next = [zero; 5 + WARM_WORDS];
-        next[..5].copy_from_slice(&[vn, lo, hi, fvn[0], fvn[1]]);
-        next[5..].copy_from_slice(&wn.words());
-        (next, vn.cmp_eq(v))
+        (carried([vn, lo, hi, fvn[0], fvn[1]], &wn), vn.cmp_eq(v))
     });
     (MillardWarm::from_words(&out[5..]), [out[0], out[3]])
 }
 
-/// [`millard_damped_velocity`] from the force-velocity segment `w` of an
+/// [`millard_damped_solve`] from the force-velocity segment `w` of an
 /// earlier evaluation (issue 26): Newton in the segment's Bézier parameter
 /// `u` on `r(u) = (a f_L y(u) + f_PE + β x(u)) cos α − f_T`, no curve
 /// inversion in the loop (`x(u)`, `y(u)` the segment's velocity and force;
@@ -844,7 +830,7 @@ pub fn millard_damped_solve<T: Real>(
 /// until every lane's step is at most the tolerance (at most
 /// [`WARM_ITERS`]). A lane whose root left the segment (its `u` held at 0
 /// or 1, the step not shrinking) or that did not converge sends the vector
-/// to [`millard_damped_velocity`] and locates its segment anew. Lanes in
+/// to [`millard_damped_solve`], which locates its segment anew. Lanes in
 /// `skip` do not count. Returns the segment and `[ṽ, f_V(ṽ)]`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]

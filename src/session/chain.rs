@@ -59,15 +59,7 @@ impl ChainEngine {
     /// are `params` (row-major, [`N_PARAMS`] per row); `+inf` where a chain
     /// diverged.
     pub(super) fn evaluate(&self, r: &Resolved, params: &[f64]) -> Result<Vec<f64>> {
-        let rows: Vec<[f64; N_PARAMS]> = params
-            .chunks_exact(N_PARAMS)
-            .map(|c| {
-                let mut row = [0.0; N_PARAMS];
-                row.copy_from_slice(c);
-                row
-            })
-            .collect();
-        let pop = ChainPopulation::from_rows(rows);
+        let pop = ChainPopulation::from_rows(rows_of(params));
         let res = chain::run_on(&pop, &self.proto, self.on, self.gpu.as_deref())?;
         let n = res.n;
         let traj = res.trajectories.as_ref().ok_or_else(|| {
@@ -118,24 +110,17 @@ impl ChainEngine {
         use rayon::prelude::*;
         const NT: usize = 4;
         type D = Dual<NT>;
-        let rows: Vec<[f64; N_PARAMS]> = params
-            .chunks_exact(N_PARAMS)
-            .map(|c| {
-                let mut row = [0.0; N_PARAMS];
-                row.copy_from_slice(c);
-                row
-            })
-            .collect();
-        ChainPopulation::from_rows(rows.clone()).validate()?;
-        let (_, codes) = chain::prepare(&ChainPopulation::from_rows(vec![rows[0]]), &self.proto)?;
+        let pop = ChainPopulation::from_rows(rows_of(params));
+        let (_, codes) = chain::prepare(&pop, &self.proto)?;
         let stepping = chain::Stepping::Adaptive {
             rtol: self.proto.rtol,
             atol: self.proto.atol,
         };
         let nv = vary.len();
-        let out: Vec<(f64, Vec<f64>)> = rows
-            .par_iter()
-            .map(|row| {
+        let out: Vec<(f64, Vec<f64>)> = (0..pop.len())
+            .into_par_iter()
+            .map(|i| {
+                let row = pop.params(i);
                 let mut value = 0.0;
                 let mut g = vec![0.0; nv];
                 let groups: Vec<&[usize]> = if nv == 0 {
@@ -184,4 +169,16 @@ impl ChainEngine {
         }
         Ok((values, grads))
     }
+}
+
+/// The full parameter rows of `params` (row-major, [`N_PARAMS`] per row).
+fn rows_of(params: &[f64]) -> Vec<[f64; N_PARAMS]> {
+    params
+        .chunks_exact(N_PARAMS)
+        .map(|c| {
+            let mut row = [0.0; N_PARAMS];
+            row.copy_from_slice(c);
+            row
+        })
+        .collect()
 }

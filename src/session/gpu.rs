@@ -36,9 +36,9 @@ const OUT_WORDS: usize = 1 + GPU_MAX_GRAD;
 
 crate::gpu_layout!("session");
 
-/// Why the GPU cannot give gradients for this model and these parameters.
-pub(super) fn grad_support(model: ModelId, vary: &[usize]) -> std::result::Result<(), String> {
-    let _ = model;
+/// Why the GPU cannot give gradients for these parameters (every model has
+/// them, generated from its Rust).
+pub(super) fn grad_support(vary: &[usize]) -> std::result::Result<(), String> {
     if vary.len() > GPU_MAX_GRAD {
         return Err(format!(
             "the GPU carries at most {GPU_MAX_GRAD} tangents, {} parameters are varied; use cpu-f64",
@@ -112,20 +112,18 @@ pub fn objective_source() -> String {
 pub fn grad_source(model: ModelId, vary: &[usize], load: bool) -> String {
     let values = crate::trace::generated_wgsl(model);
     let tangents = crate::trace::gradient::gradient_wgsl(model, vary, load);
-    {
-        [
-            crate::shader::prelude(model).as_str(),
-            declarations(GRAD_BINDINGS).as_str(),
-            crate::trace::gradient::helpers(vary.len()).as_str(),
-            crate::shader::TYPES_WGSL,
-            crate::shader::PATHS_WGSL,
-            crate::shader::INTEGRATE_WGSL,
-            values.as_str(),
-            tangents.as_str(),
-            GRAD_DRIVER_WGSL,
-        ]
-        .join("\n")
-    }
+    [
+        crate::shader::prelude(model).as_str(),
+        declarations(GRAD_BINDINGS).as_str(),
+        crate::trace::gradient::helpers(vary.len()).as_str(),
+        crate::shader::TYPES_WGSL,
+        crate::shader::PATHS_WGSL,
+        crate::shader::INTEGRATE_WGSL,
+        values.as_str(),
+        tangents.as_str(),
+        GRAD_DRIVER_WGSL,
+    ]
+    .join("\n")
 }
 
 impl GpuEngine {

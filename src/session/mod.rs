@@ -162,12 +162,7 @@ impl SessionBuilder {
                 };
                 let base = pop.muscle_params(0);
                 let dt = plan.dt;
-                let engine = Engine::Muscle {
-                    model,
-                    pop,
-                    proto,
-                    on,
-                };
+                let engine = Engine::Muscle { pop, proto, on };
                 (base, engine, n_samples, dt, resolved)
             }
             Subject::Chain(protocol) => {
@@ -265,7 +260,6 @@ enum Want {
 enum Engine {
     /// Muscles of a model: its one-muscle population and protocol.
     Muscle {
-        model: ModelId,
         pop: Population,
         proto: Protocol,
         on: MuscleOn,
@@ -411,13 +405,13 @@ impl Session {
     /// Whether [`Session::evaluate_with_gradient`] works here, and why not.
     pub fn gradient_support(&self) -> std::result::Result<(), String> {
         match &self.engine {
-            Engine::Muscle { model, on, .. } => match on {
+            Engine::Muscle { on, .. } => match on {
                 MuscleOn::CpuF64 => Ok(()),
                 MuscleOn::CpuF32 => Err(
                     "cpu-f32 has no gradients; use cpu-f64 (dual numbers, every model) or gpu"
                         .into(),
                 ),
-                MuscleOn::Gpu(_) => gpu::grad_support(*model, &self.vary),
+                MuscleOn::Gpu(_) => gpu::grad_support(&self.vary),
             },
             Engine::Chain(c) => match c.on {
                 BackendKind::CpuF64 => Ok(()),

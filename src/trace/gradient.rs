@@ -124,7 +124,7 @@ pub fn model_gradient_wgsl<M: Model>(vary: &[usize], load: bool) -> String {
         block(&init[1].0, &names, &init[1].1, "", 4),
     );
     // model_deriv_t and model_force_t: on the state and its tangents
-    let (g, r) = traced_deriv::<M>();
+    let (g, r) = traced_deriv::<M>(false);
     let (g1, t) = replay(&g, &r, vary, np, true, load);
     let _ = writeln!(
         s,

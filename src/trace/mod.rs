@@ -91,13 +91,20 @@ pub(crate) fn traced_init<M: Model>(with_given: bool) -> (Graph, [graph::Id; 4])
     })
 }
 
-/// The trace of `M::deriv`: the four state rates.
-pub(crate) fn traced_deriv<M: Model>() -> (Graph, [graph::Id; 4]) {
+/// The trace of `M::deriv`: the four state rates; with `held`, the
+/// model's held values read from and stored to `model_held` (the values'
+/// trace; the gradient's holds nothing, [`Real::held`]).
+pub(crate) fn traced_deriv<M: Model>(held: bool) -> (Graph, [graph::Id; 4]) {
     let np = M::info().params.len();
-    trace(|| {
+    let f = || {
         let a = args(np);
         M::deriv(&a.p, &traced_curves(), &a.inp, &a.x).map(|v| v.0)
-    })
+    };
+    if held {
+        trace_held(f)
+    } else {
+        trace(f)
+    }
 }
 
 /// The trace of the force `M::outputs` reports.
@@ -154,10 +161,7 @@ pub fn model_wgsl<M: Model>() -> String {
     }
 
     // model_deriv, model_outputs, model_clamped: one evaluation each
-    let (g, r) = trace_held(|| {
-        let a = args(np);
-        M::deriv(&a.p, &traced_curves(), &a.inp, &a.x).map(|v| v.0)
-    });
+    let (g, r) = traced_deriv::<M>(true);
     let _ = writeln!(
         s,
         "\nfn model_deriv({sig}) -> vec4<f32> {{\n{}}}",

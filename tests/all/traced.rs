@@ -320,17 +320,9 @@ fn grids(m: ModelId) -> (Vec<Vec<f32>>, Vec<Vec<f32>>, Vec<Vec<f32>>) {
 
 /// The f64 initial state of `m` at parameters `p`, length `len`, drive 0.5.
 fn init_f64(m: ModelId, p: &[f64], len: f64) -> [f64; 4] {
-    use hillbatch::model::{CurveSlot, Curves, Inputs, Model, CURVE_ZERO};
+    use hillbatch::model::{Inputs, Model};
     use hillbatch::models::*;
-    let cv = Curves::<f64> {
-        slots: [CurveSlot {
-            mode: CURVE_ZERO,
-            off: 0,
-            len: 0,
-            value: 0.0,
-        }; 4],
-        tables: &[],
-    };
+    let cv = zero_curves::<f64>();
     let inp = Inputs {
         t: 0.0,
         length: len,
@@ -355,15 +347,15 @@ fn init_f64(m: ModelId, p: &[f64], len: f64) -> [f64; 4] {
 /// slot words, and the generic pipeline's `SLOT_MODE_k` overrides
 /// (`shader::prelude`) are `CURVE_ZERO`, so the generated `slot_eval` is 0
 /// and `slot_mode(k) == mode` holds for `CURVE_ZERO` only.
-fn zero_curves() -> hillbatch::model::Curves<'static, f32> {
-    use hillbatch::model::{CurveSlot, Curves, CURVE_ZERO};
+fn zero_curves<T: Real>() -> hillbatch::model::Curves<'static, T> {
+    use hillbatch::model::{CurveSlot, Curves, CURVE_ZERO, MAX_CURVE_SLOTS};
     Curves {
         slots: [CurveSlot {
             mode: CURVE_ZERO,
             off: 0,
             len: 0,
-            value: 0.0,
-        }; 4],
+            value: T::zero(),
+        }; MAX_CURVE_SLOTS],
         tables: &[],
     }
 }
@@ -381,7 +373,7 @@ fn rust_f32<M: hillbatch::model::Model>(name: &str, w: &[f32]) -> Vec<f32> {
         assert!(rest.is_empty());
         return vec![M::force_scale(p)];
     }
-    let cv = zero_curves();
+    let cv = zero_curves::<f32>();
     let inp = Inputs {
         t: rest[0],
         length: rest[1],
