@@ -86,6 +86,7 @@ pub mod model;
 pub mod models;
 pub mod montecarlo;
 pub mod output;
+mod par;
 pub mod paths;
 pub mod plan;
 pub mod plot;

@@ -276,6 +276,18 @@ pub enum WgslConst {
     U32(u32),
 }
 
+impl From<f64> for WgslConst {
+    fn from(v: f64) -> Self {
+        WgslConst::F32(v)
+    }
+}
+
+impl From<u32> for WgslConst {
+    fn from(v: u32) -> Self {
+        WgslConst::U32(v)
+    }
+}
+
 impl ModelInfo {
     /// Index of a parameter by name (case-sensitive, then case-insensitive).
     pub fn param_index(&self, name: &str) -> Option<usize> {
@@ -670,26 +682,52 @@ pub fn opensim_reference_length(l_slack: f64, l_opt: f64, alpha_opt: f64) -> f64
     l_slack + l_opt * alpha_opt.cos()
 }
 
-/// Includes the GPU uniform blocks and binding lists that `build.rs`
-/// generates from section NAME of `src/backend/layouts.toml`:
-/// `crate::gpu_layout!("reduce");` in `src/backend/gpu_reduce.rs`.
+/// A model's states or channels, one `(name, unit, doc)` row each, or
+/// `(name, unit, doc, min, max)` for a state with the valid range of an
+/// initial value (a row without one is unbounded):
+///
+/// ```text
+/// pub static STATES: &[NamedQuantity] = &crate::quantities![
+///     ("a", "1", "activation", 0.0, 1.0),
+///     ("integral", "m s", "integrated length error"),
+/// ];
+/// ```
 #[macro_export]
 #[doc(hidden)]
-macro_rules! gpu_layout {
-    ($name:literal) => {
-        include!(concat!(env!("OUT_DIR"), "/layouts/", $name, ".rs"));
+macro_rules! quantities {
+    (@q $name:literal, $unit:literal, $doc:literal) => {
+        $crate::quantities!(@q $name, $unit, $doc, f64::NEG_INFINITY, f64::INFINITY)
+    };
+    (@q $name:literal, $unit:literal, $doc:literal, $min:expr, $max:expr) => {
+        $crate::model::NamedQuantity { name: $name, unit: $unit, doc: $doc, min: $min, max: $max }
+    };
+    ($( ( $($row:tt)* ) ),* $(,)?) => {
+        [$( $crate::quantities!(@q $($row)*) ),*]
     };
 }
 
-/// Includes the Rust items that `build.rs` generates from the model's card
-/// `src/models/NAME.toml` (its parameters through [`params!`], constants,
-/// `STATES`, `CHANNELS`, `CURVES`, `PRESETS`, `wgsl_consts()` and `INFO`):
-/// `crate::model_card!("martins1998");` in `src/models/martins1998.rs`.
+/// A model's curves, one `(name, x axis, y axis)` row each.
 #[macro_export]
 #[doc(hidden)]
-macro_rules! model_card {
-    ($name:literal) => {
-        include!(concat!(env!("OUT_DIR"), "/cards/", $name, ".rs"));
+macro_rules! curves {
+    ($( ($name:literal, $x:literal, $y:literal) ),* $(,)?) => {
+        [$( $crate::model::CurveInfo { name: $name, x: $x, y: $y } ),*]
+    };
+}
+
+/// The constants of a model's WGSL prelude, by the names they take there:
+/// `NAME` for a Rust constant of that name, `NAME = expr` for any other
+/// value; an `f64` becomes a WGSL `f32`, a `u32` a `u32`.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! wgsl_prelude {
+    (@value $name:ident) => { $name };
+    (@value $name:ident = $e:expr) => { $e };
+    ($($name:ident $(= $e:expr)?),* $(,)?) => {
+        vec![$( (
+            stringify!($name),
+            $crate::model::WgslConst::from($crate::wgsl_prelude!(@value $name $(= $e)?)),
+        ) ),*]
     };
 }
 

@@ -317,9 +317,44 @@ fn csv_name(r: &Results, i: usize) -> String {
     }
 }
 
+/// An `.npz` archive being written: a zip of `NAME.npy` arrays, stored
+/// uncompressed, as NumPy's `savez` writes it. (npyz's own writer comes
+/// with its `npz` feature, whose zip brings zstd, bzip2 and AES: build time
+/// for compressors the archives never use.)
+pub(crate) struct NpzWriter<W: std::io::Write + std::io::Seek> {
+    zip: zip::ZipWriter<W>,
+}
+
+impl<W: std::io::Write + std::io::Seek> NpzWriter<W> {
+    /// An empty archive on `writer`.
+    pub(crate) fn new(writer: W) -> Self {
+        NpzWriter {
+            zip: zip::ZipWriter::new(writer),
+        }
+    }
+
+    /// Starts array `name` (the entry `name.npy`): a writer to give its
+    /// dtype and shape.
+    pub(crate) fn array<T: npyz::Serialize + ?Sized>(
+        &mut self,
+        name: &str,
+        options: zip::write::FileOptions,
+    ) -> std::io::Result<
+        npyz::write_options::WithWriter<&mut zip::ZipWriter<W>, npyz::WriteOptions<T>>,
+    > {
+        self.zip.start_file(format!("{name}.npy"), options)?;
+        Ok(npyz::WriteOptions::new().writer(&mut self.zip))
+    }
+
+    /// The zip writer, to finish the archive.
+    pub(crate) fn zip_writer(&mut self) -> &mut zip::ZipWriter<W> {
+        &mut self.zip
+    }
+}
+
 /// Writes the `names` array of an `.npz` archive (`<U` unicode, NumPy's `str`).
 fn npz_put_names<W: std::io::Write + std::io::Seek>(
-    npz: &mut npyz::npz::NpzWriter<W>,
+    npz: &mut NpzWriter<W>,
     r: &Results,
 ) -> std::io::Result<()> {
     let names: Vec<String> = (0..r.n).map(|i| r.name(i)).collect();
@@ -331,8 +366,8 @@ fn npz_put_names<W: std::io::Write + std::io::Seek>(
         .max(1);
     let ts: npyz::TypeStr = format!("<U{width}").parse().expect("a valid type string");
     let bytes = (names.len() * width * 4) as u64;
-    let opts = npyz::zip::write::FileOptions::default()
-        .compression_method(npyz::zip::CompressionMethod::Stored)
+    let opts = zip::write::FileOptions::default()
+        .compression_method(zip::CompressionMethod::Stored)
         .large_file(bytes >= (u32::MAX as u64) / 2);
     let mut w = npz
         .array::<String>("names", opts)?
@@ -375,14 +410,14 @@ fn write_npy(path: &Path, r: &Results) -> Result<()> {
 
 /// Writes one array of an `.npz` archive (stored, zip64 when large).
 pub(crate) fn npz_put<T: npyz::AutoSerialize + Copy, W: std::io::Write + std::io::Seek>(
-    npz: &mut npyz::npz::NpzWriter<W>,
+    npz: &mut NpzWriter<W>,
     name: &str,
     shape: &[u64],
     data: impl IntoIterator<Item = T>,
 ) -> std::io::Result<()> {
     let bytes = shape.iter().product::<u64>() * std::mem::size_of::<T>() as u64;
-    let opts = npyz::zip::write::FileOptions::default()
-        .compression_method(npyz::zip::CompressionMethod::Stored)
+    let opts = zip::write::FileOptions::default()
+        .compression_method(zip::CompressionMethod::Stored)
         .large_file(bytes >= (u32::MAX as u64) / 2);
     let mut w = npz
         .array::<T>(name, opts)?
@@ -396,7 +431,7 @@ pub(crate) fn npz_put<T: npyz::AutoSerialize + Copy, W: std::io::Write + std::io
 fn write_npz(path: &Path, r: &Results, extra: &[ParamColumn]) -> Result<()> {
     let e = io_err(path);
     let af = crate::atomic::AtomicFile::create(path)?;
-    let mut npz = npyz::npz::NpzWriter::new(af.writer()?);
+    let mut npz = NpzWriter::new(af.writer()?);
     let n = r.n as u64;
     let s = &r.summary;
 

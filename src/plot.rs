@@ -71,13 +71,33 @@ pub fn write_png(
     draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
 ) -> Result<()> {
     ensure_font();
+    // drawn into an RGB buffer, encoded here with `png` (plotters' own
+    // encoder brings the whole `image` crate: build time)
+    let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
+        draw(&root)?;
+        root.present().map_err(|e| draw_err(path, e))?;
+    }
     let af = crate::atomic::AtomicFile::create(path)?;
-    let tmp = af.tmp_path().to_path_buf();
-    let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
-    draw(&root)?;
-    root.present().map_err(|e| draw_err(path, e))?;
-    drop(root);
+    {
+        let io = |e: png::EncodingError| Error::Io {
+            path: path.display().to_string(),
+            source: std::io::Error::other(e.to_string()),
+        };
+        let mut out = af.writer()?;
+        let mut enc = png::Encoder::new(&mut out, size.0, size.1);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut w = enc.write_header().map_err(io)?;
+        w.write_image_data(&rgb).map_err(io)?;
+        w.finish().map_err(io)?;
+        std::io::Write::flush(&mut out).map_err(|e| Error::Io {
+            path: path.display().to_string(),
+            source: e,
+        })?;
+    }
     af.commit().map(|_| ())
 }
 

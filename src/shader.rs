@@ -75,9 +75,70 @@ pub const SEGMENT_LOOP_BUDGET: u64 = 16_384;
 /// 8-wide (AVX2) / 16-wide (AVX-512) lanes split evenly.
 pub const WORKGROUP_SIZE: u32 = 64;
 
-crate::gpu_layout!("driver");
+/// The bindings of the driver (`shaders/driver.wgsl`), declared once: the
+/// prelude emits their WGSL declarations, the backend binds by these names.
+pub const DRIVER_BINDINGS: &[crate::backend::kernel::Binding] = crate::bindings![
+    uniform cfg: "Config",
+    read params: "array<f32>",
+    read init: "array<f32>",
+    read paths: "array<u32>",
+    read tables: "array<f32>",
+    read_write summary: "array<u32>",
+    read_write traj: "array<f32>",
+];
 // the uniform block `GpuConfig` (its `for_plan` is the driver's, `backend::gpu`)
-crate::gpu_layout!("gpu");
+crate::wgsl_struct! {
+    /// The uniform block of one dispatch, declared once: the WGSL `struct
+    /// Config` of the prelude is generated from it (layout checked by a naga
+    /// test, tests/all/shaders.rs).
+    pub struct GpuConfig as "Config" {
+        /// Muscles in this chunk.
+        pub n: u32,
+        /// Time steps.
+        pub steps: u32,
+        /// Substeps per step.
+        pub substeps: u32,
+        /// Record stride in steps.
+        pub every: u32,
+        /// Trajectory records.
+        pub n_records: u32,
+        /// Recorded channels.
+        pub n_channels: u32,
+        /// 1 if initial states are given.
+        pub has_init: u32,
+        /// Parameters of the model.
+        pub n_params: u32,
+        /// Word offset of the length paths in the path buffer.
+        pub len_base: u32,
+        /// Stride of the length paths (chunk size if per muscle, else 1).
+        pub len_stride: u32,
+        /// Word offset of the drive paths.
+        pub drv_base: u32,
+        /// Stride of the drive paths.
+        pub drv_stride: u32,
+        /// Substep \[s\].
+        pub h: f32,
+        /// 1/h [1/s].
+        pub inv_h: f32,
+        /// Time step \[s\].
+        pub dt: f32,
+        /// 1.0, read by the shader where a constant 1 would let its compiler
+        /// cancel the compensation of `compensated_add` (see there).
+        pub one: f32,
+        /// Word offset of the loads in the path buffer.
+        pub load_base: u32,
+        /// Stride of the loads (chunk size if per muscle, else 1).
+        pub load_stride: u32,
+        /// First time step of this dispatch (0: start from the initial state).
+        pub k_begin: u32,
+        /// One past the last time step of this dispatch.
+        pub k_end: u32,
+        /// Recorded channel ids.
+        pub channels: [[u32; 4]; 2],
+        /// Load-curve slots: (mode, offset, length, constant's bits).
+        pub slots: [[u32; 4]; crate::model::MAX_CURVE_SLOTS],
+    }
+}
 
 /// What a pipeline is specialised on: model, integrator, and the path kinds
 /// of the length and drive inputs (`PATH_ANY` when they differ by muscle).

@@ -12,7 +12,6 @@ use crate::model::Model;
 use crate::plan::Plan;
 use crate::real::{Real, RealScalar, MAX_LANES};
 use crate::results::{Results, Status, Summary, Trajectories};
-use rayon::prelude::*;
 use std::marker::PhantomData;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -81,6 +80,19 @@ impl<T: CpuFloat> CpuBackend<T> {
     }
 }
 
+/// A CPU backend as a trait object: `cpu-f64` (`double`) or `cpu-f32`,
+/// SIMD lanes on or the scalar path. Made here, in the library, so that a
+/// caller in another crate (the CLI, the Python binding) reaches the engine
+/// through the library's compiled copy rather than instantiating
+/// `CpuBackend<T>` (every model, every number type) once more itself.
+pub fn boxed(double: bool, lanes: bool) -> Box<dyn Backend> {
+    if double {
+        Box::new(CpuBackend::<f64>::with_lanes(lanes))
+    } else {
+        Box::new(CpuBackend::<f32>::with_lanes(lanes))
+    }
+}
+
 /// A short description of this CPU.
 pub fn cpu_name() -> String {
     let model = std::fs::read_to_string("/proc/cpuinfo")
@@ -107,9 +119,9 @@ impl<T: CpuFloat> Backend for CpuBackend<T> {
     }
     fn run_plan(&mut self, plan: &Plan, progress: Progress) -> Result<Results> {
         let out = if self.lanes {
-            crate::with_model!(plan.model, M => run_plan::<T::Lanes, M>(plan, progress))
+            crate::with_model!(plan.model, M => M::cpu_run_plan::<T::Lanes>(plan, progress))
         } else {
-            crate::with_model!(plan.model, M => run_plan::<T, M>(plan, progress))
+            crate::with_model!(plan.model, M => M::cpu_run_plan::<T>(plan, progress))
         };
         Ok(assemble_blocks(plan, &out, self.name(), self.device()))
     }
@@ -119,42 +131,52 @@ impl<T: CpuFloat> Backend for CpuBackend<T> {
 /// block of consecutive muscles.
 type BlockOut<S> = (Vec<MuscleSummary<S>>, Vec<S>);
 
+/// The CPU engine of each model: [`run_plan`] for `Self`. rustc compiles a provided method of a trait where its `Self` type lives, so
+/// implemented for every model, this entry and the engine below it (its
+/// generic functions `#[inline]`, copied into the caller's unit) are compiled
+/// with the model's own module: an edit to one model's file recompiles that
+/// model's engine, not every model's (issue 29, incremental builds).
+trait CpuEngine: Model + Sized {
+    fn cpu_run_plan<T: Real>(plan: &Plan, progress: Progress) -> Vec<BlockOut<T::Scalar>> {
+        run_plan::<T, Self>(plan, progress)
+    }
+}
+impl<M: Model> CpuEngine for M {}
+
 /// Runs every muscle, `BLOCK` muscles per rayon task, `T::LANES` at a time
 /// (a tail shorter than the lanes padded inside [`run_block`]).
+#[inline]
 fn run_plan<T: Real, M: Model>(plan: &Plan, progress: Progress) -> Vec<BlockOut<T::Scalar>> {
     let pt = PlanT::<T::Scalar>::new(plan);
     let per = plan.n_records as usize * plan.channels.len();
     let done = AtomicUsize::new(0);
     let n = plan.n;
-    (0..n.div_ceil(BLOCK))
-        .into_par_iter()
-        .map(|b| {
-            let lo = b * BLOCK;
-            let hi = (lo + BLOCK).min(n);
-            let mut traj = vec![<T::Scalar as Real>::zero(); (hi - lo) * per];
-            let mut sums = vec![MuscleSummary::<T::Scalar>::zeroed(); hi - lo];
-            let mut idx = [0usize; MAX_LANES];
-            let mut i = lo;
-            while i < hi {
-                let w = T::LANES.min(hi - i);
-                for (l, slot) in idx.iter_mut().enumerate().take(w) {
-                    *slot = i + l;
-                }
-                let r = i - lo;
-                run_block::<T, M>(
-                    plan,
-                    &pt,
-                    &idx[..w],
-                    &mut traj[r * per..(r + w) * per],
-                    &mut sums[r..r + w],
-                );
-                i += w;
+    crate::par::par_map(n.div_ceil(BLOCK), &|b| {
+        let lo = b * BLOCK;
+        let hi = (lo + BLOCK).min(n);
+        let mut traj = vec![<T::Scalar as Real>::zero(); (hi - lo) * per];
+        let mut sums = vec![MuscleSummary::<T::Scalar>::zeroed(); hi - lo];
+        let mut idx = [0usize; MAX_LANES];
+        let mut i = lo;
+        while i < hi {
+            let w = T::LANES.min(hi - i);
+            for (l, slot) in idx.iter_mut().enumerate().take(w) {
+                *slot = i + l;
             }
-            let d = done.fetch_add(hi - lo, Ordering::Relaxed) + (hi - lo);
-            progress(d, n);
-            (sums, traj)
-        })
-        .collect()
+            let r = i - lo;
+            run_block::<T, M>(
+                plan,
+                &pt,
+                &idx[..w],
+                &mut traj[r * per..(r + w) * per],
+                &mut sums[r..r + w],
+            );
+            i += w;
+        }
+        let d = done.fetch_add(hi - lo, Ordering::Relaxed) + (hi - lo);
+        progress(d, n);
+        (sums, traj)
+    })
 }
 
 /// Assembles results from the blocks of [`run_plan`].

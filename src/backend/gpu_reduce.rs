@@ -53,7 +53,32 @@ impl std::fmt::Debug for GpuReducer {
     }
 }
 
-crate::gpu_layout!("reduce");
+crate::wgsl_struct! {
+    /// The reduction's uniform block, declared once (`struct ReduceCfg` of
+    /// `shaders/reduce.wgsl` is generated from it).
+    struct ReduceCfg as "ReduceCfg" {
+        /// Muscles in the chunk.
+        pub m: u32,
+        /// (record, channel) rows.
+        pub rows: u32,
+        /// Blocks of `REDUCE_BLOCK` muscles.
+        pub blocks: u32,
+        /// Padding.
+        pub pad: u32,
+    }
+}
+/// The reduction's bindings: its uniform block, the backend's trajectory
+/// buffer, the valid-muscle mask, the shifts, the histogram edges, the
+/// per-(row, workgroup) partials and the per-row histogram counts.
+pub const REDUCE_BINDINGS: &[crate::backend::kernel::Binding] = crate::bindings![
+    uniform rcfg: "ReduceCfg",
+    read traj: "array<f32>",
+    read mask: "array<u32>",
+    read shift: "array<f32>",
+    read edges: "array<vec2<f32>>",
+    read_write partials: "array<f32>",
+    read_write hist: "array<atomic<u32>>",
+];
 
 /// WGSL prelude of the reduction: the number of bins, the uniform block and
 /// the bindings.

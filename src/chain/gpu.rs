@@ -22,7 +22,48 @@ pub const CHAIN_WGSL: &str = include_str!("../../shaders/gunther2012_chain.wgsl"
 /// Words per chain in the summary buffer: 9 summary words, then the state
 /// (d, w) carried from one dispatch to the next.
 pub const SUMMARY_WORDS: usize = 9 + 2 * MAX_CE;
-crate::gpu_layout!("chain");
+crate::wgsl_struct! {
+    /// The uniform block, declared once: the chain shader's `struct Config` is
+    /// generated from it into the prelude.
+    pub struct ChainGpuConfig as "Config" {
+        /// Chains in this chunk.
+        pub n: u32,
+        /// Output steps.
+        pub steps: u32,
+        /// ROS2 steps per output step.
+        pub substeps: u32,
+        /// Record stride in output steps.
+        pub every: u32,
+        /// Records.
+        pub n_records: u32,
+        /// Recorded channels.
+        pub n_channels: u32,
+        /// First output step of this dispatch.
+        pub k0: u32,
+        /// End (exclusive) of this dispatch's output steps.
+        pub k1: u32,
+        /// ROS2 step \[s\].
+        pub h: f32,
+        /// Output step \[s\].
+        pub dt: f32,
+        /// Padding.
+        pub pad2: f32,
+        /// Padding.
+        pub pad3: f32,
+    }
+}
+/// The chain kernel's bindings, declared once (the prelude emits their
+/// WGSL declarations; the host binds by these names): the uniform block;
+/// the parameters `[chain * N_PARAMS + k]`; the recorded channel codes; the
+/// summaries and the state between dispatches `[chain * SUMMARY_WORDS + k]`;
+/// the trajectories `[(chain * n_records + record) * n_channels + channel]`.
+pub const CHAIN_BINDINGS: &[crate::backend::kernel::Binding] = crate::bindings![
+    uniform cfg: "Config",
+    read params: "array<f32>",
+    read chan: "array<u32>",
+    read_write summary: "array<u32>",
+    read_write traj: "array<f32>",
+];
 
 /// The generated prelude: every constant from its Rust home.
 pub fn prelude() -> String {

@@ -5,7 +5,7 @@
 
 use super::run_with_bar;
 use anyhow::{bail, Context, Result};
-use hillbatch::backend::cpu::CpuBackend;
+use hillbatch::backend::cpu;
 use hillbatch::backend::Backend;
 use hillbatch::{BackendKind, ModelId, Results};
 use std::path::PathBuf;
@@ -63,11 +63,11 @@ fn open_named(name: &str) -> Result<(Box<dyn Backend>, String)> {
     match name {
         // the scalar CPU paths (one muscle at a time), beside the lane backends
         "cpu-f64-scalar" => Ok((
-            Box::new(CpuBackend::<f64>::with_lanes(false)),
+            cpu::boxed(true, false),
             "scalar f64 path, one muscle at a time".into(),
         )),
         "cpu-f32-scalar" => Ok((
-            Box::new(CpuBackend::<f32>::with_lanes(false)),
+            cpu::boxed(false, false),
             "scalar f32 path, one muscle at a time".into(),
         )),
         _ => {
@@ -156,9 +156,9 @@ pub fn main(a: Args) -> Result<()> {
         "{wname}: {model}, {} muscles, {} steps of 1 ms (seed {}); reference cpu-f64 ...",
         a.muscles, a.steps, a.seed
     );
-    let mut ref_backend = CpuBackend::<f64>::new();
-    let reference =
-        run_with_bar(&mut ref_backend, &pop, &proto).context("running the cpu-f64 reference")?;
+    let mut ref_backend = cpu::boxed(true, true);
+    let reference = run_with_bar(ref_backend.as_mut(), &pop, &proto)
+        .context("running the cpu-f64 reference")?;
     // a tiny warm-up so that pipeline builds are not timed
     let (_, wpop, wproto) = hillbatch::workload::default_for(model, a.muscles.min(64), 1, a.seed)?;
 

@@ -1,6 +1,6 @@
 //! A1: DeGroote–Fregly 2016, as OpenSim implements it
 //! (`OpenSim/Actuators/DeGrooteFregly2016Muscle.{h,cpp}`, opensim-core) and
-//! docs/models/degroote2016.md. WGSL twin: `shaders/degroote2016.wgsl`.
+//! docs/models/degroote2016.md. WGSL: generated from this file (`crate::trace`).
 //!
 //! Curves (normalised; `l̃ = l_M/l_opt`, `ṽ = v_M/(v_max l_opt)`):
 //! - active FL: three Gaussian-like terms `b1 exp(−½ (x − b2)²/(b3 + b4 x)²)`,
@@ -116,7 +116,170 @@
 use crate::model::*;
 use crate::real::{Mask, Real};
 
-crate::model_card!("degroote2016");
+crate::params! {
+    F_MAX f_max = ("F_max", "N", 1000.0, 0.0, 1.0e7, true, "peak isometric force (max_isometric_force)");
+    L_OPT l_opt = ("l_opt", "m", 0.1, 1.0e-4, 10.0, true, "optimal fiber length (optimal_fiber_length)");
+    L_SLACK l_slack = ("l_slack", "m", 0.2, 1.0e-4, 10.0, true, "tendon slack length (tendon_slack_length)");
+    ALPHA_OPT alpha_opt = ("alpha_opt", "rad", 0.1, 0.0, 1.5, false, "pennation angle at optimal fiber length (pennation_angle_at_optimal)");
+    V_MAX v_max = ("v_max", "l_opt/s", 10.0, 0.0, 1000.0, true, "maximum contraction velocity in optimal lengths per second");
+    TAU_ACT tau_act = ("tau_act", "s", 0.015, 1.0e-5, 10.0, true, "activation time constant");
+    TAU_DEACT tau_deact = ("tau_deact", "s", 0.060, 1.0e-5, 10.0, true, "deactivation time constant");
+    E0_T e0_t = ("e0_T", "1", 0.049, 5.0e-3, 1.0, true, "tendon strain at one normalised force (tendon_strain_at_one_norm_force)");
+    E0_M e0_m = ("e0_M", "1", 0.6, 0.1, 10.0, true, "passive fiber strain at one normalised force");
+    FL_WIDTH fl_width = ("fl_width", "1", 1.0, 0.5, 10.0, true, "active force-length width scale (OpenSim: >= 1; choice: >= 0.5)");
+    FIBER_DAMPING fiber_damping = ("fiber_damping", "1", 0.0, 0.0, 100.0, false, "fiber damping: normalised force per normalised fiber velocity");
+    B_ACT b_act = ("b_act", "1", 0.1, 1.0e-3, 1000.0, true, "activation smoothing b (OpenSim default 0.1; 10 recommended)");
+    RIGID_TENDON rigid_tendon = ("rigid_tendon", "1", 0.0, 0.0, 2.0, false, "tendon flag: >= 0.5 rigid (state a), else compliant (state a, f_T)");
+    A_MIN a_min = ("a_min", "1", 0.01, 0.0, 0.99, false, "minimum activation: floor of the excitation (choice; OpenSim has none)");
+}
+/// Active FL, first Gaussian-like term (OpenSim `b11`, modified so f_L(1) = 1).
+pub const B11: f64 = 0.8150671134243542;
+/// Active FL, first term centre.
+pub const B21: f64 = 1.055033428970575;
+/// Active FL, first term width offset.
+pub const B31: f64 = 0.162384573599574;
+/// Active FL, first term width slope.
+pub const B41: f64 = 0.063303448465465;
+/// Active FL, second term height.
+pub const B12: f64 = 0.433004984392647;
+/// Active FL, second term centre.
+pub const B22: f64 = 0.716775413397760;
+/// Active FL, second term width offset.
+pub const B32: f64 = -0.029947116970696;
+/// Active FL, second term width slope.
+pub const B42: f64 = 0.200356847296188;
+/// Active FL, third term height.
+pub const B13: f64 = 0.1;
+/// Active FL, third term centre.
+pub const B23: f64 = 1.0;
+/// Active FL, third term width offset (0.5 sqrt(0.5)).
+pub const B33: f64 = 0.353553390593274;
+/// Active FL, third term width slope.
+pub const B43: f64 = 0.0;
+/// FV constant d1 (OpenSim, solved so f_V(−1) = 0 and f_V(0) = 1).
+pub const D1: f64 = -0.3211346127989808;
+/// FV constant d2.
+pub const D2: f64 = -8.149;
+/// FV constant d3.
+pub const D3: f64 = -0.374;
+/// FV constant d4.
+pub const D4: f64 = 0.8825327733249912;
+/// Passive exponential shape factor kPE.
+pub const KPE: f64 = 4.0;
+/// Tendon curve c1.
+pub const C1: f64 = 0.2;
+/// Tendon curve c2.
+pub const C2: f64 = 1.0;
+/// Tendon curve c3.
+pub const C3: f64 = 0.2;
+/// Smallest normalised fiber length (OpenSim `m_minNormFiberLength`).
+pub const L_NORM_MIN: f64 = 0.2;
+/// Largest normalised fiber length (OpenSim `m_maxNormFiberLength`).
+pub const L_NORM_MAX: f64 = 1.8;
+/// Smallest normalised tendon force (OpenSim `m_minNormTendonForce`).
+pub const FT_MIN: f64 = 0.0;
+/// Largest normalised tendon force (OpenSim `m_maxNormTendonForce`).
+pub const FT_MAX: f64 = 5.0;
+/// Largest |ṽ| (the FV domain OpenSim documents).
+pub const V_NORM_MAX: f64 = 1.0;
+/// Smallest cos α (OpenSim `maximum_pennation_angle = acos(0.1)`).
+pub const COS_ALPHA_MIN: f64 = 0.1;
+/// Floor of `a f_L` in the closed-form FV inversion, and of the Newton slope.
+pub const ACTIVE_EPS: f64 = 1.0e-9;
+/// Bound of the tanh argument of the activation switch.
+pub const TANH_ARG_MAX: f64 = 20.0;
+/// Bisection halvings of the initial equilibrium on [0, 5].
+pub const INIT_ITERS: u32 = 40;
+/// Newton iterations of the damped fiber velocity.
+pub const NEWTON_ITERS: u32 = 8;
+/// Shortest fiber–tendon relaxation time the velocity solve allows \[s\]
+/// ([`degroote_damping`]; one default substep, 1 ms/4).
+pub const TAU_RELAX_MIN: f64 = 2.5e-4;
+/// `d1 d2`, the numerator of the force-velocity slope, rounded once from
+/// the f64 product (both twins read it).
+pub const D1D2: f64 = D1 * D2;
+/// The constants of the model's WGSL prelude.
+pub(crate) fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
+    crate::wgsl_prelude![
+        DG_B11 = B11,
+        DG_B21 = B21,
+        DG_B31 = B31,
+        DG_B41 = B41,
+        DG_B12 = B12,
+        DG_B22 = B22,
+        DG_B32 = B32,
+        DG_B42 = B42,
+        DG_B13 = B13,
+        DG_B23 = B23,
+        DG_B33 = B33,
+        DG_B43 = B43,
+        DG_D1 = D1,
+        DG_D2 = D2,
+        DG_D3 = D3,
+        DG_D4 = D4,
+        DG_KPE = KPE,
+        DG_C1 = C1,
+        DG_C2 = C2,
+        DG_C3 = C3,
+        DG_L_NORM_MIN = L_NORM_MIN,
+        DG_L_NORM_MAX = L_NORM_MAX,
+        DG_FT_MIN = FT_MIN,
+        DG_FT_MAX = FT_MAX,
+        DG_V_NORM_MAX = V_NORM_MAX,
+        DG_ACTIVE_EPS = ACTIVE_EPS,
+        DG_TANH_ARG_MAX = TANH_ARG_MAX,
+        DG_INIT_ITERS = INIT_ITERS,
+        DG_NEWTON_ITERS = NEWTON_ITERS,
+        DG_TAU_RELAX_MIN = TAU_RELAX_MIN,
+        DG_SIN_ALPHA_MAX = (1.0 - COS_ALPHA_MIN * COS_ALPHA_MIN).sqrt(),
+        DG_FV_SLOPE0 = D1 * D2 / (1.0 + D3 * D3).sqrt(),
+        DG_D1D2 = D1D2,
+    ]
+}
+/// The model's public state variables: (name, unit, doc), or (name, unit, doc, min, max) with the valid range of an initial state.
+pub static STATES: &[NamedQuantity] = &crate::quantities![
+    ("a", "1", "activation", 0.0, 1.0),
+    ("norm_tendon_force", "1", "normalised tendon force (compliant tendon; rigid: F/F_max, ignored when given)"),
+];
+/// The model's output channels: (name, unit, doc).
+pub static CHANNELS: &[NamedQuantity] = &crate::quantities![
+    ("force", "N", "tendon force F_max f_T"),
+    ("activation", "1", "activation a"),
+    ("l_fiber", "m", "fiber length"),
+    ("v_fiber", "m/s", "fiber velocity (lengthening > 0)"),
+    ("force_active", "N", "active fiber force F_max a f_L f_V, along the fiber"),
+    ("force_passive", "N", "passive fiber force F_max (f_P + beta_eff v), along the fiber (beta_eff: the damping floor)"),
+    ("pennation", "rad", "pennation angle"),
+    ("norm_tendon_force", "1", "normalised tendon force F/F_max"),
+];
+/// The model's curves: (name, x axis, y axis).
+pub static CURVES: &[CurveInfo] = &crate::curves![
+    ("active-force-length", "l_M/l_opt [1]", "f_L [1]"),
+    ("force-velocity", "v_M/(v_max l_opt) [1], lengthening > 0", "f_V [1]"),
+    ("force-velocity-inverse", "f_V [1]", "v_M/(v_max l_opt) [1]"),
+    ("passive-force-length", "l_M/l_opt [1]", "f_P [1]"),
+    ("tendon-force-length", "l_T/l_slack [1]", "f_T [1]"),
+    ("tendon-force-length-inverse", "f_T [1]", "l_T/l_slack [1]"),
+];
+/// The model's parameter presets.
+pub static PRESETS: &[Preset] = &[];
+/// The model's description.
+static INFO: ModelInfo = ModelInfo {
+    id: "degroote2016",
+    title: "DeGroote-Fregly 2016 (OpenSim DeGrooteFregly2016Muscle)",
+    source: "docs/models/degroote2016.md; opensim-core OpenSim/Actuators/DeGrooteFregly2016Muscle.{h,cpp}",
+    params: &PARAMS,
+    states: STATES,
+    channels: CHANNELS,
+    curves: CURVES,
+    curve_slots: &[],
+    drive: DriveKind::Excitation,
+    length_param: "l_opt",
+    force_param: "F_max",
+    default_substeps: 4,
+    presets: PRESETS,
+    wgsl_consts: wgsl_consts,
+};
 
 /// The model.
 pub struct DeGroote2016;
@@ -125,7 +288,7 @@ pub struct DeGroote2016;
 /// FL (OpenSim `calcGaussianLikeCurve`); the squared width is floored so a
 /// vanishing width gives 0, not 0/0.
 #[inline(always)]
-pub fn degroote_gauss<T: Real>(x: T, b1: T, b2: T, b3: T, b4: T) -> T {
+pub(crate) fn degroote_gauss<T: Real>(x: T, b1: T, b2: T, b3: T, b4: T) -> T {
     let d = x - b2;
     let s = b3 + b4 * x;
     // squared width floored: a vanishing width gives exp(-inf) = 0
@@ -267,7 +430,7 @@ pub fn degroote_fiber_velocity<T: Real>(y: T, afl: T, beta: T) -> T {
 /// [`degroote_fiber_velocity`] has no root in [−1, 1], so that the velocity
 /// returned is the bound ±1 (the muscle's velocity solve is on its clamp).
 #[inline(always)]
-pub fn degroote_velocity_clamped<T: Real>(y: T, afl: T, beta: T) -> T::Mask {
+pub(crate) fn degroote_velocity_clamped<T: Real>(y: T, afl: T, beta: T) -> T::Mask {
     let vm = T::c(V_NORM_MAX);
     let g_lo = afl * degroote_fv(-vm) - beta * vm - y;
     let g_hi = afl * degroote_fv(vm) + beta * vm - y;
@@ -290,7 +453,7 @@ pub fn degroote_velocity_clamped<T: Real>(y: T, afl: T, beta: T) -> T::Mask {
 /// force `(β_eff − β) ṽ` stays below 1e-4 (OpenSim's own answer to the
 /// same stiffness is RungeKuttaMerson's step shrinking like a).
 #[inline(always)]
-pub fn degroote_damping<T: Real>(
+pub(crate) fn degroote_damping<T: Real>(
     beta: T,
     afl: T,
     ft_slope: T,
@@ -334,7 +497,7 @@ pub struct DeGrooteEval<T: Real> {
 /// the kinematics with the tendon length fixed (`v_M = cos α dL/dt`, the
 /// rigid tendon and the initial equilibrium) instead of the force balance.
 #[inline(always)]
-pub fn degroote_eval<T: Real>(
+pub(crate) fn degroote_eval<T: Real>(
     p: &[T],
     len: T,
     len_dot: T,

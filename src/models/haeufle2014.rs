@@ -75,19 +75,103 @@
 //! 1.0e-7 F_max at 1 substep against RK4 × 512 (BENCHMARKS.md); the
 //! earlier 2 kept a factor 2 of stability margin on the stiffest muscles,
 //! which 1 still has (|λ h| ≤ a few 0.1 at h = 1 ms).
-//! WGSL twin: `shaders/haeufle2014.wgsl`.
+//! WGSL: generated from this file (`crate::trace`).
 
 use crate::model::*;
 use crate::real::Real;
 
-crate::model_card!("haeufle2014");
+crate::params! {
+    F_MAX f_max = ("F_max", "N", 1420.0, 0.0, 1.0e7, true, "maximum isometric force");
+    L_OPT l_opt = ("l_opt", "m", 0.092, 1.0e-4, 10.0, true, "optimal CE length");
+    DW_ASC dw_asc = ("dW_asc", "1", 0.35, 0.0, 10.0, true, "width of the ascending limb of F_isom");
+    DW_DES dw_des = ("dW_des", "1", 0.35, 0.0, 10.0, true, "width of the descending limb of F_isom");
+    NU_ASC nu_asc = ("nu_asc", "1", 3.0, 0.0, 20.0, true, "exponent of the ascending limb of F_isom");
+    NU_DES nu_des = ("nu_des", "1", 1.5, 0.0, 20.0, true, "exponent of the descending limb of F_isom");
+    A_REL0 a_rel0 = ("A_rel0", "1", 0.25, 0.0, 10.0, true, "Hill constant A_rel at full activation, l_CE < l_opt");
+    B_REL0 b_rel0 = ("B_rel0", "1/s", 2.25, 0.0, 1.0e3, true, "Hill constant B_rel at full activation");
+    S_ECC s_ecc = ("S_ecc", "1", 2.0, 0.0, 100.0, true, "ratio of the eccentric to concentric F(v) slope at v = 0");
+    F_ECC f_ecc = ("F_ecc", "1", 1.5, 1.0, 100.0, true, "eccentric force asymptote over q F_isom F_max (must exceed 1)");
+    L_PEE0 l_pee0 = ("L_PEE0", "1", 0.9, 0.0, 10.0, false, "PEE rest length over l_opt");
+    NU_PEE nu_pee = ("nu_PEE", "1", 2.5, 0.0, 20.0, true, "exponent of F_PEE");
+    F_PEE f_pee = ("F_PEE", "1", 2.0, 0.0, 1.0e3, false, "F_PEE over F_max at l_CE = (1 + dW_des) l_opt");
+    D_SE d_se = ("D_SE", "1", 0.3, 0.0, 100.0, true, "SDE damping scale: d_SEmax = D_SE F_max A_rel0/(l_opt B_rel0)");
+    R_SE r_se = ("R_SE", "1", 0.01, 0.0, 1.0, true, "minimum SDE damping over d_SEmax");
+    L_SEE0 l_see0 = ("l_SEE0", "m", 0.172, 1.0e-4, 10.0, true, "SEE rest (slack) length");
+    DU_SEENLL du_seenll = ("dU_SEEnll", "1", 0.0425, 0.0, 1.0, true, "SEE strain at the nonlinear-linear transition");
+    DU_SEEL du_seel = ("dU_SEEl", "1", 0.017, 0.0, 1.0, true, "SEE strain of the linear part per dF_SEE0");
+    DF_SEE0 df_see0 = ("dF_SEE0", "N", 568.0, 0.0, 1.0e7, true, "SEE force at the transition");
+    HATZE_M hatze_m = ("hatze_m", "1/s", 11.3, 0.0, 1.0e4, true, "Hatze rate constant m");
+    HATZE_C hatze_c = ("hatze_c", "mol/l", 1.37e-4, 0.0, 1.0, true, "Hatze c");
+    HATZE_ETA hatze_eta = ("hatze_eta", "l/mol", 5.27e4, 0.0, 1.0e9, true, "Hatze eta");
+    HATZE_K hatze_k = ("hatze_k", "1", 2.9, 1.0, 100.0, true, "Hatze k (must exceed 1)");
+    HATZE_Q0 hatze_q0 = ("hatze_q0", "1", 0.005, 0.0, 0.99, false, "Hatze resting activation q0");
+    HATZE_NU hatze_nu = ("hatze_nu", "1", 3.0, 0.0, 20.0, true, "Hatze exponent nu");
+}
+/// Floor of the guarded divisions and powers (**choice**; a normal f32).
+pub const TINY: f64 = 1.0e-30;
+/// Hatze's `l̃` is clamped to at most this fraction of `k` (**choice**).
+pub const HATZE_LREL_MAX: f64 = 0.95;
+/// Bisection iterations for the initial static equilibrium.
+pub const INIT_ITERS: u32 = 60;
+/// The constants of the model's WGSL prelude.
+pub(crate) fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
+    crate::wgsl_prelude![
+        TINY,
+        HATZE_LREL_MAX,
+        INIT_ITERS,
+    ]
+}
+/// The model's public state variables: (name, unit, doc), or (name, unit, doc, min, max) with the valid range of an initial state.
+pub static STATES: &[NamedQuantity] = &crate::quantities![
+    ("l_ce", "m", "contractile element length", 0.0, f64::INFINITY),
+    ("gamma", "1", "Hatze's free calcium concentration over its maximum", 0.0, 1.0),
+];
+/// The model's output channels: (name, unit, doc).
+pub static CHANNELS: &[NamedQuantity] = &crate::quantities![
+    ("force", "N", "musculotendon force F_SEE + F_SDE"),
+    ("activation", "1", "Hatze activation q"),
+    ("l_ce", "m", "contractile element length"),
+    ("v_ce", "m/s", "contractile element velocity (lengthening > 0)"),
+    ("force_ce", "N", "contractile element force"),
+    ("force_pee", "N", "parallel elastic element force"),
+    ("force_see", "N", "serial elastic element force"),
+    ("force_sde", "N", "serial damping element force"),
+];
+/// The model's curves: (name, x axis, y axis).
+pub static CURVES: &[CurveInfo] = &crate::curves![
+    ("active-force-length", "l_CE/l_opt [1]", "F_isom [1]"),
+    ("force-velocity", "v_CE/l_opt [1/s], lengthening > 0 (q = 1, l_CE = l_opt)", "F_CE/F_max [1]"),
+    ("force-velocity-inverse", "F_CE/F_max [1] in (-A_rel0, F_ecc) (q = 1, l_CE = l_opt)", "v_CE/l_opt [1/s], lengthening > 0 (NaN outside the range)"),
+    ("passive-force-length", "l_CE/l_opt [1]", "F_PEE/F_max [1]"),
+    ("tendon-force-length", "l_SEE/l_SEE0 [1]", "F_SEE/F_max [1]"),
+    ("hatze-activation", "gamma [1] (l_CE = l_opt)", "q [1]"),
+];
+/// The model's parameter presets.
+pub static PRESETS: &[Preset] = &[];
+/// The model's description.
+static INFO: ModelInfo = ModelInfo {
+    id: "haeufle2014",
+    title: "Haeufle et al. 2014 (Günther group): CE, PEE, SEE, SDE, Hatze activation",
+    source: "Haeufle et al. 2014 J Biomech 47:1531, MATLAB release mtc_model_matlab.m rev 1.23; docs/models/haeufle2014.md",
+    params: &PARAMS,
+    states: STATES,
+    channels: CHANNELS,
+    curves: CURVES,
+    curve_slots: &[],
+    drive: DriveKind::Excitation,
+    length_param: "l_opt",
+    force_param: "F_max",
+    default_substeps: 1,
+    presets: PRESETS,
+    wgsl_consts: wgsl_consts,
+};
 
 /// The model.
 pub struct Haeufle2014;
 
 /// `x` with its magnitude floored at [`TINY`], sign kept (0 counts as +).
 #[inline(always)]
-pub fn haeufle_guard<T: Real>(x: T) -> T {
+pub(crate) fn haeufle_guard<T: Real>(x: T) -> T {
     let tiny = T::c(TINY);
     T::select(
         x,
@@ -110,7 +194,7 @@ pub fn haeufle_f_isom<T: Real>(l_rel: T, dw_asc: T, dw_des: T, nu_asc: T, nu_des
 
 /// Concentric Hill constants `(A_rel [1], B_rel [1/s])` at activation `q`.
 #[inline(always)]
-pub fn haeufle_arel_brel<T: Real>(l_rel: T, f_isom: T, q: T, a_rel0: T, b_rel0: T) -> (T, T) {
+pub(crate) fn haeufle_arel_brel<T: Real>(l_rel: T, f_isom: T, q: T, a_rel0: T, b_rel0: T) -> (T, T) {
     // length factor: 1 on the ascending limb, f_isom on the descending
     let l_arel = T::select(f_isom, T::one(), l_rel.cmp_lt(T::one()));
     let a_rel = l_arel * a_rel0 * (T::one() + T::c(3.0) * q) / T::c(4.0);
@@ -121,7 +205,7 @@ pub fn haeufle_arel_brel<T: Real>(l_rel: T, f_isom: T, q: T, a_rel0: T, b_rel0: 
 /// Eccentric Hill constants `(A_rel, B_rel)` from the concentric ones:
 /// `B := q F_isom (1 − F_ecc)/(q F_isom + A) B/S_ecc`, `A := −F_ecc q F_isom`.
 #[inline(always)]
-pub fn haeufle_ecc_arel_brel<T: Real>(
+pub(crate) fn haeufle_ecc_arel_brel<T: Real>(
     q_fisom: T,
     a_rel: T,
     b_rel: T,
@@ -174,7 +258,7 @@ pub fn haeufle_f_see<T: Real>(l_see: T, l_see0: T, du_nll: T, du_l: T, df_see0: 
 
 /// Maximum SDE damping `d_SEmax = D_SE F_max A_rel0/(l_opt B_rel0)` [N s/m].
 #[inline(always)]
-pub fn haeufle_d_semax<T: Real>(f_max: T, l_opt: T, a_rel0: T, b_rel0: T, d_se: T) -> T {
+pub(crate) fn haeufle_d_semax<T: Real>(f_max: T, l_opt: T, a_rel0: T, b_rel0: T, d_se: T) -> T {
     d_se * f_max * a_rel0 / (l_opt * b_rel0)
 }
 
@@ -220,7 +304,7 @@ pub fn haeufle_branch_velocity<T: Real>(
 /// found with: the concentric root, and the eccentric one where that is > 0,
 /// for the Hill constants `ab` of the activation and length.
 #[inline(always)]
-pub fn haeufle_ce_velocity<T: Real>(
+pub(crate) fn haeufle_ce_velocity<T: Real>(
     p: &Params<T>,
     f_see: T,
     f_pee: T,
@@ -330,7 +414,7 @@ pub fn haeufle_mechanics<T: Real>(p: &[T], l_ce: T, gamma: T, l_mtu: T, v_m: T) 
 /// Static residual `F_SEE − q F_max F_isom − F_PEE` \[N\] at CE length `l_ce`
 /// (the release's `init_muscle_force_equilib_with_Hatze_ActDyn`).
 #[inline(always)]
-pub fn haeufle_static_residual<T: Real>(p: &[T], l_ce: T, gamma: T, l_mtu: T) -> T {
+pub(crate) fn haeufle_static_residual<T: Real>(p: &[T], l_ce: T, gamma: T, l_mtu: T) -> T {
     let p = Params::from_slice(p);
     let (_, q, f_isom, f_pee, f_see) = static_forces(&p, l_ce, gamma, l_mtu);
     f_see - p.f_max * q * f_isom - f_pee

@@ -7,7 +7,7 @@
 //! lengths and the Deng pole are described in [`super::lifemod_common`].
 //! `A(t)` is the prescribed activation path (e.g. an EMG envelope table),
 //! clamped to [0, 1]. No states: the force is algebraic in the inputs.
-//! WGSL twin: `shaders/lifemod_hill.wgsl` (after `shaders/lifemod_common.wgsl`).
+//! WGSL: generated from this file (`crate::trace`).
 
 use super::lifemod_common::*;
 use crate::model::*;
@@ -16,7 +16,47 @@ use crate::real::Real;
 /// The model.
 pub struct LifemodHill;
 
-crate::model_card!("lifemod_hill");
+// the Hill parameters of src/models/lifemod_common.rs come first
+crate::lifemod_hill_params! {
+}
+/// The model's public state variables (none).
+pub static STATES: &[NamedQuantity] = &[];
+/// The model's output channels: (name, unit, doc).
+pub static CHANNELS: &[NamedQuantity] = &crate::quantities![
+    ("force", "N", "muscle force tone (F_CE + F_PE)"),
+    ("force_ce", "N", "tone F_CE = tone A F_max f_H f_L"),
+    ("force_pe", "N", "tone F_PE = tone sigma pCSA"),
+    ("activation", "1", "activation A(t), clamped to [0, 1]"),
+    ("f_l", "1", "active force-length factor f_L(l_r)"),
+    ("f_h", "1", "force-velocity factor f_H(v_r)"),
+    ("strain", "1", "passive strain (l - l_free)/l_free"),
+    ("v_r", "1", "relative velocity v/V_max, lengthening > 0"),
+];
+/// The model's parameter presets.
+pub static PRESETS: &[Preset] = &[
+    Preset {
+        name: "figure-5",
+        doc: "seed 004 figure 5 force-velocity curve: CE_sh = 0.5, CE_shl = 0.075, CE_ml = 1.5",
+        values: FIGURE_5,
+    },
+];
+/// The model's description.
+static INFO: ModelInfo = ModelInfo {
+    id: "lifemod-hill",
+    title: "LifeMOD open-loop Hill muscle",
+    source: "seed 004_cef439df26e1a474.txt, Open Loop Hill Muscle Formula, In-depth Hill-Based Muscle Formulation; docs/models/lifemod.md",
+    params: &PARAMS,
+    states: STATES,
+    channels: CHANNELS,
+    curves: super::lifemod_common::CURVES,
+    curve_slots: &[],
+    drive: DriveKind::Activation,
+    length_param: "l_rest",
+    force_param: "sigma_max",
+    default_substeps: 1,
+    presets: PRESETS,
+    wgsl_consts: hill_wgsl_consts,
+};
 
 /// The open-loop Hill muscle at one instant: no state; the force is the
 /// Hill force at the prescribed activation.

@@ -22,7 +22,7 @@
 //! `u < 0` and `e < 0`) the integral grows at `windup · e` instead of `e`:
 //! `windup = 0` (default) stops it (anti-windup on), `windup = 1` is a plain
 //! integral (no anti-windup). State: `∫e dt` [m s].
-//! WGSL twin: `shaders/lifemod_pid.wgsl` (after `shaders/lifemod_common.wgsl`).
+//! WGSL: generated from this file (`crate::trace`).
 
 use super::lifemod_common::*;
 use crate::model::*;
@@ -31,24 +31,70 @@ use crate::real::Real;
 /// The model.
 pub struct LifemodPid;
 
-crate::model_card!("lifemod_pid");
+// the Hill parameters of src/models/lifemod_common.rs come first
+crate::lifemod_hill_params! {
+    K_P k_p = ("K_p", "1/m", 100.0, 0.0, 1.0e9, false, "proportional gain: activation per metre of length error");
+    K_I k_i = ("K_i", "1/(m s)", 200.0, 0.0, 1.0e9, false, "integral gain: activation per metre-second of integrated error");
+    K_D k_d = ("K_d", "s/m", 5.0, 0.0, 1.0e9, false, "derivative gain: activation per m/s of lengthening (on the measurement)");
+    WINDUP windup = ("windup", "1", 0.0, 0.0, 1.0, false, "integration kept while saturated: 0 = anti-windup (conditional integration), 1 = none");
+}
+/// The model's public state variables: (name, unit, doc), or (name, unit, doc, min, max) with the valid range of an initial state.
+pub static STATES: &[NamedQuantity] = &crate::quantities![
+    ("integral", "m s", "integrated length error, int e dt"),
+];
+/// The model's output channels: (name, unit, doc).
+pub static CHANNELS: &[NamedQuantity] = &crate::quantities![
+    ("force", "N", "muscle force: the Hill force at the computed activation"),
+    ("activation", "1", "computed activation A = clamp(u, 0, 1)"),
+    ("error", "m", "length error e = l_curr - l_target (too long > 0)"),
+    ("integral", "m s", "integrated error int e dt"),
+    ("command", "1", "unclamped PID output u = K_p e + K_i int e + K_d dL/dt"),
+    ("force_cap", "N", "open-loop Hill force at A = 1 (the force limit)"),
+    ("target", "m", "target length l_target(t) (the drive path)"),
+    ("strain", "1", "passive strain (l - l_free)/l_free"),
+];
+/// The model's parameter presets.
+pub static PRESETS: &[Preset] = &[
+    Preset {
+        name: "figure-5",
+        doc: "seed 004 figure 5 force-velocity curve: CE_sh = 0.5, CE_shl = 0.075, CE_ml = 1.5",
+        values: FIGURE_5,
+    },
+];
+/// The model's description.
+static INFO: ModelInfo = ModelInfo {
+    id: "lifemod-pid",
+    title: "LifeMOD closed-loop (PID) muscle",
+    source: "seed 004_cef439df26e1a474.txt, Closed Loop Muscle Formulas and the Hill formulation; docs/models/lifemod.md",
+    params: &PARAMS,
+    states: STATES,
+    channels: CHANNELS,
+    curves: super::lifemod_common::CURVES,
+    curve_slots: &[],
+    drive: DriveKind::TargetLength,
+    length_param: "l_rest",
+    force_param: "sigma_max",
+    default_substeps: 1,
+    presets: PRESETS,
+    wgsl_consts: hill_wgsl_consts,
+};
 
 /// Length error `e = l − l_target` \[m\], positive when too long.
 #[inline(always)]
-pub fn lifemod_pid_error<T: Real>(l: T, l_target: T) -> T {
+pub(crate) fn lifemod_pid_error<T: Real>(l: T, l_target: T) -> T {
     l - l_target
 }
 
 /// Unclamped PID command `u = K_p e + K_i ∫e + K_d de/dt` \[1\].
 #[inline(always)]
-pub fn lifemod_pid_command<T: Real>(k_p: T, k_i: T, k_d: T, e: T, integral: T, e_dot: T) -> T {
+pub(crate) fn lifemod_pid_command<T: Real>(k_p: T, k_i: T, k_d: T, e: T, integral: T, e_dot: T) -> T {
     k_p * e + k_i * integral + k_d * e_dot
 }
 
 /// Rate of the integral \[m\]: `e`, or `windup · e` while the command is
 /// saturated and `e` drives it further out (conditional integration).
 #[inline(always)]
-pub fn lifemod_pid_integral_rate<T: Real>(e: T, u: T, windup: T) -> T {
+pub(crate) fn lifemod_pid_integral_rate<T: Real>(e: T, u: T, windup: T) -> T {
     let pushing_out =
         (u.cmp_gt(T::one()) & e.cmp_gt(T::zero())) | (u.cmp_lt(T::zero()) & e.cmp_lt(T::zero()));
     T::select(e, windup * e, pushing_out)

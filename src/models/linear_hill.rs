@@ -7,12 +7,112 @@
 //! force column of its table; we scale it by an activation path).
 //! For constant ΔL and A the force relaxes with `τ = p/(K_se + K_pe)` to
 //! `F∞ = K_se (K_pe ΔL + A)/(K_se + K_pe)`.
-//! WGSL twin: `shaders/linear_hill.wgsl`.
+//! WGSL: generated from this file (`crate::trace`).
 
 use crate::model::*;
 use crate::real::Real;
 
-crate::model_card!("linear_hill");
+crate::params! {
+    K_SE k_se = ("K_se", "N/m", 136.0 * G_PER_CM, -1.0e9, 1.0e9, true, "series elastic stiffness");
+    K_PE k_pe = ("K_pe", "N/m", 75.0 * G_PER_CM, -1.0e9, 1.0e9, false, "parallel elastic stiffness");
+    P_DAMP p = ("p", "N s/m", 50.0 * G_PER_CM, -1.0e9, 1.0e9, true, "parallel damping coefficient");
+    L_REST l_rest = ("L_rest", "m", 0.01, 1.0e-6, 10.0, true, "rest length (seed: 1 cm)");
+    A_MAX a_max = ("A_max", "N", 200.0 * GRAM_FORCE, -1.0e9, 1.0e9, false, "active force at activation 1 (table 4.2 column A1)");
+}
+/// One gram-force per centimetre in N/m (COMSOL table units).
+pub const G_PER_CM: f64 = 9.80665e-3 / 1.0e-2;
+/// One gram-force in N.
+pub const GRAM_FORCE: f64 = 9.80665e-3;
+/// The constants of the model's WGSL prelude.
+pub(crate) fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
+    Vec::new()
+}
+/// The model's public state variables: (name, unit, doc), or (name, unit, doc, min, max) with the valid range of an initial state.
+pub static STATES: &[NamedQuantity] = &crate::quantities![
+    ("force", "N", "muscle force F"),
+];
+/// The model's output channels: (name, unit, doc).
+pub static CHANNELS: &[NamedQuantity] = &crate::quantities![
+    ("force", "N", "muscle force F"),
+    ("active_force", "N", "active force A(t) = A_max a(t)"),
+    ("delta_l", "m", "stretch L - L_rest"),
+    ("force_rate", "N/s", "dF/dt"),
+];
+/// The model's curves: (name, x axis, y axis).
+pub static CURVES: &[CurveInfo] = &crate::curves![
+    ("steady-force-length", "delta_L = L - L_rest [m]", "F_inf at A = 0 [N]"),
+    ("steady-force-activation", "activation a [1]", "F_inf at delta_L = 0 [N]"),
+];
+/// The model's parameter presets.
+pub static PRESETS: &[Preset] = &[
+    Preset {
+        name: "comsol-row-1",
+        doc: "seed 002 table 4.2 row 1 (frog gastrocnemius, eqs. 3.5-3.7)",
+        values: &[
+            ("K_se", 136.0 * G_PER_CM),
+            ("K_pe", 75.0 * G_PER_CM),
+            ("p", 50.0 * G_PER_CM),
+            ("A_max", 200.0 * GRAM_FORCE),
+        ],
+    },
+    Preset {
+        name: "comsol-row-2",
+        doc: "seed 002 table 4.2 row 2",
+        values: &[
+            ("K_se", 90.9 * G_PER_CM),
+            ("K_pe", -30.3 * G_PER_CM),
+            ("p", 13.93 * G_PER_CM),
+            ("A_max", 50.0 * GRAM_FORCE),
+        ],
+    },
+    Preset {
+        name: "comsol-row-3",
+        doc: "seed 002 table 4.2 row 3",
+        values: &[
+            ("K_se", 45.45 * G_PER_CM),
+            ("K_pe", 45.4509 * G_PER_CM),
+            ("p", 20.909 * G_PER_CM),
+            ("A_max", 174.0 * GRAM_FORCE),
+        ],
+    },
+    Preset {
+        name: "comsol-row-4",
+        doc: "seed 002 table 4.2 row 4",
+        values: &[
+            ("K_se", 45.45 * G_PER_CM),
+            ("K_pe", -90.89 * G_PER_CM),
+            ("p", -10.45 * G_PER_CM),
+            ("A_max", 100.0 * GRAM_FORCE),
+        ],
+    },
+    Preset {
+        name: "comsol-row-5",
+        doc: "seed 002 table 4.2 row 5",
+        values: &[
+            ("K_se", 72.72 * G_PER_CM),
+            ("K_pe", 24.24 * G_PER_CM),
+            ("p", 22.3 * G_PER_CM),
+            ("A_max", 130.0 * GRAM_FORCE),
+        ],
+    },
+];
+/// The model's description.
+static INFO: ModelInfo = ModelInfo {
+    id: "linear-hill",
+    title: "Linear Hill model, COMSOL gastrocnemius (Vivekanandan et al.)",
+    source: "seed 002_23d445579cfea286.txt, eq. 3.4 and table 4.2; docs/models/linear_hill.md",
+    params: &PARAMS,
+    states: STATES,
+    channels: CHANNELS,
+    curves: CURVES,
+    curve_slots: &[],
+    drive: DriveKind::Activation,
+    length_param: "L_rest",
+    force_param: "A_max",
+    default_substeps: 1,
+    presets: PRESETS,
+    wgsl_consts: wgsl_consts,
+};
 
 /// The model.
 pub struct LinearHill;
@@ -31,7 +131,7 @@ pub fn linear_steady_force<T: Real>(k_se: T, k_pe: T, delta_l: T, a_force: T) ->
 
 /// Force rate of seed 002 eq. 3.4 [N/s].
 #[inline(always)]
-pub fn linear_force_rate<T: Real>(
+pub(crate) fn linear_force_rate<T: Real>(
     k_se: T,
     k_pe: T,
     p: T,

@@ -8,12 +8,83 @@
 //! The integrator carries `a` and the series stretch `e_SE = (L − l_CE)/L0`
 //! (`= λ_CE (λ_SE − 1)`), which is `l_CE` written so that the very stiff SE
 //! (`exp(100 e_SE)`) keeps f32 precision; the public state is `(a, l_CE)`.
-//! WGSL twin: `shaders/martins1998.wgsl`.
+//! WGSL: generated from this file (`crate::trace`).
 
 use crate::model::*;
 use crate::real::Real;
 
-crate::model_card!("martins1998");
+crate::params! {
+    F0 f0 = ("F0", "N", 1000.0, 0.0, 1.0e7, true, "peak isometric force");
+    L0 l0 = ("L0", "m", 0.1, 1.0e-4, 10.0, true, "rest length of the muscle");
+    C_PE c = ("c", "1", 4.0, 0.0, 100.0, false, "passive shape constant (choice: 4)");
+    A_PE a = ("A", "1", 0.091_969_860_292_860_58, 0.0, 100.0, false, "passive scale constant (choice: 1/(4e), so f_PE(1.5) = 1)");
+    TAU_RISE tau_rise = ("tau_rise", "s", 0.01, 1.0e-5, 10.0, true, "activation rise time constant");
+    TAU_FALL tau_fall = ("tau_fall", "s", 0.04, 1.0e-5, 10.0, true, "activation fall time constant");
+    A_MIN a_min = ("a_min", "1", 0.01, 0.0, 0.99, false, "minimum activation");
+    K_D k_d = ("k_D", "N (s/m)^alpha_D", 0.0, 0.0, 1.0e9, false, "damper coefficient (0 = no damper)");
+    ALPHA_D alpha_d = ("alpha_D", "1", 1.0, 0.0, 10.0, false, "damper exponent");
+}
+/// Slowest CE strain rate [1/s] of f_V (seed 000, eq. 9).
+pub const LAMBDA_DOT_MIN: f64 = -10.0;
+/// Fastest CE strain rate [1/s] of f_V (seed 000, eq. 9).
+pub const LAMBDA_DOT_MAX: f64 = 2.0;
+/// Below this `a f_L` the CE is taken to hold no force (**choice**).
+pub const ACTIVE_EPS: f64 = 1.0e-9;
+/// Bisection iterations for the initial isometric equilibrium.
+pub const INIT_ITERS: u32 = 48;
+/// The constants of the model's WGSL prelude.
+pub(crate) fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
+    crate::wgsl_prelude![
+        LAMBDA_DOT_MIN,
+        LAMBDA_DOT_MAX,
+        ACTIVE_EPS,
+        INIT_ITERS,
+        ATAN5 = 5.0f64.atan(),
+        FRAC_PI_4 = std::f64::consts::FRAC_PI_4,
+    ]
+}
+/// The model's public state variables: (name, unit, doc), or (name, unit, doc, min, max) with the valid range of an initial state.
+pub static STATES: &[NamedQuantity] = &crate::quantities![
+    ("a", "1", "activation", 0.0, 1.0),
+    ("l_ce", "m", "contractile element length", 0.0, f64::INFINITY),
+];
+/// The model's output channels: (name, unit, doc).
+pub static CHANNELS: &[NamedQuantity] = &crate::quantities![
+    ("force", "N", "total force F = F_PE + F_SE + F_D"),
+    ("activation", "1", "activation a"),
+    ("l_ce", "m", "contractile element length"),
+    ("v_ce", "m/s", "contractile element velocity (lengthening > 0)"),
+    ("force_pe", "N", "parallel element force"),
+    ("force_se", "N", "series element force"),
+    ("force_ce", "N", "contractile element force a F0 f_L f_V"),
+    ("force_damper", "N", "damper force"),
+];
+/// The model's curves: (name, x axis, y axis).
+pub static CURVES: &[CurveInfo] = &crate::curves![
+    ("active-force-length", "lambda_CE = l_CE/L0 [1]", "f_L [1]"),
+    ("force-velocity", "dlambda_CE/dt [1/s], lengthening > 0", "f_V [1]"),
+    ("passive-force-length", "lambda_f = L/L0 [1]", "f_PE [1]"),
+    ("tendon-force-length", "e_SE = (L - l_CE)/L0 [1]", "f_SE [1]"),
+];
+/// The model's parameter presets.
+pub static PRESETS: &[Preset] = &[];
+/// The model's description.
+static INFO: ModelInfo = ModelInfo {
+    id: "martins1998",
+    title: "Three-element Hill model (Martins et al. 1998)",
+    source: "seed 000_acdb0076dd24c5c4.txt, eqs. 2-11; docs/models/martins1998.md",
+    params: &PARAMS,
+    states: STATES,
+    channels: CHANNELS,
+    curves: CURVES,
+    curve_slots: &[],
+    drive: DriveKind::Excitation,
+    length_param: "L0",
+    force_param: "F0",
+    default_substeps: 4,
+    presets: PRESETS,
+    wgsl_consts: wgsl_consts,
+};
 
 /// The model.
 pub struct Martins1998;
@@ -87,13 +158,13 @@ pub fn martins_ce_rate<T: Real>(f_se: T, af_l: T, e_se: T, lam_f_dot: T) -> T {
 
 /// Pandy–Zajac activation rate (seed 000, eq. 10).
 #[inline(always)]
-pub fn martins_activation_rate<T: Real>(u: T, a: T, tau_rise: T, tau_fall: T, a_min: T) -> T {
+pub(crate) fn martins_activation_rate<T: Real>(u: T, a: T, tau_rise: T, tau_fall: T, a_min: T) -> T {
     (T::one() - a) * u / tau_rise + (a_min - a) * (T::one() - u) / tau_fall
 }
 
 /// Damper force `k_D sign(L̇)|L̇|^α_D` \[N\] (seed 000, eq. 11).
 #[inline(always)]
-pub fn martins_damper<T: Real>(l_dot: T, k_d: T, alpha_d: T) -> T {
+pub(crate) fn martins_damper<T: Real>(l_dot: T, k_d: T, alpha_d: T) -> T {
     let mag = k_d * l_dot.abs().powf(alpha_d);
     T::select(
         T::select(T::zero(), -mag, l_dot.cmp_lt(T::zero())),
@@ -107,7 +178,7 @@ pub fn martins_damper<T: Real>(l_dot: T, k_d: T, alpha_d: T) -> T {
 /// `[λ_f, λ_CE, f_SE(e_SE), a f_L(λ_CE), λ̇_CE]` (what the derivative and
 /// the outputs share).
 #[inline(always)]
-pub fn martins_balance<T: Real>(p: &Params<T>, len: T, vel: T, a: T, e_se: T) -> [T; 5] {
+pub(crate) fn martins_balance<T: Real>(p: &Params<T>, len: T, vel: T, a: T, e_se: T) -> [T; 5] {
     // strains
     let lam_f = len / p.l0;
     let lam_ce = lam_f - e_se;

@@ -6,8 +6,8 @@
 //! `TendonForceLengthCurve`, built by `SmoothSegmentedFunctionFactory.cpp`
 //! from `SegmentedQuinticBezierToolkit.cpp` corners),
 //! `MuscleFixedWidthPennationModel.cpp` and
-//! `MuscleFirstOrderActivationDynamicModel.cpp`. WGSL twin:
-//! `shaders/millard2012.wgsl`.
+//! `MuscleFirstOrderActivationDynamicModel.cpp`. WGSL: generated from
+//! this file (`crate::trace`).
 //!
 //! ## Curves
 //!
@@ -134,7 +134,172 @@
 use crate::model::*;
 use crate::real::{Mask, Real};
 
-crate::model_card!("millard2012");
+crate::params! {
+    F_MAX f_max = ("F_max", "N", 1000.0, 0.0, 1.0e7, true, "peak isometric force (max_isometric_force)");
+    L_OPT l_opt = ("l_opt", "m", 0.1, 1.0e-4, 10.0, true, "optimal fiber length (optimal_fiber_length)");
+    L_SLACK l_slack = ("l_slack", "m", 0.2, 1.0e-4, 10.0, true, "tendon slack length (tendon_slack_length)");
+    ALPHA_OPT alpha_opt = ("alpha_opt", "rad", 0.0, 0.0, 1.5, false, "pennation angle at optimal fiber length (pennation_angle_at_optimal)");
+    V_MAX v_max = ("v_max", "l_opt/s", 10.0, 0.0, 1000.0, true, "maximum contraction velocity (max_contraction_velocity)");
+    TAU_ACT tau_act = ("tau_act", "s", 0.010, 1.0e-5, 10.0, true, "activation time constant (activation_time_constant)");
+    TAU_DEACT tau_deact = ("tau_deact", "s", 0.040, 1.0e-5, 10.0, true, "deactivation time constant (deactivation_time_constant)");
+    A_MIN a_min = ("a_min", "1", 0.01, 0.0, 0.99, false, "minimum activation (minimum_activation; >= 0.01 when undamped and elastic)");
+    FIBER_DAMPING fiber_damping = ("fiber_damping", "1", 0.1, 0.0, 100.0, false, "fiber damping beta (fiber_damping; < 0.001: undamped model)");
+    RIGID_TENDON rigid_tendon = ("rigid_tendon", "1", 0.0, 0.0, 2.0, false, "tendon flag: >= 0.5 rigid (ignore_tendon_compliance), else elastic");
+    ALPHA_MAX alpha_max = ("alpha_max", "rad", 1.4706289056333368, 0.0, 2.0, false, "maximum pennation angle (maximum_pennation_angle; above pi/2 acts as pi/2)");
+    AFL_L_MIN afl_l_min = ("afl_l_min", "1", 0.4441, 0.0, 10.0, false, "ActiveForceLengthCurve min_norm_active_fiber_length");
+    AFL_L_TRANS afl_l_trans = ("afl_l_trans", "1", 0.73, 0.0, 10.0, false, "ActiveForceLengthCurve transition_norm_fiber_length");
+    AFL_L_MAX afl_l_max = ("afl_l_max", "1", 1.8123, 0.0, 10.0, false, "ActiveForceLengthCurve max_norm_active_fiber_length");
+    AFL_SLOPE afl_slope = ("afl_slope", "1", 0.8616, 0.0, 100.0, false, "ActiveForceLengthCurve shallow_ascending_slope");
+    AFL_MIN afl_min = ("afl_min", "1", 0.1, 0.0, 1.0, false, "ActiveForceLengthCurve minimum_value (damped/rigid: 0; undamped: >= 0.1)");
+    FV_CONC_SLOPE_VMAX fv_conc_slope_vmax = ("fv_conc_slope_vmax", "1", 0.0, 0.0, 1.0, false, "ForceVelocityCurve concentric_slope_at_vmax");
+    FV_CONC_SLOPE_NEAR fv_conc_slope_near = ("fv_conc_slope_near", "1", 0.25, 0.0, 1.0, true, "ForceVelocityCurve concentric_slope_near_vmax");
+    FV_ISO_SLOPE fv_iso_slope = ("fv_iso_slope", "1", 5.0, 0.0, 1000.0, true, "ForceVelocityCurve isometric_slope");
+    FV_ECC_SLOPE_VMAX fv_ecc_slope_vmax = ("fv_ecc_slope_vmax", "1", 0.0, 0.0, 100.0, false, "ForceVelocityCurve eccentric_slope_at_vmax");
+    FV_ECC_SLOPE_NEAR fv_ecc_slope_near = ("fv_ecc_slope_near", "1", 0.15, 0.0, 100.0, true, "ForceVelocityCurve eccentric_slope_near_vmax");
+    FV_ECC_GAIN fv_ecc_gain = ("fv_ecc_gain", "1", 0.4, 0.0, 100.0, true, "ForceVelocityCurve max_eccentric_velocity_force_multiplier minus 1");
+    FV_CONC_CURV fv_conc_curv = ("fv_conc_curv", "1", 0.6, 0.0, 1.25, false, "ForceVelocityCurve concentric_curviness");
+    FV_ECC_CURV fv_ecc_curv = ("fv_ecc_curv", "1", 0.9, 0.0, 1.25, false, "ForceVelocityCurve eccentric_curviness");
+    FPE_E_ZERO fpe_e_zero = ("fpe_e_zero", "1", 0.0, -0.9, 10.0, false, "FiberForceLengthCurve strain_at_zero_force");
+    FPE_E_ISO fpe_e_iso = ("fpe_e_iso", "1", 0.7, -0.9, 10.0, false, "FiberForceLengthCurve strain_at_one_norm_force");
+    FPE_K_LOW fpe_k_low = ("fpe_k_low", "1", 0.2, 0.0, 1000.0, true, "FiberForceLengthCurve stiffness_at_low_force");
+    FPE_K_ISO fpe_k_iso = ("fpe_k_iso", "1", 0.0, 0.0, 1.0e4, false, "FiberForceLengthCurve stiffness_at_one_norm_force (0: fitted, 2/(e_iso - e_zero))");
+    FPE_CURV fpe_curv = ("fpe_curv", "1", 0.75, 0.0, 1.25, false, "FiberForceLengthCurve curviness");
+    TFL_E_ISO tfl_e_iso = ("tfl_e_iso", "1", 0.049, 1.0e-4, 10.0, true, "TendonForceLengthCurve strain_at_one_norm_force");
+    TFL_K_ISO tfl_k_iso = ("tfl_k_iso", "1", 0.0, 0.0, 1.0e5, false, "TendonForceLengthCurve stiffness_at_one_norm_force (0: fitted, 1.375/e_iso)");
+    TFL_F_TOE tfl_f_toe = ("tfl_f_toe", "1", 2.0 / 3.0, 0.0, 1.0, true, "TendonForceLengthCurve norm_force_at_toe_end");
+    TFL_CURV tfl_curv = ("tfl_curv", "1", 0.5, 0.0, 1.25, false, "TendonForceLengthCurve curviness");
+}
+/// Damping below this is the undamped model (OpenSim `MIN_NONZERO_DAMPING_COEFFICIENT`).
+pub const MIN_DAMPING: f64 = 0.001;
+/// Smallest minimum activation of the undamped elastic model (OpenSim).
+pub const A_MIN_CLASSIC: f64 = 0.01;
+/// Smallest active FL minimum of the undamped elastic model (OpenSim).
+pub const AFL_MIN_CLASSIC: f64 = 0.1;
+/// `sqrt(eps)`: tangents closer than this are parallel (OpenSim's `rootEPS`).
+pub const ROOT_EPS: f64 = 1.4901161193847656e-8;
+/// SimTK's `SignificantReal` (eps^(7/8)) for f64.
+pub const SIGNIFICANT_REAL: f64 = 1.7763568394002505e-15 * 10.0;
+/// Floor of `max(a, .)`, `max(f_L, .)` and `max(cos α, .)` in the damped
+/// solve's initial guess (OpenSim's 0.01).
+pub const GUESS_FLOOR: f64 = 0.01;
+/// Floor of cos α wherever it divides (**choice**: OpenSim errors at
+/// `cos α <= SignificantReal`; `alpha_max` = π/2 would reach it).
+pub const COS_MIN: f64 = 1.0e-3;
+/// Newton iterations of the Bézier parameter `u(x)`.
+pub const BEZIER_ITERS: u32 = 8;
+/// Newton iterations of the damped fiber velocity.
+pub const DAMPED_ITERS: u32 = 10;
+/// Newton steps every warm solve takes before its convergence test (the
+/// test is on the step just taken, whose square bounds the next error).
+pub const WARM_MIN: u32 = 1;
+/// Most Newton steps of a warm solve; a lane not converged by then takes
+/// the slow path.
+pub const WARM_ITERS: u32 = 6;
+/// Convergence test of the warm solves in f64: a step in `u` of at most
+/// this (the next error, quadratic, below 1e-16).
+pub const WARM_TOL_F64: f64 = 1.0e-9;
+/// Convergence test of the warm solves in f32: the next error near f32's
+/// rounding; the rounding of a step itself reaches about 1e-6 in u at the
+/// steepest corner (an ulp of x over x'(u) = 0.2), 10 times below.
+pub const WARM_TOL_F32: f64 = 1.0e-5;
+/// The warm solves also stop where the residual is at rounding: at most
+/// this relative to the residual's terms, in f64 (one epsilon: 8 left the
+/// damped equilibrium 2.7e-15 F_max off, above parity.rs's sum-of-parts
+/// limit 2.4e-15; f64's step test stops it first anyway).
+pub const WARM_RES_F64: f64 = f64::EPSILON;
+/// The residual at rounding in f32 (a flat stretch of a curve makes f32's
+/// steps there larger than the step test however long they go on); two
+/// epsilons: eight left the damped equilibrium 1.8e-6 F_max off, above
+/// parity.rs's sum-of-parts limit 1.5e-6.
+pub const WARM_RES_F32: f64 = 2.0 * f32::EPSILON as f64;
+/// How far past its segment's ends (in u) the damped solve's f32 Newton may
+/// continue the corner's quintic: f32's rounding puts a resting fiber's
+/// velocity on either side of the force-velocity knot at 0, and a hold
+/// narrower than that noise sends every evaluation to the slow path. The
+/// quintic and its neighbour agree to first order at the knot: 1e-3 in u
+/// (2e-4 in velocity) is about 1e-6 of f_V off the neighbour (f64 holds
+/// its step tolerance, 1e-9).
+pub const WARM_HOLD_F32: f64 = 1.0e-3;
+/// Bisection halvings of the initial fiber equilibrium.
+pub const INIT_ITERS: u32 = 60;
+/// Loop iterations of one curve location on the GPU: the Bézier inversion
+/// (the segment search is selects there, no loop).
+pub const LOOPS_PER_CURVE: u64 = BEZIER_ITERS as u64 + 1;
+/// Loop iterations of one derivative on the GPU (for the driver's time
+/// segments, which llvmpipe's loop limiter bounds), the worst case: the
+/// five warm solves' steps (the three curves, the rigid or undamped
+/// velocity, the damped one), the four curve locations of their slow
+/// paths, and the damped slow path: the guess's location and its Newton
+/// iterations, one location each.
+pub const LOOPS_PER_DERIV: u64 = 5 * WARM_ITERS as u64 + 4 * LOOPS_PER_CURVE + LOOPS_PER_CURVE + (DAMPED_ITERS as u64 + 1) * (LOOPS_PER_CURVE + 1);
+/// The constants of the model's WGSL prelude.
+pub(crate) fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
+    crate::wgsl_prelude![
+        MIL_MIN_DAMPING = MIN_DAMPING,
+        MIL_AFL_MIN_CLASSIC = AFL_MIN_CLASSIC,
+        MIL_ROOT_EPS = ROOT_EPS,
+        MIL_SIGNIFICANT_REAL = SIGNIFICANT_REAL,
+        MIL_GUESS_FLOOR = GUESS_FLOOR,
+        MIL_COS_MIN = COS_MIN,
+        MIL_BEZIER_ITERS = BEZIER_ITERS,
+        MIL_DAMPED_ITERS = DAMPED_ITERS,
+        MIL_WARM_MIN = WARM_MIN,
+        MIL_WARM_ITERS = WARM_ITERS,
+        MIL_WARM_TOL = WARM_TOL_F32,
+        MIL_WARM_RES = WARM_RES_F32,
+        MIL_WARM_HOLD = WARM_HOLD_F32,
+        MIL_INIT_ITERS = INIT_ITERS,
+        MIL_HALF_PI = std::f64::consts::FRAC_PI_2,
+    ]
+}
+/// The model's public state variables: (name, unit, doc), or (name, unit, doc, min, max) with the valid range of an initial state.
+pub static STATES: &[NamedQuantity] = &crate::quantities![
+    ("a", "1", "activation state (unclamped; used as clamp(a, a_min, 1))", 0.0, 1.0),
+    ("l_fiber", "m", "fiber length (elastic tendon; rigid: from the kinematics, ignored when given)", 0.0, f64::INFINITY),
+];
+/// The model's output channels: (name, unit, doc).
+pub static CHANNELS: &[NamedQuantity] = &crate::quantities![
+    ("force", "N", "tendon force (the actuator force)"),
+    ("activation", "1", "activation clamp(a, a_min, 1)"),
+    ("l_fiber", "m", "fiber length"),
+    ("v_fiber", "m/s", "fiber velocity (lengthening > 0)"),
+    ("force_active", "N", "active fiber force F_max a f_L f_V, along the fiber"),
+    ("force_passive", "N", "passive fiber force F_max (f_PE + beta v), along the fiber"),
+    ("pennation", "rad", "pennation angle"),
+    ("norm_tendon_force", "1", "normalised tendon force F/F_max"),
+];
+/// The model's curves: (name, x axis, y axis).
+pub static CURVES: &[CurveInfo] = &crate::curves![
+    ("active-force-length", "l_M/l_opt [1]", "f_L [1]"),
+    ("active-force-length-derivative", "l_M/l_opt [1]", "df_L/dx [1]"),
+    ("force-velocity", "v_M/(v_max l_opt) [1], lengthening > 0", "f_V [1]"),
+    ("force-velocity-derivative", "v_M/(v_max l_opt) [1]", "df_V/dx [1]"),
+    ("force-velocity-inverse", "f_V [1]", "v_M/(v_max l_opt) [1]"),
+    ("force-velocity-inverse-derivative", "f_V [1]", "dv/df_V [1]"),
+    ("passive-force-length", "l_M/l_opt [1]", "f_PE [1]"),
+    ("passive-force-length-derivative", "l_M/l_opt [1]", "df_PE/dx [1]"),
+    ("tendon-force-length", "l_T/l_slack [1]", "f_T [1]"),
+    ("tendon-force-length-derivative", "l_T/l_slack [1]", "df_T/dx [1]"),
+];
+/// The model's parameter presets.
+pub static PRESETS: &[Preset] = &[];
+/// The model's description.
+static INFO: ModelInfo = ModelInfo {
+    id: "millard2012",
+    title: "Millard 2012 equilibrium muscle (OpenSim Millard2012EquilibriumMuscle)",
+    source: "opensim-core OpenSim/Actuators/Millard2012EquilibriumMuscle.cpp, OpenSim/Common/SmoothSegmentedFunctionFactory.cpp, SegmentedQuinticBezierToolkit.cpp",
+    params: &PARAMS,
+    states: STATES,
+    channels: CHANNELS,
+    curves: CURVES,
+    curve_slots: &[],
+    drive: DriveKind::Excitation,
+    length_param: "l_opt",
+    force_param: "F_max",
+    default_substeps: 8,
+    presets: PRESETS,
+    wgsl_consts: wgsl_consts,
+};
 
 /// The model.
 pub struct Millard2012;
@@ -183,14 +348,14 @@ pub struct MillardCorner<T> {
 /// `0.1 + 0.8 curviness` (OpenSim `scaleCurviness`), curviness above 1
 /// acting as 1 (**choice**, see the module docs).
 #[inline(always)]
-pub fn millard_scale_curviness<T: Real>(curviness: T) -> T {
+pub(crate) fn millard_scale_curviness<T: Real>(curviness: T) -> T {
     T::c(0.1) + T::c(0.8) * curviness.min(T::one())
 }
 
 /// Control points of the corner from `(x0, y0)` with slope `d0` to `(x1, y1)`
 /// with slope `d1`, curviness `c` (`calcQuinticBezierCornerControlPoints`).
 #[inline(always)]
-pub fn millard_corner<T: Real>(x0: T, y0: T, d0: T, x1: T, y1: T, d1: T, c: T) -> MillardCorner<T> {
+pub(crate) fn millard_corner<T: Real>(x0: T, y0: T, d0: T, x1: T, y1: T, d1: T, c: T) -> MillardCorner<T> {
     // tangent intersection; parallel tangents meet at the midpoint
     let par = (d0 - d1).abs().cmp_le(T::c(ROOT_EPS));
     let den = T::select(d0 - d1, T::one(), par);
@@ -212,7 +377,7 @@ pub fn millard_corner<T: Real>(x0: T, y0: T, d0: T, x1: T, y1: T, d1: T, c: T) -
 
 /// Quintic Bézier value at `u` in [0, 1] (Bernstein form).
 #[inline(always)]
-pub fn millard_bezier<T: Real>(u: T, p: &[T; 6]) -> T {
+pub(crate) fn millard_bezier<T: Real>(u: T, p: &[T; 6]) -> T {
     let v = T::one() - u;
     let (u2, v2) = (u * u, v * v);
     let (u3, v3) = (u2 * u, v2 * v);
@@ -226,7 +391,7 @@ pub fn millard_bezier<T: Real>(u: T, p: &[T; 6]) -> T {
 
 /// Quintic Bézier derivative d/du at `u`.
 #[inline(always)]
-pub fn millard_bezier_du<T: Real>(u: T, p: &[T; 6]) -> T {
+pub(crate) fn millard_bezier_du<T: Real>(u: T, p: &[T; 6]) -> T {
     let v = T::one() - u;
     let (u2, v2) = (u * u, v * v);
     T::c(5.0)
@@ -241,7 +406,7 @@ pub fn millard_bezier_du<T: Real>(u: T, p: &[T; 6]) -> T {
 /// the linear guess, bracketed in [0, 1] (a bisection step where Newton
 /// leaves the bracket), [`BEZIER_ITERS`] iterations (OpenSim `calcU`).
 #[inline(always)]
-pub fn millard_bezier_u<T: Real>(x: T, px: &[T; 6]) -> T {
+pub(crate) fn millard_bezier_u<T: Real>(x: T, px: &[T; 6]) -> T {
     let zero = T::zero();
     let one = T::one();
     let span = (px[5] - px[0]).max(T::c(1.0e-30));
@@ -271,7 +436,7 @@ pub fn millard_bezier_u<T: Real>(x: T, px: &[T; 6]) -> T {
 /// [`millard_bezier`] and [`millard_bezier_du`] on such points, in half
 /// their products, and one basis serves the x and the y control points.
 #[inline(always)]
-pub fn millard_corner_basis<T: Real>(u: T) -> [[T; 4]; 2] {
+pub(crate) fn millard_corner_basis<T: Real>(u: T) -> [[T; 4]; 2] {
     let v = T::one() - u;
     let (u2, v2) = (u * u, v * v);
     let (u4, v4) = (u2 * u2, v2 * v2);
@@ -292,14 +457,14 @@ pub fn millard_corner_basis<T: Real>(u: T) -> [[T; 4]; 2] {
 /// `Σ b_k q_k` of the value row of [`millard_corner_basis`] and a corner's
 /// control points `p` (`q = (p[0], p[1], p[3], p[5])`).
 #[inline(always)]
-pub fn millard_corner_dot<T: Real>(b: &[T; 4], p: &[T; 6]) -> T {
+pub(crate) fn millard_corner_dot<T: Real>(b: &[T; 4], p: &[T; 6]) -> T {
     b[0] * p[0] + b[1] * p[1] + b[2] * p[3] + b[3] * p[5]
 }
 
 /// The slope d/du of a corner from the slope row `e` of
 /// [`millard_corner_basis`]: `e0 (p1 − p0) + e1 (p3 − p1) + e2 (p5 − p3)`.
 #[inline(always)]
-pub fn millard_corner_slope<T: Real>(e: &[T; 4], p: &[T; 6]) -> T {
+pub(crate) fn millard_corner_slope<T: Real>(e: &[T; 4], p: &[T; 6]) -> T {
     e[0] * (p[1] - p[0]) + e[1] * (p[3] - p[1]) + e[2] * (p[5] - p[3])
 }
 
@@ -354,7 +519,7 @@ impl<T: Real> MillardWarm<T> {
 /// The curve `b` in the lanes of `c`, else `a`, knot by knot (both of the
 /// same number of knots).
 #[inline(always)]
-pub fn millard_select_curve<T: Real>(a: &MillardCurve<T>, b: &MillardCurve<T>, c: T::Mask) -> MillardCurve<T> {
+pub(crate) fn millard_select_curve<T: Real>(a: &MillardCurve<T>, b: &MillardCurve<T>, c: T::Mask) -> MillardCurve<T> {
     assert_eq!(a.n, b.n, "curves of one knot count");
     MillardCurve {
         x: std::array::from_fn(|i| T::select(a.x[i], b.x[i], c)),
@@ -372,7 +537,7 @@ pub fn millard_select_curve<T: Real>(a: &MillardCurve<T>, b: &MillardCurve<T>, c
 /// per lane by `select` (the last segment whose first knot is at or left of
 /// `x`); `k.n` is the same in every lane, `inverse` per lane.
 #[inline(never)]
-pub fn millard_locate<T: Real>(k: &MillardCurve<T>, x: T, inverse: T::Mask) -> MillardWarm<T> {
+pub(crate) fn millard_locate<T: Real>(k: &MillardCurve<T>, x: T, inverse: T::Mask) -> MillardWarm<T> {
     let n = k.n;
     let kx = |j: usize| T::select(k.x[j], k.y[j], inverse);
     // segment: the number of interior knots at or left of x (its knots
@@ -404,7 +569,7 @@ pub fn millard_locate<T: Real>(k: &MillardCurve<T>, x: T, inverse: T::Mask) -> M
 /// holding `x` is `w` (`w.u` its Bézier parameter), linear outside the end
 /// knots (`SmoothSegmentedFunction::calcValue`/`calcDerivative`).
 #[inline(always)]
-pub fn millard_segment_eval<T: Real>(
+pub(crate) fn millard_segment_eval<T: Real>(
     k: &MillardCurve<T>,
     w: &MillardWarm<T>,
     x: T,
@@ -434,7 +599,7 @@ pub fn millard_segment_eval<T: Real>(
 /// the end knots, else the corner of the segment holding `x`
 /// ([`millard_locate`], then [`millard_segment_eval`]).
 #[inline(always)]
-pub fn millard_curve_eval<T: Real>(k: &MillardCurve<T>, x: T, inverse: T::Mask) -> [T; 2] {
+pub(crate) fn millard_curve_eval<T: Real>(k: &MillardCurve<T>, x: T, inverse: T::Mask) -> [T; 2] {
     let w = millard_locate(k, x, inverse);
     millard_segment_eval(k, &w, x, inverse)
 }
@@ -466,7 +631,7 @@ fn warm_res<T: Real>() -> T {
 /// One Newton step of `x(u) = x` from `u` on the control points `px`:
 /// `[u', |step|, |x(u) − x|]`, `u'` clamped to [0, 1] (the step unclamped).
 #[inline(always)]
-pub fn millard_polish<T: Real>(x: T, u: T, px: &[T; 6]) -> [T; 3] {
+pub(crate) fn millard_polish<T: Real>(x: T, u: T, px: &[T; 6]) -> [T; 3] {
     let b = millard_corner_basis(u);
     let f = millard_corner_dot(&b[0], px) - x;
     let df = millard_corner_slope(&b[1], px);
@@ -483,7 +648,7 @@ pub fn millard_polish<T: Real>(x: T, u: T, px: &[T; 6]) -> [T; 3] {
 /// linear continuation) and those in `skip` do not count. Returns the
 /// segment for the next evaluation and `[y, dy/dx]`.
 #[inline(always)]
-pub fn millard_warm_eval<T: Real>(
+pub(crate) fn millard_warm_eval<T: Real>(
     k: &MillardCurve<T>,
     w: &MillardWarm<T>,
     x: T,
@@ -523,7 +688,7 @@ pub fn millard_warm_eval<T: Real>(
 /// Active force-length knots (`createFiberActiveForceLengthCurve` with
 /// x2 = 1 and curviness 1), minimum value `ylow`.
 #[inline(always)]
-pub fn millard_afl_curve<T: Real>(x0: T, x1: T, x3: T, dydx: T, ylow: T) -> MillardCurve<T> {
+pub(crate) fn millard_afl_curve<T: Real>(x0: T, x1: T, x3: T, dydx: T, ylow: T) -> MillardCurve<T> {
     let one = T::one();
     let zero = T::zero();
     let half = T::c(0.5);
@@ -555,7 +720,7 @@ pub fn millard_afl_curve<T: Real>(x0: T, x1: T, x3: T, dydx: T, ylow: T) -> Mill
 /// serve the inverse curve): `fmax_e` the eccentric force multiplier.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub fn millard_fv_curve<T: Real>(
+pub(crate) fn millard_fv_curve<T: Real>(
     fmax_e: T,
     dydx_c: T,
     dydx_near_c: T,
@@ -585,7 +750,7 @@ pub fn millard_fv_curve<T: Real>(
 
 /// Passive fiber force-length knots (`createFiberForceLengthCurve`).
 #[inline(always)]
-pub fn millard_fpe_curve<T: Real>(
+pub(crate) fn millard_fpe_curve<T: Real>(
     e_zero: T,
     e_iso: T,
     k_low: T,
@@ -610,7 +775,7 @@ pub fn millard_fpe_curve<T: Real>(
 
 /// Tendon force-length knots in `l_T/l_slack` (`createTendonForceLengthCurve`).
 #[inline(always)]
-pub fn millard_tfl_curve<T: Real>(e_iso: T, k_iso: T, f_toe: T, curv: T) -> MillardCurve<T> {
+pub(crate) fn millard_tfl_curve<T: Real>(e_iso: T, k_iso: T, f_toe: T, curv: T) -> MillardCurve<T> {
     let one = T::one();
     let zero = T::zero();
     let c = millard_scale_curviness(curv);
@@ -647,7 +812,7 @@ pub struct MillardCurves<T> {
 
 /// True for the undamped elastic ("classic") model.
 #[inline(always)]
-pub fn millard_is_classic<T: Real>(p: &[T]) -> T::Mask {
+pub(crate) fn millard_is_classic<T: Real>(p: &[T]) -> T::Mask {
     let p = Params::from_slice(p);
     p.rigid_tendon.cmp_lt(T::c(0.5)) & p.fiber_damping.cmp_lt(T::c(MIN_DAMPING))
 }
@@ -655,7 +820,7 @@ pub fn millard_is_classic<T: Real>(p: &[T]) -> T::Mask {
 /// The curves of a muscle with the mode changes of
 /// `extendFinalizeFromProperties` (module docs) and the fitted stiffnesses.
 #[inline(always)]
-pub fn millard_curves<T: Real>(p: &[T]) -> MillardCurves<T> {
+pub(crate) fn millard_curves<T: Real>(p: &[T]) -> MillardCurves<T> {
     let q = Params::from_slice(p);
     let zero = T::zero();
     let half = T::c(0.5);
@@ -706,7 +871,7 @@ pub fn millard_curves<T: Real>(p: &[T]) -> MillardCurves<T> {
 /// Activation rate of the first-order model (OpenSim
 /// `MuscleFirstOrderActivationDynamicModel::calcDerivative`).
 #[inline(always)]
-pub fn millard_activation_rate<T: Real>(u: T, a: T, a_min: T, tau_act: T, tau_deact: T) -> T {
+pub(crate) fn millard_activation_rate<T: Real>(u: T, a: T, a_min: T, tau_act: T, tau_deact: T) -> T {
     let ac = a.clampr(a_min, T::one());
     let k = T::c(0.5) + T::c(1.5) * ac;
     let tau = T::select(tau_deact / k, tau_act * k, u.cmp_gt(ac));
@@ -718,7 +883,7 @@ pub fn millard_activation_rate<T: Real>(u: T, a: T, a_min: T, tau_act: T, tau_de
 /// (`m_minimumFiberLength`) and the pennation model's own minimum
 /// (`MuscleFixedWidthPennationModel::m_minimumFiberLength`).
 #[inline(always)]
-pub fn millard_geometry<T: Real>(p: &[T]) -> [T; 5] {
+pub(crate) fn millard_geometry<T: Real>(p: &[T]) -> [T; 5] {
     let p = Params::from_slice(p);
     let l_opt = p.l_opt;
     let amax = p.alpha_max.min(T::c(std::f64::consts::FRAC_PI_2));
@@ -738,7 +903,7 @@ pub fn millard_geometry<T: Real>(p: &[T]) -> [T; 5] {
 /// `[sin α, cos α, α]` at fiber length `l_m` (`calcPennationAngle`; `l_pen`
 /// from [`millard_geometry`]).
 #[inline(always)]
-pub fn millard_pennation<T: Real>(p: &[T], l_m: T, h: T, sin_max: T, l_pen: T) -> [T; 3] {
+pub(crate) fn millard_pennation<T: Real>(p: &[T], l_m: T, h: T, sin_max: T, l_pen: T) -> [T; 3] {
     let p = Params::from_slice(p);
     let amax = p.alpha_max.min(T::c(std::f64::consts::FRAC_PI_2));
     let s = h / l_m;
@@ -770,7 +935,7 @@ pub fn millard_pennation<T: Real>(p: &[T], l_m: T, h: T, sin_max: T, l_pen: T) -
 /// path of [`millard_warm_damped`].
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
-pub fn millard_damped_solve<T: Real>(
+pub(crate) fn millard_damped_solve<T: Real>(
     a: T,
     fal: T,
     fpe: T,
@@ -834,7 +999,7 @@ pub fn millard_damped_solve<T: Real>(
 /// `skip` do not count. Returns the segment and `[ṽ, f_V(ṽ)]`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub fn millard_warm_damped<T: Real>(
+pub(crate) fn millard_warm_damped<T: Real>(
     a: T,
     fal: T,
     fpe: T,
@@ -911,7 +1076,7 @@ pub const MILLARD_WARM_SLOTS: usize = 6;
 /// f_V = 1); any other start gives the same values (the warm solves
 /// relocate what does not fit).
 #[inline(never)]
-pub fn millard_warm_start<T: Real>(cv: &MillardCurves<T>) -> [MillardWarm<T>; MILLARD_WARM_SLOTS] {
+pub(crate) fn millard_warm_start<T: Real>(cv: &MillardCurves<T>) -> [MillardWarm<T>; MILLARD_WARM_SLOTS] {
     let (zero, one) = (T::zero(), T::one());
     let (fwd, inv) = (T::Mask::splat(false), T::Mask::splat(true));
     [
@@ -947,24 +1112,13 @@ pub struct MillardEval<T> {
 
 /// Evaluates the muscle at MT length `len`, rate `len_dot`, activation
 /// state `a` and tendon stretch state `d` (`calcMuscleLengthInfo`,
-/// `calcFiberVelocityInfo`, `calcMuscleDynamicsInfo`), its curves and
-/// geometry built here and its solves started cold ([`millard_eval_warm`]
-/// from [`millard_warm_start`]).
-#[inline(always)]
-pub fn millard_eval<T: Real>(p: &[T], len: T, len_dot: T, a: T, d: T) -> MillardEval<T> {
-    let cv = millard_curves(p);
-    let geo = millard_geometry(p);
-    let mut warm = millard_warm_start(&cv);
-    millard_eval_warm(p, &cv, &geo, &mut warm, len, len_dot, a, d)
-}
-
-/// [`millard_eval`] with the muscle's curves `cv` and geometry `geo` built
-/// beforehand and its curve inversions and damped solve started from the
-/// segments `warm` of its previous evaluation, which it updates (issue 26:
+/// `calcFiberVelocityInfo`, `calcMuscleDynamicsInfo`), with its curves `cv`
+/// and geometry `geo` built beforehand and its curve inversions and damped
+/// solve started from the segments `warm` of its previous evaluation, which it updates (issue 26:
 /// the same values, converged from a nearer start).
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
-pub fn millard_eval_warm<T: Real>(
+pub(crate) fn millard_eval_warm<T: Real>(
     p: &[T],
     cv: &MillardCurves<T>,
     geo: &[T; 5],
@@ -1083,7 +1237,7 @@ pub fn millard_eval_warm<T: Real>(
 
 /// Tendon stretch `d = L − l_slack − l_M cos α` of fiber length `l_m`.
 #[inline(always)]
-pub fn millard_stretch_of<T: Real>(p: &[T], len: T, l_m: T) -> T {
+pub(crate) fn millard_stretch_of<T: Real>(p: &[T], len: T, l_m: T) -> T {
     let q = Params::from_slice(p);
     let geo = millard_geometry(p);
     let l = l_m.max(geo[3]);
@@ -1094,7 +1248,7 @@ pub fn millard_stretch_of<T: Real>(p: &[T], len: T, l_m: T) -> T {
 /// OpenSim's static fiber equilibrium at activation `ac` (clamped): the
 /// fiber length where `(ac f_L + f_PE) cos α = f_T`, by bisection.
 #[inline(always)]
-pub fn millard_equilibrium<T: Real>(p: &[T], len: T, ac: T) -> T {
+pub(crate) fn millard_equilibrium<T: Real>(p: &[T], len: T, ac: T) -> T {
     let q = Params::from_slice(p);
     let cv = millard_curves(p);
     let geo = millard_geometry(p);
@@ -1202,7 +1356,7 @@ fn build<T: Real>(p: &[T]) -> Built<T> {
     }
 }
 
-/// Millard2012 at one instant: the fiber equilibrium ([`millard_eval`]),
+/// Millard2012 at one instant: the fiber equilibrium ([`millard_eval_warm`]),
 /// which the derivative, the force and the outputs read.
 pub struct MillardStage<T: Real> {
     /// `[F_max, a_min, tau_act, tau_deact]` (what the derivative and the
@@ -1355,7 +1509,7 @@ fn check_corners(
 
 /// OpenSim's checks of the curve parameters (the factory functions'
 /// `SimTK_ERRCHK`s and the muscle's), each naming its parameter.
-pub fn check_params(p: &[f64]) -> std::result::Result<(), (String, String)> {
+pub(crate) fn check_params(p: &[f64]) -> std::result::Result<(), (String, String)> {
     let q = Params::from_slice(p);
     let re = ROOT_EPS;
     let (x0, x1, x3) = (q.afl_l_min, q.afl_l_trans, q.afl_l_max);

@@ -3,9 +3,10 @@
 //! `registry!` invocation in this file is the one list of them.
 //!
 //! Adding a model means: its Rust file `src/models/NAME.rs` (a type that
-//! implements [`crate::model::Model`]) with its card `src/models/NAME.toml`
-//! beside it (the model's data, which `build.rs` turns into the items the
-//! file includes with `crate::model_card!("NAME")`), and one registry line:
+//! implements [`crate::model::Model`], with its data declared beside its
+//! maths: [`crate::params!`], its constants, `STATES`, `CHANNELS`, `CURVES`,
+//! `PRESETS`, `wgsl_consts()` and the `INFO` description), and one registry
+//! line:
 //!
 //! ```text
 //! /// S1: three-element Hill model (Martins et al. 1998; seed 000).

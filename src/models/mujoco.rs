@@ -1,7 +1,7 @@
 //! A3: MuJoCo's muscle actuator, function for function after MuJoCo's
 //! `src/engine/engine_util_misc.c` (`mju_muscleGainLength`, `mju_muscleGain`,
 //! `mju_muscleBias`, `mju_muscleDynamicsTimescale`, `mju_muscleDynamics`,
-//! `mju_sigmoid`) and docs/models/mujoco.md. WGSL twin: `shaders/mujoco.wgsl`.
+//! `mju_sigmoid`) and docs/models/mujoco.md. WGSL: generated from this file (`crate::trace`).
 //!
 //! **Normalisation** (as in the C): the optimal length is
 //! `L0 = (lengthrange_hi − lengthrange_lo)/(range_hi − range_lo)`, the
@@ -91,7 +91,70 @@
 use crate::model::*;
 use crate::real::Real;
 
-crate::model_card!("mujoco");
+crate::params! {
+    F0 f0 = ("F0", "N", 1000.0, 0.0, 1.0e7, true, "peak active force (MuJoCo `force`; its -1 = scale/acc0 needs a body: not supported)");
+    LENGTHRANGE_LO lengthrange_lo = ("lengthrange_lo", "m", 0.25, 0.0, 100.0, false, "lengthrange[0]: actuator length mapped to range_lo");
+    LENGTHRANGE_SPAN lengthrange_span = ("lengthrange_span", "m", 0.1, 1.0e-6, 100.0, true, "lengthrange[1] - lengthrange[0]");
+    RANGE_LO range_lo = ("range_lo", "1", 0.75, 0.0, 10.0, false, "range[0]: normalised length at lengthrange[0]");
+    RANGE_SPAN range_span = ("range_span", "1", 0.3, 1.0e-6, 10.0, true, "range[1] - range[0] (MJCF default range 0.75-1.05)");
+    LMIN lmin = ("lmin", "1", 0.5, 0.0, 0.999, false, "lower end of the active force-length support (lmin < 1)");
+    LMAX lmax = ("lmax", "1", 1.6, 1.001, 100.0, false, "upper end of the active force-length support (lmax > 1)");
+    VMAX vmax = ("vmax", "L0/s", 1.5, 0.0, 1.0e3, true, "shortening velocity at which FV = 0, in optimal lengths per second");
+    FPMAX fpmax = ("fpmax", "1", 1.3, 0.0, 100.0, true, "passive scale: FP = fpmax/2 at (1 + lmax)/2 and 1.5 fpmax at lmax (per the C; MuJoCo's docs say fpmax at lmax)");
+    FVMAX fvmax = ("fvmax", "1", 1.2, 0.0, 100.0, true, "active force at saturating lengthening velocity, relative to F0");
+    TAU_ACT tau_act = ("tau_act", "s", 0.01, 1.0e-5, 10.0, true, "activation time constant (timeconst[0])");
+    TAU_DEACT tau_deact = ("tau_deact", "s", 0.04, 1.0e-5, 10.0, true, "deactivation time constant (timeconst[1])");
+    TAUSMOOTH tausmooth = ("tausmooth", "1", 0.0, 0.0, 10.0, false, "width in ctrl - act of the smooth tau switch (0 = hard switch)");
+}
+/// MuJoCo's `mjMINVAL`: the floor of every guarded denominator.
+pub const MJ_MINVAL: f64 = 1.0e-15;
+/// The constants of the model's WGSL prelude.
+pub(crate) fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
+    crate::wgsl_prelude![
+        MJ_MINVAL,
+    ]
+}
+/// The model's public state variables: (name, unit, doc), or (name, unit, doc, min, max) with the valid range of an initial state.
+pub static STATES: &[NamedQuantity] = &crate::quantities![
+    ("act", "1", "activation (MuJoCo act)", 0.0, 1.0),
+];
+/// The model's output channels: (name, unit, doc).
+pub static CHANNELS: &[NamedQuantity] = &crate::quantities![
+    ("force", "N", "tension -(gain act + bias) = F0 (FL FV act + FP)"),
+    ("activation", "1", "activation act"),
+    ("length_norm", "1", "normalised length L (1 = optimal)"),
+    ("velocity_norm", "1", "normalised velocity V = vel/(L0 vmax), lengthening > 0"),
+    ("gain", "N", "active force at full activation F0 FL FV (MuJoCo's gain, negated)"),
+    ("bias", "N", "passive force F0 FP (MuJoCo's bias, negated)"),
+    ("fl", "1", "active force-length factor FL(L)"),
+    ("fv", "1", "force-velocity factor FV(V)"),
+];
+/// The model's curves: (name, x axis, y axis).
+pub static CURVES: &[CurveInfo] = &crate::curves![
+    ("active-force-length", "L = normalised length [1] (1 = optimal)", "FL [1]"),
+    ("force-velocity", "V = vel/(L0 vmax) [1], lengthening > 0", "FV [1]"),
+    ("passive-force-length", "L = normalised length [1]", "FP = -bias/F0 [1]"),
+    ("sigmoid", "x [1]", "mju_sigmoid(x) [1], quintic smooth step on [0, 1]"),
+];
+/// The model's parameter presets.
+pub static PRESETS: &[Preset] = &[];
+/// The model's description.
+static INFO: ModelInfo = ModelInfo {
+    id: "mujoco",
+    title: "MuJoCo muscle (mju_muscleGain, mju_muscleBias, mju_muscleDynamics)",
+    source: "MuJoCo src/engine/engine_util_misc.c; docs/models/mujoco.md",
+    params: &PARAMS,
+    states: STATES,
+    channels: CHANNELS,
+    curves: CURVES,
+    curve_slots: &[],
+    drive: DriveKind::Excitation,
+    length_param: "lengthrange_lo",
+    force_param: "F0",
+    default_substeps: 2,
+    presets: PRESETS,
+    wgsl_consts: wgsl_consts,
+};
 
 /// The model.
 pub struct Mujoco;
@@ -181,19 +244,19 @@ pub fn mju_muscle_bias_length<T: Real>(length: T, lmax: T, fpmax: T) -> T {
 
 /// Optimum length `L0 = (lengthrange_hi − lengthrange_lo)/(range_hi − range_lo)` \[m\].
 #[inline(always)]
-pub fn mju_muscle_optimum_length<T: Real>(lr_lo: T, lr_hi: T, range_lo: T, range_hi: T) -> T {
+pub(crate) fn mju_muscle_optimum_length<T: Real>(lr_lo: T, lr_hi: T, range_lo: T, range_hi: T) -> T {
     (lr_hi - lr_lo) / (range_hi - range_lo).max(T::c(MJ_MINVAL))
 }
 
 /// Normalised length `L = range_lo + (len − lengthrange_lo)/L0` \[1\].
 #[inline(always)]
-pub fn mju_muscle_norm_length<T: Real>(len: T, lr_lo: T, range_lo: T, l0: T) -> T {
+pub(crate) fn mju_muscle_norm_length<T: Real>(len: T, lr_lo: T, range_lo: T, l0: T) -> T {
     range_lo + (len - lr_lo) / l0.max(T::c(MJ_MINVAL))
 }
 
 /// Normalised velocity `V = vel/(L0 vmax)` \[1\].
 #[inline(always)]
-pub fn mju_muscle_norm_velocity<T: Real>(vel: T, l0: T, vmax: T) -> T {
+pub(crate) fn mju_muscle_norm_velocity<T: Real>(vel: T, l0: T, vmax: T) -> T {
     vel / (l0 * vmax).max(T::c(MJ_MINVAL))
 }
 
@@ -242,14 +305,14 @@ pub fn mju_muscle_bias<T: Real>(len: T, lengthrange: [T; 2], prm: [T; 9]) -> T {
 
 /// MuJoCo's `lengthrange` \[m\] of the parameters.
 #[inline(always)]
-pub fn mju_muscle_lengthrange<T: Real>(p: &Params<T>) -> [T; 2] {
+pub(crate) fn mju_muscle_lengthrange<T: Real>(p: &Params<T>) -> [T; 2] {
     [p.lengthrange_lo, p.lengthrange_lo + p.lengthrange_span]
 }
 
 /// MuJoCo's `gainprm` (= `biasprm`) of the parameters (`scale` 0: the
 /// force `F0` is given).
 #[inline(always)]
-pub fn mju_muscle_prm<T: Real>(p: &Params<T>) -> [T; 9] {
+pub(crate) fn mju_muscle_prm<T: Real>(p: &Params<T>) -> [T; 9] {
     let range_hi = p.range_lo + p.range_span;
     [p.range_lo, range_hi, p.f0, T::zero(), p.lmin, p.lmax, p.vmax, p.fpmax, p.fvmax]
 }

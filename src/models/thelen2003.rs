@@ -79,12 +79,112 @@
 //! (N = 100: 7.3e-5) and on the OpenSim protocol (3.0e-5); both are
 //! isometric, so the stability limit above, not that table, sets the
 //! default.
-//! WGSL twin: `shaders/thelen2003.wgsl`.
+//! WGSL: generated from this file (`crate::trace`).
 
 use crate::model::*;
 use crate::real::{expm1, Mask, Real};
 
-crate::model_card!("thelen2003");
+crate::params! {
+    F_MAX f_max = ("F_max", "N", 1000.0, 0.0, 1.0e7, true, "peak isometric force (max_isometric_force)");
+    L_OPT l_opt = ("l_opt", "m", 0.1, 1.0e-4, 10.0, true, "optimal fiber length (optimal_fiber_length)");
+    L_SLACK l_slack = ("l_slack", "m", 0.2, 1.0e-4, 10.0, true, "tendon slack length (tendon_slack_length)");
+    ALPHA_OPT alpha_opt = ("alpha_opt", "rad", 0.1, 0.0, 1.4, false, "pennation angle at optimal fiber length (pennation_angle_at_optimal)");
+    V_MAX v_max = ("v_max", "l_opt/s", 10.0, 0.01, 100.0, true, "maximum contraction velocity (max_contraction_velocity)");
+    TAU_ACT tau_act = ("tau_act", "s", 0.015, 1.0e-4, 10.0, true, "activation time constant (activation_time_constant)");
+    TAU_DEACT tau_deact = ("tau_deact", "s", 0.050, 1.0e-4, 10.0, true, "deactivation time constant (deactivation_time_constant)");
+    E0_T e0_t = ("e0_T", "1", 0.04, 1.0e-3, 1.0, true, "tendon strain at F_max (FmaxTendonStrain)");
+    E0_M e0_m = ("e0_M", "1", 0.6, 1.0e-2, 10.0, true, "passive fiber strain at F_max (FmaxMuscleStrain)");
+    K_ACTIVE k_active = ("k_active", "1", 0.45, 1.0e-2, 10.0, true, "active force-length shape (KshapeActive)");
+    K_PASSIVE k_passive = ("k_passive", "1", 5.0, 1.0e-2, 50.0, true, "passive force-length shape (KshapePassive)");
+    A_F a_f = ("A_f", "1", 0.25, 1.0e-2, 10.0, true, "force-velocity shape (Af)");
+    F_LEN f_len = ("F_len", "1", 1.4, 1.05, 10.0, true, "maximum lengthening force over isometric (Flen), > 1");
+    A_MIN a_min = ("a_min", "1", 0.01, 1.0e-3, 0.5, true, "minimum activation (minimum_activation; OpenSim requires >= 0.01)");
+    FV_LINEAR fv_linear = ("fv_linear", "1", 0.95, 0.1, 2.0, true, "FV linear extrapolation threshold (fv_linear_extrap_threshold), used clamped to [1/F_len, 0.95]");
+    ALPHA_MAX alpha_max = ("alpha_max", "rad", 1.470_628_905_633_336_8, 0.1, 2.0, true, "maximum pennation angle (maximum_pennation_angle; default acos(0.1)), used clamped to at most acos(0.01)");
+}
+/// Toe-region shape of the tendon curve (Thelen 2003: k_toe = 3).
+pub const K_TOE: f64 = 3.0;
+/// Tendon force at the end of the toe region over F_max (F_toe = 0.33).
+pub const F_TOE: f64 = 0.33;
+/// Cosine of OpenSim's default `maximum_pennation_angle = acos(0.1)` (the
+/// default of the parameter `alpha_max`).
+pub const COS_PENNATION_MIN: f64 = 0.1;
+/// Largest maximum pennation angle used, acos(0.01) \[rad\] (**choice**: W1's
+/// ±20 % spread takes the default acos(0.1) beyond π/2; larger values act
+/// as this one, so `cos α >= 0.01` and the geometry stays finite).
+pub const ALPHA_MAX_LIMIT: f64 = 1.560_796_660_108_231;
+/// Smallest fiber length over l_opt, for unpennated fibers (OpenSim: 0.01).
+pub const MIN_FIBER_FRAC: f64 = 0.01;
+/// Floor of `a f_L` in the inverse force-velocity (**choice**).
+pub const AFL_MIN: f64 = 1.0e-6;
+/// Largest eccentric extrapolation threshold used (**choice**: OpenSim's default; see the module doc).
+pub const FV_LINEAR_MAX: f64 = 0.95;
+/// Bisection iterations for the initial static equilibrium.
+pub const INIT_ITERS: u32 = 48;
+/// `ε_toe/e0_T = 99 e³/(166 e³ − 67)` (OpenSim's exact form of Thelen's
+/// 0.609), written out: `exp` is not evaluated at compile time, and the
+/// time loop must not call it (the unit test below checks the digits).
+pub const TOE_RATIO: f64 = 0.6086155378758797;
+/// `e^k_toe − 1` for `k_toe = 3`, written out for the same reason (a libm
+/// `expm1` call per stage was 8 % of the lane backends' time).
+pub const EXPM1_K_TOE: f64 = 19.085536923187668;
+/// The constants of the model's WGSL prelude.
+pub(crate) fn wgsl_consts() -> Vec<(&'static str, WgslConst)> {
+    crate::wgsl_prelude![
+        K_TOE,
+        F_TOE,
+        ALPHA_MAX_LIMIT,
+        MIN_FIBER_FRAC,
+        AFL_MIN,
+        FV_LINEAR_MAX,
+        INIT_ITERS,
+        TOE_RATIO,
+        EXPM1_K_TOE,
+    ]
+}
+/// The model's public state variables: (name, unit, doc), or (name, unit, doc, min, max) with the valid range of an initial state.
+pub static STATES: &[NamedQuantity] = &crate::quantities![
+    ("a", "1", "activation, in [a_min, 1]", 0.0, 1.0),
+    ("l_fiber", "m", "fiber length l_M", 0.0, f64::INFINITY),
+];
+/// The model's output channels: (name, unit, doc).
+pub static CHANNELS: &[NamedQuantity] = &crate::quantities![
+    ("force", "N", "tendon force F_max f_T (the force at the ends)"),
+    ("activation", "1", "activation a (clamped to [a_min, 1])"),
+    ("l_fiber", "m", "fiber length l_M (clamped to its minimum)"),
+    ("v_fiber", "m/s", "fiber velocity dl_M/dt (lengthening > 0)"),
+    ("force_active", "N", "active fiber force F_max a f_L f_V, along the fiber"),
+    ("force_passive", "N", "passive fiber force F_max f_PE, along the fiber"),
+    ("pennation", "rad", "pennation angle alpha"),
+    ("tendon_strain", "1", "tendon strain (l_T - l_slack)/l_slack"),
+];
+/// The model's curves: (name, x axis, y axis).
+pub static CURVES: &[CurveInfo] = &crate::curves![
+    ("active-force-length", "l_M/l_opt [1]", "f_L [1]"),
+    ("force-velocity", "v_M/(v_max l_opt) [1], lengthening > 0, at a = 1", "f_V [1]"),
+    ("force-velocity-inverse", "f_V = F_m/(a f_L) [1], at a = 1", "v_M/(v_max l_opt) [1], lengthening > 0"),
+    ("passive-force-length", "l_M/l_opt [1]", "f_PE [1]"),
+    ("tendon-force-length", "l_T/l_slack [1]", "f_T [1]"),
+];
+/// The model's parameter presets.
+pub static PRESETS: &[Preset] = &[];
+/// The model's description.
+static INFO: ModelInfo = ModelInfo {
+    id: "thelen2003",
+    title: "Thelen 2003 compliant-tendon muscle (OpenSim Thelen2003Muscle)",
+    source: "docs/models/thelen2003.md; OpenSim Thelen2003Muscle.cpp, MuscleFixedWidthPennationModel.cpp, MuscleFirstOrderActivationDynamicModel.cpp",
+    params: &PARAMS,
+    states: STATES,
+    channels: CHANNELS,
+    curves: CURVES,
+    curve_slots: &[],
+    drive: DriveKind::Excitation,
+    length_param: "l_opt",
+    force_param: "F_max",
+    default_substeps: 8,
+    presets: PRESETS,
+    wgsl_consts: wgsl_consts,
+};
 
 /// The model.
 pub struct Thelen2003;
@@ -246,7 +346,7 @@ pub fn thelen_tendon_stretch<T: Real>(length: T, l_slack: T, l_m: T, cos_a: T) -
 
 /// Smallest fiber length along the tendon \[m\], `sqrt(l_min² − h²)`.
 #[inline(always)]
-pub fn thelen_min_fiber_along<T: Real>(l_min: T, h: T) -> T {
+pub(crate) fn thelen_min_fiber_along<T: Real>(l_min: T, h: T) -> T {
     (l_min * l_min - h * h).max(T::zero()).sqrt()
 }
 

@@ -312,7 +312,7 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
 pub fn write_npz(path: &Path, acc: &Accum, r: &Report) -> Result<()> {
     let e = io(path);
     let af = crate::atomic::AtomicFile::create(path)?;
-    let mut z = npyz::npz::NpzWriter::new(af.writer()?);
+    let mut z = crate::output::NpzWriter::new(af.writer()?);
     let nq = r.levels.len() as u64;
     let nr = r.times.len() as u64;
     let ns = SUMMARIES.len() as u64;

@@ -10,7 +10,6 @@ use crate::plan::Plan;
 use crate::population::Population;
 use crate::protocol::Protocol;
 use crate::real::RealScalar;
-use rayon::prelude::*;
 
 /// Objective values of the candidates whose full parameter vectors are the
 /// rows of `params` (row-major, `n_params` per row); `+inf` where a
@@ -22,31 +21,38 @@ pub(super) fn evaluate<T: RealScalar>(
     params: &[f64],
 ) -> Result<Vec<f64>> {
     let plan = Plan::new(pop, proto)?;
-    Ok(crate::with_model!(plan.model, M => run::<T, M>(&plan, r, params)))
+    Ok(crate::with_model!(plan.model, M => M::session_run::<T>(&plan, r, params)))
 }
 
+/// The session's CPU engine of each model: [`run`] for `Self`. rustc compiles a provided method of a trait where its `Self` type lives, so
+/// implemented for every model, this entry and the engine below it (its
+/// generic functions `#[inline]`, copied into the caller's unit) are compiled
+/// with the model's own module: an edit to one model's file recompiles that
+/// model's engine, not every model's (issue 29, incremental builds).
+trait SessionEngine: Model + Sized {
+    fn session_run<T: RealScalar>(plan: &Plan, r: &Resolved, params: &[f64]) -> Vec<f64> {
+        run::<T, Self>(plan, r, params)
+    }
+}
+impl<M: Model> SessionEngine for M {}
+
+#[inline]
 fn run<T: RealScalar, M: Model>(plan: &Plan, r: &Resolved, params: &[f64]) -> Vec<f64> {
     let pt = PlanT::<T>::new(plan);
     let np = plan.pop.params().len().max(1);
     let nrec = plan.n_records as usize;
     let b = params.len() / np;
-    (0..b)
-        .into_par_iter()
-        .map_init(
-            || vec![T::zero(); nrec],
-            |traj, j| {
-                // this candidate's parameters
-                let mut p = [T::zero(); MAX_PARAMS];
-                for k in 0..np {
-                    p[k] = T::c(params[j * np + k]);
-                }
-                let s = run_muscle_with::<T, M>(plan, &pt, 0, &p[..np], traj);
-                if s.status != STATUS_OK {
-                    f64::INFINITY
-                } else {
-                    r.reduce(traj, &s).f()
-                }
-            },
-        )
-        .collect()
+    crate::par::par_map_init(b, &|| vec![T::zero(); nrec], &|traj, j| {
+        // this candidate's parameters
+        let mut p = [T::zero(); MAX_PARAMS];
+        for k in 0..np {
+            p[k] = T::c(params[j * np + k]);
+        }
+        let s = run_muscle_with::<T, M>(plan, &pt, 0, &p[..np], traj);
+        if s.status != STATUS_OK {
+            f64::INFINITY
+        } else {
+            r.reduce(traj, &s).f()
+        }
+    })
 }

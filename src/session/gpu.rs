@@ -34,7 +34,43 @@ pub const GRAD_DRIVER_WGSL: &str = include_str!("../../shaders/grad_driver.wgsl"
 /// [`GPU_MAX_GRAD`] tangents.
 const OUT_WORDS: usize = 1 + GPU_MAX_GRAD;
 
-crate::gpu_layout!("session");
+crate::wgsl_struct! {
+    /// Uniform of the objective pass, declared once (`struct ObjConfig` of
+    /// `shaders/objective.wgsl` is generated from it).
+    struct ObjConfig as "ObjConfig" {
+        /// Candidates.
+        pub n: u32,
+        /// Force samples per candidate.
+        pub n_samples: u32,
+        /// Padding.
+        pub pad0: u32,
+        /// Padding.
+        pub pad1: u32,
+    }
+}
+/// The objective pass's bindings: its uniform block, the driver's
+/// trajectories and summaries, the weights and target, the objectives.
+pub const OBJECTIVE_BINDINGS: &[crate::backend::kernel::Binding] = crate::bindings![
+    uniform ocfg: "ObjConfig",
+    read traj: "array<f32>",
+    read summary: "array<u32>",
+    read tw: "array<vec2<f32>>",
+    read_write out: "array<f32>",
+];
+/// The gradient twin's bindings: the driver's inputs (the first five of
+/// [`crate::shader::DRIVER_BINDINGS`]), the weights and target, the
+/// objectives and their tangents, and the dual state and accumulators it
+/// carries from one time segment to the next (`session::gpu::gstate`).
+pub const GRAD_BINDINGS: &[crate::backend::kernel::Binding] = crate::bindings![
+    uniform cfg: "Config",
+    read params: "array<f32>",
+    read init: "array<f32>",
+    read paths: "array<u32>",
+    read tables: "array<f32>",
+    read tw: "array<vec2<f32>>",
+    read_write out: "array<f32>",
+    read_write gstate: "array<u32>",
+];
 
 /// Why the GPU cannot give gradients for these parameters (every model has
 /// them, generated from its Rust).

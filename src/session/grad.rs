@@ -16,7 +16,6 @@ use crate::model::{Model, MAX_PARAMS};
 use crate::plan::Plan;
 use crate::population::Population;
 use crate::protocol::Protocol;
-use rayon::prelude::*;
 
 /// Tangent directions per pass.
 const N: usize = 4;
@@ -32,9 +31,22 @@ pub(super) fn evaluate(
     vary: &[usize],
 ) -> Result<(Vec<f64>, Vec<f64>)> {
     let plan = Plan::new(pop, proto)?;
-    Ok(crate::with_model!(plan.model, M => run::<M>(&plan, r, params, vary)))
+    Ok(crate::with_model!(plan.model, M => M::grad_run(&plan, r, params, vary)))
 }
 
+/// The forward-mode engine of each model: [`run`] for `Self`. rustc compiles a provided method of a trait where its `Self` type lives, so
+/// implemented for every model, this entry and the engine below it (its
+/// generic functions `#[inline]`, copied into the caller's unit) are compiled
+/// with the model's own module: an edit to one model's file recompiles that
+/// model's engine, not every model's (issue 29, incremental builds).
+trait GradEngine: Model + Sized {
+    fn grad_run(plan: &Plan, r: &Resolved, params: &[f64], vary: &[usize]) -> (Vec<f64>, Vec<f64>) {
+        run::<Self>(plan, r, params, vary)
+    }
+}
+impl<M: Model> GradEngine for M {}
+
+#[inline]
 fn run<M: Model>(
     plan: &Plan,
     r: &Resolved,
@@ -46,42 +58,37 @@ fn run<M: Model>(
     let nv = vary.len();
     let nrec = plan.n_records as usize;
     let b = params.len() / np;
-    let rows: Vec<(f64, Vec<f64>)> = (0..b)
-        .into_par_iter()
-        .map_init(
-            || vec![D::cst(0.0); nrec],
-            |traj, j| {
-                let row = &params[j * np..(j + 1) * np];
-                let mut value = 0.0;
-                let mut g = vec![0.0; nv];
-                // one pass per group of up to four varied parameters
-                let groups: Vec<&[usize]> = if nv == 0 {
-                    vec![&[]]
-                } else {
-                    vary.chunks(N).collect()
-                };
-                for (c, group) in groups.into_iter().enumerate() {
-                    let mut p = [D::cst(0.0); MAX_PARAMS];
-                    for k in 0..np {
-                        p[k] = D::cst(row[k]);
-                    }
-                    for (q, &k) in group.iter().enumerate() {
-                        p[k] = D::var(row[k], q);
-                    }
-                    let s = run_muscle_with::<D, M>(plan, &pt, 0, &p[..np], traj);
-                    if s.status != STATUS_OK {
-                        return (f64::INFINITY, vec![0.0; nv]);
-                    }
-                    let o = r.reduce(traj, &s);
-                    value = o.re;
-                    for (q, _) in group.iter().enumerate() {
-                        g[c * N + q] = o.eps[q];
-                    }
+    let rows: Vec<(f64, Vec<f64>)> =
+        crate::par::par_map_init(b, &|| vec![D::cst(0.0); nrec], &|traj: &mut Vec<D>, j| {
+            let row = &params[j * np..(j + 1) * np];
+            let mut value = 0.0;
+            let mut g = vec![0.0; nv];
+            // one pass per group of up to four varied parameters
+            let groups: Vec<&[usize]> = if nv == 0 {
+                vec![&[]]
+            } else {
+                vary.chunks(N).collect()
+            };
+            for (c, group) in groups.into_iter().enumerate() {
+                let mut p = [D::cst(0.0); MAX_PARAMS];
+                for k in 0..np {
+                    p[k] = D::cst(row[k]);
                 }
-                (value, g)
-            },
-        )
-        .collect();
+                for (q, &k) in group.iter().enumerate() {
+                    p[k] = D::var(row[k], q);
+                }
+                let s = run_muscle_with::<D, M>(plan, &pt, 0, &p[..np], traj);
+                if s.status != STATUS_OK {
+                    return (f64::INFINITY, vec![0.0; nv]);
+                }
+                let o = r.reduce(traj, &s);
+                value = o.re;
+                for (q, _) in group.iter().enumerate() {
+                    g[c * N + q] = o.eps[q];
+                }
+            }
+            (value, g)
+        });
     let mut values = Vec::with_capacity(b);
     let mut grads = Vec::with_capacity(b * nv);
     for (v, g) in rows {

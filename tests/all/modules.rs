@@ -399,3 +399,46 @@ fn cycle_check_finds_cycles() {
         cycle_report(&acyclic)
     );
 }
+
+/// Issue 29, item 2: a model's data is declared in its own Rust file. No
+/// build script turns data files into Rust, and no `.toml` lives under
+/// `src/` (a `.toml` there would be data read as code).
+#[test]
+fn models_declare_their_data_in_their_own_rust_files() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    assert!(
+        !root.join("build.rs").exists(),
+        "build.rs is back: declare a model's data in its .rs file instead"
+    );
+    let mut src = BTreeMap::new();
+    read_tree(&root.join("src"), &root.join("src"), &mut src);
+    fn tomls(dir: &Path, out: &mut Vec<String>) {
+        for e in std::fs::read_dir(dir).expect("read src/").flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                tomls(&p, out);
+            } else if p.extension().is_some_and(|x| x == "toml") {
+                out.push(p.display().to_string());
+            }
+        }
+    }
+    let mut found = Vec::new();
+    tomls(&root.join("src"), &mut found);
+    assert!(found.is_empty(), "data files under src/: {found:?}");
+    // every model file declares its parameters and its description itself
+    let models: Vec<_> = src
+        .iter()
+        .filter(|(k, _)| k.starts_with("models/") && !k.ends_with("mod.rs"))
+        .collect();
+    assert!(models.len() >= 11, "{:?}", src.keys().collect::<Vec<_>>());
+    for (name, text) in models {
+        let params = text.contains("crate::params! {") || text.contains("lifemod_hill_params! {");
+        assert!(params, "{name} declares no parameters");
+        if name != "models/lifemod_common.rs" {
+            assert!(
+                text.contains("static INFO: ModelInfo = ModelInfo {"),
+                "{name} declares no INFO"
+            );
+        }
+    }
+}

@@ -112,6 +112,7 @@ fn fn_names(src: &str, prefix: &str) -> BTreeSet<String> {
             let l = l.trim_start();
             let rest = l
                 .strip_prefix("pub fn ")
+                .or_else(|| l.strip_prefix("pub(crate) fn "))
                 .or_else(|| l.strip_prefix("fn "))?;
             let name: String = rest
                 .chars()
