@@ -340,7 +340,6 @@ fn select_inputs<T: Real>(f: &Inputs<T>, t: &Inputs<T>, m: T::Mask) -> Inputs<T>
 /// Runs muscle `i` of the plan in precision `T`; writes its trajectory
 /// `[record][channel]` into `traj` (length `n_records × channels`).
 /// Twin of `main` in `shaders/driver.wgsl`.
-#[inline]
 pub fn run_muscle<T: RealScalar, M: Model>(
     plan: &Plan,
     pt: &PlanT<T>,
@@ -359,7 +358,6 @@ pub fn run_muscle<T: RealScalar, M: Model>(
 
 /// As [`run_muscle`], with the parameters `p` given (in storage order)
 /// instead of read from the plan's population.
-#[inline]
 pub fn run_muscle_with<T: RealScalar, M: Model>(
     plan: &Plan,
     pt: &PlanT<T>,
@@ -377,7 +375,6 @@ pub fn run_muscle_with<T: RealScalar, M: Model>(
 /// muscle, whose results are discarded); writes muscle `idx[l]`'s summary
 /// to `out[l]` and its trajectory `[record][channel]` to
 /// `traj[l * per .. (l + 1) * per]`, `per = n_records × channels`.
-#[inline]
 pub fn run_block<T: Real, M: Model>(
     plan: &Plan,
     pt: &PlanT<T::Scalar>,
@@ -422,7 +419,6 @@ impl<T: RealScalar> MuscleSummary<T> {
 /// `p` (lane-packed, storage order), the run's [`Scheme`] resolved once.
 /// See [`run_block`] for the layout of `traj` and `out`.
 #[allow(clippy::too_many_arguments)]
-#[inline]
 fn run_lanes<T: Real, M: Model>(
     plan: &Plan,
     pt: &PlanT<T::Scalar>,

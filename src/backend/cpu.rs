@@ -119,9 +119,9 @@ impl<T: CpuFloat> Backend for CpuBackend<T> {
     }
     fn run_plan(&mut self, plan: &Plan, progress: Progress) -> Result<Results> {
         let out = if self.lanes {
-            crate::with_model!(plan.model, M => M::cpu_run_plan::<T::Lanes>(plan, progress))
+            crate::with_model!(plan.model, M => run_plan::<T::Lanes, M>(plan, progress))
         } else {
-            crate::with_model!(plan.model, M => M::cpu_run_plan::<T>(plan, progress))
+            crate::with_model!(plan.model, M => run_plan::<T, M>(plan, progress))
         };
         Ok(assemble_blocks(plan, &out, self.name(), self.device()))
     }
@@ -131,21 +131,8 @@ impl<T: CpuFloat> Backend for CpuBackend<T> {
 /// block of consecutive muscles.
 type BlockOut<S> = (Vec<MuscleSummary<S>>, Vec<S>);
 
-/// The CPU engine of each model: [`run_plan`] for `Self`. rustc compiles a provided method of a trait where its `Self` type lives, so
-/// implemented for every model, this entry and the engine below it (its
-/// generic functions `#[inline]`, copied into the caller's unit) are compiled
-/// with the model's own module: an edit to one model's file recompiles that
-/// model's engine, not every model's (issue 29, incremental builds).
-trait CpuEngine: Model + Sized {
-    fn cpu_run_plan<T: Real>(plan: &Plan, progress: Progress) -> Vec<BlockOut<T::Scalar>> {
-        run_plan::<T, Self>(plan, progress)
-    }
-}
-impl<M: Model> CpuEngine for M {}
-
 /// Runs every muscle, `BLOCK` muscles per rayon task, `T::LANES` at a time
 /// (a tail shorter than the lanes padded inside [`run_block`]).
-#[inline]
 fn run_plan<T: Real, M: Model>(plan: &Plan, progress: Progress) -> Vec<BlockOut<T::Scalar>> {
     let pt = PlanT::<T::Scalar>::new(plan);
     let per = plan.n_records as usize * plan.channels.len();

@@ -21,22 +21,9 @@ pub(super) fn evaluate<T: RealScalar>(
     params: &[f64],
 ) -> Result<Vec<f64>> {
     let plan = Plan::new(pop, proto)?;
-    Ok(crate::with_model!(plan.model, M => M::session_run::<T>(&plan, r, params)))
+    Ok(crate::with_model!(plan.model, M => run::<T, M>(&plan, r, params)))
 }
 
-/// The session's CPU engine of each model: [`run`] for `Self`. rustc compiles a provided method of a trait where its `Self` type lives, so
-/// implemented for every model, this entry and the engine below it (its
-/// generic functions `#[inline]`, copied into the caller's unit) are compiled
-/// with the model's own module: an edit to one model's file recompiles that
-/// model's engine, not every model's (issue 29, incremental builds).
-trait SessionEngine: Model + Sized {
-    fn session_run<T: RealScalar>(plan: &Plan, r: &Resolved, params: &[f64]) -> Vec<f64> {
-        run::<T, Self>(plan, r, params)
-    }
-}
-impl<M: Model> SessionEngine for M {}
-
-#[inline]
 fn run<T: RealScalar, M: Model>(plan: &Plan, r: &Resolved, params: &[f64]) -> Vec<f64> {
     let pt = PlanT::<T>::new(plan);
     let np = plan.pop.params().len().max(1);

@@ -31,22 +31,9 @@ pub(super) fn evaluate(
     vary: &[usize],
 ) -> Result<(Vec<f64>, Vec<f64>)> {
     let plan = Plan::new(pop, proto)?;
-    Ok(crate::with_model!(plan.model, M => M::grad_run(&plan, r, params, vary)))
+    Ok(crate::with_model!(plan.model, M => run::<M>(&plan, r, params, vary)))
 }
 
-/// The forward-mode engine of each model: [`run`] for `Self`. rustc compiles a provided method of a trait where its `Self` type lives, so
-/// implemented for every model, this entry and the engine below it (its
-/// generic functions `#[inline]`, copied into the caller's unit) are compiled
-/// with the model's own module: an edit to one model's file recompiles that
-/// model's engine, not every model's (issue 29, incremental builds).
-trait GradEngine: Model + Sized {
-    fn grad_run(plan: &Plan, r: &Resolved, params: &[f64], vary: &[usize]) -> (Vec<f64>, Vec<f64>) {
-        run::<Self>(plan, r, params, vary)
-    }
-}
-impl<M: Model> GradEngine for M {}
-
-#[inline]
 fn run<M: Model>(
     plan: &Plan,
     r: &Resolved,

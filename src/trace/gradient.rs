@@ -88,7 +88,6 @@ fn dstate(r: &[(Id, Vec<Id>)], nt: usize) -> Ret {
 /// The gradient functions of model `M` for the varied parameter slots
 /// `vary` (1 to 64 of them); with `load`, the length and velocity inputs
 /// carry tangents (`lt`, the load's state).
-#[inline]
 pub fn model_gradient_wgsl<M: Model>(vary: &[usize], load: bool) -> String {
     let info = M::info();
     let np = info.params.len();
@@ -149,8 +148,20 @@ pub fn model_gradient_wgsl<M: Model>(vary: &[usize], load: bool) -> String {
 /// The gradient functions of `model` for the varied parameter slots
 /// `vary`, with `load` when the protocol has a mechanical load.
 pub fn gradient_wgsl(model: ModelId, vary: &[usize], load: bool) -> String {
-    use super::Traced;
-    crate::with_model!(model, M => M::traced_gradient_wgsl(vary, load))
+    use crate::models::*;
+    match model {
+        ModelId::Martins1998 => model_gradient_wgsl::<martins1998::Martins1998>(vary, load),
+        ModelId::LinearHill => model_gradient_wgsl::<linear_hill::LinearHill>(vary, load),
+        ModelId::DeGroote2016 => model_gradient_wgsl::<degroote2016::DeGroote2016>(vary, load),
+        ModelId::Mujoco => model_gradient_wgsl::<mujoco::Mujoco>(vary, load),
+        ModelId::LifemodSimple => model_gradient_wgsl::<lifemod_simple::LifemodSimple>(vary, load),
+        ModelId::LifemodHill => model_gradient_wgsl::<lifemod_hill::LifemodHill>(vary, load),
+        ModelId::Thelen2003 => model_gradient_wgsl::<thelen2003::Thelen2003>(vary, load),
+        ModelId::Haeufle2014 => model_gradient_wgsl::<haeufle2014::Haeufle2014>(vary, load),
+        ModelId::LifemodPid => model_gradient_wgsl::<lifemod_pid::LifemodPid>(vary, load),
+        ModelId::LsdynaMat15 => model_gradient_wgsl::<lsdyna_mat15::LsdynaMat15>(vary, load),
+        ModelId::Millard2012 => model_gradient_wgsl::<millard2012::Millard2012>(vary, load),
+    }
 }
 
 /// The words the session's gradient driver carries from one time segment

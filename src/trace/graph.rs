@@ -451,7 +451,6 @@ fn with<R>(f: impl FnOnce(&mut Graph) -> R) -> R {
 
 /// Runs `f` with a fresh graph to record into, and returns the graph and
 /// what `f` returned (its [`Sym`]s index the graph).
-#[inline]
 pub fn trace<R>(f: impl FnOnce() -> R) -> (Graph, R) {
     GRAPH.with(|g| {
         let mut g = g.borrow_mut();
@@ -584,7 +583,6 @@ fn branch<const K: usize>(
 }
 
 /// Runs `f` with a fresh graph whose [`Real::held`] reads `model_held`.
-#[inline]
 pub fn trace_held<R>(f: impl FnOnce() -> R) -> (Graph, R) {
     trace(|| {
         with(|g| g.held_on = true);

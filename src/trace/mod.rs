@@ -75,7 +75,6 @@ fn outputs_ret(o: crate::model::Outputs<Sym>) -> Ret {
 
 /// The trace of `M::init_at`: with a given state (`Input::Given`) or the
 /// model's own initialisation; the four state entries.
-#[inline]
 pub(crate) fn traced_init<M: Model>(with_given: bool) -> (Graph, [graph::Id; 4]) {
     let np = M::info().params.len();
     trace(|| {
@@ -95,7 +94,6 @@ pub(crate) fn traced_init<M: Model>(with_given: bool) -> (Graph, [graph::Id; 4])
 /// The trace of `M::deriv`: the four state rates; with `held`, the
 /// model's held values read from and stored to `model_held` (the values'
 /// trace; the gradient's holds nothing, [`Real::held`]).
-#[inline]
 pub(crate) fn traced_deriv<M: Model>(held: bool) -> (Graph, [graph::Id; 4]) {
     let np = M::info().params.len();
     let f = || {
@@ -110,7 +108,6 @@ pub(crate) fn traced_deriv<M: Model>(held: bool) -> (Graph, [graph::Id; 4]) {
 }
 
 /// The trace of the force `M::outputs` reports.
-#[inline]
 pub(crate) fn traced_force<M: Model>() -> (Graph, graph::Id) {
     let np = M::info().params.len();
     trace(|| {
@@ -120,7 +117,6 @@ pub(crate) fn traced_force<M: Model>() -> (Graph, graph::Id) {
 }
 
 /// The generated WGSL of model `M`: its five entry points.
-#[inline]
 pub fn model_wgsl<M: Model>() -> String {
     let info = M::info();
     let np = info.params.len();
@@ -205,21 +201,18 @@ pub fn model_wgsl<M: Model>() -> String {
 /// The generated WGSL of `model`'s own part (what
 /// [`crate::shader::module_source`] assembles the module around).
 pub fn generated_wgsl(model: ModelId) -> String {
-    crate::with_model!(model, M => M::traced_wgsl())
-}
-
-/// The traces of each model: [`model_wgsl`] and
-/// [`gradient::model_gradient_wgsl`] for `Self`. rustc compiles a provided method of a trait where its `Self` type lives, so
-/// implemented for every model, this entry and the tracing below it (its
-/// generic functions `#[inline]`, copied into the caller's unit) are compiled
-/// with the model's own module: an edit to one model's file recompiles that
-/// model's trace, not every model's (issue 29, incremental builds).
-pub(crate) trait Traced: Model + Sized {
-    fn traced_wgsl() -> String {
-        model_wgsl::<Self>()
-    }
-    fn traced_gradient_wgsl(vary: &[usize], load: bool) -> String {
-        gradient::model_gradient_wgsl::<Self>(vary, load)
+    use crate::models::*;
+    match model {
+        ModelId::Martins1998 => model_wgsl::<martins1998::Martins1998>(),
+        ModelId::LinearHill => model_wgsl::<linear_hill::LinearHill>(),
+        ModelId::DeGroote2016 => model_wgsl::<degroote2016::DeGroote2016>(),
+        ModelId::Mujoco => model_wgsl::<mujoco::Mujoco>(),
+        ModelId::LifemodSimple => model_wgsl::<lifemod_simple::LifemodSimple>(),
+        ModelId::LifemodHill => model_wgsl::<lifemod_hill::LifemodHill>(),
+        ModelId::Thelen2003 => model_wgsl::<thelen2003::Thelen2003>(),
+        ModelId::Haeufle2014 => model_wgsl::<haeufle2014::Haeufle2014>(),
+        ModelId::LifemodPid => model_wgsl::<lifemod_pid::LifemodPid>(),
+        ModelId::LsdynaMat15 => model_wgsl::<lsdyna_mat15::LsdynaMat15>(),
+        ModelId::Millard2012 => model_wgsl::<millard2012::Millard2012>(),
     }
 }
-impl<M: Model> Traced for M {}
