@@ -82,10 +82,7 @@ pub fn write_png(
     }
     let af = crate::atomic::AtomicFile::create(path)?;
     {
-        let io = |e: png::EncodingError| Error::Io {
-            path: path.display().to_string(),
-            source: std::io::Error::other(e.to_string()),
-        };
+        let io = |e: png::EncodingError| draw_err(path, e);
         let mut out = af.writer()?;
         let mut enc = png::Encoder::new(&mut out, size.0, size.1);
         enc.set_color(png::ColorType::Rgb);

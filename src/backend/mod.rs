@@ -109,13 +109,9 @@ impl Opened {
     }
     /// A CPU backend of the resolved kind, without GPU.
     fn cpu(kind: BackendKind, why: String) -> Opened {
-        let backend: Box<dyn Backend> = match kind {
-            BackendKind::CpuF64 => Box::new(cpu::CpuBackend::<f64>::new()),
-            _ => Box::new(cpu::CpuBackend::<f32>::new()),
-        };
         Opened {
             kind,
-            backend,
+            backend: cpu::boxed(kind == BackendKind::CpuF64, true),
             gpu: None,
             why,
         }

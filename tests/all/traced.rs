@@ -462,7 +462,7 @@ fn show_args(m: ModelId, name: &str, w: &[f32]) -> String {
 /// The scale of result word `label` of `name` (see [`distance`]): the
 /// row's force scale (`Model::force_scale`, its F_max) for a word in
 /// newtons (or N/s: the unit of its state, channel or derivative in the
-/// model's card), else 1 (activations, normalised quantities, lengths and
+/// model's declarations), else 1 (activations, normalised quantities, lengths and
 /// velocities of muscles of about 0.1 m).
 fn word_scale(m: ModelId, name: &str, label: &str, f_max: f32) -> f32 {
     let info = m.info();
