@@ -6,6 +6,16 @@ mod cli;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    // before anything compiled for this build's CPU level runs
+    if let Some(why) = hillbatch::backend::cpu::cpu_check() {
+        eprintln!("error: {why}");
+        return ExitCode::FAILURE;
+    }
+    run()
+}
+
+#[inline(never)]
+fn run() -> ExitCode {
     cli::quiet_vulkan_runtime_dir();
     let args = cli::parse();
     let result = cli::dispatch(args);

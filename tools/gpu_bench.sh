@@ -15,9 +15,9 @@
 # target/release/hillbatch`, then HILLBATCH_BIN=target/release/hillbatch.stripped;
 # the unstripped binary with debug = 1 is far larger).
 # Without one it tries `cargo build --release --offline` and says so. The
-# binary is built with -C target-cpu=native (.cargo/config.toml): if the
-# GPU machine's CPU lacks an instruction set of the build machine (AVX-512)
-# it dies of SIGILL, which this script reports.
+# binary is built for x86-64-v3 (.cargo/config.toml): on a CPU without
+# AVX2/FMA it stops with an error naming the features (or, before AVX, dies
+# of SIGILL, which this script reports).
 #
 # Usage: tools/gpu_bench.sh [OUTDIR]   (default: $OUT, else ./gpu_bench_out)
 # Environment (defaults in brackets):
@@ -146,7 +146,7 @@ for m in $MODELS; do
     case $rc in
         0) ;;
         124|137) why="${why:+$why; }timed out" ;;
-        132) why="${why:+$why; }SIGILL: the binary's instruction set (target-cpu=native) is not this CPU's" ;;
+        132) why="${why:+$why; }SIGILL: the binary's instruction set (x86-64-v3) is not this CPU's" ;;
         *) why="${why:+$why; }failed (rc $rc): $(tail -n 1 "$outdir/bench_$m.err")" ;;
     esac
     [ -n "$why" ] && echo "   $m: $why"

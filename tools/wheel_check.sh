@@ -9,18 +9,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 work=${1:-$(mktemp -d)}
 mkdir -p "$work/wheels"
-# A wheel is for other machines: built for the x86-64 baseline (SSE2), not
-# for this CPU. RUSTFLAGS overrides .cargo/config.toml's `target-cpu=native`
-# (which local builds keep: the lanes' width is chosen when `wide` is
-# compiled, see BENCHMARKS.md "SIMD width"), and the check below finds no
-# AVX-512 register in the extension.
-case "$(uname -m)" in
-  x86_64) export RUSTFLAGS="-C target-cpu=x86-64" ;;
-esac
-# the build's own environment: maturin from the repository's venv if there
-# is one, else from PATH
-if [ -x "$root/.venv/bin/maturin" ]; then maturin="$root/.venv/bin/maturin"; else maturin=maturin; fi
-"$maturin" build --release -m "$root/python/Cargo.toml" --out "$work/wheels" >&2
+"$root/tools/build_wheel.sh" "$work/wheels"
 wheel=$(ls "$work"/wheels/hillbatch-*.whl | head -n 1)
 echo "wheel: $(basename "$wheel")"
 case "$(basename "$wheel")" in
@@ -30,23 +19,33 @@ esac
 if [ "$(uname -m)" = x86_64 ]; then
     so=$(mktemp -d)
     python3 -m zipfile -e "$wheel" "$so"
-    # AVX-512 registers: none in a baseline build (dependencies such as
-    # memchr carry AVX2 paths of their own behind run-time detection, so
-    # ymm registers are counted, not refused)
+    ls "$so"/hillbatch/_hillbatch*.so "$so"/hillbatch/_simd/*/_hillbatch*.so
+    # the copy every x86-64 CPU loads has no AVX-512 register (dependencies
+    # such as memchr carry AVX2 paths of their own behind run-time
+    # detection, so ymm registers are counted, not refused)
     objdump -d "$so"/hillbatch/_hillbatch*.so > "$so/dis.txt"
     zmm=$(grep -cE '%zmm[0-9]' "$so/dis.txt" || true)
     ymm=$(grep -cE '%ymm[0-9]' "$so/dis.txt" || true)
-    echo "instructions on AVX-512 registers: $zmm; on AVX registers (run-time dispatched paths of dependencies): $ymm"
-    [ "$zmm" = 0 ] || { echo "the wheel needs AVX-512: not built for the x86-64 baseline" >&2; exit 1; }
+    echo "baseline copy: instructions on AVX-512 registers: $zmm; on AVX registers (run-time dispatched paths of dependencies): $ymm"
+    [ "$zmm" = 0 ] || { echo "the wheel's baseline copy needs AVX-512" >&2; exit 1; }
+    objdump -d "$so"/hillbatch/_simd/x86-64-v4/_hillbatch*.so > "$so/dis4.txt"
+    echo "x86-64-v4 copy: instructions on AVX-512 registers: $(grep -cE '%zmm[0-9]' "$so/dis4.txt" || true)"
 fi
 python3 -m venv "$work/venv"
 "$work/venv/bin/pip" install --quiet "$wheel"
 # run from an empty directory, so that the checkout's python/ is not imported
 cd "$work"
-"$work/venv/bin/python" - <<'PY'
+for simd in auto baseline; do
+HILLBATCH_SIMD=$simd "$work/venv/bin/python" - <<'PY'
 import hillbatch as hb, os
-print("imported", hb.__file__)
+print("HILLBATCH_SIMD=" + os.environ["HILLBATCH_SIMD"] + ": imported", hb.__file__, "with lanes for", hb.SIMD)
 assert "/venv/" in hb.__file__, hb.__file__
+want = {"baseline": "x86-64"}.get(os.environ["HILLBATCH_SIMD"])
+if want is None:
+    from hillbatch._simd import LEVELS, cpu_flags
+    flags = cpu_flags()
+    want = next((level for level, needs in LEVELS if needs <= flags), "x86-64")
+assert hb.SIMD == want, (hb.SIMD, want)
 r = hb.run({
     "model": "martins1998",
     "muscles": 8,
@@ -60,3 +59,4 @@ peak = r.summaries["peak_force"]
 print("hb.run: 8 martins1998 muscles on cpu-f64, peak force [N]:", float(peak.min()), "to", float(peak.max()))
 assert len(peak) == 8 and (peak > 500.0).all(), peak
 PY
+done

@@ -36,9 +36,15 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from . import _hillbatch as _hb
+from ._simd import load as _load
+
+# the widest copy of the extension this CPU runs (a wheel can carry several)
+_hb, _ = _load()
 
 __version__: str = _hb.__version__
+#: The x86-64 level the loaded extension's CPU lanes were compiled for:
+#: ``x86-64-v4`` (AVX-512), ``x86-64-v3`` (AVX2, FMA) or ``x86-64`` (SSE2).
+SIMD: str = _hb.__simd__
 
 SpecLike = Union[str, "os.PathLike[str]", Mapping[str, Any]]
 Backend = str  # "auto" | "cpu-f64" | "cpu-f32" | "gpu"

@@ -9,6 +9,7 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+__simd__: str
 
 def json_to_toml(json: str) -> str:
     """A spec dict (as JSON text) as TOML text with the same keys."""

@@ -827,7 +827,13 @@ fn montecarlo_report<'py>(py: Python<'py>, state: &[u8]) -> PyResult<Bound<'py, 
 /// The package's compiled module.
 #[pymodule]
 fn _hillbatch(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // a copy compiled for a newer CPU than this one (hillbatch/_simd.py
+    // loads the widest copy the CPU runs): an ImportError, not SIGILL
+    if let Some(why) = hillbatch::backend::cpu::cpu_check() {
+        return Err(pyo3::exceptions::PyImportError::new_err(why));
+    }
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("__simd__", hillbatch::backend::cpu::SIMD_LEVEL)?;
     m.add_function(wrap_pyfunction!(json_to_toml, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(models, m)?)?;

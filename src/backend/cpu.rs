@@ -93,7 +93,65 @@ pub fn boxed(double: bool, lanes: bool) -> Box<dyn Backend> {
     }
 }
 
-/// A short description of this CPU.
+/// The x86-64 level the CPU lanes were compiled for: `x86-64-v4` (AVX-512:
+/// `f64x8`/`f32x16` lanes), `x86-64-v3` (AVX2 and FMA: `f64x4`/`f32x8`, one
+/// register each), `x86-64` (the baseline: the same lanes in two SSE2
+/// halves), or the architecture's name elsewhere. `wide` takes each
+/// operation's instructions when it is compiled, so this is fixed by the
+/// build (`RUSTFLAGS`, `.cargo/config.toml`), not by the CPU it meets.
+pub const SIMD_LEVEL: &str = if cfg!(target_feature = "avx512f") {
+    "x86-64-v4"
+} else if cfg!(all(target_feature = "avx2", target_feature = "fma")) {
+    "x86-64-v3"
+} else if cfg!(target_arch = "x86_64") {
+    "x86-64"
+} else {
+    std::env::consts::ARCH
+};
+
+/// The CPU features this build was compiled to use that the running CPU
+/// lacks (empty when it has them all). The CLI and the Python module check
+/// it first, so that a build for a newer CPU stops with an error naming
+/// the features instead of an illegal instruction. Best effort: the check
+/// is compiled for the same level, so on a CPU without AVX (before 2011)
+/// it may stop at an illegal instruction of its own.
+pub fn missing_cpu_features() -> Vec<&'static str> {
+    #[allow(unused_mut)]
+    let mut missing = Vec::new();
+    #[cfg(target_arch = "x86_64")]
+    {
+        macro_rules! need {
+            ($($f:tt),*) => {$(
+                if cfg!(target_feature = $f) && !std::arch::is_x86_feature_detected!($f) {
+                    missing.push($f);
+                }
+            )*};
+        }
+        need!(
+            "sse3", "ssse3", "sse4.1", "sse4.2", "popcnt", "avx", "avx2", "fma", "bmi1", "bmi2",
+            "f16c", "lzcnt", "movbe", "avx512f", "avx512bw", "avx512cd", "avx512dq", "avx512vl"
+        );
+    }
+    missing
+}
+
+/// The error for [`missing_cpu_features`], or `None` when this CPU runs
+/// this build.
+pub fn cpu_check() -> Option<String> {
+    let missing = missing_cpu_features();
+    (!missing.is_empty()).then(|| {
+        format!(
+            "this build of hillbatch was compiled for {SIMD_LEVEL} and this CPU lacks {}: \
+             build it for this CPU with RUSTFLAGS=\"-C target-cpu=native\" (before \
+             `cargo install --path .` or `pip install ./python`), or install the wheel of \
+             tools/build_wheel.sh, which loads the widest copy this CPU runs",
+            missing.join(", ")
+        )
+    })
+}
+
+/// A short description of this CPU: its model, the threads the CPU
+/// backends run on and the level their lanes were compiled for.
 pub fn cpu_name() -> String {
     let model = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
@@ -103,7 +161,10 @@ pub fn cpu_name() -> String {
                 .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
         })
         .unwrap_or_else(|| std::env::consts::ARCH.to_string());
-    format!("{model} ({} threads)", rayon::current_num_threads())
+    format!(
+        "{model} ({} threads, lanes for {SIMD_LEVEL})",
+        rayon::current_num_threads()
+    )
 }
 
 impl<T: CpuFloat> Backend for CpuBackend<T> {
